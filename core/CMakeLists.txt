@@ -1,0 +1,18 @@
+# vantage_core: geometry, io, routing, mission. No gRPC, protobuf or SQLite
+# here (see DEVELOPERS.md).
+add_library(vantage_core STATIC
+  common/strings.cc
+  io/line_reader.cc
+  io/waypoints_io.cc
+  geo/crs_transformer.cc
+  routing/cost_model.cc
+  routing/tsp_solver.cc
+  routing/route_planner.cc
+  mission/mission.cc
+  mission/mission_io.cc
+)
+target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_core
+  PUBLIC Eigen3::Eigen absl::status absl::statusor fmt::fmt
+  PRIVATE PROJ::proj nlohmann_json::nlohmann_json)
