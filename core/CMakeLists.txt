@@ -4,6 +4,7 @@ add_library(vantage_core STATIC
   common/strings.cc
   io/line_reader.cc
   io/waypoints_io.cc
+  io/scene_format.cc
   geo/crs_transformer.cc
   routing/cost_model.cc
   routing/tsp_solver.cc

@@ -1,0 +1,17 @@
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "absl/status/statusor.h"
+
+namespace vantage::io {
+
+// The format of an uploaded scene file, lowercase: "csv", "geojson",
+// "cityjson", "cityjsonseq", "las", "laz", "obj", "ply", "pcd". Decided by
+// the file name's extension, then by `head` (the payload's first bytes).
+// InvalidArgument when neither tells.
+absl::StatusOr<std::string> InferSceneFormat(std::string_view file_name,
+                                             std::string_view head);
+
+}  // namespace vantage::io

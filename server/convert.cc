@@ -1,0 +1,195 @@
+#include "server/convert.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <numbers>
+
+#include "core/common/strings.h"
+
+namespace vantage::server {
+
+namespace {
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+}  // namespace
+
+grpc::Status ToGrpc(const absl::Status& s) {
+  if (s.ok()) return grpc::Status::OK;
+  grpc::StatusCode code = grpc::StatusCode::UNKNOWN;
+  switch (s.code()) {
+    case absl::StatusCode::kCancelled: code = grpc::StatusCode::CANCELLED; break;
+    case absl::StatusCode::kInvalidArgument: code = grpc::StatusCode::INVALID_ARGUMENT; break;
+    case absl::StatusCode::kDeadlineExceeded: code = grpc::StatusCode::DEADLINE_EXCEEDED; break;
+    case absl::StatusCode::kNotFound: code = grpc::StatusCode::NOT_FOUND; break;
+    case absl::StatusCode::kAlreadyExists: code = grpc::StatusCode::ALREADY_EXISTS; break;
+    case absl::StatusCode::kPermissionDenied: code = grpc::StatusCode::PERMISSION_DENIED; break;
+    case absl::StatusCode::kResourceExhausted: code = grpc::StatusCode::RESOURCE_EXHAUSTED; break;
+    case absl::StatusCode::kFailedPrecondition: code = grpc::StatusCode::FAILED_PRECONDITION; break;
+    case absl::StatusCode::kAborted: code = grpc::StatusCode::ABORTED; break;
+    case absl::StatusCode::kOutOfRange: code = grpc::StatusCode::OUT_OF_RANGE; break;
+    case absl::StatusCode::kUnimplemented: code = grpc::StatusCode::UNIMPLEMENTED; break;
+    case absl::StatusCode::kInternal: code = grpc::StatusCode::INTERNAL; break;
+    case absl::StatusCode::kUnavailable: code = grpc::StatusCode::UNAVAILABLE; break;
+    case absl::StatusCode::kDataLoss: code = grpc::StatusCode::DATA_LOSS; break;
+    case absl::StatusCode::kUnauthenticated: code = grpc::StatusCode::UNAUTHENTICATED; break;
+    default: break;
+  }
+  return grpc::Status(code, std::string(s.message()));
+}
+
+std::string ToJson(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions opts;
+  opts.preserve_proto_field_names = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(message, &out, opts);
+  return out;
+}
+
+absl::Status FromJson(const std::string& json, google::protobuf::Message* message) {
+  google::protobuf::util::JsonParseOptions opts;
+  opts.ignore_unknown_fields = false;
+  const auto st = google::protobuf::util::JsonStringToMessage(json, message, opts);
+  if (!st.ok()) {
+    return absl::InvalidArgumentError(StrCat(
+        "bad ", message->GetDescriptor()->name(), " JSON: ", std::string(st.message())));
+  }
+  return absl::OkStatus();
+}
+
+absl::StatusOr<storage::SceneKind> SceneKindFromProto(v1::SceneKind kind) {
+  switch (kind) {
+    case v1::CITY_MODEL: return storage::SceneKind::kCityModel;
+    case v1::POINT_CLOUD: return storage::SceneKind::kPointCloud;
+    case v1::MESH: return storage::SceneKind::kMesh;
+    case v1::WAYPOINTS: return storage::SceneKind::kWaypoints;
+    default:
+      return absl::InvalidArgumentError(
+          "scene kind must be CITY_MODEL, POINT_CLOUD, MESH or WAYPOINTS");
+  }
+}
+
+v1::SceneKind SceneKindToProto(storage::SceneKind kind) {
+  switch (kind) {
+    case storage::SceneKind::kCityModel: return v1::CITY_MODEL;
+    case storage::SceneKind::kPointCloud: return v1::POINT_CLOUD;
+    case storage::SceneKind::kMesh: return v1::MESH;
+    case storage::SceneKind::kWaypoints: return v1::WAYPOINTS;
+  }
+  return v1::SCENE_KIND_UNSPECIFIED;
+}
+
+std::string_view SceneKindName(storage::SceneKind kind) {
+  switch (kind) {
+    case storage::SceneKind::kCityModel: return "city-model";
+    case storage::SceneKind::kPointCloud: return "point-cloud";
+    case storage::SceneKind::kMesh: return "mesh";
+    case storage::SceneKind::kWaypoints: return "waypoints";
+  }
+  return "unknown";
+}
+
+absl::StatusOr<std::string> JobTypeName(v1::JobType type) {
+  switch (type) {
+    case v1::ROUTE: return std::string("route");
+    default: return absl::InvalidArgumentError("job type must be set (known: ROUTE)");
+  }
+}
+
+v1::JobType JobTypeFromName(const std::string& name) {
+  if (name == "route") return v1::ROUTE;
+  return v1::JOB_TYPE_UNSPECIFIED;
+}
+
+v1::JobState JobStateToProto(storage::JobState s) {
+  return static_cast<v1::JobState>(static_cast<int>(s));
+}
+
+absl::StatusOr<storage::JobState> JobStateFromProto(v1::JobState s) {
+  if (s < v1::QUEUED || s > v1::CANCELLED) return absl::InvalidArgumentError("unknown job state");
+  return static_cast<storage::JobState>(static_cast<int>(s));
+}
+
+void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out) {
+  out->set_seconds(ms / 1000);
+  out->set_nanos(static_cast<int32_t>((ms % 1000) * 1000000));
+}
+
+void ToProto(const storage::SceneRecord& r, v1::Scene* out) {
+  out->set_id(r.id);
+  out->set_name(r.name);
+  out->set_kind(SceneKindToProto(r.kind));
+  out->set_format(r.format);
+  out->set_crs(r.crs);
+  out->set_size_bytes(r.size_bytes);
+  out->set_sha256(r.sha256);
+  if (!r.stats_json.empty()) (void)FromJson(r.stats_json, out->mutable_stats());
+  SetTimestamp(r.created_at_ms, out->mutable_created_at());
+}
+
+void ToProto(const storage::JobRecord& r, v1::Job* out) {
+  out->set_id(r.id);
+  out->set_type(JobTypeFromName(r.type));
+  out->set_state(JobStateToProto(r.state));
+  for (const auto& s : r.scene_ids) out->add_scene_ids(s);
+  out->set_params_json(r.params_json);
+  if (r.type == "route") (void)FromJson(r.params_json, out->mutable_route());
+  out->set_idempotency_key(r.idempotency_key);
+  out->set_attempt(r.attempt);
+  out->set_max_attempts(r.max_attempts);
+  out->set_error(r.error);
+  if (!r.progress_json.empty()) (void)FromJson(r.progress_json, out->mutable_progress());
+  if (!r.result_json.empty()) (void)FromJson(r.result_json, out->mutable_result());
+  SetTimestamp(r.created_at_ms, out->mutable_created_at());
+  if (r.started_at_ms > 0) SetTimestamp(r.started_at_ms, out->mutable_started_at());
+  if (r.finished_at_ms > 0) SetTimestamp(r.finished_at_ms, out->mutable_finished_at());
+  out->set_last_event_seq(r.last_event_seq);
+}
+
+absl::Status ToProto(const storage::EventRecord& r, v1::JobEvent* out) {
+  out->set_job_id(r.job_id);
+  out->set_seq(r.seq);
+  SetTimestamp(r.time_ms, out->mutable_time());
+  if (r.kind == storage::kEventState) return FromJson(r.payload_json, out->mutable_state());
+  if (r.kind == storage::kEventProgress) return FromJson(r.payload_json, out->mutable_progress());
+  if (r.kind == storage::kEventIntermediate) {
+    return FromJson(r.payload_json, out->mutable_intermediate());
+  }
+  if (r.kind == storage::kEventResult) return FromJson(r.payload_json, out->mutable_result());
+  return absl::DataLossError(StrCat("unknown event kind '", r.kind, "'"));
+}
+
+void ToProto(const mission::Mission& m, v1::Mission* out) {
+  out->set_uav_index(m.uav_index);
+  out->set_uav_count(m.uav_count);
+  out->set_crs(m.crs);
+  out->set_closed(m.closed);
+  out->set_length_m(m.length_m);
+  int index = 0;
+  for (const auto& w : m.waypoints) {
+    v1::MissionWaypoint* p = out->add_waypoints();
+    p->set_index(index++);
+    p->set_source_index(w.source_index);
+    switch (w.role) {
+      case mission::WaypointRole::kTakeoff: p->set_role(v1::TAKEOFF); break;
+      case mission::WaypointRole::kSurvey: p->set_role(v1::SURVEY); break;
+      case mission::WaypointRole::kReturn: p->set_role(v1::RETURN); break;
+    }
+    p->mutable_position()->set_x(w.position.x());
+    p->mutable_position()->set_y(w.position.y());
+    p->mutable_position()->set_z(w.position.z());
+    if (w.geodetic) {
+      p->set_has_geodetic(true);
+      p->set_latitude_deg(w.geodetic->latitude_rad * kRadToDeg);
+      p->set_longitude_deg(w.geodetic->longitude_rad * kRadToDeg);
+    }
+    p->set_altitude_m(w.position.z());
+    p->set_altitude_reference(v1::SCENE_VERTICAL_DATUM);
+    p->set_relative_altitude_m(w.relative_altitude_m);
+    p->set_heading_deg(w.heading_rad * kRadToDeg);
+    p->set_gimbal_pitch_deg(w.gimbal_pitch_rad * kRadToDeg);
+    for (const auto a : w.actions) {
+      if (a == mission::ActionType::kTakePhoto) p->add_actions()->set_type(v1::TAKE_PHOTO);
+    }
+  }
+}
+
+}  // namespace vantage::server

@@ -1,0 +1,44 @@
+#pragma once
+
+// What a worker hands a job type's pipeline and what it gets back. A
+// pipeline is a plain function: inputs, a cancel token and a progress sink
+// in; a result and artifacts out. It never touches the store or gRPC.
+
+#include <functional>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/common/cancel.h"
+#include "core/common/progress.h"
+#include "storage/store.h"
+#include "vantage/v1/job.pb.h"
+
+namespace vantage::server {
+
+struct JobInput {
+  const storage::JobRecord* job = nullptr;
+  // In the job's scene_ids order; payload_paths[i] is the verified payload
+  // file of scenes[i] (read-only).
+  std::vector<storage::SceneRecord> scenes;
+  std::vector<std::string> payload_paths;
+};
+
+struct JobOutput {
+  v1::JobResult result;
+  std::vector<storage::Artifact> artifacts;
+};
+
+using JobPipeline = std::function<absl::StatusOr<JobOutput>(
+    const JobInput&, const CancelToken&, ProgressSink&)>;
+
+// Job type name ("route") -> pipeline.
+using PipelineRegistry = std::map<std::string, JobPipeline>;
+
+// Artifact name of mission `uav_index` of a job.
+inline std::string MissionArtifactName(int uav_index) {
+  return "mission/" + std::to_string(uav_index);
+}
+
+}  // namespace vantage::server

@@ -1,0 +1,74 @@
+// vantaged: the vantage planning service.
+
+#include <pthread.h>
+#include <signal.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include <CLI/CLI.hpp>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+
+#include "server/server.h"
+
+int main(int argc, char** argv) {
+  vantage::server::ServerOptions o;
+  std::string log_level = "info";
+  std::string port_file;
+  double lease_s = 30;
+  int64_t grace_ms = 2000;
+
+  CLI::App app{"vantaged - UAV image-acquisition planning service (gRPC API vantage.v1)"};
+  app.add_option("--listen", o.listen, "host:port to serve on (port 0: pick a free one)")
+      ->capture_default_str();
+  app.add_option("--data-dir", o.data_dir, "directory for the database and scene payloads")
+      ->capture_default_str();
+  app.add_option("--workers", o.workers, "job worker threads")->capture_default_str();
+  app.add_option("--max-upload-mb", o.max_upload_mb, "largest accepted scene, MiB")
+      ->capture_default_str();
+  app.add_option("--lease-seconds", lease_s,
+                 "job lease; a crashed worker's job is re-run after at most this long")
+      ->capture_default_str();
+  app.add_option("--max-attempts", o.max_attempts, "attempts before a job whose worker keeps "
+                                                   "dying is FAILED")
+      ->capture_default_str();
+  app.add_option("--shutdown-grace-ms", grace_ms, "time open calls get on SIGTERM")
+      ->capture_default_str();
+  app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
+      ->capture_default_str();
+  app.add_option("--port-file", port_file, "write the bound port to this file once serving");
+  CLI11_PARSE(app, argc, argv);
+
+  auto logger = spdlog::stderr_color_mt("vantaged");
+  spdlog::set_default_logger(logger);
+  spdlog::set_pattern("%Y-%m-%dT%H:%M:%S.%e %^%l%$ %v");
+  spdlog::set_level(spdlog::level::from_str(log_level));
+  o.lease_ms = static_cast<int64_t>(lease_s * 1000);
+
+  // Block the stop signals in every thread; main waits for them below.
+  sigset_t stop_signals;
+  sigemptyset(&stop_signals);
+  sigaddset(&stop_signals, SIGTERM);
+  sigaddset(&stop_signals, SIGINT);
+  pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
+
+  auto server = vantage::server::VantageServer::Start(o);
+  if (!server.ok()) {
+    spdlog::critical("cannot start: {}", std::string(server.status().message()));
+    return 1;
+  }
+  if (!port_file.empty()) {
+    const std::string tmp = port_file + ".tmp";
+    {
+      std::ofstream f(tmp);
+      f << (*server)->port() << "\n";
+    }
+    std::rename(tmp.c_str(), port_file.c_str());
+  }
+  int sig = 0;
+  sigwait(&stop_signals, &sig);
+  spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  (*server)->Shutdown(grace_ms);
+  return 0;
+}

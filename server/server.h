@@ -1,0 +1,59 @@
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <string>
+
+#include "absl/status/statusor.h"
+#include "server/event_hub.h"
+#include "server/worker_pool.h"
+#include "storage/blob_store.h"
+#include "storage/store.h"
+
+namespace vantage::server {
+
+class SceneService;
+class JobService;
+class MissionService;
+
+struct ServerOptions {
+  std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks one
+  std::string data_dir = "./vantage-data";
+  int workers = 2;
+  int64_t max_upload_mb = 1024;
+  int64_t lease_ms = 30000;
+  int max_attempts = 3;
+  int64_t poll_ms = 500;
+};
+
+// vantaged: opens the store in the data dir (refusing a bad database),
+// serves the v1 API with health and reflection, and runs the workers.
+class VantageServer {
+ public:
+  // FailedPrecondition / DataLoss for an unusable data dir or database;
+  // Unavailable if the address cannot be bound.
+  static absl::StatusOr<std::unique_ptr<VantageServer>> Start(const ServerOptions& options);
+  ~VantageServer();
+
+  int port() const { return port_; }
+  // Graceful: health NOT_SERVING, stop accepting, give in-flight calls
+  // `grace_ms`, re-queue running jobs, close the store.
+  void Shutdown(int64_t grace_ms);
+
+ private:
+  VantageServer() = default;
+
+  std::unique_ptr<storage::Store> store_;
+  std::unique_ptr<storage::BlobStore> blobs_;
+  std::unique_ptr<EventHub> hub_;
+  std::unique_ptr<WorkerPool> workers_;
+  std::unique_ptr<SceneService> scene_service_;
+  std::unique_ptr<JobService> job_service_;
+  std::unique_ptr<MissionService> mission_service_;
+  std::unique_ptr<grpc::Server> server_;
+  int port_ = 0;
+  bool shut_down_ = false;
+};
+
+}  // namespace vantage::server

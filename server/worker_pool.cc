@@ -1,0 +1,277 @@
+#include "server/worker_pool.h"
+
+#include <unistd.h>
+
+#include <random>
+
+#include <spdlog/spdlog.h>
+
+#include "core/common/strings.h"
+#include "server/convert.h"
+
+namespace vantage::server {
+
+namespace {
+
+std::string DefaultOwnerPrefix() {
+  char host[256] = {0};
+  ::gethostname(host, sizeof(host) - 1);
+  std::random_device rd;
+  return fmt::format("{}:{}:{:08x}", host, ::getpid(), rd());
+}
+
+// Persists a job's progress as events, throttled, and notifies watchers.
+class StoreProgressSink final : public ProgressSink {
+ public:
+  StoreProgressSink(storage::Store* store, EventHub* hub, const std::string& job_id,
+                    const std::string& owner, int64_t interval_ms, Clock clock,
+                    CancelToken* cancel, std::atomic<bool>* lease_lost)
+      : store_(store), hub_(hub), job_id_(job_id), owner_(owner),
+        interval_ms_(interval_ms), clock_(std::move(clock)), cancel_(cancel),
+        lease_lost_(lease_lost) {}
+
+  void Report(std::string_view stage, double fraction, std::string_view message) override {
+    const int64_t now = clock_();
+    const bool boundary = stage != last_stage_ || fraction <= 0.0 || fraction >= 1.0;
+    if (!boundary && now - last_ms_ < interval_ms_) return;
+    last_ms_ = now;
+    last_stage_ = std::string(stage);
+    v1::Progress p;
+    p.set_stage(std::string(stage));
+    p.set_fraction(std::clamp(fraction, 0.0, 1.0));
+    p.set_message(std::string(message));
+    Append(storage::kEventProgress, ToJson(p));
+  }
+
+  void Intermediate(std::string_view name, std::string_view json) override {
+    v1::Intermediate i;
+    i.set_name(std::string(name));
+    i.set_json(std::string(json));
+    Append(storage::kEventIntermediate, ToJson(i));
+  }
+
+ private:
+  void Append(const char* kind, const std::string& payload) {
+    auto seq = store_->AppendEvent(job_id_, owner_, kind, payload, clock_());
+    if (!seq.ok()) {
+      if (absl::IsFailedPrecondition(seq.status())) {
+        lease_lost_->store(true);
+        cancel_->Cancel();
+      }
+      spdlog::warn("[job {}] cannot persist {} event: {}", job_id_, kind, seq.status());
+      return;
+    }
+    hub_->Notify(job_id_);
+  }
+
+  storage::Store* store_;
+  EventHub* hub_;
+  std::string job_id_;
+  std::string owner_;
+  int64_t interval_ms_;
+  Clock clock_;
+  CancelToken* cancel_;
+  std::atomic<bool>* lease_lost_;
+  int64_t last_ms_ = 0;
+  std::string last_stage_;
+};
+
+}  // namespace
+
+WorkerPool::WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub,
+                       PipelineRegistry pipelines, WorkerPoolOptions options, Clock clock)
+    : store_(store), blobs_(blobs), hub_(hub), pipelines_(std::move(pipelines)),
+      options_(std::move(options)), clock_(std::move(clock)),
+      owner_prefix_(options_.owner_prefix.empty() ? DefaultOwnerPrefix()
+                                                  : options_.owner_prefix) {}
+
+WorkerPool::~WorkerPool() { Stop(); }
+
+void WorkerPool::Start() {
+  for (int i = 0; i < options_.workers; ++i) {
+    threads_.emplace_back([this, i] { WorkerLoop(i); });
+  }
+  heartbeat_ = std::thread([this] { HeartbeatLoop(); });
+}
+
+void WorkerPool::Wake() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    ++wake_tokens_;
+  }
+  // notify_all: the heartbeat thread waits on the same condition variable.
+  cv_.notify_all();
+}
+
+bool WorkerPool::CancelLocal(const std::string& job_id) {
+  std::lock_guard<std::mutex> lock(mu_);
+  const auto it = running_.find(job_id);
+  if (it == running_.end()) return false;
+  it->second->cancel.Cancel();
+  return true;
+}
+
+void WorkerPool::Stop() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (stopping_ && threads_.empty()) return;
+    stopping_ = true;
+    for (auto& [id, r] : running_) r->cancel.Cancel();
+  }
+  cv_.notify_all();
+  for (auto& t : threads_) t.join();
+  threads_.clear();
+  if (heartbeat_.joinable()) heartbeat_.join();
+}
+
+void WorkerPool::WorkerLoop(int index) {
+  const std::string owner = fmt::format("{}/w{}", owner_prefix_, index);
+  while (true) {
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      if (stopping_) return;
+    }
+    auto leased = store_->LeaseNextJob(owner, clock_(), options_.lease_ms);
+    if (!leased.ok()) {
+      spdlog::error("worker {}: lease failed: {}", owner, leased.status());
+    } else if (leased->has_value()) {
+      hub_->Notify((*leased)->id);
+      RunJob(owner, std::move(**leased));
+      continue;
+    }
+    std::unique_lock<std::mutex> lock(mu_);
+    cv_.wait_for(lock, std::chrono::milliseconds(options_.poll_ms),
+                 [this] { return stopping_ || wake_tokens_ > 0; });
+    if (wake_tokens_ > 0) --wake_tokens_;
+  }
+}
+
+void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
+  auto running = std::make_shared<Running>();
+  running->owner = owner;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    running_[job.id] = running;
+    if (stopping_) running->cancel.Cancel();
+  }
+  spdlog::info("[job {}] {} attempt {}/{} started on {}", job.id, job.type, job.attempt,
+               job.max_attempts, owner);
+  const auto t0 = std::chrono::steady_clock::now();
+
+  absl::StatusOr<JobOutput> output = [&]() -> absl::StatusOr<JobOutput> {
+    const auto it = pipelines_.find(job.type);
+    if (it == pipelines_.end()) {
+      return absl::FailedPreconditionError(StrCat("no pipeline for job type '", job.type, "'"));
+    }
+    JobInput input;
+    input.job = &job;
+    for (const std::string& sid : job.scene_ids) {
+      auto scene = store_->GetScene(sid);
+      if (!scene.ok()) {
+        return absl::FailedPreconditionError(StrCat("scene '", sid, "' is gone: ", scene.status().message()));
+      }
+      // Verify the payload before planning on it: a flipped bit in a scene
+      // is a wrong mission, not a slow one.
+      auto sum = blobs_->Checksum(scene->blob_id);
+      if (!sum.ok() || *sum != scene->sha256) {
+        return absl::DataLossError(StrCat("payload of scene '", sid, "' is missing or corrupt"));
+      }
+      input.payload_paths.push_back(blobs_->PathOf(scene->blob_id));
+      input.scenes.push_back(std::move(*scene));
+    }
+    StoreProgressSink sink(store_, hub_, job.id, owner, options_.progress_interval_ms, clock_,
+                           &running->cancel, &running->lease_lost);
+    return it->second(input, running->cancel, sink);
+  }();
+
+  bool stopping = false;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    running_.erase(job.id);
+    stopping = stopping_;
+  }
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const int64_t now = clock_();
+
+  if (running->lease_lost.load()) {
+    spdlog::warn("[job {}] lease lost after {:.2f} s; another worker owns it now", job.id, secs);
+    return;
+  }
+  absl::Status write;
+  storage::JobCompletion done;
+  if (output.ok()) {
+    output->result.set_params_json(job.params_json);
+    done.state = storage::JobState::kSucceeded;
+    done.result_json = ToJson(output->result);
+    done.artifacts = std::move(output->artifacts);
+    done.events.emplace_back(storage::kEventResult, done.result_json);
+    done.events.emplace_back(storage::kEventState,
+                             storage::StateEventJson(done.state, job.attempt, ""));
+    write = store_->CompleteJob(job.id, owner, done, now);
+    spdlog::info("[job {}] succeeded in {:.2f} s", job.id, secs);
+  } else if (absl::IsCancelled(output.status()) && stopping) {
+    write = store_->ReleaseJob(job.id, owner, "re-queued: server shutting down", now);
+    spdlog::info("[job {}] interrupted by shutdown after {:.2f} s; re-queued", job.id, secs);
+  } else if (absl::IsCancelled(output.status())) {
+    done.state = storage::JobState::kCancelled;
+    done.error = "cancelled by request";
+    done.events.emplace_back(storage::kEventState,
+                             storage::StateEventJson(done.state, job.attempt, done.error));
+    write = store_->CompleteJob(job.id, owner, done, now);
+    spdlog::info("[job {}] cancelled after {:.2f} s", job.id, secs);
+  } else {
+    done.state = storage::JobState::kFailed;
+    done.error = std::string(output.status().message());
+    done.events.emplace_back(storage::kEventState,
+                             storage::StateEventJson(done.state, job.attempt, done.error));
+    write = store_->CompleteJob(job.id, owner, done, now);
+    spdlog::warn("[job {}] failed after {:.2f} s: {}", job.id, secs, output.status());
+  }
+  if (!write.ok()) {
+    // The lease will expire and the job re-run: nothing is lost.
+    spdlog::error("[job {}] cannot record the outcome: {}", job.id, write);
+  }
+  hub_->Notify(job.id);
+}
+
+void WorkerPool::HeartbeatLoop() {
+  const auto beat = std::chrono::milliseconds(std::max<int64_t>(50, options_.lease_ms / 3));
+  int64_t last_reap = 0;
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stopping_ || !running_.empty()) {
+    std::vector<std::pair<std::string, std::shared_ptr<Running>>> jobs(running_.begin(),
+                                                                       running_.end());
+    lock.unlock();
+    for (const auto& [id, r] : jobs) {
+      auto cancel = store_->Heartbeat(id, r->owner, clock_(), options_.lease_ms);
+      if (!cancel.ok()) {
+        if (absl::IsFailedPrecondition(cancel.status())) {
+          r->lease_lost.store(true);
+          r->cancel.Cancel();
+        }
+        spdlog::warn("[job {}] heartbeat: {}", id, cancel.status());
+      } else if (*cancel) {
+        r->cancel.Cancel();
+      }
+    }
+    const int64_t now = clock_();
+    if (now - last_reap >= options_.poll_ms) {
+      last_reap = now;
+      auto reaped = store_->ReapExpiredLeases(now);
+      if (!reaped.ok()) {
+        spdlog::error("reaping expired leases: {}", reaped.status());
+      } else if (*reaped > 0) {
+        spdlog::info("re-queued or failed {} job(s) whose worker stopped renewing its lease",
+                     *reaped);
+        for (int i = 0; i < *reaped; ++i) Wake();
+      }
+    }
+    lock.lock();
+    const auto wait = std::min<std::chrono::milliseconds>(
+        beat, std::chrono::milliseconds(options_.poll_ms));
+    cv_.wait_for(lock, wait);
+    if (stopping_ && running_.empty()) break;
+  }
+}
+
+}  // namespace vantage::server

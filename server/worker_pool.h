@@ -1,0 +1,86 @@
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <map>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "core/common/cancel.h"
+#include "server/clock.h"
+#include "server/event_hub.h"
+#include "server/job_pipeline.h"
+#include "storage/blob_store.h"
+#include "storage/store.h"
+
+namespace vantage::server {
+
+struct WorkerPoolOptions {
+  int workers = 2;
+  // A running job's lease; renewed every lease_ms / 3. A replica that dies
+  // loses its jobs to another worker after at most this long.
+  int64_t lease_ms = 30000;
+  // How often idle workers look for queued jobs submitted elsewhere, and
+  // how often expired leases are reaped.
+  int64_t poll_ms = 500;
+  // Progress events of one job are persisted at most this often (stage
+  // changes and the end of a stage always are).
+  int64_t progress_interval_ms = 200;
+  // Identifies this process in leases (host:pid:random by default).
+  std::string owner_prefix;
+};
+
+// Runs queued jobs on N threads with the store's lease protocol:
+// lease -> heartbeat while running -> complete (or release on shutdown). A
+// heartbeat thread renews leases, forwards cancel requests made through any
+// replica, and re-queues jobs whose lease expired (a crashed worker's).
+//
+// Thread safety: all public methods may be called from any thread.
+class WorkerPool {
+ public:
+  WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub,
+             PipelineRegistry pipelines, WorkerPoolOptions options,
+             Clock clock = SystemNowMs);
+  ~WorkerPool();  // Stop()
+
+  void Start();
+  // Wakes an idle worker (a job was just submitted).
+  void Wake();
+  // Cancels a job running in this process at once; true if it was here.
+  bool CancelLocal(const std::string& job_id);
+  // Stops taking jobs, interrupts running ones and gives them back to the
+  // queue (their attempt does not count), then joins every thread.
+  void Stop();
+
+ private:
+  struct Running {
+    std::string owner;
+    CancelToken cancel;
+    std::atomic<bool> lease_lost{false};
+  };
+
+  void WorkerLoop(int index);
+  void HeartbeatLoop();
+  void RunJob(const std::string& owner, storage::JobRecord job);
+
+  storage::Store* store_;
+  storage::BlobStore* blobs_;
+  EventHub* hub_;
+  PipelineRegistry pipelines_;
+  WorkerPoolOptions options_;
+  Clock clock_;
+  std::string owner_prefix_;
+
+  std::mutex mu_;
+  std::condition_variable cv_;
+  bool stopping_ = false;
+  int wake_tokens_ = 0;
+  std::map<std::string, std::shared_ptr<Running>> running_;
+  std::vector<std::thread> threads_;
+  std::thread heartbeat_;
+};
+
+}  // namespace vantage::server
