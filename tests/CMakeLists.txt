@@ -1,1 +1,52 @@
-# placeholder
+include(GoogleTest)
+
+# Paths the tests read: the repo (shipped demo data) and ../shared/data.
+set(VANTAGE_TEST_DEFS
+  VANTAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+
+function(vantage_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_compile_options(${name} PRIVATE ${VANTAGE_WARNINGS})
+  target_compile_definitions(${name} PRIVATE ${VANTAGE_TEST_DEFS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gmock GTest::gtest_main)
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT 300
+                       DISCOVERY_TIMEOUT 60)
+endfunction()
+
+vantage_test(core_test LABELS unit
+  SOURCES
+    core/common/strings_test.cc
+    core/io/line_reader_test.cc
+    core/io/waypoints_io_test.cc
+    core/io/scene_format_test.cc
+    core/geo/crs_transformer_test.cc
+    core/routing/cost_model_test.cc
+    core/routing/tsp_solver_test.cc
+    core/routing/route_planner_test.cc
+    core/mission/mission_test.cc
+  LIBS vantage_core)
+
+vantage_test(storage_test LABELS unit
+  SOURCES
+    storage/sqlite_store_test.cc
+    storage/blob_store_test.cc
+  LIBS vantage_storage vantage_core SQLite::SQLite3)
+
+vantage_test(server_test LABELS unit
+  SOURCES
+    server/event_hub_test.cc
+    server/convert_test.cc
+  LIBS vantage_server)
+
+vantage_test(integration_test LABELS integration
+  SOURCES
+    integration/service_test.cc
+    integration/cli_test.cc
+  LIBS vantage_proto vantage_storage vantage_core nlohmann_json::nlohmann_json)
+target_compile_definitions(integration_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>"
+  VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
+add_dependencies(integration_test vantaged vantage)

@@ -1,0 +1,36 @@
+#include "core/io/scene_format.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/support/status_matchers.h"
+
+namespace vantage::io {
+namespace {
+
+TEST(InferSceneFormat, UsesTheExtensionFirst) {
+  EXPECT_EQ(*InferSceneFormat("a.csv", ""), "csv");
+  EXPECT_EQ(*InferSceneFormat("delft.city.json", ""), "cityjson");
+  EXPECT_EQ(*InferSceneFormat("x.GEOJSON", ""), "geojson");
+  EXPECT_EQ(*InferSceneFormat("t.las", ""), "las");
+  EXPECT_EQ(*InferSceneFormat("t.city.jsonl", ""), "cityjsonseq");
+}
+
+TEST(InferSceneFormat, SniffsTheHeadWithoutAnExtension) {
+  EXPECT_EQ(*InferSceneFormat("upload", "x,y,z\n1,2,3\n"), "csv");
+  EXPECT_EQ(*InferSceneFormat("upload", " {\"type\":\"FeatureCollection\"}"), "geojson");
+  EXPECT_EQ(*InferSceneFormat("m.json", "{\"type\":\"CityJSON\",\"version\":\"2.0\"}"), "cityjson");
+  EXPECT_EQ(*InferSceneFormat("upload", std::string("LASF") + std::string(200, '\0')), "las");
+  std::string laz = std::string("LASF") + std::string(200, '\0');
+  laz[104] = static_cast<char>(0x83);
+  EXPECT_EQ(*InferSceneFormat("upload", laz), "laz");
+}
+
+TEST(InferSceneFormat, FailsClearlyWhenNothingTells) {
+  EXPECT_THAT(InferSceneFormat("blob", "\x01\x02garbage"),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::HasSubstr("--format")));
+}
+
+}  // namespace
+}  // namespace vantage::io

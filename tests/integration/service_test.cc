@@ -1,0 +1,488 @@
+// End-to-end tests against a real vantaged on 127.0.0.1 with a real SQLite
+// file in a temp dir.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <chrono>
+#include <fstream>
+#include <set>
+#include <thread>
+
+#include "storage/sqlite/sqlite_store.h"
+#include "tests/integration/client.h"
+#include "tests/integration/daemon.h"
+#include "tests/support/temp_dir.h"
+
+namespace vantage::testing {
+namespace {
+
+using ::testing::HasSubstr;
+using Clock = std::chrono::steady_clock;
+
+class ServiceTest : public ::testing::Test {
+ protected:
+  void StartDaemon(std::vector<std::string> args = {}) {
+    daemon_ = std::make_unique<Daemon>(dir_.File("data"), std::move(args));
+    ASSERT_TRUE(daemon_->Start()) << daemon_->Log();
+    client_ = std::make_unique<Client>(daemon_->Channel());
+  }
+  void TearDown() override {
+    if (HasFailure() && daemon_) std::cerr << "--- vantaged log ---\n" << daemon_->Log();
+  }
+
+  std::string UploadDemo() {
+    v1::Scene scene;
+    const auto st = client_->Upload(ReadFile(RepoFile("data/demo/delft_roof_waypoints.csv")),
+                                    v1::WAYPOINTS, "EPSG:7415", "delft.csv", &scene);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return scene.id();
+  }
+  std::string UploadRandom(int n, uint64_t seed) {
+    v1::Scene scene;
+    const auto st = client_->Upload(RandomWaypointsCsv(n, seed), v1::WAYPOINTS, "EPSG:28992",
+                                    "random.csv", &scene);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    return scene.id();
+  }
+  // A route job that keeps running for `seconds` (time budget, no
+  // iteration limit).
+  static v1::RouteParams Long(double seconds) {
+    v1::RouteParams p;
+    p.set_time_budget_s(seconds);
+    p.set_max_iterations(1'000'000'000);
+    p.set_seed(11);
+    return p;
+  }
+  v1::Job WaitRunning(const std::string& id) {
+    v1::Job job;
+    EXPECT_TRUE(client_->WaitFor(
+        id, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.has_progress(); },
+        std::chrono::seconds(20), &job));
+    return job;
+  }
+  v1::Job WaitDone(const std::string& id, std::chrono::seconds timeout = std::chrono::seconds(60)) {
+    v1::Job job;
+    EXPECT_TRUE(client_->WaitFor(
+        id, [](const v1::Job& j) { return j.state() >= v1::SUCCEEDED; }, timeout, &job))
+        << "job " << id << " state " << v1::JobState_Name(job.state());
+    return job;
+  }
+
+  TempDir dir_;
+  std::unique_ptr<Daemon> daemon_;
+  std::unique_ptr<Client> client_;
+};
+
+TEST_F(ServiceTest, UploadSubmitWatchExport) {
+  StartDaemon();
+  const std::string scene = UploadDemo();
+  ASSERT_FALSE(scene.empty());
+  v1::RouteParams p;
+  p.mutable_takeoff()->set_x(84900);
+  p.mutable_takeoff()->set_y(447500);
+  p.mutable_takeoff()->set_z(0);
+  p.set_max_iterations(2000);
+  const std::string id = client_->SubmitRoute(scene, p);
+  ASSERT_FALSE(id.empty());
+
+  std::vector<v1::JobEvent> events;
+  ASSERT_TRUE(client_->Watch(id, 0, &events).ok());
+  ASSERT_GE(events.size(), 4u);
+  for (size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].seq(), static_cast<int64_t>(i + 1));
+  EXPECT_EQ(events.front().state().state(), v1::QUEUED);
+  EXPECT_EQ(events.back().state().state(), v1::SUCCEEDED);
+  bool saw_progress = false, saw_result = false, saw_intermediate = false;
+  for (const auto& e : events) {
+    saw_progress |= e.has_progress();
+    saw_result |= e.has_result();
+    saw_intermediate |= e.has_intermediate();
+  }
+  EXPECT_TRUE(saw_progress && saw_result && saw_intermediate);
+
+  v1::Mission m;
+  ASSERT_TRUE(client_->GetMission(id, 0, &m).ok());
+  ASSERT_EQ(m.waypoints_size(), 162);  // takeoff + 160 + return
+  EXPECT_EQ(m.waypoints(0).role(), v1::TAKEOFF);
+  EXPECT_EQ(m.waypoints(161).role(), v1::RETURN);
+  std::set<int> seen;
+  for (int i = 1; i <= 160; ++i) {
+    EXPECT_TRUE(seen.insert(m.waypoints(i).source_index()).second);
+    EXPECT_TRUE(m.waypoints(i).has_geodetic());
+    EXPECT_NEAR(m.waypoints(i).latitude_deg(), 52.01, 0.02);  // Delft
+  }
+  EXPECT_EQ(seen.size(), 160u);
+  // Independent length check from the mission's own coordinates.
+  double len = 0;
+  for (int i = 1; i < m.waypoints_size(); ++i) {
+    const auto& a = m.waypoints(i - 1).position();
+    const auto& b = m.waypoints(i).position();
+    len += std::sqrt((a.x() - b.x()) * (a.x() - b.x()) + (a.y() - b.y()) * (a.y() - b.y()) +
+                     (a.z() - b.z()) * (a.z() - b.z()));
+  }
+  EXPECT_NEAR(len, m.length_m(), 1e-6);
+
+  std::string json, csv, filename;
+  ASSERT_TRUE(client_->Export(id, "json", &json, &filename).ok());
+  EXPECT_THAT(json, HasSubstr("\"format\": \"vantage.mission.v1\""));
+  EXPECT_EQ(filename, id + "-uav0.json");
+  ASSERT_TRUE(client_->Export(id, "csv", &csv).ok());
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 163);
+  std::string bad;
+  EXPECT_EQ(client_->Export(id, "kmz", &bad).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  v1::Mission none;
+  EXPECT_EQ(client_->GetMission(id, 1, &none).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->GetMission("job-nope", 0, &none).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothing) {
+  StartDaemon({"--lease-seconds", "1"});
+  const std::string scene = UploadDemo();
+  const std::string other = UploadRandom(1500, 3);
+  v1::RouteParams p = Long(3);
+  p.mutable_takeoff()->set_x(84950);
+  p.mutable_takeoff()->set_y(447400);
+  p.mutable_takeoff()->set_z(1.25);
+  p.set_return_to_takeoff(false);
+  p.set_seed(1234567);
+  const std::string id = client_->SubmitRoute(other, p);
+  const std::string done_id = client_->SubmitRoute(scene, v1::RouteParams());
+  ASSERT_FALSE(id.empty());
+  v1::Job submitted;
+  ASSERT_TRUE(client_->GetJob(id, &submitted).ok());
+  const std::string params_at_submit = submitted.params_json();
+  WaitDone(done_id);
+  const v1::Job running = WaitRunning(id);
+  std::vector<v1::JobEvent> before;
+  ASSERT_TRUE(client_->Watch(id, 0, &before, running.last_event_seq()).ok());
+
+  daemon_->Kill();
+  ASSERT_TRUE(daemon_->Start()) << daemon_->Log();
+  client_ = std::make_unique<Client>(daemon_->Channel());
+
+  const v1::Job job = WaitDone(id);
+  EXPECT_EQ(job.state(), v1::SUCCEEDED) << job.error();
+  EXPECT_EQ(job.attempt(), 2);
+  // The re-run read the params exactly as they were submitted.
+  EXPECT_EQ(job.params_json(), params_at_submit);
+  EXPECT_EQ(job.result().params_json(), params_at_submit);
+  EXPECT_EQ(job.route().seed(), 1234567u);
+  EXPECT_FALSE(job.result().route().closed());
+
+  // Every event from before the crash is still there, unchanged.
+  std::vector<v1::JobEvent> after;
+  ASSERT_TRUE(client_->Watch(id, 0, &after).ok());
+  ASSERT_GT(after.size(), before.size());
+  for (size_t i = 0; i < before.size(); ++i) {
+    EXPECT_EQ(after[i].SerializeAsString(), before[i].SerializeAsString()) << "event " << i + 1;
+  }
+  bool requeued = false;
+  for (const auto& e : after) {
+    requeued |= e.has_state() && e.state().state() == v1::QUEUED && e.state().attempt() == 1;
+  }
+  EXPECT_TRUE(requeued);
+  // Scenes and the other job survived.
+  v1::Scene s;
+  grpc::ClientContext ctx;
+  v1::GetSceneRequest req;
+  req.set_scene_id(scene);
+  EXPECT_TRUE(client_->scenes().GetScene(&ctx, req, &s).ok());
+  v1::Job done;
+  ASSERT_TRUE(client_->GetJob(done_id, &done).ok());
+  EXPECT_EQ(done.state(), v1::SUCCEEDED);
+  v1::Mission m;
+  EXPECT_TRUE(client_->GetMission(done_id, 0, &m).ok());
+}
+
+TEST_F(ServiceTest, CancelARunningJobEndsItWithinASecond) {
+  StartDaemon();
+  const std::string scene = UploadRandom(3000, 5);
+  const std::string id = client_->SubmitRoute(scene, Long(60));
+  WaitRunning(id);
+  const auto t0 = Clock::now();
+  v1::Job job;
+  ASSERT_TRUE(client_->Cancel(id, &job).ok());
+  ASSERT_TRUE(client_->WaitFor(
+      id, [](const v1::Job& j) { return j.state() == v1::CANCELLED; }, std::chrono::seconds(5),
+      &job));
+  const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
+  EXPECT_LT(secs, 1.0);
+  EXPECT_EQ(job.error(), "cancelled by request");
+  EXPECT_EQ(client_->Cancel(id, &job).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  v1::Mission m;
+  EXPECT_EQ(client_->GetMission(id, 0, &m).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+}
+
+TEST_F(ServiceTest, CancelAQueuedJobAtOnce) {
+  StartDaemon({"--workers", "0"});
+  const std::string id = client_->SubmitRoute(UploadDemo(), v1::RouteParams());
+  v1::Job job;
+  ASSERT_TRUE(client_->Cancel(id, &job).ok());
+  EXPECT_EQ(job.state(), v1::CANCELLED);
+}
+
+TEST_F(ServiceTest, IdempotentSubmitReturnsTheSameJob) {
+  StartDaemon({"--workers", "0"});
+  const std::string scene = UploadDemo();
+  v1::SubmitJobRequest req;
+  req.set_type(v1::ROUTE);
+  req.add_scene_ids(scene);
+  req.set_idempotency_key("gis-batch-42");
+  v1::SubmitJobResponse a, b;
+  ASSERT_TRUE(client_->Submit(req, &a).ok());
+  req.mutable_route()->set_seed(99);  // a retry may differ; the key decides
+  ASSERT_TRUE(client_->Submit(req, &b).ok());
+  EXPECT_TRUE(a.created());
+  EXPECT_FALSE(b.created());
+  EXPECT_EQ(a.job().id(), b.job().id());
+  EXPECT_EQ(b.job().params_json(), a.job().params_json());
+}
+
+TEST_F(ServiceTest, SubmitValidatesItsRequest) {
+  StartDaemon({"--workers", "0"});
+  const std::string scene = UploadDemo();
+  v1::SubmitJobRequest req;
+  v1::SubmitJobResponse resp;
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  req.set_type(v1::ROUTE);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  req.add_scene_ids("scn-missing");
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  req.set_scene_ids(0, scene);
+  req.mutable_route()->set_time_budget_s(-1);
+  const auto st = client_->Submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(st.error_message(), HasSubstr("time_budget_s"));
+}
+
+TEST_F(ServiceTest, WatchResumedFromASequenceNumberReplaysTheMissedEvents) {
+  StartDaemon();
+  const std::string id = client_->SubmitRoute(UploadDemo(), v1::RouteParams());
+  std::vector<v1::JobEvent> first;
+  ASSERT_TRUE(client_->Watch(id, 0, &first, 3).ok());  // then "disconnect"
+  ASSERT_EQ(first.size(), 3u);
+  std::vector<v1::JobEvent> rest;
+  ASSERT_TRUE(client_->Watch(id, first.back().seq(), &rest).ok());
+  std::vector<v1::JobEvent> all;
+  ASSERT_TRUE(client_->Watch(id, 0, &all).ok());
+  ASSERT_EQ(first.size() + rest.size(), all.size());
+  for (size_t i = 0; i < rest.size(); ++i) {
+    EXPECT_EQ(rest[i].SerializeAsString(), all[i + 3].SerializeAsString());
+  }
+  EXPECT_EQ(all.back().state().state(), v1::SUCCEEDED);
+  std::vector<v1::JobEvent> none;
+  EXPECT_EQ(client_->Watch("job-unknown", 0, &none).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
+  StartDaemon({"--max-upload-mb", "1"});
+  v1::Scene scene;
+  // Unparsable CSV: INVALID_ARGUMENT that says where.
+  auto st = client_->Upload("x,y,z\n1,2,3\n4,five,6\n", v1::WAYPOINTS, "EPSG:28992", "bad.csv", &scene);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(st.error_message(), HasSubstr("line 3"));
+  // Binary garbage with a CSV name.
+  st = client_->Upload(std::string("\x00\x01\x02\xff", 4), v1::WAYPOINTS, "EPSG:28992", "g.csv", &scene);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // Unknown CRS and missing kind.
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::WAYPOINTS, "EPSG:999999", "a.csv", &scene);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_UNSPECIFIED, "EPSG:28992", "a.csv", &scene);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // Wrong format for the kind.
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::WAYPOINTS, "EPSG:28992", "a.las", &scene);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // Empty payload.
+  st = client_->Upload("", v1::WAYPOINTS, "EPSG:28992", "a.csv", &scene);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // Over the scene limit (1 MiB here) in legal chunks.
+  st = client_->Upload(std::string(1536 * 1024, '1'), v1::WAYPOINTS, "EPSG:28992", "big.csv", &scene, 256 * 1024);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  {
+    // Chunk before metadata; out-of-order chunk; oversized chunk.
+    grpc::ClientContext ctx;
+    auto w = client_->scenes().UploadScene(&ctx, &scene);
+    v1::UploadSceneRequest c;
+    c.mutable_chunk()->set_offset(0);
+    c.mutable_chunk()->set_data("x,y,z\n");
+    w->Write(c);
+    w->WritesDone();
+    EXPECT_EQ(w->Finish().error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  }
+  {
+    grpc::ClientContext ctx;
+    auto w = client_->scenes().UploadScene(&ctx, &scene);
+    v1::UploadSceneRequest md;
+    md.mutable_metadata()->set_kind(v1::WAYPOINTS);
+    md.mutable_metadata()->set_crs("EPSG:28992");
+    w->Write(md);
+    v1::UploadSceneRequest c;
+    c.mutable_chunk()->set_offset(10);
+    c.mutable_chunk()->set_data("x,y,z\n");
+    w->Write(c);
+    w->WritesDone();
+    const auto s = w->Finish();
+    EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+    EXPECT_THAT(s.error_message(), HasSubstr("out of order"));
+  }
+  {
+    grpc::ClientContext ctx;
+    auto w = client_->scenes().UploadScene(&ctx, &scene);
+    v1::UploadSceneRequest md;
+    md.mutable_metadata()->set_kind(v1::WAYPOINTS);
+    md.mutable_metadata()->set_crs("EPSG:28992");
+    w->Write(md);
+    v1::UploadSceneRequest c;
+    c.mutable_chunk()->set_offset(0);
+    c.mutable_chunk()->set_data(std::string(2 << 20, 'x'));
+    w->Write(c);
+    w->WritesDone();
+    EXPECT_EQ(w->Finish().error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  }
+  EXPECT_TRUE(daemon_->Healthy());
+  // Nothing half-written was kept, and a good upload still works.
+  v1::ListScenesResponse list;
+  {
+    grpc::ClientContext ctx;
+    ASSERT_TRUE(client_->scenes().ListScenes(&ctx, v1::ListScenesRequest(), &list).ok());
+  }
+  EXPECT_EQ(list.scenes_size(), 0);
+  EXPECT_TRUE(std::filesystem::is_empty(dir_.File("data") + "/tmp"));
+  EXPECT_TRUE(std::filesystem::is_empty(dir_.File("data") + "/blobs"));
+  ASSERT_FALSE(UploadDemo().empty());
+}
+
+TEST_F(ServiceTest, SceneRpcs) {
+  StartDaemon({"--workers", "0"});
+  const std::string a = UploadDemo();
+  const std::string b = UploadRandom(10, 1);
+  v1::Scene s;
+  {
+    grpc::ClientContext ctx;
+    v1::GetSceneRequest req;
+    req.set_scene_id(a);
+    ASSERT_TRUE(client_->scenes().GetScene(&ctx, req, &s).ok());
+  }
+  EXPECT_EQ(s.kind(), v1::WAYPOINTS);
+  EXPECT_EQ(s.format(), "csv");
+  EXPECT_EQ(s.crs(), "EPSG:7415");
+  EXPECT_EQ(s.stats().element_count(), 160);
+  EXPECT_EQ(s.sha256().size(), 64u);
+  EXPECT_NEAR(s.stats().bbox().min().x(), 84837.48, 0.01);
+  {
+    grpc::ClientContext ctx;
+    v1::ListScenesRequest req;
+    req.set_page_size(1);
+    v1::ListScenesResponse resp;
+    ASSERT_TRUE(client_->scenes().ListScenes(&ctx, req, &resp).ok());
+    ASSERT_EQ(resp.scenes_size(), 1);
+    EXPECT_EQ(resp.scenes(0).id(), b);
+    grpc::ClientContext ctx2;
+    req.set_page_token(resp.next_page_token());
+    v1::ListScenesResponse resp2;
+    ASSERT_TRUE(client_->scenes().ListScenes(&ctx2, req, &resp2).ok());
+    EXPECT_EQ(resp2.scenes(0).id(), a);
+  }
+  // A queued job holds its scene.
+  const std::string job = client_->SubmitRoute(a, v1::RouteParams());
+  {
+    grpc::ClientContext ctx;
+    v1::DeleteSceneRequest req;
+    req.set_scene_id(a);
+    v1::DeleteSceneResponse resp;
+    EXPECT_EQ(client_->scenes().DeleteScene(&ctx, req, &resp).error_code(),
+              grpc::StatusCode::FAILED_PRECONDITION);
+  }
+  v1::Job j;
+  ASSERT_TRUE(client_->Cancel(job, &j).ok());
+  for (int round = 0; round < 2; ++round) {
+    grpc::ClientContext ctx;
+    v1::DeleteSceneRequest req;
+    req.set_scene_id(a);
+    v1::DeleteSceneResponse resp;
+    EXPECT_EQ(client_->scenes().DeleteScene(&ctx, req, &resp).error_code(),
+              round == 0 ? grpc::StatusCode::OK : grpc::StatusCode::NOT_FOUND);
+  }
+  grpc::ClientContext ctx;
+  v1::GetSceneRequest req;
+  req.set_scene_id(a);
+  EXPECT_EQ(client_->scenes().GetScene(&ctx, req, &s).error_code(), grpc::StatusCode::NOT_FOUND);
+}
+
+TEST_F(ServiceTest, ListJobsFiltersByState) {
+  StartDaemon({"--workers", "0"});
+  const std::string scene = UploadDemo();
+  const std::string a = client_->SubmitRoute(scene, v1::RouteParams());
+  const std::string b = client_->SubmitRoute(scene, v1::RouteParams());
+  v1::Job j;
+  ASSERT_TRUE(client_->Cancel(a, &j).ok());
+  grpc::ClientContext ctx;
+  v1::ListJobsRequest req;
+  req.set_state(v1::QUEUED);
+  v1::ListJobsResponse resp;
+  ASSERT_TRUE(client_->jobs().ListJobs(&ctx, req, &resp).ok());
+  ASSERT_EQ(resp.jobs_size(), 1);
+  EXPECT_EQ(resp.jobs(0).id(), b);
+}
+
+TEST_F(ServiceTest, FiftyConcurrentClientsAllComplete) {
+  StartDaemon({"--workers", "2"});
+  const std::string scene = UploadRandom(40, 9);
+  std::vector<std::thread> threads;
+  std::vector<std::string> ids(50);
+  std::atomic<int> failures{0};
+  for (int i = 0; i < 50; ++i) {
+    threads.emplace_back([&, i] {
+      Client c(daemon_->Channel());  // one channel per client
+      v1::RouteParams p;
+      p.set_seed(static_cast<uint64_t>(i));
+      p.set_max_iterations(200);
+      ids[static_cast<size_t>(i)] = c.SubmitRoute(scene, p, "client-" + std::to_string(i));
+      std::vector<v1::JobEvent> events;
+      if (ids[static_cast<size_t>(i)].empty() ||
+          !c.Watch(ids[static_cast<size_t>(i)], 0, &events).ok() || events.empty() ||
+          events.back().state().state() != v1::SUCCEEDED) {
+        ++failures;
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  EXPECT_EQ(failures.load(), 0);
+  std::set<std::string> unique(ids.begin(), ids.end());
+  EXPECT_EQ(unique.size(), 50u);
+  grpc::ClientContext ctx;
+  v1::ListJobsRequest req;
+  req.set_state(v1::SUCCEEDED);
+  v1::ListJobsResponse resp;
+  ASSERT_TRUE(client_->jobs().ListJobs(&ctx, req, &resp).ok());
+  EXPECT_EQ(resp.jobs_size(), 50);
+}
+
+TEST_F(ServiceTest, SigtermRequeuesTheRunningJobAndExitsCleanly) {
+  StartDaemon();
+  const std::string id = client_->SubmitRoute(UploadRandom(2000, 4), Long(60));
+  WaitRunning(id);
+  EXPECT_EQ(daemon_->Terminate(), 0) << daemon_->Log();
+  EXPECT_THAT(daemon_->Log(), HasSubstr("stopped cleanly"));
+  auto store = storage::OpenSqliteStore(dir_.File("data") + "/vantage.db");
+  ASSERT_TRUE(store.ok()) << store.status();
+  auto job = (*store)->GetJob(id);
+  ASSERT_TRUE(job.ok());
+  EXPECT_EQ(job->state, storage::JobState::kQueued);
+  EXPECT_EQ(job->attempt, 0);  // a shutdown does not use up an attempt
+}
+
+TEST(DatabaseGuard, CorruptOrForeignDatabaseMakesVantagedRefuseToStart) {
+  TempDir dir;
+  std::filesystem::create_directories(dir.File("data"));
+  std::ofstream(dir.File("data") + "/vantage.db") << std::string(10000, 'q');
+  Daemon d(dir.File("data"));
+  EXPECT_FALSE(d.Start());
+  EXPECT_TRUE(WIFEXITED(d.exit_status()) && WEXITSTATUS(d.exit_status()) == 1);
+  EXPECT_THAT(d.Log(), HasSubstr("refusing to start"));
+  EXPECT_EQ(ReadFile(dir.File("data") + "/vantage.db"), std::string(10000, 'q'));
+}
+
+}  // namespace
+}  // namespace vantage::testing
