@@ -121,6 +121,7 @@ void WorkerPool::Stop() {
   cv_.notify_all();
   for (auto& t : threads_) t.join();
   threads_.clear();
+  cv_.notify_all();  // the heartbeat thread exits once no job runs
   if (heartbeat_.joinable()) heartbeat_.join();
 }
 
@@ -269,7 +270,7 @@ void WorkerPool::HeartbeatLoop() {
     lock.lock();
     const auto wait = std::min<std::chrono::milliseconds>(
         beat, std::chrono::milliseconds(options_.poll_ms));
-    cv_.wait_for(lock, wait);
+    cv_.wait_for(lock, wait, [this] { return stopping_ && running_.empty(); });
     if (stopping_ && running_.empty()) break;
   }
 }
