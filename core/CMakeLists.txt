@@ -5,6 +5,7 @@ add_library(vantage_core STATIC
   io/line_reader.cc
   io/waypoints_io.cc
   io/scene_format.cc
+  io/las_reader.cc
   geo/crs_transformer.cc
   routing/cost_model.cc
   routing/tsp_solver.cc

@@ -1,0 +1,218 @@
+#include "core/io/las_reader.h"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+
+#include "core/common/status_macros.h"
+#include "core/common/strings.h"
+
+namespace vantage::io {
+
+namespace {
+
+// Little-endian field readers over a byte buffer (LAS is little-endian; so
+// is every machine vantage runs on, checked below).
+static_assert(std::endian::native == std::endian::little, "LAS reader assumes little-endian");
+
+template <typename T>
+T Get(const char* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
+
+int MinRecordLength(int format) {
+  switch (format) {
+    case 0: return 20;
+    case 1: return 28;
+    case 2: return 26;
+    case 3: return 34;
+    case 6: return 30;
+    case 7: return 36;
+    case 8: return 38;
+    default: return -1;
+  }
+}
+
+constexpr uint16_t kGeoKeyDirectory = 34735;
+constexpr uint16_t kWktRecord = 2112;
+
+// GeoKeyDirectoryTag: header (4 x u16) then entries (key, location, count,
+// value). ProjectedCSTypeGeoKey = 3072, GeographicTypeGeoKey = 2048.
+std::optional<int> EpsgFromGeoKeys(const std::string& data) {
+  if (data.size() < 8) return std::nullopt;
+  const uint16_t n = Get<uint16_t>(data.data() + 6);
+  std::optional<int> geographic;
+  for (uint16_t i = 0; i < n && 8 + (i + 1) * 8u <= data.size(); ++i) {
+    const char* e = data.data() + 8 + i * 8;
+    const uint16_t key = Get<uint16_t>(e);
+    const uint16_t loc = Get<uint16_t>(e + 2);
+    const uint16_t value = Get<uint16_t>(e + 6);
+    if (loc != 0 || value == 0 || value == 32767) continue;
+    if (key == 3072) return value;
+    if (key == 2048) geographic = value;
+  }
+  return geographic;
+}
+
+}  // namespace
+
+absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(const std::string& path) {
+  std::unique_ptr<LasReader> r(new LasReader());
+  r->in_.open(path, std::ios::binary);
+  if (!r->in_) return absl::NotFoundError(StrCat("cannot open ", path));
+  std::error_code ec;
+  const uint64_t file_size = std::filesystem::file_size(path, ec);
+  char h[375] = {0};
+  r->in_.read(h, sizeof(h));
+  const auto got = static_cast<size_t>(r->in_.gcount());
+  r->in_.clear();
+  if (got < 227 || std::memcmp(h, "LASF", 4) != 0) {
+    return absl::InvalidArgumentError(
+        "not a LAS file: no 'LASF' signature and 227-byte header at byte offset 0");
+  }
+  LasHeader& hd = r->header_;
+  hd.version_major = static_cast<uint8_t>(h[24]);
+  hd.version_minor = static_cast<uint8_t>(h[25]);
+  if (hd.version_major != 1 || hd.version_minor > 4) {
+    return absl::InvalidArgumentError(
+        StrCat("unsupported LAS version ", hd.version_major, ".", hd.version_minor,
+               " at byte offset 24 (supported: 1.0-1.4)"));
+  }
+  const uint16_t header_size = Get<uint16_t>(h + 94);
+  hd.offset_to_points = Get<uint32_t>(h + 96);
+  const uint32_t num_vlrs = Get<uint32_t>(h + 100);
+  const uint8_t format_byte = static_cast<uint8_t>(h[104]);
+  if (format_byte & 0xC0) {
+    return absl::InvalidArgumentError(
+        "this is a LAZ (compressed LAS) file; vantage reads uncompressed LAS only: decompress "
+        "it first (e.g. 'las2las -i in.laz -o out.las' or 'pdal translate in.laz out.las')");
+  }
+  hd.point_format = format_byte;
+  hd.record_length = Get<uint16_t>(h + 105);
+  const int min_len = MinRecordLength(hd.point_format);
+  if (min_len < 0) {
+    return absl::InvalidArgumentError(StrCat("unsupported LAS point format ", hd.point_format,
+                                             " at byte offset 104 (supported: 0-3, 6-8)"));
+  }
+  if (hd.record_length < min_len) {
+    return absl::InvalidArgumentError(
+        StrCat("point record length ", hd.record_length, " at byte offset 105 is shorter than the ",
+               min_len, " bytes of point format ", hd.point_format));
+  }
+  hd.point_count = Get<uint32_t>(h + 107);
+  if (hd.version_minor >= 4 && header_size >= 375 && got >= 375) {
+    const uint64_t count64 = Get<uint64_t>(h + 247);
+    if (count64 > 0) hd.point_count = count64;
+  }
+  for (int i = 0; i < 3; ++i) {
+    hd.scale[i] = Get<double>(h + 131 + 8 * i);
+    hd.offset[i] = Get<double>(h + 155 + 8 * i);
+    hd.max[i] = Get<double>(h + 179 + 16 * i);
+    hd.min[i] = Get<double>(h + 187 + 16 * i);
+  }
+  for (int i = 0; i < 3; ++i) {
+    if (!std::isfinite(hd.scale[i]) || hd.scale[i] == 0 || !std::isfinite(hd.offset[i])) {
+      return absl::InvalidArgumentError(
+          StrCat("invalid scale/offset in the LAS header (byte offset ", 131 + 8 * i, ")"));
+    }
+  }
+  if (header_size < 227 || hd.offset_to_points < header_size) {
+    return absl::InvalidArgumentError(StrCat("inconsistent LAS header: header size ", header_size,
+                                             ", offset to point data ", hd.offset_to_points));
+  }
+  const uint64_t need =
+      hd.offset_to_points + hd.point_count * static_cast<uint64_t>(hd.record_length);
+  if (!ec && file_size < need) {
+    return absl::InvalidArgumentError(
+        StrCat("truncated LAS file: the header promises ", hd.point_count, " points of ",
+               hd.record_length, " bytes from byte offset ", hd.offset_to_points, " (", need,
+               " bytes) but the file has ", file_size));
+  }
+  // VLRs: 54-byte headers after the public header.
+  uint64_t pos = header_size;
+  for (uint32_t i = 0; i < num_vlrs && pos + 54 <= hd.offset_to_points; ++i) {
+    char vh[54];
+    r->in_.seekg(static_cast<std::streamoff>(pos));
+    r->in_.read(vh, sizeof(vh));
+    if (r->in_.gcount() != 54) break;
+    const std::string user(vh + 2, strnlen(vh + 2, 16));
+    const uint16_t record_id = Get<uint16_t>(vh + 18);
+    const uint16_t length = Get<uint16_t>(vh + 20);
+    if (user == "LASF_Projection" && record_id == kGeoKeyDirectory) {
+      std::string data(length, '\0');
+      r->in_.read(data.data(), length);
+      hd.epsg = EpsgFromGeoKeys(data);
+    } else if (user == "LASF_Projection" && record_id == kWktRecord) {
+      hd.has_wkt = true;
+    } else if (user == "laszip encoded") {
+      return absl::InvalidArgumentError(
+          "this LAS file carries a LASzip VLR (compressed points); decompress it first");
+    }
+    pos += 54 + length;
+  }
+  r->in_.clear();
+  r->in_.seekg(static_cast<std::streamoff>(hd.offset_to_points));
+  return r;
+}
+
+absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points, std::vector<LasPoint>* out) {
+  const uint64_t left = header_.point_count - read_;
+  const size_t n = static_cast<size_t>(std::min<uint64_t>(left, max_points));
+  if (n == 0) return size_t{0};
+  const size_t rl = static_cast<size_t>(header_.record_length);
+  buffer_.resize(n * rl);
+  in_.read(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
+  if (static_cast<size_t>(in_.gcount()) != buffer_.size()) {
+    return absl::InvalidArgumentError(
+        StrCat("LAS file ends inside point ", read_ + static_cast<uint64_t>(in_.gcount()) / rl,
+               " (byte offset ", header_.offset_to_points + read_ * rl + static_cast<uint64_t>(in_.gcount()), ")"));
+  }
+  const bool extended = header_.point_format >= 6;
+  for (size_t i = 0; i < n; ++i) {
+    const char* p = buffer_.data() + i * rl;
+    LasPoint pt;
+    pt.position = {Get<int32_t>(p) * header_.scale.x() + header_.offset.x(),
+                   Get<int32_t>(p + 4) * header_.scale.y() + header_.offset.y(),
+                   Get<int32_t>(p + 8) * header_.scale.z() + header_.offset.z()};
+    pt.intensity = Get<uint16_t>(p + 12);
+    const uint8_t ret = static_cast<uint8_t>(p[14]);
+    if (extended) {
+      pt.return_number = ret & 0x0F;
+      pt.number_of_returns = ret >> 4;
+      pt.classification = static_cast<uint8_t>(p[16]);
+    } else {
+      pt.return_number = ret & 0x07;
+      pt.number_of_returns = (ret >> 3) & 0x07;
+      pt.classification = static_cast<uint8_t>(p[15]) & 0x1F;
+    }
+    out->push_back(pt);
+  }
+  read_ += n;
+  return n;
+}
+
+absl::StatusOr<geometry::PointCloud> ReadLasFile(const std::string& path,
+                                                 const std::vector<uint8_t>& classes) {
+  ASSIGN_OR_RETURN(auto reader, LasReader::Open(path));
+  geometry::PointCloud cloud;
+  if (classes.empty()) cloud.Reserve(static_cast<size_t>(reader->header().point_count));
+  bool keep[256];
+  std::fill(keep, keep + 256, classes.empty());
+  for (const uint8_t c : classes) keep[c] = true;
+  std::vector<LasPoint> batch;
+  while (true) {
+    batch.clear();
+    ASSIGN_OR_RETURN(const size_t n, reader->ReadBatch(1 << 16, &batch));
+    if (n == 0) break;
+    for (const auto& p : batch) {
+      if (keep[p.classification]) cloud.Add(p.position, p.classification);
+    }
+  }
+  return cloud;
+}
+
+}  // namespace vantage::io

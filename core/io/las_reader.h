@@ -1,0 +1,71 @@
+#pragma once
+
+#include <cstdint>
+#include <fstream>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/geometry/point_cloud.h"
+
+namespace vantage::io {
+
+// The parts of a LAS 1.0-1.4 public header block vantage uses.
+struct LasHeader {
+  int version_major = 1;
+  int version_minor = 2;
+  int point_format = 0;       // 0-3 or 6-8
+  int record_length = 0;      // bytes per point record (>= the format's)
+  uint64_t point_count = 0;   // 64-bit count for LAS 1.4, legacy otherwise
+  uint64_t offset_to_points = 0;
+  Eigen::Vector3d scale = Eigen::Vector3d::Ones();
+  Eigen::Vector3d offset = Eigen::Vector3d::Zero();
+  Eigen::Vector3d min = Eigen::Vector3d::Zero();  // as stated in the header
+  Eigen::Vector3d max = Eigen::Vector3d::Zero();
+  // ProjectedCSTypeGeoKey (or GeographicTypeGeoKey) from the GeoTIFF keys
+  // VLR, when present.
+  std::optional<int> epsg;
+  bool has_wkt = false;
+};
+
+struct LasPoint {
+  Eigen::Vector3d position;  // scaled and offset, file CRS units
+  uint16_t intensity = 0;
+  uint8_t classification = 0;
+  uint8_t return_number = 0;
+  uint8_t number_of_returns = 0;
+};
+
+// Streams the points of an uncompressed LAS file (point formats 0-3, 6-8),
+// a batch at a time, so files larger than memory can be scanned. LAZ files
+// are recognised and refused with a message saying to decompress them.
+// Errors are InvalidArgument and name the byte offset.
+//
+// Not thread safe; one reader per thread.
+class LasReader {
+ public:
+  static absl::StatusOr<std::unique_ptr<LasReader>> Open(const std::string& path);
+
+  const LasHeader& header() const { return header_; }
+  // Appends up to `max_points` points to `out`; returns how many (0 at the
+  // end).
+  absl::StatusOr<size_t> ReadBatch(size_t max_points, std::vector<LasPoint>* out);
+
+ private:
+  LasReader() = default;
+  std::ifstream in_;
+  LasHeader header_;
+  uint64_t read_ = 0;
+  std::vector<char> buffer_;
+};
+
+// Reads a whole LAS file into a point cloud; with `classes` non-empty only
+// points of those classes are kept.
+absl::StatusOr<geometry::PointCloud> ReadLasFile(const std::string& path,
+                                                 const std::vector<uint8_t>& classes = {});
+
+}  // namespace vantage::io
