@@ -6,6 +6,8 @@ add_library(vantage_core STATIC
   io/waypoints_io.cc
   io/scene_format.cc
   io/las_reader.cc
+  io/cityjson_reader.cc
+  geometry/triangulate.cc
   geo/crs_transformer.cc
   routing/cost_model.cc
   routing/tsp_solver.cc
