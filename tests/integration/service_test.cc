@@ -140,20 +140,23 @@ TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothin
   StartDaemon({"--lease-seconds", "1"});
   const std::string scene = UploadDemo();
   const std::string other = UploadRandom(1500, 3);
-  v1::RouteParams p = Long(3);
+  // One job that finished before the crash...
+  const std::string done_id = client_->SubmitRoute(scene, v1::RouteParams());
+  WaitDone(done_id);
+  // ...and one that is running when it happens.
+  v1::RouteParams p = Long(6);
   p.mutable_takeoff()->set_x(84950);
   p.mutable_takeoff()->set_y(447400);
   p.mutable_takeoff()->set_z(1.25);
   p.set_return_to_takeoff(false);
   p.set_seed(1234567);
   const std::string id = client_->SubmitRoute(other, p);
-  const std::string done_id = client_->SubmitRoute(scene, v1::RouteParams());
   ASSERT_FALSE(id.empty());
   v1::Job submitted;
   ASSERT_TRUE(client_->GetJob(id, &submitted).ok());
   const std::string params_at_submit = submitted.params_json();
-  WaitDone(done_id);
   const v1::Job running = WaitRunning(id);
+  ASSERT_EQ(running.state(), v1::RUNNING);
   std::vector<v1::JobEvent> before;
   ASSERT_TRUE(client_->Watch(id, 0, &before, running.last_event_seq()).ok());
 
