@@ -7,6 +7,7 @@ add_library(vantage_core STATIC
   io/scene_format.cc
   io/las_reader.cc
   io/cityjson_reader.cc
+  io/obj_reader.cc
   geometry/triangulate.cc
   geo/crs_transformer.cc
   routing/cost_model.cc

@@ -3,11 +3,15 @@
 #include <fmt/ranges.h>
 
 #include <fstream>
+#include <map>
 #include <set>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "core/geometry/aabb.h"
+#include "core/io/cityjson_reader.h"
+#include "core/io/las_reader.h"
+#include "core/io/obj_reader.h"
 #include "core/io/scene_format.h"
 #include "core/io/waypoints_io.h"
 #include "server/convert.h"
@@ -53,6 +57,74 @@ absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format, const st
   return stats;
 }
 
+// Streams the whole file: the header's bbox and counts are not trusted.
+absl::StatusOr<v1::SceneStats> LasStats(const std::string& path) {
+  ASSIGN_OR_RETURN(auto reader, io::LasReader::Open(path));
+  geometry::Aabb box;
+  std::map<int, int64_t> classes;
+  std::vector<io::LasPoint> batch;
+  int64_t n = 0;
+  while (true) {
+    batch.clear();
+    ASSIGN_OR_RETURN(const size_t got, reader->ReadBatch(1 << 16, &batch));
+    if (got == 0) break;
+    for (const auto& p : batch) {
+      box.Extend(p.position);
+      ++classes[p.classification];
+    }
+    n += static_cast<int64_t>(got);
+  }
+  if (n == 0) return absl::InvalidArgumentError("LAS file holds no points");
+  v1::SceneStats stats;
+  SetBbox(box, &stats);
+  stats.set_element_count(n);
+  auto& counts = *stats.mutable_counts();
+  counts["points"] = n;
+  for (const auto& [c, k] : classes) counts[StrCat("class_", c)] = k;
+  counts["point_format"] = reader->header().point_format;
+  if (reader->header().epsg) counts["file_epsg"] = *reader->header().epsg;
+  return stats;
+}
+
+absl::StatusOr<v1::SceneStats> CityStats(const std::string& path) {
+  ASSIGN_OR_RETURN(const io::CityModel model, io::ReadCityJsonFile(path));
+  if (model.buildings.empty()) {
+    return absl::InvalidArgumentError("the city model has no Building or BuildingPart with geometry");
+  }
+  v1::SceneStats stats;
+  SetBbox(model.bbox, &stats);
+  stats.set_element_count(static_cast<int64_t>(model.buildings.size()));
+  auto& counts = *stats.mutable_counts();
+  int64_t triangles = 0, roofs = 0;
+  for (const auto& b : model.buildings) {
+    triangles += static_cast<int64_t>(b.mesh.triangles.size());
+    for (const auto& f : b.faces) roofs += f.type == io::SurfaceType::kRoof;
+  }
+  counts["buildings_with_geometry"] = static_cast<int64_t>(model.buildings.size());
+  counts["vertices"] = model.vertex_count;
+  counts["triangles"] = triangles;
+  counts["roof_faces"] = roofs;
+  for (const auto& [type, k] : model.object_counts) counts[StrCat("objects_", type)] = k;
+  if (!model.crs.empty()) {
+    if (const auto code = ParseInt(model.crs.substr(5))) counts["file_epsg"] = *code;
+  }
+  return stats;
+}
+
+absl::StatusOr<v1::SceneStats> ObjStats(const std::string& path) {
+  ASSIGN_OR_RETURN(const io::ObjMesh m, io::ReadObjFile(path));
+  geometry::Aabb box;
+  for (const auto& v : m.mesh.vertices) box.Extend(v);
+  v1::SceneStats stats;
+  SetBbox(box, &stats);
+  stats.set_element_count(static_cast<int64_t>(m.mesh.triangles.size()));
+  auto& counts = *stats.mutable_counts();
+  counts["triangles"] = static_cast<int64_t>(m.mesh.triangles.size());
+  counts["vertices"] = static_cast<int64_t>(m.mesh.vertices.size());
+  counts["groups"] = static_cast<int64_t>(m.groups.size());
+  return stats;
+}
+
 }  // namespace
 
 absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string format,
@@ -77,10 +149,33 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string fo
       ASSIGN_OR_RETURN(out.stats, WaypointStats(format, path));
       return out;
     }
-    default:
-      return absl::UnimplementedError(
-          StrCat(SceneKindName(kind), " scenes are not supported by this vantaged yet"));
+    case storage::SceneKind::kPointCloud: {
+      if (format == "las") {
+        ASSIGN_OR_RETURN(out.stats, LasStats(path));
+        return out;
+      }
+      if (format == "laz") {
+        return absl::InvalidArgumentError(
+            "LAZ (compressed LAS) is not supported: decompress it to LAS first (e.g. "
+            "'las2las -i in.laz -o out.las' or 'pdal translate in.laz out.las')");
+      }
+      break;
+    }
+    case storage::SceneKind::kCityModel: {
+      ASSIGN_OR_RETURN(out.stats, CityStats(path));
+      return out;
+    }
+    case storage::SceneKind::kMesh: {
+      if (format == "obj") {
+        ASSIGN_OR_RETURN(out.stats, ObjStats(path));
+        return out;
+      }
+      break;
+    }
   }
+  return absl::UnimplementedError(StrCat(format, " ", SceneKindName(kind),
+                                         " scenes are not readable by this vantaged yet (PLY/PCD "
+                                         "arrive with the PCL adapter); use LAS or OBJ"));
 }
 
 }  // namespace vantage::server

@@ -24,6 +24,7 @@ vantage_test(core_test LABELS unit
     core/io/scene_format_test.cc
     core/io/las_reader_test.cc
     core/io/cityjson_reader_test.cc
+    core/io/obj_reader_test.cc
     core/geometry_test.cc
     core/geo/crs_transformer_test.cc
     core/routing/cost_model_test.cc

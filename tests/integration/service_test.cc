@@ -356,6 +356,54 @@ TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
   ASSERT_FALSE(UploadDemo().empty());
 }
 
+TEST_F(ServiceTest, UploadsAndDescribesRealLidarCityModelsAndMeshes) {
+  StartDaemon({"--workers", "0"});
+  v1::Scene las, city, seq, mesh;
+  auto st = client_->Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
+                            v1::POINT_CLOUD, "EPSG:7415", "ahn3.las", &las, 1 << 20);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(las.format(), "las");
+  EXPECT_EQ(las.stats().element_count(), 99005);
+  EXPECT_EQ(las.stats().counts().at("class_6"), 33932);
+  EXPECT_NEAR(las.stats().bbox().min().x(), 84880, 1);
+  st = client_->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::CITY_MODEL,
+                       "EPSG:7415", "delft.city.json", &city);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(city.format(), "cityjson");
+  EXPECT_EQ(city.stats().element_count(), 160);
+  EXPECT_EQ(city.stats().counts().at("file_epsg"), 7415);
+  st = client_->Upload(ReadFile(SharedData("lod2/3dbag_delft_small.city.jsonl")), v1::CITY_MODEL,
+                       "EPSG:7415", "bag.city.jsonl", &seq);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(seq.format(), "cityjsonseq");
+  st = client_->Upload(ReadFile(SharedData("ahn3-delft/testarea_lod1.obj")), v1::MESH, "EPSG:28992",
+                       "delft.obj", &mesh);
+  ASSERT_TRUE(st.ok()) << st.error_message();
+  EXPECT_EQ(mesh.stats().counts().at("triangles"), 28619);
+
+  // Broken or unsupported payloads say what is wrong.
+  std::string las_bytes = ReadFile(SharedData("las-formats/sample_c.las"));
+  v1::Scene bad;
+  st = client_->Upload(las_bytes.substr(0, las_bytes.size() / 2), v1::POINT_CLOUD, "EPSG:28992",
+                       "cut.las", &bad);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(st.error_message(), HasSubstr("truncated"));
+  las_bytes[104] = static_cast<char>(las_bytes[104] | 0x80);
+  st = client_->Upload(las_bytes, v1::POINT_CLOUD, "EPSG:28992", "x.laz", &bad);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(st.error_message(), HasSubstr("decompress"));
+  st = client_->Upload("{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[],\"CityObjects\":{}}",
+                       v1::CITY_MODEL, "EPSG:28992", "empty.city.json", &bad);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // A route job refuses a scene of the wrong kind.
+  v1::SubmitJobRequest req;
+  req.set_type(v1::ROUTE);
+  req.add_scene_ids(las.id());
+  v1::SubmitJobResponse resp;
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_TRUE(daemon_->Healthy());
+}
+
 TEST_F(ServiceTest, SceneRpcs) {
   StartDaemon({"--workers", "0"});
   const std::string a = UploadDemo();

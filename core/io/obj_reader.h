@@ -1,0 +1,28 @@
+#pragma once
+
+#include <istream>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/geometry/mesh.h"
+
+namespace vantage::io {
+
+// A Wavefront OBJ mesh: polygons fan-triangulated, grouped by the latest
+// `o`, `g` or `usemtl` name (3dfier writes one group per material:
+// Building, BuildingWall, Terrain, ...).
+struct ObjMesh {
+  geometry::TriangleMesh mesh;
+  std::vector<std::string> groups;     // group names, in order of appearance
+  std::vector<int> group_of_triangle;  // index into groups, -1 for none
+};
+
+// Streams `v` and `f` records (1-based or negative indices, `v/vt/vn`
+// forms); ignores vt, vn, comments and unknown records. InvalidArgument with
+// the line number for bad numbers, out-of-range indices or faces with fewer
+// than 3 vertices.
+absl::StatusOr<ObjMesh> ReadObj(std::istream& in);
+absl::StatusOr<ObjMesh> ReadObjFile(const std::string& path);
+
+}  // namespace vantage::io
