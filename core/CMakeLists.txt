@@ -8,6 +8,9 @@ add_library(vantage_core STATIC
   io/las_reader.cc
   io/cityjson_reader.cc
   io/obj_reader.cc
+  geometry/sampling.cc
+  detect/cell_mask.cc
+  detect/error_detection.cc
   geometry/triangulate.cc
   geo/crs_transformer.cc
   routing/cost_model.cc

@@ -26,6 +26,8 @@ vantage_test(core_test LABELS unit
     core/io/cityjson_reader_test.cc
     core/io/obj_reader_test.cc
     core/geometry_test.cc
+    core/detect/cell_mask_test.cc
+    core/detect/error_detection_test.cc
     core/geo/crs_transformer_test.cc
     core/routing/cost_model_test.cc
     core/routing/tsp_solver_test.cc

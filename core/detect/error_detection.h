@@ -1,0 +1,102 @@
+#pragma once
+
+// Model-vs-LiDAR error detection, paper 000 ("Efficient UAV flight planning
+// for LoD2 city model improvement"), section 2.1: per building, the
+// modelled roof area is rasterised; modelled cells without LiDAR support are
+// no-data cells, and points whose orthogonal distance to the roof face
+// above/below them exceeds a threshold are outliers (Oude Elberink &
+// Vosselman 2011). Connected clusters of either kind larger than a minimum
+// area become regions of interest (ROIs).
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/common/cancel.h"
+#include "core/common/progress.h"
+#include "core/detect/cell_mask.h"
+#include "core/geometry/point_cloud.h"
+#include "core/io/cityjson_reader.h"
+
+namespace vantage::detect {
+
+enum class ErrorKind {
+  kNoData,   // modelled roof without LiDAR points
+  kOutlier,  // LiDAR points off the modelled roof face
+};
+
+std::string_view ErrorKindName(ErrorKind kind);  // "no_data" / "outlier"
+
+struct Roi {
+  std::string building_id;
+  ErrorKind kind = ErrorKind::kOutlier;
+  // Plan outline of the detected cells (scene CRS, metres) and the same
+  // region buffered by DetectionParams::buffer_m.
+  std::vector<Ring2> polygon;
+  std::vector<Ring2> buffered_polygon;
+  double area_m2 = 0;           // detected area
+  double buffered_area_m2 = 0;
+  // Orthogonal point-to-face distances of the region's outlier points,
+  // metres (signed mean: positive = points above the model); 0 for no-data.
+  double mean_deviation_m = 0;
+  double max_deviation_m = 0;
+  int point_count = 0;
+  // Modelled roof heights over the region (for clustering), metres.
+  double roof_height_m = 0;
+  double min_roof_height_m = 0;
+  double max_roof_height_m = 0;
+  Eigen::Vector2d centroid = Eigen::Vector2d::Zero();
+};
+
+struct DetectionParams {
+  // Raster cell edge, metres.
+  double cell_size_m = 0.5;
+  // |orthogonal distance| above which a point is an outlier, metres.
+  double outlier_threshold_m = 0.5;
+  // A cell is an outlier cell when at least this fraction of its points are
+  // outliers (robust to single noisy returns).
+  double outlier_cell_fraction = 0.5;
+  // Clusters smaller than this are ignored, m^2 (paper: 2 m^2).
+  double min_area_m2 = 2.0;
+  // ROI buffer, metres.
+  double buffer_m = 1.5;
+  // Morphological opening radius, cells: removes empty cells that are only
+  // sampling gaps (at 10 pts/m^2, 8 % of 0.5 m cells are empty by chance)
+  // and one-cell outlier seams along face borders. 0 disables. An addition
+  // to the paper, measured in tests/core/detect.
+  int open_radius_cells = 1;
+  // LAS classes taken as roof evidence (AHN: 6 = building). When the cloud
+  // has none of them, every point is used.
+  std::vector<uint8_t> point_classes = {6};
+};
+
+struct BuildingReport {
+  std::string id;
+  int modelled_cells = 0;
+  // Modelled cells inside the survey's coverage (see DetectModelErrors).
+  int covered_cells = 0;
+  int no_data_cells = 0;
+  int outlier_cells = 0;
+  int points = 0;
+};
+
+struct DetectionResult {
+  std::vector<Roi> rois;
+  std::vector<BuildingReport> buildings;
+  bool used_all_classes = false;  // the cloud had none of point_classes
+};
+
+// A modelled cell without points is a no-data cell only inside the
+// survey's coverage: 5 m cells holding any LiDAR point (any class) plus the
+// empty regions they enclose; buildings beyond the tile edge get no ROIs.
+// InvalidArgument for bad params; Cancelled when cancelled (checked per
+// building). Reports stage "detect".
+absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
+                                                  const geometry::PointCloud& cloud,
+                                                  const DetectionParams& params,
+                                                  const CancelToken& cancel,
+                                                  ProgressSink& progress);
+
+}  // namespace vantage::detect
