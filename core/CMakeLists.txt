@@ -11,6 +11,9 @@ add_library(vantage_core STATIC
   geometry/sampling.cc
   detect/cell_mask.cc
   detect/error_detection.cc
+  detect/roi_clustering.cc
+  viewpoints/camera.cc
+  viewpoints/nadir_network.cc
   geometry/triangulate.cc
   geo/crs_transformer.cc
   routing/cost_model.cc

@@ -32,3 +32,12 @@ vantage_add_proto(/usr/share/grpc-proto grpc/health/v1/health)
 add_library(vantage_proto STATIC ${PROTO_SRCS})
 target_include_directories(vantage_proto SYSTEM PUBLIC ${GEN_DIR})
 target_link_libraries(vantage_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+
+# Reflection's schema for the integration test's reflection client only:
+# libgrpc++_reflection (linked into vantaged) registers the same messages,
+# and protobuf aborts on duplicate descriptors, so never link both.
+set(PROTO_SRCS)
+vantage_add_proto(/usr/share/grpc-proto grpc/reflection/v1alpha/reflection)
+add_library(vantage_reflection_client_proto STATIC ${PROTO_SRCS})
+target_include_directories(vantage_reflection_client_proto SYSTEM PUBLIC ${GEN_DIR})
+target_link_libraries(vantage_reflection_client_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "core/common/status_macros.h"
+#include "grpc/health/v1/health.pb.h"
 #include "core/common/strings.h"
 #include "server/job_service.h"
 #include "server/mission_service.h"
@@ -78,6 +79,10 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   s->job_service_ = std::make_unique<JobService>(deps);
   s->mission_service_ = std::make_unique<MissionService>(deps);
 
+  // Reference health.proto's generated code so the linker keeps it and its
+  // descriptors are registered: reflection can then describe the built-in
+  // health service (gRPC 1.51 ships none; docs/build.md).
+  (void)grpc::health::v1::HealthCheckRequest::descriptor();
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;

@@ -28,6 +28,8 @@ vantage_test(core_test LABELS unit
     core/geometry_test.cc
     core/detect/cell_mask_test.cc
     core/detect/error_detection_test.cc
+    core/detect/roi_clustering_test.cc
+    core/viewpoints/nadir_network_test.cc
     core/geo/crs_transformer_test.cc
     core/routing/cost_model_test.cc
     core/routing/tsp_solver_test.cc
@@ -51,7 +53,8 @@ vantage_test(integration_test LABELS integration
   SOURCES
     integration/service_test.cc
     integration/cli_test.cc
-  LIBS vantage_proto vantage_storage vantage_core nlohmann_json::nlohmann_json)
+  LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core
+       nlohmann_json::nlohmann_json)
 target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")

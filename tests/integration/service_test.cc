@@ -10,6 +10,7 @@
 #include <set>
 #include <thread>
 
+#include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "storage/sqlite/sqlite_store.h"
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
@@ -522,6 +523,65 @@ TEST_F(ServiceTest, SigtermRequeuesTheRunningJobAndExitsCleanly) {
   ASSERT_TRUE(job.ok());
   EXPECT_EQ(job->state, storage::JobState::kQueued);
   EXPECT_EQ(job->attempt, 0);  // a shutdown does not use up an attempt
+}
+
+TEST_F(ServiceTest, ReflectionListsTheApiAndDescribesHealth) {
+  StartDaemon({"--workers", "0"});
+  namespace rv = ::grpc::reflection::v1alpha;
+  auto stub = rv::ServerReflection::NewStub(daemon_->Channel());
+  grpc::ClientContext ctx;
+  auto stream = stub->ServerReflectionInfo(&ctx);
+  rv::ServerReflectionRequest list;
+  list.set_list_services("");
+  ASSERT_TRUE(stream->Write(list));
+  rv::ServerReflectionResponse resp;
+  ASSERT_TRUE(stream->Read(&resp));
+  std::set<std::string> names;
+  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
+  for (const char* want : {"vantage.v1.SceneService", "vantage.v1.JobService",
+                           "vantage.v1.MissionService", "grpc.health.v1.Health"}) {
+    EXPECT_TRUE(names.count(want)) << want;
+  }
+  // The health service's schema is known too (health.proto is linked in).
+  rv::ServerReflectionRequest sym;
+  sym.set_file_containing_symbol("grpc.health.v1.Health");
+  ASSERT_TRUE(stream->Write(sym));
+  ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_TRUE(resp.has_file_descriptor_response()) << resp.error_response().error_message();
+  sym.set_file_containing_symbol("vantage.v1.JobService");
+  ASSERT_TRUE(stream->Write(sym));
+  ASSERT_TRUE(stream->Read(&resp));
+  EXPECT_TRUE(resp.has_file_descriptor_response());
+  stream->WritesDone();
+  EXPECT_TRUE(stream->Finish().ok());
+}
+
+TEST_F(ServiceTest, HealthOfEachServiceAndNotServingOnShutdown) {
+  StartDaemon();
+  auto health = grpc::health::v1::Health::NewStub(daemon_->Channel());
+  for (const char* name : {"", "vantage.v1.JobService", "vantage.v1.SceneService", "vantage.v1.MissionService"}) {
+    grpc::ClientContext ctx;
+    grpc::health::v1::HealthCheckRequest req;
+    req.set_service(name);
+    grpc::health::v1::HealthCheckResponse resp;
+    ASSERT_TRUE(health->Check(&ctx, req, &resp).ok()) << name;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << name;
+  }
+  // Watch the health stream, then SIGTERM: it reports NOT_SERVING before
+  // the server goes away.
+  grpc::ClientContext ctx;
+  grpc::health::v1::HealthCheckRequest req;
+  auto watch = health->Watch(&ctx, req);
+  grpc::health::v1::HealthCheckResponse resp;
+  ASSERT_TRUE(watch->Read(&resp));
+  EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING);
+  std::thread stopper([&] { daemon_->Terminate(); });
+  bool saw_not_serving = false;
+  while (watch->Read(&resp)) {
+    saw_not_serving |= resp.status() == grpc::health::v1::HealthCheckResponse::NOT_SERVING;
+  }
+  stopper.join();
+  EXPECT_TRUE(saw_not_serving);
 }
 
 TEST(DatabaseGuard, CorruptOrForeignDatabaseMakesVantagedRefuseToStart) {

@@ -1,0 +1,163 @@
+#include "core/detect/roi_clustering.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+namespace vantage::detect {
+
+namespace {
+
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r,
+                       const Eigen::Vector2d& s) {
+  const auto point_seg = [](const Eigen::Vector2d& x, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    const Eigen::Vector2d ab = b - a;
+    const double l2 = ab.squaredNorm();
+    const double t = l2 > 0 ? std::clamp((x - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+    return (a + t * ab - x).norm();
+  };
+  const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
+  const double d1 = cross(q - p, r - p), d2 = cross(q - p, s - p);
+  const double d3 = cross(s - r, p - r), d4 = cross(s - r, q - r);
+  if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0))) return 0.0;  // proper crossing
+  return std::min({point_seg(p, r, s), point_seg(q, r, s), point_seg(r, p, q), point_seg(s, p, q)});
+}
+
+struct Box {
+  Eigen::Vector2d lo, hi;
+};
+
+Box BoxOf(const std::vector<Ring2>& rings) {
+  Box b{Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()),
+        Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity())};
+  for (const auto& r : rings) {
+    for (const auto& p : r) {
+      b.lo = b.lo.cwiseMin(p);
+      b.hi = b.hi.cwiseMax(p);
+    }
+  }
+  return b;
+}
+
+double BoxDistance(const Box& a, const Box& b) {
+  const double dx = std::max({0.0, a.lo.x() - b.hi.x(), b.lo.x() - a.hi.x()});
+  const double dy = std::max({0.0, a.lo.y() - b.hi.y(), b.lo.y() - a.hi.y()});
+  return std::hypot(dx, dy);
+}
+
+int Find(std::vector<int>& parent, int x) {
+  while (parent[static_cast<size_t>(x)] != x) {
+    parent[static_cast<size_t>(x)] = parent[static_cast<size_t>(parent[static_cast<size_t>(x)])];
+    x = parent[static_cast<size_t>(x)];
+  }
+  return x;
+}
+
+// Splits `members` (sorted by height) at the largest gap until every part
+// spans at most `max_span`.
+void SplitByHeight(std::vector<int> members, const std::vector<Roi>& rois, double max_span,
+                   std::vector<std::vector<int>>* out) {
+  std::sort(members.begin(), members.end(), [&](int a, int b) {
+    return rois[static_cast<size_t>(a)].roof_height_m < rois[static_cast<size_t>(b)].roof_height_m;
+  });
+  const double span = rois[static_cast<size_t>(members.back())].roof_height_m -
+                      rois[static_cast<size_t>(members.front())].roof_height_m;
+  if (members.size() == 1 || span <= max_span) {
+    out->push_back(std::move(members));
+    return;
+  }
+  // Cut at the largest gap; among equal gaps the most central one, so a
+  // uniform chain halves instead of shedding one ROI at a time.
+  size_t cut = 1;
+  double best = -1;
+  const double mid = 0.5 * static_cast<double>(members.size());
+  for (size_t i = 1; i < members.size(); ++i) {
+    const double gap = rois[static_cast<size_t>(members[i])].roof_height_m -
+                       rois[static_cast<size_t>(members[i - 1])].roof_height_m;
+    const bool tie = std::abs(gap - best) <= 1e-9;
+    if ((gap > best + 1e-9) ||
+        (tie && std::abs(static_cast<double>(i) - mid) < std::abs(static_cast<double>(cut) - mid))) {
+      best = std::max(best, gap);
+      cut = i;
+    }
+  }
+  SplitByHeight(std::vector<int>(members.begin(), members.begin() + static_cast<std::ptrdiff_t>(cut)), rois,
+                max_span, out);
+  SplitByHeight(std::vector<int>(members.begin() + static_cast<std::ptrdiff_t>(cut), members.end()), rois,
+                max_span, out);
+}
+
+}  // namespace
+
+double RingsDistance(const std::vector<Ring2>& a, const std::vector<Ring2>& b) {
+  if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
+  if (Contains(a, b[0][0]) || Contains(b, a[0][0])) return 0.0;
+  double best = std::numeric_limits<double>::infinity();
+  for (const auto& ra : a) {
+    for (size_t i = 0; i < ra.size(); ++i) {
+      const auto& p = ra[i];
+      const auto& q = ra[(i + 1) % ra.size()];
+      for (const auto& rb : b) {
+        for (size_t j = 0; j < rb.size(); ++j) {
+          best = std::min(best, SegmentDistance(p, q, rb[j], rb[(j + 1) % rb.size()]));
+          if (best == 0) return 0;
+        }
+      }
+    }
+  }
+  return best;
+}
+
+absl::StatusOr<std::vector<RoiCluster>> ClusterRois(const std::vector<Roi>& rois,
+                                                    const ClusterParams& params) {
+  if (!(params.merge_distance_m >= 0)) return absl::InvalidArgumentError("merge_distance_m must be >= 0");
+  if (!(params.max_height_difference_m >= 0)) {
+    return absl::InvalidArgumentError("max_height_difference_m must be >= 0");
+  }
+  const int n = static_cast<int>(rois.size());
+  std::vector<Box> boxes;
+  for (const auto& r : rois) boxes.push_back(BoxOf(r.buffered_polygon.empty() ? r.polygon : r.buffered_polygon));
+  std::vector<int> parent(static_cast<size_t>(n));
+  std::iota(parent.begin(), parent.end(), 0);
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j) {
+      const Roi& a = rois[static_cast<size_t>(i)];
+      const Roi& b = rois[static_cast<size_t>(j)];
+      if (std::abs(a.roof_height_m - b.roof_height_m) > params.max_height_difference_m) continue;
+      if (BoxDistance(boxes[static_cast<size_t>(i)], boxes[static_cast<size_t>(j)]) >= params.merge_distance_m) continue;
+      const double d = RingsDistance(a.buffered_polygon.empty() ? a.polygon : a.buffered_polygon,
+                                     b.buffered_polygon.empty() ? b.polygon : b.buffered_polygon);
+      if (d < params.merge_distance_m) parent[static_cast<size_t>(Find(parent, i))] = Find(parent, j);
+    }
+  }
+  std::vector<std::vector<int>> groups(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) groups[static_cast<size_t>(Find(parent, i))].push_back(i);
+  std::vector<std::vector<int>> parts;
+  for (auto& g : groups) {
+    if (!g.empty()) SplitByHeight(g, rois, params.max_height_difference_m, &parts);
+  }
+  std::vector<RoiCluster> out;
+  for (auto& members : parts) {
+    std::sort(members.begin(), members.end());
+    RoiCluster c;
+    c.members = members;
+    c.min = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    c.max = -c.min;
+    c.min_roof_height_m = std::numeric_limits<double>::infinity();
+    c.max_roof_height_m = -std::numeric_limits<double>::infinity();
+    for (const int m : members) {
+      const Roi& r = rois[static_cast<size_t>(m)];
+      c.min = c.min.cwiseMin(boxes[static_cast<size_t>(m)].lo);
+      c.max = c.max.cwiseMax(boxes[static_cast<size_t>(m)].hi);
+      c.min_roof_height_m = std::min(c.min_roof_height_m, r.min_roof_height_m);
+      c.max_roof_height_m = std::max(c.max_roof_height_m, r.max_roof_height_m);
+      c.area_m2 += r.area_m2;
+    }
+    out.push_back(std::move(c));
+  }
+  std::sort(out.begin(), out.end(), [](const RoiCluster& a, const RoiCluster& b) { return a.members[0] < b.members[0]; });
+  return out;
+}
+
+}  // namespace vantage::detect

@@ -1,0 +1,105 @@
+#include "core/viewpoints/nadir_network.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "tests/support/status_matchers.h"
+
+namespace vantage::viewpoints {
+namespace {
+
+detect::Roi SquareRoi(double x, double y, double size, double roof_z) {
+  detect::Roi r;
+  r.polygon = {{{x, y}, {x + size, y}, {x + size, y + size}, {x, y + size}}};
+  r.buffered_polygon = r.polygon;
+  r.roof_height_m = r.min_roof_height_m = r.max_roof_height_m = roof_z;
+  r.area_m2 = size * size;
+  return r;
+}
+
+detect::RoiCluster ClusterOf(const std::vector<detect::Roi>& rois) {
+  auto c = detect::ClusterRois(rois, detect::ClusterParams{1e9, 1e9});
+  EXPECT_TRUE(c.ok() && c->size() == 1u);
+  return (*c)[0];
+}
+
+TEST(CameraModel, Equation1AndFootprint) {
+  CameraModel cam;
+  EXPECT_NEAR(cam.MaxHeightForGsd(0.02), 0.02 * 8.8e-3 / 2.41e-6, 1e-9);  // 73.03 m
+  EXPECT_NEAR(cam.GsdAt(cam.MaxHeightForGsd(0.02)), 0.02, 1e-12);
+  const Eigen::Vector2d fp = cam.FootprintAt(50);
+  EXPECT_NEAR(fp.x(), 50 * 5472 * 2.41e-6 / 8.8e-3, 1e-9);
+  EXPECT_NEAR(fp.y() / fp.x(), 3648.0 / 5472.0, 1e-12);
+  EXPECT_OK(cam.Validate());
+  cam.focal_length_m = 0;
+  EXPECT_FALSE(cam.Validate().ok());
+}
+
+TEST(AutoRelativeHeight, SmallRoisFlyLowLargeOnesAtTheGsdLimit) {
+  CameraModel cam;
+  NadirNetworkParams p;
+  const auto small = ClusterOf({SquareRoi(0, 0, 4, 10)});
+  EXPECT_DOUBLE_EQ(AutoRelativeHeight(small, cam, p, 0.7), p.min_relative_height_m);
+  const auto mid = ClusterOf({SquareRoi(0, 0, 30, 10)});
+  const double h = AutoRelativeHeight(mid, cam, p, 0.7);
+  EXPECT_GT(h, p.min_relative_height_m);
+  EXPECT_LT(h, cam.MaxHeightForGsd(p.gsd_m));
+  // Three stations across: the shorter baseline is half the extent.
+  EXPECT_NEAR(cam.FootprintAt(h).minCoeff() * 0.3, 15.0, 1e-6);
+  const auto big = ClusterOf({SquareRoi(0, 0, 400, 10)});
+  EXPECT_NEAR(AutoRelativeHeight(big, cam, p, 0.7), cam.MaxHeightForGsd(p.gsd_m), 1e-9);
+}
+
+TEST(PlanNadirNetwork, EveryRoiPointIsInAtLeastThreeImages) {
+  CameraModel cam;
+  NadirNetworkParams p;
+  const std::vector<detect::Roi> rois = {SquareRoi(100, 200, 12, 20), SquareRoi(120, 205, 6, 22)};
+  const auto cluster = ClusterOf(rois);
+  for (const double overlap : {0.7, 0.8, 0.9}) {
+    auto net = PlanNadirNetwork(0, cluster, rois, cam, p, overlap);
+    ASSERT_OK(net);
+    EXPECT_EQ(net->grid_size, static_cast<int>(net->viewpoints.size() + net->removed.size()));
+    EXPECT_NEAR(net->flying_height_m, 22 + net->relative_height_m, 1e-9);
+    EXPECT_LE(net->gsd_m, p.gsd_m + 1e-12);
+    // Independent check: footprints on the lowest roof plane.
+    for (const auto& roi : rois) {
+      for (double x = roi.polygon[0][0].x(); x <= roi.polygon[0][2].x(); x += 0.5) {
+        for (double y = roi.polygon[0][0].y(); y <= roi.polygon[0][2].y(); y += 0.5) {
+          int seen = 0;
+          for (const auto& v : net->viewpoints) {
+            const Eigen::Vector2d fp = cam.FootprintAt(v.position.z() - roi.roof_height_m);
+            seen += std::abs(v.position.x() - x) <= fp.x() / 2 && std::abs(v.position.y() - y) <= fp.y() / 2;
+          }
+          ASSERT_GE(seen, 3) << "overlap " << overlap << " at " << x << "," << y;
+        }
+      }
+    }
+  }
+}
+
+TEST(PlanNadirNetwork, DenserWithMoreOverlapAndRemovesFarViewpoints) {
+  CameraModel cam;
+  NadirNetworkParams p;
+  const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 40, 10), SquareRoi(35, 35, 4, 10)};
+  const auto cluster = ClusterOf(rois);
+  auto a = PlanNadirNetwork(0, cluster, rois, cam, p, 0.7);
+  auto b = PlanNadirNetwork(0, cluster, rois, cam, p, 0.85);
+  ASSERT_OK(a);
+  ASSERT_OK(b);
+  EXPECT_GT(b->viewpoints.size(), a->viewpoints.size());
+  EXPECT_FALSE(a->removed.empty());  // corners of the L-shaped cluster
+}
+
+TEST(PlanNadirNetwork, RefusesAnUnreachableGsd) {
+  CameraModel cam;
+  NadirNetworkParams p;
+  p.gsd_m = 0.003;  // H_max = 11 m < 15 m minimum
+  const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 10, 10)};
+  EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam, p, 0.7),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("eq. 1")));
+  EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam, NadirNetworkParams(), 0.99),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("overlap")));
+}
+
+}  // namespace
+}  // namespace vantage::viewpoints
