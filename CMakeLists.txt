@@ -37,6 +37,7 @@ find_package(PROJ CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
+find_package(embree 3 REQUIRED)
 
 enable_testing()
 

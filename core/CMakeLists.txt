@@ -14,6 +14,8 @@ add_library(vantage_core STATIC
   detect/roi_clustering.cc
   viewpoints/camera.cc
   viewpoints/nadir_network.cc
+  visibility/ray_caster.cc
+  visibility/visibility_rate.cc
   geometry/triangulate.cc
   geo/crs_transformer.cc
   routing/cost_model.cc
@@ -26,4 +28,4 @@ target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_core
   PUBLIC Eigen3::Eigen absl::status absl::statusor fmt::fmt
-  PRIVATE PROJ::proj nlohmann_json::nlohmann_json)
+  PRIVATE PROJ::proj nlohmann_json::nlohmann_json embree)

@@ -30,7 +30,9 @@ struct NadirNetworkParams {
 
 struct Viewpoint {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // scene CRS, metres
-  double heading_rad = 0;          // image x axis along scene +x at 0
+  // Mission heading, radians clockwise from grid north: the image's y axis
+  // points that way, its x (long) axis to the right; at 0, x is east.
+  double heading_rad = 0;
   double pitch_rad = -1.5707963267948966;  // nadir
   int cluster = -1;
   // Outside the keep range but restored because it faces a steep roof.

@@ -1,0 +1,144 @@
+#include "core/visibility/ray_caster.h"
+
+#include <embree3/rtcore.h>
+
+#include <cmath>
+#include <limits>
+#include <mutex>
+#include <string>
+
+#include "core/common/strings.h"
+
+namespace vantage::visibility {
+
+namespace {
+
+// Embree reports errors through a C callback; remember the first one.
+struct ErrorSink {
+  std::mutex mu;
+  std::string first;
+};
+
+void OnEmbreeError(void* user, RTCError code, const char* msg) {
+  auto* sink = static_cast<ErrorSink*>(user);
+  std::lock_guard<std::mutex> lock(sink->mu);
+  if (sink->first.empty()) sink->first = StrCat("embree error ", static_cast<int>(code), ": ", msg ? msg : "");
+}
+
+}  // namespace
+
+struct RayCaster::Impl {
+  ErrorSink errors;
+  RTCDevice device = nullptr;
+  RTCScene scene = nullptr;
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  size_t triangles = 0;
+
+  ~Impl() {
+    if (scene) rtcReleaseScene(scene);
+    if (device) rtcReleaseDevice(device);
+  }
+
+  void FillRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps, RTCRay* r) const {
+    const Eigen::Vector3d a = from - origin;
+    const Eigen::Vector3d d = to - from;
+    const double len = d.norm();
+    r->org_x = static_cast<float>(a.x());
+    r->org_y = static_cast<float>(a.y());
+    r->org_z = static_cast<float>(a.z());
+    r->dir_x = static_cast<float>(d.x() / len);
+    r->dir_y = static_cast<float>(d.y() / len);
+    r->dir_z = static_cast<float>(d.z() / len);
+    r->tnear = static_cast<float>(eps);
+    r->tfar = static_cast<float>(std::max(0.0, len - eps));
+    r->time = 0;
+    r->mask = 0xFFFFFFFFu;
+    r->id = 0;
+    r->flags = 0;
+  }
+};
+
+RayCaster::RayCaster(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
+RayCaster::~RayCaster() = default;
+
+absl::StatusOr<std::unique_ptr<RayCaster>> RayCaster::Create(const geometry::TriangleMesh& mesh) {
+  if (mesh.triangles.empty()) return absl::InvalidArgumentError("ray caster needs at least one triangle");
+  const int nv = static_cast<int>(mesh.vertices.size());
+  Eigen::Vector3d lo = mesh.vertices[0], hi = mesh.vertices[0];
+  for (const auto& v : mesh.vertices) {
+    if (!v.allFinite()) return absl::InvalidArgumentError("mesh has a non-finite vertex");
+    lo = lo.cwiseMin(v);
+    hi = hi.cwiseMax(v);
+  }
+  for (const auto& t : mesh.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] < 0 || t[k] >= nv) return absl::InvalidArgumentError("mesh has a triangle index out of range");
+    }
+  }
+  auto impl = std::make_unique<Impl>();
+  impl->origin = 0.5 * (lo + hi);
+  impl->device = rtcNewDevice("threads=1");
+  if (impl->device == nullptr) return absl::InternalError("rtcNewDevice failed");
+  rtcSetDeviceErrorFunction(impl->device, OnEmbreeError, &impl->errors);
+  impl->scene = rtcNewScene(impl->device);
+  rtcSetSceneBuildQuality(impl->scene, RTC_BUILD_QUALITY_HIGH);
+  RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                        3 * sizeof(float), mesh.vertices.size()));
+  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                             3 * sizeof(unsigned), mesh.triangles.size()));
+  if (v == nullptr || idx == nullptr) {
+    rtcReleaseGeometry(geom);
+    return absl::InternalError(StrCat("embree buffers: ", impl->errors.first));
+  }
+  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
+    const Eigen::Vector3d p = mesh.vertices[i] - impl->origin;
+    v[3 * i] = static_cast<float>(p.x());
+    v[3 * i + 1] = static_cast<float>(p.y());
+    v[3 * i + 2] = static_cast<float>(p.z());
+  }
+  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
+    for (int k = 0; k < 3; ++k) idx[3 * i + static_cast<size_t>(k)] = static_cast<unsigned>(mesh.triangles[i][k]);
+  }
+  rtcCommitGeometry(geom);
+  rtcAttachGeometry(impl->scene, geom);
+  rtcReleaseGeometry(geom);
+  rtcCommitScene(impl->scene);
+  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE || !impl->errors.first.empty()) {
+    return absl::InternalError(StrCat("building the embree scene failed: ", impl->errors.first));
+  }
+  impl->triangles = mesh.triangles.size();
+  return std::unique_ptr<RayCaster>(new RayCaster(std::move(impl)));
+}
+
+bool RayCaster::Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps) const {
+  if ((to - from).norm() <= 2 * eps) return true;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRay ray;
+  impl_->FillRay(from, to, eps, &ray);
+  rtcOccluded1(impl_->scene, &ctx, &ray);
+  return ray.tfar >= 0;  // Embree sets tfar = -inf on a hit
+}
+
+void RayCaster::ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::Vector3d> targets,
+                           std::vector<uint8_t>* visible, double eps) const {
+  visible->assign(targets.size(), 1);
+  constexpr size_t kChunk = 256;
+  std::vector<RTCRay> rays(kChunk);
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  for (size_t start = 0; start < targets.size(); start += kChunk) {
+    const size_t n = std::min(kChunk, targets.size() - start);
+    for (size_t i = 0; i < n; ++i) impl_->FillRay(from, targets[start + i], eps, &rays[i]);
+    rtcOccluded1M(impl_->scene, &ctx, rays.data(), static_cast<unsigned>(n), sizeof(RTCRay));
+    for (size_t i = 0; i < n; ++i) {
+      if ((targets[start + i] - from).norm() > 2 * eps) (*visible)[start + i] = rays[i].tfar >= 0 ? 1 : 0;
+    }
+  }
+}
+
+size_t RayCaster::triangle_count() const { return impl_->triangles; }
+
+}  // namespace vantage::visibility

@@ -1,0 +1,50 @@
+#pragma once
+
+#include <memory>
+#include <span>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/geometry/mesh.h"
+
+namespace vantage::visibility {
+
+// Occlusion queries against a static triangle mesh with Embree 3 (the
+// pattern of Open3D's RaycastingScene: a pimpl over the device and scene).
+//
+// Coordinates are in the mesh's scene CRS, metres; internally they are
+// shifted to the mesh's centre before Embree's single-precision floats, so
+// projected coordinates of ~10^5..10^6 m keep millimetre precision.
+//
+// Thread safety: const methods may be called concurrently (Embree scenes
+// are read-only after commit).
+class RayCaster {
+ public:
+  // InvalidArgument for an empty mesh, bad indices or non-finite vertices;
+  // Internal if Embree reports an error (recorded from its error callback,
+  // never thrown).
+  static absl::StatusOr<std::unique_ptr<RayCaster>> Create(const geometry::TriangleMesh& mesh);
+  ~RayCaster();
+  RayCaster(const RayCaster&) = delete;
+  RayCaster& operator=(const RayCaster&) = delete;
+
+  // True if the open segment from `from` to `to` hits no triangle (ends
+  // shortened by `eps` metres so that a point on the surface can see).
+  bool Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps = 1e-3) const;
+
+  // Clear() for one origin and many targets, cast together (coherent rays:
+  // callers should pass targets in spatial order). visible[i] = 1 if clear.
+  void ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::Vector3d> targets,
+                  std::vector<uint8_t>* visible, double eps = 1e-3) const;
+
+  size_t triangle_count() const;
+
+ private:
+  struct Impl;
+  explicit RayCaster(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace vantage::visibility
