@@ -43,6 +43,7 @@ enable_testing()
 
 add_subdirectory(proto)
 add_subdirectory(core)
+add_subdirectory(core/pcl)
 add_subdirectory(storage)
 add_subdirectory(server)
 add_subdirectory(clients/cli)

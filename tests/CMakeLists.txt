@@ -38,6 +38,10 @@ vantage_test(core_test LABELS unit
     core/mission/mission_test.cc
   LIBS vantage_core)
 
+vantage_test(pcl_test LABELS unit
+  SOURCES core/pcl/pcl_adapter_test.cc
+  LIBS vantage_pcl)
+
 vantage_test(storage_test LABELS unit
   SOURCES
     storage/sqlite_store_test.cc

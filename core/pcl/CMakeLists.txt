@@ -1,0 +1,9 @@
+# PCL behind one adapter translation unit (see pcl_adapter.h).
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features surface)
+add_library(vantage_pcl STATIC pcl_adapter.cc)
+target_include_directories(vantage_pcl PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vantage_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(vantage_pcl PRIVATE ${PCL_DEFINITIONS})
+target_compile_options(vantage_pcl PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_pcl PUBLIC vantage_core Eigen3::Eigen absl::status absl::statusor
+  PRIVATE ${PCL_LIBRARIES})

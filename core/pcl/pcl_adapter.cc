@@ -1,0 +1,109 @@
+#include "core/pcl/pcl_adapter.h"
+
+#include <pcl/features/normal_3d.h>
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/surface/poisson.h>
+
+#include <cmath>
+
+#include "core/common/strings.h"
+
+namespace vantage::pcl_adapter {
+
+namespace {
+
+Eigen::Vector3d Centre(const std::vector<Eigen::Vector3d>& points) {
+  Eigen::Vector3d lo = points[0], hi = points[0];
+  for (const auto& p : points) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  return 0.5 * (lo + hi);
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<Eigen::Vector3d>& points,
+                                                             int k) {
+  if (k < 3) return absl::InvalidArgumentError("normal estimation needs k >= 3");
+  if (points.size() < static_cast<size_t>(k)) {
+    return absl::InvalidArgumentError(StrCat("normal estimation needs at least ", k, " points"));
+  }
+  const Eigen::Vector3d c = Centre(points);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
+  cloud->reserve(points.size());
+  for (const auto& p : points) {
+    const Eigen::Vector3d q = p - c;
+    cloud->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
+  }
+  pcl::PointCloud<pcl::Normal> normals;
+  try {
+    pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+    ne.setInputCloud(cloud);
+    ne.setSearchMethod(std::make_shared<pcl::search::KdTree<pcl::PointXYZ>>());
+    ne.setKSearch(k);
+    ne.setViewPoint(0, 0, 1e6);  // orient towards the sky
+    ne.compute(normals);
+  } catch (const std::exception& e) {
+    return absl::InternalError(StrCat("PCL normal estimation: ", e.what()));
+  }
+  std::vector<Eigen::Vector3d> out(points.size(), Eigen::Vector3d::UnitZ());
+  for (size_t i = 0; i < points.size() && i < normals.size(); ++i) {
+    const auto& n = normals[i];
+    Eigen::Vector3d v(n.normal_x, n.normal_y, n.normal_z);
+    if (!v.allFinite() || v.norm() < 0.5) continue;
+    v.normalize();
+    if (v.z() < 0) v = -v;
+    out[i] = v;
+  }
+  return out;
+}
+
+absl::StatusOr<geometry::TriangleMesh> PoissonSurface(const std::vector<Eigen::Vector3d>& points,
+                                                      const std::vector<Eigen::Vector3d>& normals,
+                                                      int depth) {
+  if (points.size() < 16) return absl::InvalidArgumentError("Poisson reconstruction needs at least 16 points");
+  if (normals.size() != points.size()) return absl::InvalidArgumentError("one normal per point");
+  if (depth < 4 || depth > 12) return absl::InvalidArgumentError("Poisson depth must be in 4..12");
+  const Eigen::Vector3d c = Centre(points);
+  auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
+  cloud->reserve(points.size());
+  for (size_t i = 0; i < points.size(); ++i) {
+    pcl::PointNormal pn;
+    const Eigen::Vector3d q = points[i] - c;
+    pn.x = static_cast<float>(q.x());
+    pn.y = static_cast<float>(q.y());
+    pn.z = static_cast<float>(q.z());
+    pn.normal_x = static_cast<float>(normals[i].x());
+    pn.normal_y = static_cast<float>(normals[i].y());
+    pn.normal_z = static_cast<float>(normals[i].z());
+    cloud->push_back(pn);
+  }
+  pcl::PolygonMesh mesh;
+  try {
+    pcl::Poisson<pcl::PointNormal> poisson;
+    poisson.setDepth(depth);
+    poisson.setInputCloud(cloud);
+    poisson.reconstruct(mesh);
+  } catch (const std::exception& e) {
+    return absl::InternalError(StrCat("PCL Poisson: ", e.what()));
+  }
+  pcl::PointCloud<pcl::PointXYZ> verts;
+  pcl::fromPCLPointCloud2(mesh.cloud, verts);
+  geometry::TriangleMesh out;
+  out.vertices.reserve(verts.size());
+  for (const auto& v : verts) out.vertices.push_back(Eigen::Vector3d(v.x, v.y, v.z) + c);
+  for (const auto& poly : mesh.polygons) {
+    if (poly.vertices.size() < 3) continue;
+    for (size_t k = 1; k + 1 < poly.vertices.size(); ++k) {
+      out.triangles.emplace_back(static_cast<int>(poly.vertices[0]), static_cast<int>(poly.vertices[k]),
+                                 static_cast<int>(poly.vertices[k + 1]));
+    }
+  }
+  if (out.triangles.empty()) return absl::InternalError("Poisson reconstruction produced no triangles");
+  return out;
+}
+
+}  // namespace vantage::pcl_adapter

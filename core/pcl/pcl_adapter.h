@@ -1,0 +1,34 @@
+#pragma once
+
+// The only door to PCL (point cloud library): normals by local plane fits
+// and Poisson surface reconstruction (Kazhdan et al. 2006). PCL headers stay
+// in pcl_adapter.cc; each translation unit that includes them costs ~7 s and
+// 0.6 GB to compile here.
+//
+// Coordinates are scene CRS metres; they are shifted to the cloud's centre
+// before PCL's single-precision points. Thread safety: the functions are
+// reentrant.
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/geometry/mesh.h"
+
+namespace vantage::pcl_adapter {
+
+// Unit normals from a plane fit to each point's k nearest neighbours
+// (pcl::NormalEstimation), flipped to point up (+z): airborne LiDAR sees
+// surfaces from above. Points whose neighbourhood is degenerate get
+// (0, 0, 1). InvalidArgument for k < 3 or fewer than k points.
+absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<Eigen::Vector3d>& points,
+                                                             int k);
+
+// Poisson surface reconstruction (pcl::Poisson) of oriented points at octree
+// `depth` (8-10 for a city block). Returns a closed triangle mesh.
+absl::StatusOr<geometry::TriangleMesh> PoissonSurface(const std::vector<Eigen::Vector3d>& points,
+                                                      const std::vector<Eigen::Vector3d>& normals,
+                                                      int depth);
+
+}  // namespace vantage::pcl_adapter
