@@ -14,6 +14,7 @@ add_library(vantage_core STATIC
   detect/roi_clustering.cc
   viewpoints/camera.cc
   viewpoints/nadir_network.cc
+  viewpoints/inclined_roofs.cc
   visibility/ray_caster.cc
   visibility/visibility_rate.cc
   geometry/triangulate.cc
