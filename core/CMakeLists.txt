@@ -15,6 +15,8 @@ add_library(vantage_core STATIC
   viewpoints/camera.cc
   viewpoints/nadir_network.cc
   viewpoints/inclined_roofs.cc
+  viewpoints/densify.cc
+  visibility/surface_samples.cc
   visibility/ray_caster.cc
   visibility/visibility_rate.cc
   geometry/triangulate.cc

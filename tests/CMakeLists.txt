@@ -31,6 +31,7 @@ vantage_test(core_test LABELS unit
     core/detect/roi_clustering_test.cc
     core/viewpoints/nadir_network_test.cc
     core/viewpoints/inclined_roofs_test.cc
+    core/viewpoints/densify_test.cc
     core/visibility/visibility_test.cc
     core/geo/crs_transformer_test.cc
     core/routing/cost_model_test.cc

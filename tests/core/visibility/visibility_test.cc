@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "core/visibility/ray_caster.h"
+#include "core/visibility/surface_samples.h"
 #include "core/visibility/visibility_rate.h"
 #include "tests/support/status_matchers.h"
 
@@ -187,6 +188,28 @@ TEST(InNadirFrustum, RespectsHeadingAndFov) {
   v.heading_rad = M_PI / 2;                                    // facing east: long side north-south
   EXPECT_TRUE(InNadirFrustum(v, cam, {0, half_w - 1, 0}));
   EXPECT_FALSE(InNadirFrustum(v, cam, {0, 0, 101}));
+}
+
+}  // namespace
+}  // namespace vantage::visibility
+
+namespace vantage::visibility {
+namespace {
+
+TEST(SampleSurface, UniformDensityWithTriangleNormalsInsideTheRegion) {
+  geometry::TriangleMesh m;
+  m.vertices = {{0, 0, 5}, {10, 0, 5}, {10, 10, 5}, {0, 10, 5}, {20, 0, 0}, {20, 10, 0}, {20, 0, 10}};
+  m.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};  // a 100 m^2 roof and a wall
+  std::mt19937_64 rng(5);
+  const auto all = SampleSurface(m, {}, 4.0, rng);
+  EXPECT_NEAR(static_cast<double>(all.size()), 400 + 4 * 50, 3);
+  const detect::Ring2 roof = {{-1, -1}, {11, -1}, {11, 11}, {-1, 11}};
+  const auto on_roof = SampleSurface(m, {roof}, 4.0, rng);
+  EXPECT_NEAR(static_cast<double>(on_roof.size()), 400, 2);
+  for (const auto& p : on_roof) {
+    EXPECT_NEAR(p.position.z(), 5, 1e-12);
+    EXPECT_NEAR(p.normal.z(), 1, 1e-12);
+  }
 }
 
 }  // namespace

@@ -1,0 +1,49 @@
+#include "core/viewpoints/densify.h"
+
+namespace vantage::viewpoints {
+
+absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at, const DensifyParams& p,
+                                         const CancelToken& cancel) {
+  if (!(p.start_overlap >= 0.5 && p.start_overlap <= p.max_overlap && p.max_overlap < 0.95)) {
+    return absl::InvalidArgumentError("need 0.5 <= start_overlap <= max_overlap < 0.95");
+  }
+  if (!(p.overlap_step > 0)) return absl::InvalidArgumentError("overlap_step must be > 0");
+  if (p.min_gain_points < 0 || p.look_ahead < 0 || !(p.max_growth > 0)) {
+    return absl::InvalidArgumentError("min_gain_points, look_ahead >= 0 and max_growth > 0 required");
+  }
+  auto first = network_at(p.start_overlap);
+  if (!first.ok()) return first.status();
+  DensifiedNetwork best{std::move(first->first), std::move(first->second), {}};
+  const auto record = [&](double o, const ClusterNetwork& n, const visibility::VisibilityReport& v,
+                          DensifyVerdict verdict) {
+    best.steps.push_back({o, static_cast<int>(n.viewpoints.size()), v.seen_enough, v.eligible, v.rate, verdict});
+  };
+  record(p.start_overlap, best.network, best.visibility, DensifyVerdict::kAccepted);
+  int misses = 0;
+  for (int k = 1;; ++k) {
+    const double o = p.start_overlap + k * p.overlap_step;
+    if (o > p.max_overlap + 1e-9) break;
+    if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+    auto cand = network_at(o);
+    if (!cand.ok()) return cand.status();
+    const double base = std::max<size_t>(1, best.network.viewpoints.size());
+    const double growth = static_cast<double>(cand->first.viewpoints.size()) / base - 1.0;
+    const int gain = cand->second.seen_enough - best.visibility.seen_enough;
+    if (growth >= p.max_growth) {
+      record(o, cand->first, cand->second, DensifyVerdict::kTooManyViewpoints);
+      ++misses;
+    } else if (gain >= p.min_gain_points) {
+      record(o, cand->first, cand->second, DensifyVerdict::kAccepted);
+      best.network = std::move(cand->first);
+      best.visibility = std::move(cand->second);
+      misses = 0;
+    } else {
+      record(o, cand->first, cand->second, DensifyVerdict::kSmallGain);
+      ++misses;
+    }
+    if (misses > p.look_ahead) break;
+  }
+  return best;
+}
+
+}  // namespace vantage::viewpoints
