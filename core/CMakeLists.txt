@@ -24,6 +24,7 @@ add_library(vantage_core STATIC
   routing/cost_model.cc
   routing/tsp_solver.cc
   routing/route_planner.cc
+  routing/ga_solver.cc
   mission/mission.cc
   mission/mission_io.cc
 )

@@ -69,6 +69,12 @@ absl::StatusOr<std::vector<int>> StopsFromTour(std::vector<int> tour, int m,
   return order;
 }
 
+absl::StatusOr<TspSolution> Solve(const CostModel& cost, const RouteRequest& r, const CancelToken& cancel,
+                                  ProgressSink& progress) {
+  if (r.algorithm == RouteRequest::Algorithm::kGenetic) return SolveTspGa(cost, r.ga, cancel, progress);
+  return SolveTsp(cost, r.solver, cancel, progress);
+}
+
 }  // namespace
 
 absl::StatusOr<Route> PlanRoute(const RouteRequest& request,
@@ -91,7 +97,7 @@ absl::StatusOr<Route> PlanRoute(const RouteRequest& request,
   double penalty_used = 1.0;
   if (!request.takeoff) {
     EuclideanCost cost(request.stops);
-    ASSIGN_OR_RETURN(sol, SolveTsp(cost, request.solver, cancel, progress));
+    ASSIGN_OR_RETURN(sol, Solve(cost, request, cancel, progress));
     route.order = sol.tour;  // starts at stop 0
     route.closed = true;
   } else {
@@ -111,7 +117,7 @@ absl::StatusOr<Route> PlanRoute(const RouteRequest& request,
     }
     penalty_used = penalty;
     TakeoffCost cost(std::move(points), dummy, penalty);
-    ASSIGN_OR_RETURN(sol, SolveTsp(cost, request.solver, cancel, progress));
+    ASSIGN_OR_RETURN(sol, Solve(cost, request, cancel, progress));
     ASSIGN_OR_RETURN(route.order, StopsFromTour(sol.tour, m, dummy));
     route.closed = request.return_to_takeoff;
   }

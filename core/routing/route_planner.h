@@ -8,6 +8,7 @@
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
 #include "core/common/progress.h"
+#include "core/routing/ga_solver.h"
 #include "core/routing/tsp_solver.h"
 
 namespace vantage::routing {
@@ -21,7 +22,11 @@ struct RouteRequest {
   // With takeoff: fly back to it after the last stop (closed) or end at the
   // last stop (open path).
   bool return_to_takeoff = true;
+  // kLocalSearch: SolveTsp (default); kGenetic: the paper's GA (baseline).
+  enum class Algorithm { kLocalSearch, kGenetic };
+  Algorithm algorithm = Algorithm::kLocalSearch;
   TspOptions solver;
+  GaOptions ga;
 };
 
 struct Route {

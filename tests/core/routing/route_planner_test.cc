@@ -79,6 +79,18 @@ TEST(PlanRoute, OpenPathFromTakeoffIsOptimalOnSmallInstances) {
   }
 }
 
+TEST(PlanRoute, GeneticAlgorithmGivesAValidRouteNoShorterThanTheOptimum) {
+  auto req = Request(Points(7, 3));
+  req.takeoff = Eigen::Vector3d(0, 0, 0);
+  req.algorithm = RouteRequest::Algorithm::kGenetic;
+  req.ga.max_generations = 300;
+  NullProgressSink sink;
+  auto r = PlanRoute(req, NeverCancelled(), sink);
+  ASSERT_OK(r);
+  EXPECT_OK(ValidatePermutation(7, r->order));
+  EXPECT_GE(r->length_m, BestFlight(req.stops, *req.takeoff, true) - 1e-9);
+}
+
 TEST(PlanRoute, HandlesOneAndTwoStops) {
   NullProgressSink sink;
   auto one = Request({{1, 2, 3}});
