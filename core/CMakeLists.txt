@@ -25,6 +25,7 @@ add_library(vantage_core STATIC
   routing/tsp_solver.cc
   routing/route_planner.cc
   routing/ga_solver.cc
+  routing/obstacle_avoidance.cc
   mission/mission.cc
   mission/mission_io.cc
 )

@@ -112,6 +112,8 @@ absl::StatusOr<std::unique_ptr<RayCaster>> RayCaster::Create(const geometry::Tri
 }
 
 bool RayCaster::Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps) const {
+  // Embree asserts on invalid rays; a non-finite segment is never clear.
+  if (!from.allFinite() || !to.allFinite()) return false;
   if ((to - from).norm() <= 2 * eps) return true;
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
@@ -131,12 +133,50 @@ void RayCaster::ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::V
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   for (size_t start = 0; start < targets.size(); start += kChunk) {
     const size_t n = std::min(kChunk, targets.size() - start);
-    for (size_t i = 0; i < n; ++i) impl_->FillRay(from, targets[start + i], eps, &rays[i]);
+    for (size_t i = 0; i < n; ++i) {
+      const Eigen::Vector3d& t = targets[start + i];
+      // Degenerate or non-finite rays: a harmless dummy, result fixed below.
+      impl_->FillRay(from, t.allFinite() && (t - from).norm() > 2 * eps ? t : from + Eigen::Vector3d::UnitZ(), eps,
+                     &rays[i]);
+    }
     rtcOccluded1M(impl_->scene, &ctx, rays.data(), static_cast<unsigned>(n), sizeof(RTCRay));
     for (size_t i = 0; i < n; ++i) {
-      if ((targets[start + i] - from).norm() > 2 * eps) (*visible)[start + i] = rays[i].tfar >= 0 ? 1 : 0;
+      const Eigen::Vector3d& t = targets[start + i];
+      if (!t.allFinite() || !from.allFinite()) {
+        (*visible)[start + i] = 0;
+      } else if ((t - from).norm() > 2 * eps) {
+        (*visible)[start + i] = rays[i].tfar >= 0 ? 1 : 0;
+      }
     }
   }
+}
+
+std::optional<RayCaster::Hit> RayCaster::FirstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                                                  double max_distance) const {
+  const double len = direction.norm();
+  if (!origin.allFinite() || !direction.allFinite() || !(len > 0) || !(max_distance > 0) ||
+      !std::isfinite(max_distance)) {
+    return std::nullopt;
+  }
+  const Eigen::Vector3d d = direction / len;
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  impl_->FillRay(origin, origin + d * max_distance, 0.0, &rh.ray);
+  rh.ray.tnear = 0.0f;
+  rh.ray.tfar = static_cast<float>(max_distance);
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(impl_->scene, &ctx, &rh);
+  if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) return std::nullopt;
+  Hit hit;
+  hit.distance = rh.ray.tfar;
+  hit.point = origin + d * hit.distance;
+  Eigen::Vector3d n(rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z);
+  if (n.norm() > 0) n.normalize();
+  if (n.dot(d) > 0) n = -n;  // face the origin
+  hit.normal = n;
+  return hit;
 }
 
 size_t RayCaster::triangle_count() const { return impl_->triangles; }

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <memory>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -38,6 +39,16 @@ class RayCaster {
   // callers should pass targets in spatial order). visible[i] = 1 if clear.
   void ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::Vector3d> targets,
                   std::vector<uint8_t>* visible, double eps = 1e-3) const;
+
+  struct Hit {
+    double distance = 0;                               // along the ray, metres
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();   // scene CRS
+    Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(); // unit, facing the ray's origin
+  };
+  // The first triangle hit by the ray from `origin` along `direction`
+  // (normalised here) within `max_distance`, or nullopt.
+  std::optional<Hit> FirstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+                              double max_distance) const;
 
   size_t triangle_count() const;
 
