@@ -8,12 +8,13 @@ add_library(vantage_server STATIC
   job_service.cc
   mission_service.cc
   pipelines/route_job.cc
+  pipelines/repair_job.cc
   server.cc
 )
 target_include_directories(vantage_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_server PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_server
-  PUBLIC vantage_proto vantage_core vantage_storage gRPC::grpc++ spdlog::spdlog
+  PUBLIC vantage_proto vantage_core vantage_repair vantage_storage gRPC::grpc++ spdlog::spdlog
   PRIVATE gRPC::grpc++_reflection)
 
 add_executable(vantaged main.cc)

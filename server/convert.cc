@@ -90,12 +90,14 @@ std::string_view SceneKindName(storage::SceneKind kind) {
 absl::StatusOr<std::string> JobTypeName(v1::JobType type) {
   switch (type) {
     case v1::ROUTE: return std::string("route");
-    default: return absl::InvalidArgumentError("job type must be set (known: ROUTE)");
+    case v1::REPAIR: return std::string("repair");
+    default: return absl::InvalidArgumentError("job type must be set (known: ROUTE, REPAIR)");
   }
 }
 
 v1::JobType JobTypeFromName(const std::string& name) {
   if (name == "route") return v1::ROUTE;
+  if (name == "repair") return v1::REPAIR;
   return v1::JOB_TYPE_UNSPECIFIED;
 }
 
@@ -132,6 +134,7 @@ void ToProto(const storage::JobRecord& r, v1::Job* out) {
   for (const auto& s : r.scene_ids) out->add_scene_ids(s);
   out->set_params_json(r.params_json);
   if (r.type == "route") (void)FromJson(r.params_json, out->mutable_route());
+  if (r.type == "repair") (void)FromJson(r.params_json, out->mutable_repair());
   out->set_idempotency_key(r.idempotency_key);
   out->set_attempt(r.attempt);
   out->set_max_attempts(r.max_attempts);
@@ -172,6 +175,7 @@ void ToProto(const mission::Mission& m, v1::Mission* out) {
       case mission::WaypointRole::kTakeoff: p->set_role(v1::TAKEOFF); break;
       case mission::WaypointRole::kSurvey: p->set_role(v1::SURVEY); break;
       case mission::WaypointRole::kReturn: p->set_role(v1::RETURN); break;
+      case mission::WaypointRole::kTransit: p->set_role(v1::TRANSIT); break;
     }
     p->mutable_position()->set_x(w.position.x());
     p->mutable_position()->set_y(w.position.y());

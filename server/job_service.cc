@@ -10,6 +10,7 @@
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "server/convert.h"
+#include "server/pipelines/repair_job.h"
 #include "server/pipelines/route_job.h"
 
 namespace vantage::server {
@@ -166,7 +167,19 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobRe
     }
     // Canonical JSON of the params: what the worker will read, byte for byte.
     job.params_json = ToJson(req.route());
+  } else if (req.type() == v1::REPAIR) {
+    if (req.params_case() != v1::SubmitJobRequest::kRepair &&
+        req.params_case() != v1::SubmitJobRequest::PARAMS_NOT_SET) {
+      return absl::InvalidArgumentError("a REPAIR job takes repair params");
+    }
+    RETURN_IF_ERROR(ValidateRepairParams(req.repair()));
+    if (job.scene_ids.size() != 2) {
+      return absl::InvalidArgumentError(StrCat(
+          "a repair job takes a CITY_MODEL and a POINT_CLOUD scene, got ", job.scene_ids.size(), " scene(s)"));
+    }
+    job.params_json = ToJson(req.repair());
   }
+  std::vector<storage::SceneRecord> repair_scenes;
   for (const auto& id : job.scene_ids) {
     auto scene = deps_.store->GetScene(id);
     if (!scene.ok()) {
@@ -179,6 +192,26 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobRe
       return absl::FailedPreconditionError(StrCat("scene '", id, "' is a ",
                                                   SceneKindName(scene->kind),
                                                   " scene; a route job needs waypoints"));
+    }
+    repair_scenes.push_back(*scene);
+  }
+  if (req.type() == v1::REPAIR && repair_scenes.size() == 2) {
+    const auto& a = repair_scenes[0];
+    const auto& b = repair_scenes[1];
+    const bool kinds = (a.kind == storage::SceneKind::kCityModel && b.kind == storage::SceneKind::kPointCloud) ||
+                       (b.kind == storage::SceneKind::kCityModel && a.kind == storage::SceneKind::kPointCloud);
+    if (!kinds) {
+      return absl::FailedPreconditionError(StrCat("a repair job needs one city-model and one point-cloud scene, got ",
+                                                  SceneKindName(a.kind), " and ", SceneKindName(b.kind)));
+    }
+    if (a.crs != b.crs) {
+      return absl::FailedPreconditionError(StrCat("the city model and the point cloud must share a CRS, got ",
+                                                  a.crs, " and ", b.crs));
+    }
+    for (const auto& s : repair_scenes) {
+      if (s.kind == storage::SceneKind::kPointCloud && s.format != "las") {
+        return absl::FailedPreconditionError("repair reads LAS point clouds");
+      }
     }
   }
   ASSIGN_OR_RETURN(const storage::SubmitOutcome out, deps_.store->SubmitJob(job, deps_.clock()));

@@ -13,6 +13,7 @@
 #include "core/common/strings.h"
 #include "server/job_service.h"
 #include "server/mission_service.h"
+#include "server/pipelines/repair_job.h"
 #include "server/pipelines/route_job.h"
 #include "server/scene_service.h"
 #include "storage/sqlite/sqlite_store.h"
@@ -61,6 +62,7 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   s->hub_ = std::make_unique<EventHub>(std::chrono::milliseconds(o.poll_ms));
   PipelineRegistry pipelines;
   pipelines["route"] = RunRouteJob;
+  pipelines["repair"] = RunRepairJob;
   WorkerPoolOptions wo;
   wo.workers = o.workers;
   wo.lease_ms = o.lease_ms;

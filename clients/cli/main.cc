@@ -89,6 +89,11 @@ void PrintJob(const v1::Job& j) {
     extra += fmt::format("  route {:.1f} m over {} waypoints", j.result().route().length_m(),
                          j.result().route().waypoint_count());
   }
+  if (j.result().has_repair()) {
+    const auto& r = j.result().repair();
+    extra += fmt::format("  {} ROIs, {} clusters, {} viewpoints, flight {:.1f} m", r.rois_size(), r.clusters_size(),
+                         r.viewpoint_count(), r.flight_length_m());
+  }
   fmt::print("{}  {:<6} {:<9} attempt {}/{}{}\n", j.id(), v1::JobType_Name(j.type()),
              v1::JobState_Name(j.state()), j.attempt(), j.max_attempts(), extra);
 }
@@ -229,7 +234,7 @@ int JobSubmit(const Globals& g, const std::string& type, const std::vector<std::
   std::string upper = type;
   for (auto& c : upper) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   if (!v1::JobType_Parse(upper, &t) || t == v1::JOB_TYPE_UNSPECIFIED) {
-    return Fail("unknown job type '" + type + "' (known: route)");
+    return Fail("unknown job type '" + type + "' (known: route, repair)");
   }
   req.set_type(t);
   for (const auto& s : scenes) req.add_scene_ids(s);
@@ -249,6 +254,7 @@ int JobSubmit(const Globals& g, const std::string& type, const std::vector<std::
   }
   google::protobuf::Message* typed = nullptr;
   if (t == v1::ROUTE) typed = req.mutable_route();
+  if (t == v1::REPAIR) typed = req.mutable_repair();
   if (typed != nullptr) {
     const auto st = google::protobuf::util::JsonStringToMessage(params.dump(), typed);
     if (!st.ok()) return Fail("bad params for " + type + ": " + std::string(st.message()));
@@ -344,9 +350,27 @@ std::string DescribeEvent(const v1::JobEvent& e) {
     case v1::JobEvent::kProgress:
       return fmt::format("progress {} {:.0f}% {}", e.progress().stage(),
                          100 * e.progress().fraction(), e.progress().message());
-    case v1::JobEvent::kIntermediate:
-      return fmt::format("intermediate {} {}", e.intermediate().name(), e.intermediate().json());
+    case v1::JobEvent::kIntermediate: {
+      // Intermediate documents can be large (ROI GeoJSON): --json has them
+      // whole.
+      const std::string& j = e.intermediate().json();
+      return fmt::format("intermediate {} {}", e.intermediate().name(),
+                         j.size() <= 160 ? j : fmt::format("{}... ({} bytes; --json for all)", j.substr(0, 120), j.size()));
+    }
     case v1::JobEvent::kResult: {
+      if (e.result().has_repair()) {
+        const auto& r = e.result().repair();
+        std::string rows;
+        for (const auto& c : r.clusters()) {
+          rows += fmt::format("\n    cluster {}: {} ROIs, H {:.1f} m, overlap {:.0f}%, {} viewpoints, visibility {:.1f}%",
+                              c.cluster(), c.rois_size(), c.relative_height_m(), 100 * c.overlap(),
+                              c.viewpoint_count(), 100 * c.visibility_rate());
+        }
+        return fmt::format("result repair: {} ROIs, {} clusters, {} viewpoints; route {:.1f} m ({}; local search "
+                           "{:.1f} m, GA {:.1f} m), flight {:.1f} m with {} detoured legs{}",
+                           r.rois_size(), r.clusters_size(), r.viewpoint_count(), r.route_length_m(), r.solver(),
+                           r.local_search_length_m(), r.ga_length_m(), r.flight_length_m(), r.detoured_legs(), rows);
+      }
       if (e.result().has_route()) {
         const auto& r = e.result().route();
         return fmt::format("result route {:.2f} m over {} waypoints (construction {:.2f} m, {} "
@@ -550,7 +574,7 @@ int main(int argc, char** argv) {
   bool watch = false;
   int64_t after_seq = 0;
   auto* js = job->add_subcommand("submit", "submit a job; prints its id last");
-  js->add_option("--type", type, "job type: route")->required();
+  js->add_option("--type", type, "job type: route | repair")->required();
   js->add_option("--scene", scenes, "scene id (repeat in the order the type expects)")->required();
   js->add_option("--params", params_file, "JSON file with the job's params");
   js->add_option("--set", sets, "param key=value (repeatable, dotted keys nest: takeoff.x=1)");

@@ -68,7 +68,15 @@ absl::StatusOr<Mission> BuildMission(
     explicit_heading.push_back(false);
   }
 
+  RETURN_IF_ERROR(FinalizeMission(&m, explicit_heading, to_wgs84));
+  return m;
+}
+
+absl::Status FinalizeMission(Mission* mission, const std::vector<bool>& explicit_heading,
+                             const geo::CrsTransformer* to_wgs84) {
+  Mission& m = *mission;
   const size_t n = m.waypoints.size();
+  if (explicit_heading.size() != n) return absl::InvalidArgumentError("one explicit_heading flag per waypoint");
   for (size_t i = 0; i < n; ++i) {
     MissionWaypoint& w = m.waypoints[i];
     if (!explicit_heading[i]) {
@@ -79,13 +87,15 @@ absl::StatusOr<Mission> BuildMission(
       } else if (i > 0) {
         w.heading_rad = GridHeading(m.waypoints[i - 1].position, w.position);
       }
+    } else {
+      w.heading_rad = NormalizeHeading(w.heading_rad);
     }
     w.relative_altitude_m = w.position.z() - m.waypoints[0].position.z();
     if (to_wgs84 != nullptr) {
       ASSIGN_OR_RETURN(w.geodetic, to_wgs84->Forward(w.position));
     }
   }
-  return m;
+  return absl::OkStatus();
 }
 
 }  // namespace vantage::mission

@@ -13,7 +13,8 @@
 
 namespace vantage::mission {
 
-enum class WaypointRole { kTakeoff, kSurvey, kReturn };
+// kTransit: inserted to fly around an obstacle; no photo.
+enum class WaypointRole { kTakeoff, kSurvey, kReturn, kTransit };
 enum class ActionType { kTakePhoto };
 // Heights are in the scene CRS's vertical datum (see CrsTransformer).
 enum class AltitudeReference { kSceneVerticalDatum };
@@ -56,6 +57,14 @@ struct MissionOptions {
 // actions; every survey waypoint takes a photo. A waypoint without a heading
 // faces the next one (the last faces the one before it, or the first of a
 // closed tour). `to_wgs84` may be null (LOCAL scenes).
+// Fills what follows from the waypoint sequence: headings of waypoints
+// without one (`explicit_heading[i]` false: face the next waypoint; the last
+// faces the first of a closed mission or keeps its predecessor's
+// direction), relative altitudes, and WGS84 positions (`to_wgs84` may be
+// null).
+absl::Status FinalizeMission(Mission* mission, const std::vector<bool>& explicit_heading,
+                             const geo::CrsTransformer* to_wgs84);
+
 absl::StatusOr<Mission> BuildMission(
     const std::vector<io::Waypoint>& waypoints, const routing::Route& route,
     const std::optional<Eigen::Vector3d>& takeoff, const std::string& crs,

@@ -23,6 +23,7 @@ std::string_view RoleName(WaypointRole r) {
     case WaypointRole::kTakeoff: return "takeoff";
     case WaypointRole::kSurvey: return "survey";
     case WaypointRole::kReturn: return "return";
+    case WaypointRole::kTransit: return "transit";
   }
   return "survey";
 }
@@ -31,6 +32,7 @@ absl::StatusOr<WaypointRole> RoleFromName(std::string_view s) {
   if (s == "takeoff") return WaypointRole::kTakeoff;
   if (s == "survey") return WaypointRole::kSurvey;
   if (s == "return") return WaypointRole::kReturn;
+  if (s == "transit") return WaypointRole::kTransit;
   return absl::InvalidArgumentError(StrCat("unknown role '", s, "'"));
 }
 

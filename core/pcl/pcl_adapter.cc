@@ -6,7 +6,12 @@
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/poisson.h>
 
+#include <fcntl.h>
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
+#include <mutex>
 
 #include "core/common/strings.h"
 
@@ -22,6 +27,38 @@ Eigen::Vector3d Centre(const std::vector<Eigen::Vector3d>& points) {
   }
   return 0.5 * (lo + hi);
 }
+
+// PCL's Poisson code (PoissonRecon) printf()s diagnostics such as "Vertex
+// pair not in list" to stdout; vantaged's stdout is not a log. Silence fd 1
+// for the duration (process-wide; serialised so concurrent reconstructions
+// restore it correctly).
+class StdoutSilencer {
+ public:
+  StdoutSilencer() : lock_(Mutex()) {
+    std::fflush(stdout);
+    saved_ = ::dup(1);
+    const int devnull = ::open("/dev/null", O_WRONLY);
+    if (devnull >= 0) {
+      ::dup2(devnull, 1);
+      ::close(devnull);
+    }
+  }
+  ~StdoutSilencer() {
+    std::fflush(stdout);
+    if (saved_ >= 0) {
+      ::dup2(saved_, 1);
+      ::close(saved_);
+    }
+  }
+
+ private:
+  static std::mutex& Mutex() {
+    static std::mutex* m = new std::mutex();
+    return *m;
+  }
+  std::lock_guard<std::mutex> lock_;
+  int saved_ = -1;
+};
 
 }  // namespace
 
@@ -86,6 +123,7 @@ absl::StatusOr<geometry::TriangleMesh> PoissonSurface(const std::vector<Eigen::V
     pcl::Poisson<pcl::PointNormal> poisson;
     poisson.setDepth(depth);
     poisson.setInputCloud(cloud);
+    StdoutSilencer quiet;
     poisson.reconstruct(mesh);
   } catch (const std::exception& e) {
     return absl::InternalError(StrCat("PCL Poisson: ", e.what()));

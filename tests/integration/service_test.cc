@@ -597,3 +597,97 @@ TEST(DatabaseGuard, CorruptOrForeignDatabaseMakesVantagedRefuseToStart) {
 
 }  // namespace
 }  // namespace vantage::testing
+
+namespace vantage::testing {
+namespace {
+
+// The repair job on the real Delft sample: the LoD1 model against the AHN3
+// LiDAR it was built from.
+TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
+  TempDir dir;
+  Daemon d(dir.File("data"));
+  ASSERT_TRUE(d.Start()) << d.Log();
+  Client c(d.Channel());
+  v1::Scene city, cloud;
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::CITY_MODEL, "EPSG:7415",
+                       "delft.city.json", &city).ok());
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")), v1::POINT_CLOUD,
+                       "EPSG:7415", "ahn3.las", &cloud, 1 << 20).ok());
+  v1::SubmitJobRequest req;
+  req.set_type(v1::REPAIR);
+  req.add_scene_ids(cloud.id());  // either order
+  req.add_scene_ids(city.id());
+  req.mutable_repair()->set_poisson_depth(7);
+  req.mutable_repair()->set_seed(3);
+  v1::SubmitJobResponse resp;
+  ASSERT_TRUE(c.Submit(req, &resp).ok());
+  std::vector<v1::JobEvent> events;
+  ASSERT_TRUE(c.Watch(resp.job().id(), 0, &events, SIZE_MAX, std::chrono::seconds(300)).ok());
+  ASSERT_FALSE(events.empty());
+  ASSERT_EQ(events.back().state().state(), v1::SUCCEEDED) << events.back().state().message() << d.Log();
+  std::vector<std::string> intermediates;
+  for (const auto& e : events) {
+    if (e.has_intermediate()) intermediates.push_back(e.intermediate().name());
+  }
+  EXPECT_THAT(intermediates, ::testing::ElementsAre("rois", "viewpoints", "initial_tour"));
+
+  v1::Job job;
+  ASSERT_TRUE(c.GetJob(resp.job().id(), &job).ok());
+  const v1::RepairResult& r = job.result().repair();
+  EXPECT_GT(r.rois_size(), 10);
+  EXPECT_GE(r.clusters_size(), 1);
+  EXPECT_GT(r.viewpoint_count(), 10);
+  for (const auto& roi : r.rois()) {
+    EXPECT_FALSE(roi.building_id().empty());
+    EXPECT_TRUE(roi.kind() == "no_data" || roi.kind() == "outlier");
+    EXPECT_GE(roi.area_m2(), 2.0);
+    EXPECT_GE(roi.polygon_size(), 1);
+  }
+  for (const auto& cl : r.clusters()) {
+    EXPECT_GE(cl.overlap(), 0.7 - 1e-9);
+    EXPECT_LE(cl.overlap(), 0.9 + 1e-9);
+    EXPECT_GT(cl.visibility_rate(), 0.5);
+    EXPECT_LE(cl.relative_height_m(), 0.02 * 8.8e-3 / 2.41e-6 + 1e-9);  // eq. (1)
+  }
+  EXPECT_GT(r.ga_length_m(), 0);
+  EXPECT_GT(r.local_search_length_m(), 0);
+  v1::Mission m;
+  ASSERT_TRUE(c.GetMission(resp.job().id(), 0, &m).ok());
+  int photos = 0;
+  for (const auto& w : m.waypoints()) photos += w.actions_size();
+  EXPECT_EQ(photos, r.viewpoint_count());
+  EXPECT_TRUE(m.closed());
+  EXPECT_NEAR(m.waypoints(0).latitude_deg(), 52.01, 0.02);
+  std::string geojson;
+  // The ROI GeoJSON artifact is in the store (not exported as a mission).
+  auto store = storage::OpenSqliteStore(dir.File("data") + "/vantage.db");
+  ASSERT_TRUE(store.ok());
+  auto art = (*store)->GetArtifact(resp.job().id(), "rois.geojson");
+  ASSERT_TRUE(art.ok());
+  EXPECT_THAT(art->data, HasSubstr("FeatureCollection"));
+}
+
+TEST(RepairJob, RejectsWrongScenes) {
+  TempDir dir;
+  Daemon d(dir.File("data"), {"--workers", "0"});
+  ASSERT_TRUE(d.Start()) << d.Log();
+  Client c(d.Channel());
+  v1::Scene city, wp;
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::CITY_MODEL, "EPSG:7415",
+                       "delft.city.json", &city).ok());
+  ASSERT_TRUE(c.Upload("x,y,z\n1,2,3\n", v1::WAYPOINTS, "EPSG:7415", "w.csv", &wp).ok());
+  v1::SubmitJobRequest req;
+  req.set_type(v1::REPAIR);
+  req.add_scene_ids(city.id());
+  v1::SubmitJobResponse resp;
+  EXPECT_EQ(c.Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  req.add_scene_ids(wp.id());
+  EXPECT_EQ(c.Submit(req, &resp).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  req.mutable_repair()->set_gsd_m(-1);
+  const auto st = c.Submit(req, &resp);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(st.error_message(), HasSubstr("gsd_m"));
+}
+
+}  // namespace
+}  // namespace vantage::testing

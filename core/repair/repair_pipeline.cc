@@ -1,0 +1,326 @@
+#include "core/repair/repair_pipeline.h"
+
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <random>
+
+#include <nlohmann/json.hpp>
+
+#include "core/common/status_macros.h"
+#include "core/common/strings.h"
+#include "core/geo/crs_transformer.h"
+#include "core/pcl/pcl_adapter.h"
+#include "core/visibility/ray_caster.h"
+#include "core/visibility/surface_samples.h"
+#include "core/visibility/visibility_rate.h"
+
+namespace vantage::repair {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Poisson closes open scenes with a bubble far from the data; keep only
+// triangles over 2 m cells that hold points and within 2 m of their height
+// range.
+geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& pts) {
+  constexpr double kCell = 2.0, kMargin = 2.0;
+  std::map<std::pair<int64_t, int64_t>, std::pair<double, double>> range;
+  for (const auto& p : pts) {
+    const auto key = std::make_pair(static_cast<int64_t>(std::floor(p.x() / kCell)), static_cast<int64_t>(std::floor(p.y() / kCell)));
+    auto [it, inserted] = range.emplace(key, std::make_pair(p.z(), p.z()));
+    if (!inserted) {
+      it->second.first = std::min(it->second.first, p.z());
+      it->second.second = std::max(it->second.second, p.z());
+    }
+  }
+  geometry::TriangleMesh out;
+  out.vertices = mesh.vertices;
+  for (const auto& t : mesh.triangles) {
+    const Eigen::Vector3d c = (mesh.vertices[static_cast<size_t>(t[0])] + mesh.vertices[static_cast<size_t>(t[1])] +
+                               mesh.vertices[static_cast<size_t>(t[2])]) / 3.0;
+    const auto it = range.find({static_cast<int64_t>(std::floor(c.x() / kCell)), static_cast<int64_t>(std::floor(c.y() / kCell))});
+    if (it == range.end()) continue;
+    if (c.z() < it->second.first - kMargin || c.z() > it->second.second + kMargin) continue;
+    out.triangles.push_back(t);
+  }
+  return out;
+}
+
+bool InAnyRoi(const std::vector<const std::vector<detect::Ring2>*>& regions, const Eigen::Vector2d& p) {
+  for (const auto* r : regions) {
+    if (detect::Contains(*r, p)) return true;
+  }
+  return false;
+}
+
+std::string ViewpointsJson(const std::vector<viewpoints::Viewpoint>& vps) {
+  nlohmann::json arr = nlohmann::json::array();
+  for (const auto& v : vps) {
+    arr.push_back({{"x", v.position.x()}, {"y", v.position.y()}, {"z", v.position.z()}, {"cluster", v.cluster},
+                   {"kept_for_inclined_roof", v.kept_for_inclined_roof}});
+  }
+  return nlohmann::json{{"viewpoints", arr}}.dump();
+}
+
+absl::Status Validate(const RepairParams& p) {
+  RETURN_IF_ERROR(p.camera.Validate());
+  if (!(p.surface_density > 0 && p.surface_density <= 100)) return absl::InvalidArgumentError("surface_density must be in (0, 100]");
+  if (p.poisson_depth < 6 || p.poisson_depth > 11) return absl::InvalidArgumentError("poisson_depth must be in 6..11");
+  if (!(p.safety_distance_m > 0 && p.safety_distance_m < 50)) return absl::InvalidArgumentError("safety_distance_m must be in (0, 50)");
+  if (p.network.min_relative_height_m <= p.safety_distance_m) {
+    return absl::InvalidArgumentError("min_relative_height_m must exceed safety_distance_m");
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometry::PointCloud& cloud,
+                                       const std::string& crs, const RepairParams& params,
+                                       const CancelToken& cancel, ProgressSink& progress) {
+  RETURN_IF_ERROR(Validate(params));
+  if (model.buildings.empty()) return absl::InvalidArgumentError("the city model has no buildings");
+  if (cloud.size() < 100) return absl::InvalidArgumentError("the point cloud has fewer than 100 points");
+  RepairResult res;
+  auto stage = Clock::now();
+  const auto end_stage = [&](const char* name) {
+    res.stage_seconds.emplace_back(name, Seconds(stage));
+    stage = Clock::now();
+  };
+
+  // 2.1 error detection and clustering.
+  ASSIGN_OR_RETURN(res.detection, detect::DetectModelErrors(model, cloud, params.detection, cancel, progress));
+  end_stage("detect");
+  if (res.detection.rois.empty()) {
+    return absl::FailedPreconditionError("no model errors found: nothing to fly (the model matches its LiDAR)");
+  }
+  progress.Report("cluster", 0.0, StrCat(res.detection.rois.size(), " ROIs"));
+  ASSIGN_OR_RETURN(res.clusters, detect::ClusterRois(res.detection.rois, params.clustering));
+  progress.Report("cluster", 1.0, StrCat(res.clusters.size(), " clusters"));
+  progress.Intermediate("rois", RoisGeoJson(res, crs));
+  end_stage("cluster");
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+
+  // Scene surface (2.3) and its dilation for collision checks (2.5).
+  progress.Report("surface", 0.0, "normals");
+  ASSIGN_OR_RETURN(const auto normals, pcl_adapter::EstimateNormals(cloud.points, 12));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  progress.Report("surface", 0.3, "Poisson reconstruction");
+  ASSIGN_OR_RETURN(const auto raw_scene, pcl_adapter::PoissonSurface(cloud.points, normals, params.poisson_depth));
+  const geometry::TriangleMesh scene = TrimToData(raw_scene, cloud.points);
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  progress.Report("surface", 0.6, "dilation");
+  std::vector<Eigen::Vector3d> vnormals;
+  std::vector<Eigen::Vector3d> shifted = routing::OffsetVertices(scene, params.safety_distance_m, &vnormals);
+  // Poisson meshes of terrain face up: if the normals came out inward, flip.
+  double up = 0;
+  for (const auto& n : vnormals) up += n.z();
+  if (up < 0) shifted = routing::OffsetVertices(scene, -params.safety_distance_m, &vnormals);
+  for (auto& n : vnormals) {
+    if (up < 0) n = -n;
+  }
+  ASSIGN_OR_RETURN(const auto raw_dilated, pcl_adapter::PoissonSurface(shifted, vnormals, params.poisson_depth));
+  const geometry::TriangleMesh dilated = TrimToData(raw_dilated, shifted);
+  ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
+  ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
+  progress.Report("surface", 1.0, StrCat(scene.triangles.size(), " triangles, dilated by ", params.safety_distance_m, " m"));
+  end_stage("surface");
+
+  // 2.2 + 2.3 per cluster: network, inclined-roof retention, densification.
+  std::mt19937_64 rng(params.seed);
+  for (size_t ci = 0; ci < res.clusters.size(); ++ci) {
+    if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+    progress.Report("viewpoints", static_cast<double>(ci) / static_cast<double>(res.clusters.size()),
+                    StrCat("cluster ", ci + 1, " of ", res.clusters.size()));
+    const detect::RoiCluster& cl = res.clusters[ci];
+    std::vector<const std::vector<detect::Ring2>*> regions;
+    for (const int m : cl.members) regions.push_back(&res.detection.rois[static_cast<size_t>(m)].buffered_polygon);
+    // LiDAR normals in the cluster's region -> oriented 1 x 1 m cells.
+    std::vector<Eigen::Vector3d> rp, rn;
+    for (size_t i = 0; i < cloud.size(); ++i) {
+      const Eigen::Vector2d q = cloud.points[i].head<2>();
+      if ((q.array() < cl.min.array()).any() || (q.array() > cl.max.array()).any()) continue;
+      if (!InAnyRoi(regions, q)) continue;
+      rp.push_back(cloud.points[i]);
+      rn.push_back(normals[i]);
+    }
+    const auto cells = viewpoints::OrientCells(rp, rn, {}, params.inclined);
+    // Surface samples of the scene mesh in the region.
+    std::vector<visibility::SurfacePoint> samples;
+    for (const auto& s : visibility::SampleSurface(scene, {}, 0.0 + params.surface_density, rng)) {
+      const Eigen::Vector2d q = s.position.head<2>();
+      if ((q.array() < cl.min.array()).any() || (q.array() > cl.max.array()).any()) continue;
+      if (InAnyRoi(regions, q)) samples.push_back(s);
+    }
+    const auto network_at = [&](double overlap)
+        -> absl::StatusOr<std::pair<viewpoints::ClusterNetwork, visibility::VisibilityReport>> {
+      ASSIGN_OR_RETURN(auto net, viewpoints::PlanNadirNetwork(static_cast<int>(ci), cl, res.detection.rois,
+                                                              params.camera, params.network, overlap));
+      const auto kept = viewpoints::RetainInclinedRoofViewpoints(net.removed, cells, params.inclined);
+      net.viewpoints.insert(net.viewpoints.end(), kept.begin(), kept.end());
+      ASSIGN_OR_RETURN(auto rep, visibility::EvaluateVisibility(*scene_rc, samples, net.viewpoints, params.camera,
+                                                                params.visibility, cancel));
+      return std::make_pair(std::move(net), std::move(rep));
+    };
+    ASSIGN_OR_RETURN(auto dens, viewpoints::Densify(network_at, params.densify, cancel));
+    ClusterRow row;
+    row.cluster = static_cast<int>(ci);
+    row.rois = cl.members;
+    row.relative_height_m = dens.network.relative_height_m;
+    row.flying_height_m = dens.network.flying_height_m;
+    row.overlap = dens.network.overlap;
+    row.gsd_m = dens.network.gsd_m;
+    row.viewpoints = static_cast<int>(dens.network.viewpoints.size());
+    for (const auto& v : dens.network.viewpoints) row.kept_for_inclined_roofs += v.kept_for_inclined_roof;
+    row.eligible_points = dens.visibility.eligible;
+    row.seen_points = dens.visibility.seen_enough;
+    row.visibility_rate = dens.visibility.rate;
+    row.steps = dens.steps;
+    res.table.push_back(row);
+    for (const auto& v : dens.network.viewpoints) {
+      // A viewpoint under or inside the inflated scene (a canopy, a crane)
+      // cannot be flown to.
+      if (!dilated_rc->Clear(v.position, v.position + Eigen::Vector3d(0, 0, 500))) {
+        ++res.unsafe_viewpoints_removed;
+        continue;
+      }
+      res.viewpoints.push_back(v);
+    }
+  }
+  progress.Report("viewpoints", 1.0, StrCat(res.viewpoints.size(), " viewpoints"));
+  progress.Intermediate("viewpoints", ViewpointsJson(res.viewpoints));
+  end_stage("viewpoints");
+  if (res.viewpoints.empty()) return absl::FailedPreconditionError("every viewpoint is inside the inflated scene");
+
+  // 2.4 routing: both solvers on the same stops; the chosen one flies.
+  routing::RouteRequest req;
+  for (const auto& v : res.viewpoints) req.stops.push_back(v.position);
+  double flying = -std::numeric_limits<double>::infinity();
+  for (const auto& v : res.viewpoints) flying = std::max(flying, v.position.z());
+  std::optional<Eigen::Vector3d> climb;
+  if (params.takeoff) {
+    climb = Eigen::Vector3d(params.takeoff->x(), params.takeoff->y(), flying);
+    req.takeoff = climb;  // route from the top of the climb
+  }
+  req.return_to_takeoff = params.return_to_takeoff;
+  req.solver = params.tsp;
+  req.ga = params.ga;
+  req.algorithm = routing::RouteRequest::Algorithm::kLocalSearch;
+  ASSIGN_OR_RETURN(const routing::Route local, routing::PlanRoute(req, cancel, progress));
+  req.algorithm = routing::RouteRequest::Algorithm::kGenetic;
+  ASSIGN_OR_RETURN(const routing::Route ga, routing::PlanRoute(req, cancel, progress));
+  res.local_search_length_m = local.length_m;
+  res.local_search_time_s = local.solve_time_s;
+  res.ga_length_m = ga.length_m;
+  res.ga_time_s = ga.solve_time_s;
+  const routing::Route& route =
+      params.algorithm == routing::RouteRequest::Algorithm::kGenetic ? ga : local;
+  res.route_length_m = route.length_m;
+  end_stage("route");
+
+  // 2.5 obstacle avoidance on every leg.
+  std::vector<Eigen::Vector3d> path;
+  if (climb) path.push_back(*climb);
+  std::vector<viewpoints::Viewpoint> ordered;
+  for (const int i : route.order) {
+    ordered.push_back(res.viewpoints[static_cast<size_t>(i)]);
+    path.push_back(res.viewpoints[static_cast<size_t>(i)].position);
+  }
+  if (climb && route.closed) path.push_back(*climb);
+  if (!climb && route.closed) path.push_back(path.front());
+  if (params.takeoff) {
+    // The climb column above takeoff must be free above the inflated ground.
+    const Eigen::Vector3d base = *params.takeoff + Eigen::Vector3d(0, 0, params.safety_distance_m + 1.0);
+    if (base.z() < climb->z() && !dilated_rc->Clear(base, *climb)) {
+      return absl::FailedPreconditionError("the climb above the takeoff point is obstructed");
+    }
+  }
+  progress.Report("avoid", 0.0, StrCat(path.size() - 1, " legs"));
+  ASSIGN_OR_RETURN(const auto safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel, &res.avoidance));
+  if (res.avoidance.infeasible_legs > 0) {
+    return absl::FailedPreconditionError(StrCat(res.avoidance.infeasible_legs,
+                                                " leg(s) cannot be routed around the inflated scene"));
+  }
+  progress.Report("avoid", 1.0, StrCat(res.avoidance.colliding_legs, " legs detoured"));
+  end_stage("avoid");
+  res.viewpoints = ordered;
+
+  // Mission: takeoff, climb, viewpoints and detour points, descent, land.
+  mission::Mission& m = res.mission;
+  m.crs = crs;
+  std::vector<bool> explicit_heading;
+  const auto add = [&](mission::WaypointRole role, const Eigen::Vector3d& p, bool photo) {
+    mission::MissionWaypoint w;
+    w.role = role;
+    w.position = p;
+    w.gimbal_pitch_rad = photo ? -M_PI / 2 : 0.0;
+    if (photo) w.actions.push_back(mission::ActionType::kTakePhoto);
+    m.waypoints.push_back(w);
+    explicit_heading.push_back(photo);  // nadir photos keep heading 0
+  };
+  if (params.takeoff) add(mission::WaypointRole::kTakeoff, *params.takeoff, false);
+  size_t next_vp = 0;
+  // Without takeoff the last point closes the tour onto the first; the
+  // mission says closed instead of repeating it.
+  const size_t mission_points = !climb && route.closed && safe.size() > 1 ? safe.size() - 1 : safe.size();
+  for (size_t k = 0; k < mission_points; ++k) {
+    const Eigen::Vector3d& p = safe[k];
+    const bool is_vp = next_vp < ordered.size() && (p - ordered[next_vp].position).norm() < 1e-9;
+    if (is_vp) {
+      add(mission::WaypointRole::kSurvey, p, true);
+      m.waypoints.back().source_index = static_cast<int>(next_vp);
+      ++next_vp;
+    } else {
+      add(mission::WaypointRole::kTransit, p, false);
+    }
+  }
+  if (params.takeoff && route.closed) add(mission::WaypointRole::kReturn, *params.takeoff, false);
+  m.closed = !params.takeoff && route.closed;
+  double len = 0;
+  for (size_t i = 1; i < m.waypoints.size(); ++i) len += (m.waypoints[i].position - m.waypoints[i - 1].position).norm();
+  if (m.closed && m.waypoints.size() > 1) len += (m.waypoints.front().position - m.waypoints.back().position).norm();
+  res.flight_length_m = len;
+  m.length_m = len;
+  std::unique_ptr<geo::CrsTransformer> to_wgs84;
+  if (!geo::IsLocalCrs(crs)) {
+    ASSIGN_OR_RETURN(to_wgs84, geo::CrsTransformer::ToWgs84(crs));
+  }
+  RETURN_IF_ERROR(mission::FinalizeMission(&m, explicit_heading, to_wgs84.get()));
+  return res;
+}
+
+std::string RoisGeoJson(const RepairResult& result, const std::string& crs) {
+  std::vector<int> cluster_of(result.detection.rois.size(), -1);
+  for (size_t c = 0; c < result.clusters.size(); ++c) {
+    for (const int m : result.clusters[c].members) cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
+  }
+  nlohmann::json features = nlohmann::json::array();
+  for (size_t i = 0; i < result.detection.rois.size(); ++i) {
+    const detect::Roi& r = result.detection.rois[i];
+    nlohmann::json rings = nlohmann::json::array();
+    for (const auto& ring : r.polygon) {
+      nlohmann::json coords = nlohmann::json::array();
+      for (const auto& p : ring) coords.push_back({p.x(), p.y()});
+      if (!ring.empty()) coords.push_back({ring[0].x(), ring[0].y()});
+      rings.push_back(coords);
+    }
+    features.push_back({{"type", "Feature"},
+                        {"geometry", {{"type", "Polygon"}, {"coordinates", rings}}},
+                        {"properties",
+                         {{"roi", i},
+                          {"building_id", r.building_id},
+                          {"kind", std::string(detect::ErrorKindName(r.kind))},
+                          {"area_m2", r.area_m2},
+                          {"mean_deviation_m", r.mean_deviation_m},
+                          {"max_deviation_m", r.max_deviation_m},
+                          {"roof_height_m", r.roof_height_m},
+                          {"cluster", cluster_of[i]}}}});
+  }
+  return nlohmann::json{{"type", "FeatureCollection"}, {"crs_name", crs}, {"features", features}}.dump();
+}
+
+}  // namespace vantage::repair

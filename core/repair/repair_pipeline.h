@@ -1,0 +1,107 @@
+#pragma once
+
+// The `repair` pipeline of paper 000 ("Efficient UAV flight planning for
+// LoD2 city model improvement"), stages 2.1-2.5: find where the city model
+// disagrees with its LiDAR, plan local nadir camera networks over those
+// regions only, densify them by the visibility test, route one UAV through
+// all viewpoints and make every leg clear of the inflated scene.
+//
+// Plain inputs, a progress sink and a cancel token in; plain results out.
+// Coordinates stay in the scene CRS (city model and point cloud must share
+// it), metres.
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "absl/status/statusor.h"
+#include "core/common/cancel.h"
+#include "core/common/progress.h"
+#include "core/detect/error_detection.h"
+#include "core/detect/roi_clustering.h"
+#include "core/geometry/point_cloud.h"
+#include "core/io/cityjson_reader.h"
+#include "core/mission/mission.h"
+#include "core/routing/obstacle_avoidance.h"
+#include "core/routing/route_planner.h"
+#include "core/viewpoints/densify.h"
+#include "core/viewpoints/inclined_roofs.h"
+#include "core/viewpoints/nadir_network.h"
+
+namespace vantage::repair {
+
+struct RepairParams {
+  detect::DetectionParams detection;
+  detect::ClusterParams clustering;
+  viewpoints::CameraModel camera;
+  viewpoints::NadirNetworkParams network;
+  viewpoints::InclinedRoofParams inclined;
+  visibility::VisibilityParams visibility;
+  viewpoints::DensifyParams densify;
+  // Surface points per m^2 resampled on the scene mesh for the visibility
+  // test.
+  double surface_density = 4.0;
+  // Scene surface: Poisson reconstruction depth, and the safety distance by
+  // which it is dilated for collision checks, metres.
+  int poisson_depth = 9;
+  double safety_distance_m = 5.0;
+  // Route: without takeoff a closed tour through the viewpoints.
+  std::optional<Eigen::Vector3d> takeoff;
+  bool return_to_takeoff = true;
+  routing::RouteRequest::Algorithm algorithm = routing::RouteRequest::Algorithm::kLocalSearch;
+  routing::TspOptions tsp;
+  routing::GaOptions ga;
+  routing::DetourParams detour;
+  uint64_t seed = 1;
+};
+
+struct ClusterRow {  // paper 000 Table 1
+  int cluster = 0;
+  std::vector<int> rois;
+  double relative_height_m = 0;
+  double flying_height_m = 0;
+  double overlap = 0;
+  double gsd_m = 0;
+  int viewpoints = 0;
+  int kept_for_inclined_roofs = 0;
+  int eligible_points = 0;
+  int seen_points = 0;
+  double visibility_rate = 0;
+  std::vector<viewpoints::DensifyStep> steps;
+};
+
+struct RepairResult {
+  detect::DetectionResult detection;
+  std::vector<detect::RoiCluster> clusters;
+  std::vector<ClusterRow> table;
+  std::vector<viewpoints::Viewpoint> viewpoints;  // in flying order
+  int unsafe_viewpoints_removed = 0;
+  // Both solvers on the same stops: the one used and the other, metres.
+  double route_length_m = 0;        // straight legs, chosen solver
+  double local_search_length_m = 0;
+  double ga_length_m = 0;
+  double local_search_time_s = 0;
+  double ga_time_s = 0;
+  routing::AvoidanceReport avoidance;
+  double flight_length_m = 0;  // with detours
+  mission::Mission mission;
+  // Seconds per stage, in order: detect, cluster, surface, viewpoints,
+  // route, avoid.
+  std::vector<std::pair<std::string, double>> stage_seconds;
+};
+
+// InvalidArgument for bad params or inputs (no buildings, an empty cloud);
+// FailedPrecondition when no error is found (nothing to fly); Cancelled.
+// Intermediate results: "rois" (GeoJSON) after detection, "viewpoints"
+// (JSON) after the viewpoint stage.
+absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometry::PointCloud& cloud,
+                                       const std::string& crs, const RepairParams& params,
+                                       const CancelToken& cancel, ProgressSink& progress);
+
+// The ROIs as a GeoJSON FeatureCollection (polygons in the scene CRS, with
+// building_id, kind, area_m2, mean/max deviation, cluster).
+std::string RoisGeoJson(const RepairResult& result, const std::string& crs);
+
+}  // namespace vantage::repair
