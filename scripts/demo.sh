@@ -1,11 +1,15 @@
 #!/usr/bin/env bash
 # make demo: start vantaged on a temp data dir (embedded SQLite), upload the
-# Delft roof waypoints (derived from ../shared/data, see data/README.md), run
-# a route job with live progress, export the mission into ./out/, stop.
+# Delft LoD1 city model and the AHN3 LiDAR it was built from
+# (../shared/data/ahn3-delft), run a `repair` job with live progress: find
+# where the model disagrees with the LiDAR and plan one collision-free nadir
+# flight over those regions only. Writes the mission and the ROI GeoJSON into
+# ./out/ and stops the server.
 set -euo pipefail
 BUILD="${1:-build}"
 VANTAGED="$BUILD/server/vantaged"
 VANTAGE="$BUILD/clients/cli/vantage"
+SHARED="$(cd "$(dirname "$0")/.." && pwd)/../shared/data"
 DATA="$(mktemp -d -t vantage-demo-XXXXXX)"
 PORT_FILE="$DATA/port"
 mkdir -p out
@@ -24,20 +28,21 @@ export VANTAGE_SERVER="127.0.0.1:$(cat "$PORT_FILE")"
 "$VANTAGE" health > /dev/null
 
 echo "== vantaged serving on $VANTAGE_SERVER (data dir $DATA/data)"
-echo "== upload: 160 roof waypoints over the Delft AHN3 area (EPSG:7415)"
-SCENE=$("$VANTAGE" scene upload --kind waypoints --crs EPSG:7415 --name delft-roofs \
-  data/demo/delft_roof_waypoints.csv | tee /dev/stderr | tail -n 1)
+echo "== upload: Delft city model (CityJSON, 160 LoD1 buildings) and AHN3 LiDAR (LAS, 99,005 points)"
+CITY=$("$VANTAGE" scene upload --kind city-model --crs EPSG:7415 --name delft-lod1 \
+  "$SHARED/ahn3-delft/delft_lod1.city.json" | tee /dev/stderr | tail -n 1)
+CLOUD=$("$VANTAGE" scene upload --kind point-cloud --crs EPSG:7415 --name ahn3-crop \
+  "$SHARED/ahn3-delft/ahn3_crop_84880_447480_100m.las" | tee /dev/stderr | tail -n 1)
 
-echo "== route job: take off in the street at (84900, 447500, 0), visit every waypoint, return"
-JOB=$("$VANTAGE" job submit --type route --scene "$SCENE" \
-  --set takeoff.x=84900 --set takeoff.y=447500 --set takeoff.z=0 \
-  --set time_budget_s=5 --set seed=1 | tail -n 1)
+echo "== repair job: model-vs-LiDAR errors -> nadir networks -> visibility -> route -> obstacle avoidance"
+JOB=$("$VANTAGE" job submit --type repair --scene "$CITY" --scene "$CLOUD" --set seed=1 | tail -n 1)
 "$VANTAGE" job watch "$JOB"
 
 echo "== result"
 "$VANTAGE" job get "$JOB"
-"$VANTAGE" mission get "$JOB" | awk "NR <= 8"
+"$VANTAGE" mission get "$JOB" | awk "NR <= 6"
 echo "   ..."
 "$VANTAGE" mission export "$JOB" --format json --out-dir out
 "$VANTAGE" mission export "$JOB" --format csv --out-dir out
-echo "== done: missions in ./out/"
+"$VANTAGE" job artifact "$JOB" rois.geojson -o "out/$JOB-rois.geojson"
+echo "== done: mission and ROIs in ./out/"

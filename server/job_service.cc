@@ -142,7 +142,55 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   bool subscribed_ = false;
 };
 
+// Streams one stored artifact in chunks.
+class ArtifactReactor final : public grpc::ServerWriteReactor<v1::ArtifactChunk> {
+ public:
+  explicit ArtifactReactor(absl::StatusOr<storage::Artifact> art) {
+    if (!art.ok()) {
+      Finish(ToGrpc(art.status()));
+      return;
+    }
+    art_ = std::move(*art);
+    Next();
+  }
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "stream closed"));
+      return;
+    }
+    Next();
+  }
+  void OnDone() override { delete this; }
+
+ private:
+  void Next() {
+    constexpr size_t kChunk = 256 * 1024;
+    if (!first_ && offset_ >= art_.data.size()) {
+      Finish(grpc::Status::OK);
+      return;
+    }
+    chunk_.Clear();
+    if (first_) chunk_.set_media_type(art_.media_type);
+    first_ = false;
+    const size_t n = std::min(kChunk, art_.data.size() - offset_);
+    chunk_.set_data(art_.data.substr(offset_, n));
+    offset_ += n;
+    StartWrite(&chunk_);
+  }
+  storage::Artifact art_;
+  v1::ArtifactChunk chunk_;
+  size_t offset_ = 0;
+  bool first_ = true;
+};
+
 }  // namespace
+
+grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(grpc::CallbackServerContext*,
+                                                                       const v1::GetJobArtifactRequest* req) {
+  auto job = deps_.store->GetJob(req->job_id());
+  if (!job.ok()) return new ArtifactReactor(job.status());
+  return new ArtifactReactor(deps_.store->GetArtifact(req->job_id(), req->name()));
+}
 
 absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
   ASSIGN_OR_RETURN(const std::string type, JobTypeName(req.type()));

@@ -22,6 +22,8 @@ class JobService final : public v1::JobService::CallbackService {
                                       v1::Job* response) override;
   grpc::ServerWriteReactor<v1::JobEvent>* WatchJob(grpc::CallbackServerContext* context,
                                                    const v1::WatchJobRequest* request) override;
+  grpc::ServerWriteReactor<v1::ArtifactChunk>* GetJobArtifact(grpc::CallbackServerContext* context,
+                                                             const v1::GetJobArtifactRequest* request) override;
 
  private:
   absl::Status Submit(const v1::SubmitJobRequest& request, v1::SubmitJobResponse* response);

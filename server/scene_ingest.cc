@@ -135,6 +135,9 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string fo
     in.read(head.data(), static_cast<std::streamsize>(head.size()));
     head.resize(static_cast<size_t>(in.gcount()));
     ASSIGN_OR_RETURN(format, io::InferSceneFormat(name, head));
+    // A JSON document whose head does not name its type: the kind decides
+    // (a city model's "type" may come after megabytes of CityObjects).
+    if (format == "geojson" && kind == storage::SceneKind::kCityModel) format = "cityjson";
   }
   format = ToLower(format);
   const auto& allowed = FormatsOf(kind);

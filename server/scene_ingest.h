@@ -16,6 +16,7 @@ struct IngestResult {
 // Checks that `format` suits `kind`, infers it if empty, and parses the
 // payload at `path` with the core readers. Returns InvalidArgument with the
 // parser's message (what and where) when the payload does not parse.
+// `name` is the file name (or scene name) used to infer the format.
 absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string format,
                                          const std::string& name, const std::string& path);
 

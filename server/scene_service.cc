@@ -90,7 +90,9 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
       Fail(absl::InvalidArgumentError("empty scene: no bytes uploaded"));
       return;
     }
-    auto ingest = IngestScene(kind_, metadata_.format(), metadata_.name(), writer_->temp_path());
+    auto ingest = IngestScene(kind_, metadata_.format(),
+                              metadata_.file_name().empty() ? metadata_.name() : metadata_.file_name(),
+                              writer_->temp_path());
     if (!ingest.ok()) {
       Fail(ingest.status());
       return;

@@ -122,6 +122,7 @@ int SceneUpload(const Globals& g, const std::string& kind_name, const std::strin
   md->set_kind(kind);
   md->set_format(format);
   md->set_crs(crs);
+  md->set_file_name(std::filesystem::path(file).filename().string());
   bool ok = writer->Write(req);
   std::string buf(kUploadChunk, '\0');
   int64_t offset = 0;
@@ -443,6 +444,30 @@ int JobWatch(const Globals& g, const std::string& id, int64_t after_seq) {
   }
 }
 
+int JobArtifact(const Globals& g, const std::string& id, const std::string& name, const std::string& output) {
+  auto stub = v1::JobService::NewStub(Connect(g));
+  grpc::ClientContext ctx;
+  SetDeadline(&ctx, g);
+  v1::GetJobArtifactRequest req;
+  req.set_job_id(id);
+  req.set_name(name);
+  auto reader = stub->GetJobArtifact(&ctx, req);
+  v1::ArtifactChunk c;
+  std::string data;
+  while (reader->Read(&c)) data += c.data();
+  const auto st = reader->Finish();
+  if (!st.ok()) return Fail(st);
+  if (output.empty() || output == "-") {
+    std::cout << data;
+    return 0;
+  }
+  std::ofstream out(output, std::ios::binary);
+  out << data;
+  if (!out) return Fail("cannot write " + output);
+  fmt::print("wrote {} ({} bytes)\n", output, data.size());
+  return 0;
+}
+
 // --- mission ---
 
 int MissionGet(const Globals& g, const std::string& job, int uav) {
@@ -596,6 +621,13 @@ int main(int argc, char** argv) {
   jw->add_option("ID", id)->required();
   jw->add_option("--after-seq", after_seq, "replay events after this sequence number");
   jw->callback([&] { rc = JobWatch(g, id, after_seq); });
+
+  std::string artifact, artifact_out;
+  auto* ja = job->add_subcommand("artifact", "download a file a job produced (e.g. rois.geojson)");
+  ja->add_option("ID", id)->required();
+  ja->add_option("NAME", artifact, "artifact name, e.g. rois.geojson or mission/0")->required();
+  ja->add_option("-o,--output", artifact_out, "output file (default: stdout)");
+  ja->callback([&] { rc = JobArtifact(g, id, artifact, artifact_out); });
 
   auto* mission = app.add_subcommand("mission", "read the missions of a succeeded job");
   mission->require_subcommand(1);

@@ -10,6 +10,8 @@
 #include <set>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "storage/sqlite/sqlite_store.h"
 #include "tests/integration/client.h"
@@ -658,13 +660,28 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   EXPECT_EQ(photos, r.viewpoint_count());
   EXPECT_TRUE(m.closed());
   EXPECT_NEAR(m.waypoints(0).latitude_deg(), 52.01, 0.02);
-  std::string geojson;
-  // The ROI GeoJSON artifact is in the store (not exported as a mission).
-  auto store = storage::OpenSqliteStore(dir.File("data") + "/vantage.db");
-  ASSERT_TRUE(store.ok());
-  auto art = (*store)->GetArtifact(resp.job().id(), "rois.geojson");
-  ASSERT_TRUE(art.ok());
-  EXPECT_THAT(art->data, HasSubstr("FeatureCollection"));
+  // The ROI GeoJSON artifact.
+  grpc::ClientContext ctx;
+  v1::GetJobArtifactRequest areq;
+  areq.set_job_id(resp.job().id());
+  areq.set_name("rois.geojson");
+  auto reader = c.jobs().GetJobArtifact(&ctx, areq);
+  v1::ArtifactChunk chunk;
+  std::string geojson, media;
+  while (reader->Read(&chunk)) {
+    if (!chunk.media_type().empty()) media = chunk.media_type();
+    geojson += chunk.data();
+  }
+  ASSERT_TRUE(reader->Finish().ok());
+  EXPECT_EQ(media, "application/geo+json");
+  const auto doc = nlohmann::json::parse(geojson);
+  EXPECT_EQ(doc["features"].size(), static_cast<size_t>(r.rois_size()));
+  grpc::ClientContext ctx2;
+  areq.set_name("nope");
+  auto missing = c.jobs().GetJobArtifact(&ctx2, areq);
+  while (missing->Read(&chunk)) {
+  }
+  EXPECT_EQ(missing->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
 }
 
 TEST(RepairJob, RejectsWrongScenes) {
