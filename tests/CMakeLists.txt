@@ -46,6 +46,10 @@ vantage_test(pcl_test LABELS unit
   SOURCES core/pcl/pcl_adapter_test.cc
   LIBS vantage_pcl)
 
+vantage_test(ompl_test LABELS unit
+  SOURCES core/ompl/ompl_planner_test.cc
+  LIBS vantage_ompl)
+
 vantage_test(storage_test LABELS unit
   SOURCES
     storage/sqlite_store_test.cc
