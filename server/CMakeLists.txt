@@ -14,7 +14,7 @@ add_library(vantage_server STATIC
 target_include_directories(vantage_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_server PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_server
-  PUBLIC vantage_proto vantage_core vantage_repair vantage_storage gRPC::grpc++ spdlog::spdlog
+  PUBLIC vantage_proto vantage_core vantage_repair vantage_pcl vantage_storage gRPC::grpc++ spdlog::spdlog
   PRIVATE gRPC::grpc++_reflection)
 
 add_executable(vantaged main.cc)

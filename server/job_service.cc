@@ -257,8 +257,8 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobRe
                                                   a.crs, " and ", b.crs));
     }
     for (const auto& s : repair_scenes) {
-      if (s.kind == storage::SceneKind::kPointCloud && s.format != "las") {
-        return absl::FailedPreconditionError("repair reads LAS point clouds");
+      if (s.kind == storage::SceneKind::kPointCloud && s.format != "las" && s.format != "ply" && s.format != "pcd") {
+        return absl::FailedPreconditionError("repair reads LAS, PLY or PCD point clouds");
       }
     }
   }

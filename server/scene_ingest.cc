@@ -14,6 +14,7 @@
 #include "core/io/obj_reader.h"
 #include "core/io/scene_format.h"
 #include "core/io/waypoints_io.h"
+#include "core/pcl/pcl_io.h"
 #include "server/convert.h"
 
 namespace vantage::server {
@@ -157,6 +158,15 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string fo
         ASSIGN_OR_RETURN(out.stats, LasStats(path));
         return out;
       }
+      if (format == "ply" || format == "pcd") {
+        ASSIGN_OR_RETURN(const geometry::PointCloud pc, pcl_adapter::ReadPointCloudFile(path, format));
+        geometry::Aabb box;
+        for (const auto& p : pc.points) box.Extend(p);
+        SetBbox(box, &out.stats);
+        out.stats.set_element_count(static_cast<int64_t>(pc.size()));
+        (*out.stats.mutable_counts())["points"] = static_cast<int64_t>(pc.size());
+        return out;
+      }
       if (format == "laz") {
         return absl::InvalidArgumentError(
             "LAZ (compressed LAS) is not supported: decompress it to LAS first (e.g. "
@@ -177,8 +187,7 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string fo
     }
   }
   return absl::UnimplementedError(StrCat(format, " ", SceneKindName(kind),
-                                         " scenes are not readable by this vantaged yet (PLY/PCD "
-                                         "arrive with the PCL adapter); use LAS or OBJ"));
+                                         " scenes are not readable by this vantaged yet (meshes: OBJ)"));
 }
 
 }  // namespace vantage::server

@@ -1,6 +1,6 @@
 # PCL behind one adapter translation unit (see pcl_adapter.h).
-find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features surface)
-add_library(vantage_pcl STATIC pcl_adapter.cc)
+find_package(PCL 1.13 REQUIRED COMPONENTS common kdtree search features surface io)
+add_library(vantage_pcl STATIC pcl_adapter.cc pcl_io.cc)
 target_include_directories(vantage_pcl PUBLIC ${PROJECT_SOURCE_DIR})
 target_include_directories(vantage_pcl SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
 target_compile_definitions(vantage_pcl PRIVATE ${PCL_DEFINITIONS})

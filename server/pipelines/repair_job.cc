@@ -7,6 +7,7 @@
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
 #include "core/mission/mission_io.h"
+#include "core/pcl/pcl_io.h"
 #include "core/repair/repair_pipeline.h"
 #include "server/convert.h"
 
@@ -110,7 +111,11 @@ absl::StatusOr<JobOutput> RunRepairJob(const JobInput& input, const CancelToken&
   RETURN_IF_ERROR(ValidateRepairParams(params));
   progress.Report("load", 0.0, "reading the city model and the point cloud");
   ASSIGN_OR_RETURN(const io::CityModel model, io::ReadCityJsonFile(input.payload_paths[static_cast<size_t>(city)]));
-  ASSIGN_OR_RETURN(const geometry::PointCloud points, io::ReadLasFile(input.payload_paths[static_cast<size_t>(cloud)]));
+  const std::string& cloud_path = input.payload_paths[static_cast<size_t>(cloud)];
+  const std::string& cloud_format = input.scenes[static_cast<size_t>(cloud)].format;
+  ASSIGN_OR_RETURN(const geometry::PointCloud points, cloud_format == "las"
+                                                          ? io::ReadLasFile(cloud_path)
+                                                          : pcl_adapter::ReadPointCloudFile(cloud_path, cloud_format));
   progress.Report("load", 1.0, StrCat(model.buildings.size(), " buildings, ", points.size(), " points"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 

@@ -73,3 +73,51 @@ TEST(PoissonSurface, ReconstructsABox) {
 
 }  // namespace
 }  // namespace vantage::pcl_adapter
+
+#include <fstream>
+
+#include "core/pcl/pcl_io.h"
+#include "tests/support/temp_dir.h"
+
+namespace vantage::pcl_adapter {
+namespace {
+
+TEST(ReadPointCloudFile, ReadsAsciiPlyAndPcd) {
+  ::vantage::testing::TempDir dir;
+  std::ofstream(dir.File("a.ply")) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
+                                      "property float z\nend_header\n1 2 3\n4 5 6\n7 8 9\n";
+  std::ofstream(dir.File("a.pcd")) << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                                      "WIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 1 1\n2 2 2\n";
+  auto ply = ReadPointCloudFile(dir.File("a.ply"), "ply");
+  ASSERT_OK(ply);
+  EXPECT_EQ(ply->size(), 3u);
+  EXPECT_EQ(ply->points[2], Eigen::Vector3d(7, 8, 9));
+  auto pcd = ReadPointCloudFile(dir.File("a.pcd"), "pcd");
+  ASSERT_OK(pcd);
+  EXPECT_EQ(pcd->size(), 2u);
+}
+
+TEST(ReadPointCloudFile, RejectsMalformedFiles) {
+  ::vantage::testing::TempDir dir;
+  std::ofstream(dir.File("bad.ply")) << "ply\nformat ascii 1.0\nelement vertex 3\nend_heade\n";
+  EXPECT_FALSE(ReadPointCloudFile(dir.File("bad.ply"), "ply").ok());
+  std::ofstream(dir.File("bad.pcd")) << "garbage\n";
+  EXPECT_FALSE(ReadPointCloudFile(dir.File("bad.pcd"), "pcd").ok());
+  EXPECT_FALSE(ReadPointCloudFile(dir.File("missing.ply"), "ply").ok());
+  // Valid headers, truncated bodies.
+  std::ofstream(dir.File("short.pcd")) << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+                                          "WIDTH 5\nHEIGHT 1\nPOINTS 5\nDATA ascii\n1 1 1\n";
+  auto short_pcd = ReadPointCloudFile(dir.File("short.pcd"), "pcd");
+  EXPECT_TRUE(!short_pcd.ok() || short_pcd->size() <= 5u);
+  std::ofstream(dir.File("short.ply")) << "ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
+                                          "property float x\nproperty float y\nproperty float z\nend_header\nxx";
+  auto short_ply = ReadPointCloudFile(dir.File("short.ply"), "ply");
+  EXPECT_TRUE(!short_ply.ok() || short_ply->size() <= 1000u);
+  std::ofstream(dir.File("noxyz.pcd")) << "VERSION 0.7\nFIELDS a b\nPOINTS 1\nDATA ascii\n1 2\n";
+  EXPECT_THAT(ReadPointCloudFile(dir.File("noxyz.pcd"), "pcd"),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("x, y and z")));
+  EXPECT_FALSE(ReadPointCloudFile(dir.File("bad.ply"), "xyz").ok());
+}
+
+}  // namespace
+}  // namespace vantage::pcl_adapter
