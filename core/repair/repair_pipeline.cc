@@ -10,6 +10,7 @@
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
+#include "core/geometry/grid_index.h"
 #include "core/pcl/pcl_adapter.h"
 #include "core/visibility/ray_caster.h"
 #include "core/visibility/surface_samples.h"
@@ -131,7 +132,17 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   end_stage("surface");
 
   // 2.2 + 2.3 per cluster: network, inclined-roof retention, densification.
+  // Surface samples are drawn once over the whole scene and both they and
+  // the LiDAR points are bucketed, so each cluster touches only its own box
+  // (linear in the number of clusters, not quadratic).
   std::mt19937_64 rng(params.seed);
+  const std::vector<visibility::SurfacePoint> all_samples =
+      visibility::SampleSurface(scene, {}, params.surface_density, rng);
+  std::vector<Eigen::Vector3d> sample_pos;
+  sample_pos.reserve(all_samples.size());
+  for (const auto& s : all_samples) sample_pos.push_back(s.position);
+  const geometry::GridIndex2 sample_index(sample_pos, 8.0);
+  const geometry::GridIndex2 point_index(cloud.points, 8.0);
   for (size_t ci = 0; ci < res.clusters.size(); ++ci) {
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     progress.Report("viewpoints", static_cast<double>(ci) / static_cast<double>(res.clusters.size()),
@@ -139,23 +150,24 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     const detect::RoiCluster& cl = res.clusters[ci];
     std::vector<const std::vector<detect::Ring2>*> regions;
     for (const int m : cl.members) regions.push_back(&res.detection.rois[static_cast<size_t>(m)].buffered_polygon);
+    const auto in_cluster = [&](const Eigen::Vector3d& p) {
+      const Eigen::Vector2d q = p.head<2>();
+      if ((q.array() < cl.min.array()).any() || (q.array() > cl.max.array()).any()) return false;
+      return InAnyRoi(regions, q);
+    };
     // LiDAR normals in the cluster's region -> oriented 1 x 1 m cells.
     std::vector<Eigen::Vector3d> rp, rn;
-    for (size_t i = 0; i < cloud.size(); ++i) {
-      const Eigen::Vector2d q = cloud.points[i].head<2>();
-      if ((q.array() < cl.min.array()).any() || (q.array() > cl.max.array()).any()) continue;
-      if (!InAnyRoi(regions, q)) continue;
+    point_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
+      if (!in_cluster(cloud.points[i])) return;
       rp.push_back(cloud.points[i]);
       rn.push_back(normals[i]);
-    }
+    });
     const auto cells = viewpoints::OrientCells(rp, rn, {}, params.inclined);
     // Surface samples of the scene mesh in the region.
     std::vector<visibility::SurfacePoint> samples;
-    for (const auto& s : visibility::SampleSurface(scene, {}, 0.0 + params.surface_density, rng)) {
-      const Eigen::Vector2d q = s.position.head<2>();
-      if ((q.array() < cl.min.array()).any() || (q.array() > cl.max.array()).any()) continue;
-      if (InAnyRoi(regions, q)) samples.push_back(s);
-    }
+    sample_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
+      if (in_cluster(all_samples[i].position)) samples.push_back(all_samples[i]);
+    });
     const auto network_at = [&](double overlap)
         -> absl::StatusOr<std::pair<viewpoints::ClusterNetwork, visibility::VisibilityReport>> {
       ASSIGN_OR_RETURN(auto net, viewpoints::PlanNadirNetwork(static_cast<int>(ci), cl, res.detection.rois,
