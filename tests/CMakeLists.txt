@@ -50,6 +50,10 @@ vantage_test(ompl_test LABELS unit
   SOURCES core/ompl/ompl_planner_test.cc
   LIBS vantage_ompl)
 
+vantage_test(repair_test LABELS unit
+  SOURCES core/repair/repair_pipeline_test.cc
+  LIBS vantage_repair)
+
 vantage_test(storage_test LABELS unit
   SOURCES
     storage/sqlite_store_test.cc

@@ -11,6 +11,8 @@
 
 #include <cmath>
 #include <cstdio>
+#include <limits>
+#include <unordered_map>
 #include <mutex>
 
 #include "core/common/strings.h"
@@ -94,6 +96,30 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<E
     v.normalize();
     if (v.z() < 0) v = -v;
     out[i] = v;
+  }
+  // "Up" says nothing for walls (|n_z| ~ 0): orient them towards the lower
+  // side of the scene's height field (max z in 1 m columns) 2 m away on
+  // either side - the roof behind a wall is inside, the street in front of
+  // it lower - so Poisson sees one consistent outward field.
+  std::unordered_map<int64_t, float> top;
+  const auto key = [](double x, double y) {
+    return (static_cast<int64_t>(std::floor(x)) << 32) ^ (static_cast<int64_t>(std::floor(y)) & 0xffffffff);
+  };
+  for (const auto& p : points) {
+    auto [it, inserted] = top.emplace(key(p.x(), p.y()), static_cast<float>(p.z()));
+    if (!inserted) it->second = std::max(it->second, static_cast<float>(p.z()));
+  }
+  const auto height = [&](const Eigen::Vector3d& q) {
+    const auto it = top.find(key(q.x(), q.y()));
+    return it == top.end() ? -std::numeric_limits<float>::infinity() : it->second;
+  };
+  for (size_t i = 0; i < out.size(); ++i) {
+    Eigen::Vector3d& v = out[i];
+    if (std::abs(v.z()) > 0.5) continue;
+    const Eigen::Vector3d h(v.x(), v.y(), 0);
+    if (h.norm() < 1e-6) continue;
+    const Eigen::Vector3d step = 2.0 * h.normalized();
+    if (height(points[i] + step) > height(points[i] - step)) v = -v;
   }
   return out;
 }

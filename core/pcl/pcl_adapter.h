@@ -20,8 +20,9 @@ namespace vantage::pcl_adapter {
 
 // Unit normals from a plane fit to each point's k nearest neighbours
 // (pcl::NormalEstimation), flipped to point up (+z): airborne LiDAR sees
-// surfaces from above. Points whose neighbourhood is degenerate get
-// (0, 0, 1). InvalidArgument for k < 3 or fewer than k points.
+// surfaces from above; near-vertical ones (walls) point away from the higher
+// points within 2.5 m (outward). Points whose neighbourhood is degenerate
+// get (0, 0, 1). InvalidArgument for k < 3 or fewer than k points.
 absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<Eigen::Vector3d>& points,
                                                              int k);
 

@@ -1,6 +1,7 @@
 #include "core/repair/repair_pipeline.h"
 
 #include <chrono>
+#include <limits>
 #include <cmath>
 #include <map>
 #include <random>
@@ -25,13 +26,15 @@ using Clock = std::chrono::steady_clock;
 double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
 // Poisson closes open scenes with a bubble far from the data; keep only
-// triangles over 2 m cells that hold points and within 2 m of their height
-// range.
+// triangles over 2 m cells near points, within 2 m of the height range of
+// the 3 x 3 cells around them (the neighbourhood keeps walls, whose
+// triangles fall just beside the cells of the wall points).
 geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& pts) {
   constexpr double kCell = 2.0, kMargin = 2.0;
-  std::map<std::pair<int64_t, int64_t>, std::pair<double, double>> range;
+  using Key = std::pair<int64_t, int64_t>;
+  std::map<Key, std::pair<double, double>> range;
   for (const auto& p : pts) {
-    const auto key = std::make_pair(static_cast<int64_t>(std::floor(p.x() / kCell)), static_cast<int64_t>(std::floor(p.y() / kCell)));
+    const Key key{static_cast<int64_t>(std::floor(p.x() / kCell)), static_cast<int64_t>(std::floor(p.y() / kCell))};
     auto [it, inserted] = range.emplace(key, std::make_pair(p.z(), p.z()));
     if (!inserted) {
       it->second.first = std::min(it->second.first, p.z());
@@ -43,9 +46,17 @@ geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std:
   for (const auto& t : mesh.triangles) {
     const Eigen::Vector3d c = (mesh.vertices[static_cast<size_t>(t[0])] + mesh.vertices[static_cast<size_t>(t[1])] +
                                mesh.vertices[static_cast<size_t>(t[2])]) / 3.0;
-    const auto it = range.find({static_cast<int64_t>(std::floor(c.x() / kCell)), static_cast<int64_t>(std::floor(c.y() / kCell))});
-    if (it == range.end()) continue;
-    if (c.z() < it->second.first - kMargin || c.z() > it->second.second + kMargin) continue;
+    const int64_t ci = static_cast<int64_t>(std::floor(c.x() / kCell)), cj = static_cast<int64_t>(std::floor(c.y() / kCell));
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (int64_t dj = -1; dj <= 1; ++dj) {
+      for (int64_t di = -1; di <= 1; ++di) {
+        const auto it = range.find({ci + di, cj + dj});
+        if (it == range.end()) continue;
+        lo = std::min(lo, it->second.first);
+        hi = std::max(hi, it->second.second);
+      }
+    }
+    if (!std::isfinite(lo) || c.z() < lo - kMargin || c.z() > hi + kMargin) continue;
     out.triangles.push_back(t);
   }
   return out;

@@ -215,3 +215,58 @@ TEST(DetectModelErrors, HonoursCancel) {
 
 }  // namespace
 }  // namespace vantage::detect
+
+#include "core/io/las_reader.h"
+
+namespace vantage::detect {
+namespace {
+
+// Real data: the Delft LoD1 model against the AHN3 LiDAR it was built from.
+// Oracle independent of the detector: per building, the class-6 points over
+// its roof in plan; a roof they match (95 % within 0.3 m of the flat LoD1
+// roof) must get no ROI, a roof they contradict (a quarter of them more
+// than 1.5 m off) must get an outlier ROI.
+TEST(DetectModelErrors, DelftFlatRoofsThatMatchGetNoRoiPitchedOnesDo) {
+  auto model = io::ReadCityJsonFile(SharedData("ahn3-delft/delft_lod1.city.json"));
+  auto cloud = io::ReadLasFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"), {6});
+  ASSERT_OK(model);
+  ASSERT_OK(cloud);
+  NullProgressSink sink;
+  auto res = DetectModelErrors(*model, *cloud, DetectionParams(), NeverCancelled(), sink);
+  ASSERT_OK(res);
+  int matching = 0, contradicting = 0;
+  for (const auto& b : model->buildings) {
+    double roof_z = -1e9;
+    for (const auto& f : b.faces) {
+      if (f.type == io::SurfaceType::kRoof) roof_z = std::max(roof_z, f.polygon[0][0].z());
+    }
+    int n = 0, close = 0, far = 0;
+    for (const auto& p : cloud->points) {
+      if (p.x() < b.bbox.min.x() || p.x() > b.bbox.max.x() || p.y() < b.bbox.min.y() || p.y() > b.bbox.max.y()) continue;
+      if (!InRoofPlan(b, p.x(), p.y())) continue;
+      ++n;
+      close += std::abs(p.z() - roof_z) < 0.3;
+      far += std::abs(p.z() - roof_z) > 1.5;
+    }
+    if (n < 100) continue;  // outside the LiDAR crop or tiny
+    int rois = 0, outliers = 0;
+    for (const auto& r : res->rois) {
+      if (r.building_id != b.id) continue;
+      ++rois;
+      outliers += r.kind == ErrorKind::kOutlier;
+    }
+    if (close >= 0.95 * n) {
+      ++matching;
+      EXPECT_EQ(rois, 0) << b.id << " matches its LiDAR (" << close << "/" << n << ")";
+    } else if (far >= 0.25 * n) {
+      ++contradicting;
+      EXPECT_GE(outliers, 1) << b.id << " has " << far << "/" << n << " points > 1.5 m off";
+    }
+  }
+  EXPECT_GT(contradicting, 10);
+  RecordProperty("matching_roofs", matching);
+  RecordProperty("contradicting_roofs", contradicting);
+}
+
+}  // namespace
+}  // namespace vantage::detect
