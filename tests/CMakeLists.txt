@@ -5,6 +5,13 @@ set(VANTAGE_TEST_DEFS
   VANTAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 
+# Sanitizer builds run the same tests several times slower.
+if(VANTAGE_SANITIZE)
+  set(VANTAGE_TEST_TIMEOUT 1500)
+else()
+  set(VANTAGE_TEST_TIMEOUT 300)
+endif()
+
 function(vantage_test name)
   cmake_parse_arguments(T "" "" "SOURCES;LIBS;LABELS" ${ARGN})
   add_executable(${name} ${T_SOURCES})
@@ -12,7 +19,7 @@ function(vantage_test name)
   target_compile_definitions(${name} PRIVATE ${VANTAGE_TEST_DEFS})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gmock GTest::gtest_main)
-  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT 300
+  gtest_discover_tests(${name} PROPERTIES LABELS "${T_LABELS}" TIMEOUT ${VANTAGE_TEST_TIMEOUT}
                        DISCOVERY_TIMEOUT 60)
 endfunction()
 

@@ -2,4 +2,4 @@
 add_library(vantage_repair STATIC repair_pipeline.cc)
 target_include_directories(vantage_repair PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_repair PRIVATE ${VANTAGE_WARNINGS})
-target_link_libraries(vantage_repair PUBLIC vantage_core vantage_pcl PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(vantage_repair PUBLIC vantage_core vantage_pcl vantage_ompl PRIVATE nlohmann_json::nlohmann_json)

@@ -12,6 +12,7 @@
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "core/geometry/grid_index.h"
+#include "core/ompl/ompl_planner.h"
 #include "core/pcl/pcl_adapter.h"
 #include "core/visibility/ray_caster.h"
 #include "core/visibility/surface_samples.h"
@@ -263,7 +264,28 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     }
   }
   progress.Report("avoid", 0.0, StrCat(path.size() - 1, " legs"));
-  ASSIGN_OR_RETURN(const auto safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel, &res.avoidance));
+  std::vector<Eigen::Vector3d> safe;
+  if (!params.use_ompl) {
+    ASSIGN_OR_RETURN(safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel, &res.avoidance));
+  } else {
+    safe.push_back(path[0]);
+    for (size_t i = 1; i < path.size(); ++i) {
+      ++res.avoidance.legs;
+      ompl_planner::OmplParams op;
+      op.time_budget_s = params.ompl_time_budget_s;
+      op.seed = params.seed;
+      ASSIGN_OR_RETURN(const auto leg, ompl_planner::PlanClearPath(*dilated_rc, path[i - 1], path[i], op, cancel));
+      const bool straight = leg.outcome == ompl_planner::PlanOutcome::kExact && leg.points.size() == 2;
+      if (!straight) ++res.avoidance.colliding_legs;
+      if (leg.outcome != ompl_planner::PlanOutcome::kExact) {
+        ++res.avoidance.infeasible_legs;
+        safe.push_back(path[i]);
+        continue;
+      }
+      if (!straight) res.avoidance.added_length_m += leg.length_m - (path[i] - path[i - 1]).norm();
+      safe.insert(safe.end(), leg.points.begin() + 1, leg.points.end());
+    }
+  }
   if (res.avoidance.infeasible_legs > 0) {
     return absl::FailedPreconditionError(StrCat(res.avoidance.infeasible_legs,
                                                 " leg(s) cannot be routed around the inflated scene"));

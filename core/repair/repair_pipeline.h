@@ -54,6 +54,10 @@ struct RepairParams {
   routing::TspOptions tsp;
   routing::GaOptions ga;
   routing::DetourParams detour;
+  // Replace colliding legs with OMPL RRT* paths instead of the paper's ray
+  // scan (budget per leg, seconds).
+  bool use_ompl = false;
+  double ompl_time_budget_s = 2.0;
   uint64_t seed = 1;
 };
 

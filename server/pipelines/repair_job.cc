@@ -46,6 +46,13 @@ repair::RepairParams ToCore(const v1::RepairParams& p) {
   r.algorithm = p.solver() == "ga" ? routing::RouteRequest::Algorithm::kGenetic
                                    : routing::RouteRequest::Algorithm::kLocalSearch;
   r.tsp.time_budget_s = p.time_budget_s() > 0 ? p.time_budget_s() : 5.0;
+  if (p.has_max_observation_angle_deg()) r.visibility.max_observation_angle_rad = p.max_observation_angle_deg() * M_PI / 180;
+  if (p.has_min_views()) r.visibility.min_views = p.min_views();
+  if (p.has_min_gain_points()) r.densify.min_gain_points = p.min_gain_points();
+  if (p.has_look_ahead()) r.densify.look_ahead = p.look_ahead();
+  if (p.has_max_growth()) r.densify.max_growth = p.max_growth();
+  r.use_ompl = p.detour_method() == "ompl";
+  if (p.has_ompl_time_budget_s()) r.ompl_time_budget_s = p.ompl_time_budget_s();
   r.tsp.seed = p.seed();
   r.ga.seed = p.seed();
   r.seed = p.seed();
@@ -83,6 +90,15 @@ absl::Status ValidateRepairParams(const v1::RepairParams& p) {
   RETURN_IF_ERROR(Range("poisson_depth", p.has_poisson_depth(), p.poisson_depth(), 6, 11));
   RETURN_IF_ERROR(Range("safety_distance_m", p.has_safety_distance_m(), p.safety_distance_m(), 0.5, 49));
   RETURN_IF_ERROR(Range("time_budget_s", true, p.time_budget_s(), 0, 3600));
+  RETURN_IF_ERROR(Range("max_observation_angle_deg", p.has_max_observation_angle_deg(), p.max_observation_angle_deg(), 1, 90));
+  RETURN_IF_ERROR(Range("min_views", p.has_min_views(), p.min_views(), 1, 100));
+  RETURN_IF_ERROR(Range("min_gain_points", p.has_min_gain_points(), p.min_gain_points(), 0, 1e9));
+  RETURN_IF_ERROR(Range("look_ahead", p.has_look_ahead(), p.look_ahead(), 0, 10));
+  RETURN_IF_ERROR(Range("max_growth", p.has_max_growth(), p.max_growth(), 0.01, 100));
+  RETURN_IF_ERROR(Range("ompl_time_budget_s", p.has_ompl_time_budget_s(), p.ompl_time_budget_s(), 0.05, 600));
+  if (!p.detour_method().empty() && p.detour_method() != "rayscan" && p.detour_method() != "ompl") {
+    return absl::InvalidArgumentError(StrCat("detour_method must be 'rayscan' or 'ompl', got '", p.detour_method(), "'"));
+  }
   if (!p.solver().empty() && p.solver() != "local" && p.solver() != "ga") {
     return absl::InvalidArgumentError(StrCat("solver must be 'local' or 'ga', got '", p.solver(), "'"));
   }

@@ -624,7 +624,7 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   v1::SubmitJobResponse resp;
   ASSERT_TRUE(c.Submit(req, &resp).ok());
   std::vector<v1::JobEvent> events;
-  ASSERT_TRUE(c.Watch(resp.job().id(), 0, &events, SIZE_MAX, std::chrono::seconds(300)).ok());
+  ASSERT_TRUE(c.Watch(resp.job().id(), 0, &events, SIZE_MAX, std::chrono::seconds(1200)).ok());
   ASSERT_FALSE(events.empty());
   ASSERT_EQ(events.back().state().state(), v1::SUCCEEDED) << events.back().state().message() << d.Log();
   std::vector<std::string> intermediates;

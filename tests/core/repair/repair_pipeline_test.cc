@@ -117,6 +117,21 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
     EXPECT_FALSE(SegmentHitsBox(a, b, grown)) << "leg into waypoint " << i % w.size() << ": " << a.transpose() << " -> " << b.transpose() << " role " << static_cast<int>(w[i % w.size()].role);
   }
   EXPECT_GT(r->flight_length_m, r->route_length_m);
+
+  // The same with OMPL RRT* as the detour planner.
+  params.use_ompl = true;
+  params.ompl_time_budget_s = 1.0;
+  auto o = RunRepair(*model, cloud, "LOCAL", params, NeverCancelled(), sink);
+  ASSERT_OK(o);
+  EXPECT_EQ(o->avoidance.infeasible_legs, 0);
+  const auto& ow = o->mission.waypoints;
+  for (size_t i = 0; i <= ow.size(); ++i) {
+    if (i == 0 && !o->mission.closed) continue;
+    EXPECT_FALSE(SegmentHitsBox(ow[(i + ow.size() - 1) % ow.size()].position, ow[i % ow.size()].position, grown))
+        << "OMPL leg into waypoint " << i % ow.size();
+  }
+  RecordProperty("rayscan_flight_m", std::to_string(r->flight_length_m));
+  RecordProperty("ompl_flight_m", std::to_string(o->flight_length_m));
 }
 
 }  // namespace
