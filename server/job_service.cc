@@ -10,6 +10,7 @@
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "server/convert.h"
+#include "server/reactors.h"
 #include "server/pipelines/repair_job.h"
 #include "server/pipelines/route_job.h"
 
@@ -17,11 +18,6 @@ namespace vantage::server {
 
 namespace {
 
-grpc::ServerUnaryReactor* Done(grpc::CallbackServerContext* ctx, const absl::Status& s) {
-  auto* r = ctx->DefaultReactor();
-  r->Finish(ToGrpc(s));
-  return r;
-}
 
 constexpr size_t kMaxIdempotencyKey = 128;
 constexpr int kWatchBatch = 64;
@@ -142,54 +138,23 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   bool subscribed_ = false;
 };
 
-// Streams one stored artifact in chunks.
-class ArtifactReactor final : public grpc::ServerWriteReactor<v1::ArtifactChunk> {
- public:
-  explicit ArtifactReactor(absl::StatusOr<storage::Artifact> art) {
-    if (!art.ok()) {
-      Finish(ToGrpc(art.status()));
-      return;
-    }
-    art_ = std::move(*art);
-    Next();
-  }
-  void OnWriteDone(bool ok) override {
-    if (!ok) {
-      Finish(grpc::Status(grpc::StatusCode::CANCELLED, "stream closed"));
-      return;
-    }
-    Next();
-  }
-  void OnDone() override { delete this; }
-
- private:
-  void Next() {
-    constexpr size_t kChunk = 256 * 1024;
-    if (!first_ && offset_ >= art_.data.size()) {
-      Finish(grpc::Status::OK);
-      return;
-    }
-    chunk_.Clear();
-    if (first_) chunk_.set_media_type(art_.media_type);
-    first_ = false;
-    const size_t n = std::min(kChunk, art_.data.size() - offset_);
-    chunk_.set_data(art_.data.substr(offset_, n));
-    offset_ += n;
-    StartWrite(&chunk_);
-  }
-  storage::Artifact art_;
-  v1::ArtifactChunk chunk_;
-  size_t offset_ = 0;
-  bool first_ = true;
-};
 
 }  // namespace
 
 grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(grpc::CallbackServerContext*,
                                                                        const v1::GetJobArtifactRequest* req) {
-  auto job = deps_.store->GetJob(req->job_id());
-  if (!job.ok()) return new ArtifactReactor(job.status());
-  return new ArtifactReactor(deps_.store->GetArtifact(req->job_id(), req->name()));
+  absl::StatusOr<std::string> data;
+  std::string media_type;
+  if (auto job = deps_.store->GetJob(req->job_id()); !job.ok()) {
+    data = job.status();
+  } else if (auto art = deps_.store->GetArtifact(req->job_id(), req->name()); !art.ok()) {
+    data = art.status();
+  } else {
+    data = std::move(art->data);
+    media_type = art->media_type;
+  }
+  return new BytesWriteReactor<v1::ArtifactChunk>(std::move(data),
+                                                  [media_type](v1::ArtifactChunk* c) { c->set_media_type(media_type); });
 }
 
 absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
@@ -276,14 +241,14 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobRe
 grpc::ServerUnaryReactor* JobService::SubmitJob(grpc::CallbackServerContext* ctx,
                                                 const v1::SubmitJobRequest* req,
                                                 v1::SubmitJobResponse* resp) {
-  return Done(ctx, Submit(*req, resp));
+  return FinishUnary(ctx, Submit(*req, resp));
 }
 
 grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx,
                                              const v1::GetJobRequest* req, v1::Job* resp) {
   auto job = deps_.store->GetJob(req->job_id());
   if (job.ok()) ToProto(*job, resp);
-  return Done(ctx, job.status());
+  return FinishUnary(ctx, job.status());
 }
 
 grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
@@ -292,7 +257,7 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
   std::optional<storage::JobState> state;
   if (req->state() != v1::JOB_STATE_UNSPECIFIED) {
     auto s = JobStateFromProto(req->state());
-    if (!s.ok()) return Done(ctx, s.status());
+    if (!s.ok()) return FinishUnary(ctx, s.status());
     state = *s;
   }
   const int size = req->page_size() == 0 ? kDefaultPageSize : req->page_size();
@@ -301,7 +266,7 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
     for (const auto& j : page->jobs) ToProto(j, resp->add_jobs());
     resp->set_next_page_token(page->next_page_token);
   }
-  return Done(ctx, page.status());
+  return FinishUnary(ctx, page.status());
 }
 
 grpc::ServerUnaryReactor* JobService::CancelJob(grpc::CallbackServerContext* ctx,
@@ -315,7 +280,7 @@ grpc::ServerUnaryReactor* JobService::CancelJob(grpc::CallbackServerContext* ctx
     deps_.hub->Notify(job->id);
     ToProto(*job, resp);
   }
-  return Done(ctx, job.status());
+  return FinishUnary(ctx, job.status());
 }
 
 grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(grpc::CallbackServerContext*,

@@ -5,6 +5,7 @@
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "server/convert.h"
+#include "server/reactors.h"
 #include "server/scene_ingest.h"
 #include "storage/ids.h"
 
@@ -12,11 +13,6 @@ namespace vantage::server {
 
 namespace {
 
-grpc::ServerUnaryReactor* Done(grpc::CallbackServerContext* ctx, const absl::Status& s) {
-  auto* r = ctx->DefaultReactor();
-  r->Finish(ToGrpc(s));
-  return r;
-}
 
 absl::Status ValidateMetadata(const v1::SceneMetadata& m) {
   if (m.name().size() > 256) return absl::InvalidArgumentError("name longer than 256 bytes");
@@ -150,7 +146,7 @@ grpc::ServerUnaryReactor* SceneService::GetScene(grpc::CallbackServerContext* ct
                                                  v1::Scene* resp) {
   auto scene = deps_.store->GetScene(req->scene_id());
   if (scene.ok()) ToProto(*scene, resp);
-  return Done(ctx, scene.status());
+  return FinishUnary(ctx, scene.status());
 }
 
 grpc::ServerUnaryReactor* SceneService::ListScenes(grpc::CallbackServerContext* ctx,
@@ -162,7 +158,7 @@ grpc::ServerUnaryReactor* SceneService::ListScenes(grpc::CallbackServerContext* 
     for (const auto& s : page->scenes) ToProto(s, resp->add_scenes());
     resp->set_next_page_token(page->next_page_token);
   }
-  return Done(ctx, page.status());
+  return FinishUnary(ctx, page.status());
 }
 
 grpc::ServerUnaryReactor* SceneService::DeleteScene(grpc::CallbackServerContext* ctx,
@@ -176,7 +172,7 @@ grpc::ServerUnaryReactor* SceneService::DeleteScene(grpc::CallbackServerContext*
     }
     spdlog::info("scene {} deleted", deleted->id);
   }
-  return Done(ctx, deleted.status());
+  return FinishUnary(ctx, deleted.status());
 }
 
 }  // namespace vantage::server

@@ -7,14 +7,15 @@
 #include <sstream>
 
 #include "core/geometry/sampling.h"
+#include "tests/support/boxes.h"
 #include "tests/support/status_matchers.h"
 
 namespace vantage::repair {
 namespace {
 
-struct Box {
-  Eigen::Vector3d lo, hi;
-};
+using ::vantage::testing::Box;
+using ::vantage::testing::SegmentHitsBox;
+
 
 // A CityJSON document of box-shaped LoD2 buildings with semantics.
 std::string BoxesCityJson(const std::vector<Box>& boxes) {
@@ -43,22 +44,6 @@ std::string BoxesCityJson(const std::vector<Box>& boxes) {
   return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" + v.str() + "],\"CityObjects\":{" + o.str() + "}}";
 }
 
-bool SegmentHitsBox(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Box& box) {
-  double t0 = 0, t1 = 1;
-  for (int k = 0; k < 3; ++k) {
-    const double d = b[k] - a[k];
-    if (std::abs(d) < 1e-12) {
-      if (a[k] < box.lo[k] || a[k] > box.hi[k]) return false;
-      continue;
-    }
-    double u = (box.lo[k] - a[k]) / d, w = (box.hi[k] - a[k]) / d;
-    if (u > w) std::swap(u, w);
-    t0 = std::max(t0, u);
-    t1 = std::min(t1, w);
-    if (t0 > t1) return false;
-  }
-  return true;
-}
 
 // Paper 000 sec. 2.5 in the whole pipeline: two erroneous low roofs with a
 // 60 m tower between them. The route between the two local networks must
