@@ -52,14 +52,13 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& o
     return absl::InvalidArgumentError("bad GA options");
   }
   const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
-  TspSolution sol;
   if (n <= 3) {
-    sol.tour.resize(static_cast<size_t>(n));
-    std::iota(sol.tour.begin(), sol.tour.end(), 0);
-    sol.length = sol.initial_length = ClosedTourLength(cost, sol.tour);
-    sol.outcome = TspOutcome::kTrivial;
+    TspSolution sol = TrivialTsp(cost);
+    sol.solve_time_s = elapsed();
+    progress.Report("ga", 1.0, "trivial instance");
     return sol;
   }
+  TspSolution sol;
   std::mt19937_64 rng(o.seed);
   std::vector<Individual> pop(static_cast<size_t>(o.population));
   for (auto& ind : pop) {

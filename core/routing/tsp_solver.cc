@@ -236,6 +236,15 @@ std::vector<int> RotateToZero(std::vector<int> tour) {
 
 }  // namespace
 
+TspSolution TrivialTsp(const CostModel& cost) {
+  TspSolution sol;
+  sol.tour.resize(static_cast<size_t>(cost.size()));
+  std::iota(sol.tour.begin(), sol.tour.end(), 0);
+  sol.length = sol.initial_length = ClosedTourLength(cost, sol.tour);
+  sol.outcome = TspOutcome::kTrivial;
+  return sol;
+}
+
 std::vector<std::vector<int>> NearestNeighbourLists(const CostModel& cost,
                                                     int k) {
   const int n = cost.size();
@@ -332,16 +341,13 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     return std::chrono::duration<double>(Clock::now() - t0).count();
   };
 
-  TspSolution sol;
   if (n <= 3) {
-    sol.tour.resize(static_cast<size_t>(n));
-    std::iota(sol.tour.begin(), sol.tour.end(), 0);
-    sol.length = sol.initial_length = ClosedTourLength(cost, sol.tour);
-    sol.outcome = TspOutcome::kTrivial;
+    TspSolution sol = TrivialTsp(cost);
     sol.solve_time_s = elapsed();
     progress.Report("improve", 1.0, "trivial instance");
     return sol;
   }
+  TspSolution sol;
 
   std::mt19937_64 rng(options.seed);
   progress.Report("construct", 0.0, StrCat(n, " stops"));

@@ -60,6 +60,9 @@ inline constexpr int kMaxTspStops = 20000;
 
 // Building blocks, public for tests and baselines.
 
+// The solution for n <= 3 stops, where every tour is optimal: 0, 1, 2.
+TspSolution TrivialTsp(const CostModel& cost);
+
 // The k cheapest other stops of every stop, ascending by cost.
 std::vector<std::vector<int>> NearestNeighbourLists(const CostModel& cost,
                                                     int k);

@@ -270,6 +270,25 @@ absl::Status CheckPageSize(int page_size) {
   return absl::OkStatus();
 }
 
+// Reads up to page_size rows of `s` (which selects page_size + 1, newest
+// first, with rowid in column `rowid_col`) into `items`; sets `token` to
+// resume after the last one when there are more.
+template <typename Record, typename FromRow>
+absl::Status ReadPage(Stmt& s, int page_size, int rowid_col, FromRow from_row, std::vector<Record>* items,
+                      std::string* token) {
+  int64_t last = 0;
+  while (true) {
+    ASSIGN_OR_RETURN(const bool row, s.Step());
+    if (!row) return absl::OkStatus();
+    if (static_cast<int>(items->size()) == page_size) {
+      *token = StrCat(last);
+      return absl::OkStatus();
+    }
+    items->push_back(from_row(s));
+    last = s.Int(rowid_col);
+  }
+}
+
 absl::StatusOr<JobRecord> LoadJob(sqlite3* db, const std::string& id) {
   Stmt s(db, StrCat("SELECT ", kJobColumns, " FROM jobs WHERE id = ?"));
   s.Bind(1, id);
@@ -338,17 +357,7 @@ class SqliteStore final : public Store {
                         ", rowid FROM scenes WHERE rowid < ? ORDER BY rowid DESC LIMIT ?"));
     s.Bind(1, cursor).Bind(2, static_cast<int64_t>(page_size) + 1);
     ScenePage page;
-    int64_t last = 0;
-    while (true) {
-      ASSIGN_OR_RETURN(const bool row, s.Step());
-      if (!row) break;
-      if (static_cast<int>(page.scenes.size()) == page_size) {
-        page.next_page_token = StrCat(last);
-        break;
-      }
-      page.scenes.push_back(SceneFromRow(s));
-      last = s.Int(10);
-    }
+    RETURN_IF_ERROR(ReadPage(s, page_size, 10, SceneFromRow, &page.scenes, &page.next_page_token));
     return page;
   }
 
@@ -453,17 +462,7 @@ class SqliteStore final : public Store {
     if (state) s.Bind(i++, static_cast<int64_t>(*state));
     s.Bind(i++, static_cast<int64_t>(page_size) + 1);
     JobPage page;
-    int64_t last = 0;
-    while (true) {
-      ASSIGN_OR_RETURN(const bool row, s.Step());
-      if (!row) break;
-      if (static_cast<int>(page.jobs.size()) == page_size) {
-        page.next_page_token = StrCat(last);
-        break;
-      }
-      page.jobs.push_back(JobFromRow(s));
-      last = s.Int(18);
-    }
+    RETURN_IF_ERROR(ReadPage(s, page_size, 18, JobFromRow, &page.jobs, &page.next_page_token));
     return page;
   }
 

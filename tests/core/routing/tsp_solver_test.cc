@@ -199,3 +199,17 @@ TEST(NearestNeighbourTour, IsAPermutationFromStart) {
 
 }  // namespace
 }  // namespace vantage::routing
+
+namespace vantage::routing {
+namespace {
+
+TEST(TrivialTsp, VisitsUpToThreeStopsInOrder) {
+  EuclideanCost cost({{0, 0, 0}, {3, 0, 0}, {3, 4, 0}});
+  const TspSolution s = TrivialTsp(cost);
+  EXPECT_THAT(s.tour, ::testing::ElementsAre(0, 1, 2));
+  EXPECT_DOUBLE_EQ(s.length, 12.0);
+  EXPECT_EQ(s.outcome, TspOutcome::kTrivial);
+}
+
+}  // namespace
+}  // namespace vantage::routing
