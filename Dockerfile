@@ -14,7 +14,9 @@ FROM debian:bookworm-slim
 RUN apt-get update \
  && apt-get install -y --no-install-recommends \
       libgrpc++1.51 libprotobuf32 libabsl20220623 libsqlite3-0 libspdlog1.10 libfmt9 \
-      libproj25 proj-data libssl3 \
+      libproj25 proj-data libssl3 libembree3-3 libompl16 \
+      libpcl-common1.13 libpcl-features1.13 libpcl-filters1.13 libpcl-io1.13 libpcl-kdtree1.13 \
+      libpcl-octree1.13 libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-surface1.13 \
  && rm -rf /var/lib/apt/lists/* \
  && useradd --system --uid 10001 --home-dir /var/lib/vantage --shell /usr/sbin/nologin vantage \
  && mkdir -p /var/lib/vantage && chown vantage:vantage /var/lib/vantage
