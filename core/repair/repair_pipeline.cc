@@ -129,12 +129,15 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   progress.Report("surface", 0.6, "dilation");
   std::vector<Eigen::Vector3d> vnormals;
   std::vector<Eigen::Vector3d> shifted = routing::OffsetVertices(scene, params.safety_distance_m, &vnormals);
-  // Poisson meshes of terrain face up: if the normals came out inward, flip.
+  // Poisson meshes of terrain face up: if the normals came out inward, flip
+  // them and shift the other way.
   double up = 0;
   for (const auto& n : vnormals) up += n.z();
-  if (up < 0) shifted = routing::OffsetVertices(scene, -params.safety_distance_m, &vnormals);
-  for (auto& n : vnormals) {
-    if (up < 0) n = -n;
+  if (up < 0) {
+    for (size_t i = 0; i < vnormals.size(); ++i) {
+      vnormals[i] = -vnormals[i];
+      shifted[i] = scene.vertices[i] + params.safety_distance_m * vnormals[i];
+    }
   }
   ASSIGN_OR_RETURN(const auto raw_dilated, pcl_adapter::PoissonSurface(shifted, vnormals, params.poisson_depth));
   const geometry::TriangleMesh dilated = TrimToData(raw_dilated, shifted);
