@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <cmath>
 #include <numbers>
 
 #include "core/common/strings.h"
@@ -113,6 +114,11 @@ absl::StatusOr<storage::JobState> JobStateFromProto(v1::JobState s) {
 void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out) {
   out->set_seconds(ms / 1000);
   out->set_nanos(static_cast<int32_t>((ms % 1000) * 1000000));
+}
+
+absl::Status CheckFinite(const v1::Vec3& v, const std::string& name) {
+  if (std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z())) return absl::OkStatus();
+  return absl::InvalidArgumentError(name + " must have finite x, y, z");
 }
 
 void ToProto(const storage::SceneRecord& r, v1::Scene* out) {

@@ -42,4 +42,7 @@ void ToProto(const mission::Mission& mission, v1::Mission* out);
 
 void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out);
 
+// InvalidArgument "<name> must have finite x, y, z" unless all three are.
+absl::Status CheckFinite(const v1::Vec3& v, const std::string& name);
+
 }  // namespace vantage::server

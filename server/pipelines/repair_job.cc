@@ -102,10 +102,7 @@ absl::Status ValidateRepairParams(const v1::RepairParams& p) {
   if (!p.solver().empty() && p.solver() != "local" && p.solver() != "ga") {
     return absl::InvalidArgumentError(StrCat("solver must be 'local' or 'ga', got '", p.solver(), "'"));
   }
-  if (p.has_takeoff() && !(std::isfinite(p.takeoff().x()) && std::isfinite(p.takeoff().y()) &&
-                           std::isfinite(p.takeoff().z()))) {
-    return absl::InvalidArgumentError("takeoff must have finite x, y, z");
-  }
+  if (p.has_takeoff()) RETURN_IF_ERROR(CheckFinite(p.takeoff(), "takeoff"));
   const auto core = ToCore(p);
   if (core.densify.start_overlap > core.densify.max_overlap) {
     return absl::InvalidArgumentError("start_overlap must not exceed max_overlap");

@@ -30,12 +30,7 @@ absl::Status ValidateRouteParams(const v1::RouteParams& p) {
     return absl::InvalidArgumentError(
         StrCat("max_iterations must be in [0, ", kMaxIterations, "]"));
   }
-  if (p.has_takeoff()) {
-    const auto& t = p.takeoff();
-    if (!std::isfinite(t.x()) || !std::isfinite(t.y()) || !std::isfinite(t.z())) {
-      return absl::InvalidArgumentError("takeoff must have finite x, y, z");
-    }
-  }
+  if (p.has_takeoff()) return CheckFinite(p.takeoff(), "takeoff");
   return absl::OkStatus();
 }
 

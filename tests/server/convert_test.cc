@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
+
 namespace vantage::server {
 namespace {
 
@@ -52,6 +54,22 @@ TEST(JobStates, MatchTheStoredValues) {
     EXPECT_EQ(v1::JobState_Name(JobStateToProto(s)), storage::JobStateName(s));
     EXPECT_EQ(*JobStateFromProto(JobStateToProto(s)), s);
   }
+}
+
+}  // namespace
+}  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+TEST(CheckFinite, NamesTheFieldWhenACoordinateIsNotFinite) {
+  v1::Vec3 v;
+  v.set_x(1);
+  EXPECT_TRUE(CheckFinite(v, "takeoff").ok());
+  v.set_z(std::nan(""));
+  const absl::Status s = CheckFinite(v, "takeoff");
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(std::string(s.message()), "takeoff must have finite x, y, z");
 }
 
 }  // namespace
