@@ -1,65 +1,79 @@
 #include "core/io/cityjson_reader.h"
 
 #include <cmath>
+#include <cstdint>
 #include <fstream>
-
-#include <nlohmann/json.hpp>
+#include <limits>
+#include <string_view>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/io/json_dom.h"
 
 namespace vantage::io {
 
 namespace {
 
-using Json = nlohmann::json;
-
-constexpr size_t kMaxDocumentBytes = size_t{2} << 30;
+using internal::Expect;
+using internal::Json;
 
 struct Transform {
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();
   Eigen::Vector3d translate = Eigen::Vector3d::Zero();
 };
 
-absl::StatusOr<Transform> ReadTransform(const Json& doc) {
+// Object keys are client-chosen and may be megabytes long; error messages
+// quote at most 64 bytes of them.
+std::string Key(std::string_view key) {
+  if (key.size() <= 64) return std::string(key);
+  return StrCat(key.substr(0, 64), "...");
+}
+
+// `where` is the JSON path prefix of `doc`: "" or "line 1.".
+absl::StatusOr<Transform> ReadTransform(const Json& doc,
+                                        const std::string& where) {
   Transform t;
   if (!doc.contains("transform")) return t;
   const Json& tr = doc["transform"];
-  if (!tr.is_object() || !tr.contains("scale") || !tr.contains("translate") ||
-      !tr["scale"].is_array() || tr["scale"].size() != 3 || !tr["translate"].is_array() ||
-      tr["translate"].size() != 3) {
-    return absl::InvalidArgumentError("transform needs scale[3] and translate[3]");
-  }
-  for (int i = 0; i < 3; ++i) {
-    if (!tr["scale"][i].is_number() || !tr["translate"][i].is_number()) {
-      return absl::InvalidArgumentError("transform values must be numbers");
+  const std::string tw = where + "transform";
+  RETURN_IF_ERROR(
+      Expect(tr.is_object(), tw, "an object with scale[3] and translate[3]"));
+  for (const char* name : {"scale", "translate"}) {
+    const std::string w = StrCat(tw, ".", name);
+    RETURN_IF_ERROR(Expect(tr.contains(name), w, "an array of 3 numbers"));
+    const Json& a = tr[name];
+    RETURN_IF_ERROR(
+        Expect(a.is_array() && a.size() == 3, w, "an array of 3 numbers"));
+    const bool scale = std::string_view(name) == "scale";
+    for (size_t i = 0; i < 3; ++i) {
+      const std::string iw = StrCat(w, "[", i, "]");
+      RETURN_IF_ERROR(Expect(a[i].is_number(), iw, "a number"));
+      const double v = a[i].get<double>();
+      // A zero scale collapses every vertex onto one plane.
+      RETURN_IF_ERROR(Expect(!scale || v != 0, iw, "a non-zero number"));
+      (scale ? t.scale : t.translate)[static_cast<int>(i)] = v;
     }
-    t.scale[i] = tr["scale"][i].get<double>();
-    t.translate[i] = tr["translate"][i].get<double>();
   }
   return t;
 }
 
-absl::StatusOr<std::vector<Eigen::Vector3d>> ReadVertices(const Json& doc, const Transform& t,
-                                                          const std::string& where) {
-  std::vector<Eigen::Vector3d> out;
-  if (!doc.contains("vertices") || !doc["vertices"].is_array()) {
-    return absl::InvalidArgumentError(StrCat(where, ": no \"vertices\" array"));
-  }
-  const Json& vs = doc["vertices"];
-  out.reserve(vs.size());
-  for (size_t i = 0; i < vs.size(); ++i) {
-    const Json& v = vs[i];
-    if (!v.is_array() || v.size() != 3 || !v[0].is_number() || !v[1].is_number() ||
-        !v[2].is_number()) {
-      return absl::InvalidArgumentError(StrCat(where, ".vertices[", i, "]: expected [x, y, z]"));
-    }
-    Eigen::Vector3d p(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+// Applies the transform to the raw vertices the parser diverted, in place.
+absl::Status DecodeVertices(bool seen, const Transform& t,
+                            const std::string& where,
+                            std::vector<Eigen::Vector3d>* vertices) {
+  if (!seen)
+    return absl::InvalidArgumentError(
+        StrCat(where, "vertices: no \"vertices\" array"));
+  for (size_t i = 0; i < vertices->size(); ++i) {
+    Eigen::Vector3d& p = (*vertices)[i];
     p = p.cwiseProduct(t.scale) + t.translate;
-    if (!p.allFinite()) return absl::InvalidArgumentError(StrCat(where, ".vertices[", i, "] is not finite"));
-    out.push_back(p);
+    if (!p.allFinite()) {
+      return absl::InvalidArgumentError(
+          StrCat(where, "vertices[", i,
+                 "]: non-finite coordinate after the transform"));
+    }
   }
-  return out;
+  return absl::OkStatus();
 }
 
 SurfaceType TypeFromName(const std::string& s) {
@@ -80,65 +94,91 @@ double LodValue(const Json& lod) {
 
 std::string LodString(const Json& lod) {
   if (lod.is_string()) return lod.get<std::string>();
-  if (lod.is_number_integer()) return std::to_string(lod.get<int>());
+  if (lod.is_number_unsigned()) return std::to_string(lod.get<uint64_t>());
+  if (lod.is_number_integer()) return std::to_string(lod.get<int64_t>());
   if (lod.is_number()) return fmt::format("{}", lod.get<double>());
   return "";
 }
 
+// A vertex or semantic-surface index: a non-negative integer below `size`.
+// nlohmann stores integers above INT64_MAX as unsigned, so both are read.
+absl::StatusOr<size_t> Index(const Json& v, size_t size,
+                             const std::string& where, const char* what,
+                             const char* of) {
+  if (!v.is_number_integer())
+    return absl::InvalidArgumentError(StrCat(where, ": expected a ", what));
+  const bool ok = v.is_number_unsigned()
+                      ? v.get<uint64_t>() < size
+                      : v.get<int64_t>() >= 0 &&
+                            static_cast<uint64_t>(v.get<int64_t>()) < size;
+  if (!ok) {
+    return absl::InvalidArgumentError(StrCat(where, ": ", what, " ", v.dump(),
+                                             " out of range (", size, " ", of,
+                                             ")"));
+  }
+  return v.is_number_unsigned() ? static_cast<size_t>(v.get<uint64_t>())
+                                : static_cast<size_t>(v.get<int64_t>());
+}
+
 struct Builder {
   const std::vector<Eigen::Vector3d>& vertices;
+  const std::vector<SurfaceType>& surfaces;  // semantics.surfaces[k].type
   CityBuilding* b;
 
-  // A surface: [ring, ring, ...], ring = [index, ...].
-  absl::Status Surface(const Json& s, const Json* sem_surfaces, const Json* sem_value,
-                       const std::string& where) {
-    if (!s.is_array() || s.empty()) return absl::InvalidArgumentError(StrCat(where, ": surface must be a non-empty array of rings"));
+  // A surface: [ring, ring, ...], ring = [index, ...]; `value` is its
+  // semantics.values entry (an index into `surfaces`, null or absent).
+  absl::Status Surface(const Json& s, const Json* value,
+                       const std::string& where, const std::string& vwhere) {
+    RETURN_IF_ERROR(Expect(s.is_array() && !s.empty(), where,
+                           "a non-empty array of rings"));
     CityFace face;
     for (size_t r = 0; r < s.size(); ++r) {
       const Json& ring = s[r];
-      if (!ring.is_array()) return absl::InvalidArgumentError(StrCat(where, "[", r, "]: ring must be an array"));
+      const std::string rw = StrCat(where, "[", r, "]");
+      RETURN_IF_ERROR(Expect(ring.is_array(), rw, "an array"));
       std::vector<Eigen::Vector3d> pts;
+      pts.reserve(ring.size());
       for (size_t k = 0; k < ring.size(); ++k) {
-        if (!ring[k].is_number_integer()) {
-          return absl::InvalidArgumentError(StrCat(where, "[", r, "][", k, "]: vertex index must be an integer"));
-        }
-        const int64_t idx = ring[k].get<int64_t>();
-        if (idx < 0 || idx >= static_cast<int64_t>(vertices.size())) {
-          return absl::InvalidArgumentError(StrCat(where, "[", r, "][", k, "]: vertex index ", idx,
-                                                   " out of range (", vertices.size(), " vertices)"));
-        }
-        pts.push_back(vertices[static_cast<size_t>(idx)]);
+        ASSIGN_OR_RETURN(const size_t idx, Index(ring[k], vertices.size(),
+                                                 StrCat(rw, "[", k, "]"),
+                                                 "vertex index", "vertices"));
+        pts.push_back(vertices[idx]);
       }
-      if (pts.size() >= 3) face.polygon.push_back(std::move(pts));
-      else if (r == 0) return absl::OkStatus();  // degenerate outer ring: skip the face
+      if (pts.size() >= 3) {
+        face.polygon.push_back(std::move(pts));
+      } else if (r == 0) {
+        return absl::OkStatus();  // degenerate outer ring: skip the face
+      }
     }
     if (face.polygon.empty()) return absl::OkStatus();
-    if (sem_surfaces && sem_value && sem_value->is_number_integer()) {
-      const int64_t k = sem_value->get<int64_t>();
-      if (k >= 0 && k < static_cast<int64_t>(sem_surfaces->size())) {
-        const Json& st = (*sem_surfaces)[static_cast<size_t>(k)];
-        if (st.is_object() && st.contains("type") && st["type"].is_string()) {
-          face.type = TypeFromName(st["type"].get<std::string>());
-          face.semantic = true;
-        }
-      }
+    if (value != nullptr && !value->is_null()) {
+      ASSIGN_OR_RETURN(const size_t k, Index(*value, surfaces.size(), vwhere,
+                                             "surface index", "surfaces"));
+      face.type = surfaces[k];
+      face.semantic = true;
     }
     b->faces.push_back(std::move(face));
     return absl::OkStatus();
   }
 
   // depth: 1 = MultiSurface (surfaces), 2 = Solid (shells), 3 = MultiSolid.
-  absl::Status Walk(const Json& boundaries, const Json* values, int depth, const Json* sem_surfaces,
-                    const std::string& where) {
-    if (!boundaries.is_array()) return absl::InvalidArgumentError(StrCat(where, ": boundaries must be an array"));
+  // `values` mirrors `boundaries` one level shallower (CityJSON 2.0 §
+  // "Semantics of geometric primitives"); null or absent means none.
+  absl::Status Walk(const Json& boundaries, const Json* values, int depth,
+                    const std::string& where, const std::string& vwhere) {
+    RETURN_IF_ERROR(Expect(boundaries.is_array(), where, "an array"));
+    if (values != nullptr && values->is_null()) values = nullptr;
+    if (values != nullptr)
+      RETURN_IF_ERROR(Expect(values->is_array(), vwhere, "an array"));
     for (size_t i = 0; i < boundaries.size(); ++i) {
-      const Json* v = nullptr;
-      if (values && values->is_array() && i < values->size()) v = &(*values)[i];
+      const Json* v =
+          values != nullptr && i < values->size() ? &(*values)[i] : nullptr;
       const std::string w = StrCat(where, "[", i, "]");
+      const std::string vw = StrCat(vwhere, "[", i, "]");
       if (depth == 1) {
-        RETURN_IF_ERROR(Surface(boundaries[i], sem_surfaces, v, w));
+        RETURN_IF_ERROR(Surface(boundaries[i], v, w, vw));
       } else {
-        RETURN_IF_ERROR(Walk(boundaries[i], v, depth - 1, sem_surfaces, w));
+        RETURN_IF_ERROR(Walk(boundaries[i], v, depth - 1, w, vw));
       }
     }
     return absl::OkStatus();
@@ -175,7 +215,9 @@ absl::Status Triangulate(CityBuilding* b, const std::string& where) {
   for (size_t fi = 0; fi < b->faces.size(); ++fi) {
     const auto& poly = b->faces[fi].polygon;
     auto tris = geometry::TriangulatePolygon(poly);
-    if (!tris.ok()) return absl::InvalidArgumentError(StrCat(where, " face ", fi, ": ", tris.status().message()));
+    if (!tris.ok())
+      return absl::InvalidArgumentError(
+          StrCat(where, " face ", fi, ": ", tris.status().message()));
     const int base = static_cast<int>(b->mesh.vertices.size());
     for (const auto& ring : poly) {
       for (const auto& p : ring) {
@@ -191,66 +233,124 @@ absl::Status Triangulate(CityBuilding* b, const std::string& where) {
   return absl::OkStatus();
 }
 
-absl::Status ReadObjects(const Json& objects, const std::vector<Eigen::Vector3d>& vertices,
-                         const CityJsonOptions& options, const std::string& where, CityModel* model) {
-  if (!objects.is_object()) return absl::InvalidArgumentError(StrCat(where, ": CityObjects must be an object"));
-  const double wanted = options.lod == "highest" ? -1 : LodValue(Json(options.lod));
+// The semantic surface types of geometry `g` (at path `gw`); `values` is
+// set to its semantics.values, if any.
+absl::StatusOr<std::vector<SurfaceType>> ReadSemantics(const Json& g,
+                                                       const std::string& gw,
+                                                       const Json** values) {
+  std::vector<SurfaceType> out;
+  *values = nullptr;
+  if (!g.contains("semantics") || g["semantics"].is_null()) return out;
+  const Json& sem = g["semantics"];
+  const std::string sw = gw + ".semantics";
+  RETURN_IF_ERROR(Expect(sem.is_object(), sw, "an object"));
+  if (sem.contains("surfaces")) {
+    const Json& surfaces = sem["surfaces"];
+    RETURN_IF_ERROR(Expect(surfaces.is_array(), sw + ".surfaces", "an array"));
+    for (size_t k = 0; k < surfaces.size(); ++k) {
+      const Json& st = surfaces[k];
+      const std::string kw = StrCat(sw, ".surfaces[", k, "]");
+      RETURN_IF_ERROR(Expect(st.is_object(), kw, "an object"));
+      RETURN_IF_ERROR(Expect(st.contains("type") && st["type"].is_string(),
+                             kw + ".type", "a string"));
+      out.push_back(TypeFromName(st["type"].get<std::string>()));
+    }
+  }
+  if (sem.contains("values")) *values = &sem["values"];
+  return out;
+}
+
+absl::Status ReadObjects(const Json& objects,
+                         const std::vector<Eigen::Vector3d>& vertices,
+                         const CityJsonOptions& options,
+                         const std::string& where, CityModel* model) {
+  RETURN_IF_ERROR(Expect(objects.is_object(), where, "an object"));
+  const double wanted =
+      options.lod == "highest" ? -1 : LodValue(Json(options.lod));
   for (auto it = objects.begin(); it != objects.end(); ++it) {
     const Json& obj = it.value();
-    const std::string ow = StrCat(where, ".", it.key());
-    if (!obj.is_object() || !obj.contains("type") || !obj["type"].is_string()) {
-      return absl::InvalidArgumentError(StrCat(ow, ": CityObject without a type"));
-    }
+    const std::string ow = StrCat(where, ".", Key(it.key()));
+    RETURN_IF_ERROR(Expect(obj.is_object(), ow, "an object"));
+    if (!obj.contains("type"))
+      return absl::InvalidArgumentError(
+          StrCat(ow, ": CityObject without a type"));
+    RETURN_IF_ERROR(Expect(obj["type"].is_string(), ow + ".type", "a string"));
     const std::string type = obj["type"].get<std::string>();
     ++model->object_counts[type];
     if (type != "Building" && type != "BuildingPart") continue;
-    if (!obj.contains("geometry") || !obj["geometry"].is_array() || obj["geometry"].empty()) continue;
+    std::string parent_id;
+    if (obj.contains("parents")) {
+      const Json& parents = obj["parents"];
+      RETURN_IF_ERROR(
+          Expect(parents.is_array(), ow + ".parents", "an array of strings"));
+      for (size_t i = 0; i < parents.size(); ++i) {
+        RETURN_IF_ERROR(Expect(parents[i].is_string(),
+                               StrCat(ow, ".parents[", i, "]"), "a string"));
+      }
+      if (!parents.empty()) parent_id = parents[0].get<std::string>();
+    }
+    if (!obj.contains("geometry")) continue;
+    const Json& geometry = obj["geometry"];
+    RETURN_IF_ERROR(Expect(geometry.is_array(), ow + ".geometry", "an array"));
     // Pick the geometry: the requested LoD, else the highest.
-    const Json* chosen = nullptr;
+    size_t chosen = geometry.size();
     double chosen_lod = -2;
-    for (const Json& g : obj["geometry"]) {
-      if (!g.is_object() || !g.contains("type") || !g["type"].is_string()) {
-        return absl::InvalidArgumentError(StrCat(ow, ".geometry: entry without a type"));
+    for (size_t i = 0; i < geometry.size(); ++i) {
+      const Json& g = geometry[i];
+      const std::string gw = StrCat(ow, ".geometry[", i, "]");
+      RETURN_IF_ERROR(Expect(g.is_object(), gw, "an object"));
+      if (!g.contains("type"))
+        return absl::InvalidArgumentError(
+            StrCat(gw, ": geometry without a type"));
+      RETURN_IF_ERROR(Expect(g["type"].is_string(), gw + ".type", "a string"));
+      if (g.contains("lod")) {
+        RETURN_IF_ERROR(Expect(g["lod"].is_number() || g["lod"].is_string(),
+                               gw + ".lod", "a number or a string"));
       }
       const std::string gt = g["type"].get<std::string>();
-      if (gt == "GeometryInstance" || gt == "MultiPoint" || gt == "MultiLineString") continue;
+      if (gt == "GeometryInstance" || gt == "MultiPoint" ||
+          gt == "MultiLineString")
+        continue;
       const double lod = g.contains("lod") ? LodValue(g["lod"]) : 0;
       if (wanted >= 0 && std::abs(lod - wanted) < 1e-9) {
-        chosen = &g;
+        chosen = i;
         break;
       }
       if (lod > chosen_lod) {
-        chosen = &g;
+        chosen = i;
         chosen_lod = lod;
       }
     }
-    if (chosen == nullptr) continue;
-    const Json& g = *chosen;
+    if (chosen == geometry.size()) continue;
+    const Json& g = geometry[chosen];
+    const std::string gw = StrCat(ow, ".geometry[", chosen, "]");
     const std::string gt = g["type"].get<std::string>();
     int depth = 0;
-    if (gt == "MultiSurface" || gt == "CompositeSurface") depth = 1;
-    else if (gt == "Solid") depth = 2;
-    else if (gt == "MultiSolid" || gt == "CompositeSolid") depth = 3;
-    else return absl::InvalidArgumentError(StrCat(ow, ": unsupported geometry type ", gt));
-    if (!g.contains("boundaries")) return absl::InvalidArgumentError(StrCat(ow, ": geometry without boundaries"));
+    if (gt == "MultiSurface" || gt == "CompositeSurface") {
+      depth = 1;
+    } else if (gt == "Solid") {
+      depth = 2;
+    } else if (gt == "MultiSolid" || gt == "CompositeSolid") {
+      depth = 3;
+    } else {
+      return absl::InvalidArgumentError(
+          StrCat(gw, ": unsupported geometry type ", Key(gt)));
+    }
+    if (!g.contains("boundaries"))
+      return absl::InvalidArgumentError(
+          StrCat(gw, ": geometry without boundaries"));
     CityBuilding b;
     b.id = it.key();
+    b.parent_id = parent_id;
     b.type = type;
     b.geometry_type = gt;
     b.lod = g.contains("lod") ? LodString(g["lod"]) : "";
-    if (obj.contains("parents") && obj["parents"].is_array() && !obj["parents"].empty() &&
-        obj["parents"][0].is_string()) {
-      b.parent_id = obj["parents"][0].get<std::string>();
-    }
-    const Json* sem_surfaces = nullptr;
     const Json* values = nullptr;
-    if (g.contains("semantics") && g["semantics"].is_object()) {
-      const Json& sem = g["semantics"];
-      if (sem.contains("surfaces") && sem["surfaces"].is_array()) sem_surfaces = &sem["surfaces"];
-      if (sem.contains("values")) values = &sem["values"];
-    }
-    Builder builder{vertices, &b};
-    RETURN_IF_ERROR(builder.Walk(g["boundaries"], values, depth, sem_surfaces, ow + ".boundaries"));
+    ASSIGN_OR_RETURN(const std::vector<SurfaceType> surfaces,
+                     ReadSemantics(g, gw, &values));
+    Builder builder{vertices, surfaces, &b};
+    RETURN_IF_ERROR(builder.Walk(g["boundaries"], values, depth,
+                                 gw + ".boundaries", gw + ".semantics.values"));
     if (b.faces.empty()) continue;
     InferTypes(&b);
     RETURN_IF_ERROR(Triangulate(&b, ow));
@@ -261,36 +361,142 @@ absl::Status ReadObjects(const Json& objects, const std::vector<Eigen::Vector3d>
   return absl::OkStatus();
 }
 
-absl::StatusOr<Json> Parse(const std::string& text, const std::string& what) {
-  try {
-    return Json::parse(text);
-  } catch (const Json::parse_error& e) {
-    return absl::InvalidArgumentError(StrCat("invalid JSON in ", what, " at byte offset ", e.byte, ": ", e.what()));
+absl::Status CheckHeader(const Json& doc, const std::string& where,
+                         CityModel* model) {
+  if (!doc.is_object() || !doc.contains("type") || !doc["type"].is_string() ||
+      doc["type"].get<std::string>() != "CityJSON") {
+    return absl::InvalidArgumentError(StrCat(
+        where,
+        "not a CityJSON document (top-level \"type\" must be \"CityJSON\")"));
   }
-}
-
-absl::Status CheckHeader(const Json& doc, CityModel* model) {
-  if (!doc.is_object() || doc.value("type", "") != "CityJSON") {
-    return absl::InvalidArgumentError("not a CityJSON document (top-level \"type\" must be \"CityJSON\")");
+  if (doc.contains("version")) {
+    RETURN_IF_ERROR(
+        Expect(doc["version"].is_string(), where + "version", "a string"));
+    model->version = doc["version"].get<std::string>();
   }
-  model->version = doc.contains("version") && doc["version"].is_string()
-                       ? doc["version"].get<std::string>()
-                       : "";
   const std::string mm = model->version.substr(0, 3);  // "1.0.3" -> "1.0"
   if (mm != "1.0" && mm != "1.1" && mm != "2.0") {
-    return absl::InvalidArgumentError(StrCat("unsupported CityJSON version '", model->version, "' (supported: 1.0, 1.1, 2.0)"));
+    return absl::InvalidArgumentError(StrCat("unsupported CityJSON version '",
+                                             Key(model->version),
+                                             "' (supported: 1.0, 1.1, 2.0)"));
   }
-  if (doc.contains("metadata") && doc["metadata"].is_object()) {
+  if (doc.contains("metadata")) {
     const Json& md = doc["metadata"];
+    const std::string mw = where + "metadata";
+    RETURN_IF_ERROR(Expect(md.is_object(), mw, "an object"));
     // 1.0 used "crs": {"epsg": N}; 1.1+ "referenceSystem".
-    if (md.contains("referenceSystem") && md["referenceSystem"].is_string()) {
-      model->crs = CrsFromReferenceSystem(md["referenceSystem"].get<std::string>());
-    } else if (md.contains("crs") && md["crs"].is_object() && md["crs"].contains("epsg") &&
-               md["crs"]["epsg"].is_number_integer()) {
-      model->crs = StrCat("EPSG:", md["crs"]["epsg"].get<int>());
+    if (md.contains("referenceSystem")) {
+      RETURN_IF_ERROR(Expect(md["referenceSystem"].is_string(),
+                             mw + ".referenceSystem", "a string"));
+      model->crs =
+          CrsFromReferenceSystem(md["referenceSystem"].get<std::string>());
+    } else if (md.contains("crs")) {
+      const Json& crs = md["crs"];
+      RETURN_IF_ERROR(Expect(crs.is_object(), mw + ".crs", "an object"));
+      if (crs.contains("epsg")) {
+        const Json& e = crs["epsg"];
+        // EPSG codes are positive and below 2^31 (PROJ stores them as int);
+        // nlohmann keeps every non-negative integer as unsigned.
+        const bool code =
+            e.is_number_unsigned() && e.get<uint64_t>() >= 1 &&
+            e.get<uint64_t>() <= std::numeric_limits<int32_t>::max();
+        RETURN_IF_ERROR(Expect(code, mw + ".crs.epsg",
+                               "an EPSG code (a positive integer)"));
+        model->crs = StrCat("EPSG:", e.get<uint64_t>());
+      }
     }
   }
   return absl::OkStatus();
+}
+
+// Reads the rest of `in`, refusing more than `max_bytes` (before reading
+// anything when the stream can tell its size).
+absl::StatusOr<std::string> ReadAll(std::istream& in, size_t max_bytes) {
+  const auto too_big = [max_bytes] {
+    return absl::ResourceExhaustedError(StrCat(
+        "CityJSON document larger than max_document_bytes (", max_bytes,
+        " bytes); raise CityJsonOptions::max_document_bytes to read it"));
+  };
+  std::string text;
+  const std::streampos start = in.tellg();
+  if (start != std::streampos(-1) && in.seekg(0, std::ios::end)) {
+    const std::streamoff size = in.tellg() - start;
+    in.seekg(start);
+    if (size > 0 && static_cast<uint64_t>(size) > max_bytes) return too_big();
+    if (size > 0) text.reserve(static_cast<size_t>(size));
+  }
+  in.clear();
+  char block[1 << 16];
+  while (in.read(block, sizeof(block)) || in.gcount() > 0) {
+    text.append(block, static_cast<size_t>(in.gcount()));
+    if (text.size() > max_bytes) return too_big();
+  }
+  return text;
+}
+
+absl::StatusOr<CityModel> ReadCityJsonUnguarded(
+    std::istream& in, const CityJsonOptions& options) {
+  ASSIGN_OR_RETURN(const std::string text,
+                   ReadAll(in, options.max_document_bytes));
+  if (StripWhitespace(text).empty())
+    return absl::InvalidArgumentError("empty CityJSON document");
+  CityModel model;
+  // CityJSONSeq: several JSON documents, one per line.
+  const size_t first_nl = text.find('\n');
+  const bool seq =
+      first_nl != std::string::npos &&
+      text.find("\"CityJSONFeature\"", first_nl) != std::string::npos;
+  std::vector<Eigen::Vector3d> vertices;
+  bool vertices_seen = false;
+  internal::JsonParseOptions po;
+  po.vertices = &vertices;
+  po.vertices_seen = &vertices_seen;
+  if (!seq) {
+    ASSIGN_OR_RETURN(const Json doc, internal::ParseJson(text, "document", po));
+    RETURN_IF_ERROR(CheckHeader(doc, "", &model));
+    ASSIGN_OR_RETURN(const Transform t, ReadTransform(doc, ""));
+    RETURN_IF_ERROR(DecodeVertices(vertices_seen, t, "", &vertices));
+    model.vertex_count = static_cast<int64_t>(vertices.size());
+    if (!doc.contains("CityObjects"))
+      return absl::InvalidArgumentError("no \"CityObjects\"");
+    RETURN_IF_ERROR(ReadObjects(doc["CityObjects"], vertices, options,
+                                "CityObjects", &model));
+    return model;
+  }
+  size_t line_no = 0;
+  Transform t;
+  size_t pos = 0;
+  const std::string_view all(text);
+  while (pos < all.size()) {
+    size_t nl = all.find('\n', pos);
+    if (nl == std::string_view::npos) nl = all.size();
+    const std::string_view line = all.substr(pos, nl - pos);
+    pos = nl + 1;
+    ++line_no;
+    if (StripWhitespace(line).empty()) continue;
+    const std::string lw = StrCat("line ", line_no);
+    vertices.clear();
+    vertices_seen = false;
+    po.path = lw + ".";
+    ASSIGN_OR_RETURN(const Json doc, internal::ParseJson(line, lw, po));
+    if (line_no == 1) {
+      RETURN_IF_ERROR(CheckHeader(doc, "line 1: ", &model));
+      ASSIGN_OR_RETURN(t, ReadTransform(doc, "line 1."));
+      continue;
+    }
+    if (!doc.is_object() || !doc.contains("type") || !doc["type"].is_string() ||
+        doc["type"].get<std::string>() != "CityJSONFeature") {
+      return absl::InvalidArgumentError(
+          StrCat(lw, ": expected a CityJSONFeature"));
+    }
+    RETURN_IF_ERROR(DecodeVertices(vertices_seen, t, lw + ".", &vertices));
+    model.vertex_count += static_cast<int64_t>(vertices.size());
+    if (!doc.contains("CityObjects"))
+      return absl::InvalidArgumentError(StrCat(lw, ": no CityObjects"));
+    RETURN_IF_ERROR(ReadObjects(doc["CityObjects"], vertices, options,
+                                lw + ".CityObjects", &model));
+  }
+  return model;
 }
 
 }  // namespace
@@ -301,64 +507,33 @@ std::string CrsFromReferenceSystem(const std::string& rs) {
   const size_t e = upper.find("EPSG");
   if (e == std::string::npos) return "";
   size_t end = upper.size();
-  while (end > e && !std::isdigit(static_cast<unsigned char>(upper[end - 1]))) --end;
+  while (end > e && !std::isdigit(static_cast<unsigned char>(upper[end - 1])))
+    --end;
   size_t start = end;
-  while (start > e && std::isdigit(static_cast<unsigned char>(upper[start - 1]))) --start;
+  while (start > e &&
+         std::isdigit(static_cast<unsigned char>(upper[start - 1])))
+    --start;
   if (start == end) return "";
   return "EPSG:" + upper.substr(start, end - start);
 }
 
-absl::StatusOr<CityModel> ReadCityJson(std::istream& in, const CityJsonOptions& options) {
-  std::string text;
-  char block[1 << 16];
-  while (in.read(block, sizeof(block)) || in.gcount() > 0) {
-    text.append(block, static_cast<size_t>(in.gcount()));
-    if (text.size() > kMaxDocumentBytes) return absl::InvalidArgumentError("CityJSON larger than 2 GiB");
+absl::StatusOr<CityModel> ReadCityJson(std::istream& in,
+                                       const CityJsonOptions& options) {
+  // Every access above checks the type first; this is the last line of
+  // defence, so that a case missed there is a bad request and not an
+  // exception unwinding through a server worker.
+  try {
+    return ReadCityJsonUnguarded(in, options);
+  } catch (const nlohmann::json::exception& e) {
+    return absl::InvalidArgumentError(StrCat("malformed CityJSON: ", e.what()));
+  } catch (const std::bad_alloc&) {
+    return absl::ResourceExhaustedError(
+        "out of memory reading the CityJSON document");
   }
-  if (StripWhitespace(text).empty()) return absl::InvalidArgumentError("empty CityJSON document");
-  CityModel model;
-  // CityJSONSeq: several JSON documents, one per line.
-  const size_t first_nl = text.find('\n');
-  const bool seq = first_nl != std::string::npos &&
-                   text.find("\"CityJSONFeature\"", first_nl) != std::string::npos;
-  if (!seq) {
-    ASSIGN_OR_RETURN(const Json doc, Parse(text, "document"));
-    RETURN_IF_ERROR(CheckHeader(doc, &model));
-    ASSIGN_OR_RETURN(const Transform t, ReadTransform(doc));
-    ASSIGN_OR_RETURN(const auto vertices, ReadVertices(doc, t, "$"));
-    model.vertex_count = static_cast<int64_t>(vertices.size());
-    if (!doc.contains("CityObjects")) return absl::InvalidArgumentError("no \"CityObjects\"");
-    RETURN_IF_ERROR(ReadObjects(doc["CityObjects"], vertices, options, "CityObjects", &model));
-    return model;
-  }
-  size_t line_no = 0;
-  Transform t;
-  size_t pos = 0;
-  while (pos < text.size()) {
-    size_t nl = text.find('\n', pos);
-    if (nl == std::string::npos) nl = text.size();
-    const std::string line = text.substr(pos, nl - pos);
-    pos = nl + 1;
-    ++line_no;
-    if (StripWhitespace(line).empty()) continue;
-    ASSIGN_OR_RETURN(const Json doc, Parse(line, StrCat("line ", line_no)));
-    if (line_no == 1) {
-      RETURN_IF_ERROR(CheckHeader(doc, &model));
-      ASSIGN_OR_RETURN(t, ReadTransform(doc));
-      continue;
-    }
-    if (doc.value("type", "") != "CityJSONFeature") {
-      return absl::InvalidArgumentError(StrCat("line ", line_no, ": expected a CityJSONFeature"));
-    }
-    ASSIGN_OR_RETURN(const auto vertices, ReadVertices(doc, t, StrCat("line ", line_no)));
-    model.vertex_count += static_cast<int64_t>(vertices.size());
-    if (!doc.contains("CityObjects")) return absl::InvalidArgumentError(StrCat("line ", line_no, ": no CityObjects"));
-    RETURN_IF_ERROR(ReadObjects(doc["CityObjects"], vertices, options, StrCat("line ", line_no, ".CityObjects"), &model));
-  }
-  return model;
 }
 
-absl::StatusOr<CityModel> ReadCityJsonFile(const std::string& path, const CityJsonOptions& options) {
+absl::StatusOr<CityModel> ReadCityJsonFile(const std::string& path,
+                                           const CityJsonOptions& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return absl::NotFoundError(StrCat("cannot open ", path));
   return ReadCityJson(in, options);

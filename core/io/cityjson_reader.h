@@ -1,11 +1,10 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <istream>
 #include <map>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/aabb.h"
@@ -31,7 +30,8 @@ struct CityBuilding {
   std::string parent_id;  // for a BuildingPart; empty otherwise
   std::string type;       // "Building" / "BuildingPart"
   std::string lod;        // e.g. "2.2", "1"
-  std::string geometry_type;  // Solid / MultiSurface / CompositeSurface / MultiSolid
+  std::string
+      geometry_type;  // Solid / MultiSurface / CompositeSurface / MultiSolid
   std::vector<CityFace> faces;
   // Triangulation of all faces; face_of_triangle[i] indexes `faces`.
   geometry::TriangleMesh mesh;
@@ -54,6 +54,12 @@ struct CityJsonOptions {
   // Which LoD to take when an object has several: "highest" or a value such
   // as "2.2" / "1.2" (then objects without it fall back to their highest).
   std::string lod = "highest";
+  // Documents larger than this are refused with ResourceExhausted before
+  // they are parsed. Peak memory is roughly the document size plus 24 bytes
+  // per vertex plus ~10x the size of everything that is not "vertices"
+  // (nlohmann DOM nodes), so the default keeps a worst case in single-digit
+  // GiB.
+  size_t max_document_bytes = size_t{512} << 20;
 };
 
 // Reads CityJSON 1.0 / 1.1 / 2.0 (one document) or CityJSONSeq (a CityJSON
@@ -63,7 +69,8 @@ struct CityJsonOptions {
 // geometry; their polygons, with holes, are triangulated. Other CityObjects
 // are counted only. InvalidArgument with a JSON path for malformed input
 // (bad vertex indices, wrong nesting, missing members).
-absl::StatusOr<CityModel> ReadCityJson(std::istream& in, const CityJsonOptions& options = {});
+absl::StatusOr<CityModel> ReadCityJson(std::istream& in,
+                                       const CityJsonOptions& options = {});
 absl::StatusOr<CityModel> ReadCityJsonFile(const std::string& path,
                                            const CityJsonOptions& options = {});
 
