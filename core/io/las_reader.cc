@@ -15,7 +15,8 @@ namespace {
 
 // Little-endian field readers over a byte buffer (LAS is little-endian; so
 // is every machine vantage runs on, checked below).
-static_assert(std::endian::native == std::endian::little, "LAS reader assumes little-endian");
+static_assert(std::endian::native == std::endian::little,
+              "LAS reader assumes little-endian");
 
 template <typename T>
 T Get(const char* p) {
@@ -26,14 +27,22 @@ T Get(const char* p) {
 
 int MinRecordLength(int format) {
   switch (format) {
-    case 0: return 20;
-    case 1: return 28;
-    case 2: return 26;
-    case 3: return 34;
-    case 6: return 30;
-    case 7: return 36;
-    case 8: return 38;
-    default: return -1;
+    case 0:
+      return 20;
+    case 1:
+      return 28;
+    case 2:
+      return 26;
+    case 3:
+      return 34;
+    case 6:
+      return 30;
+    case 7:
+      return 36;
+    case 8:
+      return 38;
+    default:
+      return -1;
   }
 }
 
@@ -60,27 +69,35 @@ std::optional<int> EpsgFromGeoKeys(const std::string& data) {
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(const std::string& path) {
+absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
+    const std::string& path) {
   std::unique_ptr<LasReader> r(new LasReader());
   r->in_.open(path, std::ios::binary);
   if (!r->in_) return absl::NotFoundError(StrCat("cannot open ", path));
+  // Every size the header declares is checked against the file's before
+  // anything is allocated or read for it: a 439-byte file must not be able
+  // to ask for gigabytes.
   std::error_code ec;
   const uint64_t file_size = std::filesystem::file_size(path, ec);
+  if (ec)
+    return absl::InvalidArgumentError(
+        StrCat("cannot determine the size of ", path, ": ", ec.message()));
   char h[375] = {0};
   r->in_.read(h, sizeof(h));
   const auto got = static_cast<size_t>(r->in_.gcount());
   r->in_.clear();
   if (got < 227 || std::memcmp(h, "LASF", 4) != 0) {
     return absl::InvalidArgumentError(
-        "not a LAS file: no 'LASF' signature and 227-byte header at byte offset 0");
+        "not a LAS file: no 'LASF' signature and 227-byte header at byte "
+        "offset 0");
   }
   LasHeader& hd = r->header_;
   hd.version_major = static_cast<uint8_t>(h[24]);
   hd.version_minor = static_cast<uint8_t>(h[25]);
   if (hd.version_major != 1 || hd.version_minor > 4) {
     return absl::InvalidArgumentError(
-        StrCat("unsupported LAS version ", hd.version_major, ".", hd.version_minor,
-               " at byte offset 24 (supported: 1.0-1.4)"));
+        StrCat("unsupported LAS version ", hd.version_major, ".",
+               hd.version_minor, " at byte offset 24 (supported: 1.0-1.4)"));
   }
   const uint16_t header_size = Get<uint16_t>(h + 94);
   hd.offset_to_points = Get<uint32_t>(h + 96);
@@ -88,20 +105,24 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(const std::string& pa
   const uint8_t format_byte = static_cast<uint8_t>(h[104]);
   if (format_byte & 0xC0) {
     return absl::InvalidArgumentError(
-        "this is a LAZ (compressed LAS) file; vantage reads uncompressed LAS only: decompress "
-        "it first (e.g. 'las2las -i in.laz -o out.las' or 'pdal translate in.laz out.las')");
+        "this is a LAZ (compressed LAS) file; vantage reads uncompressed LAS "
+        "only: decompress "
+        "it first (e.g. 'las2las -i in.laz -o out.las' or 'pdal translate "
+        "in.laz out.las')");
   }
   hd.point_format = format_byte;
   hd.record_length = Get<uint16_t>(h + 105);
   const int min_len = MinRecordLength(hd.point_format);
   if (min_len < 0) {
-    return absl::InvalidArgumentError(StrCat("unsupported LAS point format ", hd.point_format,
-                                             " at byte offset 104 (supported: 0-3, 6-8)"));
+    return absl::InvalidArgumentError(
+        StrCat("unsupported LAS point format ", hd.point_format,
+               " at byte offset 104 (supported: 0-3, 6-8)"));
   }
   if (hd.record_length < min_len) {
     return absl::InvalidArgumentError(
-        StrCat("point record length ", hd.record_length, " at byte offset 105 is shorter than the ",
-               min_len, " bytes of point format ", hd.point_format));
+        StrCat("point record length ", hd.record_length,
+               " at byte offset 105 is shorter than the ", min_len,
+               " bytes of point format ", hd.point_format));
   }
   hd.point_count = Get<uint32_t>(h + 107);
   if (hd.version_minor >= 4 && header_size >= 375 && got >= 375) {
@@ -115,33 +136,69 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(const std::string& pa
     hd.min[i] = Get<double>(h + 187 + 16 * i);
   }
   for (int i = 0; i < 3; ++i) {
-    if (!std::isfinite(hd.scale[i]) || hd.scale[i] == 0 || !std::isfinite(hd.offset[i])) {
+    if (!std::isfinite(hd.scale[i]) || hd.scale[i] == 0 ||
+        !std::isfinite(hd.offset[i])) {
       return absl::InvalidArgumentError(
-          StrCat("invalid scale/offset in the LAS header (byte offset ", 131 + 8 * i, ")"));
+          StrCat("invalid scale/offset in the LAS header (byte offset ",
+                 131 + 8 * i, ")"));
+    }
+    // Positions are int32 * scale + offset: if the extreme int32 gives a
+    // finite double, every point does (a scale of 1e300 does not).
+    if (!std::isfinite(std::abs(hd.scale[i]) * 2147483648.0 +
+                       std::abs(hd.offset[i]))) {
+      return absl::InvalidArgumentError(
+          StrCat("LAS scale ", hd.scale[i], " and offset ", hd.offset[i],
+                 " (byte offsets ", 131 + 8 * i, ", ", 155 + 8 * i,
+                 ") give non-finite coordinates"));
     }
   }
-  if (header_size < 227 || hd.offset_to_points < header_size) {
-    return absl::InvalidArgumentError(StrCat("inconsistent LAS header: header size ", header_size,
-                                             ", offset to point data ", hd.offset_to_points));
-  }
-  const uint64_t need =
-      hd.offset_to_points + hd.point_count * static_cast<uint64_t>(hd.record_length);
-  if (!ec && file_size < need) {
+  if (header_size < 227 || header_size > file_size) {
     return absl::InvalidArgumentError(
-        StrCat("truncated LAS file: the header promises ", hd.point_count, " points of ",
-               hd.record_length, " bytes from byte offset ", hd.offset_to_points, " (", need,
-               " bytes) but the file has ", file_size));
+        StrCat("invalid LAS header size ", header_size,
+               " at byte offset 94 (at least 227, at most the file's ",
+               file_size, " bytes)"));
   }
-  // VLRs: 54-byte headers after the public header.
+  if (hd.offset_to_points < header_size || hd.offset_to_points > file_size) {
+    return absl::InvalidArgumentError(
+        StrCat("invalid offset to point data ", hd.offset_to_points,
+               " at byte offset 96 (header size ", header_size, ", file size ",
+               file_size, ")"));
+  }
+  uint64_t point_bytes = 0, need = 0;
+  if (__builtin_mul_overflow(hd.point_count,
+                             static_cast<uint64_t>(hd.record_length),
+                             &point_bytes) ||
+      __builtin_add_overflow(hd.offset_to_points, point_bytes, &need) ||
+      need > file_size) {
+    return absl::InvalidArgumentError(
+        StrCat("truncated LAS file: the header promises ", hd.point_count,
+               " points of ", hd.record_length, " bytes from byte offset ",
+               hd.offset_to_points, " but the file has ", file_size, " bytes"));
+  }
+  // VLRs: 54-byte headers after the public header, all before the points.
   uint64_t pos = header_size;
-  for (uint32_t i = 0; i < num_vlrs && pos + 54 <= hd.offset_to_points; ++i) {
+  for (uint32_t i = 0; i < num_vlrs; ++i) {
+    if (pos + 54 > hd.offset_to_points) {
+      return absl::InvalidArgumentError(StrCat(
+          "the header declares ", num_vlrs, " VLRs but VLR ", i,
+          " at byte offset ", pos, " does not fit before the point data at ",
+          hd.offset_to_points));
+    }
     char vh[54];
     r->in_.seekg(static_cast<std::streamoff>(pos));
     r->in_.read(vh, sizeof(vh));
-    if (r->in_.gcount() != 54) break;
+    if (r->in_.gcount() != 54) {
+      return absl::InvalidArgumentError(
+          StrCat("LAS file ends inside VLR ", i, " at byte offset ", pos));
+    }
     const std::string user(vh + 2, strnlen(vh + 2, 16));
     const uint16_t record_id = Get<uint16_t>(vh + 18);
     const uint16_t length = Get<uint16_t>(vh + 20);
+    if (pos + 54 + length > hd.offset_to_points) {
+      return absl::InvalidArgumentError(StrCat(
+          "VLR ", i, " at byte offset ", pos, ": its ", length,
+          " bytes of data run past the point data at ", hd.offset_to_points));
+    }
     if (user == "LASF_Projection" && record_id == kGeoKeyDirectory) {
       std::string data(length, '\0');
       r->in_.read(data.data(), length);
@@ -150,7 +207,8 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(const std::string& pa
       hd.has_wkt = true;
     } else if (user == "laszip encoded") {
       return absl::InvalidArgumentError(
-          "this LAS file carries a LASzip VLR (compressed points); decompress it first");
+          "this LAS file carries a LASzip VLR (compressed points); decompress "
+          "it first");
     }
     pos += 54 + length;
   }
@@ -159,7 +217,8 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(const std::string& pa
   return r;
 }
 
-absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points, std::vector<LasPoint>* out) {
+absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
+                                            std::vector<LasPoint>* out) {
   const uint64_t left = header_.point_count - read_;
   const size_t n = static_cast<size_t>(std::min<uint64_t>(left, max_points));
   if (n == 0) return size_t{0};
@@ -167,17 +226,27 @@ absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points, std::vector<LasPo
   buffer_.resize(n * rl);
   in_.read(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
   if (static_cast<size_t>(in_.gcount()) != buffer_.size()) {
-    return absl::InvalidArgumentError(
-        StrCat("LAS file ends inside point ", read_ + static_cast<uint64_t>(in_.gcount()) / rl,
-               " (byte offset ", header_.offset_to_points + read_ * rl + static_cast<uint64_t>(in_.gcount()), ")"));
+    return absl::InvalidArgumentError(StrCat(
+        "LAS file ends inside point ",
+        read_ + static_cast<uint64_t>(in_.gcount()) / rl, " (byte offset ",
+        header_.offset_to_points + read_ * rl +
+            static_cast<uint64_t>(in_.gcount()),
+        ")"));
   }
   const bool extended = header_.point_format >= 6;
   for (size_t i = 0; i < n; ++i) {
     const char* p = buffer_.data() + i * rl;
     LasPoint pt;
-    pt.position = {Get<int32_t>(p) * header_.scale.x() + header_.offset.x(),
-                   Get<int32_t>(p + 4) * header_.scale.y() + header_.offset.y(),
-                   Get<int32_t>(p + 8) * header_.scale.z() + header_.offset.z()};
+    pt.position = {
+        Get<int32_t>(p) * header_.scale.x() + header_.offset.x(),
+        Get<int32_t>(p + 4) * header_.scale.y() + header_.offset.y(),
+        Get<int32_t>(p + 8) * header_.scale.z() + header_.offset.z()};
+    if (!pt.position.allFinite()) {
+      // Unreachable after Open's scale check; kept so that no caller's bbox
+      // can ever become inf.
+      return absl::InvalidArgumentError(
+          StrCat("point ", read_ + i, ": non-finite coordinate"));
+    }
     pt.intensity = Get<uint16_t>(p + 12);
     const uint8_t ret = static_cast<uint8_t>(p[14]);
     if (extended) {
@@ -195,11 +264,12 @@ absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points, std::vector<LasPo
   return n;
 }
 
-absl::StatusOr<geometry::PointCloud> ReadLasFile(const std::string& path,
-                                                 const std::vector<uint8_t>& classes) {
+absl::StatusOr<geometry::PointCloud> ReadLasFile(
+    const std::string& path, const std::vector<uint8_t>& classes) {
   ASSIGN_OR_RETURN(auto reader, LasReader::Open(path));
   geometry::PointCloud cloud;
-  if (classes.empty()) cloud.Reserve(static_cast<size_t>(reader->header().point_count));
+  if (classes.empty())
+    cloud.Reserve(static_cast<size_t>(reader->header().point_count));
   bool keep[256];
   std::fill(keep, keep + 256, classes.empty());
   for (const uint8_t c : classes) keep[c] = true;

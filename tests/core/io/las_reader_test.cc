@@ -3,9 +3,12 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
+#include <cstring>
 #include <fstream>
 #include <map>
 
+#include "tests/core/io/address_space_limit.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 
@@ -19,11 +22,13 @@ using ::vantage::testing::TempDir;
 
 std::string Bytes(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return std::string((std::istreambuf_iterator<char>(in)),
+                     std::istreambuf_iterator<char>());
 }
 
 TEST(LasReader, ReadsAhn3CropWithItsClassCounts) {
-  auto r = LasReader::Open(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
+  auto r =
+      LasReader::Open(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
   ASSERT_OK(r);
   const LasHeader& h = (*r)->header();
   EXPECT_EQ(h.version_minor, 2);
@@ -61,7 +66,8 @@ TEST(LasReader, ReadsEveryShippedFormat) {
     int format;
     int minor;
   };
-  for (const Case& c : {Case{"las-formats/sample_c.las", 3, 2}, Case{"las-formats/simple1_4.las", 7, 4},
+  for (const Case& c : {Case{"las-formats/sample_c.las", 3, 2},
+                        Case{"las-formats/simple1_4.las", 7, 4},
                         Case{"las-formats/vegetation_1_3.las", -1, 3},
                         Case{"las-formats/warsaw_small.las", 3, -1},
                         Case{"las-formats/autzen-thin.las", 3, -1},
@@ -83,7 +89,8 @@ TEST(LasReader, ReadsEveryShippedFormat) {
 }
 
 TEST(ReadLasFile, FiltersByClass) {
-  auto b = ReadLasFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"), {6});
+  auto b = ReadLasFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"),
+                       {6});
   ASSERT_OK(b);
   EXPECT_EQ(b->size(), 33932u);
   for (const uint8_t c : b->classification) EXPECT_EQ(c, 6);
@@ -102,43 +109,161 @@ class MalformedLas : public ::testing::Test {
 
 TEST_F(MalformedLas, RejectsNonLas) {
   EXPECT_THAT(LasReader::Open(Write("hello world")),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("not a LAS file")));
-  EXPECT_THAT(LasReader::Open(Write("")), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("LASF")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("not a LAS file")));
+  EXPECT_THAT(LasReader::Open(Write("")),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("LASF")));
 }
 
 TEST_F(MalformedLas, RejectsTruncatedPointData) {
   EXPECT_THAT(LasReader::Open(Write(good_.substr(0, good_.size() - 100))),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("truncated LAS file")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("truncated LAS file")));
 }
 
 TEST_F(MalformedLas, RefusesLazWithAClearMessage) {
   std::string laz = good_;
   laz[104] = static_cast<char>(laz[104] | 0x80);
   EXPECT_THAT(LasReader::Open(Write(laz)),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("decompress it first")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("decompress it first")));
 }
 
 TEST_F(MalformedLas, RejectsUnknownVersionAndFormat) {
   std::string v = good_;
   v[24] = 2;
-  EXPECT_THAT(LasReader::Open(Write(v)), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("version 2.")));
+  EXPECT_THAT(
+      LasReader::Open(Write(v)),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("version 2.")));
   std::string f = good_;
   f[104] = 5;
-  EXPECT_THAT(LasReader::Open(Write(f)), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("point format 5")));
+  EXPECT_THAT(LasReader::Open(Write(f)),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("point format 5")));
   std::string len = good_;
   len[105] = 10;
   len[106] = 0;
-  EXPECT_THAT(LasReader::Open(Write(len)), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("shorter")));
+  EXPECT_THAT(
+      LasReader::Open(Write(len)),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("shorter")));
 }
 
 TEST_F(MalformedLas, RejectsZeroScale) {
   std::string z = good_;
   std::memset(z.data() + 131, 0, 8);
-  EXPECT_THAT(LasReader::Open(Write(z)), StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("scale")));
+  EXPECT_THAT(LasReader::Open(Write(z)),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("scale")));
+}
+
+// A LAS 1.4 file built byte by byte: a 375-byte header (point format 6,
+// `record_length`-byte records, 64-bit point count `count`), no VLRs, then
+// `body_bytes` zero bytes of point data.
+std::string Las14(uint64_t count, uint16_t record_length, size_t body_bytes,
+                  double scale = 0.01) {
+  std::string h(375, '\0');
+  std::memcpy(h.data(), "LASF", 4);
+  h[24] = 1;
+  h[25] = 4;
+  const auto put = [&h](size_t at, auto v) {
+    std::memcpy(h.data() + at, &v, sizeof(v));
+  };
+  put(94, uint16_t{375});   // header size
+  put(96, uint32_t{375});   // offset to point data
+  put(100, uint32_t{0});    // number of VLRs
+  h[104] = 6;               // point format
+  put(105, record_length);  // point record length
+  for (int i = 0; i < 3; ++i) put(131 + 8 * i, scale);
+  put(247, count);  // 64-bit number of point records
+  return h + std::string(body_bytes, '\0');
+}
+
+TEST_F(MalformedLas, RejectsPointCountWhoseSizeWrapsAround) {
+  // 2^59 + 2 records of 32 bytes is 2^64 + 64 bytes: the product wraps to
+  // 64, and 375 + 64 = 439 is exactly the file size.
+  const std::string bytes = Las14((uint64_t{1} << 59) + 2, 32, 64);
+  ASSERT_EQ(bytes.size(), 439u);
+  const std::string path = Write(bytes);
+  EXPECT_THAT(LasReader::Open(path),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("576460752303423490 points")));
+  // And it is refused before anything is allocated for the points: the
+  // child may map at most 64 MiB more than it has.
+  EXPECT_EXIT(
+      {
+        if (!::vantage::testing::LimitAddressSpace(64u << 20)) std::_Exit(3);
+        const auto start = std::chrono::steady_clock::now();
+        const auto cloud = ReadLasFile(path);
+        const double s = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - start)
+                             .count();
+        std::fprintf(stderr, "%s\n", cloud.status().ToString().c_str());
+        std::_Exit(cloud.status().code() ==
+                               absl::StatusCode::kInvalidArgument &&
+                           s < 1.0
+                       ? 0
+                       : 1);
+      },
+      ::testing::ExitedWithCode(0), "INVALID_ARGUMENT");
+}
+
+TEST_F(MalformedLas, RejectsHeaderFieldsBeyondTheFile) {
+  // Offset to point data past the end of the file.
+  std::string off = Las14(2, 32, 64);
+  const uint32_t far = 1u << 30;
+  std::memcpy(off.data() + 96, &far, 4);
+  EXPECT_THAT(LasReader::Open(Write(off)),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("offset to point data")));
+  // Header size larger than the file.
+  std::string hs = Las14(0, 32, 0);
+  const uint16_t big = 60000;
+  std::memcpy(hs.data() + 94, &big, 2);
+  std::memcpy(hs.data() + 96, &far, 4);
+  EXPECT_THAT(
+      LasReader::Open(Write(hs)),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("header size")));
+  // A VLR whose length runs past the start of the point data.
+  std::string vlr = Las14(1, 32, 0);
+  std::string rec(54, '\0');
+  std::memcpy(rec.data() + 2, "LASF_Projection", 15);
+  const uint16_t id = 34735, len = 60000;
+  std::memcpy(rec.data() + 18, &id, 2);
+  std::memcpy(rec.data() + 20, &len, 2);
+  vlr += rec + std::string(32, '\0');
+  const uint32_t n_vlrs = 1, offset = 375 + 54;
+  std::memcpy(vlr.data() + 100, &n_vlrs, 4);
+  std::memcpy(vlr.data() + 96, &offset, 4);
+  EXPECT_THAT(LasReader::Open(Write(vlr)),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("VLR 0")));
+  // More VLRs declared than fit before the point data.
+  std::string many = Las14(1, 32, 32);
+  const uint32_t lots = 1000000;
+  std::memcpy(many.data() + 100, &lots, 4);
+  EXPECT_THAT(LasReader::Open(Write(many)),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("VLR")));
+}
+
+TEST_F(MalformedLas, RejectsScaleThatMakesCoordinatesInfinite) {
+  // int32 * 1e300 overflows a double for any |x| > ~1.8e8.
+  std::string inf = Las14(1, 32, 32, 1e300);
+  const int32_t x = 2000000000;
+  std::memcpy(inf.data() + 375, &x, 4);
+  EXPECT_THAT(
+      LasReader::Open(Write(inf)),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("non-finite")));
+}
+
+TEST_F(MalformedLas, AcceptsTheByteBuiltFileWhenItIsHonest) {
+  // The same builder with a true count: the checks above are not what
+  // rejected those files.
+  auto cloud = ReadLasFile(Write(Las14(2, 32, 64)));
+  ASSERT_OK(cloud);
+  EXPECT_EQ(cloud->size(), 2u);
 }
 
 TEST(LasReader, MissingFileIsNotFound) {
-  EXPECT_THAT(LasReader::Open("/nonexistent.las"), StatusIs(absl::StatusCode::kNotFound, ::testing::_));
+  EXPECT_THAT(LasReader::Open("/nonexistent.las"),
+              StatusIs(absl::StatusCode::kNotFound, ::testing::_));
 }
 
 }  // namespace
