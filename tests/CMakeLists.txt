@@ -50,7 +50,7 @@ vantage_test(core_test LABELS unit
   LIBS vantage_core)
 
 vantage_test(pcl_test LABELS unit
-  SOURCES core/pcl/pcl_adapter_test.cc
+  SOURCES core/pcl/pcl_adapter_test.cc core/pcl/pcl_io_test.cc
   LIBS vantage_pcl)
 
 vantage_test(ompl_test LABELS unit

@@ -21,11 +21,14 @@ TEST(EstimateNormals, RecoversATiltedPlaneFarFromTheOrigin) {
   }
   auto n = EstimateNormals(pts, 12);
   ASSERT_OK(n);
-  const Eigen::Vector3d expect = Eigen::Vector3d(-std::sin(M_PI / 6), 0, std::cos(M_PI / 6));
+  const Eigen::Vector3d expect =
+      Eigen::Vector3d(-std::sin(M_PI / 6), 0, std::cos(M_PI / 6));
   int good = 0;
   for (const auto& v : *n) good += v.dot(expect) > 0.995;
   EXPECT_GT(good, 1900);
-  EXPECT_THAT(EstimateNormals(pts, 2), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(EstimateNormals(pts, 2),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::_));
 }
 
 TEST(PoissonSurface, ReconstructsABox) {
@@ -41,10 +44,14 @@ TEST(PoissonSurface, ReconstructsABox) {
   for (int i = 0; i < 8000; ++i) {
     const double a = 10 * u(rng), z = 6 * u(rng);
     const int side = i % 4;
-    const Eigen::Vector3d p = side == 0 ? Eigen::Vector3d(a, 0, z) : side == 1 ? Eigen::Vector3d(10, a, z)
-                            : side == 2 ? Eigen::Vector3d(a, 10, z) : Eigen::Vector3d(0, a, z);
-    const Eigen::Vector3d n = side == 0 ? Eigen::Vector3d(0, -1, 0) : side == 1 ? Eigen::Vector3d(1, 0, 0)
-                            : side == 2 ? Eigen::Vector3d(0, 1, 0) : Eigen::Vector3d(-1, 0, 0);
+    const Eigen::Vector3d p = side == 0   ? Eigen::Vector3d(a, 0, z)
+                              : side == 1 ? Eigen::Vector3d(10, a, z)
+                              : side == 2 ? Eigen::Vector3d(a, 10, z)
+                                          : Eigen::Vector3d(0, a, z);
+    const Eigen::Vector3d n = side == 0   ? Eigen::Vector3d(0, -1, 0)
+                              : side == 1 ? Eigen::Vector3d(1, 0, 0)
+                              : side == 2 ? Eigen::Vector3d(0, 1, 0)
+                                          : Eigen::Vector3d(-1, 0, 0);
     pts.push_back(p);
     nrm.push_back(n);
   }
@@ -61,62 +68,17 @@ TEST(PoissonSurface, ReconstructsABox) {
   // The roof is reproduced: vertices above the box's centre lie near z = 6.
   int near_roof = 0, above_centre = 0;
   for (const auto& v : mesh->vertices) {
-    if (v.x() > 85002 && v.x() < 85008 && v.y() > 447002 && v.y() < 447008 && v.z() > 3) {
+    if (v.x() > 85002 && v.x() < 85008 && v.y() > 447002 && v.y() < 447008 &&
+        v.z() > 3) {
       ++above_centre;
       near_roof += std::abs(v.z() - 6) < 0.5;
     }
   }
   EXPECT_GT(above_centre, 10);
   EXPECT_GT(near_roof, above_centre * 9 / 10);
-  EXPECT_THAT(PoissonSurface(pts, {}, 7), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
-}
-
-}  // namespace
-}  // namespace vantage::pcl_adapter
-
-#include <fstream>
-
-#include "core/pcl/pcl_io.h"
-#include "tests/support/temp_dir.h"
-
-namespace vantage::pcl_adapter {
-namespace {
-
-TEST(ReadPointCloudFile, ReadsAsciiPlyAndPcd) {
-  ::vantage::testing::TempDir dir;
-  std::ofstream(dir.File("a.ply")) << "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-                                      "property float z\nend_header\n1 2 3\n4 5 6\n7 8 9\n";
-  std::ofstream(dir.File("a.pcd")) << "# .PCD v0.7\nVERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
-                                      "WIDTH 2\nHEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 2\nDATA ascii\n1 1 1\n2 2 2\n";
-  auto ply = ReadPointCloudFile(dir.File("a.ply"), "ply");
-  ASSERT_OK(ply);
-  EXPECT_EQ(ply->size(), 3u);
-  EXPECT_EQ(ply->points[2], Eigen::Vector3d(7, 8, 9));
-  auto pcd = ReadPointCloudFile(dir.File("a.pcd"), "pcd");
-  ASSERT_OK(pcd);
-  EXPECT_EQ(pcd->size(), 2u);
-}
-
-TEST(ReadPointCloudFile, RejectsMalformedFiles) {
-  ::vantage::testing::TempDir dir;
-  std::ofstream(dir.File("bad.ply")) << "ply\nformat ascii 1.0\nelement vertex 3\nend_heade\n";
-  EXPECT_FALSE(ReadPointCloudFile(dir.File("bad.ply"), "ply").ok());
-  std::ofstream(dir.File("bad.pcd")) << "garbage\n";
-  EXPECT_FALSE(ReadPointCloudFile(dir.File("bad.pcd"), "pcd").ok());
-  EXPECT_FALSE(ReadPointCloudFile(dir.File("missing.ply"), "ply").ok());
-  // Valid headers, truncated bodies.
-  std::ofstream(dir.File("short.pcd")) << "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
-                                          "WIDTH 5\nHEIGHT 1\nPOINTS 5\nDATA ascii\n1 1 1\n";
-  auto short_pcd = ReadPointCloudFile(dir.File("short.pcd"), "pcd");
-  EXPECT_TRUE(!short_pcd.ok() || short_pcd->size() <= 5u);
-  std::ofstream(dir.File("short.ply")) << "ply\nformat binary_little_endian 1.0\nelement vertex 1000\n"
-                                          "property float x\nproperty float y\nproperty float z\nend_header\nxx";
-  auto short_ply = ReadPointCloudFile(dir.File("short.ply"), "ply");
-  EXPECT_TRUE(!short_ply.ok() || short_ply->size() <= 1000u);
-  std::ofstream(dir.File("noxyz.pcd")) << "VERSION 0.7\nFIELDS a b\nPOINTS 1\nDATA ascii\n1 2\n";
-  EXPECT_THAT(ReadPointCloudFile(dir.File("noxyz.pcd"), "pcd"),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("x, y and z")));
-  EXPECT_FALSE(ReadPointCloudFile(dir.File("bad.ply"), "xyz").ok());
+  EXPECT_THAT(PoissonSurface(pts, {}, 7),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::_));
 }
 
 }  // namespace
