@@ -187,7 +187,10 @@ TEST_F(MalformedLas, RejectsPointCountWhoseSizeWrapsAround) {
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("576460752303423490 points")));
   // And it is refused before anything is allocated for the points: the
-  // child may map at most 64 MiB more than it has.
+  // child may map at most 64 MiB more than it has. "threadsafe" re-executes
+  // the test binary for the child: other tests leave Embree/TBB threads
+  // behind, and a plain fork() of a threaded process may deadlock.
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {
         if (!::vantage::testing::LimitAddressSpace(64u << 20)) std::_Exit(3);

@@ -32,6 +32,9 @@ std::string Write(const TempDir& dir, const std::string& name,
 // the read is InvalidArgument within a second and prints the status.
 void ExpectRefusedCheaply(const std::string& path, const std::string& format,
                           const std::string& message_regex) {
+  // Re-execute the binary for the child rather than fork() a process that
+  // may hold PCL/OpenMP threads.
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {
         if (!::vantage::testing::LimitAddressSpace(64u << 20)) std::_Exit(3);
