@@ -1,23 +1,24 @@
 # syntax=docker/dockerfile:1
 # Multi-stage build of vantaged + the vantage CLI on Debian 12.
-# Build stage: the same package list as scripts/install-deps.
+# Both stages install from the one package list, scripts/deps.txt, through
+# scripts/install-deps (build stage: everything, as on a developer machine;
+# runtime stage: the `runtime` packages only). Only the three list files are
+# copied first, so the package layers stay cached while the sources change.
 FROM debian:bookworm AS build
 WORKDIR /src
-COPY scripts/install-deps scripts/deps.txt scripts/
-RUN scripts/install-deps && rm -rf /var/lib/apt/lists/*
+COPY scripts/deps scripts/deps.txt scripts/install-deps scripts/
+RUN scripts/install-deps all && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DVANTAGE_NO_CCACHE=ON \
  && cmake --build /build -j2 --target vantaged vantage
 
 # Runtime stage: shared libraries only, non-root, data dir as a volume.
+# tests/packaging/runtime_deps_test.sh checks that the runtime list covers
+# every library the two binaries load.
 FROM debian:bookworm-slim
-RUN apt-get update \
- && apt-get install -y --no-install-recommends \
-      libgrpc++1.51 libprotobuf32 libabsl20220623 libsqlite3-0 libspdlog1.10 libfmt9 \
-      libproj25 proj-data libssl3 libembree3-3 libompl16 \
-      libpcl-common1.13 libpcl-features1.13 libpcl-filters1.13 libpcl-io1.13 libpcl-kdtree1.13 \
-      libpcl-octree1.13 libpcl-sample-consensus1.13 libpcl-search1.13 libpcl-surface1.13 \
- && rm -rf /var/lib/apt/lists/* \
+COPY scripts/deps scripts/deps.txt scripts/install-deps /tmp/vantage-deps/
+RUN /tmp/vantage-deps/install-deps runtime \
+ && rm -rf /var/lib/apt/lists/* /tmp/vantage-deps \
  && useradd --system --uid 10001 --home-dir /var/lib/vantage --shell /usr/sbin/nologin vantage \
  && mkdir -p /var/lib/vantage && chown vantage:vantage /var/lib/vantage
 COPY --from=build /build/server/vantaged /build/clients/cli/vantage /usr/local/bin/
