@@ -4,7 +4,7 @@ ASAN_DIR  ?= build-asan
 JOBS      ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-unit test-integration test-asan demo bench format clean
+.PHONY: all deps configure build test test-unit test-integration test-asan demo bench format format-check clean
 
 all: build
 
@@ -19,8 +19,12 @@ configure: deps $(BUILD_DIR)/build.ninja
 build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
+# All tests, then format-check; fails if either fails. format-check runs even
+# when a test failed (and the tests run even when formatting is off), so one
+# run shows both.
 test: build
-	cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure --timeout 600
+	rc=0; (cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure --timeout 600) || rc=1; \
+	  scripts/format-check || rc=1; exit $$rc
 
 test-unit: build
 	cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure -L unit
@@ -46,6 +50,10 @@ bench: build
 
 format:
 	clang-format -i $$(git ls-files '*.h' '*.cc')
+
+# Read-only: fails, naming the files, if clang-format would change any.
+format-check:
+	scripts/format-check
 
 clean:
 	rm -rf $(BUILD_DIR) $(ASAN_DIR) out
