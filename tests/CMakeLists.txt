@@ -83,3 +83,17 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
+
+# Every shared library vantaged and vantage load comes from a package of the
+# runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
+# installs). The sanitizer runtimes are only in sanitizer builds, never in
+# the image.
+set(VANTAGE_RUNTIME_DEPS_ALLOW)
+if(VANTAGE_SANITIZE)
+  set(VANTAGE_RUNTIME_DEPS_ALLOW --allow libasan8 --allow libubsan1)
+endif()
+add_test(NAME packaging.runtime_deps
+  COMMAND ${PROJECT_SOURCE_DIR}/tests/packaging/runtime_deps_test.sh
+          $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage> ${PROJECT_SOURCE_DIR}
+          ${VANTAGE_RUNTIME_DEPS_ALLOW})
+set_tests_properties(packaging.runtime_deps PROPERTIES LABELS unit TIMEOUT 120)
