@@ -52,7 +52,7 @@ done
 
 runtime_text="$("$repo/scripts/deps" runtime)" || die "scripts/deps runtime failed"
 mapfile -t runtime <<<"$runtime_text"
-[ ${#runtime[@]} -gt 0 ] && [ -n "${runtime[0]}" ] || die "the runtime list is empty"
+if [ -z "${runtime[0]:-}" ]; then die "the runtime list is empty"; fi
 
 declare -A in_list=() in_base=() covered=()
 for p in "${runtime[@]}"; do in_list[$p]=1; done
