@@ -86,14 +86,13 @@ add_dependencies(integration_test vantaged vantage)
 
 # Every shared library vantaged and vantage load comes from a package of the
 # runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
-# installs). The sanitizer runtimes are only in sanitizer builds, never in
-# the image.
-set(VANTAGE_RUNTIME_DEPS_ALLOW)
-if(VANTAGE_SANITIZE)
-  set(VANTAGE_RUNTIME_DEPS_ALLOW --allow libasan8 --allow libubsan1)
+# installs). Not in sanitizer builds: they are never shipped, and
+# -fsanitize turns off Debian GCC's default --as-needed, so the binaries also link
+# libasan/libubsan and every library PCL's CMake config puts on the link
+# line (VTK, Qt, Boost, ...), which the Release image does not load.
+if(NOT VANTAGE_SANITIZE)
+  add_test(NAME packaging.runtime_deps
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/packaging/runtime_deps_test.sh
+            $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(packaging.runtime_deps PROPERTIES LABELS unit TIMEOUT 120)
 endif()
-add_test(NAME packaging.runtime_deps
-  COMMAND ${PROJECT_SOURCE_DIR}/tests/packaging/runtime_deps_test.sh
-          $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage> ${PROJECT_SOURCE_DIR}
-          ${VANTAGE_RUNTIME_DEPS_ALLOW})
-set_tests_properties(packaging.runtime_deps PROPERTIES LABELS unit TIMEOUT 120)

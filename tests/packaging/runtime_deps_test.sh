@@ -5,6 +5,9 @@
 #
 #   runtime_deps_test.sh VANTAGED VANTAGE REPO_ROOT [--allow PACKAGE]...
 #
+# Meant for the Release/RelWithDebInfo build (what the image ships); not run
+# in sanitizer builds (see tests/CMakeLists.txt).
+#
 # For every library ldd resolves for a binary, the owning package is found
 # with dpkg -S (on the symlink-resolved path, trying the /usr-merged and
 # unmerged spellings, since Debian 12's dpkg database still records many
@@ -15,8 +18,7 @@
 #    list or the base image brings in through Depends/Pre-Depends (the closure
 #    is computed from dpkg's database of this machine, so no network). apt
 #    installs those with the runtime list, so they need not be listed.
-# --allow adds a package to the base set (the sanitizer build passes its
-# runtimes, which the shipped image does not have).
+# --allow adds a package to the base set (e.g. to try a build variant).
 set -euo pipefail
 
 # Packages that come with debian:bookworm-slim and that apt, dpkg and
