@@ -89,7 +89,7 @@ add_dependencies(integration_test vantaged vantage)
 # installs). Not in sanitizer builds: they are never shipped, and
 # -fsanitize turns off Debian GCC's default --as-needed, so the binaries also link
 # libasan/libubsan and every library PCL's CMake config puts on the link
-# line (VTK, Qt, Boost, ...), which the Release image does not load.
+# line (VTK, Qt, Boost, ...), which the normal build links only indirectly.
 if(NOT VANTAGE_SANITIZE)
   add_test(NAME packaging.runtime_deps
     COMMAND ${PROJECT_SOURCE_DIR}/tests/packaging/runtime_deps_test.sh
