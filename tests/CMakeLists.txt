@@ -83,3 +83,16 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
+
+# Every shared library vantaged and vantage load comes from a package of the
+# runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
+# installs). Not in sanitizer builds: they are never shipped, and
+# -fsanitize turns off Debian GCC's default --as-needed, so the binaries also link
+# libasan/libubsan and every library PCL's CMake config puts on the link
+# line (VTK, Qt, Boost, ...), which the normal build links only indirectly.
+if(NOT VANTAGE_SANITIZE)
+  add_test(NAME packaging.runtime_deps
+    COMMAND ${PROJECT_SOURCE_DIR}/tests/packaging/runtime_deps_test.sh
+            $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage> ${PROJECT_SOURCE_DIR})
+  set_tests_properties(packaging.runtime_deps PROPERTIES LABELS unit TIMEOUT 120)
+endif()
