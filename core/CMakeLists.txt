@@ -1,7 +1,16 @@
+# vantage_common: the small helpers every module may use (strings, status
+# macros, cancel/progress contracts). Its own target so that storage/ and
+# server-side tools can use them without linking the geometry stack.
+add_library(vantage_common STATIC
+  common/strings.cc
+)
+target_include_directories(vantage_common PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(vantage_common PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_common PUBLIC absl::status absl::statusor absl::strings fmt::fmt)
+
 # vantage_core: geometry, io, routing, mission. No gRPC, protobuf or SQLite
 # here (see DEVELOPERS.md).
 add_library(vantage_core STATIC
-  common/strings.cc
   io/line_reader.cc
   io/waypoints_io.cc
   io/scene_format.cc
@@ -32,5 +41,5 @@ add_library(vantage_core STATIC
 target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_core
-  PUBLIC Eigen3::Eigen absl::status absl::statusor fmt::fmt
+  PUBLIC vantage_common Eigen3::Eigen absl::status absl::statusor fmt::fmt
   PRIVATE PROJ::proj nlohmann_json::nlohmann_json embree)
