@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <openssl/evp.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <atomic>
@@ -11,6 +12,7 @@
 #include <fstream>
 #include <random>
 
+#include "core/common/status_macros.h"
 #include "core/common/strings.h"
 
 namespace vantage::storage {
@@ -25,11 +27,15 @@ absl::Status ErrnoError(const std::string& what) {
 
 class Sha256 {
  public:
-  Sha256() : ctx_(EVP_MD_CTX_new()) { EVP_DigestInit_ex(ctx_, EVP_sha256(), nullptr); }
+  Sha256() : ctx_(EVP_MD_CTX_new()) {
+    EVP_DigestInit_ex(ctx_, EVP_sha256(), nullptr);
+  }
   ~Sha256() { EVP_MD_CTX_free(ctx_); }
   Sha256(const Sha256&) = delete;
   Sha256& operator=(const Sha256&) = delete;
-  void Update(std::string_view d) { EVP_DigestUpdate(ctx_, d.data(), d.size()); }
+  void Update(std::string_view d) {
+    EVP_DigestUpdate(ctx_, d.data(), d.size());
+  }
   std::string HexDigest() {
     unsigned char md[EVP_MAX_MD_SIZE];
     unsigned int len = 0;
@@ -47,6 +53,19 @@ class Sha256 {
   EVP_MD_CTX* ctx_;
 };
 
+absl::Status SyncDir(const std::string& dir) {
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (dfd < 0) return ErrnoError(StrCat("open ", dir, " to fsync it"));
+  const int rc = ::fsync(dfd);
+  const int err = errno;
+  ::close(dfd);
+  if (rc != 0) {
+    errno = err;
+    return ErrnoError(StrCat("fsync ", dir));
+  }
+  return absl::OkStatus();
+}
+
 std::string RandomName() {
   static std::atomic<uint64_t> counter{0};
   std::random_device rd;
@@ -56,7 +75,8 @@ std::string RandomName() {
 bool ValidId(const std::string& id) {
   if (id.empty() || id.size() > 128) return false;
   for (const char c : id) {
-    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' || c == '_')) {
+    if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '-' ||
+          c == '_')) {
       return false;
     }
   }
@@ -97,14 +117,14 @@ class FileBlobWriter final : public BlobWriter {
     ::close(fd_);
     fd_ = -1;
     const std::string dst = blobs_dir_ + "/" + id;
-    if (::rename(tmp_.c_str(), dst.c_str()) != 0) return ErrnoError("publish blob");
+    if (::rename(tmp_.c_str(), dst.c_str()) != 0)
+      return ErrnoError("publish blob");
     committed_ = true;
-    // Make the rename itself durable.
-    const int dfd = ::open(blobs_dir_.c_str(), O_RDONLY | O_DIRECTORY);
-    if (dfd >= 0) {
-      ::fsync(dfd);
-      ::close(dfd);
-    }
+    // Make the rename itself durable: until the directory is synced a power
+    // loss can undo it, so a failure here must not be reported as a stored
+    // blob. (The file is published; if the caller gives up, it is an orphan
+    // that the next start quarantines.)
+    RETURN_IF_ERROR(SyncDir(blobs_dir_));
     return sha_.HexDigest();
   }
 
@@ -119,12 +139,17 @@ class FileBlobWriter final : public BlobWriter {
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<BlobStore>> BlobStore::Open(const std::string& root) {
+absl::StatusOr<std::unique_ptr<BlobStore>> BlobStore::Open(
+    const std::string& root) {
   std::error_code ec;
   fs::create_directories(root + "/blobs", ec);
-  if (ec) return absl::InternalError(StrCat("cannot create ", root, "/blobs: ", ec.message()));
+  if (ec)
+    return absl::InternalError(
+        StrCat("cannot create ", root, "/blobs: ", ec.message()));
   fs::create_directories(root + "/tmp", ec);
-  if (ec) return absl::InternalError(StrCat("cannot create ", root, "/tmp: ", ec.message()));
+  if (ec)
+    return absl::InternalError(
+        StrCat("cannot create ", root, "/tmp: ", ec.message()));
   for (const auto& e : fs::directory_iterator(root + "/tmp", ec)) {
     fs::remove_all(e.path(), ec);
   }
@@ -133,7 +158,8 @@ absl::StatusOr<std::unique_ptr<BlobStore>> BlobStore::Open(const std::string& ro
 
 absl::StatusOr<std::unique_ptr<BlobWriter>> BlobStore::NewWriter() {
   const std::string tmp = root_ + "/tmp/" + RandomName();
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
+  const int fd =
+      ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
   if (fd < 0) return ErrnoError("create upload file");
   return std::unique_ptr<BlobWriter>(
       std::make_unique<FileBlobWriter>(tmp, root_ + "/blobs", fd));
@@ -147,7 +173,8 @@ absl::Status BlobStore::Remove(const std::string& id) {
   if (!ValidId(id)) return absl::InvalidArgumentError("bad blob id");
   std::error_code ec;
   fs::remove(PathOf(id), ec);
-  if (ec) return absl::InternalError(StrCat("remove blob ", id, ": ", ec.message()));
+  if (ec)
+    return absl::InternalError(StrCat("remove blob ", id, ": ", ec.message()));
   return absl::OkStatus();
 }
 
@@ -166,12 +193,46 @@ absl::StatusOr<std::vector<std::string>> BlobStore::List() const {
   return out;
 }
 
+absl::StatusOr<std::vector<BlobInfo>> BlobStore::ListInfo() const {
+  std::vector<BlobInfo> out;
+  std::error_code ec;
+  for (const auto& e : fs::directory_iterator(root_ + "/blobs", ec)) {
+    struct stat st {};
+    if (::stat(e.path().c_str(), &st) != 0) continue;  // removed meanwhile
+    if (!S_ISREG(st.st_mode)) continue;
+    out.push_back({e.path().filename().string(),
+                   static_cast<int64_t>(st.st_size),
+                   static_cast<int64_t>(st.st_mtim.tv_sec) * 1000 +
+                       st.st_mtim.tv_nsec / 1000000});
+  }
+  if (ec) return absl::InternalError(StrCat("list blobs: ", ec.message()));
+  return out;
+}
+
+absl::Status BlobStore::Quarantine(const std::string& id) {
+  if (!ValidId(id)) return absl::InvalidArgumentError("bad blob id");
+  const std::string dir = root_ + "/quarantine";
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec)
+    return absl::InternalError(StrCat("create ", dir, ": ", ec.message()));
+  // Never overwrite an earlier quarantined file of the same name.
+  std::string dst = dir + "/" + id;
+  for (int i = 1; fs::exists(dst, ec); ++i) dst = StrCat(dir, "/", id, ".", i);
+  if (::rename(PathOf(id).c_str(), dst.c_str()) != 0) {
+    return ErrnoError(StrCat("move blob ", id, " to ", dir));
+  }
+  RETURN_IF_ERROR(SyncDir(dir));
+  return SyncDir(root_ + "/blobs");
+}
+
 absl::StatusOr<std::string> Sha256File(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   if (!in) return absl::NotFoundError(StrCat("cannot open ", path));
   Sha256 sha;
   std::string buf(1 << 20, '\0');
-  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) || in.gcount() > 0) {
+  while (in.read(buf.data(), static_cast<std::streamsize>(buf.size())) ||
+         in.gcount() > 0) {
     sha.Update(std::string_view(buf.data(), static_cast<size_t>(in.gcount())));
   }
   return sha.HexDigest();

@@ -25,15 +25,24 @@ class BlobWriter {
   virtual int64_t size() const = 0;
   // Path of the partial file (readable while writing, e.g. for validation).
   virtual const std::string& temp_path() const = 0;
-  // fsyncs and publishes the blob under `id`; returns its SHA-256 (hex).
+  // fsyncs and publishes the blob under `id`, fsyncs the directory;
+  // returns its SHA-256 (hex). An error after the rename leaves the blob
+  // published but not known durable: the caller treats it as not stored.
   virtual absl::StatusOr<std::string> Commit(const std::string& id) = 0;
+};
+
+struct BlobInfo {
+  std::string id;
+  int64_t size_bytes = 0;
+  int64_t modified_at_ms = 0;  // mtime: when the blob was published
 };
 
 class BlobStore {
  public:
   // Creates <root>/blobs and <root>/tmp if needed and removes leftovers in
   // tmp from a previous crash.
-  static absl::StatusOr<std::unique_ptr<BlobStore>> Open(const std::string& root);
+  static absl::StatusOr<std::unique_ptr<BlobStore>> Open(
+      const std::string& root);
 
   absl::StatusOr<std::unique_ptr<BlobWriter>> NewWriter();
   std::string PathOf(const std::string& id) const;
@@ -42,6 +51,12 @@ class BlobStore {
   absl::StatusOr<std::string> Checksum(const std::string& id) const;
   // Ids of all stored blobs.
   absl::StatusOr<std::vector<std::string>> List() const;
+  // The same with size and modification time.
+  absl::StatusOr<std::vector<BlobInfo>> ListInfo() const;
+  // Moves a blob to <root>/quarantine/ (never overwriting an earlier one
+  // there) instead of deleting it: an operator can still restore a payload
+  // that a damaged database lost track of.
+  absl::Status Quarantine(const std::string& id);
 
  private:
   explicit BlobStore(std::string root) : root_(std::move(root)) {}
