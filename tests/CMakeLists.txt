@@ -61,11 +61,15 @@ vantage_test(repair_test LABELS unit
   SOURCES core/repair/repair_pipeline_test.cc
   LIBS vantage_repair)
 
+# The Store conformance suite (store_conformance.cc) runs once per
+# implementation; sqlite_store_test.cc instantiates it for SQLite. No
+# vantage_core: storage builds without the geometry stack.
 vantage_test(storage_test LABELS unit
   SOURCES
+    storage/store_conformance.cc
     storage/sqlite_store_test.cc
     storage/blob_store_test.cc
-  LIBS vantage_storage vantage_core SQLite::SQLite3)
+  LIBS vantage_storage SQLite::SQLite3)
 
 vantage_test(server_test LABELS unit
   SOURCES

@@ -1,350 +1,363 @@
+// The SQLite store: the conformance suite, plus what only SQLite has
+// (files, migrations, WAL, quick_check, the clean-shutdown marker).
+
 #include "storage/sqlite/sqlite_store.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 #include <sqlite3.h>
+#include <sys/stat.h>
 
+#include <filesystem>
 #include <fstream>
-#include <thread>
 
+#include "storage/sqlite/schema.h"
+#include "tests/storage/child_process.h"
+#include "tests/storage/store_conformance.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 
 namespace vantage::storage {
 namespace {
 
+using ::testing::_;
 using ::testing::HasSubstr;
+using ::vantage::testing::RunAsUnprivileged;
+using ::vantage::testing::RunInChild;
 using ::vantage::testing::StatusIs;
 using ::vantage::testing::TempDir;
+
+INSTANTIATE_TEST_SUITE_P(Sqlite, StoreConformanceTest,
+                         ::testing::Values(StoreFactory{
+                             "Sqlite",
+                             [](const std::string& dir) {
+                               return OpenSqliteStore(dir + "/vantage.db");
+                             }}),
+                         StoreFactoryName);
 
 SceneRecord Scene(const std::string& id) {
   SceneRecord s;
   s.id = id;
   s.name = "name-" + id;
-  s.kind = SceneKind::kWaypoints;
   s.format = "csv";
-  s.crs = "EPSG:28992";
-  s.size_bytes = 42;
-  s.sha256 = "abc";
   s.blob_id = id;
-  s.stats_json = "{\"element_count\":\"3\"}";
-  s.created_at_ms = 1000;
   return s;
 }
 
-NewJob Job(const std::string& scene, const std::string& key = "") {
+NewJob Job(const std::string& scene) {
   NewJob j;
   j.type = "route";
   j.scene_ids = {scene};
-  j.params_json = "{\"seed\":\"7\",\"time_budget_s\":1.5}";
-  j.idempotency_key = key;
-  j.max_attempts = 2;
+  j.params_json = "{}";
   return j;
 }
 
-class SqliteStoreTest : public ::testing::Test {
- protected:
-  void SetUp() override {
-    auto s = OpenSqliteStore(dir_.File("v.db"));
-    ASSERT_OK(s);
-    store_ = std::move(*s);
-    ASSERT_OK(store_->PutScene(Scene("s1")));
-  }
-  TempDir dir_;
-  std::unique_ptr<Store> store_;
-};
+// Runs SQL on the file with a plain connection (no vantage code).
+void RawExec(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  ASSERT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  char* err = nullptr;
+  const int rc = sqlite3_exec(db, sql.c_str(), nullptr, nullptr, &err);
+  EXPECT_EQ(rc, SQLITE_OK) << (err ? err : "") << " in " << sql;
+  sqlite3_free(err);
+  sqlite3_close(db);
+}
 
-TEST_F(SqliteStoreTest, ScenesRoundTrip) {
-  auto s = store_->GetScene("s1");
+int64_t RawInt(const std::string& path, const std::string& sql) {
+  sqlite3* db = nullptr;
+  EXPECT_EQ(sqlite3_open(path.c_str(), &db), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  EXPECT_EQ(sqlite3_prepare_v2(db, sql.c_str(), -1, &st, nullptr), SQLITE_OK);
+  int64_t v = -1;
+  if (sqlite3_step(st) == SQLITE_ROW) v = sqlite3_column_int64(st, 0);
+  sqlite3_finalize(st);
+  sqlite3_close(db);
+  return v;
+}
+
+// Opens the database in a child process, writes, and exits without closing
+// it: what kill -9 or a crash leaves behind.
+void StopUncleanly(const std::string& path) {
+  auto out = RunInChild([&]() -> std::string {
+    auto s = OpenSqliteStore(path);
+    if (!s.ok()) return std::string(s.status().message());
+    absl::Status put = (*s)->PutScene(Scene("from-the-crashed-process"));
+    // Never destroyed: the child _exits with the database open.
+    static std::unique_ptr<Store> never_closed;
+    never_closed = std::move(*s);
+    return put.ok() ? "ok" : std::string(put.message());
+  });
+  ASSERT_TRUE(out.has_value());
+  ASSERT_EQ(*out, "ok");
+}
+
+// Overwrites table pages (not the header) in the middle of the file.
+void CorruptMiddle(const std::string& path) {
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(4096 + 100);
+  const std::string junk(6000, '\x5a');
+  f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
+}
+
+void FillScenes(const std::string& path, int n) {
+  auto s = OpenSqliteStore(path);
   ASSERT_OK(s);
-  EXPECT_EQ(s->name, "name-s1");
-  EXPECT_EQ(s->kind, SceneKind::kWaypoints);
-  EXPECT_EQ(s->stats_json, "{\"element_count\":\"3\"}");
-  EXPECT_THAT(store_->GetScene("nope"), StatusIs(absl::StatusCode::kNotFound, HasSubstr("nope")));
-  EXPECT_THAT(store_->PutScene(Scene("s1")), StatusIs(absl::StatusCode::kAlreadyExists, ::testing::_));
-}
-
-TEST_F(SqliteStoreTest, ListsScenesNewestFirstInPages) {
-  for (int i = 2; i <= 5; ++i) ASSERT_OK(store_->PutScene(Scene("s" + std::to_string(i))));
-  auto p1 = store_->ListScenes(3, "");
-  ASSERT_OK(p1);
-  ASSERT_EQ(p1->scenes.size(), 3u);
-  EXPECT_EQ(p1->scenes[0].id, "s5");
-  ASSERT_FALSE(p1->next_page_token.empty());
-  auto p2 = store_->ListScenes(3, p1->next_page_token);
-  ASSERT_OK(p2);
-  ASSERT_EQ(p2->scenes.size(), 2u);
-  EXPECT_EQ(p2->scenes[1].id, "s1");
-  EXPECT_TRUE(p2->next_page_token.empty());
-  EXPECT_THAT(store_->ListScenes(0, ""), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
-  EXPECT_THAT(store_->ListScenes(5, "garbage"), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
-}
-
-TEST_F(SqliteStoreTest, SubmitStoresParamsVerbatimWithAQueuedEvent) {
-  auto out = store_->SubmitJob(Job("s1"), 2000);
-  ASSERT_OK(out);
-  EXPECT_TRUE(out->created);
-  EXPECT_EQ(out->job.state, JobState::kQueued);
-  EXPECT_EQ(out->job.params_json, Job("s1").params_json);
-  EXPECT_THAT(out->job.scene_ids, ::testing::ElementsAre("s1"));
-  auto events = store_->ListEvents(out->job.id, 0, 10);
-  ASSERT_OK(events);
-  ASSERT_EQ(events->size(), 1u);
-  EXPECT_EQ((*events)[0].seq, 1);
-  EXPECT_EQ((*events)[0].kind, kEventState);
-  EXPECT_THAT((*events)[0].payload_json, HasSubstr("QUEUED"));
-}
-
-TEST_F(SqliteStoreTest, SubmitRejectsUnknownScenes) {
-  EXPECT_THAT(store_->SubmitJob(Job("missing"), 1), StatusIs(absl::StatusCode::kNotFound, HasSubstr("missing")));
-}
-
-TEST_F(SqliteStoreTest, IdempotencyKeyReturnsTheSameJob) {
-  auto a = store_->SubmitJob(Job("s1", "k1"), 1);
-  auto b = store_->SubmitJob(Job("s1", "k1"), 2);
-  ASSERT_OK(a);
-  ASSERT_OK(b);
-  EXPECT_TRUE(a->created);
-  EXPECT_FALSE(b->created);
-  EXPECT_EQ(a->job.id, b->job.id);
-  auto c = store_->SubmitJob(Job("s1", "k2"), 3);
-  ASSERT_OK(c);
-  EXPECT_NE(c->job.id, a->job.id);
-}
-
-TEST_F(SqliteStoreTest, LeaseHeartbeatComplete) {
-  auto sub = store_->SubmitJob(Job("s1"), 1);
-  ASSERT_OK(sub);
-  auto none = store_->LeaseNextJob("w", 10, 1000);
-  ASSERT_OK(none);
-  ASSERT_TRUE(none->has_value());
-  const JobRecord& j = **none;
-  EXPECT_EQ(j.state, JobState::kRunning);
-  EXPECT_EQ(j.attempt, 1);
-  EXPECT_EQ(j.lease_owner, "w");
-  EXPECT_EQ(j.lease_expires_at_ms, 1010);
-  auto again = store_->LeaseNextJob("w2", 11, 1000);
-  ASSERT_OK(again);
-  EXPECT_FALSE(again->has_value());
-
-  auto hb = store_->Heartbeat(j.id, "w", 500, 1000);
-  ASSERT_OK(hb);
-  EXPECT_FALSE(*hb);
-  EXPECT_THAT(store_->Heartbeat(j.id, "intruder", 500, 1000),
-              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("lost")));
-  EXPECT_THAT(store_->AppendEvent(j.id, "intruder", kEventProgress, "{}", 501),
-              StatusIs(absl::StatusCode::kFailedPrecondition, ::testing::_));
-  ASSERT_OK(store_->AppendEvent(j.id, "w", kEventProgress, "{\"stage\":\"x\"}", 502));
-
-  JobCompletion done;
-  done.result_json = "{\"mission_count\":1}";
-  done.artifacts.push_back({"mission/0", "application/json", std::string("\0bin", 4)});
-  done.events.emplace_back(kEventState, StateEventJson(JobState::kSucceeded, 1, ""));
-  EXPECT_THAT(store_->CompleteJob(j.id, "intruder", done, 600),
-              StatusIs(absl::StatusCode::kFailedPrecondition, ::testing::_));
-  ASSERT_OK(store_->CompleteJob(j.id, "w", done, 600));
-  auto fin = store_->GetJob(j.id);
-  ASSERT_OK(fin);
-  EXPECT_EQ(fin->state, JobState::kSucceeded);
-  EXPECT_EQ(fin->progress_json, "{\"stage\":\"x\"}");
-  EXPECT_EQ(fin->last_event_seq, 4);  // queued, running, progress, succeeded
-  auto art = store_->GetArtifact(j.id, "mission/0");
-  ASSERT_OK(art);
-  EXPECT_EQ(art->data, std::string("\0bin", 4));
-  EXPECT_THAT(store_->GetArtifact(j.id, "mission/9"), StatusIs(absl::StatusCode::kNotFound, ::testing::_));
-}
-
-TEST_F(SqliteStoreTest, ExpiredLeasesAreRequeuedThenFailedAfterMaxAttempts) {
-  auto sub = store_->SubmitJob(Job("s1"), 1);  // max_attempts 2
-  ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w1", 100, 1000));
-  auto n = store_->ReapExpiredLeases(1099);  // not yet expired
-  ASSERT_OK(n);
-  EXPECT_EQ(*n, 0);
-  n = store_->ReapExpiredLeases(1101);
-  ASSERT_OK(n);
-  EXPECT_EQ(*n, 1);
-  auto j = store_->GetJob(sub->job.id);
-  EXPECT_EQ(j->state, JobState::kQueued);
-  EXPECT_EQ(j->attempt, 1);
-  EXPECT_EQ(j->params_json, Job("s1").params_json);  // byte for byte
-
-  auto second = store_->LeaseNextJob("w2", 2000, 1000);
-  ASSERT_OK(second);
-  ASSERT_TRUE(second->has_value());
-  EXPECT_EQ((*second)->attempt, 2);
-  // The first worker comes back from the dead: it no longer owns the job.
-  EXPECT_THAT(store_->Heartbeat(j->id, "w1", 2001, 1000),
-              StatusIs(absl::StatusCode::kFailedPrecondition, ::testing::_));
-  n = store_->ReapExpiredLeases(5000);
-  ASSERT_OK(n);
-  j = store_->GetJob(sub->job.id);
-  EXPECT_EQ(j->state, JobState::kFailed);
-  EXPECT_THAT(j->error, HasSubstr("attempt 2 of 2"));
-  auto events = store_->ListEvents(j->id, 0, 100);
-  ASSERT_OK(events);
-  EXPECT_THAT(events->back().payload_json, HasSubstr("FAILED"));
-}
-
-TEST_F(SqliteStoreTest, ReleaseDoesNotCountTheAttempt) {
-  auto sub = store_->SubmitJob(Job("s1"), 1);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000));
-  ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 20));
-  auto j = store_->GetJob(sub->job.id);
-  EXPECT_EQ(j->state, JobState::kQueued);
-  EXPECT_EQ(j->attempt, 0);
-}
-
-TEST_F(SqliteStoreTest, CancelQueuedAtOnceRunningCooperatively) {
-  auto a = store_->SubmitJob(Job("s1"), 1);
-  auto b = store_->SubmitJob(Job("s1"), 2);
-  auto leased = store_->LeaseNextJob("w", 3, 1000);  // takes a (oldest)
-  ASSERT_OK(leased);
-  EXPECT_EQ((*leased)->id, a->job.id);
-  auto cb = store_->RequestCancel(b->job.id, 4);
-  ASSERT_OK(cb);
-  EXPECT_EQ(cb->state, JobState::kCancelled);
-  auto ca = store_->RequestCancel(a->job.id, 5);
-  ASSERT_OK(ca);
-  EXPECT_EQ(ca->state, JobState::kRunning);
-  EXPECT_TRUE(ca->cancel_requested);
-  auto hb = store_->Heartbeat(a->job.id, "w", 6, 1000);
-  ASSERT_OK(hb);
-  EXPECT_TRUE(*hb);
-  EXPECT_THAT(store_->RequestCancel(b->job.id, 7),
-              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("already ended")));
-}
-
-TEST_F(SqliteStoreTest, DeleteSceneRefusedWhileAJobUsesIt) {
-  auto a = store_->SubmitJob(Job("s1"), 1);
-  EXPECT_THAT(store_->DeleteScene("s1"), StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr(a->job.id)));
-  ASSERT_OK(store_->RequestCancel(a->job.id, 2));
-  auto del = store_->DeleteScene("s1");
-  ASSERT_OK(del);
-  EXPECT_EQ(del->blob_id, "s1");
-  EXPECT_THAT(store_->DeleteScene("s1"), StatusIs(absl::StatusCode::kNotFound, ::testing::_));
-  // History keeps the id.
-  EXPECT_THAT(store_->GetJob(a->job.id)->scene_ids, ::testing::ElementsAre("s1"));
-}
-
-TEST_F(SqliteStoreTest, ListsJobsByState) {
-  auto a = store_->SubmitJob(Job("s1"), 1);
-  auto b = store_->SubmitJob(Job("s1"), 2);
-  ASSERT_OK(store_->RequestCancel(a->job.id, 3));
-  auto queued = store_->ListJobs(JobState::kQueued, 10, "");
-  ASSERT_OK(queued);
-  ASSERT_EQ(queued->jobs.size(), 1u);
-  EXPECT_EQ(queued->jobs[0].id, b->job.id);
-  auto all = store_->ListJobs(std::nullopt, 1, "");
-  ASSERT_OK(all);
-  EXPECT_EQ(all->jobs[0].id, b->job.id);
-  auto next = store_->ListJobs(std::nullopt, 1, all->next_page_token);
-  ASSERT_OK(next);
-  EXPECT_EQ(next->jobs[0].id, a->job.id);
-}
-
-TEST_F(SqliteStoreTest, EventsResumeAfterASequenceNumber) {
-  auto a = store_->SubmitJob(Job("s1"), 1);
-  for (int i = 0; i < 5; ++i) ASSERT_OK(store_->AppendEvent(a->job.id, "", kEventIntermediate, "{}", 2));
-  auto tail = store_->ListEvents(a->job.id, 3, 100);
-  ASSERT_OK(tail);
-  ASSERT_EQ(tail->size(), 3u);
-  EXPECT_EQ((*tail)[0].seq, 4);
-  EXPECT_EQ((*tail)[2].seq, 6);
-}
-
-TEST_F(SqliteStoreTest, ConcurrentWritersLoseNothing) {
-  std::vector<std::thread> threads;
-  std::atomic<int> failures{0};
-  for (int t = 0; t < 8; ++t) {
-    threads.emplace_back([&, t] {
-      for (int i = 0; i < 20; ++i) {
-        if (!store_->SubmitJob(Job("s1", "t" + std::to_string(t) + "-" + std::to_string(i)), i).ok()) {
-          ++failures;
-        }
-      }
-    });
+  for (int i = 0; i < n; ++i) {
+    ASSERT_OK((*s)->PutScene(Scene("scene-" + std::to_string(i))));
   }
-  for (auto& th : threads) th.join();
-  EXPECT_EQ(failures.load(), 0);
-  auto all = store_->ListJobs(std::nullopt, 1000, "");
-  ASSERT_OK(all);
-  EXPECT_EQ(all->jobs.size(), 160u);
 }
 
-TEST(OpenSqliteStore, ReopensAndKeepsData) {
+TEST(OpenSqliteStore, CreatesThenReopensAndKeepsData) {
   TempDir dir;
   std::string id;
   {
-    auto s = OpenSqliteStore(dir.File("v.db"));
+    auto s = OpenSqliteDatabase(dir.File("v.db"));
     ASSERT_OK(s);
-    ASSERT_OK((*s)->PutScene(Scene("x")));
-    auto j = (*s)->SubmitJob(Job("x"), 1);
+    EXPECT_TRUE(s->info.created_database);
+    EXPECT_FALSE(s->info.unclean_previous_stop);
+    EXPECT_FALSE(s->info.ran_quick_check);
+    ASSERT_OK(s->store->PutScene(Scene("x")));
+    auto j = s->store->SubmitJob(Job("x"), 1);
     ASSERT_OK(j);
     id = j->job.id;
   }
-  auto s = OpenSqliteStore(dir.File("v.db"));
+  auto s = OpenSqliteDatabase(dir.File("v.db"));
   ASSERT_OK(s);
-  EXPECT_OK((*s)->GetJob(id));
-  EXPECT_EQ(SqliteSchemaVersion(), 1);
+  EXPECT_FALSE(s->info.created_database);
+  EXPECT_OK(s->store->GetJob(id));
+  EXPECT_EQ(SqliteSchemaVersion(), 2);
 }
 
 TEST(OpenSqliteStore, AcceptsAnEmptyFileAsNew) {
   TempDir dir;
   std::ofstream(dir.File("v.db")).close();
-  EXPECT_OK(OpenSqliteStore(dir.File("v.db")));
+  auto s = OpenSqliteDatabase(dir.File("v.db"));
+  ASSERT_OK(s);
+  EXPECT_TRUE(s->info.created_database);
 }
 
 TEST(OpenSqliteStore, RefusesAFileThatIsNotADatabase) {
   TempDir dir;
   std::ofstream(dir.File("v.db")) << std::string(8192, 'x');
   EXPECT_THAT(OpenSqliteStore(dir.File("v.db")),
-              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("not a usable SQLite database")));
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       HasSubstr("not a usable SQLite database")));
   // Untouched: still the same bytes.
   std::ifstream in(dir.File("v.db"));
-  std::string content((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  std::string content((std::istreambuf_iterator<char>(in)),
+                      std::istreambuf_iterator<char>());
   EXPECT_EQ(content, std::string(8192, 'x'));
 }
 
 TEST(OpenSqliteStore, RefusesAnotherApplicationsDatabase) {
   TempDir dir;
-  sqlite3* db = nullptr;
-  ASSERT_EQ(sqlite3_open(dir.File("v.db").c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, "CREATE TABLE accounts (id INTEGER); INSERT INTO accounts VALUES (1);",
-                         nullptr, nullptr, nullptr),
-            SQLITE_OK);
-  sqlite3_close(db);
+  RawExec(
+      dir.File("v.db"),
+      "CREATE TABLE accounts (id INTEGER); INSERT INTO accounts VALUES (1);");
   EXPECT_THAT(OpenSqliteStore(dir.File("v.db")),
-              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("another application")));
-}
-
-TEST(OpenSqliteStore, RefusesACorruptDatabase) {
-  TempDir dir;
-  {
-    auto s = OpenSqliteStore(dir.File("v.db"));
-    ASSERT_OK(s);
-    for (int i = 0; i < 200; ++i) ASSERT_OK((*s)->PutScene(Scene("scene-" + std::to_string(i))));
-  }
-  // Overwrite the middle of the file (table pages, not the header).
-  std::fstream f(dir.File("v.db"), std::ios::in | std::ios::out | std::ios::binary);
-  f.seekp(4096 + 100);
-  const std::string junk(6000, '\x5a');
-  f.write(junk.data(), static_cast<std::streamsize>(junk.size()));
-  f.close();
-  auto s = OpenSqliteStore(dir.File("v.db"));
-  EXPECT_FALSE(s.ok());
-  EXPECT_THAT(std::string(s.status().message()), HasSubstr("refusing to start"));
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       HasSubstr("another application")));
 }
 
 TEST(OpenSqliteStore, RefusesANewerSchema) {
   TempDir dir;
   { ASSERT_OK(OpenSqliteStore(dir.File("v.db"))); }
+  RawExec(dir.File("v.db"), "PRAGMA user_version = 99");
+  EXPECT_THAT(OpenSqliteStore(dir.File("v.db")),
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       HasSubstr("schema version 99")));
+}
+
+// --- quick_check policy ---
+
+TEST(OpenSqliteStore, SkipsQuickCheckAfterACleanStop) {
+  TempDir dir;
+  FillScenes(dir.File("v.db"), 10);
+  auto s = OpenSqliteDatabase(dir.File("v.db"));
+  ASSERT_OK(s);
+  EXPECT_FALSE(s->info.unclean_previous_stop);
+  EXPECT_FALSE(s->info.ran_quick_check);
+}
+
+TEST(OpenSqliteStore, RunsQuickCheckAfterAnUncleanStop) {
+  TempDir dir;
+  FillScenes(dir.File("v.db"), 10);
+  StopUncleanly(dir.File("v.db"));
+  {
+    auto s = OpenSqliteDatabase(dir.File("v.db"));
+    ASSERT_OK(s);
+    EXPECT_TRUE(s->info.unclean_previous_stop);
+    EXPECT_TRUE(s->info.ran_quick_check);
+    // The crashed process's acknowledged write survived (WAL recovery).
+    EXPECT_OK(s->store->GetScene("from-the-crashed-process"));
+  }
+  // This process stopped cleanly: the next start is quick again.
+  auto s = OpenSqliteDatabase(dir.File("v.db"));
+  ASSERT_OK(s);
+  EXPECT_FALSE(s->info.ran_quick_check);
+}
+
+TEST(OpenSqliteStore, RefusesACorruptDatabaseAfterAnUncleanStop) {
+  TempDir dir;
+  FillScenes(dir.File("v.db"), 200);
+  StopUncleanly(dir.File("v.db"));
+  CorruptMiddle(dir.File("v.db"));
+  auto s = OpenSqliteStore(dir.File("v.db"));
+  EXPECT_THAT(
+      s, StatusIs(absl::StatusCode::kDataLoss, HasSubstr("refusing to start")));
+}
+
+TEST(OpenSqliteStore, AlwaysPolicyRefusesACorruptDatabaseAfterACleanStop) {
+  TempDir dir;
+  FillScenes(dir.File("v.db"), 200);
+  CorruptMiddle(dir.File("v.db"));
+  SqliteOptions o;
+  o.quick_check = QuickCheckPolicy::kAlways;
+  auto s = OpenSqliteDatabase(dir.File("v.db"), o);
+  EXPECT_THAT(
+      s, StatusIs(absl::StatusCode::kDataLoss, HasSubstr("refusing to start")));
+}
+
+// --- WAL ---
+
+TEST(OpenSqliteStore, UsesWalAndRefusesADatabaseWhereWalDoesNotTake) {
+  TempDir dir;
+  { ASSERT_OK(OpenSqliteStore(dir.File("v.db"))); }
   sqlite3* db = nullptr;
   ASSERT_EQ(sqlite3_open(dir.File("v.db").c_str(), &db), SQLITE_OK);
-  ASSERT_EQ(sqlite3_exec(db, "PRAGMA user_version = 99", nullptr, nullptr, nullptr), SQLITE_OK);
+  sqlite3_stmt* st = nullptr;
+  ASSERT_EQ(sqlite3_prepare_v2(db, "PRAGMA journal_mode", -1, &st, nullptr),
+            SQLITE_OK);
+  ASSERT_EQ(sqlite3_step(st), SQLITE_ROW);
+  EXPECT_STREQ(reinterpret_cast<const char*>(sqlite3_column_text(st, 0)),
+               "wal");
+  sqlite3_finalize(st);
   sqlite3_close(db);
-  EXPECT_THAT(OpenSqliteStore(dir.File("v.db")),
-              StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("schema version 99")));
+  // An in-memory database answers "memory" to the pragma; the old open
+  // ignored the answer and ran without WAL.
+  EXPECT_THAT(OpenSqliteStore(":memory:"),
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       HasSubstr("journal_mode = WAL did not take")));
+}
+
+// --- migrations ---
+
+// A database as version 1 wrote it (the shipped v1 migration, verbatim),
+// with data, including a job an old vantaged re-queued after its cancel.
+TEST(OpenSqliteStore, MigratesAVersion1DatabaseForward) {
+  TempDir dir;
+  const std::string path = dir.File("v.db");
+  RawExec(path, "PRAGMA journal_mode = WAL");
+  RawExec(path, std::string("BEGIN;") + sqlite::MigrationSql(0) +
+                    "PRAGMA user_version = 1;"
+                    "PRAGMA application_id = " +
+                    std::to_string(sqlite::kApplicationId) +
+                    ";"
+                    "INSERT INTO scenes VALUES ('s1', 'n', 4, 'csv', "
+                    "'EPSG:4326', 3, 'abc', 'b1', '{}', 1);"
+                    "INSERT INTO jobs (id, type, state, params_json, "
+                    "max_attempts, created_at_ms, last_event_seq, attempt, "
+                    "cancel_requested) VALUES "
+                    "('job-old', 'route', 1, '{}', 3, 1, 0, 1, 1),"
+                    "('job-ok', 'route', 1, '{}', 3, 2, 0, 0, 0);"
+                    "INSERT INTO job_scenes VALUES ('job-old', 0, 's1'),"
+                    "('job-ok', 0, 's1');"
+                    "COMMIT;");
+  ASSERT_EQ(RawInt(path, "PRAGMA user_version"), 1);
+  {
+    auto s = OpenSqliteDatabase(path);
+    ASSERT_OK(s);
+    Store& store = *s->store;
+    // v1 had no clean-shutdown marker: unknown, so the file is checked.
+    EXPECT_TRUE(s->info.ran_quick_check);
+    EXPECT_FALSE(s->info.created_database);
+    auto scene = store.GetScene("s1");
+    ASSERT_OK(scene);
+    EXPECT_EQ(scene->idempotency_key, "");
+    auto old = store.GetJob("job-old");
+    ASSERT_OK(old);
+    EXPECT_TRUE(old->labels.empty());
+    EXPECT_THAT(old->scene_ids, ::testing::ElementsAre("s1"));
+    // New capabilities work on the migrated file.
+    SceneRecord keyed = Scene("s2");
+    keyed.idempotency_key = "k";
+    ASSERT_OK(store.PutScene(keyed));
+    NewJob labelled = Job("s1");
+    labelled.labels = {{"work_order", "WO-1"}};
+    ASSERT_OK(store.SubmitJob(labelled, 3));
+    // The old re-queued-after-cancel job is ended, never started again.
+    auto leased = store.LeaseNextJob("w", 10, 1000);
+    ASSERT_OK(leased);
+    ASSERT_TRUE(leased->has_value());
+    EXPECT_EQ((*leased)->id, "job-ok");
+    EXPECT_EQ(store.GetJob("job-old")->state, JobState::kCancelled);
+  }
+  EXPECT_EQ(RawInt(path, "PRAGMA user_version"), 2);
+  auto again = OpenSqliteDatabase(path);
+  ASSERT_OK(again);
+  EXPECT_FALSE(again->info.ran_quick_check);
+}
+
+// --- read-only files and directories ---
+//
+// Root ignores permission bits, so these run the open in a child process
+// as `nobody` when the tests run as root. They prove the checks on real
+// permission denials; a read-only mount (EROFS) goes through the same
+// faccessat/create probes but is not exercised here.
+
+std::string OpenAndDescribe(const std::string& path) {
+  auto s = OpenSqliteStore(path);
+  if (s.ok()) {
+    absl::Status put = (*s)->PutScene(Scene("after-open"));
+    return put.ok() ? "OK" : "OPENED, WRITE FAILED: " + put.ToString();
+  }
+  return s.status().ToString();
+}
+
+TEST(OpenSqliteStore, NamesAReadOnlyDatabaseFile) {
+  TempDir dir;
+  FillScenes(dir.File("v.db"), 1);
+  if (::geteuid() == 0) {
+    // The directory is nobody's, the file stays root's 0644.
+    ASSERT_EQ(::chown(dir.path().c_str(), ::vantage::testing::kNobody,
+                      ::vantage::testing::kNobody),
+              0);
+  } else {
+    ASSERT_EQ(::chmod(dir.File("v.db").c_str(), 0444), 0);
+  }
+  auto out =
+      RunAsUnprivileged([&] { return OpenAndDescribe(dir.File("v.db")); });
+  ASSERT_TRUE(out.has_value());
+  if (out->rfind("SKIP", 0) == 0) GTEST_SKIP() << *out;
+  // The old open started and failed every write.
+  EXPECT_THAT(*out, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_THAT(*out, HasSubstr("v.db is read-only (permissions"));
+  EXPECT_THAT(*out, HasSubstr("make it writable for the vantaged user"));
+}
+
+TEST(OpenSqliteStore, NamesAReadOnlyDirectoryInsteadOfABrokenDatabase) {
+  TempDir dir;
+  FillScenes(dir.File("v.db"), 1);
+  if (::geteuid() == 0) {
+    // The file is nobody's, the directory stays root's.
+    ASSERT_EQ(::chmod(dir.path().c_str(), 0755), 0);
+    ASSERT_EQ(::chown(dir.File("v.db").c_str(), ::vantage::testing::kNobody,
+                      ::vantage::testing::kNobody),
+              0);
+  } else {
+    ASSERT_EQ(::chmod(dir.path().c_str(), 0555), 0);
+  }
+  auto out =
+      RunAsUnprivileged([&] { return OpenAndDescribe(dir.File("v.db")); });
+  ::chmod(dir.path().c_str(), 0755);
+  ASSERT_TRUE(out.has_value());
+  if (out->rfind("SKIP", 0) == 0) GTEST_SKIP() << *out;
+  // The old open called this "not a usable SQLite database ... Move it
+  // away".
+  EXPECT_THAT(*out, HasSubstr("FAILED_PRECONDITION"));
+  EXPECT_THAT(*out, HasSubstr("is not writable"));
+  EXPECT_THAT(*out, HasSubstr("the database itself is fine"));
+  EXPECT_THAT(*out, ::testing::Not(HasSubstr("Move it away")));
 }
 
 }  // namespace

@@ -1,0 +1,647 @@
+// Behaviour every storage::Store must have (storage/*.h contracts). Uses the
+// interface only; implementations instantiate it (store_conformance.h).
+
+#include "tests/storage/store_conformance.h"
+
+#include <gmock/gmock.h>
+
+#include <atomic>
+#include <set>
+#include <thread>
+#include <vector>
+
+#include "tests/support/status_matchers.h"
+
+namespace vantage::storage {
+namespace {
+
+using ::testing::_;
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::IsEmpty;
+using ::vantage::testing::StatusIs;
+
+SceneRecord Scene(const std::string& id, const std::string& key = "") {
+  SceneRecord s;
+  s.id = id;
+  s.name = "name-" + id;
+  s.kind = SceneKind::kWaypoints;
+  s.format = "csv";
+  s.crs = "EPSG:28992";
+  s.size_bytes = int64_t{5} << 32;  // sizes are 64-bit end to end
+  s.sha256 = "abc";
+  s.blob_id = "blob-" + id;
+  s.stats_json = "{\"element_count\":\"3\"}";
+  s.created_at_ms = 1000;
+  s.idempotency_key = key;
+  return s;
+}
+
+NewJob Job(const std::string& scene, const std::string& key = "") {
+  NewJob j;
+  j.type = "route";
+  j.scene_ids = {scene};
+  j.params_json = "{\"seed\":\"7\",\"time_budget_s\":1.5}";
+  j.idempotency_key = key;
+  j.max_attempts = 2;
+  return j;
+}
+
+std::vector<std::string> Ids(const JobPage& page) {
+  std::vector<std::string> ids;
+  for (const JobRecord& j : page.jobs) ids.push_back(j.id);
+  return ids;
+}
+
+}  // namespace
+
+void StoreConformanceTest::SetUp() {
+  auto s = GetParam().open(dir_.path());
+  ASSERT_OK(s);
+  store_ = std::move(*s);
+  ASSERT_OK(store_->PutScene(Scene("s1")));
+}
+
+std::unique_ptr<Store> StoreConformanceTest::OpenAgain() {
+  auto s = GetParam().open(dir_.path());
+  EXPECT_OK(s);
+  return s.ok() ? std::move(*s) : nullptr;
+}
+
+namespace {
+
+// --- SceneStore ---
+
+TEST_P(StoreConformanceTest, ScenesRoundTrip) {
+  auto s = store_->GetScene("s1");
+  ASSERT_OK(s);
+  EXPECT_EQ(s->name, "name-s1");
+  EXPECT_EQ(s->kind, SceneKind::kWaypoints);
+  EXPECT_EQ(s->format, "csv");
+  EXPECT_EQ(s->crs, "EPSG:28992");
+  EXPECT_EQ(s->size_bytes, int64_t{5} << 32);
+  EXPECT_EQ(s->sha256, "abc");
+  EXPECT_EQ(s->blob_id, "blob-s1");
+  EXPECT_EQ(s->stats_json, "{\"element_count\":\"3\"}");
+  EXPECT_EQ(s->created_at_ms, 1000);
+  EXPECT_EQ(s->idempotency_key, "");
+  EXPECT_THAT(store_->GetScene("nope"),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr("nope")));
+  EXPECT_THAT(store_->PutScene(Scene("s1")),
+              StatusIs(absl::StatusCode::kAlreadyExists, _));
+}
+
+TEST_P(StoreConformanceTest, SceneIdempotencyKeyIsUniqueAndFindable) {
+  ASSERT_OK(store_->PutScene(Scene("s2", "upload-1")));
+  ASSERT_OK(store_->PutScene(Scene("s3")));  // empty keys never collide
+  auto found = store_->FindSceneByIdempotencyKey("upload-1");
+  ASSERT_OK(found);
+  ASSERT_TRUE(found->has_value());
+  EXPECT_EQ((*found)->id, "s2");
+  EXPECT_EQ((*found)->idempotency_key, "upload-1");
+  EXPECT_EQ(store_->GetScene("s2")->idempotency_key, "upload-1");
+  EXPECT_THAT(store_->PutScene(Scene("s4", "upload-1")),
+              StatusIs(absl::StatusCode::kAlreadyExists, HasSubstr("s2")));
+  EXPECT_THAT(store_->GetScene("s4"), StatusIs(absl::StatusCode::kNotFound, _));
+  auto none = store_->FindSceneByIdempotencyKey("upload-2");
+  ASSERT_OK(none);
+  EXPECT_FALSE(none->has_value());
+  EXPECT_THAT(store_->FindSceneByIdempotencyKey(""),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+  // Deleting the scene frees its key.
+  ASSERT_OK(store_->DeleteScene("s2"));
+  EXPECT_FALSE(store_->FindSceneByIdempotencyKey("upload-1")->has_value());
+  EXPECT_OK(store_->PutScene(Scene("s5", "upload-1")));
+}
+
+TEST_P(StoreConformanceTest, ListsScenesNewestFirstInPages) {
+  for (int i = 2; i <= 5; ++i) {
+    ASSERT_OK(store_->PutScene(Scene("s" + std::to_string(i))));
+  }
+  auto p1 = store_->ListScenes(3, "");
+  ASSERT_OK(p1);
+  ASSERT_EQ(p1->scenes.size(), 3u);
+  EXPECT_EQ(p1->scenes[0].id, "s5");
+  ASSERT_FALSE(p1->next_page_token.empty());
+  auto p2 = store_->ListScenes(3, p1->next_page_token);
+  ASSERT_OK(p2);
+  ASSERT_EQ(p2->scenes.size(), 2u);
+  EXPECT_EQ(p2->scenes[1].id, "s1");
+  EXPECT_TRUE(p2->next_page_token.empty());
+  EXPECT_THAT(store_->ListScenes(0, ""),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(store_->ListScenes(1001, ""),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(store_->ListScenes(5, "garbage"),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+}
+
+TEST_P(StoreConformanceTest, DeleteSceneRefusedWhileAJobUsesIt) {
+  auto a = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(a);
+  EXPECT_THAT(
+      store_->DeleteScene("s1"),
+      StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr(a->job.id)));
+  ASSERT_OK(store_->RequestCancel(a->job.id, 2));
+  auto del = store_->DeleteScene("s1");
+  ASSERT_OK(del);
+  EXPECT_EQ(del->blob_id, "blob-s1");
+  EXPECT_THAT(store_->DeleteScene("s1"),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  // History keeps the id.
+  EXPECT_THAT(store_->GetJob(a->job.id)->scene_ids, ElementsAre("s1"));
+}
+
+TEST_P(StoreConformanceTest, ListsTheBlobIdsOfAllScenes) {
+  ASSERT_OK(store_->PutScene(Scene("s2")));
+  auto ids = store_->ListSceneBlobIds();
+  ASSERT_OK(ids);
+  EXPECT_THAT(*ids, ::testing::UnorderedElementsAre("blob-s1", "blob-s2"));
+}
+
+// --- JobQueue: jobs ---
+
+TEST_P(StoreConformanceTest, SubmitStoresTheRequestVerbatimWithAQueuedEvent) {
+  NewJob job = Job("s1");
+  job.labels = {{"work_order", "WO-17"}, {"district", "Noord"}};
+  ASSERT_OK(store_->PutScene(Scene("s2")));
+  job.scene_ids = {"s2", "s1"};  // order is meaningful
+  auto out = store_->SubmitJob(job, 2000);
+  ASSERT_OK(out);
+  EXPECT_TRUE(out->created);
+  EXPECT_EQ(out->job.state, JobState::kQueued);
+  EXPECT_EQ(out->job.type, "route");
+  EXPECT_EQ(out->job.params_json, job.params_json);
+  EXPECT_THAT(out->job.scene_ids, ElementsAre("s2", "s1"));
+  EXPECT_EQ(out->job.labels, job.labels);
+  EXPECT_EQ(out->job.max_attempts, 2);
+  EXPECT_EQ(out->job.created_at_ms, 2000);
+  auto got = store_->GetJob(out->job.id);
+  ASSERT_OK(got);
+  EXPECT_EQ(got->labels, job.labels);
+  EXPECT_THAT(got->scene_ids, ElementsAre("s2", "s1"));
+  auto events = store_->ListEvents(out->job.id, 0, 10);
+  ASSERT_OK(events);
+  ASSERT_EQ(events->size(), 1u);
+  EXPECT_EQ((*events)[0].seq, 1);
+  EXPECT_EQ((*events)[0].kind, kEventState);
+  EXPECT_THAT((*events)[0].payload_json, HasSubstr("QUEUED"));
+  EXPECT_THAT(store_->GetJob("job-nope"),
+              StatusIs(absl::StatusCode::kNotFound, _));
+}
+
+TEST_P(StoreConformanceTest, SubmitRejectsUnknownScenesAndEmptyLabelKeys) {
+  EXPECT_THAT(store_->SubmitJob(Job("missing"), 1),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr("missing")));
+  NewJob job = Job("s1");
+  job.labels = {{"", "x"}};
+  EXPECT_THAT(store_->SubmitJob(job, 1),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(Ids(*store_->ListJobs({}, 10, "")), IsEmpty());
+}
+
+TEST_P(StoreConformanceTest, IdempotencyKeyReturnsTheSameJob) {
+  NewJob job = Job("s1", "k1");
+  job.labels = {{"work_order", "WO-1"}};
+  auto a = store_->SubmitJob(job, 1);
+  auto b = store_->SubmitJob(job, 2);
+  ASSERT_OK(a);
+  ASSERT_OK(b);
+  EXPECT_TRUE(a->created);
+  EXPECT_FALSE(b->created);
+  EXPECT_EQ(a->job.id, b->job.id);
+  EXPECT_EQ(b->job.created_at_ms, 1);
+  auto c = store_->SubmitJob(Job("s1", "k2"), 3);
+  ASSERT_OK(c);
+  EXPECT_NE(c->job.id, a->job.id);
+}
+
+TEST_P(StoreConformanceTest, IdempotencyKeyWithADifferentRequestIsRefused) {
+  ASSERT_OK(store_->PutScene(Scene("s2")));
+  NewJob first = Job("s1", "k");
+  first.labels = {{"work_order", "WO-1"}};
+  auto a = store_->SubmitJob(first, 1);
+  ASSERT_OK(a);
+  std::vector<NewJob> variants(4, first);
+  variants[0].type = "repair";
+  variants[1].scene_ids = {"s2"};
+  variants[2].params_json = "{\"seed\":\"8\"}";
+  variants[3].labels = {{"work_order", "WO-2"}};
+  for (const NewJob& v : variants) {
+    EXPECT_THAT(
+        store_->SubmitJob(v, 2),
+        StatusIs(absl::StatusCode::kAlreadyExists,
+                 HasSubstr("idempotency key 'k' was already used for job " +
+                           a->job.id +
+                           " with different type/scenes/params/labels")));
+  }
+  EXPECT_EQ(Ids(*store_->ListJobs({}, 10, "")).size(), 1u);
+}
+
+TEST_P(StoreConformanceTest, ListsJobsByStateTypeAndLabels) {
+  NewJob route = Job("s1");
+  route.labels = {{"work_order", "WO-1"}, {"district", "Noord"}};
+  NewJob repair = Job("s1");
+  repair.type = "repair";
+  repair.labels = {{"work_order", "WO-1"}};
+  NewJob other = Job("s1");
+  other.labels = {{"work_order", "WO-2"}};
+  auto a = store_->SubmitJob(route, 1);
+  auto b = store_->SubmitJob(repair, 2);
+  auto c = store_->SubmitJob(other, 3);
+  ASSERT_OK(a);
+  ASSERT_OK(b);
+  ASSERT_OK(c);
+  ASSERT_OK(store_->RequestCancel(c->job.id, 4));
+
+  EXPECT_THAT(Ids(*store_->ListJobs({}, 10, "")),
+              ElementsAre(c->job.id, b->job.id, a->job.id));
+  JobFilter queued;
+  queued.state = JobState::kQueued;
+  EXPECT_THAT(Ids(*store_->ListJobs(queued, 10, "")),
+              ElementsAre(b->job.id, a->job.id));
+  JobFilter by_type;
+  by_type.type = "route";
+  EXPECT_THAT(Ids(*store_->ListJobs(by_type, 10, "")),
+              ElementsAre(c->job.id, a->job.id));
+  JobFilter wo1;
+  wo1.labels = {{"work_order", "WO-1"}};
+  EXPECT_THAT(Ids(*store_->ListJobs(wo1, 10, "")),
+              ElementsAre(b->job.id, a->job.id));
+  JobFilter both_labels;
+  both_labels.labels = {{"work_order", "WO-1"}, {"district", "Noord"}};
+  EXPECT_THAT(Ids(*store_->ListJobs(both_labels, 10, "")),
+              ElementsAre(a->job.id));
+  JobFilter wrong_value;
+  wrong_value.labels = {{"district", "Zuid"}};
+  EXPECT_THAT(Ids(*store_->ListJobs(wrong_value, 10, "")), IsEmpty());
+  JobFilter everything;
+  everything.state = JobState::kQueued;
+  everything.type = "route";
+  everything.labels = {{"work_order", "WO-1"}};
+  EXPECT_THAT(Ids(*store_->ListJobs(everything, 10, "")),
+              ElementsAre(a->job.id));
+
+  // Paging keeps the filter.
+  auto p1 = store_->ListJobs(wo1, 1, "");
+  ASSERT_OK(p1);
+  EXPECT_THAT(Ids(*p1), ElementsAre(b->job.id));
+  ASSERT_FALSE(p1->next_page_token.empty());
+  auto p2 = store_->ListJobs(wo1, 1, p1->next_page_token);
+  ASSERT_OK(p2);
+  EXPECT_THAT(Ids(*p2), ElementsAre(a->job.id));
+  EXPECT_TRUE(p2->next_page_token.empty());
+  EXPECT_EQ(p2->jobs[0].labels, route.labels);
+  EXPECT_THAT(store_->ListJobs({}, 0, ""),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(store_->ListJobs({}, 10, "x"),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+}
+
+TEST_P(StoreConformanceTest, DeleteJobRemovesItsEventsArtifactsAndKey) {
+  auto a = store_->SubmitJob(Job("s1", "k"), 1);
+  ASSERT_OK(a);
+  auto leased = store_->LeaseNextJob("w", 2, 1000);
+  ASSERT_OK(leased);
+  EXPECT_THAT(store_->DeleteJob(a->job.id),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  JobCompletion done;
+  done.artifacts.push_back({"mission/0", "application/json", "{}"});
+  done.events.emplace_back(kEventState,
+                           StateEventJson(JobState::kSucceeded, 1, ""));
+  ASSERT_OK(store_->CompleteJob(a->job.id, "w", done, 3));
+
+  ASSERT_OK(store_->DeleteJob(a->job.id));
+  EXPECT_THAT(store_->GetJob(a->job.id),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  EXPECT_THAT(*store_->ListEvents(a->job.id, 0, 100), IsEmpty());
+  EXPECT_THAT(store_->GetArtifact(a->job.id, "mission/0"),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  EXPECT_THAT(store_->ListArtifacts(a->job.id),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  EXPECT_THAT(store_->DeleteJob(a->job.id),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  // The key is free again: a new job, not the deleted one.
+  auto again = store_->SubmitJob(Job("s1", "k"), 4);
+  ASSERT_OK(again);
+  EXPECT_TRUE(again->created);
+  // A queued job can be deleted (nobody holds a lease on it); its scene is
+  // then free to delete.
+  ASSERT_OK(store_->DeleteJob(again->job.id));
+  EXPECT_OK(store_->DeleteScene("s1"));
+}
+
+// --- JobQueue: lease protocol ---
+
+TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
+  auto sub = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(sub);
+  auto leased = store_->LeaseNextJob("w", 10, 1000);
+  ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
+  const JobRecord& j = **leased;
+  EXPECT_EQ(j.state, JobState::kRunning);
+  EXPECT_EQ(j.attempt, 1);
+  EXPECT_EQ(j.lease_owner, "w");
+  EXPECT_EQ(j.lease_expires_at_ms, 1010);
+  EXPECT_EQ(j.started_at_ms, 10);
+  auto again = store_->LeaseNextJob("w2", 11, 1000);
+  ASSERT_OK(again);
+  EXPECT_FALSE(again->has_value());
+
+  auto hb = store_->Heartbeat(j.id, "w", 500, 1000);
+  ASSERT_OK(hb);
+  EXPECT_FALSE(*hb);
+  EXPECT_EQ(store_->GetJob(j.id)->lease_expires_at_ms, 1500);
+  EXPECT_THAT(
+      store_->Heartbeat(j.id, "intruder", 500, 1000),
+      StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("lost")));
+  EXPECT_THAT(store_->AppendEvent(j.id, "intruder", kEventProgress, "{}", 501),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  ASSERT_OK(
+      store_->AppendEvent(j.id, "w", kEventProgress, "{\"stage\":\"x\"}", 502));
+
+  JobCompletion done;
+  done.result_json = "{\"mission_count\":1}";
+  done.artifacts.push_back(
+      {"mission/0", "application/json", std::string("\0bin", 4)});
+  done.events.emplace_back(kEventState,
+                           StateEventJson(JobState::kSucceeded, 1, ""));
+  EXPECT_THAT(store_->CompleteJob(j.id, "intruder", done, 600),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  JobCompletion not_terminal = done;
+  not_terminal.state = JobState::kRunning;
+  EXPECT_THAT(store_->CompleteJob(j.id, "w", not_terminal, 600),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
+  ASSERT_OK(store_->CompleteJob(j.id, "w", done, 600));
+  auto fin = store_->GetJob(j.id);
+  ASSERT_OK(fin);
+  EXPECT_EQ(fin->state, JobState::kSucceeded);
+  EXPECT_EQ(fin->result_json, "{\"mission_count\":1}");
+  EXPECT_EQ(fin->progress_json, "{\"stage\":\"x\"}");
+  EXPECT_EQ(fin->finished_at_ms, 600);
+  EXPECT_EQ(fin->lease_owner, "");
+  EXPECT_EQ(fin->last_event_seq, 4);  // queued, running, progress, succeeded
+  auto art = store_->GetArtifact(j.id, "mission/0");
+  ASSERT_OK(art);
+  EXPECT_EQ(art->media_type, "application/json");
+  EXPECT_EQ(art->data, std::string("\0bin", 4));
+  EXPECT_THAT(store_->GetArtifact(j.id, "mission/9"),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  // The lease is gone with the job's end.
+  EXPECT_THAT(store_->Heartbeat(j.id, "w", 700, 1000),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+}
+
+TEST_P(StoreConformanceTest, LeasesTheOldestQueuedJobFirst) {
+  auto a = store_->SubmitJob(Job("s1"), 5);
+  auto b = store_->SubmitJob(Job("s1"), 3);
+  ASSERT_OK(a);
+  ASSERT_OK(b);
+  auto first = store_->LeaseNextJob("w", 10, 1000);
+  ASSERT_OK(first);
+  ASSERT_TRUE(first->has_value());
+  EXPECT_EQ((*first)->id, b->job.id);
+}
+
+TEST_P(StoreConformanceTest,
+       ExpiredLeasesAreRequeuedThenFailedAfterMaxAttempts) {
+  auto sub = store_->SubmitJob(Job("s1"), 1);  // max_attempts 2
+  ASSERT_OK(sub);
+  ASSERT_OK(store_->LeaseNextJob("w1", 100, 1000));
+  auto n = store_->ReapExpiredLeases(1099);  // not yet expired
+  ASSERT_OK(n);
+  EXPECT_EQ(*n, 0);
+  n = store_->ReapExpiredLeases(1101);
+  ASSERT_OK(n);
+  EXPECT_EQ(*n, 1);
+  auto j = store_->GetJob(sub->job.id);
+  EXPECT_EQ(j->state, JobState::kQueued);
+  EXPECT_EQ(j->attempt, 1);
+  EXPECT_EQ(j->params_json, Job("s1").params_json);  // byte for byte
+
+  auto second = store_->LeaseNextJob("w2", 2000, 1000);
+  ASSERT_OK(second);
+  ASSERT_TRUE(second->has_value());
+  EXPECT_EQ((*second)->attempt, 2);
+  // The first worker comes back from the dead: it no longer owns the job.
+  EXPECT_THAT(store_->Heartbeat(j->id, "w1", 2001, 1000),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  n = store_->ReapExpiredLeases(5000);
+  ASSERT_OK(n);
+  j = store_->GetJob(sub->job.id);
+  EXPECT_EQ(j->state, JobState::kFailed);
+  EXPECT_THAT(j->error, HasSubstr("attempt 2 of 2"));
+  auto events = store_->ListEvents(j->id, 0, 100);
+  ASSERT_OK(events);
+  EXPECT_THAT(events->back().payload_json, HasSubstr("FAILED"));
+}
+
+TEST_P(StoreConformanceTest, ReleaseDoesNotCountTheAttempt) {
+  auto sub = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(sub);
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000));
+  EXPECT_THAT(store_->ReleaseJob(sub->job.id, "other", "shutdown", 20),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 20));
+  auto j = store_->GetJob(sub->job.id);
+  EXPECT_EQ(j->state, JobState::kQueued);
+  EXPECT_EQ(j->attempt, 0);
+  EXPECT_EQ(j->lease_owner, "");
+  auto events = store_->ListEvents(j->id, 0, 100);
+  EXPECT_THAT(events->back().payload_json, HasSubstr("shutdown"));
+}
+
+TEST_P(StoreConformanceTest, CancelQueuedAtOnceRunningCooperatively) {
+  auto a = store_->SubmitJob(Job("s1"), 1);
+  auto b = store_->SubmitJob(Job("s1"), 2);
+  auto leased = store_->LeaseNextJob("w", 3, 1000);  // takes a (oldest)
+  ASSERT_OK(leased);
+  EXPECT_EQ((*leased)->id, a->job.id);
+  auto cb = store_->RequestCancel(b->job.id, 4);
+  ASSERT_OK(cb);
+  EXPECT_EQ(cb->state, JobState::kCancelled);
+  EXPECT_THAT(store_->ListEvents(b->job.id, 0, 10)->back().payload_json,
+              HasSubstr("CANCELLED"));
+  auto ca = store_->RequestCancel(a->job.id, 5);
+  ASSERT_OK(ca);
+  EXPECT_EQ(ca->state, JobState::kRunning);
+  EXPECT_TRUE(ca->cancel_requested);
+  auto hb = store_->Heartbeat(a->job.id, "w", 6, 1000);
+  ASSERT_OK(hb);
+  EXPECT_TRUE(*hb);
+  EXPECT_THAT(store_->RequestCancel(b->job.id, 7),
+              StatusIs(absl::StatusCode::kFailedPrecondition,
+                       HasSubstr("already ended")));
+  EXPECT_THAT(store_->RequestCancel("job-nope", 7),
+              StatusIs(absl::StatusCode::kNotFound, _));
+}
+
+// The worker dies after the cancel was requested: reaping its lease must
+// end the job CANCELLED, not run it again.
+TEST_P(StoreConformanceTest, ReaperEndsACancelledJobInsteadOfRequeueingIt) {
+  NewJob job = Job("s1");
+  job.max_attempts = 3;
+  auto sub = store_->SubmitJob(job, 1);
+  ASSERT_OK(sub);
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 100));
+  ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
+  auto n = store_->ReapExpiredLeases(1000);
+  ASSERT_OK(n);
+  EXPECT_EQ(*n, 1);
+  auto j = store_->GetJob(sub->job.id);
+  ASSERT_OK(j);
+  EXPECT_EQ(j->state, JobState::kCancelled);
+  EXPECT_EQ(j->finished_at_ms, 1000);
+  EXPECT_EQ(j->lease_owner, "");
+  EXPECT_THAT(store_->ListEvents(j->id, 0, 100)->back().payload_json,
+              HasSubstr("CANCELLED"));
+  auto next = store_->LeaseNextJob("w2", 1001, 100);
+  ASSERT_OK(next);
+  EXPECT_FALSE(next->has_value());
+}
+
+// At the last attempt the old reaper ended a cancelled job FAILED.
+TEST_P(StoreConformanceTest,
+       ReaperEndsACancelledLastAttemptCancelledNotFailed) {
+  NewJob job = Job("s1");
+  job.max_attempts = 1;
+  auto sub = store_->SubmitJob(job, 1);
+  ASSERT_OK(sub);
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 100));
+  ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
+  ASSERT_OK(store_->ReapExpiredLeases(1000));
+  EXPECT_EQ(store_->GetJob(sub->job.id)->state, JobState::kCancelled);
+}
+
+TEST_P(StoreConformanceTest, ReleaseEndsACancelledJobInsteadOfRequeueingIt) {
+  auto sub = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(sub);
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000));
+  ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
+  ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 30));
+  auto j = store_->GetJob(sub->job.id);
+  ASSERT_OK(j);
+  EXPECT_EQ(j->state, JobState::kCancelled);
+  EXPECT_THAT(store_->ListEvents(j->id, 0, 100)->back().payload_json,
+              HasSubstr("CANCELLED"));
+  auto next = store_->LeaseNextJob("w2", 40, 1000);
+  ASSERT_OK(next);
+  EXPECT_FALSE(next->has_value());
+}
+
+TEST_P(StoreConformanceTest, TwoReplicasNeverLeaseAJobTwice) {
+  std::unique_ptr<Store> other = OpenAgain();
+  ASSERT_NE(other, nullptr);
+  constexpr int kJobs = 40;
+  for (int i = 0; i < kJobs; ++i) ASSERT_OK(store_->SubmitJob(Job("s1"), i));
+  std::vector<std::string> got[2];
+  std::vector<std::thread> threads;
+  Store* stores[2] = {store_.get(), other.get()};
+  for (int r = 0; r < 2; ++r) {
+    threads.emplace_back([&, r] {
+      while (true) {
+        auto j = stores[r]->LeaseNextJob("w" + std::to_string(r), 100, 1000);
+        if (!j.ok() || !j->has_value()) return;
+        got[r].push_back((*j)->id);
+      }
+    });
+  }
+  for (auto& t : threads) t.join();
+  std::set<std::string> all(got[0].begin(), got[0].end());
+  all.insert(got[1].begin(), got[1].end());
+  EXPECT_EQ(got[0].size() + got[1].size(), static_cast<size_t>(kJobs));
+  EXPECT_EQ(all.size(), static_cast<size_t>(kJobs));
+}
+
+// --- EventLog ---
+
+TEST_P(StoreConformanceTest, EventsResumeAfterASequenceNumber) {
+  auto a = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(a);
+  for (int i = 0; i < 5; ++i) {
+    auto seq = store_->AppendEvent(a->job.id, "", kEventIntermediate,
+                                   "{\"i\":" + std::to_string(i) + "}", 2 + i);
+    ASSERT_OK(seq);
+    EXPECT_EQ(*seq, 2 + i);
+  }
+  auto tail = store_->ListEvents(a->job.id, 3, 100);
+  ASSERT_OK(tail);
+  ASSERT_EQ(tail->size(), 3u);
+  EXPECT_EQ((*tail)[0].seq, 4);
+  EXPECT_EQ((*tail)[0].job_id, a->job.id);
+  EXPECT_EQ((*tail)[0].kind, kEventIntermediate);
+  EXPECT_EQ((*tail)[0].payload_json, "{\"i\":2}");
+  EXPECT_EQ((*tail)[0].time_ms, 4);
+  EXPECT_EQ((*tail)[2].seq, 6);
+  EXPECT_EQ(store_->ListEvents(a->job.id, 0, 2)->size(), 2u);
+  EXPECT_EQ(store_->GetJob(a->job.id)->last_event_seq, 6);
+  EXPECT_THAT(store_->AppendEvent("job-nope", "", kEventIntermediate, "{}", 1),
+              StatusIs(absl::StatusCode::kNotFound, _));
+}
+
+// --- ArtifactStore ---
+
+TEST_P(StoreConformanceTest, ListsArtifactsWithTypesAndSizesByName) {
+  auto a = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(a);
+  auto empty = store_->ListArtifacts(a->job.id);
+  ASSERT_OK(empty);
+  EXPECT_THAT(*empty, IsEmpty());
+  ASSERT_OK(store_->LeaseNextJob("w", 2, 1000));
+  JobCompletion done;
+  done.artifacts.push_back({"mission/1", "application/json", "{\"a\":1}"});
+  done.artifacts.push_back(
+      {"mission/0", "application/vnd.kml", std::string(3000, '\0')});
+  ASSERT_OK(store_->CompleteJob(a->job.id, "w", done, 3));
+  auto list = store_->ListArtifacts(a->job.id);
+  ASSERT_OK(list);
+  ASSERT_EQ(list->size(), 2u);
+  EXPECT_EQ((*list)[0].name, "mission/0");
+  EXPECT_EQ((*list)[0].media_type, "application/vnd.kml");
+  EXPECT_EQ((*list)[0].size_bytes, 3000);
+  EXPECT_EQ((*list)[1].name, "mission/1");
+  EXPECT_EQ((*list)[1].size_bytes, 7);
+  EXPECT_THAT(store_->ListArtifacts("job-nope"),
+              StatusIs(absl::StatusCode::kNotFound, _));
+}
+
+// --- the whole store ---
+
+TEST_P(StoreConformanceTest, ConcurrentWritersLoseNothing) {
+  std::vector<std::thread> threads;
+  std::atomic<int> failures{0};
+  for (int t = 0; t < 8; ++t) {
+    threads.emplace_back([&, t] {
+      for (int i = 0; i < 20; ++i) {
+        const std::string key =
+            "t" + std::to_string(t) + "-" + std::to_string(i);
+        if (!store_->SubmitJob(Job("s1", key), i).ok()) ++failures;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(failures.load(), 0);
+  auto all = store_->ListJobs({}, 1000, "");
+  ASSERT_OK(all);
+  EXPECT_EQ(all->jobs.size(), 160u);
+}
+
+TEST_P(StoreConformanceTest, DataSurvivesReopening) {
+  NewJob job = Job("s1", "k");
+  job.labels = {{"work_order", "WO-9"}};
+  auto a = store_->SubmitJob(job, 1);
+  ASSERT_OK(a);
+  ASSERT_OK(store_->PutScene(Scene("s2", "upload-k")));
+  store_.reset();
+  store_ = OpenAgain();
+  ASSERT_NE(store_, nullptr);
+  auto j = store_->GetJob(a->job.id);
+  ASSERT_OK(j);
+  EXPECT_EQ(j->labels, job.labels);
+  EXPECT_EQ(j->idempotency_key, "k");
+  EXPECT_TRUE(store_->FindSceneByIdempotencyKey("upload-k")->has_value());
+}
+
+}  // namespace
+}  // namespace vantage::storage
