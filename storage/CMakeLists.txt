@@ -6,6 +6,7 @@ add_library(vantage_storage STATIC
   job_queue.cc
   ids.cc
   blob_store.cc
+  data_dir.cc
   sqlite/statement.cc
   sqlite/connection_pool.cc
   sqlite/schema.cc

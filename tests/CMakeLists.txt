@@ -69,6 +69,7 @@ vantage_test(storage_test LABELS unit
     storage/store_conformance.cc
     storage/sqlite_store_test.cc
     storage/blob_store_test.cc
+    storage/data_dir_test.cc
   LIBS vantage_storage SQLite::SQLite3)
 
 vantage_test(server_test LABELS unit
