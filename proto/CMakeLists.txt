@@ -24,10 +24,14 @@ function(vantage_add_proto import_dir rel)
   set(PROTO_SRCS ${PROTO_SRCS} ${GEN_DIR}/${rel}.pb.cc ${GEN_DIR}/${rel}.grpc.pb.cc PARENT_SCOPE)
 endfunction()
 
-foreach(p common scene job mission)
+foreach(p common scene job mission server)
   vantage_add_proto(${CMAKE_CURRENT_SOURCE_DIR} vantage/v1/${p})
 endforeach()
 vantage_add_proto(/usr/share/grpc-proto grpc/health/v1/health)
+# Our wire-compatible subset of google.rpc (rich error details).
+foreach(p status error_details)
+  vantage_add_proto(${CMAKE_CURRENT_SOURCE_DIR} google/rpc/${p})
+endforeach()
 
 add_library(vantage_proto STATIC ${PROTO_SRCS})
 target_include_directories(vantage_proto SYSTEM PUBLIC ${GEN_DIR})
