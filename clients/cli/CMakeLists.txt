@@ -1,4 +1,27 @@
+# Everything but main() is a library so that the unit tests (cli_test) link
+# the same code the binary runs.
+add_library(vantage_cli STATIC
+  call.cc
+  context.cc
+  download.cc
+  errors.cc
+  files.cc
+  output.cc
+  params.cc
+  progress.cc
+  sha256.cc
+  commands/health.cc
+  commands/job.cc
+  commands/mission.cc
+  commands/scene.cc
+  commands/server.cc)
+target_compile_options(vantage_cli PRIVATE ${VANTAGE_WARNINGS})
+target_include_directories(vantage_cli PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(vantage_cli PUBLIC vantage_proto CLI11::CLI11 fmt::fmt
+  nlohmann_json::nlohmann_json gRPC::grpc++ absl::status absl::statusor
+  OpenSSL::Crypto Threads::Threads)
+
 add_executable(vantage main.cc)
 target_compile_options(vantage PRIVATE ${VANTAGE_WARNINGS})
-target_link_libraries(vantage PRIVATE vantage_proto CLI11::CLI11 fmt::fmt
-  nlohmann_json::nlohmann_json gRPC::grpc++)
+target_compile_definitions(vantage PRIVATE VANTAGE_VERSION="${PROJECT_VERSION}")
+target_link_libraries(vantage PRIVATE vantage_cli)

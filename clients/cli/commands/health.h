@@ -1,0 +1,17 @@
+#pragma once
+
+// `vantage health`: the gRPC health check of vantaged (exit 0 if SERVING).
+
+#include "clients/cli/context.h"
+
+namespace CLI {
+class App;
+}
+
+namespace vantage::cli {
+
+// Adds the subcommands to `app`; a parsed one stores itself in *command.
+// `ctx` and `command` must outlive the parse and the run.
+void AddHealthCommands(CLI::App& app, Context& ctx, Command* command);
+
+}  // namespace vantage::cli

@@ -1,0 +1,17 @@
+#pragma once
+
+// `vantage scene upload|list|get|delete`.
+
+#include "clients/cli/context.h"
+
+namespace CLI {
+class App;
+}
+
+namespace vantage::cli {
+
+// Adds the subcommands to `app`; a parsed one stores itself in *command.
+// `ctx` and `command` must outlive the parse and the run.
+void AddSceneCommands(CLI::App& app, Context& ctx, Command* command);
+
+}  // namespace vantage::cli

@@ -1,0 +1,359 @@
+#include "clients/cli/params.h"
+
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <limits>
+
+#include <fmt/format.h>
+
+namespace vantage::cli {
+namespace {
+
+using google::protobuf::FieldDescriptor;
+using Json = nlohmann::json;
+
+std::string Lower(std::string_view s) {
+  std::string out(s);
+  for (char& c : out) {
+    c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  }
+  return out;
+}
+
+// "SOLVER_" for an enum whose zero value is SOLVER_UNSPECIFIED (the API's
+// convention); "" for an enum without one.
+std::string EnumPrefix(const google::protobuf::EnumDescriptor& type) {
+  constexpr std::string_view kUnspecified = "UNSPECIFIED";
+  const auto* zero = type.FindValueByNumber(0);
+  if (zero == nullptr) return "";
+  const std::string& name = zero->name();
+  if (name.size() < kUnspecified.size() ||
+      name.compare(name.size() - kUnspecified.size(), kUnspecified.size(),
+                   kUnspecified) != 0) {
+    return "";
+  }
+  return name.substr(0, name.size() - kUnspecified.size());
+}
+
+std::string FieldNames(const google::protobuf::Descriptor& type) {
+  std::string out;
+  for (int i = 0; i < type.field_count(); ++i) {
+    if (i > 0) out += ", ";
+    out += type.field(i)->name();
+  }
+  return out;
+}
+
+std::string Expected(const FieldDescriptor& field) {
+  switch (field.cpp_type()) {
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+    case FieldDescriptor::CPPTYPE_FLOAT:
+      return "a number";
+    case FieldDescriptor::CPPTYPE_INT32:
+    case FieldDescriptor::CPPTYPE_INT64:
+      return "an integer";
+    case FieldDescriptor::CPPTYPE_UINT32:
+    case FieldDescriptor::CPPTYPE_UINT64:
+      return "a non-negative integer";
+    case FieldDescriptor::CPPTYPE_BOOL:
+      return "true or false";
+    case FieldDescriptor::CPPTYPE_ENUM:
+      return "one of " + EnumChoices(*field.enum_type());
+    case FieldDescriptor::CPPTYPE_STRING:
+      return "a string";
+    case FieldDescriptor::CPPTYPE_MESSAGE:
+      return "an object with " + FieldNames(*field.message_type());
+  }
+  return "a value";
+}
+
+absl::Status WrongType(const std::string& key, const FieldDescriptor& field,
+                       const Json& value) {
+  return absl::InvalidArgumentError(fmt::format(
+      "param '{}' takes {}, got {}", key, Expected(field), value.dump()));
+}
+
+// An integral JSON number within [lo, hi]; std::nullopt otherwise.
+template <typename T>
+std::optional<T> IntegerIn(const Json& value) {
+  constexpr T kLo = std::numeric_limits<T>::lowest();
+  constexpr T kHi = std::numeric_limits<T>::max();
+  if (value.is_number_unsigned()) {
+    const auto v = value.get<uint64_t>();
+    if (v > static_cast<uint64_t>(kHi)) return std::nullopt;
+    return static_cast<T>(v);
+  }
+  if (value.is_number_integer()) {
+    const auto v = value.get<int64_t>();
+    if constexpr (std::is_unsigned_v<T>) {
+      if (v < 0) return std::nullopt;
+      if (static_cast<uint64_t>(v) > static_cast<uint64_t>(kHi)) {
+        return std::nullopt;
+      }
+    } else {
+      if (v < static_cast<int64_t>(kLo) || v > static_cast<int64_t>(kHi)) {
+        return std::nullopt;
+      }
+    }
+    return static_cast<T>(v);
+  }
+  if (value.is_number_float()) {
+    // 3.0 from a JSON file is the integer 3, as in proto3 JSON; 2^63 and
+    // beyond do not convert exactly, so they are out of range.
+    const double d = value.get<double>();
+    if (!std::isfinite(d) || d != std::trunc(d)) return std::nullopt;
+    if (d < static_cast<double>(kLo) || d >= static_cast<double>(kHi)) {
+      return std::nullopt;
+    }
+    return static_cast<T>(d);
+  }
+  return std::nullopt;
+}
+
+absl::Status FillMessage(const Json& params, const std::string& prefix,
+                         google::protobuf::Message* message);
+
+absl::Status SetField(const Json& value, const std::string& key,
+                      const FieldDescriptor& field,
+                      google::protobuf::Message* message) {
+  const auto* refl = message->GetReflection();
+  if (field.is_repeated()) {
+    return absl::InvalidArgumentError(fmt::format(
+        "param '{}' is a list, which the CLI cannot set; use the API", key));
+  }
+  switch (field.cpp_type()) {
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+    case FieldDescriptor::CPPTYPE_FLOAT: {
+      if (!value.is_number()) return WrongType(key, field, value);
+      const double d = value.get<double>();
+      if (!std::isfinite(d)) return WrongType(key, field, value);
+      if (field.cpp_type() == FieldDescriptor::CPPTYPE_DOUBLE) {
+        refl->SetDouble(message, &field, d);
+      } else {
+        refl->SetFloat(message, &field, static_cast<float>(d));
+      }
+      return absl::OkStatus();
+    }
+    case FieldDescriptor::CPPTYPE_INT32: {
+      const auto v = IntegerIn<int32_t>(value);
+      if (!v) return WrongType(key, field, value);
+      refl->SetInt32(message, &field, *v);
+      return absl::OkStatus();
+    }
+    case FieldDescriptor::CPPTYPE_INT64: {
+      const auto v = IntegerIn<int64_t>(value);
+      if (!v) return WrongType(key, field, value);
+      refl->SetInt64(message, &field, *v);
+      return absl::OkStatus();
+    }
+    case FieldDescriptor::CPPTYPE_UINT32: {
+      const auto v = IntegerIn<uint32_t>(value);
+      if (!v) return WrongType(key, field, value);
+      refl->SetUInt32(message, &field, *v);
+      return absl::OkStatus();
+    }
+    case FieldDescriptor::CPPTYPE_UINT64: {
+      const auto v = IntegerIn<uint64_t>(value);
+      if (!v) return WrongType(key, field, value);
+      refl->SetUInt64(message, &field, *v);
+      return absl::OkStatus();
+    }
+    case FieldDescriptor::CPPTYPE_BOOL:
+      if (!value.is_boolean()) return WrongType(key, field, value);
+      refl->SetBool(message, &field, value.get<bool>());
+      return absl::OkStatus();
+    case FieldDescriptor::CPPTYPE_ENUM: {
+      if (!value.is_string()) return WrongType(key, field, value);
+      const auto v =
+          EnumFromChoice(*field.enum_type(), value.get<std::string>());
+      if (!v) return WrongType(key, field, value);
+      refl->SetEnumValue(message, &field, *v);
+      return absl::OkStatus();
+    }
+    case FieldDescriptor::CPPTYPE_STRING:
+      if (!value.is_string()) return WrongType(key, field, value);
+      refl->SetString(message, &field, value.get<std::string>());
+      return absl::OkStatus();
+    case FieldDescriptor::CPPTYPE_MESSAGE:
+      if (!value.is_object()) return WrongType(key, field, value);
+      return FillMessage(value, key + ".",
+                         refl->MutableMessage(message, &field));
+  }
+  return WrongType(key, field, value);
+}
+
+absl::Status FillMessage(const Json& params, const std::string& prefix,
+                         google::protobuf::Message* message) {
+  const auto& type = *message->GetDescriptor();
+  for (const auto& [name, value] : params.items()) {
+    const std::string key = prefix + name;
+    const FieldDescriptor* field = type.FindFieldByName(name);
+    if (field == nullptr) {
+      return absl::InvalidArgumentError(fmt::format(
+          "unknown param '{}' for {} (known: {}; `vantage job types` "
+          "describes them)",
+          key, prefix.empty() ? type.name() : prefix.substr(0, prefix.size() - 1),
+          FieldNames(type)));
+    }
+    if (value.is_null()) continue;
+    if (auto st = SetField(value, key, *field, message); !st.ok()) return st;
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+Json ParseSetValue(std::string_view text) {
+  if (text == "true") return true;
+  if (text == "false") return false;
+  if (text.size() >= 2 && text.front() == '"' && text.back() == '"') {
+    return std::string(text.substr(1, text.size() - 2));
+  }
+  Json number = Json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (!number.is_discarded() && number.is_number()) return number;
+  return std::string(text);
+}
+
+absl::Status ApplySet(std::string_view assignment, Json* params,
+                      std::set<std::string>* seen) {
+  const size_t eq = assignment.find('=');
+  if (eq == std::string_view::npos || eq == 0) {
+    return absl::InvalidArgumentError(fmt::format(
+        "--set takes key=value, got '{}'", std::string(assignment)));
+  }
+  const std::string key(assignment.substr(0, eq));
+  const Json value = ParseSetValue(assignment.substr(eq + 1));
+  if (!seen->insert(key).second) {
+    return absl::InvalidArgumentError(
+        fmt::format("--set {} given twice", key));
+  }
+  // A key that is a prefix of another --set key ("takeoff" and
+  // "takeoff.x") cannot be both a value and an object.
+  for (const auto& other : *seen) {
+    if (other.size() > key.size() && other.compare(0, key.size(), key) == 0 &&
+        other[key.size()] == '.') {
+      return absl::InvalidArgumentError(
+          fmt::format("--set {} conflicts with --set {}", key, other));
+    }
+    if (key.size() > other.size() &&
+        key.compare(0, other.size(), other) == 0 && key[other.size()] == '.') {
+      return absl::InvalidArgumentError(
+          fmt::format("--set {} conflicts with --set {}", key, other));
+    }
+  }
+  Json* node = params;
+  size_t start = 0;
+  while (true) {
+    const size_t dot = key.find('.', start);
+    const std::string part = key.substr(
+        start, dot == std::string::npos ? std::string::npos : dot - start);
+    if (part.empty()) {
+      return absl::InvalidArgumentError(
+          fmt::format("--set key '{}' has an empty part", key));
+    }
+    if (dot == std::string::npos) {
+      (*node)[part] = value;
+      return absl::OkStatus();
+    }
+    Json& child = (*node)[part];
+    if (child.is_null()) child = Json::object();
+    if (!child.is_object()) {
+      return absl::InvalidArgumentError(fmt::format(
+          "--set {}: '{}' is not an object", key, key.substr(0, dot)));
+    }
+    node = &child;
+    start = dot + 1;
+  }
+}
+
+absl::StatusOr<Json> ReadParamsFile(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) return absl::NotFoundError("cannot open --params file " + path);
+  Json params = Json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (params.is_discarded() || !params.is_object()) {
+    return absl::InvalidArgumentError(path + " is not a JSON object");
+  }
+  return params;
+}
+
+absl::Status JsonToParams(const Json& params,
+                          google::protobuf::Message* message) {
+  if (!params.is_object()) {
+    return absl::InvalidArgumentError("params must be a JSON object");
+  }
+  return FillMessage(params, "", message);
+}
+
+absl::Status BuildParams(const std::string& params_file,
+                         const std::vector<std::string>& sets,
+                         google::protobuf::Message* message) {
+  Json params = Json::object();
+  if (!params_file.empty()) {
+    auto file = ReadParamsFile(params_file);
+    if (!file.ok()) return file.status();
+    params = *std::move(file);
+  }
+  std::set<std::string> seen;
+  for (const auto& s : sets) {
+    if (auto st = ApplySet(s, &params, &seen); !st.ok()) return st;
+  }
+  return JsonToParams(params, message);
+}
+
+absl::Status ParseLabels(const std::vector<std::string>& assignments,
+                         std::map<std::string, std::string>* labels) {
+  for (const auto& a : assignments) {
+    const size_t eq = a.find('=');
+    if (eq == std::string::npos || eq == 0) {
+      return absl::InvalidArgumentError(
+          fmt::format("--label takes key=value, got '{}'", a));
+    }
+    if (!labels->emplace(a.substr(0, eq), a.substr(eq + 1)).second) {
+      return absl::InvalidArgumentError(
+          fmt::format("--label {} given twice", a.substr(0, eq)));
+    }
+  }
+  return absl::OkStatus();
+}
+
+std::optional<int> EnumFromChoice(const google::protobuf::EnumDescriptor& type,
+                                  std::string_view choice) {
+  std::string wanted = Lower(choice);
+  for (char& c : wanted) {
+    if (c == '-') c = '_';
+  }
+  const std::string prefix = EnumPrefix(type);
+  for (int i = 0; i < type.value_count(); ++i) {
+    const auto* v = type.value(i);
+    if (v->number() == 0) continue;
+    const std::string full = Lower(v->name());
+    if (wanted == full) return v->number();
+    if (v->name().starts_with(prefix) && wanted == full.substr(prefix.size())) {
+      return v->number();
+    }
+  }
+  return std::nullopt;
+}
+
+std::string EnumChoice(const google::protobuf::EnumDescriptor& type,
+                       int value) {
+  const auto* v = type.FindValueByNumber(value);
+  if (v == nullptr) return "";
+  const std::string prefix = EnumPrefix(type);
+  if (!v->name().starts_with(prefix)) return Lower(v->name());
+  return Lower(std::string_view(v->name()).substr(prefix.size()));
+}
+
+std::string EnumChoices(const google::protobuf::EnumDescriptor& type) {
+  std::string out;
+  for (int i = 0; i < type.value_count(); ++i) {
+    const auto* v = type.value(i);
+    if (v->number() == 0) continue;
+    if (!out.empty()) out += ", ";
+    out += EnumChoice(type, v->number());
+  }
+  return out;
+}
+
+}  // namespace vantage::cli
