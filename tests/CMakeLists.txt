@@ -83,3 +83,14 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
+
+# The CLI's parsing and reporting (its commands are covered by
+# integration/cli_test.cc against a real vantaged). The sources live beside
+# the CLI in clients/cli/tests/.
+vantage_test(cli_test LABELS unit
+  SOURCES
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/params_test.cc
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/files_test.cc
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/errors_test.cc
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/call_test.cc
+  LIBS vantage_cli)

@@ -1,0 +1,229 @@
+#include "clients/cli/params.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+
+#include "tests/support/temp_dir.h"
+#include "vantage/v1/job.pb.h"
+#include "vantage/v1/mission.pb.h"
+#include "vantage/v1/scene.pb.h"
+
+namespace vantage::cli {
+namespace {
+
+namespace v1 = ::vantage::v1;
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using Json = nlohmann::json;
+
+absl::Status Build(const std::vector<std::string>& sets,
+                   google::protobuf::Message* out,
+                   const std::string& file = "") {
+  return BuildParams(file, sets, out);
+}
+
+TEST(ParseSetValue, TypesNumbersBooleansAndStrings) {
+  EXPECT_EQ(ParseSetValue("5"), Json(5));
+  EXPECT_TRUE(ParseSetValue("5").is_number_integer());
+  EXPECT_EQ(ParseSetValue("-3"), Json(-3));
+  EXPECT_EQ(ParseSetValue("2.5"), Json(2.5));
+  EXPECT_EQ(ParseSetValue("1e3"), Json(1000.0));
+  EXPECT_EQ(ParseSetValue("true"), Json(true));
+  EXPECT_EQ(ParseSetValue("false"), Json(false));
+  EXPECT_EQ(ParseSetValue("ga"), Json("ga"));
+  EXPECT_EQ(ParseSetValue(""), Json(""));
+  // Quotes force a string.
+  EXPECT_EQ(ParseSetValue("\"5\""), Json("5"));
+  EXPECT_EQ(ParseSetValue("True"), Json("True"));
+}
+
+TEST(BuildParams, SetsTypedFieldsAndPresence) {
+  v1::RepairParams p;
+  ASSERT_TRUE(Build({"gsd_m=0.02", "image_width_px=5472", "seed=7",
+                     "return_to_takeoff=false", "max_iterations=100000"},
+                    &p)
+                  .ok());
+  EXPECT_TRUE(p.has_gsd_m());
+  EXPECT_DOUBLE_EQ(p.gsd_m(), 0.02);
+  EXPECT_EQ(p.image_width_px(), 5472);
+  EXPECT_EQ(p.seed(), 7u);
+  ASSERT_TRUE(p.has_return_to_takeoff());
+  EXPECT_FALSE(p.return_to_takeoff());
+  EXPECT_EQ(p.max_iterations(), 100000);
+  // Untouched optional fields stay unset, so the server's defaults apply.
+  EXPECT_FALSE(p.has_cell_size_m());
+  EXPECT_FALSE(p.has_takeoff());
+}
+
+TEST(BuildParams, IntegerForDoubleField) {
+  v1::RouteParams p;
+  ASSERT_TRUE(Build({"time_budget_s=5"}, &p).ok());
+  EXPECT_DOUBLE_EQ(p.time_budget_s(), 5.0);
+}
+
+TEST(BuildParams, DottedKeysNest) {
+  v1::RouteParams p;
+  ASSERT_TRUE(
+      Build({"takeoff.x=84900", "takeoff.y=447500.5", "takeoff.z=0"}, &p)
+          .ok());
+  ASSERT_TRUE(p.has_takeoff());
+  EXPECT_DOUBLE_EQ(p.takeoff().x(), 84900);
+  EXPECT_DOUBLE_EQ(p.takeoff().y(), 447500.5);
+  EXPECT_DOUBLE_EQ(p.takeoff().z(), 0);
+}
+
+TEST(BuildParams, EnumsTakeTheLowercaseChoiceOrTheFullName) {
+  v1::RepairParams p;
+  ASSERT_TRUE(Build({"solver=ga", "detour_method=ompl"}, &p).ok());
+  EXPECT_EQ(p.solver(), v1::SOLVER_GA);
+  EXPECT_EQ(p.detour_method(), v1::DETOUR_METHOD_OMPL);
+  v1::RouteParams r;
+  ASSERT_TRUE(Build({"solver=SOLVER_LOCAL"}, &r).ok());
+  EXPECT_EQ(r.solver(), v1::SOLVER_LOCAL);
+  ASSERT_TRUE(Build({"solver=GA"}, &r).ok());
+  EXPECT_EQ(r.solver(), v1::SOLVER_GA);
+}
+
+TEST(BuildParams, UnknownKeyIsNamed) {
+  v1::RouteParams p;
+  const auto st = Build({"no_such_param=1"}, &p);
+  EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(st.message()),
+              AllOf(HasSubstr("unknown param 'no_such_param'"),
+                    HasSubstr("RouteParams"), HasSubstr("time_budget_s")));
+  const auto nested = Build({"takeoff.w=1"}, &p);
+  EXPECT_THAT(std::string(nested.message()),
+              AllOf(HasSubstr("'takeoff.w'"), HasSubstr("x, y, z")));
+}
+
+TEST(BuildParams, WrongTypesAreRejectedWithTheKey) {
+  struct Case {
+    std::string set;
+    std::string expect;
+  };
+  const std::vector<Case> cases = {
+      {"gsd_m=abc", "param 'gsd_m' takes a number, got \"abc\""},
+      {"gsd_m=true", "param 'gsd_m' takes a number"},
+      {"image_width_px=1.5", "param 'image_width_px' takes an integer"},
+      {"image_width_px=3000000000", "param 'image_width_px' takes an integer"},
+      {"seed=-1", "param 'seed' takes a non-negative integer"},
+      {"return_to_takeoff=1", "param 'return_to_takeoff' takes true or false"},
+      {"solver=fast", "param 'solver' takes one of local, ga, got \"fast\""},
+      {"solver=unspecified", "param 'solver' takes one of local, ga"},
+      {"solver=2", "param 'solver' takes one of local, ga"},
+      {"takeoff=5", "param 'takeoff' takes an object with x, y, z"},
+      {"takeoff.x=north", "param 'takeoff.x' takes a number"},
+  };
+  for (const auto& c : cases) {
+    v1::RepairParams p;
+    const auto st = Build({c.set}, &p);
+    EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << c.set;
+    EXPECT_THAT(std::string(st.message()), HasSubstr(c.expect)) << c.set;
+  }
+}
+
+TEST(BuildParams, DuplicateAndConflictingKeys) {
+  v1::RepairParams p;
+  EXPECT_THAT(std::string(Build({"gsd_m=0.02", "gsd_m=0.03"}, &p).message()),
+              HasSubstr("--set gsd_m given twice"));
+  EXPECT_THAT(
+      std::string(Build({"takeoff.x=1", "takeoff.x=2"}, &p).message()),
+      HasSubstr("given twice"));
+  EXPECT_THAT(std::string(Build({"takeoff=1", "takeoff.x=2"}, &p).message()),
+              HasSubstr("conflicts"));
+  EXPECT_THAT(std::string(Build({"takeoff.x=2", "takeoff=1"}, &p).message()),
+              HasSubstr("conflicts"));
+}
+
+TEST(BuildParams, MalformedAssignments) {
+  v1::RepairParams p;
+  for (const std::string bad : {"gsd_m", "=5", "takeoff..x=1", ".x=1",
+                                "takeoff.=1"}) {
+    const auto st = Build({bad}, &p);
+    EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << bad;
+  }
+  EXPECT_THAT(std::string(Build({"gsd_m"}, &p).message()),
+              HasSubstr("--set takes key=value, got 'gsd_m'"));
+}
+
+TEST(BuildParams, FileThenSetOverridesKeyByKey) {
+  testing::TempDir dir;
+  const std::string file = dir.File("p.json");
+  std::ofstream(file) << R"({"gsd_m": 0.05, "solver": "ga",
+                             "takeoff": {"x": 1, "y": 2}, "seed": 3.0,
+                             "min_views": null})";
+  v1::RepairParams p;
+  ASSERT_TRUE(Build({"gsd_m=0.02", "takeoff.z=9"}, &p, file).ok());
+  EXPECT_DOUBLE_EQ(p.gsd_m(), 0.02);
+  EXPECT_EQ(p.solver(), v1::SOLVER_GA);
+  EXPECT_DOUBLE_EQ(p.takeoff().x(), 1);
+  EXPECT_DOUBLE_EQ(p.takeoff().y(), 2);
+  EXPECT_DOUBLE_EQ(p.takeoff().z(), 9);
+  EXPECT_EQ(p.seed(), 3u);
+  EXPECT_FALSE(p.has_min_views());
+}
+
+TEST(BuildParams, BadFiles) {
+  testing::TempDir dir;
+  v1::RepairParams p;
+  EXPECT_EQ(Build({}, &p, dir.File("missing.json")).code(),
+            absl::StatusCode::kNotFound);
+  for (const std::string text : {"[1, 2]", "{\"gsd_m\": ", "not json", "5"}) {
+    std::ofstream(dir.File("bad.json")) << text;
+    EXPECT_EQ(Build({}, &p, dir.File("bad.json")).code(),
+              absl::StatusCode::kInvalidArgument)
+        << text;
+  }
+  std::ofstream(dir.File("unknown.json")) << R"({"takeoff": {"q": 1}})";
+  EXPECT_THAT(std::string(Build({}, &p, dir.File("unknown.json")).message()),
+              HasSubstr("'takeoff.q'"));
+  std::ofstream(dir.File("scalar.json")) << R"({"takeoff": 3})";
+  EXPECT_THAT(
+      std::string(Build({"takeoff.x=1"}, &p, dir.File("scalar.json")).message()),
+      HasSubstr("'takeoff' is not an object"));
+}
+
+TEST(ParseLabels, KeyValuePairsOnce) {
+  std::map<std::string, std::string> labels;
+  ASSERT_TRUE(ParseLabels({"order=wo-17", "site=delft", "empty="}, &labels)
+                  .ok());
+  EXPECT_EQ(labels.at("order"), "wo-17");
+  EXPECT_EQ(labels.at("empty"), "");
+  labels.clear();
+  EXPECT_THAT(std::string(ParseLabels({"a=1", "a=2"}, &labels).message()),
+              HasSubstr("--label a given twice"));
+  labels.clear();
+  EXPECT_EQ(ParseLabels({"novalue"}, &labels).code(),
+            absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(ParseLabels({"=x"}, &labels).code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
+TEST(EnumChoice, SpellsValuesWithoutPrefix) {
+  EXPECT_EQ(Choice(v1::JOB_STATE_SUCCEEDED), "succeeded");
+  EXPECT_EQ(Choice(v1::JOB_TYPE_REPAIR), "repair");
+  EXPECT_EQ(Choice(v1::SCENE_KIND_CITY_MODEL), "city_model");
+  EXPECT_EQ(Choice(v1::WAYPOINT_ROLE_TAKEOFF), "takeoff");
+  EXPECT_EQ(Choice(static_cast<v1::JobState>(99)), "");
+  EXPECT_EQ(Choices<v1::Solver>(), "local, ga");
+  EXPECT_EQ(Choices<v1::MissionFormat>(), "json, csv");
+}
+
+TEST(EnumChoice, ParsesCliSpellings) {
+  EXPECT_EQ(ParseChoice<v1::SceneKind>("city-model"),
+            v1::SCENE_KIND_CITY_MODEL);
+  EXPECT_EQ(ParseChoice<v1::SceneKind>("point_cloud"),
+            v1::SCENE_KIND_POINT_CLOUD);
+  EXPECT_EQ(ParseChoice<v1::JobState>("SUCCEEDED"), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(ParseChoice<v1::JobState>("job_state_failed"),
+            v1::JOB_STATE_FAILED);
+  EXPECT_EQ(ParseChoice<v1::JobType>("route"), v1::JOB_TYPE_ROUTE);
+  EXPECT_EQ(ParseChoice<v1::JobType>("unspecified"), std::nullopt);
+  EXPECT_EQ(ParseChoice<v1::JobType>("routes"), std::nullopt);
+  EXPECT_EQ(ParseChoice<v1::JobType>(""), std::nullopt);
+}
+
+}  // namespace
+}  // namespace vantage::cli
