@@ -18,8 +18,8 @@
 namespace vantage::cli {
 
 template <typename Stub, typename Request, typename Response>
-using UnaryMethod = grpc::Status (Stub::*)(grpc::ClientContext*,
-                                           const Request&, Response*);
+using UnaryMethod = grpc::Status (Stub::*)(grpc::ClientContext*, const Request&,
+                                           Response*);
 
 // One unary call with the --timeout deadline.
 template <typename Stub, typename Request, typename Response>
@@ -40,8 +40,7 @@ int RunUnary(Context& ctx, Stub& stub,
              UnaryMethod<Stub, Request, Response> method,
              const Request& request, PrintText print_text) {
   Response response;
-  const grpc::Status status =
-      CallUnary(ctx, stub, method, request, &response);
+  const grpc::Status status = CallUnary(ctx, stub, method, request, &response);
   if (!status.ok()) return ctx.Fail(status);
   if (ctx.json()) {
     PrintJson(response);

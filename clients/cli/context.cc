@@ -1,8 +1,8 @@
 #include "clients/cli/context.h"
 
-#include <cstdio>
-
 #include <fmt/format.h>
+
+#include <cstdio>
 
 namespace vantage::cli {
 namespace {

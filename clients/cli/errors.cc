@@ -84,7 +84,8 @@ nlohmann::json FormatErrorJson(const ErrorReport& report) {
   if (!report.field_violations.empty()) {
     nlohmann::json violations = nlohmann::json::array();
     for (const auto& v : report.field_violations) {
-      violations.push_back({{"field", v.field}, {"description", v.description}});
+      violations.push_back(
+          {{"field", v.field}, {"description", v.description}});
     }
     j["field_violations"] = std::move(violations);
   }

@@ -6,12 +6,11 @@
 
 #include <grpcpp/support/status.h>
 
+#include <nlohmann/json.hpp>
 #include <string>
 #include <string_view>
 #include <utility>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace vantage::cli {
 

@@ -2,11 +2,10 @@
 // The commands live in commands/; this file wires the global flags, the
 // exit codes of a bad command line, and runs the one command parsed.
 
+#include <CLI/CLI.hpp>
 #include <cstdlib>
 #include <cstring>
 #include <iostream>
-
-#include <CLI/CLI.hpp>
 
 #include "clients/cli/commands/health.h"
 #include "clients/cli/commands/job.h"

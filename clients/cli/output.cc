@@ -1,10 +1,9 @@
 #include "clients/cli/output.h"
 
+#include <fmt/format.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <array>
-
-#include <fmt/format.h>
 
 namespace vantage::cli {
 

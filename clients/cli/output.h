@@ -5,9 +5,8 @@
 
 #include <google/protobuf/message.h>
 
-#include <string>
-
 #include <nlohmann/json.hpp>
+#include <string>
 
 namespace vantage::cli {
 

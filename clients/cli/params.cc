@@ -1,11 +1,11 @@
 #include "clients/cli/params.h"
 
+#include <fmt/format.h>
+
 #include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
-
-#include <fmt/format.h>
 
 namespace vantage::cli {
 namespace {
@@ -193,7 +193,8 @@ absl::Status FillMessage(const Json& params, const std::string& prefix,
       return absl::InvalidArgumentError(fmt::format(
           "unknown param '{}' for {} (known: {}; `vantage job types` "
           "describes them)",
-          key, prefix.empty() ? type.name() : prefix.substr(0, prefix.size() - 1),
+          key,
+          prefix.empty() ? type.name() : prefix.substr(0, prefix.size() - 1),
           FieldNames(type)));
     }
     if (value.is_null()) continue;
@@ -225,8 +226,7 @@ absl::Status ApplySet(std::string_view assignment, Json* params,
   const std::string key(assignment.substr(0, eq));
   const Json value = ParseSetValue(assignment.substr(eq + 1));
   if (!seen->insert(key).second) {
-    return absl::InvalidArgumentError(
-        fmt::format("--set {} given twice", key));
+    return absl::InvalidArgumentError(fmt::format("--set {} given twice", key));
   }
   // A key that is a prefix of another --set key ("takeoff" and
   // "takeoff.x") cannot be both a value and an object.
@@ -236,8 +236,8 @@ absl::Status ApplySet(std::string_view assignment, Json* params,
       return absl::InvalidArgumentError(
           fmt::format("--set {} conflicts with --set {}", key, other));
     }
-    if (key.size() > other.size() &&
-        key.compare(0, other.size(), other) == 0 && key[other.size()] == '.') {
+    if (key.size() > other.size() && key.compare(0, other.size(), other) == 0 &&
+        key[other.size()] == '.') {
       return absl::InvalidArgumentError(
           fmt::format("--set {} conflicts with --set {}", key, other));
     }

@@ -16,13 +16,12 @@
 #include <google/protobuf/message.h>
 
 #include <map>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <set>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
@@ -70,8 +69,7 @@ absl::Status ParseLabels(const std::vector<std::string>& assignments,
 std::optional<int> EnumFromChoice(const google::protobuf::EnumDescriptor& type,
                                   std::string_view choice);
 // "" for a value the descriptor does not know.
-std::string EnumChoice(const google::protobuf::EnumDescriptor& type,
-                       int value);
+std::string EnumChoice(const google::protobuf::EnumDescriptor& type, int value);
 // "local, ga".
 std::string EnumChoices(const google::protobuf::EnumDescriptor& type);
 

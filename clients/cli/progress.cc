@@ -1,11 +1,10 @@
 #include "clients/cli/progress.h"
 
+#include <fmt/format.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cstdio>
-
-#include <fmt/format.h>
 
 #include "clients/cli/output.h"
 
@@ -34,13 +33,12 @@ void TransferProgress::Update(int64_t done_bytes) {
 void TransferProgress::Draw() {
   constexpr int kWidth = 30;
   if (total_ > 0) {
-    const double f =
-        std::clamp(static_cast<double>(done_) / static_cast<double>(total_),
-                   0.0, 1.0);
+    const double f = std::clamp(
+        static_cast<double>(done_) / static_cast<double>(total_), 0.0, 1.0);
     std::string bar(static_cast<size_t>(f * kWidth + 0.5), '#');
     bar.resize(kWidth, '.');
-    fmt::print(stderr, "\r\033[K{} [{}] {:3.0f}% {} / {}", label_, bar,
-               100 * f, HumanBytes(static_cast<double>(done_)),
+    fmt::print(stderr, "\r\033[K{} [{}] {:3.0f}% {} / {}", label_, bar, 100 * f,
+               HumanBytes(static_cast<double>(done_)),
                HumanBytes(static_cast<double>(total_)));
   } else {
     fmt::print(stderr, "\r\033[K{} {}", label_,

@@ -1,10 +1,10 @@
 #include "clients/cli/commands/health.h"
 
-#include <memory>
-#include <string>
+#include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
-#include <fmt/format.h>
+#include <memory>
+#include <string>
 
 #include "clients/cli/call.h"
 #include "grpc/health/v1/health.grpc.pb.h"
@@ -20,8 +20,8 @@ int Health(Context& ctx, const std::string& service) {
   HealthCheckRequest req;
   req.set_service(service);
   HealthCheckResponse resp;
-  const auto st = CallUnary(ctx, *stub, &grpc::health::v1::Health::Stub::Check,
-                            req, &resp);
+  const auto st =
+      CallUnary(ctx, *stub, &grpc::health::v1::Health::Stub::Check, req, &resp);
   if (!st.ok()) return ctx.Fail(st);
   const std::string name =
       HealthCheckResponse::ServingStatus_Name(resp.status());

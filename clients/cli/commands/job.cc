@@ -1,20 +1,19 @@
 #include "clients/cli/commands/job.h"
 
+#include <fmt/format.h>
 #include <google/protobuf/util/time_util.h>
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <map>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "clients/cli/call.h"
 #include "clients/cli/download.h"
@@ -98,12 +97,12 @@ void PrintJobDetail(const v1::Job& j) {
   fmt::print("{}  {}  {}  attempt {}/{}\n", j.id(), Choice(j.type()),
              Choice(j.state()), j.attempt(), j.max_attempts());
   std::string scenes;
-  for (const auto& s : j.scene_ids()) scenes += (scenes.empty() ? "" : ", ") + s;
+  for (const auto& s : j.scene_ids())
+    scenes += (scenes.empty() ? "" : ", ") + s;
   fmt::print("  scenes:    {}\n", scenes);
   if (!j.labels().empty()) fmt::print("  labels:    {}\n", Labels(j.labels()));
   fmt::print("  created:   {}\n  started:   {}\n  finished:  {}\n",
-             Time(j.created_at()), Time(j.started_at()),
-             Time(j.finished_at()));
+             Time(j.created_at()), Time(j.started_at()), Time(j.finished_at()));
   if (j.state() == v1::JOB_STATE_RUNNING && j.has_progress()) {
     fmt::print("  progress:  {} {:.0f}% {}\n", j.progress().stage(),
                100 * j.progress().fraction(), j.progress().message());
@@ -158,16 +157,15 @@ std::string DescribeEvent(const v1::JobEvent& e) {
           e.state().message().empty() ? "" : ": " + e.state().message());
     case v1::JobEvent::kProgress:
       return fmt::format("progress {} {:.0f}% {}", e.progress().stage(),
-                         100 * e.progress().fraction(),
-                         e.progress().message());
+                         100 * e.progress().fraction(), e.progress().message());
     case v1::JobEvent::kIntermediate: {
       // Intermediate documents can be large: --json has them whole.
       const std::string& j = e.intermediate().json();
-      return fmt::format(
-          "intermediate {} {}", e.intermediate().name(),
-          j.size() <= 160 ? j
-                          : fmt::format("{}... ({} bytes; --json for all)",
-                                        j.substr(0, 120), j.size()));
+      return fmt::format("intermediate {} {}", e.intermediate().name(),
+                         j.size() <= 160
+                             ? j
+                             : fmt::format("{}... ({} bytes; --json for all)",
+                                           j.substr(0, 120), j.size()));
     }
     case v1::JobEvent::kResult:
       return "result " + ResultSummary(e.result());
@@ -340,8 +338,8 @@ int JobList(Context& ctx, const ListOptions& o) {
   if (!o.type.empty()) {
     const auto type = ParseChoice<v1::JobType>(o.type);
     if (!type) {
-      return ctx.Usage(fmt::format("unknown job type '{}' (known: {})",
-                                   o.type, Choices<v1::JobType>()));
+      return ctx.Usage(fmt::format("unknown job type '{}' (known: {})", o.type,
+                                   Choices<v1::JobType>()));
     }
     req.set_type(*type);
   }
@@ -429,7 +427,9 @@ int JobArtifact(Context& ctx, const std::string& id, const std::string& name,
   req.set_name(name);
   const int rc = ReadStream<v1::ArtifactChunk>(
       ctx,
-      [&](grpc::ClientContext* call) { return stub->GetJobArtifact(call, req); },
+      [&](grpc::ClientContext* call) {
+        return stub->GetJobArtifact(call, req);
+      },
       [&](const v1::ArtifactChunk& c) {
         auto st = sink.Write(c.data());
         progress.Update(sink.bytes());
@@ -440,7 +440,8 @@ int JobArtifact(Context& ctx, const std::string& id, const std::string& name,
   if (auto st = sink.Commit(output); !st.ok()) return ctx.FailLocal(st);
   if (to_stdout) return kExitOk;
   if (ctx.json()) {
-    PrintJson(Json{{"artifact", name}, {"path", output}, {"bytes", sink.bytes()}});
+    PrintJson(
+        Json{{"artifact", name}, {"path", output}, {"bytes", sink.bytes()}});
   } else {
     fmt::print("wrote {} ({})\n", output,
                HumanBytes(static_cast<double>(sink.bytes())));
@@ -456,7 +457,8 @@ void PrintJobType(const v1::JobTypeDescription& t) {
   fmt::print("  scenes (--scene, one per role):\n");
   for (const auto& r : t.scene_roles()) {
     std::string formats;
-    for (const auto& f : r.formats()) formats += (formats.empty() ? "" : ", ") + f;
+    for (const auto& f : r.formats())
+      formats += (formats.empty() ? "" : ", ") + f;
     fmt::print("    {:<12} {} ({})  {}\n", r.name(), Choice(r.kind()), formats,
                r.description());
   }
@@ -465,7 +467,8 @@ void PrintJobType(const v1::JobTypeDescription& t) {
   auto range_of = [](const v1::ParamDescription& p) {
     if (!p.range().empty() || p.choices().empty()) return p.range();
     std::string choices;
-    for (const auto& c : p.choices()) choices += (choices.empty() ? "" : "|") + c;
+    for (const auto& c : p.choices())
+      choices += (choices.empty() ? "" : "|") + c;
     return choices;
   };
   for (const auto& p : t.params()) {
@@ -488,15 +491,15 @@ void PrintJobType(const v1::JobTypeDescription& t) {
 int JobTypes(Context& ctx, const std::string& only) {
   auto stub = v1::JobService::NewStub(ctx.channel());
   v1::DescribeJobTypesResponse resp;
-  const auto st =
-      CallUnary(ctx, *stub, &v1::JobService::Stub::DescribeJobTypes,
-                v1::DescribeJobTypesRequest(), &resp);
+  const auto st = CallUnary(ctx, *stub, &v1::JobService::Stub::DescribeJobTypes,
+                            v1::DescribeJobTypesRequest(), &resp);
   if (!st.ok()) return ctx.Fail(st);
   if (!only.empty()) {
     auto* types = resp.mutable_job_types();
-    types->erase(std::remove_if(types->begin(), types->end(),
-                                [&](const auto& t) { return t.name() != only; }),
-                 types->end());
+    types->erase(
+        std::remove_if(types->begin(), types->end(),
+                       [&](const auto& t) { return t.name() != only; }),
+        types->end());
     if (types->empty()) {
       return ctx.Usage(fmt::format("the server has no job type '{}'", only));
     }
@@ -521,11 +524,13 @@ void AddJobCommands(CLI::App& app, Context& ctx, Command* command) {
 
   auto so = std::make_shared<SubmitOptions>();
   auto* submit = job->add_subcommand(
-      "submit", "submit a job; prints its id last (`job types` lists the "
-                "scene roles and params of each type)");
+      "submit",
+      "submit a job; prints its id last (`job types` lists the "
+      "scene roles and params of each type)");
   submit->add_option("--type", so->type, "job type: " + types)->required();
-  submit->add_option("--scene", so->scenes,
-                     "scene id, one per scene role of the type (repeat)")
+  submit
+      ->add_option("--scene", so->scenes,
+                   "scene id, one per scene role of the type (repeat)")
       ->required();
   submit->add_option("--params", so->params_file,
                      "JSON file of params, e.g. {\"gsd_m\": 0.02}");
@@ -546,8 +551,9 @@ void AddJobCommands(CLI::App& app, Context& ctx, Command* command) {
   auto* get = job->add_subcommand(
       "get", "show a job: state, result summary, artifacts");
   get->add_option("ID", *id, "job id (job-...)")->required();
-  get->callback(
-      [&ctx, command, id] { *command = [&ctx, id] { return JobGet(ctx, *id); }; });
+  get->callback([&ctx, command, id] {
+    *command = [&ctx, id] { return JobGet(ctx, *id); };
+  });
 
   auto lo = std::make_shared<ListOptions>();
   auto* list = job->add_subcommand("list", "list jobs, newest first");

@@ -1,14 +1,14 @@
 #include "clients/cli/commands/mission.h"
 
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 #include <charconv>
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "clients/cli/call.h"
 #include "clients/cli/download.h"
@@ -29,16 +29,16 @@ void PrintMission(const v1::Mission& m) {
   fmt::print("mission of job {} uav {}/{}: {} waypoints, {:.1f} m{}, CRS {}\n",
              m.job_id(), m.uav_index(), m.uav_count(), m.waypoints_size(),
              m.length_m(), m.closed() ? " (closed)" : "", m.crs());
-  fmt::print("{:>5} {:<8} {:>6} {:>14} {:>14} {:>9} {:>12} {:>12} {:>8} {:>7}\n",
-             "#", "role", "src", "x", "y", "z", "lat", "lon", "heading",
-             "pitch");
+  fmt::print(
+      "{:>5} {:<8} {:>6} {:>14} {:>14} {:>9} {:>12} {:>12} {:>8} {:>7}\n", "#",
+      "role", "src", "x", "y", "z", "lat", "lon", "heading", "pitch");
   for (const auto& w : m.waypoints()) {
     fmt::print(
         "{:>5} {:<8} {:>6} {:>14.3f} {:>14.3f} {:>9.3f} {:>12.7f} {:>12.7f} "
         "{:>8.1f} {:>7.1f}\n",
         w.index(), Choice(w.role()), w.source_index(), w.position().x(),
-        w.position().y(), w.position().z(), w.latitude_deg(),
-        w.longitude_deg(), w.heading_deg(), w.gimbal_pitch_deg());
+        w.position().y(), w.position().z(), w.latitude_deg(), w.longitude_deg(),
+        w.heading_deg(), w.gimbal_pitch_deg());
   }
 }
 
@@ -99,9 +99,10 @@ int ExportOne(Context& ctx, v1::MissionService::Stub& stub,
         fmt::format("{}-uav{}.{}", o.job, uav, Choice(format));
     const std::string name = SafeFileName(suggested, fallback);
     if (name == fallback && !suggested.empty() && suggested != fallback) {
-      ctx.Note(fmt::format("the server's file name '{}' is unusable; writing "
-                           "{}",
-                           suggested, fallback));
+      ctx.Note(
+          fmt::format("the server's file name '{}' is unusable; writing "
+                      "{}",
+                      suggested, fallback));
     }
     path = std::filesystem::path(o.out_dir) / name;
   }
@@ -132,9 +133,8 @@ int MissionExport(Context& ctx, const ExportOptions& o) {
         CallUnary(ctx, *jobs, &v1::JobService::Stub::GetJob, req, &job);
     if (!st.ok()) return ctx.Fail(st);
     if (job.result().mission_count() == 0) {
-      return ctx.FailLocal(absl::FailedPreconditionError(
-          fmt::format("job {} has no missions (it is {})", o.job,
-                      Choice(job.state()))));
+      return ctx.FailLocal(absl::FailedPreconditionError(fmt::format(
+          "job {} has no missions (it is {})", o.job, Choice(job.state()))));
     }
     for (int i = 0; i < job.result().mission_count(); ++i) uavs.push_back(i);
   } else {
@@ -188,8 +188,7 @@ void AddMissionCommands(CLI::App& app, Context& ctx, Command* command) {
       "when complete)");
   exp->add_option("JOB", eo->job, "id of a succeeded job (job-...)")
       ->required();
-  exp->add_option("--uav", eo->uav,
-                  "UAV index, or 'all' for one file per UAV")
+  exp->add_option("--uav", eo->uav, "UAV index, or 'all' for one file per UAV")
       ->capture_default_str();
   exp->add_option("--format", eo->format,
                   "file format: " + Choices<v1::MissionFormat>())

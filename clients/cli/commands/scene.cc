@@ -1,17 +1,17 @@
 #include "clients/cli/commands/scene.h"
 
+#include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <thread>
-
-#include <CLI/CLI.hpp>
-#include <fmt/format.h>
-#include <nlohmann/json.hpp>
 
 #include "clients/cli/call.h"
 #include "clients/cli/output.h"
@@ -203,18 +203,19 @@ int SceneUpload(Context& ctx, const UploadOptions& o) {
         !attempt.finish_sent || i == kUploadAttempts) {
       break;
     }
-    ctx.Note(fmt::format("connection lost after the upload ({}); asking "
-                         "again with idempotency key {}",
-                         attempt.status.error_message(),
-                         md.idempotency_key()));
+    ctx.Note(
+        fmt::format("connection lost after the upload ({}); asking "
+                    "again with idempotency key {}",
+                    attempt.status.error_message(), md.idempotency_key()));
     std::this_thread::sleep_for(std::chrono::seconds(1));
   }
   if (!attempt.status.ok()) {
     const int rc = ctx.Fail(attempt.status);
     if (rc == kExitUnavailable) {
-      ctx.Note("to resume without storing the scene twice, run the same "
-               "command with --idempotency-key " +
-               md.idempotency_key());
+      ctx.Note(
+          "to resume without storing the scene twice, run the same "
+          "command with --idempotency-key " +
+          md.idempotency_key());
     }
     return rc;
   }
@@ -242,8 +243,8 @@ int SceneList(Context& ctx, int page_size) {
         v1::ListScenesRequest req;
         req.set_page_size(page_size);
         req.set_page_token(token);
-        return CallUnary(ctx, *stub, &v1::SceneService::Stub::ListScenes,
-                         req, resp);
+        return CallUnary(ctx, *stub, &v1::SceneService::Stub::ListScenes, req,
+                         resp);
       },
       [&](const v1::ListScenesResponse& resp) {
         for (const auto& s : resp.scenes()) {
@@ -277,8 +278,8 @@ int SceneDelete(Context& ctx, const std::string& id) {
   v1::DeleteSceneRequest req;
   req.set_scene_id(id);
   v1::DeleteSceneResponse resp;
-  const auto st = CallUnary(ctx, *stub, &v1::SceneService::Stub::DeleteScene,
-                            req, &resp);
+  const auto st =
+      CallUnary(ctx, *stub, &v1::SceneService::Stub::DeleteScene, req, &resp);
   if (!st.ok()) return ctx.Fail(st);
   if (ctx.json()) {
     PrintJson(nlohmann::json{{"scene_id", id}, {"deleted", true}});
@@ -300,8 +301,9 @@ void AddSceneCommands(CLI::App& app, Context& ctx, Command* command) {
       "upload and validate a scene file (progress bar on a terminal); prints "
       "its id last");
   upload->add_option("--kind", up->kind, KindChoices())->required();
-  upload->add_option("--crs", up->crs,
-                     "CRS of the coordinates: EPSG:CODE, or LOCAL")
+  upload
+      ->add_option("--crs", up->crs,
+                   "CRS of the coordinates: EPSG:CODE, or LOCAL")
       ->required();
   upload->add_option("--name", up->name, "scene name (default: file name)");
   upload->add_option("--format", up->format,
@@ -310,8 +312,7 @@ void AddSceneCommands(CLI::App& app, Context& ctx, Command* command) {
   upload->add_option("--idempotency-key", up->idempotency_key,
                      "reuse a key to retry an upload whose answer was lost "
                      "without storing it twice (default: random)");
-  upload->add_option("FILE", up->file, "the scene file to upload")
-      ->required();
+  upload->add_option("FILE", up->file, "the scene file to upload")->required();
   upload->callback([&ctx, command, up] {
     *command = [&ctx, up] { return SceneUpload(ctx, *up); };
   });

@@ -1,7 +1,8 @@
 #include "clients/cli/commands/server.h"
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+
+#include <CLI/CLI.hpp>
 
 #include "clients/cli/call.h"
 #include "clients/cli/output.h"

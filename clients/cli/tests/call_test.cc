@@ -28,9 +28,9 @@ TEST(IdleWatchdog, FiresAfterSilenceAndExplainsTheCancel) {
       w.Explain(grpc::Status(grpc::StatusCode::CANCELLED, "Cancelled"));
   EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED);
   // A server error is not the watchdog's doing.
-  EXPECT_EQ(w.Explain(grpc::Status(grpc::StatusCode::NOT_FOUND, "x"))
-                .error_code(),
-            grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(
+      w.Explain(grpc::Status(grpc::StatusCode::NOT_FOUND, "x")).error_code(),
+      grpc::StatusCode::NOT_FOUND);
 }
 
 TEST(IdleWatchdog, TouchKeepsAStreamAlive) {
@@ -42,9 +42,9 @@ TEST(IdleWatchdog, TouchKeepsAStreamAlive) {
     w.Touch();
   }
   EXPECT_FALSE(w.fired());
-  EXPECT_EQ(w.Explain(grpc::Status(grpc::StatusCode::CANCELLED, "c"))
-                .error_code(),
-            grpc::StatusCode::CANCELLED);
+  EXPECT_EQ(
+      w.Explain(grpc::Status(grpc::StatusCode::CANCELLED, "c")).error_code(),
+      grpc::StatusCode::CANCELLED);
 }
 
 TEST(IdleWatchdog, DestroyedBeforeFiringStopsItsThread) {

@@ -56,8 +56,7 @@ TEST(FormatErrorText, CodeNameMessageViolationsReason) {
 }
 
 TEST(FormatErrorJson, OneObjectWithDetails) {
-  EXPECT_EQ(FormatErrorJson(DecodeStatus(BadParams())),
-            Json::parse(R"({
+  EXPECT_EQ(FormatErrorJson(DecodeStatus(BadParams())), Json::parse(R"({
               "code": "INVALID_ARGUMENT",
               "message": "bad params for route",
               "reason": "INVALID_PARAMS",
@@ -87,8 +86,7 @@ TEST(DecodeStatus, IgnoresUnparsableOrForeignDetails) {
 TEST(ExitCodeFor, RetryableCodesAreThree) {
   EXPECT_EQ(ExitCodeFor(grpc::StatusCode::OK), kExitOk);
   EXPECT_EQ(ExitCodeFor(grpc::StatusCode::UNAVAILABLE), kExitUnavailable);
-  EXPECT_EQ(ExitCodeFor(grpc::StatusCode::DEADLINE_EXCEEDED),
-            kExitUnavailable);
+  EXPECT_EQ(ExitCodeFor(grpc::StatusCode::DEADLINE_EXCEEDED), kExitUnavailable);
   EXPECT_EQ(ExitCodeFor(grpc::StatusCode::NOT_FOUND), kExitError);
   EXPECT_EQ(ExitCodeFor(grpc::StatusCode::INVALID_ARGUMENT), kExitError);
 }

@@ -44,8 +44,8 @@ std::string Read(const fs::path& p) {
 }
 
 size_t Entries(const fs::path& dir) {
-  return static_cast<size_t>(std::distance(fs::directory_iterator(dir),
-                                           fs::directory_iterator()));
+  return static_cast<size_t>(
+      std::distance(fs::directory_iterator(dir), fs::directory_iterator()));
 }
 
 TEST(AtomicFile, AppearsOnlyOnCommit) {

@@ -66,8 +66,7 @@ TEST(BuildParams, IntegerForDoubleField) {
 TEST(BuildParams, DottedKeysNest) {
   v1::RouteParams p;
   ASSERT_TRUE(
-      Build({"takeoff.x=84900", "takeoff.y=447500.5", "takeoff.z=0"}, &p)
-          .ok());
+      Build({"takeoff.x=84900", "takeoff.y=447500.5", "takeoff.z=0"}, &p).ok());
   ASSERT_TRUE(p.has_takeoff());
   EXPECT_DOUBLE_EQ(p.takeoff().x(), 84900);
   EXPECT_DOUBLE_EQ(p.takeoff().y(), 447500.5);
@@ -128,9 +127,8 @@ TEST(BuildParams, DuplicateAndConflictingKeys) {
   v1::RepairParams p;
   EXPECT_THAT(std::string(Build({"gsd_m=0.02", "gsd_m=0.03"}, &p).message()),
               HasSubstr("--set gsd_m given twice"));
-  EXPECT_THAT(
-      std::string(Build({"takeoff.x=1", "takeoff.x=2"}, &p).message()),
-      HasSubstr("given twice"));
+  EXPECT_THAT(std::string(Build({"takeoff.x=1", "takeoff.x=2"}, &p).message()),
+              HasSubstr("given twice"));
   EXPECT_THAT(std::string(Build({"takeoff=1", "takeoff.x=2"}, &p).message()),
               HasSubstr("conflicts"));
   EXPECT_THAT(std::string(Build({"takeoff.x=2", "takeoff=1"}, &p).message()),
@@ -139,8 +137,8 @@ TEST(BuildParams, DuplicateAndConflictingKeys) {
 
 TEST(BuildParams, MalformedAssignments) {
   v1::RepairParams p;
-  for (const std::string bad : {"gsd_m", "=5", "takeoff..x=1", ".x=1",
-                                "takeoff.=1"}) {
+  for (const std::string bad :
+       {"gsd_m", "=5", "takeoff..x=1", ".x=1", "takeoff.=1"}) {
     const auto st = Build({bad}, &p);
     EXPECT_EQ(st.code(), absl::StatusCode::kInvalidArgument) << bad;
   }
@@ -181,14 +179,15 @@ TEST(BuildParams, BadFiles) {
               HasSubstr("'takeoff.q'"));
   std::ofstream(dir.File("scalar.json")) << R"({"takeoff": 3})";
   EXPECT_THAT(
-      std::string(Build({"takeoff.x=1"}, &p, dir.File("scalar.json")).message()),
+      std::string(
+          Build({"takeoff.x=1"}, &p, dir.File("scalar.json")).message()),
       HasSubstr("'takeoff' is not an object"));
 }
 
 TEST(ParseLabels, KeyValuePairsOnce) {
   std::map<std::string, std::string> labels;
-  ASSERT_TRUE(ParseLabels({"order=wo-17", "site=delft", "empty="}, &labels)
-                  .ok());
+  ASSERT_TRUE(
+      ParseLabels({"order=wo-17", "site=delft", "empty="}, &labels).ok());
   EXPECT_EQ(labels.at("order"), "wo-17");
   EXPECT_EQ(labels.at("empty"), "");
   labels.clear();
