@@ -35,7 +35,7 @@ grpc::Status IdleWatchdog::Explain(const grpc::Status& status) const {
   }
   return grpc::Status(
       grpc::StatusCode::DEADLINE_EXCEEDED,
-      fmt::format("no data moved for {:.0f} s (--timeout)",
+      fmt::format("no data moved for {:g} s (--timeout)",
                   std::chrono::duration<double>(idle_).count()));
 }
 
