@@ -101,3 +101,14 @@ if(NOT VANTAGE_SANITIZE)
             $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage> ${PROJECT_SOURCE_DIR})
   set_tests_properties(packaging.runtime_deps PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+
+# The CLI's parsing and reporting (its commands are covered by
+# integration/cli_test.cc against a real vantaged). The sources live beside
+# the CLI in clients/cli/tests/.
+vantage_test(cli_test LABELS unit
+  SOURCES
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/params_test.cc
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/files_test.cc
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/errors_test.cc
+    ${PROJECT_SOURCE_DIR}/clients/cli/tests/call_test.cc
+  LIBS vantage_cli)
