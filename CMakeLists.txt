@@ -1,6 +1,6 @@
 cmake_minimum_required(VERSION 3.25)
 # C is enabled on purpose: PCL's VTK config needs MPI::MPI_C (see docs/build.md).
-project(vantage VERSION 0.1.0 LANGUAGES C CXX)
+project(vantage VERSION 0.2.0 LANGUAGES C CXX)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -43,8 +43,8 @@ enable_testing()
 
 add_subdirectory(proto)
 add_subdirectory(core)
-add_subdirectory(core/pcl)
-add_subdirectory(core/ompl)
+add_subdirectory(core/pcl_adapter)
+add_subdirectory(core/ompl_planner)
 add_subdirectory(core/repair)
 add_subdirectory(storage)
 add_subdirectory(server)

@@ -17,7 +17,7 @@
 #include "core/geometry/sampling.h"
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
-#include "core/ompl/ompl_planner.h"
+#include "core/ompl_planner/ompl_planner.h"
 #include "core/repair/repair_pipeline.h"
 #include "core/routing/obstacle_avoidance.h"
 

@@ -11,6 +11,7 @@ target_link_libraries(vantage_common PUBLIC absl::status absl::statusor absl::st
 # vantage_core: geometry, io, routing, mission. No gRPC, protobuf or SQLite
 # here (see DEVELOPERS.md).
 add_library(vantage_core STATIC
+  common/params.cc
   io/line_reader.cc
   io/waypoints_io.cc
   io/scene_format.cc
@@ -18,6 +19,7 @@ add_library(vantage_core STATIC
   io/cityjson_reader.cc
   io/obj_reader.cc
   geometry/sampling.cc
+  geometry/polygon.cc
   detect/cell_mask.cc
   detect/error_detection.cc
   detect/roi_clustering.cc

@@ -2,11 +2,16 @@
 add_library(vantage_server STATIC
   convert.cc
   event_hub.cc
+  ingest_executor.cc
+  params_mapper.cc
   worker_pool.cc
   scene_ingest.cc
   scene_service.cc
   job_service.cc
   mission_service.cc
+  server_service.cc
+  version.cc
+  pipelines/registry.cc
   pipelines/route_job.cc
   pipelines/repair_job.cc
   server.cc
@@ -15,7 +20,16 @@ target_include_directories(vantage_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_server PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_server
   PUBLIC vantage_proto vantage_core vantage_repair vantage_pcl vantage_storage gRPC::grpc++ spdlog::spdlog
-  PRIVATE gRPC::grpc++_reflection)
+  PRIVATE gRPC::grpc++_reflection nlohmann_json::nlohmann_json)
+
+# Version and build id only in version.cc, so a new revision recompiles one file.
+execute_process(COMMAND git rev-parse --short=12 HEAD WORKING_DIRECTORY ${PROJECT_SOURCE_DIR}
+                OUTPUT_VARIABLE VANTAGE_GIT_REV OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT VANTAGE_GIT_REV)
+  set(VANTAGE_GIT_REV "nogit")
+endif()
+set_source_files_properties(version.cc PROPERTIES COMPILE_DEFINITIONS
+  "VANTAGE_VERSION=\"${PROJECT_VERSION}\";VANTAGE_BUILD=\"${VANTAGE_GIT_REV} ${CMAKE_BUILD_TYPE}\"")
 
 add_executable(vantaged main.cc)
 target_compile_options(vantaged PRIVATE ${VANTAGE_WARNINGS})

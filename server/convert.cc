@@ -5,7 +5,14 @@
 #include <cmath>
 #include <numbers>
 
+#include <nlohmann/json.hpp>
+
+#include "core/common/params.h"
+#include "core/common/status_reason.h"
 #include "core/common/strings.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
+#include "server/pipelines/registry.h"
 
 namespace vantage::server {
 
@@ -34,7 +41,24 @@ grpc::Status ToGrpc(const absl::Status& s) {
     case absl::StatusCode::kUnauthenticated: code = grpc::StatusCode::UNAUTHENTICATED; break;
     default: break;
   }
-  return grpc::Status(code, std::string(s.message()));
+  google::rpc::Status details;
+  details.set_code(static_cast<int>(code));
+  details.set_message(std::string(s.message()));
+  google::rpc::ErrorInfo info;
+  info.set_domain("vantage.v1");
+  info.set_reason(ReasonOf(s).value_or(absl::StatusCodeToString(s.code())));
+  details.add_details()->PackFrom(info);
+  const auto violations = params::FieldViolations(s);
+  if (!violations.empty()) {
+    google::rpc::BadRequest bad;
+    for (const auto& [field, what] : violations) {
+      auto* v = bad.add_field_violations();
+      v->set_field(field);
+      v->set_description(what);
+    }
+    details.add_details()->PackFrom(bad);
+  }
+  return grpc::Status(code, std::string(s.message()), details.SerializeAsString());
 }
 
 std::string ToJson(const google::protobuf::Message& message) {
@@ -45,9 +69,9 @@ std::string ToJson(const google::protobuf::Message& message) {
   return out;
 }
 
-absl::Status FromJson(const std::string& json, google::protobuf::Message* message) {
+absl::Status FromJson(const std::string& json, google::protobuf::Message* message, bool lenient) {
   google::protobuf::util::JsonParseOptions opts;
-  opts.ignore_unknown_fields = false;
+  opts.ignore_unknown_fields = lenient;
   const auto st = google::protobuf::util::JsonStringToMessage(json, message, opts);
   if (!st.ok()) {
     return absl::InvalidArgumentError(StrCat(
@@ -58,22 +82,22 @@ absl::Status FromJson(const std::string& json, google::protobuf::Message* messag
 
 absl::StatusOr<storage::SceneKind> SceneKindFromProto(v1::SceneKind kind) {
   switch (kind) {
-    case v1::CITY_MODEL: return storage::SceneKind::kCityModel;
-    case v1::POINT_CLOUD: return storage::SceneKind::kPointCloud;
-    case v1::MESH: return storage::SceneKind::kMesh;
-    case v1::WAYPOINTS: return storage::SceneKind::kWaypoints;
+    case v1::SCENE_KIND_CITY_MODEL: return storage::SceneKind::kCityModel;
+    case v1::SCENE_KIND_POINT_CLOUD: return storage::SceneKind::kPointCloud;
+    case v1::SCENE_KIND_MESH: return storage::SceneKind::kMesh;
+    case v1::SCENE_KIND_WAYPOINTS: return storage::SceneKind::kWaypoints;
     default:
       return absl::InvalidArgumentError(
-          "scene kind must be CITY_MODEL, POINT_CLOUD, MESH or WAYPOINTS");
+          "scene kind must be SCENE_KIND_CITY_MODEL, SCENE_KIND_POINT_CLOUD, SCENE_KIND_MESH or SCENE_KIND_WAYPOINTS");
   }
 }
 
 v1::SceneKind SceneKindToProto(storage::SceneKind kind) {
   switch (kind) {
-    case storage::SceneKind::kCityModel: return v1::CITY_MODEL;
-    case storage::SceneKind::kPointCloud: return v1::POINT_CLOUD;
-    case storage::SceneKind::kMesh: return v1::MESH;
-    case storage::SceneKind::kWaypoints: return v1::WAYPOINTS;
+    case storage::SceneKind::kCityModel: return v1::SCENE_KIND_CITY_MODEL;
+    case storage::SceneKind::kPointCloud: return v1::SCENE_KIND_POINT_CLOUD;
+    case storage::SceneKind::kMesh: return v1::SCENE_KIND_MESH;
+    case storage::SceneKind::kWaypoints: return v1::SCENE_KIND_WAYPOINTS;
   }
   return v1::SCENE_KIND_UNSPECIFIED;
 }
@@ -88,37 +112,18 @@ std::string_view SceneKindName(storage::SceneKind kind) {
   return "unknown";
 }
 
-absl::StatusOr<std::string> JobTypeName(v1::JobType type) {
-  switch (type) {
-    case v1::ROUTE: return std::string("route");
-    case v1::REPAIR: return std::string("repair");
-    default: return absl::InvalidArgumentError("job type must be set (known: ROUTE, REPAIR)");
-  }
-}
-
-v1::JobType JobTypeFromName(const std::string& name) {
-  if (name == "route") return v1::ROUTE;
-  if (name == "repair") return v1::REPAIR;
-  return v1::JOB_TYPE_UNSPECIFIED;
-}
-
 v1::JobState JobStateToProto(storage::JobState s) {
   return static_cast<v1::JobState>(static_cast<int>(s));
 }
 
 absl::StatusOr<storage::JobState> JobStateFromProto(v1::JobState s) {
-  if (s < v1::QUEUED || s > v1::CANCELLED) return absl::InvalidArgumentError("unknown job state");
+  if (s < v1::JOB_STATE_QUEUED || s > v1::JOB_STATE_CANCELLED) return absl::InvalidArgumentError("unknown job state");
   return static_cast<storage::JobState>(static_cast<int>(s));
 }
 
 void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out) {
   out->set_seconds(ms / 1000);
   out->set_nanos(static_cast<int32_t>((ms % 1000) * 1000000));
-}
-
-absl::Status CheckFinite(const v1::Vec3& v, const std::string& name) {
-  if (std::isfinite(v.x()) && std::isfinite(v.y()) && std::isfinite(v.z())) return absl::OkStatus();
-  return absl::InvalidArgumentError(name + " must have finite x, y, z");
 }
 
 void ToProto(const storage::SceneRecord& r, v1::Scene* out) {
@@ -129,35 +134,74 @@ void ToProto(const storage::SceneRecord& r, v1::Scene* out) {
   out->set_crs(r.crs);
   out->set_size_bytes(r.size_bytes);
   out->set_sha256(r.sha256);
-  if (!r.stats_json.empty()) (void)FromJson(r.stats_json, out->mutable_stats());
+  if (!r.stats_json.empty()) (void)FromJson(r.stats_json, out->mutable_stats(), true);
   SetTimestamp(r.created_at_ms, out->mutable_created_at());
 }
 
-void ToProto(const storage::JobRecord& r, v1::Job* out) {
+void ToProto(const storage::JobRecord& r, const std::vector<storage::ArtifactInfo>& artifacts, bool with_result,
+             v1::Job* out) {
   out->set_id(r.id);
-  out->set_type(JobTypeFromName(r.type));
+  const JobKind* kind = FindJobKind(r.type);
+  out->set_type(kind ? kind->type : v1::JOB_TYPE_UNSPECIFIED);
   out->set_state(JobStateToProto(r.state));
   for (const auto& s : r.scene_ids) out->add_scene_ids(s);
-  out->set_params_json(r.params_json);
-  if (r.type == "route") (void)FromJson(r.params_json, out->mutable_route());
-  if (r.type == "repair") (void)FromJson(r.params_json, out->mutable_repair());
+  if (kind) (void)SetJobParams(*kind, r.params_json, out);
   out->set_idempotency_key(r.idempotency_key);
+  for (const auto& [k, v] : r.labels) (*out->mutable_labels())[k] = v;
   out->set_attempt(r.attempt);
   out->set_max_attempts(r.max_attempts);
   out->set_error(r.error);
-  if (!r.progress_json.empty()) (void)FromJson(r.progress_json, out->mutable_progress());
-  if (!r.result_json.empty()) (void)FromJson(r.result_json, out->mutable_result());
+  if (!r.progress_json.empty()) (void)FromJson(r.progress_json, out->mutable_progress(), true);
+  if (with_result && !r.result_json.empty()) (void)FromJson(r.result_json, out->mutable_result(), true);
+  for (const auto& a : artifacts) {
+    auto* info = out->add_artifacts();
+    info->set_name(a.name);
+    info->set_media_type(a.media_type);
+    info->set_size_bytes(a.size_bytes);
+  }
   SetTimestamp(r.created_at_ms, out->mutable_created_at());
   if (r.started_at_ms > 0) SetTimestamp(r.started_at_ms, out->mutable_started_at());
   if (r.finished_at_ms > 0) SetTimestamp(r.finished_at_ms, out->mutable_finished_at());
   out->set_last_event_seq(r.last_event_seq);
 }
 
+v1::RouteOutcome ToProto(routing::TspOutcome outcome) {
+  switch (outcome) {
+    case routing::TspOutcome::kTrivial: return v1::ROUTE_OUTCOME_TRIVIAL;
+    case routing::TspOutcome::kIterationLimit: return v1::ROUTE_OUTCOME_ITERATION_LIMIT;
+    case routing::TspOutcome::kTimeBudget: return v1::ROUTE_OUTCOME_TIME_BUDGET;
+  }
+  return v1::ROUTE_OUTCOME_UNSPECIFIED;
+}
+
+absl::Status StateFromJson(const std::string& json, v1::StateChange* out) {
+  // The store writes {"state": "QUEUED", "attempt": n, "message": ...}
+  // (storage::StateEventJson, shared by every Store); the API enum is
+  // JOB_STATE_QUEUED. Accept both spellings and numbers.
+  const auto doc = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!doc.is_object()) return absl::DataLossError("state event is not a JSON object");
+  const auto state = doc.find("state");
+  v1::JobState value = v1::JOB_STATE_UNSPECIFIED;
+  if (state != doc.end() && state->is_string()) {
+    std::string name = state->get<std::string>();
+    if (name.rfind("JOB_STATE_", 0) != 0) name = "JOB_STATE_" + name;
+    if (!v1::JobState_Parse(name, &value)) return absl::DataLossError(StrCat("unknown job state '", name, "'"));
+  } else if (state != doc.end() && state->is_number_integer() && v1::JobState_IsValid(state->get<int>())) {
+    value = static_cast<v1::JobState>(state->get<int>());
+  } else {
+    return absl::DataLossError("state event without a valid state");
+  }
+  out->set_state(value);
+  if (const auto a = doc.find("attempt"); a != doc.end() && a->is_number_integer()) out->set_attempt(a->get<int>());
+  if (const auto m = doc.find("message"); m != doc.end() && m->is_string()) out->set_message(m->get<std::string>());
+  return absl::OkStatus();
+}
+
 absl::Status ToProto(const storage::EventRecord& r, v1::JobEvent* out) {
   out->set_job_id(r.job_id);
   out->set_seq(r.seq);
   SetTimestamp(r.time_ms, out->mutable_time());
-  if (r.kind == storage::kEventState) return FromJson(r.payload_json, out->mutable_state());
+  if (r.kind == storage::kEventState) return StateFromJson(r.payload_json, out->mutable_state());
   if (r.kind == storage::kEventProgress) return FromJson(r.payload_json, out->mutable_progress());
   if (r.kind == storage::kEventIntermediate) {
     return FromJson(r.payload_json, out->mutable_intermediate());
@@ -178,10 +222,10 @@ void ToProto(const mission::Mission& m, v1::Mission* out) {
     p->set_index(index++);
     p->set_source_index(w.source_index);
     switch (w.role) {
-      case mission::WaypointRole::kTakeoff: p->set_role(v1::TAKEOFF); break;
-      case mission::WaypointRole::kSurvey: p->set_role(v1::SURVEY); break;
-      case mission::WaypointRole::kReturn: p->set_role(v1::RETURN); break;
-      case mission::WaypointRole::kTransit: p->set_role(v1::TRANSIT); break;
+      case mission::WaypointRole::kTakeoff: p->set_role(v1::WAYPOINT_ROLE_TAKEOFF); break;
+      case mission::WaypointRole::kSurvey: p->set_role(v1::WAYPOINT_ROLE_SURVEY); break;
+      case mission::WaypointRole::kReturn: p->set_role(v1::WAYPOINT_ROLE_RETURN); break;
+      case mission::WaypointRole::kTransit: p->set_role(v1::WAYPOINT_ROLE_TRANSIT); break;
     }
     p->mutable_position()->set_x(w.position.x());
     p->mutable_position()->set_y(w.position.y());
@@ -192,12 +236,12 @@ void ToProto(const mission::Mission& m, v1::Mission* out) {
       p->set_longitude_deg(w.geodetic->longitude_rad * kRadToDeg);
     }
     p->set_altitude_m(w.position.z());
-    p->set_altitude_reference(v1::SCENE_VERTICAL_DATUM);
+    p->set_altitude_reference(v1::ALTITUDE_REFERENCE_SCENE_VERTICAL_DATUM);
     p->set_relative_altitude_m(w.relative_altitude_m);
     p->set_heading_deg(w.heading_rad * kRadToDeg);
     p->set_gimbal_pitch_deg(w.gimbal_pitch_rad * kRadToDeg);
     for (const auto a : w.actions) {
-      if (a == mission::ActionType::kTakePhoto) p->add_actions()->set_type(v1::TAKE_PHOTO);
+      if (a == mission::ActionType::kTakePhoto) p->add_actions()->set_type(v1::ACTION_TYPE_TAKE_PHOTO);
     }
   }
 }

@@ -10,6 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/mission/mission.h"
+#include "core/routing/tsp_solver.h"
 #include "storage/store.h"
 #include "vantage/v1/job.pb.h"
 #include "vantage/v1/mission.pb.h"
@@ -17,32 +18,39 @@
 
 namespace vantage::server {
 
+// The gRPC status of `status`, with google.rpc.Status details: ErrorInfo
+// (reason from the status' reason payload, else the code's name; domain
+// "vantage.v1") and, for parameter errors, BadRequest field violations.
 grpc::Status ToGrpc(const absl::Status& status);
 
-// proto3 JSON with the .proto field names; what the store keeps.
+// proto3 JSON with the .proto field names; what the store keeps. Requests
+// parse strictly; `lenient` ignores unknown fields and enum names (stored
+// data written by another version).
 std::string ToJson(const google::protobuf::Message& message);
-absl::Status FromJson(const std::string& json, google::protobuf::Message* message);
+absl::Status FromJson(const std::string& json, google::protobuf::Message* message, bool lenient = false);
+// A state event's payload (storage::StateEventJson) as the API message.
+absl::Status StateFromJson(const std::string& json, v1::StateChange* out);
 
 absl::StatusOr<storage::SceneKind> SceneKindFromProto(v1::SceneKind kind);
 v1::SceneKind SceneKindToProto(storage::SceneKind kind);
 std::string_view SceneKindName(storage::SceneKind kind);
 
-// Job type names as stored ("route") and their proto enum.
-absl::StatusOr<std::string> JobTypeName(v1::JobType type);
-v1::JobType JobTypeFromName(const std::string& name);
 
 v1::JobState JobStateToProto(storage::JobState state);
 absl::StatusOr<storage::JobState> JobStateFromProto(v1::JobState state);
 
 void ToProto(const storage::SceneRecord& record, v1::Scene* out);
-void ToProto(const storage::JobRecord& record, v1::Job* out);
+// A job as the API shows it: params typed from the stored JSON, the
+// result only when `with_result` (GetJob, not ListJobs), and the artifact
+// list.
+void ToProto(const storage::JobRecord& record, const std::vector<storage::ArtifactInfo>& artifacts,
+             bool with_result, v1::Job* out);
+v1::RouteOutcome ToProto(routing::TspOutcome outcome);
 // InvalidArgument / DataLoss if the stored payload does not parse.
 absl::Status ToProto(const storage::EventRecord& record, v1::JobEvent* out);
 void ToProto(const mission::Mission& mission, v1::Mission* out);
 
 void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out);
 
-// InvalidArgument "<name> must have finite x, y, z" unless all three are.
-absl::Status CheckFinite(const v1::Vec3& v, const std::string& name);
 
 }  // namespace vantage::server

@@ -1,9 +1,11 @@
 #include "server/event_hub.h"
 
+#include <vector>
+
 namespace vantage::server {
 
-EventHub::EventHub(std::chrono::milliseconds poll_interval)
-    : poll_interval_(poll_interval), ticker_([this] { Tick(); }) {}
+EventHub::EventHub(std::chrono::milliseconds poll_interval, LastSeqFn last_seq_of)
+    : poll_interval_(poll_interval), last_seq_of_(std::move(last_seq_of)), ticker_([this] { Tick(); }) {}
 
 EventHub::~EventHub() {
   {
@@ -15,32 +17,59 @@ EventHub::~EventHub() {
 }
 
 uint64_t EventHub::Subscribe(const std::string& job_id, Callback callback) {
+  auto sub = std::make_shared<Sub>();
+  sub->callback = std::move(callback);
   std::lock_guard<std::mutex> lock(mu_);
   const uint64_t token = next_++;
-  subs_[token] = Entry{job_id, std::make_shared<Callback>(std::move(callback))};
+  jobs_[job_id].subs[token] = std::move(sub);
+  job_of_[token] = job_id;
   return token;
 }
 
 void EventHub::Unsubscribe(uint64_t token) {
-  std::lock_guard<std::recursive_mutex> run(run_mu_);
-  std::lock_guard<std::mutex> lock(mu_);
-  subs_.erase(token);
-}
-
-void EventHub::RunCallbacks(const std::vector<std::shared_ptr<Callback>>& cbs) {
-  for (const auto& cb : cbs) (*cb)();
-}
-
-void EventHub::Notify(const std::string& job_id) {
-  std::lock_guard<std::recursive_mutex> run(run_mu_);
-  std::vector<std::shared_ptr<Callback>> cbs;
+  std::shared_ptr<Sub> sub;
   {
     std::lock_guard<std::mutex> lock(mu_);
-    for (const auto& [token, e] : subs_) {
-      if (e.job_id == job_id) cbs.push_back(e.callback);
+    const auto it = job_of_.find(token);
+    if (it == job_of_.end()) return;
+    auto job = jobs_.find(it->second);
+    if (job != jobs_.end()) {
+      const auto s = job->second.subs.find(token);
+      if (s != job->second.subs.end()) {
+        sub = s->second;
+        job->second.subs.erase(s);
+      }
+      if (job->second.subs.empty()) jobs_.erase(job);
     }
+    job_of_.erase(it);
   }
-  RunCallbacks(cbs);
+  if (sub) {
+    // Waits for a callback running on another thread; re-entrant when the
+    // callback itself unsubscribes.
+    std::lock_guard<std::recursive_mutex> run(sub->mu);
+    sub->active = false;
+  }
+}
+
+void EventHub::Wake(const std::string& job_id) {
+  std::vector<std::shared_ptr<Sub>> subs;
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    const auto it = jobs_.find(job_id);
+    if (it == jobs_.end()) return;
+    for (const auto& [token, s] : it->second.subs) subs.push_back(s);
+  }
+  for (const auto& s : subs) {
+    std::lock_guard<std::recursive_mutex> run(s->mu);
+    if (s->active) s->callback();
+  }
+}
+
+void EventHub::Notify(const std::string& job_id) { Wake(job_id); }
+
+size_t EventHub::size() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return job_of_.size();
 }
 
 void EventHub::Tick() {
@@ -48,17 +77,30 @@ void EventHub::Tick() {
   while (!stop_) {
     stop_cv_.wait_for(lock, poll_interval_, [this] { return stop_; });
     if (stop_) break;
+    std::vector<std::pair<std::string, int64_t>> watched;
+    for (const auto& [id, job] : jobs_) watched.emplace_back(id, job.known_seq);
     lock.unlock();
-    {
-      // Lock order run_mu_ -> mu_, as in Notify and Unsubscribe.
-      std::lock_guard<std::recursive_mutex> run(run_mu_);
-      std::vector<std::shared_ptr<Callback>> cbs;
-      {
-        std::lock_guard<std::mutex> inner(mu_);
-        for (const auto& [token, e] : subs_) cbs.push_back(e.callback);
+    std::vector<std::string> moved;
+    for (auto& [id, known] : watched) {
+      if (!last_seq_of_) {
+        moved.push_back(id);
+        continue;
       }
-      RunCallbacks(cbs);
+      const int64_t seq = last_seq_of_(id);
+      // -1: unreadable (deleted job, store error): wake so the stream ends
+      // with the store's answer instead of hanging.
+      if (seq < 0 || seq != known) {
+        moved.push_back(id);
+        known = seq;
+      }
     }
+    lock.lock();
+    for (const auto& [id, seq] : watched) {
+      const auto it = jobs_.find(id);
+      if (it != jobs_.end()) it->second.known_seq = seq;
+    }
+    lock.unlock();
+    for (const auto& id : moved) Wake(id);
     lock.lock();
   }
 }

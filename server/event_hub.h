@@ -2,54 +2,70 @@
 
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <memory>
 #include <mutex>
 #include <string>
 #include <thread>
-#include <vector>
+#include <unordered_map>
 
 namespace vantage::server {
 
 // Wakes the streams watching a job when a new event of it is in the store.
 // Events are always persisted before Notify(), so a woken watcher reads
-// them from the store; the hub carries no data. A ticker wakes every watcher
-// every `poll_interval` too, which picks up events written by other
-// replicas sharing the store (and any wake-up lost in a race).
+// them from the store; the hub carries no data.
+//
+// Fan-out is per job: Notify(job) touches only that job's watchers, and
+// each watcher's callback is serialised with its own Unsubscribe only, so
+// one slow stream does not hold up the others. For events written by other
+// replicas sharing the store, a ticker asks `last_seq_of` once per watched
+// job (not per watcher) every poll interval and wakes the job's watchers
+// only when the newest seq moved; idle watchers cost no store reads.
 //
 // Thread safety: all methods may be called from any thread. A callback runs
 // on the notifying thread (or the ticker) and must not block for long.
 class EventHub {
  public:
   using Callback = std::function<void()>;
+  // The newest event seq of a job (or -1 if it cannot be read).
+  using LastSeqFn = std::function<int64_t(const std::string& job_id)>;
 
-  explicit EventHub(std::chrono::milliseconds poll_interval);
+  // Without last_seq_of the ticker wakes every watched job each interval.
+  EventHub(std::chrono::milliseconds poll_interval, LastSeqFn last_seq_of = nullptr);
   ~EventHub();  // stops the ticker
 
   // Returns a token for Unsubscribe. The callback may run until Unsubscribe
-  // returns, never after.
+  // returns, never after; it may call Unsubscribe itself.
   uint64_t Subscribe(const std::string& job_id, Callback callback);
   void Unsubscribe(uint64_t token);
   void Notify(const std::string& job_id);
 
+  // Watchers subscribed now (for limits and tests).
+  size_t size() const;
+
  private:
-  struct Entry {
-    std::string job_id;
-    std::shared_ptr<Callback> callback;
+  struct Sub {
+    std::recursive_mutex mu;  // held while the callback runs
+    bool active = true;
+    Callback callback;
+  };
+  struct Job {
+    std::map<uint64_t, std::shared_ptr<Sub>> subs;
+    int64_t known_seq = -1;
   };
   void Tick();
-  void RunCallbacks(const std::vector<std::shared_ptr<Callback>>& cbs);
+  void Wake(const std::string& job_id);
 
-  std::mutex mu_;
-  std::map<uint64_t, Entry> subs_;
+  mutable std::mutex mu_;
+  std::unordered_map<std::string, Job> jobs_;
+  std::unordered_map<uint64_t, std::string> job_of_;
   uint64_t next_ = 1;
-  // Serialises callbacks with Unsubscribe so that none runs after it returns;
-  // recursive because a callback may end its stream and unsubscribe inline.
-  std::recursive_mutex run_mu_;
   std::condition_variable stop_cv_;
   bool stop_ = false;
   std::chrono::milliseconds poll_interval_;
+  LastSeqFn last_seq_of_;
   std::thread ticker_;
 };
 

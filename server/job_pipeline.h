@@ -5,7 +5,6 @@
 // in; a result and artifacts out. It never touches the store or gRPC.
 
 #include <functional>
-#include <map>
 #include <string>
 #include <vector>
 
@@ -19,8 +18,8 @@ namespace vantage::server {
 
 struct JobInput {
   const storage::JobRecord* job = nullptr;
-  // In the job's scene_ids order; payload_paths[i] is the verified payload
-  // file of scenes[i] (read-only).
+  // One per scene role of the job type, in the role order of its JobKind;
+  // payload_paths[i] is the verified payload file of scenes[i] (read-only).
   std::vector<storage::SceneRecord> scenes;
   std::vector<std::string> payload_paths;
 };
@@ -30,15 +29,9 @@ struct JobOutput {
   std::vector<storage::Artifact> artifacts;
 };
 
-using JobPipeline = std::function<absl::StatusOr<JobOutput>(
-    const JobInput&, const CancelToken&, ProgressSink&)>;
-
-// Job type name ("route") -> pipeline.
-using PipelineRegistry = std::map<std::string, JobPipeline>;
+using JobPipeline = std::function<absl::StatusOr<JobOutput>(const JobInput&, const CancelToken&, ProgressSink&)>;
 
 // Artifact name of mission `uav_index` of a job.
-inline std::string MissionArtifactName(int uav_index) {
-  return "mission/" + std::to_string(uav_index);
-}
+inline std::string MissionArtifactName(int uav_index) { return "mission/" + std::to_string(uav_index); }
 
 }  // namespace vantage::server

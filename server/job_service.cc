@@ -9,26 +9,62 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/common/params.h"
+#include "core/common/status_reason.h"
 #include "server/convert.h"
+#include "server/pipelines/registry.h"
 #include "server/reactors.h"
-#include "server/pipelines/repair_job.h"
-#include "server/pipelines/route_job.h"
 
 namespace vantage::server {
 
 namespace {
 
-
 constexpr size_t kMaxIdempotencyKey = 128;
 constexpr int kWatchBatch = 64;
+constexpr size_t kMaxLabels = 32;
+constexpr size_t kMaxLabelKey = 63;
+constexpr size_t kMaxLabelValue = 256;
+
+absl::Status ValidateLabels(const google::protobuf::Map<std::string, std::string>& labels) {
+  if (labels.size() > kMaxLabels) return params::FieldError("labels", StrCat("at most ", kMaxLabels, " labels"));
+  for (const auto& [k, v] : labels) {
+    bool ok = !k.empty() && k.size() <= kMaxLabelKey;
+    for (const char c : k) {
+      ok &= (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
+    }
+    if (!ok) {
+      return params::FieldError(StrCat("labels.", k.substr(0, kMaxLabelKey)),
+                                "keys are 1-63 characters of [a-z0-9_.-]");
+    }
+    if (v.size() > kMaxLabelValue) {
+      return params::FieldError(StrCat("labels.", k), StrCat("values are at most ", kMaxLabelValue, " characters"));
+    }
+  }
+  return absl::OkStatus();
+}
+
+// The peer's address without its port ("ipv4:127.0.0.1:5555" ->
+// "ipv4:127.0.0.1"): clients open many streams from ephemeral ports.
+std::string PeerHost(const std::string& peer) {
+  const auto colon = peer.rfind(':');
+  const auto first = peer.find(':');
+  if (colon == std::string::npos || colon == first) return peer;
+  return peer.substr(0, colon);
+}
 
 // Streams a job's events: replays from the store, then follows new ones as
 // the hub signals them. State lives in a shared Core so that a hub callback
 // racing with the end of the stream never touches a deleted reactor.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
  public:
-  WatchReactor(const ServiceDeps& deps, std::string job_id, int64_t after_seq)
-      : core_(std::make_shared<Core>(deps, std::move(job_id), after_seq, this)) {
+  WatchReactor(const ServiceDeps& deps, std::string job_id, int64_t after_seq, WatchLimiter::Slot slot)
+      : core_(std::make_shared<Core>(deps, std::move(job_id), after_seq, this)), slot_(std::move(slot)) {
+    if (!slot_.ok()) {
+      std::lock_guard<std::recursive_mutex> lock(core_->mu);
+      core_->finished = true;
+      Finish(ToGrpc(slot_.status()));
+      return;
+    }
     auto job = deps.store->GetJob(core_->job_id);
     if (!job.ok()) {
       std::lock_guard<std::recursive_mutex> lock(core_->mu);
@@ -80,7 +116,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
  private:
   struct Core {
     Core(const ServiceDeps& d, std::string id, int64_t after, WatchReactor* r)
-        : deps(d), job_id(std::move(id)), last_seq(after), reactor(r) {}
+        : deps(d), job_id(std::move(id)), last_seq(after), read_seq(after), reactor(r) {}
 
     // Writes the next event if none is in flight; finishes after the
     // job's last event. Called from gRPC and hub threads.
@@ -96,24 +132,34 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
         // Read the job first: if it is terminal now, every event it will
         // ever have is already in the store and the read below sees it.
         auto job = deps.store->GetJob(job_id);
-        auto events = deps.store->ListEvents(job_id, last_seq, kWatchBatch);
+        auto events = deps.store->ListEvents(job_id, read_seq, kWatchBatch);
         if (!job.ok() || !events.ok()) {
           finished = true;
           reactor->Finish(ToGrpc(job.ok() ? events.status() : job.status()));
           return;
         }
         for (const auto& e : *events) {
+          // Past it whatever happens: an event that cannot be converted is
+          // logged and skipped, never re-read forever.
+          read_seq = e.seq;
           v1::JobEvent ev;
           if (absl::Status s = ToProto(e, &ev); !s.ok()) {
-            spdlog::error("[job {}] event {}: {}", job_id, e.seq, s);
+            spdlog::error("[job {}] event {} skipped: {}", job_id, e.seq, s);
             continue;
           }
           pending.push_back(std::move(ev));
         }
         if (pending.empty()) {
-          if (storage::IsTerminal(job->state) && job->last_event_seq <= last_seq) {
+          if (!events->empty()) {
+            // Only skipped events in this batch: read the next one now.
+            continue_reading = true;
+          } else if (storage::IsTerminal(job->state) && job->last_event_seq <= read_seq) {
             finished = true;
             reactor->Finish(grpc::Status::OK);
+          }
+          if (continue_reading) {
+            continue_reading = false;
+            Pump();
           }
           return;  // wait for the hub
         }
@@ -125,7 +171,9 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
     const ServiceDeps& deps;
     const std::string job_id;
     std::recursive_mutex mu;
-    int64_t last_seq;
+    int64_t last_seq;  // written to the client
+    int64_t read_seq;  // read from the store
+    bool continue_reading = false;
     std::deque<v1::JobEvent> pending;
     bool writing = false;
     bool finished = false;
@@ -134,6 +182,7 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   };
 
   std::shared_ptr<Core> core_;
+  WatchLimiter::Slot slot_;
   uint64_t token_ = 0;
   bool subscribed_ = false;
 };
@@ -146,9 +195,9 @@ grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(grpc::Ca
   absl::StatusOr<std::string> data;
   std::string media_type;
   if (auto job = deps_.store->GetJob(req->job_id()); !job.ok()) {
-    data = job.status();
+    data = WithReason(job.status(), "JOB_NOT_FOUND");
   } else if (auto art = deps_.store->GetArtifact(req->job_id(), req->name()); !art.ok()) {
-    data = art.status();
+    data = WithReason(art.status(), "ARTIFACT_NOT_FOUND");
   } else {
     data = std::move(art->data);
     media_type = art->media_type;
@@ -158,83 +207,58 @@ grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(grpc::Ca
 }
 
 absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
-  ASSIGN_OR_RETURN(const std::string type, JobTypeName(req.type()));
+  ASSIGN_OR_RETURN(const JobKind* kind, FindJobKind(req.type()));
   if (req.idempotency_key().size() > kMaxIdempotencyKey) {
-    return absl::InvalidArgumentError("idempotency_key longer than 128 characters");
+    return params::FieldError("idempotency_key", "longer than 128 characters");
   }
+  RETURN_IF_ERROR(ValidateLabels(req.labels()));
+  ASSIGN_OR_RETURN(const google::protobuf::Message* params, SubmittedParams(req, *kind));
+  RETURN_IF_ERROR(kind->validate(*params));
+
   storage::NewJob job;
-  job.type = type;
+  job.type = kind->name;
   job.idempotency_key = req.idempotency_key();
   job.max_attempts = deps_.max_attempts;
-  for (const auto& id : req.scene_ids()) job.scene_ids.push_back(id);
+  for (const auto& [k, v] : req.labels()) job.labels[k] = v;
+  // Canonical JSON of the params: what the worker will read, byte for byte.
+  job.params_json = ToJson(*params);
 
-  if (req.type() == v1::ROUTE) {
-    if (req.params_case() != v1::SubmitJobRequest::kRoute &&
-        req.params_case() != v1::SubmitJobRequest::PARAMS_NOT_SET) {
-      return absl::InvalidArgumentError("a ROUTE job takes route params");
-    }
-    RETURN_IF_ERROR(ValidateRouteParams(req.route()));
-    if (job.scene_ids.size() != 1) {
-      return absl::InvalidArgumentError(
-          StrCat("a route job takes exactly one WAYPOINTS scene, got ", job.scene_ids.size()));
-    }
-    // Canonical JSON of the params: what the worker will read, byte for byte.
-    job.params_json = ToJson(req.route());
-  } else if (req.type() == v1::REPAIR) {
-    if (req.params_case() != v1::SubmitJobRequest::kRepair &&
-        req.params_case() != v1::SubmitJobRequest::PARAMS_NOT_SET) {
-      return absl::InvalidArgumentError("a REPAIR job takes repair params");
-    }
-    RETURN_IF_ERROR(ValidateRepairParams(req.repair()));
-    if (job.scene_ids.size() != 2) {
-      return absl::InvalidArgumentError(StrCat(
-          "a repair job takes a CITY_MODEL and a POINT_CLOUD scene, got ", job.scene_ids.size(), " scene(s)"));
-    }
-    job.params_json = ToJson(req.repair());
-  }
-  std::vector<storage::SceneRecord> repair_scenes;
-  for (const auto& id : job.scene_ids) {
+  std::vector<storage::SceneRecord> scenes;
+  bool missing = false;
+  for (const auto& id : req.scene_ids()) {
     auto scene = deps_.store->GetScene(id);
     if (!scene.ok()) {
       // An idempotent retry may name a scene deleted since; the store
       // answers it with the existing job (and NotFound otherwise).
-      if (absl::IsNotFound(scene.status()) && !req.idempotency_key().empty()) continue;
-      return scene.status();
-    }
-    if (req.type() == v1::ROUTE && scene->kind != storage::SceneKind::kWaypoints) {
-      return absl::FailedPreconditionError(StrCat("scene '", id, "' is a ",
-                                                  SceneKindName(scene->kind),
-                                                  " scene; a route job needs waypoints"));
-    }
-    repair_scenes.push_back(*scene);
-  }
-  if (req.type() == v1::REPAIR && repair_scenes.size() == 2) {
-    const auto& a = repair_scenes[0];
-    const auto& b = repair_scenes[1];
-    const bool kinds = (a.kind == storage::SceneKind::kCityModel && b.kind == storage::SceneKind::kPointCloud) ||
-                       (b.kind == storage::SceneKind::kCityModel && a.kind == storage::SceneKind::kPointCloud);
-    if (!kinds) {
-      return absl::FailedPreconditionError(StrCat("a repair job needs one city-model and one point-cloud scene, got ",
-                                                  SceneKindName(a.kind), " and ", SceneKindName(b.kind)));
-    }
-    if (a.crs != b.crs) {
-      return absl::FailedPreconditionError(StrCat("the city model and the point cloud must share a CRS, got ",
-                                                  a.crs, " and ", b.crs));
-    }
-    for (const auto& s : repair_scenes) {
-      if (s.kind == storage::SceneKind::kPointCloud && s.format != "las" && s.format != "ply" && s.format != "pcd") {
-        return absl::FailedPreconditionError("repair reads LAS, PLY or PCD point clouds");
+      if (absl::IsNotFound(scene.status()) && !req.idempotency_key().empty()) {
+        missing = true;
+        continue;
       }
+      return WithReason(scene.status(), "SCENE_NOT_FOUND");
     }
+    scenes.push_back(std::move(*scene));
   }
-  ASSIGN_OR_RETURN(const storage::SubmitOutcome out, deps_.store->SubmitJob(job, deps_.clock()));
-  if (out.created) {
-    spdlog::info("[job {}] submitted: {} over {}", out.job.id, type, fmt::join(job.scene_ids, ","));
-    deps_.hub->Notify(out.job.id);
+  if (missing) {
+    for (const auto& id : req.scene_ids()) job.scene_ids.push_back(id);
+  } else {
+    auto by_role = AssignSceneRoles(*kind, std::move(scenes));
+    if (!by_role.ok()) {
+      return absl::IsFailedPrecondition(by_role.status()) ? WithReason(by_role.status(), "SCENE_ROLE_MISMATCH")
+                                                          : by_role.status();
+    }
+    for (const auto& s : *by_role) job.scene_ids.push_back(s.id);
+  }
+  auto out = deps_.store->SubmitJob(job, deps_.clock());
+  if (!out.ok()) {
+    return absl::IsAlreadyExists(out.status()) ? WithReason(out.status(), "IDEMPOTENCY_KEY_REUSED") : out.status();
+  }
+  if (out->created) {
+    spdlog::info("[job {}] submitted: {} over {}", out->job.id, kind->name, fmt::join(job.scene_ids, ","));
+    deps_.hub->Notify(out->job.id);
     deps_.workers->Wake();
   }
-  ToProto(out.job, resp->mutable_job());
-  resp->set_created(out.created);
+  ToProto(out->job, {}, true, resp->mutable_job());
+  resp->set_created(out->created);
   return absl::OkStatus();
 }
 
@@ -244,29 +268,62 @@ grpc::ServerUnaryReactor* JobService::SubmitJob(grpc::CallbackServerContext* ctx
   return FinishUnary(ctx, Submit(*req, resp));
 }
 
-grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx,
-                                             const v1::GetJobRequest* req, v1::Job* resp) {
+grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx, const v1::GetJobRequest* req,
+                                             v1::Job* resp) {
   auto job = deps_.store->GetJob(req->job_id());
-  if (job.ok()) ToProto(*job, resp);
-  return FinishUnary(ctx, job.status());
+  if (!job.ok()) return FinishUnary(ctx, WithReason(job.status(), "JOB_NOT_FOUND"));
+  auto artifacts = deps_.store->ListArtifacts(req->job_id());
+  if (!artifacts.ok()) return FinishUnary(ctx, artifacts.status());
+  ToProto(*job, *artifacts, true, resp);
+  return FinishUnary(ctx, absl::OkStatus());
 }
 
-grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
-                                               const v1::ListJobsRequest* req,
+grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx, const v1::ListJobsRequest* req,
                                                v1::ListJobsResponse* resp) {
-  std::optional<storage::JobState> state;
+  storage::JobFilter filter;
   if (req->state() != v1::JOB_STATE_UNSPECIFIED) {
     auto s = JobStateFromProto(req->state());
-    if (!s.ok()) return FinishUnary(ctx, s.status());
-    state = *s;
+    if (!s.ok()) return FinishUnary(ctx, params::FieldError("state", "unknown job state"));
+    filter.state = *s;
+  }
+  if (req->type() != v1::JOB_TYPE_UNSPECIFIED) {
+    auto kind = FindJobKind(req->type());
+    if (!kind.ok()) return FinishUnary(ctx, kind.status());
+    filter.type = (*kind)->name;
+  }
+  for (const auto& [k, v] : req->labels()) filter.labels[k] = v;
+  if (req->page_size() < 0 || req->page_size() > 1000) {
+    return FinishUnary(ctx, params::FieldError("page_size", "must be in [0, 1000] (0: 100)"));
   }
   const int size = req->page_size() == 0 ? kDefaultPageSize : req->page_size();
-  auto page = deps_.store->ListJobs(state, size, req->page_token());
+  auto page = deps_.store->ListJobs(filter, size, req->page_token());
   if (page.ok()) {
-    for (const auto& j : page->jobs) ToProto(j, resp->add_jobs());
+    // Summaries: no result, no artifact list (GetJob has both).
+    for (const auto& j : page->jobs) ToProto(j, {}, false, resp->add_jobs());
     resp->set_next_page_token(page->next_page_token);
   }
   return FinishUnary(ctx, page.status());
+}
+
+grpc::ServerUnaryReactor* JobService::DeleteJob(grpc::CallbackServerContext* ctx, const v1::DeleteJobRequest* req,
+                                                v1::DeleteJobResponse*) {
+  absl::Status s = deps_.store->DeleteJob(req->job_id());
+  if (s.ok()) {
+    spdlog::info("[job {}] deleted by {}", req->job_id(), ctx->peer());
+    deps_.hub->Notify(req->job_id());  // open watchers end with NOT_FOUND
+  } else if (absl::IsFailedPrecondition(s)) {
+    s = WithReason(s, "JOB_RUNNING");
+  } else if (absl::IsNotFound(s)) {
+    s = WithReason(s, "JOB_NOT_FOUND");
+  }
+  return FinishUnary(ctx, s);
+}
+
+grpc::ServerUnaryReactor* JobService::DescribeJobTypes(grpc::CallbackServerContext* ctx,
+                                                       const v1::DescribeJobTypesRequest*,
+                                                       v1::DescribeJobTypesResponse* resp) {
+  for (const JobKind& k : JobKinds()) Describe(k, resp->add_job_types());
+  return FinishUnary(ctx, absl::OkStatus());
 }
 
 grpc::ServerUnaryReactor* JobService::CancelJob(grpc::CallbackServerContext* ctx,
@@ -278,14 +335,38 @@ grpc::ServerUnaryReactor* JobService::CancelJob(grpc::CallbackServerContext* ctx
     // heartbeat sees cancel_requested.
     deps_.workers->CancelLocal(job->id);
     deps_.hub->Notify(job->id);
-    ToProto(*job, resp);
+    ToProto(*job, {}, true, resp);
   }
   return FinishUnary(ctx, job.status());
 }
 
-grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(grpc::CallbackServerContext*,
+grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(grpc::CallbackServerContext* ctx,
                                                              const v1::WatchJobRequest* req) {
-  return new WatchReactor(deps_, req->job_id(), std::max<int64_t>(0, req->after_seq()));
+  return new WatchReactor(deps_, req->job_id(), std::max<int64_t>(0, req->after_seq()),
+                          watch_limiter_.Acquire(PeerHost(ctx->peer())));
+}
+
+WatchLimiter::Slot WatchLimiter::Acquire(const std::string& peer) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (total_ >= max_total_) {
+    return Slot(WithReason(absl::ResourceExhaustedError(StrCat("the server has ", total_, " open WatchJob streams, its limit")),
+                           "TOO_MANY_STREAMS"));
+  }
+  int& n = per_peer_[peer];
+  if (n >= max_per_peer_) {
+    return Slot(WithReason(absl::ResourceExhaustedError(StrCat("client ", peer, " has ", n,
+                                                                " open WatchJob streams, the per-client limit")),
+                           "TOO_MANY_STREAMS"));
+  }
+  ++n;
+  ++total_;
+  return Slot(this, peer);
+}
+
+void WatchLimiter::Release(const std::string& peer) {
+  std::lock_guard<std::mutex> lock(mu_);
+  --total_;
+  if (--per_peer_[peer] <= 0) per_peer_.erase(peer);
 }
 
 }  // namespace vantage::server

@@ -1,13 +1,68 @@
 #pragma once
 
+#include <map>
+#include <mutex>
+#include <string>
+#include <utility>
+
 #include "server/service_deps.h"
 #include "vantage/v1/job.grpc.pb.h"
 
 namespace vantage::server {
 
+// Caps WatchJob streams in total and per client host. A Slot is held by a
+// stream for its lifetime (RAII); a refused slot carries the
+// RESOURCE_EXHAUSTED status. Thread-safe.
+class WatchLimiter {
+ public:
+  WatchLimiter(int max_total, int max_per_peer) : max_total_(max_total), max_per_peer_(max_per_peer) {}
+
+  class Slot {
+   public:
+    Slot() = default;
+    explicit Slot(absl::Status refused) : status_(std::move(refused)) {}
+    Slot(WatchLimiter* owner, std::string peer) : owner_(owner), peer_(std::move(peer)) {}
+    Slot(Slot&& o) noexcept : owner_(std::exchange(o.owner_, nullptr)), peer_(std::move(o.peer_)), status_(o.status_) {}
+    Slot& operator=(Slot&& o) noexcept {
+      if (this != &o) {
+        Reset();
+        owner_ = std::exchange(o.owner_, nullptr);
+        peer_ = std::move(o.peer_);
+        status_ = o.status_;
+      }
+      return *this;
+    }
+    ~Slot() { Reset(); }
+    bool ok() const { return status_.ok(); }
+    const absl::Status& status() const { return status_; }
+
+   private:
+    void Reset() {
+      if (owner_ != nullptr) owner_->Release(peer_);
+      owner_ = nullptr;
+    }
+    WatchLimiter* owner_ = nullptr;
+    std::string peer_;
+    absl::Status status_;
+  };
+
+  Slot Acquire(const std::string& peer);
+  int max_total() const { return max_total_; }
+  int max_per_peer() const { return max_per_peer_; }
+
+ private:
+  void Release(const std::string& peer);
+  std::mutex mu_;
+  int total_ = 0;
+  std::map<std::string, int> per_peer_;
+  const int max_total_;
+  const int max_per_peer_;
+};
+
 class JobService final : public v1::JobService::CallbackService {
  public:
-  explicit JobService(ServiceDeps deps) : deps_(std::move(deps)) {}
+  explicit JobService(ServiceDeps deps)
+      : deps_(std::move(deps)), watch_limiter_(deps_.max_watch_streams, deps_.max_watch_streams_per_peer) {}
 
   grpc::ServerUnaryReactor* SubmitJob(grpc::CallbackServerContext* context,
                                       const v1::SubmitJobRequest* request,
@@ -20,6 +75,11 @@ class JobService final : public v1::JobService::CallbackService {
   grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext* context,
                                       const v1::CancelJobRequest* request,
                                       v1::Job* response) override;
+  grpc::ServerUnaryReactor* DeleteJob(grpc::CallbackServerContext* context, const v1::DeleteJobRequest* request,
+                                      v1::DeleteJobResponse* response) override;
+  grpc::ServerUnaryReactor* DescribeJobTypes(grpc::CallbackServerContext* context,
+                                             const v1::DescribeJobTypesRequest* request,
+                                             v1::DescribeJobTypesResponse* response) override;
   grpc::ServerWriteReactor<v1::JobEvent>* WatchJob(grpc::CallbackServerContext* context,
                                                    const v1::WatchJobRequest* request) override;
   grpc::ServerWriteReactor<v1::ArtifactChunk>* GetJobArtifact(grpc::CallbackServerContext* context,
@@ -28,6 +88,7 @@ class JobService final : public v1::JobService::CallbackService {
  private:
   absl::Status Submit(const v1::SubmitJobRequest& request, v1::SubmitJobResponse* response);
   ServiceDeps deps_;
+  WatchLimiter watch_limiter_;
 };
 
 }  // namespace vantage::server

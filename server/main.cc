@@ -11,6 +11,7 @@
 #include <spdlog/spdlog.h>
 
 #include "server/server.h"
+#include "server/version.h"
 
 int main(int argc, char** argv) {
   vantage::server::ServerOptions o;
@@ -38,7 +39,31 @@ int main(int argc, char** argv) {
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
   app.add_option("--port-file", port_file, "write the bound port to this file once serving");
+  app.add_option("--max-concurrent-uploads", o.max_concurrent_uploads,
+                 "uploads received at once; more are refused (RESOURCE_EXHAUSTED)")
+      ->capture_default_str();
+  double upload_idle_s = 60;
+  app.add_option("--upload-idle-seconds", upload_idle_s, "abort an upload that sends nothing for this long")
+      ->capture_default_str();
+  app.add_option("--min-free-disk-mb", o.min_free_disk_mb, "refuse uploads that would leave less free disk")
+      ->capture_default_str();
+  app.add_option("--ingest-threads", o.ingest_threads, "threads validating uploaded scenes")->capture_default_str();
+  app.add_option("--ingest-memory-mb", o.ingest_memory_mb,
+                 "memory budget of scene validation; a scene that needs more is refused")
+      ->capture_default_str();
+  app.add_option("--max-watch-streams", o.max_watch_streams, "open WatchJob streams in total")->capture_default_str();
+  app.add_option("--max-watch-streams-per-client", o.max_watch_streams_per_peer,
+                 "open WatchJob streams per client host")
+      ->capture_default_str();
+  double orphan_grace_s = 3600;
+  app.add_option("--orphan-grace-seconds", orphan_grace_s,
+                 "payload files without a scene older than this are moved to <data-dir>/quarantine at start")
+      ->capture_default_str();
+  app.set_version_flag("--version", "vantaged " + vantage::server::VersionString() + " (" +
+                                        vantage::server::BuildString() + ")");
   CLI11_PARSE(app, argc, argv);
+  o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
+  o.orphan_grace_ms = static_cast<int64_t>(orphan_grace_s * 1000);
 
   auto logger = spdlog::stderr_color_mt("vantaged");
   spdlog::set_default_logger(logger);

@@ -1,5 +1,6 @@
 #include "server/mission_service.h"
 
+#include "core/common/params.h"
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "core/mission/mission_io.h"
@@ -46,7 +47,13 @@ grpc::ServerUnaryReactor* MissionService::GetMission(grpc::CallbackServerContext
 
 grpc::ServerWriteReactor<v1::ExportMissionChunk>* MissionService::ExportMission(
     grpc::CallbackServerContext*, const v1::ExportMissionRequest* req) {
-  auto format = mission::ParseMissionFormat(req->format().empty() ? "json" : req->format());
+  absl::StatusOr<mission::MissionFormat> format = mission::MissionFormat::kJson;
+  switch (req->format()) {
+    case v1::MISSION_FORMAT_UNSPECIFIED:
+    case v1::MISSION_FORMAT_JSON: break;
+    case v1::MISSION_FORMAT_CSV: format = mission::MissionFormat::kCsv; break;
+    default: format = params::FieldError("format", StrCat("unknown mission format ", static_cast<int>(req->format())));
+  }
   using Reactor = BytesWriteReactor<v1::ExportMissionChunk>;
   if (!format.ok()) return new Reactor(format.status(), nullptr);
   auto m = LoadMission(deps_, req->job_id(), req->uav_index());

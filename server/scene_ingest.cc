@@ -128,17 +128,22 @@ absl::StatusOr<v1::SceneStats> ObjStats(const std::string& path) {
 
 }  // namespace
 
+absl::StatusOr<std::string> InferFormat(storage::SceneKind kind, const std::string& name, const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::string head(512, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  head.resize(static_cast<size_t>(in.gcount()));
+  ASSIGN_OR_RETURN(std::string format, io::InferSceneFormat(name, head));
+  // A JSON document whose head does not name its type: the kind decides
+  // (a city model's "type" may come after megabytes of CityObjects).
+  if (format == "geojson" && kind == storage::SceneKind::kCityModel) format = "cityjson";
+  return ToLower(format);
+}
+
 absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string format,
                                          const std::string& name, const std::string& path) {
   if (format.empty()) {
-    std::ifstream in(path, std::ios::binary);
-    std::string head(512, '\0');
-    in.read(head.data(), static_cast<std::streamsize>(head.size()));
-    head.resize(static_cast<size_t>(in.gcount()));
-    ASSIGN_OR_RETURN(format, io::InferSceneFormat(name, head));
-    // A JSON document whose head does not name its type: the kind decides
-    // (a city model's "type" may come after megabytes of CityObjects).
-    if (format == "geojson" && kind == storage::SceneKind::kCityModel) format = "cityjson";
+    ASSIGN_OR_RETURN(format, InferFormat(kind, name, path));
   }
   format = ToLower(format);
   const auto& allowed = FormatsOf(kind);

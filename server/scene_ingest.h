@@ -13,6 +13,10 @@ struct IngestResult {
   v1::SceneStats stats;
 };
 
+// The format of the payload at `path` from the file name's extension, then
+// from its first bytes; InvalidArgument if neither tells.
+absl::StatusOr<std::string> InferFormat(storage::SceneKind kind, const std::string& name, const std::string& path);
+
 // Checks that `format` suits `kind`, infers it if empty, and parses the
 // payload at `path` with the core readers. Returns InvalidArgument with the
 // parser's message (what and where) when the payload does not parse.

@@ -1,6 +1,12 @@
 #include "server/scene_service.h"
 
+#include <sys/statvfs.h>
+
 #include <spdlog/spdlog.h>
+
+#include "core/common/params.h"
+#include "core/common/status_macros.h"
+#include "core/common/status_reason.h"
 
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
@@ -13,132 +19,324 @@ namespace vantage::server {
 
 namespace {
 
-
 absl::Status ValidateMetadata(const v1::SceneMetadata& m) {
-  if (m.name().size() > 256) return absl::InvalidArgumentError("name longer than 256 bytes");
-  if (m.crs().empty()) {
-    return absl::InvalidArgumentError("crs is required (EPSG:<code> or LOCAL)");
+  if (m.name().size() > 256) return params::FieldError("metadata.name", "longer than 256 bytes");
+  if (m.file_name().size() > 256) return params::FieldError("metadata.file_name", "longer than 256 bytes");
+  if (m.idempotency_key().size() > 128) return params::FieldError("metadata.idempotency_key", "longer than 128 characters");
+  if (m.crs().empty()) return params::FieldError("metadata.crs", "is required (EPSG:<code> or LOCAL)");
+  if (absl::Status s = geo::ValidateCrs(m.crs()); !s.ok()) {
+    return params::FieldError("metadata.crs", std::string(s.message()));
   }
-  return geo::ValidateCrs(m.crs());
+  return absl::OkStatus();
 }
 
-// One upload: metadata, then chunks streamed straight into a blob file.
+// Free bytes on the file system of `dir`; -1 if unknown.
+int64_t FreeDiskBytes(const std::string& dir) {
+  struct statvfs st {};
+  if (::statvfs(dir.c_str(), &st) != 0) return -1;
+  return static_cast<int64_t>(st.f_bavail) * static_cast<int64_t>(st.f_frsize);
+}
+
+}  // namespace
+
+// One upload: metadata, then chunks streamed straight into a blob file,
+// then a finish message whose size and SHA-256 must match before anything
+// is stored; validation runs on the ingest executor. A stream that ends
+// any other way (client killed, cancelled, idle too long) stores nothing.
+//
+// Threads: gRPC callbacks, the service's idle watchdog and the ingest
+// executor all touch the reactor; `mu_` guards its state, and `finished_`
+// makes Finish happen exactly once.
 class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneRequest> {
  public:
-  UploadReactor(const ServiceDeps& deps, v1::Scene* response) : deps_(deps), response_(response) {
+  UploadReactor(SceneService* service, grpc::CallbackServerContext* ctx, v1::Scene* response)
+      : service_(service), deps_(service->deps_), peer_(ctx->peer()), response_(response) {
+    last_activity_ms_ = deps_.clock();
+    if (!service_->Register(this)) {
+      std::lock_guard<std::mutex> lock(mu_);
+      FinishLocked(WithReason(absl::ResourceExhaustedError(StrCat("the server is receiving ",
+                                                                  deps_.max_concurrent_uploads,
+                                                                  " uploads, its limit; retry later")),
+                              "TOO_MANY_UPLOADS"));
+      return;
+    }
+    registered_ = true;
     StartRead(&request_);
   }
 
   void OnReadDone(bool ok) override {
-    if (!ok) {  // the client half-closed: all chunks are in
-      Complete();
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finished_) return;
+    last_activity_ms_ = deps_.clock();
+    if (!ok) {
+      // The client half-closed, or the stream broke (killed client,
+      // cancel): only a half-close after `finish` is a complete upload.
+      if (cancelled_) {
+        FinishLocked(absl::CancelledError("upload cancelled by the client; nothing stored"));
+      } else if (!finish_seen_) {
+        FinishLocked(WithReason(absl::InvalidArgumentError(
+                                    StrCat("upload ended after ", writer_ ? writer_->size() : 0,
+                                           " bytes without a finish message (total_bytes, sha256); nothing stored")),
+                                "UPLOAD_INCOMPLETE"));
+      } else {
+        Complete();
+      }
       return;
     }
     if (absl::Status s = Handle(); !s.ok()) {
-      Fail(s);
+      FinishLocked(s);
       return;
     }
+    if (reused_) return;  // answered with the scene stored before
     StartRead(&request_);
   }
 
-  void OnDone() override { delete this; }
+  void OnCancel() override {
+    std::lock_guard<std::mutex> lock(mu_);
+    cancelled_ = true;
+    // A pending read completes with ok = false; drop the partial file now.
+    if (!validating_) writer_.reset();
+  }
+
+  void OnDone() override {
+    if (registered_) service_->Unregister(this);
+    delete this;
+  }
+
+  // Called by the watchdog: finishes an upload idle for longer than the
+  // limit (a pending read then completes with ok = false).
+  void CheckIdle(int64_t now_ms) {
+    std::lock_guard<std::mutex> lock(mu_);
+    if (finished_ || validating_) return;
+    if (now_ms - last_activity_ms_ > deps_.upload_idle_timeout_ms) {
+      FinishLocked(WithReason(absl::DeadlineExceededError(StrCat("upload idle for more than ",
+                                                                 deps_.upload_idle_timeout_ms / 1000,
+                                                                 " s; nothing stored")),
+                              "UPLOAD_IDLE"));
+    }
+  }
 
  private:
   absl::Status Handle() {
     if (request_.has_metadata()) {
-      if (writer_) return absl::InvalidArgumentError("metadata sent twice");
+      if (writer_ || finish_seen_) return absl::InvalidArgumentError("metadata sent twice");
       metadata_ = request_.metadata();
       auto kind = SceneKindFromProto(metadata_.kind());
-      if (!kind.ok()) return kind.status();
+      if (!kind.ok()) return params::FieldError("metadata.kind", std::string(kind.status().message()));
       kind_ = *kind;
-      if (absl::Status s = ValidateMetadata(metadata_); !s.ok()) return s;
-      auto w = deps_.blobs->NewWriter();
-      if (!w.ok()) return w.status();
-      writer_ = std::move(*w);
+      RETURN_IF_ERROR(ValidateMetadata(metadata_));
+      if (!metadata_.idempotency_key().empty()) {
+        ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(metadata_.idempotency_key()));
+        if (existing) {
+          spdlog::info("upload from {}: idempotency key matches scene {}", peer_, existing->id);
+          ToProto(*existing, response_);
+          reused_ = true;
+          FinishLocked(absl::OkStatus());
+          return absl::OkStatus();
+        }
+      }
+      RETURN_IF_ERROR(CheckDisk(0));
+      ASSIGN_OR_RETURN(writer_, deps_.blobs->NewWriter());
       return absl::OkStatus();
     }
     if (request_.has_chunk()) {
       if (!writer_) return absl::InvalidArgumentError("the first message must carry metadata");
+      if (finish_seen_) return absl::InvalidArgumentError("chunk after the finish message");
       const auto& c = request_.chunk();
       if (c.offset() != writer_->size()) {
-        return absl::InvalidArgumentError(StrCat("chunk at offset ", c.offset(), " out of order: ",
-                                                 writer_->size(), " bytes received so far"));
+        return absl::InvalidArgumentError(
+            StrCat("chunk at offset ", c.offset(), " out of order: ", writer_->size(), " bytes received so far"));
       }
-      if (static_cast<int64_t>(c.data().size()) > kMaxChunkBytes) {
-        return absl::ResourceExhaustedError(StrCat("chunk of ", c.data().size(),
-                                                   " bytes exceeds the limit of ", kMaxChunkBytes));
+      const auto n = static_cast<int64_t>(c.data().size());
+      if (n > kMaxChunkBytes) {
+        return absl::ResourceExhaustedError(StrCat("chunk of ", n, " bytes exceeds the limit of ", kMaxChunkBytes));
       }
-      if (writer_->size() + static_cast<int64_t>(c.data().size()) > deps_.max_upload_bytes) {
-        return absl::ResourceExhaustedError(StrCat("scene exceeds the upload limit of ",
-                                                   deps_.max_upload_bytes >> 20, " MiB"));
+      if (writer_->size() + n > deps_.max_upload_bytes) {
+        return absl::ResourceExhaustedError(
+            StrCat("scene exceeds the upload limit of ", deps_.max_upload_bytes >> 20, " MiB"));
       }
+      // statvfs every 16 MiB, not every chunk.
+      if (writer_->size() / (16 << 20) != (writer_->size() + n) / (16 << 20)) RETURN_IF_ERROR(CheckDisk(16 << 20));
       return writer_->Append(c.data());
+    }
+    if (request_.has_finish()) {
+      if (!writer_) return absl::InvalidArgumentError("the first message must carry metadata");
+      if (finish_seen_) return absl::InvalidArgumentError("finish sent twice");
+      finish_ = request_.finish();
+      finish_seen_ = true;
+      return absl::OkStatus();
     }
     return absl::InvalidArgumentError("empty upload message");
   }
 
+  absl::Status CheckDisk(int64_t more) {
+    const int64_t free = FreeDiskBytes(deps_.data_dir);
+    if (free >= 0 && free - more < deps_.min_free_disk_bytes) {
+      return WithReason(absl::ResourceExhaustedError(StrCat("the data dir has ", free >> 20, " MiB free, less than ",
+                                                            deps_.min_free_disk_bytes >> 20,
+                                                            " MiB the server keeps; upload refused")),
+                        "DISK_FULL");
+    }
+    return absl::OkStatus();
+  }
+
+  // mu_ held. Checks size and checksum, then hands validation to the
+  // ingest executor.
   void Complete() {
-    if (!writer_) {
-      Fail(absl::InvalidArgumentError("upload without metadata"));
-      return;
-    }
     if (writer_->size() == 0) {
-      Fail(absl::InvalidArgumentError("empty scene: no bytes uploaded"));
+      FinishLocked(absl::InvalidArgumentError("empty scene: no bytes uploaded"));
       return;
     }
-    auto ingest = IngestScene(kind_, metadata_.format(),
-                              metadata_.file_name().empty() ? metadata_.name() : metadata_.file_name(),
-                              writer_->temp_path());
-    if (!ingest.ok()) {
-      Fail(ingest.status());
+    if (finish_.total_bytes() != writer_->size()) {
+      FinishLocked(WithReason(absl::InvalidArgumentError(StrCat("finish says ", finish_.total_bytes(), " bytes, ",
+                                                                writer_->size(), " arrived; nothing stored")),
+                              "UPLOAD_INCOMPLETE"));
       return;
     }
+    std::string format = ToLower(metadata_.format());
+    if (format.empty()) {
+      auto inferred = InferFormat(kind_, FileNameOf(metadata_), writer_->temp_path());
+      if (!inferred.ok()) {
+        FinishLocked(inferred.status());
+        return;
+      }
+      format = *inferred;
+    }
+    validating_ = true;
+    const absl::Status queued =
+        service_->ingest_->Submit(EstimateIngestBytes(format, writer_->size()), [this, format] { Validate(format); });
+    if (!queued.ok()) {
+      validating_ = false;
+      FinishLocked(queued);
+    }
+  }
+
+  // On the ingest executor.
+  void Validate(const std::string& format) {
+    absl::Status s = [&]() -> absl::Status {
+      ASSIGN_OR_RETURN(const std::string sha, storage::Sha256File(writer_->temp_path()));
+      if (sha != ToLower(finish_.sha256())) {
+        return WithReason(absl::InvalidArgumentError(StrCat("SHA-256 of the received bytes is ", sha,
+                                                            ", finish says ", finish_.sha256(), "; nothing stored")),
+                          "CHECKSUM_MISMATCH");
+      }
+      ASSIGN_OR_RETURN(const IngestResult ingest,
+                       IngestScene(kind_, format, FileNameOf(metadata_), writer_->temp_path()));
+      return Store(ingest);
+    }();
+    std::lock_guard<std::mutex> lock(mu_);
+    validating_ = false;
+    FinishLocked(s);
+  }
+
+  absl::Status Store(const IngestResult& ingest) {
     storage::SceneRecord rec;
     rec.id = storage::NewId("scn");
     rec.name = metadata_.name();
     rec.kind = kind_;
-    rec.format = ingest->format;
+    rec.format = ingest.format;
     rec.crs = geo::IsLocalCrs(metadata_.crs()) ? std::string("LOCAL") : ToUpper(metadata_.crs());
     rec.size_bytes = writer_->size();
     rec.blob_id = rec.id;
-    rec.stats_json = ToJson(ingest->stats);
+    rec.stats_json = ToJson(ingest.stats);
+    rec.idempotency_key = metadata_.idempotency_key();
     rec.created_at_ms = deps_.clock();
-    auto sha = writer_->Commit(rec.blob_id);
-    if (!sha.ok()) {
-      Fail(sha.status());
-      return;
-    }
-    rec.sha256 = *sha;
+    ASSIGN_OR_RETURN(rec.sha256, writer_->Commit(rec.blob_id));
     if (absl::Status s = deps_.store->PutScene(rec); !s.ok()) {
       deps_.blobs->Remove(rec.blob_id).IgnoreError();
-      Fail(s);
-      return;
+      if (absl::IsAlreadyExists(s) && !rec.idempotency_key.empty()) {
+        // A concurrent retry with the same key won: answer with its scene.
+        ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(rec.idempotency_key));
+        if (existing) {
+          ToProto(*existing, response_);
+          return absl::OkStatus();
+        }
+      }
+      return s;
     }
-    spdlog::info("scene {} '{}' stored: {} {}, {} bytes", rec.id, rec.name, SceneKindName(kind_),
-                 rec.format, rec.size_bytes);
+    spdlog::info("scene {} '{}' stored from {}: {} {}, {} bytes", rec.id, EscapeForLog(rec.name), peer_,
+                 SceneKindName(kind_), rec.format, rec.size_bytes);
     ToProto(rec, response_);
-    Finish(grpc::Status::OK);
+    return absl::OkStatus();
   }
 
-  void Fail(const absl::Status& s) {
-    spdlog::info("upload rejected: {}", s);
-    writer_.reset();  // discard the partial file now
+  // mu_ held.
+  void FinishLocked(const absl::Status& s) {
+    if (finished_) return;
+    finished_ = true;
+    if (!s.ok()) spdlog::info("upload from {} rejected: {}", peer_, EscapeForLog(s.ToString()));
+    if (!validating_) writer_.reset();  // discard the partial file now
     Finish(ToGrpc(s));
   }
 
+  static std::string FileNameOf(const v1::SceneMetadata& m) {
+    return m.file_name().empty() ? m.name() : m.file_name();
+  }
+
+  SceneService* service_;
   const ServiceDeps& deps_;
+  const std::string peer_;
   v1::Scene* response_;
+  std::mutex mu_;
   v1::UploadSceneRequest request_;
   v1::SceneMetadata metadata_;
+  v1::UploadFinish finish_;
   storage::SceneKind kind_ = storage::SceneKind::kWaypoints;
   std::unique_ptr<storage::BlobWriter> writer_;
+  int64_t last_activity_ms_ = 0;
+  bool registered_ = false;
+  bool finish_seen_ = false;
+  bool finished_ = false;
+  bool cancelled_ = false;
+  bool validating_ = false;
+  bool reused_ = false;
 };
 
-}  // namespace
+SceneService::SceneService(ServiceDeps deps, IngestExecutor* ingest)
+    : deps_(std::move(deps)), ingest_(ingest), watchdog_([this] { Watchdog(); }) {}
 
-grpc::ServerReadReactor<v1::UploadSceneRequest>* SceneService::UploadScene(
-    grpc::CallbackServerContext*, v1::Scene* response) {
-  return new UploadReactor(deps_, response);
+SceneService::~SceneService() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    stop_ = true;
+  }
+  stop_cv_.notify_all();
+  watchdog_.join();
+}
+
+bool SceneService::Register(UploadReactor* r) {
+  std::lock_guard<std::mutex> lock(mu_);
+  if (static_cast<int>(uploads_.size()) >= deps_.max_concurrent_uploads) return false;
+  uploads_.insert(r);
+  return true;
+}
+
+void SceneService::Unregister(UploadReactor* r) {
+  std::lock_guard<std::mutex> lock(mu_);
+  uploads_.erase(r);
+}
+
+size_t SceneService::active_uploads() const {
+  std::lock_guard<std::mutex> lock(mu_);
+  return uploads_.size();
+}
+
+void SceneService::Watchdog() {
+  const auto period = std::chrono::milliseconds(std::clamp<int64_t>(deps_.upload_idle_timeout_ms / 4, 50, 1000));
+  std::unique_lock<std::mutex> lock(mu_);
+  while (!stop_) {
+    stop_cv_.wait_for(lock, period, [this] { return stop_; });
+    if (stop_) break;
+    // Lock order: mu_ (the set) -> the reactor's mutex. A reactor leaves
+    // the set in OnDone before it is deleted, so every pointer here is live.
+    const int64_t now = deps_.clock();
+    for (UploadReactor* r : uploads_) r->CheckIdle(now);
+  }
+}
+
+grpc::ServerReadReactor<v1::UploadSceneRequest>* SceneService::UploadScene(grpc::CallbackServerContext* ctx,
+                                                                           v1::Scene* response) {
+  return new UploadReactor(this, ctx, response);
 }
 
 grpc::ServerUnaryReactor* SceneService::GetScene(grpc::CallbackServerContext* ctx,
@@ -170,7 +368,7 @@ grpc::ServerUnaryReactor* SceneService::DeleteScene(grpc::CallbackServerContext*
       // The row is gone; an orphan blob is removed at the next start.
       spdlog::warn("scene {}: {}", deleted->id, s);
     }
-    spdlog::info("scene {} deleted", deleted->id);
+    spdlog::info("scene {} deleted by {}", deleted->id, ctx->peer());
   }
   return FinishUnary(ctx, deleted.status());
 }

@@ -4,7 +4,6 @@
 #include <grpcpp/health_check_service_interface.h>
 
 #include <filesystem>
-#include <set>
 
 #include <spdlog/spdlog.h>
 
@@ -12,10 +11,12 @@
 #include "grpc/health/v1/health.pb.h"
 #include "core/common/strings.h"
 #include "server/job_service.h"
+#include "server/version.h"
 #include "server/mission_service.h"
-#include "server/pipelines/repair_job.h"
-#include "server/pipelines/route_job.h"
+#include "server/ingest_executor.h"
 #include "server/scene_service.h"
+#include "server/server_service.h"
+#include "storage/data_dir.h"
 #include "storage/sqlite/sqlite_store.h"
 
 namespace vantage::server {
@@ -23,22 +24,7 @@ namespace vantage::server {
 namespace {
 
 const char* const kServiceNames[] = {"vantage.v1.SceneService", "vantage.v1.JobService",
-                                     "vantage.v1.MissionService"};
-
-// Removes blobs that no scene row references (an upload interrupted between
-// publishing its file and inserting its row).
-void RemoveOrphanBlobs(storage::Store& store, storage::BlobStore& blobs) {
-  auto referenced = store.ListSceneBlobIds();
-  auto present = blobs.List();
-  if (!referenced.ok() || !present.ok()) return;
-  const std::set<std::string> keep(referenced->begin(), referenced->end());
-  for (const auto& id : *present) {
-    if (!keep.contains(id)) {
-      spdlog::info("removing orphan blob {}", id);
-      blobs.Remove(id).IgnoreError();
-    }
-  }
-}
+                                     "vantage.v1.MissionService", "vantage.v1.ServerService"};
 
 }  // namespace
 
@@ -46,29 +32,41 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   if (o.workers < 0 || o.workers > 256) return absl::InvalidArgumentError("--workers must be in 0..256");
   if (o.max_upload_mb < 1) return absl::InvalidArgumentError("--max-upload-mb must be >= 1");
   if (o.lease_ms < 300) return absl::InvalidArgumentError("lease must be at least 0.3 s");
-  std::error_code ec;
-  std::filesystem::create_directories(o.data_dir, ec);
-  if (ec) {
-    return absl::FailedPreconditionError(
-        StrCat("cannot create data dir ", o.data_dir, ": ", ec.message()));
+  if (o.max_concurrent_uploads < 1) return absl::InvalidArgumentError("--max-concurrent-uploads must be >= 1");
+  if (o.upload_idle_timeout_ms < 100) return absl::InvalidArgumentError("--upload-idle-seconds must be >= 0.1");
+  if (o.ingest_memory_mb < 64) return absl::InvalidArgumentError("--ingest-memory-mb must be >= 64");
+  if (o.max_watch_streams < 1 || o.max_watch_streams_per_peer < 1) {
+    return absl::InvalidArgumentError("watch stream limits must be >= 1");
   }
   std::unique_ptr<VantageServer> s(new VantageServer());
-  const std::string db_path = o.data_dir + "/vantage.db";
-  ASSIGN_OR_RETURN(s->store_, storage::OpenSqliteStore(db_path));
-  ASSIGN_OR_RETURN(s->blobs_, storage::BlobStore::Open(o.data_dir));
-  RemoveOrphanBlobs(*s->store_, *s->blobs_);
-  spdlog::info("store {} ready (schema v{})", db_path, storage::SqliteSchemaVersion());
+  storage::DataDirOptions ddo;
+  ddo.orphan_grace = std::chrono::milliseconds(o.orphan_grace_ms);
+  ASSIGN_OR_RETURN(storage::DataDir dir, storage::OpenDataDir(o.data_dir, ddo));
+  s->store_ = std::move(dir.store);
+  s->blobs_ = std::move(dir.blobs);
+  // OpenDataDir refuses a data dir or database it cannot write, with what
+  // to do: a replica that cannot record anything must not look healthy.
+  s->serving_ = true;
+  spdlog::info("store {}/vantage.db ready (schema v{}){}{}", o.data_dir, storage::SqliteSchemaVersion(),
+               dir.created_database ? ", created" : "", dir.unclean_previous_stop ? ", checked after an unclean stop" : "");
+  if (dir.quarantined_orphans > 0) {
+    spdlog::warn("moved {} payload(s) without a scene to {}/quarantine", dir.quarantined_orphans, o.data_dir);
+  }
+  for (const auto& w : dir.warnings) spdlog::warn("{}", w);
 
-  s->hub_ = std::make_unique<EventHub>(std::chrono::milliseconds(o.poll_ms));
-  PipelineRegistry pipelines;
-  pipelines["route"] = RunRouteJob;
-  pipelines["repair"] = RunRepairJob;
+  storage::Store* store = s->store_.get();
+  s->hub_ = std::make_unique<EventHub>(std::chrono::milliseconds(o.poll_ms), [store](const std::string& id) {
+    auto job = store->GetJob(id);
+    return job.ok() ? job->last_event_seq : int64_t{-1};
+  });
   WorkerPoolOptions wo;
-  wo.workers = o.workers;
+  // A read-only store cannot lease jobs: no workers rather than a log of
+  // failed leases.
+  wo.workers = s->serving_ ? o.workers : 0;
   wo.lease_ms = o.lease_ms;
   wo.poll_ms = o.poll_ms;
-  s->workers_ = std::make_unique<WorkerPool>(s->store_.get(), s->blobs_.get(), s->hub_.get(),
-                                             std::move(pipelines), wo);
+  s->workers_ = std::make_unique<WorkerPool>(s->store_.get(), s->blobs_.get(), s->hub_.get(), wo);
+  s->ingest_ = std::make_unique<IngestExecutor>(o.ingest_threads, o.ingest_memory_mb << 20);
 
   ServiceDeps deps;
   deps.store = s->store_.get();
@@ -77,9 +75,17 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   deps.workers = s->workers_.get();
   deps.max_upload_bytes = o.max_upload_mb << 20;
   deps.max_attempts = o.max_attempts;
-  s->scene_service_ = std::make_unique<SceneService>(deps);
+  deps.max_concurrent_uploads = o.max_concurrent_uploads;
+  deps.upload_idle_timeout_ms = o.upload_idle_timeout_ms;
+  deps.min_free_disk_bytes = o.min_free_disk_mb << 20;
+  deps.max_watch_streams = o.max_watch_streams;
+  deps.max_watch_streams_per_peer = o.max_watch_streams_per_peer;
+  deps.workers_count = wo.workers;
+  deps.data_dir = o.data_dir;
+  s->scene_service_ = std::make_unique<SceneService>(deps, s->ingest_.get());
   s->job_service_ = std::make_unique<JobService>(deps);
   s->mission_service_ = std::make_unique<MissionService>(deps);
+  s->server_service_ = std::make_unique<ServerService>(deps);
 
   // Reference health.proto's generated code so the linker keeps it and its
   // descriptors are registered: reflection can then describe the built-in
@@ -95,15 +101,16 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   builder.RegisterService(s->scene_service_.get());
   builder.RegisterService(s->job_service_.get());
   builder.RegisterService(s->mission_service_.get());
+  builder.RegisterService(s->server_service_.get());
   s->server_ = builder.BuildAndStart();
   if (!s->server_ || s->port_ == 0) {
     return absl::UnavailableError(StrCat("cannot listen on ", o.listen));
   }
   s->workers_->Start();
   auto* health = s->server_->GetHealthCheckService();
-  health->SetServingStatus(true);
-  for (const char* name : kServiceNames) health->SetServingStatus(name, true);
-  spdlog::info("vantaged listening on port {} with {} worker(s)", s->port_, o.workers);
+  health->SetServingStatus(s->serving_);
+  for (const char* name : kServiceNames) health->SetServingStatus(name, s->serving_);
+  spdlog::info("vantaged {} listening on port {} with {} worker(s)", VersionString(), s->port_, wo.workers);
   return s;
 }
 
@@ -119,6 +126,8 @@ void VantageServer::Shutdown(int64_t grace_ms) {
     server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(grace_ms));
     server_->Wait();
   }
+  // After Wait: every upload RPC has finished, so no validation is pending.
+  ingest_.reset();
   hub_.reset();
   store_.reset();
   spdlog::info("stopped cleanly");

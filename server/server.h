@@ -16,6 +16,8 @@ namespace vantage::server {
 class SceneService;
 class JobService;
 class MissionService;
+class ServerService;
+class IngestExecutor;
 
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks one
@@ -25,6 +27,18 @@ struct ServerOptions {
   int64_t lease_ms = 30000;
   int max_attempts = 3;
   int64_t poll_ms = 500;
+  // Uploads: at once, idle deadline, disk space kept free, and the threads
+  // and memory budget of payload validation.
+  int max_concurrent_uploads = 16;
+  int64_t upload_idle_timeout_ms = 60'000;
+  int64_t min_free_disk_mb = 256;
+  int ingest_threads = 2;
+  int64_t ingest_memory_mb = 4096;
+  // WatchJob streams in total and per client host.
+  int max_watch_streams = 2000;
+  int max_watch_streams_per_peer = 1000;
+  // Orphan payloads (no scene row) younger than this are left alone.
+  int64_t orphan_grace_ms = 3600'000;
 };
 
 // vantaged: opens the store in the data dir (refusing a bad database),
@@ -37,6 +51,8 @@ class VantageServer {
   ~VantageServer();
 
   int port() const { return port_; }
+  // False when the data dir cannot be written: health says NOT_SERVING.
+  bool serving() const { return serving_; }
   // Graceful: health NOT_SERVING, stop accepting, give in-flight calls
   // `grace_ms`, re-queue running jobs, close the store.
   void Shutdown(int64_t grace_ms);
@@ -46,13 +62,17 @@ class VantageServer {
 
   std::unique_ptr<storage::Store> store_;
   std::unique_ptr<storage::BlobStore> blobs_;
+  // Outlives server_: pending validations finish their RPCs during Wait().
+  std::unique_ptr<IngestExecutor> ingest_;
   std::unique_ptr<EventHub> hub_;
   std::unique_ptr<WorkerPool> workers_;
   std::unique_ptr<SceneService> scene_service_;
   std::unique_ptr<JobService> job_service_;
   std::unique_ptr<MissionService> mission_service_;
+  std::unique_ptr<ServerService> server_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
+  bool serving_ = false;
   bool shut_down_ = false;
 };
 

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 
 #include "server/clock.h"
 #include "server/event_hub.h"
@@ -19,11 +20,24 @@ struct ServiceDeps {
   Clock clock = SystemNowMs;
   int64_t max_upload_bytes = int64_t{1} << 30;
   int max_attempts = 3;
+  // WatchJob streams in total and per client host.
+  int max_watch_streams = 2000;
+  int max_watch_streams_per_peer = 1000;
+  // UploadScene: concurrent uploads, idle deadline, and the free disk space
+  // an upload must leave in the data dir.
+  int max_concurrent_uploads = 16;
+  int64_t upload_idle_timeout_ms = 60'000;
+  int64_t min_free_disk_bytes = int64_t{256} << 20;
+  int workers_count = 0;
+  std::string data_dir;
 };
 
 // Upload chunks above this are refused (RESOURCE_EXHAUSTED); the gRPC
 // receive limit is set a little above it.
 inline constexpr int64_t kMaxChunkBytes = 1 << 20;
 inline constexpr int kDefaultPageSize = 100;
+// What a stock client accepts (gRPC's default receive limit); the server
+// keeps every unary answer and stream message below it.
+inline constexpr int64_t kMaxResponseBytes = 4 << 20;
 
 }  // namespace vantage::server

@@ -8,6 +8,7 @@
 
 #include "core/common/strings.h"
 #include "server/convert.h"
+#include "server/pipelines/registry.h"
 
 namespace vantage::server {
 
@@ -24,11 +25,11 @@ std::string DefaultOwnerPrefix() {
 class StoreProgressSink final : public ProgressSink {
  public:
   StoreProgressSink(storage::Store* store, EventHub* hub, const std::string& job_id,
-                    const std::string& owner, int64_t interval_ms, Clock clock,
+                    const std::string& owner, const WorkerPoolOptions& options, Clock clock,
                     CancelToken* cancel, std::atomic<bool>* lease_lost)
       : store_(store), hub_(hub), job_id_(job_id), owner_(owner),
-        interval_ms_(interval_ms), clock_(std::move(clock)), cancel_(cancel),
-        lease_lost_(lease_lost) {}
+        interval_ms_(options.progress_interval_ms), max_intermediate_bytes_(options.max_intermediate_bytes),
+        clock_(std::move(clock)), cancel_(cancel), lease_lost_(lease_lost) {}
 
   void Report(std::string_view stage, double fraction, std::string_view message) override {
     const int64_t now = clock_();
@@ -46,7 +47,12 @@ class StoreProgressSink final : public ProgressSink {
   void Intermediate(std::string_view name, std::string_view json) override {
     v1::Intermediate i;
     i.set_name(std::string(name));
-    i.set_json(std::string(json));
+    if (json.size() > max_intermediate_bytes_) {
+      i.set_json(StrCat("{\"truncated\":true,\"bytes\":", json.size(),
+                        ",\"note\":\"too large for an event; see the job's artifacts when it ends\"}"));
+    } else {
+      i.set_json(std::string(json));
+    }
     Append(storage::kEventIntermediate, ToJson(i));
   }
 
@@ -69,6 +75,7 @@ class StoreProgressSink final : public ProgressSink {
   std::string job_id_;
   std::string owner_;
   int64_t interval_ms_;
+  size_t max_intermediate_bytes_;
   Clock clock_;
   CancelToken* cancel_;
   std::atomic<bool>* lease_lost_;
@@ -79,8 +86,8 @@ class StoreProgressSink final : public ProgressSink {
 }  // namespace
 
 WorkerPool::WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub,
-                       PipelineRegistry pipelines, WorkerPoolOptions options, Clock clock)
-    : store_(store), blobs_(blobs), hub_(hub), pipelines_(std::move(pipelines)),
+                       WorkerPoolOptions options, Clock clock)
+    : store_(store), blobs_(blobs), hub_(hub),
       options_(std::move(options)), clock_(std::move(clock)),
       owner_prefix_(options_.owner_prefix.empty() ? DefaultOwnerPrefix()
                                                   : options_.owner_prefix) {}
@@ -155,14 +162,18 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     running_[job.id] = running;
     if (stopping_) running->cancel.Cancel();
   }
-  spdlog::info("[job {}] {} attempt {}/{} started on {}", job.id, job.type, job.attempt,
+  spdlog::info("[job {}] {} attempt {}/{} started on {}", job.id, EscapeForLog(job.type), job.attempt,
                job.max_attempts, owner);
   const auto t0 = std::chrono::steady_clock::now();
 
   absl::StatusOr<JobOutput> output = [&]() -> absl::StatusOr<JobOutput> {
-    const auto it = pipelines_.find(job.type);
-    if (it == pipelines_.end()) {
-      return absl::FailedPreconditionError(StrCat("no pipeline for job type '", job.type, "'"));
+    const JobKind* kind = FindJobKind(job.type);
+    if (kind == nullptr) {
+      return absl::FailedPreconditionError(StrCat("this vantaged has no job type '", job.type, "'"));
+    }
+    if (job.scene_ids.size() != kind->roles.size()) {
+      return absl::FailedPreconditionError(StrCat("a ", kind->name, " job takes ", kind->roles.size(),
+                                                  " scene(s), the job names ", job.scene_ids.size()));
     }
     JobInput input;
     input.job = &job;
@@ -180,9 +191,17 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
       input.payload_paths.push_back(blobs_->PathOf(scene->blob_id));
       input.scenes.push_back(std::move(*scene));
     }
-    StoreProgressSink sink(store_, hub_, job.id, owner, options_.progress_interval_ms, clock_,
-                           &running->cancel, &running->lease_lost);
-    return it->second(input, running->cancel, sink);
+    StoreProgressSink sink(store_, hub_, job.id, owner, options_, clock_, &running->cancel,
+                           &running->lease_lost);
+    // A pipeline must never throw (core returns Status), but a bug or a
+    // library that does must fail this job, not take the worker down.
+    try {
+      return kind->run(input, running->cancel, sink);
+    } catch (const std::exception& e) {
+      return absl::InternalError(StrCat("the ", kind->name, " pipeline threw: ", e.what()));
+    } catch (...) {
+      return absl::InternalError(StrCat("the ", kind->name, " pipeline threw a non-standard exception"));
+    }
   }();
 
   bool stopping = false;
@@ -201,7 +220,6 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
   absl::Status write;
   storage::JobCompletion done;
   if (output.ok()) {
-    output->result.set_params_json(job.params_json);
     done.state = storage::JobState::kSucceeded;
     done.result_json = ToJson(output->result);
     done.artifacts = std::move(output->artifacts);
@@ -228,8 +246,21 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     write = store_->CompleteJob(job.id, owner, done, now);
     spdlog::warn("[job {}] failed after {:.2f} s: {}", job.id, secs, output.status());
   }
+  if (!write.ok() && !absl::IsFailedPrecondition(write) && done.state == storage::JobState::kSucceeded) {
+    // A result the store refuses (too large, unencodable) fails the same way
+    // on every attempt: record that instead of letting the lease expire and
+    // re-running the whole job with a misleading "worker died" story.
+    spdlog::error("[job {}] cannot record the result: {}; failing the job", job.id, write);
+    storage::JobCompletion failed;
+    failed.state = storage::JobState::kFailed;
+    failed.error = StrCat("the job ran but its result could not be stored: ", write.message());
+    failed.events.emplace_back(storage::kEventState,
+                               storage::StateEventJson(failed.state, job.attempt, failed.error));
+    write = store_->CompleteJob(job.id, owner, failed, now);
+  }
   if (!write.ok()) {
-    // The lease will expire and the job re-run: nothing is lost.
+    // Lease lost, or the store is unavailable: the lease will expire and the
+    // job re-run; nothing is lost.
     spdlog::error("[job {}] cannot record the outcome: {}", job.id, write);
   }
   hub_->Notify(job.id);

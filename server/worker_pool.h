@@ -31,6 +31,10 @@ struct WorkerPoolOptions {
   int64_t progress_interval_ms = 200;
   // Identifies this process in leases (host:pid:random by default).
   std::string owner_prefix;
+  // An intermediate result larger than this is replaced by a note (the
+  // full data is in the job's artifacts): every event stays readable by a
+  // stock 4 MiB client.
+  size_t max_intermediate_bytes = 256 * 1024;
 };
 
 // Runs queued jobs on N threads with the store's lease protocol:
@@ -41,8 +45,8 @@ struct WorkerPoolOptions {
 // Thread safety: all public methods may be called from any thread.
 class WorkerPool {
  public:
-  WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub,
-             PipelineRegistry pipelines, WorkerPoolOptions options,
+  // Jobs run the pipeline of their JobKind (pipelines/registry.h).
+  WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub, WorkerPoolOptions options,
              Clock clock = SystemNowMs);
   ~WorkerPool();  // Stop()
 
@@ -69,7 +73,6 @@ class WorkerPool {
   storage::Store* store_;
   storage::BlobStore* blobs_;
   EventHub* hub_;
-  PipelineRegistry pipelines_;
   WorkerPoolOptions options_;
   Clock clock_;
   std::string owner_prefix_;

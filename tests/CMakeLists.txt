@@ -26,6 +26,7 @@ endfunction()
 vantage_test(core_test LABELS unit
   SOURCES
     core/common/strings_test.cc
+    core/common/params_test.cc
     core/io/line_reader_test.cc
     core/io/waypoints_io_test.cc
     core/io/scene_format_test.cc
@@ -76,14 +77,17 @@ vantage_test(server_test LABELS unit
   SOURCES
     server/event_hub_test.cc
     server/convert_test.cc
+    server/registry_test.cc
+    server/repair_output_test.cc
   LIBS vantage_server)
 
 vantage_test(integration_test LABELS integration
   SOURCES
     integration/service_test.cc
+    integration/hostile_test.cc
     integration/cli_test.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core
-       nlohmann_json::nlohmann_json)
+       nlohmann_json::nlohmann_json OpenSSL::Crypto)
 target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
@@ -112,3 +116,7 @@ vantage_test(cli_test LABELS unit
     ${PROJECT_SOURCE_DIR}/clients/cli/tests/errors_test.cc
     ${PROJECT_SOURCE_DIR}/clients/cli/tests/call_test.cc
   LIBS vantage_cli)
+
+# No include in core/ runs upward (scripts/check-layering, docs/architecture.md).
+add_test(NAME core.layering COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/check-layering ${PROJECT_SOURCE_DIR})
+set_tests_properties(core.layering PROPERTIES LABELS unit)

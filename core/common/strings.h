@@ -62,5 +62,8 @@ std::optional<int64_t> ParseInt(std::string_view s);
 // The whole of `s` (surrounding spaces allowed) as a finite double, or
 // nullopt. Rejects nan, inf and trailing garbage.
 std::optional<double> ParseFiniteDouble(std::string_view s);
+// `s` safe for a log line: control and non-ASCII bytes as \xNN, quotes and
+// backslashes escaped, cut to `max_len` bytes (then "...").
+std::string EscapeForLog(std::string_view s, size_t max_len = 200);
 
 }  // namespace vantage

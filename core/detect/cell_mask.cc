@@ -106,7 +106,7 @@ std::vector<CellMask> ConnectedComponents(const CellMask& m) {
   return out;
 }
 
-std::vector<Ring2> TraceOutline(const CellMask& m) {
+std::vector<geometry::Ring2> TraceOutline(const CellMask& m) {
   // Directed boundary edges between grid corners, interior on the left.
   using Corner = std::pair<int, int>;
   std::multimap<Corner, Corner> edges;
@@ -119,7 +119,7 @@ std::vector<Ring2> TraceOutline(const CellMask& m) {
       if (!m.at(i - 1, j)) edges.emplace(Corner{i, j + 1}, Corner{i, j});          // left, -y
     }
   }
-  std::vector<Ring2> rings;
+  std::vector<geometry::Ring2> rings;
   while (!edges.empty()) {
     auto it = edges.begin();
     const Corner start = it->first;
@@ -146,7 +146,7 @@ std::vector<Ring2> TraceOutline(const CellMask& m) {
       edges.erase(pick);
     }
     // Drop collinear corners.
-    Ring2 ring;
+    geometry::Ring2 ring;
     const size_t n = corners.size();
     for (size_t k = 0; k < n; ++k) {
       const Corner& a = corners[(k + n - 1) % n];
@@ -160,31 +160,6 @@ std::vector<Ring2> TraceOutline(const CellMask& m) {
     if (ring.size() >= 3) rings.push_back(std::move(ring));
   }
   return rings;
-}
-
-double SignedArea(const Ring2& r) {
-  double a = 0;
-  for (size_t i = 0; i < r.size(); ++i) {
-    const auto& p = r[i];
-    const auto& q = r[(i + 1) % r.size()];
-    a += p.x() * q.y() - q.x() * p.y();
-  }
-  return 0.5 * a;
-}
-
-bool Contains(const std::vector<Ring2>& rings, const Eigen::Vector2d& p) {
-  bool inside = false;
-  for (const auto& r : rings) {
-    for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
-      const auto& a = r[i];
-      const auto& b = r[j];
-      if ((a.y() > p.y()) != (b.y() > p.y()) &&
-          p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-        inside = !inside;
-      }
-    }
-  }
-  return inside;
 }
 
 }  // namespace vantage::detect

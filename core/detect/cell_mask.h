@@ -5,11 +5,9 @@
 
 #include <Eigen/Core>
 
-namespace vantage::detect {
+#include "core/geometry/polygon.h"
 
-// A plan (x, y) ring in the scene CRS, metres, not closed. Outer rings are
-// counter-clockwise, holes clockwise.
-using Ring2 = std::vector<Eigen::Vector2d>;
+namespace vantage::detect {
 
 // A boolean raster over a plan rectangle: cell (i, j) covers
 // [origin.x + i*cell, origin.x + (i+1)*cell) x [origin.y + j*cell, ...).
@@ -63,11 +61,9 @@ std::vector<CellMask> ConnectedComponents(const CellMask& m);
 
 // The boundary of the set cells as rings (outer counter-clockwise, holes
 // clockwise), along cell edges, collinear vertices removed.
-std::vector<Ring2> TraceOutline(const CellMask& m);
+std::vector<geometry::Ring2> TraceOutline(const CellMask& m);
 
 // Signed area (counter-clockwise positive) and point-in-polygon (even-odd
 // over all rings) for plan rings.
-double SignedArea(const Ring2& ring);
-bool Contains(const std::vector<Ring2>& rings, const Eigen::Vector2d& p);
 
 }  // namespace vantage::detect

@@ -98,21 +98,16 @@ bool Covered(const CellMask& coverage, const Eigen::Vector2d& p) {
   return coverage.at(static_cast<int>(std::floor(d.x())), static_cast<int>(std::floor(d.y())));
 }
 
-absl::Status Validate(const DetectionParams& p) {
-  if (!(p.cell_size_m > 0.01 && p.cell_size_m <= 10)) return absl::InvalidArgumentError("cell_size_m must be in (0.01, 10]");
-  if (!(p.outlier_threshold_m > 0)) return absl::InvalidArgumentError("outlier_threshold_m must be > 0");
-  if (!(p.outlier_cell_fraction > 0 && p.outlier_cell_fraction <= 1)) {
-    return absl::InvalidArgumentError("outlier_cell_fraction must be in (0, 1]");
-  }
-  if (!(p.min_area_m2 >= 0)) return absl::InvalidArgumentError("min_area_m2 must be >= 0");
-  if (!(p.buffer_m >= 0 && p.buffer_m <= 50)) return absl::InvalidArgumentError("buffer_m must be in [0, 50]");
-  if (p.open_radius_cells < 0 || p.open_radius_cells > 5) {
-    return absl::InvalidArgumentError("open_radius_cells must be in 0..5");
-  }
-  return absl::OkStatus();
-}
 
 }  // namespace
+
+void DetectionParams::CheckCrossFields(params::ValidateVisitor& v) const {
+  // Not API parameters (tuned constants), still checked for callers of core.
+  if (!(outlier_cell_fraction > 0 && outlier_cell_fraction <= 1)) {
+    v.Fail("outlier_cell_fraction", "must be in (0, 1]");
+  }
+  if (open_radius_cells < 0 || open_radius_cells > 5) v.Fail("open_radius_cells", "must be in [0, 5]");
+}
 
 std::string_view ErrorKindName(ErrorKind kind) {
   return kind == ErrorKind::kNoData ? "no_data" : "outlier";
@@ -123,7 +118,7 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
                                                   const DetectionParams& params,
                                                   const CancelToken& cancel,
                                                   ProgressSink& progress) {
-  if (absl::Status s = Validate(params); !s.ok()) return s;
+  if (absl::Status s = params.Validate(); !s.ok()) return s;
   DetectionResult result;
   // Roof evidence: the requested classes, or everything if none is present.
   std::vector<bool> keep_class(256, params.point_classes.empty());

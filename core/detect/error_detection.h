@@ -15,6 +15,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
+#include "core/common/params.h"
 #include "core/common/progress.h"
 #include "core/detect/cell_mask.h"
 #include "core/geometry/point_cloud.h"
@@ -34,8 +35,8 @@ struct Roi {
   ErrorKind kind = ErrorKind::kOutlier;
   // Plan outline of the detected cells (scene CRS, metres) and the same
   // region buffered by DetectionParams::buffer_m.
-  std::vector<Ring2> polygon;
-  std::vector<Ring2> buffered_polygon;
+  std::vector<geometry::Ring2> polygon;
+  std::vector<geometry::Ring2> buffered_polygon;
   double area_m2 = 0;           // detected area
   double buffered_area_m2 = 0;
   // Orthogonal point-to-face distances of the region's outlier points,
@@ -70,6 +71,17 @@ struct DetectionParams {
   // LAS classes taken as roof evidence (AHN: 6 = building). When the cloud
   // has none of them, every point is used.
   std::vector<uint8_t> point_classes = {6};
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("cell_size_m", cell_size_m, {.unit = "m", .min = 0.05, .max = 10, .help = "raster cell edge"});
+    v.Double("outlier_threshold_m", outlier_threshold_m,
+             {.unit = "m", .min = 0.01, .max = 50, .help = "|point-to-roof distance| above which a point is an outlier"});
+    v.Double("min_area_m2", min_area_m2, {.unit = "m2", .min = 0, .max = 1e6, .help = "smallest ROI"});
+    v.Double("buffer_m", buffer_m, {.unit = "m", .min = 0, .max = 50, .help = "ROI buffer"});
+  }
+  void CheckCrossFields(params::ValidateVisitor& v) const;
+  absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
 struct BuildingReport {

@@ -28,7 +28,7 @@ struct Box {
   Eigen::Vector2d lo, hi;
 };
 
-Box BoxOf(const std::vector<Ring2>& rings) {
+Box BoxOf(const std::vector<geometry::Ring2>& rings) {
   Box b{Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity()),
         Eigen::Vector2d::Constant(-std::numeric_limits<double>::infinity())};
   for (const auto& r : rings) {
@@ -90,9 +90,9 @@ void SplitByHeight(std::vector<int> members, const std::vector<Roi>& rois, doubl
 
 }  // namespace
 
-double RingsDistance(const std::vector<Ring2>& a, const std::vector<Ring2>& b) {
+double RingsDistance(const std::vector<geometry::Ring2>& a, const std::vector<geometry::Ring2>& b) {
   if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
-  if (Contains(a, b[0][0]) || Contains(b, a[0][0])) return 0.0;
+  if (geometry::Contains(a, b[0][0]) || geometry::Contains(b, a[0][0])) return 0.0;
   double best = std::numeric_limits<double>::infinity();
   for (const auto& ra : a) {
     for (size_t i = 0; i < ra.size(); ++i) {
@@ -111,10 +111,7 @@ double RingsDistance(const std::vector<Ring2>& a, const std::vector<Ring2>& b) {
 
 absl::StatusOr<std::vector<RoiCluster>> ClusterRois(const std::vector<Roi>& rois,
                                                     const ClusterParams& params) {
-  if (!(params.merge_distance_m >= 0)) return absl::InvalidArgumentError("merge_distance_m must be >= 0");
-  if (!(params.max_height_difference_m >= 0)) {
-    return absl::InvalidArgumentError("max_height_difference_m must be >= 0");
-  }
+  if (absl::Status s = params.Validate(); !s.ok()) return s;
   const int n = static_cast<int>(rois.size());
   std::vector<Box> boxes;
   for (const auto& r : rois) boxes.push_back(BoxOf(r.buffered_polygon.empty() ? r.polygon : r.buffered_polygon));

@@ -10,6 +10,7 @@
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
+#include "core/common/params.h"
 #include "core/detect/error_detection.h"
 
 namespace vantage::detect {
@@ -20,6 +21,15 @@ struct ClusterParams {
   double merge_distance_m = 10.0;
   // Largest roof-height span inside one cluster, metres.
   double max_height_difference_m = 5.0;
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("merge_distance_m", merge_distance_m,
+             {.unit = "m", .min = 0, .max = 1000, .help = "cluster ROIs whose buffered outlines are closer than this"});
+    v.Double("max_height_difference_m", max_height_difference_m,
+             {.unit = "m", .min = 0, .max = 500, .help = "split clusters whose roof heights span more"});
+  }
+  absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
 struct RoiCluster {
@@ -33,7 +43,7 @@ struct RoiCluster {
 };
 
 // Plan distance between two sets of rings (0 when they overlap), metres.
-double RingsDistance(const std::vector<Ring2>& a, const std::vector<Ring2>& b);
+double RingsDistance(const std::vector<geometry::Ring2>& a, const std::vector<geometry::Ring2>& b);
 
 // Single-linkage clustering of ROIs by plan distance of their buffered
 // outlines, linking only ROIs whose roof heights are within

@@ -12,8 +12,8 @@
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "core/geometry/grid_index.h"
-#include "core/ompl/ompl_planner.h"
-#include "core/pcl/pcl_adapter.h"
+#include "core/ompl_planner/ompl_planner.h"
+#include "core/pcl_adapter/pcl_adapter.h"
 #include "core/visibility/ray_caster.h"
 #include "core/visibility/surface_samples.h"
 #include "core/visibility/visibility_rate.h"
@@ -63,9 +63,9 @@ geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std:
   return out;
 }
 
-bool InAnyRoi(const std::vector<const std::vector<detect::Ring2>*>& regions, const Eigen::Vector2d& p) {
+bool InAnyRoi(const std::vector<const std::vector<geometry::Ring2>*>& regions, const Eigen::Vector2d& p) {
   for (const auto* r : regions) {
-    if (detect::Contains(*r, p)) return true;
+    if (geometry::Contains(*r, p)) return true;
   }
   return false;
 }
@@ -79,23 +79,23 @@ std::string ViewpointsJson(const std::vector<viewpoints::Viewpoint>& vps) {
   return nlohmann::json{{"viewpoints", arr}}.dump();
 }
 
-absl::Status Validate(const RepairParams& p) {
-  RETURN_IF_ERROR(p.camera.Validate());
-  if (!(p.surface_density > 0 && p.surface_density <= 100)) return absl::InvalidArgumentError("surface_density must be in (0, 100]");
-  if (p.poisson_depth < 6 || p.poisson_depth > 11) return absl::InvalidArgumentError("poisson_depth must be in 6..11");
-  if (!(p.safety_distance_m > 0 && p.safety_distance_m < 50)) return absl::InvalidArgumentError("safety_distance_m must be in (0, 50)");
-  if (p.network.min_relative_height_m <= p.safety_distance_m) {
-    return absl::InvalidArgumentError("min_relative_height_m must exceed safety_distance_m");
-  }
-  return absl::OkStatus();
-}
 
 }  // namespace
+
+void RepairParams::CheckCrossFields(params::ValidateVisitor& v) const {
+  // The nested structs' own cross-field rules (the visit covers ranges).
+  detection.CheckCrossFields(v);
+  densify.CheckCrossFields(v);
+  tsp.CheckCrossFields(v);
+  if (!(network.min_relative_height_m > safety_distance_m)) {
+    v.Fail("min_relative_height_m", "must exceed safety_distance_m");
+  }
+}
 
 absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometry::PointCloud& cloud,
                                        const std::string& crs, const RepairParams& params,
                                        const CancelToken& cancel, ProgressSink& progress) {
-  RETURN_IF_ERROR(Validate(params));
+  RETURN_IF_ERROR(params.Validate());
   if (model.buildings.empty()) return absl::InvalidArgumentError("the city model has no buildings");
   if (cloud.size() < 100) return absl::InvalidArgumentError("the point cloud has fewer than 100 points");
   RepairResult res;
@@ -150,7 +150,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   // Surface samples are drawn once over the whole scene and both they and
   // the LiDAR points are bucketed, so each cluster touches only its own box
   // (linear in the number of clusters, not quadratic).
-  std::mt19937_64 rng(params.seed);
+  std::mt19937_64 rng(params.tsp.seed);
   const std::vector<visibility::SurfacePoint> all_samples =
       visibility::SampleSurface(scene, {}, params.surface_density, rng);
   std::vector<Eigen::Vector3d> sample_pos;
@@ -163,7 +163,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     progress.Report("viewpoints", static_cast<double>(ci) / static_cast<double>(res.clusters.size()),
                     StrCat("cluster ", ci + 1, " of ", res.clusters.size()));
     const detect::RoiCluster& cl = res.clusters[ci];
-    std::vector<const std::vector<detect::Ring2>*> regions;
+    std::vector<const std::vector<geometry::Ring2>*> regions;
     for (const int m : cl.members) regions.push_back(&res.detection.rois[static_cast<size_t>(m)].buffered_polygon);
     const auto in_cluster = [&](const Eigen::Vector3d& p) {
       const Eigen::Vector2d q = p.head<2>();
@@ -236,6 +236,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   req.return_to_takeoff = params.return_to_takeoff;
   req.solver = params.tsp;
   req.ga = params.ga;
+  req.ga.seed = params.tsp.seed;
   req.algorithm = routing::RouteRequest::Algorithm::kLocalSearch;
   ASSIGN_OR_RETURN(const routing::Route local, routing::PlanRoute(req, cancel, progress));
   req.algorithm = routing::RouteRequest::Algorithm::kGenetic;
@@ -268,7 +269,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   }
   progress.Report("avoid", 0.0, StrCat(path.size() - 1, " legs"));
   std::vector<Eigen::Vector3d> safe;
-  if (!params.use_ompl) {
+  if (params.detour_method == RepairParams::DetourMethod::kRayScan) {
     ASSIGN_OR_RETURN(safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel, &res.avoidance));
   } else {
     safe.push_back(path[0]);
@@ -276,7 +277,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
       ++res.avoidance.legs;
       ompl_planner::OmplParams op;
       op.time_budget_s = params.ompl_time_budget_s;
-      op.seed = params.seed;
+      op.seed = params.tsp.seed;
       ASSIGN_OR_RETURN(const auto leg, ompl_planner::PlanClearPath(*dilated_rc, path[i - 1], path[i], op, cancel));
       const bool straight = leg.outcome == ompl_planner::PlanOutcome::kExact && leg.points.size() == 2;
       if (!straight) ++res.avoidance.colliding_legs;

@@ -45,7 +45,7 @@ struct RepairParams {
   double surface_density = 4.0;
   // Scene surface: Poisson reconstruction depth, and the safety distance by
   // which it is dilated for collision checks, metres.
-  int poisson_depth = 9;
+  int poisson_depth = 8;
   double safety_distance_m = 5.0;
   // Route: without takeoff a closed tour through the viewpoints.
   std::optional<Eigen::Vector3d> takeoff;
@@ -54,11 +54,46 @@ struct RepairParams {
   routing::TspOptions tsp;
   routing::GaOptions ga;
   routing::DetourParams detour;
-  // Replace colliding legs with OMPL RRT* paths instead of the paper's ray
-  // scan (budget per leg, seconds).
-  bool use_ompl = false;
+  // How colliding legs are replaced: the paper's three-direction ray scan
+  // or OMPL RRT* paths (budget per leg, seconds).
+  enum class DetourMethod { kRayScan, kOmpl };
+  DetourMethod detour_method = DetourMethod::kRayScan;
   double ompl_time_budget_s = 2.0;
-  uint64_t seed = 1;
+  // tsp.seed seeds every random choice of the job (surface resampling, both
+  // route solvers, RRT*).
+
+  // The parameters of a `repair` job, in the order DescribeJobTypes lists
+  // them. Cross-field rules in CheckCrossFields.
+  template <typename V>
+  void VisitParams(V& v) {
+    detection.VisitParams(v);
+    clustering.VisitParams(v);
+    network.VisitParams(v);
+    camera.VisitParams(v);
+    densify.VisitParams(v);
+    v.Double("surface_density", surface_density,
+             {.unit = "1/m2", .min = 0.1, .max = 100, .help = "surface samples per m^2 for the visibility test"});
+    v.Int("poisson_depth", poisson_depth, {.min = 6, .max = 11, .help = "Poisson reconstruction depth of the scene"});
+    v.Double("safety_distance_m", safety_distance_m,
+             {.unit = "m", .min = 0.5, .max = 49, .help = "dilation of the scene surface for collision checks"});
+    v.OptionalVec3("takeoff", takeoff,
+                   {.unit = "m", .help = "start (and by default end) of the flight, scene CRS; "
+                                          "without it a closed tour of the viewpoints"});
+    v.Bool("return_to_takeoff", return_to_takeoff, {.help = "fly back to takeoff after the last viewpoint"});
+    params::VisitEnum(v, "solver", algorithm, routing::RouteRequest::kAlgorithmChoices,
+                      {.help = "route solver that flies: local (iterated local search) or ga (paper 000 sec. 2.4)"});
+    tsp.VisitParams(v);
+    visibility.VisitParams(v);
+    params::VisitEnum(v, "detour_method", detour_method, kDetourChoices,
+                      {.help = "obstacle avoidance: rayscan (paper 000 sec. 2.5) or ompl (RRT*)"});
+    v.Double("ompl_time_budget_s", ompl_time_budget_s,
+             {.unit = "s", .min = 0.05, .max = 600, .help = "RRT* budget per colliding leg"});
+  }
+  void CheckCrossFields(params::ValidateVisitor& v) const;
+  absl::Status Validate() const { return params::ValidateParams(*this); }
+
+  static constexpr params::Choice<DetourMethod> kDetourChoices[] = {{"rayscan", DetourMethod::kRayScan},
+                                                                    {"ompl", DetourMethod::kOmpl}};
 };
 
 struct ClusterRow {  // paper 000 Table 1

@@ -27,6 +27,23 @@ struct RouteRequest {
   Algorithm algorithm = Algorithm::kLocalSearch;
   TspOptions solver;
   GaOptions ga;
+
+  // The parameters of a `route` job (everything but the stops).
+  template <typename V>
+  void VisitParams(V& v) {
+    v.OptionalVec3("takeoff", takeoff,
+                   {.unit = "m", .help = "start (and by default end) of the flight, scene CRS; "
+                                          "without it a closed tour from the first waypoint"});
+    v.Bool("return_to_takeoff", return_to_takeoff, {.help = "fly back to takeoff after the last waypoint"});
+    params::VisitEnum(v, "solver", algorithm, kAlgorithmChoices,
+                      {.help = "route solver: local (iterated 2-opt/Or-opt) or ga (paper 000's baseline)"});
+    solver.VisitParams(v);
+  }
+  void CheckCrossFields(params::ValidateVisitor& v) const { solver.CheckCrossFields(v); }
+  absl::Status Validate() const { return params::ValidateParams(*this); }
+
+  static constexpr params::Choice<Algorithm> kAlgorithmChoices[] = {{"local", Algorithm::kLocalSearch},
+                                                                    {"ga", Algorithm::kGenetic}};
 };
 
 struct Route {

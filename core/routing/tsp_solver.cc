@@ -328,15 +328,7 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     return absl::InvalidArgumentError(
         StrCat("TSP has ", n, " stops; at most ", kMaxTspStops));
   }
-  if (!(options.time_budget_s > 0) || !std::isfinite(options.time_budget_s)) {
-    return absl::InvalidArgumentError("time_budget_s must be > 0");
-  }
-  if (options.max_iterations < 0) {
-    return absl::InvalidArgumentError("max_iterations must be >= 0");
-  }
-  if (options.neighbours < 1) {
-    return absl::InvalidArgumentError("neighbours must be >= 1");
-  }
+  if (absl::Status s = options.Validate(); !s.ok()) return s;
   const auto elapsed = [&] {
     return std::chrono::duration<double>(Clock::now() - t0).count();
   };

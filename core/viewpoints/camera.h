@@ -3,6 +3,7 @@
 #include <Eigen/Core>
 
 #include "absl/status/status.h"
+#include "core/common/params.h"
 
 namespace vantage::viewpoints {
 
@@ -28,7 +29,16 @@ struct CameraModel {
   double HalfFovX() const;
   double HalfFovY() const;
 
-  absl::Status Validate() const;
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("focal_length_mm", focal_length_m,
+             {.unit = "mm", .scale = 1e-3, .min = 1, .max = 500, .help = "camera focal length"});
+    v.Double("pixel_size_um", pixel_size_m,
+             {.unit = "um", .scale = 1e-6, .min = 0.1, .max = 100, .help = "sensor pixel pitch"});
+    v.Int("image_width_px", width_px, {.unit = "px", .min = 16, .max = 100000, .help = "image width"});
+    v.Int("image_height_px", height_px, {.unit = "px", .min = 16, .max = 100000, .help = "image height"});
+  }
+  absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
 }  // namespace vantage::viewpoints

@@ -4,13 +4,7 @@ namespace vantage::viewpoints {
 
 absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at, const DensifyParams& p,
                                          const CancelToken& cancel) {
-  if (!(p.start_overlap >= 0.5 && p.start_overlap <= p.max_overlap && p.max_overlap < 0.95)) {
-    return absl::InvalidArgumentError("need 0.5 <= start_overlap <= max_overlap < 0.95");
-  }
-  if (!(p.overlap_step > 0)) return absl::InvalidArgumentError("overlap_step must be > 0");
-  if (p.min_gain_points < 0 || p.look_ahead < 0 || !(p.max_growth > 0)) {
-    return absl::InvalidArgumentError("min_gain_points, look_ahead >= 0 and max_growth > 0 required");
-  }
+  if (absl::Status s = p.Validate(); !s.ok()) return s;
   auto first = network_at(p.start_overlap);
   if (!first.ok()) return first.status();
   DensifiedNetwork best{std::move(first->first), std::move(first->second), {}};

@@ -25,6 +25,22 @@ struct DensifyParams {
   int min_gain_points = 3;
   int look_ahead = 1;
   double max_growth = 0.5;
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("start_overlap", start_overlap, {.min = 0.5, .max = 0.9, .help = "end-lap = side-lap of the first network"});
+    v.Double("max_overlap", max_overlap, {.min = 0.5, .max = 0.94, .help = "densify up to this overlap"});
+    v.Int("min_gain_points", min_gain_points,
+          {.unit = "points", .min = 0, .max = 1e9, .help = "keep a denser network only if it sees this many more points"});
+    v.Int("look_ahead", look_ahead, {.min = 0, .max = 10, .help = "steps tried after one that gained too little"});
+    v.Double("max_growth", max_growth,
+             {.min = 0.01, .max = 100, .help = "refuse a step that adds this fraction of viewpoints or more"});
+  }
+  void CheckCrossFields(params::ValidateVisitor& v) const {
+    if (start_overlap > max_overlap) v.Fail("start_overlap", "must not exceed max_overlap");
+    if (!(overlap_step > 0)) v.Fail("overlap_step", "must be > 0");
+  }
+  absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
 enum class DensifyVerdict { kAccepted, kSmallGain, kTooManyViewpoints };

@@ -25,7 +25,7 @@ int AzimuthBin(double az, int bins) {
 
 std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points,
                                       const std::vector<Eigen::Vector3d>& normals,
-                                      const std::vector<detect::Ring2>& region,
+                                      const std::vector<geometry::Ring2>& region,
                                       const InclinedRoofParams& params) {
   struct Acc {
     std::vector<int> hist;
@@ -38,7 +38,7 @@ std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points
   const double elev_step = (M_PI / 2) / params.elevation_bins;
   for (size_t i = 0; i < points.size() && i < normals.size(); ++i) {
     const Eigen::Vector3d& p = points[i];
-    if (!region.empty() && !detect::Contains(region, p.head<2>())) continue;
+    if (!region.empty() && !geometry::Contains(region, p.head<2>())) continue;
     const Eigen::Vector3d& n = normals[i];
     const double elev = std::asin(std::clamp(n.z(), -1.0, 1.0));
     if (elev < 0) continue;  // facing down: not a roof

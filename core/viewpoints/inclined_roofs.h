@@ -13,7 +13,7 @@
 
 #include <Eigen/Core>
 
-#include "core/detect/cell_mask.h"
+#include "core/geometry/polygon.h"
 #include "core/viewpoints/nadir_network.h"
 
 namespace vantage::viewpoints {
@@ -39,7 +39,7 @@ struct OrientedCell {
 // rings; all points if empty) into cells and orients each cell.
 std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points,
                                       const std::vector<Eigen::Vector3d>& normals,
-                                      const std::vector<detect::Ring2>& region,
+                                      const std::vector<geometry::Ring2>& region,
                                       const InclinedRoofParams& params);
 
 // True if `v` supports observing the inclined `cell` (the two criteria

@@ -12,7 +12,7 @@ namespace {
 
 double PlanDistanceToRois(const Eigen::Vector2d& p, const detect::RoiCluster& c,
                           const std::vector<detect::Roi>& rois) {
-  const std::vector<detect::Ring2> point = {{p, p + Eigen::Vector2d(1e-6, 0), p + Eigen::Vector2d(0, 1e-6)}};
+  const std::vector<geometry::Ring2> point = {{p, p + Eigen::Vector2d(1e-6, 0), p + Eigen::Vector2d(0, 1e-6)}};
   double best = std::numeric_limits<double>::infinity();
   for (const int m : c.members) {
     const detect::Roi& r = rois[static_cast<size_t>(m)];
@@ -39,8 +39,7 @@ absl::StatusOr<ClusterNetwork> PlanNadirNetwork(int cluster_index, const detect:
                                                 const NadirNetworkParams& params, double overlap) {
   if (absl::Status s = camera.Validate(); !s.ok()) return s;
   if (!(overlap >= 0.5 && overlap < 0.95)) return absl::InvalidArgumentError("overlap must be in [0.5, 0.95)");
-  if (!(params.gsd_m > 0)) return absl::InvalidArgumentError("gsd_m must be > 0");
-  if (!(params.min_relative_height_m > 0)) return absl::InvalidArgumentError("min_relative_height_m must be > 0");
+  if (absl::Status s = params.Validate(); !s.ok()) return s;
   if (cluster.members.empty()) return absl::InvalidArgumentError("empty cluster");
   const double span = cluster.max_roof_height_m - cluster.min_roof_height_m;
   const double h_max = camera.MaxHeightForGsd(params.gsd_m);

@@ -14,6 +14,7 @@
 #include "absl/status/statusor.h"
 #include "core/detect/roi_clustering.h"
 #include "core/viewpoints/camera.h"
+#include "core/viewpoints/viewpoint.h"
 
 namespace vantage::viewpoints {
 
@@ -26,17 +27,14 @@ struct NadirNetworkParams {
   // Viewpoints farther than this (plan) from every buffered ROI outline are
   // removed; <= 0 means one baseline (the shorter one).
   double keep_range_m = 0;
-};
 
-struct Viewpoint {
-  Eigen::Vector3d position = Eigen::Vector3d::Zero();  // scene CRS, metres
-  // Mission heading, radians clockwise from grid north: the image's y axis
-  // points that way, its x (long) axis to the right; at 0, x is east.
-  double heading_rad = 0;
-  double pitch_rad = -1.5707963267948966;  // nadir
-  int cluster = -1;
-  // Outside the keep range but restored because it faces a steep roof.
-  bool kept_for_inclined_roof = false;
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("gsd_m", gsd_m, {.unit = "m", .min = 0.001, .max = 1, .help = "required GSD on the lowest roof"});
+    v.Double("min_relative_height_m", min_relative_height_m,
+             {.unit = "m", .min = 1, .max = 500, .help = "lowest flight above the highest roof of a cluster"});
+  }
+  absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
 struct ClusterNetwork {

@@ -3,7 +3,7 @@
 #include <random>
 #include <vector>
 
-#include "core/detect/cell_mask.h"
+#include "core/geometry/polygon.h"
 #include "core/geometry/mesh.h"
 #include "core/visibility/visibility_rate.h"
 
@@ -14,7 +14,7 @@ namespace vantage::visibility {
 // triangle's unit normal; only triangles whose centroid lies inside
 // `region` (plan rings; everything if empty). Deterministic for `rng`.
 std::vector<SurfacePoint> SampleSurface(const geometry::TriangleMesh& mesh,
-                                        const std::vector<detect::Ring2>& region, double density,
+                                        const std::vector<geometry::Ring2>& region, double density,
                                         std::mt19937_64& rng);
 
 }  // namespace vantage::visibility

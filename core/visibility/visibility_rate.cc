@@ -22,10 +22,7 @@ absl::StatusOr<VisibilityReport> EvaluateVisibility(const RayCaster& caster,
                                                     const viewpoints::CameraModel& camera,
                                                     const VisibilityParams& params,
                                                     const CancelToken& cancel) {
-  if (params.min_views < 1) return absl::InvalidArgumentError("min_views must be >= 1");
-  if (!(params.max_observation_angle_rad > 0 && params.max_observation_angle_rad <= M_PI / 2)) {
-    return absl::InvalidArgumentError("max_observation_angle must be in (0, 90] deg");
-  }
+  if (absl::Status s = params.Validate(); !s.ok()) return s;
   VisibilityReport rep;
   rep.views.assign(points.size(), -1);
   std::vector<int> eligible_idx;

@@ -13,9 +13,10 @@
 #include <Eigen/Core>
 
 #include "absl/status/statusor.h"
+#include "core/common/params.h"
 #include "core/common/cancel.h"
 #include "core/viewpoints/camera.h"
-#include "core/viewpoints/nadir_network.h"
+#include "core/viewpoints/viewpoint.h"
 #include "core/visibility/ray_caster.h"
 
 namespace vantage::visibility {
@@ -34,6 +35,15 @@ struct VisibilityParams {
   double min_normal_z = 0.17364817766693033;
   // The occlusion ray starts this far off the surface along the normal, m.
   double surface_offset_m = 0.05;
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("max_observation_angle_deg", max_observation_angle_rad,
+             {.unit = "deg", .scale = params::kDegToRad, .min = 1, .max = 90,
+              .help = "largest angle between a point's normal and the ray to a camera"});
+    v.Int("min_views", min_views, {.min = 1, .max = 100, .help = "views a point needs to count as seen (eq. 2)"});
+  }
+  absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
 struct VisibilityReport {

@@ -1,18 +1,19 @@
 #pragma once
 
-#include "absl/status/status.h"
-#include "server/job_pipeline.h"
-#include "vantage/v1/job.pb.h"
+#include "core/repair/repair_pipeline.h"
+#include "server/pipelines/job_kind.h"
 
 namespace vantage::server {
 
-// Checks a repair job's params at submit: InvalidArgument naming the field.
-absl::Status ValidateRepairParams(const v1::RepairParams& params);
+// The `repair` job (paper 000): a CITY_MODEL and a POINT_CLOUD scene in the
+// same CRS -> ROIs, the per-cluster table, viewpoints and one
+// collision-free mission. Artifacts: "mission/0", "rois.geojson",
+// "rois.json" (RepairRois), "clusters.json" (RepairClusters).
+JobKind RepairJobKind();
 
-// The `repair` job (paper 000): a CITY_MODEL and a LAS POINT_CLOUD scene in
-// the same CRS -> ROIs, the per-cluster table, viewpoints and one
-// collision-free mission (artifacts "mission/0" and "rois.geojson").
-absl::StatusOr<JobOutput> RunRepairJob(const JobInput& input, const CancelToken& cancel,
-                                       ProgressSink& progress);
+// The job result (a summary) and artifacts of a repair run: the mission,
+// the ROIs (GeoJSON and RepairRois JSON) and the per-cluster table.
+JobOutput RepairJobOutput(const repair::RepairResult& result, const repair::RepairParams& params,
+                          const std::string& crs);
 
 }  // namespace vantage::server

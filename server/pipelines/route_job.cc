@@ -1,7 +1,5 @@
 #include "server/pipelines/route_job.h"
 
-#include <cmath>
-
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
@@ -14,54 +12,18 @@
 namespace vantage::server {
 
 namespace {
-constexpr double kDefaultTimeBudgetS = 5.0;
-constexpr double kMaxTimeBudgetS = 3600.0;
-constexpr int64_t kMaxIterations = 1'000'000'000;
-}  // namespace
 
-absl::Status ValidateRouteParams(const v1::RouteParams& p) {
-  if (!std::isfinite(p.time_budget_s()) || p.time_budget_s() < 0 ||
-      p.time_budget_s() > kMaxTimeBudgetS) {
-    return absl::InvalidArgumentError(
-        StrCat("time_budget_s must be in [0, ", kMaxTimeBudgetS, "] (0: default ",
-               kDefaultTimeBudgetS, "), got ", p.time_budget_s()));
-  }
-  if (p.max_iterations() < 0 || p.max_iterations() > kMaxIterations) {
-    return absl::InvalidArgumentError(
-        StrCat("max_iterations must be in [0, ", kMaxIterations, "]"));
-  }
-  if (p.has_takeoff()) return CheckFinite(p.takeoff(), "takeoff");
-  return absl::OkStatus();
-}
-
-absl::StatusOr<JobOutput> RunRouteJob(const JobInput& input, const CancelToken& cancel,
-                                      ProgressSink& progress) {
-  if (input.scenes.size() != 1 || input.scenes[0].kind != storage::SceneKind::kWaypoints) {
-    return absl::FailedPreconditionError("a route job needs exactly one WAYPOINTS scene");
-  }
-  v1::RouteParams params;
-  RETURN_IF_ERROR(FromJson(input.job->params_json, &params));
-  RETURN_IF_ERROR(ValidateRouteParams(params));
-
+absl::StatusOr<JobOutput> RunRoute(const JobInput& input, const routing::RouteRequest& options,
+                                   const CancelToken& cancel, ProgressSink& progress) {
   progress.Report("load", 0.0, "reading waypoints");
   const storage::SceneRecord& scene = input.scenes[0];
   ASSIGN_OR_RETURN(const io::WaypointFormat format, io::ParseWaypointFormat(scene.format));
-  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> waypoints,
-                   io::ReadWaypointsFile(input.payload_paths[0], format));
+  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> waypoints, io::ReadWaypointsFile(input.payload_paths[0], format));
   progress.Report("load", 1.0, StrCat(waypoints.size(), " waypoints"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
-  routing::RouteRequest req;
+  routing::RouteRequest req = options;
   for (const auto& w : waypoints) req.stops.push_back(w.position);
-  std::optional<Eigen::Vector3d> takeoff;
-  if (params.has_takeoff()) {
-    takeoff = Eigen::Vector3d(params.takeoff().x(), params.takeoff().y(), params.takeoff().z());
-  }
-  req.takeoff = takeoff;
-  req.return_to_takeoff = params.has_return_to_takeoff() ? params.return_to_takeoff() : true;
-  req.solver.seed = params.seed();
-  req.solver.time_budget_s = params.time_budget_s() > 0 ? params.time_budget_s() : kDefaultTimeBudgetS;
-  req.solver.max_iterations = params.max_iterations();
   ASSIGN_OR_RETURN(const routing::Route route, routing::PlanRoute(req, cancel, progress));
 
   progress.Report("mission", 0.0, "building mission");
@@ -70,7 +32,7 @@ absl::StatusOr<JobOutput> RunRouteJob(const JobInput& input, const CancelToken& 
     ASSIGN_OR_RETURN(to_wgs84, geo::CrsTransformer::ToWgs84(scene.crs));
   }
   ASSIGN_OR_RETURN(const mission::Mission m,
-                   mission::BuildMission(waypoints, route, takeoff, scene.crs, to_wgs84.get()));
+                   mission::BuildMission(waypoints, route, options.takeoff, scene.crs, to_wgs84.get()));
   progress.Report("mission", 1.0, StrCat(m.waypoints.size(), " mission waypoints"));
 
   JobOutput out;
@@ -79,16 +41,26 @@ absl::StatusOr<JobOutput> RunRouteJob(const JobInput& input, const CancelToken& 
   r->set_length_m(route.length_m);
   r->set_initial_length_m(route.initial_length_m);
   r->set_iterations(route.iterations);
-  switch (route.outcome) {
-    case routing::TspOutcome::kTrivial: r->set_outcome(v1::TRIVIAL); break;
-    case routing::TspOutcome::kIterationLimit: r->set_outcome(v1::ITERATION_LIMIT); break;
-    case routing::TspOutcome::kTimeBudget: r->set_outcome(v1::TIME_BUDGET); break;
-  }
+  r->set_outcome(ToProto(route.outcome));
   r->set_solve_time_s(route.solve_time_s);
   r->set_closed(route.closed);
   out.result.set_mission_count(1);
   out.artifacts.push_back({MissionArtifactName(0), "application/json", mission::MissionToJson(m)});
   return out;
+}
+
+}  // namespace
+
+JobKind RouteJobKind() {
+  JobKind k;
+  k.name = "route";
+  k.type = v1::JOB_TYPE_ROUTE;
+  k.title = "Single-UAV route";
+  k.description =
+      "Visits every waypoint of a waypoint set once: TSP by iterated 2-opt/Or-opt local search (or paper 000's GA), "
+      "open or closed, from an optional takeoff point; one mission out.";
+  k.roles = {{"waypoints", storage::SceneKind::kWaypoints, {}, "the points to visit, in the scene CRS"}};
+  return WithParams<v1::RouteParams, routing::RouteRequest>(std::move(k), RunRoute);
 }
 
 }  // namespace vantage::server

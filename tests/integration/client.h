@@ -11,38 +11,95 @@
 #include <thread>
 #include <vector>
 
+#include <openssl/evp.h>
+
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
 #include "vantage/v1/job.grpc.pb.h"
 #include "vantage/v1/mission.grpc.pb.h"
 #include "vantage/v1/scene.grpc.pb.h"
+#include "vantage/v1/server.grpc.pb.h"
 
 namespace vantage::testing {
 
 namespace v1 = ::vantage::v1;
+
+// SHA-256 of `data`, lowercase hex.
+inline std::string Sha256Hex(const std::string& data) {
+  unsigned char md[EVP_MAX_MD_SIZE];
+  unsigned int n = 0;
+  EVP_Digest(data.data(), data.size(), md, &n, EVP_sha256(), nullptr);
+  static const char* hex = "0123456789abcdef";
+  std::string out;
+  for (unsigned int i = 0; i < n; ++i) {
+    out += hex[md[i] >> 4];
+    out += hex[md[i] & 15];
+  }
+  return out;
+}
+
+// The google.rpc details of a failed call.
+struct ErrorDetails {
+  std::string reason;
+  std::vector<std::pair<std::string, std::string>> field_violations;
+};
+inline ErrorDetails DetailsOf(const grpc::Status& s) {
+  ErrorDetails out;
+  google::rpc::Status st;
+  if (!st.ParseFromString(s.error_details())) return out;
+  for (const auto& any : st.details()) {
+    google::rpc::ErrorInfo info;
+    google::rpc::BadRequest bad;
+    if (any.UnpackTo(&info)) out.reason = info.reason();
+    if (any.UnpackTo(&bad)) {
+      for (const auto& v : bad.field_violations()) out.field_violations.emplace_back(v.field(), v.description());
+    }
+  }
+  return out;
+}
+
+// How Upload ends the stream: the protocol's finish message, or one of the
+// ways a broken or hostile client ends it.
+enum class UploadEnd { kFinish, kNoFinish, kWrongSha, kWrongSize, kCancelMidway };
 
 class Client {
  public:
   explicit Client(std::shared_ptr<grpc::Channel> channel)
       : scenes_(v1::SceneService::NewStub(channel)),
         jobs_(v1::JobService::NewStub(channel)),
-        missions_(v1::MissionService::NewStub(channel)) {}
+        missions_(v1::MissionService::NewStub(channel)),
+        server_(v1::ServerService::NewStub(channel)) {}
 
-  // Uploads `data` in chunks of `chunk` bytes.
+  // Uploads `data` in chunks of `chunk` bytes, then the finish message.
   grpc::Status Upload(const std::string& data, v1::SceneKind kind, const std::string& crs,
                       const std::string& name, v1::Scene* out, size_t chunk = 64 * 1024,
-                      const std::string& format = "") {
+                      const std::string& format = "", UploadEnd end = UploadEnd::kFinish,
+                      const std::string& idempotency_key = "") {
     grpc::ClientContext ctx;
+    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
     auto w = scenes_->UploadScene(&ctx, out);
     v1::UploadSceneRequest md;
     md.mutable_metadata()->set_kind(kind);
     md.mutable_metadata()->set_crs(crs);
     md.mutable_metadata()->set_name(name);
     md.mutable_metadata()->set_format(format);
+    md.mutable_metadata()->set_idempotency_key(idempotency_key);
     bool ok = w->Write(md);
     for (size_t off = 0; ok && off < data.size(); off += chunk) {
+      if (end == UploadEnd::kCancelMidway && off >= data.size() / 2) {
+        ctx.TryCancel();  // what a killed client looks like to the server
+        return w->Finish();
+      }
       v1::UploadSceneRequest c;
       c.mutable_chunk()->set_offset(static_cast<int64_t>(off));
       c.mutable_chunk()->set_data(data.substr(off, chunk));
       ok = w->Write(c);
+    }
+    if (ok && end != UploadEnd::kNoFinish) {
+      v1::UploadSceneRequest f;
+      f.mutable_finish()->set_total_bytes(static_cast<int64_t>(data.size()) + (end == UploadEnd::kWrongSize ? 1 : 0));
+      f.mutable_finish()->set_sha256(end == UploadEnd::kWrongSha ? Sha256Hex(data + "x") : Sha256Hex(data));
+      w->Write(f);
     }
     w->WritesDone();
     return w->Finish();
@@ -56,7 +113,7 @@ class Client {
   std::string SubmitRoute(const std::string& scene_id, const v1::RouteParams& params,
                           const std::string& key = "") {
     v1::SubmitJobRequest req;
-    req.set_type(v1::ROUTE);
+    req.set_type(v1::JOB_TYPE_ROUTE);
     req.add_scene_ids(scene_id);
     *req.mutable_route() = params;
     req.set_idempotency_key(key);
@@ -70,6 +127,34 @@ class Client {
     v1::GetJobRequest req;
     req.set_job_id(id);
     return jobs_->GetJob(&ctx, req, out);
+  }
+
+  grpc::Status Delete(const std::string& id) {
+    grpc::ClientContext ctx;
+    v1::DeleteJobRequest req;
+    req.set_job_id(id);
+    v1::DeleteJobResponse resp;
+    return jobs_->DeleteJob(&ctx, req, &resp);
+  }
+
+  grpc::Status ServerInfo(v1::ServerInfo* out) {
+    grpc::ClientContext ctx;
+    return server_->GetServerInfo(&ctx, v1::GetServerInfoRequest(), out);
+  }
+
+  grpc::Status Artifact(const std::string& job, const std::string& name, std::string* data,
+                        std::string* media_type = nullptr) {
+    grpc::ClientContext ctx;
+    v1::GetJobArtifactRequest req;
+    req.set_job_id(job);
+    req.set_name(name);
+    auto r = jobs_->GetJobArtifact(&ctx, req);
+    v1::ArtifactChunk c;
+    while (r->Read(&c)) {
+      if (media_type && !c.media_type().empty()) *media_type = c.media_type();
+      *data += c.data();
+    }
+    return r->Finish();
   }
 
   grpc::Status Cancel(const std::string& id, v1::Job* out) {
@@ -118,7 +203,7 @@ class Client {
     return missions_->GetMission(&ctx, req, out);
   }
 
-  grpc::Status Export(const std::string& job, const std::string& format, std::string* data,
+  grpc::Status Export(const std::string& job, v1::MissionFormat format, std::string* data,
                       std::string* filename = nullptr) {
     grpc::ClientContext ctx;
     v1::ExportMissionRequest req;
@@ -135,11 +220,13 @@ class Client {
 
   v1::SceneService::Stub& scenes() { return *scenes_; }
   v1::JobService::Stub& jobs() { return *jobs_; }
+  v1::MissionService::Stub& missions() { return *missions_; }
 
  private:
   std::unique_ptr<v1::SceneService::Stub> scenes_;
   std::unique_ptr<v1::JobService::Stub> jobs_;
   std::unique_ptr<v1::MissionService::Stub> missions_;
+  std::unique_ptr<v1::ServerService::Stub> server_;
 };
 
 // CSV of n random waypoints in a 2 km square (EPSG:28992 around Delft).

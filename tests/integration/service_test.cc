@@ -10,6 +10,7 @@
 #include <set>
 #include <thread>
 
+#include <google/protobuf/util/json_util.h>
 #include <nlohmann/json.hpp>
 
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
@@ -38,13 +39,13 @@ class ServiceTest : public ::testing::Test {
   std::string UploadDemo() {
     v1::Scene scene;
     const auto st = client_->Upload(ReadFile(RepoFile("data/demo/delft_roof_waypoints.csv")),
-                                    v1::WAYPOINTS, "EPSG:7415", "delft.csv", &scene);
+                                    v1::SCENE_KIND_WAYPOINTS, "EPSG:7415", "delft.csv", &scene);
     EXPECT_TRUE(st.ok()) << st.error_message();
     return scene.id();
   }
   std::string UploadRandom(int n, uint64_t seed) {
     v1::Scene scene;
-    const auto st = client_->Upload(RandomWaypointsCsv(n, seed), v1::WAYPOINTS, "EPSG:28992",
+    const auto st = client_->Upload(RandomWaypointsCsv(n, seed), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992",
                                     "random.csv", &scene);
     EXPECT_TRUE(st.ok()) << st.error_message();
     return scene.id();
@@ -61,14 +62,14 @@ class ServiceTest : public ::testing::Test {
   v1::Job WaitRunning(const std::string& id) {
     v1::Job job;
     EXPECT_TRUE(client_->WaitFor(
-        id, [](const v1::Job& j) { return j.state() == v1::RUNNING && j.has_progress(); },
+        id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING && j.has_progress(); },
         std::chrono::seconds(20), &job));
     return job;
   }
   v1::Job WaitDone(const std::string& id, std::chrono::seconds timeout = std::chrono::seconds(60)) {
     v1::Job job;
     EXPECT_TRUE(client_->WaitFor(
-        id, [](const v1::Job& j) { return j.state() >= v1::SUCCEEDED; }, timeout, &job))
+        id, [](const v1::Job& j) { return j.state() >= v1::JOB_STATE_SUCCEEDED; }, timeout, &job))
         << "job " << id << " state " << v1::JobState_Name(job.state());
     return job;
   }
@@ -94,8 +95,8 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   ASSERT_TRUE(client_->Watch(id, 0, &events).ok());
   ASSERT_GE(events.size(), 4u);
   for (size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].seq(), static_cast<int64_t>(i + 1));
-  EXPECT_EQ(events.front().state().state(), v1::QUEUED);
-  EXPECT_EQ(events.back().state().state(), v1::SUCCEEDED);
+  EXPECT_EQ(events.front().state().state(), v1::JOB_STATE_QUEUED);
+  EXPECT_EQ(events.back().state().state(), v1::JOB_STATE_SUCCEEDED);
   bool saw_progress = false, saw_result = false, saw_intermediate = false;
   for (const auto& e : events) {
     saw_progress |= e.has_progress();
@@ -107,8 +108,8 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   v1::Mission m;
   ASSERT_TRUE(client_->GetMission(id, 0, &m).ok());
   ASSERT_EQ(m.waypoints_size(), 162);  // takeoff + 160 + return
-  EXPECT_EQ(m.waypoints(0).role(), v1::TAKEOFF);
-  EXPECT_EQ(m.waypoints(161).role(), v1::RETURN);
+  EXPECT_EQ(m.waypoints(0).role(), v1::WAYPOINT_ROLE_TAKEOFF);
+  EXPECT_EQ(m.waypoints(161).role(), v1::WAYPOINT_ROLE_RETURN);
   std::set<int> seen;
   for (int i = 1; i <= 160; ++i) {
     EXPECT_TRUE(seen.insert(m.waypoints(i).source_index()).second);
@@ -127,13 +128,14 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   EXPECT_NEAR(len, m.length_m(), 1e-6);
 
   std::string json, csv, filename;
-  ASSERT_TRUE(client_->Export(id, "json", &json, &filename).ok());
+  ASSERT_TRUE(client_->Export(id, v1::MISSION_FORMAT_UNSPECIFIED, &json, &filename).ok());
   EXPECT_THAT(json, HasSubstr("\"format\": \"vantage.mission.v1\""));
   EXPECT_EQ(filename, id + "-uav0.json");
-  ASSERT_TRUE(client_->Export(id, "csv", &csv).ok());
+  ASSERT_TRUE(client_->Export(id, v1::MISSION_FORMAT_CSV, &csv).ok());
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 163);
   std::string bad;
-  EXPECT_EQ(client_->Export(id, "kmz", &bad).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(client_->Export(id, static_cast<v1::MissionFormat>(77), &bad).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   v1::Mission none;
   EXPECT_EQ(client_->GetMission(id, 1, &none).error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(client_->GetMission("job-nope", 0, &none).error_code(), grpc::StatusCode::NOT_FOUND);
@@ -157,9 +159,9 @@ TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothin
   ASSERT_FALSE(id.empty());
   v1::Job submitted;
   ASSERT_TRUE(client_->GetJob(id, &submitted).ok());
-  const std::string params_at_submit = submitted.params_json();
+  const std::string params_at_submit = submitted.route().SerializeAsString();
   const v1::Job running = WaitRunning(id);
-  ASSERT_EQ(running.state(), v1::RUNNING);
+  ASSERT_EQ(running.state(), v1::JOB_STATE_RUNNING);
   std::vector<v1::JobEvent> before;
   ASSERT_TRUE(client_->Watch(id, 0, &before, running.last_event_seq()).ok());
 
@@ -168,11 +170,10 @@ TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothin
   client_ = std::make_unique<Client>(daemon_->Channel());
 
   const v1::Job job = WaitDone(id);
-  EXPECT_EQ(job.state(), v1::SUCCEEDED) << job.error();
+  EXPECT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.error();
   EXPECT_EQ(job.attempt(), 2);
   // The re-run read the params exactly as they were submitted.
-  EXPECT_EQ(job.params_json(), params_at_submit);
-  EXPECT_EQ(job.result().params_json(), params_at_submit);
+  EXPECT_EQ(job.route().SerializeAsString(), params_at_submit);
   EXPECT_EQ(job.route().seed(), 1234567u);
   EXPECT_FALSE(job.result().route().closed());
 
@@ -185,7 +186,7 @@ TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothin
   }
   bool requeued = false;
   for (const auto& e : after) {
-    requeued |= e.has_state() && e.state().state() == v1::QUEUED && e.state().attempt() == 1;
+    requeued |= e.has_state() && e.state().state() == v1::JOB_STATE_QUEUED && e.state().attempt() == 1;
   }
   EXPECT_TRUE(requeued);
   // Scenes and the other job survived.
@@ -196,7 +197,7 @@ TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothin
   EXPECT_TRUE(client_->scenes().GetScene(&ctx, req, &s).ok());
   v1::Job done;
   ASSERT_TRUE(client_->GetJob(done_id, &done).ok());
-  EXPECT_EQ(done.state(), v1::SUCCEEDED);
+  EXPECT_EQ(done.state(), v1::JOB_STATE_SUCCEEDED);
   v1::Mission m;
   EXPECT_TRUE(client_->GetMission(done_id, 0, &m).ok());
 }
@@ -210,7 +211,7 @@ TEST_F(ServiceTest, CancelARunningJobEndsItWithinASecond) {
   v1::Job job;
   ASSERT_TRUE(client_->Cancel(id, &job).ok());
   ASSERT_TRUE(client_->WaitFor(
-      id, [](const v1::Job& j) { return j.state() == v1::CANCELLED; }, std::chrono::seconds(5),
+      id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_CANCELLED; }, std::chrono::seconds(5),
       &job));
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   EXPECT_LT(secs, 1.0);
@@ -225,24 +226,29 @@ TEST_F(ServiceTest, CancelAQueuedJobAtOnce) {
   const std::string id = client_->SubmitRoute(UploadDemo(), v1::RouteParams());
   v1::Job job;
   ASSERT_TRUE(client_->Cancel(id, &job).ok());
-  EXPECT_EQ(job.state(), v1::CANCELLED);
+  EXPECT_EQ(job.state(), v1::JOB_STATE_CANCELLED);
 }
 
 TEST_F(ServiceTest, IdempotentSubmitReturnsTheSameJob) {
   StartDaemon({"--workers", "0"});
   const std::string scene = UploadDemo();
   v1::SubmitJobRequest req;
-  req.set_type(v1::ROUTE);
+  req.set_type(v1::JOB_TYPE_ROUTE);
   req.add_scene_ids(scene);
   req.set_idempotency_key("gis-batch-42");
   v1::SubmitJobResponse a, b;
   ASSERT_TRUE(client_->Submit(req, &a).ok());
-  req.mutable_route()->set_seed(99);  // a retry may differ; the key decides
   ASSERT_TRUE(client_->Submit(req, &b).ok());
   EXPECT_TRUE(a.created());
   EXPECT_FALSE(b.created());
   EXPECT_EQ(a.job().id(), b.job().id());
-  EXPECT_EQ(b.job().params_json(), a.job().params_json());
+  // The same key with a different request is refused, naming the first job.
+  req.mutable_route()->set_seed(99);
+  v1::SubmitJobResponse c;
+  const grpc::Status st = client_->Submit(req, &c);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(st.error_message(), HasSubstr(a.job().id()));
+  EXPECT_EQ(DetailsOf(st).reason, "IDEMPOTENCY_KEY_REUSED");
 }
 
 TEST_F(ServiceTest, SubmitValidatesItsRequest) {
@@ -251,15 +257,30 @@ TEST_F(ServiceTest, SubmitValidatesItsRequest) {
   v1::SubmitJobRequest req;
   v1::SubmitJobResponse resp;
   EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  req.set_type(v1::ROUTE);
+  req.set_type(v1::JOB_TYPE_ROUTE);
   EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   req.add_scene_ids("scn-missing");
   EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
   req.set_scene_ids(0, scene);
   req.mutable_route()->set_time_budget_s(-1);
+  req.mutable_route()->mutable_takeoff()->set_z(std::numeric_limits<double>::infinity());
   const auto st = client_->Submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("time_budget_s"));
+  // Every bad field as a google.rpc.BadRequest field violation.
+  const ErrorDetails d = DetailsOf(st);
+  ASSERT_EQ(d.field_violations.size(), 2u);
+  EXPECT_EQ(d.field_violations[0].first, "takeoff");
+  EXPECT_EQ(d.field_violations[1].first, "time_budget_s");
+  // A repair job's params on a route job.
+  req.clear_route();
+  req.mutable_repair()->set_gsd_m(0.01);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  // An unknown job type.
+  req.set_type(static_cast<v1::JobType>(42));
+  const auto unknown = client_->Submit(req, &resp);
+  EXPECT_EQ(unknown.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(unknown.error_message(), HasSubstr("JOB_TYPE_REPAIR"));
 }
 
 TEST_F(ServiceTest, WatchResumedFromASequenceNumberReplaysTheMissedEvents) {
@@ -276,7 +297,7 @@ TEST_F(ServiceTest, WatchResumedFromASequenceNumberReplaysTheMissedEvents) {
   for (size_t i = 0; i < rest.size(); ++i) {
     EXPECT_EQ(rest[i].SerializeAsString(), all[i + 3].SerializeAsString());
   }
-  EXPECT_EQ(all.back().state().state(), v1::SUCCEEDED);
+  EXPECT_EQ(all.back().state().state(), v1::JOB_STATE_SUCCEEDED);
   std::vector<v1::JobEvent> none;
   EXPECT_EQ(client_->Watch("job-unknown", 0, &none).error_code(), grpc::StatusCode::NOT_FOUND);
 }
@@ -285,25 +306,25 @@ TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
   StartDaemon({"--max-upload-mb", "1"});
   v1::Scene scene;
   // Unparsable CSV: INVALID_ARGUMENT that says where.
-  auto st = client_->Upload("x,y,z\n1,2,3\n4,five,6\n", v1::WAYPOINTS, "EPSG:28992", "bad.csv", &scene);
+  auto st = client_->Upload("x,y,z\n1,2,3\n4,five,6\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "bad.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("line 3"));
   // Binary garbage with a CSV name.
-  st = client_->Upload(std::string("\x00\x01\x02\xff", 4), v1::WAYPOINTS, "EPSG:28992", "g.csv", &scene);
+  st = client_->Upload(std::string("\x00\x01\x02\xff", 4), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "g.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Unknown CRS and missing kind.
-  st = client_->Upload("x,y,z\n1,2,3\n", v1::WAYPOINTS, "EPSG:999999", "a.csv", &scene);
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:999999", "a.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_UNSPECIFIED, "EPSG:28992", "a.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Wrong format for the kind.
-  st = client_->Upload("x,y,z\n1,2,3\n", v1::WAYPOINTS, "EPSG:28992", "a.las", &scene);
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "a.las", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Empty payload.
-  st = client_->Upload("", v1::WAYPOINTS, "EPSG:28992", "a.csv", &scene);
+  st = client_->Upload("", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "a.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Over the scene limit (1 MiB here) in legal chunks.
-  st = client_->Upload(std::string(1536 * 1024, '1'), v1::WAYPOINTS, "EPSG:28992", "big.csv", &scene, 256 * 1024);
+  st = client_->Upload(std::string(1536 * 1024, '1'), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "big.csv", &scene, 256 * 1024);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   {
     // Chunk before metadata; out-of-order chunk; oversized chunk.
@@ -320,7 +341,7 @@ TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
     grpc::ClientContext ctx;
     auto w = client_->scenes().UploadScene(&ctx, &scene);
     v1::UploadSceneRequest md;
-    md.mutable_metadata()->set_kind(v1::WAYPOINTS);
+    md.mutable_metadata()->set_kind(v1::SCENE_KIND_WAYPOINTS);
     md.mutable_metadata()->set_crs("EPSG:28992");
     w->Write(md);
     v1::UploadSceneRequest c;
@@ -336,7 +357,7 @@ TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
     grpc::ClientContext ctx;
     auto w = client_->scenes().UploadScene(&ctx, &scene);
     v1::UploadSceneRequest md;
-    md.mutable_metadata()->set_kind(v1::WAYPOINTS);
+    md.mutable_metadata()->set_kind(v1::SCENE_KIND_WAYPOINTS);
     md.mutable_metadata()->set_crs("EPSG:28992");
     w->Write(md);
     v1::UploadSceneRequest c;
@@ -363,23 +384,23 @@ TEST_F(ServiceTest, UploadsAndDescribesRealLidarCityModelsAndMeshes) {
   StartDaemon({"--workers", "0"});
   v1::Scene las, city, seq, mesh;
   auto st = client_->Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
-                            v1::POINT_CLOUD, "EPSG:7415", "ahn3.las", &las, 1 << 20);
+                            v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "ahn3.las", &las, 1 << 20);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(las.format(), "las");
   EXPECT_EQ(las.stats().element_count(), 99005);
   EXPECT_EQ(las.stats().counts().at("class_6"), 33932);
   EXPECT_NEAR(las.stats().bbox().min().x(), 84880, 1);
-  st = client_->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::CITY_MODEL,
+  st = client_->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::SCENE_KIND_CITY_MODEL,
                        "EPSG:7415", "delft.city.json", &city);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(city.format(), "cityjson");
   EXPECT_EQ(city.stats().element_count(), 160);
   EXPECT_EQ(city.stats().counts().at("file_epsg"), 7415);
-  st = client_->Upload(ReadFile(SharedData("lod2/3dbag_delft_small.city.jsonl")), v1::CITY_MODEL,
+  st = client_->Upload(ReadFile(SharedData("lod2/3dbag_delft_small.city.jsonl")), v1::SCENE_KIND_CITY_MODEL,
                        "EPSG:7415", "bag.city.jsonl", &seq);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(seq.format(), "cityjsonseq");
-  st = client_->Upload(ReadFile(SharedData("ahn3-delft/testarea_lod1.obj")), v1::MESH, "EPSG:28992",
+  st = client_->Upload(ReadFile(SharedData("ahn3-delft/testarea_lod1.obj")), v1::SCENE_KIND_MESH, "EPSG:28992",
                        "delft.obj", &mesh);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(mesh.stats().counts().at("triangles"), 28619);
@@ -387,20 +408,20 @@ TEST_F(ServiceTest, UploadsAndDescribesRealLidarCityModelsAndMeshes) {
   // Broken or unsupported payloads say what is wrong.
   std::string las_bytes = ReadFile(SharedData("las-formats/sample_c.las"));
   v1::Scene bad;
-  st = client_->Upload(las_bytes.substr(0, las_bytes.size() / 2), v1::POINT_CLOUD, "EPSG:28992",
+  st = client_->Upload(las_bytes.substr(0, las_bytes.size() / 2), v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992",
                        "cut.las", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("truncated"));
   las_bytes[104] = static_cast<char>(las_bytes[104] | 0x80);
-  st = client_->Upload(las_bytes, v1::POINT_CLOUD, "EPSG:28992", "x.laz", &bad);
+  st = client_->Upload(las_bytes, v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "x.laz", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("decompress"));
   st = client_->Upload("{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[],\"CityObjects\":{}}",
-                       v1::CITY_MODEL, "EPSG:28992", "empty.city.json", &bad);
+                       v1::SCENE_KIND_CITY_MODEL, "EPSG:28992", "empty.city.json", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // A route job refuses a scene of the wrong kind.
   v1::SubmitJobRequest req;
-  req.set_type(v1::ROUTE);
+  req.set_type(v1::JOB_TYPE_ROUTE);
   req.add_scene_ids(las.id());
   v1::SubmitJobResponse resp;
   EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
@@ -418,7 +439,7 @@ TEST_F(ServiceTest, SceneRpcs) {
     req.set_scene_id(a);
     ASSERT_TRUE(client_->scenes().GetScene(&ctx, req, &s).ok());
   }
-  EXPECT_EQ(s.kind(), v1::WAYPOINTS);
+  EXPECT_EQ(s.kind(), v1::SCENE_KIND_WAYPOINTS);
   EXPECT_EQ(s.format(), "csv");
   EXPECT_EQ(s.crs(), "EPSG:7415");
   EXPECT_EQ(s.stats().element_count(), 160);
@@ -473,7 +494,7 @@ TEST_F(ServiceTest, ListJobsFiltersByState) {
   ASSERT_TRUE(client_->Cancel(a, &j).ok());
   grpc::ClientContext ctx;
   v1::ListJobsRequest req;
-  req.set_state(v1::QUEUED);
+  req.set_state(v1::JOB_STATE_QUEUED);
   v1::ListJobsResponse resp;
   ASSERT_TRUE(client_->jobs().ListJobs(&ctx, req, &resp).ok());
   ASSERT_EQ(resp.jobs_size(), 1);
@@ -496,7 +517,7 @@ TEST_F(ServiceTest, FiftyConcurrentClientsAllComplete) {
       std::vector<v1::JobEvent> events;
       if (ids[static_cast<size_t>(i)].empty() ||
           !c.Watch(ids[static_cast<size_t>(i)], 0, &events).ok() || events.empty() ||
-          events.back().state().state() != v1::SUCCEEDED) {
+          events.back().state().state() != v1::JOB_STATE_SUCCEEDED) {
         ++failures;
       }
     });
@@ -507,7 +528,7 @@ TEST_F(ServiceTest, FiftyConcurrentClientsAllComplete) {
   EXPECT_EQ(unique.size(), 50u);
   grpc::ClientContext ctx;
   v1::ListJobsRequest req;
-  req.set_state(v1::SUCCEEDED);
+  req.set_state(v1::JOB_STATE_SUCCEEDED);
   v1::ListJobsResponse resp;
   ASSERT_TRUE(client_->jobs().ListJobs(&ctx, req, &resp).ok());
   EXPECT_EQ(resp.jobs_size(), 50);
@@ -611,12 +632,12 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   ASSERT_TRUE(d.Start()) << d.Log();
   Client c(d.Channel());
   v1::Scene city, cloud;
-  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::CITY_MODEL, "EPSG:7415",
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
                        "delft.city.json", &city).ok());
-  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")), v1::POINT_CLOUD,
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")), v1::SCENE_KIND_POINT_CLOUD,
                        "EPSG:7415", "ahn3.las", &cloud, 1 << 20).ok());
   v1::SubmitJobRequest req;
-  req.set_type(v1::REPAIR);
+  req.set_type(v1::JOB_TYPE_REPAIR);
   req.add_scene_ids(cloud.id());  // either order
   req.add_scene_ids(city.id());
   req.mutable_repair()->set_poisson_depth(7);
@@ -626,7 +647,7 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   std::vector<v1::JobEvent> events;
   ASSERT_TRUE(c.Watch(resp.job().id(), 0, &events, SIZE_MAX, std::chrono::seconds(1200)).ok());
   ASSERT_FALSE(events.empty());
-  ASSERT_EQ(events.back().state().state(), v1::SUCCEEDED) << events.back().state().message() << d.Log();
+  ASSERT_EQ(events.back().state().state(), v1::JOB_STATE_SUCCEEDED) << events.back().state().message() << d.Log();
   std::vector<std::string> intermediates;
   for (const auto& e : events) {
     if (e.has_intermediate()) intermediates.push_back(e.intermediate().name());
@@ -636,16 +657,33 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   v1::Job job;
   ASSERT_TRUE(c.GetJob(resp.job().id(), &job).ok());
   const v1::RepairResult& r = job.result().repair();
-  EXPECT_GT(r.rois_size(), 10);
-  EXPECT_GE(r.clusters_size(), 1);
+  EXPECT_GT(r.roi_count(), 10);
+  EXPECT_EQ(r.roi_count(), r.no_data_roi_count() + r.outlier_roi_count());
+  EXPECT_GE(r.cluster_count(), 1);
   EXPECT_GT(r.viewpoint_count(), 10);
-  for (const auto& roi : r.rois()) {
+  // ROIs and the per-cluster table are artifacts, listed on the job.
+  std::set<std::string> names;
+  for (const auto& a : job.artifacts()) {
+    names.insert(a.name());
+    EXPECT_GT(a.size_bytes(), 0);
+  }
+  EXPECT_EQ(names, (std::set<std::string>{"clusters.json", "mission/0", "rois.geojson", "rois.json"}));
+  std::string rois_json, clusters_json;
+  ASSERT_TRUE(c.Artifact(resp.job().id(), "rois.json", &rois_json).ok());
+  ASSERT_TRUE(c.Artifact(resp.job().id(), "clusters.json", &clusters_json).ok());
+  v1::RepairRois rois;
+  v1::RepairClusters clusters;
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(rois_json, &rois).ok());
+  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(clusters_json, &clusters).ok());
+  EXPECT_EQ(rois.rois_size(), r.roi_count());
+  EXPECT_EQ(clusters.clusters_size(), r.cluster_count());
+  for (const auto& roi : rois.rois()) {
     EXPECT_FALSE(roi.building_id().empty());
-    EXPECT_TRUE(roi.kind() == "no_data" || roi.kind() == "outlier");
+    EXPECT_TRUE(roi.kind() == v1::ROI_KIND_NO_DATA || roi.kind() == v1::ROI_KIND_OUTLIER);
     EXPECT_GE(roi.area_m2(), 2.0);
     EXPECT_GE(roi.polygon_size(), 1);
   }
-  for (const auto& cl : r.clusters()) {
+  for (const auto& cl : clusters.clusters()) {
     EXPECT_GE(cl.overlap(), 0.7 - 1e-9);
     EXPECT_LE(cl.overlap(), 0.9 + 1e-9);
     EXPECT_GT(cl.visibility_rate(), 0.5);
@@ -675,7 +713,7 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   ASSERT_TRUE(reader->Finish().ok());
   EXPECT_EQ(media, "application/geo+json");
   const auto doc = nlohmann::json::parse(geojson);
-  EXPECT_EQ(doc["features"].size(), static_cast<size_t>(r.rois_size()));
+  EXPECT_EQ(doc["features"].size(), static_cast<size_t>(r.roi_count()));
   grpc::ClientContext ctx2;
   areq.set_name("nope");
   auto missing = c.jobs().GetJobArtifact(&ctx2, areq);
@@ -690,11 +728,11 @@ TEST(RepairJob, RejectsWrongScenes) {
   ASSERT_TRUE(d.Start()) << d.Log();
   Client c(d.Channel());
   v1::Scene city, wp;
-  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::CITY_MODEL, "EPSG:7415",
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
                        "delft.city.json", &city).ok());
-  ASSERT_TRUE(c.Upload("x,y,z\n1,2,3\n", v1::WAYPOINTS, "EPSG:7415", "w.csv", &wp).ok());
+  ASSERT_TRUE(c.Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:7415", "w.csv", &wp).ok());
   v1::SubmitJobRequest req;
-  req.set_type(v1::REPAIR);
+  req.set_type(v1::JOB_TYPE_REPAIR);
   req.add_scene_ids(city.id());
   v1::SubmitJobResponse resp;
   EXPECT_EQ(c.Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
@@ -704,6 +742,7 @@ TEST(RepairJob, RejectsWrongScenes) {
   const auto st = c.Submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("gsd_m"));
+  EXPECT_EQ(DetailsOf(st).field_violations.at(0).first, "gsd_m");
 }
 
 }  // namespace

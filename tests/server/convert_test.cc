@@ -5,6 +5,11 @@
 
 #include <cmath>
 
+#include "core/common/params.h"
+#include "core/common/status_reason.h"
+#include "google/rpc/error_details.pb.h"
+#include "google/rpc/status.pb.h"
+
 namespace vantage::server {
 namespace {
 
@@ -39,7 +44,7 @@ TEST(EventToProto, ParsesEveryKind) {
   v1::JobEvent e;
   ASSERT_TRUE(ToProto(r, &e).ok());
   EXPECT_EQ(e.seq(), 3);
-  EXPECT_EQ(e.state().state(), v1::RUNNING);
+  EXPECT_EQ(e.state().state(), v1::JOB_STATE_RUNNING);
   EXPECT_EQ(e.state().attempt(), 2);
   EXPECT_EQ(e.time().seconds(), 1);
   EXPECT_EQ(e.time().nanos(), 500000000);
@@ -51,7 +56,7 @@ TEST(JobStates, MatchTheStoredValues) {
   for (auto s : {storage::JobState::kQueued, storage::JobState::kRunning,
                  storage::JobState::kSucceeded, storage::JobState::kFailed,
                  storage::JobState::kCancelled}) {
-    EXPECT_EQ(v1::JobState_Name(JobStateToProto(s)), storage::JobStateName(s));
+    EXPECT_EQ(v1::JobState_Name(JobStateToProto(s)), "JOB_STATE_" + std::string(storage::JobStateName(s)));
     EXPECT_EQ(*JobStateFromProto(JobStateToProto(s)), s);
   }
 }
@@ -62,14 +67,35 @@ TEST(JobStates, MatchTheStoredValues) {
 namespace vantage::server {
 namespace {
 
-TEST(CheckFinite, NamesTheFieldWhenACoordinateIsNotFinite) {
-  v1::Vec3 v;
-  v.set_x(1);
-  EXPECT_TRUE(CheckFinite(v, "takeoff").ok());
-  v.set_z(std::nan(""));
-  const absl::Status s = CheckFinite(v, "takeoff");
-  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_EQ(std::string(s.message()), "takeoff must have finite x, y, z");
+google::rpc::Status Details(const grpc::Status& s) {
+  google::rpc::Status d;
+  EXPECT_TRUE(d.ParseFromString(s.error_details()));
+  return d;
+}
+
+TEST(ToGrpc, CarriesErrorInfoAndBadRequestDetails) {
+  const grpc::Status s = ToGrpc(params::FieldError("gsd_m", "must be in [0.001, 1] m, got -1"));
+  const google::rpc::Status d = Details(s);
+  EXPECT_EQ(d.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
+  EXPECT_EQ(d.message(), s.error_message());
+  ASSERT_EQ(d.details_size(), 2);
+  google::rpc::ErrorInfo info;
+  ASSERT_TRUE(d.details(0).UnpackTo(&info));
+  EXPECT_EQ(info.domain(), "vantage.v1");
+  EXPECT_EQ(info.reason(), "INVALID_ARGUMENT");
+  google::rpc::BadRequest bad;
+  ASSERT_TRUE(d.details(1).UnpackTo(&bad));
+  ASSERT_EQ(bad.field_violations_size(), 1);
+  EXPECT_EQ(bad.field_violations(0).field(), "gsd_m");
+  EXPECT_EQ(bad.field_violations(0).description(), "must be in [0.001, 1] m, got -1");
+}
+
+TEST(ToGrpc, UsesTheStableReasonWhenOneIsSet) {
+  const google::rpc::Status d = Details(ToGrpc(WithReason(absl::AlreadyExistsError("x"), "IDEMPOTENCY_KEY_REUSED")));
+  ASSERT_EQ(d.details_size(), 1);
+  google::rpc::ErrorInfo info;
+  ASSERT_TRUE(d.details(0).UnpackTo(&info));
+  EXPECT_EQ(info.reason(), "IDEMPOTENCY_KEY_REUSED");
 }
 
 }  // namespace

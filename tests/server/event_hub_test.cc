@@ -22,7 +22,7 @@ TEST(EventHub, NotifiesOnlySubscribersOfTheJob) {
   EXPECT_EQ(a.load(), 2);
 }
 
-TEST(EventHub, TickerWakesEverySubscriber) {
+TEST(EventHub, TickerWithoutProbeWakesEverySubscriber) {
   EventHub hub(std::chrono::milliseconds(10));
   std::atomic<int> n{0};
   hub.Subscribe("x", [&] { ++n; });
@@ -62,6 +62,57 @@ TEST(EventHub, CallbackMayUnsubscribeItself) {
   hub.Notify("x");
   hub.Notify("x");
   EXPECT_EQ(calls, 1);
+}
+
+// Other replicas' events: the ticker asks once per watched job and wakes
+// its watchers only when the newest seq moved, so idle watchers cost no
+// store reads.
+TEST(EventHub, TickerWakesOnlyJobsWhoseSeqMoved) {
+  std::atomic<int64_t> seq_a{5};
+  std::atomic<int> probes{0};
+  EventHub hub(std::chrono::milliseconds(5), [&](const std::string& id) -> int64_t {
+    ++probes;
+    return id == "a" ? seq_a.load() : 7;
+  });
+  std::atomic<int> a{0}, b{0};
+  for (int i = 0; i < 50; ++i) hub.Subscribe("b", [&] { ++b; });  // 50 idle watchers of one job
+  hub.Subscribe("a", [&] { ++a; });
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  // The first probe of each job wakes it once (nothing known yet), then
+  // nothing moves.
+  EXPECT_EQ(a.load(), 1);
+  EXPECT_EQ(b.load(), 50);
+  const int probes_idle = probes.load();
+  EXPECT_GT(probes_idle, 4);
+  seq_a = 6;
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (a.load() < 2 && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(2));
+  }
+  EXPECT_EQ(a.load(), 2);
+  EXPECT_EQ(b.load(), 50);
+  // Probes are per job (2 jobs), not per watcher (51).
+  std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  const int ticks = (probes.load() - probes_idle) / 2;
+  EXPECT_GT(ticks, 0);
+  EXPECT_LE(probes.load() - probes_idle, 2 * ticks + 2);
+  EXPECT_EQ(hub.size(), 51u);
+}
+
+TEST(EventHub, ASlowWatcherDoesNotHoldUpOtherJobs) {
+  EventHub hub(std::chrono::hours(1));
+  std::atomic<bool> release{false};
+  std::atomic<int> fast{0};
+  hub.Subscribe("slow", [&] {
+    while (!release.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  });
+  hub.Subscribe("fast", [&] { ++fast; });
+  std::thread slow([&] { hub.Notify("slow"); });
+  std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  hub.Notify("fast");  // must not wait for the slow callback
+  EXPECT_EQ(fast.load(), 1);
+  release = true;
+  slow.join();
 }
 
 }  // namespace

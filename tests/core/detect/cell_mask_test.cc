@@ -14,9 +14,9 @@ CellMask Rect(int w, int h, int i0, int j0, int i1, int j1) {
   return m;
 }
 
-double RingsArea(const std::vector<Ring2>& rings) {
+double RingsArea(const std::vector<geometry::Ring2>& rings) {
   double a = 0;
-  for (const auto& r : rings) a += SignedArea(r);
+  for (const auto& r : rings) a += geometry::SignedArea(r);
   return a;
 }
 
@@ -51,10 +51,10 @@ TEST(CellMask, OutlineAreaMatchesTheCells) {
   ASSERT_EQ(rings.size(), 2u);
   EXPECT_NEAR(RingsArea(rings), m.Area(), 1e-9);
   // Outer counter-clockwise, hole clockwise.
-  EXPECT_TRUE((SignedArea(rings[0]) > 0) != (SignedArea(rings[1]) > 0));
-  EXPECT_TRUE(Contains(rings, m.Center(3, 3)));
-  EXPECT_FALSE(Contains(rings, m.Center(5, 5)));
-  EXPECT_FALSE(Contains(rings, m.Center(15, 15)));
+  EXPECT_TRUE((geometry::SignedArea(rings[0]) > 0) != (geometry::SignedArea(rings[1]) > 0));
+  EXPECT_TRUE(geometry::Contains(rings, m.Center(3, 3)));
+  EXPECT_FALSE(geometry::Contains(rings, m.Center(5, 5)));
+  EXPECT_FALSE(geometry::Contains(rings, m.Center(15, 15)));
 }
 
 TEST(CellMask, DiskDilationGrowsByTheRadius) {

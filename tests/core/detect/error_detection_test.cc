@@ -15,7 +15,7 @@ namespace {
 using ::vantage::testing::SharedData;
 
 // Independent even-odd test (no helpers from the code under test).
-bool InRings(const std::vector<Ring2>& rings, double x, double y) {
+bool InRings(const std::vector<geometry::Ring2>& rings, double x, double y) {
   bool in = false;
   for (const auto& r : rings) {
     for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
@@ -35,7 +35,7 @@ struct Square {
   }
 };
 
-double IoU(const Square& sq, const std::vector<Ring2>& roi) {
+double IoU(const Square& sq, const std::vector<geometry::Ring2>& roi) {
   int inter = 0, uni = 0;
   for (double x = sq.lo.x() - 4; x <= sq.hi.x() + 4; x += 0.05) {
     for (double y = sq.lo.y() - 4; y <= sq.hi.y() + 4; y += 0.05) {

@@ -104,7 +104,7 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   EXPECT_GT(r->flight_length_m, r->route_length_m);
 
   // The same with OMPL RRT* as the detour planner.
-  params.use_ompl = true;
+  params.detour_method = repair::RepairParams::DetourMethod::kOmpl;
   params.ompl_time_budget_s = 1.0;
   auto o = RunRepair(*model, cloud, "LOCAL", params, NeverCancelled(), sink);
   ASSERT_OK(o);

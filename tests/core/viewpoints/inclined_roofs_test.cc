@@ -45,7 +45,7 @@ TEST(OrientCells, FindsTheSteepCellsAndTheirAzimuth) {
   EXPECT_EQ(steep, 30);
   EXPECT_EQ(flat, 50);
   // Restricted to a region: only the flat roof.
-  const detect::Ring2 flat_region = {{9, -1}, {16, -1}, {16, 11}, {9, 11}};
+  const geometry::Ring2 flat_region = {{9, -1}, {16, -1}, {16, 11}, {9, 11}};
   for (const auto& c : OrientCells(pts, nrm, {flat_region}, p)) EXPECT_GT(c.center.x(), 9);
 }
 

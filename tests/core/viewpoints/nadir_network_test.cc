@@ -18,7 +18,7 @@ detect::Roi SquareRoi(double x, double y, double size, double roof_z) {
 }
 
 detect::RoiCluster ClusterOf(const std::vector<detect::Roi>& rois) {
-  auto c = detect::ClusterRois(rois, detect::ClusterParams{1e9, 1e9});
+  auto c = detect::ClusterRois(rois, detect::ClusterParams{1000, 500});
   EXPECT_TRUE(c.ok() && c->size() == 1u);
   return (*c)[0];
 }

@@ -203,7 +203,7 @@ TEST(SampleSurface, UniformDensityWithTriangleNormalsInsideTheRegion) {
   std::mt19937_64 rng(5);
   const auto all = SampleSurface(m, {}, 4.0, rng);
   EXPECT_NEAR(static_cast<double>(all.size()), 400 + 4 * 50, 3);
-  const detect::Ring2 roof = {{-1, -1}, {11, -1}, {11, 11}, {-1, 11}};
+  const geometry::Ring2 roof = {{-1, -1}, {11, -1}, {11, 11}, {-1, 11}};
   const auto on_roof = SampleSurface(m, {roof}, 4.0, rng);
   EXPECT_NEAR(static_cast<double>(on_roof.size()), 400, 2);
   for (const auto& p : on_roof) {

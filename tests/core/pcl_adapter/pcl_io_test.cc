@@ -1,4 +1,4 @@
-#include "core/pcl/pcl_io.h"
+#include "core/pcl_adapter/pcl_io.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

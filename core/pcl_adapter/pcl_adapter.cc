@@ -1,4 +1,4 @@
-#include "core/pcl/pcl_adapter.h"
+#include "core/pcl_adapter/pcl_adapter.h"
 
 #include <pcl/features/normal_3d.h>
 #include <pcl/point_cloud.h>

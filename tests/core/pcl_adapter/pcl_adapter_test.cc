@@ -1,4 +1,4 @@
-#include "core/pcl/pcl_adapter.h"
+#include "core/pcl_adapter/pcl_adapter.h"
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>

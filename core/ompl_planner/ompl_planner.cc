@@ -1,4 +1,4 @@
-#include "core/ompl/ompl_planner.h"
+#include "core/ompl_planner/ompl_planner.h"
 
 #include <ompl/base/MotionValidator.h>
 #include <ompl/base/objectives/PathLengthOptimizationObjective.h>

@@ -1,4 +1,4 @@
-#include "core/pcl/pcl_io.h"
+#include "core/pcl_adapter/pcl_io.h"
 
 #include <pcl/io/pcd_io.h>
 #include <pcl/io/ply_io.h>

@@ -1,0 +1,73 @@
+#pragma once
+
+// A job type as the server knows it: its name and enum value, the scenes
+// it takes (roles), its params (the core options table) and its pipeline.
+// Every job type is one JobKind in pipelines/registry.cc; nothing else in
+// the server names a job type.
+
+#include <google/protobuf/message.h>
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/common/params.h"
+#include "core/common/status_macros.h"
+#include "server/convert.h"
+#include "server/job_pipeline.h"
+#include "server/params_mapper.h"
+#include "storage/store.h"
+#include "vantage/v1/job.pb.h"
+
+namespace vantage::server {
+
+struct SceneRole {
+  std::string name;  // "waypoints", "city_model", ...
+  storage::SceneKind kind = storage::SceneKind::kWaypoints;
+  std::vector<std::string> formats;  // empty: every format of the kind
+  std::string description;
+};
+
+struct JobKind {
+  // Lowercase name ("route"): the store's job type, the CLI's --type, the
+  // SubmitJobRequest/Job params oneof field, the OGC process id.
+  std::string name;
+  v1::JobType type = v1::JOB_TYPE_UNSPECIFIED;
+  std::string title;
+  std::string description;
+  std::vector<SceneRole> roles;
+  // The params message (vantage.v1.RouteParams, ...) and its table.
+  const google::protobuf::Descriptor* params_message = nullptr;
+  std::vector<params::ParamInfo> params;
+  // Maps and validates typed params (InvalidArgument naming the field).
+  std::function<absl::Status(const google::protobuf::Message&)> validate;
+  // Rules across the scenes beyond their roles (e.g. one CRS); scenes in
+  // role order. May be empty.
+  std::function<absl::Status(const std::vector<storage::SceneRecord>&)> check_scenes;
+  JobPipeline run;
+};
+
+// A pipeline over validated core options.
+template <typename Options>
+using TypedPipeline =
+    std::function<absl::StatusOr<JobOutput>(const JobInput&, const Options&, const CancelToken&, ProgressSink&)>;
+
+// Fills params_message, params, validate and run of `kind` from the params
+// message type and the core options type.
+template <typename ParamsProto, typename Options>
+JobKind WithParams(JobKind kind, TypedPipeline<Options> run) {
+  kind.params_message = ParamsProto::descriptor();
+  kind.params = params::DescribeParams<Options>();
+  kind.validate = [](const google::protobuf::Message& m) { return ParamsFromProto<Options>(m).status(); };
+  kind.run = [run = std::move(run)](const JobInput& in, const CancelToken& cancel,
+                                    ProgressSink& progress) -> absl::StatusOr<JobOutput> {
+    ParamsProto p;
+    RETURN_IF_ERROR(FromJson(in.job->params_json, &p));
+    ASSIGN_OR_RETURN(const Options options, ParamsFromProto<Options>(p));
+    return run(in, options, cancel, progress);
+  };
+  return kind;
+}
+
+}  // namespace vantage::server

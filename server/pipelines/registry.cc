@@ -1,0 +1,141 @@
+#include "server/pipelines/registry.h"
+
+#include <fmt/ranges.h>
+
+#include "core/common/strings.h"
+#include "server/pipelines/repair_job.h"
+#include "server/pipelines/route_job.h"
+
+namespace vantage::server {
+
+const std::vector<JobKind>& JobKinds() {
+  // The one list of job types. Add a job type here (docs/architecture.md).
+  static const std::vector<JobKind>* const kinds = new std::vector<JobKind>{
+      RouteJobKind(),
+      RepairJobKind(),
+  };
+  return *kinds;
+}
+
+absl::StatusOr<const JobKind*> FindJobKind(v1::JobType type) {
+  std::string known;
+  for (const JobKind& k : JobKinds()) {
+    if (k.type == type) return &k;
+    known += (known.empty() ? "" : ", ") + v1::JobType_Name(k.type);
+  }
+  return params::FieldError("type", StrCat("must be one of ", known, ", got ", v1::JobType_Name(type).empty()
+                                                                                   ? std::to_string(type)
+                                                                                   : v1::JobType_Name(type)));
+}
+
+const JobKind* FindJobKind(std::string_view name) {
+  for (const JobKind& k : JobKinds()) {
+    if (k.name == name) return &k;
+  }
+  return nullptr;
+}
+
+namespace {
+
+std::string RolesText(const JobKind& kind) {
+  std::string out;
+  for (const auto& r : kind.roles) {
+    out += StrCat(out.empty() ? "" : ", ", r.name, " (", SceneKindName(r.kind), ")");
+  }
+  return out;
+}
+
+bool FormatFits(const SceneRole& role, const std::string& format) {
+  if (role.formats.empty()) return true;
+  for (const auto& f : role.formats) {
+    if (f == format) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(const JobKind& kind,
+                                                                   std::vector<storage::SceneRecord> scenes) {
+  if (scenes.size() != kind.roles.size()) {
+    return params::FieldError("scene_ids", StrCat("a ", kind.name, " job takes ", kind.roles.size(),
+                                                  " scene(s): ", RolesText(kind), "; got ", scenes.size()));
+  }
+  std::vector<storage::SceneRecord> by_role(kind.roles.size());
+  std::vector<bool> used(scenes.size(), false);
+  for (size_t r = 0; r < kind.roles.size(); ++r) {
+    const SceneRole& role = kind.roles[r];
+    bool found = false;
+    for (size_t s = 0; s < scenes.size() && !found; ++s) {
+      if (used[s] || scenes[s].kind != role.kind) continue;
+      if (!FormatFits(role, scenes[s].format)) {
+        return absl::FailedPreconditionError(StrCat("scene '", scenes[s].id, "' is ", scenes[s].format,
+                                                    "; the ", role.name, " of a ", kind.name, " job must be one of ",
+                                                    fmt::format("{}", fmt::join(role.formats, ", "))));
+      }
+      by_role[r] = std::move(scenes[s]);
+      used[s] = true;
+      found = true;
+    }
+    if (!found) {
+      std::string got;
+      for (size_t s = 0; s < scenes.size(); ++s) {
+        if (!used[s]) got += StrCat(got.empty() ? "" : ", ", "'", scenes[s].id, "' (", SceneKindName(scenes[s].kind), ")");
+      }
+      return absl::FailedPreconditionError(StrCat("a ", kind.name, " job takes ", RolesText(kind),
+                                                  "; no ", SceneKindName(role.kind), " scene for the ", role.name,
+                                                  " among ", got));
+    }
+  }
+  if (kind.check_scenes) {
+    if (absl::Status s = kind.check_scenes(by_role); !s.ok()) return s;
+  }
+  return by_role;
+}
+
+absl::StatusOr<const google::protobuf::Message*> SubmittedParams(const v1::SubmitJobRequest& request,
+                                                                 const JobKind& kind) {
+  const auto* oneof = request.GetDescriptor()->FindOneofByName("params");
+  const auto* set = request.GetReflection()->GetOneofFieldDescriptor(request, oneof);
+  if (set == nullptr) {
+    return google::protobuf::MessageFactory::generated_factory()->GetPrototype(kind.params_message);
+  }
+  if (set->name() != kind.name) {
+    return params::FieldError(set->name(), StrCat("a ", kind.name, " job takes ", kind.name, " params, not ",
+                                                  set->name()));
+  }
+  return &request.GetReflection()->GetMessage(request, set);
+}
+
+absl::Status SetJobParams(const JobKind& kind, const std::string& params_json, v1::Job* job) {
+  const auto* field = job->GetDescriptor()->FindFieldByName(kind.name);
+  if (field == nullptr) return absl::InternalError(StrCat("Job has no params field '", kind.name, "'"));
+  return FromJson(params_json, job->GetReflection()->MutableMessage(job, field), /*lenient=*/true);
+}
+
+void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
+  out->set_type(kind.type);
+  out->set_name(kind.name);
+  out->set_title(kind.title);
+  out->set_description(kind.description);
+  out->set_params_message(kind.params_message->full_name());
+  for (const auto& r : kind.roles) {
+    auto* role = out->add_scene_roles();
+    role->set_name(r.name);
+    role->set_kind(SceneKindToProto(r.kind));
+    for (const auto& f : r.formats) role->add_formats(f);
+    role->set_description(r.description);
+  }
+  for (const auto& p : kind.params) {
+    auto* d = out->add_params();
+    d->set_name(p.name);
+    d->set_type(std::string(params::ParamTypeName(p.type)));
+    d->set_unit(p.unit);
+    d->set_default_value(p.DefaultText());
+    d->set_range(p.RangeText());
+    for (const auto& c : p.choices) d->add_choices(c);
+    d->set_description(p.help);
+  }
+}
+
+}  // namespace vantage::server

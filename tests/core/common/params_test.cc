@@ -1,0 +1,121 @@
+#include "core/common/params.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include "core/routing/route_planner.h"
+#include "core/viewpoints/camera.h"
+
+namespace vantage::params {
+namespace {
+
+using ::testing::ElementsAre;
+using ::testing::HasSubstr;
+using ::testing::Pair;
+
+enum class Color { kRed, kGreen };
+
+struct Options {
+  double length_m = 2.0;
+  double angle_rad = 0.5 * kDegToRad * 60;  // 30 deg
+  int count = 3;
+  int64_t big = 0;
+  uint64_t seed = 7;
+  bool flag = true;
+  Color color = Color::kGreen;
+  std::optional<Eigen::Vector3d> where;
+
+  static constexpr Choice<Color> kColors[] = {{"red", Color::kRed}, {"green", Color::kGreen}};
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("length_m", length_m, {.unit = "m", .min = 0, .max = 10, .min_exclusive = true, .help = "a length"});
+    v.Double("angle_deg", angle_rad, {.unit = "deg", .scale = kDegToRad, .min = 0, .max = 90, .help = "an angle"});
+    v.Int("count", count, {.min = 1, .max = 5});
+    v.Int64("big", big, {.min = 0, .max = 1e9});
+    v.Uint64("seed", seed, {});
+    v.Bool("flag", flag, {});
+    VisitEnum(v, "color", color, kColors, {});
+    v.OptionalVec3("where", where, {.unit = "m"});
+  }
+  void CheckCrossFields(ValidateVisitor& v) const {
+    if (count > 4 && length_m > 5) v.Fail("count", "must be <= 4 when length_m > 5");
+  }
+};
+
+TEST(ValidateParams, AcceptsDefaults) { EXPECT_TRUE(ValidateParams(Options()).ok()); }
+
+TEST(ValidateParams, NamesEveryBadFieldInApiUnits) {
+  Options o;
+  o.length_m = 0;                 // exclusive lower bound
+  o.angle_rad = 100 * kDegToRad;  // checked in degrees
+  o.count = 9;
+  o.where = Eigen::Vector3d(1, std::nan(""), 0);
+  const absl::Status s = ValidateParams(o);
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(s.message()), HasSubstr("length_m must be in (0, 10] m, got 0"));
+  EXPECT_THAT(std::string(s.message()), HasSubstr("angle_deg must be in [0, 90] deg, got 100"));
+  const auto v = FieldViolations(s);
+  ASSERT_EQ(v.size(), 4u);
+  EXPECT_EQ(v[0].first, "length_m");
+  EXPECT_EQ(v[1].first, "angle_deg");
+  EXPECT_EQ(v[2].first, "count");
+  EXPECT_EQ(v[3].first, "where");
+}
+
+TEST(ValidateParams, RejectsNonFiniteValuesAndRunsCrossFieldRules) {
+  Options o;
+  o.length_m = std::numeric_limits<double>::infinity();
+  EXPECT_THAT(FieldViolations(ValidateParams(o)), ElementsAre(Pair("length_m", HasSubstr("got inf"))));
+  o = Options();
+  o.length_m = 6;
+  o.count = 5;
+  EXPECT_THAT(FieldViolations(ValidateParams(o)), ElementsAre(Pair("count", HasSubstr("when length_m > 5"))));
+}
+
+TEST(DescribeParams, ListsDefaultsUnitsRangesAndChoices) {
+  const auto p = DescribeParams<Options>();
+  ASSERT_EQ(p.size(), 8u);
+  EXPECT_EQ(p[0].name, "length_m");
+  EXPECT_EQ(p[0].unit, "m");
+  EXPECT_EQ(p[0].DefaultText(), "2");
+  EXPECT_EQ(p[0].RangeText(), "(0, 10]");
+  EXPECT_EQ(p[0].help, "a length");
+  EXPECT_EQ(p[1].DefaultText(), "30");  // degrees, not radians
+  EXPECT_EQ(p[1].RangeText(), "[0, 90]");
+  EXPECT_EQ(p[2].type, ParamType::kInt);
+  EXPECT_EQ(p[4].type, ParamType::kUint64);
+  EXPECT_EQ(p[4].DefaultText(), "7");
+  EXPECT_EQ(p[4].RangeText(), "");
+  EXPECT_EQ(p[5].DefaultText(), "true");
+  EXPECT_EQ(p[6].type, ParamType::kEnum);
+  EXPECT_THAT(p[6].choices, ElementsAre("red", "green"));
+  EXPECT_EQ(p[6].DefaultText(), "green");
+  EXPECT_EQ(p[7].DefaultText(), "none");
+}
+
+TEST(FieldError, CarriesOneViolation) {
+  const absl::Status s = FieldError("scene_ids", "needs two scenes");
+  EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(FieldViolations(s), ElementsAre(Pair("scene_ids", "needs two scenes")));
+  EXPECT_TRUE(FieldViolations(absl::InvalidArgumentError("plain")).empty());
+}
+
+// The real tables: every core options struct validates through them.
+TEST(CoreTables, CameraAndRouteValidateByTable) {
+  viewpoints::CameraModel cam;
+  EXPECT_TRUE(cam.Validate().ok());
+  cam.focal_length_m = 0.6;  // 600 mm
+  EXPECT_THAT(FieldViolations(cam.Validate()), ElementsAre(Pair("focal_length_mm", HasSubstr("got 600"))));
+  routing::RouteRequest r;
+  EXPECT_TRUE(r.Validate().ok());
+  r.solver.time_budget_s = 0;
+  r.solver.neighbours = 0;
+  const auto v = FieldViolations(r.Validate());
+  ASSERT_EQ(v.size(), 2u);
+  EXPECT_EQ(v[0].first, "time_budget_s");
+  EXPECT_EQ(v[1].first, "neighbours");
+}
+
+}  // namespace
+}  // namespace vantage::params

@@ -1,0 +1,231 @@
+#include "server/pipelines/registry.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <map>
+#include <regex>
+#include <set>
+#include <sstream>
+
+#include "core/repair/repair_pipeline.h"
+#include "core/routing/route_planner.h"
+#include "server/params_mapper.h"
+
+namespace vantage::server {
+namespace {
+
+using ::testing::HasSubstr;
+
+std::string ReadProto(const std::string& rel) {
+  std::ifstream in(std::string(VANTAGE_SOURCE_DIR) + "/proto/" + rel);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(Registry, EveryJobTypeHasOneKindNamedAfterIt) {
+  const auto* e = v1::JobType_descriptor();
+  std::set<std::string> names;
+  for (int i = 0; i < e->value_count(); ++i) {
+    const auto type = static_cast<v1::JobType>(e->value(i)->number());
+    if (type == v1::JOB_TYPE_UNSPECIFIED) continue;
+    auto kind = FindJobKind(type);
+    ASSERT_TRUE(kind.ok()) << e->value(i)->name();
+    EXPECT_EQ((*kind)->name, EnumChoiceName("JobType", e->value(i)->name()));
+    EXPECT_EQ(FindJobKind((*kind)->name), *kind);
+    EXPECT_TRUE(names.insert((*kind)->name).second);
+    EXPECT_FALSE((*kind)->roles.empty());
+    EXPECT_TRUE((*kind)->run);
+  }
+  EXPECT_EQ(names.size(), JobKinds().size());
+  EXPECT_EQ(FindJobKind("nope"), nullptr);
+}
+
+TEST(Registry, UnknownTypeNamesTheKnownOnes) {
+  for (const auto t : {v1::JOB_TYPE_UNSPECIFIED, static_cast<v1::JobType>(99)}) {
+    const auto k = FindJobKind(t);
+    ASSERT_FALSE(k.ok());
+    EXPECT_EQ(k.status().code(), absl::StatusCode::kInvalidArgument);
+    EXPECT_THAT(std::string(k.status().message()), HasSubstr("JOB_TYPE_ROUTE"));
+    EXPECT_EQ(params::FieldViolations(k.status()).at(0).first, "type");
+  }
+}
+
+// The params message and the core table list the same fields, the Job and
+// SubmitJobRequest oneofs have a field named after every kind, and a
+// message with every field set maps without a type mismatch.
+TEST(Registry, ParamsMessagesAndCoreTablesAgree) {
+  for (const JobKind& k : JobKinds()) {
+    SCOPED_TRACE(k.name);
+    std::set<std::string> table, proto;
+    for (const auto& p : k.params) table.insert(p.name);
+    for (int i = 0; i < k.params_message->field_count(); ++i) proto.insert(k.params_message->field(i)->name());
+    EXPECT_EQ(table, proto);
+    const auto* submit = v1::SubmitJobRequest::descriptor()->FindFieldByName(k.name);
+    ASSERT_NE(submit, nullptr);
+    EXPECT_EQ(submit->message_type(), k.params_message);
+    const auto* job = v1::Job::descriptor()->FindFieldByName(k.name);
+    ASSERT_NE(job, nullptr);
+    EXPECT_EQ(job->message_type(), k.params_message);
+    const auto* result = v1::JobResult::descriptor()->FindFieldByName(k.name);
+    EXPECT_NE(result, nullptr) << "JobResult needs a '" << k.name << "' result";
+  }
+}
+
+// Every default written in the .proto comments ("// ... [0.02]") is the
+// core default: the comments are documentation, the table is the truth.
+TEST(Registry, DocumentedProtoDefaultsEqualCoreDefaults) {
+  const std::string proto = ReadProto("vantage/v1/job.proto");
+  for (const JobKind& k : JobKinds()) {
+    SCOPED_TRACE(k.name);
+    const std::string head = "message " + k.params_message->name() + " {";
+    const auto start = proto.find(head);
+    ASSERT_NE(start, std::string::npos);
+    const auto end = proto.find("\n}", start);
+    std::istringstream body(proto.substr(start, end - start));
+    std::map<std::string, std::string> documented;
+    const std::regex field(R"(^\s*(?:optional\s+)?\w+\s+(\w+)\s*=\s*\d+;\s*//.*\[([^\]]+)\]\s*$)");
+    std::string line;
+    while (std::getline(body, line)) {
+      std::smatch m;
+      if (std::regex_match(line, m, field)) documented[m[1]] = m[2];
+    }
+    for (const auto& p : k.params) {
+      if (p.type == params::ParamType::kVec3) continue;  // optional, no default
+      const auto it = documented.find(p.name);
+      ASSERT_NE(it, documented.end()) << p.name << " has no [default] in its proto comment";
+      const std::string want = p.DefaultText();
+      char* endp = nullptr;
+      const double doc = std::strtod(it->second.c_str(), &endp);
+      if (endp != it->second.c_str() && *endp == '\0' && p.type != params::ParamType::kEnum &&
+          p.type != params::ParamType::kBool) {
+        EXPECT_DOUBLE_EQ(doc, p.default_value) << p.name;
+      } else {
+        EXPECT_EQ(it->second, want) << p.name;
+      }
+    }
+  }
+}
+
+TEST(ParamsFromProto, MapsEnumsUnitsAndNamesBadFields) {
+  v1::RepairParams p;
+  p.set_solver(v1::SOLVER_GA);
+  p.set_detour_method(v1::DETOUR_METHOD_OMPL);
+  p.set_focal_length_mm(24);
+  p.set_max_observation_angle_deg(60);
+  p.set_seed(0);  // 0 is a seed, not "unset"
+  p.mutable_takeoff()->set_x(1);
+  auto o = ParamsFromProto<repair::RepairParams>(p);
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->algorithm, routing::RouteRequest::Algorithm::kGenetic);
+  EXPECT_EQ(o->detour_method, repair::RepairParams::DetourMethod::kOmpl);
+  EXPECT_DOUBLE_EQ(o->camera.focal_length_m, 0.024);
+  EXPECT_NEAR(o->visibility.max_observation_angle_rad, M_PI / 3, 1e-12);
+  EXPECT_EQ(o->tsp.seed, 0u);
+  ASSERT_TRUE(o->takeoff.has_value());
+  EXPECT_EQ(o->takeoff->x(), 1);
+  EXPECT_EQ(o->poisson_depth, 8);  // the default
+  EXPECT_EQ(o->detection.cell_size_m, 0.5);
+
+  p.set_gsd_m(-1);
+  p.set_start_overlap(0.9);
+  p.set_max_overlap(0.8);
+  const auto bad = ParamsFromProto<repair::RepairParams>(p);
+  ASSERT_FALSE(bad.ok());
+  std::set<std::string> fields;
+  for (const auto& [f, what] : params::FieldViolations(bad.status())) fields.insert(f);
+  EXPECT_TRUE(fields.contains("gsd_m"));
+  EXPECT_TRUE(fields.contains("start_overlap"));
+}
+
+TEST(ParamsFromProto, RouteTimeBudgetZeroIsAValueAndOutOfRange) {
+  v1::RouteParams p;
+  p.set_time_budget_s(0);
+  const auto o = ParamsFromProto<routing::RouteRequest>(p);
+  ASSERT_FALSE(o.ok());
+  EXPECT_EQ(params::FieldViolations(o.status()).at(0).first, "time_budget_s");
+  p.clear_time_budget_s();
+  EXPECT_DOUBLE_EQ(ParamsFromProto<routing::RouteRequest>(p)->solver.time_budget_s, 5.0);
+}
+
+storage::SceneRecord Scene(const std::string& id, storage::SceneKind kind, const std::string& format,
+                           const std::string& crs = "EPSG:7415") {
+  storage::SceneRecord s;
+  s.id = id;
+  s.kind = kind;
+  s.format = format;
+  s.crs = crs;
+  return s;
+}
+
+TEST(AssignSceneRoles, OrdersByRoleWhateverTheSubmittedOrder) {
+  const JobKind& repair = **FindJobKind(v1::JOB_TYPE_REPAIR);
+  auto r = AssignSceneRoles(repair, {Scene("cloud", storage::SceneKind::kPointCloud, "las"),
+                                     Scene("city", storage::SceneKind::kCityModel, "cityjson")});
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ((*r)[0].id, "city");
+  EXPECT_EQ((*r)[1].id, "cloud");
+}
+
+TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
+  const JobKind& repair = **FindJobKind(v1::JOB_TYPE_REPAIR);
+  const JobKind& route = **FindJobKind(v1::JOB_TYPE_ROUTE);
+  const auto missing = AssignSceneRoles(repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson")});
+  EXPECT_EQ(missing.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(missing.status().message()), HasSubstr("point_cloud"));
+  const auto kind = AssignSceneRoles(route, {Scene("m", storage::SceneKind::kMesh, "obj")});
+  EXPECT_EQ(kind.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(kind.status().message()), HasSubstr("no waypoints scene"));
+  const auto two_cities = AssignSceneRoles(repair, {Scene("a", storage::SceneKind::kCityModel, "cityjson"),
+                                                    Scene("b", storage::SceneKind::kCityModel, "cityjson")});
+  EXPECT_EQ(two_cities.status().code(), absl::StatusCode::kFailedPrecondition);
+  const auto laz = AssignSceneRoles(repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+                                             Scene("cloud", storage::SceneKind::kPointCloud, "laz")});
+  EXPECT_EQ(laz.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(laz.status().message()), HasSubstr("las, ply, pcd"));
+  const auto crs = AssignSceneRoles(repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+                                             Scene("cloud", storage::SceneKind::kPointCloud, "las", "EPSG:28992")});
+  EXPECT_EQ(crs.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(crs.status().message()), HasSubstr("share a CRS"));
+}
+
+TEST(SubmittedParams, DefaultsWhenUnsetAndRefusesAnotherTypesParams) {
+  const JobKind& route = **FindJobKind(v1::JOB_TYPE_ROUTE);
+  v1::SubmitJobRequest req;
+  auto p = SubmittedParams(req, route);
+  ASSERT_TRUE(p.ok());
+  EXPECT_EQ((*p)->GetDescriptor(), v1::RouteParams::descriptor());
+  req.mutable_repair()->set_gsd_m(0.01);
+  const auto wrong = SubmittedParams(req, route);
+  EXPECT_EQ(wrong.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(params::FieldViolations(wrong.status()).at(0).first, "repair");
+}
+
+TEST(Describe, ListsRolesAndParamsFromTheTables) {
+  v1::JobTypeDescription d;
+  Describe(**FindJobKind(v1::JOB_TYPE_REPAIR), &d);
+  EXPECT_EQ(d.name(), "repair");
+  ASSERT_EQ(d.scene_roles_size(), 2);
+  EXPECT_EQ(d.scene_roles(1).kind(), v1::SCENE_KIND_POINT_CLOUD);
+  bool gsd = false, solver = false;
+  for (const auto& p : d.params()) {
+    if (p.name() == "gsd_m") {
+      gsd = true;
+      EXPECT_EQ(p.unit(), "m");
+      EXPECT_EQ(p.default_value(), "0.02");
+      EXPECT_EQ(p.range(), "[0.001, 1]");
+      EXPECT_FALSE(p.description().empty());
+    }
+    if (p.name() == "solver") {
+      solver = true;
+      EXPECT_EQ(p.type(), "enum");
+      EXPECT_THAT(p.choices(), ::testing::ElementsAre("local", "ga"));
+    }
+  }
+  EXPECT_TRUE(gsd && solver);
+}
+
+}  // namespace
+}  // namespace vantage::server

@@ -1,0 +1,77 @@
+#include <gtest/gtest.h>
+
+#include "server/convert.h"
+#include "server/pipelines/repair_job.h"
+#include "vantage/v1/job.pb.h"
+
+namespace vantage::server {
+namespace {
+
+// A district-sized repair result: 10,000 ROIs with 12-vertex outlines over
+// 2,000 clusters. The job the API shows stays far below a stock client's
+// 4 MiB limit; the detail is in the artifacts.
+TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
+  repair::RepairResult r;
+  for (int i = 0; i < 10000; ++i) {
+    detect::Roi roi;
+    roi.building_id = "NL.IMBAG.Pand.0503100000" + std::to_string(100000 + i);
+    roi.kind = i % 3 == 0 ? detect::ErrorKind::kNoData : detect::ErrorKind::kOutlier;
+    roi.area_m2 = 3.5 + i % 7;
+    geometry::Ring2 ring;
+    for (int k = 0; k < 12; ++k) ring.emplace_back(84000.123 + i + k, 447000.456 + k * 0.5);
+    roi.polygon.push_back(ring);
+    r.detection.rois.push_back(roi);
+  }
+  for (int c = 0; c < 2000; ++c) {
+    detect::RoiCluster cl;
+    repair::ClusterRow row;
+    row.cluster = c;
+    for (int k = 0; k < 5; ++k) {
+      cl.members.push_back(c * 5 + k);
+      row.rois.push_back(c * 5 + k);
+    }
+    row.overlap = 0.75;
+    row.visibility_rate = 0.9;
+    r.clusters.push_back(cl);
+    r.table.push_back(row);
+  }
+  for (const char* stage : {"detect", "cluster", "surface", "viewpoints", "route", "avoid"}) {
+    r.stage_seconds.emplace_back(stage, 1.0);
+  }
+  const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+
+  v1::Job job;
+  job.set_id("job-0123456789abcdef");
+  *job.mutable_result() = out.result;
+  for (const auto& a : out.artifacts) {
+    auto* info = job.add_artifacts();
+    info->set_name(a.name);
+    info->set_media_type(a.media_type);
+    info->set_size_bytes(static_cast<int64_t>(a.data.size()));
+  }
+  EXPECT_LT(job.ByteSizeLong(), 1u << 20);
+  EXPECT_LT(job.ByteSizeLong(), 4096u);  // a summary, whatever the size
+  EXPECT_EQ(out.result.repair().roi_count(), 10000);
+  EXPECT_EQ(out.result.repair().no_data_roi_count(), 3334);
+  EXPECT_EQ(out.result.repair().cluster_count(), 2000);
+  EXPECT_NEAR(out.result.repair().mean_visibility_rate(), 0.9, 1e-9);
+
+  // Everything is in the artifacts.
+  v1::RepairRois rois;
+  v1::RepairClusters clusters;
+  for (const auto& a : out.artifacts) {
+    if (a.name == "rois.json") {
+      ASSERT_TRUE(FromJson(a.data, &rois).ok());
+    }
+    if (a.name == "clusters.json") {
+      ASSERT_TRUE(FromJson(a.data, &clusters).ok());
+    }
+  }
+  ASSERT_EQ(rois.rois_size(), 10000);
+  EXPECT_EQ(rois.rois(9999).polygon(0).x_size(), 12);
+  EXPECT_EQ(rois.rois(9999).cluster(), 1999);
+  EXPECT_EQ(clusters.clusters_size(), 2000);
+}
+
+}  // namespace
+}  // namespace vantage::server
