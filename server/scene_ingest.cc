@@ -14,7 +14,7 @@
 #include "core/io/obj_reader.h"
 #include "core/io/scene_format.h"
 #include "core/io/waypoints_io.h"
-#include "core/pcl/pcl_io.h"
+#include "core/pcl_adapter/pcl_io.h"
 #include "server/convert.h"
 
 namespace vantage::server {

@@ -51,11 +51,11 @@ vantage_test(core_test LABELS unit
   LIBS vantage_core)
 
 vantage_test(pcl_test LABELS unit
-  SOURCES core/pcl/pcl_adapter_test.cc core/pcl/pcl_io_test.cc
+  SOURCES core/pcl_adapter/pcl_adapter_test.cc core/pcl_adapter/pcl_io_test.cc
   LIBS vantage_pcl)
 
 vantage_test(ompl_test LABELS unit
-  SOURCES core/ompl/ompl_planner_test.cc
+  SOURCES core/ompl_planner/ompl_planner_test.cc
   LIBS vantage_ompl)
 
 vantage_test(repair_test LABELS unit

@@ -5,7 +5,7 @@
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
 #include "core/mission/mission_io.h"
-#include "core/pcl/pcl_io.h"
+#include "core/pcl_adapter/pcl_io.h"
 #include "core/repair/repair_pipeline.h"
 #include "server/convert.h"
 

@@ -184,7 +184,7 @@ TEST_F(CliTest, ArtifactStreamsToFile) {
       Cli(srv(), "job artifact " + job_ + " " + name + " -o " + path);
   ASSERT_EQ(art.code, 0) << art.all();
   EXPECT_EQ(static_cast<int64_t>(std::filesystem::file_size(path)),
-            job["artifacts"][0]["size_bytes"].get<int64_t>());
+            std::stoll(job["artifacts"][0]["size_bytes"].get<std::string>()));
   // An unknown artifact fails and leaves no file behind.
   const std::string missing = dir_->File("missing.bin");
   const CliRun bad =
@@ -390,7 +390,7 @@ TEST_F(CliTest, ServerInfo) {
   EXPECT_FALSE(info["version"].get<std::string>().empty());
   EXPECT_EQ(info["api_version"], "vantage.v1");
   EXPECT_THAT(info["job_types"].dump(), HasSubstr("JOB_TYPE_ROUTE"));
-  EXPECT_GT(info["limits"]["max_upload_bytes"].get<int64_t>(), 0);
+  EXPECT_GT(std::stoll(info["limits"]["max_upload_bytes"].get<std::string>()), 0);
   const CliRun text = Cli(srv(), "server info");
   ASSERT_EQ(text.code, 0) << text.all();
   EXPECT_THAT(text.out, HasSubstr("vantaged "));
@@ -409,7 +409,7 @@ TEST_F(CliTest, UploadIsIdempotentWithAKey) {
   ASSERT_EQ(second.code, 0) << second.all();
   const auto a = Json::parse(first.out);
   EXPECT_EQ(a["id"], Json::parse(second.out)["id"]);
-  EXPECT_EQ(a["size_bytes"].get<int64_t>(),
+  EXPECT_EQ(std::stoll(a["size_bytes"].get<std::string>()),
             static_cast<int64_t>(std::filesystem::file_size(file)));
   // Without a key every invocation stores its own scene.
   const CliRun third = Cli(srv(),
