@@ -26,7 +26,8 @@ USER vantage
 VOLUME ["/var/lib/vantage"]
 EXPOSE 50051
 ENV VANTAGE_SERVER=127.0.0.1:50051
-HEALTHCHECK --interval=10s --timeout=5s --start-period=10s --retries=3 \
+# start-period: a quick_check after an unclean stop may take minutes.
+HEALTHCHECK --interval=10s --timeout=5s --start-period=600s --retries=3 \
   CMD ["vantage", "--timeout", "3", "health"]
 # SIGTERM: vantaged stops accepting, re-queues running jobs and closes the
 # store; give it --shutdown-grace-ms plus a little.

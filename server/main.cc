@@ -10,6 +10,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 
+#include "server/pipelines/registry.h"
 #include "server/server.h"
 #include "server/version.h"
 
@@ -61,7 +62,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.set_version_flag("--version", "vantaged " + vantage::server::VersionString() + " (" +
                                         vantage::server::BuildString() + ")");
+  bool print_job_types = false;
+  app.add_flag("--print-job-types-markdown", print_job_types,
+               "print every job type's scene roles and params as Markdown (docs/job-types.md) and exit");
   CLI11_PARSE(app, argc, argv);
+  if (print_job_types) {
+    std::fputs(vantage::server::JobTypesMarkdown().c_str(), stdout);
+    return 0;
+  }
   o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
   o.orphan_grace_ms = static_cast<int64_t>(orphan_grace_s * 1000);
 

@@ -213,7 +213,25 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
 
   // On the ingest executor.
   void Validate(const std::string& format) {
-    absl::Status s = [&]() -> absl::Status {
+    // The readers return Status and never throw (core/io), but whatever a
+    // library throws must end this RPC, not leave it open forever.
+    absl::Status s;
+    try {
+      s = ValidateAndStore(format);
+    } catch (const std::bad_alloc&) {
+      s = absl::ResourceExhaustedError("not enough memory to validate this scene");
+    } catch (const std::exception& e) {
+      s = absl::InternalError(StrCat("validation failed: ", e.what()));
+    } catch (...) {
+      s = absl::InternalError("validation failed with a non-standard exception");
+    }
+    std::lock_guard<std::mutex> lock(mu_);
+    validating_ = false;
+    FinishLocked(s);
+  }
+
+  absl::Status ValidateAndStore(const std::string& format) {
+    return [&]() -> absl::Status {
       ASSIGN_OR_RETURN(const std::string sha, storage::Sha256File(writer_->temp_path()));
       if (sha != ToLower(finish_.sha256())) {
         return WithReason(absl::InvalidArgumentError(StrCat("SHA-256 of the received bytes is ", sha,
@@ -224,9 +242,6 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
                        IngestScene(kind_, format, FileNameOf(metadata_), writer_->temp_path()));
       return Store(ingest);
     }();
-    std::lock_guard<std::mutex> lock(mu_);
-    validating_ = false;
-    FinishLocked(s);
   }
 
   absl::Status Store(const IngestResult& ingest) {

@@ -107,14 +107,13 @@ if(NOT VANTAGE_SANITIZE)
 endif()
 
 # The CLI's parsing and reporting (its commands are covered by
-# integration/cli_test.cc against a real vantaged). The sources live beside
-# the CLI in clients/cli/tests/.
+# integration/cli_test.cc against a real vantaged), in tests/clients/cli/.
 vantage_test(cli_test LABELS unit
   SOURCES
-    ${PROJECT_SOURCE_DIR}/clients/cli/tests/params_test.cc
-    ${PROJECT_SOURCE_DIR}/clients/cli/tests/files_test.cc
-    ${PROJECT_SOURCE_DIR}/clients/cli/tests/errors_test.cc
-    ${PROJECT_SOURCE_DIR}/clients/cli/tests/call_test.cc
+    clients/cli/params_test.cc
+    clients/cli/files_test.cc
+    clients/cli/errors_test.cc
+    clients/cli/call_test.cc
   LIBS vantage_cli)
 
 # No include in core/ runs upward (scripts/check-layering, docs/architecture.md).

@@ -76,7 +76,7 @@ struct DetectionParams {
   void VisitParams(V& v) {
     v.Double("cell_size_m", cell_size_m, {.unit = "m", .min = 0.05, .max = 10, .help = "raster cell edge"});
     v.Double("outlier_threshold_m", outlier_threshold_m,
-             {.unit = "m", .min = 0.01, .max = 50, .help = "|point-to-roof distance| above which a point is an outlier"});
+             {.unit = "m", .min = 0.01, .max = 50, .help = "absolute point-to-roof distance above which a point is an outlier"});
     v.Double("min_area_m2", min_area_m2, {.unit = "m2", .min = 0, .max = 1e6, .help = "smallest ROI"});
     v.Double("buffer_m", buffer_m, {.unit = "m", .min = 0, .max = 50, .help = "ROI buffer"});
   }

@@ -36,6 +36,13 @@ spec:
           args: ["--workers", "2", "--lease-seconds", "30"]
           ports:
             - {name: grpc, containerPort: 50051}
+          # Start-up may run PRAGMA quick_check after an unclean stop, which on
+          # a large database takes minutes: the liveness probe waits for the
+          # startup probe (up to 30 min) instead of killing the pod mid-check.
+          startupProbe:
+            grpc: {port: 50051}
+            periodSeconds: 5
+            failureThreshold: 360
           readinessProbe:
             grpc: {port: 50051}
             periodSeconds: 5

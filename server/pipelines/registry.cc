@@ -138,4 +138,30 @@ void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
   }
 }
 
+std::string JobTypesMarkdown() {
+  std::string md =
+      "# Job types\n\n"
+      "Generated from the server's job-kind registry and the core parameter tables "
+      "(`vantaged --print-job-types-markdown`); a test fails when this file and the code disagree. "
+      "The same data is served by `DescribeJobTypes` and printed by `vantage job types`.\n";
+  for (const JobKind& k : JobKinds()) {
+    md += StrCat("\n## `", k.name, "` (", v1::JobType_Name(k.type), "): ", k.title, "\n\n", k.description, "\n\n");
+    md += "| scene role | kind | formats | meaning |\n|---|---|---|---|\n";
+    for (const auto& r : k.roles) {
+      md += StrCat("| `", r.name, "` | ", v1::SceneKind_Name(SceneKindToProto(r.kind)), " | ",
+                   r.formats.empty() ? std::string("any") : fmt::format("{}", fmt::join(r.formats, ", ")), " | ",
+                   r.description, " |\n");
+    }
+    md += StrCat("\nParams (`", k.params_message->full_name(), "`, `--set name=value`):\n\n");
+    md += "| param | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n";
+    for (const auto& p : k.params) {
+      std::string type(params::ParamTypeName(p.type));
+      if (!p.choices.empty()) type = StrCat("enum: ", fmt::format("{}", fmt::join(p.choices, ", ")));
+      md += StrCat("| `", p.name, "` | ", type, " | ", p.unit, " | ", p.DefaultText(), " | ", p.RangeText(), " | ",
+                   p.help, " |\n");
+    }
+  }
+  return md;
+}
+
 }  // namespace vantage::server

@@ -36,4 +36,9 @@ absl::Status SetJobParams(const JobKind& kind, const std::string& params_json, v
 
 void Describe(const JobKind& kind, v1::JobTypeDescription* out);
 
+// docs/job-types.md: every job type's roles and params as Markdown tables,
+// from the same tables. A test keeps the file equal to this; regenerate it
+// with `vantaged --print-job-types-markdown > docs/job-types.md`.
+std::string JobTypesMarkdown();
+
 }  // namespace vantage::server

@@ -657,6 +657,14 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   v1::Job job;
   ASSERT_TRUE(c.GetJob(resp.job().id(), &job).ok());
   const v1::RepairResult& r = job.result().repair();
+  EXPECT_LT(job.ByteSizeLong(), 16u << 10);  // a summary; the detail is in artifacts
+  // A stock client (gRPC's default 4 MiB receive limit) reads every answer.
+  Client stock(grpc::CreateChannel(d.address(), grpc::InsecureChannelCredentials()));
+  v1::Job small;
+  ASSERT_TRUE(stock.GetJob(resp.job().id(), &small).ok());
+  std::vector<v1::JobEvent> all_events;
+  ASSERT_TRUE(stock.Watch(resp.job().id(), 0, &all_events).ok());
+  EXPECT_EQ(all_events.size(), events.size());
   EXPECT_GT(r.roi_count(), 10);
   EXPECT_EQ(r.roi_count(), r.no_data_roi_count() + r.outlier_roi_count());
   EXPECT_GE(r.cluster_count(), 1);

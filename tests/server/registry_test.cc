@@ -227,5 +227,14 @@ TEST(Describe, ListsRolesAndParamsFromTheTables) {
   EXPECT_TRUE(gsd && solver);
 }
 
+// docs/job-types.md is generated from the tables; it must not drift.
+TEST(JobTypesMarkdown, DocsFileIsUpToDate) {
+  std::ifstream in(std::string(VANTAGE_SOURCE_DIR) + "/docs/job-types.md");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  EXPECT_EQ(ss.str(), JobTypesMarkdown())
+      << "regenerate: build/server/vantaged --print-job-types-markdown > docs/job-types.md";
+}
+
 }  // namespace
 }  // namespace vantage::server
