@@ -20,7 +20,8 @@ std::vector<Eigen::Vector3d> Points(int n) {
 
 void BM_NeighbourLists(benchmark::State& state) {
   routing::EuclideanCost cost(Points(static_cast<int>(state.range(0))));
-  for (auto _ : state) benchmark::DoNotOptimize(routing::NearestNeighbourLists(cost, 10));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(routing::NearestNeighbourLists(cost, 10));
   state.SetComplexityN(state.range(0));
 }
 BENCHMARK(BM_NeighbourLists)->Arg(250)->Arg(1000)->Arg(4000)->Complexity();
@@ -37,7 +38,11 @@ void BM_ImproveFromNearestNeighbour(benchmark::State& state) {
   }
   state.counters["len_vs_nn"] = ratio;
 }
-BENCHMARK(BM_ImproveFromNearestNeighbour)->Arg(250)->Arg(1000)->Arg(4000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_ImproveFromNearestNeighbour)
+    ->Arg(250)
+    ->Arg(1000)
+    ->Arg(4000)
+    ->Unit(benchmark::kMillisecond);
 
 void BM_SolveTsp1000Rounds(benchmark::State& state) {
   routing::EuclideanCost cost(Points(static_cast<int>(state.range(0))));
@@ -51,7 +56,10 @@ void BM_SolveTsp1000Rounds(benchmark::State& state) {
     state.counters["len_vs_nn"] = sol->length / sol->initial_length;
   }
 }
-BENCHMARK(BM_SolveTsp1000Rounds)->Arg(250)->Arg(1000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveTsp1000Rounds)
+    ->Arg(250)
+    ->Arg(1000)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

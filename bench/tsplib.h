@@ -2,13 +2,12 @@
 
 // Minimal TSPLIB95 reader for EUC_2D instances (bench and tests only).
 
+#include <Eigen/Core>
 #include <cmath>
 #include <fstream>
 #include <sstream>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace vantage::bench {
 
@@ -41,7 +40,8 @@ inline bool ReadTsplib(const std::string& path, TsplibInstance* out) {
 }
 
 // TSPLIB's EUC_2D distance: nint of the Euclidean distance.
-inline long TsplibLength(const std::vector<Eigen::Vector3d>& p, const std::vector<int>& tour) {
+inline long TsplibLength(const std::vector<Eigen::Vector3d>& p,
+                         const std::vector<int>& tour) {
   long sum = 0;
   for (size_t i = 0; i < tour.size(); ++i) {
     const auto& a = p[static_cast<size_t>(tour[i])];

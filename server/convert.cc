@@ -3,9 +3,8 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <cmath>
-#include <numbers>
-
 #include <nlohmann/json.hpp>
+#include <numbers>
 
 #include "core/common/params.h"
 #include "core/common/status_reason.h"
@@ -24,22 +23,53 @@ grpc::Status ToGrpc(const absl::Status& s) {
   if (s.ok()) return grpc::Status::OK;
   grpc::StatusCode code = grpc::StatusCode::UNKNOWN;
   switch (s.code()) {
-    case absl::StatusCode::kCancelled: code = grpc::StatusCode::CANCELLED; break;
-    case absl::StatusCode::kInvalidArgument: code = grpc::StatusCode::INVALID_ARGUMENT; break;
-    case absl::StatusCode::kDeadlineExceeded: code = grpc::StatusCode::DEADLINE_EXCEEDED; break;
-    case absl::StatusCode::kNotFound: code = grpc::StatusCode::NOT_FOUND; break;
-    case absl::StatusCode::kAlreadyExists: code = grpc::StatusCode::ALREADY_EXISTS; break;
-    case absl::StatusCode::kPermissionDenied: code = grpc::StatusCode::PERMISSION_DENIED; break;
-    case absl::StatusCode::kResourceExhausted: code = grpc::StatusCode::RESOURCE_EXHAUSTED; break;
-    case absl::StatusCode::kFailedPrecondition: code = grpc::StatusCode::FAILED_PRECONDITION; break;
-    case absl::StatusCode::kAborted: code = grpc::StatusCode::ABORTED; break;
-    case absl::StatusCode::kOutOfRange: code = grpc::StatusCode::OUT_OF_RANGE; break;
-    case absl::StatusCode::kUnimplemented: code = grpc::StatusCode::UNIMPLEMENTED; break;
-    case absl::StatusCode::kInternal: code = grpc::StatusCode::INTERNAL; break;
-    case absl::StatusCode::kUnavailable: code = grpc::StatusCode::UNAVAILABLE; break;
-    case absl::StatusCode::kDataLoss: code = grpc::StatusCode::DATA_LOSS; break;
-    case absl::StatusCode::kUnauthenticated: code = grpc::StatusCode::UNAUTHENTICATED; break;
-    default: break;
+    case absl::StatusCode::kCancelled:
+      code = grpc::StatusCode::CANCELLED;
+      break;
+    case absl::StatusCode::kInvalidArgument:
+      code = grpc::StatusCode::INVALID_ARGUMENT;
+      break;
+    case absl::StatusCode::kDeadlineExceeded:
+      code = grpc::StatusCode::DEADLINE_EXCEEDED;
+      break;
+    case absl::StatusCode::kNotFound:
+      code = grpc::StatusCode::NOT_FOUND;
+      break;
+    case absl::StatusCode::kAlreadyExists:
+      code = grpc::StatusCode::ALREADY_EXISTS;
+      break;
+    case absl::StatusCode::kPermissionDenied:
+      code = grpc::StatusCode::PERMISSION_DENIED;
+      break;
+    case absl::StatusCode::kResourceExhausted:
+      code = grpc::StatusCode::RESOURCE_EXHAUSTED;
+      break;
+    case absl::StatusCode::kFailedPrecondition:
+      code = grpc::StatusCode::FAILED_PRECONDITION;
+      break;
+    case absl::StatusCode::kAborted:
+      code = grpc::StatusCode::ABORTED;
+      break;
+    case absl::StatusCode::kOutOfRange:
+      code = grpc::StatusCode::OUT_OF_RANGE;
+      break;
+    case absl::StatusCode::kUnimplemented:
+      code = grpc::StatusCode::UNIMPLEMENTED;
+      break;
+    case absl::StatusCode::kInternal:
+      code = grpc::StatusCode::INTERNAL;
+      break;
+    case absl::StatusCode::kUnavailable:
+      code = grpc::StatusCode::UNAVAILABLE;
+      break;
+    case absl::StatusCode::kDataLoss:
+      code = grpc::StatusCode::DATA_LOSS;
+      break;
+    case absl::StatusCode::kUnauthenticated:
+      code = grpc::StatusCode::UNAUTHENTICATED;
+      break;
+    default:
+      break;
   }
   google::rpc::Status details;
   details.set_code(static_cast<int>(code));
@@ -58,7 +88,8 @@ grpc::Status ToGrpc(const absl::Status& s) {
     }
     details.add_details()->PackFrom(bad);
   }
-  return grpc::Status(code, std::string(s.message()), details.SerializeAsString());
+  return grpc::Status(code, std::string(s.message()),
+                      details.SerializeAsString());
 }
 
 std::string ToJson(const google::protobuf::Message& message) {
@@ -69,45 +100,61 @@ std::string ToJson(const google::protobuf::Message& message) {
   return out;
 }
 
-absl::Status FromJson(const std::string& json, google::protobuf::Message* message, bool lenient) {
+absl::Status FromJson(const std::string& json,
+                      google::protobuf::Message* message, bool lenient) {
   google::protobuf::util::JsonParseOptions opts;
   opts.ignore_unknown_fields = lenient;
-  const auto st = google::protobuf::util::JsonStringToMessage(json, message, opts);
+  const auto st =
+      google::protobuf::util::JsonStringToMessage(json, message, opts);
   if (!st.ok()) {
-    return absl::InvalidArgumentError(StrCat(
-        "bad ", message->GetDescriptor()->name(), " JSON: ", std::string(st.message())));
+    return absl::InvalidArgumentError(
+        StrCat("bad ", message->GetDescriptor()->name(),
+               " JSON: ", std::string(st.message())));
   }
   return absl::OkStatus();
 }
 
 absl::StatusOr<storage::SceneKind> SceneKindFromProto(v1::SceneKind kind) {
   switch (kind) {
-    case v1::SCENE_KIND_CITY_MODEL: return storage::SceneKind::kCityModel;
-    case v1::SCENE_KIND_POINT_CLOUD: return storage::SceneKind::kPointCloud;
-    case v1::SCENE_KIND_MESH: return storage::SceneKind::kMesh;
-    case v1::SCENE_KIND_WAYPOINTS: return storage::SceneKind::kWaypoints;
+    case v1::SCENE_KIND_CITY_MODEL:
+      return storage::SceneKind::kCityModel;
+    case v1::SCENE_KIND_POINT_CLOUD:
+      return storage::SceneKind::kPointCloud;
+    case v1::SCENE_KIND_MESH:
+      return storage::SceneKind::kMesh;
+    case v1::SCENE_KIND_WAYPOINTS:
+      return storage::SceneKind::kWaypoints;
     default:
       return absl::InvalidArgumentError(
-          "scene kind must be SCENE_KIND_CITY_MODEL, SCENE_KIND_POINT_CLOUD, SCENE_KIND_MESH or SCENE_KIND_WAYPOINTS");
+          "scene kind must be SCENE_KIND_CITY_MODEL, SCENE_KIND_POINT_CLOUD, "
+          "SCENE_KIND_MESH or SCENE_KIND_WAYPOINTS");
   }
 }
 
 v1::SceneKind SceneKindToProto(storage::SceneKind kind) {
   switch (kind) {
-    case storage::SceneKind::kCityModel: return v1::SCENE_KIND_CITY_MODEL;
-    case storage::SceneKind::kPointCloud: return v1::SCENE_KIND_POINT_CLOUD;
-    case storage::SceneKind::kMesh: return v1::SCENE_KIND_MESH;
-    case storage::SceneKind::kWaypoints: return v1::SCENE_KIND_WAYPOINTS;
+    case storage::SceneKind::kCityModel:
+      return v1::SCENE_KIND_CITY_MODEL;
+    case storage::SceneKind::kPointCloud:
+      return v1::SCENE_KIND_POINT_CLOUD;
+    case storage::SceneKind::kMesh:
+      return v1::SCENE_KIND_MESH;
+    case storage::SceneKind::kWaypoints:
+      return v1::SCENE_KIND_WAYPOINTS;
   }
   return v1::SCENE_KIND_UNSPECIFIED;
 }
 
 std::string_view SceneKindName(storage::SceneKind kind) {
   switch (kind) {
-    case storage::SceneKind::kCityModel: return "city-model";
-    case storage::SceneKind::kPointCloud: return "point-cloud";
-    case storage::SceneKind::kMesh: return "mesh";
-    case storage::SceneKind::kWaypoints: return "waypoints";
+    case storage::SceneKind::kCityModel:
+      return "city-model";
+    case storage::SceneKind::kPointCloud:
+      return "point-cloud";
+    case storage::SceneKind::kMesh:
+      return "mesh";
+    case storage::SceneKind::kWaypoints:
+      return "waypoints";
   }
   return "unknown";
 }
@@ -117,7 +164,8 @@ v1::JobState JobStateToProto(storage::JobState s) {
 }
 
 absl::StatusOr<storage::JobState> JobStateFromProto(v1::JobState s) {
-  if (s < v1::JOB_STATE_QUEUED || s > v1::JOB_STATE_CANCELLED) return absl::InvalidArgumentError("unknown job state");
+  if (s < v1::JOB_STATE_QUEUED || s > v1::JOB_STATE_CANCELLED)
+    return absl::InvalidArgumentError("unknown job state");
   return static_cast<storage::JobState>(static_cast<int>(s));
 }
 
@@ -134,12 +182,14 @@ void ToProto(const storage::SceneRecord& r, v1::Scene* out) {
   out->set_crs(r.crs);
   out->set_size_bytes(r.size_bytes);
   out->set_sha256(r.sha256);
-  if (!r.stats_json.empty()) (void)FromJson(r.stats_json, out->mutable_stats(), true);
+  if (!r.stats_json.empty())
+    (void)FromJson(r.stats_json, out->mutable_stats(), true);
   SetTimestamp(r.created_at_ms, out->mutable_created_at());
 }
 
-void ToProto(const storage::JobRecord& r, const std::vector<storage::ArtifactInfo>& artifacts, bool with_result,
-             v1::Job* out) {
+void ToProto(const storage::JobRecord& r,
+             const std::vector<storage::ArtifactInfo>& artifacts,
+             bool with_result, v1::Job* out) {
   out->set_id(r.id);
   const JobKind* kind = FindJobKind(r.type);
   out->set_type(kind ? kind->type : v1::JOB_TYPE_UNSPECIFIED);
@@ -151,8 +201,10 @@ void ToProto(const storage::JobRecord& r, const std::vector<storage::ArtifactInf
   out->set_attempt(r.attempt);
   out->set_max_attempts(r.max_attempts);
   out->set_error(r.error);
-  if (!r.progress_json.empty()) (void)FromJson(r.progress_json, out->mutable_progress(), true);
-  if (with_result && !r.result_json.empty()) (void)FromJson(r.result_json, out->mutable_result(), true);
+  if (!r.progress_json.empty())
+    (void)FromJson(r.progress_json, out->mutable_progress(), true);
+  if (with_result && !r.result_json.empty())
+    (void)FromJson(r.result_json, out->mutable_result(), true);
   for (const auto& a : artifacts) {
     auto* info = out->add_artifacts();
     info->set_name(a.name);
@@ -160,16 +212,21 @@ void ToProto(const storage::JobRecord& r, const std::vector<storage::ArtifactInf
     info->set_size_bytes(a.size_bytes);
   }
   SetTimestamp(r.created_at_ms, out->mutable_created_at());
-  if (r.started_at_ms > 0) SetTimestamp(r.started_at_ms, out->mutable_started_at());
-  if (r.finished_at_ms > 0) SetTimestamp(r.finished_at_ms, out->mutable_finished_at());
+  if (r.started_at_ms > 0)
+    SetTimestamp(r.started_at_ms, out->mutable_started_at());
+  if (r.finished_at_ms > 0)
+    SetTimestamp(r.finished_at_ms, out->mutable_finished_at());
   out->set_last_event_seq(r.last_event_seq);
 }
 
 v1::RouteOutcome ToProto(routing::TspOutcome outcome) {
   switch (outcome) {
-    case routing::TspOutcome::kTrivial: return v1::ROUTE_OUTCOME_TRIVIAL;
-    case routing::TspOutcome::kIterationLimit: return v1::ROUTE_OUTCOME_ITERATION_LIMIT;
-    case routing::TspOutcome::kTimeBudget: return v1::ROUTE_OUTCOME_TIME_BUDGET;
+    case routing::TspOutcome::kTrivial:
+      return v1::ROUTE_OUTCOME_TRIVIAL;
+    case routing::TspOutcome::kIterationLimit:
+      return v1::ROUTE_OUTCOME_ITERATION_LIMIT;
+    case routing::TspOutcome::kTimeBudget:
+      return v1::ROUTE_OUTCOME_TIME_BUDGET;
   }
   return v1::ROUTE_OUTCOME_UNSPECIFIED;
 }
@@ -178,22 +235,29 @@ absl::Status StateFromJson(const std::string& json, v1::StateChange* out) {
   // The store writes {"state": "QUEUED", "attempt": n, "message": ...}
   // (storage::StateEventJson, shared by every Store); the API enum is
   // JOB_STATE_QUEUED. Accept both spellings and numbers.
-  const auto doc = nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
-  if (!doc.is_object()) return absl::DataLossError("state event is not a JSON object");
+  const auto doc =
+      nlohmann::json::parse(json, nullptr, /*allow_exceptions=*/false);
+  if (!doc.is_object())
+    return absl::DataLossError("state event is not a JSON object");
   const auto state = doc.find("state");
   v1::JobState value = v1::JOB_STATE_UNSPECIFIED;
   if (state != doc.end() && state->is_string()) {
     std::string name = state->get<std::string>();
     if (name.rfind("JOB_STATE_", 0) != 0) name = "JOB_STATE_" + name;
-    if (!v1::JobState_Parse(name, &value)) return absl::DataLossError(StrCat("unknown job state '", name, "'"));
-  } else if (state != doc.end() && state->is_number_integer() && v1::JobState_IsValid(state->get<int>())) {
+    if (!v1::JobState_Parse(name, &value))
+      return absl::DataLossError(StrCat("unknown job state '", name, "'"));
+  } else if (state != doc.end() && state->is_number_integer() &&
+             v1::JobState_IsValid(state->get<int>())) {
     value = static_cast<v1::JobState>(state->get<int>());
   } else {
     return absl::DataLossError("state event without a valid state");
   }
   out->set_state(value);
-  if (const auto a = doc.find("attempt"); a != doc.end() && a->is_number_integer()) out->set_attempt(a->get<int>());
-  if (const auto m = doc.find("message"); m != doc.end() && m->is_string()) out->set_message(m->get<std::string>());
+  if (const auto a = doc.find("attempt");
+      a != doc.end() && a->is_number_integer())
+    out->set_attempt(a->get<int>());
+  if (const auto m = doc.find("message"); m != doc.end() && m->is_string())
+    out->set_message(m->get<std::string>());
   return absl::OkStatus();
 }
 
@@ -201,12 +265,15 @@ absl::Status ToProto(const storage::EventRecord& r, v1::JobEvent* out) {
   out->set_job_id(r.job_id);
   out->set_seq(r.seq);
   SetTimestamp(r.time_ms, out->mutable_time());
-  if (r.kind == storage::kEventState) return StateFromJson(r.payload_json, out->mutable_state());
-  if (r.kind == storage::kEventProgress) return FromJson(r.payload_json, out->mutable_progress());
+  if (r.kind == storage::kEventState)
+    return StateFromJson(r.payload_json, out->mutable_state());
+  if (r.kind == storage::kEventProgress)
+    return FromJson(r.payload_json, out->mutable_progress());
   if (r.kind == storage::kEventIntermediate) {
     return FromJson(r.payload_json, out->mutable_intermediate());
   }
-  if (r.kind == storage::kEventResult) return FromJson(r.payload_json, out->mutable_result());
+  if (r.kind == storage::kEventResult)
+    return FromJson(r.payload_json, out->mutable_result());
   return absl::DataLossError(StrCat("unknown event kind '", r.kind, "'"));
 }
 
@@ -222,10 +289,18 @@ void ToProto(const mission::Mission& m, v1::Mission* out) {
     p->set_index(index++);
     p->set_source_index(w.source_index);
     switch (w.role) {
-      case mission::WaypointRole::kTakeoff: p->set_role(v1::WAYPOINT_ROLE_TAKEOFF); break;
-      case mission::WaypointRole::kSurvey: p->set_role(v1::WAYPOINT_ROLE_SURVEY); break;
-      case mission::WaypointRole::kReturn: p->set_role(v1::WAYPOINT_ROLE_RETURN); break;
-      case mission::WaypointRole::kTransit: p->set_role(v1::WAYPOINT_ROLE_TRANSIT); break;
+      case mission::WaypointRole::kTakeoff:
+        p->set_role(v1::WAYPOINT_ROLE_TAKEOFF);
+        break;
+      case mission::WaypointRole::kSurvey:
+        p->set_role(v1::WAYPOINT_ROLE_SURVEY);
+        break;
+      case mission::WaypointRole::kReturn:
+        p->set_role(v1::WAYPOINT_ROLE_RETURN);
+        break;
+      case mission::WaypointRole::kTransit:
+        p->set_role(v1::WAYPOINT_ROLE_TRANSIT);
+        break;
     }
     p->mutable_position()->set_x(w.position.x());
     p->mutable_position()->set_y(w.position.y());
@@ -241,7 +316,8 @@ void ToProto(const mission::Mission& m, v1::Mission* out) {
     p->set_heading_deg(w.heading_rad * kRadToDeg);
     p->set_gimbal_pitch_deg(w.gimbal_pitch_rad * kRadToDeg);
     for (const auto a : w.actions) {
-      if (a == mission::ActionType::kTakePhoto) p->add_actions()->set_type(v1::ACTION_TYPE_TAKE_PHOTO);
+      if (a == mission::ActionType::kTakePhoto)
+        p->add_actions()->set_type(v1::ACTION_TYPE_TAKE_PHOTO);
     }
   }
 }

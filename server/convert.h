@@ -27,14 +27,14 @@ grpc::Status ToGrpc(const absl::Status& status);
 // parse strictly; `lenient` ignores unknown fields and enum names (stored
 // data written by another version).
 std::string ToJson(const google::protobuf::Message& message);
-absl::Status FromJson(const std::string& json, google::protobuf::Message* message, bool lenient = false);
+absl::Status FromJson(const std::string& json,
+                      google::protobuf::Message* message, bool lenient = false);
 // A state event's payload (storage::StateEventJson) as the API message.
 absl::Status StateFromJson(const std::string& json, v1::StateChange* out);
 
 absl::StatusOr<storage::SceneKind> SceneKindFromProto(v1::SceneKind kind);
 v1::SceneKind SceneKindToProto(storage::SceneKind kind);
 std::string_view SceneKindName(storage::SceneKind kind);
-
 
 v1::JobState JobStateToProto(storage::JobState state);
 absl::StatusOr<storage::JobState> JobStateFromProto(v1::JobState state);
@@ -43,7 +43,8 @@ void ToProto(const storage::SceneRecord& record, v1::Scene* out);
 // A job as the API shows it: params typed from the stored JSON, the
 // result only when `with_result` (GetJob, not ListJobs), and the artifact
 // list.
-void ToProto(const storage::JobRecord& record, const std::vector<storage::ArtifactInfo>& artifacts,
+void ToProto(const storage::JobRecord& record,
+             const std::vector<storage::ArtifactInfo>& artifacts,
              bool with_result, v1::Job* out);
 v1::RouteOutcome ToProto(routing::TspOutcome outcome);
 // InvalidArgument / DataLoss if the stored payload does not parse.
@@ -51,6 +52,5 @@ absl::Status ToProto(const storage::EventRecord& record, v1::JobEvent* out);
 void ToProto(const mission::Mission& mission, v1::Mission* out);
 
 void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out);
-
 
 }  // namespace vantage::server

@@ -4,8 +4,11 @@
 
 namespace vantage::server {
 
-EventHub::EventHub(std::chrono::milliseconds poll_interval, LastSeqFn last_seq_of)
-    : poll_interval_(poll_interval), last_seq_of_(std::move(last_seq_of)), ticker_([this] { Tick(); }) {}
+EventHub::EventHub(std::chrono::milliseconds poll_interval,
+                   LastSeqFn last_seq_of)
+    : poll_interval_(poll_interval),
+      last_seq_of_(std::move(last_seq_of)),
+      ticker_([this] { Tick(); }) {}
 
 EventHub::~EventHub() {
   {

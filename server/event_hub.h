@@ -33,7 +33,8 @@ class EventHub {
   using LastSeqFn = std::function<int64_t(const std::string& job_id)>;
 
   // Without last_seq_of the ticker wakes every watched job each interval.
-  EventHub(std::chrono::milliseconds poll_interval, LastSeqFn last_seq_of = nullptr);
+  EventHub(std::chrono::milliseconds poll_interval,
+           LastSeqFn last_seq_of = nullptr);
   ~EventHub();  // stops the ticker
 
   // Returns a token for Unsubscribe. The callback may run until Unsubscribe

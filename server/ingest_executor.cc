@@ -6,8 +6,10 @@
 
 namespace vantage::server {
 
-IngestExecutor::IngestExecutor(int threads, int64_t memory_budget_bytes) : budget_(memory_budget_bytes) {
-  for (int i = 0; i < std::max(1, threads); ++i) threads_.emplace_back([this] { Loop(); });
+IngestExecutor::IngestExecutor(int threads, int64_t memory_budget_bytes)
+    : budget_(memory_budget_bytes) {
+  for (int i = 0; i < std::max(1, threads); ++i)
+    threads_.emplace_back([this] { Loop(); });
 }
 
 IngestExecutor::~IngestExecutor() {
@@ -19,11 +21,13 @@ IngestExecutor::~IngestExecutor() {
   for (auto& t : threads_) t.join();
 }
 
-absl::Status IngestExecutor::Submit(int64_t estimated_bytes, std::function<void()> task) {
+absl::Status IngestExecutor::Submit(int64_t estimated_bytes,
+                                    std::function<void()> task) {
   if (estimated_bytes > budget_) {
-    return absl::ResourceExhaustedError(StrCat("validating this scene needs about ", estimated_bytes >> 20,
-                                               " MiB, more than the server's ingest budget of ", budget_ >> 20,
-                                               " MiB (vantaged --ingest-memory-mb)"));
+    return absl::ResourceExhaustedError(
+        StrCat("validating this scene needs about ", estimated_bytes >> 20,
+               " MiB, more than the server's ingest budget of ", budget_ >> 20,
+               " MiB (vantaged --ingest-memory-mb)"));
   }
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -38,7 +42,10 @@ void IngestExecutor::Loop() {
   while (true) {
     // FIFO: the head waits for room rather than being overtaken forever by
     // small tasks.
-    cv_.wait(lock, [this] { return (stop_ && queue_.empty()) || (!queue_.empty() && in_use_ + queue_.front().bytes <= budget_); });
+    cv_.wait(lock, [this] {
+      return (stop_ && queue_.empty()) ||
+             (!queue_.empty() && in_use_ + queue_.front().bytes <= budget_);
+    });
     if (queue_.empty()) return;
     Task t = std::move(queue_.front());
     queue_.pop_front();
@@ -59,7 +66,8 @@ int64_t EstimateIngestBytes(const std::string& format, int64_t size) {
   if (format == "geojson") factor = 24;
   if (format == "las") return (int64_t{64} << 20);  // streamed in batches
   if (format == "csv") factor = 2;
-  if (size > (int64_t{1} << 40)) return INT64_MAX;  // never fits: no overflow below
+  if (size > (int64_t{1} << 40))
+    return INT64_MAX;  // never fits: no overflow below
   return (int64_t{16} << 20) + size * factor;
 }
 

@@ -29,9 +29,12 @@ struct JobOutput {
   std::vector<storage::Artifact> artifacts;
 };
 
-using JobPipeline = std::function<absl::StatusOr<JobOutput>(const JobInput&, const CancelToken&, ProgressSink&)>;
+using JobPipeline = std::function<absl::StatusOr<JobOutput>(
+    const JobInput&, const CancelToken&, ProgressSink&)>;
 
 // Artifact name of mission `uav_index` of a job.
-inline std::string MissionArtifactName(int uav_index) { return "mission/" + std::to_string(uav_index); }
+inline std::string MissionArtifactName(int uav_index) {
+  return "mission/" + std::to_string(uav_index);
+}
 
 }  // namespace vantage::server

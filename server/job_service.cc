@@ -1,16 +1,15 @@
 #include "server/job_service.h"
 
 #include <fmt/ranges.h>
+#include <spdlog/spdlog.h>
 
 #include <deque>
 #include <mutex>
 
-#include <spdlog/spdlog.h>
-
-#include "core/common/status_macros.h"
-#include "core/common/strings.h"
 #include "core/common/params.h"
+#include "core/common/status_macros.h"
 #include "core/common/status_reason.h"
+#include "core/common/strings.h"
 #include "server/convert.h"
 #include "server/pipelines/registry.h"
 #include "server/reactors.h"
@@ -25,19 +24,25 @@ constexpr size_t kMaxLabels = 32;
 constexpr size_t kMaxLabelKey = 63;
 constexpr size_t kMaxLabelValue = 256;
 
-absl::Status ValidateLabels(const google::protobuf::Map<std::string, std::string>& labels) {
-  if (labels.size() > kMaxLabels) return params::FieldError("labels", StrCat("at most ", kMaxLabels, " labels"));
+absl::Status ValidateLabels(
+    const google::protobuf::Map<std::string, std::string>& labels) {
+  if (labels.size() > kMaxLabels)
+    return params::FieldError("labels",
+                              StrCat("at most ", kMaxLabels, " labels"));
   for (const auto& [k, v] : labels) {
     bool ok = !k.empty() && k.size() <= kMaxLabelKey;
     for (const char c : k) {
-      ok &= (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' || c == '.' || c == '-';
+      ok &= (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
+            c == '.' || c == '-';
     }
     if (!ok) {
       return params::FieldError(StrCat("labels.", k.substr(0, kMaxLabelKey)),
                                 "keys are 1-63 characters of [a-z0-9_.-]");
     }
     if (v.size() > kMaxLabelValue) {
-      return params::FieldError(StrCat("labels.", k), StrCat("values are at most ", kMaxLabelValue, " characters"));
+      return params::FieldError(
+          StrCat("labels.", k),
+          StrCat("values are at most ", kMaxLabelValue, " characters"));
     }
   }
   return absl::OkStatus();
@@ -57,8 +62,10 @@ std::string PeerHost(const std::string& peer) {
 // racing with the end of the stream never touches a deleted reactor.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
  public:
-  WatchReactor(const ServiceDeps& deps, std::string job_id, int64_t after_seq, WatchLimiter::Slot slot)
-      : core_(std::make_shared<Core>(deps, std::move(job_id), after_seq, this)), slot_(std::move(slot)) {
+  WatchReactor(const ServiceDeps& deps, std::string job_id, int64_t after_seq,
+               WatchLimiter::Slot slot)
+      : core_(std::make_shared<Core>(deps, std::move(job_id), after_seq, this)),
+        slot_(std::move(slot)) {
     if (!slot_.ok()) {
       std::lock_guard<std::recursive_mutex> lock(core_->mu);
       core_->finished = true;
@@ -116,7 +123,11 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
  private:
   struct Core {
     Core(const ServiceDeps& d, std::string id, int64_t after, WatchReactor* r)
-        : deps(d), job_id(std::move(id)), last_seq(after), read_seq(after), reactor(r) {}
+        : deps(d),
+          job_id(std::move(id)),
+          last_seq(after),
+          read_seq(after),
+          reactor(r) {}
 
     // Writes the next event if none is in flight; finishes after the
     // job's last event. Called from gRPC and hub threads.
@@ -125,7 +136,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
       if (reactor == nullptr || finished || writing) return;
       if (cancelled) {
         finished = true;
-        reactor->Finish(grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by client"));
+        reactor->Finish(
+            grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by client"));
         return;
       }
       if (pending.empty()) {
@@ -153,7 +165,8 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
           if (!events->empty()) {
             // Only skipped events in this batch: read the next one now.
             continue_reading = true;
-          } else if (storage::IsTerminal(job->state) && job->last_event_seq <= read_seq) {
+          } else if (storage::IsTerminal(job->state) &&
+                     job->last_event_seq <= read_seq) {
             finished = true;
             reactor->Finish(grpc::Status::OK);
           }
@@ -187,32 +200,35 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   bool subscribed_ = false;
 };
 
-
 }  // namespace
 
-grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(grpc::CallbackServerContext*,
-                                                                       const v1::GetJobArtifactRequest* req) {
+grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(
+    grpc::CallbackServerContext*, const v1::GetJobArtifactRequest* req) {
   absl::StatusOr<std::string> data;
   std::string media_type;
   if (auto job = deps_.store->GetJob(req->job_id()); !job.ok()) {
     data = WithReason(job.status(), "JOB_NOT_FOUND");
-  } else if (auto art = deps_.store->GetArtifact(req->job_id(), req->name()); !art.ok()) {
+  } else if (auto art = deps_.store->GetArtifact(req->job_id(), req->name());
+             !art.ok()) {
     data = WithReason(art.status(), "ARTIFACT_NOT_FOUND");
   } else {
     data = std::move(art->data);
     media_type = art->media_type;
   }
-  return new BytesWriteReactor<v1::ArtifactChunk>(std::move(data),
-                                                  [media_type](v1::ArtifactChunk* c) { c->set_media_type(media_type); });
+  return new BytesWriteReactor<v1::ArtifactChunk>(
+      std::move(data),
+      [media_type](v1::ArtifactChunk* c) { c->set_media_type(media_type); });
 }
 
-absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
+absl::Status JobService::Submit(const v1::SubmitJobRequest& req,
+                                v1::SubmitJobResponse* resp) {
   ASSIGN_OR_RETURN(const JobKind* kind, FindJobKind(req.type()));
   if (req.idempotency_key().size() > kMaxIdempotencyKey) {
     return params::FieldError("idempotency_key", "longer than 128 characters");
   }
   RETURN_IF_ERROR(ValidateLabels(req.labels()));
-  ASSIGN_OR_RETURN(const google::protobuf::Message* params, SubmittedParams(req, *kind));
+  ASSIGN_OR_RETURN(const google::protobuf::Message* params,
+                   SubmittedParams(req, *kind));
   RETURN_IF_ERROR(kind->validate(*params));
 
   storage::NewJob job;
@@ -243,17 +259,21 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobRe
   } else {
     auto by_role = AssignSceneRoles(*kind, std::move(scenes));
     if (!by_role.ok()) {
-      return absl::IsFailedPrecondition(by_role.status()) ? WithReason(by_role.status(), "SCENE_ROLE_MISMATCH")
-                                                          : by_role.status();
+      return absl::IsFailedPrecondition(by_role.status())
+                 ? WithReason(by_role.status(), "SCENE_ROLE_MISMATCH")
+                 : by_role.status();
     }
     for (const auto& s : *by_role) job.scene_ids.push_back(s.id);
   }
   auto out = deps_.store->SubmitJob(job, deps_.clock());
   if (!out.ok()) {
-    return absl::IsAlreadyExists(out.status()) ? WithReason(out.status(), "IDEMPOTENCY_KEY_REUSED") : out.status();
+    return absl::IsAlreadyExists(out.status())
+               ? WithReason(out.status(), "IDEMPOTENCY_KEY_REUSED")
+               : out.status();
   }
   if (out->created) {
-    spdlog::info("[job {}] submitted: {} over {}", out->job.id, kind->name, fmt::join(job.scene_ids, ","));
+    spdlog::info("[job {}] submitted: {} over {}", out->job.id, kind->name,
+                 fmt::join(job.scene_ids, ","));
     deps_.hub->Notify(out->job.id);
     deps_.workers->Wake();
   }
@@ -262,28 +282,32 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req, v1::SubmitJobRe
   return absl::OkStatus();
 }
 
-grpc::ServerUnaryReactor* JobService::SubmitJob(grpc::CallbackServerContext* ctx,
-                                                const v1::SubmitJobRequest* req,
-                                                v1::SubmitJobResponse* resp) {
+grpc::ServerUnaryReactor* JobService::SubmitJob(
+    grpc::CallbackServerContext* ctx, const v1::SubmitJobRequest* req,
+    v1::SubmitJobResponse* resp) {
   return FinishUnary(ctx, Submit(*req, resp));
 }
 
-grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx, const v1::GetJobRequest* req,
+grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx,
+                                             const v1::GetJobRequest* req,
                                              v1::Job* resp) {
   auto job = deps_.store->GetJob(req->job_id());
-  if (!job.ok()) return FinishUnary(ctx, WithReason(job.status(), "JOB_NOT_FOUND"));
+  if (!job.ok())
+    return FinishUnary(ctx, WithReason(job.status(), "JOB_NOT_FOUND"));
   auto artifacts = deps_.store->ListArtifacts(req->job_id());
   if (!artifacts.ok()) return FinishUnary(ctx, artifacts.status());
   ToProto(*job, *artifacts, true, resp);
   return FinishUnary(ctx, absl::OkStatus());
 }
 
-grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx, const v1::ListJobsRequest* req,
+grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
+                                               const v1::ListJobsRequest* req,
                                                v1::ListJobsResponse* resp) {
   storage::JobFilter filter;
   if (req->state() != v1::JOB_STATE_UNSPECIFIED) {
     auto s = JobStateFromProto(req->state());
-    if (!s.ok()) return FinishUnary(ctx, params::FieldError("state", "unknown job state"));
+    if (!s.ok())
+      return FinishUnary(ctx, params::FieldError("state", "unknown job state"));
     filter.state = *s;
   }
   if (req->type() != v1::JOB_TYPE_UNSPECIFIED) {
@@ -293,7 +317,8 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
   }
   for (const auto& [k, v] : req->labels()) filter.labels[k] = v;
   if (req->page_size() < 0 || req->page_size() > 1000) {
-    return FinishUnary(ctx, params::FieldError("page_size", "must be in [0, 1000] (0: 100)"));
+    return FinishUnary(
+        ctx, params::FieldError("page_size", "must be in [0, 1000] (0: 100)"));
   }
   const int size = req->page_size() == 0 ? kDefaultPageSize : req->page_size();
   auto page = deps_.store->ListJobs(filter, size, req->page_token());
@@ -305,8 +330,9 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
   return FinishUnary(ctx, page.status());
 }
 
-grpc::ServerUnaryReactor* JobService::DeleteJob(grpc::CallbackServerContext* ctx, const v1::DeleteJobRequest* req,
-                                                v1::DeleteJobResponse*) {
+grpc::ServerUnaryReactor* JobService::DeleteJob(
+    grpc::CallbackServerContext* ctx, const v1::DeleteJobRequest* req,
+    v1::DeleteJobResponse*) {
   absl::Status s = deps_.store->DeleteJob(req->job_id());
   if (s.ok()) {
     spdlog::info("[job {}] deleted by {}", req->job_id(), ctx->peer());
@@ -319,15 +345,16 @@ grpc::ServerUnaryReactor* JobService::DeleteJob(grpc::CallbackServerContext* ctx
   return FinishUnary(ctx, s);
 }
 
-grpc::ServerUnaryReactor* JobService::DescribeJobTypes(grpc::CallbackServerContext* ctx,
-                                                       const v1::DescribeJobTypesRequest*,
-                                                       v1::DescribeJobTypesResponse* resp) {
+grpc::ServerUnaryReactor* JobService::DescribeJobTypes(
+    grpc::CallbackServerContext* ctx, const v1::DescribeJobTypesRequest*,
+    v1::DescribeJobTypesResponse* resp) {
   for (const JobKind& k : JobKinds()) Describe(k, resp->add_job_types());
   return FinishUnary(ctx, absl::OkStatus());
 }
 
-grpc::ServerUnaryReactor* JobService::CancelJob(grpc::CallbackServerContext* ctx,
-                                                const v1::CancelJobRequest* req, v1::Job* resp) {
+grpc::ServerUnaryReactor* JobService::CancelJob(
+    grpc::CallbackServerContext* ctx, const v1::CancelJobRequest* req,
+    v1::Job* resp) {
   auto job = deps_.store->RequestCancel(req->job_id(), deps_.clock());
   if (job.ok()) {
     spdlog::info("[job {}] cancel requested", job->id);
@@ -340,22 +367,26 @@ grpc::ServerUnaryReactor* JobService::CancelJob(grpc::CallbackServerContext* ctx
   return FinishUnary(ctx, job.status());
 }
 
-grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(grpc::CallbackServerContext* ctx,
-                                                             const v1::WatchJobRequest* req) {
-  return new WatchReactor(deps_, req->job_id(), std::max<int64_t>(0, req->after_seq()),
+grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(
+    grpc::CallbackServerContext* ctx, const v1::WatchJobRequest* req) {
+  return new WatchReactor(deps_, req->job_id(),
+                          std::max<int64_t>(0, req->after_seq()),
                           watch_limiter_.Acquire(PeerHost(ctx->peer())));
 }
 
 WatchLimiter::Slot WatchLimiter::Acquire(const std::string& peer) {
   std::lock_guard<std::mutex> lock(mu_);
   if (total_ >= max_total_) {
-    return Slot(WithReason(absl::ResourceExhaustedError(StrCat("the server has ", total_, " open WatchJob streams, its limit")),
-                           "TOO_MANY_STREAMS"));
+    return Slot(WithReason(
+        absl::ResourceExhaustedError(StrCat(
+            "the server has ", total_, " open WatchJob streams, its limit")),
+        "TOO_MANY_STREAMS"));
   }
   int& n = per_peer_[peer];
   if (n >= max_per_peer_) {
-    return Slot(WithReason(absl::ResourceExhaustedError(StrCat("client ", peer, " has ", n,
-                                                                " open WatchJob streams, the per-client limit")),
+    return Slot(WithReason(absl::ResourceExhaustedError(StrCat(
+                               "client ", peer, " has ", n,
+                               " open WatchJob streams, the per-client limit")),
                            "TOO_MANY_STREAMS"));
   }
   ++n;

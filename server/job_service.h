@@ -15,14 +15,19 @@ namespace vantage::server {
 // RESOURCE_EXHAUSTED status. Thread-safe.
 class WatchLimiter {
  public:
-  WatchLimiter(int max_total, int max_per_peer) : max_total_(max_total), max_per_peer_(max_per_peer) {}
+  WatchLimiter(int max_total, int max_per_peer)
+      : max_total_(max_total), max_per_peer_(max_per_peer) {}
 
   class Slot {
    public:
     Slot() = default;
     explicit Slot(absl::Status refused) : status_(std::move(refused)) {}
-    Slot(WatchLimiter* owner, std::string peer) : owner_(owner), peer_(std::move(peer)) {}
-    Slot(Slot&& o) noexcept : owner_(std::exchange(o.owner_, nullptr)), peer_(std::move(o.peer_)), status_(o.status_) {}
+    Slot(WatchLimiter* owner, std::string peer)
+        : owner_(owner), peer_(std::move(peer)) {}
+    Slot(Slot&& o) noexcept
+        : owner_(std::exchange(o.owner_, nullptr)),
+          peer_(std::move(o.peer_)),
+          status_(o.status_) {}
     Slot& operator=(Slot&& o) noexcept {
       if (this != &o) {
         Reset();
@@ -62,31 +67,39 @@ class WatchLimiter {
 class JobService final : public v1::JobService::CallbackService {
  public:
   explicit JobService(ServiceDeps deps)
-      : deps_(std::move(deps)), watch_limiter_(deps_.max_watch_streams, deps_.max_watch_streams_per_peer) {}
+      : deps_(std::move(deps)),
+        watch_limiter_(deps_.max_watch_streams,
+                       deps_.max_watch_streams_per_peer) {}
 
   grpc::ServerUnaryReactor* SubmitJob(grpc::CallbackServerContext* context,
                                       const v1::SubmitJobRequest* request,
                                       v1::SubmitJobResponse* response) override;
   grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext* context,
-                                   const v1::GetJobRequest* request, v1::Job* response) override;
+                                   const v1::GetJobRequest* request,
+                                   v1::Job* response) override;
   grpc::ServerUnaryReactor* ListJobs(grpc::CallbackServerContext* context,
                                      const v1::ListJobsRequest* request,
                                      v1::ListJobsResponse* response) override;
   grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext* context,
                                       const v1::CancelJobRequest* request,
                                       v1::Job* response) override;
-  grpc::ServerUnaryReactor* DeleteJob(grpc::CallbackServerContext* context, const v1::DeleteJobRequest* request,
+  grpc::ServerUnaryReactor* DeleteJob(grpc::CallbackServerContext* context,
+                                      const v1::DeleteJobRequest* request,
                                       v1::DeleteJobResponse* response) override;
-  grpc::ServerUnaryReactor* DescribeJobTypes(grpc::CallbackServerContext* context,
-                                             const v1::DescribeJobTypesRequest* request,
-                                             v1::DescribeJobTypesResponse* response) override;
-  grpc::ServerWriteReactor<v1::JobEvent>* WatchJob(grpc::CallbackServerContext* context,
-                                                   const v1::WatchJobRequest* request) override;
-  grpc::ServerWriteReactor<v1::ArtifactChunk>* GetJobArtifact(grpc::CallbackServerContext* context,
-                                                             const v1::GetJobArtifactRequest* request) override;
+  grpc::ServerUnaryReactor* DescribeJobTypes(
+      grpc::CallbackServerContext* context,
+      const v1::DescribeJobTypesRequest* request,
+      v1::DescribeJobTypesResponse* response) override;
+  grpc::ServerWriteReactor<v1::JobEvent>* WatchJob(
+      grpc::CallbackServerContext* context,
+      const v1::WatchJobRequest* request) override;
+  grpc::ServerWriteReactor<v1::ArtifactChunk>* GetJobArtifact(
+      grpc::CallbackServerContext* context,
+      const v1::GetJobArtifactRequest* request) override;
 
  private:
-  absl::Status Submit(const v1::SubmitJobRequest& request, v1::SubmitJobResponse* response);
+  absl::Status Submit(const v1::SubmitJobRequest& request,
+                      v1::SubmitJobResponse* response);
   ServiceDeps deps_;
   WatchLimiter watch_limiter_;
 };

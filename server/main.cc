@@ -2,13 +2,12 @@
 
 #include <pthread.h>
 #include <signal.h>
-
-#include <cstdio>
-#include <fstream>
-
-#include <CLI/CLI.hpp>
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <fstream>
 
 #include "server/pipelines/registry.h"
 #include "server/server.h"
@@ -21,50 +20,71 @@ int main(int argc, char** argv) {
   double lease_s = 30;
   int64_t grace_ms = 2000;
 
-  CLI::App app{"vantaged - UAV image-acquisition planning service (gRPC API vantage.v1)"};
-  app.add_option("--listen", o.listen, "host:port to serve on (port 0: pick a free one)")
+  CLI::App app{
+      "vantaged - UAV image-acquisition planning service (gRPC API "
+      "vantage.v1)"};
+  app.add_option("--listen", o.listen,
+                 "host:port to serve on (port 0: pick a free one)")
       ->capture_default_str();
-  app.add_option("--data-dir", o.data_dir, "directory for the database and scene payloads")
+  app.add_option("--data-dir", o.data_dir,
+                 "directory for the database and scene payloads")
       ->capture_default_str();
-  app.add_option("--workers", o.workers, "job worker threads")->capture_default_str();
-  app.add_option("--max-upload-mb", o.max_upload_mb, "largest accepted scene, MiB")
+  app.add_option("--workers", o.workers, "job worker threads")
       ->capture_default_str();
-  app.add_option("--lease-seconds", lease_s,
-                 "job lease; a crashed worker's job is re-run after at most this long")
+  app.add_option("--max-upload-mb", o.max_upload_mb,
+                 "largest accepted scene, MiB")
       ->capture_default_str();
-  app.add_option("--max-attempts", o.max_attempts, "attempts before a job whose worker keeps "
-                                                   "dying is FAILED")
+  app.add_option(
+         "--lease-seconds", lease_s,
+         "job lease; a crashed worker's job is re-run after at most this long")
       ->capture_default_str();
-  app.add_option("--shutdown-grace-ms", grace_ms, "time open calls get on SIGTERM")
+  app.add_option("--max-attempts", o.max_attempts,
+                 "attempts before a job whose worker keeps "
+                 "dying is FAILED")
+      ->capture_default_str();
+  app.add_option("--shutdown-grace-ms", grace_ms,
+                 "time open calls get on SIGTERM")
       ->capture_default_str();
   app.add_option("--log-level", log_level, "trace, debug, info, warn, error")
       ->capture_default_str();
-  app.add_option("--port-file", port_file, "write the bound port to this file once serving");
-  app.add_option("--max-concurrent-uploads", o.max_concurrent_uploads,
-                 "uploads received at once; more are refused (RESOURCE_EXHAUSTED)")
+  app.add_option("--port-file", port_file,
+                 "write the bound port to this file once serving");
+  app.add_option(
+         "--max-concurrent-uploads", o.max_concurrent_uploads,
+         "uploads received at once; more are refused (RESOURCE_EXHAUSTED)")
       ->capture_default_str();
   double upload_idle_s = 60;
-  app.add_option("--upload-idle-seconds", upload_idle_s, "abort an upload that sends nothing for this long")
+  app.add_option("--upload-idle-seconds", upload_idle_s,
+                 "abort an upload that sends nothing for this long")
       ->capture_default_str();
-  app.add_option("--min-free-disk-mb", o.min_free_disk_mb, "refuse uploads that would leave less free disk")
+  app.add_option("--min-free-disk-mb", o.min_free_disk_mb,
+                 "refuse uploads that would leave less free disk")
       ->capture_default_str();
-  app.add_option("--ingest-threads", o.ingest_threads, "threads validating uploaded scenes")->capture_default_str();
+  app.add_option("--ingest-threads", o.ingest_threads,
+                 "threads validating uploaded scenes")
+      ->capture_default_str();
   app.add_option("--ingest-memory-mb", o.ingest_memory_mb,
-                 "memory budget of scene validation; a scene that needs more is refused")
+                 "memory budget of scene validation; a scene that needs more "
+                 "is refused")
       ->capture_default_str();
-  app.add_option("--max-watch-streams", o.max_watch_streams, "open WatchJob streams in total")->capture_default_str();
+  app.add_option("--max-watch-streams", o.max_watch_streams,
+                 "open WatchJob streams in total")
+      ->capture_default_str();
   app.add_option("--max-watch-streams-per-client", o.max_watch_streams_per_peer,
                  "open WatchJob streams per client host")
       ->capture_default_str();
   double orphan_grace_s = 3600;
   app.add_option("--orphan-grace-seconds", orphan_grace_s,
-                 "payload files without a scene older than this are moved to <data-dir>/quarantine at start")
+                 "payload files without a scene older than this are moved to "
+                 "<data-dir>/quarantine at start")
       ->capture_default_str();
-  app.set_version_flag("--version", "vantaged " + vantage::server::VersionString() + " (" +
-                                        vantage::server::BuildString() + ")");
+  app.set_version_flag("--version",
+                       "vantaged " + vantage::server::VersionString() + " (" +
+                           vantage::server::BuildString() + ")");
   bool print_job_types = false;
   app.add_flag("--print-job-types-markdown", print_job_types,
-               "print every job type's scene roles and params as Markdown (docs/job-types.md) and exit");
+               "print every job type's scene roles and params as Markdown "
+               "(docs/job-types.md) and exit");
   CLI11_PARSE(app, argc, argv);
   if (print_job_types) {
     std::fputs(vantage::server::JobTypesMarkdown().c_str(), stdout);
@@ -88,7 +108,8 @@ int main(int argc, char** argv) {
 
   auto server = vantage::server::VantageServer::Start(o);
   if (!server.ok()) {
-    spdlog::critical("cannot start: {}", std::string(server.status().message()));
+    spdlog::critical("cannot start: {}",
+                     std::string(server.status().message()));
     return 1;
   }
   if (!port_file.empty()) {

@@ -5,38 +5,42 @@
 #include "core/common/strings.h"
 #include "core/mission/mission_io.h"
 #include "server/convert.h"
-#include "server/reactors.h"
 #include "server/job_pipeline.h"
+#include "server/reactors.h"
 
 namespace vantage::server {
 
 namespace {
 
-absl::StatusOr<mission::Mission> LoadMission(const ServiceDeps& deps, const std::string& job_id,
+absl::StatusOr<mission::Mission> LoadMission(const ServiceDeps& deps,
+                                             const std::string& job_id,
                                              int uav_index) {
   ASSIGN_OR_RETURN(const storage::JobRecord job, deps.store->GetJob(job_id));
   if (job.state != storage::JobState::kSucceeded) {
-    return absl::FailedPreconditionError(StrCat("job '", job_id, "' is ",
-                                                storage::JobStateName(job.state),
-                                                "; missions exist once it SUCCEEDED"));
+    return absl::FailedPreconditionError(
+        StrCat("job '", job_id, "' is ", storage::JobStateName(job.state),
+               "; missions exist once it SUCCEEDED"));
   }
-  if (uav_index < 0) return absl::InvalidArgumentError("uav_index must be >= 0");
+  if (uav_index < 0)
+    return absl::InvalidArgumentError("uav_index must be >= 0");
   auto art = deps.store->GetArtifact(job_id, MissionArtifactName(uav_index));
   if (absl::IsNotFound(art.status())) {
-    return absl::NotFoundError(StrCat("job '", job_id, "' has no mission for uav ", uav_index));
+    return absl::NotFoundError(
+        StrCat("job '", job_id, "' has no mission for uav ", uav_index));
   }
   if (!art.ok()) return art.status();
   auto m = mission::MissionFromJson(art->data);
-  if (!m.ok()) return absl::DataLossError(StrCat("stored mission unreadable: ", m.status().message()));
+  if (!m.ok())
+    return absl::DataLossError(
+        StrCat("stored mission unreadable: ", m.status().message()));
   return m;
 }
 
-
 }  // namespace
 
-grpc::ServerUnaryReactor* MissionService::GetMission(grpc::CallbackServerContext* ctx,
-                                                     const v1::GetMissionRequest* req,
-                                                     v1::Mission* resp) {
+grpc::ServerUnaryReactor* MissionService::GetMission(
+    grpc::CallbackServerContext* ctx, const v1::GetMissionRequest* req,
+    v1::Mission* resp) {
   auto m = LoadMission(deps_, req->job_id(), req->uav_index());
   if (m.ok()) {
     ToProto(*m, resp);
@@ -50,21 +54,28 @@ grpc::ServerWriteReactor<v1::ExportMissionChunk>* MissionService::ExportMission(
   absl::StatusOr<mission::MissionFormat> format = mission::MissionFormat::kJson;
   switch (req->format()) {
     case v1::MISSION_FORMAT_UNSPECIFIED:
-    case v1::MISSION_FORMAT_JSON: break;
-    case v1::MISSION_FORMAT_CSV: format = mission::MissionFormat::kCsv; break;
-    default: format = params::FieldError("format", StrCat("unknown mission format ", static_cast<int>(req->format())));
+    case v1::MISSION_FORMAT_JSON:
+      break;
+    case v1::MISSION_FORMAT_CSV:
+      format = mission::MissionFormat::kCsv;
+      break;
+    default:
+      format = params::FieldError(
+          "format",
+          StrCat("unknown mission format ", static_cast<int>(req->format())));
   }
   using Reactor = BytesWriteReactor<v1::ExportMissionChunk>;
   if (!format.ok()) return new Reactor(format.status(), nullptr);
   auto m = LoadMission(deps_, req->job_id(), req->uav_index());
   if (!m.ok()) return new Reactor(m.status(), nullptr);
-  const std::string filename = StrCat(req->job_id(), "-uav", req->uav_index(), ".",
-                                      mission::FileExtension(*format));
+  const std::string filename = StrCat(req->job_id(), "-uav", req->uav_index(),
+                                      ".", mission::FileExtension(*format));
   const std::string media_type(mission::MediaType(*format));
-  return new Reactor(mission::ExportMission(*m, *format), [filename, media_type](v1::ExportMissionChunk* c) {
-    c->set_media_type(media_type);
-    c->set_filename(filename);
-  });
+  return new Reactor(mission::ExportMission(*m, *format),
+                     [filename, media_type](v1::ExportMissionChunk* c) {
+                       c->set_media_type(media_type);
+                       c->set_filename(filename);
+                     });
 }
 
 }  // namespace vantage::server

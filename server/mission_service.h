@@ -13,7 +13,8 @@ class MissionService final : public v1::MissionService::CallbackService {
                                        const v1::GetMissionRequest* request,
                                        v1::Mission* response) override;
   grpc::ServerWriteReactor<v1::ExportMissionChunk>* ExportMission(
-      grpc::CallbackServerContext* context, const v1::ExportMissionRequest* request) override;
+      grpc::CallbackServerContext* context,
+      const v1::ExportMissionRequest* request) override;
 
  private:
   ServiceDeps deps_;

@@ -24,58 +24,70 @@ std::string EnumPrefix(std::string_view enum_name) {
 
 }  // namespace
 
-std::string EnumChoiceName(std::string_view enum_name, std::string_view value_name) {
+std::string EnumChoiceName(std::string_view enum_name,
+                           std::string_view value_name) {
   const std::string prefix = EnumPrefix(enum_name);
   std::string_view rest = value_name;
-  if (rest.substr(0, prefix.size()) == prefix) rest.remove_prefix(prefix.size());
+  if (rest.substr(0, prefix.size()) == prefix)
+    rest.remove_prefix(prefix.size());
   std::string out;
-  for (const char c : rest) out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  for (const char c : rest)
+    out += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   return out;
 }
 
-const FieldDescriptor* ProtoParamsReader::Set(std::string_view name, int cpp_type) {
-  const FieldDescriptor* f = message_.GetDescriptor()->FindFieldByName(std::string(name));
+const FieldDescriptor* ProtoParamsReader::Set(std::string_view name,
+                                              int cpp_type) {
+  const FieldDescriptor* f =
+      message_.GetDescriptor()->FindFieldByName(std::string(name));
   if (f == nullptr || f->is_repeated() || f->cpp_type() != cpp_type) {
     if (status_.ok()) {
-      status_ = absl::InternalError(StrCat(message_.GetDescriptor()->full_name(), " has no field '", name,
-                                           "' of the type the parameter table declares"));
+      status_ = absl::InternalError(
+          StrCat(message_.GetDescriptor()->full_name(), " has no field '", name,
+                 "' of the type the parameter table declares"));
     }
     return nullptr;
   }
   return message_.GetReflection()->HasField(message_, f) ? f : nullptr;
 }
 
-void ProtoParamsReader::Double(std::string_view name, double& value, const params::Spec& spec) {
+void ProtoParamsReader::Double(std::string_view name, double& value,
+                               const params::Spec& spec) {
   if (const auto* f = Set(name, FieldDescriptor::CPPTYPE_DOUBLE)) {
     value = message_.GetReflection()->GetDouble(message_, f) * spec.scale;
   }
 }
 
-void ProtoParamsReader::Int(std::string_view name, int& value, const params::Spec&) {
+void ProtoParamsReader::Int(std::string_view name, int& value,
+                            const params::Spec&) {
   if (const auto* f = Set(name, FieldDescriptor::CPPTYPE_INT32)) {
     value = message_.GetReflection()->GetInt32(message_, f);
   }
 }
 
-void ProtoParamsReader::Int64(std::string_view name, int64_t& value, const params::Spec&) {
+void ProtoParamsReader::Int64(std::string_view name, int64_t& value,
+                              const params::Spec&) {
   if (const auto* f = Set(name, FieldDescriptor::CPPTYPE_INT64)) {
     value = message_.GetReflection()->GetInt64(message_, f);
   }
 }
 
-void ProtoParamsReader::Uint64(std::string_view name, uint64_t& value, const params::Spec&) {
+void ProtoParamsReader::Uint64(std::string_view name, uint64_t& value,
+                               const params::Spec&) {
   if (const auto* f = Set(name, FieldDescriptor::CPPTYPE_UINT64)) {
     value = message_.GetReflection()->GetUInt64(message_, f);
   }
 }
 
-void ProtoParamsReader::Bool(std::string_view name, bool& value, const params::Spec&) {
+void ProtoParamsReader::Bool(std::string_view name, bool& value,
+                             const params::Spec&) {
   if (const auto* f = Set(name, FieldDescriptor::CPPTYPE_BOOL)) {
     value = message_.GetReflection()->GetBool(message_, f);
   }
 }
 
-void ProtoParamsReader::Enum(std::string_view name, int& index, const std::vector<std::string_view>& names,
+void ProtoParamsReader::Enum(std::string_view name, int& index,
+                             const std::vector<std::string_view>& names,
                              const params::Spec&) {
   const auto* f = Set(name, FieldDescriptor::CPPTYPE_ENUM);
   if (f == nullptr) return;
@@ -87,16 +99,21 @@ void ProtoParamsReader::Enum(std::string_view name, int& index, const std::vecto
       return;
     }
   }
-  if (status_.ok()) status_ = params::FieldError(name, StrCat("has no choice ", v->name()));
+  if (status_.ok())
+    status_ = params::FieldError(name, StrCat("has no choice ", v->name()));
 }
 
-void ProtoParamsReader::OptionalVec3(std::string_view name, std::optional<Eigen::Vector3d>& value,
+void ProtoParamsReader::OptionalVec3(std::string_view name,
+                                     std::optional<Eigen::Vector3d>& value,
                                      const params::Spec&) {
   const auto* f = Set(name, FieldDescriptor::CPPTYPE_MESSAGE);
   if (f == nullptr) return;
-  const auto* v = dynamic_cast<const v1::Vec3*>(&message_.GetReflection()->GetMessage(message_, f));
+  const auto* v = dynamic_cast<const v1::Vec3*>(
+      &message_.GetReflection()->GetMessage(message_, f));
   if (v == nullptr) {
-    if (status_.ok()) status_ = absl::InternalError(StrCat("field '", name, "' is not a vantage.v1.Vec3"));
+    if (status_.ok())
+      status_ = absl::InternalError(
+          StrCat("field '", name, "' is not a vantage.v1.Vec3"));
     return;
   }
   value = Eigen::Vector3d(v->x(), v->y(), v->z());

@@ -24,15 +24,20 @@ namespace vantage::server {
 
 class ProtoParamsReader {
  public:
-  explicit ProtoParamsReader(const google::protobuf::Message& message) : message_(message) {}
+  explicit ProtoParamsReader(const google::protobuf::Message& message)
+      : message_(message) {}
 
   void Double(std::string_view name, double& value, const params::Spec& spec);
   void Int(std::string_view name, int& value, const params::Spec& spec);
   void Int64(std::string_view name, int64_t& value, const params::Spec& spec);
   void Uint64(std::string_view name, uint64_t& value, const params::Spec& spec);
   void Bool(std::string_view name, bool& value, const params::Spec& spec);
-  void Enum(std::string_view name, int& index, const std::vector<std::string_view>& names, const params::Spec& spec);
-  void OptionalVec3(std::string_view name, std::optional<Eigen::Vector3d>& value, const params::Spec& spec);
+  void Enum(std::string_view name, int& index,
+            const std::vector<std::string_view>& names,
+            const params::Spec& spec);
+  void OptionalVec3(std::string_view name,
+                    std::optional<Eigen::Vector3d>& value,
+                    const params::Spec& spec);
 
   // Internal if the table names a field the message lacks or types differ
   // (a programming error the registry test catches); InvalidArgument for
@@ -42,7 +47,8 @@ class ProtoParamsReader {
  private:
   // The field if present with `type`; null otherwise (status_ set on a
   // missing or mistyped field).
-  const google::protobuf::FieldDescriptor* Set(std::string_view name, int cpp_type);
+  const google::protobuf::FieldDescriptor* Set(std::string_view name,
+                                               int cpp_type);
   const google::protobuf::Message& message_;
   absl::Status status_;
 };
@@ -51,7 +57,8 @@ class ProtoParamsReader {
 // validates the result: InvalidArgument naming the fields (with the
 // violations payload for google.rpc.BadRequest).
 template <typename Options>
-absl::StatusOr<Options> ParamsFromProto(const google::protobuf::Message& message) {
+absl::StatusOr<Options> ParamsFromProto(
+    const google::protobuf::Message& message) {
   Options options;
   ProtoParamsReader reader(message);
   options.VisitParams(reader);
@@ -62,6 +69,7 @@ absl::StatusOr<Options> ParamsFromProto(const google::protobuf::Message& message
 
 // The choice name of proto enum value `value_name` of enum `enum_name`
 // ("SOLVER_LOCAL" of "Solver" -> "local").
-std::string EnumChoiceName(std::string_view enum_name, std::string_view value_name);
+std::string EnumChoiceName(std::string_view enum_name,
+                           std::string_view value_name);
 
 }  // namespace vantage::server

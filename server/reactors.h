@@ -14,7 +14,8 @@
 namespace vantage::server {
 
 // Finishes a unary call with `status` on the context's default reactor.
-inline grpc::ServerUnaryReactor* FinishUnary(grpc::CallbackServerContext* ctx, const absl::Status& status) {
+inline grpc::ServerUnaryReactor* FinishUnary(grpc::CallbackServerContext* ctx,
+                                             const absl::Status& status) {
   auto* r = ctx->DefaultReactor();
   r->Finish(ToGrpc(status));
   return r;
@@ -27,7 +28,8 @@ inline grpc::ServerUnaryReactor* FinishUnary(grpc::CallbackServerContext* ctx, c
 template <typename Chunk>
 class BytesWriteReactor final : public grpc::ServerWriteReactor<Chunk> {
  public:
-  BytesWriteReactor(absl::StatusOr<std::string> data, std::function<void(Chunk*)> decorate_first)
+  BytesWriteReactor(absl::StatusOr<std::string> data,
+                    std::function<void(Chunk*)> decorate_first)
       : decorate_first_(std::move(decorate_first)) {
     if (!data.ok()) {
       this->Finish(ToGrpc(data.status()));

@@ -27,10 +27,14 @@ const std::set<std::string>& FormatsOf(storage::SceneKind kind) {
   static const std::set<std::string> kCity = {"cityjson", "cityjsonseq"};
   static const std::set<std::string> kMesh = {"obj", "ply"};
   switch (kind) {
-    case storage::SceneKind::kWaypoints: return kWaypoints;
-    case storage::SceneKind::kPointCloud: return kPointCloud;
-    case storage::SceneKind::kCityModel: return kCity;
-    case storage::SceneKind::kMesh: return kMesh;
+    case storage::SceneKind::kWaypoints:
+      return kWaypoints;
+    case storage::SceneKind::kPointCloud:
+      return kPointCloud;
+    case storage::SceneKind::kCityModel:
+      return kCity;
+    case storage::SceneKind::kMesh:
+      return kMesh;
   }
   return kWaypoints;
 }
@@ -46,9 +50,11 @@ void SetBbox(const geometry::Aabb& box, v1::SceneStats* stats) {
   b->mutable_max()->set_z(box.max.z());
 }
 
-absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format, const std::string& path) {
+absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format,
+                                             const std::string& path) {
   ASSIGN_OR_RETURN(const io::WaypointFormat f, io::ParseWaypointFormat(format));
-  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> wps, io::ReadWaypointsFile(path, f));
+  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> wps,
+                   io::ReadWaypointsFile(path, f));
   geometry::Aabb box;
   for (const auto& w : wps) box.Extend(w.position);
   v1::SceneStats stats;
@@ -90,7 +96,8 @@ absl::StatusOr<v1::SceneStats> LasStats(const std::string& path) {
 absl::StatusOr<v1::SceneStats> CityStats(const std::string& path) {
   ASSIGN_OR_RETURN(const io::CityModel model, io::ReadCityJsonFile(path));
   if (model.buildings.empty()) {
-    return absl::InvalidArgumentError("the city model has no Building or BuildingPart with geometry");
+    return absl::InvalidArgumentError(
+        "the city model has no Building or BuildingPart with geometry");
   }
   v1::SceneStats stats;
   SetBbox(model.bbox, &stats);
@@ -101,13 +108,16 @@ absl::StatusOr<v1::SceneStats> CityStats(const std::string& path) {
     triangles += static_cast<int64_t>(b.mesh.triangles.size());
     for (const auto& f : b.faces) roofs += f.type == io::SurfaceType::kRoof;
   }
-  counts["buildings_with_geometry"] = static_cast<int64_t>(model.buildings.size());
+  counts["buildings_with_geometry"] =
+      static_cast<int64_t>(model.buildings.size());
   counts["vertices"] = model.vertex_count;
   counts["triangles"] = triangles;
   counts["roof_faces"] = roofs;
-  for (const auto& [type, k] : model.object_counts) counts[StrCat("objects_", type)] = k;
+  for (const auto& [type, k] : model.object_counts)
+    counts[StrCat("objects_", type)] = k;
   if (!model.crs.empty()) {
-    if (const auto code = ParseInt(model.crs.substr(5))) counts["file_epsg"] = *code;
+    if (const auto code = ParseInt(model.crs.substr(5)))
+      counts["file_epsg"] = *code;
   }
   return stats;
 }
@@ -128,7 +138,9 @@ absl::StatusOr<v1::SceneStats> ObjStats(const std::string& path) {
 
 }  // namespace
 
-absl::StatusOr<std::string> InferFormat(storage::SceneKind kind, const std::string& name, const std::string& path) {
+absl::StatusOr<std::string> InferFormat(storage::SceneKind kind,
+                                        const std::string& name,
+                                        const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   std::string head(512, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
@@ -136,20 +148,25 @@ absl::StatusOr<std::string> InferFormat(storage::SceneKind kind, const std::stri
   ASSIGN_OR_RETURN(std::string format, io::InferSceneFormat(name, head));
   // A JSON document whose head does not name its type: the kind decides
   // (a city model's "type" may come after megabytes of CityObjects).
-  if (format == "geojson" && kind == storage::SceneKind::kCityModel) format = "cityjson";
+  if (format == "geojson" && kind == storage::SceneKind::kCityModel)
+    format = "cityjson";
   return ToLower(format);
 }
 
-absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string format,
-                                         const std::string& name, const std::string& path) {
+absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
+                                         std::string format,
+                                         const std::string& name,
+                                         const std::string& path) {
   if (format.empty()) {
     ASSIGN_OR_RETURN(format, InferFormat(kind, name, path));
   }
   format = ToLower(format);
   const auto& allowed = FormatsOf(kind);
   if (!allowed.contains(format)) {
-    return absl::InvalidArgumentError(StrCat("format '", format, "' is not a ", SceneKindName(kind),
-                                             " format (allowed: ", fmt::format("{}", fmt::join(allowed, ", ")), ")"));
+    return absl::InvalidArgumentError(StrCat(
+        "format '", format, "' is not a ", SceneKindName(kind),
+        " format (allowed: ", fmt::format("{}", fmt::join(allowed, ", ")),
+        ")"));
   }
   IngestResult out;
   out.format = format;
@@ -164,18 +181,22 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string fo
         return out;
       }
       if (format == "ply" || format == "pcd") {
-        ASSIGN_OR_RETURN(const geometry::PointCloud pc, pcl_adapter::ReadPointCloudFile(path, format));
+        ASSIGN_OR_RETURN(const geometry::PointCloud pc,
+                         pcl_adapter::ReadPointCloudFile(path, format));
         geometry::Aabb box;
         for (const auto& p : pc.points) box.Extend(p);
         SetBbox(box, &out.stats);
         out.stats.set_element_count(static_cast<int64_t>(pc.size()));
-        (*out.stats.mutable_counts())["points"] = static_cast<int64_t>(pc.size());
+        (*out.stats.mutable_counts())["points"] =
+            static_cast<int64_t>(pc.size());
         return out;
       }
       if (format == "laz") {
         return absl::InvalidArgumentError(
-            "LAZ (compressed LAS) is not supported: decompress it to LAS first (e.g. "
-            "'las2las -i in.laz -o out.las' or 'pdal translate in.laz out.las')");
+            "LAZ (compressed LAS) is not supported: decompress it to LAS first "
+            "(e.g. "
+            "'las2las -i in.laz -o out.las' or 'pdal translate in.laz "
+            "out.las')");
       }
       break;
     }
@@ -191,8 +212,9 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind, std::string fo
       break;
     }
   }
-  return absl::UnimplementedError(StrCat(format, " ", SceneKindName(kind),
-                                         " scenes are not readable by this vantaged yet (meshes: OBJ)"));
+  return absl::UnimplementedError(
+      StrCat(format, " ", SceneKindName(kind),
+             " scenes are not readable by this vantaged yet (meshes: OBJ)"));
 }
 
 }  // namespace vantage::server

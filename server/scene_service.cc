@@ -1,13 +1,11 @@
 #include "server/scene_service.h"
 
-#include <sys/statvfs.h>
-
 #include <spdlog/spdlog.h>
+#include <sys/statvfs.h>
 
 #include "core/common/params.h"
 #include "core/common/status_macros.h"
 #include "core/common/status_reason.h"
-
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "server/convert.h"
@@ -20,10 +18,16 @@ namespace vantage::server {
 namespace {
 
 absl::Status ValidateMetadata(const v1::SceneMetadata& m) {
-  if (m.name().size() > 256) return params::FieldError("metadata.name", "longer than 256 bytes");
-  if (m.file_name().size() > 256) return params::FieldError("metadata.file_name", "longer than 256 bytes");
-  if (m.idempotency_key().size() > 128) return params::FieldError("metadata.idempotency_key", "longer than 128 characters");
-  if (m.crs().empty()) return params::FieldError("metadata.crs", "is required (EPSG:<code> or LOCAL)");
+  if (m.name().size() > 256)
+    return params::FieldError("metadata.name", "longer than 256 bytes");
+  if (m.file_name().size() > 256)
+    return params::FieldError("metadata.file_name", "longer than 256 bytes");
+  if (m.idempotency_key().size() > 128)
+    return params::FieldError("metadata.idempotency_key",
+                              "longer than 128 characters");
+  if (m.crs().empty())
+    return params::FieldError("metadata.crs",
+                              "is required (EPSG:<code> or LOCAL)");
   if (absl::Status s = geo::ValidateCrs(m.crs()); !s.ok()) {
     return params::FieldError("metadata.crs", std::string(s.message()));
   }
@@ -47,17 +51,23 @@ int64_t FreeDiskBytes(const std::string& dir) {
 // Threads: gRPC callbacks, the service's idle watchdog and the ingest
 // executor all touch the reactor; `mu_` guards its state, and `finished_`
 // makes Finish happen exactly once.
-class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneRequest> {
+class UploadReactor final
+    : public grpc::ServerReadReactor<v1::UploadSceneRequest> {
  public:
-  UploadReactor(SceneService* service, grpc::CallbackServerContext* ctx, v1::Scene* response)
-      : service_(service), deps_(service->deps_), peer_(ctx->peer()), response_(response) {
+  UploadReactor(SceneService* service, grpc::CallbackServerContext* ctx,
+                v1::Scene* response)
+      : service_(service),
+        deps_(service->deps_),
+        peer_(ctx->peer()),
+        response_(response) {
     last_activity_ms_ = deps_.clock();
     if (!service_->Register(this)) {
       std::lock_guard<std::mutex> lock(mu_);
-      FinishLocked(WithReason(absl::ResourceExhaustedError(StrCat("the server is receiving ",
-                                                                  deps_.max_concurrent_uploads,
-                                                                  " uploads, its limit; retry later")),
-                              "TOO_MANY_UPLOADS"));
+      FinishLocked(WithReason(
+          absl::ResourceExhaustedError(
+              StrCat("the server is receiving ", deps_.max_concurrent_uploads,
+                     " uploads, its limit; retry later")),
+          "TOO_MANY_UPLOADS"));
       return;
     }
     registered_ = true;
@@ -72,12 +82,15 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
       // The client half-closed, or the stream broke (killed client,
       // cancel): only a half-close after `finish` is a complete upload.
       if (cancelled_) {
-        FinishLocked(absl::CancelledError("upload cancelled by the client; nothing stored"));
+        FinishLocked(absl::CancelledError(
+            "upload cancelled by the client; nothing stored"));
       } else if (!finish_seen_) {
-        FinishLocked(WithReason(absl::InvalidArgumentError(
-                                    StrCat("upload ended after ", writer_ ? writer_->size() : 0,
-                                           " bytes without a finish message (total_bytes, sha256); nothing stored")),
-                                "UPLOAD_INCOMPLETE"));
+        FinishLocked(
+            WithReason(absl::InvalidArgumentError(StrCat(
+                           "upload ended after ", writer_ ? writer_->size() : 0,
+                           " bytes without a finish message (total_bytes, "
+                           "sha256); nothing stored")),
+                       "UPLOAD_INCOMPLETE"));
       } else {
         Complete();
       }
@@ -109,26 +122,32 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
     std::lock_guard<std::mutex> lock(mu_);
     if (finished_ || validating_) return;
     if (now_ms - last_activity_ms_ > deps_.upload_idle_timeout_ms) {
-      FinishLocked(WithReason(absl::DeadlineExceededError(StrCat("upload idle for more than ",
-                                                                 deps_.upload_idle_timeout_ms / 1000,
-                                                                 " s; nothing stored")),
-                              "UPLOAD_IDLE"));
+      FinishLocked(WithReason(
+          absl::DeadlineExceededError(StrCat(
+              "upload idle for more than ", deps_.upload_idle_timeout_ms / 1000,
+              " s; nothing stored")),
+          "UPLOAD_IDLE"));
     }
   }
 
  private:
   absl::Status Handle() {
     if (request_.has_metadata()) {
-      if (writer_ || finish_seen_) return absl::InvalidArgumentError("metadata sent twice");
+      if (writer_ || finish_seen_)
+        return absl::InvalidArgumentError("metadata sent twice");
       metadata_ = request_.metadata();
       auto kind = SceneKindFromProto(metadata_.kind());
-      if (!kind.ok()) return params::FieldError("metadata.kind", std::string(kind.status().message()));
+      if (!kind.ok())
+        return params::FieldError("metadata.kind",
+                                  std::string(kind.status().message()));
       kind_ = *kind;
       RETURN_IF_ERROR(ValidateMetadata(metadata_));
       if (!metadata_.idempotency_key().empty()) {
-        ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(metadata_.idempotency_key()));
+        ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(
+                                            metadata_.idempotency_key()));
         if (existing) {
-          spdlog::info("upload from {}: idempotency key matches scene {}", peer_, existing->id);
+          spdlog::info("upload from {}: idempotency key matches scene {}",
+                       peer_, existing->id);
           ToProto(*existing, response_);
           reused_ = true;
           FinishLocked(absl::OkStatus());
@@ -140,27 +159,36 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
       return absl::OkStatus();
     }
     if (request_.has_chunk()) {
-      if (!writer_) return absl::InvalidArgumentError("the first message must carry metadata");
-      if (finish_seen_) return absl::InvalidArgumentError("chunk after the finish message");
+      if (!writer_)
+        return absl::InvalidArgumentError(
+            "the first message must carry metadata");
+      if (finish_seen_)
+        return absl::InvalidArgumentError("chunk after the finish message");
       const auto& c = request_.chunk();
       if (c.offset() != writer_->size()) {
-        return absl::InvalidArgumentError(
-            StrCat("chunk at offset ", c.offset(), " out of order: ", writer_->size(), " bytes received so far"));
+        return absl::InvalidArgumentError(StrCat(
+            "chunk at offset ", c.offset(), " out of order: ", writer_->size(),
+            " bytes received so far"));
       }
       const auto n = static_cast<int64_t>(c.data().size());
       if (n > kMaxChunkBytes) {
-        return absl::ResourceExhaustedError(StrCat("chunk of ", n, " bytes exceeds the limit of ", kMaxChunkBytes));
+        return absl::ResourceExhaustedError(StrCat(
+            "chunk of ", n, " bytes exceeds the limit of ", kMaxChunkBytes));
       }
       if (writer_->size() + n > deps_.max_upload_bytes) {
         return absl::ResourceExhaustedError(
-            StrCat("scene exceeds the upload limit of ", deps_.max_upload_bytes >> 20, " MiB"));
+            StrCat("scene exceeds the upload limit of ",
+                   deps_.max_upload_bytes >> 20, " MiB"));
       }
       // statvfs every 16 MiB, not every chunk.
-      if (writer_->size() / (16 << 20) != (writer_->size() + n) / (16 << 20)) RETURN_IF_ERROR(CheckDisk(16 << 20));
+      if (writer_->size() / (16 << 20) != (writer_->size() + n) / (16 << 20))
+        RETURN_IF_ERROR(CheckDisk(16 << 20));
       return writer_->Append(c.data());
     }
     if (request_.has_finish()) {
-      if (!writer_) return absl::InvalidArgumentError("the first message must carry metadata");
+      if (!writer_)
+        return absl::InvalidArgumentError(
+            "the first message must carry metadata");
       if (finish_seen_) return absl::InvalidArgumentError("finish sent twice");
       finish_ = request_.finish();
       finish_seen_ = true;
@@ -172,10 +200,12 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
   absl::Status CheckDisk(int64_t more) {
     const int64_t free = FreeDiskBytes(deps_.data_dir);
     if (free >= 0 && free - more < deps_.min_free_disk_bytes) {
-      return WithReason(absl::ResourceExhaustedError(StrCat("the data dir has ", free >> 20, " MiB free, less than ",
-                                                            deps_.min_free_disk_bytes >> 20,
-                                                            " MiB the server keeps; upload refused")),
-                        "DISK_FULL");
+      return WithReason(
+          absl::ResourceExhaustedError(
+              StrCat("the data dir has ", free >> 20, " MiB free, less than ",
+                     deps_.min_free_disk_bytes >> 20,
+                     " MiB the server keeps; upload refused")),
+          "DISK_FULL");
     }
     return absl::OkStatus();
   }
@@ -184,18 +214,22 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
   // ingest executor.
   void Complete() {
     if (writer_->size() == 0) {
-      FinishLocked(absl::InvalidArgumentError("empty scene: no bytes uploaded"));
+      FinishLocked(
+          absl::InvalidArgumentError("empty scene: no bytes uploaded"));
       return;
     }
     if (finish_.total_bytes() != writer_->size()) {
-      FinishLocked(WithReason(absl::InvalidArgumentError(StrCat("finish says ", finish_.total_bytes(), " bytes, ",
-                                                                writer_->size(), " arrived; nothing stored")),
-                              "UPLOAD_INCOMPLETE"));
+      FinishLocked(
+          WithReason(absl::InvalidArgumentError(StrCat(
+                         "finish says ", finish_.total_bytes(), " bytes, ",
+                         writer_->size(), " arrived; nothing stored")),
+                     "UPLOAD_INCOMPLETE"));
       return;
     }
     std::string format = ToLower(metadata_.format());
     if (format.empty()) {
-      auto inferred = InferFormat(kind_, FileNameOf(metadata_), writer_->temp_path());
+      auto inferred =
+          InferFormat(kind_, FileNameOf(metadata_), writer_->temp_path());
       if (!inferred.ok()) {
         FinishLocked(inferred.status());
         return;
@@ -204,7 +238,8 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
     }
     validating_ = true;
     const absl::Status queued =
-        service_->ingest_->Submit(EstimateIngestBytes(format, writer_->size()), [this, format] { Validate(format); });
+        service_->ingest_->Submit(EstimateIngestBytes(format, writer_->size()),
+                                  [this, format] { Validate(format); });
     if (!queued.ok()) {
       validating_ = false;
       FinishLocked(queued);
@@ -219,11 +254,13 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
     try {
       s = ValidateAndStore(format);
     } catch (const std::bad_alloc&) {
-      s = absl::ResourceExhaustedError("not enough memory to validate this scene");
+      s = absl::ResourceExhaustedError(
+          "not enough memory to validate this scene");
     } catch (const std::exception& e) {
       s = absl::InternalError(StrCat("validation failed: ", e.what()));
     } catch (...) {
-      s = absl::InternalError("validation failed with a non-standard exception");
+      s = absl::InternalError(
+          "validation failed with a non-standard exception");
     }
     std::lock_guard<std::mutex> lock(mu_);
     validating_ = false;
@@ -232,14 +269,18 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
 
   absl::Status ValidateAndStore(const std::string& format) {
     return [&]() -> absl::Status {
-      ASSIGN_OR_RETURN(const std::string sha, storage::Sha256File(writer_->temp_path()));
+      ASSIGN_OR_RETURN(const std::string sha,
+                       storage::Sha256File(writer_->temp_path()));
       if (sha != ToLower(finish_.sha256())) {
-        return WithReason(absl::InvalidArgumentError(StrCat("SHA-256 of the received bytes is ", sha,
-                                                            ", finish says ", finish_.sha256(), "; nothing stored")),
-                          "CHECKSUM_MISMATCH");
+        return WithReason(
+            absl::InvalidArgumentError(
+                StrCat("SHA-256 of the received bytes is ", sha,
+                       ", finish says ", finish_.sha256(), "; nothing stored")),
+            "CHECKSUM_MISMATCH");
       }
       ASSIGN_OR_RETURN(const IngestResult ingest,
-                       IngestScene(kind_, format, FileNameOf(metadata_), writer_->temp_path()));
+                       IngestScene(kind_, format, FileNameOf(metadata_),
+                                   writer_->temp_path()));
       return Store(ingest);
     }();
   }
@@ -250,7 +291,8 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
     rec.name = metadata_.name();
     rec.kind = kind_;
     rec.format = ingest.format;
-    rec.crs = geo::IsLocalCrs(metadata_.crs()) ? std::string("LOCAL") : ToUpper(metadata_.crs());
+    rec.crs = geo::IsLocalCrs(metadata_.crs()) ? std::string("LOCAL")
+                                               : ToUpper(metadata_.crs());
     rec.size_bytes = writer_->size();
     rec.blob_id = rec.id;
     rec.stats_json = ToJson(ingest.stats);
@@ -261,7 +303,8 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
       deps_.blobs->Remove(rec.blob_id).IgnoreError();
       if (absl::IsAlreadyExists(s) && !rec.idempotency_key.empty()) {
         // A concurrent retry with the same key won: answer with its scene.
-        ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(rec.idempotency_key));
+        ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(
+                                            rec.idempotency_key));
         if (existing) {
           ToProto(*existing, response_);
           return absl::OkStatus();
@@ -269,8 +312,9 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
       }
       return s;
     }
-    spdlog::info("scene {} '{}' stored from {}: {} {}, {} bytes", rec.id, EscapeForLog(rec.name), peer_,
-                 SceneKindName(kind_), rec.format, rec.size_bytes);
+    spdlog::info("scene {} '{}' stored from {}: {} {}, {} bytes", rec.id,
+                 EscapeForLog(rec.name), peer_, SceneKindName(kind_),
+                 rec.format, rec.size_bytes);
     ToProto(rec, response_);
     return absl::OkStatus();
   }
@@ -279,7 +323,9 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
   void FinishLocked(const absl::Status& s) {
     if (finished_) return;
     finished_ = true;
-    if (!s.ok()) spdlog::info("upload from {} rejected: {}", peer_, EscapeForLog(s.ToString()));
+    if (!s.ok())
+      spdlog::info("upload from {} rejected: {}", peer_,
+                   EscapeForLog(s.ToString()));
     if (!validating_) writer_.reset();  // discard the partial file now
     Finish(ToGrpc(s));
   }
@@ -308,7 +354,9 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadSceneReques
 };
 
 SceneService::SceneService(ServiceDeps deps, IngestExecutor* ingest)
-    : deps_(std::move(deps)), ingest_(ingest), watchdog_([this] { Watchdog(); }) {}
+    : deps_(std::move(deps)),
+      ingest_(ingest),
+      watchdog_([this] { Watchdog(); }) {}
 
 SceneService::~SceneService() {
   {
@@ -321,7 +369,8 @@ SceneService::~SceneService() {
 
 bool SceneService::Register(UploadReactor* r) {
   std::lock_guard<std::mutex> lock(mu_);
-  if (static_cast<int>(uploads_.size()) >= deps_.max_concurrent_uploads) return false;
+  if (static_cast<int>(uploads_.size()) >= deps_.max_concurrent_uploads)
+    return false;
   uploads_.insert(r);
   return true;
 }
@@ -337,7 +386,8 @@ size_t SceneService::active_uploads() const {
 }
 
 void SceneService::Watchdog() {
-  const auto period = std::chrono::milliseconds(std::clamp<int64_t>(deps_.upload_idle_timeout_ms / 4, 50, 1000));
+  const auto period = std::chrono::milliseconds(
+      std::clamp<int64_t>(deps_.upload_idle_timeout_ms / 4, 50, 1000));
   std::unique_lock<std::mutex> lock(mu_);
   while (!stop_) {
     stop_cv_.wait_for(lock, period, [this] { return stop_; });
@@ -349,22 +399,22 @@ void SceneService::Watchdog() {
   }
 }
 
-grpc::ServerReadReactor<v1::UploadSceneRequest>* SceneService::UploadScene(grpc::CallbackServerContext* ctx,
-                                                                           v1::Scene* response) {
+grpc::ServerReadReactor<v1::UploadSceneRequest>* SceneService::UploadScene(
+    grpc::CallbackServerContext* ctx, v1::Scene* response) {
   return new UploadReactor(this, ctx, response);
 }
 
-grpc::ServerUnaryReactor* SceneService::GetScene(grpc::CallbackServerContext* ctx,
-                                                 const v1::GetSceneRequest* req,
-                                                 v1::Scene* resp) {
+grpc::ServerUnaryReactor* SceneService::GetScene(
+    grpc::CallbackServerContext* ctx, const v1::GetSceneRequest* req,
+    v1::Scene* resp) {
   auto scene = deps_.store->GetScene(req->scene_id());
   if (scene.ok()) ToProto(*scene, resp);
   return FinishUnary(ctx, scene.status());
 }
 
-grpc::ServerUnaryReactor* SceneService::ListScenes(grpc::CallbackServerContext* ctx,
-                                                   const v1::ListScenesRequest* req,
-                                                   v1::ListScenesResponse* resp) {
+grpc::ServerUnaryReactor* SceneService::ListScenes(
+    grpc::CallbackServerContext* ctx, const v1::ListScenesRequest* req,
+    v1::ListScenesResponse* resp) {
   const int size = req->page_size() == 0 ? kDefaultPageSize : req->page_size();
   auto page = deps_.store->ListScenes(size, req->page_token());
   if (page.ok()) {
@@ -374,9 +424,9 @@ grpc::ServerUnaryReactor* SceneService::ListScenes(grpc::CallbackServerContext* 
   return FinishUnary(ctx, page.status());
 }
 
-grpc::ServerUnaryReactor* SceneService::DeleteScene(grpc::CallbackServerContext* ctx,
-                                                    const v1::DeleteSceneRequest* req,
-                                                    v1::DeleteSceneResponse*) {
+grpc::ServerUnaryReactor* SceneService::DeleteScene(
+    grpc::CallbackServerContext* ctx, const v1::DeleteSceneRequest* req,
+    v1::DeleteSceneResponse*) {
   auto deleted = deps_.store->DeleteScene(req->scene_id());
   if (deleted.ok()) {
     if (absl::Status s = deps_.blobs->Remove(deleted->blob_id); !s.ok()) {

@@ -20,14 +20,19 @@ class SceneService final : public v1::SceneService::CallbackService {
   SceneService(ServiceDeps deps, IngestExecutor* ingest);
   ~SceneService() override;  // stops the idle-upload watchdog
 
-  grpc::ServerReadReactor<v1::UploadSceneRequest>* UploadScene(grpc::CallbackServerContext* context,
-                                                               v1::Scene* response) override;
-  grpc::ServerUnaryReactor* GetScene(grpc::CallbackServerContext* context, const v1::GetSceneRequest* request,
+  grpc::ServerReadReactor<v1::UploadSceneRequest>* UploadScene(
+      grpc::CallbackServerContext* context, v1::Scene* response) override;
+  grpc::ServerUnaryReactor* GetScene(grpc::CallbackServerContext* context,
+                                     const v1::GetSceneRequest* request,
                                      v1::Scene* response) override;
-  grpc::ServerUnaryReactor* ListScenes(grpc::CallbackServerContext* context, const v1::ListScenesRequest* request,
-                                       v1::ListScenesResponse* response) override;
-  grpc::ServerUnaryReactor* DeleteScene(grpc::CallbackServerContext* context, const v1::DeleteSceneRequest* request,
-                                        v1::DeleteSceneResponse* response) override;
+  grpc::ServerUnaryReactor* ListScenes(
+      grpc::CallbackServerContext* context,
+      const v1::ListScenesRequest* request,
+      v1::ListScenesResponse* response) override;
+  grpc::ServerUnaryReactor* DeleteScene(
+      grpc::CallbackServerContext* context,
+      const v1::DeleteSceneRequest* request,
+      v1::DeleteSceneResponse* response) override;
 
   // Uploads in progress (for limits and tests).
   size_t active_uploads() const;

@@ -2,20 +2,19 @@
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <spdlog/spdlog.h>
 
 #include <filesystem>
 
-#include <spdlog/spdlog.h>
-
 #include "core/common/status_macros.h"
-#include "grpc/health/v1/health.pb.h"
 #include "core/common/strings.h"
-#include "server/job_service.h"
-#include "server/version.h"
-#include "server/mission_service.h"
+#include "grpc/health/v1/health.pb.h"
 #include "server/ingest_executor.h"
+#include "server/job_service.h"
+#include "server/mission_service.h"
 #include "server/scene_service.h"
 #include "server/server_service.h"
+#include "server/version.h"
 #include "storage/data_dir.h"
 #include "storage/sqlite/sqlite_store.h"
 
@@ -23,18 +22,26 @@ namespace vantage::server {
 
 namespace {
 
-const char* const kServiceNames[] = {"vantage.v1.SceneService", "vantage.v1.JobService",
-                                     "vantage.v1.MissionService", "vantage.v1.ServerService"};
+const char* const kServiceNames[] = {
+    "vantage.v1.SceneService", "vantage.v1.JobService",
+    "vantage.v1.MissionService", "vantage.v1.ServerService"};
 
 }  // namespace
 
-absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const ServerOptions& o) {
-  if (o.workers < 0 || o.workers > 256) return absl::InvalidArgumentError("--workers must be in 0..256");
-  if (o.max_upload_mb < 1) return absl::InvalidArgumentError("--max-upload-mb must be >= 1");
-  if (o.lease_ms < 300) return absl::InvalidArgumentError("lease must be at least 0.3 s");
-  if (o.max_concurrent_uploads < 1) return absl::InvalidArgumentError("--max-concurrent-uploads must be >= 1");
-  if (o.upload_idle_timeout_ms < 100) return absl::InvalidArgumentError("--upload-idle-seconds must be >= 0.1");
-  if (o.ingest_memory_mb < 64) return absl::InvalidArgumentError("--ingest-memory-mb must be >= 64");
+absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
+    const ServerOptions& o) {
+  if (o.workers < 0 || o.workers > 256)
+    return absl::InvalidArgumentError("--workers must be in 0..256");
+  if (o.max_upload_mb < 1)
+    return absl::InvalidArgumentError("--max-upload-mb must be >= 1");
+  if (o.lease_ms < 300)
+    return absl::InvalidArgumentError("lease must be at least 0.3 s");
+  if (o.max_concurrent_uploads < 1)
+    return absl::InvalidArgumentError("--max-concurrent-uploads must be >= 1");
+  if (o.upload_idle_timeout_ms < 100)
+    return absl::InvalidArgumentError("--upload-idle-seconds must be >= 0.1");
+  if (o.ingest_memory_mb < 64)
+    return absl::InvalidArgumentError("--ingest-memory-mb must be >= 64");
   if (o.max_watch_streams < 1 || o.max_watch_streams_per_peer < 1) {
     return absl::InvalidArgumentError("watch stream limits must be >= 1");
   }
@@ -47,26 +54,32 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   // OpenDataDir refuses a data dir or database it cannot write, with what
   // to do: a replica that cannot record anything must not look healthy.
   s->serving_ = true;
-  spdlog::info("store {}/vantage.db ready (schema v{}){}{}", o.data_dir, storage::SqliteSchemaVersion(),
-               dir.created_database ? ", created" : "", dir.unclean_previous_stop ? ", checked after an unclean stop" : "");
+  spdlog::info(
+      "store {}/vantage.db ready (schema v{}){}{}", o.data_dir,
+      storage::SqliteSchemaVersion(), dir.created_database ? ", created" : "",
+      dir.unclean_previous_stop ? ", checked after an unclean stop" : "");
   if (dir.quarantined_orphans > 0) {
-    spdlog::warn("moved {} payload(s) without a scene to {}/quarantine", dir.quarantined_orphans, o.data_dir);
+    spdlog::warn("moved {} payload(s) without a scene to {}/quarantine",
+                 dir.quarantined_orphans, o.data_dir);
   }
   for (const auto& w : dir.warnings) spdlog::warn("{}", w);
 
   storage::Store* store = s->store_.get();
-  s->hub_ = std::make_unique<EventHub>(std::chrono::milliseconds(o.poll_ms), [store](const std::string& id) {
-    auto job = store->GetJob(id);
-    return job.ok() ? job->last_event_seq : int64_t{-1};
-  });
+  s->hub_ = std::make_unique<EventHub>(
+      std::chrono::milliseconds(o.poll_ms), [store](const std::string& id) {
+        auto job = store->GetJob(id);
+        return job.ok() ? job->last_event_seq : int64_t{-1};
+      });
   WorkerPoolOptions wo;
   // A read-only store cannot lease jobs: no workers rather than a log of
   // failed leases.
   wo.workers = s->serving_ ? o.workers : 0;
   wo.lease_ms = o.lease_ms;
   wo.poll_ms = o.poll_ms;
-  s->workers_ = std::make_unique<WorkerPool>(s->store_.get(), s->blobs_.get(), s->hub_.get(), wo);
-  s->ingest_ = std::make_unique<IngestExecutor>(o.ingest_threads, o.ingest_memory_mb << 20);
+  s->workers_ = std::make_unique<WorkerPool>(s->store_.get(), s->blobs_.get(),
+                                             s->hub_.get(), wo);
+  s->ingest_ = std::make_unique<IngestExecutor>(o.ingest_threads,
+                                                o.ingest_memory_mb << 20);
 
   ServiceDeps deps;
   deps.store = s->store_.get();
@@ -94,7 +107,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(o.listen, grpc::InsecureServerCredentials(), &s->port_);
+  builder.AddListeningPort(o.listen, grpc::InsecureServerCredentials(),
+                           &s->port_);
   // Chunks are at most 1 MiB (kMaxChunkBytes); allow framing on top so that
   // an oversized chunk gets our RESOURCE_EXHAUSTED with a clear message.
   builder.SetMaxReceiveMessageSize(static_cast<int>(kMaxChunkBytes * 4));
@@ -109,8 +123,10 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(const Server
   s->workers_->Start();
   auto* health = s->server_->GetHealthCheckService();
   health->SetServingStatus(s->serving_);
-  for (const char* name : kServiceNames) health->SetServingStatus(name, s->serving_);
-  spdlog::info("vantaged {} listening on port {} with {} worker(s)", VersionString(), s->port_, wo.workers);
+  for (const char* name : kServiceNames)
+    health->SetServingStatus(name, s->serving_);
+  spdlog::info("vantaged {} listening on port {} with {} worker(s)",
+               VersionString(), s->port_, wo.workers);
   return s;
 }
 
@@ -123,7 +139,8 @@ void VantageServer::Shutdown(int64_t grace_ms) {
   // the QUEUED event) while the API still answers.
   if (workers_) workers_->Stop();
   if (server_) {
-    server_->Shutdown(std::chrono::system_clock::now() + std::chrono::milliseconds(grace_ms));
+    server_->Shutdown(std::chrono::system_clock::now() +
+                      std::chrono::milliseconds(grace_ms));
     server_->Wait();
   }
   // After Wait: every upload RPC has finished, so no validation is pending.

@@ -47,7 +47,8 @@ class VantageServer {
  public:
   // FailedPrecondition / DataLoss for an unusable data dir or database;
   // Unavailable if the address cannot be bound.
-  static absl::StatusOr<std::unique_ptr<VantageServer>> Start(const ServerOptions& options);
+  static absl::StatusOr<std::unique_ptr<VantageServer>> Start(
+      const ServerOptions& options);
   ~VantageServer();
 
   int port() const { return port_; }

@@ -6,8 +6,9 @@
 
 namespace vantage::server {
 
-grpc::ServerUnaryReactor* ServerService::GetServerInfo(grpc::CallbackServerContext* ctx,
-                                                       const v1::GetServerInfoRequest*, v1::ServerInfo* resp) {
+grpc::ServerUnaryReactor* ServerService::GetServerInfo(
+    grpc::CallbackServerContext* ctx, const v1::GetServerInfoRequest*,
+    v1::ServerInfo* resp) {
   resp->set_version(VersionString());
   resp->set_build(BuildString());
   resp->set_api_version("vantage.v1");
@@ -16,7 +17,8 @@ grpc::ServerUnaryReactor* ServerService::GetServerInfo(grpc::CallbackServerConte
   l->set_max_upload_bytes(deps_.max_upload_bytes);
   l->set_max_chunk_bytes(kMaxChunkBytes);
   l->set_max_concurrent_uploads(deps_.max_concurrent_uploads);
-  l->set_upload_idle_timeout_s(static_cast<double>(deps_.upload_idle_timeout_ms) / 1000.0);
+  l->set_upload_idle_timeout_s(
+      static_cast<double>(deps_.upload_idle_timeout_ms) / 1000.0);
   l->set_max_watch_streams(deps_.max_watch_streams);
   l->set_max_watch_streams_per_peer(deps_.max_watch_streams_per_peer);
   l->set_max_attempts(deps_.max_attempts);

@@ -10,8 +10,10 @@ class ServerService final : public v1::ServerService::CallbackService {
  public:
   explicit ServerService(ServiceDeps deps) : deps_(std::move(deps)) {}
 
-  grpc::ServerUnaryReactor* GetServerInfo(grpc::CallbackServerContext* context, const v1::GetServerInfoRequest* request,
-                                          v1::ServerInfo* response) override;
+  grpc::ServerUnaryReactor* GetServerInfo(
+      grpc::CallbackServerContext* context,
+      const v1::GetServerInfoRequest* request,
+      v1::ServerInfo* response) override;
 
  private:
   ServiceDeps deps_;

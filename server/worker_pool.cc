@@ -1,10 +1,9 @@
 #include "server/worker_pool.h"
 
+#include <spdlog/spdlog.h>
 #include <unistd.h>
 
 #include <random>
-
-#include <spdlog/spdlog.h>
 
 #include "core/common/strings.h"
 #include "server/convert.h"
@@ -24,16 +23,25 @@ std::string DefaultOwnerPrefix() {
 // Persists a job's progress as events, throttled, and notifies watchers.
 class StoreProgressSink final : public ProgressSink {
  public:
-  StoreProgressSink(storage::Store* store, EventHub* hub, const std::string& job_id,
-                    const std::string& owner, const WorkerPoolOptions& options, Clock clock,
+  StoreProgressSink(storage::Store* store, EventHub* hub,
+                    const std::string& job_id, const std::string& owner,
+                    const WorkerPoolOptions& options, Clock clock,
                     CancelToken* cancel, std::atomic<bool>* lease_lost)
-      : store_(store), hub_(hub), job_id_(job_id), owner_(owner),
-        interval_ms_(options.progress_interval_ms), max_intermediate_bytes_(options.max_intermediate_bytes),
-        clock_(std::move(clock)), cancel_(cancel), lease_lost_(lease_lost) {}
+      : store_(store),
+        hub_(hub),
+        job_id_(job_id),
+        owner_(owner),
+        interval_ms_(options.progress_interval_ms),
+        max_intermediate_bytes_(options.max_intermediate_bytes),
+        clock_(std::move(clock)),
+        cancel_(cancel),
+        lease_lost_(lease_lost) {}
 
-  void Report(std::string_view stage, double fraction, std::string_view message) override {
+  void Report(std::string_view stage, double fraction,
+              std::string_view message) override {
     const int64_t now = clock_();
-    const bool boundary = stage != last_stage_ || fraction <= 0.0 || fraction >= 1.0;
+    const bool boundary =
+        stage != last_stage_ || fraction <= 0.0 || fraction >= 1.0;
     if (!boundary && now - last_ms_ < interval_ms_) return;
     last_ms_ = now;
     last_stage_ = std::string(stage);
@@ -49,7 +57,8 @@ class StoreProgressSink final : public ProgressSink {
     i.set_name(std::string(name));
     if (json.size() > max_intermediate_bytes_) {
       i.set_json(StrCat("{\"truncated\":true,\"bytes\":", json.size(),
-                        ",\"note\":\"too large for an event; see the job's artifacts when it ends\"}"));
+                        ",\"note\":\"too large for an event; see the job's "
+                        "artifacts when it ends\"}"));
     } else {
       i.set_json(std::string(json));
     }
@@ -64,7 +73,8 @@ class StoreProgressSink final : public ProgressSink {
         lease_lost_->store(true);
         cancel_->Cancel();
       }
-      spdlog::warn("[job {}] cannot persist {} event: {}", job_id_, kind, seq.status());
+      spdlog::warn("[job {}] cannot persist {} event: {}", job_id_, kind,
+                   seq.status());
       return;
     }
     hub_->Notify(job_id_);
@@ -85,10 +95,13 @@ class StoreProgressSink final : public ProgressSink {
 
 }  // namespace
 
-WorkerPool::WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub,
-                       WorkerPoolOptions options, Clock clock)
-    : store_(store), blobs_(blobs), hub_(hub),
-      options_(std::move(options)), clock_(std::move(clock)),
+WorkerPool::WorkerPool(storage::Store* store, storage::BlobStore* blobs,
+                       EventHub* hub, WorkerPoolOptions options, Clock clock)
+    : store_(store),
+      blobs_(blobs),
+      hub_(hub),
+      options_(std::move(options)),
+      clock_(std::move(clock)),
       owner_prefix_(options_.owner_prefix.empty() ? DefaultOwnerPrefix()
                                                   : options_.owner_prefix) {}
 
@@ -162,45 +175,51 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     running_[job.id] = running;
     if (stopping_) running->cancel.Cancel();
   }
-  spdlog::info("[job {}] {} attempt {}/{} started on {}", job.id, EscapeForLog(job.type), job.attempt,
-               job.max_attempts, owner);
+  spdlog::info("[job {}] {} attempt {}/{} started on {}", job.id,
+               EscapeForLog(job.type), job.attempt, job.max_attempts, owner);
   const auto t0 = std::chrono::steady_clock::now();
 
   absl::StatusOr<JobOutput> output = [&]() -> absl::StatusOr<JobOutput> {
     const JobKind* kind = FindJobKind(job.type);
     if (kind == nullptr) {
-      return absl::FailedPreconditionError(StrCat("this vantaged has no job type '", job.type, "'"));
+      return absl::FailedPreconditionError(
+          StrCat("this vantaged has no job type '", job.type, "'"));
     }
     if (job.scene_ids.size() != kind->roles.size()) {
-      return absl::FailedPreconditionError(StrCat("a ", kind->name, " job takes ", kind->roles.size(),
-                                                  " scene(s), the job names ", job.scene_ids.size()));
+      return absl::FailedPreconditionError(
+          StrCat("a ", kind->name, " job takes ", kind->roles.size(),
+                 " scene(s), the job names ", job.scene_ids.size()));
     }
     JobInput input;
     input.job = &job;
     for (const std::string& sid : job.scene_ids) {
       auto scene = store_->GetScene(sid);
       if (!scene.ok()) {
-        return absl::FailedPreconditionError(StrCat("scene '", sid, "' is gone: ", scene.status().message()));
+        return absl::FailedPreconditionError(
+            StrCat("scene '", sid, "' is gone: ", scene.status().message()));
       }
       // Verify the payload before planning on it: a flipped bit in a scene
       // is a wrong mission, not a slow one.
       auto sum = blobs_->Checksum(scene->blob_id);
       if (!sum.ok() || *sum != scene->sha256) {
-        return absl::DataLossError(StrCat("payload of scene '", sid, "' is missing or corrupt"));
+        return absl::DataLossError(
+            StrCat("payload of scene '", sid, "' is missing or corrupt"));
       }
       input.payload_paths.push_back(blobs_->PathOf(scene->blob_id));
       input.scenes.push_back(std::move(*scene));
     }
-    StoreProgressSink sink(store_, hub_, job.id, owner, options_, clock_, &running->cancel,
-                           &running->lease_lost);
+    StoreProgressSink sink(store_, hub_, job.id, owner, options_, clock_,
+                           &running->cancel, &running->lease_lost);
     // A pipeline must never throw (core returns Status), but a bug or a
     // library that does must fail this job, not take the worker down.
     try {
       return kind->run(input, running->cancel, sink);
     } catch (const std::exception& e) {
-      return absl::InternalError(StrCat("the ", kind->name, " pipeline threw: ", e.what()));
+      return absl::InternalError(
+          StrCat("the ", kind->name, " pipeline threw: ", e.what()));
     } catch (...) {
-      return absl::InternalError(StrCat("the ", kind->name, " pipeline threw a non-standard exception"));
+      return absl::InternalError(StrCat(
+          "the ", kind->name, " pipeline threw a non-standard exception"));
     }
   }();
 
@@ -210,11 +229,15 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     running_.erase(job.id);
     stopping = stopping_;
   }
-  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
   const int64_t now = clock_();
 
   if (running->lease_lost.load()) {
-    spdlog::warn("[job {}] lease lost after {:.2f} s; another worker owns it now", job.id, secs);
+    spdlog::warn(
+        "[job {}] lease lost after {:.2f} s; another worker owns it now",
+        job.id, secs);
     return;
   }
   absl::Status write;
@@ -224,38 +247,48 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     done.result_json = ToJson(output->result);
     done.artifacts = std::move(output->artifacts);
     done.events.emplace_back(storage::kEventResult, done.result_json);
-    done.events.emplace_back(storage::kEventState,
-                             storage::StateEventJson(done.state, job.attempt, ""));
+    done.events.emplace_back(
+        storage::kEventState,
+        storage::StateEventJson(done.state, job.attempt, ""));
     write = store_->CompleteJob(job.id, owner, done, now);
     spdlog::info("[job {}] succeeded in {:.2f} s", job.id, secs);
   } else if (absl::IsCancelled(output.status()) && stopping) {
-    write = store_->ReleaseJob(job.id, owner, "re-queued: server shutting down", now);
-    spdlog::info("[job {}] interrupted by shutdown after {:.2f} s; re-queued", job.id, secs);
+    write = store_->ReleaseJob(job.id, owner, "re-queued: server shutting down",
+                               now);
+    spdlog::info("[job {}] interrupted by shutdown after {:.2f} s; re-queued",
+                 job.id, secs);
   } else if (absl::IsCancelled(output.status())) {
     done.state = storage::JobState::kCancelled;
     done.error = "cancelled by request";
-    done.events.emplace_back(storage::kEventState,
-                             storage::StateEventJson(done.state, job.attempt, done.error));
+    done.events.emplace_back(
+        storage::kEventState,
+        storage::StateEventJson(done.state, job.attempt, done.error));
     write = store_->CompleteJob(job.id, owner, done, now);
     spdlog::info("[job {}] cancelled after {:.2f} s", job.id, secs);
   } else {
     done.state = storage::JobState::kFailed;
     done.error = std::string(output.status().message());
-    done.events.emplace_back(storage::kEventState,
-                             storage::StateEventJson(done.state, job.attempt, done.error));
+    done.events.emplace_back(
+        storage::kEventState,
+        storage::StateEventJson(done.state, job.attempt, done.error));
     write = store_->CompleteJob(job.id, owner, done, now);
-    spdlog::warn("[job {}] failed after {:.2f} s: {}", job.id, secs, output.status());
+    spdlog::warn("[job {}] failed after {:.2f} s: {}", job.id, secs,
+                 output.status());
   }
-  if (!write.ok() && !absl::IsFailedPrecondition(write) && done.state == storage::JobState::kSucceeded) {
+  if (!write.ok() && !absl::IsFailedPrecondition(write) &&
+      done.state == storage::JobState::kSucceeded) {
     // A result the store refuses (too large, unencodable) fails the same way
     // on every attempt: record that instead of letting the lease expire and
     // re-running the whole job with a misleading "worker died" story.
-    spdlog::error("[job {}] cannot record the result: {}; failing the job", job.id, write);
+    spdlog::error("[job {}] cannot record the result: {}; failing the job",
+                  job.id, write);
     storage::JobCompletion failed;
     failed.state = storage::JobState::kFailed;
-    failed.error = StrCat("the job ran but its result could not be stored: ", write.message());
-    failed.events.emplace_back(storage::kEventState,
-                               storage::StateEventJson(failed.state, job.attempt, failed.error));
+    failed.error = StrCat("the job ran but its result could not be stored: ",
+                          write.message());
+    failed.events.emplace_back(
+        storage::kEventState,
+        storage::StateEventJson(failed.state, job.attempt, failed.error));
     write = store_->CompleteJob(job.id, owner, failed, now);
   }
   if (!write.ok()) {
@@ -267,15 +300,17 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
 }
 
 void WorkerPool::HeartbeatLoop() {
-  const auto beat = std::chrono::milliseconds(std::max<int64_t>(50, options_.lease_ms / 3));
+  const auto beat =
+      std::chrono::milliseconds(std::max<int64_t>(50, options_.lease_ms / 3));
   int64_t last_reap = 0;
   std::unique_lock<std::mutex> lock(mu_);
   while (!stopping_ || !running_.empty()) {
-    std::vector<std::pair<std::string, std::shared_ptr<Running>>> jobs(running_.begin(),
-                                                                       running_.end());
+    std::vector<std::pair<std::string, std::shared_ptr<Running>>> jobs(
+        running_.begin(), running_.end());
     lock.unlock();
     for (const auto& [id, r] : jobs) {
-      auto cancel = store_->Heartbeat(id, r->owner, clock_(), options_.lease_ms);
+      auto cancel =
+          store_->Heartbeat(id, r->owner, clock_(), options_.lease_ms);
       if (!cancel.ok()) {
         if (absl::IsFailedPrecondition(cancel.status())) {
           r->lease_lost.store(true);
@@ -293,8 +328,10 @@ void WorkerPool::HeartbeatLoop() {
       if (!reaped.ok()) {
         spdlog::error("reaping expired leases: {}", reaped.status());
       } else if (*reaped > 0) {
-        spdlog::info("re-queued or failed {} job(s) whose worker stopped renewing its lease",
-                     *reaped);
+        spdlog::info(
+            "re-queued or failed {} job(s) whose worker stopped renewing its "
+            "lease",
+            *reaped);
         for (int i = 0; i < *reaped; ++i) Wake();
       }
     }

@@ -46,8 +46,8 @@ struct WorkerPoolOptions {
 class WorkerPool {
  public:
   // Jobs run the pipeline of their JobKind (pipelines/registry.h).
-  WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub, WorkerPoolOptions options,
-             Clock clock = SystemNowMs);
+  WorkerPool(storage::Store* store, storage::BlobStore* blobs, EventHub* hub,
+             WorkerPoolOptions options, Clock clock = SystemNowMs);
   ~WorkerPool();  // Stop()
 
   void Start();

@@ -1,19 +1,19 @@
 #include "storage/ids.h"
 
+#include <fmt/format.h>
+
 #include <chrono>
 #include <mutex>
 #include <random>
-
-#include <fmt/format.h>
 
 namespace vantage::storage {
 
 std::string NewId(std::string_view prefix) {
   static std::mutex mu;
-  static std::mt19937_64 rng{std::random_device{}() ^
-                             static_cast<uint64_t>(std::chrono::steady_clock::now()
-                                                       .time_since_epoch()
-                                                       .count())};
+  static std::mt19937_64 rng{
+      std::random_device{}() ^
+      static_cast<uint64_t>(
+          std::chrono::steady_clock::now().time_since_epoch().count())};
   uint64_t r = 0;
   {
     std::lock_guard<std::mutex> lock(mu);

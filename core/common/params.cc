@@ -20,62 +20,82 @@ std::string Num(double v) {
 
 std::string_view ParamTypeName(ParamType type) {
   switch (type) {
-    case ParamType::kDouble: return "double";
-    case ParamType::kInt: return "int";
-    case ParamType::kUint64: return "uint64";
-    case ParamType::kBool: return "bool";
-    case ParamType::kEnum: return "enum";
-    case ParamType::kVec3: return "vec3";
+    case ParamType::kDouble:
+      return "double";
+    case ParamType::kInt:
+      return "int";
+    case ParamType::kUint64:
+      return "uint64";
+    case ParamType::kBool:
+      return "bool";
+    case ParamType::kEnum:
+      return "enum";
+    case ParamType::kVec3:
+      return "vec3";
   }
   return "unknown";
 }
 
 std::string ParamInfo::DefaultText() const {
   switch (type) {
-    case ParamType::kBool: return default_value != 0 ? "true" : "false";
+    case ParamType::kBool:
+      return default_value != 0 ? "true" : "false";
     case ParamType::kEnum: {
       const auto i = static_cast<size_t>(default_value);
       return i < choices.size() ? choices[i] : "";
     }
-    case ParamType::kVec3: return has_default ? "set" : "none";
-    default: return Num(default_value);
+    case ParamType::kVec3:
+      return has_default ? "set" : "none";
+    default:
+      return Num(default_value);
   }
 }
 
 std::string ParamInfo::RangeText() const {
   const bool lo = std::isfinite(min);
   const bool hi = std::isfinite(max);
-  if (type == ParamType::kEnum || type == ParamType::kBool || type == ParamType::kVec3) return "";
+  if (type == ParamType::kEnum || type == ParamType::kBool ||
+      type == ParamType::kVec3)
+    return "";
   if (!lo && !hi) return "";
-  return StrCat(lo ? (min_exclusive ? "(" : "[") : "(", lo ? Num(min) : "-inf", ", ", hi ? Num(max) : "inf",
-                hi ? "]" : ")");
+  return StrCat(lo ? (min_exclusive ? "(" : "[") : "(", lo ? Num(min) : "-inf",
+                ", ", hi ? Num(max) : "inf", hi ? "]" : ")");
 }
 
-void ValidateVisitor::Number(std::string_view name, double v, const Spec& spec) {
+void ValidateVisitor::Number(std::string_view name, double v,
+                             const Spec& spec) {
   const bool below = spec.min_exclusive ? !(v > spec.min) : !(v >= spec.min);
   if (!std::isfinite(v) || below || !(v <= spec.max)) {
     ParamInfo info;
     info.min = spec.min;
     info.max = spec.max;
     info.min_exclusive = spec.min_exclusive;
-    Fail(name, StrCat("must be in ", info.RangeText(), spec.unit.empty() ? "" : " ", spec.unit, ", got ", Num(v)));
+    Fail(name,
+         StrCat("must be in ", info.RangeText(), spec.unit.empty() ? "" : " ",
+                spec.unit, ", got ", Num(v)));
   }
 }
 
-void ValidateVisitor::Double(std::string_view name, double& value, const Spec& spec) {
+void ValidateVisitor::Double(std::string_view name, double& value,
+                             const Spec& spec) {
   Number(name, value / spec.scale, spec);
 }
 void ValidateVisitor::Int(std::string_view name, int& value, const Spec& spec) {
   Number(name, static_cast<double>(value), spec);
 }
-void ValidateVisitor::Int64(std::string_view name, int64_t& value, const Spec& spec) {
+void ValidateVisitor::Int64(std::string_view name, int64_t& value,
+                            const Spec& spec) {
   Number(name, static_cast<double>(value), spec);
 }
-void ValidateVisitor::Enum(std::string_view name, int& index, const std::vector<std::string_view>& names,
+void ValidateVisitor::Enum(std::string_view name, int& index,
+                           const std::vector<std::string_view>& names,
                            const Spec&) {
-  if (index < 0 || index >= static_cast<int>(names.size())) Fail(name, "unknown choice");
+  if (index < 0 || index >= static_cast<int>(names.size()))
+    Fail(name, "unknown choice");
 }
-void ValidateVisitor::OptionalVec3(std::string_view name, std::optional<Eigen::Vector3d>& value, const Spec&) {
+void ValidateVisitor::OptionalVec3(std::string_view name,
+                                   std::optional<Eigen::Vector3d>& value,
+                                   const Spec&) {
   if (value && !value->allFinite()) Fail(name, "must have finite x, y, z");
 }
 
@@ -97,7 +117,8 @@ absl::Status ValidateVisitor::status() const {
   return s;
 }
 
-ParamInfo& DescribeVisitor::Add(std::string_view name, ParamType type, const Spec& spec) {
+ParamInfo& DescribeVisitor::Add(std::string_view name, ParamType type,
+                                const Spec& spec) {
   ParamInfo& p = params_.emplace_back();
   p.name = std::string(name);
   p.type = type;
@@ -109,32 +130,41 @@ ParamInfo& DescribeVisitor::Add(std::string_view name, ParamType type, const Spe
   return p;
 }
 
-void DescribeVisitor::Double(std::string_view name, double& value, const Spec& spec) {
+void DescribeVisitor::Double(std::string_view name, double& value,
+                             const Spec& spec) {
   Add(name, ParamType::kDouble, spec).default_value = value / spec.scale;
 }
 void DescribeVisitor::Int(std::string_view name, int& value, const Spec& spec) {
   Add(name, ParamType::kInt, spec).default_value = value;
 }
-void DescribeVisitor::Int64(std::string_view name, int64_t& value, const Spec& spec) {
+void DescribeVisitor::Int64(std::string_view name, int64_t& value,
+                            const Spec& spec) {
   Add(name, ParamType::kInt, spec).default_value = static_cast<double>(value);
 }
-void DescribeVisitor::Uint64(std::string_view name, uint64_t& value, const Spec& spec) {
-  Add(name, ParamType::kUint64, spec).default_value = static_cast<double>(value);
+void DescribeVisitor::Uint64(std::string_view name, uint64_t& value,
+                             const Spec& spec) {
+  Add(name, ParamType::kUint64, spec).default_value =
+      static_cast<double>(value);
 }
-void DescribeVisitor::Bool(std::string_view name, bool& value, const Spec& spec) {
+void DescribeVisitor::Bool(std::string_view name, bool& value,
+                           const Spec& spec) {
   Add(name, ParamType::kBool, spec).default_value = value ? 1 : 0;
 }
-void DescribeVisitor::Enum(std::string_view name, int& index, const std::vector<std::string_view>& names,
+void DescribeVisitor::Enum(std::string_view name, int& index,
+                           const std::vector<std::string_view>& names,
                            const Spec& spec) {
   ParamInfo& p = Add(name, ParamType::kEnum, spec);
   p.default_value = index;
   for (const auto n : names) p.choices.emplace_back(n);
 }
-void DescribeVisitor::OptionalVec3(std::string_view name, std::optional<Eigen::Vector3d>& value, const Spec& spec) {
+void DescribeVisitor::OptionalVec3(std::string_view name,
+                                   std::optional<Eigen::Vector3d>& value,
+                                   const Spec& spec) {
   Add(name, ParamType::kVec3, spec).has_default = value.has_value();
 }
 
-std::vector<std::pair<std::string, std::string>> FieldViolations(const absl::Status& status) {
+std::vector<std::pair<std::string, std::string>> FieldViolations(
+    const absl::Status& status) {
   std::vector<std::pair<std::string, std::string>> out;
   const auto payload = status.GetPayload(kFieldViolationsPayload);
   if (!payload) return out;

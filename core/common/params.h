@@ -21,6 +21,7 @@
 // Units: the table is in API units (degrees, millimetres, ...) and `scale`
 // converts to the SI value the struct holds: core = api * scale.
 
+#include <Eigen/Core>
 #include <cmath>
 #include <cstdint>
 #include <limits>
@@ -29,8 +30,6 @@
 #include <string_view>
 #include <utility>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/status.h"
 
@@ -78,7 +77,8 @@ struct Choice {
 };
 
 template <typename V, typename E, size_t N>
-void VisitEnum(V& v, std::string_view name, E& value, const Choice<E> (&choices)[N], const Spec& spec) {
+void VisitEnum(V& v, std::string_view name, E& value,
+               const Choice<E> (&choices)[N], const Spec& spec) {
   std::vector<std::string_view> names;
   int index = 0;
   for (size_t i = 0; i < N; ++i) {
@@ -97,8 +97,10 @@ class ValidateVisitor {
   void Int64(std::string_view name, int64_t& value, const Spec& spec);
   void Uint64(std::string_view, uint64_t&, const Spec&) {}
   void Bool(std::string_view, bool&, const Spec&) {}
-  void Enum(std::string_view name, int& index, const std::vector<std::string_view>& names, const Spec& spec);
-  void OptionalVec3(std::string_view name, std::optional<Eigen::Vector3d>& value, const Spec& spec);
+  void Enum(std::string_view name, int& index,
+            const std::vector<std::string_view>& names, const Spec& spec);
+  void OptionalVec3(std::string_view name,
+                    std::optional<Eigen::Vector3d>& value, const Spec& spec);
 
   // Adds a cross-field violation (e.g. start_overlap > max_overlap).
   void Fail(std::string_view field, std::string description);
@@ -117,8 +119,10 @@ class DescribeVisitor {
   void Int64(std::string_view name, int64_t& value, const Spec& spec);
   void Uint64(std::string_view name, uint64_t& value, const Spec& spec);
   void Bool(std::string_view name, bool& value, const Spec& spec);
-  void Enum(std::string_view name, int& index, const std::vector<std::string_view>& names, const Spec& spec);
-  void OptionalVec3(std::string_view name, std::optional<Eigen::Vector3d>& value, const Spec& spec);
+  void Enum(std::string_view name, int& index,
+            const std::vector<std::string_view>& names, const Spec& spec);
+  void OptionalVec3(std::string_view name,
+                    std::optional<Eigen::Vector3d>& value, const Spec& spec);
 
   const std::vector<ParamInfo>& params() const { return params_; }
 
@@ -136,7 +140,8 @@ absl::Status ValidateParams(const Options& options) {
   Options copy = options;  // visitors take mutable references
   ValidateVisitor v;
   copy.VisitParams(v);
-  if constexpr (requires { options.CheckCrossFields(v); }) options.CheckCrossFields(v);
+  if constexpr (requires { options.CheckCrossFields(v); })
+    options.CheckCrossFields(v);
   return v.status();
 }
 
@@ -150,8 +155,10 @@ std::vector<ParamInfo> DescribeParams(const Options& defaults = Options()) {
 
 // The payload key of the field violations on a status from ValidateParams:
 // "field\tdescription" lines.
-inline constexpr char kFieldViolationsPayload[] = "vantage.dev/field-violations";
-std::vector<std::pair<std::string, std::string>> FieldViolations(const absl::Status& status);
+inline constexpr char kFieldViolationsPayload[] =
+    "vantage.dev/field-violations";
+std::vector<std::pair<std::string, std::string>> FieldViolations(
+    const absl::Status& status);
 // An InvalidArgument status with one field violation attached.
 absl::Status FieldError(std::string_view field, std::string_view description);
 

@@ -11,18 +11,19 @@
 
 // Evaluates `expr` (an absl::Status) and returns it from the calling function
 // if it is not OK.
-#define RETURN_IF_ERROR(expr)                    \
-  do {                                           \
-    ::absl::Status vantage_status_ = (expr);     \
-    if (!vantage_status_.ok()) {                 \
-      return vantage_status_;                    \
-    }                                            \
+#define RETURN_IF_ERROR(expr)                \
+  do {                                       \
+    ::absl::Status vantage_status_ = (expr); \
+    if (!vantage_status_.ok()) {             \
+      return vantage_status_;                \
+    }                                        \
   } while (false)
 
 // `ASSIGN_OR_RETURN(auto x, Foo());` evaluates Foo() (an absl::StatusOr<T>);
 // returns its status if not OK, else moves the value into the declaration.
-#define ASSIGN_OR_RETURN(lhs, expr) \
-  VANTAGE_ASSIGN_OR_RETURN_IMPL_(VANTAGE_CONCAT_(vantage_or_, __LINE__), lhs, expr)
+#define ASSIGN_OR_RETURN(lhs, expr)                                           \
+  VANTAGE_ASSIGN_OR_RETURN_IMPL_(VANTAGE_CONCAT_(vantage_or_, __LINE__), lhs, \
+                                 expr)
 
 #define VANTAGE_ASSIGN_OR_RETURN_IMPL_(tmp, lhs, expr) \
   auto tmp = (expr);                                   \

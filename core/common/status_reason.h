@@ -17,7 +17,8 @@ namespace vantage {
 inline constexpr char kReasonPayload[] = "vantage.dev/reason";
 
 inline absl::Status WithReason(absl::Status status, std::string_view reason) {
-  if (!status.ok()) status.SetPayload(kReasonPayload, absl::Cord(std::string(reason)));
+  if (!status.ok())
+    status.SetPayload(kReasonPayload, absl::Cord(std::string(reason)));
   return status;
 }
 

@@ -69,16 +69,19 @@ CellMask And(const CellMask& a, const CellMask& b) {
 }
 
 CellMask Upsample(const CellMask& m, int factor) {
-  CellMask out(m.width() * factor, m.height() * factor, m.origin(), m.cell() / factor);
+  CellMask out(m.width() * factor, m.height() * factor, m.origin(),
+               m.cell() / factor);
   for (int j = 0; j < out.height(); ++j) {
-    for (int i = 0; i < out.width(); ++i) out.set(i, j, m.at(i / factor, j / factor));
+    for (int i = 0; i < out.width(); ++i)
+      out.set(i, j, m.at(i / factor, j / factor));
   }
   return out;
 }
 
 std::vector<CellMask> ConnectedComponents(const CellMask& m) {
   std::vector<CellMask> out;
-  std::vector<int> label(static_cast<size_t>(m.width()) * static_cast<size_t>(m.height()), -1);
+  std::vector<int> label(
+      static_cast<size_t>(m.width()) * static_cast<size_t>(m.height()), -1);
   std::vector<std::pair<int, int>> stack;
   for (int j = 0; j < m.height(); ++j) {
     for (int i = 0; i < m.width(); ++i) {
@@ -113,10 +116,14 @@ std::vector<geometry::Ring2> TraceOutline(const CellMask& m) {
   for (int j = 0; j < m.height(); ++j) {
     for (int i = 0; i < m.width(); ++i) {
       if (!m.at(i, j)) continue;
-      if (!m.at(i, j - 1)) edges.emplace(Corner{i, j}, Corner{i + 1, j});          // bottom, +x
-      if (!m.at(i + 1, j)) edges.emplace(Corner{i + 1, j}, Corner{i + 1, j + 1});  // right, +y
-      if (!m.at(i, j + 1)) edges.emplace(Corner{i + 1, j + 1}, Corner{i, j + 1});  // top, -x
-      if (!m.at(i - 1, j)) edges.emplace(Corner{i, j + 1}, Corner{i, j});          // left, -y
+      if (!m.at(i, j - 1))
+        edges.emplace(Corner{i, j}, Corner{i + 1, j});  // bottom, +x
+      if (!m.at(i + 1, j))
+        edges.emplace(Corner{i + 1, j}, Corner{i + 1, j + 1});  // right, +y
+      if (!m.at(i, j + 1))
+        edges.emplace(Corner{i + 1, j + 1}, Corner{i, j + 1});  // top, -x
+      if (!m.at(i - 1, j))
+        edges.emplace(Corner{i, j + 1}, Corner{i, j});  // left, -y
     }
   }
   std::vector<geometry::Ring2> rings;
@@ -137,7 +144,8 @@ std::vector<geometry::Ring2> TraceOutline(const CellMask& m) {
       if (std::distance(range.first, range.second) > 1) {
         const int dx = cur.first - prev.first, dy = cur.second - prev.second;
         for (auto e = range.first; e != range.second; ++e) {
-          const int ex = e->second.first - cur.first, ey = e->second.second - cur.second;
+          const int ex = e->second.first - cur.first,
+                    ey = e->second.second - cur.second;
           if (dx * ey - dy * ex > 0) pick = e;  // left turn
         }
       }
@@ -152,9 +160,11 @@ std::vector<geometry::Ring2> TraceOutline(const CellMask& m) {
       const Corner& a = corners[(k + n - 1) % n];
       const Corner& b = corners[k];
       const Corner& c = corners[(k + 1) % n];
-      const int cross = (b.first - a.first) * (c.second - b.second) - (b.second - a.second) * (c.first - b.first);
+      const int cross = (b.first - a.first) * (c.second - b.second) -
+                        (b.second - a.second) * (c.first - b.first);
       if (cross != 0) {
-        ring.push_back(m.origin() + Eigen::Vector2d(b.first * m.cell(), b.second * m.cell()));
+        ring.push_back(m.origin() + Eigen::Vector2d(b.first * m.cell(),
+                                                    b.second * m.cell()));
       }
     }
     if (ring.size() >= 3) rings.push_back(std::move(ring));

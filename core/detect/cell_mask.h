@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/geometry/polygon.h"
 
@@ -16,7 +15,10 @@ class CellMask {
  public:
   CellMask() = default;
   CellMask(int width, int height, Eigen::Vector2d origin, double cell)
-      : w_(width), h_(height), origin_(origin), cell_(cell),
+      : w_(width),
+        h_(height),
+        origin_(origin),
+        cell_(cell),
         bits_(static_cast<size_t>(width) * static_cast<size_t>(height), 0) {}
 
   int width() const { return w_; }
@@ -29,7 +31,8 @@ class CellMask {
     if (in(i, j)) bits_[Index(i, j)] = v ? 1 : 0;
   }
   size_t Index(int i, int j) const {
-    return static_cast<size_t>(j) * static_cast<size_t>(w_) + static_cast<size_t>(i);
+    return static_cast<size_t>(j) * static_cast<size_t>(w_) +
+           static_cast<size_t>(i);
   }
   Eigen::Vector2d Center(int i, int j) const {
     return origin_ + Eigen::Vector2d((i + 0.5) * cell_, (j + 0.5) * cell_);
@@ -54,7 +57,9 @@ CellMask And(const CellMask& a, const CellMask& b);
 // The same region on a raster `factor` times finer.
 CellMask Upsample(const CellMask& m, int factor);
 // Erode then dilate: removes parts narrower than 2r+1 cells.
-inline CellMask Open(const CellMask& m, int r) { return Dilate(Erode(m, r), r); }
+inline CellMask Open(const CellMask& m, int r) {
+  return Dilate(Erode(m, r), r);
+}
 
 // 8-connected components; each is returned as its own mask.
 std::vector<CellMask> ConnectedComponents(const CellMask& m);

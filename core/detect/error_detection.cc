@@ -18,10 +18,15 @@ struct Tri2 {
 
 // Barycentric plan containment (inclusive).
 bool InTriangle(const Tri2& t, double x, double y) {
-  const double d = (t.b.y() - t.c.y()) * (t.a.x() - t.c.x()) + (t.c.x() - t.b.x()) * (t.a.y() - t.c.y());
+  const double d = (t.b.y() - t.c.y()) * (t.a.x() - t.c.x()) +
+                   (t.c.x() - t.b.x()) * (t.a.y() - t.c.y());
   if (std::abs(d) < 1e-12) return false;
-  const double l1 = ((t.b.y() - t.c.y()) * (x - t.c.x()) + (t.c.x() - t.b.x()) * (y - t.c.y())) / d;
-  const double l2 = ((t.c.y() - t.a.y()) * (x - t.c.x()) + (t.a.x() - t.c.x()) * (y - t.c.y())) / d;
+  const double l1 = ((t.b.y() - t.c.y()) * (x - t.c.x()) +
+                     (t.c.x() - t.b.x()) * (y - t.c.y())) /
+                    d;
+  const double l2 = ((t.c.y() - t.a.y()) * (x - t.c.x()) +
+                     (t.a.x() - t.c.x()) * (y - t.c.y())) /
+                    d;
   const double l3 = 1 - l1 - l2;
   return l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9;
 }
@@ -63,7 +68,8 @@ CellMask Coverage(const std::vector<Eigen::Vector3d>& points, double cell) {
   const int h = static_cast<int>((hi.y() - lo.y()) / cell) + 2;
   CellMask occupied(w, h, lo, cell);
   for (const auto& p : points) {
-    occupied.set(static_cast<int>((p.x() - lo.x()) / cell), static_cast<int>((p.y() - lo.y()) / cell));
+    occupied.set(static_cast<int>((p.x() - lo.x()) / cell),
+                 static_cast<int>((p.y() - lo.y()) / cell));
   }
   CellMask outside(w, h, lo, cell);
   std::vector<std::pair<int, int>> stack;
@@ -95,9 +101,9 @@ CellMask Coverage(const std::vector<Eigen::Vector3d>& points, double cell) {
 bool Covered(const CellMask& coverage, const Eigen::Vector2d& p) {
   if (coverage.width() == 0) return false;
   const Eigen::Vector2d d = (p - coverage.origin()) / coverage.cell();
-  return coverage.at(static_cast<int>(std::floor(d.x())), static_cast<int>(std::floor(d.y())));
+  return coverage.at(static_cast<int>(std::floor(d.x())),
+                     static_cast<int>(std::floor(d.y())));
 }
-
 
 }  // namespace
 
@@ -106,18 +112,18 @@ void DetectionParams::CheckCrossFields(params::ValidateVisitor& v) const {
   if (!(outlier_cell_fraction > 0 && outlier_cell_fraction <= 1)) {
     v.Fail("outlier_cell_fraction", "must be in (0, 1]");
   }
-  if (open_radius_cells < 0 || open_radius_cells > 5) v.Fail("open_radius_cells", "must be in [0, 5]");
+  if (open_radius_cells < 0 || open_radius_cells > 5)
+    v.Fail("open_radius_cells", "must be in [0, 5]");
 }
 
 std::string_view ErrorKindName(ErrorKind kind) {
   return kind == ErrorKind::kNoData ? "no_data" : "outlier";
 }
 
-absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
-                                                  const geometry::PointCloud& cloud,
-                                                  const DetectionParams& params,
-                                                  const CancelToken& cancel,
-                                                  ProgressSink& progress) {
+absl::StatusOr<DetectionResult> DetectModelErrors(
+    const io::CityModel& model, const geometry::PointCloud& cloud,
+    const DetectionParams& params, const CancelToken& cancel,
+    ProgressSink& progress) {
   if (absl::Status s = params.Validate(); !s.ok()) return s;
   DetectionResult result;
   // Roof evidence: the requested classes, or everything if none is present.
@@ -140,7 +146,8 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
   for (size_t bi = 0; bi < nb; ++bi) {
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     if (bi % 16 == 0) {
-      progress.Report("detect", static_cast<double>(bi) / static_cast<double>(nb),
+      progress.Report("detect",
+                      static_cast<double>(bi) / static_cast<double>(nb),
                       StrCat(bi, " of ", nb, " buildings"));
     }
     const io::CityBuilding& b = model.buildings[bi];
@@ -151,17 +158,23 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
       Eigen::Vector3d n = geometry::NewellNormal(b.faces[f].polygon[0]);
       if (n.z() < 0) n = -n;
       const double len = n.norm();
-      planes[f] = {len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::UnitZ(), b.faces[f].polygon[0][0]};
+      planes[f] = {
+          len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::UnitZ(),
+          b.faces[f].polygon[0][0]};
     }
-    Eigen::Vector2d lo = Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    Eigen::Vector2d lo =
+        Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
     Eigen::Vector2d hi = -lo;
     for (size_t t = 0; t < b.mesh.triangles.size(); ++t) {
       const int f = b.face_of_triangle[t];
-      if (b.faces[static_cast<size_t>(f)].type != io::SurfaceType::kRoof) continue;
+      if (b.faces[static_cast<size_t>(f)].type != io::SurfaceType::kRoof)
+        continue;
       const auto& tri = b.mesh.triangles[t];
-      Tri2 t2{b.mesh.vertices[static_cast<size_t>(tri[0])], b.mesh.vertices[static_cast<size_t>(tri[1])],
+      Tri2 t2{b.mesh.vertices[static_cast<size_t>(tri[0])],
+              b.mesh.vertices[static_cast<size_t>(tri[1])],
               b.mesh.vertices[static_cast<size_t>(tri[2])], f};
-      if (std::abs(planes[static_cast<size_t>(f)].n.z()) < 0.17) continue;  // vertical "roof"
+      if (std::abs(planes[static_cast<size_t>(f)].n.z()) < 0.17)
+        continue;  // vertical "roof"
       for (const auto* v : {&t2.a, &t2.b, &t2.c}) {
         lo = lo.cwiseMin(v->head<2>());
         hi = hi.cwiseMax(v->head<2>());
@@ -177,20 +190,26 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
     const int w = static_cast<int>(std::ceil((hi.x() - lo.x()) / c)) + 1;
     const int h = static_cast<int>(std::ceil((hi.y() - lo.y()) / c)) + 1;
     if (static_cast<int64_t>(w) * h > 16'000'000) {
-      return absl::InvalidArgumentError(StrCat("building ", b.id, " spans ", w, " x ", h,
+      return absl::InvalidArgumentError(StrCat("building ", b.id, " spans ", w,
+                                               " x ", h,
                                                " cells; raise cell_size_m"));
     }
     CellMask modelled(w, h, lo, c);
-    std::vector<CellStats> cells(static_cast<size_t>(w) * static_cast<size_t>(h));
+    std::vector<CellStats> cells(static_cast<size_t>(w) *
+                                 static_cast<size_t>(h));
     // Cells per triangle (cell-centre sampling), and each cell's candidate
     // triangles for exact point assignment.
     std::vector<std::vector<int>> candidates(cells.size());
     for (size_t t = 0; t < tris.size(); ++t) {
       const Tri2& tr = tris[t];
-      const double x0 = std::min({tr.a.x(), tr.b.x(), tr.c.x()}), x1 = std::max({tr.a.x(), tr.b.x(), tr.c.x()});
-      const double y0 = std::min({tr.a.y(), tr.b.y(), tr.c.y()}), y1 = std::max({tr.a.y(), tr.b.y(), tr.c.y()});
-      const int i0 = std::max(0, static_cast<int>((x0 - lo.x()) / c)), i1 = std::min(w - 1, static_cast<int>((x1 - lo.x()) / c));
-      const int j0 = std::max(0, static_cast<int>((y0 - lo.y()) / c)), j1 = std::min(h - 1, static_cast<int>((y1 - lo.y()) / c));
+      const double x0 = std::min({tr.a.x(), tr.b.x(), tr.c.x()}),
+                   x1 = std::max({tr.a.x(), tr.b.x(), tr.c.x()});
+      const double y0 = std::min({tr.a.y(), tr.b.y(), tr.c.y()}),
+                   y1 = std::max({tr.a.y(), tr.b.y(), tr.c.y()});
+      const int i0 = std::max(0, static_cast<int>((x0 - lo.x()) / c)),
+                i1 = std::min(w - 1, static_cast<int>((x1 - lo.x()) / c));
+      const int j0 = std::max(0, static_cast<int>((y0 - lo.y()) / c)),
+                j1 = std::min(h - 1, static_cast<int>((y1 - lo.y()) / c));
       for (int j = j0; j <= j1; ++j) {
         for (int i = i0; i <= i1; ++i) {
           const size_t k = modelled.Index(i, j);
@@ -226,7 +245,8 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
         }
       }
       if (best < 0) best = cs.tri;
-      const FacePlane& pl = planes[static_cast<size_t>(tris[static_cast<size_t>(best)].face)];
+      const FacePlane& pl =
+          planes[static_cast<size_t>(tris[static_cast<size_t>(best)].face)];
       const double d = pl.n.dot(p - pl.p);
       ++cs.points;
       ++report.points;
@@ -257,9 +277,11 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
     result.buildings.push_back(report);
     for (const ErrorKind kind : {ErrorKind::kNoData, ErrorKind::kOutlier}) {
       CellMask mask = kind == ErrorKind::kNoData ? no_data : outlier;
-      if (params.open_radius_cells > 0) mask = And(Open(mask, params.open_radius_cells), modelled);
+      if (params.open_radius_cells > 0)
+        mask = And(Open(mask, params.open_radius_cells), modelled);
       for (const CellMask& comp : ConnectedComponents(mask)) {
-        if (comp.Area() + 1e-9 < params.min_area_m2 || comp.Count() == 0) continue;
+        if (comp.Area() + 1e-9 < params.min_area_m2 || comp.Count() == 0)
+          continue;
         Roi roi;
         roi.building_id = b.id;
         roi.kind = kind;
@@ -271,7 +293,8 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
         // finer raster, within the modelled roof). Outlier cells use a
         // majority vote, which is already centred on the border.
         if (kind == ErrorKind::kNoData) {
-          const CellMask fine = And(Dilate(Upsample(comp, 4), 1), Upsample(modelled, 4));
+          const CellMask fine =
+              And(Dilate(Upsample(comp, 4), 1), Upsample(modelled, 4));
           roi.polygon = TraceOutline(fine);
           roi.area_m2 = fine.Area();
         } else {
@@ -308,7 +331,8 @@ absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
       }
     }
   }
-  progress.Report("detect", 1.0, StrCat(result.rois.size(), " regions of interest"));
+  progress.Report("detect", 1.0,
+                  StrCat(result.rois.size(), " regions of interest"));
   return result;
 }
 

@@ -8,10 +8,9 @@
 // Vosselman 2011). Connected clusters of either kind larger than a minimum
 // area become regions of interest (ROIs).
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
@@ -37,7 +36,7 @@ struct Roi {
   // region buffered by DetectionParams::buffer_m.
   std::vector<geometry::Ring2> polygon;
   std::vector<geometry::Ring2> buffered_polygon;
-  double area_m2 = 0;           // detected area
+  double area_m2 = 0;  // detected area
   double buffered_area_m2 = 0;
   // Orthogonal point-to-face distances of the region's outlier points,
   // metres (signed mean: positive = points above the model); 0 for no-data.
@@ -74,11 +73,18 @@ struct DetectionParams {
 
   template <typename V>
   void VisitParams(V& v) {
-    v.Double("cell_size_m", cell_size_m, {.unit = "m", .min = 0.05, .max = 10, .help = "raster cell edge"});
+    v.Double("cell_size_m", cell_size_m,
+             {.unit = "m", .min = 0.05, .max = 10, .help = "raster cell edge"});
     v.Double("outlier_threshold_m", outlier_threshold_m,
-             {.unit = "m", .min = 0.01, .max = 50, .help = "absolute point-to-roof distance above which a point is an outlier"});
-    v.Double("min_area_m2", min_area_m2, {.unit = "m2", .min = 0, .max = 1e6, .help = "smallest ROI"});
-    v.Double("buffer_m", buffer_m, {.unit = "m", .min = 0, .max = 50, .help = "ROI buffer"});
+             {.unit = "m",
+              .min = 0.01,
+              .max = 50,
+              .help = "absolute point-to-roof distance above which a point is "
+                      "an outlier"});
+    v.Double("min_area_m2", min_area_m2,
+             {.unit = "m2", .min = 0, .max = 1e6, .help = "smallest ROI"});
+    v.Double("buffer_m", buffer_m,
+             {.unit = "m", .min = 0, .max = 50, .help = "ROI buffer"});
   }
   void CheckCrossFields(params::ValidateVisitor& v) const;
   absl::Status Validate() const { return params::ValidateParams(*this); }
@@ -105,10 +111,9 @@ struct DetectionResult {
 // empty regions they enclose; buildings beyond the tile edge get no ROIs.
 // InvalidArgument for bad params; Cancelled when cancelled (checked per
 // building). Reports stage "detect".
-absl::StatusOr<DetectionResult> DetectModelErrors(const io::CityModel& model,
-                                                  const geometry::PointCloud& cloud,
-                                                  const DetectionParams& params,
-                                                  const CancelToken& cancel,
-                                                  ProgressSink& progress);
+absl::StatusOr<DetectionResult> DetectModelErrors(
+    const io::CityModel& model, const geometry::PointCloud& cloud,
+    const DetectionParams& params, const CancelToken& cancel,
+    ProgressSink& progress);
 
 }  // namespace vantage::detect

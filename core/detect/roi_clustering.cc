@@ -9,19 +9,24 @@ namespace vantage::detect {
 
 namespace {
 
-double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& q, const Eigen::Vector2d& r,
-                       const Eigen::Vector2d& s) {
-  const auto point_seg = [](const Eigen::Vector2d& x, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+double SegmentDistance(const Eigen::Vector2d& p, const Eigen::Vector2d& q,
+                       const Eigen::Vector2d& r, const Eigen::Vector2d& s) {
+  const auto point_seg = [](const Eigen::Vector2d& x, const Eigen::Vector2d& a,
+                            const Eigen::Vector2d& b) {
     const Eigen::Vector2d ab = b - a;
     const double l2 = ab.squaredNorm();
     const double t = l2 > 0 ? std::clamp((x - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
     return (a + t * ab - x).norm();
   };
-  const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); };
+  const auto cross = [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() * b.y() - a.y() * b.x();
+  };
   const double d1 = cross(q - p, r - p), d2 = cross(q - p, s - p);
   const double d3 = cross(s - r, p - r), d4 = cross(s - r, q - r);
-  if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0))) return 0.0;  // proper crossing
-  return std::min({point_seg(p, r, s), point_seg(q, r, s), point_seg(r, p, q), point_seg(s, p, q)});
+  if (((d1 > 0) != (d2 > 0)) && ((d3 > 0) != (d4 > 0)))
+    return 0.0;  // proper crossing
+  return std::min({point_seg(p, r, s), point_seg(q, r, s), point_seg(r, p, q),
+                   point_seg(s, p, q)});
 }
 
 struct Box {
@@ -48,7 +53,8 @@ double BoxDistance(const Box& a, const Box& b) {
 
 int Find(std::vector<int>& parent, int x) {
   while (parent[static_cast<size_t>(x)] != x) {
-    parent[static_cast<size_t>(x)] = parent[static_cast<size_t>(parent[static_cast<size_t>(x)])];
+    parent[static_cast<size_t>(x)] =
+        parent[static_cast<size_t>(parent[static_cast<size_t>(x)])];
     x = parent[static_cast<size_t>(x)];
   }
   return x;
@@ -56,10 +62,11 @@ int Find(std::vector<int>& parent, int x) {
 
 // Splits `members` (sorted by height) at the largest gap until every part
 // spans at most `max_span`.
-void SplitByHeight(std::vector<int> members, const std::vector<Roi>& rois, double max_span,
-                   std::vector<std::vector<int>>* out) {
+void SplitByHeight(std::vector<int> members, const std::vector<Roi>& rois,
+                   double max_span, std::vector<std::vector<int>>* out) {
   std::sort(members.begin(), members.end(), [&](int a, int b) {
-    return rois[static_cast<size_t>(a)].roof_height_m < rois[static_cast<size_t>(b)].roof_height_m;
+    return rois[static_cast<size_t>(a)].roof_height_m <
+           rois[static_cast<size_t>(b)].roof_height_m;
   });
   const double span = rois[static_cast<size_t>(members.back())].roof_height_m -
                       rois[static_cast<size_t>(members.front())].roof_height_m;
@@ -77,22 +84,29 @@ void SplitByHeight(std::vector<int> members, const std::vector<Roi>& rois, doubl
                        rois[static_cast<size_t>(members[i - 1])].roof_height_m;
     const bool tie = std::abs(gap - best) <= 1e-9;
     if ((gap > best + 1e-9) ||
-        (tie && std::abs(static_cast<double>(i) - mid) < std::abs(static_cast<double>(cut) - mid))) {
+        (tie && std::abs(static_cast<double>(i) - mid) <
+                    std::abs(static_cast<double>(cut) - mid))) {
       best = std::max(best, gap);
       cut = i;
     }
   }
-  SplitByHeight(std::vector<int>(members.begin(), members.begin() + static_cast<std::ptrdiff_t>(cut)), rois,
-                max_span, out);
-  SplitByHeight(std::vector<int>(members.begin() + static_cast<std::ptrdiff_t>(cut), members.end()), rois,
-                max_span, out);
+  SplitByHeight(
+      std::vector<int>(members.begin(),
+                       members.begin() + static_cast<std::ptrdiff_t>(cut)),
+      rois, max_span, out);
+  SplitByHeight(
+      std::vector<int>(members.begin() + static_cast<std::ptrdiff_t>(cut),
+                       members.end()),
+      rois, max_span, out);
 }
 
 }  // namespace
 
-double RingsDistance(const std::vector<geometry::Ring2>& a, const std::vector<geometry::Ring2>& b) {
+double RingsDistance(const std::vector<geometry::Ring2>& a,
+                     const std::vector<geometry::Ring2>& b) {
   if (a.empty() || b.empty()) return std::numeric_limits<double>::infinity();
-  if (geometry::Contains(a, b[0][0]) || geometry::Contains(b, a[0][0])) return 0.0;
+  if (geometry::Contains(a, b[0][0]) || geometry::Contains(b, a[0][0]))
+    return 0.0;
   double best = std::numeric_limits<double>::infinity();
   for (const auto& ra : a) {
     for (size_t i = 0; i < ra.size(); ++i) {
@@ -100,7 +114,8 @@ double RingsDistance(const std::vector<geometry::Ring2>& a, const std::vector<ge
       const auto& q = ra[(i + 1) % ra.size()];
       for (const auto& rb : b) {
         for (size_t j = 0; j < rb.size(); ++j) {
-          best = std::min(best, SegmentDistance(p, q, rb[j], rb[(j + 1) % rb.size()]));
+          best = std::min(
+              best, SegmentDistance(p, q, rb[j], rb[(j + 1) % rb.size()]));
           if (best == 0) return 0;
         }
       }
@@ -109,30 +124,40 @@ double RingsDistance(const std::vector<geometry::Ring2>& a, const std::vector<ge
   return best;
 }
 
-absl::StatusOr<std::vector<RoiCluster>> ClusterRois(const std::vector<Roi>& rois,
-                                                    const ClusterParams& params) {
+absl::StatusOr<std::vector<RoiCluster>> ClusterRois(
+    const std::vector<Roi>& rois, const ClusterParams& params) {
   if (absl::Status s = params.Validate(); !s.ok()) return s;
   const int n = static_cast<int>(rois.size());
   std::vector<Box> boxes;
-  for (const auto& r : rois) boxes.push_back(BoxOf(r.buffered_polygon.empty() ? r.polygon : r.buffered_polygon));
+  for (const auto& r : rois)
+    boxes.push_back(
+        BoxOf(r.buffered_polygon.empty() ? r.polygon : r.buffered_polygon));
   std::vector<int> parent(static_cast<size_t>(n));
   std::iota(parent.begin(), parent.end(), 0);
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j) {
       const Roi& a = rois[static_cast<size_t>(i)];
       const Roi& b = rois[static_cast<size_t>(j)];
-      if (std::abs(a.roof_height_m - b.roof_height_m) > params.max_height_difference_m) continue;
-      if (BoxDistance(boxes[static_cast<size_t>(i)], boxes[static_cast<size_t>(j)]) >= params.merge_distance_m) continue;
-      const double d = RingsDistance(a.buffered_polygon.empty() ? a.polygon : a.buffered_polygon,
-                                     b.buffered_polygon.empty() ? b.polygon : b.buffered_polygon);
-      if (d < params.merge_distance_m) parent[static_cast<size_t>(Find(parent, i))] = Find(parent, j);
+      if (std::abs(a.roof_height_m - b.roof_height_m) >
+          params.max_height_difference_m)
+        continue;
+      if (BoxDistance(boxes[static_cast<size_t>(i)],
+                      boxes[static_cast<size_t>(j)]) >= params.merge_distance_m)
+        continue;
+      const double d = RingsDistance(
+          a.buffered_polygon.empty() ? a.polygon : a.buffered_polygon,
+          b.buffered_polygon.empty() ? b.polygon : b.buffered_polygon);
+      if (d < params.merge_distance_m)
+        parent[static_cast<size_t>(Find(parent, i))] = Find(parent, j);
     }
   }
   std::vector<std::vector<int>> groups(static_cast<size_t>(n));
-  for (int i = 0; i < n; ++i) groups[static_cast<size_t>(Find(parent, i))].push_back(i);
+  for (int i = 0; i < n; ++i)
+    groups[static_cast<size_t>(Find(parent, i))].push_back(i);
   std::vector<std::vector<int>> parts;
   for (auto& g : groups) {
-    if (!g.empty()) SplitByHeight(g, rois, params.max_height_difference_m, &parts);
+    if (!g.empty())
+      SplitByHeight(g, rois, params.max_height_difference_m, &parts);
   }
   std::vector<RoiCluster> out;
   for (auto& members : parts) {
@@ -153,7 +178,10 @@ absl::StatusOr<std::vector<RoiCluster>> ClusterRois(const std::vector<Roi>& rois
     }
     out.push_back(std::move(c));
   }
-  std::sort(out.begin(), out.end(), [](const RoiCluster& a, const RoiCluster& b) { return a.members[0] < b.members[0]; });
+  std::sort(out.begin(), out.end(),
+            [](const RoiCluster& a, const RoiCluster& b) {
+              return a.members[0] < b.members[0];
+            });
   return out;
 }
 

@@ -5,9 +5,8 @@
 // heights differ too much is split again so that one flying height keeps
 // the image scale (GSD) of all its ROIs.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/common/params.h"
@@ -24,10 +23,17 @@ struct ClusterParams {
 
   template <typename V>
   void VisitParams(V& v) {
-    v.Double("merge_distance_m", merge_distance_m,
-             {.unit = "m", .min = 0, .max = 1000, .help = "cluster ROIs whose buffered outlines are closer than this"});
+    v.Double(
+        "merge_distance_m", merge_distance_m,
+        {.unit = "m",
+         .min = 0,
+         .max = 1000,
+         .help = "cluster ROIs whose buffered outlines are closer than this"});
     v.Double("max_height_difference_m", max_height_difference_m,
-             {.unit = "m", .min = 0, .max = 500, .help = "split clusters whose roof heights span more"});
+             {.unit = "m",
+              .min = 0,
+              .max = 500,
+              .help = "split clusters whose roof heights span more"});
   }
   absl::Status Validate() const { return params::ValidateParams(*this); }
 };
@@ -43,14 +49,15 @@ struct RoiCluster {
 };
 
 // Plan distance between two sets of rings (0 when they overlap), metres.
-double RingsDistance(const std::vector<geometry::Ring2>& a, const std::vector<geometry::Ring2>& b);
+double RingsDistance(const std::vector<geometry::Ring2>& a,
+                     const std::vector<geometry::Ring2>& b);
 
 // Single-linkage clustering of ROIs by plan distance of their buffered
 // outlines, linking only ROIs whose roof heights are within
 // max_height_difference_m; a cluster that still spans more (through a
 // chain) is split at its largest height gap until none does. Deterministic:
 // clusters are ordered by their smallest member index.
-absl::StatusOr<std::vector<RoiCluster>> ClusterRois(const std::vector<Roi>& rois,
-                                                    const ClusterParams& params);
+absl::StatusOr<std::vector<RoiCluster>> ClusterRois(
+    const std::vector<Roi>& rois, const ClusterParams& params);
 
 }  // namespace vantage::detect

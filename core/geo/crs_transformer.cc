@@ -1,4 +1,3 @@
-#include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 
 #include <proj.h>
@@ -6,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "core/common/strings.h"
 
 namespace vantage::geo {
 
@@ -24,8 +24,8 @@ using PjPtr = std::unique_ptr<PJ, PjDeleter>;
 
 absl::Status CheckEpsgSyntax(std::string_view crs) {
   if (!StartsWithIgnoreCase(crs, "EPSG:")) {
-    return absl::InvalidArgumentError(StrCat(
-        "CRS '", crs, "' must be EPSG:<code> or LOCAL"));
+    return absl::InvalidArgumentError(
+        StrCat("CRS '", crs, "' must be EPSG:<code> or LOCAL"));
   }
   const std::optional<int64_t> code = ParseInt(crs.substr(5));
   if (!code || *code <= 0) {
@@ -46,9 +46,7 @@ ContextPtr NewContext() {
 
 }  // namespace
 
-bool IsLocalCrs(std::string_view crs) {
-  return EqualsIgnoreCase(crs, "LOCAL");
-}
+bool IsLocalCrs(std::string_view crs) { return EqualsIgnoreCase(crs, "LOCAL"); }
 
 absl::Status ValidateCrs(std::string_view crs) {
   if (IsLocalCrs(crs)) return absl::OkStatus();
@@ -87,9 +85,8 @@ absl::StatusOr<std::unique_ptr<CrsTransformer>> CrsTransformer::ToWgs84(
   PjPtr raw(proj_create_crs_to_crs(impl->ctx.get(), src.c_str(), "EPSG:4326",
                                    nullptr));
   if (!raw) {
-    return absl::InvalidArgumentError(
-        StrCat("PROJ has no transformation from ", source_crs,
-                     " to EPSG:4326"));
+    return absl::InvalidArgumentError(StrCat("PROJ has no transformation from ",
+                                             source_crs, " to EPSG:4326"));
   }
   // Longitude first, latitude second, whatever the CRS axis order says.
   impl->transform.reset(
@@ -107,8 +104,8 @@ absl::StatusOr<Geodetic> CrsTransformer::Forward(
   const double lon = out.xyzt.x;
   const double lat = out.xyzt.y;
   if (!std::isfinite(lon) || !std::isfinite(lat) || std::abs(lat) > 90.0) {
-    return absl::InvalidArgumentError(StrCat(
-        "cannot convert (", p.x(), ", ", p.y(), ") to WGS84"));
+    return absl::InvalidArgumentError(
+        StrCat("cannot convert (", p.x(), ", ", p.y(), ") to WGS84"));
   }
   return Geodetic{lat * kDegToRad, lon * kDegToRad};
 }

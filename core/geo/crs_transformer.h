@@ -1,10 +1,9 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <string_view>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 

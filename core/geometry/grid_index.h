@@ -1,11 +1,10 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace vantage::geometry {
 
@@ -34,22 +33,29 @@ class GridIndex2 {
     ids_.resize(points.size());
     std::vector<uint32_t> fill(start_.begin(), start_.end() - 1);
     for (size_t i = 0; i < points.size(); ++i) {
-      ids_[fill[Bucket(points[i].x(), points[i].y())]++] = static_cast<uint32_t>(i);
+      ids_[fill[Bucket(points[i].x(), points[i].y())]++] =
+          static_cast<uint32_t>(i);
     }
   }
 
   // Calls f(index) for every point in buckets overlapping the rectangle
   // (a superset of the points inside it; callers test exactly).
   template <typename F>
-  void ForEachNear(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, F&& f) const {
+  void ForEachNear(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
+                   F&& f) const {
     if (ids_.empty()) return;
-    const int i0 = std::max(0, static_cast<int>(std::floor((lo.x() - min_.x()) / bucket_)));
-    const int j0 = std::max(0, static_cast<int>(std::floor((lo.y() - min_.y()) / bucket_)));
-    const int i1 = std::min(w_ - 1, static_cast<int>(std::floor((hi.x() - min_.x()) / bucket_)));
-    const int j1 = std::min(h_ - 1, static_cast<int>(std::floor((hi.y() - min_.y()) / bucket_)));
+    const int i0 = std::max(
+        0, static_cast<int>(std::floor((lo.x() - min_.x()) / bucket_)));
+    const int j0 = std::max(
+        0, static_cast<int>(std::floor((lo.y() - min_.y()) / bucket_)));
+    const int i1 = std::min(
+        w_ - 1, static_cast<int>(std::floor((hi.x() - min_.x()) / bucket_)));
+    const int j1 = std::min(
+        h_ - 1, static_cast<int>(std::floor((hi.y() - min_.y()) / bucket_)));
     for (int j = j0; j <= j1; ++j) {
       for (int i = i0; i <= i1; ++i) {
-        const size_t b = static_cast<size_t>(j) * static_cast<size_t>(w_) + static_cast<size_t>(i);
+        const size_t b = static_cast<size_t>(j) * static_cast<size_t>(w_) +
+                         static_cast<size_t>(i);
         for (uint32_t k = start_[b]; k < start_[b + 1]; ++k) f(ids_[k]);
       }
     }
@@ -57,9 +63,12 @@ class GridIndex2 {
 
  private:
   size_t Bucket(double x, double y) const {
-    const int i = std::clamp(static_cast<int>((x - min_.x()) / bucket_), 0, w_ - 1);
-    const int j = std::clamp(static_cast<int>((y - min_.y()) / bucket_), 0, h_ - 1);
-    return static_cast<size_t>(j) * static_cast<size_t>(w_) + static_cast<size_t>(i);
+    const int i =
+        std::clamp(static_cast<int>((x - min_.x()) / bucket_), 0, w_ - 1);
+    const int j =
+        std::clamp(static_cast<int>((y - min_.y()) / bucket_), 0, h_ - 1);
+    return static_cast<size_t>(j) * static_cast<size_t>(w_) +
+           static_cast<size_t>(i);
   }
 
   double bucket_;

@@ -1,9 +1,8 @@
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 namespace vantage::geometry {
 
@@ -15,13 +14,16 @@ struct TriangleMesh {
 
   Eigen::Vector3d Normal(size_t t) const {  // unit; zero for degenerate
     const auto& f = triangles[t];
-    const Eigen::Vector3d n = (vertices[f[1]] - vertices[f[0]]).cross(vertices[f[2]] - vertices[f[0]]);
+    const Eigen::Vector3d n = (vertices[f[1]] - vertices[f[0]])
+                                  .cross(vertices[f[2]] - vertices[f[0]]);
     const double len = n.norm();
     return len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::Zero();
   }
   double Area(size_t t) const {
     const auto& f = triangles[t];
-    return 0.5 * (vertices[f[1]] - vertices[f[0]]).cross(vertices[f[2]] - vertices[f[0]]).norm();
+    return 0.5 * (vertices[f[1]] - vertices[f[0]])
+                     .cross(vertices[f[2]] - vertices[f[0]])
+                     .norm();
   }
 };
 

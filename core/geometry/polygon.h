@@ -3,9 +3,8 @@
 // Plan polygons: the vocabulary of detect (ROI outlines), viewpoints
 // (keep ranges, inclined-roof regions) and visibility (surface regions).
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 namespace vantage::geometry {
 

@@ -4,13 +4,13 @@
 
 namespace vantage::geometry {
 
-std::vector<Eigen::Vector3d> SampleTriangles(const TriangleMesh& mesh,
-                                             const std::vector<bool>& use_triangle,
-                                             double density, double noise_sigma_m,
-                                             std::mt19937_64& rng) {
+std::vector<Eigen::Vector3d> SampleTriangles(
+    const TriangleMesh& mesh, const std::vector<bool>& use_triangle,
+    double density, double noise_sigma_m, std::mt19937_64& rng) {
   std::vector<Eigen::Vector3d> out;
   std::uniform_real_distribution<double> u(0.0, 1.0);
-  std::normal_distribution<double> noise(0.0, noise_sigma_m > 0 ? noise_sigma_m : 1.0);
+  std::normal_distribution<double> noise(
+      0.0, noise_sigma_m > 0 ? noise_sigma_m : 1.0);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
     if (!use_triangle.empty() && !use_triangle[t]) continue;
     const double area = mesh.Area(t);

@@ -1,10 +1,9 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <random>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "core/geometry/mesh.h"
 
@@ -14,9 +13,8 @@ namespace vantage::geometry {
 // `use_triangle` (all if empty), `density` points per m^2 (Poisson count
 // per triangle), with N(0, noise_sigma_m) added to z: an airborne-LiDAR-like
 // sample of a model, for tests, benchmarks and synthetic scenes.
-std::vector<Eigen::Vector3d> SampleTriangles(const TriangleMesh& mesh,
-                                             const std::vector<bool>& use_triangle,
-                                             double density, double noise_sigma_m,
-                                             std::mt19937_64& rng);
+std::vector<Eigen::Vector3d> SampleTriangles(
+    const TriangleMesh& mesh, const std::vector<bool>& use_triangle,
+    double density, double noise_sigma_m, std::mt19937_64& rng);
 
 }  // namespace vantage::geometry

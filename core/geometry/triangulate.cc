@@ -22,7 +22,8 @@ double Cross(const P2& o, const P2& a, const P2& b) {
 
 double SignedArea(const std::vector<P2>& r) {
   double a = 0;
-  for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) a += (r[j].x - r[i].x) * (r[j].y + r[i].y);
+  for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++)
+    a += (r[j].x - r[i].x) * (r[j].y + r[i].y);
   return 0.5 * a;  // > 0: counter-clockwise
 }
 
@@ -39,7 +40,9 @@ bool PointInTriangle(const P2& p, const P2& a, const P2& b, const P2& c) {
 std::vector<P2> Clean(std::vector<P2> r, double eps) {
   std::vector<P2> out;
   for (const P2& p : r) {
-    if (!out.empty() && std::abs(out.back().x - p.x) <= eps && std::abs(out.back().y - p.y) <= eps) continue;
+    if (!out.empty() && std::abs(out.back().x - p.x) <= eps &&
+        std::abs(out.back().y - p.y) <= eps)
+      continue;
     out.push_back(p);
   }
   while (out.size() > 1 && std::abs(out.front().x - out.back().x) <= eps &&
@@ -116,7 +119,8 @@ void Bridge(std::vector<P2>& outer, const std::vector<P2>& hole) {
   };
   if (!in_wedge(best)) {
     for (size_t k = 0; k < n; ++k) {
-      if (k != best && outer[k].x == outer[best].x && outer[k].y == outer[best].y && in_wedge(k)) {
+      if (k != best && outer[k].x == outer[best].x &&
+          outer[k].y == outer[best].y && in_wedge(k)) {
         best = k;
         break;
       }
@@ -125,7 +129,8 @@ void Bridge(std::vector<P2>& outer, const std::vector<P2>& hole) {
   std::vector<P2> merged;
   merged.reserve(outer.size() + hole.size() + 2);
   for (size_t i = 0; i <= best; ++i) merged.push_back(outer[i]);
-  for (size_t k = 0; k <= hole.size(); ++k) merged.push_back(hole[(mi + k) % hole.size()]);
+  for (size_t k = 0; k <= hole.size(); ++k)
+    merged.push_back(hole[(mi + k) % hole.size()]);
   for (size_t i = best; i < n; ++i) merged.push_back(outer[i]);
   outer.swap(merged);
 }
@@ -151,18 +156,24 @@ double PolygonArea(const Polygon3& polygon) {
   if (len == 0) return 0;
   const Eigen::Vector3d u = n0 / len;
   double area = 0.5 * len;
-  for (size_t h = 1; h < polygon.size(); ++h) area -= 0.5 * std::abs(NewellNormal(polygon[h]).dot(u));
+  for (size_t h = 1; h < polygon.size(); ++h)
+    area -= 0.5 * std::abs(NewellNormal(polygon[h]).dot(u));
   return std::max(0.0, area);
 }
 
-absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(const Polygon3& polygon) {
-  if (polygon.empty()) return absl::InvalidArgumentError("polygon without rings");
+absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(
+    const Polygon3& polygon) {
+  if (polygon.empty())
+    return absl::InvalidArgumentError("polygon without rings");
   for (size_t r = 0; r < polygon.size(); ++r) {
     if (polygon[r].size() < 3) {
-      return absl::InvalidArgumentError(StrCat("ring ", r, " has ", polygon[r].size(), " vertices"));
+      return absl::InvalidArgumentError(
+          StrCat("ring ", r, " has ", polygon[r].size(), " vertices"));
     }
     for (const auto& p : polygon[r]) {
-      if (!p.allFinite()) return absl::InvalidArgumentError(StrCat("ring ", r, " has a non-finite vertex"));
+      if (!p.allFinite())
+        return absl::InvalidArgumentError(
+            StrCat("ring ", r, " has a non-finite vertex"));
     }
   }
   const Eigen::Vector3d n = NewellNormal(polygon[0]);
@@ -171,7 +182,8 @@ absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(const Polygon3& 
   // 2D frame in the polygon plane, right-handed with the normal, so the
   // outer ring is counter-clockwise in 2D.
   const Eigen::Vector3d w = n.normalized();
-  const Eigen::Vector3d a = std::abs(w.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY();
+  const Eigen::Vector3d a = std::abs(w.x()) < 0.9 ? Eigen::Vector3d::UnitX()
+                                                  : Eigen::Vector3d::UnitY();
   const Eigen::Vector3d u = w.cross(a).normalized();
   const Eigen::Vector3d v = w.cross(u);
   const Eigen::Vector3d o = polygon[0][0];
@@ -228,8 +240,11 @@ absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(const Polygon3& 
     for (size_t j = next[next[i]]; j != prev[i]; j = next[j]) {
       const P2& q = pts[j];
       // Duplicated bridge vertices coincide with an ear corner: skip them.
-      if ((q.x == pa.x && q.y == pa.y) || (q.x == pb.x && q.y == pb.y) || (q.x == pc.x && q.y == pc.y)) continue;
-      if (Cross(pts[prev[j]], q, pts[next[j]]) > 0) continue;  // only reflex vertices can block
+      if ((q.x == pa.x && q.y == pa.y) || (q.x == pb.x && q.y == pb.y) ||
+          (q.x == pc.x && q.y == pc.y))
+        continue;
+      if (Cross(pts[prev[j]], q, pts[next[j]]) > 0)
+        continue;  // only reflex vertices can block
       if (PointInTriangle(q, pa, pb, pc)) return false;
     }
     return true;
@@ -268,7 +283,9 @@ absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(const Polygon3& 
           bestv = k;
         }
       }
-      if (bestc > 0) tris.emplace_back(pts[prev[bestv]].id, pts[bestv].id, pts[next[bestv]].id);
+      if (bestc > 0)
+        tris.emplace_back(pts[prev[bestv]].id, pts[bestv].id,
+                          pts[next[bestv]].id);
       next[prev[bestv]] = next[bestv];
       prev[next[bestv]] = prev[bestv];
       --remaining;
@@ -276,7 +293,8 @@ absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(const Polygon3& 
       stall = 0;
     }
   }
-  if (remaining == 3 && Cross(pts[prev[cur]], pts[cur], pts[next[cur]]) > eps * eps) {
+  if (remaining == 3 &&
+      Cross(pts[prev[cur]], pts[cur], pts[next[cur]]) > eps * eps) {
     tris.emplace_back(pts[prev[cur]].id, pts[cur].id, pts[next[cur]].id);
   }
   return tris;

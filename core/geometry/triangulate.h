@@ -1,9 +1,8 @@
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "absl/status/statusor.h"
 
@@ -28,6 +27,7 @@ double PolygonArea(const Polygon3& polygon);
 // Repeated consecutive vertices and collinear spikes are tolerated; a
 // polygon with no area gives no triangles. InvalidArgument for rings with
 // fewer than 3 vertices or non-finite coordinates.
-absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(const Polygon3& polygon);
+absl::StatusOr<std::vector<Eigen::Vector3i>> TriangulatePolygon(
+    const Polygon3& polygon);
 
 }  // namespace vantage::geometry

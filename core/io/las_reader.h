@@ -1,13 +1,12 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <fstream>
 #include <memory>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/point_cloud.h"
@@ -18,9 +17,9 @@ namespace vantage::io {
 struct LasHeader {
   int version_major = 1;
   int version_minor = 2;
-  int point_format = 0;       // 0-3 or 6-8
-  int record_length = 0;      // bytes per point record (>= the format's)
-  uint64_t point_count = 0;   // 64-bit count for LAS 1.4, legacy otherwise
+  int point_format = 0;      // 0-3 or 6-8
+  int record_length = 0;     // bytes per point record (>= the format's)
+  uint64_t point_count = 0;  // 64-bit count for LAS 1.4, legacy otherwise
   uint64_t offset_to_points = 0;
   Eigen::Vector3d scale = Eigen::Vector3d::Ones();
   Eigen::Vector3d offset = Eigen::Vector3d::Zero();
@@ -48,12 +47,14 @@ struct LasPoint {
 // Not thread safe; one reader per thread.
 class LasReader {
  public:
-  static absl::StatusOr<std::unique_ptr<LasReader>> Open(const std::string& path);
+  static absl::StatusOr<std::unique_ptr<LasReader>> Open(
+      const std::string& path);
 
   const LasHeader& header() const { return header_; }
   // Appends up to `max_points` points to `out`; returns how many (0 at the
   // end).
-  absl::StatusOr<size_t> ReadBatch(size_t max_points, std::vector<LasPoint>* out);
+  absl::StatusOr<size_t> ReadBatch(size_t max_points,
+                                   std::vector<LasPoint>* out);
 
  private:
   LasReader() = default;
@@ -65,7 +66,7 @@ class LasReader {
 
 // Reads a whole LAS file into a point cloud; with `classes` non-empty only
 // points of those classes are kept.
-absl::StatusOr<geometry::PointCloud> ReadLasFile(const std::string& path,
-                                                 const std::vector<uint8_t>& classes = {});
+absl::StatusOr<geometry::PointCloud> ReadLasFile(
+    const std::string& path, const std::vector<uint8_t>& classes = {});
 
 }  // namespace vantage::io

@@ -1,8 +1,8 @@
-#include "core/common/strings.h"
 #include "core/io/line_reader.h"
 
 #include <algorithm>
 
+#include "core/common/strings.h"
 
 namespace vantage::io {
 
@@ -41,7 +41,7 @@ absl::StatusOr<bool> LineReader::Next(std::string_view* line) {
     if (line_.size() + n > max_line_bytes_ + 1) {
       return absl::InvalidArgumentError(
           StrCat("line ", line_number_ + 1, " (byte offset ", start,
-                       ") is longer than ", max_line_bytes_, " bytes"));
+                 ") is longer than ", max_line_bytes_, " bytes"));
     }
     line_.append(begin, nl);
     pos_ += n;
@@ -54,7 +54,7 @@ absl::StatusOr<bool> LineReader::Next(std::string_view* line) {
   if (line_.size() > max_line_bytes_) {
     return absl::InvalidArgumentError(
         StrCat("line ", line_number_ + 1, " (byte offset ", start,
-                     ") is longer than ", max_line_bytes_, " bytes"));
+               ") is longer than ", max_line_bytes_, " bytes"));
   }
   ++line_number_;
   line_offset_ = start;

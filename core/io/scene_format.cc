@@ -14,32 +14,42 @@ bool EndsWith(std::string_view s, std::string_view suffix) {
 std::string FromHead(std::string_view head) {
   if (head.starts_with("LASF")) {
     // Bit 7 of the point data format id (byte 104) marks LAZ compression.
-    if (head.size() > 104 && (static_cast<unsigned char>(head[104]) & 0x80)) return "laz";
+    if (head.size() > 104 && (static_cast<unsigned char>(head[104]) & 0x80))
+      return "laz";
     return "las";
   }
   if (head.starts_with("ply")) return "ply";
-  if (head.find("# .PCD") != std::string_view::npos || head.starts_with("VERSION")) return "pcd";
+  if (head.find("# .PCD") != std::string_view::npos ||
+      head.starts_with("VERSION"))
+    return "pcd";
   const std::string_view t = StripWhitespace(head);
   if (t.starts_with("{")) {
     if (t.find("\"CityJSON\"") != std::string_view::npos) {
-      return t.find("\"CityJSONFeature\"") != std::string_view::npos ? "cityjsonseq" : "cityjson";
+      return t.find("\"CityJSONFeature\"") != std::string_view::npos
+                 ? "cityjsonseq"
+                 : "cityjson";
     }
     return "geojson";
   }
   if (t.starts_with("v ") || t.starts_with("o ") || t.starts_with("mtllib") ||
-      t.starts_with("# ") ) {
-    return t.find("\nv ") != std::string_view::npos || t.starts_with("v ") ? "obj" : "";
+      t.starts_with("# ")) {
+    return t.find("\nv ") != std::string_view::npos || t.starts_with("v ")
+               ? "obj"
+               : "";
   }
   const std::string lower = ToLower(t.substr(0, 64));
-  if (lower.starts_with("x,") || lower.find(",x,") != std::string::npos) return "csv";
+  if (lower.starts_with("x,") || lower.find(",x,") != std::string::npos)
+    return "csv";
   return "";
 }
 
 }  // namespace
 
-absl::StatusOr<std::string> InferSceneFormat(std::string_view name, std::string_view head) {
+absl::StatusOr<std::string> InferSceneFormat(std::string_view name,
+                                             std::string_view head) {
   if (EndsWith(name, ".city.json")) return std::string("cityjson");
-  if (EndsWith(name, ".city.jsonl") || EndsWith(name, ".jsonl")) return std::string("cityjsonseq");
+  if (EndsWith(name, ".city.jsonl") || EndsWith(name, ".jsonl"))
+    return std::string("cityjsonseq");
   if (EndsWith(name, ".csv")) return std::string("csv");
   if (EndsWith(name, ".geojson")) return std::string("geojson");
   if (EndsWith(name, ".laz")) return std::string("laz");
@@ -50,9 +60,10 @@ absl::StatusOr<std::string> InferSceneFormat(std::string_view name, std::string_
   std::string f = FromHead(head);
   if (EndsWith(name, ".json") && f.empty()) f = "geojson";
   if (f.empty()) {
-    return absl::InvalidArgumentError(StrCat(
-        "cannot tell the format of '", name,
-        "' from its name or first bytes; pass --format (csv, geojson, cityjson, las, obj, ...)"));
+    return absl::InvalidArgumentError(
+        StrCat("cannot tell the format of '", name,
+               "' from its name or first bytes; pass --format (csv, geojson, "
+               "cityjson, las, obj, ...)"));
   }
   return f;
 }

@@ -1,12 +1,11 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <istream>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 
@@ -50,7 +49,7 @@ absl::StatusOr<std::vector<Waypoint>> ReadWaypoints(std::istream& in,
                                                     WaypointFormat format);
 
 // Opens `path` and reads it; NotFound if it cannot be opened.
-absl::StatusOr<std::vector<Waypoint>> ReadWaypointsFile(
-    const std::string& path, WaypointFormat format);
+absl::StatusOr<std::vector<Waypoint>> ReadWaypointsFile(const std::string& path,
+                                                        WaypointFormat format);
 
 }  // namespace vantage::io

@@ -1,10 +1,10 @@
-#include "core/common/strings.h"
 #include "core/mission/mission.h"
 
 #include <cmath>
 #include <numbers>
 
 #include "core/common/status_macros.h"
+#include "core/common/strings.h"
 
 namespace vantage::mission {
 
@@ -72,11 +72,13 @@ absl::StatusOr<Mission> BuildMission(
   return m;
 }
 
-absl::Status FinalizeMission(Mission* mission, const std::vector<bool>& explicit_heading,
+absl::Status FinalizeMission(Mission* mission,
+                             const std::vector<bool>& explicit_heading,
                              const geo::CrsTransformer* to_wgs84) {
   Mission& m = *mission;
   const size_t n = m.waypoints.size();
-  if (explicit_heading.size() != n) return absl::InvalidArgumentError("one explicit_heading flag per waypoint");
+  if (explicit_heading.size() != n)
+    return absl::InvalidArgumentError("one explicit_heading flag per waypoint");
   for (size_t i = 0; i < n; ++i) {
     MissionWaypoint& w = m.waypoints[i];
     if (!explicit_heading[i]) {

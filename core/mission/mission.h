@@ -1,10 +1,9 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/geo/crs_transformer.h"
@@ -62,7 +61,8 @@ struct MissionOptions {
 // faces the first of a closed mission or keeps its predecessor's
 // direction), relative altitudes, and WGS84 positions (`to_wgs84` may be
 // null).
-absl::Status FinalizeMission(Mission* mission, const std::vector<bool>& explicit_heading,
+absl::Status FinalizeMission(Mission* mission,
+                             const std::vector<bool>& explicit_heading,
                              const geo::CrsTransformer* to_wgs84);
 
 absl::StatusOr<Mission> BuildMission(

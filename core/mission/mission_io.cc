@@ -1,13 +1,12 @@
-#include "core/common/strings.h"
 #include "core/mission/mission_io.h"
 
 #include <fmt/ranges.h>
 
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <numbers>
 
-#include <nlohmann/json.hpp>
-
+#include "core/common/strings.h"
 
 namespace vantage::mission {
 
@@ -20,10 +19,14 @@ constexpr std::string_view kFormatTag = "vantage.mission.v1";
 
 std::string_view RoleName(WaypointRole r) {
   switch (r) {
-    case WaypointRole::kTakeoff: return "takeoff";
-    case WaypointRole::kSurvey: return "survey";
-    case WaypointRole::kReturn: return "return";
-    case WaypointRole::kTransit: return "transit";
+    case WaypointRole::kTakeoff:
+      return "takeoff";
+    case WaypointRole::kSurvey:
+      return "survey";
+    case WaypointRole::kReturn:
+      return "return";
+    case WaypointRole::kTransit:
+      return "transit";
   }
   return "survey";
 }
@@ -38,7 +41,8 @@ absl::StatusOr<WaypointRole> RoleFromName(std::string_view s) {
 
 std::string_view ActionName(ActionType a) {
   switch (a) {
-    case ActionType::kTakePhoto: return "take_photo";
+    case ActionType::kTakePhoto:
+      return "take_photo";
   }
   return "take_photo";
 }
@@ -54,22 +58,26 @@ absl::StatusOr<MissionFormat> ParseMissionFormat(std::string_view name) {
   const std::string lower = ToLower(name);
   if (lower == "json") return MissionFormat::kJson;
   if (lower == "csv") return MissionFormat::kCsv;
-  return absl::InvalidArgumentError(StrCat(
-      "unknown mission format '", name, "' (known: json, csv)"));
+  return absl::InvalidArgumentError(
+      StrCat("unknown mission format '", name, "' (known: json, csv)"));
 }
 
 std::string_view MediaType(MissionFormat format) {
   switch (format) {
-    case MissionFormat::kJson: return "application/json";
-    case MissionFormat::kCsv: return "text/csv";
+    case MissionFormat::kJson:
+      return "application/json";
+    case MissionFormat::kCsv:
+      return "text/csv";
   }
   return "application/octet-stream";
 }
 
 std::string_view FileExtension(MissionFormat format) {
   switch (format) {
-    case MissionFormat::kJson: return "json";
-    case MissionFormat::kCsv: return "csv";
+    case MissionFormat::kJson:
+      return "json";
+    case MissionFormat::kCsv:
+      return "csv";
   }
   return "bin";
 }
@@ -100,9 +108,9 @@ std::string MissionToJson(const Mission& m) {
     j["actions"] = actions;
     wps.push_back(std::move(j));
   }
-  Json doc = {{"format", kFormatTag},   {"crs", m.crs},
+  Json doc = {{"format", kFormatTag},     {"crs", m.crs},
               {"uav_index", m.uav_index}, {"uav_count", m.uav_count},
-              {"closed", m.closed},      {"length_m", m.length_m},
+              {"closed", m.closed},       {"length_m", m.length_m},
               {"waypoints", wps}};
   return doc.dump(2) + "\n";
 }
@@ -132,8 +140,9 @@ absl::StatusOr<Mission> MissionFromJson(std::string_view text) {
       w.heading_rad = j.at("heading_deg").get<double>() * kDegToRad;
       w.gimbal_pitch_rad = j.at("gimbal_pitch_deg").get<double>() * kDegToRad;
       if (j.contains("latitude_deg")) {
-        w.geodetic = geo::Geodetic{j.at("latitude_deg").get<double>() * kDegToRad,
-                                   j.at("longitude_deg").get<double>() * kDegToRad};
+        w.geodetic =
+            geo::Geodetic{j.at("latitude_deg").get<double>() * kDegToRad,
+                          j.at("longitude_deg").get<double>() * kDegToRad};
       }
       for (const Json& a : j.at("actions")) {
         auto action = ActionFromName(a.get<std::string>());
@@ -162,8 +171,8 @@ std::string MissionToCsv(const Mission& m) {
                    w.position.y(), w.position.z());
     if (w.geodetic) {
       fmt::format_to(std::back_inserter(out), "{:.9f},{:.9f},",
-                            w.geodetic->latitude_rad * kRadToDeg,
-                            w.geodetic->longitude_rad * kRadToDeg);
+                     w.geodetic->latitude_rad * kRadToDeg,
+                     w.geodetic->longitude_rad * kRadToDeg);
     } else {
       out += ",,";
     }
@@ -178,8 +187,10 @@ std::string MissionToCsv(const Mission& m) {
 absl::StatusOr<std::string> ExportMission(const Mission& mission,
                                           MissionFormat format) {
   switch (format) {
-    case MissionFormat::kJson: return MissionToJson(mission);
-    case MissionFormat::kCsv: return MissionToCsv(mission);
+    case MissionFormat::kJson:
+      return MissionToJson(mission);
+    case MissionFormat::kCsv:
+      return MissionToCsv(mission);
   }
   return absl::InvalidArgumentError("unknown mission format");
 }

@@ -25,11 +25,14 @@ Eigen::Vector3d ToEigen(const ob::State* s) {
 // Thread safe: the ray caster's const queries are.
 class ClearMotion final : public ob::MotionValidator {
  public:
-  ClearMotion(const ob::SpaceInformationPtr& si, const visibility::RayCaster& rc) : ob::MotionValidator(si), rc_(rc) {}
+  ClearMotion(const ob::SpaceInformationPtr& si,
+              const visibility::RayCaster& rc)
+      : ob::MotionValidator(si), rc_(rc) {}
   bool checkMotion(const ob::State* s1, const ob::State* s2) const override {
     return rc_.Clear(ToEigen(s1), ToEigen(s2));
   }
-  bool checkMotion(const ob::State* s1, const ob::State* s2, std::pair<ob::State*, double>& last) const override {
+  bool checkMotion(const ob::State* s1, const ob::State* s2,
+                   std::pair<ob::State*, double>& last) const override {
     if (checkMotion(s1, s2)) return true;
     last.second = 0.0;
     si_->copyState(last.first, s1);
@@ -42,10 +45,13 @@ class ClearMotion final : public ob::MotionValidator {
 
 }  // namespace
 
-absl::StatusOr<OmplPath> PlanClearPath(const visibility::RayCaster& inflated, const Eigen::Vector3d& a,
-                                       const Eigen::Vector3d& b, const OmplParams& params,
+absl::StatusOr<OmplPath> PlanClearPath(const visibility::RayCaster& inflated,
+                                       const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b,
+                                       const OmplParams& params,
                                        const CancelToken& cancel) {
-  if (!(params.time_budget_s > 0) || !(params.margin_m >= 0)) return absl::InvalidArgumentError("bad OMPL params");
+  if (!(params.time_budget_s > 0) || !(params.margin_m >= 0))
+    return absl::InvalidArgumentError("bad OMPL params");
   const auto t0 = std::chrono::steady_clock::now();
   OmplPath out;
   if (inflated.Clear(a, b)) {
@@ -79,20 +85,27 @@ absl::StatusOr<OmplPath> PlanClearPath(const visibility::RayCaster& inflated, co
     goal[static_cast<unsigned>(k)] = b[k];
   }
   ss.setStartAndGoalStates(start, goal);
-  ss.getProblemDefinition()->setOptimizationObjective(std::make_shared<ob::PathLengthOptimizationObjective>(si));
+  ss.getProblemDefinition()->setOptimizationObjective(
+      std::make_shared<ob::PathLengthOptimizationObjective>(si));
   ss.setPlanner(std::make_shared<og::RRTstar>(si));
   try {
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(params.time_budget_s);
+    const auto deadline = std::chrono::steady_clock::now() +
+                          std::chrono::duration<double>(params.time_budget_s);
     const ob::PlannerStatus st = ss.solve(ob::PlannerTerminationCondition([&] {
-      return cancel.IsCancelled() || std::chrono::steady_clock::now() >= deadline;
+      return cancel.IsCancelled() ||
+             std::chrono::steady_clock::now() >= deadline;
     }));
-    out.solve_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    out.solve_time_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+            .count();
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     if (st == ob::PlannerStatus::EXACT_SOLUTION) {
       ss.simplifySolution();
       const og::PathGeometric& path = ss.getSolutionPath();
-      for (size_t i = 0; i < path.getStateCount(); ++i) out.points.push_back(ToEigen(path.getState(i)));
-      for (size_t i = 1; i < out.points.size(); ++i) out.length_m += (out.points[i] - out.points[i - 1]).norm();
+      for (size_t i = 0; i < path.getStateCount(); ++i)
+        out.points.push_back(ToEigen(path.getState(i)));
+      for (size_t i = 1; i < out.points.size(); ++i)
+        out.length_m += (out.points[i] - out.points[i - 1]).norm();
       out.outcome = PlanOutcome::kExact;
     } else if (st == ob::PlannerStatus::APPROXIMATE_SOLUTION) {
       out.outcome = PlanOutcome::kApproximate;  // not flyable

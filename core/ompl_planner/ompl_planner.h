@@ -6,9 +6,8 @@
 // or under a canopy), motions when Embree finds the straight segment clear.
 // OMPL stays in ompl_planner.cc.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
@@ -16,7 +15,13 @@
 
 namespace vantage::ompl_planner {
 
-enum class PlanOutcome { kExact, kApproximate, kTimeout, kInfeasible, kCancelled };
+enum class PlanOutcome {
+  kExact,
+  kApproximate,
+  kTimeout,
+  kInfeasible,
+  kCancelled
+};
 
 struct OmplPath {
   PlanOutcome outcome = PlanOutcome::kInfeasible;
@@ -36,8 +41,10 @@ struct OmplParams {
 
 // Shortest path from a to b (RRT* with the path simplifier). kExact when it
 // reaches b with every motion clear; anything else is not flyable.
-absl::StatusOr<OmplPath> PlanClearPath(const visibility::RayCaster& inflated, const Eigen::Vector3d& a,
-                                       const Eigen::Vector3d& b, const OmplParams& params,
+absl::StatusOr<OmplPath> PlanClearPath(const visibility::RayCaster& inflated,
+                                       const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b,
+                                       const OmplParams& params,
                                        const CancelToken& cancel);
 
 }  // namespace vantage::ompl_planner

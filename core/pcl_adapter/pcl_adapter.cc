@@ -1,19 +1,18 @@
 #include "core/pcl_adapter/pcl_adapter.h"
 
+#include <fcntl.h>
 #include <pcl/features/normal_3d.h>
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/poisson.h>
-
-#include <fcntl.h>
 #include <unistd.h>
 
 #include <cmath>
 #include <cstdio>
 #include <limits>
-#include <unordered_map>
 #include <mutex>
+#include <unordered_map>
 
 #include "core/common/strings.h"
 
@@ -64,18 +63,22 @@ class StdoutSilencer {
 
 }  // namespace
 
-absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<Eigen::Vector3d>& points,
-                                                             int k) {
-  if (k < 3) return absl::InvalidArgumentError("normal estimation needs k >= 3");
+absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(
+    const std::vector<Eigen::Vector3d>& points, int k) {
+  if (k < 3)
+    return absl::InvalidArgumentError("normal estimation needs k >= 3");
   if (points.size() < static_cast<size_t>(k)) {
-    return absl::InvalidArgumentError(StrCat("normal estimation needs at least ", k, " points"));
+    return absl::InvalidArgumentError(
+        StrCat("normal estimation needs at least ", k, " points"));
   }
   const Eigen::Vector3d c = Centre(points);
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
   cloud->reserve(points.size());
   for (const auto& p : points) {
     const Eigen::Vector3d q = p - c;
-    cloud->push_back(pcl::PointXYZ(static_cast<float>(q.x()), static_cast<float>(q.y()), static_cast<float>(q.z())));
+    cloud->push_back(pcl::PointXYZ(static_cast<float>(q.x()),
+                                   static_cast<float>(q.y()),
+                                   static_cast<float>(q.z())));
   }
   pcl::PointCloud<pcl::Normal> normals;
   try {
@@ -103,15 +106,18 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<E
   // it lower - so Poisson sees one consistent outward field.
   std::unordered_map<int64_t, float> top;
   const auto key = [](double x, double y) {
-    return (static_cast<int64_t>(std::floor(x)) << 32) ^ (static_cast<int64_t>(std::floor(y)) & 0xffffffff);
+    return (static_cast<int64_t>(std::floor(x)) << 32) ^
+           (static_cast<int64_t>(std::floor(y)) & 0xffffffff);
   };
   for (const auto& p : points) {
-    auto [it, inserted] = top.emplace(key(p.x(), p.y()), static_cast<float>(p.z()));
+    auto [it, inserted] =
+        top.emplace(key(p.x(), p.y()), static_cast<float>(p.z()));
     if (!inserted) it->second = std::max(it->second, static_cast<float>(p.z()));
   }
   const auto height = [&](const Eigen::Vector3d& q) {
     const auto it = top.find(key(q.x(), q.y()));
-    return it == top.end() ? -std::numeric_limits<float>::infinity() : it->second;
+    return it == top.end() ? -std::numeric_limits<float>::infinity()
+                           : it->second;
   };
   for (size_t i = 0; i < out.size(); ++i) {
     Eigen::Vector3d& v = out[i];
@@ -124,12 +130,16 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<E
   return out;
 }
 
-absl::StatusOr<geometry::TriangleMesh> PoissonSurface(const std::vector<Eigen::Vector3d>& points,
-                                                      const std::vector<Eigen::Vector3d>& normals,
-                                                      int depth) {
-  if (points.size() < 16) return absl::InvalidArgumentError("Poisson reconstruction needs at least 16 points");
-  if (normals.size() != points.size()) return absl::InvalidArgumentError("one normal per point");
-  if (depth < 4 || depth > 12) return absl::InvalidArgumentError("Poisson depth must be in 4..12");
+absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
+    const std::vector<Eigen::Vector3d>& points,
+    const std::vector<Eigen::Vector3d>& normals, int depth) {
+  if (points.size() < 16)
+    return absl::InvalidArgumentError(
+        "Poisson reconstruction needs at least 16 points");
+  if (normals.size() != points.size())
+    return absl::InvalidArgumentError("one normal per point");
+  if (depth < 4 || depth > 12)
+    return absl::InvalidArgumentError("Poisson depth must be in 4..12");
   const Eigen::Vector3d c = Centre(points);
   auto cloud = std::make_shared<pcl::PointCloud<pcl::PointNormal>>();
   cloud->reserve(points.size());
@@ -158,15 +168,18 @@ absl::StatusOr<geometry::TriangleMesh> PoissonSurface(const std::vector<Eigen::V
   pcl::fromPCLPointCloud2(mesh.cloud, verts);
   geometry::TriangleMesh out;
   out.vertices.reserve(verts.size());
-  for (const auto& v : verts) out.vertices.push_back(Eigen::Vector3d(v.x, v.y, v.z) + c);
+  for (const auto& v : verts)
+    out.vertices.push_back(Eigen::Vector3d(v.x, v.y, v.z) + c);
   for (const auto& poly : mesh.polygons) {
     if (poly.vertices.size() < 3) continue;
     for (size_t k = 1; k + 1 < poly.vertices.size(); ++k) {
-      out.triangles.emplace_back(static_cast<int>(poly.vertices[0]), static_cast<int>(poly.vertices[k]),
+      out.triangles.emplace_back(static_cast<int>(poly.vertices[0]),
+                                 static_cast<int>(poly.vertices[k]),
                                  static_cast<int>(poly.vertices[k + 1]));
     }
   }
-  if (out.triangles.empty()) return absl::InternalError("Poisson reconstruction produced no triangles");
+  if (out.triangles.empty())
+    return absl::InternalError("Poisson reconstruction produced no triangles");
   return out;
 }
 

@@ -9,9 +9,8 @@
 // before PCL's single-precision points. Thread safety: the functions are
 // reentrant.
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/mesh.h"
@@ -23,13 +22,13 @@ namespace vantage::pcl_adapter {
 // surfaces from above; near-vertical ones (walls) point away from the higher
 // points within 2.5 m (outward). Points whose neighbourhood is degenerate
 // get (0, 0, 1). InvalidArgument for k < 3 or fewer than k points.
-absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(const std::vector<Eigen::Vector3d>& points,
-                                                             int k);
+absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(
+    const std::vector<Eigen::Vector3d>& points, int k);
 
 // Poisson surface reconstruction (pcl::Poisson) of oriented points at octree
 // `depth` (8-10 for a city block). Returns a closed triangle mesh.
-absl::StatusOr<geometry::TriangleMesh> PoissonSurface(const std::vector<Eigen::Vector3d>& points,
-                                                      const std::vector<Eigen::Vector3d>& normals,
-                                                      int depth);
+absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
+    const std::vector<Eigen::Vector3d>& points,
+    const std::vector<Eigen::Vector3d>& normals, int depth);
 
 }  // namespace vantage::pcl_adapter

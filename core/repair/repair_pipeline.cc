@@ -1,12 +1,11 @@
 #include "core/repair/repair_pipeline.h"
 
 #include <chrono>
-#include <limits>
 #include <cmath>
+#include <limits>
 #include <map>
-#include <random>
-
 #include <nlohmann/json.hpp>
+#include <random>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
@@ -24,18 +23,22 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double Seconds(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+double Seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
 
 // Poisson closes open scenes with a bubble far from the data; keep only
 // triangles over 2 m cells near points, within 2 m of the height range of
 // the 3 x 3 cells around them (the neighbourhood keeps walls, whose
 // triangles fall just beside the cells of the wall points).
-geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std::vector<Eigen::Vector3d>& pts) {
+geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh,
+                                  const std::vector<Eigen::Vector3d>& pts) {
   constexpr double kCell = 2.0, kMargin = 2.0;
   using Key = std::pair<int64_t, int64_t>;
   std::map<Key, std::pair<double, double>> range;
   for (const auto& p : pts) {
-    const Key key{static_cast<int64_t>(std::floor(p.x() / kCell)), static_cast<int64_t>(std::floor(p.y() / kCell))};
+    const Key key{static_cast<int64_t>(std::floor(p.x() / kCell)),
+                  static_cast<int64_t>(std::floor(p.y() / kCell))};
     auto [it, inserted] = range.emplace(key, std::make_pair(p.z(), p.z()));
     if (!inserted) {
       it->second.first = std::min(it->second.first, p.z());
@@ -45,9 +48,12 @@ geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std:
   geometry::TriangleMesh out;
   out.vertices = mesh.vertices;
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d c = (mesh.vertices[static_cast<size_t>(t[0])] + mesh.vertices[static_cast<size_t>(t[1])] +
-                               mesh.vertices[static_cast<size_t>(t[2])]) / 3.0;
-    const int64_t ci = static_cast<int64_t>(std::floor(c.x() / kCell)), cj = static_cast<int64_t>(std::floor(c.y() / kCell));
+    const Eigen::Vector3d c = (mesh.vertices[static_cast<size_t>(t[0])] +
+                               mesh.vertices[static_cast<size_t>(t[1])] +
+                               mesh.vertices[static_cast<size_t>(t[2])]) /
+                              3.0;
+    const int64_t ci = static_cast<int64_t>(std::floor(c.x() / kCell)),
+                  cj = static_cast<int64_t>(std::floor(c.y() / kCell));
     double lo = std::numeric_limits<double>::infinity(), hi = -lo;
     for (int64_t dj = -1; dj <= 1; ++dj) {
       for (int64_t di = -1; di <= 1; ++di) {
@@ -57,13 +63,15 @@ geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh, const std:
         hi = std::max(hi, it->second.second);
       }
     }
-    if (!std::isfinite(lo) || c.z() < lo - kMargin || c.z() > hi + kMargin) continue;
+    if (!std::isfinite(lo) || c.z() < lo - kMargin || c.z() > hi + kMargin)
+      continue;
     out.triangles.push_back(t);
   }
   return out;
 }
 
-bool InAnyRoi(const std::vector<const std::vector<geometry::Ring2>*>& regions, const Eigen::Vector2d& p) {
+bool InAnyRoi(const std::vector<const std::vector<geometry::Ring2>*>& regions,
+              const Eigen::Vector2d& p) {
   for (const auto* r : regions) {
     if (geometry::Contains(*r, p)) return true;
   }
@@ -73,12 +81,14 @@ bool InAnyRoi(const std::vector<const std::vector<geometry::Ring2>*>& regions, c
 std::string ViewpointsJson(const std::vector<viewpoints::Viewpoint>& vps) {
   nlohmann::json arr = nlohmann::json::array();
   for (const auto& v : vps) {
-    arr.push_back({{"x", v.position.x()}, {"y", v.position.y()}, {"z", v.position.z()}, {"cluster", v.cluster},
+    arr.push_back({{"x", v.position.x()},
+                   {"y", v.position.y()},
+                   {"z", v.position.z()},
+                   {"cluster", v.cluster},
                    {"kept_for_inclined_roof", v.kept_for_inclined_roof}});
   }
   return nlohmann::json{{"viewpoints", arr}}.dump();
 }
-
 
 }  // namespace
 
@@ -92,12 +102,18 @@ void RepairParams::CheckCrossFields(params::ValidateVisitor& v) const {
   }
 }
 
-absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometry::PointCloud& cloud,
-                                       const std::string& crs, const RepairParams& params,
-                                       const CancelToken& cancel, ProgressSink& progress) {
+absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
+                                       const geometry::PointCloud& cloud,
+                                       const std::string& crs,
+                                       const RepairParams& params,
+                                       const CancelToken& cancel,
+                                       ProgressSink& progress) {
   RETURN_IF_ERROR(params.Validate());
-  if (model.buildings.empty()) return absl::InvalidArgumentError("the city model has no buildings");
-  if (cloud.size() < 100) return absl::InvalidArgumentError("the point cloud has fewer than 100 points");
+  if (model.buildings.empty())
+    return absl::InvalidArgumentError("the city model has no buildings");
+  if (cloud.size() < 100)
+    return absl::InvalidArgumentError(
+        "the point cloud has fewer than 100 points");
   RepairResult res;
   auto stage = Clock::now();
   const auto end_stage = [&](const char* name) {
@@ -106,13 +122,17 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   };
 
   // 2.1 error detection and clustering.
-  ASSIGN_OR_RETURN(res.detection, detect::DetectModelErrors(model, cloud, params.detection, cancel, progress));
+  ASSIGN_OR_RETURN(res.detection,
+                   detect::DetectModelErrors(model, cloud, params.detection,
+                                             cancel, progress));
   end_stage("detect");
   if (res.detection.rois.empty()) {
-    return absl::FailedPreconditionError("no model errors found: nothing to fly (the model matches its LiDAR)");
+    return absl::FailedPreconditionError(
+        "no model errors found: nothing to fly (the model matches its LiDAR)");
   }
   progress.Report("cluster", 0.0, StrCat(res.detection.rois.size(), " ROIs"));
-  ASSIGN_OR_RETURN(res.clusters, detect::ClusterRois(res.detection.rois, params.clustering));
+  ASSIGN_OR_RETURN(res.clusters,
+                   detect::ClusterRois(res.detection.rois, params.clustering));
   progress.Report("cluster", 1.0, StrCat(res.clusters.size(), " clusters"));
   progress.Intermediate("rois", RoisGeoJson(res, crs));
   end_stage("cluster");
@@ -120,15 +140,19 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
 
   // Scene surface (2.3) and its dilation for collision checks (2.5).
   progress.Report("surface", 0.0, "normals");
-  ASSIGN_OR_RETURN(const auto normals, pcl_adapter::EstimateNormals(cloud.points, 12));
+  ASSIGN_OR_RETURN(const auto normals,
+                   pcl_adapter::EstimateNormals(cloud.points, 12));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   progress.Report("surface", 0.3, "Poisson reconstruction");
-  ASSIGN_OR_RETURN(const auto raw_scene, pcl_adapter::PoissonSurface(cloud.points, normals, params.poisson_depth));
+  ASSIGN_OR_RETURN(
+      const auto raw_scene,
+      pcl_adapter::PoissonSurface(cloud.points, normals, params.poisson_depth));
   const geometry::TriangleMesh scene = TrimToData(raw_scene, cloud.points);
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   progress.Report("surface", 0.6, "dilation");
   std::vector<Eigen::Vector3d> vnormals;
-  std::vector<Eigen::Vector3d> shifted = routing::OffsetVertices(scene, params.safety_distance_m, &vnormals);
+  std::vector<Eigen::Vector3d> shifted =
+      routing::OffsetVertices(scene, params.safety_distance_m, &vnormals);
   // Poisson meshes of terrain face up: if the normals came out inward, flip
   // them and shift the other way.
   double up = 0;
@@ -139,11 +163,15 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
       shifted[i] = scene.vertices[i] + params.safety_distance_m * vnormals[i];
     }
   }
-  ASSIGN_OR_RETURN(const auto raw_dilated, pcl_adapter::PoissonSurface(shifted, vnormals, params.poisson_depth));
+  ASSIGN_OR_RETURN(
+      const auto raw_dilated,
+      pcl_adapter::PoissonSurface(shifted, vnormals, params.poisson_depth));
   const geometry::TriangleMesh dilated = TrimToData(raw_dilated, shifted);
   ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
   ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
-  progress.Report("surface", 1.0, StrCat(scene.triangles.size(), " triangles, dilated by ", params.safety_distance_m, " m"));
+  progress.Report("surface", 1.0,
+                  StrCat(scene.triangles.size(), " triangles, dilated by ",
+                         params.safety_distance_m, " m"));
   end_stage("surface");
 
   // 2.2 + 2.3 per cluster: network, inclined-roof retention, densification.
@@ -160,14 +188,20 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   const geometry::GridIndex2 point_index(cloud.points, 8.0);
   for (size_t ci = 0; ci < res.clusters.size(); ++ci) {
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-    progress.Report("viewpoints", static_cast<double>(ci) / static_cast<double>(res.clusters.size()),
-                    StrCat("cluster ", ci + 1, " of ", res.clusters.size()));
+    progress.Report(
+        "viewpoints",
+        static_cast<double>(ci) / static_cast<double>(res.clusters.size()),
+        StrCat("cluster ", ci + 1, " of ", res.clusters.size()));
     const detect::RoiCluster& cl = res.clusters[ci];
     std::vector<const std::vector<geometry::Ring2>*> regions;
-    for (const int m : cl.members) regions.push_back(&res.detection.rois[static_cast<size_t>(m)].buffered_polygon);
+    for (const int m : cl.members)
+      regions.push_back(
+          &res.detection.rois[static_cast<size_t>(m)].buffered_polygon);
     const auto in_cluster = [&](const Eigen::Vector3d& p) {
       const Eigen::Vector2d q = p.head<2>();
-      if ((q.array() < cl.min.array()).any() || (q.array() > cl.max.array()).any()) return false;
+      if ((q.array() < cl.min.array()).any() ||
+          (q.array() > cl.max.array()).any())
+        return false;
       return InAnyRoi(regions, q);
     };
     // LiDAR normals in the cluster's region -> oriented 1 x 1 m cells.
@@ -181,19 +215,26 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     // Surface samples of the scene mesh in the region.
     std::vector<visibility::SurfacePoint> samples;
     sample_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
-      if (in_cluster(all_samples[i].position)) samples.push_back(all_samples[i]);
+      if (in_cluster(all_samples[i].position))
+        samples.push_back(all_samples[i]);
     });
     const auto network_at = [&](double overlap)
-        -> absl::StatusOr<std::pair<viewpoints::ClusterNetwork, visibility::VisibilityReport>> {
-      ASSIGN_OR_RETURN(auto net, viewpoints::PlanNadirNetwork(static_cast<int>(ci), cl, res.detection.rois,
-                                                              params.camera, params.network, overlap));
-      const auto kept = viewpoints::RetainInclinedRoofViewpoints(net.removed, cells, params.inclined);
+        -> absl::StatusOr<std::pair<viewpoints::ClusterNetwork,
+                                    visibility::VisibilityReport>> {
+      ASSIGN_OR_RETURN(auto net,
+                       viewpoints::PlanNadirNetwork(
+                           static_cast<int>(ci), cl, res.detection.rois,
+                           params.camera, params.network, overlap));
+      const auto kept = viewpoints::RetainInclinedRoofViewpoints(
+          net.removed, cells, params.inclined);
       net.viewpoints.insert(net.viewpoints.end(), kept.begin(), kept.end());
-      ASSIGN_OR_RETURN(auto rep, visibility::EvaluateVisibility(*scene_rc, samples, net.viewpoints, params.camera,
-                                                                params.visibility, cancel));
+      ASSIGN_OR_RETURN(auto rep, visibility::EvaluateVisibility(
+                                     *scene_rc, samples, net.viewpoints,
+                                     params.camera, params.visibility, cancel));
       return std::make_pair(std::move(net), std::move(rep));
     };
-    ASSIGN_OR_RETURN(auto dens, viewpoints::Densify(network_at, params.densify, cancel));
+    ASSIGN_OR_RETURN(auto dens,
+                     viewpoints::Densify(network_at, params.densify, cancel));
     ClusterRow row;
     row.cluster = static_cast<int>(ci);
     row.rois = cl.members;
@@ -202,7 +243,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     row.overlap = dens.network.overlap;
     row.gsd_m = dens.network.gsd_m;
     row.viewpoints = static_cast<int>(dens.network.viewpoints.size());
-    for (const auto& v : dens.network.viewpoints) row.kept_for_inclined_roofs += v.kept_for_inclined_roof;
+    for (const auto& v : dens.network.viewpoints)
+      row.kept_for_inclined_roofs += v.kept_for_inclined_roof;
     row.eligible_points = dens.visibility.eligible;
     row.seen_points = dens.visibility.seen_enough;
     row.visibility_rate = dens.visibility.rate;
@@ -211,23 +253,28 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     for (const auto& v : dens.network.viewpoints) {
       // A viewpoint under or inside the inflated scene (a canopy, a crane)
       // cannot be flown to.
-      if (!dilated_rc->Clear(v.position, v.position + Eigen::Vector3d(0, 0, 500))) {
+      if (!dilated_rc->Clear(v.position,
+                             v.position + Eigen::Vector3d(0, 0, 500))) {
         ++res.unsafe_viewpoints_removed;
         continue;
       }
       res.viewpoints.push_back(v);
     }
   }
-  progress.Report("viewpoints", 1.0, StrCat(res.viewpoints.size(), " viewpoints"));
+  progress.Report("viewpoints", 1.0,
+                  StrCat(res.viewpoints.size(), " viewpoints"));
   progress.Intermediate("viewpoints", ViewpointsJson(res.viewpoints));
   end_stage("viewpoints");
-  if (res.viewpoints.empty()) return absl::FailedPreconditionError("every viewpoint is inside the inflated scene");
+  if (res.viewpoints.empty())
+    return absl::FailedPreconditionError(
+        "every viewpoint is inside the inflated scene");
 
   // 2.4 routing: both solvers on the same stops; the chosen one flies.
   routing::RouteRequest req;
   for (const auto& v : res.viewpoints) req.stops.push_back(v.position);
   double flying = -std::numeric_limits<double>::infinity();
-  for (const auto& v : res.viewpoints) flying = std::max(flying, v.position.z());
+  for (const auto& v : res.viewpoints)
+    flying = std::max(flying, v.position.z());
   std::optional<Eigen::Vector3d> climb;
   if (params.takeoff) {
     climb = Eigen::Vector3d(params.takeoff->x(), params.takeoff->y(), flying);
@@ -238,15 +285,18 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   req.ga = params.ga;
   req.ga.seed = params.tsp.seed;
   req.algorithm = routing::RouteRequest::Algorithm::kLocalSearch;
-  ASSIGN_OR_RETURN(const routing::Route local, routing::PlanRoute(req, cancel, progress));
+  ASSIGN_OR_RETURN(const routing::Route local,
+                   routing::PlanRoute(req, cancel, progress));
   req.algorithm = routing::RouteRequest::Algorithm::kGenetic;
-  ASSIGN_OR_RETURN(const routing::Route ga, routing::PlanRoute(req, cancel, progress));
+  ASSIGN_OR_RETURN(const routing::Route ga,
+                   routing::PlanRoute(req, cancel, progress));
   res.local_search_length_m = local.length_m;
   res.local_search_time_s = local.solve_time_s;
   res.ga_length_m = ga.length_m;
   res.ga_time_s = ga.solve_time_s;
   const routing::Route& route =
-      params.algorithm == routing::RouteRequest::Algorithm::kGenetic ? ga : local;
+      params.algorithm == routing::RouteRequest::Algorithm::kGenetic ? ga
+                                                                     : local;
   res.route_length_m = route.length_m;
   end_stage("route");
 
@@ -262,15 +312,19 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   if (!climb && route.closed) path.push_back(path.front());
   if (params.takeoff) {
     // The climb column above takeoff must be free above the inflated ground.
-    const Eigen::Vector3d base = *params.takeoff + Eigen::Vector3d(0, 0, params.safety_distance_m + 1.0);
+    const Eigen::Vector3d base =
+        *params.takeoff + Eigen::Vector3d(0, 0, params.safety_distance_m + 1.0);
     if (base.z() < climb->z() && !dilated_rc->Clear(base, *climb)) {
-      return absl::FailedPreconditionError("the climb above the takeoff point is obstructed");
+      return absl::FailedPreconditionError(
+          "the climb above the takeoff point is obstructed");
     }
   }
   progress.Report("avoid", 0.0, StrCat(path.size() - 1, " legs"));
   std::vector<Eigen::Vector3d> safe;
   if (params.detour_method == RepairParams::DetourMethod::kRayScan) {
-    ASSIGN_OR_RETURN(safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel, &res.avoidance));
+    ASSIGN_OR_RETURN(
+        safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel,
+                                      &res.avoidance));
   } else {
     safe.push_back(path[0]);
     for (size_t i = 1; i < path.size(); ++i) {
@@ -278,23 +332,30 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
       ompl_planner::OmplParams op;
       op.time_budget_s = params.ompl_time_budget_s;
       op.seed = params.tsp.seed;
-      ASSIGN_OR_RETURN(const auto leg, ompl_planner::PlanClearPath(*dilated_rc, path[i - 1], path[i], op, cancel));
-      const bool straight = leg.outcome == ompl_planner::PlanOutcome::kExact && leg.points.size() == 2;
+      ASSIGN_OR_RETURN(const auto leg,
+                       ompl_planner::PlanClearPath(*dilated_rc, path[i - 1],
+                                                   path[i], op, cancel));
+      const bool straight = leg.outcome == ompl_planner::PlanOutcome::kExact &&
+                            leg.points.size() == 2;
       if (!straight) ++res.avoidance.colliding_legs;
       if (leg.outcome != ompl_planner::PlanOutcome::kExact) {
         ++res.avoidance.infeasible_legs;
         safe.push_back(path[i]);
         continue;
       }
-      if (!straight) res.avoidance.added_length_m += leg.length_m - (path[i] - path[i - 1]).norm();
+      if (!straight)
+        res.avoidance.added_length_m +=
+            leg.length_m - (path[i] - path[i - 1]).norm();
       safe.insert(safe.end(), leg.points.begin() + 1, leg.points.end());
     }
   }
   if (res.avoidance.infeasible_legs > 0) {
-    return absl::FailedPreconditionError(StrCat(res.avoidance.infeasible_legs,
-                                                " leg(s) cannot be routed around the inflated scene"));
+    return absl::FailedPreconditionError(
+        StrCat(res.avoidance.infeasible_legs,
+               " leg(s) cannot be routed around the inflated scene"));
   }
-  progress.Report("avoid", 1.0, StrCat(res.avoidance.colliding_legs, " legs detoured"));
+  progress.Report("avoid", 1.0,
+                  StrCat(res.avoidance.colliding_legs, " legs detoured"));
   end_stage("avoid");
   res.viewpoints = ordered;
 
@@ -302,7 +363,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
   mission::Mission& m = res.mission;
   m.crs = crs;
   std::vector<bool> explicit_heading;
-  const auto add = [&](mission::WaypointRole role, const Eigen::Vector3d& p, bool photo) {
+  const auto add = [&](mission::WaypointRole role, const Eigen::Vector3d& p,
+                       bool photo) {
     mission::MissionWaypoint w;
     w.role = role;
     w.position = p;
@@ -311,14 +373,17 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
     m.waypoints.push_back(w);
     explicit_heading.push_back(photo);  // nadir photos keep heading 0
   };
-  if (params.takeoff) add(mission::WaypointRole::kTakeoff, *params.takeoff, false);
+  if (params.takeoff)
+    add(mission::WaypointRole::kTakeoff, *params.takeoff, false);
   size_t next_vp = 0;
   // Without takeoff the last point closes the tour onto the first; the
   // mission says closed instead of repeating it.
-  const size_t mission_points = !climb && route.closed && safe.size() > 1 ? safe.size() - 1 : safe.size();
+  const size_t mission_points =
+      !climb && route.closed && safe.size() > 1 ? safe.size() - 1 : safe.size();
   for (size_t k = 0; k < mission_points; ++k) {
     const Eigen::Vector3d& p = safe[k];
-    const bool is_vp = next_vp < ordered.size() && (p - ordered[next_vp].position).norm() < 1e-9;
+    const bool is_vp = next_vp < ordered.size() &&
+                       (p - ordered[next_vp].position).norm() < 1e-9;
     if (is_vp) {
       add(mission::WaypointRole::kSurvey, p, true);
       m.waypoints.back().source_index = static_cast<int>(next_vp);
@@ -327,25 +392,30 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometr
       add(mission::WaypointRole::kTransit, p, false);
     }
   }
-  if (params.takeoff && route.closed) add(mission::WaypointRole::kReturn, *params.takeoff, false);
+  if (params.takeoff && route.closed)
+    add(mission::WaypointRole::kReturn, *params.takeoff, false);
   m.closed = !params.takeoff && route.closed;
   double len = 0;
-  for (size_t i = 1; i < m.waypoints.size(); ++i) len += (m.waypoints[i].position - m.waypoints[i - 1].position).norm();
-  if (m.closed && m.waypoints.size() > 1) len += (m.waypoints.front().position - m.waypoints.back().position).norm();
+  for (size_t i = 1; i < m.waypoints.size(); ++i)
+    len += (m.waypoints[i].position - m.waypoints[i - 1].position).norm();
+  if (m.closed && m.waypoints.size() > 1)
+    len += (m.waypoints.front().position - m.waypoints.back().position).norm();
   res.flight_length_m = len;
   m.length_m = len;
   std::unique_ptr<geo::CrsTransformer> to_wgs84;
   if (!geo::IsLocalCrs(crs)) {
     ASSIGN_OR_RETURN(to_wgs84, geo::CrsTransformer::ToWgs84(crs));
   }
-  RETURN_IF_ERROR(mission::FinalizeMission(&m, explicit_heading, to_wgs84.get()));
+  RETURN_IF_ERROR(
+      mission::FinalizeMission(&m, explicit_heading, to_wgs84.get()));
   return res;
 }
 
 std::string RoisGeoJson(const RepairResult& result, const std::string& crs) {
   std::vector<int> cluster_of(result.detection.rois.size(), -1);
   for (size_t c = 0; c < result.clusters.size(); ++c) {
-    for (const int m : result.clusters[c].members) cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
+    for (const int m : result.clusters[c].members)
+      cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
   }
   nlohmann::json features = nlohmann::json::array();
   for (size_t i = 0; i < result.detection.rois.size(); ++i) {
@@ -357,19 +427,22 @@ std::string RoisGeoJson(const RepairResult& result, const std::string& crs) {
       if (!ring.empty()) coords.push_back({ring[0].x(), ring[0].y()});
       rings.push_back(coords);
     }
-    features.push_back({{"type", "Feature"},
-                        {"geometry", {{"type", "Polygon"}, {"coordinates", rings}}},
-                        {"properties",
-                         {{"roi", i},
-                          {"building_id", r.building_id},
-                          {"kind", std::string(detect::ErrorKindName(r.kind))},
-                          {"area_m2", r.area_m2},
-                          {"mean_deviation_m", r.mean_deviation_m},
-                          {"max_deviation_m", r.max_deviation_m},
-                          {"roof_height_m", r.roof_height_m},
-                          {"cluster", cluster_of[i]}}}});
+    features.push_back(
+        {{"type", "Feature"},
+         {"geometry", {{"type", "Polygon"}, {"coordinates", rings}}},
+         {"properties",
+          {{"roi", i},
+           {"building_id", r.building_id},
+           {"kind", std::string(detect::ErrorKindName(r.kind))},
+           {"area_m2", r.area_m2},
+           {"mean_deviation_m", r.mean_deviation_m},
+           {"max_deviation_m", r.max_deviation_m},
+           {"roof_height_m", r.roof_height_m},
+           {"cluster", cluster_of[i]}}}});
   }
-  return nlohmann::json{{"type", "FeatureCollection"}, {"crs_name", crs}, {"features", features}}.dump();
+  return nlohmann::json{
+      {"type", "FeatureCollection"}, {"crs_name", crs}, {"features", features}}
+      .dump();
 }
 
 }  // namespace vantage::repair

@@ -10,11 +10,10 @@
 // Coordinates stay in the scene CRS (city model and point cloud must share
 // it), metres.
 
+#include <Eigen/Core>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
@@ -50,7 +49,8 @@ struct RepairParams {
   // Route: without takeoff a closed tour through the viewpoints.
   std::optional<Eigen::Vector3d> takeoff;
   bool return_to_takeoff = true;
-  routing::RouteRequest::Algorithm algorithm = routing::RouteRequest::Algorithm::kLocalSearch;
+  routing::RouteRequest::Algorithm algorithm =
+      routing::RouteRequest::Algorithm::kLocalSearch;
   routing::TspOptions tsp;
   routing::GaOptions ga;
   routing::DetourParams detour;
@@ -72,28 +72,46 @@ struct RepairParams {
     camera.VisitParams(v);
     densify.VisitParams(v);
     v.Double("surface_density", surface_density,
-             {.unit = "1/m2", .min = 0.1, .max = 100, .help = "surface samples per m^2 for the visibility test"});
-    v.Int("poisson_depth", poisson_depth, {.min = 6, .max = 11, .help = "Poisson reconstruction depth of the scene"});
+             {.unit = "1/m2",
+              .min = 0.1,
+              .max = 100,
+              .help = "surface samples per m^2 for the visibility test"});
+    v.Int("poisson_depth", poisson_depth,
+          {.min = 6,
+           .max = 11,
+           .help = "Poisson reconstruction depth of the scene"});
     v.Double("safety_distance_m", safety_distance_m,
-             {.unit = "m", .min = 0.5, .max = 49, .help = "dilation of the scene surface for collision checks"});
-    v.OptionalVec3("takeoff", takeoff,
-                   {.unit = "m", .help = "start (and by default end) of the flight, scene CRS; "
-                                          "without it a closed tour of the viewpoints"});
-    v.Bool("return_to_takeoff", return_to_takeoff, {.help = "fly back to takeoff after the last viewpoint"});
-    params::VisitEnum(v, "solver", algorithm, routing::RouteRequest::kAlgorithmChoices,
-                      {.help = "route solver that flies: local (iterated local search) or ga (paper 000 sec. 2.4)"});
+             {.unit = "m",
+              .min = 0.5,
+              .max = 49,
+              .help = "dilation of the scene surface for collision checks"});
+    v.OptionalVec3(
+        "takeoff", takeoff,
+        {.unit = "m",
+         .help = "start (and by default end) of the flight, scene CRS; "
+                 "without it a closed tour of the viewpoints"});
+    v.Bool("return_to_takeoff", return_to_takeoff,
+           {.help = "fly back to takeoff after the last viewpoint"});
+    params::VisitEnum(v, "solver", algorithm,
+                      routing::RouteRequest::kAlgorithmChoices,
+                      {.help = "route solver that flies: local (iterated local "
+                               "search) or ga (paper 000 sec. 2.4)"});
     tsp.VisitParams(v);
     visibility.VisitParams(v);
     params::VisitEnum(v, "detour_method", detour_method, kDetourChoices,
-                      {.help = "obstacle avoidance: rayscan (paper 000 sec. 2.5) or ompl (RRT*)"});
+                      {.help = "obstacle avoidance: rayscan (paper 000 sec. "
+                               "2.5) or ompl (RRT*)"});
     v.Double("ompl_time_budget_s", ompl_time_budget_s,
-             {.unit = "s", .min = 0.05, .max = 600, .help = "RRT* budget per colliding leg"});
+             {.unit = "s",
+              .min = 0.05,
+              .max = 600,
+              .help = "RRT* budget per colliding leg"});
   }
   void CheckCrossFields(params::ValidateVisitor& v) const;
   absl::Status Validate() const { return params::ValidateParams(*this); }
 
-  static constexpr params::Choice<DetourMethod> kDetourChoices[] = {{"rayscan", DetourMethod::kRayScan},
-                                                                    {"ompl", DetourMethod::kOmpl}};
+  static constexpr params::Choice<DetourMethod> kDetourChoices[] = {
+      {"rayscan", DetourMethod::kRayScan}, {"ompl", DetourMethod::kOmpl}};
 };
 
 struct ClusterRow {  // paper 000 Table 1
@@ -118,7 +136,7 @@ struct RepairResult {
   std::vector<viewpoints::Viewpoint> viewpoints;  // in flying order
   int unsafe_viewpoints_removed = 0;
   // Both solvers on the same stops: the one used and the other, metres.
-  double route_length_m = 0;        // straight legs, chosen solver
+  double route_length_m = 0;  // straight legs, chosen solver
   double local_search_length_m = 0;
   double ga_length_m = 0;
   double local_search_time_s = 0;
@@ -135,9 +153,12 @@ struct RepairResult {
 // FailedPrecondition when no error is found (nothing to fly); Cancelled.
 // Intermediate results: "rois" (GeoJSON) after detection, "viewpoints"
 // (JSON) after the viewpoint stage.
-absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model, const geometry::PointCloud& cloud,
-                                       const std::string& crs, const RepairParams& params,
-                                       const CancelToken& cancel, ProgressSink& progress);
+absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
+                                       const geometry::PointCloud& cloud,
+                                       const std::string& crs,
+                                       const RepairParams& params,
+                                       const CancelToken& cancel,
+                                       ProgressSink& progress);
 
 // The ROIs as a GeoJSON FeatureCollection (polygons in the scene CRS, with
 // building_id, kind, area_m2, mean/max deviation, cluster).

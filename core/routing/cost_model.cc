@@ -1,16 +1,17 @@
-#include "core/common/strings.h"
 #include "core/routing/cost_model.h"
 
 #include <cmath>
 
+#include "core/common/strings.h"
 
 namespace vantage::routing {
 
 absl::StatusOr<MatrixCost> MatrixCost::Create(int n,
                                               std::vector<double> costs) {
-  if (n < 0 || costs.size() != static_cast<size_t>(n) * static_cast<size_t>(n)) {
-    return absl::InvalidArgumentError(StrCat(
-        "cost matrix needs ", n, "x", n, " entries, got ", costs.size()));
+  if (n < 0 ||
+      costs.size() != static_cast<size_t>(n) * static_cast<size_t>(n)) {
+    return absl::InvalidArgumentError(StrCat("cost matrix needs ", n, "x", n,
+                                             " entries, got ", costs.size()));
   }
   const auto at = [&](int i, int j) {
     return costs[static_cast<size_t>(i) * static_cast<size_t>(n) +
@@ -25,12 +26,12 @@ absl::StatusOr<MatrixCost> MatrixCost::Create(int n,
       const double a = at(i, j);
       const double b = at(j, i);
       if (!std::isfinite(a) || !std::isfinite(b) || a < 0 || b < 0) {
-        return absl::InvalidArgumentError(StrCat(
-            "cost(", i, ",", j, ") must be finite and non-negative"));
+        return absl::InvalidArgumentError(
+            StrCat("cost(", i, ",", j, ") must be finite and non-negative"));
       }
       if (std::abs(a - b) > 1e-9 * std::max(1.0, std::max(a, b))) {
-        return absl::InvalidArgumentError(StrCat(
-            "cost matrix is not symmetric at (", i, ",", j, ")"));
+        return absl::InvalidArgumentError(
+            StrCat("cost matrix is not symmetric at (", i, ",", j, ")"));
       }
     }
   }

@@ -18,8 +18,9 @@ struct Individual {
 };
 
 // OX1: a slice of parent a, the rest in parent b's order.
-void OrderedCrossover(const std::vector<int>& a, const std::vector<int>& b, std::mt19937_64& rng,
-                      std::vector<char>* used, std::vector<int>* child) {
+void OrderedCrossover(const std::vector<int>& a, const std::vector<int>& b,
+                      std::mt19937_64& rng, std::vector<char>* used,
+                      std::vector<int>* child) {
   const int n = static_cast<int>(a.size());
   std::uniform_int_distribution<int> pos(0, n - 1);
   int i = pos(rng), j = pos(rng);
@@ -41,17 +42,22 @@ void OrderedCrossover(const std::vector<int>& a, const std::vector<int>& b, std:
 
 }  // namespace
 
-absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& o, const CancelToken& cancel,
+absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost,
+                                       const GaOptions& o,
+                                       const CancelToken& cancel,
                                        ProgressSink& progress) {
   using Clock = std::chrono::steady_clock;
   const auto t0 = Clock::now();
   const int n = cost.size();
   if (n < 1) return absl::InvalidArgumentError("TSP needs at least one stop");
-  if (o.population < 4 || o.elites < 0 || o.elites >= o.population || o.tournament < 1 ||
-      o.max_generations < 1 || !(o.time_budget_s > 0) || o.mutation_rate < 0 || o.mutation_rate > 1) {
+  if (o.population < 4 || o.elites < 0 || o.elites >= o.population ||
+      o.tournament < 1 || o.max_generations < 1 || !(o.time_budget_s > 0) ||
+      o.mutation_rate < 0 || o.mutation_rate > 1) {
     return absl::InvalidArgumentError("bad GA options");
   }
-  const auto elapsed = [&] { return std::chrono::duration<double>(Clock::now() - t0).count(); };
+  const auto elapsed = [&] {
+    return std::chrono::duration<double>(Clock::now() - t0).count();
+  };
   if (n <= 3) {
     TspSolution sol = TrivialTsp(cost);
     sol.solve_time_s = elapsed();
@@ -67,7 +73,9 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& o
     std::shuffle(ind.tour.begin(), ind.tour.end(), rng);
     ind.length = ClosedTourLength(cost, ind.tour);
   }
-  const auto by_length = [](const Individual& a, const Individual& b) { return a.length < b.length; };
+  const auto by_length = [](const Individual& a, const Individual& b) {
+    return a.length < b.length;
+  };
   std::sort(pop.begin(), pop.end(), by_length);
   sol.initial_length = pop[0].length;
   std::uniform_int_distribution<int> pick(0, o.population - 1);
@@ -82,7 +90,9 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& o
     int best = pick(rng);
     for (int k = 1; k < o.tournament; ++k) {
       const int c = pick(rng);
-      if (pop[static_cast<size_t>(c)].length < pop[static_cast<size_t>(best)].length) best = c;
+      if (pop[static_cast<size_t>(c)].length <
+          pop[static_cast<size_t>(best)].length)
+        best = c;
     }
     return pop[static_cast<size_t>(best)];
   };
@@ -95,11 +105,15 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& o
     }
     if (t - last_report >= 0.1) {
       last_report = t;
-      progress.Report("ga", std::min(1.0, std::max(static_cast<double>(gen) / static_cast<double>(o.max_generations),
-                                                   t / o.time_budget_s)),
-                      fmt::format("length {:.1f} at generation {}", pop[0].length, gen));
+      progress.Report(
+          "ga",
+          std::min(1.0, std::max(static_cast<double>(gen) /
+                                     static_cast<double>(o.max_generations),
+                                 t / o.time_budget_s)),
+          fmt::format("length {:.1f} at generation {}", pop[0].length, gen));
     }
-    for (int e = 0; e < o.elites; ++e) next[static_cast<size_t>(e)] = pop[static_cast<size_t>(e)];
+    for (int e = 0; e < o.elites; ++e)
+      next[static_cast<size_t>(e)] = pop[static_cast<size_t>(e)];
     for (size_t c = static_cast<size_t>(o.elites); c < next.size(); ++c) {
       OrderedCrossover(select().tour, select().tour, rng, &used, &next[c].tour);
       if (u(rng) < o.mutation_rate) {
@@ -114,10 +128,13 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& o
   }
   sol.iterations = gen;
   sol.tour = pop[0].tour;
-  std::rotate(sol.tour.begin(), std::find(sol.tour.begin(), sol.tour.end(), 0), sol.tour.end());
+  std::rotate(sol.tour.begin(), std::find(sol.tour.begin(), sol.tour.end(), 0),
+              sol.tour.end());
   sol.length = ClosedTourLength(cost, sol.tour);
   sol.solve_time_s = elapsed();
-  progress.Report("ga", 1.0, fmt::format("length {:.1f} after {} generations", sol.length, gen));
+  progress.Report(
+      "ga", 1.0,
+      fmt::format("length {:.1f} after {} generations", sol.length, gen));
   return sol;
 }
 

@@ -30,7 +30,9 @@ struct GaOptions {
 
 // Same contract as SolveTsp (closed tour from stop 0); initial_length is the
 // best random tour of the first generation. Reports stage "ga".
-absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost, const GaOptions& options,
-                                       const CancelToken& cancel, ProgressSink& progress);
+absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost,
+                                       const GaOptions& options,
+                                       const CancelToken& cancel,
+                                       ProgressSink& progress);
 
 }  // namespace vantage::routing

@@ -1,10 +1,9 @@
 #include "core/routing/obstacle_avoidance.h"
 
+#include <Eigen/Geometry>
 #include <cmath>
 #include <limits>
 #include <queue>
-
-#include <Eigen/Geometry>
 
 namespace vantage::routing {
 
@@ -27,7 +26,8 @@ struct Search {
   bool cancelled = false;
 
   // The boundary point of one scan from p towards b, if any.
-  std::optional<Eigen::Vector3d> Scan(const Eigen::Vector3d& p, int mode) const {
+  std::optional<Eigen::Vector3d> Scan(const Eigen::Vector3d& p,
+                                      int mode) const {
     const Eigen::Vector3d d0 = (b - p).normalized();
     const double len = (b - p).norm();
     Eigen::Vector3d axis;
@@ -36,19 +36,23 @@ struct Search {
       if (axis.norm() < 1e-9) return std::nullopt;
       axis.normalize();
     } else {
-      axis = Eigen::Vector3d(0, 0, mode == 1 ? -1.0 : 1.0);  // cw / ccw seen from above
+      axis = Eigen::Vector3d(
+          0, 0, mode == 1 ? -1.0 : 1.0);  // cw / ccw seen from above
     }
     auto prev = rc.FirstHit(p, d0, len);
     if (!prev) return std::nullopt;  // nothing to go around
-    for (double th = params.angle_step_rad; th <= params.max_angle_rad + 1e-12; th += params.angle_step_rad) {
+    for (double th = params.angle_step_rad; th <= params.max_angle_rad + 1e-12;
+         th += params.angle_step_rad) {
       const Eigen::Vector3d d = Eigen::AngleAxisd(th, axis) * d0;
       auto hit = rc.FirstHit(p, d, len);
       if (!hit) {
-        const Eigen::Vector3d q = prev->point + params.boundary_offset_m * prev->normal;
+        const Eigen::Vector3d q =
+            prev->point + params.boundary_offset_m * prev->normal;
         // Also leave room in the scan direction, past the silhouette edge.
         const Eigen::Vector3d along = d - d.dot(prev->normal) * prev->normal;
         if (along.norm() > 1e-6) {
-          const Eigen::Vector3d q2 = q + params.boundary_offset_m * along.normalized();
+          const Eigen::Vector3d q2 =
+              q + params.boundary_offset_m * along.normalized();
           if (rc.Clear(p, q2)) return q2;
         }
         if (rc.Clear(p, q)) return q;
@@ -111,7 +115,8 @@ struct Search {
 };
 
 // Joins each point to the farthest later point it sees.
-std::vector<Eigen::Vector3d> StringPull(const visibility::RayCaster& rc, const std::vector<Eigen::Vector3d>& p) {
+std::vector<Eigen::Vector3d> StringPull(const visibility::RayCaster& rc,
+                                        const std::vector<Eigen::Vector3d>& p) {
   std::vector<Eigen::Vector3d> out = {p.front()};
   size_t i = 0;
   while (i + 1 < p.size()) {
@@ -125,10 +130,13 @@ std::vector<Eigen::Vector3d> StringPull(const visibility::RayCaster& rc, const s
 
 }  // namespace
 
-absl::StatusOr<Detour> FindDetour(const visibility::RayCaster& inflated, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const DetourParams& params,
+absl::StatusOr<Detour> FindDetour(const visibility::RayCaster& inflated,
+                                  const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b,
+                                  const DetourParams& params,
                                   const CancelToken& cancel) {
-  if (!(params.angle_step_rad > 0) || !(params.max_angle_rad > params.angle_step_rad) ||
+  if (!(params.angle_step_rad > 0) ||
+      !(params.max_angle_rad > params.angle_step_rad) ||
       !(params.boundary_offset_m > 0) || params.max_depth < 1) {
     return absl::InvalidArgumentError("bad detour params");
   }
@@ -138,7 +146,9 @@ absl::StatusOr<Detour> FindDetour(const visibility::RayCaster& inflated, const E
     d.length_m = (b - a).norm();
     return d;
   }
-  Search s{inflated, params, cancel, b, {}, std::numeric_limits<double>::infinity(), 0, false};
+  Search s{inflated, params, cancel,
+           b,        {},     std::numeric_limits<double>::infinity(),
+           0,        false};
   s.Run(a);
   if (s.cancelled) return absl::CancelledError("cancelled");
   d.nodes = s.nodes;
@@ -154,10 +164,10 @@ absl::StatusOr<Detour> FindDetour(const visibility::RayCaster& inflated, const E
   return d;
 }
 
-absl::StatusOr<std::vector<Eigen::Vector3d>> AvoidObstacles(const visibility::RayCaster& inflated,
-                                                            const std::vector<Eigen::Vector3d>& path,
-                                                            const DetourParams& params, const CancelToken& cancel,
-                                                            AvoidanceReport* report) {
+absl::StatusOr<std::vector<Eigen::Vector3d>> AvoidObstacles(
+    const visibility::RayCaster& inflated,
+    const std::vector<Eigen::Vector3d>& path, const DetourParams& params,
+    const CancelToken& cancel, AvoidanceReport* report) {
   AvoidanceReport rep;
   std::vector<Eigen::Vector3d> out;
   if (path.empty()) return out;
@@ -168,20 +178,26 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> AvoidObstacles(const visibility::Ra
     if (!d.ok()) return d.status();
     if (d->outcome != DetourOutcome::kClear) ++rep.colliding_legs;
     if (d->outcome == DetourOutcome::kInfeasible) ++rep.infeasible_legs;
-    if (d->outcome == DetourOutcome::kDetoured) rep.added_length_m += d->length_m - (path[i] - path[i - 1]).norm();
+    if (d->outcome == DetourOutcome::kDetoured)
+      rep.added_length_m += d->length_m - (path[i] - path[i - 1]).norm();
     out.insert(out.end(), d->points.begin() + 1, d->points.end());
   }
   if (report) *report = rep;
   return out;
 }
 
-std::vector<Eigen::Vector3d> OffsetVertices(const geometry::TriangleMesh& mesh, double distance,
-                                            std::vector<Eigen::Vector3d>* normals) {
+std::vector<Eigen::Vector3d> OffsetVertices(
+    const geometry::TriangleMesh& mesh, double distance,
+    std::vector<Eigen::Vector3d>* normals) {
   std::vector<Eigen::Vector3d> n(mesh.vertices.size(), Eigen::Vector3d::Zero());
   for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d fn = (mesh.vertices[static_cast<size_t>(t[1])] - mesh.vertices[static_cast<size_t>(t[0])])
-                                   .cross(mesh.vertices[static_cast<size_t>(t[2])] - mesh.vertices[static_cast<size_t>(t[0])]);
-    for (int k = 0; k < 3; ++k) n[static_cast<size_t>(t[k])] += fn;  // area weighted
+    const Eigen::Vector3d fn =
+        (mesh.vertices[static_cast<size_t>(t[1])] -
+         mesh.vertices[static_cast<size_t>(t[0])])
+            .cross(mesh.vertices[static_cast<size_t>(t[2])] -
+                   mesh.vertices[static_cast<size_t>(t[0])]);
+    for (int k = 0; k < 3; ++k)
+      n[static_cast<size_t>(t[k])] += fn;  // area weighted
   }
   std::vector<Eigen::Vector3d> out(mesh.vertices.size());
   for (size_t i = 0; i < n.size(); ++i) {

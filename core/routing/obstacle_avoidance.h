@@ -7,13 +7,12 @@
 // the last hit, pushed off the surface along its normal, is a boundary
 // point, from which the scans repeat towards B. The candidates form a tree;
 // the shortest clear path wins (searched best-first instead of the paper's
-// exhaustive tree, with the straight distance to B as a lower bound). Finally the path is string-pulled (each
-// point joined to the farthest later one it sees), an addition to the paper
-// that only ever shortens it.
-
-#include <vector>
+// exhaustive tree, with the straight distance to B as a lower bound). Finally
+// the path is string-pulled (each point joined to the farthest later one it
+// sees), an addition to the paper that only ever shortens it.
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
@@ -44,8 +43,10 @@ struct Detour {
 };
 
 // `inflated` is the scene dilated by the safety distance.
-absl::StatusOr<Detour> FindDetour(const visibility::RayCaster& inflated, const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b, const DetourParams& params,
+absl::StatusOr<Detour> FindDetour(const visibility::RayCaster& inflated,
+                                  const Eigen::Vector3d& a,
+                                  const Eigen::Vector3d& b,
+                                  const DetourParams& params,
                                   const CancelToken& cancel);
 
 struct AvoidanceReport {
@@ -58,14 +59,15 @@ struct AvoidanceReport {
 // Makes every leg of `path` clear; the result keeps every point of `path`
 // (in order) with detour points inserted. A leg without a detour stays as
 // it is and is counted in infeasible_legs (callers must not fly it).
-absl::StatusOr<std::vector<Eigen::Vector3d>> AvoidObstacles(const visibility::RayCaster& inflated,
-                                                            const std::vector<Eigen::Vector3d>& path,
-                                                            const DetourParams& params, const CancelToken& cancel,
-                                                            AvoidanceReport* report);
+absl::StatusOr<std::vector<Eigen::Vector3d>> AvoidObstacles(
+    const visibility::RayCaster& inflated,
+    const std::vector<Eigen::Vector3d>& path, const DetourParams& params,
+    const CancelToken& cancel, AvoidanceReport* report);
 
 // Pushes every vertex along its area-weighted normal by `distance` metres
 // (paper 000: the dilation step before the second Poisson reconstruction).
-std::vector<Eigen::Vector3d> OffsetVertices(const geometry::TriangleMesh& mesh, double distance,
-                                            std::vector<Eigen::Vector3d>* normals);
+std::vector<Eigen::Vector3d> OffsetVertices(
+    const geometry::TriangleMesh& mesh, double distance,
+    std::vector<Eigen::Vector3d>* normals);
 
 }  // namespace vantage::routing

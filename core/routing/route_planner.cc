@@ -1,10 +1,10 @@
-#include "core/common/strings.h"
 #include "core/routing/route_planner.h"
 
 #include <algorithm>
 #include <cmath>
 
 #include "core/common/status_macros.h"
+#include "core/common/strings.h"
 
 namespace vantage::routing {
 
@@ -24,8 +24,9 @@ class TakeoffCost final : public CostModel {
     if (i == j) return 0.0;
     const int d = static_cast<int>(points_.size());
     if (dummy_ && (i == d || j == d)) return 0.0;
-    const double c = (points_[static_cast<size_t>(i)] -
-                      points_[static_cast<size_t>(j)]).norm();
+    const double c =
+        (points_[static_cast<size_t>(i)] - points_[static_cast<size_t>(j)])
+            .norm();
     if (dummy_ && (i == 0 || j == 0)) return c + penalty_;
     return c;
   }
@@ -63,15 +64,18 @@ absl::StatusOr<std::vector<int>> StopsFromTour(std::vector<int> tour, int m,
   std::rotate(tour.begin(), it, tour.end());  // dummy first
   if (tour.back() == 0) std::reverse(tour.begin() + 1, tour.end());
   if (tour[1] != 0) {
-    return absl::InternalError("open-path reduction left takeoff off the dummy");
+    return absl::InternalError(
+        "open-path reduction left takeoff off the dummy");
   }
   for (size_t i = 2; i < tour.size(); ++i) order.push_back(tour[i] - 1);
   return order;
 }
 
-absl::StatusOr<TspSolution> Solve(const CostModel& cost, const RouteRequest& r, const CancelToken& cancel,
+absl::StatusOr<TspSolution> Solve(const CostModel& cost, const RouteRequest& r,
+                                  const CancelToken& cancel,
                                   ProgressSink& progress) {
-  if (r.algorithm == RouteRequest::Algorithm::kGenetic) return SolveTspGa(cost, r.ga, cancel, progress);
+  if (r.algorithm == RouteRequest::Algorithm::kGenetic)
+    return SolveTspGa(cost, r.ga, cancel, progress);
   return SolveTsp(cost, r.solver, cancel, progress);
 }
 
@@ -81,7 +85,8 @@ absl::StatusOr<Route> PlanRoute(const RouteRequest& request,
                                 const CancelToken& cancel,
                                 ProgressSink& progress) {
   const int m = static_cast<int>(request.stops.size());
-  if (m == 0) return absl::InvalidArgumentError("route needs at least one stop");
+  if (m == 0)
+    return absl::InvalidArgumentError("route needs at least one stop");
   for (int i = 0; i < m; ++i) {
     if (!request.stops[static_cast<size_t>(i)].allFinite()) {
       return absl::InvalidArgumentError(
@@ -129,8 +134,8 @@ absl::StatusOr<Route> PlanRoute(const RouteRequest& request,
     // Solver units include one penalty per takeoff edge that does not touch
     // the dummy (one or two); the penalty exceeds any tour, so floor() counts
     // them.
-    route.initial_length_m -= std::floor(sol.initial_length / penalty_used) *
-                              penalty_used;
+    route.initial_length_m -=
+        std::floor(sol.initial_length / penalty_used) * penalty_used;
   }
   route.iterations = sol.iterations;
   route.outcome = sol.outcome;

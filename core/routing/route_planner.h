@@ -1,9 +1,8 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <optional>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
@@ -31,19 +30,25 @@ struct RouteRequest {
   // The parameters of a `route` job (everything but the stops).
   template <typename V>
   void VisitParams(V& v) {
-    v.OptionalVec3("takeoff", takeoff,
-                   {.unit = "m", .help = "start (and by default end) of the flight, scene CRS; "
-                                          "without it a closed tour from the first waypoint"});
-    v.Bool("return_to_takeoff", return_to_takeoff, {.help = "fly back to takeoff after the last waypoint"});
+    v.OptionalVec3(
+        "takeoff", takeoff,
+        {.unit = "m",
+         .help = "start (and by default end) of the flight, scene CRS; "
+                 "without it a closed tour from the first waypoint"});
+    v.Bool("return_to_takeoff", return_to_takeoff,
+           {.help = "fly back to takeoff after the last waypoint"});
     params::VisitEnum(v, "solver", algorithm, kAlgorithmChoices,
-                      {.help = "route solver: local (iterated 2-opt/Or-opt) or ga (paper 000's baseline)"});
+                      {.help = "route solver: local (iterated 2-opt/Or-opt) or "
+                               "ga (paper 000's baseline)"});
     solver.VisitParams(v);
   }
-  void CheckCrossFields(params::ValidateVisitor& v) const { solver.CheckCrossFields(v); }
+  void CheckCrossFields(params::ValidateVisitor& v) const {
+    solver.CheckCrossFields(v);
+  }
   absl::Status Validate() const { return params::ValidateParams(*this); }
 
-  static constexpr params::Choice<Algorithm> kAlgorithmChoices[] = {{"local", Algorithm::kLocalSearch},
-                                                                    {"ga", Algorithm::kGenetic}};
+  static constexpr params::Choice<Algorithm> kAlgorithmChoices[] = {
+      {"local", Algorithm::kLocalSearch}, {"ga", Algorithm::kGenetic}};
 };
 
 struct Route {

@@ -1,4 +1,3 @@
-#include "core/common/strings.h"
 #include "core/routing/tsp_solver.h"
 
 #include <algorithm>
@@ -8,6 +7,7 @@
 #include <numeric>
 #include <random>
 
+#include "core/common/strings.h"
 
 namespace vantage::routing {
 
@@ -92,7 +92,9 @@ class LocalSearch {
   }
 
  private:
-  size_t At(int i) const { return static_cast<size_t>(tour_[static_cast<size_t>(i)]); }
+  size_t At(int i) const {
+    return static_cast<size_t>(tour_[static_cast<size_t>(i)]);
+  }
   double C(int a, int b) const { return cost_.Cost(a, b); }
   int Next(int v) const {
     const int p = pos_[static_cast<size_t>(v)] + 1;
@@ -198,7 +200,8 @@ class LocalSearch {
   void MoveSegment(int p0, int len, int x, bool reversed) {
     scratch_.clear();
     std::vector<int> seg;
-    for (int i = 0; i < len; ++i) seg.push_back(tour_[static_cast<size_t>((p0 + i) % n_)]);
+    for (int i = 0; i < len; ++i)
+      seg.push_back(tour_[static_cast<size_t>((p0 + i) % n_)]);
     if (reversed) std::reverse(seg.begin(), seg.end());
     int q = (p0 + len) % n_;  // position of nx
     const int px = pos_[static_cast<size_t>(x)];
@@ -258,7 +261,8 @@ std::vector<std::vector<int>> NearestNeighbourLists(const CostModel& cost,
     }
     std::partial_sort(row.begin(), row.begin() + k, row.end());
     auto& list = out[static_cast<size_t>(i)];
-    for (int t = 0; t < k; ++t) list.push_back(row[static_cast<size_t>(t)].second);
+    for (int t = 0; t < k; ++t)
+      list.push_back(row[static_cast<size_t>(t)].second);
   }
   return out;
 }
@@ -379,10 +383,12 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     }
     if (t - last_report >= 0.1) {
       last_report = t;
-      const double frac = std::max(static_cast<double>(it) / static_cast<double>(max_iter),
-                                   t / options.time_budget_s);
-      progress.Report("improve", std::min(1.0, frac),
-                      fmt::format("length {:.1f} after {} rounds", best_len, it));
+      const double frac =
+          std::max(static_cast<double>(it) / static_cast<double>(max_iter),
+                   t / options.time_budget_s);
+      progress.Report(
+          "improve", std::min(1.0, frac),
+          fmt::format("length {:.1f} after {} rounds", best_len, it));
     }
     cur_len = best_len + ls.Kick(rng);
     cur_len += ls.Run();

@@ -4,8 +4,8 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
-#include "core/common/params.h"
 #include "core/common/cancel.h"
+#include "core/common/params.h"
 #include "core/common/progress.h"
 #include "core/routing/cost_model.h"
 
@@ -28,10 +28,18 @@ struct TspOptions {
   template <typename V>
   void VisitParams(V& v) {
     v.Double("time_budget_s", time_budget_s,
-             {.unit = "s", .min = 0, .max = 3600, .min_exclusive = true, .help = "wall-clock budget of the route solver"});
-    v.Uint64("seed", seed, {.help = "seeds the solver: same seed and iteration limit give the same route"});
+             {.unit = "s",
+              .min = 0,
+              .max = 3600,
+              .min_exclusive = true,
+              .help = "wall-clock budget of the route solver"});
+    v.Uint64("seed", seed,
+             {.help = "seeds the solver: same seed and iteration limit give "
+                      "the same route"});
     v.Int64("max_iterations", max_iterations,
-            {.min = 0, .max = 1e9, .help = "perturbation rounds; 0: 50 per stop, at most 200,000"});
+            {.min = 0,
+             .max = 1e9,
+             .help = "perturbation rounds; 0: 50 per stop, at most 200,000"});
   }
   void CheckCrossFields(params::ValidateVisitor& v) const {
     if (neighbours < 1) v.Fail("neighbours", "must be >= 1");

@@ -2,17 +2,21 @@
 
 namespace vantage::viewpoints {
 
-absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at, const DensifyParams& p,
+absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at,
+                                         const DensifyParams& p,
                                          const CancelToken& cancel) {
   if (absl::Status s = p.Validate(); !s.ok()) return s;
   auto first = network_at(p.start_overlap);
   if (!first.ok()) return first.status();
   DensifiedNetwork best{std::move(first->first), std::move(first->second), {}};
-  const auto record = [&](double o, const ClusterNetwork& n, const visibility::VisibilityReport& v,
+  const auto record = [&](double o, const ClusterNetwork& n,
+                          const visibility::VisibilityReport& v,
                           DensifyVerdict verdict) {
-    best.steps.push_back({o, static_cast<int>(n.viewpoints.size()), v.seen_enough, v.eligible, v.rate, verdict});
+    best.steps.push_back({o, static_cast<int>(n.viewpoints.size()),
+                          v.seen_enough, v.eligible, v.rate, verdict});
   };
-  record(p.start_overlap, best.network, best.visibility, DensifyVerdict::kAccepted);
+  record(p.start_overlap, best.network, best.visibility,
+         DensifyVerdict::kAccepted);
   int misses = 0;
   for (int k = 1;; ++k) {
     const double o = p.start_overlap + k * p.overlap_step;
@@ -21,7 +25,8 @@ absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at, con
     auto cand = network_at(o);
     if (!cand.ok()) return cand.status();
     const double base = std::max<size_t>(1, best.network.viewpoints.size());
-    const double growth = static_cast<double>(cand->first.viewpoints.size()) / base - 1.0;
+    const double growth =
+        static_cast<double>(cand->first.viewpoints.size()) / base - 1.0;
     const int gain = cand->second.seen_enough - best.visibility.seen_enough;
     if (growth >= p.max_growth) {
       record(o, cand->first, cand->second, DensifyVerdict::kTooManyViewpoints);

@@ -28,16 +28,32 @@ struct DensifyParams {
 
   template <typename V>
   void VisitParams(V& v) {
-    v.Double("start_overlap", start_overlap, {.min = 0.5, .max = 0.9, .help = "end-lap = side-lap of the first network"});
-    v.Double("max_overlap", max_overlap, {.min = 0.5, .max = 0.94, .help = "densify up to this overlap"});
+    v.Double("start_overlap", start_overlap,
+             {.min = 0.5,
+              .max = 0.9,
+              .help = "end-lap = side-lap of the first network"});
+    v.Double("max_overlap", max_overlap,
+             {.min = 0.5, .max = 0.94, .help = "densify up to this overlap"});
     v.Int("min_gain_points", min_gain_points,
-          {.unit = "points", .min = 0, .max = 1e9, .help = "keep a denser network only if it sees this many more points"});
-    v.Int("look_ahead", look_ahead, {.min = 0, .max = 10, .help = "steps tried after one that gained too little"});
-    v.Double("max_growth", max_growth,
-             {.min = 0.01, .max = 100, .help = "refuse a step that adds this fraction of viewpoints or more"});
+          {.unit = "points",
+           .min = 0,
+           .max = 1e9,
+           .help =
+               "keep a denser network only if it sees this many more points"});
+    v.Int("look_ahead", look_ahead,
+          {.min = 0,
+           .max = 10,
+           .help = "steps tried after one that gained too little"});
+    v.Double(
+        "max_growth", max_growth,
+        {.min = 0.01,
+         .max = 100,
+         .help =
+             "refuse a step that adds this fraction of viewpoints or more"});
   }
   void CheckCrossFields(params::ValidateVisitor& v) const {
-    if (start_overlap > max_overlap) v.Fail("start_overlap", "must not exceed max_overlap");
+    if (start_overlap > max_overlap)
+      v.Fail("start_overlap", "must not exceed max_overlap");
     if (!(overlap_step > 0)) v.Fail("overlap_step", "must be > 0");
   }
   absl::Status Validate() const { return params::ValidateParams(*this); }
@@ -62,10 +78,11 @@ struct DensifiedNetwork {
 
 // Builds the network at `overlap` (with inclined-roof retention) and its
 // visibility report.
-using NetworkAtOverlap =
-    std::function<absl::StatusOr<std::pair<ClusterNetwork, visibility::VisibilityReport>>(double overlap)>;
+using NetworkAtOverlap = std::function<absl::StatusOr<
+    std::pair<ClusterNetwork, visibility::VisibilityReport>>(double overlap)>;
 
-absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at, const DensifyParams& params,
+absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at,
+                                         const DensifyParams& params,
                                          const CancelToken& cancel);
 
 }  // namespace vantage::viewpoints

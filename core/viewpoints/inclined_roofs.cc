@@ -23,10 +23,11 @@ int AzimuthBin(double az, int bins) {
 
 }  // namespace
 
-std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points,
-                                      const std::vector<Eigen::Vector3d>& normals,
-                                      const std::vector<geometry::Ring2>& region,
-                                      const InclinedRoofParams& params) {
+std::vector<OrientedCell> OrientCells(
+    const std::vector<Eigen::Vector3d>& points,
+    const std::vector<Eigen::Vector3d>& normals,
+    const std::vector<geometry::Ring2>& region,
+    const InclinedRoofParams& params) {
   struct Acc {
     std::vector<int> hist;
     double zsum = 0;
@@ -42,9 +43,11 @@ std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points
     const Eigen::Vector3d& n = normals[i];
     const double elev = std::asin(std::clamp(n.z(), -1.0, 1.0));
     if (elev < 0) continue;  // facing down: not a roof
-    const int eb = std::min(params.elevation_bins - 1, static_cast<int>(elev / elev_step));
+    const int eb =
+        std::min(params.elevation_bins - 1, static_cast<int>(elev / elev_step));
     const int ab = AzimuthBin(PlanAzimuth(n.x(), n.y()), params.azimuth_bins);
-    auto& acc = cells[{static_cast<int64_t>(std::floor(p.x() / c)), static_cast<int64_t>(std::floor(p.y() / c))}];
+    auto& acc = cells[{static_cast<int64_t>(std::floor(p.x() / c)),
+                       static_cast<int64_t>(std::floor(p.y() / c))}];
     if (acc.hist.empty()) acc.hist.assign(static_cast<size_t>(bins), 0);
     ++acc.hist[static_cast<size_t>(eb * params.azimuth_bins + ab)];
     acc.zsum += p.z();
@@ -53,9 +56,11 @@ std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points
   std::vector<OrientedCell> out;
   for (const auto& [key, acc] : cells) {
     if (acc.n < params.min_points_per_cell) continue;
-    const int best = static_cast<int>(std::max_element(acc.hist.begin(), acc.hist.end()) - acc.hist.begin());
+    const int best = static_cast<int>(
+        std::max_element(acc.hist.begin(), acc.hist.end()) - acc.hist.begin());
     OrientedCell cell;
-    cell.center = {(static_cast<double>(key.first) + 0.5) * c, (static_cast<double>(key.second) + 0.5) * c,
+    cell.center = {(static_cast<double>(key.first) + 0.5) * c,
+                   (static_cast<double>(key.second) + 0.5) * c,
                    acc.zsum / acc.n};
     cell.elevation_bin = best / params.azimuth_bins;
     cell.azimuth_bin = best % params.azimuth_bins;
@@ -66,18 +71,21 @@ std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points
   return out;
 }
 
-bool SupportsInclinedCell(const Viewpoint& v, const OrientedCell& cell, const InclinedRoofParams& params) {
+bool SupportsInclinedCell(const Viewpoint& v, const OrientedCell& cell,
+                          const InclinedRoofParams& params) {
   if (cell.inclination_rad <= params.min_inclination_rad) return false;
   const Eigen::Vector3d d = v.position - cell.center;
   if (d.z() <= 0) return false;
   const double off_plumb = std::atan2(d.head<2>().norm(), d.z());
-  if (off_plumb < params.cone_min_rad || off_plumb > params.cone_max_rad) return false;
-  return AzimuthBin(PlanAzimuth(d.x(), d.y()), params.azimuth_bins) == cell.azimuth_bin;
+  if (off_plumb < params.cone_min_rad || off_plumb > params.cone_max_rad)
+    return false;
+  return AzimuthBin(PlanAzimuth(d.x(), d.y()), params.azimuth_bins) ==
+         cell.azimuth_bin;
 }
 
-std::vector<Viewpoint> RetainInclinedRoofViewpoints(const std::vector<Viewpoint>& removed,
-                                                    const std::vector<OrientedCell>& cells,
-                                                    const InclinedRoofParams& params) {
+std::vector<Viewpoint> RetainInclinedRoofViewpoints(
+    const std::vector<Viewpoint>& removed,
+    const std::vector<OrientedCell>& cells, const InclinedRoofParams& params) {
   std::vector<const OrientedCell*> steep;
   for (const auto& c : cells) {
     if (c.inclination_rad > params.min_inclination_rad) steep.push_back(&c);

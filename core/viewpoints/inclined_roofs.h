@@ -9,9 +9,8 @@
 // LiDAR normals binned on a hemisphere of 6 elevation x 8 azimuth intervals
 // (15 / 45 deg); the fullest bin is the cell's orientation (Fig. 5).
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "core/geometry/polygon.h"
 #include "core/viewpoints/nadir_network.h"
@@ -21,8 +20,8 @@ namespace vantage::viewpoints {
 struct InclinedRoofParams {
   double cell_size_m = 1.0;
   double min_inclination_rad = 1.0471975511965976;  // 60 deg
-  double cone_min_rad = 0.2617993877991494;          // 15 deg
-  double cone_max_rad = 0.5235987755982988;          // 30 deg
+  double cone_min_rad = 0.2617993877991494;         // 15 deg
+  double cone_max_rad = 0.5235987755982988;         // 30 deg
   int elevation_bins = 6;
   int azimuth_bins = 8;
   int min_points_per_cell = 3;
@@ -31,24 +30,26 @@ struct InclinedRoofParams {
 struct OrientedCell {
   Eigen::Vector3d center = Eigen::Vector3d::Zero();  // plan centre, mean z
   int elevation_bin = 0;  // of the normal above the horizon, 0 = 0..15 deg
-  int azimuth_bin = 0;    // of the normal's plan direction, clockwise from north
+  int azimuth_bin = 0;  // of the normal's plan direction, clockwise from north
   double inclination_rad = 0;  // of the roof: 90 deg - normal elevation
 };
 
 // Bins the points (with unit normals) that fall inside `region` (plan
 // rings; all points if empty) into cells and orients each cell.
-std::vector<OrientedCell> OrientCells(const std::vector<Eigen::Vector3d>& points,
-                                      const std::vector<Eigen::Vector3d>& normals,
-                                      const std::vector<geometry::Ring2>& region,
-                                      const InclinedRoofParams& params);
+std::vector<OrientedCell> OrientCells(
+    const std::vector<Eigen::Vector3d>& points,
+    const std::vector<Eigen::Vector3d>& normals,
+    const std::vector<geometry::Ring2>& region,
+    const InclinedRoofParams& params);
 
 // True if `v` supports observing the inclined `cell` (the two criteria
 // above).
-bool SupportsInclinedCell(const Viewpoint& v, const OrientedCell& cell, const InclinedRoofParams& params);
+bool SupportsInclinedCell(const Viewpoint& v, const OrientedCell& cell,
+                          const InclinedRoofParams& params);
 
 // The removed viewpoints worth keeping, marked kept_for_inclined_roof.
-std::vector<Viewpoint> RetainInclinedRoofViewpoints(const std::vector<Viewpoint>& removed,
-                                                    const std::vector<OrientedCell>& cells,
-                                                    const InclinedRoofParams& params);
+std::vector<Viewpoint> RetainInclinedRoofViewpoints(
+    const std::vector<Viewpoint>& removed,
+    const std::vector<OrientedCell>& cells, const InclinedRoofParams& params);
 
 }  // namespace vantage::viewpoints

@@ -12,42 +12,55 @@ namespace {
 
 double PlanDistanceToRois(const Eigen::Vector2d& p, const detect::RoiCluster& c,
                           const std::vector<detect::Roi>& rois) {
-  const std::vector<geometry::Ring2> point = {{p, p + Eigen::Vector2d(1e-6, 0), p + Eigen::Vector2d(0, 1e-6)}};
+  const std::vector<geometry::Ring2> point = {
+      {p, p + Eigen::Vector2d(1e-6, 0), p + Eigen::Vector2d(0, 1e-6)}};
   double best = std::numeric_limits<double>::infinity();
   for (const int m : c.members) {
     const detect::Roi& r = rois[static_cast<size_t>(m)];
-    best = std::min(best, detect::RingsDistance(r.buffered_polygon.empty() ? r.polygon : r.buffered_polygon, point));
+    best = std::min(
+        best, detect::RingsDistance(
+                  r.buffered_polygon.empty() ? r.polygon : r.buffered_polygon,
+                  point));
   }
   return best;
 }
 
 }  // namespace
 
-double AutoRelativeHeight(const detect::RoiCluster& cluster, const CameraModel& camera,
+double AutoRelativeHeight(const detect::RoiCluster& cluster,
+                          const CameraModel& camera,
                           const NadirNetworkParams& params, double overlap) {
   const double span = cluster.max_roof_height_m - cluster.min_roof_height_m;
   const double h_max = camera.MaxHeightForGsd(params.gsd_m) - span;
-  const double d = std::min(cluster.max.x() - cluster.min.x(), cluster.max.y() - cluster.min.y());
-  const double s_short = std::min(camera.SensorWidthM(), camera.SensorHeightM());
-  const double h_fit = d * camera.focal_length_m / (2.0 * (1.0 - overlap) * s_short);
-  return std::clamp(h_fit, params.min_relative_height_m, std::max(params.min_relative_height_m, h_max));
+  const double d = std::min(cluster.max.x() - cluster.min.x(),
+                            cluster.max.y() - cluster.min.y());
+  const double s_short =
+      std::min(camera.SensorWidthM(), camera.SensorHeightM());
+  const double h_fit =
+      d * camera.focal_length_m / (2.0 * (1.0 - overlap) * s_short);
+  return std::clamp(h_fit, params.min_relative_height_m,
+                    std::max(params.min_relative_height_m, h_max));
 }
 
-absl::StatusOr<ClusterNetwork> PlanNadirNetwork(int cluster_index, const detect::RoiCluster& cluster,
-                                                const std::vector<detect::Roi>& rois,
-                                                const CameraModel& camera,
-                                                const NadirNetworkParams& params, double overlap) {
+absl::StatusOr<ClusterNetwork> PlanNadirNetwork(
+    int cluster_index, const detect::RoiCluster& cluster,
+    const std::vector<detect::Roi>& rois, const CameraModel& camera,
+    const NadirNetworkParams& params, double overlap) {
   if (absl::Status s = camera.Validate(); !s.ok()) return s;
-  if (!(overlap >= 0.5 && overlap < 0.95)) return absl::InvalidArgumentError("overlap must be in [0.5, 0.95)");
+  if (!(overlap >= 0.5 && overlap < 0.95))
+    return absl::InvalidArgumentError("overlap must be in [0.5, 0.95)");
   if (absl::Status s = params.Validate(); !s.ok()) return s;
-  if (cluster.members.empty()) return absl::InvalidArgumentError("empty cluster");
+  if (cluster.members.empty())
+    return absl::InvalidArgumentError("empty cluster");
   const double span = cluster.max_roof_height_m - cluster.min_roof_height_m;
   const double h_max = camera.MaxHeightForGsd(params.gsd_m);
   if (params.min_relative_height_m + span > h_max) {
-    return absl::InvalidArgumentError(StrCat(
-        "GSD ", params.gsd_m, " m needs the camera within ", h_max, " m of the lowest roof (eq. 1), but the "
-        "minimum relative height ", params.min_relative_height_m, " m plus the cluster's roof span ", span,
-        " m exceeds it"));
+    return absl::InvalidArgumentError(
+        StrCat("GSD ", params.gsd_m, " m needs the camera within ", h_max,
+               " m of the lowest roof (eq. 1), but the "
+               "minimum relative height ",
+               params.min_relative_height_m, " m plus the cluster's roof span ",
+               span, " m exceeds it"));
   }
   ClusterNetwork net;
   net.cluster = cluster_index;
@@ -61,17 +74,22 @@ absl::StatusOr<ClusterNetwork> PlanNadirNetwork(int cluster_index, const detect:
   const Eigen::Vector2d lo = cluster.min - net.baseline;
   const Eigen::Vector2d hi = cluster.max + net.baseline;
   const Eigen::Vector2d center = 0.5 * (lo + hi);
-  const int nx = static_cast<int>(std::ceil((hi.x() - lo.x()) / net.baseline.x())) + 1;
-  const int ny = static_cast<int>(std::ceil((hi.y() - lo.y()) / net.baseline.y())) + 1;
+  const int nx =
+      static_cast<int>(std::ceil((hi.x() - lo.x()) / net.baseline.x())) + 1;
+  const int ny =
+      static_cast<int>(std::ceil((hi.y() - lo.y()) / net.baseline.y())) + 1;
   if (static_cast<int64_t>(nx) * ny > 200000) {
-    return absl::InvalidArgumentError(StrCat("cluster needs ", nx, " x ", ny, " viewpoints; raise the GSD"));
+    return absl::InvalidArgumentError(
+        StrCat("cluster needs ", nx, " x ", ny, " viewpoints; raise the GSD"));
   }
-  const double keep = params.keep_range_m > 0 ? params.keep_range_m : net.baseline.minCoeff();
+  const double keep =
+      params.keep_range_m > 0 ? params.keep_range_m : net.baseline.minCoeff();
   for (int j = 0; j < ny; ++j) {
     for (int i = 0; i < nx; ++i) {
       Viewpoint v;
       v.position = {center.x() + (i - 0.5 * (nx - 1)) * net.baseline.x(),
-                    center.y() + (j - 0.5 * (ny - 1)) * net.baseline.y(), net.flying_height_m};
+                    center.y() + (j - 0.5 * (ny - 1)) * net.baseline.y(),
+                    net.flying_height_m};
       v.cluster = cluster_index;
       ++net.grid_size;
       if (PlanDistanceToRois(v.position.head<2>(), cluster, rois) <= keep) {

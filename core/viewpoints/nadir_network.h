@@ -7,9 +7,8 @@
 // removed (those that see a steep roof are restored by
 // RetainInclinedRoofViewpoints, inclined_roofs.h).
 
-#include <vector>
-
 #include <Eigen/Core>
+#include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/detect/roi_clustering.h"
@@ -30,9 +29,16 @@ struct NadirNetworkParams {
 
   template <typename V>
   void VisitParams(V& v) {
-    v.Double("gsd_m", gsd_m, {.unit = "m", .min = 0.001, .max = 1, .help = "required GSD on the lowest roof"});
+    v.Double("gsd_m", gsd_m,
+             {.unit = "m",
+              .min = 0.001,
+              .max = 1,
+              .help = "required GSD on the lowest roof"});
     v.Double("min_relative_height_m", min_relative_height_m,
-             {.unit = "m", .min = 1, .max = 500, .help = "lowest flight above the highest roof of a cluster"});
+             {.unit = "m",
+              .min = 1,
+              .max = 500,
+              .help = "lowest flight above the highest roof of a cluster"});
   }
   absl::Status Validate() const { return params::ValidateParams(*this); }
 };
@@ -44,7 +50,7 @@ struct ClusterNetwork {
   double flying_height_m = 0;    // absolute, scene vertical datum
   double gsd_m = 0;              // on the lowest roof
   Eigen::Vector2d baseline = Eigen::Vector2d::Zero();  // x, y spacing
-  int grid_size = 0;             // viewpoints before removal
+  int grid_size = 0;                  // viewpoints before removal
   std::vector<Viewpoint> viewpoints;  // kept
   std::vector<Viewpoint> removed;     // candidates for inclined-roof retention
 };
@@ -56,14 +62,15 @@ struct ClusterNetwork {
 //   H = clamp(D * f / (2 (1 - overlap) s_short), H_min, H_max - roof span),
 // with s_short the shorter sensor side. Small ROIs get low, sharp networks
 // whose images stay on them; large ones fly at the GSD limit.
-double AutoRelativeHeight(const detect::RoiCluster& cluster, const CameraModel& camera,
+double AutoRelativeHeight(const detect::RoiCluster& cluster,
+                          const CameraModel& camera,
                           const NadirNetworkParams& params, double overlap);
 
 // InvalidArgument when the GSD cannot be met above the minimum height, or
 // for bad params (overlap must be in [0.5, 0.95)).
-absl::StatusOr<ClusterNetwork> PlanNadirNetwork(int cluster_index, const detect::RoiCluster& cluster,
-                                                const std::vector<detect::Roi>& rois,
-                                                const CameraModel& camera,
-                                                const NadirNetworkParams& params, double overlap);
+absl::StatusOr<ClusterNetwork> PlanNadirNetwork(
+    int cluster_index, const detect::RoiCluster& cluster,
+    const std::vector<detect::Roi>& rois, const CameraModel& camera,
+    const NadirNetworkParams& params, double overlap);
 
 }  // namespace vantage::viewpoints

@@ -22,7 +22,9 @@ struct ErrorSink {
 void OnEmbreeError(void* user, RTCError code, const char* msg) {
   auto* sink = static_cast<ErrorSink*>(user);
   std::lock_guard<std::mutex> lock(sink->mu);
-  if (sink->first.empty()) sink->first = StrCat("embree error ", static_cast<int>(code), ": ", msg ? msg : "");
+  if (sink->first.empty())
+    sink->first =
+        StrCat("embree error ", static_cast<int>(code), ": ", msg ? msg : "");
 }
 
 }  // namespace
@@ -39,7 +41,8 @@ struct RayCaster::Impl {
     if (device) rtcReleaseDevice(device);
   }
 
-  void FillRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps, RTCRay* r) const {
+  void FillRay(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+               double eps, RTCRay* r) const {
     const Eigen::Vector3d a = from - origin;
     const Eigen::Vector3d d = to - from;
     const double len = d.norm();
@@ -61,32 +64,40 @@ struct RayCaster::Impl {
 RayCaster::RayCaster(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 RayCaster::~RayCaster() = default;
 
-absl::StatusOr<std::unique_ptr<RayCaster>> RayCaster::Create(const geometry::TriangleMesh& mesh) {
-  if (mesh.triangles.empty()) return absl::InvalidArgumentError("ray caster needs at least one triangle");
+absl::StatusOr<std::unique_ptr<RayCaster>> RayCaster::Create(
+    const geometry::TriangleMesh& mesh) {
+  if (mesh.triangles.empty())
+    return absl::InvalidArgumentError("ray caster needs at least one triangle");
   const int nv = static_cast<int>(mesh.vertices.size());
   Eigen::Vector3d lo = mesh.vertices[0], hi = mesh.vertices[0];
   for (const auto& v : mesh.vertices) {
-    if (!v.allFinite()) return absl::InvalidArgumentError("mesh has a non-finite vertex");
+    if (!v.allFinite())
+      return absl::InvalidArgumentError("mesh has a non-finite vertex");
     lo = lo.cwiseMin(v);
     hi = hi.cwiseMax(v);
   }
   for (const auto& t : mesh.triangles) {
     for (int k = 0; k < 3; ++k) {
-      if (t[k] < 0 || t[k] >= nv) return absl::InvalidArgumentError("mesh has a triangle index out of range");
+      if (t[k] < 0 || t[k] >= nv)
+        return absl::InvalidArgumentError(
+            "mesh has a triangle index out of range");
     }
   }
   auto impl = std::make_unique<Impl>();
   impl->origin = 0.5 * (lo + hi);
   impl->device = rtcNewDevice("threads=1");
-  if (impl->device == nullptr) return absl::InternalError("rtcNewDevice failed");
+  if (impl->device == nullptr)
+    return absl::InternalError("rtcNewDevice failed");
   rtcSetDeviceErrorFunction(impl->device, OnEmbreeError, &impl->errors);
   impl->scene = rtcNewScene(impl->device);
   rtcSetSceneBuildQuality(impl->scene, RTC_BUILD_QUALITY_HIGH);
   RTCGeometry geom = rtcNewGeometry(impl->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                        3 * sizeof(float), mesh.vertices.size()));
-  auto* idx = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(unsigned), mesh.triangles.size()));
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float),
+      mesh.vertices.size()));
+  auto* idx = static_cast<unsigned*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                              3 * sizeof(unsigned), mesh.triangles.size()));
   if (v == nullptr || idx == nullptr) {
     rtcReleaseGeometry(geom);
     return absl::InternalError(StrCat("embree buffers: ", impl->errors.first));
@@ -98,20 +109,25 @@ absl::StatusOr<std::unique_ptr<RayCaster>> RayCaster::Create(const geometry::Tri
     v[3 * i + 2] = static_cast<float>(p.z());
   }
   for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k) idx[3 * i + static_cast<size_t>(k)] = static_cast<unsigned>(mesh.triangles[i][k]);
+    for (int k = 0; k < 3; ++k)
+      idx[3 * i + static_cast<size_t>(k)] =
+          static_cast<unsigned>(mesh.triangles[i][k]);
   }
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl->scene, geom);
   rtcReleaseGeometry(geom);
   rtcCommitScene(impl->scene);
-  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE || !impl->errors.first.empty()) {
-    return absl::InternalError(StrCat("building the embree scene failed: ", impl->errors.first));
+  if (rtcGetDeviceError(impl->device) != RTC_ERROR_NONE ||
+      !impl->errors.first.empty()) {
+    return absl::InternalError(
+        StrCat("building the embree scene failed: ", impl->errors.first));
   }
   impl->triangles = mesh.triangles.size();
   return std::unique_ptr<RayCaster>(new RayCaster(std::move(impl)));
 }
 
-bool RayCaster::Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps) const {
+bool RayCaster::Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+                      double eps) const {
   // Embree asserts on invalid rays; a non-finite segment is never clear.
   if (!from.allFinite() || !to.allFinite()) return false;
   if ((to - from).norm() <= 2 * eps) return true;
@@ -123,7 +139,8 @@ bool RayCaster::Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to, do
   return ray.tfar >= 0;  // Embree sets tfar = -inf on a hit
 }
 
-void RayCaster::ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::Vector3d> targets,
+void RayCaster::ClearBatch(const Eigen::Vector3d& from,
+                           std::span<const Eigen::Vector3d> targets,
                            std::vector<uint8_t>* visible, double eps) const {
   visible->assign(targets.size(), 1);
   constexpr size_t kChunk = 256;
@@ -136,10 +153,14 @@ void RayCaster::ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::V
     for (size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d& t = targets[start + i];
       // Degenerate or non-finite rays: a harmless dummy, result fixed below.
-      impl_->FillRay(from, t.allFinite() && (t - from).norm() > 2 * eps ? t : from + Eigen::Vector3d::UnitZ(), eps,
-                     &rays[i]);
+      impl_->FillRay(from,
+                     t.allFinite() && (t - from).norm() > 2 * eps
+                         ? t
+                         : from + Eigen::Vector3d::UnitZ(),
+                     eps, &rays[i]);
     }
-    rtcOccluded1M(impl_->scene, &ctx, rays.data(), static_cast<unsigned>(n), sizeof(RTCRay));
+    rtcOccluded1M(impl_->scene, &ctx, rays.data(), static_cast<unsigned>(n),
+                  sizeof(RTCRay));
     for (size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d& t = targets[start + i];
       if (!t.allFinite() || !from.allFinite()) {
@@ -151,11 +172,12 @@ void RayCaster::ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::V
   }
 }
 
-std::optional<RayCaster::Hit> RayCaster::FirstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
-                                                  double max_distance) const {
+std::optional<RayCaster::Hit> RayCaster::FirstHit(
+    const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+    double max_distance) const {
   const double len = direction.norm();
-  if (!origin.allFinite() || !direction.allFinite() || !(len > 0) || !(max_distance > 0) ||
-      !std::isfinite(max_distance)) {
+  if (!origin.allFinite() || !direction.allFinite() || !(len > 0) ||
+      !(max_distance > 0) || !std::isfinite(max_distance)) {
     return std::nullopt;
   }
   const Eigen::Vector3d d = direction / len;

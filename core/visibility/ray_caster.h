@@ -1,11 +1,10 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <optional>
 #include <span>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "absl/status/statusor.h"
 #include "core/geometry/mesh.h"
@@ -26,28 +25,33 @@ class RayCaster {
   // InvalidArgument for an empty mesh, bad indices or non-finite vertices;
   // Internal if Embree reports an error (recorded from its error callback,
   // never thrown).
-  static absl::StatusOr<std::unique_ptr<RayCaster>> Create(const geometry::TriangleMesh& mesh);
+  static absl::StatusOr<std::unique_ptr<RayCaster>> Create(
+      const geometry::TriangleMesh& mesh);
   ~RayCaster();
   RayCaster(const RayCaster&) = delete;
   RayCaster& operator=(const RayCaster&) = delete;
 
   // True if the open segment from `from` to `to` hits no triangle (ends
   // shortened by `eps` metres so that a point on the surface can see).
-  bool Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to, double eps = 1e-3) const;
+  bool Clear(const Eigen::Vector3d& from, const Eigen::Vector3d& to,
+             double eps = 1e-3) const;
 
   // Clear() for one origin and many targets, cast together (coherent rays:
   // callers should pass targets in spatial order). visible[i] = 1 if clear.
-  void ClearBatch(const Eigen::Vector3d& from, std::span<const Eigen::Vector3d> targets,
+  void ClearBatch(const Eigen::Vector3d& from,
+                  std::span<const Eigen::Vector3d> targets,
                   std::vector<uint8_t>* visible, double eps = 1e-3) const;
 
   struct Hit {
-    double distance = 0;                               // along the ray, metres
-    Eigen::Vector3d point = Eigen::Vector3d::Zero();   // scene CRS
-    Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(); // unit, facing the ray's origin
+    double distance = 0;                              // along the ray, metres
+    Eigen::Vector3d point = Eigen::Vector3d::Zero();  // scene CRS
+    Eigen::Vector3d normal =
+        Eigen::Vector3d::UnitZ();  // unit, facing the ray's origin
   };
   // The first triangle hit by the ray from `origin` along `direction`
   // (normalised here) within `max_distance`, or nullopt.
-  std::optional<Hit> FirstHit(const Eigen::Vector3d& origin, const Eigen::Vector3d& direction,
+  std::optional<Hit> FirstHit(const Eigen::Vector3d& origin,
+                              const Eigen::Vector3d& direction,
                               double max_distance) const;
 
   size_t triangle_count() const;

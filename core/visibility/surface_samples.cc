@@ -2,9 +2,10 @@
 
 namespace vantage::visibility {
 
-std::vector<SurfacePoint> SampleSurface(const geometry::TriangleMesh& mesh,
-                                        const std::vector<geometry::Ring2>& region, double density,
-                                        std::mt19937_64& rng) {
+std::vector<SurfacePoint> SampleSurface(
+    const geometry::TriangleMesh& mesh,
+    const std::vector<geometry::Ring2>& region, double density,
+    std::mt19937_64& rng) {
   std::vector<SurfacePoint> out;
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -12,7 +13,9 @@ std::vector<SurfacePoint> SampleSurface(const geometry::TriangleMesh& mesh,
     const Eigen::Vector3d& a = mesh.vertices[static_cast<size_t>(f[0])];
     const Eigen::Vector3d& b = mesh.vertices[static_cast<size_t>(f[1])];
     const Eigen::Vector3d& c = mesh.vertices[static_cast<size_t>(f[2])];
-    if (!region.empty() && !geometry::Contains(region, ((a + b + c) / 3).head<2>())) continue;
+    if (!region.empty() &&
+        !geometry::Contains(region, ((a + b + c) / 3).head<2>()))
+      continue;
     const double area = mesh.Area(t);
     if (area <= 0) continue;
     // Expected count area * density: the integer part always, the

@@ -4,24 +4,29 @@
 
 namespace vantage::visibility {
 
-bool InNadirFrustum(const viewpoints::Viewpoint& v, const viewpoints::CameraModel& camera,
+bool InNadirFrustum(const viewpoints::Viewpoint& v,
+                    const viewpoints::CameraModel& camera,
                     const Eigen::Vector3d& p) {
   const double depth = v.position.z() - p.z();
   if (depth <= 0) return false;
   const Eigen::Vector2d d = (p - v.position).head<2>();
-  const Eigen::Vector2d forward(std::sin(v.heading_rad), std::cos(v.heading_rad));
-  const Eigen::Vector2d right(std::cos(v.heading_rad), -std::sin(v.heading_rad));
-  const double half_w = 0.5 * camera.SensorWidthM() / camera.focal_length_m;   // tan(hfov_x)
-  const double half_h = 0.5 * camera.SensorHeightM() / camera.focal_length_m;  // tan(hfov_y)
-  return std::abs(d.dot(right)) <= depth * half_w && std::abs(d.dot(forward)) <= depth * half_h;
+  const Eigen::Vector2d forward(std::sin(v.heading_rad),
+                                std::cos(v.heading_rad));
+  const Eigen::Vector2d right(std::cos(v.heading_rad),
+                              -std::sin(v.heading_rad));
+  const double half_w =
+      0.5 * camera.SensorWidthM() / camera.focal_length_m;  // tan(hfov_x)
+  const double half_h =
+      0.5 * camera.SensorHeightM() / camera.focal_length_m;  // tan(hfov_y)
+  return std::abs(d.dot(right)) <= depth * half_w &&
+         std::abs(d.dot(forward)) <= depth * half_h;
 }
 
-absl::StatusOr<VisibilityReport> EvaluateVisibility(const RayCaster& caster,
-                                                    const std::vector<SurfacePoint>& points,
-                                                    const std::vector<viewpoints::Viewpoint>& viewpoints,
-                                                    const viewpoints::CameraModel& camera,
-                                                    const VisibilityParams& params,
-                                                    const CancelToken& cancel) {
+absl::StatusOr<VisibilityReport> EvaluateVisibility(
+    const RayCaster& caster, const std::vector<SurfacePoint>& points,
+    const std::vector<viewpoints::Viewpoint>& viewpoints,
+    const viewpoints::CameraModel& camera, const VisibilityParams& params,
+    const CancelToken& cancel) {
   if (absl::Status s = params.Validate(); !s.ok()) return s;
   VisibilityReport rep;
   rep.views.assign(points.size(), -1);
@@ -57,8 +62,11 @@ absl::StatusOr<VisibilityReport> EvaluateVisibility(const RayCaster& caster,
       if (clear[k]) ++rep.views[static_cast<size_t>(cand[k])];
     }
   }
-  for (const int i : eligible_idx) rep.seen_enough += rep.views[static_cast<size_t>(i)] >= params.min_views;
-  rep.rate = rep.eligible > 0 ? static_cast<double>(rep.seen_enough) / rep.eligible : 0.0;
+  for (const int i : eligible_idx)
+    rep.seen_enough += rep.views[static_cast<size_t>(i)] >= params.min_views;
+  rep.rate = rep.eligible > 0
+                 ? static_cast<double>(rep.seen_enough) / rep.eligible
+                 : 0.0;
   return rep;
 }
 

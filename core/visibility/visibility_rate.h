@@ -8,13 +8,12 @@
 // over the eligible points, i.e. those neither on vertical sides nor facing
 // down.
 
+#include <Eigen/Core>
 #include <vector>
 
-#include <Eigen/Core>
-
 #include "absl/status/statusor.h"
-#include "core/common/params.h"
 #include "core/common/cancel.h"
+#include "core/common/params.h"
 #include "core/viewpoints/camera.h"
 #include "core/viewpoints/viewpoint.h"
 #include "core/visibility/ray_caster.h"
@@ -38,10 +37,18 @@ struct VisibilityParams {
 
   template <typename V>
   void VisitParams(V& v) {
-    v.Double("max_observation_angle_deg", max_observation_angle_rad,
-             {.unit = "deg", .scale = params::kDegToRad, .min = 1, .max = 90,
-              .help = "largest angle between a point's normal and the ray to a camera"});
-    v.Int("min_views", min_views, {.min = 1, .max = 100, .help = "views a point needs to count as seen (eq. 2)"});
+    v.Double(
+        "max_observation_angle_deg", max_observation_angle_rad,
+        {.unit = "deg",
+         .scale = params::kDegToRad,
+         .min = 1,
+         .max = 90,
+         .help =
+             "largest angle between a point's normal and the ray to a camera"});
+    v.Int("min_views", min_views,
+          {.min = 1,
+           .max = 100,
+           .help = "views a point needs to count as seen (eq. 2)"});
   }
   absl::Status Validate() const { return params::ValidateParams(*this); }
 };
@@ -54,15 +61,15 @@ struct VisibilityReport {
 };
 
 // Inside the nadir image frustum of `v` (only pitch -90 deg is supported).
-bool InNadirFrustum(const viewpoints::Viewpoint& v, const viewpoints::CameraModel& camera,
+bool InNadirFrustum(const viewpoints::Viewpoint& v,
+                    const viewpoints::CameraModel& camera,
                     const Eigen::Vector3d& p);
 
 // Cancelled when cancelled (checked per viewpoint).
-absl::StatusOr<VisibilityReport> EvaluateVisibility(const RayCaster& caster,
-                                                    const std::vector<SurfacePoint>& points,
-                                                    const std::vector<viewpoints::Viewpoint>& viewpoints,
-                                                    const viewpoints::CameraModel& camera,
-                                                    const VisibilityParams& params,
-                                                    const CancelToken& cancel);
+absl::StatusOr<VisibilityReport> EvaluateVisibility(
+    const RayCaster& caster, const std::vector<SurfacePoint>& points,
+    const std::vector<viewpoints::Viewpoint>& viewpoints,
+    const viewpoints::CameraModel& camera, const VisibilityParams& params,
+    const CancelToken& cancel);
 
 }  // namespace vantage::visibility

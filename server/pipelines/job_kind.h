@@ -44,14 +44,15 @@ struct JobKind {
   std::function<absl::Status(const google::protobuf::Message&)> validate;
   // Rules across the scenes beyond their roles (e.g. one CRS); scenes in
   // role order. May be empty.
-  std::function<absl::Status(const std::vector<storage::SceneRecord>&)> check_scenes;
+  std::function<absl::Status(const std::vector<storage::SceneRecord>&)>
+      check_scenes;
   JobPipeline run;
 };
 
 // A pipeline over validated core options.
 template <typename Options>
-using TypedPipeline =
-    std::function<absl::StatusOr<JobOutput>(const JobInput&, const Options&, const CancelToken&, ProgressSink&)>;
+using TypedPipeline = std::function<absl::StatusOr<JobOutput>(
+    const JobInput&, const Options&, const CancelToken&, ProgressSink&)>;
 
 // Fills params_message, params, validate and run of `kind` from the params
 // message type and the core options type.
@@ -59,9 +60,12 @@ template <typename ParamsProto, typename Options>
 JobKind WithParams(JobKind kind, TypedPipeline<Options> run) {
   kind.params_message = ParamsProto::descriptor();
   kind.params = params::DescribeParams<Options>();
-  kind.validate = [](const google::protobuf::Message& m) { return ParamsFromProto<Options>(m).status(); };
-  kind.run = [run = std::move(run)](const JobInput& in, const CancelToken& cancel,
-                                    ProgressSink& progress) -> absl::StatusOr<JobOutput> {
+  kind.validate = [](const google::protobuf::Message& m) {
+    return ParamsFromProto<Options>(m).status();
+  };
+  kind.run = [run = std::move(run)](
+                 const JobInput& in, const CancelToken& cancel,
+                 ProgressSink& progress) -> absl::StatusOr<JobOutput> {
     ParamsProto p;
     RETURN_IF_ERROR(FromJson(in.job->params_json, &p));
     ASSIGN_OR_RETURN(const Options options, ParamsFromProto<Options>(p));

@@ -23,9 +23,10 @@ absl::StatusOr<const JobKind*> FindJobKind(v1::JobType type) {
     if (k.type == type) return &k;
     known += (known.empty() ? "" : ", ") + v1::JobType_Name(k.type);
   }
-  return params::FieldError("type", StrCat("must be one of ", known, ", got ", v1::JobType_Name(type).empty()
-                                                                                   ? std::to_string(type)
-                                                                                   : v1::JobType_Name(type)));
+  return params::FieldError(
+      "type", StrCat("must be one of ", known, ", got ",
+                     v1::JobType_Name(type).empty() ? std::to_string(type)
+                                                    : v1::JobType_Name(type)));
 }
 
 const JobKind* FindJobKind(std::string_view name) {
@@ -40,7 +41,8 @@ namespace {
 std::string RolesText(const JobKind& kind) {
   std::string out;
   for (const auto& r : kind.roles) {
-    out += StrCat(out.empty() ? "" : ", ", r.name, " (", SceneKindName(r.kind), ")");
+    out += StrCat(out.empty() ? "" : ", ", r.name, " (", SceneKindName(r.kind),
+                  ")");
   }
   return out;
 }
@@ -55,11 +57,13 @@ bool FormatFits(const SceneRole& role, const std::string& format) {
 
 }  // namespace
 
-absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(const JobKind& kind,
-                                                                   std::vector<storage::SceneRecord> scenes) {
+absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
+    const JobKind& kind, std::vector<storage::SceneRecord> scenes) {
   if (scenes.size() != kind.roles.size()) {
-    return params::FieldError("scene_ids", StrCat("a ", kind.name, " job takes ", kind.roles.size(),
-                                                  " scene(s): ", RolesText(kind), "; got ", scenes.size()));
+    return params::FieldError(
+        "scene_ids",
+        StrCat("a ", kind.name, " job takes ", kind.roles.size(),
+               " scene(s): ", RolesText(kind), "; got ", scenes.size()));
   }
   std::vector<storage::SceneRecord> by_role(kind.roles.size());
   std::vector<bool> used(scenes.size(), false);
@@ -69,9 +73,10 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(const JobKind
     for (size_t s = 0; s < scenes.size() && !found; ++s) {
       if (used[s] || scenes[s].kind != role.kind) continue;
       if (!FormatFits(role, scenes[s].format)) {
-        return absl::FailedPreconditionError(StrCat("scene '", scenes[s].id, "' is ", scenes[s].format,
-                                                    "; the ", role.name, " of a ", kind.name, " job must be one of ",
-                                                    fmt::format("{}", fmt::join(role.formats, ", "))));
+        return absl::FailedPreconditionError(
+            StrCat("scene '", scenes[s].id, "' is ", scenes[s].format, "; the ",
+                   role.name, " of a ", kind.name, " job must be one of ",
+                   fmt::format("{}", fmt::join(role.formats, ", "))));
       }
       by_role[r] = std::move(scenes[s]);
       used[s] = true;
@@ -80,11 +85,14 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(const JobKind
     if (!found) {
       std::string got;
       for (size_t s = 0; s < scenes.size(); ++s) {
-        if (!used[s]) got += StrCat(got.empty() ? "" : ", ", "'", scenes[s].id, "' (", SceneKindName(scenes[s].kind), ")");
+        if (!used[s])
+          got += StrCat(got.empty() ? "" : ", ", "'", scenes[s].id, "' (",
+                        SceneKindName(scenes[s].kind), ")");
       }
-      return absl::FailedPreconditionError(StrCat("a ", kind.name, " job takes ", RolesText(kind),
-                                                  "; no ", SceneKindName(role.kind), " scene for the ", role.name,
-                                                  " among ", got));
+      return absl::FailedPreconditionError(
+          StrCat("a ", kind.name, " job takes ", RolesText(kind), "; no ",
+                 SceneKindName(role.kind), " scene for the ", role.name,
+                 " among ", got));
     }
   }
   if (kind.check_scenes) {
@@ -93,24 +101,31 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(const JobKind
   return by_role;
 }
 
-absl::StatusOr<const google::protobuf::Message*> SubmittedParams(const v1::SubmitJobRequest& request,
-                                                                 const JobKind& kind) {
+absl::StatusOr<const google::protobuf::Message*> SubmittedParams(
+    const v1::SubmitJobRequest& request, const JobKind& kind) {
   const auto* oneof = request.GetDescriptor()->FindOneofByName("params");
-  const auto* set = request.GetReflection()->GetOneofFieldDescriptor(request, oneof);
+  const auto* set =
+      request.GetReflection()->GetOneofFieldDescriptor(request, oneof);
   if (set == nullptr) {
-    return google::protobuf::MessageFactory::generated_factory()->GetPrototype(kind.params_message);
+    return google::protobuf::MessageFactory::generated_factory()->GetPrototype(
+        kind.params_message);
   }
   if (set->name() != kind.name) {
-    return params::FieldError(set->name(), StrCat("a ", kind.name, " job takes ", kind.name, " params, not ",
-                                                  set->name()));
+    return params::FieldError(set->name(),
+                              StrCat("a ", kind.name, " job takes ", kind.name,
+                                     " params, not ", set->name()));
   }
   return &request.GetReflection()->GetMessage(request, set);
 }
 
-absl::Status SetJobParams(const JobKind& kind, const std::string& params_json, v1::Job* job) {
+absl::Status SetJobParams(const JobKind& kind, const std::string& params_json,
+                          v1::Job* job) {
   const auto* field = job->GetDescriptor()->FindFieldByName(kind.name);
-  if (field == nullptr) return absl::InternalError(StrCat("Job has no params field '", kind.name, "'"));
-  return FromJson(params_json, job->GetReflection()->MutableMessage(job, field), /*lenient=*/true);
+  if (field == nullptr)
+    return absl::InternalError(
+        StrCat("Job has no params field '", kind.name, "'"));
+  return FromJson(params_json, job->GetReflection()->MutableMessage(job, field),
+                  /*lenient=*/true);
 }
 
 void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
@@ -141,24 +156,36 @@ void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
 std::string JobTypesMarkdown() {
   std::string md =
       "# Job types\n\n"
-      "Generated from the server's job-kind registry and the core parameter tables "
-      "(`vantaged --print-job-types-markdown`); a test fails when this file and the code disagree. "
-      "The same data is served by `DescribeJobTypes` and printed by `vantage job types`.\n";
+      "Generated from the server's job-kind registry and the core parameter "
+      "tables "
+      "(`vantaged --print-job-types-markdown`); a test fails when this file "
+      "and the code disagree. "
+      "The same data is served by `DescribeJobTypes` and printed by `vantage "
+      "job types`.\n";
   for (const JobKind& k : JobKinds()) {
-    md += StrCat("\n## `", k.name, "` (", v1::JobType_Name(k.type), "): ", k.title, "\n\n", k.description, "\n\n");
+    md += StrCat("\n## `", k.name, "` (", v1::JobType_Name(k.type),
+                 "): ", k.title, "\n\n", k.description, "\n\n");
     md += "| scene role | kind | formats | meaning |\n|---|---|---|---|\n";
     for (const auto& r : k.roles) {
-      md += StrCat("| `", r.name, "` | ", v1::SceneKind_Name(SceneKindToProto(r.kind)), " | ",
-                   r.formats.empty() ? std::string("any") : fmt::format("{}", fmt::join(r.formats, ", ")), " | ",
-                   r.description, " |\n");
+      md += StrCat("| `", r.name, "` | ",
+                   v1::SceneKind_Name(SceneKindToProto(r.kind)), " | ",
+                   r.formats.empty()
+                       ? std::string("any")
+                       : fmt::format("{}", fmt::join(r.formats, ", ")),
+                   " | ", r.description, " |\n");
     }
-    md += StrCat("\nParams (`", k.params_message->full_name(), "`, `--set name=value`):\n\n");
-    md += "| param | type | unit | default | range | meaning |\n|---|---|---|---|---|---|\n";
+    md += StrCat("\nParams (`", k.params_message->full_name(),
+                 "`, `--set name=value`):\n\n");
+    md +=
+        "| param | type | unit | default | range | meaning "
+        "|\n|---|---|---|---|---|---|\n";
     for (const auto& p : k.params) {
       std::string type(params::ParamTypeName(p.type));
-      if (!p.choices.empty()) type = StrCat("enum: ", fmt::format("{}", fmt::join(p.choices, ", ")));
-      md += StrCat("| `", p.name, "` | ", type, " | ", p.unit, " | ", p.DefaultText(), " | ", p.RangeText(), " | ",
-                   p.help, " |\n");
+      if (!p.choices.empty())
+        type = StrCat("enum: ", fmt::format("{}", fmt::join(p.choices, ", ")));
+      md +=
+          StrCat("| `", p.name, "` | ", type, " | ", p.unit, " | ",
+                 p.DefaultText(), " | ", p.RangeText(), " | ", p.help, " |\n");
     }
   }
   return md;

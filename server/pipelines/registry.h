@@ -23,16 +23,17 @@ const JobKind* FindJobKind(std::string_view name);
 // FailedPrecondition for a scene whose kind or format fits no role, then
 // the kind's own check_scenes. Roles of different kinds match in any order;
 // roles of one kind in the order given.
-absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(const JobKind& kind,
-                                                                   std::vector<storage::SceneRecord> scenes);
+absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
+    const JobKind& kind, std::vector<storage::SceneRecord> scenes);
 
 // The typed params of a submit request for `kind` (its default instance
 // when none are set); InvalidArgument if another job type's params are set.
-absl::StatusOr<const google::protobuf::Message*> SubmittedParams(const v1::SubmitJobRequest& request,
-                                                                 const JobKind& kind);
+absl::StatusOr<const google::protobuf::Message*> SubmittedParams(
+    const v1::SubmitJobRequest& request, const JobKind& kind);
 
 // Fills the params oneof of `job` from the stored params JSON.
-absl::Status SetJobParams(const JobKind& kind, const std::string& params_json, v1::Job* job);
+absl::Status SetJobParams(const JobKind& kind, const std::string& params_json,
+                          v1::Job* job);
 
 void Describe(const JobKind& kind, v1::JobTypeDescription* out);
 

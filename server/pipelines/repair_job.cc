@@ -17,7 +17,8 @@ namespace {
 constexpr size_t kCityRole = 0;
 constexpr size_t kCloudRole = 1;
 
-void RingsToProto(const std::vector<geometry::Ring2>& rings, google::protobuf::RepeatedPtrField<v1::PlanRing>* out) {
+void RingsToProto(const std::vector<geometry::Ring2>& rings,
+                  google::protobuf::RepeatedPtrField<v1::PlanRing>* out) {
   for (const auto& ring : rings) {
     v1::PlanRing* r = out->Add();
     for (const auto& p : ring) {
@@ -27,39 +28,51 @@ void RingsToProto(const std::vector<geometry::Ring2>& rings, google::protobuf::R
   }
 }
 
-absl::StatusOr<JobOutput> RunRepair(const JobInput& input, const repair::RepairParams& params,
-                                    const CancelToken& cancel, ProgressSink& progress) {
+absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
+                                    const repair::RepairParams& params,
+                                    const CancelToken& cancel,
+                                    ProgressSink& progress) {
   progress.Report("load", 0.0, "reading the city model and the point cloud");
-  ASSIGN_OR_RETURN(const io::CityModel model, io::ReadCityJsonFile(input.payload_paths[kCityRole]));
+  ASSIGN_OR_RETURN(const io::CityModel model,
+                   io::ReadCityJsonFile(input.payload_paths[kCityRole]));
   const std::string& cloud_path = input.payload_paths[kCloudRole];
   const std::string& cloud_format = input.scenes[kCloudRole].format;
-  ASSIGN_OR_RETURN(const geometry::PointCloud points, cloud_format == "las"
-                                                          ? io::ReadLasFile(cloud_path)
-                                                          : pcl_adapter::ReadPointCloudFile(cloud_path, cloud_format));
-  progress.Report("load", 1.0, StrCat(model.buildings.size(), " buildings, ", points.size(), " points"));
+  ASSIGN_OR_RETURN(const geometry::PointCloud points,
+                   cloud_format == "las" ? io::ReadLasFile(cloud_path)
+                                         : pcl_adapter::ReadPointCloudFile(
+                                               cloud_path, cloud_format));
+  progress.Report(
+      "load", 1.0,
+      StrCat(model.buildings.size(), " buildings, ", points.size(), " points"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
   const std::string& crs = input.scenes[kCityRole].crs;
-  ASSIGN_OR_RETURN(const repair::RepairResult r, repair::RunRepair(model, points, crs, params, cancel, progress));
+  ASSIGN_OR_RETURN(
+      const repair::RepairResult r,
+      repair::RunRepair(model, points, crs, params, cancel, progress));
   return RepairJobOutput(r, params, crs);
 }
 
 absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
   if (s[kCityRole].crs != s[kCloudRole].crs) {
-    return absl::FailedPreconditionError(StrCat("the city model and the point cloud must share a CRS, got ",
-                                                s[kCityRole].crs, " and ", s[kCloudRole].crs));
+    return absl::FailedPreconditionError(
+        StrCat("the city model and the point cloud must share a CRS, got ",
+               s[kCityRole].crs, " and ", s[kCloudRole].crs));
   }
   return absl::OkStatus();
 }
 
 }  // namespace
 
-JobOutput RepairJobOutput(const repair::RepairResult& r, const repair::RepairParams& params, const std::string& crs) {
+JobOutput RepairJobOutput(const repair::RepairResult& r,
+                          const repair::RepairParams& params,
+                          const std::string& crs) {
   JobOutput out;
   v1::RepairResult* pr = out.result.mutable_repair();
   std::vector<int> cluster_of(r.detection.rois.size(), -1);
   for (size_t c = 0; c < r.clusters.size(); ++c) {
-    for (const int m : r.clusters[c].members) cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
+    for (const int m : r.clusters[c].members)
+      cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
   }
   v1::RepairRois rois;
   for (size_t i = 0; i < r.detection.rois.size(); ++i) {
@@ -67,7 +80,8 @@ JobOutput RepairJobOutput(const repair::RepairResult& r, const repair::RepairPar
     v1::RepairRoi* p = rois.add_rois();
     p->set_index(static_cast<int32_t>(i));
     p->set_building_id(roi.building_id);
-    p->set_kind(roi.kind == detect::ErrorKind::kNoData ? v1::ROI_KIND_NO_DATA : v1::ROI_KIND_OUTLIER);
+    p->set_kind(roi.kind == detect::ErrorKind::kNoData ? v1::ROI_KIND_NO_DATA
+                                                       : v1::ROI_KIND_OUTLIER);
     p->set_area_m2(roi.area_m2);
     p->set_buffered_area_m2(roi.buffered_area_m2);
     p->set_mean_deviation_m(roi.mean_deviation_m);
@@ -100,10 +114,13 @@ JobOutput RepairJobOutput(const repair::RepairResult& r, const repair::RepairPar
   }
   pr->set_roi_count(rois.rois_size());
   pr->set_cluster_count(clusters.clusters_size());
-  pr->set_mean_visibility_rate(r.table.empty() ? 0 : rate_sum / static_cast<double>(r.table.size()));
+  pr->set_mean_visibility_rate(
+      r.table.empty() ? 0 : rate_sum / static_cast<double>(r.table.size()));
   pr->set_viewpoint_count(static_cast<int32_t>(r.viewpoints.size()));
   pr->set_unsafe_viewpoints_removed(r.unsafe_viewpoints_removed);
-  pr->set_solver(params.algorithm == routing::RouteRequest::Algorithm::kGenetic ? v1::SOLVER_GA : v1::SOLVER_LOCAL);
+  pr->set_solver(params.algorithm == routing::RouteRequest::Algorithm::kGenetic
+                     ? v1::SOLVER_GA
+                     : v1::SOLVER_LOCAL);
   pr->set_route_length_m(r.route_length_m);
   pr->set_local_search_length_m(r.local_search_length_m);
   pr->set_ga_length_m(r.ga_length_m);
@@ -118,10 +135,13 @@ JobOutput RepairJobOutput(const repair::RepairResult& r, const repair::RepairPar
     st->set_seconds(secs);
   }
   out.result.set_mission_count(1);
-  out.artifacts.push_back({MissionArtifactName(0), "application/json", mission::MissionToJson(r.mission)});
-  out.artifacts.push_back({"rois.geojson", "application/geo+json", repair::RoisGeoJson(r, crs)});
+  out.artifacts.push_back({MissionArtifactName(0), "application/json",
+                           mission::MissionToJson(r.mission)});
+  out.artifacts.push_back(
+      {"rois.geojson", "application/geo+json", repair::RoisGeoJson(r, crs)});
   out.artifacts.push_back({"rois.json", "application/json", ToJson(rois)});
-  out.artifacts.push_back({"clusters.json", "application/json", ToJson(clusters)});
+  out.artifacts.push_back(
+      {"clusters.json", "application/json", ToJson(clusters)});
   return out;
 }
 
@@ -131,16 +151,24 @@ JobKind RepairJobKind() {
   k.type = v1::JOB_TYPE_REPAIR;
   k.title = "LoD2 model repair flight (paper 000)";
   k.description =
-      "Finds where a city model disagrees with the LiDAR it was built from (no-data and outlier roof regions), "
-      "plans local nadir camera networks over those regions only, densifies them by the visibility test and "
+      "Finds where a city model disagrees with the LiDAR it was built from "
+      "(no-data and outlier roof regions), "
+      "plans local nadir camera networks over those regions only, densifies "
+      "them by the visibility test and "
       "routes one UAV through them clear of the inflated scene.";
   k.roles = {
-      {"city_model", storage::SceneKind::kCityModel, {}, "the LoD1/LoD2 model to check (CityJSON)"},
-      {"point_cloud", storage::SceneKind::kPointCloud, {"las", "ply", "pcd"},
+      {"city_model",
+       storage::SceneKind::kCityModel,
+       {},
+       "the LoD1/LoD2 model to check (CityJSON)"},
+      {"point_cloud",
+       storage::SceneKind::kPointCloud,
+       {"las", "ply", "pcd"},
        "the airborne LiDAR the model was built from, same CRS"},
   };
   k.check_scenes = CheckScenes;
-  return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k), RunRepair);
+  return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k),
+                                                            RunRepair);
 }
 
 }  // namespace vantage::server

@@ -13,7 +13,8 @@ JobKind RepairJobKind();
 
 // The job result (a summary) and artifacts of a repair run: the mission,
 // the ROIs (GeoJSON and RepairRois JSON) and the per-cluster table.
-JobOutput RepairJobOutput(const repair::RepairResult& result, const repair::RepairParams& params,
+JobOutput RepairJobOutput(const repair::RepairResult& result,
+                          const repair::RepairParams& params,
                           const std::string& crs);
 
 }  // namespace vantage::server

@@ -13,18 +13,23 @@ namespace vantage::server {
 
 namespace {
 
-absl::StatusOr<JobOutput> RunRoute(const JobInput& input, const routing::RouteRequest& options,
-                                   const CancelToken& cancel, ProgressSink& progress) {
+absl::StatusOr<JobOutput> RunRoute(const JobInput& input,
+                                   const routing::RouteRequest& options,
+                                   const CancelToken& cancel,
+                                   ProgressSink& progress) {
   progress.Report("load", 0.0, "reading waypoints");
   const storage::SceneRecord& scene = input.scenes[0];
-  ASSIGN_OR_RETURN(const io::WaypointFormat format, io::ParseWaypointFormat(scene.format));
-  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> waypoints, io::ReadWaypointsFile(input.payload_paths[0], format));
+  ASSIGN_OR_RETURN(const io::WaypointFormat format,
+                   io::ParseWaypointFormat(scene.format));
+  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> waypoints,
+                   io::ReadWaypointsFile(input.payload_paths[0], format));
   progress.Report("load", 1.0, StrCat(waypoints.size(), " waypoints"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
   routing::RouteRequest req = options;
   for (const auto& w : waypoints) req.stops.push_back(w.position);
-  ASSIGN_OR_RETURN(const routing::Route route, routing::PlanRoute(req, cancel, progress));
+  ASSIGN_OR_RETURN(const routing::Route route,
+                   routing::PlanRoute(req, cancel, progress));
 
   progress.Report("mission", 0.0, "building mission");
   std::unique_ptr<geo::CrsTransformer> to_wgs84;
@@ -32,8 +37,10 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input, const routing::RouteRe
     ASSIGN_OR_RETURN(to_wgs84, geo::CrsTransformer::ToWgs84(scene.crs));
   }
   ASSIGN_OR_RETURN(const mission::Mission m,
-                   mission::BuildMission(waypoints, route, options.takeoff, scene.crs, to_wgs84.get()));
-  progress.Report("mission", 1.0, StrCat(m.waypoints.size(), " mission waypoints"));
+                   mission::BuildMission(waypoints, route, options.takeoff,
+                                         scene.crs, to_wgs84.get()));
+  progress.Report("mission", 1.0,
+                  StrCat(m.waypoints.size(), " mission waypoints"));
 
   JobOutput out;
   v1::RouteResult* r = out.result.mutable_route();
@@ -45,7 +52,8 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input, const routing::RouteRe
   r->set_solve_time_s(route.solve_time_s);
   r->set_closed(route.closed);
   out.result.set_mission_count(1);
-  out.artifacts.push_back({MissionArtifactName(0), "application/json", mission::MissionToJson(m)});
+  out.artifacts.push_back(
+      {MissionArtifactName(0), "application/json", mission::MissionToJson(m)});
   return out;
 }
 
@@ -57,10 +65,15 @@ JobKind RouteJobKind() {
   k.type = v1::JOB_TYPE_ROUTE;
   k.title = "Single-UAV route";
   k.description =
-      "Visits every waypoint of a waypoint set once: TSP by iterated 2-opt/Or-opt local search (or paper 000's GA), "
+      "Visits every waypoint of a waypoint set once: TSP by iterated "
+      "2-opt/Or-opt local search (or paper 000's GA), "
       "open or closed, from an optional takeoff point; one mission out.";
-  k.roles = {{"waypoints", storage::SceneKind::kWaypoints, {}, "the points to visit, in the scene CRS"}};
-  return WithParams<v1::RouteParams, routing::RouteRequest>(std::move(k), RunRoute);
+  k.roles = {{"waypoints",
+              storage::SceneKind::kWaypoints,
+              {},
+              "the points to visit, in the scene CRS"}};
+  return WithParams<v1::RouteParams, routing::RouteRequest>(std::move(k),
+                                                            RunRoute);
 }
 
 }  // namespace vantage::server

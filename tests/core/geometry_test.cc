@@ -10,11 +10,13 @@ namespace vantage::geometry {
 namespace {
 
 // Independent oracle: triangle areas by the cross product.
-double TriangleAreaSum(const Polygon3& poly, const std::vector<Eigen::Vector3i>& tris) {
+double TriangleAreaSum(const Polygon3& poly,
+                       const std::vector<Eigen::Vector3i>& tris) {
   std::vector<Eigen::Vector3d> all;
   for (const auto& r : poly) all.insert(all.end(), r.begin(), r.end());
   double sum = 0;
-  for (const auto& t : tris) sum += 0.5 * (all[t[1]] - all[t[0]]).cross(all[t[2]] - all[t[0]]).norm();
+  for (const auto& t : tris)
+    sum += 0.5 * (all[t[1]] - all[t[0]]).cross(all[t[2]] - all[t[0]]).norm();
   return sum;
 }
 
@@ -25,7 +27,8 @@ Eigen::Vector3d TriangleNormal(const Polygon3& poly, const Eigen::Vector3i& t) {
 }
 
 TEST(NewellNormal, GivesOrientationAndTwiceTheArea) {
-  const std::vector<Eigen::Vector3d> sq = {{0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 2, 0}};
+  const std::vector<Eigen::Vector3d> sq = {
+      {0, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 2, 0}};
   EXPECT_TRUE(NewellNormal(sq).isApprox(Eigen::Vector3d(0, 0, 8)));
   EXPECT_DOUBLE_EQ(PolygonArea({sq}), 4.0);
 }
@@ -41,7 +44,8 @@ TEST(TriangulatePolygon, ConvexSquare) {
 
 TEST(TriangulatePolygon, ConcaveLShapeKeepsOrientation) {
   // Clockwise seen from above (normal down), as ground faces are.
-  Polygon3 p = {{{0, 0, 0}, {0, 2, 0}, {1, 2, 0}, {1, 1, 0}, {2, 1, 0}, {2, 0, 0}}};
+  Polygon3 p = {
+      {{0, 0, 0}, {0, 2, 0}, {1, 2, 0}, {1, 1, 0}, {2, 1, 0}, {2, 0, 0}}};
   auto t = TriangulatePolygon(p);
   ASSERT_OK(t);
   EXPECT_EQ(t->size(), 4u);
@@ -52,7 +56,9 @@ TEST(TriangulatePolygon, ConcaveLShapeKeepsOrientation) {
 TEST(TriangulatePolygon, SquareWithTwoHolesOnATiltedPlane) {
   // A 10 x 10 square with two 2 x 2 holes, rotated onto a 30 deg roof.
   const double c = std::cos(0.5236), s = std::sin(0.5236);
-  auto tilt = [&](double x, double y) { return Eigen::Vector3d(x, y * c, y * s + 10); };
+  auto tilt = [&](double x, double y) {
+    return Eigen::Vector3d(x, y * c, y * s + 10);
+  };
   Polygon3 p = {{tilt(0, 0), tilt(10, 0), tilt(10, 10), tilt(0, 10)},
                 {tilt(2, 2), tilt(2, 4), tilt(4, 4), tilt(4, 2)},
                 {tilt(6, 6), tilt(6, 8), tilt(8, 8), tilt(8, 6)}};
@@ -62,7 +68,8 @@ TEST(TriangulatePolygon, SquareWithTwoHolesOnATiltedPlane) {
   EXPECT_NEAR(TriangleAreaSum(p, *t), 92.0, 1e-9);
   // n + 2h - 2 triangles for n outer vertices and h holes of 4.
   EXPECT_EQ(t->size(), 4u + 8u + 2u * 2u - 2u);
-  for (const auto& tri : *t) EXPECT_GT(TriangleNormal(p, tri).dot(NewellNormal(p[0])), 0);
+  for (const auto& tri : *t)
+    EXPECT_GT(TriangleNormal(p, tri).dot(NewellNormal(p[0])), 0);
 }
 
 TEST(TriangulatePolygon, GridOfAlignedHoles) {
@@ -82,7 +89,13 @@ TEST(TriangulatePolygon, GridOfAlignedHoles) {
 }
 
 TEST(TriangulatePolygon, ToleratesDuplicateAndCollinearVertices) {
-  Polygon3 p = {{{0, 0, 0}, {1, 0, 0}, {1, 0, 0}, {2, 0, 0}, {2, 2, 0}, {0, 2, 0}, {0, 1, 0}}};
+  Polygon3 p = {{{0, 0, 0},
+                 {1, 0, 0},
+                 {1, 0, 0},
+                 {2, 0, 0},
+                 {2, 2, 0},
+                 {0, 2, 0},
+                 {0, 1, 0}}};
   auto t = TriangulatePolygon(p);
   ASSERT_OK(t);
   EXPECT_NEAR(TriangleAreaSum(p, *t), 4.0, 1e-12);
@@ -93,9 +106,12 @@ TEST(TriangulatePolygon, DegenerateGivesNothingAndBadInputErrors) {
   ASSERT_OK(flat);
   EXPECT_TRUE(flat->empty());
   EXPECT_THAT(TriangulatePolygon({{{0, 0, 0}, {1, 0, 0}}}),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("2 vertices")));
-  EXPECT_THAT(TriangulatePolygon({{{0, 0, 0}, {1, 0, 0}, {0, std::nan(""), 0}}}),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("non-finite")));
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::HasSubstr("2 vertices")));
+  EXPECT_THAT(
+      TriangulatePolygon({{{0, 0, 0}, {1, 0, 0}, {0, std::nan(""), 0}}}),
+      ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                   ::testing::HasSubstr("non-finite")));
 }
 
 TEST(TriangulatePolygon, RandomStarPolygonsAreCoveredExactly) {
@@ -106,13 +122,15 @@ TEST(TriangulatePolygon, RandomStarPolygonsAreCoveredExactly) {
     for (int i = 0; i < n; ++i) {
       const double a = 2 * M_PI * i / n;
       const double r = 1 + 4.0 * std::rand() / RAND_MAX;
-      ring.emplace_back(r * std::cos(a), r * std::sin(a), 0.3 * r * std::cos(a));
+      ring.emplace_back(r * std::cos(a), r * std::sin(a),
+                        0.3 * r * std::cos(a));
     }
     Polygon3 p = {ring};
     auto t = TriangulatePolygon(p);
     ASSERT_OK(t);
     EXPECT_EQ(t->size(), static_cast<size_t>(n - 2)) << trial;
-    EXPECT_NEAR(TriangleAreaSum(p, *t), PolygonArea(p), 1e-9 * PolygonArea(p)) << trial;
+    EXPECT_NEAR(TriangleAreaSum(p, *t), PolygonArea(p), 1e-9 * PolygonArea(p))
+        << trial;
   }
 }
 

@@ -390,7 +390,8 @@ TEST_F(CliTest, ServerInfo) {
   EXPECT_FALSE(info["version"].get<std::string>().empty());
   EXPECT_EQ(info["api_version"], "vantage.v1");
   EXPECT_THAT(info["job_types"].dump(), HasSubstr("JOB_TYPE_ROUTE"));
-  EXPECT_GT(std::stoll(info["limits"]["max_upload_bytes"].get<std::string>()), 0);
+  EXPECT_GT(std::stoll(info["limits"]["max_upload_bytes"].get<std::string>()),
+            0);
   const CliRun text = Cli(srv(), "server info");
   ASSERT_EQ(text.code, 0) << text.all();
   EXPECT_THAT(text.out, HasSubstr("vantaged "));

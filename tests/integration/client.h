@@ -3,6 +3,7 @@
 // Thin gRPC helpers for integration tests.
 
 #include <grpcpp/grpcpp.h>
+#include <openssl/evp.h>
 
 #include <chrono>
 #include <fstream>
@@ -10,8 +11,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <openssl/evp.h>
 
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
@@ -52,7 +51,8 @@ inline ErrorDetails DetailsOf(const grpc::Status& s) {
     google::rpc::BadRequest bad;
     if (any.UnpackTo(&info)) out.reason = info.reason();
     if (any.UnpackTo(&bad)) {
-      for (const auto& v : bad.field_violations()) out.field_violations.emplace_back(v.field(), v.description());
+      for (const auto& v : bad.field_violations())
+        out.field_violations.emplace_back(v.field(), v.description());
     }
   }
   return out;
@@ -60,7 +60,13 @@ inline ErrorDetails DetailsOf(const grpc::Status& s) {
 
 // How Upload ends the stream: the protocol's finish message, or one of the
 // ways a broken or hostile client ends it.
-enum class UploadEnd { kFinish, kNoFinish, kWrongSha, kWrongSize, kCancelMidway };
+enum class UploadEnd {
+  kFinish,
+  kNoFinish,
+  kWrongSha,
+  kWrongSize,
+  kCancelMidway
+};
 
 class Client {
  public:
@@ -71,12 +77,15 @@ class Client {
         server_(v1::ServerService::NewStub(channel)) {}
 
   // Uploads `data` in chunks of `chunk` bytes, then the finish message.
-  grpc::Status Upload(const std::string& data, v1::SceneKind kind, const std::string& crs,
-                      const std::string& name, v1::Scene* out, size_t chunk = 64 * 1024,
-                      const std::string& format = "", UploadEnd end = UploadEnd::kFinish,
+  grpc::Status Upload(const std::string& data, v1::SceneKind kind,
+                      const std::string& crs, const std::string& name,
+                      v1::Scene* out, size_t chunk = 64 * 1024,
+                      const std::string& format = "",
+                      UploadEnd end = UploadEnd::kFinish,
                       const std::string& idempotency_key = "") {
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(120));
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::seconds(120));
     auto w = scenes_->UploadScene(&ctx, out);
     v1::UploadSceneRequest md;
     md.mutable_metadata()->set_kind(kind);
@@ -97,20 +106,26 @@ class Client {
     }
     if (ok && end != UploadEnd::kNoFinish) {
       v1::UploadSceneRequest f;
-      f.mutable_finish()->set_total_bytes(static_cast<int64_t>(data.size()) + (end == UploadEnd::kWrongSize ? 1 : 0));
-      f.mutable_finish()->set_sha256(end == UploadEnd::kWrongSha ? Sha256Hex(data + "x") : Sha256Hex(data));
+      f.mutable_finish()->set_total_bytes(
+          static_cast<int64_t>(data.size()) +
+          (end == UploadEnd::kWrongSize ? 1 : 0));
+      f.mutable_finish()->set_sha256(end == UploadEnd::kWrongSha
+                                         ? Sha256Hex(data + "x")
+                                         : Sha256Hex(data));
       w->Write(f);
     }
     w->WritesDone();
     return w->Finish();
   }
 
-  grpc::Status Submit(const v1::SubmitJobRequest& req, v1::SubmitJobResponse* resp) {
+  grpc::Status Submit(const v1::SubmitJobRequest& req,
+                      v1::SubmitJobResponse* resp) {
     grpc::ClientContext ctx;
     return jobs_->SubmitJob(&ctx, req, resp);
   }
 
-  std::string SubmitRoute(const std::string& scene_id, const v1::RouteParams& params,
+  std::string SubmitRoute(const std::string& scene_id,
+                          const v1::RouteParams& params,
                           const std::string& key = "") {
     v1::SubmitJobRequest req;
     req.set_type(v1::JOB_TYPE_ROUTE);
@@ -142,8 +157,8 @@ class Client {
     return server_->GetServerInfo(&ctx, v1::GetServerInfoRequest(), out);
   }
 
-  grpc::Status Artifact(const std::string& job, const std::string& name, std::string* data,
-                        std::string* media_type = nullptr) {
+  grpc::Status Artifact(const std::string& job, const std::string& name,
+                        std::string* data, std::string* media_type = nullptr) {
     grpc::ClientContext ctx;
     v1::GetJobArtifactRequest req;
     req.set_job_id(job);
@@ -166,8 +181,10 @@ class Client {
 
   // Reads the whole event stream (until the job's last event) or until
   // `max_events` events were read.
-  grpc::Status Watch(const std::string& id, int64_t after_seq, std::vector<v1::JobEvent>* out,
-                     size_t max_events = SIZE_MAX, std::chrono::seconds timeout = std::chrono::seconds(120)) {
+  grpc::Status Watch(const std::string& id, int64_t after_seq,
+                     std::vector<v1::JobEvent>* out,
+                     size_t max_events = SIZE_MAX,
+                     std::chrono::seconds timeout = std::chrono::seconds(120)) {
     grpc::ClientContext ctx;
     ctx.set_deadline(std::chrono::system_clock::now() + timeout);
     v1::WatchJobRequest req;
@@ -186,7 +203,8 @@ class Client {
 
   // Polls GetJob until `pred` holds or the timeout passes.
   template <typename Pred>
-  bool WaitFor(const std::string& id, Pred pred, std::chrono::milliseconds timeout, v1::Job* job) {
+  bool WaitFor(const std::string& id, Pred pred,
+               std::chrono::milliseconds timeout, v1::Job* job) {
     const auto deadline = std::chrono::steady_clock::now() + timeout;
     while (std::chrono::steady_clock::now() < deadline) {
       if (GetJob(id, job).ok() && pred(*job)) return true;
@@ -203,8 +221,8 @@ class Client {
     return missions_->GetMission(&ctx, req, out);
   }
 
-  grpc::Status Export(const std::string& job, v1::MissionFormat format, std::string* data,
-                      std::string* filename = nullptr) {
+  grpc::Status Export(const std::string& job, v1::MissionFormat format,
+                      std::string* data, std::string* filename = nullptr) {
     grpc::ClientContext ctx;
     v1::ExportMissionRequest req;
     req.set_job_id(job);
@@ -235,7 +253,8 @@ inline std::string RandomWaypointsCsv(int n, uint64_t seed) {
   std::uniform_real_distribution<double> u(0, 2000);
   std::string out = "x,y,z\n";
   for (int i = 0; i < n; ++i) {
-    out += std::to_string(84000 + u(rng)) + "," + std::to_string(446500 + u(rng)) + "," +
+    out += std::to_string(84000 + u(rng)) + "," +
+           std::to_string(446500 + u(rng)) + "," +
            std::to_string(30 + u(rng) / 100) + "\n";
   }
   return out;
@@ -243,7 +262,8 @@ inline std::string RandomWaypointsCsv(int n, uint64_t seed) {
 
 inline std::string ReadFile(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  return std::string((std::istreambuf_iterator<char>(in)),
+                     std::istreambuf_iterator<char>());
 }
 
 }  // namespace vantage::testing

@@ -5,6 +5,7 @@
 // destruction. Used by every integration test.
 
 #include <fcntl.h>
+#include <grpcpp/grpcpp.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -15,8 +16,6 @@
 #include <string>
 #include <thread>
 #include <vector>
-
-#include <grpcpp/grpcpp.h>
 
 #include "grpc/health/v1/health.grpc.pb.h"
 
@@ -36,12 +35,14 @@ class Daemon {
     const std::string port_file = data_dir_ + ".port";
     ::unlink(port_file.c_str());
     log_path_ = data_dir_ + ".log." + std::to_string(++starts_);
-    std::vector<std::string> args = {VANTAGED_PATH, "--listen", "127.0.0.1:0", "--data-dir",
-                                     data_dir_, "--port-file", port_file, "--log-level", "debug"};
+    std::vector<std::string> args = {
+        VANTAGED_PATH, "--listen", "127.0.0.1:0", "--data-dir", data_dir_,
+        "--port-file", port_file,  "--log-level", "debug"};
     args.insert(args.end(), extra_.begin(), extra_.end());
     pid_ = ::fork();
     if (pid_ == 0) {
-      const int fd = ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      const int fd =
+          ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(fd, 2);
       ::dup2(fd, 1);
       std::vector<char*> argv;
@@ -50,7 +51,8 @@ class Daemon {
       ::execv(argv[0], argv.data());
       ::_exit(127);
     }
-    const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(20);
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(20);
     while (std::chrono::steady_clock::now() < deadline) {
       int status = 0;
       if (::waitpid(pid_, &status, WNOHANG) == pid_) {
@@ -72,7 +74,8 @@ class Daemon {
   bool Healthy() {
     auto stub = grpc::health::v1::Health::NewStub(Channel());
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(2));
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::seconds(2));
     grpc::health::v1::HealthCheckRequest req;
     grpc::health::v1::HealthCheckResponse resp;
     return stub->Check(&ctx, req, &resp).ok() &&

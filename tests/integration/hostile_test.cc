@@ -30,25 +30,31 @@ class HostileTest : public ::testing::Test {
     client_ = std::make_unique<Client>(daemon_->Channel());
   }
   void TearDown() override {
-    if (HasFailure() && daemon_) std::cerr << "--- vantaged log ---\n" << daemon_->Log();
+    if (HasFailure() && daemon_)
+      std::cerr << "--- vantaged log ---\n" << daemon_->Log();
   }
   int SceneCount() {
     grpc::ClientContext ctx;
     v1::ListScenesResponse resp;
-    EXPECT_TRUE(client_->scenes().ListScenes(&ctx, v1::ListScenesRequest(), &resp).ok());
+    EXPECT_TRUE(client_->scenes()
+                    .ListScenes(&ctx, v1::ListScenesRequest(), &resp)
+                    .ok());
     return resp.scenes_size();
   }
   std::string UploadCsv(const std::string& csv, const std::string& key = "") {
     v1::Scene s;
-    const auto st = client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "w.csv", &s, 64 * 1024, "",
-                                    UploadEnd::kFinish, key);
+    const auto st =
+        client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "w.csv",
+                        &s, 64 * 1024, "", UploadEnd::kFinish, key);
     EXPECT_TRUE(st.ok()) << st.error_message();
     return s.id();
   }
   size_t BlobCount() {
     size_t n = 0;
     std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(dir_.File("data") + "/blobs", ec)) n += e.is_regular_file();
+    for (const auto& e :
+         std::filesystem::directory_iterator(dir_.File("data") + "/blobs", ec))
+      n += e.is_regular_file();
     return n;
   }
 
@@ -61,23 +67,28 @@ class HostileTest : public ::testing::Test {
 // mid-stream left a truncated scene (a CSV cut at a line end parses fine).
 TEST_F(HostileTest, AnUploadThatEndsWithoutItsFinishMessageStoresNothing) {
   StartDaemon();
-  const std::string csv = RandomWaypointsCsv(20000, 1);  // ~ 600 kB, many chunks
+  const std::string csv =
+      RandomWaypointsCsv(20000, 1);  // ~ 600 kB, many chunks
   v1::Scene s;
   for (int i = 0; i < 5; ++i) {
-    const auto st = client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "cut.csv", &s, 16 * 1024, "",
-                                    UploadEnd::kCancelMidway);
+    const auto st =
+        client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "cut.csv",
+                        &s, 16 * 1024, "", UploadEnd::kCancelMidway);
     EXPECT_FALSE(st.ok());
   }
   const auto no_finish =
-      client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "cut.csv", &s, 16 * 1024, "", UploadEnd::kNoFinish);
+      client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "cut.csv",
+                      &s, 16 * 1024, "", UploadEnd::kNoFinish);
   EXPECT_EQ(no_finish.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(DetailsOf(no_finish).reason, "UPLOAD_INCOMPLETE");
   const auto wrong_sha =
-      client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "x.csv", &s, 16 * 1024, "", UploadEnd::kWrongSha);
+      client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "x.csv", &s,
+                      16 * 1024, "", UploadEnd::kWrongSha);
   EXPECT_EQ(wrong_sha.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(DetailsOf(wrong_sha).reason, "CHECKSUM_MISMATCH");
   const auto wrong_size =
-      client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "x.csv", &s, 16 * 1024, "", UploadEnd::kWrongSize);
+      client_->Upload(csv, v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "x.csv", &s,
+                      16 * 1024, "", UploadEnd::kWrongSize);
   EXPECT_EQ(wrong_size.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(SceneCount(), 0);
   EXPECT_EQ(BlobCount(), 0u);
@@ -98,7 +109,8 @@ TEST_F(HostileTest, AnUploadRetriedWithItsIdempotencyKeyIsStoredOnce) {
 
 // Before: nlohmann's type_error escaped the reader, gRPC swallowed it, the
 // RPC never finished and SIGTERM then hung in Server::Shutdown.
-TEST_F(HostileTest, ElevenBytesOfWrongTypedJsonGetAnAnswerAndTheServerStillStops) {
+TEST_F(HostileTest,
+       ElevenBytesOfWrongTypedJsonGetAnAnswerAndTheServerStillStops) {
   StartDaemon();
   struct Case {
     v1::SceneKind kind;
@@ -109,14 +121,18 @@ TEST_F(HostileTest, ElevenBytesOfWrongTypedJsonGetAnAnswerAndTheServerStillStops
       {v1::SCENE_KIND_CITY_MODEL, "a.city.json", R"({"type": 5})"},
       {v1::SCENE_KIND_WAYPOINTS, "a.geojson",
        R"({"type":"FeatureCollection","features":[{"type":7,"geometry":{"type":"Point","coordinates":[1,2,3]}}]})"},
-      {v1::SCENE_KIND_CITY_MODEL, "a.city.jsonl", "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"transform\":{\"scale\":[1,1,1],\"translate\":[0,0,0]},\"CityObjects\":{},\"vertices\":[]}\n[1,2,3]\n"},
+      {v1::SCENE_KIND_CITY_MODEL, "a.city.jsonl",
+       "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"transform\":{\"scale\":[1,"
+       "1,1],\"translate\":[0,0,0]},\"CityObjects\":{},\"vertices\":[]}\n[1,2,"
+       "3]\n"},
   };
   for (const auto& c : cases) {
     SCOPED_TRACE(c.name);
     v1::Scene s;
     const auto t0 = Clock::now();
     const auto st = client_->Upload(c.data, c.kind, "EPSG:7415", c.name, &s);
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+        << st.error_message();
     EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 10.0);
   }
   EXPECT_TRUE(daemon_->Healthy());
@@ -143,30 +159,45 @@ TEST_F(HostileTest, TinyFilesDeclaringHugeContentsAreRefusedAtOnce) {
   las += std::string(64, '\0');
   v1::Scene s;
   const auto t0 = Clock::now();
-  auto st = client_->Upload(las, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "tiny.las", &s);
-  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
-  const std::string ply = "ply\nformat binary_little_endian 1.0\nelement vertex 200000000\nproperty float x\n"
-                          "property float y\nproperty float z\nend_header\n" + std::string(100, '\1');
-  st = client_->Upload(ply, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "tiny.ply", &s);
-  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
-  const std::string pcd = "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 200000000\nHEIGHT 1\n"
-                          "POINTS 200000000\nDATA binary\n" + std::string(20, '\1');
-  st = client_->Upload(pcd, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "tiny.pcd", &s);
-  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << st.error_message();
+  auto st = client_->Upload(las, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415",
+                            "tiny.las", &s);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+      << st.error_message();
+  const std::string ply =
+      "ply\nformat binary_little_endian 1.0\nelement vertex "
+      "200000000\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n" +
+      std::string(100, '\1');
+  st = client_->Upload(ply, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "tiny.ply",
+                       &s);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+      << st.error_message();
+  const std::string pcd =
+      "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH "
+      "200000000\nHEIGHT 1\n"
+      "POINTS 200000000\nDATA binary\n" +
+      std::string(20, '\1');
+  st = client_->Upload(pcd, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "tiny.pcd",
+                       &s);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
+      << st.error_message();
   EXPECT_LT(std::chrono::duration<double>(Clock::now() - t0).count(), 10.0);
   EXPECT_EQ(SceneCount(), 0);
   EXPECT_TRUE(daemon_->Healthy());
 }
 
 TEST_F(HostileTest, StalledAndSurplusUploadsAreCutOff) {
-  StartDaemon({"--max-concurrent-uploads", "2", "--upload-idle-seconds", "0.5"});
+  StartDaemon(
+      {"--max-concurrent-uploads", "2", "--upload-idle-seconds", "0.5"});
   // Two clients that send metadata and stall.
   std::vector<std::unique_ptr<grpc::ClientContext>> ctxs;
-  std::vector<std::unique_ptr<grpc::ClientWriter<v1::UploadSceneRequest>>> writers;
+  std::vector<std::unique_ptr<grpc::ClientWriter<v1::UploadSceneRequest>>>
+      writers;
   std::vector<v1::Scene> scenes(3);
   for (int i = 0; i < 3; ++i) {
     ctxs.push_back(std::make_unique<grpc::ClientContext>());
-    writers.push_back(client_->scenes().UploadScene(ctxs.back().get(), &scenes[i]));
+    writers.push_back(
+        client_->scenes().UploadScene(ctxs.back().get(), &scenes[i]));
     v1::UploadSceneRequest md;
     md.mutable_metadata()->set_kind(v1::SCENE_KIND_WAYPOINTS);
     md.mutable_metadata()->set_crs("EPSG:28992");
@@ -179,7 +210,8 @@ TEST_F(HostileTest, StalledAndSurplusUploadsAreCutOff) {
   EXPECT_EQ(DetailsOf(third).reason, "TOO_MANY_UPLOADS");
   for (int i = 0; i < 2; ++i) {
     const auto st = writers[i]->Finish();
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED) << st.error_message();
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::DEADLINE_EXCEEDED)
+        << st.error_message();
   }
   // Their slots are free again.
   EXPECT_FALSE(UploadCsv(RandomWaypointsCsv(5, 3)).empty());
@@ -195,7 +227,8 @@ TEST_F(HostileTest, WatchStreamsAreCappedPerClient) {
   std::vector<std::unique_ptr<grpc::ClientReader<v1::JobEvent>>> readers;
   for (int i = 0; i < 3; ++i) {
     ctxs.push_back(std::make_unique<grpc::ClientContext>());
-    ctxs.back()->set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(20));
+    ctxs.back()->set_deadline(std::chrono::system_clock::now() +
+                              std::chrono::seconds(20));
     v1::WatchJobRequest req;
     req.set_job_id(id);
     readers.push_back(client_->jobs().WatchJob(ctxs.back().get(), req));
@@ -245,13 +278,15 @@ TEST_F(HostileTest, AJobCancelledWhileItsWorkerWasDeadStaysCancelled) {
   const std::string id = client_->SubmitRoute(scene, p);
   v1::Job job;
   ASSERT_TRUE(client_->WaitFor(
-      id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; }, std::chrono::seconds(20), &job));
+      id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; },
+      std::chrono::seconds(20), &job));
   daemon_->Kill();
   ASSERT_TRUE(daemon_->Start());
   client_ = std::make_unique<Client>(daemon_->Channel());
   ASSERT_TRUE(client_->Cancel(id, &job).ok());
   ASSERT_TRUE(client_->WaitFor(
-      id, [](const v1::Job& j) { return j.state() >= v1::JOB_STATE_SUCCEEDED; }, std::chrono::seconds(20), &job));
+      id, [](const v1::Job& j) { return j.state() >= v1::JOB_STATE_SUCCEEDED; },
+      std::chrono::seconds(20), &job));
   EXPECT_EQ(job.state(), v1::JOB_STATE_CANCELLED) << job.error();
   EXPECT_EQ(job.attempt(), 1);
 }
@@ -276,8 +311,9 @@ TEST_F(HostileTest, LabelsDeleteDescribeAndServerInfo) {
 
   v1::Job done;
   ASSERT_TRUE(client_->WaitFor(
-      a.job().id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_SUCCEEDED; }, std::chrono::seconds(60),
-      &done));
+      a.job().id(),
+      [](const v1::Job& j) { return j.state() == v1::JOB_STATE_SUCCEEDED; },
+      std::chrono::seconds(60), &done));
   EXPECT_EQ(done.labels().at("work_order"), "wo-1");
   ASSERT_EQ(done.artifacts_size(), 1);
   EXPECT_EQ(done.artifacts(0).name(), "mission/0");
@@ -297,23 +333,28 @@ TEST_F(HostileTest, LabelsDeleteDescribeAndServerInfo) {
 
   // DeleteJob: refused while running, then everything of the job is gone.
   ASSERT_TRUE(client_->WaitFor(
-      b.job().id(), [](const v1::Job& j) { return j.state() == v1::JOB_STATE_SUCCEEDED; }, std::chrono::seconds(60),
-      &done));
+      b.job().id(),
+      [](const v1::Job& j) { return j.state() == v1::JOB_STATE_SUCCEEDED; },
+      std::chrono::seconds(60), &done));
   ASSERT_TRUE(client_->Delete(a.job().id()).ok());
   v1::Job gone;
-  EXPECT_EQ(client_->GetJob(a.job().id(), &gone).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->GetJob(a.job().id(), &gone).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   std::string data;
-  EXPECT_EQ(client_->Artifact(a.job().id(), "mission/0", &data).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->Artifact(a.job().id(), "mission/0", &data).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   const auto again = client_->Delete(a.job().id());
   EXPECT_EQ(again.error_code(), grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(DetailsOf(again).reason, "JOB_NOT_FOUND");
   v1::RouteParams slow;
   slow.set_time_budget_s(30);
   slow.set_max_iterations(1'000'000'000);
-  const std::string running = client_->SubmitRoute(UploadCsv(RandomWaypointsCsv(2000, 8)), slow);
+  const std::string running =
+      client_->SubmitRoute(UploadCsv(RandomWaypointsCsv(2000, 8)), slow);
   ASSERT_TRUE(client_->WaitFor(
-      running, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; }, std::chrono::seconds(20),
-      &done));
+      running,
+      [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING; },
+      std::chrono::seconds(20), &done));
   const auto refused = client_->Delete(running);
   EXPECT_EQ(refused.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_EQ(DetailsOf(refused).reason, "JOB_RUNNING");
@@ -323,7 +364,10 @@ TEST_F(HostileTest, LabelsDeleteDescribeAndServerInfo) {
   // DescribeJobTypes and GetServerInfo.
   grpc::ClientContext dctx;
   v1::DescribeJobTypesResponse types;
-  ASSERT_TRUE(client_->jobs().DescribeJobTypes(&dctx, v1::DescribeJobTypesRequest(), &types).ok());
+  ASSERT_TRUE(
+      client_->jobs()
+          .DescribeJobTypes(&dctx, v1::DescribeJobTypesRequest(), &types)
+          .ok());
   ASSERT_EQ(types.job_types_size(), 2);
   EXPECT_EQ(types.job_types(0).name(), "route");
   EXPECT_EQ(types.job_types(1).name(), "repair");

@@ -2,16 +2,15 @@
 // file in a temp dir.
 
 #include <gmock/gmock.h>
+#include <google/protobuf/util/json_util.h>
 #include <gtest/gtest.h>
 
 #include <atomic>
 #include <chrono>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <thread>
-
-#include <google/protobuf/util/json_util.h>
-#include <nlohmann/json.hpp>
 
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "storage/sqlite/sqlite_store.h"
@@ -33,20 +32,23 @@ class ServiceTest : public ::testing::Test {
     client_ = std::make_unique<Client>(daemon_->Channel());
   }
   void TearDown() override {
-    if (HasFailure() && daemon_) std::cerr << "--- vantaged log ---\n" << daemon_->Log();
+    if (HasFailure() && daemon_)
+      std::cerr << "--- vantaged log ---\n" << daemon_->Log();
   }
 
   std::string UploadDemo() {
     v1::Scene scene;
-    const auto st = client_->Upload(ReadFile(RepoFile("data/demo/delft_roof_waypoints.csv")),
-                                    v1::SCENE_KIND_WAYPOINTS, "EPSG:7415", "delft.csv", &scene);
+    const auto st = client_->Upload(
+        ReadFile(RepoFile("data/demo/delft_roof_waypoints.csv")),
+        v1::SCENE_KIND_WAYPOINTS, "EPSG:7415", "delft.csv", &scene);
     EXPECT_TRUE(st.ok()) << st.error_message();
     return scene.id();
   }
   std::string UploadRandom(int n, uint64_t seed) {
     v1::Scene scene;
-    const auto st = client_->Upload(RandomWaypointsCsv(n, seed), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992",
-                                    "random.csv", &scene);
+    const auto st =
+        client_->Upload(RandomWaypointsCsv(n, seed), v1::SCENE_KIND_WAYPOINTS,
+                        "EPSG:28992", "random.csv", &scene);
     EXPECT_TRUE(st.ok()) << st.error_message();
     return scene.id();
   }
@@ -62,14 +64,20 @@ class ServiceTest : public ::testing::Test {
   v1::Job WaitRunning(const std::string& id) {
     v1::Job job;
     EXPECT_TRUE(client_->WaitFor(
-        id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_RUNNING && j.has_progress(); },
+        id,
+        [](const v1::Job& j) {
+          return j.state() == v1::JOB_STATE_RUNNING && j.has_progress();
+        },
         std::chrono::seconds(20), &job));
     return job;
   }
-  v1::Job WaitDone(const std::string& id, std::chrono::seconds timeout = std::chrono::seconds(60)) {
+  v1::Job WaitDone(const std::string& id,
+                   std::chrono::seconds timeout = std::chrono::seconds(60)) {
     v1::Job job;
     EXPECT_TRUE(client_->WaitFor(
-        id, [](const v1::Job& j) { return j.state() >= v1::JOB_STATE_SUCCEEDED; }, timeout, &job))
+        id,
+        [](const v1::Job& j) { return j.state() >= v1::JOB_STATE_SUCCEEDED; },
+        timeout, &job))
         << "job " << id << " state " << v1::JobState_Name(job.state());
     return job;
   }
@@ -94,7 +102,8 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   std::vector<v1::JobEvent> events;
   ASSERT_TRUE(client_->Watch(id, 0, &events).ok());
   ASSERT_GE(events.size(), 4u);
-  for (size_t i = 0; i < events.size(); ++i) EXPECT_EQ(events[i].seq(), static_cast<int64_t>(i + 1));
+  for (size_t i = 0; i < events.size(); ++i)
+    EXPECT_EQ(events[i].seq(), static_cast<int64_t>(i + 1));
   EXPECT_EQ(events.front().state().state(), v1::JOB_STATE_QUEUED);
   EXPECT_EQ(events.back().state().state(), v1::JOB_STATE_SUCCEEDED);
   bool saw_progress = false, saw_result = false, saw_intermediate = false;
@@ -122,26 +131,33 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   for (int i = 1; i < m.waypoints_size(); ++i) {
     const auto& a = m.waypoints(i - 1).position();
     const auto& b = m.waypoints(i).position();
-    len += std::sqrt((a.x() - b.x()) * (a.x() - b.x()) + (a.y() - b.y()) * (a.y() - b.y()) +
+    len += std::sqrt((a.x() - b.x()) * (a.x() - b.x()) +
+                     (a.y() - b.y()) * (a.y() - b.y()) +
                      (a.z() - b.z()) * (a.z() - b.z()));
   }
   EXPECT_NEAR(len, m.length_m(), 1e-6);
 
   std::string json, csv, filename;
-  ASSERT_TRUE(client_->Export(id, v1::MISSION_FORMAT_UNSPECIFIED, &json, &filename).ok());
+  ASSERT_TRUE(
+      client_->Export(id, v1::MISSION_FORMAT_UNSPECIFIED, &json, &filename)
+          .ok());
   EXPECT_THAT(json, HasSubstr("\"format\": \"vantage.mission.v1\""));
   EXPECT_EQ(filename, id + "-uav0.json");
   ASSERT_TRUE(client_->Export(id, v1::MISSION_FORMAT_CSV, &csv).ok());
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 163);
   std::string bad;
-  EXPECT_EQ(client_->Export(id, static_cast<v1::MissionFormat>(77), &bad).error_code(),
+  EXPECT_EQ(client_->Export(id, static_cast<v1::MissionFormat>(77), &bad)
+                .error_code(),
             grpc::StatusCode::INVALID_ARGUMENT);
   v1::Mission none;
-  EXPECT_EQ(client_->GetMission(id, 1, &none).error_code(), grpc::StatusCode::NOT_FOUND);
-  EXPECT_EQ(client_->GetMission("job-nope", 0, &none).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->GetMission(id, 1, &none).error_code(),
+            grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->GetMission("job-nope", 0, &none).error_code(),
+            grpc::StatusCode::NOT_FOUND);
 }
 
-TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothing) {
+TEST_F(ServiceTest,
+       KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothing) {
   StartDaemon({"--lease-seconds", "1"});
   const std::string scene = UploadDemo();
   const std::string other = UploadRandom(1500, 3);
@@ -182,11 +198,13 @@ TEST_F(ServiceTest, KillNineWhileRunningThenRestartCompletesTheJobAndLosesNothin
   ASSERT_TRUE(client_->Watch(id, 0, &after).ok());
   ASSERT_GT(after.size(), before.size());
   for (size_t i = 0; i < before.size(); ++i) {
-    EXPECT_EQ(after[i].SerializeAsString(), before[i].SerializeAsString()) << "event " << i + 1;
+    EXPECT_EQ(after[i].SerializeAsString(), before[i].SerializeAsString())
+        << "event " << i + 1;
   }
   bool requeued = false;
   for (const auto& e : after) {
-    requeued |= e.has_state() && e.state().state() == v1::JOB_STATE_QUEUED && e.state().attempt() == 1;
+    requeued |= e.has_state() && e.state().state() == v1::JOB_STATE_QUEUED &&
+                e.state().attempt() == 1;
   }
   EXPECT_TRUE(requeued);
   // Scenes and the other job survived.
@@ -211,14 +229,16 @@ TEST_F(ServiceTest, CancelARunningJobEndsItWithinASecond) {
   v1::Job job;
   ASSERT_TRUE(client_->Cancel(id, &job).ok());
   ASSERT_TRUE(client_->WaitFor(
-      id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_CANCELLED; }, std::chrono::seconds(5),
-      &job));
+      id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_CANCELLED; },
+      std::chrono::seconds(5), &job));
   const double secs = std::chrono::duration<double>(Clock::now() - t0).count();
   EXPECT_LT(secs, 1.0);
   EXPECT_EQ(job.error(), "cancelled by request");
-  EXPECT_EQ(client_->Cancel(id, &job).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(client_->Cancel(id, &job).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
   v1::Mission m;
-  EXPECT_EQ(client_->GetMission(id, 0, &m).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(client_->GetMission(id, 0, &m).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
 }
 
 TEST_F(ServiceTest, CancelAQueuedJobAtOnce) {
@@ -256,14 +276,18 @@ TEST_F(ServiceTest, SubmitValidatesItsRequest) {
   const std::string scene = UploadDemo();
   v1::SubmitJobRequest req;
   v1::SubmitJobResponse resp;
-  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   req.set_type(v1::JOB_TYPE_ROUTE);
-  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   req.add_scene_ids("scn-missing");
-  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   req.set_scene_ids(0, scene);
   req.mutable_route()->set_time_budget_s(-1);
-  req.mutable_route()->mutable_takeoff()->set_z(std::numeric_limits<double>::infinity());
+  req.mutable_route()->mutable_takeoff()->set_z(
+      std::numeric_limits<double>::infinity());
   const auto st = client_->Submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("time_budget_s"));
@@ -275,7 +299,8 @@ TEST_F(ServiceTest, SubmitValidatesItsRequest) {
   // A repair job's params on a route job.
   req.clear_route();
   req.mutable_repair()->set_gsd_m(0.01);
-  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   // An unknown job type.
   req.set_type(static_cast<v1::JobType>(42));
   const auto unknown = client_->Submit(req, &resp);
@@ -299,32 +324,41 @@ TEST_F(ServiceTest, WatchResumedFromASequenceNumberReplaysTheMissedEvents) {
   }
   EXPECT_EQ(all.back().state().state(), v1::JOB_STATE_SUCCEEDED);
   std::vector<v1::JobEvent> none;
-  EXPECT_EQ(client_->Watch("job-unknown", 0, &none).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->Watch("job-unknown", 0, &none).error_code(),
+            grpc::StatusCode::NOT_FOUND);
 }
 
 TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
   StartDaemon({"--max-upload-mb", "1"});
   v1::Scene scene;
   // Unparsable CSV: INVALID_ARGUMENT that says where.
-  auto st = client_->Upload("x,y,z\n1,2,3\n4,five,6\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "bad.csv", &scene);
+  auto st =
+      client_->Upload("x,y,z\n1,2,3\n4,five,6\n", v1::SCENE_KIND_WAYPOINTS,
+                      "EPSG:28992", "bad.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("line 3"));
   // Binary garbage with a CSV name.
-  st = client_->Upload(std::string("\x00\x01\x02\xff", 4), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "g.csv", &scene);
+  st = client_->Upload(std::string("\x00\x01\x02\xff", 4),
+                       v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "g.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Unknown CRS and missing kind.
-  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:999999", "a.csv", &scene);
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS,
+                       "EPSG:999999", "a.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_UNSPECIFIED, "EPSG:28992", "a.csv", &scene);
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_UNSPECIFIED,
+                       "EPSG:28992", "a.csv", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Wrong format for the kind.
-  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "a.las", &scene);
+  st = client_->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992",
+                       "a.las", &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Empty payload.
-  st = client_->Upload("", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "a.csv", &scene);
+  st = client_->Upload("", v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "a.csv",
+                       &scene);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // Over the scene limit (1 MiB here) in legal chunks.
-  st = client_->Upload(std::string(1536 * 1024, '1'), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992", "big.csv", &scene, 256 * 1024);
+  st = client_->Upload(std::string(1536 * 1024, '1'), v1::SCENE_KIND_WAYPOINTS,
+                       "EPSG:28992", "big.csv", &scene, 256 * 1024);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   {
     // Chunk before metadata; out-of-order chunk; oversized chunk.
@@ -372,7 +406,9 @@ TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
   v1::ListScenesResponse list;
   {
     grpc::ClientContext ctx;
-    ASSERT_TRUE(client_->scenes().ListScenes(&ctx, v1::ListScenesRequest(), &list).ok());
+    ASSERT_TRUE(client_->scenes()
+                    .ListScenes(&ctx, v1::ListScenesRequest(), &list)
+                    .ok());
   }
   EXPECT_EQ(list.scenes_size(), 0);
   EXPECT_TRUE(std::filesystem::is_empty(dir_.File("data") + "/tmp"));
@@ -383,48 +419,56 @@ TEST_F(ServiceTest, BadUploadsAreRejectedAndTheServerStaysHealthy) {
 TEST_F(ServiceTest, UploadsAndDescribesRealLidarCityModelsAndMeshes) {
   StartDaemon({"--workers", "0"});
   v1::Scene las, city, seq, mesh;
-  auto st = client_->Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
-                            v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "ahn3.las", &las, 1 << 20);
+  auto st = client_->Upload(
+      ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
+      v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "ahn3.las", &las, 1 << 20);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(las.format(), "las");
   EXPECT_EQ(las.stats().element_count(), 99005);
   EXPECT_EQ(las.stats().counts().at("class_6"), 33932);
   EXPECT_NEAR(las.stats().bbox().min().x(), 84880, 1);
-  st = client_->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::SCENE_KIND_CITY_MODEL,
-                       "EPSG:7415", "delft.city.json", &city);
+  st = client_->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")),
+                       v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
+                       "delft.city.json", &city);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(city.format(), "cityjson");
   EXPECT_EQ(city.stats().element_count(), 160);
   EXPECT_EQ(city.stats().counts().at("file_epsg"), 7415);
-  st = client_->Upload(ReadFile(SharedData("lod2/3dbag_delft_small.city.jsonl")), v1::SCENE_KIND_CITY_MODEL,
-                       "EPSG:7415", "bag.city.jsonl", &seq);
+  st = client_->Upload(
+      ReadFile(SharedData("lod2/3dbag_delft_small.city.jsonl")),
+      v1::SCENE_KIND_CITY_MODEL, "EPSG:7415", "bag.city.jsonl", &seq);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(seq.format(), "cityjsonseq");
-  st = client_->Upload(ReadFile(SharedData("ahn3-delft/testarea_lod1.obj")), v1::SCENE_KIND_MESH, "EPSG:28992",
-                       "delft.obj", &mesh);
+  st = client_->Upload(ReadFile(SharedData("ahn3-delft/testarea_lod1.obj")),
+                       v1::SCENE_KIND_MESH, "EPSG:28992", "delft.obj", &mesh);
   ASSERT_TRUE(st.ok()) << st.error_message();
   EXPECT_EQ(mesh.stats().counts().at("triangles"), 28619);
 
   // Broken or unsupported payloads say what is wrong.
   std::string las_bytes = ReadFile(SharedData("las-formats/sample_c.las"));
   v1::Scene bad;
-  st = client_->Upload(las_bytes.substr(0, las_bytes.size() / 2), v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992",
-                       "cut.las", &bad);
+  st = client_->Upload(las_bytes.substr(0, las_bytes.size() / 2),
+                       v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "cut.las",
+                       &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("truncated"));
   las_bytes[104] = static_cast<char>(las_bytes[104] | 0x80);
-  st = client_->Upload(las_bytes, v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "x.laz", &bad);
+  st = client_->Upload(las_bytes, v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992",
+                       "x.laz", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("decompress"));
-  st = client_->Upload("{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[],\"CityObjects\":{}}",
-                       v1::SCENE_KIND_CITY_MODEL, "EPSG:28992", "empty.city.json", &bad);
+  st = client_->Upload(
+      "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[],"
+      "\"CityObjects\":{}}",
+      v1::SCENE_KIND_CITY_MODEL, "EPSG:28992", "empty.city.json", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   // A route job refuses a scene of the wrong kind.
   v1::SubmitJobRequest req;
   req.set_type(v1::JOB_TYPE_ROUTE);
   req.add_scene_ids(las.id());
   v1::SubmitJobResponse resp;
-  EXPECT_EQ(client_->Submit(req, &resp).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(client_->Submit(req, &resp).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_TRUE(daemon_->Healthy());
 }
 
@@ -482,7 +526,8 @@ TEST_F(ServiceTest, SceneRpcs) {
   grpc::ClientContext ctx;
   v1::GetSceneRequest req;
   req.set_scene_id(a);
-  EXPECT_EQ(client_->scenes().GetScene(&ctx, req, &s).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(client_->scenes().GetScene(&ctx, req, &s).error_code(),
+            grpc::StatusCode::NOT_FOUND);
 }
 
 TEST_F(ServiceTest, ListJobsFiltersByState) {
@@ -513,10 +558,12 @@ TEST_F(ServiceTest, FiftyConcurrentClientsAllComplete) {
       v1::RouteParams p;
       p.set_seed(static_cast<uint64_t>(i));
       p.set_max_iterations(200);
-      ids[static_cast<size_t>(i)] = c.SubmitRoute(scene, p, "client-" + std::to_string(i));
+      ids[static_cast<size_t>(i)] =
+          c.SubmitRoute(scene, p, "client-" + std::to_string(i));
       std::vector<v1::JobEvent> events;
       if (ids[static_cast<size_t>(i)].empty() ||
-          !c.Watch(ids[static_cast<size_t>(i)], 0, &events).ok() || events.empty() ||
+          !c.Watch(ids[static_cast<size_t>(i)], 0, &events).ok() ||
+          events.empty() ||
           events.back().state().state() != v1::JOB_STATE_SUCCEEDED) {
         ++failures;
       }
@@ -560,9 +607,11 @@ TEST_F(ServiceTest, ReflectionListsTheApiAndDescribesHealth) {
   rv::ServerReflectionResponse resp;
   ASSERT_TRUE(stream->Read(&resp));
   std::set<std::string> names;
-  for (const auto& s : resp.list_services_response().service()) names.insert(s.name());
-  for (const char* want : {"vantage.v1.SceneService", "vantage.v1.JobService",
-                           "vantage.v1.MissionService", "grpc.health.v1.Health"}) {
+  for (const auto& s : resp.list_services_response().service())
+    names.insert(s.name());
+  for (const char* want :
+       {"vantage.v1.SceneService", "vantage.v1.JobService",
+        "vantage.v1.MissionService", "grpc.health.v1.Health"}) {
     EXPECT_TRUE(names.count(want)) << want;
   }
   // The health service's schema is known too (health.proto is linked in).
@@ -570,7 +619,8 @@ TEST_F(ServiceTest, ReflectionListsTheApiAndDescribesHealth) {
   sym.set_file_containing_symbol("grpc.health.v1.Health");
   ASSERT_TRUE(stream->Write(sym));
   ASSERT_TRUE(stream->Read(&resp));
-  EXPECT_TRUE(resp.has_file_descriptor_response()) << resp.error_response().error_message();
+  EXPECT_TRUE(resp.has_file_descriptor_response())
+      << resp.error_response().error_message();
   sym.set_file_containing_symbol("vantage.v1.JobService");
   ASSERT_TRUE(stream->Write(sym));
   ASSERT_TRUE(stream->Read(&resp));
@@ -582,13 +632,16 @@ TEST_F(ServiceTest, ReflectionListsTheApiAndDescribesHealth) {
 TEST_F(ServiceTest, HealthOfEachServiceAndNotServingOnShutdown) {
   StartDaemon();
   auto health = grpc::health::v1::Health::NewStub(daemon_->Channel());
-  for (const char* name : {"", "vantage.v1.JobService", "vantage.v1.SceneService", "vantage.v1.MissionService"}) {
+  for (const char* name :
+       {"", "vantage.v1.JobService", "vantage.v1.SceneService",
+        "vantage.v1.MissionService"}) {
     grpc::ClientContext ctx;
     grpc::health::v1::HealthCheckRequest req;
     req.set_service(name);
     grpc::health::v1::HealthCheckResponse resp;
     ASSERT_TRUE(health->Check(&ctx, req, &resp).ok()) << name;
-    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING) << name;
+    EXPECT_EQ(resp.status(), grpc::health::v1::HealthCheckResponse::SERVING)
+        << name;
   }
   // Watch the health stream, then SIGTERM: it reports NOT_SERVING before
   // the server goes away.
@@ -601,7 +654,8 @@ TEST_F(ServiceTest, HealthOfEachServiceAndNotServingOnShutdown) {
   std::thread stopper([&] { daemon_->Terminate(); });
   bool saw_not_serving = false;
   while (watch->Read(&resp)) {
-    saw_not_serving |= resp.status() == grpc::health::v1::HealthCheckResponse::NOT_SERVING;
+    saw_not_serving |=
+        resp.status() == grpc::health::v1::HealthCheckResponse::NOT_SERVING;
   }
   stopper.join();
   EXPECT_TRUE(saw_not_serving);
@@ -615,7 +669,8 @@ TEST(DatabaseGuard, CorruptOrForeignDatabaseMakesVantagedRefuseToStart) {
   EXPECT_FALSE(d.Start());
   EXPECT_TRUE(WIFEXITED(d.exit_status()) && WEXITSTATUS(d.exit_status()) == 1);
   EXPECT_THAT(d.Log(), HasSubstr("refusing to start"));
-  EXPECT_EQ(ReadFile(dir.File("data") + "/vantage.db"), std::string(10000, 'q'));
+  EXPECT_EQ(ReadFile(dir.File("data") + "/vantage.db"),
+            std::string(10000, 'q'));
 }
 
 }  // namespace
@@ -632,10 +687,15 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   ASSERT_TRUE(d.Start()) << d.Log();
   Client c(d.Channel());
   v1::Scene city, cloud;
-  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
-                       "delft.city.json", &city).ok());
-  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")), v1::SCENE_KIND_POINT_CLOUD,
-                       "EPSG:7415", "ahn3.las", &cloud, 1 << 20).ok());
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")),
+                       v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
+                       "delft.city.json", &city)
+                  .ok());
+  ASSERT_TRUE(
+      c.Upload(
+           ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
+           v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "ahn3.las", &cloud, 1 << 20)
+          .ok());
   v1::SubmitJobRequest req;
   req.set_type(v1::JOB_TYPE_REPAIR);
   req.add_scene_ids(cloud.id());  // either order
@@ -645,21 +705,27 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   v1::SubmitJobResponse resp;
   ASSERT_TRUE(c.Submit(req, &resp).ok());
   std::vector<v1::JobEvent> events;
-  ASSERT_TRUE(c.Watch(resp.job().id(), 0, &events, SIZE_MAX, std::chrono::seconds(1200)).ok());
+  ASSERT_TRUE(
+      c.Watch(resp.job().id(), 0, &events, SIZE_MAX, std::chrono::seconds(1200))
+          .ok());
   ASSERT_FALSE(events.empty());
-  ASSERT_EQ(events.back().state().state(), v1::JOB_STATE_SUCCEEDED) << events.back().state().message() << d.Log();
+  ASSERT_EQ(events.back().state().state(), v1::JOB_STATE_SUCCEEDED)
+      << events.back().state().message() << d.Log();
   std::vector<std::string> intermediates;
   for (const auto& e : events) {
     if (e.has_intermediate()) intermediates.push_back(e.intermediate().name());
   }
-  EXPECT_THAT(intermediates, ::testing::ElementsAre("rois", "viewpoints", "initial_tour"));
+  EXPECT_THAT(intermediates,
+              ::testing::ElementsAre("rois", "viewpoints", "initial_tour"));
 
   v1::Job job;
   ASSERT_TRUE(c.GetJob(resp.job().id(), &job).ok());
   const v1::RepairResult& r = job.result().repair();
-  EXPECT_LT(job.ByteSizeLong(), 16u << 10);  // a summary; the detail is in artifacts
+  EXPECT_LT(job.ByteSizeLong(),
+            16u << 10);  // a summary; the detail is in artifacts
   // A stock client (gRPC's default 4 MiB receive limit) reads every answer.
-  Client stock(grpc::CreateChannel(d.address(), grpc::InsecureChannelCredentials()));
+  Client stock(
+      grpc::CreateChannel(d.address(), grpc::InsecureChannelCredentials()));
   v1::Job small;
   ASSERT_TRUE(stock.GetJob(resp.job().id(), &small).ok());
   std::vector<v1::JobEvent> all_events;
@@ -675,19 +741,25 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
     names.insert(a.name());
     EXPECT_GT(a.size_bytes(), 0);
   }
-  EXPECT_EQ(names, (std::set<std::string>{"clusters.json", "mission/0", "rois.geojson", "rois.json"}));
+  EXPECT_EQ(names, (std::set<std::string>{"clusters.json", "mission/0",
+                                          "rois.geojson", "rois.json"}));
   std::string rois_json, clusters_json;
   ASSERT_TRUE(c.Artifact(resp.job().id(), "rois.json", &rois_json).ok());
-  ASSERT_TRUE(c.Artifact(resp.job().id(), "clusters.json", &clusters_json).ok());
+  ASSERT_TRUE(
+      c.Artifact(resp.job().id(), "clusters.json", &clusters_json).ok());
   v1::RepairRois rois;
   v1::RepairClusters clusters;
-  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(rois_json, &rois).ok());
-  ASSERT_TRUE(google::protobuf::util::JsonStringToMessage(clusters_json, &clusters).ok());
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(rois_json, &rois).ok());
+  ASSERT_TRUE(
+      google::protobuf::util::JsonStringToMessage(clusters_json, &clusters)
+          .ok());
   EXPECT_EQ(rois.rois_size(), r.roi_count());
   EXPECT_EQ(clusters.clusters_size(), r.cluster_count());
   for (const auto& roi : rois.rois()) {
     EXPECT_FALSE(roi.building_id().empty());
-    EXPECT_TRUE(roi.kind() == v1::ROI_KIND_NO_DATA || roi.kind() == v1::ROI_KIND_OUTLIER);
+    EXPECT_TRUE(roi.kind() == v1::ROI_KIND_NO_DATA ||
+                roi.kind() == v1::ROI_KIND_OUTLIER);
     EXPECT_GE(roi.area_m2(), 2.0);
     EXPECT_GE(roi.polygon_size(), 1);
   }
@@ -695,7 +767,8 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
     EXPECT_GE(cl.overlap(), 0.7 - 1e-9);
     EXPECT_LE(cl.overlap(), 0.9 + 1e-9);
     EXPECT_GT(cl.visibility_rate(), 0.5);
-    EXPECT_LE(cl.relative_height_m(), 0.02 * 8.8e-3 / 2.41e-6 + 1e-9);  // eq. (1)
+    EXPECT_LE(cl.relative_height_m(),
+              0.02 * 8.8e-3 / 2.41e-6 + 1e-9);  // eq. (1)
   }
   EXPECT_GT(r.ga_length_m(), 0);
   EXPECT_GT(r.local_search_length_m(), 0);
@@ -736,16 +809,22 @@ TEST(RepairJob, RejectsWrongScenes) {
   ASSERT_TRUE(d.Start()) << d.Log();
   Client c(d.Channel());
   v1::Scene city, wp;
-  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")), v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
-                       "delft.city.json", &city).ok());
-  ASSERT_TRUE(c.Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:7415", "w.csv", &wp).ok());
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")),
+                       v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
+                       "delft.city.json", &city)
+                  .ok());
+  ASSERT_TRUE(c.Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS, "EPSG:7415",
+                       "w.csv", &wp)
+                  .ok());
   v1::SubmitJobRequest req;
   req.set_type(v1::JOB_TYPE_REPAIR);
   req.add_scene_ids(city.id());
   v1::SubmitJobResponse resp;
-  EXPECT_EQ(c.Submit(req, &resp).error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(c.Submit(req, &resp).error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
   req.add_scene_ids(wp.id());
-  EXPECT_EQ(c.Submit(req, &resp).error_code(), grpc::StatusCode::FAILED_PRECONDITION);
+  EXPECT_EQ(c.Submit(req, &resp).error_code(),
+            grpc::StatusCode::FAILED_PRECONDITION);
   req.mutable_repair()->set_gsd_m(-1);
   const auto st = c.Submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);

@@ -18,12 +18,14 @@ TEST(ToGrpc, MapsCodesAndKeepsMessages) {
   const auto s = ToGrpc(absl::InvalidArgumentError("line 3: bad"));
   EXPECT_EQ(s.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_EQ(s.error_message(), "line 3: bad");
-  EXPECT_EQ(ToGrpc(absl::NotFoundError("x")).error_code(), grpc::StatusCode::NOT_FOUND);
+  EXPECT_EQ(ToGrpc(absl::NotFoundError("x")).error_code(),
+            grpc::StatusCode::NOT_FOUND);
   EXPECT_EQ(ToGrpc(absl::FailedPreconditionError("x")).error_code(),
             grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_EQ(ToGrpc(absl::ResourceExhaustedError("x")).error_code(),
             grpc::StatusCode::RESOURCE_EXHAUSTED);
-  EXPECT_EQ(ToGrpc(absl::DataLossError("x")).error_code(), grpc::StatusCode::DATA_LOSS);
+  EXPECT_EQ(ToGrpc(absl::DataLossError("x")).error_code(),
+            grpc::StatusCode::DATA_LOSS);
 }
 
 TEST(Json, RoundTripsParamsAndRejectsUnknownFields) {
@@ -39,8 +41,9 @@ TEST(Json, RoundTripsParamsAndRejectsUnknownFields) {
 }
 
 TEST(EventToProto, ParsesEveryKind) {
-  storage::EventRecord r{"job-1", 3, 1500, storage::kEventState,
-                         storage::StateEventJson(storage::JobState::kRunning, 2, "go")};
+  storage::EventRecord r{
+      "job-1", 3, 1500, storage::kEventState,
+      storage::StateEventJson(storage::JobState::kRunning, 2, "go")};
   v1::JobEvent e;
   ASSERT_TRUE(ToProto(r, &e).ok());
   EXPECT_EQ(e.seq(), 3);
@@ -56,7 +59,8 @@ TEST(JobStates, MatchTheStoredValues) {
   for (auto s : {storage::JobState::kQueued, storage::JobState::kRunning,
                  storage::JobState::kSucceeded, storage::JobState::kFailed,
                  storage::JobState::kCancelled}) {
-    EXPECT_EQ(v1::JobState_Name(JobStateToProto(s)), "JOB_STATE_" + std::string(storage::JobStateName(s)));
+    EXPECT_EQ(v1::JobState_Name(JobStateToProto(s)),
+              "JOB_STATE_" + std::string(storage::JobStateName(s)));
     EXPECT_EQ(*JobStateFromProto(JobStateToProto(s)), s);
   }
 }
@@ -74,7 +78,8 @@ google::rpc::Status Details(const grpc::Status& s) {
 }
 
 TEST(ToGrpc, CarriesErrorInfoAndBadRequestDetails) {
-  const grpc::Status s = ToGrpc(params::FieldError("gsd_m", "must be in [0.001, 1] m, got -1"));
+  const grpc::Status s =
+      ToGrpc(params::FieldError("gsd_m", "must be in [0.001, 1] m, got -1"));
   const google::rpc::Status d = Details(s);
   EXPECT_EQ(d.code(), static_cast<int>(grpc::StatusCode::INVALID_ARGUMENT));
   EXPECT_EQ(d.message(), s.error_message());
@@ -87,11 +92,13 @@ TEST(ToGrpc, CarriesErrorInfoAndBadRequestDetails) {
   ASSERT_TRUE(d.details(1).UnpackTo(&bad));
   ASSERT_EQ(bad.field_violations_size(), 1);
   EXPECT_EQ(bad.field_violations(0).field(), "gsd_m");
-  EXPECT_EQ(bad.field_violations(0).description(), "must be in [0.001, 1] m, got -1");
+  EXPECT_EQ(bad.field_violations(0).description(),
+            "must be in [0.001, 1] m, got -1");
 }
 
 TEST(ToGrpc, UsesTheStableReasonWhenOneIsSet) {
-  const google::rpc::Status d = Details(ToGrpc(WithReason(absl::AlreadyExistsError("x"), "IDEMPOTENCY_KEY_REUSED")));
+  const google::rpc::Status d = Details(ToGrpc(
+      WithReason(absl::AlreadyExistsError("x"), "IDEMPOTENCY_KEY_REUSED")));
   ASSERT_EQ(d.details_size(), 1);
   google::rpc::ErrorInfo info;
   ASSERT_TRUE(d.details(0).UnpackTo(&info));

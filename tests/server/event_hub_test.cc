@@ -26,7 +26,8 @@ TEST(EventHub, TickerWithoutProbeWakesEverySubscriber) {
   EventHub hub(std::chrono::milliseconds(10));
   std::atomic<int> n{0};
   hub.Subscribe("x", [&] { ++n; });
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (n.load() < 3 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
@@ -70,12 +71,14 @@ TEST(EventHub, CallbackMayUnsubscribeItself) {
 TEST(EventHub, TickerWakesOnlyJobsWhoseSeqMoved) {
   std::atomic<int64_t> seq_a{5};
   std::atomic<int> probes{0};
-  EventHub hub(std::chrono::milliseconds(5), [&](const std::string& id) -> int64_t {
-    ++probes;
-    return id == "a" ? seq_a.load() : 7;
-  });
+  EventHub hub(std::chrono::milliseconds(5),
+               [&](const std::string& id) -> int64_t {
+                 ++probes;
+                 return id == "a" ? seq_a.load() : 7;
+               });
   std::atomic<int> a{0}, b{0};
-  for (int i = 0; i < 50; ++i) hub.Subscribe("b", [&] { ++b; });  // 50 idle watchers of one job
+  for (int i = 0; i < 50; ++i)
+    hub.Subscribe("b", [&] { ++b; });  // 50 idle watchers of one job
   hub.Subscribe("a", [&] { ++a; });
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   // The first probe of each job wakes it once (nothing known yet), then
@@ -85,7 +88,8 @@ TEST(EventHub, TickerWakesOnlyJobsWhoseSeqMoved) {
   const int probes_idle = probes.load();
   EXPECT_GT(probes_idle, 4);
   seq_a = 6;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  const auto deadline =
+      std::chrono::steady_clock::now() + std::chrono::seconds(5);
   while (a.load() < 2 && std::chrono::steady_clock::now() < deadline) {
     std::this_thread::sleep_for(std::chrono::milliseconds(2));
   }
@@ -104,7 +108,8 @@ TEST(EventHub, ASlowWatcherDoesNotHoldUpOtherJobs) {
   std::atomic<bool> release{false};
   std::atomic<int> fast{0};
   hub.Subscribe("slow", [&] {
-    while (!release.load()) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    while (!release.load())
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
   });
   hub.Subscribe("fast", [&] { ++fast; });
   std::thread slow([&] { hub.Notify("slow"); });

@@ -44,7 +44,8 @@ TEST(Registry, EveryJobTypeHasOneKindNamedAfterIt) {
 }
 
 TEST(Registry, UnknownTypeNamesTheKnownOnes) {
-  for (const auto t : {v1::JOB_TYPE_UNSPECIFIED, static_cast<v1::JobType>(99)}) {
+  for (const auto t :
+       {v1::JOB_TYPE_UNSPECIFIED, static_cast<v1::JobType>(99)}) {
     const auto k = FindJobKind(t);
     ASSERT_FALSE(k.ok());
     EXPECT_EQ(k.status().code(), absl::StatusCode::kInvalidArgument);
@@ -61,9 +62,11 @@ TEST(Registry, ParamsMessagesAndCoreTablesAgree) {
     SCOPED_TRACE(k.name);
     std::set<std::string> table, proto;
     for (const auto& p : k.params) table.insert(p.name);
-    for (int i = 0; i < k.params_message->field_count(); ++i) proto.insert(k.params_message->field(i)->name());
+    for (int i = 0; i < k.params_message->field_count(); ++i)
+      proto.insert(k.params_message->field(i)->name());
     EXPECT_EQ(table, proto);
-    const auto* submit = v1::SubmitJobRequest::descriptor()->FindFieldByName(k.name);
+    const auto* submit =
+        v1::SubmitJobRequest::descriptor()->FindFieldByName(k.name);
     ASSERT_NE(submit, nullptr);
     EXPECT_EQ(submit->message_type(), k.params_message);
     const auto* job = v1::Job::descriptor()->FindFieldByName(k.name);
@@ -86,7 +89,8 @@ TEST(Registry, DocumentedProtoDefaultsEqualCoreDefaults) {
     const auto end = proto.find("\n}", start);
     std::istringstream body(proto.substr(start, end - start));
     std::map<std::string, std::string> documented;
-    const std::regex field(R"(^\s*(?:optional\s+)?\w+\s+(\w+)\s*=\s*\d+;\s*//.*\[([^\]]+)\]\s*$)");
+    const std::regex field(
+        R"(^\s*(?:optional\s+)?\w+\s+(\w+)\s*=\s*\d+;\s*//.*\[([^\]]+)\]\s*$)");
     std::string line;
     while (std::getline(body, line)) {
       std::smatch m;
@@ -95,11 +99,13 @@ TEST(Registry, DocumentedProtoDefaultsEqualCoreDefaults) {
     for (const auto& p : k.params) {
       if (p.type == params::ParamType::kVec3) continue;  // optional, no default
       const auto it = documented.find(p.name);
-      ASSERT_NE(it, documented.end()) << p.name << " has no [default] in its proto comment";
+      ASSERT_NE(it, documented.end())
+          << p.name << " has no [default] in its proto comment";
       const std::string want = p.DefaultText();
       char* endp = nullptr;
       const double doc = std::strtod(it->second.c_str(), &endp);
-      if (endp != it->second.c_str() && *endp == '\0' && p.type != params::ParamType::kEnum &&
+      if (endp != it->second.c_str() && *endp == '\0' &&
+          p.type != params::ParamType::kEnum &&
           p.type != params::ParamType::kBool) {
         EXPECT_DOUBLE_EQ(doc, p.default_value) << p.name;
       } else {
@@ -135,7 +141,8 @@ TEST(ParamsFromProto, MapsEnumsUnitsAndNamesBadFields) {
   const auto bad = ParamsFromProto<repair::RepairParams>(p);
   ASSERT_FALSE(bad.ok());
   std::set<std::string> fields;
-  for (const auto& [f, what] : params::FieldViolations(bad.status())) fields.insert(f);
+  for (const auto& [f, what] : params::FieldViolations(bad.status()))
+    fields.insert(f);
   EXPECT_TRUE(fields.contains("gsd_m"));
   EXPECT_TRUE(fields.contains("start_overlap"));
 }
@@ -147,10 +154,12 @@ TEST(ParamsFromProto, RouteTimeBudgetZeroIsAValueAndOutOfRange) {
   ASSERT_FALSE(o.ok());
   EXPECT_EQ(params::FieldViolations(o.status()).at(0).first, "time_budget_s");
   p.clear_time_budget_s();
-  EXPECT_DOUBLE_EQ(ParamsFromProto<routing::RouteRequest>(p)->solver.time_budget_s, 5.0);
+  EXPECT_DOUBLE_EQ(
+      ParamsFromProto<routing::RouteRequest>(p)->solver.time_budget_s, 5.0);
 }
 
-storage::SceneRecord Scene(const std::string& id, storage::SceneKind kind, const std::string& format,
+storage::SceneRecord Scene(const std::string& id, storage::SceneKind kind,
+                           const std::string& format,
                            const std::string& crs = "EPSG:7415") {
   storage::SceneRecord s;
   s.id = id;
@@ -162,8 +171,9 @@ storage::SceneRecord Scene(const std::string& id, storage::SceneKind kind, const
 
 TEST(AssignSceneRoles, OrdersByRoleWhateverTheSubmittedOrder) {
   const JobKind& repair = **FindJobKind(v1::JOB_TYPE_REPAIR);
-  auto r = AssignSceneRoles(repair, {Scene("cloud", storage::SceneKind::kPointCloud, "las"),
-                                     Scene("city", storage::SceneKind::kCityModel, "cityjson")});
+  auto r = AssignSceneRoles(
+      repair, {Scene("cloud", storage::SceneKind::kPointCloud, "las"),
+               Scene("city", storage::SceneKind::kCityModel, "cityjson")});
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ((*r)[0].id, "city");
   EXPECT_EQ((*r)[1].id, "cloud");
@@ -172,21 +182,29 @@ TEST(AssignSceneRoles, OrdersByRoleWhateverTheSubmittedOrder) {
 TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
   const JobKind& repair = **FindJobKind(v1::JOB_TYPE_REPAIR);
   const JobKind& route = **FindJobKind(v1::JOB_TYPE_ROUTE);
-  const auto missing = AssignSceneRoles(repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson")});
+  const auto missing = AssignSceneRoles(
+      repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson")});
   EXPECT_EQ(missing.status().code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(missing.status().message()), HasSubstr("point_cloud"));
-  const auto kind = AssignSceneRoles(route, {Scene("m", storage::SceneKind::kMesh, "obj")});
+  EXPECT_THAT(std::string(missing.status().message()),
+              HasSubstr("point_cloud"));
+  const auto kind =
+      AssignSceneRoles(route, {Scene("m", storage::SceneKind::kMesh, "obj")});
   EXPECT_EQ(kind.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_THAT(std::string(kind.status().message()), HasSubstr("no waypoints scene"));
-  const auto two_cities = AssignSceneRoles(repair, {Scene("a", storage::SceneKind::kCityModel, "cityjson"),
-                                                    Scene("b", storage::SceneKind::kCityModel, "cityjson")});
+  EXPECT_THAT(std::string(kind.status().message()),
+              HasSubstr("no waypoints scene"));
+  const auto two_cities = AssignSceneRoles(
+      repair, {Scene("a", storage::SceneKind::kCityModel, "cityjson"),
+               Scene("b", storage::SceneKind::kCityModel, "cityjson")});
   EXPECT_EQ(two_cities.status().code(), absl::StatusCode::kFailedPrecondition);
-  const auto laz = AssignSceneRoles(repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
-                                             Scene("cloud", storage::SceneKind::kPointCloud, "laz")});
+  const auto laz = AssignSceneRoles(
+      repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+               Scene("cloud", storage::SceneKind::kPointCloud, "laz")});
   EXPECT_EQ(laz.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(laz.status().message()), HasSubstr("las, ply, pcd"));
-  const auto crs = AssignSceneRoles(repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
-                                             Scene("cloud", storage::SceneKind::kPointCloud, "las", "EPSG:28992")});
+  const auto crs = AssignSceneRoles(
+      repair,
+      {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+       Scene("cloud", storage::SceneKind::kPointCloud, "las", "EPSG:28992")});
   EXPECT_EQ(crs.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(crs.status().message()), HasSubstr("share a CRS"));
 }
@@ -233,7 +251,8 @@ TEST(JobTypesMarkdown, DocsFileIsUpToDate) {
   std::stringstream ss;
   ss << in.rdbuf();
   EXPECT_EQ(ss.str(), JobTypesMarkdown())
-      << "regenerate: build/server/vantaged --print-job-types-markdown > docs/job-types.md";
+      << "regenerate: build/server/vantaged --print-job-types-markdown > "
+         "docs/job-types.md";
 }
 
 }  // namespace

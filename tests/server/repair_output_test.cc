@@ -15,10 +15,12 @@ TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
   for (int i = 0; i < 10000; ++i) {
     detect::Roi roi;
     roi.building_id = "NL.IMBAG.Pand.0503100000" + std::to_string(100000 + i);
-    roi.kind = i % 3 == 0 ? detect::ErrorKind::kNoData : detect::ErrorKind::kOutlier;
+    roi.kind =
+        i % 3 == 0 ? detect::ErrorKind::kNoData : detect::ErrorKind::kOutlier;
     roi.area_m2 = 3.5 + i % 7;
     geometry::Ring2 ring;
-    for (int k = 0; k < 12; ++k) ring.emplace_back(84000.123 + i + k, 447000.456 + k * 0.5);
+    for (int k = 0; k < 12; ++k)
+      ring.emplace_back(84000.123 + i + k, 447000.456 + k * 0.5);
     roi.polygon.push_back(ring);
     r.detection.rois.push_back(roi);
   }
@@ -35,7 +37,8 @@ TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
     r.clusters.push_back(cl);
     r.table.push_back(row);
   }
-  for (const char* stage : {"detect", "cluster", "surface", "viewpoints", "route", "avoid"}) {
+  for (const char* stage :
+       {"detect", "cluster", "surface", "viewpoints", "route", "avoid"}) {
     r.stage_seconds.emplace_back(stage, 1.0);
   }
   const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");

@@ -24,7 +24,8 @@ TEST(BlobStore, CommitsWithSha256AndLists) {
   auto sha = (*w)->Commit("b1");
   ASSERT_OK(sha);
   // SHA-256("abc") from FIPS 180-2.
-  EXPECT_EQ(*sha, "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  EXPECT_EQ(*sha,
+            "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
   EXPECT_EQ(*(*store)->Checksum("b1"), *sha);
   EXPECT_THAT(*(*store)->List(), ::testing::ElementsAre("b1"));
   ASSERT_OK((*store)->Remove("b1"));
@@ -52,8 +53,12 @@ TEST(BlobStore, RejectsIdsThatCouldEscapeTheDirectory) {
   ::vantage::testing::TempDir dir;
   auto store = BlobStore::Open(dir.path());
   auto w = (*store)->NewWriter();
-  EXPECT_THAT((*w)->Commit("../evil"), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
-  EXPECT_THAT((*store)->Remove("a/b"), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT((*w)->Commit("../evil"),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::_));
+  EXPECT_THAT((*store)->Remove("a/b"),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::_));
 }
 
 }  // namespace

@@ -26,8 +26,8 @@ MATCHER_P2(StatusIs, code, message_matcher, "") {
     *result_listener << "status is " << s.ToString();
     return false;
   }
-  return ::testing::ExplainMatchResult(message_matcher, std::string(s.message()),
-                                       result_listener);
+  return ::testing::ExplainMatchResult(
+      message_matcher, std::string(s.message()), result_listener);
 }
 
 MATCHER(IsOk, "") {

@@ -10,7 +10,9 @@ namespace vantage::testing {
 class TempDir {
  public:
   TempDir() {
-    std::string tmpl = (std::filesystem::temp_directory_path() / "vantage-test-XXXXXX").string();
+    std::string tmpl =
+        (std::filesystem::temp_directory_path() / "vantage-test-XXXXXX")
+            .string();
     path_ = ::mkdtemp(tmpl.data());
   }
   ~TempDir() {

@@ -25,12 +25,23 @@ struct Options {
   Color color = Color::kGreen;
   std::optional<Eigen::Vector3d> where;
 
-  static constexpr Choice<Color> kColors[] = {{"red", Color::kRed}, {"green", Color::kGreen}};
+  static constexpr Choice<Color> kColors[] = {{"red", Color::kRed},
+                                              {"green", Color::kGreen}};
 
   template <typename V>
   void VisitParams(V& v) {
-    v.Double("length_m", length_m, {.unit = "m", .min = 0, .max = 10, .min_exclusive = true, .help = "a length"});
-    v.Double("angle_deg", angle_rad, {.unit = "deg", .scale = kDegToRad, .min = 0, .max = 90, .help = "an angle"});
+    v.Double("length_m", length_m,
+             {.unit = "m",
+              .min = 0,
+              .max = 10,
+              .min_exclusive = true,
+              .help = "a length"});
+    v.Double("angle_deg", angle_rad,
+             {.unit = "deg",
+              .scale = kDegToRad,
+              .min = 0,
+              .max = 90,
+              .help = "an angle"});
     v.Int("count", count, {.min = 1, .max = 5});
     v.Int64("big", big, {.min = 0, .max = 1e9});
     v.Uint64("seed", seed, {});
@@ -39,11 +50,14 @@ struct Options {
     v.OptionalVec3("where", where, {.unit = "m"});
   }
   void CheckCrossFields(ValidateVisitor& v) const {
-    if (count > 4 && length_m > 5) v.Fail("count", "must be <= 4 when length_m > 5");
+    if (count > 4 && length_m > 5)
+      v.Fail("count", "must be <= 4 when length_m > 5");
   }
 };
 
-TEST(ValidateParams, AcceptsDefaults) { EXPECT_TRUE(ValidateParams(Options()).ok()); }
+TEST(ValidateParams, AcceptsDefaults) {
+  EXPECT_TRUE(ValidateParams(Options()).ok());
+}
 
 TEST(ValidateParams, NamesEveryBadFieldInApiUnits) {
   Options o;
@@ -53,8 +67,10 @@ TEST(ValidateParams, NamesEveryBadFieldInApiUnits) {
   o.where = Eigen::Vector3d(1, std::nan(""), 0);
   const absl::Status s = ValidateParams(o);
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(std::string(s.message()), HasSubstr("length_m must be in (0, 10] m, got 0"));
-  EXPECT_THAT(std::string(s.message()), HasSubstr("angle_deg must be in [0, 90] deg, got 100"));
+  EXPECT_THAT(std::string(s.message()),
+              HasSubstr("length_m must be in (0, 10] m, got 0"));
+  EXPECT_THAT(std::string(s.message()),
+              HasSubstr("angle_deg must be in [0, 90] deg, got 100"));
   const auto v = FieldViolations(s);
   ASSERT_EQ(v.size(), 4u);
   EXPECT_EQ(v[0].first, "length_m");
@@ -66,11 +82,13 @@ TEST(ValidateParams, NamesEveryBadFieldInApiUnits) {
 TEST(ValidateParams, RejectsNonFiniteValuesAndRunsCrossFieldRules) {
   Options o;
   o.length_m = std::numeric_limits<double>::infinity();
-  EXPECT_THAT(FieldViolations(ValidateParams(o)), ElementsAre(Pair("length_m", HasSubstr("got inf"))));
+  EXPECT_THAT(FieldViolations(ValidateParams(o)),
+              ElementsAre(Pair("length_m", HasSubstr("got inf"))));
   o = Options();
   o.length_m = 6;
   o.count = 5;
-  EXPECT_THAT(FieldViolations(ValidateParams(o)), ElementsAre(Pair("count", HasSubstr("when length_m > 5"))));
+  EXPECT_THAT(FieldViolations(ValidateParams(o)),
+              ElementsAre(Pair("count", HasSubstr("when length_m > 5"))));
 }
 
 TEST(DescribeParams, ListsDefaultsUnitsRangesAndChoices) {
@@ -97,7 +115,8 @@ TEST(DescribeParams, ListsDefaultsUnitsRangesAndChoices) {
 TEST(FieldError, CarriesOneViolation) {
   const absl::Status s = FieldError("scene_ids", "needs two scenes");
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
-  EXPECT_THAT(FieldViolations(s), ElementsAre(Pair("scene_ids", "needs two scenes")));
+  EXPECT_THAT(FieldViolations(s),
+              ElementsAre(Pair("scene_ids", "needs two scenes")));
   EXPECT_TRUE(FieldViolations(absl::InvalidArgumentError("plain")).empty());
 }
 
@@ -106,7 +125,8 @@ TEST(CoreTables, CameraAndRouteValidateByTable) {
   viewpoints::CameraModel cam;
   EXPECT_TRUE(cam.Validate().ok());
   cam.focal_length_m = 0.6;  // 600 mm
-  EXPECT_THAT(FieldViolations(cam.Validate()), ElementsAre(Pair("focal_length_mm", HasSubstr("got 600"))));
+  EXPECT_THAT(FieldViolations(cam.Validate()),
+              ElementsAre(Pair("focal_length_mm", HasSubstr("got 600"))));
   routing::RouteRequest r;
   EXPECT_TRUE(r.Validate().ok());
   r.solver.time_budget_s = 0;

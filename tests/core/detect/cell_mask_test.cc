@@ -24,7 +24,7 @@ TEST(CellMask, OpeningRemovesSpecklesAndKeepsBlocks) {
   CellMask m = Rect(20, 20, 2, 2, 7, 7);  // 6 x 6 block
   m.set(15, 15);                          // speckle
   m.set(12, 3);
-  m.set(13, 3);                           // 2-cell seam
+  m.set(13, 3);  // 2-cell seam
   const CellMask o = Open(m, 1);
   EXPECT_EQ(o.Count(), 36);
   EXPECT_FALSE(o.at(15, 15));
@@ -51,7 +51,8 @@ TEST(CellMask, OutlineAreaMatchesTheCells) {
   ASSERT_EQ(rings.size(), 2u);
   EXPECT_NEAR(RingsArea(rings), m.Area(), 1e-9);
   // Outer counter-clockwise, hole clockwise.
-  EXPECT_TRUE((geometry::SignedArea(rings[0]) > 0) != (geometry::SignedArea(rings[1]) > 0));
+  EXPECT_TRUE((geometry::SignedArea(rings[0]) > 0) !=
+              (geometry::SignedArea(rings[1]) > 0));
   EXPECT_TRUE(geometry::Contains(rings, m.Center(3, 3)));
   EXPECT_FALSE(geometry::Contains(rings, m.Center(5, 5)));
   EXPECT_FALSE(geometry::Contains(rings, m.Center(15, 15)));

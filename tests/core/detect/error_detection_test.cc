@@ -20,7 +20,8 @@ bool InRings(const std::vector<geometry::Ring2>& rings, double x, double y) {
   for (const auto& r : rings) {
     for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
       if ((r[i].y() > y) != (r[j].y() > y) &&
-          x < (r[j].x() - r[i].x()) * (y - r[i].y()) / (r[j].y() - r[i].y()) + r[i].x()) {
+          x < (r[j].x() - r[i].x()) * (y - r[i].y()) / (r[j].y() - r[i].y()) +
+                  r[i].x()) {
         in = !in;
       }
     }
@@ -49,33 +50,46 @@ double IoU(const Square& sq, const std::vector<geometry::Ring2>& roi) {
 
 bool InRoofPlan(const io::CityBuilding& b, double x, double y) {
   for (size_t t = 0; t < b.mesh.triangles.size(); ++t) {
-    if (b.faces[static_cast<size_t>(b.face_of_triangle[t])].type != io::SurfaceType::kRoof) continue;
+    if (b.faces[static_cast<size_t>(b.face_of_triangle[t])].type !=
+        io::SurfaceType::kRoof)
+      continue;
     const auto& f = b.mesh.triangles[t];
-    const double tx0 = std::min({b.mesh.vertices[f[0]].x(), b.mesh.vertices[f[1]].x(), b.mesh.vertices[f[2]].x()});
-    const double tx1 = std::max({b.mesh.vertices[f[0]].x(), b.mesh.vertices[f[1]].x(), b.mesh.vertices[f[2]].x()});
+    const double tx0 =
+        std::min({b.mesh.vertices[f[0]].x(), b.mesh.vertices[f[1]].x(),
+                  b.mesh.vertices[f[2]].x()});
+    const double tx1 =
+        std::max({b.mesh.vertices[f[0]].x(), b.mesh.vertices[f[1]].x(),
+                  b.mesh.vertices[f[2]].x()});
     if (x < tx0 || x > tx1) continue;
-    const Eigen::Vector2d a = b.mesh.vertices[f[0]].head<2>(), p = b.mesh.vertices[f[1]].head<2>(),
+    const Eigen::Vector2d a = b.mesh.vertices[f[0]].head<2>(),
+                          p = b.mesh.vertices[f[1]].head<2>(),
                           c = b.mesh.vertices[f[2]].head<2>();
-    const auto side = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v, double px, double py) {
+    const auto side = [](const Eigen::Vector2d& u, const Eigen::Vector2d& v,
+                         double px, double py) {
       return (v.x() - u.x()) * (py - u.y()) - (v.y() - u.y()) * (px - u.x());
     };
-    const double d1 = side(a, p, x, y), d2 = side(p, c, x, y), d3 = side(c, a, x, y);
-    if ((d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0)) return true;
+    const double d1 = side(a, p, x, y), d2 = side(p, c, x, y),
+                 d3 = side(c, a, x, y);
+    if ((d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0))
+      return true;
   }
   return false;
 }
 
-// A 5 x 5 m (or, on small roofs, 4 x 4 or 3 x 3 m) square inside the roof of `b`
-// in plan, with a 0.25 m margin, searched on a 0.5 m grid, or nullopt.
+// A 5 x 5 m (or, on small roofs, 4 x 4 or 3 x 3 m) square inside the roof of
+// `b` in plan, with a 0.25 m margin, searched on a 0.5 m grid, or nullopt.
 std::optional<Square> FitSquare(const io::CityBuilding& b) {
   for (const double size : {5.0, 4.0, 3.0}) {
     const double h = size / 2;
     for (double cx = b.bbox.min.x() + h; cx <= b.bbox.max.x() - h; cx += 0.5) {
-      for (double cy = b.bbox.min.y() + h; cy <= b.bbox.max.y() - h; cy += 0.5) {
+      for (double cy = b.bbox.min.y() + h; cy <= b.bbox.max.y() - h;
+           cy += 0.5) {
         const Square sq{{cx - h, cy - h}, {cx + h, cy + h}};
         bool inside = true;
-        for (double x = sq.lo.x() - 0.25; x <= sq.hi.x() + 0.25 + 1e-9 && inside; x += 0.25) {
-          for (double y = sq.lo.y() - 0.25; y <= sq.hi.y() + 0.25 + 1e-9 && inside; y += 0.25) {
+        for (double x = sq.lo.x() - 0.25;
+             x <= sq.hi.x() + 0.25 + 1e-9 && inside; x += 0.25) {
+          for (double y = sq.lo.y() - 0.25;
+               y <= sq.hi.y() + 0.25 + 1e-9 && inside; y += 0.25) {
             inside = InRoofPlan(b, x, y);
           }
         }
@@ -97,16 +111,23 @@ TEST_P(PlantedErrors, FindsBothPlantedRoisAndNothingElse) {
   for (const auto& b : model->buildings) {
     std::vector<bool> roof(b.mesh.triangles.size());
     for (size_t t = 0; t < roof.size(); ++t) {
-      roof[t] = b.faces[static_cast<size_t>(b.face_of_triangle[t])].type == io::SurfaceType::kRoof;
+      roof[t] = b.faces[static_cast<size_t>(b.face_of_triangle[t])].type ==
+                io::SurfaceType::kRoof;
     }
-    for (const auto& p : geometry::SampleTriangles(b.mesh, roof, 12.0, 0.03, rng)) cloud.Add(p, 6);
+    for (const auto& p :
+         geometry::SampleTriangles(b.mesh, roof, 12.0, 0.03, rng))
+      cloud.Add(p, 6);
   }
   // Ground (class 2) around every building, 2 pts/m^2.
   for (const auto& b : model->buildings) {
-    std::uniform_real_distribution<double> ux(b.bbox.min.x() - 5, b.bbox.max.x() + 5);
-    std::uniform_real_distribution<double> uy(b.bbox.min.y() - 5, b.bbox.max.y() + 5);
-    const double area = (b.bbox.max.x() - b.bbox.min.x() + 10) * (b.bbox.max.y() - b.bbox.min.y() + 10);
-    for (int k = 0; k < static_cast<int>(area * 2); ++k) cloud.Add({ux(rng), uy(rng), b.bbox.min.z()}, 2);
+    std::uniform_real_distribution<double> ux(b.bbox.min.x() - 5,
+                                              b.bbox.max.x() + 5);
+    std::uniform_real_distribution<double> uy(b.bbox.min.y() - 5,
+                                              b.bbox.max.y() + 5);
+    const double area = (b.bbox.max.x() - b.bbox.min.x() + 10) *
+                        (b.bbox.max.y() - b.bbox.min.y() + 10);
+    for (int k = 0; k < static_cast<int>(area * 2); ++k)
+      cloud.Add({ux(rng), uy(rng), b.bbox.min.z()}, 2);
   }
   // Plant: a no-data patch on one building, a +1 m patch on another.
   int a = -1, b = -1;
@@ -132,7 +153,8 @@ TEST_P(PlantedErrors, FindsBothPlantedRoisAndNothingElse) {
   }
 
   NullProgressSink sink;
-  auto res = DetectModelErrors(*model, planted, DetectionParams(), NeverCancelled(), sink);
+  auto res = DetectModelErrors(*model, planted, DetectionParams(),
+                               NeverCancelled(), sink);
   ASSERT_OK(res);
   const std::string ida = model->buildings[static_cast<size_t>(a)].id;
   const std::string idb = model->buildings[static_cast<size_t>(b)].id;
@@ -154,18 +176,20 @@ TEST_P(PlantedErrors, FindsBothPlantedRoisAndNothingElse) {
       RecordProperty("outlier_iou", std::to_string(IoU(sb, r.polygon)));
     } else {
       ADD_FAILURE() << "ROI on untouched building " << r.building_id << " ("
-                    << ErrorKindName(r.kind) << ", " << r.area_m2 << " m^2) in " << GetParam();
+                    << ErrorKindName(r.kind) << ", " << r.area_m2 << " m^2) in "
+                    << GetParam();
     }
   }
   EXPECT_EQ(found_a, 1) << GetParam();
   EXPECT_EQ(found_b, 1) << GetParam();
 }
 
-INSTANTIATE_TEST_SUITE_P(RealLod2, PlantedErrors,
-                         ::testing::Values("lod2/multi_lod_3dbag.city.json",
-                                           "lod2/denhaag_subset_lod2.city.json",
-                                           "lod2/zurich_subset_lod2.city.json",
-                                           "lod2/rotterdam_subset_lod2.city.json"));
+INSTANTIATE_TEST_SUITE_P(
+    RealLod2, PlantedErrors,
+    ::testing::Values("lod2/multi_lod_3dbag.city.json",
+                      "lod2/denhaag_subset_lod2.city.json",
+                      "lod2/zurich_subset_lod2.city.json",
+                      "lod2/rotterdam_subset_lod2.city.json"));
 
 TEST(DetectModelErrors, ValidatesParams) {
   io::CityModel m;
@@ -173,44 +197,55 @@ TEST(DetectModelErrors, ValidatesParams) {
   DetectionParams p;
   p.cell_size_m = 0;
   NullProgressSink sink;
-  EXPECT_THAT(DetectModelErrors(m, c, p, NeverCancelled(), sink),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("cell_size_m")));
+  EXPECT_THAT(
+      DetectModelErrors(m, c, p, NeverCancelled(), sink),
+      ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                   ::testing::HasSubstr("cell_size_m")));
 }
 
 TEST(DetectModelErrors, NoDataOnlyInsideTheSurveyCoverage) {
-  auto model = io::ReadCityJsonFile(SharedData("lod2/multi_lod_3dbag.city.json"));
+  auto model =
+      io::ReadCityJsonFile(SharedData("lod2/multi_lod_3dbag.city.json"));
   ASSERT_OK(model);
   NullProgressSink sink;
   // Without any point nothing is covered: no ROI at all.
-  auto none = DetectModelErrors(*model, geometry::PointCloud(), DetectionParams(), NeverCancelled(), sink);
+  auto none = DetectModelErrors(*model, geometry::PointCloud(),
+                                DetectionParams(), NeverCancelled(), sink);
   ASSERT_OK(none);
   EXPECT_TRUE(none->rois.empty());
   // Ground points all around but none on the roofs: every roof is no-data.
   geometry::PointCloud ground;
-  for (double x = model->bbox.min.x() - 20; x <= model->bbox.max.x() + 20; x += 0.5) {
-    for (double y = model->bbox.min.y() - 20; y <= model->bbox.max.y() + 20; y += 0.5) {
+  for (double x = model->bbox.min.x() - 20; x <= model->bbox.max.x() + 20;
+       x += 0.5) {
+    for (double y = model->bbox.min.y() - 20; y <= model->bbox.max.y() + 20;
+         y += 0.5) {
       bool on_building = false;
       for (const auto& b : model->buildings) {
-        on_building |= x >= b.bbox.min.x() - 1 && x <= b.bbox.max.x() + 1 && y >= b.bbox.min.y() - 1 &&
-                       y <= b.bbox.max.y() + 1;
+        on_building |= x >= b.bbox.min.x() - 1 && x <= b.bbox.max.x() + 1 &&
+                       y >= b.bbox.min.y() - 1 && y <= b.bbox.max.y() + 1;
       }
       if (!on_building) ground.Add({x, y, 0}, 2);
     }
   }
-  auto all = DetectModelErrors(*model, ground, DetectionParams(), NeverCancelled(), sink);
+  auto all = DetectModelErrors(*model, ground, DetectionParams(),
+                               NeverCancelled(), sink);
   ASSERT_OK(all);
   EXPECT_GE(all->rois.size(), model->buildings.size() / 2);
   for (const auto& r : all->rois) EXPECT_EQ(r.kind, ErrorKind::kNoData);
-  for (const auto& b : all->buildings) EXPECT_EQ(b.no_data_cells, b.covered_cells);
+  for (const auto& b : all->buildings)
+    EXPECT_EQ(b.no_data_cells, b.covered_cells);
 }
 
 TEST(DetectModelErrors, HonoursCancel) {
-  auto model = io::ReadCityJsonFile(SharedData("lod2/multi_lod_3dbag.city.json"));
+  auto model =
+      io::ReadCityJsonFile(SharedData("lod2/multi_lod_3dbag.city.json"));
   CancelToken cancel;
   cancel.Cancel();
   NullProgressSink sink;
-  EXPECT_THAT(DetectModelErrors(*model, geometry::PointCloud(), DetectionParams(), cancel, sink),
-              ::vantage::testing::StatusIs(absl::StatusCode::kCancelled, ::testing::_));
+  EXPECT_THAT(
+      DetectModelErrors(*model, geometry::PointCloud(), DetectionParams(),
+                        cancel, sink),
+      ::vantage::testing::StatusIs(absl::StatusCode::kCancelled, ::testing::_));
 }
 
 }  // namespace
@@ -227,22 +262,28 @@ namespace {
 // roof) must get no ROI, a roof they contradict (a quarter of them more
 // than 1.5 m off) must get an outlier ROI.
 TEST(DetectModelErrors, DelftFlatRoofsThatMatchGetNoRoiPitchedOnesDo) {
-  auto model = io::ReadCityJsonFile(SharedData("ahn3-delft/delft_lod1.city.json"));
-  auto cloud = io::ReadLasFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"), {6});
+  auto model =
+      io::ReadCityJsonFile(SharedData("ahn3-delft/delft_lod1.city.json"));
+  auto cloud = io::ReadLasFile(
+      SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"), {6});
   ASSERT_OK(model);
   ASSERT_OK(cloud);
   NullProgressSink sink;
-  auto res = DetectModelErrors(*model, *cloud, DetectionParams(), NeverCancelled(), sink);
+  auto res = DetectModelErrors(*model, *cloud, DetectionParams(),
+                               NeverCancelled(), sink);
   ASSERT_OK(res);
   int matching = 0, contradicting = 0;
   for (const auto& b : model->buildings) {
     double roof_z = -1e9;
     for (const auto& f : b.faces) {
-      if (f.type == io::SurfaceType::kRoof) roof_z = std::max(roof_z, f.polygon[0][0].z());
+      if (f.type == io::SurfaceType::kRoof)
+        roof_z = std::max(roof_z, f.polygon[0][0].z());
     }
     int n = 0, close = 0, far = 0;
     for (const auto& p : cloud->points) {
-      if (p.x() < b.bbox.min.x() || p.x() > b.bbox.max.x() || p.y() < b.bbox.min.y() || p.y() > b.bbox.max.y()) continue;
+      if (p.x() < b.bbox.min.x() || p.x() > b.bbox.max.x() ||
+          p.y() < b.bbox.min.y() || p.y() > b.bbox.max.y())
+        continue;
       if (!InRoofPlan(b, p.x(), p.y())) continue;
       ++n;
       close += std::abs(p.z() - roof_z) < 0.3;
@@ -257,10 +298,12 @@ TEST(DetectModelErrors, DelftFlatRoofsThatMatchGetNoRoiPitchedOnesDo) {
     }
     if (close >= 0.95 * n) {
       ++matching;
-      EXPECT_EQ(rois, 0) << b.id << " matches its LiDAR (" << close << "/" << n << ")";
+      EXPECT_EQ(rois, 0) << b.id << " matches its LiDAR (" << close << "/" << n
+                         << ")";
     } else if (far >= 0.25 * n) {
       ++contradicting;
-      EXPECT_GE(outliers, 1) << b.id << " has " << far << "/" << n << " points > 1.5 m off";
+      EXPECT_GE(outliers, 1)
+          << b.id << " has " << far << "/" << n << " points > 1.5 m off";
     }
   }
   EXPECT_GT(contradicting, 10);

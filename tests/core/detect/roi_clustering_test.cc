@@ -20,13 +20,17 @@ Roi Square(double x, double y, double size, double roof_z) {
 TEST(RingsDistance, MeasuresGapsAndOverlaps) {
   const auto a = Square(0, 0, 2, 0).polygon;
   EXPECT_NEAR(RingsDistance(a, Square(5, 0, 2, 0).polygon), 3.0, 1e-12);
-  EXPECT_NEAR(RingsDistance(a, Square(5, 6, 2, 0).polygon), 5.0, 1e-12);  // corner to corner: 3-4-5
+  EXPECT_NEAR(RingsDistance(a, Square(5, 6, 2, 0).polygon), 5.0,
+              1e-12);  // corner to corner: 3-4-5
   EXPECT_EQ(RingsDistance(a, Square(1, 1, 2, 0).polygon), 0.0);
-  EXPECT_EQ(RingsDistance(Square(0, 0, 10, 0).polygon, Square(4, 4, 1, 0).polygon), 0.0);  // inside
+  EXPECT_EQ(
+      RingsDistance(Square(0, 0, 10, 0).polygon, Square(4, 4, 1, 0).polygon),
+      0.0);  // inside
 }
 
 TEST(ClusterRois, MergesNeighboursAndKeepsFarOnesApart) {
-  std::vector<Roi> rois = {Square(0, 0, 2, 10), Square(6, 0, 2, 11), Square(100, 0, 2, 10)};
+  std::vector<Roi> rois = {Square(0, 0, 2, 10), Square(6, 0, 2, 11),
+                           Square(100, 0, 2, 10)};
   auto c = ClusterRois(rois, ClusterParams());
   ASSERT_OK(c);
   ASSERT_EQ(c->size(), 2u);
@@ -43,17 +47,21 @@ TEST(ClusterRois, SplitsByRoofHeight) {
   ASSERT_OK(c);
   EXPECT_EQ(c->size(), 2u);
   // A chain 10 -> 13 -> 16 -> 19 m links pairwise but spans 9 m: split.
-  std::vector<Roi> chain = {Square(0, 0, 2, 10), Square(4, 0, 2, 13), Square(8, 0, 2, 16), Square(12, 0, 2, 19)};
+  std::vector<Roi> chain = {Square(0, 0, 2, 10), Square(4, 0, 2, 13),
+                            Square(8, 0, 2, 16), Square(12, 0, 2, 19)};
   auto s = ClusterRois(chain, ClusterParams());
   ASSERT_OK(s);
   ASSERT_EQ(s->size(), 2u);
-  for (const auto& cl : *s) EXPECT_LE(cl.max_roof_height_m - cl.min_roof_height_m, 5.0);
+  for (const auto& cl : *s)
+    EXPECT_LE(cl.max_roof_height_m - cl.min_roof_height_m, 5.0);
 }
 
 TEST(ClusterRois, ValidatesParams) {
   ClusterParams p;
   p.merge_distance_m = -1;
-  EXPECT_THAT(ClusterRois({}, p), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(ClusterRois({}, p),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::_));
   auto empty = ClusterRois({}, ClusterParams());
   ASSERT_OK(empty);
   EXPECT_TRUE(empty->empty());

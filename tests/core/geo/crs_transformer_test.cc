@@ -20,9 +20,14 @@ TEST(ValidateCrs, AcceptsKnownEpsgAndLocal) {
 }
 
 TEST(ValidateCrs, RejectsUnknownOrMalformed) {
-  EXPECT_THAT(ValidateCrs("EPSG:999999"), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("unknown CRS")));
-  EXPECT_THAT(ValidateCrs("WGS84"), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("EPSG:<code>")));
-  EXPECT_THAT(ValidateCrs("EPSG:abc"), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(ValidateCrs("EPSG:999999"),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("unknown CRS")));
+  EXPECT_THAT(ValidateCrs("WGS84"),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("EPSG:<code>")));
+  EXPECT_THAT(ValidateCrs("EPSG:abc"),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
 }
 
 // Amersfoort, the origin of the Dutch RD grid: (155000, 463000) is
@@ -39,7 +44,8 @@ TEST(CrsTransformer, ConvertsRdNewToWgs84) {
 }
 
 TEST(CrsTransformer, RefusesLocalFrames) {
-  EXPECT_THAT(CrsTransformer::ToWgs84("LOCAL"), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(CrsTransformer::ToWgs84("LOCAL"),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
 }
 
 }  // namespace

@@ -25,7 +25,8 @@ std::vector<std::string> ReadAll(const std::string& text, size_t limit) {
 }
 
 TEST(LineReader, SplitsOnLfAndCrLfAndKeepsLastLineWithoutTerminator) {
-  EXPECT_THAT(ReadAll("a\r\nb\n\nc", 10), ::testing::ElementsAre("a", "b", "", "c"));
+  EXPECT_THAT(ReadAll("a\r\nb\n\nc", 10),
+              ::testing::ElementsAre("a", "b", "", "c"));
 }
 
 TEST(LineReader, HandlesLinesAcrossBufferBoundaries) {
@@ -50,8 +51,9 @@ TEST(LineReader, RejectsOverlongLine) {
   LineReader r(in, 100);
   std::string_view line;
   ASSERT_TRUE(*r.Next(&line));
-  EXPECT_THAT(r.Next(&line), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
-                                                         ::testing::HasSubstr("line 2")));
+  EXPECT_THAT(r.Next(&line),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::HasSubstr("line 2")));
 }
 
 }  // namespace

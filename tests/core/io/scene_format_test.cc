@@ -18,9 +18,14 @@ TEST(InferSceneFormat, UsesTheExtensionFirst) {
 
 TEST(InferSceneFormat, SniffsTheHeadWithoutAnExtension) {
   EXPECT_EQ(*InferSceneFormat("upload", "x,y,z\n1,2,3\n"), "csv");
-  EXPECT_EQ(*InferSceneFormat("upload", " {\"type\":\"FeatureCollection\"}"), "geojson");
-  EXPECT_EQ(*InferSceneFormat("m.json", "{\"type\":\"CityJSON\",\"version\":\"2.0\"}"), "cityjson");
-  EXPECT_EQ(*InferSceneFormat("upload", std::string("LASF") + std::string(200, '\0')), "las");
+  EXPECT_EQ(*InferSceneFormat("upload", " {\"type\":\"FeatureCollection\"}"),
+            "geojson");
+  EXPECT_EQ(*InferSceneFormat("m.json",
+                              "{\"type\":\"CityJSON\",\"version\":\"2.0\"}"),
+            "cityjson");
+  EXPECT_EQ(
+      *InferSceneFormat("upload", std::string("LASF") + std::string(200, '\0')),
+      "las");
   std::string laz = std::string("LASF") + std::string(200, '\0');
   laz[104] = static_cast<char>(0x83);
   EXPECT_EQ(*InferSceneFormat("upload", laz), "laz");

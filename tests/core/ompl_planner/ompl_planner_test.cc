@@ -14,8 +14,6 @@ using ::vantage::testing::AddBox;
 using ::vantage::testing::Box;
 using ::vantage::testing::SegmentHitsBox;
 
-
-
 // Paper 000 sec. 2.5 acceptance: a tall building between two ROIs; the
 // ray-scanning detour clears the inflated building and is within 10 % of
 // the shortest clear path OMPL finds.
@@ -35,13 +33,16 @@ TEST(PlanClearPath, DetourIsWithinTenPercentOfOmpl) {
   for (size_t i = 1; i < ompl->points.size(); ++i) {
     EXPECT_FALSE(SegmentHitsBox(ompl->points[i - 1], ompl->points[i], tower));
   }
-  auto detour = routing::FindDetour(**rc, a, b, routing::DetourParams(), NeverCancelled());
+  auto detour = routing::FindDetour(**rc, a, b, routing::DetourParams(),
+                                    NeverCancelled());
   ASSERT_OK(detour);
   ASSERT_EQ(detour->outcome, routing::DetourOutcome::kDetoured);
   for (size_t i = 1; i < detour->points.size(); ++i) {
-    EXPECT_FALSE(SegmentHitsBox(detour->points[i - 1], detour->points[i], tower));
+    EXPECT_FALSE(
+        SegmentHitsBox(detour->points[i - 1], detour->points[i], tower));
   }
-  EXPECT_LE(detour->length_m, 1.10 * ompl->length_m) << "OMPL " << ompl->length_m;
+  EXPECT_LE(detour->length_m, 1.10 * ompl->length_m)
+      << "OMPL " << ompl->length_m;
   RecordProperty("ompl_length_m", std::to_string(ompl->length_m));
   RecordProperty("detour_length_m", std::to_string(detour->length_m));
 }
@@ -51,7 +52,8 @@ TEST(PlanClearPath, ClearSegmentNeedsNoPlanning) {
   AddBox(&mesh, {{0, 0, 0}, {10, 10, 10}});
   auto rc = visibility::RayCaster::Create(mesh);
   ASSERT_OK(rc);
-  auto r = PlanClearPath(**rc, {-10, 0, 50}, {20, 0, 50}, OmplParams(), NeverCancelled());
+  auto r = PlanClearPath(**rc, {-10, 0, 50}, {20, 0, 50}, OmplParams(),
+                         NeverCancelled());
   ASSERT_OK(r);
   EXPECT_EQ(r->outcome, PlanOutcome::kExact);
   EXPECT_EQ(r->points.size(), 2u);

@@ -16,7 +16,6 @@ namespace {
 using ::vantage::testing::Box;
 using ::vantage::testing::SegmentHitsBox;
 
-
 // A CityJSON document of box-shaped LoD2 buildings with semantics.
 std::string BoxesCityJson(const std::vector<Box>& boxes) {
   std::ostringstream v, o;
@@ -24,33 +23,41 @@ std::string BoxesCityJson(const std::vector<Box>& boxes) {
   for (size_t i = 0; i < boxes.size(); ++i) {
     const Box& b = boxes[i];
     for (int k = 0; k < 8; ++k) {
-      const double x = (k == 1 || k == 2 || k == 5 || k == 6) ? b.hi.x() : b.lo.x();
-      const double y = (k == 2 || k == 3 || k == 6 || k == 7) ? b.hi.y() : b.lo.y();
+      const double x =
+          (k == 1 || k == 2 || k == 5 || k == 6) ? b.hi.x() : b.lo.x();
+      const double y =
+          (k == 2 || k == 3 || k == 6 || k == 7) ? b.hi.y() : b.lo.y();
       const double z = k >= 4 ? b.hi.z() : b.lo.z();
       v << (base + k ? "," : "") << "[" << x << "," << y << "," << z << "]";
     }
     const auto q = [&](int a, int c, int d, int e) {
       std::ostringstream s;
-      s << "[[" << base + a << "," << base + c << "," << base + d << "," << base + e << "]]";
+      s << "[[" << base + a << "," << base + c << "," << base + d << ","
+        << base + e << "]]";
       return s.str();
     };
-    o << (i ? "," : "") << "\"b" << i << "\":{\"type\":\"Building\",\"geometry\":[{\"type\":\"Solid\",\"lod\":\"2.2\","
-      << "\"boundaries\":[[" << q(0, 3, 2, 1) << "," << q(4, 5, 6, 7) << "," << q(0, 1, 5, 4) << "," << q(1, 2, 6, 5)
-      << "," << q(2, 3, 7, 6) << "," << q(3, 0, 4, 7) << "]],"
-      << "\"semantics\":{\"surfaces\":[{\"type\":\"GroundSurface\"},{\"type\":\"RoofSurface\"},"
+    o << (i ? "," : "") << "\"b" << i
+      << "\":{\"type\":\"Building\",\"geometry\":[{\"type\":\"Solid\",\"lod\":"
+         "\"2.2\","
+      << "\"boundaries\":[[" << q(0, 3, 2, 1) << "," << q(4, 5, 6, 7) << ","
+      << q(0, 1, 5, 4) << "," << q(1, 2, 6, 5) << "," << q(2, 3, 7, 6) << ","
+      << q(3, 0, 4, 7) << "]],"
+      << "\"semantics\":{\"surfaces\":[{\"type\":\"GroundSurface\"},{\"type\":"
+         "\"RoofSurface\"},"
       << "{\"type\":\"WallSurface\"}],\"values\":[[0,1,2,2,2,2]]}}]}";
     base += 8;
   }
-  return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" + v.str() + "],\"CityObjects\":{" + o.str() + "}}";
+  return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" + v.str() +
+         "],\"CityObjects\":{" + o.str() + "}}";
 }
-
 
 // Paper 000 sec. 2.5 in the whole pipeline: two erroneous low roofs with a
 // 60 m tower between them. The route between the two local networks must
 // detour, and no leg of the mission may pass through the tower grown by
 // most of the safety distance.
 TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
-  const Box west{{-60, 0, 0}, {-50, 10, 5}}, east{{70, 0, 0}, {80, 10, 5}}, tower{{0, -10, 0}, {20, 20, 60}};
+  const Box west{{-60, 0, 0}, {-50, 10, 5}}, east{{70, 0, 0}, {80, 10, 5}},
+      tower{{0, -10, 0}, {20, 20, 60}};
   std::istringstream in(BoxesCityJson({west, east, tower}));
   auto model = io::ReadCityJson(in);
   ASSERT_OK(model);
@@ -60,25 +67,31 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   std::mt19937_64 rng(5);
   geometry::PointCloud cloud;
   for (const auto& b : model->buildings) {
-    std::vector<bool> roof(b.mesh.triangles.size()), wall(b.mesh.triangles.size());
+    std::vector<bool> roof(b.mesh.triangles.size()),
+        wall(b.mesh.triangles.size());
     for (size_t t = 0; t < roof.size(); ++t) {
-      const auto type = b.faces[static_cast<size_t>(b.face_of_triangle[t])].type;
+      const auto type =
+          b.faces[static_cast<size_t>(b.face_of_triangle[t])].type;
       roof[t] = type == io::SurfaceType::kRoof;
       wall[t] = type == io::SurfaceType::kWall;
     }
     const Eigen::Vector2d c = 0.5 * (b.bbox.min + b.bbox.max).head<2>();
     for (auto p : geometry::SampleTriangles(b.mesh, roof, 12.0, 0.03, rng)) {
-      if (b.bbox.max.z() < 10 && (p.head<2>() - c).cwiseAbs().maxCoeff() < 2.0) p.z() += 1.5;
+      if (b.bbox.max.z() < 10 && (p.head<2>() - c).cwiseAbs().maxCoeff() < 2.0)
+        p.z() += 1.5;
       cloud.Add(p, 6);
     }
-    for (const auto& p : geometry::SampleTriangles(b.mesh, wall, 3.0, 0.03, rng)) cloud.Add(p, 6);
+    for (const auto& p :
+         geometry::SampleTriangles(b.mesh, wall, 3.0, 0.03, rng))
+      cloud.Add(p, 6);
   }
   std::uniform_real_distribution<double> ux(-100, 120), uy(-40, 50);
   for (int k = 0; k < 2 * 220 * 90; ++k) {
     const Eigen::Vector3d p(ux(rng), uy(rng), 0);
     bool inside = false;
     for (const Box& b : {west, east, tower}) {
-      inside |= p.x() > b.lo.x() && p.x() < b.hi.x() && p.y() > b.lo.y() && p.y() < b.hi.y();
+      inside |= p.x() > b.lo.x() && p.x() < b.hi.x() && p.y() > b.lo.y() &&
+                p.y() < b.hi.y();
     }
     if (!inside) cloud.Add(p, 2);
   }
@@ -90,16 +103,21 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   ASSERT_OK(r);
   EXPECT_EQ(r->detection.rois.size(), 2u);
   EXPECT_EQ(r->clusters.size(), 2u);
-  EXPECT_GE(r->avoidance.colliding_legs, 1);  // the straight legs cross the tower
+  EXPECT_GE(r->avoidance.colliding_legs,
+            1);  // the straight legs cross the tower
   EXPECT_EQ(r->avoidance.infeasible_legs, 0);
-  const Box grown{tower.lo - Eigen::Vector3d(3, 3, 0), tower.hi + Eigen::Vector3d(3, 3, 3)};
+  const Box grown{tower.lo - Eigen::Vector3d(3, 3, 0),
+                  tower.hi + Eigen::Vector3d(3, 3, 3)};
   const auto& w = r->mission.waypoints;
   ASSERT_GT(w.size(), 4u);
   for (size_t i = 0; i <= w.size(); ++i) {
     if (i == 0 && !r->mission.closed) continue;
     const auto& a = w[(i + w.size() - 1) % w.size()].position;
     const auto& b = w[i % w.size()].position;
-    EXPECT_FALSE(SegmentHitsBox(a, b, grown)) << "leg into waypoint " << i % w.size() << ": " << a.transpose() << " -> " << b.transpose() << " role " << static_cast<int>(w[i % w.size()].role);
+    EXPECT_FALSE(SegmentHitsBox(a, b, grown))
+        << "leg into waypoint " << i % w.size() << ": " << a.transpose()
+        << " -> " << b.transpose() << " role "
+        << static_cast<int>(w[i % w.size()].role);
   }
   EXPECT_GT(r->flight_length_m, r->route_length_m);
 
@@ -112,7 +130,8 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   const auto& ow = o->mission.waypoints;
   for (size_t i = 0; i <= ow.size(); ++i) {
     if (i == 0 && !o->mission.closed) continue;
-    EXPECT_FALSE(SegmentHitsBox(ow[(i + ow.size() - 1) % ow.size()].position, ow[i % ow.size()].position, grown))
+    EXPECT_FALSE(SegmentHitsBox(ow[(i + ow.size() - 1) % ow.size()].position,
+                                ow[i % ow.size()].position, grown))
         << "OMPL leg into waypoint " << i % ow.size();
   }
   RecordProperty("rayscan_flight_m", std::to_string(r->flight_length_m));

@@ -20,16 +20,21 @@ TEST(EuclideanCost, Is3dDistance) {
 
 TEST(MatrixCost, ValidatesItsInput) {
   EXPECT_OK(MatrixCost::Create(2, {0, 1, 1, 0}));
-  EXPECT_THAT(MatrixCost::Create(2, {0, 1, 1}), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(MatrixCost::Create(2, {0, 1, 1}),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   EXPECT_THAT(MatrixCost::Create(2, {0, 1, 2, 0}),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("symmetric")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("symmetric")));
   EXPECT_THAT(MatrixCost::Create(2, {1, 1, 1, 0}),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("must be 0")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("must be 0")));
   const double nan = std::numeric_limits<double>::quiet_NaN();
   EXPECT_THAT(MatrixCost::Create(2, {0, nan, nan, 0}),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("finite")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("finite")));
   EXPECT_THAT(MatrixCost::Create(2, {0, -1, -1, 0}),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("non-negative")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("non-negative")));
 }
 
 TEST(TourLengths, ClosedAddsTheReturnEdge) {
@@ -43,11 +48,13 @@ TEST(TourLengths, ClosedAddsTheReturnEdge) {
 TEST(ValidatePermutation, CatchesDuplicatesAndGaps) {
   EXPECT_OK(ValidatePermutation(3, std::vector<int>{2, 0, 1}));
   EXPECT_THAT(ValidatePermutation(3, std::vector<int>{0, 0, 1}),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("twice")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("twice")));
   EXPECT_THAT(ValidatePermutation(3, std::vector<int>{0, 1}),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   EXPECT_THAT(ValidatePermutation(3, std::vector<int>{0, 1, 3}),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("range")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("range")));
 }
 
 }  // namespace

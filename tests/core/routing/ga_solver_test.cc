@@ -38,7 +38,8 @@ TEST(SolveTspGa, ReturnsAValidDeterministicTourThatImproves) {
 TEST(SolveTspGa, SolvesACircleExactly) {
   // Points on a circle: the optimum is the circle order.
   std::vector<Eigen::Vector3d> p;
-  for (int i = 0; i < 12; ++i) p.emplace_back(std::cos(i * M_PI / 6), std::sin(i * M_PI / 6), 0);
+  for (int i = 0; i < 12; ++i)
+    p.emplace_back(std::cos(i * M_PI / 6), std::sin(i * M_PI / 6), 0);
   EuclideanCost cost(p);
   GaOptions o;
   o.max_generations = 2000;
@@ -56,8 +57,9 @@ TEST(SolveTspGa, ValidatesAndCancels) {
   EXPECT_FALSE(SolveTspGa(cost, bad, NeverCancelled(), sink).ok());
   CancelToken c;
   c.Cancel();
-  EXPECT_THAT(SolveTspGa(cost, GaOptions(), c, sink),
-              ::vantage::testing::StatusIs(absl::StatusCode::kCancelled, ::testing::_));
+  EXPECT_THAT(
+      SolveTspGa(cost, GaOptions(), c, sink),
+      ::vantage::testing::StatusIs(absl::StatusCode::kCancelled, ::testing::_));
 }
 
 }  // namespace

@@ -13,8 +13,6 @@ using ::vantage::testing::AddBox;
 using ::vantage::testing::Box;
 using ::vantage::testing::SegmentHitsBox;
 
-
-
 double Length(const std::vector<Eigen::Vector3d>& p) {
   double l = 0;
   for (size_t i = 1; i < p.size(); ++i) l += (p[i] - p[i - 1]).norm();
@@ -33,7 +31,8 @@ TEST(FindDetour, GoesAroundATallBuildingNearlyOptimally) {
   ASSERT_OK(d);
   EXPECT_EQ(d->outcome, DetourOutcome::kDetoured);
   for (size_t i = 1; i < d->points.size(); ++i) {
-    EXPECT_FALSE(SegmentHitsBox(d->points[i - 1], d->points[i], tower)) << "leg " << i;
+    EXPECT_FALSE(SegmentHitsBox(d->points[i - 1], d->points[i], tower))
+        << "leg " << i;
   }
   // The shortest clear path bends around two vertical edges of the box.
   const double optimum = 2 * std::hypot(45.0, 15.0) + 30.0;
@@ -50,12 +49,14 @@ TEST(FindDetour, LeavesClearLegsAloneAndHandlesTwoObstacles) {
   AddBox(&mesh, b2);
   auto rc = visibility::RayCaster::Create(mesh);
   ASSERT_OK(rc);
-  auto clear = FindDetour(**rc, {-10, 0, 60}, {50, 0, 60}, DetourParams(), NeverCancelled());
+  auto clear = FindDetour(**rc, {-10, 0, 60}, {50, 0, 60}, DetourParams(),
+                          NeverCancelled());
   ASSERT_OK(clear);
   EXPECT_EQ(clear->outcome, DetourOutcome::kClear);
   EXPECT_EQ(clear->points.size(), 2u);
   AvoidanceReport rep;
-  auto path = AvoidObstacles(**rc, {{-20, 0, 30}, {60, 10, 30}, {60, 40, 30}}, DetourParams(), NeverCancelled(), &rep);
+  auto path = AvoidObstacles(**rc, {{-20, 0, 30}, {60, 10, 30}, {60, 40, 30}},
+                             DetourParams(), NeverCancelled(), &rep);
   ASSERT_OK(path);
   EXPECT_EQ(rep.legs, 2);
   EXPECT_EQ(rep.colliding_legs, 1);
@@ -74,7 +75,8 @@ TEST(OffsetVertices, MovesABoxOutwards) {
   const auto moved = OffsetVertices(mesh, 2.0, &normals);
   for (size_t i = 0; i < moved.size(); ++i) {
     EXPECT_NEAR((moved[i] - mesh.vertices[i]).norm(), 2.0, 1e-9);
-    EXPECT_GT((moved[i] - Eigen::Vector3d(5, 5, 5)).norm(), (mesh.vertices[i] - Eigen::Vector3d(5, 5, 5)).norm());
+    EXPECT_GT((moved[i] - Eigen::Vector3d(5, 5, 5)).norm(),
+              (mesh.vertices[i] - Eigen::Vector3d(5, 5, 5)).norm());
   }
 }
 

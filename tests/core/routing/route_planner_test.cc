@@ -16,18 +16,21 @@ std::vector<Eigen::Vector3d> Points(int n, uint64_t seed) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(-200.0, 200.0);
   std::vector<Eigen::Vector3d> p;
-  for (int i = 0; i < n; ++i) p.emplace_back(u(rng), u(rng), 30 + u(rng) * 0.05);
+  for (int i = 0; i < n; ++i)
+    p.emplace_back(u(rng), u(rng), 30 + u(rng) * 0.05);
   return p;
 }
 
 // Exhaustive oracle over stop orders for a flight from takeoff.
-double BestFlight(const std::vector<Eigen::Vector3d>& p, const Eigen::Vector3d& takeoff, bool back) {
+double BestFlight(const std::vector<Eigen::Vector3d>& p,
+                  const Eigen::Vector3d& takeoff, bool back) {
   std::vector<int> perm(p.size());
   std::iota(perm.begin(), perm.end(), 0);
   double best = std::numeric_limits<double>::infinity();
   do {
     double len = (p[perm[0]] - takeoff).norm();
-    for (size_t i = 1; i < perm.size(); ++i) len += (p[perm[i]] - p[perm[i - 1]]).norm();
+    for (size_t i = 1; i < perm.size(); ++i)
+      len += (p[perm[i]] - p[perm[i - 1]]).norm();
     if (back) len += (p[perm.back()] - takeoff).norm();
     best = std::min(best, len);
   } while (std::next_permutation(perm.begin(), perm.end()));
@@ -111,7 +114,8 @@ TEST(PlanRoute, HandlesOneAndTwoStops) {
 TEST(PlanRoute, RejectsEmptyAndNonFinite) {
   NullProgressSink sink;
   EXPECT_THAT(PlanRoute(Request({}), NeverCancelled(), sink),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::_));
   auto bad = Request({{1, 2, std::nan("")}});
   EXPECT_THAT(PlanRoute(bad, NeverCancelled(), sink),
               ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,

@@ -14,11 +14,13 @@ namespace {
 
 using ::vantage::testing::StatusIs;
 
-std::vector<Eigen::Vector3d> RandomPoints(int n, uint64_t seed, double z_scale = 1.0) {
+std::vector<Eigen::Vector3d> RandomPoints(int n, uint64_t seed,
+                                          double z_scale = 1.0) {
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> u(0.0, 1000.0);
   std::vector<Eigen::Vector3d> p;
-  for (int i = 0; i < n; ++i) p.emplace_back(u(rng), u(rng), u(rng) * z_scale * 0.1);
+  for (int i = 0; i < n; ++i)
+    p.emplace_back(u(rng), u(rng), u(rng) * z_scale * 0.1);
   return p;
 }
 
@@ -27,7 +29,8 @@ std::vector<Eigen::Vector3d> RandomPoints(int n, uint64_t seed, double z_scale =
 double BruteForceOptimum(const std::vector<Eigen::Vector3d>& p) {
   const int n = static_cast<int>(p.size());
   auto d = [&](int a, int b) {
-    const double dx = p[a].x() - p[b].x(), dy = p[a].y() - p[b].y(), dz = p[a].z() - p[b].z();
+    const double dx = p[a].x() - p[b].x(), dy = p[a].y() - p[b].y(),
+                 dz = p[a].z() - p[b].z();
     return std::sqrt(dx * dx + dy * dy + dz * dz);
   };
   std::vector<int> perm(static_cast<size_t>(n - 1));
@@ -69,7 +72,8 @@ TEST(SolveTsp, FindsTheOptimumOfSmallInstancesFoundByExhaustiveSearch) {
     NullProgressSink sink;
     auto sol = SolveTsp(cost, Fixed(seed, 300), NeverCancelled(), sink);
     ASSERT_OK(sol);
-    EXPECT_NEAR(sol->length, BruteForceOptimum(pts), 1e-6) << "seed " << seed << " n " << n;
+    EXPECT_NEAR(sol->length, BruteForceOptimum(pts), 1e-6)
+        << "seed " << seed << " n " << n;
   }
 }
 
@@ -122,7 +126,8 @@ TEST(SolveTsp, RejectsBadOptions) {
   TspOptions o;
   o.time_budget_s = 0;
   EXPECT_THAT(SolveTsp(cost, o, NeverCancelled(), sink),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("time_budget_s")));
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("time_budget_s")));
   EuclideanCost empty({});
   EXPECT_THAT(SolveTsp(empty, TspOptions{}, NeverCancelled(), sink),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
@@ -158,7 +163,8 @@ TEST(TwoOpt, NeverLengthensAndRemovesCrossings) {
 
 TEST(TwoOpt, UncrossesASquare) {
   // 0-1-2-3 around a square, visited as 0,2,1,3 (crossing diagonals).
-  EuclideanCost cost({{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, -5, 0}});
+  EuclideanCost cost(
+      {{0, 0, 0}, {1, 0, 0}, {1, 1, 0}, {0, 1, 0}, {0.5, -5, 0}});
   const auto nb = NearestNeighbourLists(cost, 4);
   std::vector<int> tour = {0, 2, 1, 3, 4};
   const double before = ClosedTourLength(cost, tour);

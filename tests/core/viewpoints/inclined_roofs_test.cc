@@ -10,7 +10,8 @@ namespace {
 
 // A 70 deg roof facing east (normal azimuth 90 deg) over x in [0, 3], and a
 // flat roof next to it; normals as a plane fit would give them.
-void SteepAndFlat(std::vector<Eigen::Vector3d>* pts, std::vector<Eigen::Vector3d>* nrm) {
+void SteepAndFlat(std::vector<Eigen::Vector3d>* pts,
+                  std::vector<Eigen::Vector3d>* nrm) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
   const double inc = 70 * M_PI / 180;
@@ -35,7 +36,8 @@ TEST(OrientCells, FindsTheSteepCellsAndTheirAzimuth) {
   for (const auto& c : cells) {
     if (c.inclination_rad > p.min_inclination_rad) {
       ++steep;
-      EXPECT_EQ(c.azimuth_bin, 2);  // 90..135 deg: east (90 sits on the bin edge)
+      EXPECT_EQ(c.azimuth_bin,
+                2);  // 90..135 deg: east (90 sits on the bin edge)
       EXPECT_NEAR(c.inclination_rad, 67.5 * M_PI / 180, 1e-9);
     } else {
       ++flat;
@@ -46,10 +48,12 @@ TEST(OrientCells, FindsTheSteepCellsAndTheirAzimuth) {
   EXPECT_EQ(flat, 50);
   // Restricted to a region: only the flat roof.
   const geometry::Ring2 flat_region = {{9, -1}, {16, -1}, {16, 11}, {9, 11}};
-  for (const auto& c : OrientCells(pts, nrm, {flat_region}, p)) EXPECT_GT(c.center.x(), 9);
+  for (const auto& c : OrientCells(pts, nrm, {flat_region}, p))
+    EXPECT_GT(c.center.x(), 9);
 }
 
-TEST(RetainInclinedRoofViewpoints, KeepsOnlyViewpointsFacedByASteepCellInTheCone) {
+TEST(RetainInclinedRoofViewpoints,
+     KeepsOnlyViewpointsFacedByASteepCellInTheCone) {
   std::vector<Eigen::Vector3d> pts, nrm;
   SteepAndFlat(&pts, &nrm);
   InclinedRoofParams p;
@@ -57,11 +61,13 @@ TEST(RetainInclinedRoofViewpoints, KeepsOnlyViewpointsFacedByASteepCellInTheCone
   // 40 m above the steep roof; 22 deg off the plumb line is 16 m away.
   const double h = 40, off = std::tan(22 * M_PI / 180) * h;
   Viewpoint east, west, near, far;
-  east.position = {1.5 + off, 5.2, 16 + h};   // the side the roof faces, in the cone
-  west.position = {1.5 - off, 5.2, 16 + h};   // behind the roof
-  near.position = {1.5 + 3, 5.2, 16 + h};     // ~4 deg off the plumb line
-  far.position = {1.5 + 60, 5.2, 16 + h};     // ~56 deg
-  const auto kept = RetainInclinedRoofViewpoints({east, west, near, far}, cells, p);
+  east.position = {1.5 + off, 5.2,
+                   16 + h};  // the side the roof faces, in the cone
+  west.position = {1.5 - off, 5.2, 16 + h};  // behind the roof
+  near.position = {1.5 + 3, 5.2, 16 + h};    // ~4 deg off the plumb line
+  far.position = {1.5 + 60, 5.2, 16 + h};    // ~56 deg
+  const auto kept =
+      RetainInclinedRoofViewpoints({east, west, near, far}, cells, p);
   ASSERT_EQ(kept.size(), 1u);
   EXPECT_NEAR(kept[0].position.x(), east.position.x(), 1e-9);
   EXPECT_TRUE(kept[0].kept_for_inclined_roof);
@@ -74,7 +80,8 @@ TEST(SupportsInclinedCell, ChecksInclinationConeAndAzimuth) {
   c.inclination_rad = 75 * M_PI / 180;
   c.azimuth_bin = 0;  // facing north
   Viewpoint v;
-  v.position = {0, std::tan(20 * M_PI / 180) * 30, 40};  // north, 20 deg off plumb
+  v.position = {0, std::tan(20 * M_PI / 180) * 30,
+                40};  // north, 20 deg off plumb
   EXPECT_TRUE(SupportsInclinedCell(v, c, p));
   c.inclination_rad = 50 * M_PI / 180;
   EXPECT_FALSE(SupportsInclinedCell(v, c, p));

@@ -25,7 +25,8 @@ detect::RoiCluster ClusterOf(const std::vector<detect::Roi>& rois) {
 
 TEST(CameraModel, Equation1AndFootprint) {
   CameraModel cam;
-  EXPECT_NEAR(cam.MaxHeightForGsd(0.02), 0.02 * 8.8e-3 / 2.41e-6, 1e-9);  // 73.03 m
+  EXPECT_NEAR(cam.MaxHeightForGsd(0.02), 0.02 * 8.8e-3 / 2.41e-6,
+              1e-9);  // 73.03 m
   EXPECT_NEAR(cam.GsdAt(cam.MaxHeightForGsd(0.02)), 0.02, 1e-12);
   const Eigen::Vector2d fp = cam.FootprintAt(50);
   EXPECT_NEAR(fp.x(), 50 * 5472 * 2.41e-6 / 8.8e-3, 1e-9);
@@ -39,7 +40,8 @@ TEST(AutoRelativeHeight, SmallRoisFlyLowLargeOnesAtTheGsdLimit) {
   CameraModel cam;
   NadirNetworkParams p;
   const auto small = ClusterOf({SquareRoi(0, 0, 4, 10)});
-  EXPECT_DOUBLE_EQ(AutoRelativeHeight(small, cam, p, 0.7), p.min_relative_height_m);
+  EXPECT_DOUBLE_EQ(AutoRelativeHeight(small, cam, p, 0.7),
+                   p.min_relative_height_m);
   const auto mid = ClusterOf({SquareRoi(0, 0, 30, 10)});
   const double h = AutoRelativeHeight(mid, cam, p, 0.7);
   EXPECT_GT(h, p.min_relative_height_m);
@@ -47,30 +49,38 @@ TEST(AutoRelativeHeight, SmallRoisFlyLowLargeOnesAtTheGsdLimit) {
   // Three stations across: the shorter baseline is half the extent.
   EXPECT_NEAR(cam.FootprintAt(h).minCoeff() * 0.3, 15.0, 1e-6);
   const auto big = ClusterOf({SquareRoi(0, 0, 400, 10)});
-  EXPECT_NEAR(AutoRelativeHeight(big, cam, p, 0.7), cam.MaxHeightForGsd(p.gsd_m), 1e-9);
+  EXPECT_NEAR(AutoRelativeHeight(big, cam, p, 0.7),
+              cam.MaxHeightForGsd(p.gsd_m), 1e-9);
 }
 
 TEST(PlanNadirNetwork, EveryRoiPointIsInAtLeastThreeImages) {
   CameraModel cam;
   NadirNetworkParams p;
-  const std::vector<detect::Roi> rois = {SquareRoi(100, 200, 12, 20), SquareRoi(120, 205, 6, 22)};
+  const std::vector<detect::Roi> rois = {SquareRoi(100, 200, 12, 20),
+                                         SquareRoi(120, 205, 6, 22)};
   const auto cluster = ClusterOf(rois);
   for (const double overlap : {0.7, 0.8, 0.9}) {
     auto net = PlanNadirNetwork(0, cluster, rois, cam, p, overlap);
     ASSERT_OK(net);
-    EXPECT_EQ(net->grid_size, static_cast<int>(net->viewpoints.size() + net->removed.size()));
+    EXPECT_EQ(net->grid_size,
+              static_cast<int>(net->viewpoints.size() + net->removed.size()));
     EXPECT_NEAR(net->flying_height_m, 22 + net->relative_height_m, 1e-9);
     EXPECT_LE(net->gsd_m, p.gsd_m + 1e-12);
     // Independent check: footprints on the lowest roof plane.
     for (const auto& roi : rois) {
-      for (double x = roi.polygon[0][0].x(); x <= roi.polygon[0][2].x(); x += 0.5) {
-        for (double y = roi.polygon[0][0].y(); y <= roi.polygon[0][2].y(); y += 0.5) {
+      for (double x = roi.polygon[0][0].x(); x <= roi.polygon[0][2].x();
+           x += 0.5) {
+        for (double y = roi.polygon[0][0].y(); y <= roi.polygon[0][2].y();
+             y += 0.5) {
           int seen = 0;
           for (const auto& v : net->viewpoints) {
-            const Eigen::Vector2d fp = cam.FootprintAt(v.position.z() - roi.roof_height_m);
-            seen += std::abs(v.position.x() - x) <= fp.x() / 2 && std::abs(v.position.y() - y) <= fp.y() / 2;
+            const Eigen::Vector2d fp =
+                cam.FootprintAt(v.position.z() - roi.roof_height_m);
+            seen += std::abs(v.position.x() - x) <= fp.x() / 2 &&
+                    std::abs(v.position.y() - y) <= fp.y() / 2;
           }
-          ASSERT_GE(seen, 3) << "overlap " << overlap << " at " << x << "," << y;
+          ASSERT_GE(seen, 3)
+              << "overlap " << overlap << " at " << x << "," << y;
         }
       }
     }
@@ -80,7 +90,8 @@ TEST(PlanNadirNetwork, EveryRoiPointIsInAtLeastThreeImages) {
 TEST(PlanNadirNetwork, DenserWithMoreOverlapAndRemovesFarViewpoints) {
   CameraModel cam;
   NadirNetworkParams p;
-  const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 40, 10), SquareRoi(35, 35, 4, 10)};
+  const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 40, 10),
+                                         SquareRoi(35, 35, 4, 10)};
   const auto cluster = ClusterOf(rois);
   auto a = PlanNadirNetwork(0, cluster, rois, cam, p, 0.7);
   auto b = PlanNadirNetwork(0, cluster, rois, cam, p, 0.85);
@@ -96,9 +107,12 @@ TEST(PlanNadirNetwork, RefusesAnUnreachableGsd) {
   p.gsd_m = 0.003;  // H_max = 11 m < 15 m minimum
   const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 10, 10)};
   EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam, p, 0.7),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("eq. 1")));
-  EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam, NadirNetworkParams(), 0.99),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("overlap")));
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::HasSubstr("eq. 1")));
+  EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam,
+                               NadirNetworkParams(), 0.99),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::HasSubstr("overlap")));
 }
 
 }  // namespace

@@ -18,9 +18,11 @@ using geometry::TriangleMesh;
 // like real RD coordinates.
 constexpr double kX0 = 85000, kY0 = 447000;
 
-void AddQuad(TriangleMesh* m, Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c, Eigen::Vector3d d) {
+void AddQuad(TriangleMesh* m, Eigen::Vector3d a, Eigen::Vector3d b,
+             Eigen::Vector3d c, Eigen::Vector3d d) {
   const int base = static_cast<int>(m->vertices.size());
-  for (const auto& p : {a, b, c, d}) m->vertices.push_back(p + Eigen::Vector3d(kX0, kY0, 0));
+  for (const auto& p : {a, b, c, d})
+    m->vertices.push_back(p + Eigen::Vector3d(kX0, kY0, 0));
   m->triangles.emplace_back(base, base + 1, base + 2);
   m->triangles.emplace_back(base, base + 2, base + 3);
 }
@@ -34,8 +36,8 @@ TriangleMesh Scene() {
   AddQuad(&m, {10, 10, 0}, {0, 10, 0}, {0, 10, 20}, {10, 10, 20});
   AddQuad(&m, {0, 10, 0}, {0, 0, 0}, {0, 0, 20}, {0, 10, 20});
   // House x in [15, 25]: walls to 6 m, roof planes meeting at x = 20, z = 9.
-  AddQuad(&m, {15, 0, 6}, {20, 0, 9}, {20, 10, 9}, {15, 10, 6});   // west slope
-  AddQuad(&m, {20, 0, 9}, {25, 0, 6}, {25, 10, 6}, {20, 10, 9});   // east slope
+  AddQuad(&m, {15, 0, 6}, {20, 0, 9}, {20, 10, 9}, {15, 10, 6});  // west slope
+  AddQuad(&m, {20, 0, 9}, {25, 0, 6}, {25, 10, 6}, {20, 10, 9});  // east slope
   AddQuad(&m, {15, 0, 0}, {25, 0, 0}, {25, 0, 6}, {15, 0, 6});
   AddQuad(&m, {25, 0, 0}, {25, 10, 0}, {25, 10, 6}, {25, 0, 6});
   AddQuad(&m, {25, 10, 0}, {15, 10, 0}, {15, 10, 6}, {25, 10, 6});
@@ -44,10 +46,12 @@ TriangleMesh Scene() {
 }
 
 // Independent oracle: Moller-Trumbore over every triangle, in doubles.
-bool SegmentBlocked(const TriangleMesh& m, const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+bool SegmentBlocked(const TriangleMesh& m, const Eigen::Vector3d& a,
+                    const Eigen::Vector3d& b) {
   const Eigen::Vector3d d = b - a;
   for (const auto& t : m.triangles) {
-    const Eigen::Vector3d v0 = m.vertices[t[0]], e1 = m.vertices[t[1]] - v0, e2 = m.vertices[t[2]] - v0;
+    const Eigen::Vector3d v0 = m.vertices[t[0]], e1 = m.vertices[t[1]] - v0,
+                          e2 = m.vertices[t[2]] - v0;
     const Eigen::Vector3d p = d.cross(e2);
     const double det = e1.dot(p);
     if (std::abs(det) < 1e-12) continue;
@@ -65,12 +69,15 @@ bool SegmentBlocked(const TriangleMesh& m, const Eigen::Vector3d& a, const Eigen
 
 std::vector<SurfacePoint> RoofSamples() {
   std::vector<SurfacePoint> pts;
-  const double s = 3.0 / std::sqrt(34.0), c = 5.0 / std::sqrt(34.0);  // slope 3 in 5
+  const double s = 3.0 / std::sqrt(34.0),
+               c = 5.0 / std::sqrt(34.0);  // slope 3 in 5
   for (double y = 0.5; y < 10; y += 1.0) {
     for (double x = 15.5; x < 25; x += 1.0) {
       const bool west = x < 20;
       const double z = west ? 6 + 0.6 * (x - 15) : 9 - 0.6 * (x - 20);
-      pts.push_back({{kX0 + x, kY0 + y, z}, west ? Eigen::Vector3d(-s, 0, c) : Eigen::Vector3d(s, 0, c)});
+      pts.push_back(
+          {{kX0 + x, kY0 + y, z},
+           west ? Eigen::Vector3d(-s, 0, c) : Eigen::Vector3d(s, 0, c)});
     }
   }
   // Ineligible: a wall point and a downward-facing point.
@@ -83,12 +90,15 @@ TEST(RayCaster, BlocksThroughTheTowerAndClearsAboveIt) {
   auto rc = RayCaster::Create(Scene());
   ASSERT_OK(rc);
   EXPECT_EQ((*rc)->triangle_count(), 22u);
-  const Eigen::Vector3d west(kX0 - 10, kY0 + 5, 10), east(kX0 + 12, kY0 + 5, 10);
+  const Eigen::Vector3d west(kX0 - 10, kY0 + 5, 10),
+      east(kX0 + 12, kY0 + 5, 10);
   EXPECT_FALSE((*rc)->Clear(west, east));
-  EXPECT_TRUE((*rc)->Clear(west + Eigen::Vector3d(0, 0, 15), east + Eigen::Vector3d(0, 0, 15)));
+  EXPECT_TRUE((*rc)->Clear(west + Eigen::Vector3d(0, 0, 15),
+                           east + Eigen::Vector3d(0, 0, 15)));
   // A point on the roof sees the sky.
   EXPECT_TRUE((*rc)->Clear({kX0 + 5, kY0 + 5, 20.01}, {kX0 + 5, kY0 + 5, 80}));
-  std::vector<Eigen::Vector3d> targets = {east, east + Eigen::Vector3d(0, 0, 40)};
+  std::vector<Eigen::Vector3d> targets = {east,
+                                          east + Eigen::Vector3d(0, 0, 40)};
   std::vector<uint8_t> clear;
   (*rc)->ClearBatch(west + Eigen::Vector3d(0, 0, 1), targets, &clear);
   EXPECT_THAT(clear, ::testing::ElementsAre(0, 1));
@@ -99,7 +109,9 @@ TEST(RayCaster, RejectsBadMeshes) {
   TriangleMesh bad;
   bad.vertices = {{0, 0, 0}, {1, 0, 0}, {0, 1, 0}};
   bad.triangles = {{0, 1, 5}};
-  EXPECT_THAT(RayCaster::Create(bad), ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("index")));
+  EXPECT_THAT(RayCaster::Create(bad),
+              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                           ::testing::HasSubstr("index")));
 }
 
 TEST(EvaluateVisibility, MatchesABruteForceOracleAndTheThreeViewRule) {
@@ -124,8 +136,10 @@ TEST(EvaluateVisibility, MatchesABruteForceOracleAndTheThreeViewRule) {
   auto rep = EvaluateVisibility(**rc, pts, vps, cam, params, NeverCancelled());
   ASSERT_OK(rep);
   const double cos75 = std::cos(params.max_observation_angle_rad);
-  const double tx = 0.5 * cam.SensorWidthM() / cam.focal_length_m, ty = 0.5 * cam.SensorHeightM() / cam.focal_length_m;
-  int eligible = 0, enough = 0, occluded_somewhere = 0, enough_without_occlusion = 0;
+  const double tx = 0.5 * cam.SensorWidthM() / cam.focal_length_m,
+               ty = 0.5 * cam.SensorHeightM() / cam.focal_length_m;
+  int eligible = 0, enough = 0, occluded_somewhere = 0,
+      enough_without_occlusion = 0;
   for (size_t i = 0; i < pts.size(); ++i) {
     const auto& sp = pts[i];
     if (sp.normal.z() < std::cos(80 * M_PI / 180)) {
@@ -136,7 +150,9 @@ TEST(EvaluateVisibility, MatchesABruteForceOracleAndTheThreeViewRule) {
     int views = 0, unoccluded_views = 0;
     for (const auto& v : vps) {
       const Eigen::Vector3d d = v.position - sp.position;
-      if (d.z() <= 0 || std::abs(d.x()) > d.z() * tx || std::abs(d.y()) > d.z() * ty) continue;
+      if (d.z() <= 0 || std::abs(d.x()) > d.z() * tx ||
+          std::abs(d.y()) > d.z() * ty)
+        continue;
       if (d.normalized().dot(sp.normal) < cos75) continue;
       ++unoccluded_views;
       if (SegmentBlocked(mesh, sp.position + 0.05 * sp.normal, v.position)) {
@@ -166,14 +182,18 @@ TEST(EvaluateVisibility, ObservationAngleLimitExcludesGrazingViews) {
   ASSERT_OK(rc);
   // A steep (80 deg) roof point facing east, seen from straight above: the
   // angle between its normal and the view ray is 80 deg > 75.
-  SurfacePoint steep{{kX0 + 30, kY0 + 5, 1}, Eigen::Vector3d(std::sin(80 * M_PI / 180), 0, std::cos(80 * M_PI / 180))};
+  SurfacePoint steep{
+      {kX0 + 30, kY0 + 5, 1},
+      Eigen::Vector3d(std::sin(80 * M_PI / 180), 0, std::cos(80 * M_PI / 180))};
   viewpoints::Viewpoint above;
   above.position = {kX0 + 30, kY0 + 5, 40};
   viewpoints::Viewpoint east = above;
   east.position.x() += 20;  // looks at it from the side it faces
   VisibilityParams params;
   params.min_normal_z = 0.1;
-  auto rep = EvaluateVisibility(**rc, {steep}, {above, east}, viewpoints::CameraModel(), params, NeverCancelled());
+  auto rep =
+      EvaluateVisibility(**rc, {steep}, {above, east},
+                         viewpoints::CameraModel(), params, NeverCancelled());
   ASSERT_OK(rep);
   EXPECT_EQ(rep->views[0], 1);
 }
@@ -182,10 +202,12 @@ TEST(InNadirFrustum, RespectsHeadingAndFov) {
   viewpoints::CameraModel cam;
   viewpoints::Viewpoint v;
   v.position = {0, 0, 100};
-  const double half_w = 100 * 0.5 * cam.SensorWidthM() / cam.focal_length_m;  // ~75 m
+  const double half_w =
+      100 * 0.5 * cam.SensorWidthM() / cam.focal_length_m;  // ~75 m
   EXPECT_TRUE(InNadirFrustum(v, cam, {half_w - 1, 0, 0}));
-  EXPECT_FALSE(InNadirFrustum(v, cam, {0, half_w - 1, 0}));  // the short side is north-south
-  v.heading_rad = M_PI / 2;                                    // facing east: long side north-south
+  EXPECT_FALSE(InNadirFrustum(
+      v, cam, {0, half_w - 1, 0}));  // the short side is north-south
+  v.heading_rad = M_PI / 2;          // facing east: long side north-south
   EXPECT_TRUE(InNadirFrustum(v, cam, {0, half_w - 1, 0}));
   EXPECT_FALSE(InNadirFrustum(v, cam, {0, 0, 101}));
 }
@@ -198,7 +220,8 @@ namespace {
 
 TEST(SampleSurface, UniformDensityWithTriangleNormalsInsideTheRegion) {
   geometry::TriangleMesh m;
-  m.vertices = {{0, 0, 5}, {10, 0, 5}, {10, 10, 5}, {0, 10, 5}, {20, 0, 0}, {20, 10, 0}, {20, 0, 10}};
+  m.vertices = {{0, 0, 5},  {10, 0, 5},  {10, 10, 5}, {0, 10, 5},
+                {20, 0, 0}, {20, 10, 0}, {20, 0, 10}};
   m.triangles = {{0, 1, 2}, {0, 2, 3}, {4, 5, 6}};  // a 100 m^2 roof and a wall
   std::mt19937_64 rng(5);
   const auto all = SampleSurface(m, {}, 4.0, rng);
