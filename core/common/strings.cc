@@ -85,6 +85,18 @@ std::optional<double> ParseFiniteDouble(std::string_view s) {
   return v;
 }
 
+std::vector<std::string_view> SplitWhitespace(std::string_view line) {
+  std::vector<std::string_view> out;
+  size_t i = 0;
+  while (i < line.size()) {
+    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
+    const size_t start = i;
+    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
+    if (i > start) out.push_back(line.substr(start, i - start));
+  }
+  return out;
+}
+
 std::string EscapeForLog(std::string_view s, size_t max_len) {
   std::string out;
   for (size_t i = 0; i < s.size(); ++i) {

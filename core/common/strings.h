@@ -55,6 +55,9 @@ std::string ToLower(std::string_view s);
 std::string ToUpper(std::string_view s);
 bool EqualsIgnoreCase(std::string_view a, std::string_view b);
 bool StartsWithIgnoreCase(std::string_view s, std::string_view prefix);
+// The words of `s` separated by runs of spaces and tabs; none for a blank
+// line. Views into `s`.
+std::vector<std::string_view> SplitWhitespace(std::string_view s);
 // Splits on every `sep`; "a,,b" gives {"a", "", "b"}, "" gives {""}.
 std::vector<std::string_view> Split(std::string_view s, char sep);
 // The whole of `s` as a base-10 integer, or nullopt.

@@ -11,21 +11,7 @@
 
 namespace vantage::io {
 
-namespace {
-
-std::vector<std::string_view> Fields(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
-}  // namespace
+namespace {}  // namespace
 
 absl::StatusOr<ObjMesh> ReadObj(std::istream& in, const ObjOptions& options) {
   // Indices are stored as int, so no cap may exceed INT_MAX.
@@ -42,7 +28,7 @@ absl::StatusOr<ObjMesh> ReadObj(std::istream& in, const ObjOptions& options) {
   while (true) {
     ASSIGN_OR_RETURN(const bool more, reader.Next(&line));
     if (!more) break;
-    const auto f = Fields(line);
+    const auto f = SplitWhitespace(line);
     if (f.empty() || f[0].starts_with("#")) continue;
     const auto where = [&] { return StrCat("line ", reader.line_number()); };
     if (f[0] == "v") {

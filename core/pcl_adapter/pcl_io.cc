@@ -36,18 +36,6 @@ constexpr uint64_t kMaxCount = std::numeric_limits<int32_t>::max();
 // reference copies at most 264 bytes.
 constexpr uint64_t kMaxLzfRatio = 88;
 
-std::vector<std::string_view> Words(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
 // The header: the first lines of the file up to and including the one
 // `is_last` accepts. `*body_offset` is the byte where the data starts.
 struct HeaderLines {
@@ -122,7 +110,7 @@ absl::Status CheckPlyHeader(const std::string& head, uint64_t file_size) {
   bool ascii = false, has_format = false, has_x = false, has_y = false,
        has_z = false;
   for (size_t n = 1; n < h.lines.size(); ++n) {
-    const auto w = Words(h.lines[n]);
+    const auto w = SplitWhitespace(h.lines[n]);
     const auto bad = [&](std::string_view what) {
       return absl::InvalidArgumentError(StrCat("PLY header line ", n + 1, " '",
                                                h.lines[n].substr(0, 80),
@@ -224,7 +212,7 @@ absl::Status CheckPcdHeader(const std::string& head, uint64_t file_size) {
   std::optional<uint64_t> width, height, points;
   std::string_view data;
   for (size_t n = 0; n < h.lines.size(); ++n) {
-    const auto w = Words(h.lines[n]);
+    const auto w = SplitWhitespace(h.lines[n]);
     if (w.empty() || w[0].starts_with("#")) continue;
     const std::vector<std::string_view> rest(w.begin() + 1, w.end());
     const auto number = [&](std::optional<uint64_t>* out) -> absl::Status {

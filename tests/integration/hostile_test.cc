@@ -14,6 +14,7 @@
 
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
+#include "tests/integration/daemon_test.h"
 #include "tests/support/temp_dir.h"
 
 namespace vantage::testing {
@@ -22,17 +23,8 @@ namespace {
 using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
-class HostileTest : public ::testing::Test {
+class HostileTest : public DaemonTest {
  protected:
-  void StartDaemon(std::vector<std::string> args = {}) {
-    daemon_ = std::make_unique<Daemon>(dir_.File("data"), std::move(args));
-    ASSERT_TRUE(daemon_->Start()) << daemon_->Log();
-    client_ = std::make_unique<Client>(daemon_->Channel());
-  }
-  void TearDown() override {
-    if (HasFailure() && daemon_)
-      std::cerr << "--- vantaged log ---\n" << daemon_->Log();
-  }
   int SceneCount() {
     grpc::ClientContext ctx;
     v1::ListScenesResponse resp;
@@ -57,10 +49,6 @@ class HostileTest : public ::testing::Test {
       n += e.is_regular_file();
     return n;
   }
-
-  TempDir dir_;
-  std::unique_ptr<Daemon> daemon_;
-  std::unique_ptr<Client> client_;
 };
 
 // Before: every OnReadDone(false) meant "all chunks in", so a client killed

@@ -16,6 +16,7 @@
 #include "storage/sqlite/sqlite_store.h"
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
+#include "tests/integration/daemon_test.h"
 #include "tests/support/temp_dir.h"
 
 namespace vantage::testing {
@@ -24,18 +25,8 @@ namespace {
 using ::testing::HasSubstr;
 using Clock = std::chrono::steady_clock;
 
-class ServiceTest : public ::testing::Test {
+class ServiceTest : public DaemonTest {
  protected:
-  void StartDaemon(std::vector<std::string> args = {}) {
-    daemon_ = std::make_unique<Daemon>(dir_.File("data"), std::move(args));
-    ASSERT_TRUE(daemon_->Start()) << daemon_->Log();
-    client_ = std::make_unique<Client>(daemon_->Channel());
-  }
-  void TearDown() override {
-    if (HasFailure() && daemon_)
-      std::cerr << "--- vantaged log ---\n" << daemon_->Log();
-  }
-
   std::string UploadDemo() {
     v1::Scene scene;
     const auto st = client_->Upload(
@@ -81,10 +72,6 @@ class ServiceTest : public ::testing::Test {
         << "job " << id << " state " << v1::JobState_Name(job.state());
     return job;
   }
-
-  TempDir dir_;
-  std::unique_ptr<Daemon> daemon_;
-  std::unique_ptr<Client> client_;
 };
 
 TEST_F(ServiceTest, UploadSubmitWatchExport) {

@@ -39,3 +39,22 @@ TEST(ParseNumbers, AcceptOnlyWholeFiniteValues) {
 
 }  // namespace
 }  // namespace vantage
+
+namespace vantage {
+namespace {
+
+TEST(SplitWhitespace, SplitsOnRunsOfSpacesAndTabs) {
+  EXPECT_THAT(SplitWhitespace("  v 1.5\t\t2  3 "),
+              ::testing::ElementsAre("v", "1.5", "2", "3"));
+  EXPECT_TRUE(SplitWhitespace(" \t ").empty());
+  EXPECT_TRUE(SplitWhitespace("").empty());
+}
+
+TEST(EscapeForLog, EscapesControlBytesQuotesAndCutsLongInput) {
+  EXPECT_EQ(EscapeForLog("a\"b\\c\n\x01\xff"), "a\\\"b\\\\c\\x0a\\x01\\xff");
+  EXPECT_EQ(EscapeForLog(std::string(300, 'x'), 10),
+            std::string(10, 'x') + "...");
+}
+
+}  // namespace
+}  // namespace vantage

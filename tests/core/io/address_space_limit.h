@@ -9,7 +9,11 @@
 #include <sys/resource.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cstdio>
+#include <cstdlib>
+
+#include "absl/status/status.h"
 
 namespace vantage::testing {
 
@@ -42,6 +46,23 @@ inline bool LimitAddressSpace(unsigned long long headroom_bytes) {
       pages * static_cast<unsigned long long>(::sysconf(_SC_PAGESIZE));
   const rlimit limit{now + headroom_bytes, now + headroom_bytes};
   return ::setrlimit(RLIMIT_AS, &limit) == 0;
+}
+
+// The body of a death-test child: caps the address space, runs `read`
+// (returning the reader's status) and exits 0 when it refused with
+// InvalidArgument within a second, 1 otherwise, 3 when the cap could not be
+// set. The status goes to stderr for the death test's matcher.
+template <typename Read>
+[[noreturn]] void ExitRefusedQuickly(Read read) {
+  if (!LimitAddressSpace(64u << 20)) std::_Exit(3);
+  const auto start = std::chrono::steady_clock::now();
+  const absl::Status status = read();
+  const double s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
+  std::fprintf(stderr, "%s\n", status.ToString().c_str());
+  std::_Exit(
+      status.code() == absl::StatusCode::kInvalidArgument && s < 1.0 ? 0 : 1);
 }
 
 }  // namespace vantage::testing

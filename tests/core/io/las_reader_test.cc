@@ -193,18 +193,8 @@ TEST_F(MalformedLas, RejectsPointCountWhoseSizeWrapsAround) {
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {
-        if (!::vantage::testing::LimitAddressSpace(64u << 20)) std::_Exit(3);
-        const auto start = std::chrono::steady_clock::now();
-        const auto cloud = ReadLasFile(path);
-        const double s = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
-        std::fprintf(stderr, "%s\n", cloud.status().ToString().c_str());
-        std::_Exit(cloud.status().code() ==
-                               absl::StatusCode::kInvalidArgument &&
-                           s < 1.0
-                       ? 0
-                       : 1);
+        ::vantage::testing::ExitRefusedQuickly(
+            [&] { return ReadLasFile(path).status(); });
       },
       ::testing::ExitedWithCode(0), "INVALID_ARGUMENT");
 }

@@ -37,18 +37,8 @@ void ExpectRefusedCheaply(const std::string& path, const std::string& format,
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {
-        if (!::vantage::testing::LimitAddressSpace(64u << 20)) std::_Exit(3);
-        const auto start = std::chrono::steady_clock::now();
-        const auto cloud = ReadPointCloudFile(path, format);
-        const double s = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - start)
-                             .count();
-        std::fprintf(stderr, "%s\n", cloud.status().ToString().c_str());
-        std::_Exit(cloud.status().code() ==
-                               absl::StatusCode::kInvalidArgument &&
-                           s < 1.0
-                       ? 0
-                       : 1);
+        ::vantage::testing::ExitRefusedQuickly(
+            [&] { return ReadPointCloudFile(path, format).status(); });
       },
       ::testing::ExitedWithCode(0), message_regex);
 }
