@@ -24,7 +24,8 @@ class DaemonTest : public ::testing::Test {
     client_ = std::make_unique<Client>(daemon_->Channel());
   }
   void TearDown() override {
-    if (HasFailure() && daemon_) std::cerr << "--- vantaged log ---\n" << daemon_->Log();
+    if (HasFailure() && daemon_)
+      std::cerr << "--- vantaged log ---\n" << daemon_->Log();
   }
 
   TempDir dir_;

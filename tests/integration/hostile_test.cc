@@ -206,6 +206,33 @@ TEST_F(HostileTest, StalledAndSurplusUploadsAreCutOff) {
   EXPECT_EQ(BlobCount(), 1u);
 }
 
+TEST_F(HostileTest, UploadsBeyondTheIngestBudgetOrTheFreeDiskAreRefused) {
+  StartDaemon({"--ingest-memory-mb", "64"});
+  // 8 MB of CityJSON would need ~100 MB to validate: more than the budget.
+  std::string city =
+      R"({"type":"CityJSON","version":"2.0","transform":{"scale":[1,1,1],"translate":[0,0,0]},)"
+      R"("CityObjects":{},"vertices":[)";
+  while (city.size() < (8u << 20)) city += "[1,2,3],";
+  city += "[1,2,3]]}";
+  v1::Scene s;
+  const auto big = client_->Upload(city, v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
+                                   "big.city.json", &s, 1 << 20);
+  EXPECT_EQ(big.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+      << big.error_message();
+  EXPECT_THAT(big.error_message(), HasSubstr("ingest budget"));
+  EXPECT_FALSE(
+      UploadCsv(RandomWaypointsCsv(5, 9)).empty());  // small ones still go
+  ASSERT_EQ(daemon_->Terminate(), 0);
+  // A data dir whose disk would fall below the reserve refuses uploads.
+  StartDaemon({"--min-free-disk-mb", "1000000000"});
+  const auto full =
+      client_->Upload(RandomWaypointsCsv(5, 10), v1::SCENE_KIND_WAYPOINTS,
+                      "EPSG:28992", "w.csv", &s);
+  EXPECT_EQ(full.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
+  EXPECT_EQ(DetailsOf(full).reason, "DISK_FULL");
+  EXPECT_EQ(SceneCount(), 1);
+}
+
 TEST_F(HostileTest, WatchStreamsAreCappedPerClient) {
   StartDaemon({"--workers", "0", "--max-watch-streams-per-client", "2"});
   const std::string scene = UploadCsv(RandomWaypointsCsv(5, 4));
