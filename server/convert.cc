@@ -71,9 +71,13 @@ grpc::Status ToGrpc(const absl::Status& s) {
     default:
       break;
   }
+  // Messages may quote what a client sent (ids, file bytes): cap them so
+  // the trailers always fit gRPC's 8 KiB metadata limit.
+  const std::string message =
+      TruncateUtf8(std::string(s.message()), kMaxErrorMessageBytes);
   google::rpc::Status details;
   details.set_code(static_cast<int>(code));
-  details.set_message(std::string(s.message()));
+  details.set_message(message);
   google::rpc::ErrorInfo info;
   info.set_domain("vantage.v1");
   info.set_reason(ReasonOf(s).value_or(absl::StatusCodeToString(s.code())));
@@ -83,13 +87,12 @@ grpc::Status ToGrpc(const absl::Status& s) {
     google::rpc::BadRequest bad;
     for (const auto& [field, what] : violations) {
       auto* v = bad.add_field_violations();
-      v->set_field(field);
-      v->set_description(what);
+      v->set_field(TruncateUtf8(field, 128));
+      v->set_description(TruncateUtf8(what, 256));
     }
     details.add_details()->PackFrom(bad);
   }
-  return grpc::Status(code, std::string(s.message()),
-                      details.SerializeAsString());
+  return grpc::Status(code, message, details.SerializeAsString());
 }
 
 std::string ToJson(const google::protobuf::Message& message) {
@@ -187,6 +190,14 @@ void ToProto(const storage::SceneRecord& r, v1::Scene* out) {
   SetTimestamp(r.created_at_ms, out->mutable_created_at());
 }
 
+std::string TruncateUtf8(const std::string& s, size_t max_bytes) {
+  if (s.size() <= max_bytes) return s;
+  size_t n = max_bytes;
+  // Back off continuation bytes so the cut never splits a character.
+  while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+  return s.substr(0, n) + "...";
+}
+
 void ToProto(const storage::JobRecord& r,
              const std::vector<storage::ArtifactInfo>& artifacts,
              bool with_result, v1::Job* out) {
@@ -200,7 +211,8 @@ void ToProto(const storage::JobRecord& r,
   for (const auto& [k, v] : r.labels) (*out->mutable_labels())[k] = v;
   out->set_attempt(r.attempt);
   out->set_max_attempts(r.max_attempts);
-  out->set_error(r.error);
+  out->set_error(with_result ? r.error
+                             : TruncateUtf8(r.error, kMaxSummaryErrorBytes));
   if (!r.progress_json.empty())
     (void)FromJson(r.progress_json, out->mutable_progress(), true);
   if (with_result && !r.result_json.empty())

@@ -47,6 +47,15 @@ void ToProto(const storage::JobRecord& record,
              const std::vector<storage::ArtifactInfo>& artifacts,
              bool with_result, v1::Job* out);
 v1::RouteOutcome ToProto(routing::TspOutcome outcome);
+
+// ListJobs summaries cut the error message to this many bytes (GetJob has
+// it whole), so that a page stays far below a stock client's 4 MiB.
+inline constexpr size_t kMaxSummaryErrorBytes = 1024;
+// Error messages sent to clients are cut to this (trailers must fit 8 KiB).
+inline constexpr size_t kMaxErrorMessageBytes = 2048;
+// `s` cut to at most `max_bytes` (+ "...") without splitting a UTF-8
+// character.
+std::string TruncateUtf8(const std::string& s, size_t max_bytes);
 // InvalidArgument / DataLoss if the stored payload does not parse.
 absl::Status ToProto(const storage::EventRecord& record, v1::JobEvent* out);
 void ToProto(const mission::Mission& mission, v1::Mission* out);

@@ -23,9 +23,21 @@ constexpr int kWatchBatch = 64;
 constexpr size_t kMaxLabels = 32;
 constexpr size_t kMaxLabelKey = 63;
 constexpr size_t kMaxLabelValue = 256;
+constexpr size_t kMaxLabelBytes = 4096;  // all keys and values together
+// A ListJobs page holds at most this many jobs whatever page_size asks
+// (AIP-158: a page may be shorter; the token continues): 250 worst-case
+// summaries (4 KiB labels, 1 KiB error) are about 1.5 MiB.
+constexpr int kMaxJobsPerPage = 250;
 
 absl::Status ValidateLabels(
     const google::protobuf::Map<std::string, std::string>& labels) {
+  size_t bytes = 0;
+  for (const auto& [k, v] : labels) bytes += k.size() + v.size();
+  if (bytes > kMaxLabelBytes) {
+    return params::FieldError(
+        "labels",
+        StrCat("at most ", kMaxLabelBytes, " bytes of keys and values in all"));
+  }
   if (labels.size() > kMaxLabels)
     return params::FieldError("labels",
                               StrCat("at most ", kMaxLabels, " labels"));
@@ -76,7 +88,9 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
     if (!job.ok()) {
       std::lock_guard<std::recursive_mutex> lock(core_->mu);
       core_->finished = true;
-      Finish(ToGrpc(job.status()));
+      Finish(ToGrpc(absl::IsNotFound(job.status())
+                        ? WithReason(job.status(), "JOB_NOT_FOUND")
+                        : job.status()));
       return;
     }
     std::weak_ptr<Core> weak = core_;
@@ -320,7 +334,9 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
     return FinishUnary(
         ctx, params::FieldError("page_size", "must be in [0, 1000] (0: 100)"));
   }
-  const int size = req->page_size() == 0 ? kDefaultPageSize : req->page_size();
+  const int size =
+      std::min(req->page_size() == 0 ? kDefaultPageSize : req->page_size(),
+               kMaxJobsPerPage);
   auto page = deps_.store->ListJobs(filter, size, req->page_token());
   if (page.ok()) {
     // Summaries: no result, no artifact list (GetJob has both).

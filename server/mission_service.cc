@@ -2,6 +2,7 @@
 
 #include "core/common/params.h"
 #include "core/common/status_macros.h"
+#include "core/common/status_reason.h"
 #include "core/common/strings.h"
 #include "core/mission/mission_io.h"
 #include "server/convert.h"
@@ -15,7 +16,13 @@ namespace {
 absl::StatusOr<mission::Mission> LoadMission(const ServiceDeps& deps,
                                              const std::string& job_id,
                                              int uav_index) {
-  ASSIGN_OR_RETURN(const storage::JobRecord job, deps.store->GetJob(job_id));
+  auto found = deps.store->GetJob(job_id);
+  if (!found.ok()) {
+    return absl::IsNotFound(found.status())
+               ? WithReason(found.status(), "JOB_NOT_FOUND")
+               : found.status();
+  }
+  const storage::JobRecord& job = *found;
   if (job.state != storage::JobState::kSucceeded) {
     return absl::FailedPreconditionError(
         StrCat("job '", job_id, "' is ", storage::JobStateName(job.state),

@@ -34,6 +34,10 @@ absl::Status ValidateMetadata(const v1::SceneMetadata& m) {
   return absl::OkStatus();
 }
 
+std::string CanonicalCrs(const std::string& crs) {
+  return geo::IsLocalCrs(crs) ? std::string("LOCAL") : ToUpper(crs);
+}
+
 // Free bytes on the file system of `dir`; -1 if unknown.
 int64_t FreeDiskBytes(const std::string& dir) {
   struct statvfs st {};
@@ -58,6 +62,7 @@ class UploadReactor final
                 v1::Scene* response)
       : service_(service),
         deps_(service->deps_),
+        ctx_(ctx),
         peer_(ctx->peer()),
         response_(response) {
     last_activity_ms_ = deps_.clock();
@@ -100,7 +105,6 @@ class UploadReactor final
       FinishLocked(s);
       return;
     }
-    if (reused_) return;  // answered with the scene stored before
     StartRead(&request_);
   }
 
@@ -123,9 +127,10 @@ class UploadReactor final
     if (finished_ || validating_) return;
     if (now_ms - last_activity_ms_ > deps_.upload_idle_timeout_ms) {
       FinishLocked(WithReason(
-          absl::DeadlineExceededError(StrCat(
-              "upload idle for more than ", deps_.upload_idle_timeout_ms / 1000,
-              " s; nothing stored")),
+          absl::DeadlineExceededError(
+              StrCat("upload idle for more than ",
+                     static_cast<double>(deps_.upload_idle_timeout_ms) / 1000,
+                     " s; nothing stored")),
           "UPLOAD_IDLE"));
     }
   }
@@ -145,13 +150,15 @@ class UploadReactor final
       if (!metadata_.idempotency_key().empty()) {
         ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(
                                             metadata_.idempotency_key()));
+        // A retry of a stored upload: read it to its finish message and
+        // answer with the stored scene if it is the same upload, refuse it
+        // if the key was used for something else.
         if (existing) {
-          spdlog::info("upload from {}: idempotency key matches scene {}",
-                       peer_, existing->id);
-          ToProto(*existing, response_);
-          reused_ = true;
-          FinishLocked(absl::OkStatus());
-          return absl::OkStatus();
+          if (existing->kind != kind_ ||
+              existing->crs != CanonicalCrs(metadata_.crs())) {
+            return KeyReused(*existing, "kind or CRS");
+          }
+          existing_ = std::move(*existing);
         }
       }
       RETURN_IF_ERROR(CheckDisk(0));
@@ -210,9 +217,33 @@ class UploadReactor final
     return absl::OkStatus();
   }
 
+  absl::Status KeyReused(const storage::SceneRecord& first,
+                         std::string_view what) {
+    return WithReason(
+        absl::AlreadyExistsError(StrCat("idempotency key '",
+                                        EscapeForLog(first.idempotency_key),
+                                        "' was already used for scene ",
+                                        first.id, " with a different ", what)),
+        "IDEMPOTENCY_KEY_REUSED");
+  }
+
   // mu_ held. Checks size and checksum, then hands validation to the
   // ingest executor.
   void Complete() {
+    if (existing_) {
+      // The same bytes as the stored scene (size and the client's SHA-256):
+      // the first upload's answer was lost; do not store it twice.
+      if (existing_->size_bytes == finish_.total_bytes() &&
+          existing_->sha256 == ToLower(finish_.sha256())) {
+        spdlog::info("upload from {}: idempotent retry of scene {}", peer_,
+                     existing_->id);
+        ToProto(*existing_, response_);
+        FinishLocked(absl::OkStatus());
+      } else {
+        FinishLocked(KeyReused(*existing_, "payload"));
+      }
+      return;
+    }
     if (writer_->size() == 0) {
       FinishLocked(
           absl::InvalidArgumentError("empty scene: no bytes uploaded"));
@@ -262,9 +293,22 @@ class UploadReactor final
       s = absl::InternalError(
           "validation failed with a non-standard exception");
     }
-    std::lock_guard<std::mutex> lock(mu_);
-    validating_ = false;
-    FinishLocked(s);
+    // Finish() must be the last touch of this reactor: once it is called
+    // with no operation pending, gRPC may run OnDone and delete it on
+    // another thread, so the lock is released first.
+    grpc::Status status;
+    {
+      std::lock_guard<std::mutex> lock(mu_);
+      validating_ = false;
+      if (finished_) return;
+      finished_ = true;
+      if (!s.ok())
+        spdlog::info("upload from {} rejected: {}", peer_,
+                     EscapeForLog(s.ToString()));
+      writer_.reset();
+      status = ToGrpc(s);
+    }
+    Finish(status);
   }
 
   absl::Status ValidateAndStore(const std::string& format) {
@@ -281,6 +325,18 @@ class UploadReactor final
       ASSIGN_OR_RETURN(const IngestResult ingest,
                        IngestScene(kind_, format, FileNameOf(metadata_),
                                    writer_->temp_path()));
+      {
+        // A broken stream after the finish message (client killed, RST,
+        // server shutting down) also ends the reads as a half-close would;
+        // only the call's cancellation tells them apart. The client gave up
+        // or was told nothing was stored: store nothing.
+        std::lock_guard<std::mutex> lock(mu_);
+        if (cancelled_ || ctx_->IsCancelled()) {
+          return absl::CancelledError(
+              "upload cancelled or broken before it was stored; nothing "
+              "stored");
+        }
+      }
       return Store(ingest);
     }();
   }
@@ -291,8 +347,7 @@ class UploadReactor final
     rec.name = metadata_.name();
     rec.kind = kind_;
     rec.format = ingest.format;
-    rec.crs = geo::IsLocalCrs(metadata_.crs()) ? std::string("LOCAL")
-                                               : ToUpper(metadata_.crs());
+    rec.crs = CanonicalCrs(metadata_.crs());
     rec.size_bytes = writer_->size();
     rec.blob_id = rec.id;
     rec.stats_json = ToJson(ingest.stats);
@@ -306,6 +361,8 @@ class UploadReactor final
         ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(
                                             rec.idempotency_key));
         if (existing) {
+          if (existing->sha256 != rec.sha256)
+            return KeyReused(*existing, "payload");
           ToProto(*existing, response_);
           return absl::OkStatus();
         }
@@ -336,6 +393,7 @@ class UploadReactor final
 
   SceneService* service_;
   const ServiceDeps& deps_;
+  grpc::CallbackServerContext* const ctx_;
   const std::string peer_;
   v1::Scene* response_;
   std::mutex mu_;
@@ -350,7 +408,7 @@ class UploadReactor final
   bool finished_ = false;
   bool cancelled_ = false;
   bool validating_ = false;
-  bool reused_ = false;
+  std::optional<storage::SceneRecord> existing_;
 };
 
 SceneService::SceneService(ServiceDeps deps, IngestExecutor* ingest)
@@ -409,7 +467,9 @@ grpc::ServerUnaryReactor* SceneService::GetScene(
     v1::Scene* resp) {
   auto scene = deps_.store->GetScene(req->scene_id());
   if (scene.ok()) ToProto(*scene, resp);
-  return FinishUnary(ctx, scene.status());
+  return FinishUnary(ctx, absl::IsNotFound(scene.status())
+                              ? WithReason(scene.status(), "SCENE_NOT_FOUND")
+                              : scene.status());
 }
 
 grpc::ServerUnaryReactor* SceneService::ListScenes(
@@ -435,7 +495,9 @@ grpc::ServerUnaryReactor* SceneService::DeleteScene(
     }
     spdlog::info("scene {} deleted by {}", deleted->id, ctx->peer());
   }
-  return FinishUnary(ctx, deleted.status());
+  return FinishUnary(ctx, absl::IsNotFound(deleted.status())
+                              ? WithReason(deleted.status(), "SCENE_NOT_FOUND")
+                              : deleted.status());
 }
 
 }  // namespace vantage::server

@@ -147,12 +147,16 @@ void WorkerPool::Stop() {
 
 void WorkerPool::WorkerLoop(int index) {
   const std::string owner = fmt::format("{}/w{}", owner_prefix_, index);
+  // Only the job types this build runs (a newer replica's types stay queued).
+  std::vector<std::string> types;
+  for (const JobKind& k : JobKinds()) types.push_back(k.name);
   while (true) {
     {
       std::lock_guard<std::mutex> lock(mu_);
       if (stopping_) return;
     }
-    auto leased = store_->LeaseNextJob(owner, clock_(), options_.lease_ms);
+    auto leased =
+        store_->LeaseNextJob(owner, clock_(), options_.lease_ms, types);
     if (!leased.ok()) {
       spdlog::error("worker {}: lease failed: {}", owner, leased.status());
     } else if (leased->has_value()) {
@@ -273,9 +277,15 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
         storage::StateEventJson(done.state, job.attempt, done.error));
     write = store_->CompleteJob(job.id, owner, done, now);
     spdlog::warn("[job {}] failed after {:.2f} s: {}", job.id, secs,
-                 output.status());
+                 EscapeForLog(output.status().ToString(), 2000));
   }
-  if (!write.ok() && !absl::IsFailedPrecondition(write) &&
+  // Only refusals that repeat on every attempt (the result itself is bad);
+  // a busy or unavailable store is transient: the lease expires, the job
+  // re-runs.
+  const bool deterministic = absl::IsInvalidArgument(write) ||
+                             absl::IsResourceExhausted(write) ||
+                             absl::IsOutOfRange(write);
+  if (!write.ok() && deterministic &&
       done.state == storage::JobState::kSucceeded) {
     // A result the store refuses (too large, unencodable) fails the same way
     // on every attempt: record that instead of letting the lease expire and

@@ -141,10 +141,14 @@ class JobQueue {
   virtual absl::Status DeleteJob(const std::string& id) = 0;
 
   // --- queue (lease protocol) ---
-  // Takes the oldest QUEUED job: RUNNING, attempt + 1, leased to `owner`
-  // until now + lease_ms, with a state event. nullopt if none is queued.
+  // Takes the oldest QUEUED job of one of `types` (empty: any type):
+  // RUNNING, attempt + 1, leased to `owner` until now + lease_ms, with a
+  // state event. nullopt if none is queued. A replica passes the job types
+  // it can run, so during a rolling update an older one leaves newer job
+  // types to the replicas that know them.
   virtual absl::StatusOr<std::optional<JobRecord>> LeaseNextJob(
-      const std::string& owner, int64_t now_ms, int64_t lease_ms) = 0;
+      const std::string& owner, int64_t now_ms, int64_t lease_ms,
+      const std::vector<std::string>& types) = 0;
   // Extends the lease; returns whether cancel was requested.
   // FailedPrecondition if `owner` no longer holds the lease (then the worker
   // must stop without writing).

@@ -39,6 +39,15 @@ grpc::Status IdleWatchdog::Explain(const grpc::Status& status) const {
                   std::chrono::duration<double>(idle_).count()));
 }
 
+void IdleWatchdog::SetIdle(std::chrono::milliseconds idle) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    idle_ = idle;
+    last_ = std::chrono::steady_clock::now();
+  }
+  cv_.notify_all();
+}
+
 void IdleWatchdog::Run() {
   std::unique_lock lock(mu_);
   while (!stop_) {

@@ -61,6 +61,9 @@ class IdleWatchdog {
   IdleWatchdog& operator=(const IdleWatchdog&) = delete;
 
   void Touch();
+  // Changes the limit from now on (e.g. longer while the server validates
+  // an upload: that silence is work, not a stall).
+  void SetIdle(std::chrono::milliseconds idle);
   bool fired() const;
 
   // The call's final status, with the CANCELLED of a watchdog cancel turned
@@ -71,7 +74,7 @@ class IdleWatchdog {
   void Run();
 
   grpc::ClientContext* const call_;
-  const std::chrono::milliseconds idle_;
+  std::chrono::milliseconds idle_;
   mutable std::mutex mu_;
   std::condition_variable cv_;
   std::chrono::steady_clock::time_point last_;

@@ -59,7 +59,9 @@ void Context::Note(std::string_view text) const {
 int Context::Report(const ErrorReport& report, int exit_code) const {
   std::fflush(stdout);
   if (flags_.json) {
-    fmt::print(stderr, "{}\n", FormatErrorJson(report).dump());
+    fmt::print(stderr, "{}\n",
+               FormatErrorJson(report).dump(
+                   -1, ' ', false, nlohmann::json::error_handler_t::replace));
   } else {
     fmt::print(stderr, "{}\n", FormatErrorText(report));
   }

@@ -31,7 +31,13 @@ std::string SafeFileName(std::string_view suggested,
   const size_t slash = suggested.rfind('/');
   const std::string_view base =
       slash == std::string_view::npos ? suggested : suggested.substr(slash + 1);
-  if (base.empty() || base == "." || base == "..") return std::string(fallback);
+  // No hidden files (a server must not drop a .bashrc into --out-dir ~) and
+  // no control bytes (they would reach the terminal when the name is shown).
+  if (base.empty() || base.front() == '.') return std::string(fallback);
+  for (const char c : base) {
+    if (static_cast<unsigned char>(c) < 0x20 || c == 0x7f)
+      return std::string(fallback);
+  }
   return std::string(base);
 }
 

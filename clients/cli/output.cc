@@ -35,7 +35,8 @@ void PrintJson(const google::protobuf::Message& message) {
 }
 
 void PrintJson(const nlohmann::json& value) {
-  fmt::print("{}\n", value.dump(2));
+  fmt::print("{}\n", value.dump(2, ' ', false,
+                                nlohmann::json::error_handler_t::replace));
 }
 
 std::string HumanBytes(double bytes) {

@@ -71,7 +71,8 @@ std::string Expected(const FieldDescriptor& field) {
 absl::Status WrongType(const std::string& key, const FieldDescriptor& field,
                        const Json& value) {
   return absl::InvalidArgumentError(fmt::format(
-      "param '{}' takes {}, got {}", key, Expected(field), value.dump()));
+      "param '{}' takes {}, got {}", key, Expected(field),
+      value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
 }
 
 // An integral JSON number within [lo, hi]; std::nullopt otherwise.

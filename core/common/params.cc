@@ -41,8 +41,10 @@ std::string ParamInfo::DefaultText() const {
     case ParamType::kBool:
       return default_value != 0 ? "true" : "false";
     case ParamType::kEnum: {
-      const auto i = static_cast<size_t>(default_value);
-      return i < choices.size() ? choices[i] : "";
+      if (!(default_value >= 0 &&
+            default_value < static_cast<double>(choices.size())))
+        return "";
+      return choices[static_cast<size_t>(default_value)];
     }
     case ParamType::kVec3:
       return has_default ? "set" : "none";
@@ -95,12 +97,30 @@ void ValidateVisitor::Enum(std::string_view name, int& index,
 }
 void ValidateVisitor::OptionalVec3(std::string_view name,
                                    std::optional<Eigen::Vector3d>& value,
-                                   const Spec&) {
-  if (value && !value->allFinite()) Fail(name, "must have finite x, y, z");
+                                   const Spec& spec) {
+  if (value && !value->allFinite()) {
+    Fail(name, "must have finite x, y, z");
+  } else if (value &&
+             (value->minCoeff() < spec.min || value->maxCoeff() > spec.max)) {
+    ParamInfo info;
+    info.min = spec.min;
+    info.max = spec.max;
+    Fail(name, StrCat("x, y, z must be in ", info.RangeText(),
+                      spec.unit.empty() ? "" : " ", spec.unit));
+  }
 }
 
 void ValidateVisitor::Fail(std::string_view field, std::string description) {
-  violations_.emplace_back(std::string(field), std::move(description));
+  // Tabs and newlines delimit the payload; a field name may echo a client's
+  // label key.
+  const auto clean = [](std::string t) {
+    for (char& c : t) {
+      if (c == '\t' || c == '\n' || c == '\r') c = ' ';
+    }
+    return t;
+  };
+  violations_.emplace_back(clean(std::string(field)),
+                           clean(std::move(description)));
 }
 
 absl::Status ValidateVisitor::status() const {

@@ -80,7 +80,7 @@ template <typename V, typename E, size_t N>
 void VisitEnum(V& v, std::string_view name, E& value,
                const Choice<E> (&choices)[N], const Spec& spec) {
   std::vector<std::string_view> names;
-  int index = 0;
+  int index = -1;  // a value outside the table stays -1: invalid, not choice 0
   for (size_t i = 0; i < N; ++i) {
     names.push_back(choices[i].name);
     if (choices[i].value == value) index = static_cast<int>(i);

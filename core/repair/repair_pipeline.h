@@ -88,6 +88,8 @@ struct RepairParams {
     v.OptionalVec3(
         "takeoff", takeoff,
         {.unit = "m",
+         .min = -1e8,
+         .max = 1e8,
          .help = "start (and by default end) of the flight, scene CRS; "
                  "without it a closed tour of the viewpoints"});
     v.Bool("return_to_takeoff", return_to_takeoff,

@@ -33,6 +33,8 @@ struct RouteRequest {
     v.OptionalVec3(
         "takeoff", takeoff,
         {.unit = "m",
+         .min = -1e8,
+         .max = 1e8,
          .help = "start (and by default end) of the flight, scene CRS; "
                  "without it a closed tour from the first waypoint"});
     v.Bool("return_to_takeoff", return_to_takeoff,

@@ -70,17 +70,24 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
   for (size_t r = 0; r < kind.roles.size(); ++r) {
     const SceneRole& role = kind.roles[r];
     bool found = false;
+    // The first unused scene of the role's kind whose format fits; a scene
+    // of the kind in a wrong format is only an error when no other fits.
+    const storage::SceneRecord* wrong_format = nullptr;
     for (size_t s = 0; s < scenes.size() && !found; ++s) {
       if (used[s] || scenes[s].kind != role.kind) continue;
       if (!FormatFits(role, scenes[s].format)) {
-        return absl::FailedPreconditionError(
-            StrCat("scene '", scenes[s].id, "' is ", scenes[s].format, "; the ",
-                   role.name, " of a ", kind.name, " job must be one of ",
-                   fmt::format("{}", fmt::join(role.formats, ", "))));
+        if (wrong_format == nullptr) wrong_format = &scenes[s];
+        continue;
       }
       by_role[r] = std::move(scenes[s]);
       used[s] = true;
       found = true;
+    }
+    if (!found && wrong_format != nullptr) {
+      return absl::FailedPreconditionError(StrCat(
+          "scene '", wrong_format->id, "' is ", wrong_format->format, "; the ",
+          role.name, " of a ", kind.name, " job must be one of ",
+          fmt::format("{}", fmt::join(role.formats, ", "))));
     }
     if (!found) {
       std::string got;

@@ -39,22 +39,36 @@ absl::Status FinishCancelledTx(sqlite3* db, const std::string& job_id,
 }
 
 absl::StatusOr<std::optional<JobRecord>> SqliteStore::LeaseNextJob(
-    const std::string& owner, int64_t now_ms, int64_t lease_ms) {
+    const std::string& owner, int64_t now_ms, int64_t lease_ms,
+    const std::vector<std::string>& types) {
+  // "AND type IN (?, ?, ...)" when the caller runs only some job types.
+  std::string only;
+  if (!types.empty()) {
+    only = " AND type IN (";
+    for (size_t i = 0; i < types.size(); ++i) only += i == 0 ? "?" : ", ?";
+    only += ")";
+  }
+  const auto bind_types = [&](Stmt& st) {
+    for (size_t i = 0; i < types.size(); ++i)
+      st.Bind(static_cast<int>(i + 1), types[i]);
+  };
   auto c = pool_->Acquire();
   sqlite3* db = c.db();
   // Cheap read first: idle workers poll, and most polls find nothing.
   {
-    ASSIGN_OR_RETURN(
-        const int64_t any,
-        QueryInt(db, "SELECT EXISTS (SELECT 1 FROM jobs WHERE state = 1)"));
-    if (!any) return std::optional<JobRecord>();
+    Stmt any(db,
+             "SELECT EXISTS (SELECT 1 FROM jobs WHERE state = 1" + only + ")");
+    bind_types(any);
+    ASSIGN_OR_RETURN(const bool row, any.Step());
+    if (!row || any.Int(0) == 0) return std::optional<JobRecord>();
   }
   WriteTxn txn(db);
   RETURN_IF_ERROR(txn.status());
   while (true) {
     Stmt q(db,
-           "SELECT id, attempt, cancel_requested FROM jobs WHERE state = 1 "
-           "ORDER BY created_at_ms, rowid LIMIT 1");
+           "SELECT id, attempt, cancel_requested FROM jobs WHERE state = 1" +
+               only + " ORDER BY created_at_ms, rowid LIMIT 1");
+    bind_types(q);
     ASSIGN_OR_RETURN(const bool row, q.Step());
     if (!row) {
       RETURN_IF_ERROR(txn.Commit());  // keeps the cancellations below

@@ -51,7 +51,8 @@ class SqliteStore final : public Store {
 
   // --- JobQueue: lease protocol (queue.cc) ---
   absl::StatusOr<std::optional<JobRecord>> LeaseNextJob(
-      const std::string& owner, int64_t now_ms, int64_t lease_ms) override;
+      const std::string& owner, int64_t now_ms, int64_t lease_ms,
+      const std::vector<std::string>& types) override;
   absl::StatusOr<bool> Heartbeat(const std::string& job_id,
                                  const std::string& owner, int64_t now_ms,
                                  int64_t lease_ms) override;

@@ -12,6 +12,7 @@
 #include <fstream>
 #include <thread>
 
+#include "storage/sqlite/sqlite_store.h"
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
 #include "tests/integration/daemon_test.h"
@@ -93,6 +94,15 @@ TEST_F(HostileTest, AnUploadRetriedWithItsIdempotencyKeyIsStoredOnce) {
   EXPECT_EQ(a, b);
   EXPECT_EQ(SceneCount(), 1);
   EXPECT_NE(UploadCsv(csv, "upload-8"), a);
+  // The same key with other bytes is refused, naming the first scene.
+  v1::Scene other;
+  const auto st = client_->Upload(
+      RandomWaypointsCsv(11, 2), v1::SCENE_KIND_WAYPOINTS, "EPSG:28992",
+      "w.csv", &other, 64 * 1024, "", UploadEnd::kFinish, "upload-7");
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::ALREADY_EXISTS);
+  EXPECT_THAT(st.error_message(), HasSubstr(a));
+  EXPECT_EQ(DetailsOf(st).reason, "IDEMPOTENCY_KEY_REUSED");
+  EXPECT_EQ(SceneCount(), 2);
 }
 
 // Before: nlohmann's type_error escaped the reader, gRPC swallowed it, the
@@ -233,9 +243,26 @@ TEST_F(HostileTest, UploadsBeyondTheIngestBudgetOrTheFreeDiskAreRefused) {
   EXPECT_EQ(SceneCount(), 1);
 }
 
-TEST_F(HostileTest, WatchStreamsAreCappedPerClient) {
-  StartDaemon({"--workers", "0", "--max-watch-streams-per-client", "2"});
-  const std::string scene = UploadCsv(RandomWaypointsCsv(5, 4));
+class WatchCapTest
+    : public DaemonTest,
+      public ::testing::WithParamInterface<std::vector<std::string>> {};
+
+INSTANTIATE_TEST_SUITE_P(
+    PerClientAndTotal, WatchCapTest,
+    ::testing::Values(std::vector<std::string>{"--max-watch-streams-per-client",
+                                               "2"},
+                      std::vector<std::string>{"--max-watch-streams", "2"}));
+
+TEST_P(WatchCapTest, TheThirdStreamIsRefused) {
+  std::vector<std::string> args = {"--workers", "0"};
+  args.insert(args.end(), GetParam().begin(), GetParam().end());
+  StartDaemon(args);
+  v1::Scene scene_out;
+  ASSERT_TRUE(client_
+                  ->Upload(RandomWaypointsCsv(5, 4), v1::SCENE_KIND_WAYPOINTS,
+                           "EPSG:28992", "w.csv", &scene_out)
+                  .ok());
+  const std::string scene = scene_out.id();
   const std::string id = client_->SubmitRoute(scene, v1::RouteParams());
   ASSERT_FALSE(id.empty());
   std::vector<std::unique_ptr<grpc::ClientContext>> ctxs;
@@ -259,6 +286,40 @@ TEST_F(HostileTest, WatchStreamsAreCappedPerClient) {
   EXPECT_EQ(DetailsOf(st).reason, "TOO_MANY_STREAMS");
   for (int i = 0; i < 2; ++i) ctxs[i]->TryCancel();
   for (int i = 0; i < 2; ++i) readers[i]->Finish();
+}
+
+// Before: an event the server could not convert was re-read forever and
+// the stream never ended.
+TEST_F(HostileTest, AnUnreadableEventIsSkippedNotReReadForever) {
+  StartDaemon();
+  v1::RouteParams p;
+  p.set_max_iterations(50);
+  const std::string id =
+      client_->SubmitRoute(UploadCsv(RandomWaypointsCsv(10, 11)), p);
+  v1::Job job;
+  ASSERT_TRUE(client_->WaitFor(
+      id, [](const v1::Job& j) { return j.state() == v1::JOB_STATE_SUCCEEDED; },
+      std::chrono::seconds(30), &job));
+  ASSERT_EQ(daemon_->Terminate(), 0);
+  {
+    // Another version (or a bit flip) left an event this build cannot read.
+    auto store = storage::OpenSqliteStore(dir_.File("data") + "/vantage.db");
+    ASSERT_TRUE(store.ok()) << store.status();
+    ASSERT_TRUE((*store)->AppendEvent(id, "", "from-the-future", "{}", 1).ok());
+    ASSERT_TRUE(
+        (*store)
+            ->AppendEvent(id, "", storage::kEventProgress, "not json", 2)
+            .ok());
+  }
+  ASSERT_TRUE(daemon_->Start());
+  client_ = std::make_unique<Client>(daemon_->Channel());
+  std::vector<v1::JobEvent> events;
+  const auto st =
+      client_->Watch(id, 0, &events, SIZE_MAX, std::chrono::seconds(15));
+  EXPECT_TRUE(st.ok()) << st.error_message();
+  ASSERT_FALSE(events.empty());
+  EXPECT_EQ(events.back().state().state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(events.back().seq(), job.last_event_seq());
 }
 
 // Before: a zero-length vantage.db was taken as a fresh database and the
@@ -285,7 +346,10 @@ TEST_F(HostileTest, AWipedDatabaseFileNeverCostsThePayloads) {
 // Before: the reaper re-queued a job whose cancel was requested while its
 // worker was dead, and it ran again.
 TEST_F(HostileTest, AJobCancelledWhileItsWorkerWasDeadStaysCancelled) {
-  StartDaemon({"--lease-seconds", "2"});
+  // The restart (with its quick_check after the kill) and the cancel must
+  // come before the dead worker's lease expires: 6 s leaves room on a
+  // loaded machine or under sanitizers.
+  StartDaemon({"--lease-seconds", "6"});
   const std::string scene = UploadCsv(RandomWaypointsCsv(2000, 6));
   v1::RouteParams p;
   p.set_time_budget_s(60);

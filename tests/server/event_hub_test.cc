@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <atomic>
+#include <cstdlib>
 #include <thread>
 
 namespace vantage::server {
@@ -70,10 +71,11 @@ TEST(EventHub, CallbackMayUnsubscribeItself) {
 // store reads.
 TEST(EventHub, TickerWakesOnlyJobsWhoseSeqMoved) {
   std::atomic<int64_t> seq_a{5};
-  std::atomic<int> probes{0};
+  std::atomic<int> probes{0}, probes_a{0}, probes_b{0};
   EventHub hub(std::chrono::milliseconds(5),
                [&](const std::string& id) -> int64_t {
                  ++probes;
+                 ++(id == "a" ? probes_a : probes_b);
                  return id == "a" ? seq_a.load() : 7;
                });
   std::atomic<int> a{0}, b{0};
@@ -95,11 +97,11 @@ TEST(EventHub, TickerWakesOnlyJobsWhoseSeqMoved) {
   }
   EXPECT_EQ(a.load(), 2);
   EXPECT_EQ(b.load(), 50);
-  // Probes are per job (2 jobs), not per watcher (51).
+  // Probes are per job, not per watcher: job b with its 50 watchers is
+  // asked as often as job a with one (within the tick in progress).
   std::this_thread::sleep_for(std::chrono::milliseconds(50));
-  const int ticks = (probes.load() - probes_idle) / 2;
-  EXPECT_GT(ticks, 0);
-  EXPECT_LE(probes.load() - probes_idle, 2 * ticks + 2);
+  EXPECT_GT(probes_a.load(), 4);
+  EXPECT_LE(std::abs(probes_b.load() - probes_a.load()), 1);
   EXPECT_EQ(hub.size(), 51u);
 }
 

@@ -76,5 +76,49 @@ TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
   EXPECT_EQ(clusters.clusters_size(), 2000);
 }
 
+// GetJob through the real conversion: a record as the store returns it,
+// with worst-case labels and a long error, plus the artifact list.
+TEST(JobToProto, AGetJobOfTheLargestRepairResultAndAListPageFitAStockClient) {
+  repair::RepairResult r;
+  for (int i = 0; i < 10000; ++i) {
+    detect::Roi roi;
+    roi.building_id = "b" + std::to_string(i);
+    roi.polygon.push_back({{0, 0}, {1, 0}, {1, 1}});
+    r.detection.rois.push_back(roi);
+  }
+  const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  storage::JobRecord rec;
+  rec.id = "job-1";
+  rec.type = "repair";
+  rec.state = storage::JobState::kFailed;
+  rec.params_json = "{\"gsd_m\":0.01}";
+  for (int i = 0; i < 32; ++i)
+    rec.labels["key_" + std::to_string(i)] = std::string(120, 'v');
+  rec.error = std::string(200000, 'e') + "\xc3\xa9";  // a 200 kB reader message
+  rec.result_json = ToJson(out.result);
+  std::vector<storage::ArtifactInfo> artifacts;
+  for (const auto& a : out.artifacts)
+    artifacts.push_back(
+        {a.name, a.media_type, static_cast<int64_t>(a.data.size())});
+  v1::Job job;
+  ToProto(rec, artifacts, /*with_result=*/true, &job);
+  EXPECT_EQ(job.result().repair().roi_count(), 10000);
+  EXPECT_EQ(job.repair().gsd_m(), 0.01);
+  EXPECT_EQ(job.artifacts_size(), 4);
+  EXPECT_LT(job.ByteSizeLong(), 1u << 20);
+  v1::Job summary;
+  ToProto(rec, {}, /*with_result=*/false, &summary);
+  EXPECT_FALSE(summary.has_result());
+  EXPECT_LE(summary.error().size(), kMaxSummaryErrorBytes + 3);
+  // The largest ListJobs page (250 such summaries) stays below 4 MiB.
+  EXPECT_LT(250 * summary.ByteSizeLong(), 4u << 20);
+}
+
+TEST(TruncateUtf8, NeverSplitsACharacter) {
+  EXPECT_EQ(TruncateUtf8("abc", 5), "abc");
+  EXPECT_EQ(TruncateUtf8("ab\xc3\xa9", 3), "ab...");
+  EXPECT_EQ(TruncateUtf8("abcdef", 3), "abc...");
+}
+
 }  // namespace
 }  // namespace vantage::server

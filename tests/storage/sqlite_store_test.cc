@@ -286,7 +286,7 @@ TEST(OpenSqliteStore, MigratesAVersion1DatabaseForward) {
     labelled.labels = {{"work_order", "WO-1"}};
     ASSERT_OK(store.SubmitJob(labelled, 3));
     // The old re-queued-after-cancel job is ended, never started again.
-    auto leased = store.LeaseNextJob("w", 10, 1000);
+    auto leased = store.LeaseNextJob("w", 10, 1000, {});
     ASSERT_OK(leased);
     ASSERT_TRUE(leased->has_value());
     EXPECT_EQ((*leased)->id, "job-ok");

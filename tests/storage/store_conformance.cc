@@ -301,7 +301,7 @@ TEST_P(StoreConformanceTest, ListsJobsByStateTypeAndLabels) {
 TEST_P(StoreConformanceTest, DeleteJobRemovesItsEventsArtifactsAndKey) {
   auto a = store_->SubmitJob(Job("s1", "k"), 1);
   ASSERT_OK(a);
-  auto leased = store_->LeaseNextJob("w", 2, 1000);
+  auto leased = store_->LeaseNextJob("w", 2, 1000, {});
   ASSERT_OK(leased);
   EXPECT_THAT(store_->DeleteJob(a->job.id),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
@@ -336,7 +336,7 @@ TEST_P(StoreConformanceTest, DeleteJobRemovesItsEventsArtifactsAndKey) {
 TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
   auto sub = store_->SubmitJob(Job("s1"), 1);
   ASSERT_OK(sub);
-  auto leased = store_->LeaseNextJob("w", 10, 1000);
+  auto leased = store_->LeaseNextJob("w", 10, 1000, {});
   ASSERT_OK(leased);
   ASSERT_TRUE(leased->has_value());
   const JobRecord& j = **leased;
@@ -345,7 +345,7 @@ TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
   EXPECT_EQ(j.lease_owner, "w");
   EXPECT_EQ(j.lease_expires_at_ms, 1010);
   EXPECT_EQ(j.started_at_ms, 10);
-  auto again = store_->LeaseNextJob("w2", 11, 1000);
+  auto again = store_->LeaseNextJob("w2", 11, 1000, {});
   ASSERT_OK(again);
   EXPECT_FALSE(again->has_value());
 
@@ -398,7 +398,7 @@ TEST_P(StoreConformanceTest, LeasesTheOldestQueuedJobFirst) {
   auto b = store_->SubmitJob(Job("s1"), 3);
   ASSERT_OK(a);
   ASSERT_OK(b);
-  auto first = store_->LeaseNextJob("w", 10, 1000);
+  auto first = store_->LeaseNextJob("w", 10, 1000, {});
   ASSERT_OK(first);
   ASSERT_TRUE(first->has_value());
   EXPECT_EQ((*first)->id, b->job.id);
@@ -408,7 +408,7 @@ TEST_P(StoreConformanceTest,
        ExpiredLeasesAreRequeuedThenFailedAfterMaxAttempts) {
   auto sub = store_->SubmitJob(Job("s1"), 1);  // max_attempts 2
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w1", 100, 1000));
+  ASSERT_OK(store_->LeaseNextJob("w1", 100, 1000, {}));
   auto n = store_->ReapExpiredLeases(1099);  // not yet expired
   ASSERT_OK(n);
   EXPECT_EQ(*n, 0);
@@ -420,7 +420,7 @@ TEST_P(StoreConformanceTest,
   EXPECT_EQ(j->attempt, 1);
   EXPECT_EQ(j->params_json, Job("s1").params_json);  // byte for byte
 
-  auto second = store_->LeaseNextJob("w2", 2000, 1000);
+  auto second = store_->LeaseNextJob("w2", 2000, 1000, {});
   ASSERT_OK(second);
   ASSERT_TRUE(second->has_value());
   EXPECT_EQ((*second)->attempt, 2);
@@ -440,7 +440,7 @@ TEST_P(StoreConformanceTest,
 TEST_P(StoreConformanceTest, ReleaseDoesNotCountTheAttempt) {
   auto sub = store_->SubmitJob(Job("s1"), 1);
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000));
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000, {}));
   EXPECT_THAT(store_->ReleaseJob(sub->job.id, "other", "shutdown", 20),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
   ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 20));
@@ -452,10 +452,32 @@ TEST_P(StoreConformanceTest, ReleaseDoesNotCountTheAttempt) {
   EXPECT_THAT(events->back().payload_json, HasSubstr("shutdown"));
 }
 
+// A replica leases only the job types it runs (rolling updates: an older
+// replica leaves a newer job type queued for the replicas that know it).
+TEST_P(StoreConformanceTest, LeaseTakesOnlyTheGivenTypes) {
+  NewJob future = Job("s1");
+  future.type = "reconstruct";
+  auto f = store_->SubmitJob(future, 1);
+  auto r = store_->SubmitJob(Job("s1"), 2);
+  ASSERT_OK(f);
+  ASSERT_OK(r);
+  auto none = store_->LeaseNextJob("old", 3, 1000, {"repair"});
+  ASSERT_OK(none);
+  EXPECT_FALSE(none->has_value());
+  auto leased = store_->LeaseNextJob("old", 3, 1000, {"repair", r->job.type});
+  ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
+  EXPECT_EQ((*leased)->id, r->job.id);  // not the older reconstruct job
+  auto any = store_->LeaseNextJob("new", 4, 1000, {});
+  ASSERT_OK(any);
+  ASSERT_TRUE(any->has_value());
+  EXPECT_EQ((*any)->id, f->job.id);
+}
+
 TEST_P(StoreConformanceTest, CancelQueuedAtOnceRunningCooperatively) {
   auto a = store_->SubmitJob(Job("s1"), 1);
   auto b = store_->SubmitJob(Job("s1"), 2);
-  auto leased = store_->LeaseNextJob("w", 3, 1000);  // takes a (oldest)
+  auto leased = store_->LeaseNextJob("w", 3, 1000, {});  // takes a (oldest)
   ASSERT_OK(leased);
   EXPECT_EQ((*leased)->id, a->job.id);
   auto cb = store_->RequestCancel(b->job.id, 4);
@@ -484,7 +506,7 @@ TEST_P(StoreConformanceTest, ReaperEndsACancelledJobInsteadOfRequeueingIt) {
   job.max_attempts = 3;
   auto sub = store_->SubmitJob(job, 1);
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 100));
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 100, {}));
   ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
   auto n = store_->ReapExpiredLeases(1000);
   ASSERT_OK(n);
@@ -496,7 +518,7 @@ TEST_P(StoreConformanceTest, ReaperEndsACancelledJobInsteadOfRequeueingIt) {
   EXPECT_EQ(j->lease_owner, "");
   EXPECT_THAT(store_->ListEvents(j->id, 0, 100)->back().payload_json,
               HasSubstr("CANCELLED"));
-  auto next = store_->LeaseNextJob("w2", 1001, 100);
+  auto next = store_->LeaseNextJob("w2", 1001, 100, {});
   ASSERT_OK(next);
   EXPECT_FALSE(next->has_value());
 }
@@ -508,7 +530,7 @@ TEST_P(StoreConformanceTest,
   job.max_attempts = 1;
   auto sub = store_->SubmitJob(job, 1);
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 100));
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 100, {}));
   ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
   ASSERT_OK(store_->ReapExpiredLeases(1000));
   EXPECT_EQ(store_->GetJob(sub->job.id)->state, JobState::kCancelled);
@@ -517,7 +539,7 @@ TEST_P(StoreConformanceTest,
 TEST_P(StoreConformanceTest, ReleaseEndsACancelledJobInsteadOfRequeueingIt) {
   auto sub = store_->SubmitJob(Job("s1"), 1);
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000));
+  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000, {}));
   ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
   ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 30));
   auto j = store_->GetJob(sub->job.id);
@@ -525,7 +547,7 @@ TEST_P(StoreConformanceTest, ReleaseEndsACancelledJobInsteadOfRequeueingIt) {
   EXPECT_EQ(j->state, JobState::kCancelled);
   EXPECT_THAT(store_->ListEvents(j->id, 0, 100)->back().payload_json,
               HasSubstr("CANCELLED"));
-  auto next = store_->LeaseNextJob("w2", 40, 1000);
+  auto next = store_->LeaseNextJob("w2", 40, 1000, {});
   ASSERT_OK(next);
   EXPECT_FALSE(next->has_value());
 }
@@ -541,7 +563,8 @@ TEST_P(StoreConformanceTest, TwoReplicasNeverLeaseAJobTwice) {
   for (int r = 0; r < 2; ++r) {
     threads.emplace_back([&, r] {
       while (true) {
-        auto j = stores[r]->LeaseNextJob("w" + std::to_string(r), 100, 1000);
+        auto j =
+            stores[r]->LeaseNextJob("w" + std::to_string(r), 100, 1000, {});
         if (!j.ok() || !j->has_value()) return;
         got[r].push_back((*j)->id);
       }
@@ -588,7 +611,7 @@ TEST_P(StoreConformanceTest, ListsArtifactsWithTypesAndSizesByName) {
   auto empty = store_->ListArtifacts(a->job.id);
   ASSERT_OK(empty);
   EXPECT_THAT(*empty, IsEmpty());
-  ASSERT_OK(store_->LeaseNextJob("w", 2, 1000));
+  ASSERT_OK(store_->LeaseNextJob("w", 2, 1000, {}));
   JobCompletion done;
   done.artifacts.push_back({"mission/1", "application/json", "{\"a\":1}"});
   done.artifacts.push_back(

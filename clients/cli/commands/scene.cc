@@ -134,8 +134,11 @@ UploadAttempt UploadOnce(Context& ctx, v1::SceneService::Stub& stub,
     watchdog.Touch();
   }
   writer->WritesDone();
-  // The server parses and validates the whole scene before it answers; that
-  // silence counts against the idle deadline too.
+  // The server now validates the whole scene (queued behind others under
+  // its memory budget) before it answers: that silence is work, so it gets
+  // ten times the idle limit, at least 10 minutes.
+  watchdog.SetIdle(std::max<std::chrono::milliseconds>(
+      10 * ctx.timeout(), std::chrono::minutes(10)));
   result.status = watchdog.Explain(writer->Finish());
   progress.Done();
   return result;

@@ -17,7 +17,13 @@ constexpr char kFallback[] = "job-1-uav0.json";
 
 TEST(SafeFileName, KeepsPlainNames) {
   EXPECT_EQ(SafeFileName("job-1-uav0.csv", kFallback), "job-1-uav0.csv");
-  EXPECT_EQ(SafeFileName("..mission.json", kFallback), "..mission.json");
+}
+
+TEST(SafeFileName, RefusesHiddenFilesAndControlBytes) {
+  for (const std::string bad : {"..mission.json", ".bashrc", "a/.profile",
+                                "x\x1b[2Jy.csv", "tab\t.csv"}) {
+    EXPECT_EQ(SafeFileName(bad, kFallback), kFallback) << "'" << bad << "'";
+  }
 }
 
 TEST(SafeFileName, TakesTheBaseName) {

@@ -112,6 +112,20 @@ TEST(DescribeParams, ListsDefaultsUnitsRangesAndChoices) {
   EXPECT_EQ(p[7].DefaultText(), "none");
 }
 
+TEST(ValidateParams, AnEnumValueOutsideTheTableIsInvalidNotTheFirstChoice) {
+  Options o;
+  o.color = static_cast<Color>(7);
+  EXPECT_THAT(FieldViolations(ValidateParams(o)),
+              ElementsAre(Pair("color", "unknown choice")));
+}
+
+TEST(FieldError, DelimitersInAFieldNameCannotForgeViolations) {
+  const auto v = FieldViolations(FieldError("labels.a\tb\nx", "bad\tkey"));
+  ASSERT_EQ(v.size(), 1u);
+  EXPECT_EQ(v[0].first, "labels.a b x");
+  EXPECT_EQ(v[0].second, "bad key");
+}
+
 TEST(FieldError, CarriesOneViolation) {
   const absl::Status s = FieldError("scene_ids", "needs two scenes");
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
