@@ -53,7 +53,7 @@ int main(int argc, char** argv) {
          "--max-concurrent-uploads", o.max_concurrent_uploads,
          "uploads received at once; more are refused (RESOURCE_EXHAUSTED)")
       ->capture_default_str();
-  double upload_idle_s = 60;
+  double upload_idle_s = static_cast<double>(o.upload_idle_timeout_ms) / 1000.0;
   app.add_option("--upload-idle-seconds", upload_idle_s,
                  "abort an upload that sends nothing for this long")
       ->capture_default_str();
@@ -73,7 +73,7 @@ int main(int argc, char** argv) {
   app.add_option("--max-watch-streams-per-client", o.max_watch_streams_per_peer,
                  "open WatchJob streams per client host")
       ->capture_default_str();
-  double orphan_grace_s = 3600;
+  double orphan_grace_s = static_cast<double>(o.orphan_grace_ms) / 1000.0;
   app.add_option("--orphan-grace-seconds", orphan_grace_s,
                  "payload files without a scene older than this are moved to "
                  "<data-dir>/quarantine at start")

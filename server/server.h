@@ -9,6 +9,7 @@
 #include "server/event_hub.h"
 #include "server/worker_pool.h"
 #include "storage/blob_store.h"
+#include "storage/data_dir.h"
 #include "storage/store.h"
 
 namespace vantage::server {
@@ -19,6 +20,9 @@ class MissionService;
 class ServerService;
 class IngestExecutor;
 
+// Every vantaged setting with its default: the one place those defaults are
+// written (main.cc shows them with capture_default_str; ServiceDeps gets
+// them from here).
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks one
   std::string data_dir = "./vantage-data";
@@ -38,7 +42,7 @@ struct ServerOptions {
   int max_watch_streams = 2000;
   int max_watch_streams_per_peer = 1000;
   // Orphan payloads (no scene row) younger than this are left alone.
-  int64_t orphan_grace_ms = 3600'000;
+  int64_t orphan_grace_ms = storage::DataDirOptions().orphan_grace.count();
 };
 
 // vantaged: opens the store in the data dir (refusing a bad database),

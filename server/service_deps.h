@@ -18,16 +18,18 @@ struct ServiceDeps {
   EventHub* hub = nullptr;
   WorkerPool* workers = nullptr;
   Clock clock = SystemNowMs;
-  int64_t max_upload_bytes = int64_t{1} << 30;
-  int max_attempts = 3;
+  // The limits are set from ServerOptions (whose defaults they are not
+  // repeated in: see server.h).
+  int64_t max_upload_bytes = 0;
+  int max_attempts = 0;
   // WatchJob streams in total and per client host.
-  int max_watch_streams = 2000;
-  int max_watch_streams_per_peer = 1000;
+  int max_watch_streams = 0;
+  int max_watch_streams_per_peer = 0;
   // UploadScene: concurrent uploads, idle deadline, and the free disk space
   // an upload must leave in the data dir.
-  int max_concurrent_uploads = 16;
-  int64_t upload_idle_timeout_ms = 60'000;
-  int64_t min_free_disk_bytes = int64_t{256} << 20;
+  int max_concurrent_uploads = 0;
+  int64_t upload_idle_timeout_ms = 0;
+  int64_t min_free_disk_bytes = 0;
   int workers_count = 0;
   std::string data_dir;
 };

@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <memory>
+#include <ostream>
 #include <string>
 
 #include "absl/status/statusor.h"
@@ -33,6 +34,9 @@ inline std::string StoreFactoryName(
     const ::testing::TestParamInfo<StoreFactory>& info) {
   return info.param.name;
 }
+
+// How gtest (and so ctest's test names) shows a factory: by its name.
+inline void PrintTo(const StoreFactory& f, std::ostream* os) { *os << f.name; }
 
 class StoreConformanceTest : public ::testing::TestWithParam<StoreFactory> {
  protected:
