@@ -116,7 +116,10 @@ class UploadReactor final
   }
 
   void OnDone() override {
-    if (registered_) service_->Unregister(this);
+    if (registered_) {
+      ReleaseSlotLocked();  // no other thread touches the reactor any more
+      service_->Unregister(this);
+    }
     delete this;
   }
 
@@ -307,6 +310,7 @@ class UploadReactor final
                      EscapeForLog(s.ToString()));
       writer_.reset();
       status = ToGrpc(s);
+      ReleaseSlotLocked();
     }
     Finish(status);
   }
@@ -384,7 +388,18 @@ class UploadReactor final
       spdlog::info("upload from {} rejected: {}", peer_,
                    EscapeForLog(s.ToString()));
     if (!validating_) writer_.reset();  // discard the partial file now
+    // The slot is free once the client has its answer, not only at OnDone
+    // (which may come later): a client may retry at once.
+    ReleaseSlotLocked();
     Finish(ToGrpc(s));
+  }
+
+  // mu_ held (or the reactor is done).
+  void ReleaseSlotLocked() {
+    if (registered_ && !released_) {
+      released_ = true;
+      service_->ReleaseSlot();
+    }
   }
 
   static std::string FileNameOf(const v1::SceneMetadata& m) {
@@ -404,6 +419,7 @@ class UploadReactor final
   std::unique_ptr<storage::BlobWriter> writer_;
   int64_t last_activity_ms_ = 0;
   bool registered_ = false;
+  bool released_ = false;
   bool finish_seen_ = false;
   bool finished_ = false;
   bool cancelled_ = false;
@@ -427,9 +443,9 @@ SceneService::~SceneService() {
 
 bool SceneService::Register(UploadReactor* r) {
   std::lock_guard<std::mutex> lock(mu_);
-  if (static_cast<int>(uploads_.size()) >= deps_.max_concurrent_uploads)
-    return false;
+  if (slots_.load() >= deps_.max_concurrent_uploads) return false;
   uploads_.insert(r);
+  ++slots_;
   return true;
 }
 
@@ -438,9 +454,10 @@ void SceneService::Unregister(UploadReactor* r) {
   uploads_.erase(r);
 }
 
+void SceneService::ReleaseSlot() { --slots_; }
+
 size_t SceneService::active_uploads() const {
-  std::lock_guard<std::mutex> lock(mu_);
-  return uploads_.size();
+  return static_cast<size_t>(slots_.load());
 }
 
 void SceneService::Watchdog() {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <atomic>
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
@@ -42,12 +43,15 @@ class SceneService final : public v1::SceneService::CallbackService {
   // False (and nothing registered) when the concurrent-upload cap is hit.
   bool Register(UploadReactor* r);
   void Unregister(UploadReactor* r);
+  // Gives back an upload slot (when the upload answered; before OnDone).
+  void ReleaseSlot();
   void Watchdog();
 
   ServiceDeps deps_;
   IngestExecutor* ingest_;
   mutable std::mutex mu_;
-  std::set<UploadReactor*> uploads_;
+  std::set<UploadReactor*> uploads_;  // for the watchdog, until OnDone
+  std::atomic<int> slots_{0};         // uploads that have not answered yet
   std::condition_variable stop_cv_;
   bool stop_ = false;
   std::thread watchdog_;
