@@ -12,6 +12,7 @@ add_library(vantage_cli STATIC
   sha256.cc
   commands/health.cc
   commands/job.cc
+  commands/job_types.cc
   commands/mission.cc
   commands/scene.cc
   commands/server.cc)
