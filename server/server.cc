@@ -51,9 +51,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   ASSIGN_OR_RETURN(storage::DataDir dir, storage::OpenDataDir(o.data_dir, ddo));
   s->store_ = std::move(dir.store);
   s->blobs_ = std::move(dir.blobs);
-  // OpenDataDir refuses a data dir or database it cannot write, with what
-  // to do: a replica that cannot record anything must not look healthy.
-  s->serving_ = true;
+  // OpenDataDir refuses a data dir or database it cannot write (with what
+  // to do), so a replica that starts can always record what it does.
   spdlog::info(
       "store {}/vantage.db ready (schema v{}){}{}", o.data_dir,
       storage::SqliteSchemaVersion(), dir.created_database ? ", created" : "",
@@ -71,9 +70,7 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
         return job.ok() ? job->last_event_seq : int64_t{-1};
       });
   WorkerPoolOptions wo;
-  // A read-only store cannot lease jobs: no workers rather than a log of
-  // failed leases.
-  wo.workers = s->serving_ ? o.workers : 0;
+  wo.workers = o.workers;
   wo.lease_ms = o.lease_ms;
   wo.poll_ms = o.poll_ms;
   s->workers_ = std::make_unique<WorkerPool>(s->store_.get(), s->blobs_.get(),
@@ -122,9 +119,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   }
   s->workers_->Start();
   auto* health = s->server_->GetHealthCheckService();
-  health->SetServingStatus(s->serving_);
-  for (const char* name : kServiceNames)
-    health->SetServingStatus(name, s->serving_);
+  health->SetServingStatus(true);
+  for (const char* name : kServiceNames) health->SetServingStatus(name, true);
   spdlog::info("vantaged {} listening on port {} with {} worker(s)",
                VersionString(), s->port_, wo.workers);
   return s;

@@ -56,8 +56,6 @@ class VantageServer {
   ~VantageServer();
 
   int port() const { return port_; }
-  // False when the data dir cannot be written: health says NOT_SERVING.
-  bool serving() const { return serving_; }
   // Graceful: health NOT_SERVING, stop accepting, give in-flight calls
   // `grace_ms`, re-queue running jobs, close the store.
   void Shutdown(int64_t grace_ms);
@@ -77,7 +75,6 @@ class VantageServer {
   std::unique_ptr<ServerService> server_service_;
   std::unique_ptr<grpc::Server> server_;
   int port_ = 0;
-  bool serving_ = false;
   bool shut_down_ = false;
 };
 
