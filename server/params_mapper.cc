@@ -119,4 +119,35 @@ void ProtoParamsReader::OptionalVec3(std::string_view name,
   value = Eigen::Vector3d(v->x(), v->y(), v->z());
 }
 
+void ProtoParamsReader::Classes(std::string_view name,
+                                std::vector<uint8_t>& value,
+                                const params::Spec&) {
+  const FieldDescriptor* f =
+      message_.GetDescriptor()->FindFieldByName(std::string(name));
+  if (f == nullptr || !f->is_repeated() ||
+      f->cpp_type() != FieldDescriptor::CPPTYPE_INT32) {
+    if (status_.ok()) {
+      status_ = absl::InternalError(StrCat(
+          message_.GetDescriptor()->full_name(), " has no repeated int32 '",
+          name, "' for the class list the parameter table declares"));
+    }
+    return;
+  }
+  const auto* refl = message_.GetReflection();
+  const int n = refl->FieldSize(message_, f);
+  if (n == 0) return;  // unset: the default
+  std::vector<uint8_t> out;
+  for (int i = 0; i < n; ++i) {
+    const int32_t c = refl->GetRepeatedInt32(message_, f, i);
+    if (c < 0 || c > 255) {
+      if (status_.ok())
+        status_ =
+            params::FieldError(name, StrCat("LAS classes are 0-255, got ", c));
+      return;
+    }
+    out.push_back(static_cast<uint8_t>(c));
+  }
+  value = std::move(out);
+}
+
 }  // namespace vantage::server

@@ -7,8 +7,10 @@
 //
 // Field types: double <-> double, int32 <-> int, int64 <-> int64_t,
 // uint64 <-> uint64_t, bool <-> bool, vantage.v1.Vec3 <-> optional
-// Eigen::Vector3d, and enums by name: proto value FOO_BAR_LOCAL of enum
-// FooBar is choice "local"; 0 (FOO_BAR_UNSPECIFIED) keeps the default.
+// Eigen::Vector3d, repeated int32 <-> a class list (std::vector<uint8_t>;
+// empty keeps the default, values must be 0-255), and enums by name: proto
+// value FOO_BAR_LOCAL of enum FooBar is choice "local"; 0 (FOO_BAR_UNSPECIFIED)
+// keeps the default.
 
 #include <google/protobuf/message.h>
 
@@ -38,6 +40,8 @@ class ProtoParamsReader {
   void OptionalVec3(std::string_view name,
                     std::optional<Eigen::Vector3d>& value,
                     const params::Spec& spec);
+  void Classes(std::string_view name, std::vector<uint8_t>& value,
+               const params::Spec& spec);
 
   // Internal if the table names a field the message lacks or types differ
   // (a programming error the registry test catches); InvalidArgument for

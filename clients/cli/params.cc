@@ -2,10 +2,12 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <sstream>
 
 namespace vantage::cli {
 namespace {
@@ -75,6 +77,12 @@ absl::Status WrongType(const std::string& key, const FieldDescriptor& field,
       value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
 }
 
+absl::Status WrongList(const std::string& key, const Json& value) {
+  return absl::InvalidArgumentError(fmt::format(
+      "param '{}' takes a list of integers (e.g. 1,6 or [1,6]), got {}", key,
+      value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+}
+
 // An integral JSON number within [lo, hi]; std::nullopt otherwise.
 template <typename T>
 std::optional<T> IntegerIn(const Json& value) {
@@ -120,8 +128,37 @@ absl::Status SetField(const Json& value, const std::string& key,
                       google::protobuf::Message* message) {
   const auto* refl = message->GetReflection();
   if (field.is_repeated()) {
-    return absl::InvalidArgumentError(fmt::format(
-        "param '{}' is a list, which the CLI cannot set; use the API", key));
+    if (field.cpp_type() != FieldDescriptor::CPPTYPE_INT32) {
+      return absl::InvalidArgumentError(fmt::format(
+          "param '{}' is a list, which the CLI cannot set; use the API", key));
+    }
+    // A list of integers (LAS classes): [1, 6], "1,6" or 6.
+    std::vector<Json> items;
+    if (value.is_array()) {
+      items.assign(value.begin(), value.end());
+    } else if (value.is_string()) {
+      std::string text = value.get<std::string>();
+      if (text.size() >= 2 && text.front() == '[' && text.back() == ']')
+        text = text.substr(1, text.size() - 2);  // --set k=[1,6]
+      std::replace(text.begin(), text.end(), ',', ' ');
+      std::istringstream parts(text);
+      std::string part;
+      while (parts >> part) {
+        Json v = Json::parse(part, nullptr, /*allow_exceptions=*/false);
+        if (v.is_discarded()) return WrongList(key, value);
+        items.push_back(v);
+      }
+    } else {
+      items.push_back(value);
+    }
+    if (items.empty()) return WrongList(key, value);
+    refl->ClearField(message, &field);
+    for (const Json& item : items) {
+      const auto v = IntegerIn<int32_t>(item);
+      if (!v) return WrongList(key, value);
+      refl->AddInt32(message, &field, *v);
+    }
+    return absl::OkStatus();
   }
   switch (field.cpp_type()) {
     case FieldDescriptor::CPPTYPE_DOUBLE:

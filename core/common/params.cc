@@ -32,6 +32,8 @@ std::string_view ParamTypeName(ParamType type) {
       return "enum";
     case ParamType::kVec3:
       return "vec3";
+    case ParamType::kClassList:
+      return "class_list";
   }
   return "unknown";
 }
@@ -48,6 +50,11 @@ std::string ParamInfo::DefaultText() const {
     }
     case ParamType::kVec3:
       return has_default ? "set" : "none";
+    case ParamType::kClassList: {
+      std::string out;
+      for (const int c : default_list) out += StrCat(out.empty() ? "" : ",", c);
+      return out;
+    }
     default:
       return Num(default_value);
   }
@@ -57,7 +64,7 @@ std::string ParamInfo::RangeText() const {
   const bool lo = std::isfinite(min);
   const bool hi = std::isfinite(max);
   if (type == ParamType::kEnum || type == ParamType::kBool ||
-      type == ParamType::kVec3)
+      type == ParamType::kVec3 || type == ParamType::kClassList)
     return "";
   if (!lo && !hi) return "";
   return StrCat(lo ? (min_exclusive ? "(" : "[") : "(", lo ? Num(min) : "-inf",
@@ -181,6 +188,17 @@ void DescribeVisitor::OptionalVec3(std::string_view name,
                                    std::optional<Eigen::Vector3d>& value,
                                    const Spec& spec) {
   Add(name, ParamType::kVec3, spec).has_default = value.has_value();
+}
+
+void ValidateVisitor::Classes(std::string_view name,
+                              std::vector<uint8_t>& value, const Spec&) {
+  if (value.empty()) Fail(name, "must name at least one class");
+}
+
+void DescribeVisitor::Classes(std::string_view name,
+                              std::vector<uint8_t>& value, const Spec& spec) {
+  ParamInfo& p = Add(name, ParamType::kClassList, spec);
+  p.default_list.assign(value.begin(), value.end());
 }
 
 std::vector<std::pair<std::string, std::string>> FieldViolations(

@@ -48,7 +48,16 @@ struct Spec {
   std::string_view help;
 };
 
-enum class ParamType { kDouble, kInt, kUint64, kBool, kEnum, kVec3 };
+// kClassList: a set of LAS classification codes (0-255), e.g. {1, 6}.
+enum class ParamType {
+  kDouble,
+  kInt,
+  kUint64,
+  kBool,
+  kEnum,
+  kVec3,
+  kClassList
+};
 std::string_view ParamTypeName(ParamType type);
 
 // One parameter as DescribeParams() reports it (API units).
@@ -62,8 +71,9 @@ struct ParamInfo {
   double max = std::numeric_limits<double>::infinity();
   bool min_exclusive = false;
   std::vector<std::string> choices;  // enums, in API spelling ("local")
+  std::vector<int> default_list;     // class lists
   std::string help;
-  // The default as text, e.g. "0.02", "true", "local", "none".
+  // The default as text, e.g. "0.02", "true", "local", "none", "1,6".
   std::string DefaultText() const;
   // The range as text, e.g. "[0.001, 1]", "(0, 3600]", "" when unbounded.
   std::string RangeText() const;
@@ -101,6 +111,8 @@ class ValidateVisitor {
             const std::vector<std::string_view>& names, const Spec& spec);
   void OptionalVec3(std::string_view name,
                     std::optional<Eigen::Vector3d>& value, const Spec& spec);
+  void Classes(std::string_view name, std::vector<uint8_t>& value,
+               const Spec& spec);
 
   // Adds a cross-field violation (e.g. start_overlap > max_overlap).
   void Fail(std::string_view field, std::string description);
@@ -123,6 +135,8 @@ class DescribeVisitor {
             const std::vector<std::string_view>& names, const Spec& spec);
   void OptionalVec3(std::string_view name,
                     std::optional<Eigen::Vector3d>& value, const Spec& spec);
+  void Classes(std::string_view name, std::vector<uint8_t>& value,
+               const Spec& spec);
 
   const std::vector<ParamInfo>& params() const { return params_; }
 

@@ -41,6 +41,41 @@ CellMask Dilate(const CellMask& m, int r) {
   return out;
 }
 
+namespace {
+
+// out(x) = all (or any) of m(x + sign * d) over d in the k x k square
+// [a, a + k - 1]^2, a = -(k - 1) / 2.
+CellMask SquareReduce(const CellMask& m, int k, bool all, int sign) {
+  const int a = -(k - 1) / 2, b = a + k - 1;
+  CellMask out(m.width(), m.height(), m.origin(), m.cell());
+  for (int j = 0; j < m.height(); ++j) {
+    for (int i = 0; i < m.width(); ++i) {
+      bool v = all;
+      for (int dj = a; dj <= b && v == all; ++dj) {
+        for (int di = a; di <= b && v == all; ++di)
+          v = m.at(i + sign * di, j + sign * dj);
+      }
+      if (v) out.set(i, j, true);
+    }
+  }
+  return out;
+}
+
+}  // namespace
+
+// Opening: the union of the squares B + x inside m (erode, then dilate
+// with the reflected square). Closing: the complement of the opening of
+// the complement (dilate, then erode with the reflected square).
+CellMask OpenSquare(const CellMask& m, int k) {
+  if (k <= 1) return m;
+  return SquareReduce(SquareReduce(m, k, true, +1), k, false, -1);
+}
+
+CellMask CloseSquare(const CellMask& m, int k) {
+  if (k <= 1) return m;
+  return SquareReduce(SquareReduce(m, k, false, +1), k, true, -1);
+}
+
 CellMask DilateDisk(const CellMask& m, double radius_m) {
   const int r = static_cast<int>(std::ceil(radius_m / m.cell()));
   // Grow the raster so the buffer is not clipped at its border.

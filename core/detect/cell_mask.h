@@ -60,6 +60,12 @@ CellMask Upsample(const CellMask& m, int factor);
 inline CellMask Open(const CellMask& m, int r) {
   return Dilate(Erode(m, r), r);
 }
+// Opening with a k x k square (k may be even): the union of the k x k
+// squares that fit inside the set, so parts narrower than k cells vanish
+// and parts k cells wide stay whole. k <= 1 returns `m`.
+CellMask OpenSquare(const CellMask& m, int k);
+// Closing with the same square: fills gaps narrower than k cells.
+CellMask CloseSquare(const CellMask& m, int k);
 
 // 8-connected components; each is returned as its own mask.
 std::vector<CellMask> ConnectedComponents(const CellMask& m);

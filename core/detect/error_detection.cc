@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <unordered_map>
 
 #include "core/common/strings.h"
 #include "core/geometry/grid_index.h"
@@ -14,6 +15,12 @@ namespace {
 struct Tri2 {
   Eigen::Vector3d a, b, c;
   int face = 0;
+  // Steeper than max_roof_slope: not a modelled roof cell, but points on
+  // it are explained by it (a mansard, a parapet face).
+  bool steep = false;
+  // The triangle's own plane (unit normal up): faces of real models are
+  // not always planar, and a point on one of its triangles is on the roof.
+  Eigen::Vector3d n = Eigen::Vector3d::UnitZ();
 };
 
 // Barycentric plan containment (inclusive).
@@ -29,6 +36,24 @@ bool InTriangle(const Tri2& t, double x, double y) {
                     d;
   const double l3 = 1 - l1 - l2;
   return l1 >= -1e-9 && l2 >= -1e-9 && l3 >= -1e-9;
+}
+
+double SegmentDistance2(const Eigen::Vector2d& p, const Eigen::Vector2d& a,
+                        const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double len2 = ab.squaredNorm();
+  const double t =
+      len2 > 0 ? std::clamp((p - a).dot(ab) / len2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - p).norm();
+}
+
+// Plan distance from (x, y) to the triangle, 0 inside.
+double PlanDistance(const Tri2& t, double x, double y) {
+  if (InTriangle(t, x, y)) return 0;
+  const Eigen::Vector2d p(x, y);
+  return std::min({SegmentDistance2(p, t.a.head<2>(), t.b.head<2>()),
+                   SegmentDistance2(p, t.b.head<2>(), t.c.head<2>()),
+                   SegmentDistance2(p, t.c.head<2>(), t.a.head<2>())});
 }
 
 // Height of the triangle's plane at (x, y).
@@ -48,6 +73,9 @@ struct CellStats {
   double roof_z = 0;
   int points = 0;
   int outliers = 0;
+  // Points on another building's roof that overhangs this one here: the
+  // cell is hidden, neither supported nor a no-data error.
+  int hidden = 0;
   double dev_sum = 0;
   double dev_max = 0;
 };
@@ -107,15 +135,6 @@ bool Covered(const CellMask& coverage, const Eigen::Vector2d& p) {
 
 }  // namespace
 
-void DetectionParams::CheckCrossFields(params::ValidateVisitor& v) const {
-  // Not API parameters (tuned constants), still checked for callers of core.
-  if (!(outlier_cell_fraction > 0 && outlier_cell_fraction <= 1)) {
-    v.Fail("outlier_cell_fraction", "must be in (0, 1]");
-  }
-  if (open_radius_cells < 0 || open_radius_cells > 5)
-    v.Fail("open_radius_cells", "must be in [0, 5]");
-}
-
 std::string_view ErrorKindName(ErrorKind kind) {
   return kind == ErrorKind::kNoData ? "no_data" : "outlier";
 }
@@ -139,9 +158,92 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
     result.used_all_classes = true;
   }
   const geometry::GridIndex2 index(pts, 4.0);
-  const CellMask coverage = Coverage(cloud.points, 5.0);
+  const CellMask coverage = Coverage(cloud.points, params.coverage_cell_m);
   const double c = params.cell_size_m;
   const size_t nb = model.buildings.size();
+
+  // Roof triangles and face planes of every building first: a point over
+  // one building may be explained by another's roof (a building part that
+  // overhangs it), which a per-building test alone would call an outlier.
+  struct BuildingRoof {
+    std::vector<Tri2> tris;
+    std::vector<FacePlane> planes;
+    Eigen::Vector2d lo, hi;  // plan box of the non-steep roof triangles
+  };
+  std::vector<BuildingRoof> roofs(nb);
+  constexpr double kGlobalCell = 4.0;
+  std::unordered_map<uint64_t, std::vector<std::pair<uint32_t, uint32_t>>>
+      global;  // 4 m cell -> (building, triangle)
+  const auto cell_key = [](int64_t i, int64_t j) {
+    return (static_cast<uint64_t>(i) << 32) ^ static_cast<uint32_t>(j);
+  };
+  for (size_t bi = 0; bi < nb; ++bi) {
+    const io::CityBuilding& b = model.buildings[bi];
+    BuildingRoof& roof = roofs[bi];
+    roof.planes.resize(b.faces.size());
+    for (size_t f = 0; f < b.faces.size(); ++f) {
+      Eigen::Vector3d n = geometry::NewellNormal(b.faces[f].polygon[0]);
+      if (n.z() < 0) n = -n;
+      const double len = n.norm();
+      roof.planes[f] = {
+          len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::UnitZ(),
+          b.faces[f].polygon[0][0]};
+    }
+    roof.lo =
+        Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
+    roof.hi = -roof.lo;
+    for (size_t t = 0; t < b.mesh.triangles.size(); ++t) {
+      const int f = b.face_of_triangle[t];
+      if (b.faces[static_cast<size_t>(f)].type != io::SurfaceType::kRoof)
+        continue;
+      const auto& tri = b.mesh.triangles[t];
+      Tri2 t2{b.mesh.vertices[static_cast<size_t>(tri[0])],
+              b.mesh.vertices[static_cast<size_t>(tri[1])],
+              b.mesh.vertices[static_cast<size_t>(tri[2])], f};
+      t2.steep = std::abs(roof.planes[static_cast<size_t>(f)].n.z()) <
+                 std::cos(params.max_roof_slope_rad);  // a vertical "roof"
+      {
+        Eigen::Vector3d tn = (t2.b - t2.a).cross(t2.c - t2.a);
+        if (tn.z() < 0) tn = -tn;
+        const double len = tn.norm();
+        t2.n = len > 0 ? Eigen::Vector3d(tn / len)
+                       : roof.planes[static_cast<size_t>(f)].n;
+      }
+      Eigen::Vector2d tlo =
+          t2.a.head<2>().cwiseMin(t2.b.head<2>()).cwiseMin(t2.c.head<2>());
+      Eigen::Vector2d thi =
+          t2.a.head<2>().cwiseMax(t2.b.head<2>()).cwiseMax(t2.c.head<2>());
+      if (!t2.steep) {
+        roof.lo = roof.lo.cwiseMin(tlo);
+        roof.hi = roof.hi.cwiseMax(thi);
+      }
+      const auto idx = static_cast<uint32_t>(roof.tris.size());
+      roof.tris.push_back(t2);
+      for (auto i = static_cast<int64_t>(std::floor(tlo.x() / kGlobalCell));
+           i <= static_cast<int64_t>(std::floor(thi.x() / kGlobalCell)); ++i) {
+        for (auto j = static_cast<int64_t>(std::floor(tlo.y() / kGlobalCell));
+             j <= static_cast<int64_t>(std::floor(thi.y() / kGlobalCell)); ++j)
+          global[cell_key(i, j)].emplace_back(static_cast<uint32_t>(bi), idx);
+      }
+    }
+  }
+  // True when another building's roof face contains `p` in plan (within
+  // half a cell) and lies within the outlier threshold of it.
+  const auto explained_elsewhere = [&](size_t self, const Eigen::Vector3d& p) {
+    const auto it = global.find(
+        cell_key(static_cast<int64_t>(std::floor(p.x() / kGlobalCell)),
+                 static_cast<int64_t>(std::floor(p.y() / kGlobalCell))));
+    if (it == global.end()) return false;
+    for (const auto& [ob, ot] : it->second) {
+      if (ob == self) continue;
+      const BuildingRoof& r = roofs[ob];
+      const Tri2& tr = r.tris[ot];
+      if (PlanDistance(tr, p.x(), p.y()) > 0.5 * c) continue;
+      if (std::abs(tr.n.dot(p - tr.a)) <= params.outlier_threshold_m)
+        return true;
+    }
+    return false;
+  };
 
   for (size_t bi = 0; bi < nb; ++bi) {
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
@@ -151,39 +253,11 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
                       StrCat(bi, " of ", nb, " buildings"));
     }
     const io::CityBuilding& b = model.buildings[bi];
-    // Roof triangles and their face planes.
-    std::vector<Tri2> tris;
-    std::vector<FacePlane> planes(b.faces.size());
-    for (size_t f = 0; f < b.faces.size(); ++f) {
-      Eigen::Vector3d n = geometry::NewellNormal(b.faces[f].polygon[0]);
-      if (n.z() < 0) n = -n;
-      const double len = n.norm();
-      planes[f] = {
-          len > 0 ? Eigen::Vector3d(n / len) : Eigen::Vector3d::UnitZ(),
-          b.faces[f].polygon[0][0]};
-    }
-    Eigen::Vector2d lo =
-        Eigen::Vector2d::Constant(std::numeric_limits<double>::infinity());
-    Eigen::Vector2d hi = -lo;
-    for (size_t t = 0; t < b.mesh.triangles.size(); ++t) {
-      const int f = b.face_of_triangle[t];
-      if (b.faces[static_cast<size_t>(f)].type != io::SurfaceType::kRoof)
-        continue;
-      const auto& tri = b.mesh.triangles[t];
-      Tri2 t2{b.mesh.vertices[static_cast<size_t>(tri[0])],
-              b.mesh.vertices[static_cast<size_t>(tri[1])],
-              b.mesh.vertices[static_cast<size_t>(tri[2])], f};
-      if (std::abs(planes[static_cast<size_t>(f)].n.z()) < 0.17)
-        continue;  // vertical "roof"
-      for (const auto* v : {&t2.a, &t2.b, &t2.c}) {
-        lo = lo.cwiseMin(v->head<2>());
-        hi = hi.cwiseMax(v->head<2>());
-      }
-      tris.push_back(t2);
-    }
+    const std::vector<Tri2>& tris = roofs[bi].tris;
+    const Eigen::Vector2d lo = roofs[bi].lo, hi = roofs[bi].hi;
     BuildingReport report;
     report.id = b.id;
-    if (tris.empty()) {
+    if (!std::isfinite(lo.x())) {  // no roof triangle that is not steep
       result.buildings.push_back(report);
       continue;
     }
@@ -214,6 +288,7 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
         for (int i = i0; i <= i1; ++i) {
           const size_t k = modelled.Index(i, j);
           candidates[k].push_back(static_cast<int>(t));
+          if (tr.steep) continue;
           const Eigen::Vector2d ctr = modelled.Center(i, j);
           if (!InTriangle(tr, ctr.x(), ctr.y())) continue;
           const double z = ZAt(tr, ctr.x(), ctr.y());
@@ -225,29 +300,41 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
         }
       }
     }
-    // Assign points: the roof triangle containing the point in plan (the
-    // highest where faces overlap), its face's plane gives the orthogonal
-    // distance.
+    // Assign points: the roof face nearest to the point among those whose
+    // triangles contain it in plan or lie within half a cell of it (a point
+    // on the border between two faces, or on a face another face overhangs
+    // in the model, belongs to the face it is on, not to the highest one;
+    // faces too steep to be modelled roof cells count too, so their points
+    // (a mansard, a parapet) are not outliers of the roof beside them:
+    // otherwise every face border is a one-cell outlier seam). Its plane
+    // gives the orthogonal distance. Points outside the roof in plan do not
+    // count for this building.
+    const double border = 0.5 * c;
     index.ForEachNear(lo, hi, [&](uint32_t pi) {
       const Eigen::Vector3d& p = pts[pi];
       const int i = static_cast<int>((p.x() - lo.x()) / c);
       const int j = static_cast<int>((p.y() - lo.y()) / c);
       if (!modelled.at(i, j)) return;
       CellStats& cs = cells[modelled.Index(i, j)];
-      int best = -1;
-      double best_z = -std::numeric_limits<double>::infinity();
+      double d = std::numeric_limits<double>::infinity();
+      bool inside = false;
       for (const int t : candidates[modelled.Index(i, j)]) {
-        if (!InTriangle(tris[static_cast<size_t>(t)], p.x(), p.y())) continue;
-        const double z = ZAt(tris[static_cast<size_t>(t)], p.x(), p.y());
-        if (z > best_z) {
-          best_z = z;
-          best = t;
-        }
+        const Tri2& tr = tris[static_cast<size_t>(t)];
+        const double plan = PlanDistance(tr, p.x(), p.y());
+        if (plan > border) continue;
+        inside |= plan == 0;
+        const double dt = tr.n.dot(p - tr.a);
+        if (std::abs(dt) < std::abs(d)) d = dt;
       }
-      if (best < 0) best = cs.tri;
-      const FacePlane& pl =
-          planes[static_cast<size_t>(tris[static_cast<size_t>(best)].face)];
-      const double d = pl.n.dot(p - pl.p);
+      // A point in a border cell but outside this building's roof in plan
+      // is evidence for its neighbour (a lower roof next door), not an
+      // outlier here.
+      if (!inside) return;
+      if (std::abs(d) > params.outlier_threshold_m &&
+          explained_elsewhere(bi, p)) {
+        ++cs.hidden;  // on the roof of a building part that overhangs this
+        return;
+      }
       ++cs.points;
       ++report.points;
       if (std::abs(d) > params.outlier_threshold_m) {
@@ -264,8 +351,10 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
         if (Covered(coverage, modelled.Center(i, j))) ++report.covered_cells;
         const CellStats& cs = cells[modelled.Index(i, j)];
         if (cs.points == 0) {
-          // Outside the survey there is no evidence either way.
-          if (!Covered(coverage, modelled.Center(i, j))) continue;
+          // Outside the survey there is no evidence either way; under
+          // another building's roof no survey can see this one.
+          if (!Covered(coverage, modelled.Center(i, j)) || cs.hidden > 0)
+            continue;
           no_data.set(i, j);
           ++report.no_data_cells;
         } else if (cs.outliers >= params.outlier_cell_fraction * cs.points) {
@@ -277,8 +366,15 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
     result.buildings.push_back(report);
     for (const ErrorKind kind : {ErrorKind::kNoData, ErrorKind::kOutlier}) {
       CellMask mask = kind == ErrorKind::kNoData ? no_data : outlier;
-      if (params.open_radius_cells > 0)
-        mask = And(Open(mask, params.open_radius_cells), modelled);
+      const int k =
+          static_cast<int>(std::lround(2 * params.opening_radius_m / c));
+      // Outlier cells are a majority vote, a coin flip on cells an error
+      // covers by half: close first so a 1 m dormer that straddles cells is
+      // one region, then open. No-data cells are missing points, and
+      // closing them would join sampling gaps: open only.
+      if (k > 1 && kind == ErrorKind::kOutlier)
+        mask = And(CloseSquare(mask, k), modelled);
+      if (k > 1) mask = And(OpenSquare(mask, k), modelled);
       for (const CellMask& comp : ConnectedComponents(mask)) {
         if (comp.Area() + 1e-9 < params.min_area_m2 || comp.Count() == 0)
           continue;

@@ -62,11 +62,20 @@ struct DetectionParams {
   double min_area_m2 = 2.0;
   // ROI buffer, metres.
   double buffer_m = 1.5;
-  // Morphological opening radius, cells: removes empty cells that are only
-  // sampling gaps (at 10 pts/m^2, 8 % of 0.5 m cells are empty by chance)
-  // and one-cell outlier seams along face borders. 0 disables. An addition
-  // to the paper, measured in tests/core/detect.
-  int open_radius_cells = 1;
+  // Morphological opening (an addition to the paper, measured in
+  // tests/core/detect): removes empty cells that are only sampling gaps (at
+  // 10 pts/m^2, 8 % of 0.5 m cells are empty by chance) and one-cell
+  // outlier seams along face borders. The square structuring element is
+  // 2 r wide (rounded to cells): r = 0.5 m (2 x 2 cells of 0.5 m) keeps a
+  // 1 m wide dormer, the old 3 x 3 cells erased everything narrower than
+  // 1.5 m. 0 disables.
+  double opening_radius_m = 0.5;
+  // Survey coverage raster: a modelled cell without points is a no-data
+  // error only inside cells of this size that hold any return.
+  double coverage_cell_m = 5.0;
+  // Roof faces steeper than this are walls mislabelled as roofs (no
+  // nadir evidence either way), radians.
+  double max_roof_slope_rad = 80 * params::kDegToRad;
   // LAS classes taken as roof evidence (AHN: 6 = building). When the cloud
   // has none of them, every point is used.
   std::vector<uint8_t> point_classes = {6};
@@ -85,8 +94,33 @@ struct DetectionParams {
              {.unit = "m2", .min = 0, .max = 1e6, .help = "smallest ROI"});
     v.Double("buffer_m", buffer_m,
              {.unit = "m", .min = 0, .max = 50, .help = "ROI buffer"});
+    v.Double("outlier_cell_fraction", outlier_cell_fraction,
+             {.min = 0,
+              .max = 1,
+              .min_exclusive = true,
+              .help = "a cell is an outlier cell when this share of its "
+                      "points are outliers"});
+    v.Double("opening_radius_m", opening_radius_m,
+             {.unit = "m",
+              .min = 0,
+              .max = 5,
+              .help = "morphological opening of the error masks: a square "
+                      "2 r wide; errors narrower are dropped (0: none)"});
+    v.Double("coverage_cell_m", coverage_cell_m,
+             {.unit = "m",
+              .min = 0.5,
+              .max = 100,
+              .help = "no-data errors only inside cells of this size that "
+                      "hold any LiDAR return"});
+    v.Double("max_roof_slope_deg", max_roof_slope_rad,
+             {.unit = "deg",
+              .scale = params::kDegToRad,
+              .min = 45,
+              .max = 90,
+              .help = "roof faces steeper than this are treated as walls"});
+    v.Classes("detection_classes", point_classes,
+              {.help = "LAS classes of the roof evidence (AHN: 6 building)"});
   }
-  void CheckCrossFields(params::ValidateVisitor& v) const;
   absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 

@@ -60,33 +60,54 @@ int Find(std::vector<int>& parent, int x) {
   return x;
 }
 
-// Splits `members` (sorted by height) at the largest gap until every part
-// spans at most `max_span`.
+// The roof-height span of a set of ROIs: each ROI's own span counts (a
+// pitched roof from eaves to ridge), not only its mean.
+double UnionSpan(double lo, double hi) { return hi - lo; }
+
+// Splits `members` until every part spans at most `max_span`: sorted by the
+// middle of their roof-height intervals, cut where the larger of the two
+// parts' spans is smallest; among equal cuts the most central, so a uniform
+// chain halves instead of shedding one ROI at a time. An ROI whose own span
+// exceeds `max_span` ends up alone.
 void SplitByHeight(std::vector<int> members, const std::vector<Roi>& rois,
                    double max_span, std::vector<std::vector<int>>* out) {
+  const auto lo = [&](int m) {
+    return rois[static_cast<size_t>(m)].min_roof_height_m;
+  };
+  const auto hi = [&](int m) {
+    return rois[static_cast<size_t>(m)].max_roof_height_m;
+  };
   std::sort(members.begin(), members.end(), [&](int a, int b) {
-    return rois[static_cast<size_t>(a)].roof_height_m <
-           rois[static_cast<size_t>(b)].roof_height_m;
+    const double ma = lo(a) + hi(a), mb = lo(b) + hi(b);
+    return ma != mb ? ma < mb : a < b;
   });
-  const double span = rois[static_cast<size_t>(members.back())].roof_height_m -
-                      rois[static_cast<size_t>(members.front())].roof_height_m;
-  if (members.size() == 1 || span <= max_span) {
+  const size_t n = members.size();
+  std::vector<double> pre_lo(n), pre_hi(n), suf_lo(n), suf_hi(n);
+  for (size_t i = 0; i < n; ++i) {
+    pre_lo[i] = std::min(i ? pre_lo[i - 1] : lo(members[i]), lo(members[i]));
+    pre_hi[i] = std::max(i ? pre_hi[i - 1] : hi(members[i]), hi(members[i]));
+  }
+  for (size_t k = n; k-- > 0;) {
+    suf_lo[k] =
+        std::min(k + 1 < n ? suf_lo[k + 1] : lo(members[k]), lo(members[k]));
+    suf_hi[k] =
+        std::max(k + 1 < n ? suf_hi[k + 1] : hi(members[k]), hi(members[k]));
+  }
+  if (n == 1 || UnionSpan(pre_lo[n - 1], pre_hi[n - 1]) <= max_span) {
     out->push_back(std::move(members));
     return;
   }
-  // Cut at the largest gap; among equal gaps the most central one, so a
-  // uniform chain halves instead of shedding one ROI at a time.
   size_t cut = 1;
-  double best = -1;
-  const double mid = 0.5 * static_cast<double>(members.size());
-  for (size_t i = 1; i < members.size(); ++i) {
-    const double gap = rois[static_cast<size_t>(members[i])].roof_height_m -
-                       rois[static_cast<size_t>(members[i - 1])].roof_height_m;
-    const bool tie = std::abs(gap - best) <= 1e-9;
-    if ((gap > best + 1e-9) ||
+  double best = std::numeric_limits<double>::infinity();
+  const double mid = 0.5 * static_cast<double>(n);
+  for (size_t i = 1; i < n; ++i) {
+    const double worst = std::max(UnionSpan(pre_lo[i - 1], pre_hi[i - 1]),
+                                  UnionSpan(suf_lo[i], suf_hi[i]));
+    const bool tie = std::abs(worst - best) <= 1e-9;
+    if ((worst < best - 1e-9) ||
         (tie && std::abs(static_cast<double>(i) - mid) <
                     std::abs(static_cast<double>(cut) - mid))) {
-      best = std::max(best, gap);
+      best = std::min(best, worst);
       cut = i;
     }
   }
@@ -138,7 +159,10 @@ absl::StatusOr<std::vector<RoiCluster>> ClusterRois(
     for (int j = i + 1; j < n; ++j) {
       const Roi& a = rois[static_cast<size_t>(i)];
       const Roi& b = rois[static_cast<size_t>(j)];
-      if (std::abs(a.roof_height_m - b.roof_height_m) >
+      // Link only ROIs whose roof heights together span at most the limit
+      // (each ROI's own min..max, not its mean).
+      if (std::max(a.max_roof_height_m, b.max_roof_height_m) -
+              std::min(a.min_roof_height_m, b.min_roof_height_m) >
           params.max_height_difference_m)
         continue;
       if (BoxDistance(boxes[static_cast<size_t>(i)],

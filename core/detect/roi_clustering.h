@@ -18,7 +18,8 @@ struct ClusterParams {
   // ROIs whose buffered outlines are closer than this in plan are merged,
   // metres.
   double merge_distance_m = 10.0;
-  // Largest roof-height span inside one cluster, metres.
+  // Largest roof-height span inside one cluster (lowest to highest roof
+  // point of its ROIs), metres.
   double max_height_difference_m = 5.0;
 
   template <typename V>
@@ -53,9 +54,9 @@ double RingsDistance(const std::vector<geometry::Ring2>& a,
                      const std::vector<geometry::Ring2>& b);
 
 // Single-linkage clustering of ROIs by plan distance of their buffered
-// outlines, linking only ROIs whose roof heights are within
-// max_height_difference_m; a cluster that still spans more (through a
-// chain) is split at its largest height gap until none does. Deterministic:
+// outlines, linking only ROIs whose roof heights (each ROI's own min..max
+// span) together span at most max_height_difference_m; a cluster that
+// still spans more (through a chain) is split until none does. Deterministic:
 // clusters are ordered by their smallest member index.
 absl::StatusOr<std::vector<RoiCluster>> ClusterRois(
     const std::vector<Roi>& rois, const ClusterParams& params);

@@ -10,6 +10,8 @@ namespace vantage::geometry {
 inline constexpr uint8_t kClassUnclassified = 1;
 inline constexpr uint8_t kClassGround = 2;
 inline constexpr uint8_t kClassBuilding = 6;
+inline constexpr uint8_t kClassLowNoise = 7;
+inline constexpr uint8_t kClassHighNoise = 18;  // LAS 1.4
 
 // Points in a scene CRS, metres, with their LAS classification (0 when the
 // source has none). Structure of arrays so hot loops touch only positions.

@@ -1,5 +1,6 @@
 #include "core/repair/repair_pipeline.h"
 
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -94,9 +95,10 @@ std::string ViewpointsJson(const std::vector<viewpoints::Viewpoint>& vps) {
 
 void RepairParams::CheckCrossFields(params::ValidateVisitor& v) const {
   // The nested structs' own cross-field rules (the visit covers ranges).
-  detection.CheckCrossFields(v);
   densify.CheckCrossFields(v);
+  inclined.CheckCrossFields(v);
   tsp.CheckCrossFields(v);
+  ga.CheckCrossFields(v);
   if (!(network.min_relative_height_m > safety_distance_m)) {
     v.Fail("min_relative_height_m", "must exceed safety_distance_m");
   }
@@ -186,6 +188,17 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   for (const auto& s : all_samples) sample_pos.push_back(s.position);
   const geometry::GridIndex2 sample_index(sample_pos, 8.0);
   const geometry::GridIndex2 point_index(cloud.points, 8.0);
+  // Roof classes for the inclined-roof cells; all points when the cloud has
+  // none of them (PLY/PCD clouds carry no classes).
+  std::array<bool, 256> roof_class{};
+  for (const uint8_t c : params.inclined.point_classes) roof_class[c] = true;
+  bool any_roof_class = false;
+  for (const uint8_t c : cloud.classification) {
+    if (roof_class[c]) {
+      any_roof_class = true;
+      break;
+    }
+  }
   for (size_t ci = 0; ci < res.clusters.size(); ++ci) {
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     progress.Report(
@@ -204,30 +217,69 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
         return false;
       return InAnyRoi(regions, q);
     };
-    // LiDAR normals in the cluster's region -> oriented 1 x 1 m cells.
+    // Roof returns (building / unclassified by default) in the cluster's
+    // region -> oriented 1 x 1 m cells; vegetation and walls in the buffer
+    // would make spurious steep cells. The highest non-ground, non-noise
+    // return in the cluster's box goes into the height rule: an error that
+    // is itself a tall structure must raise the flight.
     std::vector<Eigen::Vector3d> rp, rn;
+    std::vector<uint8_t> rc;
+    double data_top = -std::numeric_limits<double>::infinity();
     point_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
-      if (!in_cluster(cloud.points[i])) return;
-      rp.push_back(cloud.points[i]);
+      const Eigen::Vector3d& p = cloud.points[i];
+      const uint8_t cls = i < cloud.classification.size()
+                              ? cloud.classification[i]
+                              : geometry::kClassUnclassified;
+      if ((p.head<2>().array() >= cl.min.array()).all() &&
+          (p.head<2>().array() <= cl.max.array()).all() &&
+          cls != geometry::kClassGround && cls != geometry::kClassLowNoise &&
+          cls != geometry::kClassHighNoise) {
+        data_top = std::max(data_top, p.z());
+      }
+      if (any_roof_class && !roof_class[cls]) return;
+      if (!in_cluster(p)) return;
+      rp.push_back(p);
       rn.push_back(normals[i]);
+      rc.push_back(cls);
     });
-    const auto cells = viewpoints::OrientCells(rp, rn, {}, params.inclined);
+    if (!any_roof_class) rc.clear();
+    const auto cells = viewpoints::OrientCells(rp, rn, rc, {}, params.inclined);
     // Surface samples of the scene mesh in the region.
     std::vector<visibility::SurfacePoint> samples;
     sample_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
       if (in_cluster(all_samples[i].position))
         samples.push_back(all_samples[i]);
     });
+    // Sec. 3: the flying height is fixed per cluster; densification only
+    // shortens the baseline.
+    ASSIGN_OR_RETURN(const viewpoints::ClusterHeight height,
+                     viewpoints::ChooseClusterHeight(
+                         cl, params.camera, params.network,
+                         params.densify.start_overlap, data_top));
+    // The network that would be flown at `overlap`: viewpoints under or
+    // inside the inflated scene (a canopy, a crane) cannot be flown to, so
+    // they are dropped before the visibility test decides densification
+    // and before Table 1 is filled.
     const auto network_at = [&](double overlap)
         -> absl::StatusOr<std::pair<viewpoints::ClusterNetwork,
                                     visibility::VisibilityReport>> {
       ASSIGN_OR_RETURN(auto net,
                        viewpoints::PlanNadirNetwork(
                            static_cast<int>(ci), cl, res.detection.rois,
-                           params.camera, params.network, overlap));
+                           params.camera, params.network, height, overlap));
       const auto kept = viewpoints::RetainInclinedRoofViewpoints(
           net.removed, cells, params.inclined);
       net.viewpoints.insert(net.viewpoints.end(), kept.begin(), kept.end());
+      std::vector<viewpoints::Viewpoint> flyable;
+      for (const auto& v : net.viewpoints) {
+        if (dilated_rc->Clear(
+                v.position,
+                v.position + Eigen::Vector3d(0, 0, params.clearance_ray_m)))
+          flyable.push_back(v);
+        else
+          ++net.unflyable;
+      }
+      net.viewpoints = std::move(flyable);
       ASSIGN_OR_RETURN(auto rep, visibility::EvaluateVisibility(
                                      *scene_rc, samples, net.viewpoints,
                                      params.camera, params.visibility, cancel));
@@ -235,14 +287,18 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     };
     ASSIGN_OR_RETURN(auto dens,
                      viewpoints::Densify(network_at, params.densify, cancel));
+    res.unsafe_viewpoints_removed += dens.network.unflyable;
     ClusterRow row;
     row.cluster = static_cast<int>(ci);
     row.rois = cl.members;
     row.relative_height_m = dens.network.relative_height_m;
     row.flying_height_m = dens.network.flying_height_m;
+    row.top_m = height.top_m;
     row.overlap = dens.network.overlap;
     row.gsd_m = dens.network.gsd_m;
+    row.gsd_met = height.gsd_met;
     row.viewpoints = static_cast<int>(dens.network.viewpoints.size());
+    row.unsafe_viewpoints_removed = dens.network.unflyable;
     for (const auto& v : dens.network.viewpoints)
       row.kept_for_inclined_roofs += v.kept_for_inclined_roof;
     row.eligible_points = dens.visibility.eligible;
@@ -250,16 +306,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     row.visibility_rate = dens.visibility.rate;
     row.steps = dens.steps;
     res.table.push_back(row);
-    for (const auto& v : dens.network.viewpoints) {
-      // A viewpoint under or inside the inflated scene (a canopy, a crane)
-      // cannot be flown to.
-      if (!dilated_rc->Clear(v.position,
-                             v.position + Eigen::Vector3d(0, 0, 500))) {
-        ++res.unsafe_viewpoints_removed;
-        continue;
-      }
-      res.viewpoints.push_back(v);
-    }
+    res.viewpoints.insert(res.viewpoints.end(), dens.network.viewpoints.begin(),
+                          dens.network.viewpoints.end());
   }
   progress.Report("viewpoints", 1.0,
                   StrCat(res.viewpoints.size(), " viewpoints"));

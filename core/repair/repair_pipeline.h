@@ -46,6 +46,9 @@ struct RepairParams {
   // which it is dilated for collision checks, metres.
   int poisson_depth = 8;
   double safety_distance_m = 5.0;
+  // A viewpoint is flyable only if a ray this long straight up from it
+  // misses the inflated scene (nothing may hang over the drone), metres.
+  double clearance_ray_m = 500.0;
   // Route: without takeoff a closed tour through the viewpoints.
   std::optional<Eigen::Vector3d> takeoff;
   bool return_to_takeoff = true;
@@ -70,6 +73,7 @@ struct RepairParams {
     clustering.VisitParams(v);
     network.VisitParams(v);
     camera.VisitParams(v);
+    inclined.VisitParams(v);
     densify.VisitParams(v);
     v.Double("surface_density", surface_density,
              {.unit = "1/m2",
@@ -85,6 +89,11 @@ struct RepairParams {
               .min = 0.5,
               .max = 49,
               .help = "dilation of the scene surface for collision checks"});
+    v.Double("clearance_ray_m", clearance_ray_m,
+             {.unit = "m",
+              .min = 1,
+              .max = 10000,
+              .help = "a viewpoint must have this much free sky above it"});
     v.OptionalVec3(
         "takeoff", takeoff,
         {.unit = "m",
@@ -99,6 +108,7 @@ struct RepairParams {
                       {.help = "route solver that flies: local (iterated local "
                                "search) or ga (paper 000 sec. 2.4)"});
     tsp.VisitParams(v);
+    ga.VisitParams(v);
     visibility.VisitParams(v);
     params::VisitEnum(v, "detour_method", detour_method, kDetourChoices,
                       {.help = "obstacle avoidance: rayscan (paper 000 sec. "
@@ -108,6 +118,7 @@ struct RepairParams {
               .min = 0.05,
               .max = 600,
               .help = "RRT* budget per colliding leg"});
+    detour.VisitParams(v);
   }
   void CheckCrossFields(params::ValidateVisitor& v) const;
   absl::Status Validate() const { return params::ValidateParams(*this); }
@@ -116,14 +127,19 @@ struct RepairParams {
       {"rayscan", DetourMethod::kRayScan}, {"ompl", DetourMethod::kOmpl}};
 };
 
-struct ClusterRow {  // paper 000 Table 1
+// Paper 000 Table 1, one row per cluster, of the network that is flown:
+// viewpoints that cannot be flown to are already dropped.
+struct ClusterRow {
   int cluster = 0;
   std::vector<int> rois;
-  double relative_height_m = 0;
+  double relative_height_m = 0;  // above top_m
   double flying_height_m = 0;
+  double top_m = 0;  // highest modelled roof or non-ground LiDAR return
   double overlap = 0;
-  double gsd_m = 0;
+  double gsd_m = 0;  // on the lowest roof
+  bool gsd_met = true;
   int viewpoints = 0;
+  int unsafe_viewpoints_removed = 0;
   int kept_for_inclined_roofs = 0;
   int eligible_points = 0;
   int seen_points = 0;

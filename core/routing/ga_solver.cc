@@ -40,6 +40,51 @@ void OrderedCrossover(const std::vector<int>& a, const std::vector<int>& b,
   }
 }
 
+// sko crossover_pmx on one pair, in place: for each position of the
+// segment [i, j), swap the two values within each parent so that position
+// k of a gets b's value and vice versa.
+void PmxPair(std::vector<int>* a, std::vector<int>* b, std::mt19937_64& rng,
+             std::vector<int>* pos_a, std::vector<int>* pos_b) {
+  const int n = static_cast<int>(a->size());
+  // sko: two draws in [0, n - 1), ordered, the upper bound exclusive.
+  std::uniform_int_distribution<int> pos(0, n - 2);
+  int i = pos(rng), j = pos(rng);
+  if (i >= j) {
+    std::swap(i, j);
+    ++j;
+  }
+  pos_a->resize(static_cast<size_t>(n));
+  pos_b->resize(static_cast<size_t>(n));
+  for (int k = 0; k < n; ++k) {
+    (*pos_a)[static_cast<size_t>((*a)[static_cast<size_t>(k)])] = k;
+    (*pos_b)[static_cast<size_t>((*b)[static_cast<size_t>(k)])] = k;
+  }
+  for (int k = i; k < j; ++k) {
+    const int v1 = (*a)[static_cast<size_t>(k)];
+    const int v2 = (*b)[static_cast<size_t>(k)];
+    const int p1 = (*pos_a)[static_cast<size_t>(v2)];
+    const int p2 = (*pos_b)[static_cast<size_t>(v1)];
+    std::swap((*a)[static_cast<size_t>(k)], (*a)[static_cast<size_t>(p1)]);
+    std::swap((*b)[static_cast<size_t>(k)], (*b)[static_cast<size_t>(p2)]);
+    (*pos_a)[static_cast<size_t>(v1)] = p1;
+    (*pos_a)[static_cast<size_t>(v2)] = k;
+    (*pos_b)[static_cast<size_t>(v1)] = k;
+    (*pos_b)[static_cast<size_t>(v2)] = p2;
+  }
+}
+
+// sko reverse(): a segment [i, j) drawn as in PmxPair, reversed.
+void ReverseSegment(std::vector<int>* t, std::mt19937_64& rng) {
+  const int n = static_cast<int>(t->size());
+  std::uniform_int_distribution<int> pos(0, n - 2);
+  int i = pos(rng), j = pos(rng);
+  if (i >= j) {
+    std::swap(i, j);
+    ++j;
+  }
+  std::reverse(t->begin() + i, t->begin() + j);
+}
+
 }  // namespace
 
 absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost,
@@ -55,6 +100,7 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost,
       o.mutation_rate < 0 || o.mutation_rate > 1) {
     return absl::InvalidArgumentError("bad GA options");
   }
+  if (absl::Status s = params::ValidateParams(o); !s.ok()) return s;
   const auto elapsed = [&] {
     return std::chrono::duration<double>(Clock::now() - t0).count();
   };
@@ -83,6 +129,8 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost,
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<Individual> next(pop.size());
   std::vector<char> used;
+  std::vector<int> pos_a, pos_b;
+  std::vector<Individual> both;
   sol.outcome = TspOutcome::kIterationLimit;
   int64_t gen = 0;
   double last_report = 0;
@@ -111,6 +159,22 @@ absl::StatusOr<TspSolution> SolveTspGa(const CostModel& cost,
                                      static_cast<double>(o.max_generations),
                                  t / o.time_budget_s)),
           fmt::format("length {:.1f} at generation {}", pop[0].length, gen));
+    }
+    if (o.variant == GaOptions::Variant::kScikitOpt) {
+      // sko GA_TSP.run: selection, crossover of pairs (0,1), (2,3), ...,
+      // mutation, then the best `population` of parents + offspring live.
+      for (auto& child : next) child = select();
+      for (size_t c = 0; c + 1 < next.size(); c += 2)
+        PmxPair(&next[c].tour, &next[c + 1].tour, rng, &pos_a, &pos_b);
+      for (auto& child : next) {
+        if (u(rng) < o.mutation_rate) ReverseSegment(&child.tour, rng);
+        child.length = ClosedTourLength(cost, child.tour);
+      }
+      both.assign(pop.begin(), pop.end());
+      both.insert(both.end(), next.begin(), next.end());
+      std::stable_sort(both.begin(), both.end(), by_length);
+      std::copy(both.begin(), both.begin() + o.population, pop.begin());
+      continue;
     }
     for (int e = 0; e < o.elites; ++e)
       next[static_cast<size_t>(e)] = pop[static_cast<size_t>(e)];

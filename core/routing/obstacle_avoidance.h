@@ -16,6 +16,7 @@
 
 #include "absl/status/statusor.h"
 #include "core/common/cancel.h"
+#include "core/common/params.h"
 #include "core/visibility/ray_caster.h"
 
 namespace vantage::routing {
@@ -27,6 +28,34 @@ struct DetourParams {
   double boundary_offset_m = 1.0;
   int max_depth = 6;
   int max_nodes = 4000;
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("detour_angle_step_deg", angle_step_rad,
+             {.unit = "deg",
+              .scale = params::kDegToRad,
+              .min = 0.1,
+              .max = 30,
+              .help = "rotation step of the ray scan around a blocked leg"});
+    v.Double("detour_max_angle_deg", max_angle_rad,
+             {.unit = "deg",
+              .scale = params::kDegToRad,
+              .min = 10,
+              .max = 89,
+              .help = "largest scan angle off the blocked leg"});
+    v.Double("detour_boundary_offset_m", boundary_offset_m,
+             {.unit = "m",
+              .min = 0.01,
+              .max = 20,
+              .help = "detour points are moved this far off the inflated "
+                      "surface"});
+    v.Int("detour_max_depth", max_depth,
+          {.min = 1, .max = 20, .help = "detour points per leg, at most"});
+    v.Int("detour_max_nodes", max_nodes,
+          {.min = 10,
+           .max = 1000000,
+           .help = "boundary points explored per leg, at most"});
+  }
 };
 
 enum class DetourOutcome {

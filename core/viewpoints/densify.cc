@@ -27,11 +27,13 @@ absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at,
     const double base = std::max<size_t>(1, best.network.viewpoints.size());
     const double growth =
         static_cast<double>(cand->first.viewpoints.size()) / base - 1.0;
-    const int gain = cand->second.seen_enough - best.visibility.seen_enough;
+    // Sec. 3: the gain is in the rate (seen / eligible), so the rule means
+    // the same on a cluster of 100 samples as on one of 10,000.
+    const double gain = cand->second.rate - best.visibility.rate;
     if (growth >= p.max_growth) {
       record(o, cand->first, cand->second, DensifyVerdict::kTooManyViewpoints);
       ++misses;
-    } else if (gain >= p.min_gain_points) {
+    } else if (gain >= p.min_gain_rate - 1e-12) {
       record(o, cand->first, cand->second, DensifyVerdict::kAccepted);
       best.network = std::move(cand->first);
       best.visibility = std::move(cand->second);

@@ -2,10 +2,12 @@
 
 // Viewpoint densification by the visibility test, paper 000 section 2.3 and
 // the rules of its section 3: start at 70 % overlap, raise it in 5 % steps
-// up to 90 %, keep a denser network only when it makes at least 3 more
-// surface points visible from >= 3 viewpoints, try one step further after a
-// step that did not (look-ahead), and refuse a step that grows the
-// viewpoint count by 50 % or more.
+// up to 90 %, keep a denser network only when its visibility rate (eq. 2)
+// is at least 3 percentage points higher than the kept one's, try one step
+// further after a step that did not (look-ahead), and refuse a step that
+// grows the viewpoint count by 50 % or more. The flying height stays fixed
+// (nadir_network.h ChooseClusterHeight): a denser network has a shorter
+// baseline and more viewpoints, never a higher camera.
 
 #include <functional>
 #include <utility>
@@ -22,7 +24,8 @@ struct DensifyParams {
   double start_overlap = 0.70;
   double max_overlap = 0.90;
   double overlap_step = 0.05;
-  int min_gain_points = 3;
+  // Percentage points of the visibility rate, as a fraction (sec. 3: 3 %).
+  double min_gain_rate = 0.03;
   int look_ahead = 1;
   double max_growth = 0.5;
 
@@ -34,12 +37,11 @@ struct DensifyParams {
               .help = "end-lap = side-lap of the first network"});
     v.Double("max_overlap", max_overlap,
              {.min = 0.5, .max = 0.94, .help = "densify up to this overlap"});
-    v.Int("min_gain_points", min_gain_points,
-          {.unit = "points",
-           .min = 0,
-           .max = 1e9,
-           .help =
-               "keep a denser network only if it sees this many more points"});
+    v.Double("min_gain_rate", min_gain_rate,
+             {.min = 0,
+              .max = 1,
+              .help = "keep a denser network only if its visibility rate is "
+                      "this much higher (0.03 = 3 percentage points)"});
     v.Int("look_ahead", look_ahead,
           {.min = 0,
            .max = 10,

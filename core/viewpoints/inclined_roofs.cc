@@ -1,6 +1,7 @@
 #include "core/viewpoints/inclined_roofs.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <map>
 
@@ -26,8 +27,11 @@ int AzimuthBin(double az, int bins) {
 std::vector<OrientedCell> OrientCells(
     const std::vector<Eigen::Vector3d>& points,
     const std::vector<Eigen::Vector3d>& normals,
+    const std::vector<uint8_t>& classes,
     const std::vector<geometry::Ring2>& region,
     const InclinedRoofParams& params) {
+  std::array<bool, 256> use{};
+  for (const uint8_t c : params.point_classes) use[c] = true;
   struct Acc {
     std::vector<int> hist;
     double zsum = 0;
@@ -39,6 +43,7 @@ std::vector<OrientedCell> OrientCells(
   const double elev_step = (M_PI / 2) / params.elevation_bins;
   for (size_t i = 0; i < points.size() && i < normals.size(); ++i) {
     const Eigen::Vector3d& p = points[i];
+    if (!classes.empty() && (i >= classes.size() || !use[classes[i]])) continue;
     if (!region.empty() && !geometry::Contains(region, p.head<2>())) continue;
     const Eigen::Vector3d& n = normals[i];
     const double elev = std::asin(std::clamp(n.z(), -1.0, 1.0));

@@ -12,6 +12,7 @@
 #include <Eigen/Core>
 #include <vector>
 
+#include "core/common/params.h"
 #include "core/geometry/polygon.h"
 #include "core/viewpoints/nadir_network.h"
 
@@ -25,6 +26,57 @@ struct InclinedRoofParams {
   int elevation_bins = 6;
   int azimuth_bins = 8;
   int min_points_per_cell = 3;
+  // LAS classes whose returns orient the cells: roof points only
+  // (unclassified + building). Vegetation and walls inside the ROI buffer
+  // would make spurious steep cells. When the cloud has none of them,
+  // every point is used.
+  std::vector<uint8_t> point_classes = {1, 6};
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("inclined_cell_m", cell_size_m,
+             {.unit = "m",
+              .min = 0.1,
+              .max = 10,
+              .help = "cell edge of the roof orientation raster"});
+    v.Double("min_inclination_deg", min_inclination_rad,
+             {.unit = "deg",
+              .scale = params::kDegToRad,
+              .min = 0,
+              .max = 90,
+              .help = "a cell steeper than this keeps viewpoints that see "
+                      "it (paper: 60)"});
+    v.Double("cone_min_deg", cone_min_rad,
+             {.unit = "deg",
+              .scale = params::kDegToRad,
+              .min = 0,
+              .max = 89,
+              .help = "inner cone of a viewpoint's inclined-roof search range "
+                      "(paper: 15)"});
+    v.Double("cone_max_deg", cone_max_rad,
+             {.unit = "deg",
+              .scale = params::kDegToRad,
+              .min = 1,
+              .max = 89,
+              .help = "outer cone of the search range (paper: 30)"});
+    v.Int("elevation_bins", elevation_bins,
+          {.min = 1,
+           .max = 90,
+           .help = "hemisphere elevation intervals (paper: 6 = 15 deg)"});
+    v.Int("azimuth_bins", azimuth_bins,
+          {.min = 1,
+           .max = 360,
+           .help = "hemisphere azimuth intervals (paper: 8 = 45 deg)"});
+    v.Int("min_points_per_cell", min_points_per_cell,
+          {.min = 1, .max = 10000, .help = "returns needed to orient a cell"});
+    v.Classes("inclined_roof_classes", point_classes,
+              {.help = "LAS classes whose returns orient the cells (roof "
+                       "points: 1 unclassified, 6 building)"});
+  }
+  void CheckCrossFields(params::ValidateVisitor& v) const {
+    if (!(cone_min_rad < cone_max_rad))
+      v.Fail("cone_min_deg", "must be below cone_max_deg");
+  }
 };
 
 struct OrientedCell {
@@ -35,10 +87,14 @@ struct OrientedCell {
 };
 
 // Bins the points (with unit normals) that fall inside `region` (plan
-// rings; all points if empty) into cells and orients each cell.
+// rings; all points if empty) and whose LAS class is in
+// params.point_classes into cells and orients each cell. `classes` is
+// parallel to `points`; empty means the cloud has no classes and every
+// point counts.
 std::vector<OrientedCell> OrientCells(
     const std::vector<Eigen::Vector3d>& points,
     const std::vector<Eigen::Vector3d>& normals,
+    const std::vector<uint8_t>& classes,
     const std::vector<geometry::Ring2>& region,
     const InclinedRoofParams& params);
 

@@ -27,47 +27,60 @@ double PlanDistanceToRois(const Eigen::Vector2d& p, const detect::RoiCluster& c,
 
 }  // namespace
 
-double AutoRelativeHeight(const detect::RoiCluster& cluster,
-                          const CameraModel& camera,
-                          const NadirNetworkParams& params, double overlap) {
-  const double span = cluster.max_roof_height_m - cluster.min_roof_height_m;
-  const double h_max = camera.MaxHeightForGsd(params.gsd_m) - span;
+absl::StatusOr<ClusterHeight> ChooseClusterHeight(
+    const detect::RoiCluster& cluster, const CameraModel& camera,
+    const NadirNetworkParams& params, double start_overlap, double data_top_m) {
+  if (absl::Status s = camera.Validate(); !s.ok()) return s;
+  if (absl::Status s = params.Validate(); !s.ok()) return s;
+  if (!(start_overlap >= 0.5 && start_overlap < 0.95))
+    return absl::InvalidArgumentError("overlap must be in [0.5, 0.95)");
+  if (cluster.members.empty())
+    return absl::InvalidArgumentError("empty cluster");
+  const double h_max = camera.MaxHeightForGsd(params.gsd_m);
+  if (params.min_relative_height_m > h_max) {
+    return absl::InvalidArgumentError(
+        StrCat("GSD ", params.gsd_m, " m needs the camera within ", h_max,
+               " m of the roof (eq. 1), below the minimum relative height ",
+               params.min_relative_height_m, " m"));
+  }
+  ClusterHeight h;
+  h.lowest_roof_m = cluster.min_roof_height_m;
+  h.top_m = std::max(cluster.max_roof_height_m, data_top_m);
+  const double span = h.top_m - h.lowest_roof_m;
   const double d = std::min(cluster.max.x() - cluster.min.x(),
                             cluster.max.y() - cluster.min.y());
   const double s_short =
       std::min(camera.SensorWidthM(), camera.SensorHeightM());
   const double h_fit =
-      d * camera.focal_length_m / (2.0 * (1.0 - overlap) * s_short);
-  return std::clamp(h_fit, params.min_relative_height_m,
-                    std::max(params.min_relative_height_m, h_max));
+      d * camera.focal_length_m / (2.0 * (1.0 - start_overlap) * s_short);
+  h.relative_height_m =
+      std::clamp(h_fit, params.min_relative_height_m,
+                 std::max(params.min_relative_height_m, h_max - span));
+  h.flying_height_m = h.top_m + h.relative_height_m;
+  h.gsd_m = camera.GsdAt(h.relative_height_m + span);
+  h.gsd_met = h.gsd_m <= params.gsd_m * (1 + 1e-12);
+  return h;
 }
 
 absl::StatusOr<ClusterNetwork> PlanNadirNetwork(
     int cluster_index, const detect::RoiCluster& cluster,
     const std::vector<detect::Roi>& rois, const CameraModel& camera,
-    const NadirNetworkParams& params, double overlap) {
+    const NadirNetworkParams& params, const ClusterHeight& height,
+    double overlap) {
   if (absl::Status s = camera.Validate(); !s.ok()) return s;
   if (!(overlap >= 0.5 && overlap < 0.95))
     return absl::InvalidArgumentError("overlap must be in [0.5, 0.95)");
   if (absl::Status s = params.Validate(); !s.ok()) return s;
   if (cluster.members.empty())
     return absl::InvalidArgumentError("empty cluster");
-  const double span = cluster.max_roof_height_m - cluster.min_roof_height_m;
-  const double h_max = camera.MaxHeightForGsd(params.gsd_m);
-  if (params.min_relative_height_m + span > h_max) {
-    return absl::InvalidArgumentError(
-        StrCat("GSD ", params.gsd_m, " m needs the camera within ", h_max,
-               " m of the lowest roof (eq. 1), but the "
-               "minimum relative height ",
-               params.min_relative_height_m, " m plus the cluster's roof span ",
-               span, " m exceeds it"));
-  }
+  if (!(height.relative_height_m > 0))
+    return absl::InvalidArgumentError("relative height must be > 0");
   ClusterNetwork net;
   net.cluster = cluster_index;
   net.overlap = overlap;
-  net.relative_height_m = AutoRelativeHeight(cluster, camera, params, overlap);
-  net.flying_height_m = cluster.max_roof_height_m + net.relative_height_m;
-  net.gsd_m = camera.GsdAt(net.relative_height_m + span);
+  net.relative_height_m = height.relative_height_m;
+  net.flying_height_m = height.flying_height_m;
+  net.gsd_m = height.gsd_m;
   const Eigen::Vector2d fp = camera.FootprintAt(net.relative_height_m);
   net.baseline = fp * (1.0 - overlap);
   // Grid over the cluster box extended by one baseline, centred on it.

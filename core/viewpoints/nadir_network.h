@@ -6,6 +6,10 @@
 // relative height bounded by eq. (1), and viewpoints far from the ROIs
 // removed (those that see a steep roof are restored by
 // RetainInclinedRoofViewpoints, inclined_roofs.h).
+//
+// The flying height is chosen once per cluster (ChooseClusterHeight) and
+// kept while densification raises the overlap (sec. 3): more overlap means
+// a shorter baseline and more viewpoints at the same GSD.
 
 #include <Eigen/Core>
 #include <vector>
@@ -43,6 +47,22 @@ struct NadirNetworkParams {
   absl::Status Validate() const { return params::ValidateParams(*this); }
 };
 
+// A cluster's flying height, fixed for all its densification steps.
+struct ClusterHeight {
+  // Highest surface the network flies over: the highest modelled roof or
+  // the highest non-ground, non-noise LiDAR return in the cluster's box (a
+  // new storey or a mast is an error the model does not know), metres.
+  double top_m = 0;
+  double lowest_roof_m = 0;      // lowest modelled roof of the cluster
+  double relative_height_m = 0;  // above top_m
+  double flying_height_m = 0;    // absolute, scene vertical datum
+  double gsd_m = 0;              // on the lowest roof
+  // False when the minimum relative height above top_m already puts the
+  // lowest roof beyond eq. (1)'s H_max: the network flies at the minimum
+  // height (safety first) and the GSD bound is missed there.
+  bool gsd_met = true;
+};
+
 struct ClusterNetwork {
   int cluster = -1;
   double overlap = 0.7;
@@ -53,24 +73,35 @@ struct ClusterNetwork {
   int grid_size = 0;                  // viewpoints before removal
   std::vector<Viewpoint> viewpoints;  // kept
   std::vector<Viewpoint> removed;     // candidates for inclined-roof retention
+  // Viewpoints the caller dropped from `viewpoints` because they cannot be
+  // flown to (inside or under the inflated scene).
+  int unflyable = 0;
 };
 
 // The automatic relative height (an addition to the paper, which sets it by
-// hand): fly as high as eq. (1) allows on the lowest roof, but low enough
-// that the shorter baseline is at most half the cluster's shorter extent D,
-// so at least three stations line up across every ROI:
-//   H = clamp(D * f / (2 (1 - overlap) s_short), H_min, H_max - roof span),
-// with s_short the shorter sensor side. Small ROIs get low, sharp networks
-// whose images stay on them; large ones fly at the GSD limit.
-double AutoRelativeHeight(const detect::RoiCluster& cluster,
-                          const CameraModel& camera,
-                          const NadirNetworkParams& params, double overlap);
+// hand, sec. 3: 40 m over small ROIs, 65 m over large ones), chosen once per
+// cluster at the start overlap o0: fly as high as eq. (1) allows on the
+// lowest roof, but low enough that the shorter baseline at o0 is at most
+// half the cluster's shorter extent D, so at least three stations line up
+// across every ROI:
+//   H = clamp(D * f / (2 (1 - o0) s_short), H_min, H_max - span),
+// with s_short the shorter sensor side and span = top - lowest roof. Small
+// ROIs get low, sharp networks whose images stay on them; large ones fly at
+// the GSD limit. `data_top_m` is the highest non-ground LiDAR return in the
+// cluster's box (-inf when unknown); the top is the higher of it and the
+// highest modelled roof.
+// InvalidArgument when the GSD cannot be met even over a flat roof at the
+// minimum height (H_min > H_max), or for bad params.
+absl::StatusOr<ClusterHeight> ChooseClusterHeight(
+    const detect::RoiCluster& cluster, const CameraModel& camera,
+    const NadirNetworkParams& params, double start_overlap, double data_top_m);
 
-// InvalidArgument when the GSD cannot be met above the minimum height, or
-// for bad params (overlap must be in [0.5, 0.95)).
+// The grid at `overlap` and the fixed `height`. InvalidArgument for bad
+// params (overlap must be in [0.5, 0.95)).
 absl::StatusOr<ClusterNetwork> PlanNadirNetwork(
     int cluster_index, const detect::RoiCluster& cluster,
     const std::vector<detect::Roi>& rois, const CameraModel& camera,
-    const NadirNetworkParams& params, double overlap);
+    const NadirNetworkParams& params, const ClusterHeight& height,
+    double overlap);
 
 }  // namespace vantage::viewpoints

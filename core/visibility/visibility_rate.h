@@ -57,6 +57,7 @@ struct VisibilityReport {
   int eligible = 0;
   int seen_enough = 0;     // eligible points with >= min_views views
   double rate = 0;         // eq. (2); 0 when nothing is eligible
+  int64_t rays = 0;        // occlusion rays cast
   std::vector<int> views;  // per point; -1 for ineligible points
 };
 

@@ -110,6 +110,9 @@ JobOutput RepairJobOutput(const repair::RepairResult& r,
     c->set_visibility_rate(row.visibility_rate);
     c->set_eligible_points(row.eligible_points);
     c->set_seen_points(row.seen_points);
+    c->set_top_m(row.top_m);
+    c->set_gsd_met(row.gsd_met);
+    c->set_unsafe_viewpoints_removed(row.unsafe_viewpoints_removed);
     rate_sum += row.visibility_rate;
   }
   pr->set_roi_count(rois.rois_size());

@@ -90,7 +90,7 @@ TEST(Registry, DocumentedProtoDefaultsEqualCoreDefaults) {
     std::istringstream body(proto.substr(start, end - start));
     std::map<std::string, std::string> documented;
     const std::regex field(
-        R"(^\s*(?:optional\s+)?\w+\s+(\w+)\s*=\s*\d+;\s*//.*\[([^\]]+)\]\s*$)");
+        R"(^\s*(?:optional\s+|repeated\s+)?\w+\s+(\w+)\s*=\s*\d+;\s*//.*\[([^\]]+)\]\s*$)");
     std::string line;
     while (std::getline(body, line)) {
       std::smatch m;
@@ -106,13 +106,35 @@ TEST(Registry, DocumentedProtoDefaultsEqualCoreDefaults) {
       const double doc = std::strtod(it->second.c_str(), &endp);
       if (endp != it->second.c_str() && *endp == '\0' &&
           p.type != params::ParamType::kEnum &&
-          p.type != params::ParamType::kBool) {
+          p.type != params::ParamType::kBool &&
+          p.type != params::ParamType::kClassList) {
         EXPECT_DOUBLE_EQ(doc, p.default_value) << p.name;
       } else {
         EXPECT_EQ(it->second, want) << p.name;
       }
     }
   }
+}
+
+TEST(ParamsFromProto, ClassListsReplaceTheDefaultAndAreRangeChecked) {
+  v1::RepairParams p;
+  auto d = ParamsFromProto<repair::RepairParams>(p);
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_EQ(d->inclined.point_classes, (std::vector<uint8_t>{1, 6}));
+  p.add_inclined_roof_classes(6);
+  p.add_detection_classes(6);
+  p.add_detection_classes(17);
+  auto o = ParamsFromProto<repair::RepairParams>(p);
+  ASSERT_TRUE(o.ok()) << o.status();
+  EXPECT_EQ(o->inclined.point_classes, (std::vector<uint8_t>{6}));
+  EXPECT_EQ(o->detection.point_classes, (std::vector<uint8_t>{6, 17}));
+  p.add_inclined_roof_classes(256);
+  auto bad = ParamsFromProto<repair::RepairParams>(p);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(params::FieldViolations(bad.status()),
+              ::testing::Contains(::testing::Pair(
+                  "inclined_roof_classes", ::testing::HasSubstr("0-255"))));
 }
 
 TEST(ParamsFromProto, MapsEnumsUnitsAndNamesBadFields) {

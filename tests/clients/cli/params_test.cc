@@ -57,6 +57,25 @@ TEST(BuildParams, SetsTypedFieldsAndPresence) {
   EXPECT_FALSE(p.has_takeoff());
 }
 
+TEST(BuildParams, ClassListsTakeCommasArraysOrOneNumber) {
+  v1::RepairParams p;
+  ASSERT_TRUE(
+      Build({"inclined_roof_classes=1,6", "detection_classes=6"}, &p).ok());
+  EXPECT_THAT(p.inclined_roof_classes(), ::testing::ElementsAre(1, 6));
+  EXPECT_THAT(p.detection_classes(), ::testing::ElementsAre(6));
+  v1::RepairParams q;
+  ASSERT_TRUE(Build({"inclined_roof_classes=[6, 17]"}, &q).ok());
+  EXPECT_THAT(q.inclined_roof_classes(), ::testing::ElementsAre(6, 17));
+  for (const char* bad :
+       {"inclined_roof_classes=1,x", "inclined_roof_classes=1.5",
+        "inclined_roof_classes=", "inclined_roof_classes=[true]"}) {
+    v1::RepairParams r;
+    const absl::Status s = Build({bad}, &r);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_THAT(std::string(s.message()), HasSubstr("list of integers")) << bad;
+  }
+}
+
 TEST(BuildParams, IntegerForDoubleField) {
   v1::RouteParams p;
   ASSERT_TRUE(Build({"time_budget_s=5"}, &p).ok());

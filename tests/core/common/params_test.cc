@@ -24,6 +24,10 @@ struct Options {
   bool flag = true;
   Color color = Color::kGreen;
   std::optional<Eigen::Vector3d> where;
+  // Not "= {1, 6}": GCC 12 warns (maybe-uninitialized, a false positive)
+  // when such a struct is reassigned from a temporary.
+  static constexpr uint8_t kClasses[] = {1, 6};
+  std::vector<uint8_t> classes{std::begin(kClasses), std::end(kClasses)};
 
   static constexpr Choice<Color> kColors[] = {{"red", Color::kRed},
                                               {"green", Color::kGreen}};
@@ -48,6 +52,7 @@ struct Options {
     v.Bool("flag", flag, {});
     VisitEnum(v, "color", color, kColors, {});
     v.OptionalVec3("where", where, {.unit = "m"});
+    v.Classes("classes", classes, {.help = "LAS classes"});
   }
   void CheckCrossFields(ValidateVisitor& v) const {
     if (count > 4 && length_m > 5)
@@ -93,7 +98,7 @@ TEST(ValidateParams, RejectsNonFiniteValuesAndRunsCrossFieldRules) {
 
 TEST(DescribeParams, ListsDefaultsUnitsRangesAndChoices) {
   const auto p = DescribeParams<Options>();
-  ASSERT_EQ(p.size(), 8u);
+  ASSERT_EQ(p.size(), 9u);
   EXPECT_EQ(p[0].name, "length_m");
   EXPECT_EQ(p[0].unit, "m");
   EXPECT_EQ(p[0].DefaultText(), "2");
@@ -110,6 +115,17 @@ TEST(DescribeParams, ListsDefaultsUnitsRangesAndChoices) {
   EXPECT_THAT(p[6].choices, ElementsAre("red", "green"));
   EXPECT_EQ(p[6].DefaultText(), "green");
   EXPECT_EQ(p[7].DefaultText(), "none");
+  EXPECT_EQ(p[8].type, ParamType::kClassList);
+  EXPECT_EQ(p[8].DefaultText(), "1,6");
+  EXPECT_EQ(p[8].RangeText(), "");
+  EXPECT_EQ(ParamTypeName(p[8].type), "class_list");
+}
+
+TEST(ValidateParams, AnEmptyClassListIsInvalid) {
+  Options o;
+  o.classes.clear();
+  EXPECT_THAT(FieldViolations(ValidateParams(o)),
+              ElementsAre(Pair("classes", HasSubstr("at least one"))));
 }
 
 TEST(ValidateParams, AnEnumValueOutsideTheTableIsInvalidNotTheFirstChoice) {

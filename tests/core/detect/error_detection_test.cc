@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <map>
 #include <random>
 
 #include "core/geometry/sampling.h"
@@ -46,6 +47,20 @@ double IoU(const Square& sq, const std::vector<geometry::Ring2>& roi) {
     }
   }
   return uni == 0 ? 0 : static_cast<double>(inter) / uni;
+}
+
+// Share of the region that lies inside the square (0.05 m samples).
+double InsideFraction(const Square& sq,
+                      const std::vector<geometry::Ring2>& roi) {
+  int in = 0, all = 0;
+  for (double x = sq.lo.x() - 50; x <= sq.hi.x() + 50; x += 0.05) {
+    for (double y = sq.lo.y() - 50; y <= sq.hi.y() + 50; y += 0.05) {
+      if (!InRings(roi, x, y)) continue;
+      ++all;
+      in += sq.Contains(x, y);
+    }
+  }
+  return all == 0 ? 0 : static_cast<double>(in) / all;
 }
 
 bool InRoofPlan(const io::CityBuilding& b, double x, double y) {
@@ -100,6 +115,70 @@ std::optional<Square> FitSquare(const io::CityBuilding& b) {
   return std::nullopt;
 }
 
+// Airborne LiDAR sees only the top surface: drops the sampled points that
+// lie more than 0.2 m under another roof triangle of the model (city models
+// such as Zurich's have building parts whose roofs overhang others; a
+// sampler that keeps points under them plants errors no survey has).
+geometry::PointCloud TopSurfaceOnly(const io::CityModel& model,
+                                    const geometry::PointCloud& cloud) {
+  struct Tri {
+    Eigen::Vector3d a, b, c;
+  };
+  constexpr double kCell = 2.0;
+  std::map<std::pair<int64_t, int64_t>, std::vector<Tri>> grid;
+  for (const auto& b : model.buildings) {
+    for (size_t t = 0; t < b.mesh.triangles.size(); ++t) {
+      if (b.faces[static_cast<size_t>(b.face_of_triangle[t])].type !=
+          io::SurfaceType::kRoof)
+        continue;
+      const auto& f = b.mesh.triangles[t];
+      const Tri tri{b.mesh.vertices[static_cast<size_t>(f[0])],
+                    b.mesh.vertices[static_cast<size_t>(f[1])],
+                    b.mesh.vertices[static_cast<size_t>(f[2])]};
+      const double x0 = std::min({tri.a.x(), tri.b.x(), tri.c.x()});
+      const double x1 = std::max({tri.a.x(), tri.b.x(), tri.c.x()});
+      const double y0 = std::min({tri.a.y(), tri.b.y(), tri.c.y()});
+      const double y1 = std::max({tri.a.y(), tri.b.y(), tri.c.y()});
+      for (auto i = static_cast<int64_t>(std::floor(x0 / kCell));
+           i <= static_cast<int64_t>(std::floor(x1 / kCell)); ++i) {
+        for (auto j = static_cast<int64_t>(std::floor(y0 / kCell));
+             j <= static_cast<int64_t>(std::floor(y1 / kCell)); ++j)
+          grid[{i, j}].push_back(tri);
+      }
+    }
+  }
+  geometry::PointCloud out;
+  for (size_t k = 0; k < cloud.size(); ++k) {
+    const Eigen::Vector3d& p = cloud.points[k];
+    bool covered = false;
+    const auto it =
+        grid.find({static_cast<int64_t>(std::floor(p.x() / kCell)),
+                   static_cast<int64_t>(std::floor(p.y() / kCell))});
+    if (it != grid.end()) {
+      for (const Tri& t : it->second) {
+        // Barycentric plan containment and the triangle's height there.
+        const double d = (t.b.y() - t.c.y()) * (t.a.x() - t.c.x()) +
+                         (t.c.x() - t.b.x()) * (t.a.y() - t.c.y());
+        if (std::abs(d) < 1e-12) continue;
+        const double l1 = ((t.b.y() - t.c.y()) * (p.x() - t.c.x()) +
+                           (t.c.x() - t.b.x()) * (p.y() - t.c.y())) /
+                          d;
+        const double l2 = ((t.c.y() - t.a.y()) * (p.x() - t.c.x()) +
+                           (t.a.x() - t.c.x()) * (p.y() - t.c.y())) /
+                          d;
+        const double l3 = 1 - l1 - l2;
+        if (l1 < 0 || l2 < 0 || l3 < 0) continue;
+        if (l1 * t.a.z() + l2 * t.b.z() + l3 * t.c.z() > p.z() + 0.2) {
+          covered = true;
+          break;
+        }
+      }
+    }
+    if (!covered) out.Add(p, cloud.classification[k]);
+  }
+  return out;
+}
+
 class PlantedErrors : public ::testing::TestWithParam<const char*> {};
 
 TEST_P(PlantedErrors, FindsBothPlantedRoisAndNothingElse) {
@@ -118,6 +197,7 @@ TEST_P(PlantedErrors, FindsBothPlantedRoisAndNothingElse) {
          geometry::SampleTriangles(b.mesh, roof, 12.0, 0.03, rng))
       cloud.Add(p, 6);
   }
+  cloud = TopSurfaceOnly(*model, cloud);
   // Ground (class 2) around every building, 2 pts/m^2.
   for (const auto& b : model->buildings) {
     std::uniform_real_distribution<double> ux(b.bbox.min.x() - 5,
@@ -174,10 +254,18 @@ TEST_P(PlantedErrors, FindsBothPlantedRoisAndNothingElse) {
       EXPECT_GT(r.mean_deviation_m, 0.5);
       EXPECT_LT(r.mean_deviation_m, 1.1);
       RecordProperty("outlier_iou", std::to_string(IoU(sb, r.polygon)));
+    } else if (InsideFraction(sa, r.polygon) > 0.5 ||
+               InsideFraction(sb, r.polygon) > 0.5) {
+      // A building part inside the planted patch (a roof box on the roof,
+      // as Zurich's parts are) sees the same error: right, not a false
+      // alarm.
     } else {
       ADD_FAILURE() << "ROI on untouched building " << r.building_id << " ("
-                    << ErrorKindName(r.kind) << ", " << r.area_m2 << " m^2) in "
-                    << GetParam();
+                    << ErrorKindName(r.kind) << ", " << r.area_m2
+                    << " m^2, dev " << r.mean_deviation_m << " max "
+                    << r.max_deviation_m << " pts " << r.point_count << " z "
+                    << r.min_roof_height_m << ".." << r.max_roof_height_m
+                    << ") in " << GetParam();
     }
   }
   EXPECT_EQ(found_a, 1) << GetParam();
@@ -190,6 +278,74 @@ INSTANTIATE_TEST_SUITE_P(
                       "lod2/denhaag_subset_lod2.city.json",
                       "lod2/zurich_subset_lod2.city.json",
                       "lod2/rotterdam_subset_lod2.city.json"));
+
+// A 1 x 3 m dormer (raised 1.5 m) the model lacks: two 0.5 m cells wide,
+// it survives the default opening (a 2 x 2 cell square) wherever it sits on
+// the grid; the old 3 x 3 cell opening (radius 0.75 m) erased it at some
+// offsets (every error narrower than 1.5 m).
+TEST(DetectModelErrors, TheOpeningKeepsAOneMetreDormer) {
+  auto model =
+      io::ReadCityJsonFile(SharedData("lod2/multi_lod_3dbag.city.json"));
+  ASSERT_OK(model);
+  const io::CityBuilding* host = nullptr;
+  Square sq;
+  for (const auto& b : model->buildings) {
+    const auto fit = FitSquare(b);
+    if (fit && fit->hi.x() - fit->lo.x() >= 5.0 - 1e-9) {
+      host = &b;
+      sq = *fit;
+      break;
+    }
+  }
+  ASSERT_NE(host, nullptr);
+  std::mt19937_64 rng(11);
+  geometry::PointCloud base;
+  for (const auto& b : model->buildings) {
+    std::vector<bool> roof(b.mesh.triangles.size());
+    for (size_t t = 0; t < roof.size(); ++t) {
+      roof[t] = b.faces[static_cast<size_t>(b.face_of_triangle[t])].type ==
+                io::SurfaceType::kRoof;
+    }
+    for (const auto& p :
+         geometry::SampleTriangles(b.mesh, roof, 40.0, 0.03, rng))
+      base.Add(p, 6);
+  }
+  int old_missed = 0;
+  for (const double shift : {0.0, 0.13, 0.27, 0.38}) {
+    SCOPED_TRACE(shift);
+    const Square dormer{{sq.lo.x() + 2 + shift, sq.lo.y() + 1},
+                        {sq.lo.x() + 3 + shift, sq.lo.y() + 4}};
+    geometry::PointCloud cloud;
+    for (size_t k = 0; k < base.size(); ++k) {
+      Eigen::Vector3d p = base.points[k];
+      if (dormer.Contains(p.x(), p.y())) p.z() += 1.5;
+      cloud.Add(p, 6);
+    }
+    const auto found = [&](double radius) {
+      DetectionParams params;
+      params.opening_radius_m = radius;
+      NullProgressSink sink;
+      auto res =
+          DetectModelErrors(*model, cloud, params, NeverCancelled(), sink);
+      EXPECT_OK(res);
+      int hits = 0;
+      if (!res.ok()) return 0;
+      for (const Roi& r : res->rois) {
+        if (getenv("DEBUG_DORMER"))
+          printf("r=%.2f shift roi %s kind %d area %.2f iou %.2f\n", radius,
+                 r.building_id.c_str(), static_cast<int>(r.kind), r.area_m2,
+                 IoU(dormer, r.polygon));
+        if (r.building_id == host->id && r.kind == ErrorKind::kOutlier &&
+            IoU(dormer, r.polygon) > 0.4)
+          ++hits;
+      }
+      return hits;
+    };
+    EXPECT_EQ(found(DetectionParams().opening_radius_m), 1);
+    old_missed += found(0.75) == 0;
+  }
+  EXPECT_GT(old_missed, 0) << "the oracle: 3 x 3 cells erase the dormer";
+}
 
 TEST(DetectModelErrors, ValidatesParams) {
   io::CityModel m;

@@ -56,6 +56,47 @@ TEST(ClusterRois, SplitsByRoofHeight) {
     EXPECT_LE(cl.max_roof_height_m - cl.min_roof_height_m, 5.0);
 }
 
+// Min, max and mean differ: a pitched roof from 10 to 12 m (mean 11) next
+// to one from 14 to 17.5 m (mean 15.5). Their means are 4.5 m apart, within
+// the 5 m limit, but one flying height would have to cover 7.5 m of roof:
+// they must be two clusters. A third, flat ROI at 12.5 m spans 2.5 m with
+// the first and joins it.
+TEST(ClusterRois, SplitsByEachRoisOwnHeightSpanNotItsMean) {
+  Roi pitched = Square(0, 0, 4, 11);
+  pitched.min_roof_height_m = 10;
+  pitched.max_roof_height_m = 12;
+  Roi high = Square(6, 0, 4, 15.5);
+  high.min_roof_height_m = 14;
+  high.max_roof_height_m = 17.5;
+  const Roi flat = Square(0, 6, 4, 12.5);
+  auto two = ClusterRois({pitched, high}, ClusterParams());
+  ASSERT_OK(two);
+  ASSERT_EQ(two->size(), 2u);
+  auto three = ClusterRois({pitched, high, flat}, ClusterParams());
+  ASSERT_OK(three);
+  ASSERT_EQ(three->size(), 2u);
+  EXPECT_THAT((*three)[0].members, ::testing::ElementsAre(0, 2));
+  EXPECT_THAT((*three)[1].members, ::testing::ElementsAre(1));
+  for (const auto& c : *three)
+    EXPECT_LE(c.max_roof_height_m - c.min_roof_height_m, 5.0);
+  EXPECT_DOUBLE_EQ((*three)[0].min_roof_height_m, 10);
+  EXPECT_DOUBLE_EQ((*three)[0].max_roof_height_m, 12.5);
+  // A chain through the plan (each neighbour within the limit of the next)
+  // is still split so that no cluster spans more than the limit.
+  std::vector<Roi> chain;
+  for (int i = 0; i < 6; ++i) {
+    Roi r = Square(6.0 * i, 20, 4, 10 + 2.0 * i);
+    r.min_roof_height_m = 9 + 2.0 * i;
+    r.max_roof_height_m = 11 + 2.0 * i;
+    chain.push_back(r);
+  }
+  auto parts = ClusterRois(chain, ClusterParams());
+  ASSERT_OK(parts);
+  EXPECT_GE(parts->size(), 3u);
+  for (const auto& c : *parts)
+    EXPECT_LE(c.max_roof_height_m - c.min_roof_height_m, 5.0 + 1e-9);
+}
+
 TEST(ClusterRois, ValidatesParams) {
   ClusterParams p;
   p.merge_distance_m = -1;

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "tests/support/status_matchers.h"
@@ -41,12 +42,47 @@ TEST(SolveTspGa, SolvesACircleExactly) {
   for (int i = 0; i < 12; ++i)
     p.emplace_back(std::cos(i * M_PI / 6), std::sin(i * M_PI / 6), 0);
   EuclideanCost cost(p);
-  GaOptions o;
-  o.max_generations = 2000;
   NullProgressSink sink;
+  for (const auto variant :
+       {GaOptions::Variant::kScikitOpt, GaOptions::Variant::kOx1Elitist}) {
+    GaOptions o;
+    o.variant = variant;
+    if (variant == GaOptions::Variant::kOx1Elitist) o.mutation_rate = 0.3;
+    auto s = SolveTspGa(cost, o, NeverCancelled(), sink);
+    ASSERT_OK(s);
+    EXPECT_NEAR(s->length, 12 * 2 * std::sin(M_PI / 12), 1e-9)
+        << static_cast<int>(variant);
+  }
+}
+
+// scikit-opt's survival keeps the best of parents + offspring, so a longer
+// run of the same seed (the same first generations) is never worse.
+TEST(SolveTspGa, ScikitOptSurvivalNeverLosesTheBest) {
+  EuclideanCost cost(Points(30, 3));
+  NullProgressSink sink;
+  double last = std::numeric_limits<double>::infinity();
+  for (const int64_t g : {1, 2, 5, 20, 100, 400}) {
+    GaOptions o;
+    o.max_generations = g;
+    auto s = SolveTspGa(cost, o, NeverCancelled(), sink);
+    ASSERT_OK(s);
+    EXPECT_OK(ValidatePermutation(30, s->tour));
+    EXPECT_LE(s->length, last + 1e-9) << g;
+    last = s->length;
+  }
+}
+
+TEST(SolveTspGa, BothVariantsReturnValidTours) {
+  EuclideanCost cost(Points(25, 4));
+  NullProgressSink sink;
+  GaOptions o;
+  o.variant = GaOptions::Variant::kOx1Elitist;
+  o.mutation_rate = 0.3;
+  o.max_generations = 300;
   auto s = SolveTspGa(cost, o, NeverCancelled(), sink);
   ASSERT_OK(s);
-  EXPECT_NEAR(s->length, 12 * 2 * std::sin(M_PI / 12), 1e-9);
+  EXPECT_OK(ValidatePermutation(25, s->tour));
+  EXPECT_LT(s->length, s->initial_length);
 }
 
 TEST(SolveTspGa, ValidatesAndCancels) {
@@ -54,6 +90,8 @@ TEST(SolveTspGa, ValidatesAndCancels) {
   NullProgressSink sink;
   GaOptions bad;
   bad.population = 2;
+  EXPECT_FALSE(SolveTspGa(cost, bad, NeverCancelled(), sink).ok());
+  bad.population = 51;  // crossover pairs
   EXPECT_FALSE(SolveTspGa(cost, bad, NeverCancelled(), sink).ok());
   CancelToken c;
   c.Cancel();

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <map>
 
 #include "tests/support/status_matchers.h"
@@ -11,9 +12,10 @@ namespace vantage::viewpoints {
 namespace {
 
 // A scripted network: overlap -> (viewpoints, points seen >= 3 times).
+// `eligible` surface samples in the cluster.
 NetworkAtOverlap Script(std::map<int, std::pair<int, int>> by_percent,
-                        std::vector<double>* asked) {
-  return [by_percent, asked](double o)
+                        std::vector<double>* asked, int eligible = 100) {
+  return [by_percent, asked, eligible](double o)
              -> absl::StatusOr<
                  std::pair<ClusterNetwork, visibility::VisibilityReport>> {
     asked->push_back(o);
@@ -23,9 +25,9 @@ NetworkAtOverlap Script(std::map<int, std::pair<int, int>> by_percent,
     net.overlap = o;
     net.viewpoints.resize(static_cast<size_t>(n));
     visibility::VisibilityReport rep;
-    rep.eligible = 100;
+    rep.eligible = eligible;
     rep.seen_enough = seen;
-    rep.rate = seen / 100.0;
+    rep.rate = static_cast<double>(seen) / eligible;
     return std::make_pair(net, rep);
   };
 }
@@ -80,6 +82,56 @@ TEST(Densify, RefusesAStepThatGrowsTheNetworkByHalf) {
   EXPECT_NEAR(r->network.overlap, 0.80, 1e-9);
   EXPECT_EQ(r->steps[3].verdict,
             DensifyVerdict::kTooManyViewpoints);  // 21 vs 14
+}
+
+// Sec. 3's rule is 3 percentage points of the rate whatever the cluster's
+// size: +2 points is too little on 100, 1,000 or 10,000 samples, +4 is
+// enough. (Counting 3 samples instead accepts the small step on any cluster
+// of more than 150 samples.)
+TEST(Densify, TheThreePercentRuleIsInRatePointsAtEveryClusterSize) {
+  for (const int n : {100, 1000, 10000}) {
+    SCOPED_TRACE(n);
+    const auto at = [n](double rate) {
+      return static_cast<int>(std::lround(rate * n));
+    };
+    std::vector<double> asked;
+    // 75 % and 80 %: +2 points each over 70 % (too little, look-ahead
+    // spent): stays at 70 %.
+    auto small = Densify(Script({{70, {10, at(0.50)}},
+                                 {75, {12, at(0.52)}},
+                                 {80, {14, at(0.52)}},
+                                 {85, {16, at(0.9)}},
+                                 {90, {18, at(0.9)}}},
+                                &asked, n),
+                         DensifyParams(), NeverCancelled());
+    ASSERT_OK(small);
+    EXPECT_NEAR(small->network.overlap, 0.70, 1e-9);
+    EXPECT_EQ(small->steps[1].verdict, DensifyVerdict::kSmallGain);
+    EXPECT_EQ(asked.size(), 3u);
+    // +4 points at each step: densified to 90 %.
+    auto big = Densify(Script({{70, {10, at(0.50)}},
+                               {75, {12, at(0.54)}},
+                               {80, {14, at(0.58)}},
+                               {85, {16, at(0.62)}},
+                               {90, {18, at(0.66)}}},
+                              &asked, n),
+                       DensifyParams(), NeverCancelled());
+    ASSERT_OK(big);
+    EXPECT_NEAR(big->network.overlap, 0.90, 1e-9);
+  }
+}
+
+TEST(Densify, ExactlyThreePointsIsEnough) {
+  std::vector<double> asked;
+  auto r = Densify(Script({{70, {10, 500}},
+                           {75, {12, 530}},
+                           {80, {14, 531}},
+                           {85, {16, 532}},
+                           {90, {18, 533}}},
+                          &asked, 1000),
+                   DensifyParams(), NeverCancelled());
+  ASSERT_OK(r);
+  EXPECT_NEAR(r->network.overlap, 0.75, 1e-9);
 }
 
 TEST(Densify, ValidatesParams) {

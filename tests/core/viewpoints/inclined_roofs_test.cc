@@ -31,7 +31,7 @@ TEST(OrientCells, FindsTheSteepCellsAndTheirAzimuth) {
   std::vector<Eigen::Vector3d> pts, nrm;
   SteepAndFlat(&pts, &nrm);
   InclinedRoofParams p;
-  const auto cells = OrientCells(pts, nrm, {}, p);
+  const auto cells = OrientCells(pts, nrm, {}, {}, p);
   int steep = 0, flat = 0;
   for (const auto& c : cells) {
     if (c.inclination_rad > p.min_inclination_rad) {
@@ -48,7 +48,7 @@ TEST(OrientCells, FindsTheSteepCellsAndTheirAzimuth) {
   EXPECT_EQ(flat, 50);
   // Restricted to a region: only the flat roof.
   const geometry::Ring2 flat_region = {{9, -1}, {16, -1}, {16, 11}, {9, 11}};
-  for (const auto& c : OrientCells(pts, nrm, {flat_region}, p))
+  for (const auto& c : OrientCells(pts, nrm, {}, {flat_region}, p))
     EXPECT_GT(c.center.x(), 9);
 }
 
@@ -57,7 +57,7 @@ TEST(RetainInclinedRoofViewpoints,
   std::vector<Eigen::Vector3d> pts, nrm;
   SteepAndFlat(&pts, &nrm);
   InclinedRoofParams p;
-  const auto cells = OrientCells(pts, nrm, {}, p);
+  const auto cells = OrientCells(pts, nrm, {}, {}, p);
   // 40 m above the steep roof; 22 deg off the plumb line is 16 m away.
   const double h = 40, off = std::tan(22 * M_PI / 180) * h;
   Viewpoint east, west, near, far;
@@ -71,6 +71,53 @@ TEST(RetainInclinedRoofViewpoints,
   ASSERT_EQ(kept.size(), 1u);
   EXPECT_NEAR(kept[0].position.x(), east.position.x(), 1e-9);
   EXPECT_TRUE(kept[0].kept_for_inclined_roof);
+}
+
+// A tree beside a flat roof: its returns (class 5, high vegetation) have
+// normals in every direction, so with every class some 1 x 1 m cells look
+// steep and keep a viewpoint. Roof returns only (the default classes 1 and
+// 6) leave no steep cell and keep nothing.
+TEST(OrientCells, ATreeBesideAFlatRoofKeepsNoExtraViewpoint) {
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Eigen::Vector3d> pts, nrm;
+  std::vector<uint8_t> cls;
+  for (int i = 0; i < 4000; ++i) {  // flat roof, 10 x 10 m at 12 m
+    pts.emplace_back(10 * u(rng), 10 * u(rng), 12);
+    nrm.emplace_back(0, 0, 1);
+    cls.push_back(6);
+  }
+  for (int i = 0; i < 3000; ++i) {  // crown of radius 3 m at (13, 5, 9)
+    Eigen::Vector3d d(g(rng), g(rng), std::abs(g(rng)));
+    d.normalize();
+    pts.push_back(Eigen::Vector3d(13, 5, 9) + 3 * u(rng) * d);
+    nrm.push_back(d);  // crown normals point every way
+    cls.push_back(5);
+  }
+  InclinedRoofParams p;
+  std::vector<Viewpoint> removed;  // a ring of candidates around the tree
+  for (int k = 0; k < 16; ++k) {
+    const double a = k * M_PI / 8, r = std::tan(22 * M_PI / 180) * 30;
+    Viewpoint v;
+    v.position = {13 + r * std::sin(a), 5 + r * std::cos(a), 9 + 30};
+    removed.push_back(v);
+  }
+  const auto all = OrientCells(pts, nrm, {}, {}, p);
+  EXPECT_FALSE(RetainInclinedRoofViewpoints(removed, all, p).empty())
+      << "the oracle: the tree makes steep cells when every class counts";
+  const auto roof = OrientCells(pts, nrm, cls, {}, p);
+  for (const auto& c : roof)
+    EXPECT_LT(c.inclination_rad, p.min_inclination_rad);
+  EXPECT_TRUE(RetainInclinedRoofViewpoints(removed, roof, p).empty());
+  // The steep roof of SteepAndFlat is class 6: still found with classes.
+  std::vector<Eigen::Vector3d> sp, sn;
+  SteepAndFlat(&sp, &sn);
+  const std::vector<uint8_t> six(sp.size(), 6);
+  int steep = 0;
+  for (const auto& c : OrientCells(sp, sn, six, {}, p))
+    steep += c.inclination_rad > p.min_inclination_rad;
+  EXPECT_EQ(steep, 30);
 }
 
 TEST(SupportsInclinedCell, ChecksInclinationConeAndAzimuth) {

@@ -3,6 +3,8 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "tests/support/status_matchers.h"
 
 namespace vantage::viewpoints {
@@ -36,21 +38,82 @@ TEST(CameraModel, Equation1AndFootprint) {
   EXPECT_FALSE(cam.Validate().ok());
 }
 
-TEST(AutoRelativeHeight, SmallRoisFlyLowLargeOnesAtTheGsdLimit) {
+constexpr double kNoData = -std::numeric_limits<double>::infinity();
+
+ClusterHeight HeightOf(const detect::RoiCluster& c, const CameraModel& cam,
+                       const NadirNetworkParams& p, double data_top = kNoData) {
+  auto h = ChooseClusterHeight(c, cam, p, 0.7, data_top);
+  EXPECT_TRUE(h.ok()) << h.status();
+  return h.value_or(ClusterHeight{});
+}
+
+TEST(ChooseClusterHeight, SmallRoisFlyLowLargeOnesAtTheGsdLimit) {
   CameraModel cam;
   NadirNetworkParams p;
   const auto small = ClusterOf({SquareRoi(0, 0, 4, 10)});
-  EXPECT_DOUBLE_EQ(AutoRelativeHeight(small, cam, p, 0.7),
+  EXPECT_DOUBLE_EQ(HeightOf(small, cam, p).relative_height_m,
                    p.min_relative_height_m);
   const auto mid = ClusterOf({SquareRoi(0, 0, 30, 10)});
-  const double h = AutoRelativeHeight(mid, cam, p, 0.7);
+  const double h = HeightOf(mid, cam, p).relative_height_m;
   EXPECT_GT(h, p.min_relative_height_m);
   EXPECT_LT(h, cam.MaxHeightForGsd(p.gsd_m));
-  // Three stations across: the shorter baseline is half the extent.
+  // Three stations across at the start overlap: the shorter baseline is
+  // half the extent.
   EXPECT_NEAR(cam.FootprintAt(h).minCoeff() * 0.3, 15.0, 1e-6);
   const auto big = ClusterOf({SquareRoi(0, 0, 400, 10)});
-  EXPECT_NEAR(AutoRelativeHeight(big, cam, p, 0.7),
+  EXPECT_NEAR(HeightOf(big, cam, p).relative_height_m,
               cam.MaxHeightForGsd(p.gsd_m), 1e-9);
+}
+
+// Sec. 3 fixes the flying height and raises the overlap: from 70 % to 90 %
+// the camera stays where it is, the baseline shrinks, the viewpoint count
+// grows and the GSD stays within the bound. (With the height tied to the
+// overlap, a 10 m cluster climbed from 16.7 m to 50 m and its GSD from
+// 0.46 to 1.37 cm while the baseline hardly changed.)
+TEST(ChooseClusterHeight, DensifyingShrinksTheBaselineNotTheCameraHeight) {
+  CameraModel cam;
+  NadirNetworkParams p;
+  for (const double size : {10.0, 30.0, 120.0}) {
+    SCOPED_TRACE(size);
+    const std::vector<detect::Roi> rois = {SquareRoi(0, 0, size, 12)};
+    const auto cluster = ClusterOf(rois);
+    const ClusterHeight h = HeightOf(cluster, cam, p);
+    EXPECT_TRUE(h.gsd_met);
+    size_t last = 0;
+    double last_baseline = std::numeric_limits<double>::infinity();
+    for (const double o : {0.7, 0.75, 0.8, 0.85, 0.9}) {
+      auto net = PlanNadirNetwork(0, cluster, rois, cam, p, h, o);
+      ASSERT_OK(net);
+      EXPECT_DOUBLE_EQ(net->flying_height_m, h.flying_height_m);
+      EXPECT_LE(net->gsd_m, p.gsd_m + 1e-12);
+      EXPECT_LT(net->baseline.x(), last_baseline);
+      EXPECT_GT(net->viewpoints.size(), last);
+      last = net->viewpoints.size();
+      last_baseline = net->baseline.x();
+    }
+  }
+}
+
+// A mast or a new storey the model does not have raises the flight: the
+// relative height is measured from the highest LiDAR return of the cluster.
+TEST(ChooseClusterHeight, TheHighestLidarReturnRaisesTheFlight) {
+  CameraModel cam;
+  NadirNetworkParams p;
+  const auto cluster = ClusterOf({SquareRoi(0, 0, 10, 12)});
+  const ClusterHeight model_only = HeightOf(cluster, cam, p);
+  EXPECT_DOUBLE_EQ(model_only.top_m, 12);
+  const ClusterHeight lower_data = HeightOf(cluster, cam, p, 11.0);
+  EXPECT_DOUBLE_EQ(lower_data.flying_height_m, model_only.flying_height_m);
+  // A 3 m storey on the roof: the camera stays the minimum height above it.
+  const ClusterHeight storey = HeightOf(cluster, cam, p, 15.0);
+  EXPECT_DOUBLE_EQ(storey.top_m, 15);
+  EXPECT_GE(storey.flying_height_m, 15 + p.min_relative_height_m);
+  EXPECT_TRUE(storey.gsd_met);
+  EXPECT_LE(storey.gsd_m, p.gsd_m);
+  // A 70 m mast: safety first, the GSD bound is reported as missed.
+  const ClusterHeight mast = HeightOf(cluster, cam, p, 82.0);
+  EXPECT_DOUBLE_EQ(mast.flying_height_m, 82 + p.min_relative_height_m);
+  EXPECT_FALSE(mast.gsd_met);
 }
 
 TEST(PlanNadirNetwork, EveryRoiPointIsInAtLeastThreeImages) {
@@ -59,8 +122,9 @@ TEST(PlanNadirNetwork, EveryRoiPointIsInAtLeastThreeImages) {
   const std::vector<detect::Roi> rois = {SquareRoi(100, 200, 12, 20),
                                          SquareRoi(120, 205, 6, 22)};
   const auto cluster = ClusterOf(rois);
+  const ClusterHeight h = HeightOf(cluster, cam, p);
   for (const double overlap : {0.7, 0.8, 0.9}) {
-    auto net = PlanNadirNetwork(0, cluster, rois, cam, p, overlap);
+    auto net = PlanNadirNetwork(0, cluster, rois, cam, p, h, overlap);
     ASSERT_OK(net);
     EXPECT_EQ(net->grid_size,
               static_cast<int>(net->viewpoints.size() + net->removed.size()));
@@ -93,8 +157,9 @@ TEST(PlanNadirNetwork, DenserWithMoreOverlapAndRemovesFarViewpoints) {
   const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 40, 10),
                                          SquareRoi(35, 35, 4, 10)};
   const auto cluster = ClusterOf(rois);
-  auto a = PlanNadirNetwork(0, cluster, rois, cam, p, 0.7);
-  auto b = PlanNadirNetwork(0, cluster, rois, cam, p, 0.85);
+  const ClusterHeight h = HeightOf(cluster, cam, p);
+  auto a = PlanNadirNetwork(0, cluster, rois, cam, p, h, 0.7);
+  auto b = PlanNadirNetwork(0, cluster, rois, cam, p, h, 0.85);
   ASSERT_OK(a);
   ASSERT_OK(b);
   EXPECT_GT(b->viewpoints.size(), a->viewpoints.size());
@@ -106,11 +171,12 @@ TEST(PlanNadirNetwork, RefusesAnUnreachableGsd) {
   NadirNetworkParams p;
   p.gsd_m = 0.003;  // H_max = 11 m < 15 m minimum
   const std::vector<detect::Roi> rois = {SquareRoi(0, 0, 10, 10)};
-  EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam, p, 0.7),
+  EXPECT_THAT(ChooseClusterHeight(ClusterOf(rois), cam, p, 0.7, kNoData),
               ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
                                            ::testing::HasSubstr("eq. 1")));
+  const ClusterHeight h = HeightOf(ClusterOf(rois), cam, NadirNetworkParams());
   EXPECT_THAT(PlanNadirNetwork(0, ClusterOf(rois), rois, cam,
-                               NadirNetworkParams(), 0.99),
+                               NadirNetworkParams(), h, 0.99),
               ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
                                            ::testing::HasSubstr("overlap")));
 }
