@@ -204,7 +204,14 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
       r->in_.read(data.data(), length);
       hd.epsg = EpsgFromGeoKeys(data);
     } else if (user == "LASF_Projection" && record_id == kWktRecord) {
+      // OGC coordinate system WKT (LAS 1.4 R15 section 2.5, record 2112):
+      // a NUL-terminated string, often NUL padded. The 16-bit record length
+      // was checked above to end before the point data, inside the file.
+      std::string data(length, '\0');
+      r->in_.read(data.data(), length);
+      data.resize(strnlen(data.data(), data.size()));
       hd.has_wkt = true;
+      hd.wkt = std::string(StripWhitespace(data));
     } else if (user == "laszip encoded") {
       return absl::InvalidArgumentError(
           "this LAS file carries a LASzip VLR (compressed points); decompress "

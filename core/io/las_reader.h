@@ -28,7 +28,12 @@ struct LasHeader {
   // ProjectedCSTypeGeoKey (or GeographicTypeGeoKey) from the GeoTIFF keys
   // VLR, when present.
   std::optional<int> epsg;
+  // An OGC WKT VLR (LASF_Projection, record 2112) is present; `wkt` is its
+  // text without NUL padding or surrounding blanks (may be empty or
+  // unreadable: it is passed on as the file wrote it, at most 65,535
+  // bytes). WKT in LAS 1.4 extended VLRs is not read.
   bool has_wkt = false;
+  std::string wkt;
 };
 
 struct LasPoint {

@@ -9,6 +9,7 @@
 #include <map>
 
 #include "tests/core/io/address_space_limit.h"
+#include "tests/support/las_vlr.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 
@@ -257,6 +258,56 @@ TEST_F(MalformedLas, AcceptsTheByteBuiltFileWhenItIsHonest) {
 TEST(LasReader, MissingFileIsNotFound) {
   EXPECT_THAT(LasReader::Open("/nonexistent.las"),
               StatusIs(absl::StatusCode::kNotFound, ::testing::_));
+}
+
+// The OGC WKT VLR's text is kept (LAS 1.4 R15 section 2.5) so that the
+// upload can compare it with the declared CRS.
+TEST(LasReader, CapturesTheWktVlrText) {
+  auto nm = LasReader::Open(SharedData("las-formats/1_4_w_evlr.las"));
+  ASSERT_OK(nm);
+  EXPECT_TRUE((*nm)->header().has_wkt);
+  EXPECT_THAT((*nm)->header().wkt,
+              ::testing::StartsWith(
+                  R"w(PROJCS["NAD83(HARN) / New Mexico Central (ftUS)")w"));
+  EXPECT_THAT((*nm)->header().wkt, ::testing::EndsWith("]"));  // no NULs
+  // Files without a CRS record have none.
+  auto ahn = LasReader::Open(
+      SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
+  ASSERT_OK(ahn);
+  EXPECT_FALSE((*ahn)->header().has_wkt);
+  EXPECT_EQ((*ahn)->header().wkt, "");
+  EXPECT_FALSE((*ahn)->header().epsg.has_value());
+}
+
+TEST(LasReader, StripsWktPaddingAndKeepsPointsInPlace) {
+  TempDir dir;
+  const std::string plain = Bytes(SharedData("las-formats/autzen-thin.las"));
+  const std::string path = dir.File("autzen-wkt.las");
+  std::ofstream(path, std::ios::binary) << ::vantage::testing::WithProjectionVlr(
+      plain, 2112,
+      std::string(" ") + ::vantage::testing::kEsriOregonLambertFt +
+          std::string(7, '\0'));
+  auto r = LasReader::Open(path);
+  ASSERT_OK(r);
+  EXPECT_EQ((*r)->header().wkt, ::vantage::testing::kEsriOregonLambertFt);
+  auto with = ReadLasFile(path);
+  auto without = ReadLasFile(SharedData("las-formats/autzen-thin.las"));
+  ASSERT_OK(with);
+  ASSERT_OK(without);
+  ASSERT_EQ(with->size(), without->size());
+  EXPECT_EQ(with->points.front(), without->points.front());
+  EXPECT_EQ(with->points.back(), without->points.back());
+}
+
+TEST_F(MalformedLas, RejectsAWktVlrRunningPastThePoints) {
+  // A bit flip in the WKT record's length field.
+  std::string wkt = ::vantage::testing::WithProjectionVlr(
+      good_, 2112, "PROJCS[\"x\"]");
+  uint16_t header_size = 0;
+  std::memcpy(&header_size, good_.data() + 94, 2);
+  wkt[header_size + 21] = static_cast<char>(0xF0);  // high byte of length
+  EXPECT_THAT(LasReader::Open(Write(wkt)),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("VLR 0")));
 }
 
 }  // namespace
