@@ -2,12 +2,15 @@
 
 #include <fmt/ranges.h>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <set>
 
 #include "core/common/status_macros.h"
+#include "core/common/status_reason.h"
 #include "core/common/strings.h"
+#include "core/geo/crs_transformer.h"
 #include "core/geometry/aabb.h"
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
@@ -65,7 +68,8 @@ absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format,
 }
 
 // Streams the whole file: the header's bbox and counts are not trusted.
-absl::StatusOr<v1::SceneStats> LasStats(const std::string& path) {
+absl::StatusOr<v1::SceneStats> LasStats(const std::string& path,
+                                        std::string* file_crs) {
   ASSIGN_OR_RETURN(auto reader, io::LasReader::Open(path));
   geometry::Aabb box;
   std::map<int, int64_t> classes;
@@ -89,11 +93,20 @@ absl::StatusOr<v1::SceneStats> LasStats(const std::string& path) {
   counts["points"] = n;
   for (const auto& [c, k] : classes) counts[StrCat("class_", c)] = k;
   counts["point_format"] = reader->header().point_format;
-  if (reader->header().epsg) counts["file_epsg"] = *reader->header().epsg;
+  const io::LasHeader& h = reader->header();
+  if (h.epsg) counts["file_epsg"] = *h.epsg;
+  // The WKT is the fuller statement (LAS 1.4 makes it the CRS record of
+  // point formats 6-10), the GeoTIFF key the fallback.
+  if (!h.wkt.empty()) {
+    *file_crs = h.wkt;
+  } else if (h.epsg) {
+    *file_crs = StrCat("EPSG:", *h.epsg);
+  }
   return stats;
 }
 
-absl::StatusOr<v1::SceneStats> CityStats(const std::string& path) {
+absl::StatusOr<v1::SceneStats> CityStats(const std::string& path,
+                                         std::string* file_crs) {
   ASSIGN_OR_RETURN(const io::CityModel model, io::ReadCityJsonFile(path));
   if (model.buildings.empty()) {
     return absl::InvalidArgumentError(
@@ -118,6 +131,7 @@ absl::StatusOr<v1::SceneStats> CityStats(const std::string& path) {
   if (!model.crs.empty()) {
     if (const auto code = ParseInt(model.crs.substr(5)))
       counts["file_epsg"] = *code;
+    *file_crs = model.crs;
   }
   return stats;
 }
@@ -177,7 +191,7 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
     }
     case storage::SceneKind::kPointCloud: {
       if (format == "las") {
-        ASSIGN_OR_RETURN(out.stats, LasStats(path));
+        ASSIGN_OR_RETURN(out.stats, LasStats(path, &out.file_crs));
         return out;
       }
       if (format == "ply" || format == "pcd") {
@@ -201,7 +215,7 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
       break;
     }
     case storage::SceneKind::kCityModel: {
-      ASSIGN_OR_RETURN(out.stats, CityStats(path));
+      ASSIGN_OR_RETURN(out.stats, CityStats(path, &out.file_crs));
       return out;
     }
     case storage::SceneKind::kMesh: {
@@ -215,6 +229,36 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
   return absl::UnimplementedError(
       StrCat(format, " ", SceneKindName(kind),
              " scenes are not readable by this vantaged yet (meshes: OBJ)"));
+}
+
+absl::Status CheckDeclaredCrs(const std::string& declared,
+                              const IngestResult& ingest) {
+  if (ingest.file_crs.empty() || geo::IsLocalCrs(declared) ||
+      !ingest.stats.has_bbox()) {
+    return absl::OkStatus();
+  }
+  const auto& b = ingest.stats.bbox();
+  const std::vector<Eigen::Vector2d> corners = {{b.min().x(), b.min().y()},
+                                                {b.max().x(), b.min().y()},
+                                                {b.max().x(), b.max().y()},
+                                                {b.min().x(), b.max().y()}};
+  const absl::StatusOr<double> apart =
+      geo::MaxHorizontalDisagreementM(ingest.file_crs, declared, corners);
+  // `declared` was validated, so an error means PROJ cannot read what the
+  // file wrote: nothing to compare with.
+  if (!apart.ok() || *apart <= kCrsAgreementM) return absl::OkStatus();
+  const std::string how =
+      std::isfinite(*apart)
+          ? StrCat("its bbox corners land up to ",
+                   fmt::format("{:.0f}", *apart), " m apart")
+          : std::string("its bbox corners cannot be read in both");
+  return WithReason(
+      absl::InvalidArgumentError(StrCat(
+          "metadata.crs ", geo::DescribeCrs(declared),
+          " contradicts the CRS the file states, ",
+          geo::DescribeCrs(ingest.file_crs), ": ", how,
+          " (declare the file's CRS, or fix the file)")),
+      "CRS_CONTRADICTS_FILE");
 }
 
 }  // namespace vantage::server

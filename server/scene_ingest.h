@@ -11,6 +11,11 @@ namespace vantage::server {
 struct IngestResult {
   std::string format;  // resolved (inferred when none was given)
   v1::SceneStats stats;
+  // The CRS the file itself states, as a PROJ definition: a LAS file's
+  // WKT VLR text, else "EPSG:<code>" from its GeoTIFF keys; a CityJSON
+  // `referenceSystem` as "EPSG:<code>". Empty when the file states none
+  // (PLY, PCD, OBJ, waypoints, and files without a CRS record).
+  std::string file_crs;
 };
 
 // The format of the payload at `path` from the file name's extension, then
@@ -27,5 +32,21 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
                                          std::string format,
                                          const std::string& name,
                                          const std::string& path);
+
+// The most the declared and the file's CRS may disagree on the file's bbox
+// corners (metres on the ground) and still be the same CRS (issue 7: an
+// ESRI WKT of an EPSG projection lands within millimetres).
+inline constexpr double kCrsAgreementM = 1.0;
+
+// Whether `declared` (the upload's metadata.crs, already validated) is
+// the CRS the file states, decided by behaviour: the four horizontal
+// corners of the file's bbox are read in both CRSs and compared on the
+// ground (geo::MaxHorizontalDisagreementM); more than kCrsAgreementM apart
+// is a contradiction, InvalidArgument naming both with reason
+// CRS_CONTRADICTS_FILE. Accepted without comparison: a file that states no
+// CRS, one whose CRS PROJ cannot read (a bare or garbled WKT), an empty
+// bbox, and a LOCAL declaration (the client chooses not to georeference).
+absl::Status CheckDeclaredCrs(const std::string& declared,
+                              const IngestResult& ingest);
 
 }  // namespace vantage::server

@@ -329,6 +329,7 @@ class UploadReactor final
       ASSIGN_OR_RETURN(const IngestResult ingest,
                        IngestScene(kind_, format, FileNameOf(metadata_),
                                    writer_->temp_path()));
+      RETURN_IF_ERROR(CheckDeclaredCrs(metadata_.crs(), ingest));
       {
         // A broken stream after the finish message (client killed, RST,
         // server shutting down) also ends the reads as a half-close would;

@@ -59,7 +59,7 @@ vantage_test(ompl_test LABELS unit
   LIBS vantage_ompl)
 
 vantage_test(repair_test LABELS unit
-  SOURCES core/repair/repair_pipeline_test.cc
+  SOURCES core/repair/repair_pipeline_test.cc core/repair/rois_geojson_test.cc
   LIBS vantage_repair)
 
 # The Store conformance suite (store_conformance.cc) runs once per
@@ -79,6 +79,7 @@ vantage_test(server_test LABELS unit
     server/convert_test.cc
     server/registry_test.cc
     server/repair_output_test.cc
+    server/scene_ingest_test.cc
   LIBS vantage_server)
 
 vantage_test(integration_test LABELS integration

@@ -235,6 +235,11 @@ absl::StatusOr<double> MaxHorizontalDisagreementM(
   ASSIGN_OR_RETURN(PjPtr wgs84, ParseCrs(ctx.get(), "EPSG:4326"));
   const PjPtr hf = HorizontalPart(ctx.get(), std::move(pf));
   const PjPtr hd = HorizontalPart(ctx.get(), std::move(pd));
+  // The same CRS reads any tuple the same, even one outside its domain.
+  if (proj_is_equivalent_to_with_ctx(ctx.get(), hf.get(), hd.get(),
+                                     PJ_COMP_EQUIVALENT)) {
+    return 0.0;
+  }
   const PjPtr from_file = NewTransform(ctx.get(), hf.get(), wgs84.get());
   const PjPtr from_declared = NewTransform(ctx.get(), hd.get(), wgs84.get());
   constexpr double kInf = std::numeric_limits<double>::infinity();

@@ -60,8 +60,9 @@ absl::Status CheckHorizontalTransformExists(std::string_view source,
 // are converted to WGS84 and their great-circle distance taken (sphere of
 // radius 6371008.8 m; the 1 m decision needs nothing finer). +infinity when
 // a point does not convert in one of them (e.g. metres read as degrees).
-// The maximum over `points` is returned. InvalidArgument for LOCAL or a
-// definition PROJ cannot read.
+// The maximum over `points` is returned; 0 without transforming when the
+// horizontal CRSs are equivalent (HorizontalCrsEquivalent). InvalidArgument
+// for LOCAL or a definition PROJ cannot read.
 absl::StatusOr<double> MaxHorizontalDisagreementM(
     std::string_view file_crs, std::string_view declared_crs,
     const std::vector<Eigen::Vector2d>& points);

@@ -13,6 +13,7 @@
 #include "core/geometry/grid_index.h"
 #include "core/ompl_planner/ompl_planner.h"
 #include "core/pcl_adapter/pcl_adapter.h"
+#include "core/repair/rois_geojson.h"
 #include "core/visibility/ray_caster.h"
 #include "core/visibility/surface_samples.h"
 #include "core/visibility/visibility_rate.h"
@@ -134,7 +135,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   ASSIGN_OR_RETURN(res.clusters,
                    detect::ClusterRois(res.detection.rois, params.clustering));
   progress.Report("cluster", 1.0, StrCat(res.clusters.size(), " clusters"));
-  progress.Intermediate("rois", RoisGeoJson(res, crs));
+  ASSIGN_OR_RETURN(const std::string rois_geojson, RoisEventGeoJson(res, crs));
+  progress.Intermediate("rois", rois_geojson);
   end_stage("cluster");
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
@@ -409,40 +411,6 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   RETURN_IF_ERROR(
       mission::FinalizeMission(&m, explicit_heading, to_wgs84.get()));
   return res;
-}
-
-std::string RoisGeoJson(const RepairResult& result, const std::string& crs) {
-  std::vector<int> cluster_of(result.detection.rois.size(), -1);
-  for (size_t c = 0; c < result.clusters.size(); ++c) {
-    for (const int m : result.clusters[c].members)
-      cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
-  }
-  nlohmann::json features = nlohmann::json::array();
-  for (size_t i = 0; i < result.detection.rois.size(); ++i) {
-    const detect::Roi& r = result.detection.rois[i];
-    nlohmann::json rings = nlohmann::json::array();
-    for (const auto& ring : r.polygon) {
-      nlohmann::json coords = nlohmann::json::array();
-      for (const auto& p : ring) coords.push_back({p.x(), p.y()});
-      if (!ring.empty()) coords.push_back({ring[0].x(), ring[0].y()});
-      rings.push_back(coords);
-    }
-    features.push_back(
-        {{"type", "Feature"},
-         {"geometry", {{"type", "Polygon"}, {"coordinates", rings}}},
-         {"properties",
-          {{"roi", i},
-           {"building_id", r.building_id},
-           {"kind", std::string(detect::ErrorKindName(r.kind))},
-           {"area_m2", r.area_m2},
-           {"mean_deviation_m", r.mean_deviation_m},
-           {"max_deviation_m", r.max_deviation_m},
-           {"roof_height_m", r.roof_height_m},
-           {"cluster", cluster_of[i]}}}});
-  }
-  return nlohmann::json{
-      {"type", "FeatureCollection"}, {"crs_name", crs}, {"features", features}}
-      .dump();
 }
 
 }  // namespace vantage::repair

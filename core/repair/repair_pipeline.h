@@ -162,8 +162,4 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
                                        const CancelToken& cancel,
                                        ProgressSink& progress);
 
-// The ROIs as a GeoJSON FeatureCollection (polygons in the scene CRS, with
-// building_id, kind, area_m2, mean/max deviation, cluster).
-std::string RoisGeoJson(const RepairResult& result, const std::string& crs);
-
 }  // namespace vantage::repair

@@ -2,11 +2,13 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/geo/crs_transformer.h"
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
 #include "core/mission/mission_io.h"
 #include "core/pcl_adapter/pcl_io.h"
 #include "core/repair/repair_pipeline.h"
+#include "core/repair/rois_geojson.h"
 #include "server/convert.h"
 
 namespace vantage::server {
@@ -28,6 +30,30 @@ void RingsToProto(const std::vector<geometry::Ring2>& rings,
   }
 }
 
+// The cloud in the city model's CRS: as it is when the horizontal CRSs
+// agree (AHN's EPSG:28992 with 3D BAG's EPSG:7415, the municipal pair),
+// else every point's easting/northing transformed with PROJ, heights kept
+// (CheckScenes refused differing vertical datums).
+absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
+    geometry::PointCloud cloud, const std::string& cloud_crs,
+    const std::string& city_crs, const CancelToken& cancel,
+    ProgressSink& progress) {
+  ASSIGN_OR_RETURN(const bool same,
+                   geo::HorizontalCrsEquivalent(cloud_crs, city_crs));
+  if (same) return cloud;
+  progress.Report("load", 1.0,
+                  StrCat("transforming the point cloud from ", cloud_crs,
+                         " to ", city_crs));
+  ASSIGN_OR_RETURN(const auto t,
+                   geo::CrsTransformer::Horizontal(cloud_crs, city_crs));
+  for (size_t i = 0; i < cloud.points.size(); ++i) {
+    if ((i & 0xFFFF) == 0 && cancel.IsCancelled())
+      return absl::CancelledError("cancelled");
+    ASSIGN_OR_RETURN(cloud.points[i], t->Transform(cloud.points[i]));
+  }
+  return cloud;
+}
+
 absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
                                     const repair::RepairParams& params,
                                     const CancelToken& cancel,
@@ -47,26 +73,45 @@ absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
   const std::string& crs = input.scenes[kCityRole].crs;
+  ASSIGN_OR_RETURN(geometry::PointCloud cloud,
+                   CloudInCityCrs(points, input.scenes[kCloudRole].crs, crs,
+                                  cancel, progress));
   ASSIGN_OR_RETURN(
       const repair::RepairResult r,
-      repair::RunRepair(model, points, crs, params, cancel, progress));
+      repair::RunRepair(model, cloud, crs, params, cancel, progress));
   return RepairJobOutput(r, params, crs);
 }
 
 absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
-  if (s[kCityRole].crs != s[kCloudRole].crs) {
+  const std::string& city = s[kCityRole].crs;
+  const std::string& cloud = s[kCloudRole].crs;
+  const auto refuse = [&](const std::string& why) {
     return absl::FailedPreconditionError(
-        StrCat("the city model and the point cloud must share a CRS, got ",
-               s[kCityRole].crs, " and ", s[kCloudRole].crs));
+        StrCat("the point cloud's CRS ", geo::DescribeCrs(cloud),
+               " cannot be brought into the city model's CRS ",
+               geo::DescribeCrs(city), ": ", why));
+  };
+  // Both were validated at upload; a read error here is a PROJ database
+  // change since, and the same refusal.
+  if (absl::Status t = geo::CheckHorizontalTransformExists(cloud, city);
+      !t.ok()) {
+    return refuse("no transformation exists between them");
+  }
+  const absl::StatusOr<bool> vertical = geo::VerticalDatumsDiffer(cloud, city);
+  if (!vertical.ok()) return refuse(std::string(vertical.status().message()));
+  if (*vertical) {
+    return refuse(
+        "their vertical datums differ and heights are not converted (upload "
+        "the point cloud with heights on the city model's datum)");
   }
   return absl::OkStatus();
 }
 
 }  // namespace
 
-JobOutput RepairJobOutput(const repair::RepairResult& r,
-                          const repair::RepairParams& params,
-                          const std::string& crs) {
+absl::StatusOr<JobOutput> RepairJobOutput(const repair::RepairResult& r,
+                                          const repair::RepairParams& params,
+                                          const std::string& crs) {
   JobOutput out;
   v1::RepairResult* pr = out.result.mutable_repair();
   std::vector<int> cluster_of(r.detection.rois.size(), -1);
@@ -137,8 +182,15 @@ JobOutput RepairJobOutput(const repair::RepairResult& r,
   out.result.set_mission_count(1);
   out.artifacts.push_back({MissionArtifactName(0), "application/json",
                            mission::MissionToJson(r.mission)});
-  out.artifacts.push_back(
-      {"rois.geojson", "application/geo+json", repair::RoisGeoJson(r, crs)});
+  // RFC 7946 for GIS tools and web maps; the scene-CRS outlines beside it.
+  // A LOCAL scene has no WGS84, so only the latter.
+  if (!geo::IsLocalCrs(crs)) {
+    ASSIGN_OR_RETURN(std::string wgs84, repair::RoisGeoJson(r, crs));
+    out.artifacts.push_back(
+        {"rois.geojson", "application/geo+json", std::move(wgs84)});
+  }
+  out.artifacts.push_back({"rois.scene-crs.geojson", "application/geo+json",
+                           repair::RoisSceneCrsGeoJson(r, crs)});
   out.artifacts.push_back({"rois.json", "application/json", ToJson(rois)});
   out.artifacts.push_back(
       {"clusters.json", "application/json", ToJson(clusters)});
@@ -164,7 +216,8 @@ JobKind RepairJobKind() {
       {"point_cloud",
        storage::SceneKind::kPointCloud,
        {"las", "ply", "pcd"},
-       "the airborne LiDAR the model was built from, same CRS"},
+       "the airborne LiDAR the model was built from; another horizontal CRS "
+       "is transformed to the model's, heights must share its datum"},
   };
   k.check_scenes = CheckScenes;
   return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k),

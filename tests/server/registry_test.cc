@@ -17,6 +17,7 @@ namespace vantage::server {
 namespace {
 
 using ::testing::HasSubstr;
+using ::testing::AllOf;
 
 std::string ReadProto(const std::string& rel) {
   std::ifstream in(std::string(VANTAGE_SOURCE_DIR) + "/proto/" + rel);
@@ -201,12 +202,48 @@ TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
                Scene("cloud", storage::SceneKind::kPointCloud, "laz")});
   EXPECT_EQ(laz.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(laz.status().message()), HasSubstr("las, ply, pcd"));
+  // No transformation between a local frame and RD New + NAP: refused,
+  // naming both.
   const auto crs = AssignSceneRoles(
-      repair,
-      {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
-       Scene("cloud", storage::SceneKind::kPointCloud, "las", "EPSG:28992")});
+      repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+               Scene("cloud", storage::SceneKind::kPointCloud, "las", "LOCAL")});
   EXPECT_EQ(crs.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_THAT(std::string(crs.status().message()), HasSubstr("share a CRS"));
+  EXPECT_THAT(std::string(crs.status().message()),
+              AllOf(HasSubstr("LOCAL"), HasSubstr("EPSG:7415"),
+                    HasSubstr("no transformation")));
+  const auto local_city = AssignSceneRoles(
+      repair,
+      {Scene("city", storage::SceneKind::kCityModel, "cityjson", "LOCAL"),
+       Scene("cloud", storage::SceneKind::kPointCloud, "las", "EPSG:28992")});
+  EXPECT_EQ(local_city.status().code(), absl::StatusCode::kFailedPrecondition);
+  // Two stated vertical datums that differ (NAP vs DVR90): heights would
+  // mix.
+  const auto heights = AssignSceneRoles(
+      repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+               Scene("cloud", storage::SceneKind::kPointCloud, "las",
+                     "EPSG:7416")});
+  EXPECT_EQ(heights.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(heights.status().message()),
+              HasSubstr("vertical datums differ"));
+}
+
+// The municipal pair (AHN in RD New, 3D BAG in RD New + NAP) and any pair
+// PROJ transforms between are accepted; so is LOCAL with LOCAL.
+TEST(AssignSceneRoles, AcceptsCrsPairsThatAgreeOrTransform) {
+  const JobKind& repair = **FindJobKind(v1::JOB_TYPE_REPAIR);
+  for (const auto& [city, cloud] :
+       std::vector<std::pair<std::string, std::string>>{
+           {"EPSG:7415", "EPSG:28992"},
+           {"EPSG:28992", "EPSG:7415"},
+           {"EPSG:7415", "EPSG:25831"},  // ETRS89 / UTM 31N
+           {"EPSG:7415", "EPSG:4326"},
+           {"LOCAL", "LOCAL"}}) {
+    const auto r = AssignSceneRoles(
+        repair,
+        {Scene("city", storage::SceneKind::kCityModel, "cityjson", city),
+         Scene("cloud", storage::SceneKind::kPointCloud, "las", cloud)});
+    EXPECT_TRUE(r.ok()) << city << " + " << cloud << ": " << r.status();
+  }
 }
 
 TEST(SubmittedParams, DefaultsWhenUnsetAndRefusesAnotherTypesParams) {

@@ -1,3 +1,4 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
 #include "server/convert.h"
@@ -41,7 +42,9 @@ TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
        {"detect", "cluster", "surface", "viewpoints", "route", "avoid"}) {
     r.stage_seconds.emplace_back(stage, 1.0);
   }
-  const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  const auto made = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  ASSERT_TRUE(made.ok()) << made.status();
+  const JobOutput& out = *made;
 
   v1::Job job;
   job.set_id("job-0123456789abcdef");
@@ -86,7 +89,9 @@ TEST(JobToProto, AGetJobOfTheLargestRepairResultAndAListPageFitAStockClient) {
     roi.polygon.push_back({{0, 0}, {1, 0}, {1, 1}});
     r.detection.rois.push_back(roi);
   }
-  const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  const auto made = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  ASSERT_TRUE(made.ok()) << made.status();
+  const JobOutput& out = *made;
   storage::JobRecord rec;
   rec.id = "job-1";
   rec.type = "repair";
@@ -104,7 +109,7 @@ TEST(JobToProto, AGetJobOfTheLargestRepairResultAndAListPageFitAStockClient) {
   ToProto(rec, artifacts, /*with_result=*/true, &job);
   EXPECT_EQ(job.result().repair().roi_count(), 10000);
   EXPECT_EQ(job.repair().gsd_m(), 0.01);
-  EXPECT_EQ(job.artifacts_size(), 4);
+  EXPECT_EQ(job.artifacts_size(), 5);
   EXPECT_LT(job.ByteSizeLong(), 1u << 20);
   v1::Job summary;
   ToProto(rec, {}, /*with_result=*/false, &summary);
@@ -118,6 +123,50 @@ TEST(TruncateUtf8, NeverSplitsACharacter) {
   EXPECT_EQ(TruncateUtf8("abc", 5), "abc");
   EXPECT_EQ(TruncateUtf8("ab\xc3\xa9", 3), "ab...");
   EXPECT_EQ(TruncateUtf8("abcdef", 3), "abc...");
+}
+
+}  // namespace
+}  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+std::vector<std::string> ArtifactNames(const JobOutput& out) {
+  std::vector<std::string> names;
+  for (const auto& a : out.artifacts) names.push_back(a.name);
+  return names;
+}
+
+// RFC 7946 for GIS tools plus the scene-CRS outlines; a LOCAL scene has no
+// WGS84, so only the latter.
+TEST(RepairJobOutput, GeoJsonInWgs84AndInTheSceneCrs) {
+  repair::RepairResult r;
+  detect::Roi roi;
+  roi.building_id = "b";
+  roi.polygon.push_back({{85000, 447000}, {85001, 447000}, {85001, 447001}});
+  r.detection.rois.push_back(roi);
+  const auto geo = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  ASSERT_TRUE(geo.ok()) << geo.status();
+  EXPECT_THAT(ArtifactNames(*geo),
+              ::testing::IsSupersetOf({"rois.geojson", "rois.scene-crs.geojson",
+                                       "rois.json", "clusters.json"}));
+  for (const auto& a : geo->artifacts) {
+    if (a.name == "rois.geojson") {
+      EXPECT_EQ(a.media_type, "application/geo+json");
+      EXPECT_THAT(a.data, ::testing::HasSubstr("[4.3"));  // Delft, lon 4.36
+      EXPECT_THAT(a.data, ::testing::Not(::testing::HasSubstr("crs")));
+    }
+    if (a.name == "rois.scene-crs.geojson") {
+      EXPECT_THAT(a.data, ::testing::HasSubstr("urn:ogc:def:crs:EPSG::7415"));
+      EXPECT_THAT(a.data, ::testing::HasSubstr("[85000.0,447000.0]"));
+    }
+  }
+  const auto local = RepairJobOutput(r, repair::RepairParams(), "LOCAL");
+  ASSERT_TRUE(local.ok()) << local.status();
+  EXPECT_THAT(ArtifactNames(*local),
+              ::testing::AllOf(
+                  ::testing::Contains("rois.scene-crs.geojson"),
+                  ::testing::Not(::testing::Contains("rois.geojson"))));
 }
 
 }  // namespace

@@ -191,6 +191,11 @@ TEST(MaxHorizontalDisagreementM, SameProjectionAgreesOthersDoNot) {
   auto same = MaxHorizontalDisagreementM("EPSG:7415", "EPSG:28992", delft);
   ASSERT_OK(same);
   EXPECT_LT(*same, 1e-6);
+  // Outside the CRS's domain (latitude 100) but the same CRS.
+  auto outside = MaxHorizontalDisagreementM("EPSG:4326", "epsg:4326",
+                                            {{226, 100}});
+  ASSERT_OK(outside);
+  EXPECT_EQ(*outside, 0.0);
   auto esri = MaxHorizontalDisagreementM(kEsriRdNew, "EPSG:28992", delft);
   ASSERT_OK(esri);
   EXPECT_LT(*esri, 0.01);

@@ -1,0 +1,191 @@
+#include "core/repair/rois_geojson.h"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <functional>
+
+#include "core/common/status_macros.h"
+#include "core/common/strings.h"
+#include "core/geo/crs_transformer.h"
+#include "core/geometry/polygon.h"
+
+namespace vantage::repair {
+
+namespace {
+
+using Json = nlohmann::json;
+// Maps a scene-CRS plan point to output coordinates.
+using MapPoint = std::function<absl::StatusOr<Eigen::Vector2d>(
+    const Eigen::Vector2d&)>;
+
+// Even-odd point in ring.
+bool InRing(const geometry::Ring2& ring, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
+    const Eigen::Vector2d& a = ring[i];
+    const Eigen::Vector2d& b = ring[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) &&
+        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
+      in = !in;
+    }
+  }
+  return in;
+}
+
+// Outer rings with their holes: TraceOutline gives outer rings
+// counter-clockwise and holes clockwise (cell_mask.h). Outlines from
+// elsewhere may use the opposite convention; the net signed area (outer
+// minus holes) tells which. A hole belongs to the smallest outer ring
+// containing its first vertex.
+std::vector<std::vector<const geometry::Ring2*>> GroupRings(
+    const std::vector<geometry::Ring2>& rings) {
+  double net = 0;
+  for (const auto& r : rings) {
+    if (r.size() >= 3) net += geometry::SignedArea(r);
+  }
+  const double outer_sign = net < 0 ? -1.0 : 1.0;
+  std::vector<std::vector<const geometry::Ring2*>> polygons;
+  std::vector<double> outer_area;
+  std::vector<const geometry::Ring2*> holes;
+  for (const auto& r : rings) {
+    if (r.size() < 3) continue;
+    const double a = outer_sign * geometry::SignedArea(r);
+    if (a > 0) {
+      polygons.push_back({&r});
+      outer_area.push_back(a);
+    } else {
+      holes.push_back(&r);
+    }
+  }
+  for (const geometry::Ring2* h : holes) {
+    int best = -1;
+    for (size_t k = 0; k < polygons.size(); ++k) {
+      if (InRing(*polygons[k][0], (*h)[0]) &&
+          (best < 0 || outer_area[k] < outer_area[static_cast<size_t>(best)]))
+        best = static_cast<int>(k);
+    }
+    // A hole outside every outer ring cannot be drawn; GeoJSON has no
+    // place for it.
+    if (best >= 0) polygons[static_cast<size_t>(best)].push_back(h);
+  }
+  return polygons;
+}
+
+// A closed GeoJSON linear ring; with `ccw` set, reversed if needed so that
+// its signed area (in output coordinates) has that orientation.
+absl::StatusOr<Json> RingJson(const geometry::Ring2& ring, const MapPoint& map,
+                              std::optional<bool> ccw) {
+  geometry::Ring2 out;
+  out.reserve(ring.size());
+  for (const auto& p : ring) {
+    ASSIGN_OR_RETURN(const Eigen::Vector2d q, map(p));
+    out.push_back(q);
+  }
+  if (ccw && (geometry::SignedArea(out) > 0) != *ccw)
+    std::reverse(out.begin(), out.end());
+  Json coords = Json::array();
+  for (const auto& q : out) coords.push_back({q.x(), q.y()});
+  coords.push_back({out[0].x(), out[0].y()});
+  return coords;
+}
+
+absl::StatusOr<Json> GeometryJson(const std::vector<geometry::Ring2>& rings,
+                                  const MapPoint& map, bool enforce_winding) {
+  Json polygons = Json::array();
+  for (const auto& group : GroupRings(rings)) {
+    Json polygon = Json::array();
+    for (size_t k = 0; k < group.size(); ++k) {
+      std::optional<bool> ccw;
+      if (enforce_winding) ccw = k == 0;
+      ASSIGN_OR_RETURN(Json ring, RingJson(*group[k], map, ccw));
+      polygon.push_back(std::move(ring));
+    }
+    polygons.push_back(std::move(polygon));
+  }
+  if (polygons.size() == 1)
+    return Json{{"type", "Polygon"}, {"coordinates", polygons[0]}};
+  return Json{{"type", "MultiPolygon"}, {"coordinates", polygons}};
+}
+
+absl::StatusOr<Json> Features(const RepairResult& result, const MapPoint& map,
+                              bool enforce_winding) {
+  std::vector<int> cluster_of(result.detection.rois.size(), -1);
+  for (size_t c = 0; c < result.clusters.size(); ++c) {
+    for (const int m : result.clusters[c].members)
+      cluster_of[static_cast<size_t>(m)] = static_cast<int>(c);
+  }
+  Json features = Json::array();
+  for (size_t i = 0; i < result.detection.rois.size(); ++i) {
+    const detect::Roi& r = result.detection.rois[i];
+    ASSIGN_OR_RETURN(Json geometry,
+                     GeometryJson(r.polygon, map, enforce_winding));
+    features.push_back(
+        {{"type", "Feature"},
+         {"geometry", std::move(geometry)},
+         {"properties",
+          {{"roi", i},
+           {"building_id", r.building_id},
+           {"kind", std::string(detect::ErrorKindName(r.kind))},
+           {"area_m2", r.area_m2},
+           {"mean_deviation_m", r.mean_deviation_m},
+           {"max_deviation_m", r.max_deviation_m},
+           {"roof_height_m", r.roof_height_m},
+           {"cluster", cluster_of[i]}}}});
+  }
+  return features;
+}
+
+// 1e-8 degrees: about 1.1 mm of latitude, finer than the 0.125 m raster
+// the outlines are traced on.
+double RoundDeg(double v) { return std::round(v * 1e8) / 1e8; }
+
+}  // namespace
+
+absl::StatusOr<std::string> RoisGeoJson(const RepairResult& result,
+                                        const std::string& crs) {
+  if (geo::IsLocalCrs(crs)) {
+    return absl::InvalidArgumentError(
+        "a LOCAL scene has no WGS84 coordinates for RFC 7946 GeoJSON");
+  }
+  ASSIGN_OR_RETURN(const auto to_wgs84, geo::CrsTransformer::ToWgs84(crs));
+  const MapPoint map =
+      [&](const Eigen::Vector2d& p) -> absl::StatusOr<Eigen::Vector2d> {
+    ASSIGN_OR_RETURN(const Eigen::Vector3d q,
+                     to_wgs84->Transform({p.x(), p.y(), 0}));
+    return Eigen::Vector2d(RoundDeg(q.x()), RoundDeg(q.y()));
+  };
+  ASSIGN_OR_RETURN(Json features, Features(result, map, true));
+  return Json{{"type", "FeatureCollection"}, {"features", std::move(features)}}
+      .dump();
+}
+
+std::string RoisSceneCrsGeoJson(const RepairResult& result,
+                                const std::string& crs) {
+  const MapPoint same =
+      [](const Eigen::Vector2d& p) -> absl::StatusOr<Eigen::Vector2d> {
+    return p;
+  };
+  // The identity cannot fail.
+  Json features = *Features(result, same, false);
+  Json named = nullptr;
+  if (!geo::IsLocalCrs(crs)) {
+    // "EPSG:7415" -> the OGC URN GeoJSON 2008 section 3.1.1 recommends.
+    named = {{"type", "name"},
+             {"properties",
+              {{"name", StrCat("urn:ogc:def:crs:EPSG::", crs.substr(5))}}}};
+  }
+  return Json{{"type", "FeatureCollection"},
+              {"crs", std::move(named)},
+              {"features", std::move(features)}}
+      .dump();
+}
+
+absl::StatusOr<std::string> RoisEventGeoJson(const RepairResult& result,
+                                             const std::string& crs) {
+  if (geo::IsLocalCrs(crs)) return RoisSceneCrsGeoJson(result, crs);
+  return RoisGeoJson(result, crs);
+}
+
+}  // namespace vantage::repair

@@ -1,0 +1,138 @@
+#include "server/scene_ingest.h"
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <iterator>
+
+#include "core/common/status_reason.h"
+#include "tests/support/las_vlr.h"
+#include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
+
+namespace vantage::server {
+namespace {
+
+using ::testing::AllOf;
+using ::testing::HasSubstr;
+using ::vantage::testing::SharedData;
+using ::vantage::testing::StatusIs;
+using ::vantage::testing::TempDir;
+
+std::string Bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string((std::istreambuf_iterator<char>(in)),
+                     std::istreambuf_iterator<char>());
+}
+
+IngestResult Ingest(storage::SceneKind kind, const std::string& path) {
+  auto r = IngestScene(kind, "", path, path);
+  EXPECT_TRUE(r.ok()) << r.status();
+  return r.ok() ? *r : IngestResult{};
+}
+
+absl::Status Check(const std::string& declared, const IngestResult& in) {
+  return CheckDeclaredCrs(declared, in);
+}
+
+// Expects the refusal the API documents: INVALID_ARGUMENT, reason
+// CRS_CONTRADICTS_FILE, both CRSs named.
+void ExpectContradiction(const absl::Status& s, const std::string& declared,
+                         const std::string& file_names) {
+  EXPECT_THAT(s, StatusIs(absl::StatusCode::kInvalidArgument,
+                          AllOf(HasSubstr(declared), HasSubstr(file_names))));
+  EXPECT_EQ(ReasonOf(s), "CRS_CONTRADICTS_FILE") << s;
+}
+
+TEST(IngestScene, ReportsTheCrsTheFileStates) {
+  EXPECT_EQ(
+      Ingest(storage::SceneKind::kCityModel,
+             SharedData("ahn3-delft/delft_lod1.city.json"))
+          .file_crs,
+      "EPSG:7415");
+  EXPECT_EQ(Ingest(storage::SceneKind::kCityModel,
+                   SharedData("lod2/zurich_subset_lod2.city.json"))
+                .file_crs,
+            "EPSG:2056");
+  EXPECT_THAT(Ingest(storage::SceneKind::kPointCloud,
+                     SharedData("las-formats/1_4_w_evlr.las"))
+                  .file_crs,
+              HasSubstr("New Mexico Central (ftUS)"));
+  EXPECT_EQ(Ingest(storage::SceneKind::kPointCloud,
+                   SharedData("las-formats/simple1_4.las"))
+                .file_crs.substr(0, 5),
+            "EPSG:");  // GeoTIFF keys only
+  EXPECT_EQ(Ingest(storage::SceneKind::kPointCloud,
+                   SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"))
+                .file_crs,
+            "");
+}
+
+TEST(CheckDeclaredCrs, FilesWithoutACrsAcceptAnyDeclaration) {
+  const IngestResult ahn =
+      Ingest(storage::SceneKind::kPointCloud,
+             SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
+  for (const char* crs : {"EPSG:28992", "EPSG:7415", "EPSG:2056", "LOCAL"})
+    EXPECT_OK(Check(crs, ahn)) << crs;
+  // A WKT record PROJ cannot read (this one holds "''") states nothing.
+  const IngestResult warsaw = Ingest(storage::SceneKind::kPointCloud,
+                                     SharedData("las-formats/warsaw_small.las"));
+  EXPECT_OK(Check("EPSG:28992", warsaw));
+}
+
+TEST(CheckDeclaredCrs, CityJsonReferenceSystem) {
+  const IngestResult delft = Ingest(
+      storage::SceneKind::kCityModel, SharedData("ahn3-delft/delft_lod1.city.json"));
+  EXPECT_OK(Check("EPSG:7415", delft));
+  // RD New alone: the same horizontal CRS as RD New + NAP.
+  EXPECT_OK(Check("EPSG:28992", delft));
+  ExpectContradiction(Check("EPSG:2056", delft), "EPSG:2056", "EPSG:7415");
+  const IngestResult seq =
+      Ingest(storage::SceneKind::kCityModel,
+             SharedData("lod2/3dbag_delft_small.city.jsonl"));
+  EXPECT_OK(Check("EPSG:7415", seq));
+  ExpectContradiction(Check("EPSG:4326", seq), "EPSG:4326", "EPSG:7415");
+  const IngestResult zurich =
+      Ingest(storage::SceneKind::kCityModel,
+             SharedData("lod2/zurich_subset_lod2.city.json"));
+  EXPECT_OK(Check("EPSG:2056", zurich));
+  EXPECT_OK(Check("LOCAL", zurich));  // the client opts out of georeference
+  ExpectContradiction(Check("EPSG:28992", zurich), "EPSG:28992 (Amersfoort",
+                      "EPSG:2056 (CH1903+ / LV95)");
+}
+
+TEST(CheckDeclaredCrs, LasWktIsComparedByWhatItDoes) {
+  const IngestResult nm = Ingest(storage::SceneKind::kPointCloud,
+                                 SharedData("las-formats/1_4_w_evlr.las"));
+  EXPECT_OK(Check("EPSG:2903", nm));
+  ExpectContradiction(Check("EPSG:28992", nm), "EPSG:28992",
+                      "New Mexico Central");
+  // autzen-thin.las with the ESRI WKT of its projection: the EPSG code of
+  // the same projection agrees, RD New does not.
+  TempDir dir;
+  const std::string path = dir.File("autzen.las");
+  std::ofstream(path, std::ios::binary) << ::vantage::testing::WithProjectionVlr(
+      Bytes(SharedData("las-formats/autzen-thin.las")), 2112,
+      ::vantage::testing::kEsriOregonLambertFt);
+  const IngestResult autzen = Ingest(storage::SceneKind::kPointCloud, path);
+  EXPECT_OK(Check("EPSG:2994", autzen));
+  ExpectContradiction(Check("EPSG:28992", autzen), "EPSG:28992",
+                      "Oregon GIC Lambert (ft)");
+  // The same projection in metres is another CRS: the corners are
+  // 0.3 x 3 km apart.
+  ExpectContradiction(Check("EPSG:2992", autzen), "EPSG:2992", "EPSG:2994");
+}
+
+// GeoTIFF keys are the fallback when there is no WKT.
+TEST(CheckDeclaredCrs, LasGeoKeys) {
+  const IngestResult keys = Ingest(storage::SceneKind::kPointCloud,
+                                   SharedData("las-formats/simple1_4.las"));
+  ASSERT_FALSE(keys.file_crs.empty());
+  EXPECT_OK(Check(keys.file_crs, keys));
+  ExpectContradiction(Check("EPSG:28992", keys), "EPSG:28992",
+                      keys.file_crs);
+}
+
+}  // namespace
+}  // namespace vantage::server
