@@ -12,6 +12,7 @@
 #include <set>
 #include <thread>
 
+#include "core/geo/crs_transformer.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "storage/sqlite/sqlite_store.h"
 #include "tests/integration/client.h"
@@ -666,8 +667,31 @@ TEST(DatabaseGuard, CorruptOrForeignDatabaseMakesVantagedRefuseToStart) {
 namespace vantage::testing {
 namespace {
 
+// Every ring of an ROI's rois.json outline appears, vertex for vertex, in
+// its scene-CRS GeoJSON feature (Polygon or MultiPolygon, rings closed).
+void ExpectSameOutline(const v1::RepairRoi& roi, const nlohmann::json& geom) {
+  std::vector<nlohmann::json> rings;
+  if (geom["type"] == "Polygon") {
+    for (const auto& r : geom["coordinates"]) rings.push_back(r);
+  } else {
+    ASSERT_EQ(geom["type"], "MultiPolygon");
+    for (const auto& p : geom["coordinates"])
+      for (const auto& r : p) rings.push_back(r);
+  }
+  ASSERT_EQ(rings.size(), static_cast<size_t>(roi.polygon_size()));
+  for (const auto& ring : roi.polygon()) {
+    nlohmann::json want = nlohmann::json::array();
+    for (int k = 0; k < ring.x_size(); ++k)
+      want.push_back({ring.x(k), ring.y(k)});
+    want.push_back({ring.x(0), ring.y(0)});
+    EXPECT_NE(std::find(rings.begin(), rings.end(), want), rings.end())
+        << "ROI " << roi.index() << " ring not found";
+  }
+}
+
 // The repair job on the real Delft sample: the LoD1 model against the AHN3
-// LiDAR it was built from.
+// LiDAR it was built from, as the municipality has them (AHN in RD New,
+// 3D BAG in RD New + NAP).
 TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   TempDir dir;
   Daemon d(dir.File("data"));
@@ -681,7 +705,7 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   ASSERT_TRUE(
       c.Upload(
            ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
-           v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415", "ahn3.las", &cloud, 1 << 20)
+           v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "ahn3.las", &cloud, 1 << 20)
           .ok());
   v1::SubmitJobRequest req;
   req.set_type(v1::JOB_TYPE_REPAIR);
@@ -729,7 +753,8 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
     EXPECT_GT(a.size_bytes(), 0);
   }
   EXPECT_EQ(names, (std::set<std::string>{"clusters.json", "mission/0",
-                                          "rois.geojson", "rois.json"}));
+                                          "rois.geojson", "rois.json",
+                                          "rois.scene-crs.geojson"}));
   std::string rois_json, clusters_json;
   ASSERT_TRUE(c.Artifact(resp.job().id(), "rois.json", &rois_json).ok());
   ASSERT_TRUE(
@@ -782,6 +807,59 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   EXPECT_EQ(media, "application/geo+json");
   const auto doc = nlohmann::json::parse(geojson);
   EXPECT_EQ(doc["features"].size(), static_cast<size_t>(r.roi_count()));
+  // RFC 7946: no crs member, every coordinate a lon/lat inside the WGS84
+  // bounds of the scene (the cloud's bbox corners converted).
+  EXPECT_FALSE(doc.contains("crs"));
+  auto to_wgs84 = geo::CrsTransformer::ToWgs84("EPSG:28992");
+  ASSERT_TRUE(to_wgs84.ok());
+  double lon0 = 1e9, lon1 = -1e9, lat0 = 1e9, lat1 = -1e9;
+  const auto& bb = cloud.stats().bbox();
+  for (const double x : {bb.min().x(), bb.max().x()}) {
+    for (const double y : {bb.min().y(), bb.max().y()}) {
+      auto g = (*to_wgs84)->Forward({x, y, 0});
+      ASSERT_TRUE(g.ok());
+      lon0 = std::min(lon0, g->longitude_rad * 180 / M_PI);
+      lon1 = std::max(lon1, g->longitude_rad * 180 / M_PI);
+      lat0 = std::min(lat0, g->latitude_rad * 180 / M_PI);
+      lat1 = std::max(lat1, g->latitude_rad * 180 / M_PI);
+    }
+  }
+  size_t coords = 0;
+  const auto check_ring = [&](const nlohmann::json& ring) {
+    for (const auto& p : ring) {
+      ++coords;
+      EXPECT_GE(p[0].get<double>(), lon0 - 1e-6);
+      EXPECT_LE(p[0].get<double>(), lon1 + 1e-6);
+      EXPECT_GE(p[1].get<double>(), lat0 - 1e-6);
+      EXPECT_LE(p[1].get<double>(), lat1 + 1e-6);
+    }
+  };
+  for (const auto& f : doc["features"]) {
+    const auto& g = f["geometry"];
+    if (g["type"] == "Polygon") {
+      for (const auto& ring : g["coordinates"]) check_ring(ring);
+    } else {
+      for (const auto& poly : g["coordinates"])
+        for (const auto& ring : poly) check_ring(ring);
+    }
+  }
+  EXPECT_GT(coords, 4u * static_cast<size_t>(r.roi_count()));
+  // The "rois" event carries the same WGS84 document.
+  for (const auto& e : events) {
+    if (e.has_intermediate() && e.intermediate().name() == "rois") {
+      EXPECT_EQ(nlohmann::json::parse(e.intermediate().json()), doc);
+    }
+  }
+  // rois.scene-crs.geojson: the outlines of rois.json in the city model's
+  // CRS, declared with a named CRS.
+  std::string scene_crs;
+  ASSERT_TRUE(
+      c.Artifact(resp.job().id(), "rois.scene-crs.geojson", &scene_crs).ok());
+  const auto sdoc = nlohmann::json::parse(scene_crs);
+  EXPECT_EQ(sdoc["crs"]["properties"]["name"], "urn:ogc:def:crs:EPSG::7415");
+  ASSERT_EQ(sdoc["features"].size(), static_cast<size_t>(rois.rois_size()));
+  for (int i = 0; i < rois.rois_size(); ++i)
+    ExpectSameOutline(rois.rois(i), sdoc["features"][i]["geometry"]);
   grpc::ClientContext ctx2;
   areq.set_name("nope");
   auto missing = c.jobs().GetJobArtifact(&ctx2, areq);
