@@ -30,30 +30,6 @@ void RingsToProto(const std::vector<geometry::Ring2>& rings,
   }
 }
 
-// The cloud in the city model's CRS: as it is when the horizontal CRSs
-// agree (AHN's EPSG:28992 with 3D BAG's EPSG:7415, the municipal pair),
-// else every point's easting/northing transformed with PROJ, heights kept
-// (CheckScenes refused differing vertical datums).
-absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
-    geometry::PointCloud cloud, const std::string& cloud_crs,
-    const std::string& city_crs, const CancelToken& cancel,
-    ProgressSink& progress) {
-  ASSIGN_OR_RETURN(const bool same,
-                   geo::HorizontalCrsEquivalent(cloud_crs, city_crs));
-  if (same) return cloud;
-  progress.Report("load", 1.0,
-                  StrCat("transforming the point cloud from ", cloud_crs,
-                         " to ", city_crs));
-  ASSIGN_OR_RETURN(const auto t,
-                   geo::CrsTransformer::Horizontal(cloud_crs, city_crs));
-  for (size_t i = 0; i < cloud.points.size(); ++i) {
-    if ((i & 0xFFFF) == 0 && cancel.IsCancelled())
-      return absl::CancelledError("cancelled");
-    ASSIGN_OR_RETURN(cloud.points[i], t->Transform(cloud.points[i]));
-  }
-  return cloud;
-}
-
 absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
                                     const repair::RepairParams& params,
                                     const CancelToken& cancel,
@@ -108,6 +84,26 @@ absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
 }
 
 }  // namespace
+
+absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
+    geometry::PointCloud cloud, const std::string& cloud_crs,
+    const std::string& city_crs, const CancelToken& cancel,
+    ProgressSink& progress) {
+  ASSIGN_OR_RETURN(const bool same,
+                   geo::HorizontalCrsEquivalent(cloud_crs, city_crs));
+  if (same) return cloud;
+  progress.Report("load", 1.0,
+                  StrCat("transforming the point cloud from ", cloud_crs,
+                         " to ", city_crs));
+  ASSIGN_OR_RETURN(const auto t,
+                   geo::CrsTransformer::Horizontal(cloud_crs, city_crs));
+  for (size_t i = 0; i < cloud.points.size(); ++i) {
+    if ((i & 0xFFFF) == 0 && cancel.IsCancelled())
+      return absl::CancelledError("cancelled");
+    ASSIGN_OR_RETURN(cloud.points[i], t->Transform(cloud.points[i]));
+  }
+  return cloud;
+}
 
 absl::StatusOr<JobOutput> RepairJobOutput(const repair::RepairResult& r,
                                           const repair::RepairParams& params,

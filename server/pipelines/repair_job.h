@@ -18,6 +18,18 @@ namespace vantage::server {
 // "rois.json" (RepairRois), "clusters.json" (RepairClusters).
 JobKind RepairJobKind();
 
+// `cloud` (in `cloud_crs`) in the city model's CRS `city_crs`: unchanged
+// when the horizontal CRSs agree (geo::HorizontalCrsEquivalent: AHN's
+// EPSG:28992 with 3D BAG's EPSG:7415, the municipal pair), else every
+// point's easting/northing transformed with PROJ, heights kept (the job's
+// scene check refused differing vertical datums). FailedPrecondition when
+// no transformation exists, InvalidArgument for a point PROJ cannot
+// transform, Cancelled.
+absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
+    geometry::PointCloud cloud, const std::string& cloud_crs,
+    const std::string& city_crs, const CancelToken& cancel,
+    ProgressSink& progress);
+
 // The job result (a summary) and artifacts of a repair run: the mission,
 // the ROIs (GeoJSON in WGS84 and in `crs`, RepairRois JSON) and the
 // per-cluster table. InvalidArgument if an ROI vertex does not convert to

@@ -1,6 +1,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/geo/crs_transformer.h"
 #include "server/convert.h"
 #include "server/pipelines/repair_job.h"
 #include "vantage/v1/job.pb.h"
@@ -167,6 +168,53 @@ TEST(RepairJobOutput, GeoJsonInWgs84AndInTheSceneCrs) {
               ::testing::AllOf(
                   ::testing::Contains("rois.scene-crs.geojson"),
                   ::testing::Not(::testing::Contains("rois.geojson"))));
+}
+
+}  // namespace
+}  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+// A cloud in ETRS89 / UTM 31N brought into RD New + NAP: the RD points it
+// was made from come back (PROJ both ways: a round-trip check, the
+// absolute accuracy is CrsTransformer's test); heights untouched.
+TEST(CloudInCityCrs, TransformsAnotherHorizontalCrsAndKeepsHeights) {
+  geometry::PointCloud rd;
+  for (int i = 0; i < 100; ++i)
+    rd.Add({84880.0 + i, 447480.0 + 0.5 * i, 1.25 * i}, 6);
+  auto to_utm = geo::CrsTransformer::Horizontal("EPSG:28992", "EPSG:25831");
+  ASSERT_TRUE(to_utm.ok());
+  geometry::PointCloud utm = rd;
+  for (auto& p : utm.points) p = *(*to_utm)->Transform(p);
+  ASSERT_GT((utm.points[0] - rd.points[0]).norm(), 1e4);  // really moved
+  NullProgressSink sink;
+  auto back =
+      CloudInCityCrs(utm, "EPSG:25831", "EPSG:7415", NeverCancelled(), sink);
+  ASSERT_TRUE(back.ok()) << back.status();
+  ASSERT_EQ(back->size(), rd.size());
+  for (size_t i = 0; i < rd.size(); ++i) {
+    EXPECT_NEAR((back->points[i] - rd.points[i]).head<2>().norm(), 0, 1e-3);
+    EXPECT_EQ(back->points[i].z(), rd.points[i].z());
+    EXPECT_EQ(back->classification[i], 6);
+  }
+}
+
+TEST(CloudInCityCrs, LeavesAgreeingCrsAloneAndRefusesTheImpossible) {
+  geometry::PointCloud c;
+  c.Add({84880.123456, 447480.654321, 3}, 2);
+  NullProgressSink sink;
+  auto same =
+      CloudInCityCrs(c, "EPSG:28992", "EPSG:7415", NeverCancelled(), sink);
+  ASSERT_TRUE(same.ok());
+  EXPECT_EQ(same->points[0], c.points[0]);  // bit for bit
+  auto none = CloudInCityCrs(c, "LOCAL", "EPSG:7415", NeverCancelled(), sink);
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kFailedPrecondition);
+  CancelToken cancelled;
+  cancelled.Cancel();
+  auto stop =
+      CloudInCityCrs(c, "EPSG:25831", "EPSG:7415", cancelled, sink);
+  EXPECT_EQ(stop.status().code(), absl::StatusCode::kCancelled);
 }
 
 }  // namespace
