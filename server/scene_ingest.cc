@@ -252,13 +252,12 @@ absl::Status CheckDeclaredCrs(const std::string& declared,
           ? StrCat("its bbox corners land up to ",
                    fmt::format("{:.0f}", *apart), " m apart")
           : std::string("its bbox corners cannot be read in both");
-  return WithReason(
-      absl::InvalidArgumentError(StrCat(
-          "metadata.crs ", geo::DescribeCrs(declared),
-          " contradicts the CRS the file states, ",
-          geo::DescribeCrs(ingest.file_crs), ": ", how,
-          " (declare the file's CRS, or fix the file)")),
-      "CRS_CONTRADICTS_FILE");
+  return WithReason(absl::InvalidArgumentError(
+                        StrCat("metadata.crs ", geo::DescribeCrs(declared),
+                               " contradicts the CRS the file states, ",
+                               geo::DescribeCrs(ingest.file_crs), ": ", how,
+                               " (declare the file's CRS, or fix the file)")),
+                    "CRS_CONTRADICTS_FILE");
 }
 
 }  // namespace vantage::server

@@ -128,9 +128,9 @@ std::string NameOf(const PJ* pj) {
 double HaversineM(double lon1, double lat1, double lon2, double lat2) {
   const double p1 = lat1 * kDegToRad, p2 = lat2 * kDegToRad;
   const double dp = p2 - p1, dl = (lon2 - lon1) * kDegToRad;
-  const double a = std::sin(dp / 2) * std::sin(dp / 2) +
-                   std::cos(p1) * std::cos(p2) * std::sin(dl / 2) *
-                       std::sin(dl / 2);
+  const double a =
+      std::sin(dp / 2) * std::sin(dp / 2) +
+      std::cos(p1) * std::cos(p2) * std::sin(dl / 2) * std::sin(dl / 2);
   return 2 * kEarthRadiusM * std::asin(std::min(1.0, std::sqrt(a)));
 }
 
@@ -338,8 +338,8 @@ absl::StatusOr<Eigen::Vector3d> CrsTransformer::Transform(
   PJ_COORD in = proj_coord(p.x(), p.y(), p.z(), 0);
   PJ_COORD out = proj_trans(impl_->transform.get(), PJ_FWD, in);
   if (!std::isfinite(out.xyzt.x) || !std::isfinite(out.xyzt.y)) {
-    return absl::InvalidArgumentError(StrCat(
-        "cannot transform (", p.x(), ", ", p.y(), ") to the target CRS"));
+    return absl::InvalidArgumentError(StrCat("cannot transform (", p.x(), ", ",
+                                             p.y(), ") to the target CRS"));
   }
   // Heights stay in the source's vertical datum (see the class comment).
   return Eigen::Vector3d(out.xyzt.x, out.xyzt.y, p.z());

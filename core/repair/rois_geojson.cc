@@ -1,10 +1,9 @@
 #include "core/repair/rois_geojson.h"
 
-#include <nlohmann/json.hpp>
-
 #include <algorithm>
 #include <cmath>
 #include <functional>
+#include <nlohmann/json.hpp>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
@@ -17,8 +16,8 @@ namespace {
 
 using Json = nlohmann::json;
 // Maps a scene-CRS plan point to output coordinates.
-using MapPoint = std::function<absl::StatusOr<Eigen::Vector2d>(
-    const Eigen::Vector2d&)>;
+using MapPoint =
+    std::function<absl::StatusOr<Eigen::Vector2d>(const Eigen::Vector2d&)>;
 
 // Even-odd point in ring.
 bool InRing(const geometry::Ring2& ring, const Eigen::Vector2d& p) {
@@ -121,18 +120,17 @@ absl::StatusOr<Json> Features(const RepairResult& result, const MapPoint& map,
     const detect::Roi& r = result.detection.rois[i];
     ASSIGN_OR_RETURN(Json geometry,
                      GeometryJson(r.polygon, map, enforce_winding));
-    features.push_back(
-        {{"type", "Feature"},
-         {"geometry", std::move(geometry)},
-         {"properties",
-          {{"roi", i},
-           {"building_id", r.building_id},
-           {"kind", std::string(detect::ErrorKindName(r.kind))},
-           {"area_m2", r.area_m2},
-           {"mean_deviation_m", r.mean_deviation_m},
-           {"max_deviation_m", r.max_deviation_m},
-           {"roof_height_m", r.roof_height_m},
-           {"cluster", cluster_of[i]}}}});
+    features.push_back({{"type", "Feature"},
+                        {"geometry", std::move(geometry)},
+                        {"properties",
+                         {{"roi", i},
+                          {"building_id", r.building_id},
+                          {"kind", std::string(detect::ErrorKindName(r.kind))},
+                          {"area_m2", r.area_m2},
+                          {"mean_deviation_m", r.mean_deviation_m},
+                          {"max_deviation_m", r.max_deviation_m},
+                          {"roof_height_m", r.roof_height_m},
+                          {"cluster", cluster_of[i]}}}});
   }
   return features;
 }

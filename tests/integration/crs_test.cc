@@ -27,7 +27,8 @@ class DeclaredCrs : public DaemonTest {
                            const std::string& file) {
     EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
         << st.error_message();
-    EXPECT_THAT(st.error_message(), AllOf(HasSubstr(declared), HasSubstr(file)));
+    EXPECT_THAT(st.error_message(),
+                AllOf(HasSubstr(declared), HasSubstr(file)));
     EXPECT_EQ(DetailsOf(st).reason, "CRS_CONTRADICTS_FILE");
   }
 };
@@ -89,15 +90,15 @@ TEST_F(DeclaredCrs, RepairRefusesScenesWithNoTransformationBetweenThem) {
   ASSERT_TRUE(
       client_
           ->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")),
-                   v1::SCENE_KIND_CITY_MODEL, "EPSG:7415", "d.city.json",
-                   &city, 1 << 20)
+                   v1::SCENE_KIND_CITY_MODEL, "EPSG:7415", "d.city.json", &city,
+                   1 << 20)
           .ok());
-  ASSERT_TRUE(
-      client_
-          ->Upload(
-              ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
-              v1::SCENE_KIND_POINT_CLOUD, "LOCAL", "ahn3.las", &cloud, 1 << 20)
-          .ok());
+  ASSERT_TRUE(client_
+                  ->Upload(ReadFile(SharedData(
+                               "ahn3-delft/ahn3_crop_84880_447480_100m.las")),
+                           v1::SCENE_KIND_POINT_CLOUD, "LOCAL", "ahn3.las",
+                           &cloud, 1 << 20)
+                  .ok());
   v1::SubmitJobRequest req;
   req.set_type(v1::JOB_TYPE_REPAIR);
   req.add_scene_ids(city.id());

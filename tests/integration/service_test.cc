@@ -702,11 +702,11 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
                        v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
                        "delft.city.json", &city)
                   .ok());
-  ASSERT_TRUE(
-      c.Upload(
-           ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")),
-           v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "ahn3.las", &cloud, 1 << 20)
-          .ok());
+  ASSERT_TRUE(c.Upload(ReadFile(SharedData(
+                           "ahn3-delft/ahn3_crop_84880_447480_100m.las")),
+                       v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "ahn3.las",
+                       &cloud, 1 << 20)
+                  .ok());
   v1::SubmitJobRequest req;
   req.set_type(v1::JOB_TYPE_REPAIR);
   req.add_scene_ids(cloud.id());  // either order
@@ -752,9 +752,9 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
     names.insert(a.name());
     EXPECT_GT(a.size_bytes(), 0);
   }
-  EXPECT_EQ(names, (std::set<std::string>{"clusters.json", "mission/0",
-                                          "rois.geojson", "rois.json",
-                                          "rois.scene-crs.geojson"}));
+  EXPECT_EQ(names,
+            (std::set<std::string>{"clusters.json", "mission/0", "rois.geojson",
+                                   "rois.json", "rois.scene-crs.geojson"}));
   std::string rois_json, clusters_json;
   ASSERT_TRUE(c.Artifact(resp.job().id(), "rois.json", &rois_json).ok());
   ASSERT_TRUE(

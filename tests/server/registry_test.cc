@@ -16,8 +16,8 @@
 namespace vantage::server {
 namespace {
 
-using ::testing::HasSubstr;
 using ::testing::AllOf;
+using ::testing::HasSubstr;
 
 std::string ReadProto(const std::string& rel) {
   std::ifstream in(std::string(VANTAGE_SOURCE_DIR) + "/proto/" + rel);
@@ -205,8 +205,9 @@ TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
   // No transformation between a local frame and RD New + NAP: refused,
   // naming both.
   const auto crs = AssignSceneRoles(
-      repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
-               Scene("cloud", storage::SceneKind::kPointCloud, "las", "LOCAL")});
+      repair,
+      {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+       Scene("cloud", storage::SceneKind::kPointCloud, "las", "LOCAL")});
   EXPECT_EQ(crs.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(crs.status().message()),
               AllOf(HasSubstr("LOCAL"), HasSubstr("EPSG:7415"),
@@ -219,9 +220,9 @@ TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
   // Two stated vertical datums that differ (NAP vs DVR90): heights would
   // mix.
   const auto heights = AssignSceneRoles(
-      repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
-               Scene("cloud", storage::SceneKind::kPointCloud, "las",
-                     "EPSG:7416")});
+      repair,
+      {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+       Scene("cloud", storage::SceneKind::kPointCloud, "las", "EPSG:7416")});
   EXPECT_EQ(heights.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(heights.status().message()),
               HasSubstr("vertical datums differ"));

@@ -164,10 +164,10 @@ TEST(RepairJobOutput, GeoJsonInWgs84AndInTheSceneCrs) {
   }
   const auto local = RepairJobOutput(r, repair::RepairParams(), "LOCAL");
   ASSERT_TRUE(local.ok()) << local.status();
-  EXPECT_THAT(ArtifactNames(*local),
-              ::testing::AllOf(
-                  ::testing::Contains("rois.scene-crs.geojson"),
-                  ::testing::Not(::testing::Contains("rois.geojson"))));
+  EXPECT_THAT(
+      ArtifactNames(*local),
+      ::testing::AllOf(::testing::Contains("rois.scene-crs.geojson"),
+                       ::testing::Not(::testing::Contains("rois.geojson"))));
 }
 
 }  // namespace
@@ -212,8 +212,7 @@ TEST(CloudInCityCrs, LeavesAgreeingCrsAloneAndRefusesTheImpossible) {
   EXPECT_EQ(none.status().code(), absl::StatusCode::kFailedPrecondition);
   CancelToken cancelled;
   cancelled.Cancel();
-  auto stop =
-      CloudInCityCrs(c, "EPSG:25831", "EPSG:7415", cancelled, sink);
+  auto stop = CloudInCityCrs(c, "EPSG:25831", "EPSG:7415", cancelled, sink);
   EXPECT_EQ(stop.status().code(), absl::StatusCode::kCancelled);
 }
 

@@ -46,11 +46,10 @@ void ExpectContradiction(const absl::Status& s, const std::string& declared,
 }
 
 TEST(IngestScene, ReportsTheCrsTheFileStates) {
-  EXPECT_EQ(
-      Ingest(storage::SceneKind::kCityModel,
-             SharedData("ahn3-delft/delft_lod1.city.json"))
-          .file_crs,
-      "EPSG:7415");
+  EXPECT_EQ(Ingest(storage::SceneKind::kCityModel,
+                   SharedData("ahn3-delft/delft_lod1.city.json"))
+                .file_crs,
+            "EPSG:7415");
   EXPECT_EQ(Ingest(storage::SceneKind::kCityModel,
                    SharedData("lod2/zurich_subset_lod2.city.json"))
                 .file_crs,
@@ -76,14 +75,16 @@ TEST(CheckDeclaredCrs, FilesWithoutACrsAcceptAnyDeclaration) {
   for (const char* crs : {"EPSG:28992", "EPSG:7415", "EPSG:2056", "LOCAL"})
     EXPECT_OK(Check(crs, ahn)) << crs;
   // A WKT record PROJ cannot read (this one holds "''") states nothing.
-  const IngestResult warsaw = Ingest(storage::SceneKind::kPointCloud,
-                                     SharedData("las-formats/warsaw_small.las"));
+  const IngestResult warsaw =
+      Ingest(storage::SceneKind::kPointCloud,
+             SharedData("las-formats/warsaw_small.las"));
   EXPECT_OK(Check("EPSG:28992", warsaw));
 }
 
 TEST(CheckDeclaredCrs, CityJsonReferenceSystem) {
-  const IngestResult delft = Ingest(
-      storage::SceneKind::kCityModel, SharedData("ahn3-delft/delft_lod1.city.json"));
+  const IngestResult delft =
+      Ingest(storage::SceneKind::kCityModel,
+             SharedData("ahn3-delft/delft_lod1.city.json"));
   EXPECT_OK(Check("EPSG:7415", delft));
   // RD New alone: the same horizontal CRS as RD New + NAP.
   EXPECT_OK(Check("EPSG:28992", delft));
@@ -112,9 +113,10 @@ TEST(CheckDeclaredCrs, LasWktIsComparedByWhatItDoes) {
   // the same projection agrees, RD New does not.
   TempDir dir;
   const std::string path = dir.File("autzen.las");
-  std::ofstream(path, std::ios::binary) << ::vantage::testing::WithProjectionVlr(
-      Bytes(SharedData("las-formats/autzen-thin.las")), 2112,
-      ::vantage::testing::kEsriOregonLambertFt);
+  std::ofstream(path, std::ios::binary)
+      << ::vantage::testing::WithProjectionVlr(
+             Bytes(SharedData("las-formats/autzen-thin.las")), 2112,
+             ::vantage::testing::kEsriOregonLambertFt);
   const IngestResult autzen = Ingest(storage::SceneKind::kPointCloud, path);
   EXPECT_OK(Check("EPSG:2994", autzen));
   ExpectContradiction(Check("EPSG:28992", autzen), "EPSG:28992",
@@ -130,8 +132,7 @@ TEST(CheckDeclaredCrs, LasGeoKeys) {
                                    SharedData("las-formats/simple1_4.las"));
   ASSERT_FALSE(keys.file_crs.empty());
   EXPECT_OK(Check(keys.file_crs, keys));
-  ExpectContradiction(Check("EPSG:28992", keys), "EPSG:28992",
-                      keys.file_crs);
+  ExpectContradiction(Check("EPSG:28992", keys), "EPSG:28992", keys.file_crs);
 }
 
 }  // namespace

@@ -13,8 +13,7 @@ namespace vantage::testing {
 // right after the public header (LAS 1.2-1.4 header layout: header size at
 // byte 94, offset to point data at 96, VLR count at 100). `data` is written
 // as given (no NUL added).
-inline std::string WithProjectionVlr(const std::string& las,
-                                     uint16_t record_id,
+inline std::string WithProjectionVlr(const std::string& las, uint16_t record_id,
                                      const std::string& data) {
   uint16_t header_size = 0;
   uint32_t offset = 0, count = 0;

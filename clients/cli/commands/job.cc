@@ -539,7 +539,8 @@ void AddJobCommands(CLI::App& app, Context& ctx, Command* command) {
       "arrives");
   art->add_option("ID", *id, "job id (job-...)")->required();
   art->add_option("NAME", *artifact,
-                  "artifact name, e.g. rois.geojson, clusters.json, mission/0")
+                  "artifact name, e.g. rois.geojson (WGS84), "
+                  "rois.scene-crs.geojson, clusters.json, mission/0")
       ->required();
   art->add_option("-o,--output", *output,
                   "file to write (appears only when complete; default: "

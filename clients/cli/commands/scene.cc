@@ -306,7 +306,8 @@ void AddSceneCommands(CLI::App& app, Context& ctx, Command* command) {
   upload->add_option("--kind", up->kind, KindChoices())->required();
   upload
       ->add_option("--crs", up->crs,
-                   "CRS of the coordinates: EPSG:CODE, or LOCAL")
+                   "CRS of the coordinates: EPSG:CODE, or LOCAL; refused "
+                   "if it contradicts the CRS the file states")
       ->required();
   upload->add_option("--name", up->name, "scene name (default: file name)");
   upload->add_option("--format", up->format,

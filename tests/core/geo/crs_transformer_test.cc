@@ -107,8 +107,8 @@ TEST(CrsTransformer, HorizontalBetweenArbitraryCrsMatchesClosedForms) {
   auto m = (*merc)->Transform({155000, 463000, 0});
   ASSERT_OK(m);
   EXPECT_NEAR(m->x(), kR * kLon * kD, 3.0);
-  EXPECT_NEAR(m->y(), kR * std::log(std::tan(std::numbers::pi / 4 +
-                                             kLat * kD / 2)),
+  EXPECT_NEAR(m->y(),
+              kR * std::log(std::tan(std::numbers::pi / 4 + kLat * kD / 2)),
               3.0);
 }
 
@@ -139,35 +139,24 @@ TEST(CrsTransformer, HorizontalRefusesWhenNoTransformationExists) {
 }
 
 TEST(HorizontalCrsEquivalent, ComparesWhatTheCrsDoesNotItsName) {
-  EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "EPSG:7415"),
-              Holds(true));
-  EXPECT_THAT(HorizontalCrsEquivalent("epsg:7415", "EPSG:28992"),
-              Holds(true));
-  EXPECT_THAT(HorizontalCrsEquivalent(kEsriRdNew, "EPSG:7415"),
-              Holds(true));
-  EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "EPSG:2056"),
-              Holds(false));
+  EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "EPSG:7415"), Holds(true));
+  EXPECT_THAT(HorizontalCrsEquivalent("epsg:7415", "EPSG:28992"), Holds(true));
+  EXPECT_THAT(HorizontalCrsEquivalent(kEsriRdNew, "EPSG:7415"), Holds(true));
+  EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "EPSG:2056"), Holds(false));
   // RD New on another datum realisation is another CRS.
-  EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "EPSG:4289"),
-              Holds(false));
-  EXPECT_THAT(HorizontalCrsEquivalent("LOCAL", "local"),
-              Holds(true));
-  EXPECT_THAT(HorizontalCrsEquivalent("LOCAL", "EPSG:28992"),
-              Holds(false));
+  EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "EPSG:4289"), Holds(false));
+  EXPECT_THAT(HorizontalCrsEquivalent("LOCAL", "local"), Holds(true));
+  EXPECT_THAT(HorizontalCrsEquivalent("LOCAL", "EPSG:28992"), Holds(false));
   EXPECT_THAT(HorizontalCrsEquivalent("EPSG:28992", "PROJCS[garbage"),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
 }
 
 TEST(VerticalDatumsDiffer, OnlyWhenBothStateOne) {
-  EXPECT_THAT(VerticalDatumsDiffer("EPSG:7415", "EPSG:28992"),
-              Holds(false));
-  EXPECT_THAT(VerticalDatumsDiffer("EPSG:7415", "EPSG:7415"),
-              Holds(false));
+  EXPECT_THAT(VerticalDatumsDiffer("EPSG:7415", "EPSG:28992"), Holds(false));
+  EXPECT_THAT(VerticalDatumsDiffer("EPSG:7415", "EPSG:7415"), Holds(false));
   // RD New + NAP vs ETRS89 / UTM 32N + DVR90 (Denmark) heights.
-  EXPECT_THAT(VerticalDatumsDiffer("EPSG:7415", "EPSG:7416"),
-              Holds(true));
-  EXPECT_THAT(VerticalDatumsDiffer("LOCAL", "EPSG:7415"),
-              Holds(false));
+  EXPECT_THAT(VerticalDatumsDiffer("EPSG:7415", "EPSG:7416"), Holds(true));
+  EXPECT_THAT(VerticalDatumsDiffer("LOCAL", "EPSG:7415"), Holds(false));
 }
 
 TEST(CheckHorizontalTransformExists, NamesBothCrsWhenRefusing) {
@@ -192,8 +181,8 @@ TEST(MaxHorizontalDisagreementM, SameProjectionAgreesOthersDoNot) {
   ASSERT_OK(same);
   EXPECT_LT(*same, 1e-6);
   // Outside the CRS's domain (latitude 100) but the same CRS.
-  auto outside = MaxHorizontalDisagreementM("EPSG:4326", "epsg:4326",
-                                            {{226, 100}});
+  auto outside =
+      MaxHorizontalDisagreementM("EPSG:4326", "epsg:4326", {{226, 100}});
   ASSERT_OK(outside);
   EXPECT_EQ(*outside, 0.0);
   auto esri = MaxHorizontalDisagreementM(kEsriRdNew, "EPSG:28992", delft);
@@ -224,9 +213,10 @@ TEST(DescribeCrs, NamesEpsgCodesAndIdentifiesWkt) {
               ::testing::AllOf(::testing::HasSubstr("EPSG:7415"),
                                ::testing::HasSubstr("RD New")));
   EXPECT_EQ(DescribeCrs("LOCAL"), "LOCAL");
-  EXPECT_THAT(DescribeCrs(kEsriRdNew),
-              ::testing::AllOf(::testing::HasSubstr("WKT 'Amersfoort / RD New'"),
-                               ::testing::HasSubstr("EPSG:28992")));
+  EXPECT_THAT(
+      DescribeCrs(kEsriRdNew),
+      ::testing::AllOf(::testing::HasSubstr("WKT 'Amersfoort / RD New'"),
+                       ::testing::HasSubstr("EPSG:28992")));
   EXPECT_THAT(DescribeCrs("PROJCS[garbage"),
               ::testing::HasSubstr("PROJCS[garbage"));
 }
@@ -240,12 +230,12 @@ TEST(MaxHorizontalDisagreementM, EsriWktOfAnEpsgProjectionAgrees) {
               ::testing::HasSubstr("(= EPSG:2994)"));
   const std::vector<Eigen::Vector2d> autzen = {{635589.01, 848886.45},
                                                {638994.75, 853535.43}};
-  auto same = MaxHorizontalDisagreementM(kEsriOregonLambertFt, "EPSG:2994",
-                                         autzen);
+  auto same =
+      MaxHorizontalDisagreementM(kEsriOregonLambertFt, "EPSG:2994", autzen);
   ASSERT_OK(same);
   EXPECT_LT(*same, 0.01);
-  auto rd = MaxHorizontalDisagreementM(kEsriOregonLambertFt, "EPSG:28992",
-                                       autzen);
+  auto rd =
+      MaxHorizontalDisagreementM(kEsriOregonLambertFt, "EPSG:28992", autzen);
   ASSERT_OK(rd);
   EXPECT_GT(*rd, 1000.0);
   auto eugene = CrsTransformer::Horizontal(kEsriOregonLambertFt, "EPSG:4326");

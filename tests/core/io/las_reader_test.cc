@@ -271,8 +271,8 @@ TEST(LasReader, CapturesTheWktVlrText) {
                   R"w(PROJCS["NAD83(HARN) / New Mexico Central (ftUS)")w"));
   EXPECT_THAT((*nm)->header().wkt, ::testing::EndsWith("]"));  // no NULs
   // Files without a CRS record have none.
-  auto ahn = LasReader::Open(
-      SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
+  auto ahn =
+      LasReader::Open(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
   ASSERT_OK(ahn);
   EXPECT_FALSE((*ahn)->header().has_wkt);
   EXPECT_EQ((*ahn)->header().wkt, "");
@@ -283,10 +283,11 @@ TEST(LasReader, StripsWktPaddingAndKeepsPointsInPlace) {
   TempDir dir;
   const std::string plain = Bytes(SharedData("las-formats/autzen-thin.las"));
   const std::string path = dir.File("autzen-wkt.las");
-  std::ofstream(path, std::ios::binary) << ::vantage::testing::WithProjectionVlr(
-      plain, 2112,
-      std::string(" ") + ::vantage::testing::kEsriOregonLambertFt +
-          std::string(7, '\0'));
+  std::ofstream(path, std::ios::binary)
+      << ::vantage::testing::WithProjectionVlr(
+             plain, 2112,
+             std::string(" ") + ::vantage::testing::kEsriOregonLambertFt +
+                 std::string(7, '\0'));
   auto r = LasReader::Open(path);
   ASSERT_OK(r);
   EXPECT_EQ((*r)->header().wkt, ::vantage::testing::kEsriOregonLambertFt);
@@ -301,8 +302,8 @@ TEST(LasReader, StripsWktPaddingAndKeepsPointsInPlace) {
 
 TEST_F(MalformedLas, RejectsAWktVlrRunningPastThePoints) {
   // A bit flip in the WKT record's length field.
-  std::string wkt = ::vantage::testing::WithProjectionVlr(
-      good_, 2112, "PROJCS[\"x\"]");
+  std::string wkt =
+      ::vantage::testing::WithProjectionVlr(good_, 2112, "PROJCS[\"x\"]");
   uint16_t header_size = 0;
   std::memcpy(&header_size, good_.data() + 94, 2);
   wkt[header_size + 21] = static_cast<char>(0xF0);  // high byte of length

@@ -19,8 +19,8 @@ using ::vantage::testing::StatusIs;
 constexpr double kLat = 52.15517, kLon = 5.38721;
 
 geometry::Ring2 Square(double x0, double y0, double side, bool ccw) {
-  geometry::Ring2 r = {{x0, y0}, {x0 + side, y0}, {x0 + side, y0 + side},
-                       {x0, y0 + side}};
+  geometry::Ring2 r = {
+      {x0, y0}, {x0 + side, y0}, {x0 + side, y0 + side}, {x0, y0 + side}};
   if (!ccw) std::reverse(r.begin(), r.end());
   return r;
 }
@@ -48,7 +48,8 @@ RepairResult TwoRois(bool reversed = false) {
                Square(155008, 463008, 4, reversed)};
   detect::Roi b;
   b.building_id = "NL.IMBAG.Pand.2";
-  b.polygon = {Square(155100, 463100, 5, true), Square(155200, 463100, 5, true)};
+  b.polygon = {Square(155100, 463100, 5, true),
+               Square(155200, 463100, 5, true)};
   r.detection.rois = {a, b};
   detect::RoiCluster c;
   c.members = {0, 1};
@@ -98,8 +99,7 @@ void ExpectRfc7946(const Json& doc) {
     ASSERT_EQ(p.size(), 1u);
     EXPECT_GT(SignedArea2(p[0]), 0);
   }
-  EXPECT_EQ(doc["features"][0]["properties"]["building_id"],
-            "NL.IMBAG.Pand.1");
+  EXPECT_EQ(doc["features"][0]["properties"]["building_id"], "NL.IMBAG.Pand.1");
   EXPECT_EQ(doc["features"][0]["properties"]["kind"], "no_data");
   EXPECT_EQ(doc["features"][1]["properties"]["cluster"], 0);
 }
