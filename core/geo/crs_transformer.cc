@@ -120,9 +120,18 @@ PjPtr NewTransform(PJ_CONTEXT* ctx, const PJ* source, const PJ* target) {
   return PjPtr(proj_normalize_for_visualization(ctx, raw.get()));
 }
 
+// A WKT's name is whatever the file wrote: bounded for messages (at a
+// UTF-8 character boundary).
 std::string NameOf(const PJ* pj) {
   const char* n = proj_get_name(pj);
-  return n ? std::string(n) : std::string("unnamed");
+  if (!n) return "unnamed";
+  std::string name(n);
+  constexpr size_t kMax = 120;
+  if (name.size() <= kMax) return name;
+  size_t cut = kMax;
+  while (cut > 0 && (static_cast<unsigned char>(name[cut]) & 0xC0) == 0x80)
+    --cut;
+  return name.substr(0, cut) + "...";
 }
 
 double HaversineM(double lon1, double lat1, double lon2, double lat2) {

@@ -219,6 +219,10 @@ TEST(DescribeCrs, NamesEpsgCodesAndIdentifiesWkt) {
                        ::testing::HasSubstr("EPSG:28992")));
   EXPECT_THAT(DescribeCrs("PROJCS[garbage"),
               ::testing::HasSubstr("PROJCS[garbage"));
+  // A file's WKT may carry any name: messages stay short.
+  std::string long_name = kEsriRdNew;
+  long_name.replace(long_name.find("RD_New"), 6, std::string(5000, 'n'));
+  EXPECT_LT(DescribeCrs(long_name).size(), 200u);
 }
 
 // autzen-thin.las (PDAL) is in Oregon Lambert feet; PROJ identifies the
