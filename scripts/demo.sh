@@ -31,7 +31,7 @@ echo "== vantaged serving on $VANTAGE_SERVER (data dir $DATA/data)"
 echo "== upload: Delft city model (CityJSON, 160 LoD1 buildings) and AHN3 LiDAR (LAS, 99,005 points)"
 CITY=$("$VANTAGE" scene upload --kind city-model --crs EPSG:7415 --name delft-lod1 \
   "$SHARED/ahn3-delft/delft_lod1.city.json" | tee /dev/stderr | tail -n 1)
-CLOUD=$("$VANTAGE" scene upload --kind point-cloud --crs EPSG:7415 --name ahn3-crop \
+CLOUD=$("$VANTAGE" scene upload --kind point-cloud --crs EPSG:28992 --name ahn3-crop \
   "$SHARED/ahn3-delft/ahn3_crop_84880_447480_100m.las" | tee /dev/stderr | tail -n 1)
 
 echo "== repair job: model-vs-LiDAR errors -> nadir networks -> visibility -> route -> obstacle avoidance"
