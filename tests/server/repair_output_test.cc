@@ -1,5 +1,7 @@
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include "core/geo/crs_transformer.h"
 #include "server/convert.h"
 #include "server/pipelines/repair_job.h"
 #include "vantage/v1/job.pb.h"
@@ -41,7 +43,9 @@ TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
        {"detect", "cluster", "surface", "viewpoints", "route", "avoid"}) {
     r.stage_seconds.emplace_back(stage, 1.0);
   }
-  const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  const auto made = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  ASSERT_TRUE(made.ok()) << made.status();
+  const JobOutput& out = *made;
 
   v1::Job job;
   job.set_id("job-0123456789abcdef");
@@ -86,7 +90,9 @@ TEST(JobToProto, AGetJobOfTheLargestRepairResultAndAListPageFitAStockClient) {
     roi.polygon.push_back({{0, 0}, {1, 0}, {1, 1}});
     r.detection.rois.push_back(roi);
   }
-  const JobOutput out = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  const auto made = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  ASSERT_TRUE(made.ok()) << made.status();
+  const JobOutput& out = *made;
   storage::JobRecord rec;
   rec.id = "job-1";
   rec.type = "repair";
@@ -104,7 +110,7 @@ TEST(JobToProto, AGetJobOfTheLargestRepairResultAndAListPageFitAStockClient) {
   ToProto(rec, artifacts, /*with_result=*/true, &job);
   EXPECT_EQ(job.result().repair().roi_count(), 10000);
   EXPECT_EQ(job.repair().gsd_m(), 0.01);
-  EXPECT_EQ(job.artifacts_size(), 4);
+  EXPECT_EQ(job.artifacts_size(), 5);
   EXPECT_LT(job.ByteSizeLong(), 1u << 20);
   v1::Job summary;
   ToProto(rec, {}, /*with_result=*/false, &summary);
@@ -118,6 +124,96 @@ TEST(TruncateUtf8, NeverSplitsACharacter) {
   EXPECT_EQ(TruncateUtf8("abc", 5), "abc");
   EXPECT_EQ(TruncateUtf8("ab\xc3\xa9", 3), "ab...");
   EXPECT_EQ(TruncateUtf8("abcdef", 3), "abc...");
+}
+
+}  // namespace
+}  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+std::vector<std::string> ArtifactNames(const JobOutput& out) {
+  std::vector<std::string> names;
+  for (const auto& a : out.artifacts) names.push_back(a.name);
+  return names;
+}
+
+// RFC 7946 for GIS tools plus the scene-CRS outlines; a LOCAL scene has no
+// WGS84, so only the latter.
+TEST(RepairJobOutput, GeoJsonInWgs84AndInTheSceneCrs) {
+  repair::RepairResult r;
+  detect::Roi roi;
+  roi.building_id = "b";
+  roi.polygon.push_back({{85000, 447000}, {85001, 447000}, {85001, 447001}});
+  r.detection.rois.push_back(roi);
+  const auto geo = RepairJobOutput(r, repair::RepairParams(), "EPSG:7415");
+  ASSERT_TRUE(geo.ok()) << geo.status();
+  EXPECT_THAT(ArtifactNames(*geo),
+              ::testing::IsSupersetOf({"rois.geojson", "rois.scene-crs.geojson",
+                                       "rois.json", "clusters.json"}));
+  for (const auto& a : geo->artifacts) {
+    if (a.name == "rois.geojson") {
+      EXPECT_EQ(a.media_type, "application/geo+json");
+      EXPECT_THAT(a.data, ::testing::HasSubstr("[4.3"));  // Delft, lon 4.36
+      EXPECT_THAT(a.data, ::testing::Not(::testing::HasSubstr("crs")));
+    }
+    if (a.name == "rois.scene-crs.geojson") {
+      EXPECT_THAT(a.data, ::testing::HasSubstr("urn:ogc:def:crs:EPSG::7415"));
+      EXPECT_THAT(a.data, ::testing::HasSubstr("[85000.0,447000.0]"));
+    }
+  }
+  const auto local = RepairJobOutput(r, repair::RepairParams(), "LOCAL");
+  ASSERT_TRUE(local.ok()) << local.status();
+  EXPECT_THAT(
+      ArtifactNames(*local),
+      ::testing::AllOf(::testing::Contains("rois.scene-crs.geojson"),
+                       ::testing::Not(::testing::Contains("rois.geojson"))));
+}
+
+}  // namespace
+}  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+// A cloud in ETRS89 / UTM 31N brought into RD New + NAP: the RD points it
+// was made from come back (PROJ both ways: a round-trip check, the
+// absolute accuracy is CrsTransformer's test); heights untouched.
+TEST(CloudInCityCrs, TransformsAnotherHorizontalCrsAndKeepsHeights) {
+  geometry::PointCloud rd;
+  for (int i = 0; i < 100; ++i)
+    rd.Add({84880.0 + i, 447480.0 + 0.5 * i, 1.25 * i}, 6);
+  auto to_utm = geo::CrsTransformer::Horizontal("EPSG:28992", "EPSG:25831");
+  ASSERT_TRUE(to_utm.ok());
+  geometry::PointCloud utm = rd;
+  for (auto& p : utm.points) p = *(*to_utm)->Transform(p);
+  ASSERT_GT((utm.points[0] - rd.points[0]).norm(), 1e4);  // really moved
+  NullProgressSink sink;
+  auto back =
+      CloudInCityCrs(utm, "EPSG:25831", "EPSG:7415", NeverCancelled(), sink);
+  ASSERT_TRUE(back.ok()) << back.status();
+  ASSERT_EQ(back->size(), rd.size());
+  for (size_t i = 0; i < rd.size(); ++i) {
+    EXPECT_NEAR((back->points[i] - rd.points[i]).head<2>().norm(), 0, 1e-3);
+    EXPECT_EQ(back->points[i].z(), rd.points[i].z());
+    EXPECT_EQ(back->classification[i], 6);
+  }
+}
+
+TEST(CloudInCityCrs, LeavesAgreeingCrsAloneAndRefusesTheImpossible) {
+  geometry::PointCloud c;
+  c.Add({84880.123456, 447480.654321, 3}, 2);
+  NullProgressSink sink;
+  auto same =
+      CloudInCityCrs(c, "EPSG:28992", "EPSG:7415", NeverCancelled(), sink);
+  ASSERT_TRUE(same.ok());
+  EXPECT_EQ(same->points[0], c.points[0]);  // bit for bit
+  auto none = CloudInCityCrs(c, "LOCAL", "EPSG:7415", NeverCancelled(), sink);
+  EXPECT_EQ(none.status().code(), absl::StatusCode::kFailedPrecondition);
+  CancelToken cancelled;
+  cancelled.Cancel();
+  auto stop = CloudInCityCrs(c, "EPSG:25831", "EPSG:7415", cancelled, sink);
+  EXPECT_EQ(stop.status().code(), absl::StatusCode::kCancelled);
 }
 
 }  // namespace
