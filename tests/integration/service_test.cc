@@ -808,14 +808,20 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
   const auto doc = nlohmann::json::parse(geojson);
   EXPECT_EQ(doc["features"].size(), static_cast<size_t>(r.roi_count()));
   // RFC 7946: no crs member, every coordinate a lon/lat inside the WGS84
-  // bounds of the scene (the cloud's bbox corners converted).
+  // bounds of the scene (the corners of both scenes' bbox converted; a
+  // no-data ROI on a roof at the tile edge may reach past the last point).
   EXPECT_FALSE(doc.contains("crs"));
   auto to_wgs84 = geo::CrsTransformer::ToWgs84("EPSG:28992");
   ASSERT_TRUE(to_wgs84.ok());
   double lon0 = 1e9, lon1 = -1e9, lat0 = 1e9, lat1 = -1e9;
-  const auto& bb = cloud.stats().bbox();
-  for (const double x : {bb.min().x(), bb.max().x()}) {
-    for (const double y : {bb.min().y(), bb.max().y()}) {
+  const auto& cb = cloud.stats().bbox();
+  const auto& mb = city.stats().bbox();
+  const double min_x = std::min(cb.min().x(), mb.min().x()),
+               max_x = std::max(cb.max().x(), mb.max().x()),
+               min_y = std::min(cb.min().y(), mb.min().y()),
+               max_y = std::max(cb.max().y(), mb.max().y());
+  for (const double x : {min_x, max_x}) {
+    for (const double y : {min_y, max_y}) {
       auto g = (*to_wgs84)->Forward({x, y, 0});
       ASSERT_TRUE(g.ok());
       lon0 = std::min(lon0, g->longitude_rad * 180 / M_PI);
