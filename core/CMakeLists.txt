@@ -16,6 +16,7 @@ add_library(vantage_core STATIC
   io/waypoints_io.cc
   io/scene_format.cc
   io/las_reader.cc
+  io/laz_decoder.cc
   io/cityjson_reader.cc
   io/obj_reader.cc
   geometry/sampling.cc

@@ -31,6 +31,7 @@ vantage_test(core_test LABELS unit
     core/io/waypoints_io_test.cc
     core/io/scene_format_test.cc
     core/io/las_reader_test.cc
+    core/io/laz_decoder_test.cc
     core/io/cityjson_reader_test.cc
     core/io/obj_reader_test.cc
     core/geometry_test.cc

@@ -8,6 +8,7 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/io/laz_decoder.h"
 
 namespace vantage::io {
 
@@ -48,6 +49,7 @@ int MinRecordLength(int format) {
 
 constexpr uint16_t kGeoKeyDirectory = 34735;
 constexpr uint16_t kWktRecord = 2112;
+constexpr uint16_t kLaszipRecord = 22204;
 
 // GeoKeyDirectoryTag: header (4 x u16) then entries (key, location, count,
 // value). ProjectedCSTypeGeoKey = 3072, GeographicTypeGeoKey = 2048.
@@ -68,6 +70,8 @@ std::optional<int> EpsgFromGeoKeys(const std::string& data) {
 }
 
 }  // namespace
+
+LasReader::~LasReader() = default;
 
 absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
     const std::string& path) {
@@ -103,14 +107,9 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
   hd.offset_to_points = Get<uint32_t>(h + 96);
   const uint32_t num_vlrs = Get<uint32_t>(h + 100);
   const uint8_t format_byte = static_cast<uint8_t>(h[104]);
-  if (format_byte & 0xC0) {
-    return absl::InvalidArgumentError(
-        "this is a LAZ (compressed LAS) file; vantage reads uncompressed LAS "
-        "only: decompress "
-        "it first (e.g. 'las2las -i in.laz -o out.las' or 'pdal translate "
-        "in.laz out.las')");
-  }
-  hd.point_format = format_byte;
+  // LASzip sets bit 7 (and bit 6, for old readers) of the format byte.
+  hd.compressed = (format_byte & 0x80) != 0;
+  hd.point_format = format_byte & 0x3F;
   hd.record_length = Get<uint16_t>(h + 105);
   const int min_len = MinRecordLength(hd.point_format);
   if (min_len < 0) {
@@ -169,7 +168,7 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
                              static_cast<uint64_t>(hd.record_length),
                              &point_bytes) ||
       __builtin_add_overflow(hd.offset_to_points, point_bytes, &need) ||
-      need > file_size) {
+      (need > file_size && !hd.compressed)) {
     return absl::InvalidArgumentError(
         StrCat("truncated LAS file: the header promises ", hd.point_count,
                " points of ", hd.record_length, " bytes from byte offset ",
@@ -177,6 +176,7 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
   }
   // VLRs: 54-byte headers after the public header, all before the points.
   uint64_t pos = header_size;
+  std::optional<std::pair<std::string, uint64_t>> laszip_vlr;
   for (uint32_t i = 0; i < num_vlrs; ++i) {
     if (pos + 54 > hd.offset_to_points) {
       return absl::InvalidArgumentError(StrCat(
@@ -205,27 +205,46 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
       hd.epsg = EpsgFromGeoKeys(data);
     } else if (user == "LASF_Projection" && record_id == kWktRecord) {
       hd.has_wkt = true;
-    } else if (user == "laszip encoded") {
-      return absl::InvalidArgumentError(
-          "this LAS file carries a LASzip VLR (compressed points); decompress "
-          "it first");
+    } else if (user == "laszip encoded" && record_id == kLaszipRecord &&
+               hd.compressed) {
+      std::string data(length, '\0');
+      r->in_.read(data.data(), length);
+      laszip_vlr.emplace(std::move(data), pos);
     }
     pos += 54 + length;
+  }
+  r->file_size_ = file_size;
+  if (hd.compressed) {
+    if (!laszip_vlr) {
+      return absl::InvalidArgumentError(
+          "LAZ file (bit 7 of the point format byte at offset 104 is set) "
+          "without a 'laszip encoded' VLR (record 22204)");
+    }
+    ASSIGN_OR_RETURN(const LaszipVlr vlr,
+                     ParseLaszipVlr(laszip_vlr->first, laszip_vlr->second,
+                                    hd.point_format, hd.record_length));
+    ASSIGN_OR_RETURN(r->laz_, LazPointDecoder::Open(path, vlr,
+                                                     hd.offset_to_points,
+                                                     hd.point_count,
+                                                     hd.record_length));
+    return r;
   }
   r->in_.clear();
   r->in_.seekg(static_cast<std::streamoff>(hd.offset_to_points));
   return r;
 }
 
-absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
-                                            std::vector<LasPoint>* out) {
+absl::StatusOr<size_t> LasReader::ReadRecords(size_t max_points,
+                                              std::vector<char>* out) {
   const uint64_t left = header_.point_count - read_;
   const size_t n = static_cast<size_t>(std::min<uint64_t>(left, max_points));
-  if (n == 0) return size_t{0};
   const size_t rl = static_cast<size_t>(header_.record_length);
-  buffer_.resize(n * rl);
-  in_.read(buffer_.data(), static_cast<std::streamsize>(buffer_.size()));
-  if (static_cast<size_t>(in_.gcount()) != buffer_.size()) {
+  out->resize(n * rl);
+  if (n == 0) return size_t{0};
+  if (laz_) {
+    RETURN_IF_ERROR(laz_->Read(n, reinterpret_cast<uint8_t*>(out->data())));
+  } else if (in_.read(out->data(), static_cast<std::streamsize>(out->size()));
+             static_cast<size_t>(in_.gcount()) != out->size()) {
     return absl::InvalidArgumentError(StrCat(
         "LAS file ends inside point ",
         read_ + static_cast<uint64_t>(in_.gcount()) / rl, " (byte offset ",
@@ -233,6 +252,15 @@ absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
             static_cast<uint64_t>(in_.gcount()),
         ")"));
   }
+  read_ += n;
+  return n;
+}
+
+absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
+                                            std::vector<LasPoint>* out) {
+  ASSIGN_OR_RETURN(const size_t n, ReadRecords(max_points, &buffer_));
+  const size_t rl = static_cast<size_t>(header_.record_length);
+  const uint64_t first = read_ - n;
   const bool extended = header_.point_format >= 6;
   for (size_t i = 0; i < n; ++i) {
     const char* p = buffer_.data() + i * rl;
@@ -245,7 +273,7 @@ absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
       // Unreachable after Open's scale check; kept so that no caller's bbox
       // can ever become inf.
       return absl::InvalidArgumentError(
-          StrCat("point ", read_ + i, ": non-finite coordinate"));
+          StrCat("point ", first + i, ": non-finite coordinate"));
     }
     pt.intensity = Get<uint16_t>(p + 12);
     const uint8_t ret = static_cast<uint8_t>(p[14]);
@@ -260,7 +288,6 @@ absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
     }
     out->push_back(pt);
   }
-  read_ += n;
   return n;
 }
 
@@ -268,8 +295,13 @@ absl::StatusOr<geometry::PointCloud> ReadLasFile(
     const std::string& path, const std::vector<uint8_t>& classes) {
   ASSIGN_OR_RETURN(auto reader, LasReader::Open(path));
   geometry::PointCloud cloud;
-  if (classes.empty())
-    cloud.Reserve(static_cast<size_t>(reader->header().point_count));
+  // For LAZ the count is bounded by the chunk table (at most
+  // kLazMaxPointsPerByte per byte), not by the file size as for LAS: reserve
+  // no more than the file has bytes and let a real cloud grow from there.
+  if (classes.empty()) {
+    cloud.Reserve(static_cast<size_t>(
+        std::min(reader->header().point_count, reader->file_size())));
+  }
   bool keep[256];
   std::fill(keep, keep + 256, classes.empty());
   for (const uint8_t c : classes) keep[c] = true;

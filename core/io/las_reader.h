@@ -29,6 +29,10 @@ struct LasHeader {
   // VLR, when present.
   std::optional<int> epsg;
   bool has_wkt = false;
+  // LAZ: the points are LASzip-compressed (bit 7 of the point data format
+  // byte); `point_format` and `record_length` are those of the decoded
+  // records.
+  bool compressed = false;
 };
 
 struct LasPoint {
@@ -39,32 +43,43 @@ struct LasPoint {
   uint8_t number_of_returns = 0;
 };
 
-// Streams the points of an uncompressed LAS file (point formats 0-3, 6-8),
-// a batch at a time, so files larger than memory can be scanned. LAZ files
-// are recognised and refused with a message saying to decompress them.
-// Errors are InvalidArgument and name the byte offset.
+// Streams the points of a LAS file (point formats 0-3, 6-8), a batch at a
+// time, so files larger than memory can be scanned. LAZ (LASzip-compressed)
+// files are read transparently, decoded chunk by chunk (core/io/
+// laz_decoder.h; memory bounded by one chunk). Errors are InvalidArgument
+// and name the byte offset (and for LAZ the chunk).
 //
 // Not thread safe; one reader per thread.
+class LazPointDecoder;
+
 class LasReader {
  public:
+  ~LasReader();
   static absl::StatusOr<std::unique_ptr<LasReader>> Open(
       const std::string& path);
 
   const LasHeader& header() const { return header_; }
+  uint64_t file_size() const { return file_size_; }
   // Appends up to `max_points` points to `out`; returns how many (0 at the
   // end).
   absl::StatusOr<size_t> ReadBatch(size_t max_points,
                                    std::vector<LasPoint>* out);
+  // Replaces `out` with the next up to `max_points` raw point records
+  // (header().record_length bytes each, LAS layout; decoded for LAZ);
+  // returns how many (0 at the end).
+  absl::StatusOr<size_t> ReadRecords(size_t max_points, std::vector<char>* out);
 
  private:
   LasReader() = default;
   std::ifstream in_;
   LasHeader header_;
   uint64_t read_ = 0;
+  uint64_t file_size_ = 0;
   std::vector<char> buffer_;
+  std::unique_ptr<LazPointDecoder> laz_;  // set for LAZ files
 };
 
-// Reads a whole LAS file into a point cloud; with `classes` non-empty only
+// Reads a whole LAS or LAZ file into a point cloud; with `classes` non-empty only
 // points of those classes are kept.
 absl::StatusOr<geometry::PointCloud> ReadLasFile(
     const std::string& path, const std::vector<uint8_t>& classes = {});
