@@ -213,6 +213,33 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
     }
     pos += 54 + length;
   }
+  // LAS 1.4 EVLRs follow the point data: each 60-byte header and its data
+  // must lie inside the file, or the file was cut short (the points of a
+  // LAZ file can decode fine while its EVLRs are gone).
+  if (hd.version_minor >= 4 && header_size >= 375 && got >= 375) {
+    const uint32_t num_evlrs = Get<uint32_t>(h + 243);
+    uint64_t at = Get<uint64_t>(h + 235);
+    for (uint32_t i = 0; i < num_evlrs; ++i) {
+      char eh[60];
+      r->in_.clear();
+      r->in_.seekg(static_cast<std::streamoff>(at));
+      if (at < hd.offset_to_points || at > file_size || file_size - at < 60 ||
+          !r->in_.read(eh, sizeof(eh))) {
+        return absl::InvalidArgumentError(
+            StrCat("truncated LAS file: EVLR ", i, " of ", num_evlrs,
+                   " at byte offset ", at, " does not fit in the file's ",
+                   file_size, " bytes"));
+      }
+      const uint64_t length = Get<uint64_t>(eh + 20);
+      if (length > file_size - at - 60) {
+        return absl::InvalidArgumentError(StrCat(
+            "truncated LAS file: EVLR ", i, " at byte offset ", at, " has ",
+            length, " bytes of data but the file ends ", file_size - at - 60,
+            " bytes after its header"));
+      }
+      at += 60 + length;
+    }
+  }
   r->file_size_ = file_size;
   if (hd.compressed) {
     if (!laszip_vlr) {

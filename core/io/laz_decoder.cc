@@ -33,6 +33,10 @@ void Put(uint8_t* p, T v) {
   std::memcpy(p, &v, sizeof(T));
 }
 
+// Bytes a valid stream may leave unread after its last symbol: LASzip's
+// decoder reads all of them; 2 allows for an encoder that pads one more.
+constexpr size_t kMaxUnreadAtChunkEnd = 2;
+
 inline uint8_t Fold(int32_t v) { return static_cast<uint8_t>(v); }
 inline int32_t Clamp255(int32_t v) { return v < 0 ? 0 : (v > 255 ? 255 : v); }
 
@@ -349,6 +353,8 @@ class ItemDecoder {
   virtual int layer_count() const { return 0; }
   virtual void SetLayer(int, const uint8_t*, size_t) {}
   virtual bool failed() const { return false; }
+  // Layered items: the most bytes any active layer left unread.
+  virtual size_t max_unread() const { return 0; }
 };
 
 class Point10V2 final : public ItemDecoder {
@@ -588,6 +594,13 @@ class Point14V3 final : public ItemDecoder {
     }
     return false;
   }
+  size_t max_unread() const override {
+    size_t most = 0;
+    for (int i = 0; i < kLayers; ++i) {
+      if (i == kXY || changed_[i]) most = std::max(most, dec_[i].unread());
+    }
+    return most;
+  }
 
   void Init(const uint8_t* item, uint32_t* context) override {
     for (auto& c : ctx_) c.unused = true;
@@ -782,6 +795,10 @@ class Rgb14V3 final : public ItemDecoder {
     return (changed_[0] && dec_[0].overrun()) ||
            (changed_[1] && dec_[1].overrun());
   }
+  size_t max_unread() const override {
+    return std::max(changed_[0] ? dec_[0].unread() : 0,
+                    changed_[1] ? dec_[1].unread() : 0);
+  }
   void Init(const uint8_t* item, uint32_t* context) override {
     for (auto& c : ctx_) c.unused = true;
     current_ = *context;
@@ -865,6 +882,13 @@ class Byte14V3 final : public ItemDecoder {
       if (changed_[i] && dec_[i].overrun()) return true;
     }
     return false;
+  }
+  size_t max_unread() const override {
+    size_t most = 0;
+    for (size_t i = 0; i < n_; ++i) {
+      if (changed_[i]) most = std::max(most, dec_[i].unread());
+    }
+    return most;
   }
   void Init(const uint8_t* item, uint32_t* context) override {
     for (auto& c : ctx_) c.unused = true;
@@ -1178,6 +1202,13 @@ struct LazPointDecoder::Impl {
     return absl::OkStatus();
   }
 
+  size_t MaxUnread() const {
+    if (!layered) return dec.unread();
+    size_t most = 0;
+    for (const auto& it : items) most = std::max(most, it->max_unread());
+    return most;
+  }
+
   bool Overrun() const {
     if (!layered) return dec.overrun();
     for (const auto& it : items) {
@@ -1393,6 +1424,15 @@ absl::Status LazPointDecoder::Read(size_t n, uint8_t* out) {
       }
     }
     --m.left_in_chunk;
+    // An arithmetic-coded stream carries no checksum, but a valid one is
+    // consumed to its last byte or nearly (the encoder pads exactly what the
+    // decoder reads ahead, LASzip ArithmeticEncoder::done): a stream that
+    // ends with bytes to spare was not decoded as it was encoded.
+    if (m.left_in_chunk == 0 && m.chunks[m.chunk].points > 1 &&
+        m.MaxUnread() > kMaxUnreadAtChunkEnd) {
+      return m.Fail(StrCat("its last point was decoded with ", m.MaxUnread(),
+                           " bytes of a stream left over (corrupt data)"));
+    }
   }
   return absl::OkStatus();
 }

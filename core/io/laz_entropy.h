@@ -21,6 +21,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <vector>
 
 namespace vantage::io::laz {
@@ -122,10 +123,8 @@ class ArithmeticDecoder {
   // decoder met a code a valid stream cannot contain (MarkCorrupt).
   bool overrun() const { return overrun_; }
   void MarkCorrupt() { overrun_ = true; }
-  // Bytes consumed so far.
-  size_t consumed(const uint8_t* start) const {
-    return static_cast<size_t>(p_ - start);
-  }
+  // Bytes of the span not read yet.
+  size_t unread() const { return static_cast<size_t>(end_ - p_); }
 
   uint32_t DecodeBit(BitModel& m) {
     const uint32_t x = m.bit_0_prob * (length_ >> kBitLengthShift);
@@ -215,7 +214,10 @@ class ArithmeticDecoder {
 
 // The models of one IntegerCompressor(bits, contexts, bits_high = 8): per
 // context a model of the residual's bit length k (0..corr_bits), and per k a
-// model of its high bits (LASzip integercompressor.cpp).
+// model of its high bits (LASzip integercompressor.cpp). LASzip
+// re-initialises every model at each chunk start; creating them on first
+// use instead is the same stream and makes a chunk start cheap (a 32-bit
+// compressor has 25 models of 256 symbols, most never used).
 class IntegerModels {
  public:
   IntegerModels(uint32_t bits, uint32_t contexts) {
@@ -228,25 +230,31 @@ class IntegerModels {
       corr_range_ = 0;
       corr_min_ = INT32_MIN;
     }
-    k_models_.assign(contexts, SymbolModel(corr_bits_ + 1));
-    corrector_.reserve(corr_bits_ + 1);
-    corrector_.emplace_back(2);  // slot 0 unused: k = 0 uses the bit model
-    for (uint32_t i = 1; i <= corr_bits_; ++i) {
-      corrector_.emplace_back(1u << (i <= kBitsHigh ? i : kBitsHigh));
-    }
+    k_models_.resize(contexts);
+    corrector_.resize(corr_bits_ + 1);
   }
   void Init() {
-    for (auto& m : k_models_) m.Init();
+    for (auto& m : k_models_) m.reset();
     bit_.Init();
-    for (auto& m : corrector_) m.Init();
+    for (auto& m : corrector_) m.reset();
+  }
+  SymbolModel& KModel(uint32_t context) {
+    auto& m = k_models_[context];
+    if (!m) m.emplace(corr_bits_ + 1);
+    return *m;
+  }
+  SymbolModel& Corrector(uint32_t k) {
+    auto& m = corrector_[k];
+    if (!m) m.emplace(1u << (k <= kBitsHigh ? k : kBitsHigh));
+    return *m;
   }
 
   static constexpr uint32_t kBitsHigh = 8;
   uint32_t corr_bits_, corr_range_;
   int32_t corr_min_;
-  std::vector<SymbolModel> k_models_;
+  std::vector<std::optional<SymbolModel>> k_models_;
   BitModel bit_;
-  std::vector<SymbolModel> corrector_;
+  std::vector<std::optional<SymbolModel>> corrector_;
   uint32_t k_ = 0;  // bit length of the last residual (contexts use it)
 };
 
@@ -262,7 +270,7 @@ class IntegerDecompressor {
   // modulo 2^bits (2^32 for 32 bits) as the format does.
   int32_t Decompress(ArithmeticDecoder& dec, int32_t pred,
                      uint32_t context = 0) {
-    const uint32_t c = ReadCorrector(dec, m_.k_models_[context]);
+    const uint32_t c = ReadCorrector(dec, m_.KModel(context));
     uint32_t real = static_cast<uint32_t>(pred) + c;
     if (m_.corr_range_ != 0) {
       // Same fold as LASzip's signed compare: real < 0 -> += range,
@@ -283,10 +291,10 @@ class IntegerDecompressor {
     if (k == 0) return dec.DecodeBit(m_.bit_);
     uint32_t c;
     if (k <= IntegerModels::kBitsHigh) {
-      c = dec.DecodeSymbol(m_.corrector_[k]);
+      c = dec.DecodeSymbol(m_.Corrector(k));
     } else {
       const uint32_t k1 = k - IntegerModels::kBitsHigh;
-      c = dec.DecodeSymbol(m_.corrector_[k]);
+      c = dec.DecodeSymbol(m_.Corrector(k));
       c = (c << k1) | dec.ReadBits(k1);
     }
     // Back from [0, 2^k) to [-(2^k - 1), -2^(k-1)] U [2^(k-1) + 1, 2^k];

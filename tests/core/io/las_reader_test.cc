@@ -121,12 +121,27 @@ TEST_F(MalformedLas, RejectsTruncatedPointData) {
                        HasSubstr("truncated LAS file")));
 }
 
-TEST_F(MalformedLas, RefusesLazWithAClearMessage) {
+TEST_F(MalformedLas, RefusesTheLazBitWithoutALaszipVlr) {
+  // LAZ is read (laz_decoder_test.cc); the compression bit on a file that
+  // has no laszip VLR is refused, not read as raw points.
   std::string laz = good_;
   laz[104] = static_cast<char>(laz[104] | 0x80);
   EXPECT_THAT(LasReader::Open(Write(laz)),
               StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("decompress it first")));
+                       HasSubstr("without a 'laszip encoded' VLR")));
+}
+
+TEST_F(MalformedLas, RejectsTruncatedEvlrs) {
+  // LAS 1.4 with one EVLR after the points: cut inside it.
+  const std::string b = Bytes(SharedData("las-formats/1_4_w_evlr.las"));
+  uint64_t evlr_at;
+  std::memcpy(&evlr_at, b.data() + 235, 8);
+  ASSERT_LT(evlr_at + 60, b.size());
+  EXPECT_THAT(LasReader::Open(Write(b.substr(0, b.size() - 1))),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("EVLR 0")));
+  EXPECT_THAT(LasReader::Open(Write(b.substr(0, evlr_at + 30))),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("EVLR 0")));
+  ASSERT_OK(LasReader::Open(Write(b)));
 }
 
 TEST_F(MalformedLas, RejectsUnknownVersionAndFormat) {
