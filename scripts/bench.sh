@@ -6,6 +6,7 @@ BUILD="${1:-build}"
 mkdir -p out
 "$BUILD/bench/routing_bench" --benchmark_min_time=0.2 | tee out/routing_bench.txt
 "$BUILD/bench/tsplib_gap" --budget "${TSP_BUDGET:-5}" | tee out/tsplib_gap.txt
+"$BUILD/bench/laz_bench" | tee out/laz_bench.txt
 {
   "$BUILD/bench/repair_bench" --detours
   "$BUILD/bench/repair_bench" --real

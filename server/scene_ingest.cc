@@ -176,7 +176,8 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
       return out;
     }
     case storage::SceneKind::kPointCloud: {
-      if (format == "las") {
+      if (format == "las" || format == "laz") {
+        // LasReader decodes LAZ transparently, chunk by chunk.
         ASSIGN_OR_RETURN(out.stats, LasStats(path));
         return out;
       }
@@ -190,13 +191,6 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
         (*out.stats.mutable_counts())["points"] =
             static_cast<int64_t>(pc.size());
         return out;
-      }
-      if (format == "laz") {
-        return absl::InvalidArgumentError(
-            "LAZ (compressed LAS) is not supported: decompress it to LAS first "
-            "(e.g. "
-            "'las2las -i in.laz -o out.las' or 'pdal translate in.laz "
-            "out.las')");
       }
       break;
     }

@@ -88,6 +88,8 @@ vantage_test(integration_test LABELS integration
     integration/service_test.cc
     integration/hostile_test.cc
     integration/cli_test.cc
+    integration/laz_test.cc
+    support/laz_encoder.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core
        nlohmann_json::nlohmann_json OpenSSL::Crypto)
 target_compile_definitions(integration_test PRIVATE

@@ -38,7 +38,8 @@ absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
   const std::string& cloud_path = input.payload_paths[kCloudRole];
   const std::string& cloud_format = input.scenes[kCloudRole].format;
   ASSIGN_OR_RETURN(const geometry::PointCloud points,
-                   cloud_format == "las" ? io::ReadLasFile(cloud_path)
+                   cloud_format == "las" || cloud_format == "laz"
+                       ? io::ReadLasFile(cloud_path)
                                          : pcl_adapter::ReadPointCloudFile(
                                                cloud_path, cloud_format));
   progress.Report(
@@ -163,7 +164,7 @@ JobKind RepairJobKind() {
        "the LoD1/LoD2 model to check (CityJSON)"},
       {"point_cloud",
        storage::SceneKind::kPointCloud,
-       {"las", "ply", "pcd"},
+       {"las", "laz", "ply", "pcd"},
        "the airborne LiDAR the model was built from, same CRS"},
   };
   k.check_scenes = CheckScenes;

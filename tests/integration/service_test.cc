@@ -439,11 +439,13 @@ TEST_F(ServiceTest, UploadsAndDescribesRealLidarCityModelsAndMeshes) {
                        &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("truncated"));
+  // The LAZ bit on a file without a laszip VLR (LAZ itself is read:
+  // laz_test.cc).
   las_bytes[104] = static_cast<char>(las_bytes[104] | 0x80);
   st = client_->Upload(las_bytes, v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992",
                        "x.laz", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_THAT(st.error_message(), HasSubstr("decompress"));
+  EXPECT_THAT(st.error_message(), HasSubstr("laszip"));
   st = client_->Upload(
       "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[],"
       "\"CityObjects\":{}}",

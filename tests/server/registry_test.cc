@@ -196,11 +196,18 @@ TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
       repair, {Scene("a", storage::SceneKind::kCityModel, "cityjson"),
                Scene("b", storage::SceneKind::kCityModel, "cityjson")});
   EXPECT_EQ(two_cities.status().code(), absl::StatusCode::kFailedPrecondition);
-  const auto laz = AssignSceneRoles(
+  const auto obj_cloud = AssignSceneRoles(
       repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
-               Scene("cloud", storage::SceneKind::kPointCloud, "laz")});
-  EXPECT_EQ(laz.status().code(), absl::StatusCode::kFailedPrecondition);
-  EXPECT_THAT(std::string(laz.status().message()), HasSubstr("las, ply, pcd"));
+               Scene("cloud", storage::SceneKind::kPointCloud, "obj")});
+  EXPECT_EQ(obj_cloud.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(obj_cloud.status().message()),
+              HasSubstr("las, laz, ply, pcd"));
+  // LAZ point clouds are read (core/io/laz_decoder.h).
+  EXPECT_TRUE(AssignSceneRoles(
+                  repair,
+                  {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+                   Scene("cloud", storage::SceneKind::kPointCloud, "laz")})
+                  .ok());
   const auto crs = AssignSceneRoles(
       repair,
       {Scene("city", storage::SceneKind::kCityModel, "cityjson"),

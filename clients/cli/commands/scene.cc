@@ -310,7 +310,7 @@ void AddSceneCommands(CLI::App& app, Context& ctx, Command* command) {
       ->required();
   upload->add_option("--name", up->name, "scene name (default: file name)");
   upload->add_option("--format", up->format,
-                     "csv, geojson, cityjson, las, ply, pcd, obj, ... "
+                     "csv, geojson, cityjson, las, laz, ply, pcd, obj, ... "
                      "(default: inferred from the name and content)");
   upload->add_option("--idempotency-key", up->idempotency_key,
                      "reuse a key to retry an upload whose answer was lost "
