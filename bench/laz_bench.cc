@@ -4,13 +4,16 @@
 // ../shared/data/las-formats and on the AHN3 Delft crops compressed by the
 // test encoder (tests/support/laz_encoder.h; LASzip-compatible point10 v2 /
 // gpstime11 v2 streams). Each measurement repeats the whole read until at
-// least 0.5 s have passed and reports the best pass.
+// least 0.5 s of CPU time have passed and reports the best pass, timed in
+// this process's CPU time (the bench machine is shared: wall time would
+// count other processes' turns).
 //   laz_bench
 
 #include <unistd.h>
 
 #include <algorithm>
 #include <chrono>
+#include <ctime>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -39,7 +42,7 @@ double PointsPerSecond(const std::string& path, uint64_t* points) {
   double spent = 0;
   std::vector<io::LasPoint> batch;
   while (spent < 0.5) {
-    const auto start = std::chrono::steady_clock::now();
+    const std::clock_t start = std::clock();
     auto r = io::LasReader::Open(path);
     if (!r.ok()) {
       std::fprintf(stderr, "%s: %s\n", path.c_str(),
@@ -58,9 +61,8 @@ double PointsPerSecond(const std::string& path, uint64_t* points) {
       if (*got == 0) break;
       n += *got;
     }
-    const double s = std::chrono::duration<double>(
-                         std::chrono::steady_clock::now() - start)
-                         .count();
+    const double s =
+        static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
     best = std::min(best, s);
     spent += s;
     *points = n;

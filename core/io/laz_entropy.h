@@ -14,11 +14,11 @@
 // operation here loop more than a few times or allocate.
 //
 // The model classes are shared with the test-only encoder
-// (tests/support/laz_encoder.h); the model update is the same on both sides
-// (the decoder here uses no lookup table, so the update has one form).
+// (tests/support/laz_encoder.h); the encoder ignores the decoder table.
 //
 // Not thread safe; one instance per stream.
 
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <optional>
@@ -60,11 +60,20 @@ struct BitModel {
 
 // Adaptive multi-symbol model (ArithmeticModel) over `symbols` symbols
 // (2..2048). `distribution[k]` is the cumulative frequency of symbols < k in
-// units of 2^-15.
+// units of 2^-15. Models of more than 16 symbols also keep LASzip's decoder
+// table: for each of 2^table_bits slices of the interval, the first symbol
+// that can start in it, so a decode bisects only within a slice.
 class SymbolModel {
  public:
   explicit SymbolModel(uint32_t symbols = 2)
       : symbols_(symbols), distribution_(symbols), count_(symbols) {
+    if (symbols_ > 16) {
+      uint32_t table_bits = 3;
+      while (symbols_ > (1u << (table_bits + 2))) ++table_bits;
+      table_size_ = 1u << table_bits;
+      table_shift_ = kSymLengthShift - table_bits;
+      table_.resize(table_size_ + 2);
+    }
     Init();
   }
   void Init() {
@@ -80,10 +89,18 @@ class SymbolModel {
       for (auto& c : count_) total_count_ += (c = (c + 1) >> 1);
     }
     const uint32_t scale = 0x80000000u / total_count_;
-    uint32_t sum = 0;
+    uint32_t sum = 0, s = 0;
     for (uint32_t k = 0; k < symbols_; ++k) {
       distribution_[k] = (scale * sum) >> (31 - kSymLengthShift);
       sum += count_[k];
+      if (table_size_ != 0) {
+        const uint32_t w = distribution_[k] >> table_shift_;
+        while (s < w) table_[++s] = k - 1;
+      }
+    }
+    if (table_size_ != 0) {
+      table_[0] = 0;
+      while (s <= table_size_) table_[++s] = symbols_ - 1;
     }
     update_cycle_ = (5 * update_cycle_) >> 2;
     const uint32_t max_cycle = (symbols_ + 6) << 3;
@@ -98,12 +115,19 @@ class SymbolModel {
   }
   uint32_t symbols() const { return symbols_; }
   uint32_t distribution(uint32_t k) const { return distribution_[k]; }
+  const uint32_t* distribution_data() const { return distribution_.data(); }
+  bool has_table() const { return table_size_ != 0; }
+  uint32_t table_size() const { return table_size_; }
+  uint32_t table_shift() const { return table_shift_; }
+  uint32_t table(uint32_t i) const { return table_[i]; }
 
  private:
   uint32_t symbols_;
   std::vector<uint32_t> distribution_;
   std::vector<uint32_t> count_;
   uint32_t total_count_ = 0, update_cycle_ = 0, symbols_until_update_ = 0;
+  uint32_t table_size_ = 0, table_shift_ = 0;
+  std::vector<uint32_t> table_;
 };
 
 // Arithmetic decoder over [data, data + size).
@@ -141,24 +165,45 @@ class ArithmeticDecoder {
     return sym;
   }
 
-  // Bisection over the cumulative distribution; LASzip's decoder table is
-  // only a shortcut to the same symbol. Always returns a symbol of `m`,
-  // whatever the input.
+  // LASzip's decodeSymbol. Always returns a symbol of `m`, whatever the
+  // input: on a valid stream value < length, so the table index is below
+  // the table size; corrupt input is clamped to the table instead of
+  // reading past it.
   uint32_t DecodeSymbol(SymbolModel& m) {
-    uint32_t sym = 0, x = 0, y = length_;
-    uint32_t n = m.symbols();
-    length_ >>= kSymLengthShift;
-    uint32_t k = n >> 1;
-    do {
-      const uint32_t z = length_ * m.distribution(k);
-      if (z > value_) {
-        n = k;
-        y = z;
-      } else {
-        sym = k;
-        x = z;
+    uint32_t sym, x, y = length_;
+    const uint32_t* dist = m.distribution_data();
+    if (m.has_table()) {
+      length_ >>= kSymLengthShift;
+      const uint32_t dv = value_ / length_;
+      const uint32_t t = std::min(dv >> m.table_shift(), m.table_size());
+      sym = m.table(t);
+      uint32_t n = m.table(t + 1) + 1;
+      while (n > sym + 1) {
+        const uint32_t k = (sym + n) >> 1;
+        if (dist[k] > dv) {
+          n = k;
+        } else {
+          sym = k;
+        }
       }
-    } while ((k = (sym + n) >> 1) != sym);
+      x = dist[sym] * length_;
+      if (sym != m.symbols() - 1) y = dist[sym + 1] * length_;
+    } else {
+      x = sym = 0;
+      uint32_t n = m.symbols();
+      length_ >>= kSymLengthShift;
+      uint32_t k = n >> 1;
+      do {
+        const uint32_t z = length_ * dist[k];
+        if (z > value_) {
+          n = k;
+          y = z;
+        } else {
+          sym = k;
+          x = z;
+        }
+      } while ((k = (sym + n) >> 1) != sym);
+    }
     value_ -= x;
     length_ = y - x;
     if (length_ < kMinLength) Renorm();
