@@ -16,7 +16,9 @@ target_link_libraries(repair_bench PRIVATE vantage_repair vantage_ompl)
 
 # LAZ vs LAS read speed; the AHN crops are LAZ-compressed by the test-only
 # encoder (tests/support/laz_encoder.cc).
-add_executable(laz_bench laz_bench.cc ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder.cc)
+add_executable(laz_bench laz_bench.cc
+  ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder.cc
+  ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder14.cc)
 target_compile_options(laz_bench PRIVATE ${VANTAGE_WARNINGS})
 target_compile_definitions(laz_bench PRIVATE VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 target_include_directories(laz_bench PRIVATE ${PROJECT_SOURCE_DIR})

@@ -13,8 +13,8 @@
 
 #include <algorithm>
 #include <chrono>
-#include <ctime>
 #include <cstdio>
+#include <ctime>
 #include <fstream>
 #include <string>
 #include <vector>
@@ -61,8 +61,7 @@ double PointsPerSecond(const std::string& path, uint64_t* points) {
       if (*got == 0) break;
       n += *got;
     }
-    const double s =
-        static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
+    const double s = static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
     best = std::min(best, s);
     spent += s;
     *points = n;

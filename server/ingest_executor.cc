@@ -68,7 +68,8 @@ int64_t EstimateIngestBytes(const std::string& format, int64_t size) {
   if (format == "las") return (int64_t{64} << 20);  // streamed in batches
   // LAZ: the same batches plus one chunk's compressed bytes, which a
   // hostile file can make as large as the file itself.
-  if (format == "laz") return (int64_t{64} << 20) + std::min(size, int64_t{1} << 40);
+  if (format == "laz")
+    return (int64_t{64} << 20) + std::min(size, int64_t{1} << 40);
   if (format == "csv") factor = 2;
   if (size > (int64_t{1} << 40))
     return INT64_MAX;  // never fits: no overflow below

@@ -33,6 +33,7 @@ vantage_test(core_test LABELS unit
     core/io/las_reader_test.cc
     core/io/laz_decoder_test.cc
     support/laz_encoder.cc
+    support/laz_encoder14.cc
     core/io/cityjson_reader_test.cc
     core/io/obj_reader_test.cc
     core/geometry_test.cc
@@ -90,6 +91,7 @@ vantage_test(integration_test LABELS integration
     integration/cli_test.cc
     integration/laz_test.cc
     support/laz_encoder.cc
+    support/laz_encoder14.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core
        nlohmann_json::nlohmann_json OpenSSL::Crypto)
 target_compile_definitions(integration_test PRIVATE

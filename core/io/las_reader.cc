@@ -232,10 +232,10 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
       }
       const uint64_t length = Get<uint64_t>(eh + 20);
       if (length > file_size - at - 60) {
-        return absl::InvalidArgumentError(StrCat(
-            "truncated LAS file: EVLR ", i, " at byte offset ", at, " has ",
-            length, " bytes of data but the file ends ", file_size - at - 60,
-            " bytes after its header"));
+        return absl::InvalidArgumentError(
+            StrCat("truncated LAS file: EVLR ", i, " at byte offset ", at,
+                   " has ", length, " bytes of data but the file ends ",
+                   file_size - at - 60, " bytes after its header"));
       }
       at += 60 + length;
     }
@@ -250,10 +250,9 @@ absl::StatusOr<std::unique_ptr<LasReader>> LasReader::Open(
     ASSIGN_OR_RETURN(const LaszipVlr vlr,
                      ParseLaszipVlr(laszip_vlr->first, laszip_vlr->second,
                                     hd.point_format, hd.record_length));
-    ASSIGN_OR_RETURN(r->laz_, LazPointDecoder::Open(path, vlr,
-                                                     hd.offset_to_points,
-                                                     hd.point_count,
-                                                     hd.record_length));
+    ASSIGN_OR_RETURN(r->laz_,
+                     LazPointDecoder::Open(path, vlr, hd.offset_to_points,
+                                           hd.point_count, hd.record_length));
     return r;
   }
   r->in_.clear();

@@ -79,8 +79,8 @@ class LasReader {
   std::unique_ptr<LazPointDecoder> laz_;  // set for LAZ files
 };
 
-// Reads a whole LAS or LAZ file into a point cloud; with `classes` non-empty only
-// points of those classes are kept.
+// Reads a whole LAS or LAZ file into a point cloud; with `classes` non-empty
+// only points of those classes are kept.
 absl::StatusOr<geometry::PointCloud> ReadLasFile(
     const std::string& path, const std::vector<uint8_t>& classes = {});
 

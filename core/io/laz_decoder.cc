@@ -165,10 +165,7 @@ class GpsTimeDecoder {
   // v2 has an explicit "unchanged" code; v3 signals changes in the point
   // layer instead and drops it (one symbol fewer in each model).
   explicit GpsTimeDecoder(bool v2)
-      : v2_(v2),
-        multi_(v2 ? 516 : 515),
-        zero_diff_(v2 ? 6 : 5),
-        ic_(32, 9) {}
+      : v2_(v2), multi_(v2 ? 516 : 515), zero_diff_(v2 ? 6 : 5), ic_(32, 9) {}
 
   void Init(uint64_t first) {
     last_ = next_ = 0;
@@ -304,9 +301,9 @@ void DecodeRgb(ArithmeticDecoder& dec, RgbModels& m, const uint16_t* last,
     return static_cast<int32_t>(dec.DecodeSymbol(m.diff[i]));
   };
   out[0] = (sym & 1) ? Fold(corr(0) + (last[0] & 0xFF)) : (last[0] & 0xFF);
-  out[0] |= (sym & 2) ? static_cast<uint16_t>(Fold(corr(1) + (last[0] >> 8))
-                                              << 8)
-                      : (last[0] & 0xFF00);
+  out[0] |= (sym & 2)
+                ? static_cast<uint16_t>(Fold(corr(1) + (last[0] >> 8)) << 8)
+                : (last[0] & 0xFF00);
   if (sym & (1 << 6)) {
     int32_t diff = (out[0] & 0xFF) - (last[0] & 0xFF);
     out[1] = (sym & 4) ? Fold(corr(2) + Clamp255(diff + (last[1] & 0xFF)))
@@ -422,9 +419,9 @@ class Point10V2 final : public ItemDecoder {
     // x, y, z: residuals of medians / last heights, contexts from the bit
     // lengths of the previous residuals (LASzip POINT10 v2).
     const int32_t dx = ic_dx_.Decompress(dec, dx_median_[m].Get(), n == 1);
-    Put<int32_t>(last_, static_cast<int32_t>(
-                            static_cast<uint32_t>(Get<int32_t>(last_)) +
-                            static_cast<uint32_t>(dx)));
+    Put<int32_t>(
+        last_, static_cast<int32_t>(static_cast<uint32_t>(Get<int32_t>(last_)) +
+                                    static_cast<uint32_t>(dx)));
     dx_median_[m].Add(dx);
     uint32_t k = ic_dx_.k();
     const int32_t dy = ic_dy_.Decompress(dec, dy_median_[m].Get(),
@@ -782,10 +779,21 @@ class Point14V3 final : public ItemDecoder {
   uint32_t current_ = 0;
 };
 
-// RGB14 v3 and RGBNIR14 v3: the RGB layer as RGB12, NIR as two bytes.
+// Which context's last item a v3 item predicts from after a scanner
+// channel switch: LASzip's v3 readers and writers keep the previous
+// channel's last item when the new channel's context is already in use
+// (models come from the new one, and the decoded item overwrites the old
+// one's last item); v4 (LASzip 3.2+, "fix incorrect context switch") uses
+// the new channel's. POINT14 itself is the same in v3 and v4.
+inline uint32_t LastContext(bool v3, bool was_unused, uint32_t from,
+                            uint32_t to) {
+  return v3 && !was_unused ? from : to;
+}
+
+// RGB14 and RGBNIR14 (v3/v4): the RGB layer as RGB12, NIR as two bytes.
 class Rgb14V3 final : public ItemDecoder {
  public:
-  explicit Rgb14V3(bool nir) : nir_(nir) {}
+  Rgb14V3(bool nir, uint16_t version) : nir_(nir), v3_(version == 3) {}
   int layer_count() const override { return nir_ ? 2 : 1; }
   void SetLayer(int i, const uint8_t* data, size_t size) override {
     changed_[i] = size > 0;
@@ -805,36 +813,41 @@ class Rgb14V3 final : public ItemDecoder {
     InitContext(current_, item);
   }
   void Read(uint8_t* item, uint32_t* context) override {
+    uint32_t last_ctx = current_;
     if (current_ != *context) {
       const uint32_t from = current_;
       current_ = *context;
-      if (ctx_[current_].unused) {
+      const bool unused = ctx_[current_].unused;
+      if (unused) {
         uint8_t last[8];
         std::memcpy(last, ctx_[from].last, 8);
         InitContext(current_, last);
       }
+      last_ctx = LastContext(v3_, unused, from, current_);
     }
     Context& c = ctx_[current_];
+    uint16_t* last = ctx_[last_ctx].last;
     if (changed_[0]) {
       uint16_t out[3];
-      DecodeRgb(dec_[0], c.rgb, c.last, out);
-      std::memcpy(c.last, out, 6);
+      DecodeRgb(dec_[0], c.rgb, last, out);
+      std::memcpy(last, out, 6);
     }
     if (nir_ && changed_[1]) {
       const uint32_t sym = dec_[1].DecodeSymbol(c.nir_used);
-      uint16_t v = (sym & 1) ? Fold(static_cast<int32_t>(
-                                        dec_[1].DecodeSymbol(c.nir_diff[0])) +
-                                    (c.last[3] & 0xFF))
-                             : (c.last[3] & 0xFF);
+      uint16_t v =
+          (sym & 1)
+              ? Fold(static_cast<int32_t>(dec_[1].DecodeSymbol(c.nir_diff[0])) +
+                     (last[3] & 0xFF))
+              : (last[3] & 0xFF);
       v |= (sym & 2) ? static_cast<uint16_t>(
                            Fold(static_cast<int32_t>(
                                     dec_[1].DecodeSymbol(c.nir_diff[1])) +
-                                (c.last[3] >> 8))
+                                (last[3] >> 8))
                            << 8)
-                     : (c.last[3] & 0xFF00);
-      c.last[3] = v;
+                     : (last[3] & 0xFF00);
+      last[3] = v;
     }
-    std::memcpy(item, c.last, nir_ ? 8 : 6);
+    std::memcpy(item, last, nir_ ? 8 : 6);
   }
 
  private:
@@ -856,17 +869,18 @@ class Rgb14V3 final : public ItemDecoder {
     c.unused = false;
   }
 
-  bool nir_;
+  bool nir_, v3_;
   std::array<ArithmeticDecoder, 2> dec_;
   std::array<bool, 2> changed_{};
   std::array<Context, 4> ctx_;
   uint32_t current_ = 0;
 };
 
-// BYTE14 v3: extra bytes, one layer per byte.
+// BYTE14 (v3/v4): extra bytes, one layer per byte.
 class Byte14V3 final : public ItemDecoder {
  public:
-  explicit Byte14V3(size_t n) : n_(n), dec_(n), changed_(n, false) {
+  Byte14V3(size_t n, uint16_t version)
+      : n_(n), v3_(version == 3), dec_(n), changed_(n, false) {
     for (auto& c : ctx_) {
       c.models.assign(n, SymbolModel(256));
       c.last.assign(n, 0);
@@ -896,21 +910,25 @@ class Byte14V3 final : public ItemDecoder {
     InitContext(current_, item);
   }
   void Read(uint8_t* item, uint32_t* context) override {
+    uint32_t last_ctx = current_;
     if (current_ != *context) {
       const uint32_t from = current_;
       current_ = *context;
-      if (ctx_[current_].unused) {
+      const bool unused = ctx_[current_].unused;
+      if (unused) {
         const std::vector<uint8_t> last = ctx_[from].last;
         InitContext(current_, last.data());
       }
+      last_ctx = LastContext(v3_, unused, from, current_);
     }
     Context& c = ctx_[current_];
+    std::vector<uint8_t>& last = ctx_[last_ctx].last;
     for (size_t i = 0; i < n_; ++i) {
       if (changed_[i]) {
-        c.last[i] = Fold(c.last[i] +
-                         static_cast<int32_t>(dec_[i].DecodeSymbol(c.models[i])));
+        last[i] = Fold(last[i] +
+                       static_cast<int32_t>(dec_[i].DecodeSymbol(c.models[i])));
       }
-      item[i] = c.last[i];
+      item[i] = last[i];
     }
   }
 
@@ -928,6 +946,7 @@ class Byte14V3 final : public ItemDecoder {
   }
 
   size_t n_;
+  bool v3_;
   std::vector<ArithmeticDecoder> dec_;
   std::vector<bool> changed_;
   std::array<Context, 4> ctx_;
@@ -967,8 +986,8 @@ absl::StatusOr<LaszipVlr> ParseLaszipVlr(const std::string& data,
                                          int record_length) {
   const auto* d = reinterpret_cast<const uint8_t*>(data.data());
   auto bad = [&](const std::string& what) {
-    return absl::InvalidArgumentError(StrCat("bad laszip VLR at byte offset ",
-                                             vlr_offset, ": ", what));
+    return absl::InvalidArgumentError(
+        StrCat("bad laszip VLR at byte offset ", vlr_offset, ": ", what));
   };
   if (data.size() < 34) {
     return bad(StrCat("its ", data.size(),
@@ -989,8 +1008,8 @@ absl::StatusOr<LaszipVlr> ParseLaszipVlr(const std::string& data,
   }
   for (uint16_t i = 0; i < num_items; ++i) {
     const uint8_t* p = d + 34 + 6 * i;
-    v.items.push_back({Get<uint16_t>(p), Get<uint16_t>(p + 2),
-                       Get<uint16_t>(p + 4)});
+    v.items.push_back(
+        {Get<uint16_t>(p), Get<uint16_t>(p + 2), Get<uint16_t>(p + 4)});
   }
   if (v.coder != 0) return bad(StrCat("unknown coder ", v.coder));
   if (v.compressor == 0 || v.compressor == 1) {
@@ -1033,8 +1052,10 @@ absl::StatusOr<LaszipVlr> ParseLaszipVlr(const std::string& data,
       return bad(StrCat("point format ", point_format, " cannot be LAZ here"));
   }
   if (layered != (point_format >= 6)) {
-    return bad(StrCat("compressor ", v.compressor, " does not go with point "
-                      "format ", point_format, " (", point_format >= 6 ? "3" : "2",
+    return bad(StrCat("compressor ", v.compressor,
+                      " does not go with point "
+                      "format ",
+                      point_format, " (", point_format >= 6 ? "3" : "2",
                       " expected)"));
   }
   const LazItemType extra = layered ? LazItemType::kByte14 : LazItemType::kByte;
@@ -1043,17 +1064,18 @@ absl::StatusOr<LaszipVlr> ParseLaszipVlr(const std::string& data,
   for (size_t i = 0; i < v.items.size(); ++i) {
     const LazItem& it = v.items[i];
     const auto type = static_cast<LazItemType>(it.type);
-    const bool expected =
-        i < want.size() ? type == want[i] : type == extra;
+    const bool expected = i < want.size() ? type == want[i] : type == extra;
     if (!expected) {
       return bad(StrCat("item ", i, " is ", ItemName(it.type), " (type ",
                         it.type, "), which point format ", point_format,
                         " does not have at that place"));
     }
-    if (it.version != want_version) {
+    // Layered items: v3 and v4 (the same bitstream but for the context
+    // switch of the items after POINT14, see LastContext).
+    if (it.version != want_version && !(layered && it.version == 4)) {
       return bad(StrCat(
           "item ", i, " ", ItemName(it.type), " is version ", it.version,
-          "; supported is version ", want_version,
+          "; supported is version ", want_version, layered ? " or 4" : "",
           it.version < want_version ? " (written by LASzip 1.x; re-compress "
                                       "with a current laszip)"
                                     : ""));
@@ -1080,8 +1102,8 @@ absl::StatusOr<LaszipVlr> ParseLaszipVlr(const std::string& data,
         break;
     }
     if (expected_size >= 0 ? it.size != expected_size : it.size == 0) {
-      return bad(StrCat("item ", i, " ", ItemName(it.type), " has size ",
-                        it.size));
+      return bad(
+          StrCat("item ", i, " ", ItemName(it.type), " has size ", it.size));
     }
     total += it.size;
   }
@@ -1123,8 +1145,8 @@ struct LazPointDecoder::Impl {
 
   absl::Status Fail(const std::string& what) {
     failed = absl::InvalidArgumentError(
-        StrCat("LAZ chunk ", chunk, " (byte offset ", chunks[chunk].start,
-               ", ", chunks[chunk].bytes, " bytes): ", what));
+        StrCat("LAZ chunk ", chunk, " (byte offset ", chunks[chunk].start, ", ",
+               chunks[chunk].bytes, " bytes): ", what));
     return failed;
   }
 
@@ -1259,13 +1281,13 @@ absl::StatusOr<std::unique_ptr<LazPointDecoder>> LazPointDecoder::Open(
         m.items.push_back(std::make_unique<Point14V3>());
         break;
       case LazItemType::kRgb14:
-        m.items.push_back(std::make_unique<Rgb14V3>(false));
+        m.items.push_back(std::make_unique<Rgb14V3>(false, it.version));
         break;
       case LazItemType::kRgbNir14:
-        m.items.push_back(std::make_unique<Rgb14V3>(true));
+        m.items.push_back(std::make_unique<Rgb14V3>(true, it.version));
         break;
       case LazItemType::kByte14:
-        m.items.push_back(std::make_unique<Byte14V3>(it.size));
+        m.items.push_back(std::make_unique<Byte14V3>(it.size, it.version));
         break;
       default:
         return absl::InvalidArgumentError(
@@ -1319,9 +1341,9 @@ absl::StatusOr<std::unique_ptr<LazPointDecoder>> LazPointDecoder::Open(
         "cannot read the LAZ chunk table header at byte offset ", table_at));
   }
   if (head[0] != 0) {
-    return absl::InvalidArgumentError(
-        StrCat("LAZ chunk table at byte offset ", table_at,
-               " has unknown version ", head[0]));
+    return absl::InvalidArgumentError(StrCat("LAZ chunk table at byte offset ",
+                                             table_at, " has unknown version ",
+                                             head[0]));
   }
   const uint64_t num_chunks = head[1];
   // Every chunk holds at least its raw first record, so the space between
@@ -1366,23 +1388,22 @@ absl::StatusOr<std::unique_ptr<LazPointDecoder>> LazPointDecoder::Open(
       c.bytes = prev_bytes;
       c.start = pos;
       if (dec.overrun()) {
-        return absl::InvalidArgumentError(
-            StrCat("LAZ chunk table at byte offset ", table_at,
-                   " is truncated or corrupt (entry ", i, " of ", num_chunks,
-                   ")"));
+        return absl::InvalidArgumentError(StrCat(
+            "LAZ chunk table at byte offset ", table_at,
+            " is truncated or corrupt (entry ", i, " of ", num_chunks, ")"));
       }
       if (c.points == 0 || c.points > point_count - points) {
-        return absl::InvalidArgumentError(StrCat(
-            "LAZ chunk table at byte offset ", table_at, ": chunk ", i,
-            " holds ", c.points, " points, but ", point_count - points,
-            " of the header's ", point_count, " remain"));
+        return absl::InvalidArgumentError(
+            StrCat("LAZ chunk table at byte offset ", table_at, ": chunk ", i,
+                   " holds ", c.points, " points, but ", point_count - points,
+                   " of the header's ", point_count, " remain"));
       }
       if (c.bytes < m.record_length || c.bytes > table_at - pos) {
-        return absl::InvalidArgumentError(StrCat(
-            "LAZ chunk table at byte offset ", table_at, ": chunk ", i,
-            " at byte offset ", pos, " has ", c.bytes,
-            " bytes, which do not fit between its start and the table (",
-            table_at - pos, " bytes) or hold its first point"));
+        return absl::InvalidArgumentError(
+            StrCat("LAZ chunk table at byte offset ", table_at, ": chunk ", i,
+                   " at byte offset ", pos, " has ", c.bytes,
+                   " bytes, which do not fit between its start and the table (",
+                   table_at - pos, " bytes) or hold its first point"));
       }
       if (c.points > kLazMaxPointsPerByte * c.bytes) {
         return absl::InvalidArgumentError(StrCat(

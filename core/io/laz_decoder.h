@@ -7,8 +7,8 @@
 //
 // Supported: chunked compression (compressor 2, "pointwise chunked") with
 // POINT10 v2, GPSTIME11 v2, RGB12 v2 and BYTE v2 items (point formats 0-3),
-// and layered chunked compression (compressor 3) with POINT14 v3, RGB14 v3,
-// RGBNIR14 v3 and BYTE14 v3 items (point formats 6-8); fixed and variable
+// and layered chunked compression (compressor 3) with POINT14, RGB14,
+// RGBNIR14 and BYTE14 v3 or v4 items (point formats 6-8); fixed and variable
 // chunk sizes. Refused with InvalidArgument: v1 items (LASzip 1.x),
 // un-chunked pointwise files, wave packets, anything else.
 //

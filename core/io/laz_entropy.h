@@ -54,8 +54,7 @@ struct BitModel {
     if (update_cycle > 64) update_cycle = 64;
     bits_until_update = update_cycle;
   }
-  uint32_t bit_0_count, bit_count, bit_0_prob, update_cycle,
-      bits_until_update;
+  uint32_t bit_0_count, bit_count, bit_0_prob, update_cycle, bits_until_update;
 };
 
 // Adaptive multi-symbol model (ArithmeticModel) over `symbols` symbols

@@ -37,11 +37,11 @@ absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
                    io::ReadCityJsonFile(input.payload_paths[kCityRole]));
   const std::string& cloud_path = input.payload_paths[kCloudRole];
   const std::string& cloud_format = input.scenes[kCloudRole].format;
-  ASSIGN_OR_RETURN(const geometry::PointCloud points,
-                   cloud_format == "las" || cloud_format == "laz"
-                       ? io::ReadLasFile(cloud_path)
-                                         : pcl_adapter::ReadPointCloudFile(
-                                               cloud_path, cloud_format));
+  ASSIGN_OR_RETURN(
+      const geometry::PointCloud points,
+      cloud_format == "las" || cloud_format == "laz"
+          ? io::ReadLasFile(cloud_path)
+          : pcl_adapter::ReadPointCloudFile(cloud_path, cloud_format));
   progress.Report(
       "load", 1.0,
       StrCat(model.buildings.size(), " buildings, ", points.size(), " points"));

@@ -35,10 +35,9 @@ class LazTest : public DaemonTest {
 TEST_F(LazTest, LazUploadHasTheStatsOfItsLasTwin) {
   StartDaemon({"--workers", "0"});
   v1::Scene laz, las;
-  auto st =
-      client_->Upload(ReadFile(SharedData("las-formats/simple.laz")),
-                      v1::SCENE_KIND_POINT_CLOUD, "EPSG:2994", "simple.laz",
-                      &laz);
+  auto st = client_->Upload(ReadFile(SharedData("las-formats/simple.laz")),
+                            v1::SCENE_KIND_POINT_CLOUD, "EPSG:2994",
+                            "simple.laz", &laz);
   ASSERT_TRUE(st.ok()) << st.error_message();
   st = client_->Upload(ReadFile(SharedData("las-formats/simple.las")),
                        v1::SCENE_KIND_POINT_CLOUD, "EPSG:2994", "simple.las",
@@ -49,7 +48,8 @@ TEST_F(LazTest, LazUploadHasTheStatsOfItsLasTwin) {
   EXPECT_EQ(laz.stats().element_count(), 1065);
   EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(laz.stats(),
                                                                  las.stats()))
-      << laz.stats().DebugString() << "\n" << las.stats().DebugString();
+      << laz.stats().DebugString() << "\n"
+      << las.stats().DebugString();
 
   // The layered (LAS 1.4, point format 6) twin too, declared with the CRS
   // its WKT VLR names (NAD83(HARN) / New Mexico Central (ftUS)); simple.las
@@ -66,9 +66,10 @@ TEST_F(LazTest, LazUploadHasTheStatsOfItsLasTwin) {
                            &las14)
                   .ok());
   EXPECT_EQ(laz14.stats().element_count(), 1000);
-  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(
-      laz14.stats(), las14.stats()))
-      << laz14.stats().DebugString() << "\n" << las14.stats().DebugString();
+  EXPECT_TRUE(google::protobuf::util::MessageDifferencer::Equals(laz14.stats(),
+                                                                 las14.stats()))
+      << laz14.stats().DebugString() << "\n"
+      << las14.stats().DebugString();
 
   // The repair job's point-cloud role lists LAZ wherever it lists LAS.
   grpc::ClientContext ctx;
@@ -94,9 +95,9 @@ TEST_F(LazTest, TruncatedAndBitFlippedLazUploadsAreRefusedAndTheServerStaysUp) {
   const std::string good = ReadFile(SharedData("las-formats/simple.laz"));
   v1::Scene bad;
   // Cut in the middle of the (only) chunk.
-  auto st = client_->Upload(good.substr(0, good.size() / 2),
-                            v1::SCENE_KIND_POINT_CLOUD, "EPSG:2994",
-                            "cut.laz", &bad);
+  auto st =
+      client_->Upload(good.substr(0, good.size() / 2),
+                      v1::SCENE_KIND_POINT_CLOUD, "EPSG:2994", "cut.laz", &bad);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT)
       << st.error_message();
   EXPECT_THAT(st.error_message(), HasSubstr("chunk table"));
@@ -144,11 +145,12 @@ TEST_F(LazTest, RepairJobRunsOnALazPointCloud) {
       ReadFile(SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las")));
   ASSERT_TRUE(laz.ok()) << laz.status();
   v1::Scene city, cloud;
-  ASSERT_TRUE(client_
-                  ->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")),
-                           v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
-                           "delft.city.json", &city)
-                  .ok());
+  ASSERT_TRUE(
+      client_
+          ->Upload(ReadFile(SharedData("ahn3-delft/delft_lod1.city.json")),
+                   v1::SCENE_KIND_CITY_MODEL, "EPSG:7415", "delft.city.json",
+                   &city)
+          .ok());
   auto st = client_->Upload(*laz, v1::SCENE_KIND_POINT_CLOUD, "EPSG:7415",
                             "ahn3.laz", &cloud, 1 << 20);
   ASSERT_TRUE(st.ok()) << st.error_message();

@@ -203,11 +203,11 @@ TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
   EXPECT_THAT(std::string(obj_cloud.status().message()),
               HasSubstr("las, laz, ply, pcd"));
   // LAZ point clouds are read (core/io/laz_decoder.h).
-  EXPECT_TRUE(AssignSceneRoles(
-                  repair,
-                  {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
+  EXPECT_TRUE(
+      AssignSceneRoles(
+          repair, {Scene("city", storage::SceneKind::kCityModel, "cityjson"),
                    Scene("cloud", storage::SceneKind::kPointCloud, "laz")})
-                  .ok());
+          .ok());
   const auto crs = AssignSceneRoles(
       repair,
       {Scene("city", storage::SceneKind::kCityModel, "cityjson"),

@@ -7,19 +7,19 @@
 #include <optional>
 
 #include "core/common/strings.h"
-#include "core/io/laz_entropy.h"
+#include "tests/support/laz_coder.h"
 
 namespace vantage::testing {
 
 namespace {
 
-using io::laz::BitModel;
-using io::laz::IntegerModels;
-using io::laz::kBitLengthShift;
-using io::laz::kMaxLength;
-using io::laz::kMinLength;
-using io::laz::kSymLengthShift;
-using io::laz::SymbolModel;
+using lazenc::Clamp255;
+using lazenc::Encoder;
+using lazenc::Fold;
+using lazenc::IntegerCompressor;
+using lazenc::Median5;
+using lazenc::RgbEncoder;
+using lazenc::SymbolModel;
 
 template <typename T>
 T Get(const char* p) {
@@ -36,219 +36,11 @@ void Append(std::string* s, T v) {
   s->append(reinterpret_cast<const char*>(&v), sizeof(T));
 }
 
-// Arithmetic encoder (the mirror of laz::ArithmeticDecoder) writing into a
-// growing buffer, so a carry can run back through everything written.
-class Encoder {
- public:
-  Encoder() = default;
-  void EncodeBit(BitModel& m, uint32_t bit) {
-    const uint32_t x = m.bit_0_prob * (length_ >> kBitLengthShift);
-    if (bit == 0) {
-      length_ = x;
-      ++m.bit_0_count;
-    } else {
-      Add(x);
-      length_ -= x;
-    }
-    if (length_ < kMinLength) Renorm();
-    if (--m.bits_until_update == 0) m.Update();
-  }
-  void EncodeSymbol(SymbolModel& m, uint32_t sym) {
-    uint32_t x;
-    if (sym == m.symbols() - 1) {
-      x = m.distribution(sym) * (length_ >> kSymLengthShift);
-      Add(x);
-      length_ -= x;
-    } else {
-      length_ >>= kSymLengthShift;
-      x = m.distribution(sym) * length_;
-      Add(x);
-      length_ = m.distribution(sym + 1) * length_ - x;
-    }
-    if (length_ < kMinLength) Renorm();
-    m.Count(sym);
-  }
-  void WriteBits(uint32_t bits, uint32_t sym) {
-    if (bits > 19) {
-      WriteShort(sym & 0xFFFF);
-      sym >>= 16;
-      bits -= 16;
-    }
-    Add(sym * (length_ >>= bits));
-    if (length_ < kMinLength) Renorm();
-  }
-  void WriteShort(uint32_t sym) {
-    Add(sym * (length_ >>= 16));
-    if (length_ < kMinLength) Renorm();
-  }
-  void WriteInt(uint32_t v) {
-    WriteShort(v & 0xFFFF);
-    WriteShort(v >> 16);
-  }
-  // Flushes the final bytes plus the padding the decoder reads ahead.
-  std::string Done() {
-    const uint32_t init_base = base_;
-    bool another_byte = true;
-    if (length_ > 2 * kMinLength) {
-      base_ += kMinLength;
-      length_ = kMinLength >> 1;
-    } else {
-      base_ += kMinLength >> 1;
-      length_ = kMinLength >> 9;
-      another_byte = false;
-    }
-    if (init_base > base_) Carry();
-    Renorm();
-    out_.push_back(0);
-    out_.push_back(0);
-    if (another_byte) out_.push_back(0);
-    return std::move(out_);
-  }
-
- private:
-  void Add(uint32_t x) {
-    const uint32_t init_base = base_;
-    base_ += x;
-    if (init_base > base_) Carry();
-  }
-  void Carry() {
-    size_t i = out_.size();
-    while (i > 0 && static_cast<uint8_t>(out_[i - 1]) == 0xFF) {
-      out_[--i] = 0;
-    }
-    if (i > 0) out_[i - 1] = static_cast<char>(out_[i - 1] + 1);
-  }
-  void Renorm() {
-    do {
-      out_.push_back(static_cast<char>(base_ >> 24));
-      base_ <<= 8;
-    } while ((length_ <<= 8) < kMinLength);
-  }
-
-  uint32_t base_ = 0, length_ = kMaxLength;
-  std::string out_;
-};
-
-// Encoding side of the integer compressor (LASzip writeCorrector).
-class IntegerCompressor {
- public:
-  IntegerCompressor(uint32_t bits = 16, uint32_t contexts = 1)
-      : m_(bits, contexts) {}
-  void Init() { m_.Init(); }
-  uint32_t k() const { return m_.k_; }
-  void Compress(Encoder& enc, int32_t pred, int32_t real,
-                uint32_t context = 0) {
-    int64_t corr = int64_t{real} - pred;
-    if (m_.corr_range_ != 0) {
-      const int64_t range = m_.corr_range_;
-      const int64_t lo = m_.corr_min_, hi = lo + range - 1;
-      if (corr < lo) corr += range;
-      if (corr > hi) corr -= range;
-    } else {
-      corr = static_cast<int32_t>(static_cast<uint32_t>(corr));
-    }
-    const int64_t c = corr;
-    uint64_t c1 = c <= 0 ? static_cast<uint64_t>(-c)
-                         : static_cast<uint64_t>(c - 1);
-    uint32_t k = 0;
-    while (c1) {
-      c1 >>= 1;
-      ++k;
-    }
-    m_.k_ = k;
-    enc.EncodeSymbol(m_.KModel(context), k);
-    if (k == 0) {
-      enc.EncodeBit(m_.bit_, static_cast<uint32_t>(c));
-      return;
-    }
-    const uint32_t v = static_cast<uint32_t>(
-        c < 0 ? c + ((int64_t{1} << k) - 1) : c - 1);
-    if (k <= IntegerModels::kBitsHigh) {
-      enc.EncodeSymbol(m_.Corrector(k), v);
-    } else {
-      const uint32_t k1 = k - IntegerModels::kBitsHigh;
-      enc.EncodeSymbol(m_.Corrector(k), v >> k1);
-      enc.WriteBits(k1, v & ((1u << k1) - 1));
-    }
-  }
-
- private:
-  IntegerModels m_;
-};
-
-class Median5 {
- public:
-  void Init() {
-    v_.fill(0);
-    high_ = true;
-  }
-  int32_t Get() const { return v_[2]; }
-  // Same update as the decoder's (kept separate: the encoder is a mirror,
-  // not a caller, of the code it tests).
-  void Add(int32_t x) {
-    auto& v = v_;
-    if (high_) {
-      if (x < v[2]) {
-        v[4] = v[3];
-        v[3] = v[2];
-        if (x < v[0]) {
-          v[2] = v[1];
-          v[1] = v[0];
-          v[0] = x;
-        } else if (x < v[1]) {
-          v[2] = v[1];
-          v[1] = x;
-        } else {
-          v[2] = x;
-        }
-      } else {
-        if (x < v[3]) {
-          v[4] = v[3];
-          v[3] = x;
-        } else {
-          v[4] = x;
-        }
-        high_ = false;
-      }
-    } else {
-      if (v[2] < x) {
-        v[0] = v[1];
-        v[1] = v[2];
-        if (v[4] < x) {
-          v[2] = v[3];
-          v[3] = v[4];
-          v[4] = x;
-        } else if (v[3] < x) {
-          v[2] = v[3];
-          v[3] = x;
-        } else {
-          v[2] = x;
-        }
-      } else {
-        if (v[1] < x) {
-          v[0] = v[1];
-          v[1] = x;
-        } else {
-          v[0] = x;
-        }
-        high_ = true;
-      }
-    }
-  }
-
- private:
-  std::array<int32_t, 5> v_{};
-  bool high_ = true;
-};
-
 constexpr uint8_t kReturnMap[8][8] = {
     {15, 14, 13, 12, 11, 10, 9, 8},  {14, 0, 1, 3, 6, 10, 10, 9},
     {13, 1, 2, 4, 7, 11, 11, 10},    {12, 3, 4, 5, 8, 12, 12, 11},
     {11, 6, 7, 8, 9, 13, 13, 12},    {10, 10, 11, 12, 13, 14, 14, 13},
     {9, 10, 11, 12, 13, 14, 15, 14}, {8, 9, 10, 11, 12, 13, 14, 15}};
-
-uint8_t Fold(int32_t v) { return static_cast<uint8_t>(v); }
-int32_t Clamp255(int32_t v) { return v < 0 ? 0 : (v > 255 ? 255 : v); }
 
 class Point10Encoder {
  public:
@@ -286,18 +78,16 @@ class Point10Encoder {
     const uint32_t m = kReturnMap[n][r];
     const uint32_t l = n > r ? n - r : r - n;
     const uint16_t intensity = Get<uint16_t>(item + 12);
-    const uint32_t changed = ((last_[14] != p[14]) << 5) |
-                             ((last_intensity_[m] != intensity) << 4) |
-                             ((last_[15] != p[15]) << 3) |
-                             ((last_[16] != p[16]) << 2) |
-                             ((last_[17] != p[17]) << 1) |
-                             (Get<uint16_t>(reinterpret_cast<char*>(last_) +
-                                            18) != Get<uint16_t>(item + 18));
+    const uint32_t changed =
+        ((last_[14] != p[14]) << 5) | ((last_intensity_[m] != intensity) << 4) |
+        ((last_[15] != p[15]) << 3) | ((last_[16] != p[16]) << 2) |
+        ((last_[17] != p[17]) << 1) |
+        (Get<uint16_t>(reinterpret_cast<char*>(last_) + 18) !=
+         Get<uint16_t>(item + 18));
     enc.EncodeSymbol(changed_, changed);
     if (changed & 32) enc.EncodeSymbol(Model(bit_byte_[last_[14]]), p[14]);
     if (changed & 16) {
-      ic_intensity_.Compress(enc, last_intensity_[m], intensity,
-                             m < 3 ? m : 3);
+      ic_intensity_.Compress(enc, last_intensity_[m], intensity, m < 3 ? m : 3);
       last_intensity_[m] = intensity;
     }
     if (changed & 8) {
@@ -313,15 +103,15 @@ class Point10Encoder {
           Get<uint16_t>(item + 18));
     }
     const auto lc = reinterpret_cast<const char*>(last_);
-    const int32_t dx = static_cast<int32_t>(
-        static_cast<uint32_t>(Get<int32_t>(item)) -
-        static_cast<uint32_t>(Get<int32_t>(lc)));
+    const int32_t dx =
+        static_cast<int32_t>(static_cast<uint32_t>(Get<int32_t>(item)) -
+                             static_cast<uint32_t>(Get<int32_t>(lc)));
     ic_dx_.Compress(enc, dx_median_[m].Get(), dx, n == 1);
     dx_median_[m].Add(dx);
     uint32_t k = ic_dx_.k();
-    const int32_t dy = static_cast<int32_t>(
-        static_cast<uint32_t>(Get<int32_t>(item + 4)) -
-        static_cast<uint32_t>(Get<int32_t>(lc + 4)));
+    const int32_t dy =
+        static_cast<int32_t>(static_cast<uint32_t>(Get<int32_t>(item + 4)) -
+                             static_cast<uint32_t>(Get<int32_t>(lc + 4)));
     ic_dy_.Compress(enc, dy_median_[m].Get(), dy,
                     (n == 1) + (k < 20 ? (k & ~1u) : 20));
     dy_median_[m].Add(dy);
@@ -412,65 +202,6 @@ class GpsEncoder {
   std::array<int32_t, 4> diff_{};
 };
 
-class RgbEncoder {
- public:
-  RgbEncoder() : used_(128) {
-    for (auto& m : diff_) m = SymbolModel(256);
-  }
-  void Init(const char* item) {
-    used_.Init();
-    for (auto& m : diff_) m.Init();
-    std::memcpy(last_, item, 6);
-  }
-  void Write(Encoder& enc, const char* item) {
-    uint16_t c[3];
-    std::memcpy(c, item, 6);
-    const uint16_t* l = last_;
-    uint32_t sym = 0;
-    for (int i = 0; i < 3; ++i) {
-      sym |= ((l[i] & 0xFF) != (c[i] & 0xFF)) << (2 * i);
-      sym |= ((l[i] & 0xFF00) != (c[i] & 0xFF00)) << (2 * i + 1);
-    }
-    sym |= (c[0] != c[1] || c[0] != c[2]) << 6;
-    enc.EncodeSymbol(used_, sym);
-    int32_t diff_l = 0, diff_h = 0;
-    if (sym & 1) {
-      diff_l = (c[0] & 0xFF) - (l[0] & 0xFF);
-      enc.EncodeSymbol(diff_[0], Fold(diff_l));
-    }
-    if (sym & 2) {
-      diff_h = (c[0] >> 8) - (l[0] >> 8);
-      enc.EncodeSymbol(diff_[1], Fold(diff_h));
-    }
-    if (sym & 64) {
-      if (sym & 4) {
-        enc.EncodeSymbol(diff_[2], Fold((c[1] & 0xFF) -
-                                        Clamp255(diff_l + (l[1] & 0xFF))));
-      }
-      if (sym & 16) {
-        diff_l = (diff_l + (c[1] & 0xFF) - (l[1] & 0xFF)) / 2;
-        enc.EncodeSymbol(diff_[4], Fold((c[2] & 0xFF) -
-                                        Clamp255(diff_l + (l[2] & 0xFF))));
-      }
-      if (sym & 8) {
-        enc.EncodeSymbol(diff_[3],
-                         Fold((c[1] >> 8) - Clamp255(diff_h + (l[1] >> 8))));
-      }
-      if (sym & 32) {
-        diff_h = (diff_h + (c[1] >> 8) - (l[1] >> 8)) / 2;
-        enc.EncodeSymbol(diff_[5],
-                         Fold((c[2] >> 8) - Clamp255(diff_h + (l[2] >> 8))));
-      }
-    }
-    std::memcpy(last_, c, 6);
-  }
-
- private:
-  SymbolModel used_;
-  std::array<SymbolModel, 6> diff_;
-  uint16_t last_[3] = {};
-};
-
 class ByteEncoder {
  public:
   explicit ByteEncoder(size_t n) : models_(n, SymbolModel(256)), last_(n) {}
@@ -533,29 +264,45 @@ absl::StatusOr<std::string> EncodeLaz(const std::string& las,
     const uint64_t c64 = Get<uint64_t>(las.data() + 247);
     if (c64) count = c64;
   }
-  if (format > 3) return absl::InvalidArgumentError("formats 0-3 only");
+  if (format > 3 && (format < 6 || format > 8)) {
+    return absl::InvalidArgumentError("formats 0-3 and 6-8 only");
+  }
+  const bool layered = format >= 6;
   if (offset + count * rl > las.size()) {
     return absl::InvalidArgumentError("truncated LAS");
   }
   const bool gps = format == 1 || format == 3;
   const bool rgb = format == 2 || format == 3;
-  const int base = 20 + (gps ? 8 : 0) + (rgb ? 6 : 0);
+  const int base = layered ? (format == 6   ? 30
+                              : format == 7 ? 36
+                                            : 38)
+                           : 20 + (gps ? 8 : 0) + (rgb ? 6 : 0);
+  if (rl < base) return absl::InvalidArgumentError("record too short");
 
   // The laszip VLR.
   std::string vlr;
   const bool variable = !options.variable_chunk_counts.empty();
-  Append<uint16_t>(&vlr, 2);  // compressor: pointwise chunked
-  Append<uint16_t>(&vlr, 0);  // coder: arithmetic
-  vlr += std::string{2, 2};   // LASzip 2.2
+  Append<uint16_t>(&vlr, layered ? 3 : 2);  // layered / pointwise chunked
+  Append<uint16_t>(&vlr, 0);                // coder: arithmetic
+  vlr += layered ? std::string{3, 4} : std::string{2, 2};  // LASzip 3.4/2.2
   Append<uint16_t>(&vlr, 0);
   Append<uint32_t>(&vlr, 0);
   Append<uint32_t>(&vlr, variable ? 0xFFFFFFFFu : options.chunk_size);
   Append<int64_t>(&vlr, -1);
   Append<int64_t>(&vlr, -1);
-  std::vector<std::array<uint16_t, 3>> items = {{6, 20, 2}};
-  if (gps) items.push_back({7, 8, 2});
-  if (rgb) items.push_back({8, 6, 2});
-  if (rl > base) items.push_back({0, static_cast<uint16_t>(rl - base), 2});
+  std::vector<std::array<uint16_t, 3>> items;
+  if (layered) {
+    const uint16_t v = static_cast<uint16_t>(options.layered_version);
+    items.push_back({10, 30, v});
+    if (format == 7) items.push_back({11, 6, v});
+    if (format == 8) items.push_back({12, 8, v});
+    if (rl > base) items.push_back({14, static_cast<uint16_t>(rl - base), v});
+  } else {
+    items.push_back({6, 20, 2});
+    if (gps) items.push_back({7, 8, 2});
+    if (rgb) items.push_back({8, 6, 2});
+    if (rl > base) items.push_back({0, static_cast<uint16_t>(rl - base), 2});
+  }
   Append<uint16_t>(&vlr, static_cast<uint16_t>(items.size()));
   for (const auto& it : items) {
     for (const uint16_t v : it) Append<uint16_t>(&vlr, v);
@@ -581,8 +328,8 @@ absl::StatusOr<std::string> EncodeLaz(const std::string& las,
   std::vector<uint32_t> counts = options.variable_chunk_counts;
   if (!variable) {
     for (uint64_t left = count; left > 0;) {
-      const uint32_t c = static_cast<uint32_t>(
-          std::min<uint64_t>(left, options.chunk_size));
+      const uint32_t c =
+          static_cast<uint32_t>(std::min<uint64_t>(left, options.chunk_size));
       counts.push_back(c);
       left -= c;
     }
@@ -595,8 +342,11 @@ absl::StatusOr<std::string> EncodeLaz(const std::string& las,
     if (done + c > count) {
       return absl::InvalidArgumentError("chunk counts exceed the points");
     }
+    const char* first = las.data() + offset + done * rl;
     const std::string chunk =
-        EncodeChunk(las.data() + offset + done * rl, c, format, rl) +
+        (layered ? lazenc::EncodeLayeredChunk(first, c, format, rl,
+                                              options.layered_version)
+                 : EncodeChunk(first, c, format, rl)) +
         std::string(options.chunk_padding, '\xA5');
     sizes.push_back(static_cast<uint32_t>(chunk.size()));
     out += chunk;
@@ -616,7 +366,11 @@ absl::StatusOr<std::string> EncodeLaz(const std::string& las,
     claimed.resize(counts.size());
     uint64_t total = 0;
     for (const uint32_t c : claimed) total += c;
-    Put<uint32_t>(&out, 107, static_cast<uint32_t>(total));
+    if (las[25] >= 4 && header_size >= 375) {
+      Put<uint64_t>(&out, 247, total);
+    } else {
+      Put<uint32_t>(&out, 107, static_cast<uint32_t>(total));
+    }
   }
   for (size_t i = 0; i < counts.size(); ++i) {
     if (variable) {
@@ -637,21 +391,28 @@ absl::StatusOr<std::string> EncodeLaz(const std::string& las,
 std::string MakeLas(int format, int record_length,
                     const std::vector<char>& records) {
   const size_t n = records.size() / record_length;
-  std::string h(227, '\0');
+  const bool v14 = format >= 6;
+  const uint16_t header_size = v14 ? 375 : 227;
+  std::string h(header_size, '\0');
   std::memcpy(h.data(), "LASF", 4);
   h[24] = 1;
-  h[25] = 2;
-  Put<uint16_t>(&h, 94, 227);
-  Put<uint32_t>(&h, 96, 227);
+  h[25] = v14 ? 4 : 2;
+  Put<uint16_t>(&h, 94, header_size);
+  Put<uint32_t>(&h, 96, header_size);
   Put<uint32_t>(&h, 100, 0);
   h[104] = static_cast<char>(format);
   Put<uint16_t>(&h, 105, static_cast<uint16_t>(record_length));
-  Put<uint32_t>(&h, 107, static_cast<uint32_t>(n));
+  if (v14) {
+    Put<uint64_t>(&h, 247, n);  // the legacy count stays 0 for formats 6+
+  } else {
+    Put<uint32_t>(&h, 107, static_cast<uint32_t>(n));
+  }
   std::array<int32_t, 3> lo{INT32_MAX, INT32_MAX, INT32_MAX},
       hi{INT32_MIN, INT32_MIN, INT32_MIN};
   for (size_t i = 0; i < n; ++i) {
     for (int a = 0; a < 3; ++a) {
-      const int32_t v = Get<int32_t>(records.data() + i * record_length + 4 * a);
+      const int32_t v =
+          Get<int32_t>(records.data() + i * record_length + 4 * a);
       lo[a] = std::min(lo[a], v);
       hi[a] = std::max(hi[a], v);
     }

@@ -137,10 +137,12 @@ TEST_F(MalformedLas, RejectsTruncatedEvlrs) {
   uint64_t evlr_at;
   std::memcpy(&evlr_at, b.data() + 235, 8);
   ASSERT_LT(evlr_at + 60, b.size());
-  EXPECT_THAT(LasReader::Open(Write(b.substr(0, b.size() - 1))),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("EVLR 0")));
-  EXPECT_THAT(LasReader::Open(Write(b.substr(0, evlr_at + 30))),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("EVLR 0")));
+  EXPECT_THAT(
+      LasReader::Open(Write(b.substr(0, b.size() - 1))),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("EVLR 0")));
+  EXPECT_THAT(
+      LasReader::Open(Write(b.substr(0, evlr_at + 30))),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("EVLR 0")));
   ASSERT_OK(LasReader::Open(Write(b)));
 }
 

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -19,11 +20,11 @@ namespace vantage::io {
 namespace {
 
 using ::testing::HasSubstr;
-using ::vantage::testing::SharedData;
-using ::vantage::testing::StatusIs;
 using ::vantage::testing::EncodeLaz;
 using ::vantage::testing::LazWriteOptions;
 using ::vantage::testing::MakeLas;
+using ::vantage::testing::SharedData;
+using ::vantage::testing::StatusIs;
 using ::vantage::testing::TempDir;
 
 std::string Bytes(const std::string& path) {
@@ -86,7 +87,8 @@ TEST(LazDecoder, TwinsDecodeToTheSameRecordsBitForBit) {
     const std::vector<char> want = RawLasRecords(SharedData(t.las));
     ASSERT_FALSE(want.empty());
     // Several batch sizes, so batches straddle chunk boundaries.
-    for (const size_t batch : {size_t{1}, size_t{7}, size_t{1000}, size_t{1} << 20}) {
+    for (const size_t batch :
+         {size_t{1}, size_t{7}, size_t{1000}, size_t{1} << 20}) {
       auto got = AllRecords(SharedData(t.laz), batch);
       ASSERT_OK(got) << t.laz;
       ASSERT_EQ(got->size(), want.size()) << t.laz;
@@ -113,7 +115,6 @@ TEST(LazDecoder, ReadLasFileGivesTheTwinsCloud) {
     }
   }
 }
-
 
 // Decodes the whole file at `path`; the status of the first failure.
 absl::Status DecodeAll(const std::string& path) {
@@ -156,8 +157,8 @@ class LazFiles : public ::testing::Test {
 // Random records of point format `format` (+ `extra` extra bytes): a
 // scan-like walk (small steps, runs of repeats, occasional jumps) so that
 // every changed-value branch and residual size class is hit.
-std::vector<char> RandomRecords(int format, int extra, size_t n,
-                                uint32_t seed, int* record_length) {
+std::vector<char> RandomRecords(int format, int extra, size_t n, uint32_t seed,
+                                int* record_length) {
   const int base = format == 0 ? 20 : format == 1 ? 28 : format == 2 ? 26 : 34;
   const int rl = base + extra;
   *record_length = rl;
@@ -259,6 +260,126 @@ TEST_F(LazFiles, RandomPointsRoundTripThroughTheTestEncoder) {
   }
 }
 
+// Random LAS 1.4 records of format 6-8 (+ `extra` bytes): several scanner
+// channels, returns of up to 15, GPS-time steps and jumps, attributes that
+// stay constant for long runs (so whole layers are empty in some chunks).
+std::vector<char> RandomRecords14(int format, int extra, size_t n,
+                                  uint32_t seed, int* record_length) {
+  const int base = format == 6 ? 30 : format == 7 ? 36 : 38;
+  const int rl = base + extra;
+  *record_length = rl;
+  std::mt19937 rng(seed);
+  std::vector<char> out(n * rl);
+  std::vector<uint8_t> rec(rl, 0);
+  int32_t xyz[3] = {-700000, 5000, 12};
+  double t = 3.0e8;
+  for (size_t i = 0; i < n; ++i) {
+    const bool quiet = (i / 300) % 2 == 1;  // runs where little changes
+    for (int a = 0; a < 3; ++a) {
+      const uint32_t kind = rng() % 10;
+      xyz[a] += kind < 7   ? static_cast<int32_t>(rng() % 41) - 20
+                : kind < 9 ? static_cast<int32_t>(rng() % 200001) - 100000
+                           : static_cast<int32_t>(rng());
+    }
+    std::memcpy(rec.data(), xyz, 12);
+    if (!quiet) {
+      if (rng() % 3 == 0) {
+        const uint16_t v = static_cast<uint16_t>(rng());
+        std::memcpy(rec.data() + 12, &v, 2);
+      }
+      if (rng() % 3 == 0) {  // return number / count, incl. odd pairs
+        const uint8_t nr = static_cast<uint8_t>(1 + rng() % 15);
+        const uint8_t r =
+            static_cast<uint8_t>(rng() % 4 == 0 ? rng() % 16 : 1 + rng() % nr);
+        rec[14] = static_cast<uint8_t>(r | (nr << 4));
+      }
+      if (rng() % 5 == 0) rec[15] = static_cast<uint8_t>(rng());  // + channel
+      if (rng() % 6 == 0) rec[16] = static_cast<uint8_t>(rng());
+      if (rng() % 7 == 0) rec[17] = static_cast<uint8_t>(rng());
+      if (rng() % 5 == 0) {
+        const int16_t sa = static_cast<int16_t>(rng());
+        std::memcpy(rec.data() + 18, &sa, 2);
+      }
+      if (rng() % 9 == 0) {
+        const uint16_t ps = static_cast<uint16_t>(rng());
+        std::memcpy(rec.data() + 20, &ps, 2);
+      }
+      const uint32_t kind = rng() % 8;
+      if (kind < 5) t += (rng() % 1000) * 1e-6;
+      if (kind == 5) t += 1e9;
+      if (kind == 6) t -= 1.0;
+      std::memcpy(rec.data() + 22, &t, 8);
+      for (int b = 30; b < rl; ++b) {
+        if (rng() % 3 == 0) rec[b] = static_cast<uint8_t>(rng());
+      }
+    }
+    std::memcpy(out.data() + i * rl, rec.data(), rl);
+  }
+  return out;
+}
+
+TEST_F(LazFiles, LayeredFormatsRoundTripThroughTheTestEncoder) {
+  // The LASzip-written twin covers format 6 without extra bytes on one
+  // scanner channel; these cover 6, 7 and 8, extra bytes, channel switches
+  // and empty layers, against the test encoder.
+  for (const int format : {6, 7, 8}) {
+    for (const int extra : {0, 2}) {
+      int rl = 0;
+      const std::vector<char> records =
+          RandomRecords14(format, extra, 2400, 40 + format * 3 + extra, &rl);
+      for (const uint32_t chunk : {50000u, 500u, 301u}) {
+        for (const int version : {3, 4}) {
+          LazWriteOptions o;
+          o.chunk_size = chunk;
+          o.layered_version = version;
+          auto laz = EncodeLaz(MakeLas(format, rl, records), o);
+          ASSERT_OK(laz);
+          const std::string path = Write(*laz);
+          auto r = LasReader::Open(path);
+          ASSERT_OK(r);
+          EXPECT_EQ((*r)->header().point_format, format);
+          const std::string what = "format " + std::to_string(format) +
+                                   " extra " + std::to_string(extra) +
+                                   " chunk " + std::to_string(chunk) + " v" +
+                                   std::to_string(version);
+          auto got = AllRecords(path, 250);
+          ASSERT_OK(got) << what;
+          ASSERT_EQ(got->size(), records.size());
+          size_t first_diff = 0;
+          while (first_diff < records.size() &&
+                 (*got)[first_diff] == records[first_diff])
+            ++first_diff;
+          EXPECT_EQ(first_diff, records.size())
+              << what << ": record " << first_diff / rl << " byte "
+              << first_diff % rl;
+        }
+      }
+    }
+  }
+}
+
+TEST_F(LazFiles, LayeredV3AndV4DifferOnlyInTheContextSwitch) {
+  // The same points coded as v3 and as v4 items decode the same, but
+  // decoding one as the other does not once a record switches back to a
+  // scanner channel already in use (the rule LastContext encodes).
+  int rl = 0;
+  const std::vector<char> records = RandomRecords14(7, 2, 2400, 99, &rl);
+  LazWriteOptions o;
+  o.layered_version = 3;
+  auto v3 = EncodeLaz(MakeLas(7, rl, records), o);
+  ASSERT_OK(v3);
+  // Relabel the v3 stream's items as v4: the VLR's item versions, at
+  // 34 + 6 * i + 4 of the VLR payload (after the 375-byte header and the
+  // 54-byte VLR header).
+  std::string relabelled = *v3;
+  for (int i = 0; i < 3; ++i) relabelled[375 + 54 + 34 + 6 * i + 4] = 4;
+  auto same = AllRecords(Write(*v3, "v3"));
+  ASSERT_OK(same);
+  EXPECT_TRUE(*same == records);
+  auto other = AllRecords(Write(relabelled, "v4"));
+  EXPECT_TRUE(!other.ok() || *other != records);
+}
+
 TEST_F(LazFiles, EncodedAhn3CropDecodesToItsRecords) {
   const std::string las_path =
       SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las");
@@ -283,9 +404,9 @@ template <typename F>
 void WithinSeconds(double seconds, F check, const std::string& what) {
   const auto start = std::chrono::steady_clock::now();
   check();
-  const double s = std::chrono::duration<double>(
-                       std::chrono::steady_clock::now() - start)
-                       .count();
+  const double s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start)
+          .count();
   EXPECT_LT(s, seconds) << what;
 }
 
@@ -301,8 +422,9 @@ TEST_F(LazFiles, EveryTruncationIsRefused) {
         [&] {
           for (const size_t n : lengths) {
             const std::string path = Write(file->substr(0, n));
-            ASSERT_THAT(DecodeAll(path),
-                        StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_))
+            ASSERT_THAT(
+                DecodeAll(path),
+                StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_))
                 << "prefix of " << n << " of " << file->size() << " bytes";
           }
         },
@@ -328,9 +450,9 @@ TEST_F(LazFiles, ACutInsideAChunkIsRefusedNamingTheChunk) {
   std::string cut = laz->substr(0, cut_at) + laz->substr(cut_at + 200);
   table -= 200;
   std::memcpy(cut.data() + offset, &table, 8);
-  EXPECT_THAT(DecodeAll(Write(cut)),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("do not fit")));
+  EXPECT_THAT(
+      DecodeAll(Write(cut)),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("do not fit")));
   // A table that claims each chunk is 40 bytes shorter than it is: the
   // decoder runs past its chunk's bytes.
   o.table_bytes_delta = -40;
@@ -408,6 +530,8 @@ TEST_F(LazFiles, BitFlipsAreRefusedOrHarmlessNeverACrashOrHang) {
   // Flips in the compressed stream are caught by the consumption checks,
   // not only flips in the header: most single flips are refused, and a
   // file with 32 flips always is.
+  std::printf("1-4 flips anywhere: %d of %d refused; 32 flips: %d of %d\n",
+              refused, trials, many_refused, many_trials);
   EXPECT_GT(refused, trials / 2) << refused << " of " << trials;
   EXPECT_EQ(many_refused, many_trials);
 }
@@ -431,6 +555,9 @@ TEST_F(LazFiles, FlipsInsideTheCompressedPointsAreCaught) {
     ASSERT_TRUE(st.ok() || st.code() == absl::StatusCode::kInvalidArgument);
     refused += !st.ok();
   }
+  RecordProperty("refused", refused);
+  std::printf("single flips in the compressed points: %d of %d refused\n",
+              refused, kTrials);
   EXPECT_GT(refused, kTrials * 9 / 10) << refused;
 }
 
@@ -443,18 +570,17 @@ TEST_F(LazFiles, ChunkTablePointerOutsideTheFileIsRefused) {
         static_cast<int64_t>(simple_.size() - 4)}) {
     std::string b = simple_;
     std::memcpy(b.data() + offset, &bad, 8);
-    EXPECT_THAT(DecodeAll(Write(b)),
-                StatusIs(absl::StatusCode::kInvalidArgument,
-                         HasSubstr("chunk table")))
+    EXPECT_THAT(
+        DecodeAll(Write(b)),
+        StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("chunk table")))
         << bad;
   }
   // -1 means "at the end of the file", where simple.laz has no pointer.
   std::string b = simple_;
   const int64_t minus_one = -1;
   std::memcpy(b.data() + offset, &minus_one, 8);
-  EXPECT_THAT(DecodeAll(Write(b)),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("chunk table")));
+  EXPECT_THAT(DecodeAll(Write(b)), StatusIs(absl::StatusCode::kInvalidArgument,
+                                            HasSubstr("chunk table")));
 }
 
 TEST_F(LazFiles, HugePointCountsAreRefusedBeforeAllocating) {
@@ -527,13 +653,13 @@ TEST_F(LazFiles, BadLaszipVlrsAreRefusedClearly) {
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("POINT10 has size 21")));
   // Version 1 items (LASzip 1.x).
-  EXPECT_THAT(with([&](char* v) { u16(v + 38, 1); }),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("version 1")));
+  EXPECT_THAT(
+      with([&](char* v) { u16(v + 38, 1); }),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("version 1")));
   // Pointwise (not chunked) compressor.
-  EXPECT_THAT(with([&](char* v) { u16(v, 1); }),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("pointwise")));
+  EXPECT_THAT(
+      with([&](char* v) { u16(v, 1); }),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("pointwise")));
   // An item list that disagrees with the count.
   EXPECT_THAT(with([&](char* v) { u16(v + 32, 9); }),
               StatusIs(absl::StatusCode::kInvalidArgument,
