@@ -428,5 +428,18 @@ TEST_F(CliTest, UploadIsIdempotentWithAKey) {
   EXPECT_THAT(none.err, HasSubstr("NOT_FOUND: cannot open"));
 }
 
+TEST_F(CliTest, UploadsALazPointCloud) {
+  // The format comes from the name (and the LASF header's LAZ bit); the
+  // server decodes it (docs/laz.md).
+  const CliRun up = Cli(srv(),
+                        "--json scene upload --kind point-cloud --crs "
+                        "EPSG:2994 " +
+                            SharedData("las-formats/simple.laz"));
+  ASSERT_EQ(up.code, 0) << up.all();
+  const auto scene = Json::parse(up.out);
+  EXPECT_EQ(scene["format"], "laz");
+  EXPECT_EQ(scene["stats"]["element_count"], "1065") << up.out;
+}
+
 }  // namespace
 }  // namespace vantage::testing
