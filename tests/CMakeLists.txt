@@ -32,6 +32,7 @@ vantage_test(core_test LABELS unit
     core/io/scene_format_test.cc
     core/io/las_reader_test.cc
     core/io/laz_decoder_test.cc
+    core/io/laz_entropy_test.cc
     support/laz_encoder.cc
     support/laz_encoder14.cc
     core/io/cityjson_reader_test.cc
