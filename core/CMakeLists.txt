@@ -17,6 +17,8 @@ add_library(vantage_core STATIC
   io/scene_format.cc
   io/las_reader.cc
   io/laz_decoder.cc
+  io/laz_items.cc
+  io/laz_items14.cc
   io/cityjson_reader.cc
   io/obj_reader.cc
   geometry/sampling.cc
