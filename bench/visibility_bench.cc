@@ -148,8 +148,7 @@ int main(int argc, char** argv) {
       if (sp.normal.z() < params.min_normal_z) continue;
       if (!vantage::visibility::InNadirFrustum(vps[k], cam, sp.position))
         continue;
-      if ((vps[k].position - sp.position).normalized().dot(sp.normal) <
-          cos_max)
+      if ((vps[k].position - sp.position).normalized().dot(sp.normal) < cos_max)
         continue;
       rays.emplace_back(k, sp.position + params.surface_offset_m * sp.normal);
     }

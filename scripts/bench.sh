@@ -7,6 +7,7 @@ mkdir -p out
 "$BUILD/bench/routing_bench" --benchmark_min_time=0.2 | tee out/routing_bench.txt
 "$BUILD/bench/tsplib_gap" --budget "${TSP_BUDGET:-5}" | tee out/tsplib_gap.txt
 "$BUILD/bench/visibility_bench" | tee out/visibility_bench.txt
+"$BUILD/bench/laz_bench" | tee out/laz_bench.txt
 {
   "$BUILD/bench/repair_bench" --detours
   "$BUILD/bench/repair_bench" --real

@@ -31,6 +31,10 @@ vantage_test(core_test LABELS unit
     core/io/waypoints_io_test.cc
     core/io/scene_format_test.cc
     core/io/las_reader_test.cc
+    core/io/laz_decoder_test.cc
+    core/io/laz_entropy_test.cc
+    support/laz_encoder.cc
+    support/laz_encoder14.cc
     core/io/cityjson_reader_test.cc
     core/io/obj_reader_test.cc
     core/geometry_test.cc
@@ -88,6 +92,9 @@ vantage_test(integration_test LABELS integration
     integration/hostile_test.cc
     integration/cli_test.cc
     integration/crs_test.cc
+    integration/laz_test.cc
+    support/laz_encoder.cc
+    support/laz_encoder14.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core
        nlohmann_json::nlohmann_json OpenSSL::Crypto)
 target_compile_definitions(integration_test PRIVATE
