@@ -57,7 +57,7 @@ int RunReal(int depth) {
       io::ReadLasFile(Shared("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
   if (!m.ok() || !c.ok()) return 1;
   repair::RepairParams p;
-  p.poisson_depth = depth;
+  p.surface.poisson_depth = depth;
   p.ga.time_budget_s = 30;
   NullProgressSink sink;
   const auto t0 = std::chrono::steady_clock::now();
@@ -125,7 +125,7 @@ int RunSynthetic(int n, int depth) {
   for (int k = 0; k < static_cast<int>(area); ++k)
     cloud.Add({ux(rng), uy(rng), model.bbox.min.z()}, 2);
   repair::RepairParams p;
-  p.poisson_depth = depth;
+  p.surface.poisson_depth = depth;
   p.ga.time_budget_s = 30;
   NullProgressSink sink;
   const auto t0 = std::chrono::steady_clock::now();

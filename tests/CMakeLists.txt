@@ -59,7 +59,8 @@ vantage_test(ompl_test LABELS unit
   LIBS vantage_ompl)
 
 vantage_test(repair_test LABELS unit
-  SOURCES core/repair/repair_pipeline_test.cc
+  SOURCES core/repair/repair_pipeline_test.cc core/repair/scene_surface_test.cc
+    core/repair/height_field_test.cc core/repair/point_normals_test.cc
   LIBS vantage_repair)
 
 # The Store conformance suite (store_conformance.cc) runs once per

@@ -6,12 +6,18 @@
 #include <pcl/point_types.h>
 #include <pcl/search/kdtree.h>
 #include <pcl/surface/poisson.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <limits>
-#include <mutex>
+#include <string>
 #include <unordered_map>
 
 #include "core/common/strings.h"
@@ -29,37 +35,79 @@ Eigen::Vector3d Centre(const std::vector<Eigen::Vector3d>& points) {
   return 0.5 * (lo + hi);
 }
 
-// PCL's Poisson code (PoissonRecon) printf()s diagnostics such as "Vertex
-// pair not in list" to stdout; vantaged's stdout is not a log. Silence fd 1
-// for the duration (process-wide; serialised so concurrent reconstructions
-// restore it correctly).
-class StdoutSilencer {
- public:
-  StdoutSilencer() : lock_(Mutex()) {
-    std::fflush(stdout);
-    saved_ = ::dup(1);
-    const int devnull = ::open("/dev/null", O_WRONLY);
-    if (devnull >= 0) {
-      ::dup2(devnull, 1);
-      ::close(devnull);
-    }
-  }
-  ~StdoutSilencer() {
-    std::fflush(stdout);
-    if (saved_ >= 0) {
-      ::dup2(saved_, 1);
-      ::close(saved_);
-    }
-  }
-
- private:
-  static std::mutex& Mutex() {
-    static std::mutex* m = new std::mutex();
-    return *m;
-  }
-  std::lock_guard<std::mutex> lock_;
-  int saved_ = -1;
+// The reconstruction proper, in the child process: the mesh relative to
+// the cloud's centre, or an error message.
+struct RawMesh {
+  std::vector<float> xyz;
+  std::vector<int32_t> tri;
 };
+
+absl::StatusOr<RawMesh> RunPoisson(
+    const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, int depth) {
+  pcl::PolygonMesh mesh;
+  try {
+    pcl::Poisson<pcl::PointNormal> poisson;
+    poisson.setDepth(depth);
+    poisson.setInputCloud(cloud);
+    poisson.reconstruct(mesh);
+  } catch (const std::exception& e) {
+    return absl::InternalError(StrCat("PCL Poisson: ", e.what()));
+  }
+  pcl::PointCloud<pcl::PointXYZ> verts;
+  pcl::fromPCLPointCloud2(mesh.cloud, verts);
+  RawMesh out;
+  out.xyz.reserve(3 * verts.size());
+  for (const auto& v : verts) {
+    out.xyz.push_back(v.x);
+    out.xyz.push_back(v.y);
+    out.xyz.push_back(v.z);
+  }
+  for (const auto& poly : mesh.polygons) {
+    if (poly.vertices.size() < 3) continue;
+    for (size_t k = 1; k + 1 < poly.vertices.size(); ++k) {
+      out.tri.push_back(static_cast<int32_t>(poly.vertices[0]));
+      out.tri.push_back(static_cast<int32_t>(poly.vertices[k]));
+      out.tri.push_back(static_cast<int32_t>(poly.vertices[k + 1]));
+    }
+  }
+  return out;
+}
+
+bool WriteAll(int fd, const void* data, size_t n) {
+  const char* p = static_cast<const char*>(data);
+  while (n > 0) {
+    const ssize_t w = ::write(fd, p, n);
+    if (w < 0 && errno == EINTR) continue;
+    if (w <= 0) return false;
+    p += w;
+    n -= static_cast<size_t>(w);
+  }
+  return true;
+}
+
+// Child side; never returns. Message: 'M' u64 nv u64 nt float[3 nv]
+// int32[3 nt], or 'E' u64 len bytes.
+[[noreturn]] void PoissonChild(
+    int fd, const pcl::PointCloud<pcl::PointNormal>::Ptr& cloud, int depth) {
+  // PoissonRecon printf()s diagnostics ("Vertex pair not in list") to
+  // stdout; vantaged's stdout is not a log. Only this process's fd 1.
+  const int devnull = ::open("/dev/null", O_WRONLY);
+  if (devnull >= 0) ::dup2(devnull, 1);
+  const auto r = RunPoisson(cloud, depth);
+  bool ok;
+  if (r.ok()) {
+    const uint64_t nv = r->xyz.size() / 3, nt = r->tri.size() / 3;
+    ok = WriteAll(fd, "M", 1) && WriteAll(fd, &nv, 8) && WriteAll(fd, &nt, 8) &&
+         WriteAll(fd, r->xyz.data(), r->xyz.size() * sizeof(float)) &&
+         WriteAll(fd, r->tri.data(), r->tri.size() * sizeof(int32_t));
+  } else {
+    const std::string msg(r.status().message());
+    const uint64_t n = msg.size();
+    ok = WriteAll(fd, "E", 1) && WriteAll(fd, &n, 8) &&
+         WriteAll(fd, msg.data(), msg.size());
+  }
+  ::_exit(ok ? 0 : 1);
+}
 
 }  // namespace
 
@@ -132,7 +180,8 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(
 
 absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
     const std::vector<Eigen::Vector3d>& points,
-    const std::vector<Eigen::Vector3d>& normals, int depth) {
+    const std::vector<Eigen::Vector3d>& normals, int depth,
+    const CancelToken& cancel) {
   if (points.size() < 16)
     return absl::InvalidArgumentError(
         "Poisson reconstruction needs at least 16 points");
@@ -154,29 +203,89 @@ absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
     pn.normal_z = static_cast<float>(normals[i].z());
     cloud->push_back(pn);
   }
-  pcl::PolygonMesh mesh;
-  try {
-    pcl::Poisson<pcl::PointNormal> poisson;
-    poisson.setDepth(depth);
-    poisson.setInputCloud(cloud);
-    StdoutSilencer quiet;
-    poisson.reconstruct(mesh);
-  } catch (const std::exception& e) {
-    return absl::InternalError(StrCat("PCL Poisson: ", e.what()));
+  int fds[2];
+  if (::pipe2(fds, O_CLOEXEC) != 0)
+    return absl::InternalError(StrCat("pipe: ", std::strerror(errno)));
+  std::fflush(nullptr);  // the child must not flush our buffers again
+  const pid_t pid = ::fork();
+  if (pid < 0) {
+    ::close(fds[0]);
+    ::close(fds[1]);
+    return absl::InternalError(StrCat("fork: ", std::strerror(errno)));
   }
-  pcl::PointCloud<pcl::PointXYZ> verts;
-  pcl::fromPCLPointCloud2(mesh.cloud, verts);
-  geometry::TriangleMesh out;
-  out.vertices.reserve(verts.size());
-  for (const auto& v : verts)
-    out.vertices.push_back(Eigen::Vector3d(v.x, v.y, v.z) + c);
-  for (const auto& poly : mesh.polygons) {
-    if (poly.vertices.size() < 3) continue;
-    for (size_t k = 1; k + 1 < poly.vertices.size(); ++k) {
-      out.triangles.emplace_back(static_cast<int>(poly.vertices[0]),
-                                 static_cast<int>(poly.vertices[k]),
-                                 static_cast<int>(poly.vertices[k + 1]));
+  if (pid == 0) {
+    ::close(fds[0]);
+    PoissonChild(fds[1], cloud, depth);
+  }
+  ::close(fds[1]);
+  const auto reap = [&](bool kill) {
+    if (kill) ::kill(pid, SIGKILL);
+    int st = 0;
+    while (::waitpid(pid, &st, 0) < 0 && errno == EINTR) {
     }
+    ::close(fds[0]);
+    return st;
+  };
+  std::string buf;
+  std::vector<char> chunk(1 << 16);
+  for (;;) {
+    if (cancel.IsCancelled()) {
+      reap(true);
+      return absl::CancelledError("cancelled");
+    }
+    pollfd pfd{fds[0], POLLIN, 0};
+    const int pr = ::poll(&pfd, 1, 10);
+    if (pr < 0 && errno != EINTR) {
+      const int err = errno;
+      reap(true);
+      return absl::InternalError(StrCat("poll: ", std::strerror(err)));
+    }
+    if (pr <= 0) continue;
+    const ssize_t n = ::read(fds[0], chunk.data(), chunk.size());
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const int err = errno;
+      reap(true);
+      return absl::InternalError(StrCat("read: ", std::strerror(err)));
+    }
+    if (n == 0) break;
+    buf.append(chunk.data(), static_cast<size_t>(n));
+  }
+  const int st = reap(false);
+  const auto u64 = [&](size_t at) {
+    uint64_t v = 0;
+    if (buf.size() >= at + 8) std::memcpy(&v, buf.data() + at, 8);
+    return v;
+  };
+  if (buf.size() >= 9 && buf[0] == 'E')
+    return absl::InternalError(buf.substr(9, u64(1)));
+  if (!WIFEXITED(st) || WEXITSTATUS(st) != 0 || buf.size() < 17 ||
+      buf[0] != 'M') {
+    return absl::InternalError(StrCat("Poisson reconstruction process failed (",
+                                      WIFSIGNALED(st)
+                                          ? StrCat("signal ", WTERMSIG(st))
+                                          : StrCat("exit ", WEXITSTATUS(st)),
+                                      ")"));
+  }
+  const uint64_t nv = u64(1), nt = u64(9);
+  if (buf.size() != 17 + nv * 12 + nt * 12)
+    return absl::InternalError("Poisson reconstruction: truncated result");
+  geometry::TriangleMesh out;
+  out.vertices.reserve(nv);
+  const char* p = buf.data() + 17;
+  for (uint64_t i = 0; i < nv; ++i, p += 12) {
+    float f[3];
+    std::memcpy(f, p, 12);
+    out.vertices.push_back(Eigen::Vector3d(f[0], f[1], f[2]) + c);
+  }
+  out.triangles.reserve(nt);
+  for (uint64_t i = 0; i < nt; ++i, p += 12) {
+    int32_t t[3];
+    std::memcpy(t, p, 12);
+    if (std::min({t[0], t[1], t[2]}) < 0 ||
+        static_cast<uint64_t>(std::max({t[0], t[1], t[2]})) >= nv)
+      return absl::InternalError("Poisson reconstruction: bad vertex index");
+    out.triangles.emplace_back(t[0], t[1], t[2]);
   }
   if (out.triangles.empty())
     return absl::InternalError("Poisson reconstruction produced no triangles");

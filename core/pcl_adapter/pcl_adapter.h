@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/common/cancel.h"
 #include "core/geometry/mesh.h"
 
 namespace vantage::pcl_adapter {
@@ -27,8 +28,19 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> EstimateNormals(
 
 // Poisson surface reconstruction (pcl::Poisson) of oriented points at octree
 // `depth` (8-10 for a city block). Returns a closed triangle mesh.
+//
+// Cancellation: PCL's reconstruction has no cancel hook and runs for
+// seconds, so it runs in a forked child process that streams the mesh back
+// through a pipe; the parent polls `cancel` every 10 ms while it waits and
+// kills the child (SIGKILL) when it is set: Cancelled within ~10 ms plus
+// the kill, whatever phase PCL is in. The child only runs PCL on its
+// copy-on-write view of the inputs and _exit()s (no locks of other threads
+// are taken: it writes to a pipe and to its own /dev/null stdout). Its
+// memory does not count in the caller's RSS (getrusage RUSAGE_CHILDREN).
+// Internal if the child fails or dies.
 absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
     const std::vector<Eigen::Vector3d>& points,
-    const std::vector<Eigen::Vector3d>& normals, int depth);
+    const std::vector<Eigen::Vector3d>& normals, int depth,
+    const CancelToken& cancel = NeverCancelled());
 
 }  // namespace vantage::pcl_adapter

@@ -12,7 +12,6 @@
 #include "core/geo/crs_transformer.h"
 #include "core/geometry/grid_index.h"
 #include "core/ompl_planner/ompl_planner.h"
-#include "core/pcl_adapter/pcl_adapter.h"
 #include "core/visibility/ray_caster.h"
 #include "core/visibility/surface_samples.h"
 #include "core/visibility/visibility_rate.h"
@@ -25,49 +24,6 @@ using Clock = std::chrono::steady_clock;
 
 double Seconds(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-// Poisson closes open scenes with a bubble far from the data; keep only
-// triangles over 2 m cells near points, within 2 m of the height range of
-// the 3 x 3 cells around them (the neighbourhood keeps walls, whose
-// triangles fall just beside the cells of the wall points).
-geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh,
-                                  const std::vector<Eigen::Vector3d>& pts) {
-  constexpr double kCell = 2.0, kMargin = 2.0;
-  using Key = std::pair<int64_t, int64_t>;
-  std::map<Key, std::pair<double, double>> range;
-  for (const auto& p : pts) {
-    const Key key{static_cast<int64_t>(std::floor(p.x() / kCell)),
-                  static_cast<int64_t>(std::floor(p.y() / kCell))};
-    auto [it, inserted] = range.emplace(key, std::make_pair(p.z(), p.z()));
-    if (!inserted) {
-      it->second.first = std::min(it->second.first, p.z());
-      it->second.second = std::max(it->second.second, p.z());
-    }
-  }
-  geometry::TriangleMesh out;
-  out.vertices = mesh.vertices;
-  for (const auto& t : mesh.triangles) {
-    const Eigen::Vector3d c = (mesh.vertices[static_cast<size_t>(t[0])] +
-                               mesh.vertices[static_cast<size_t>(t[1])] +
-                               mesh.vertices[static_cast<size_t>(t[2])]) /
-                              3.0;
-    const int64_t ci = static_cast<int64_t>(std::floor(c.x() / kCell)),
-                  cj = static_cast<int64_t>(std::floor(c.y() / kCell));
-    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
-    for (int64_t dj = -1; dj <= 1; ++dj) {
-      for (int64_t di = -1; di <= 1; ++di) {
-        const auto it = range.find({ci + di, cj + dj});
-        if (it == range.end()) continue;
-        lo = std::min(lo, it->second.first);
-        hi = std::max(hi, it->second.second);
-      }
-    }
-    if (!std::isfinite(lo) || c.z() < lo - kMargin || c.z() > hi + kMargin)
-      continue;
-    out.triangles.push_back(t);
-  }
-  return out;
 }
 
 bool InAnyRoi(const std::vector<const std::vector<geometry::Ring2>*>& regions,
@@ -139,34 +95,13 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
   // Scene surface (2.3) and its dilation for collision checks (2.5).
-  progress.Report("surface", 0.0, "normals");
-  ASSIGN_OR_RETURN(const auto normals,
-                   pcl_adapter::EstimateNormals(cloud.points, 12));
-  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-  progress.Report("surface", 0.3, "Poisson reconstruction");
   ASSIGN_OR_RETURN(
-      const auto raw_scene,
-      pcl_adapter::PoissonSurface(cloud.points, normals, params.poisson_depth));
-  const geometry::TriangleMesh scene = TrimToData(raw_scene, cloud.points);
-  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-  progress.Report("surface", 0.6, "dilation");
-  std::vector<Eigen::Vector3d> vnormals;
-  std::vector<Eigen::Vector3d> shifted =
-      routing::OffsetVertices(scene, params.safety_distance_m, &vnormals);
-  // Poisson meshes of terrain face up: if the normals came out inward, flip
-  // them and shift the other way.
-  double up = 0;
-  for (const auto& n : vnormals) up += n.z();
-  if (up < 0) {
-    for (size_t i = 0; i < vnormals.size(); ++i) {
-      vnormals[i] = -vnormals[i];
-      shifted[i] = scene.vertices[i] + params.safety_distance_m * vnormals[i];
-    }
-  }
-  ASSIGN_OR_RETURN(
-      const auto raw_dilated,
-      pcl_adapter::PoissonSurface(shifted, vnormals, params.poisson_depth));
-  const geometry::TriangleMesh dilated = TrimToData(raw_dilated, shifted);
+      const SceneSurface surface,
+      BuildSceneSurface(cloud, params.surface, params.safety_distance_m, cancel,
+                        progress));
+  const geometry::TriangleMesh& scene = surface.scene;
+  const geometry::TriangleMesh& dilated = surface.dilated;
+  const PointNormals& normals = surface.normals;
   ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
   ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
   progress.Report("surface", 1.0,
@@ -209,7 +144,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     point_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
       if (!in_cluster(cloud.points[i])) return;
       rp.push_back(cloud.points[i]);
-      rn.push_back(normals[i]);
+      rn.push_back(normals.At(i));
     });
     const auto cells = viewpoints::OrientCells(rp, rn, {}, params.inclined);
     // Surface samples of the scene mesh in the region.

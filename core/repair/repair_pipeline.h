@@ -23,6 +23,7 @@
 #include "core/geometry/point_cloud.h"
 #include "core/io/cityjson_reader.h"
 #include "core/mission/mission.h"
+#include "core/repair/scene_surface.h"
 #include "core/routing/obstacle_avoidance.h"
 #include "core/routing/route_planner.h"
 #include "core/viewpoints/densify.h"
@@ -42,9 +43,9 @@ struct RepairParams {
   // Surface points per m^2 resampled on the scene mesh for the visibility
   // test.
   double surface_density = 4.0;
-  // Scene surface: Poisson reconstruction depth, and the safety distance by
-  // which it is dilated for collision checks, metres.
-  int poisson_depth = 8;
+  // Scene surface (its method, raster and Poisson options), and the safety
+  // distance by which it is dilated for collision checks, metres.
+  SurfaceParams surface;
   double safety_distance_m = 5.0;
   // Route: without takeoff a closed tour through the viewpoints.
   std::optional<Eigen::Vector3d> takeoff;
@@ -76,10 +77,7 @@ struct RepairParams {
               .min = 0.1,
               .max = 100,
               .help = "surface samples per m^2 for the visibility test"});
-    v.Int("poisson_depth", poisson_depth,
-          {.min = 6,
-           .max = 11,
-           .help = "Poisson reconstruction depth of the scene"});
+    surface.VisitParams(v);
     v.Double("safety_distance_m", safety_distance_m,
              {.unit = "m",
               .min = 0.5,

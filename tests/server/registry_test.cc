@@ -132,7 +132,7 @@ TEST(ParamsFromProto, MapsEnumsUnitsAndNamesBadFields) {
   EXPECT_EQ(o->tsp.seed, 0u);
   ASSERT_TRUE(o->takeoff.has_value());
   EXPECT_EQ(o->takeoff->x(), 1);
-  EXPECT_EQ(o->poisson_depth, 8);  // the default
+  EXPECT_EQ(o->surface.poisson_depth, 8);  // the default
   EXPECT_EQ(o->detection.cell_size_m, 0.5);
 
   p.set_gsd_m(-1);

@@ -96,7 +96,7 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
     if (!inside) cloud.Add(p, 2);
   }
   RepairParams params;
-  params.poisson_depth = 8;
+  params.surface.poisson_depth = 8;
   params.safety_distance_m = 5;
   NullProgressSink sink;
   auto r = RunRepair(*model, cloud, "LOCAL", params, NeverCancelled(), sink);

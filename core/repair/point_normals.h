@@ -1,0 +1,54 @@
+#pragma once
+
+// Unit normals of LiDAR points by a plane fit to each point's k nearest
+// neighbours (3D Euclidean, the point itself included: what
+// pcl::NormalEstimation with setKSearch(k) computes), found in the plan
+// raster the DSM is built from instead of a kd-tree over every return,
+// and computed only for the points a caller asks about (the inclined-roof
+// cells of paper 000 sec. 2.2 need the roof points of the clusters, a
+// small fraction of the cloud).
+//
+// Orientation: up (+z), since airborne LiDAR sees surfaces from above;
+// near-vertical normals (|n_z| <= 0.5, walls) point towards the lower side
+// of the scene's height field `wall_probe_m` away on either side (the roof
+// behind a wall is inside, the street in front of it lower). A point whose
+// neighbourhood is degenerate (fewer than 3 neighbours, all collinear) gets
+// (0, 0, 1).
+//
+// Ownership: holds a pointer to the cloud's positions, which must outlive
+// it, and a copy of the height field. Thread safety: immutable after
+// construction; At() may be called from many threads.
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <vector>
+
+#include "absl/status/statusor.h"
+#include "core/repair/height_field.h"
+
+namespace vantage::repair {
+
+class PointNormals {
+ public:
+  // Buckets the points with use[i] (all if `use` is empty) into the cells
+  // of `surface` (the filled DSM: its grid for the neighbour search, its
+  // heights for wall orientation). InvalidArgument for k < 3.
+  static absl::StatusOr<PointNormals> Create(
+      const std::vector<Eigen::Vector3d>& points, const std::vector<bool>& use,
+      HeightField surface, int k, double wall_probe_m);
+
+  // The normal of points[i] (any i < points.size(), bucketed or not).
+  Eigen::Vector3d At(size_t i) const;
+
+  PointNormals() = default;
+
+ private:
+  const std::vector<Eigen::Vector3d>* points_ = nullptr;
+  HeightField surface_;
+  int k_ = 12;
+  double wall_probe_m_ = 2.0;
+  std::vector<uint32_t> start_;  // CSR over surface_ cells
+  std::vector<uint32_t> ids_;
+};
+
+}  // namespace vantage::repair
