@@ -1,34 +1,131 @@
 // End-to-end `repair` scenario benchmark: stage times and peak memory on the
 // real Delft sample and on synthetic districts of N buildings (LoD2 roofs of
 // the 3D BAG sample tiled on a 25 m grid, an AHN-like LiDAR sampled from
-// them, every 4th roof with a planted +1 m error). One scenario per process,
-// so peak RSS is that scenario's:
-//   repair_bench --real | --buildings N [--depth D]
+// them, every 4th roof with a planted +1 m error), or of a given area at
+// 15 points/m^2 (1,000 buildings per km^2). One scenario per process, so
+// peak RSS is that scenario's (and the Poisson child's, reported apart):
+//   repair_bench --real [FILE.las] | --buildings N | --district-km2 A
+//                [--surface dsm|poisson] [--depth D] [--dsm-cell M]
+// Every scenario also reports the scene surface (triangles of the scene and
+// dilated meshes) and the flight's minimum clearance to the non-ground
+// LiDAR returns, measured on the raw points (a bucket grid and exact
+// point-segment distances), not through the meshes.
 // Also: --detours, the ray-scan detour vs OMPL on the tall-building scene.
 
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <map>
 #include <random>
 #include <string>
 
+#include "core/geometry/grid_index.h"
 #include "core/geometry/sampling.h"
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
 #include "core/ompl_planner/ompl_planner.h"
+#include "core/pcl_adapter/pcl_adapter.h"
 #include "core/repair/repair_pipeline.h"
+#include "core/repair/scene_surface.h"
 #include "core/routing/obstacle_avoidance.h"
+#include "core/viewpoints/inclined_roofs.h"
 
 using namespace vantage;
 
 namespace {
 
-double PeakRssMb() {
+double PeakRssMb(int who = RUSAGE_SELF) {
   rusage ru{};
-  getrusage(RUSAGE_SELF, &ru);
+  getrusage(who, &ru);
   return static_cast<double>(ru.ru_maxrss) / 1024.0;
+}
+
+// CPU seconds of this process and its reaped children (the Poisson
+// child): the machine is shared, so wall times vary with its load.
+double CpuSeconds() {
+  double s = 0;
+  for (const int who : {RUSAGE_SELF, RUSAGE_CHILDREN}) {
+    rusage ru{};
+    getrusage(who, &ru);
+    s += static_cast<double>(ru.ru_utime.tv_sec + ru.ru_stime.tv_sec) +
+         1e-6 * static_cast<double>(ru.ru_utime.tv_usec + ru.ru_stime.tv_usec);
+  }
+  return s;
+}
+
+double Since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+      .count();
+}
+
+// Remembers the last message of the surface stage (its triangle counts).
+class SurfaceSink final : public ProgressSink {
+ public:
+  void Report(std::string_view stage, double fraction,
+              std::string_view message) override {
+    if (stage == "surface" && fraction >= 1.0) surface = message;
+  }
+  std::string surface;
+};
+
+// Distance from p to the segment a-b, metres.
+double SegmentDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                       const Eigen::Vector3d& b) {
+  const Eigen::Vector3d d = b - a;
+  const double len2 = d.squaredNorm();
+  const double t = len2 > 0 ? std::clamp((p - a).dot(d) / len2, 0.0, 1.0) : 0;
+  return (a + t * d - p).norm();
+}
+
+// The flight's minimum distance to the LiDAR returns that are neither
+// ground (2) nor noise (7, 18), capped at `cap` metres (nothing closer).
+// Independent of the meshes: every return within `cap` of a leg's plan
+// projection is tested exactly.
+struct Clearance {
+  double min_m = 0;
+  int legs = 0, legs_below = 0;  // legs closer than the safety distance
+};
+Clearance FlightClearance(const mission::Mission& m,
+                          const geometry::PointCloud& cloud, double safety_m,
+                          double cap) {
+  constexpr double kBucket = 4.0;
+  std::vector<Eigen::Vector3d> obstacles;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    const uint8_t c = cloud.classification[i];
+    if (c != 2 && c != 7 && c != 18) obstacles.push_back(cloud.points[i]);
+  }
+  const geometry::GridIndex2 index(obstacles, kBucket);
+  Clearance out;
+  out.min_m = cap;
+  std::vector<Eigen::Vector3d> path;
+  for (const auto& w : m.waypoints) path.push_back(w.position);
+  if (m.closed && path.size() > 1) path.push_back(path.front());
+  for (size_t i = 1; i < path.size(); ++i) {
+    const Eigen::Vector3d &a = path[i - 1], &b = path[i];
+    double leg = cap;
+    // Walk the leg in bucket-sized steps; query the box around each step.
+    const double len = (b - a).head<2>().norm();
+    const int steps = std::max(1, static_cast<int>(std::ceil(len / kBucket)));
+    std::vector<uint32_t> seen;
+    for (int k = 0; k <= steps; ++k) {
+      const Eigen::Vector2d c =
+          (a + (b - a) * (static_cast<double>(k) / steps)).head<2>();
+      const Eigen::Vector2d r(cap + kBucket, cap + kBucket);
+      index.ForEachNear(c - r, c + r, [&](uint32_t j) { seen.push_back(j); });
+    }
+    std::sort(seen.begin(), seen.end());
+    seen.erase(std::unique(seen.begin(), seen.end()), seen.end());
+    for (const uint32_t j : seen)
+      leg = std::min(leg, SegmentDistance(obstacles[j], a, b));
+    ++out.legs;
+    out.legs_below += leg < safety_m;
+    out.min_m = std::min(out.min_m, leg);
+  }
+  return out;
 }
 
 std::string Shared(const std::string& rel) {
@@ -36,39 +133,47 @@ std::string Shared(const std::string& rel) {
 }
 
 void Report(const char* name, size_t buildings, size_t points,
-            const repair::RepairResult& r, double total) {
+            const repair::RepairResult& r, double total,
+            const repair::RepairParams& p, const std::string& surface,
+            const geometry::PointCloud& cloud) {
+  const Clearance c =
+      FlightClearance(r.mission, cloud, p.safety_distance_m, 50.0);
+  std::printf(
+      "%-10s surface %s: %s | flight clearance to non-ground returns: "
+      "min %.2f m, %d of %d legs under the %.1f m safety distance\n",
+      name,
+      p.surface.method == repair::SurfaceParams::Method::kDsm ? "dsm"
+                                                              : "poisson",
+      surface.c_str(), c.min_m, c.legs_below, c.legs, p.safety_distance_m);
   std::printf(
       "%-10s buildings %5zu points %8zu | rois %4zu clusters %3zu viewpoints "
       "%5zu | route local %.0f m "
-      "(%.2f s) ga %.0f m (%.2f s) | detoured legs %d | total %.1f s peak %.0f "
-      "MB |",
+      "(%.2f s) ga %.0f m (%.2f s) | detoured legs %d | total %.1f s (cpu "
+      "%.1f s) peak %.0f MB (Poisson child %.0f MB) |",
       name, buildings, points, r.detection.rois.size(), r.clusters.size(),
       r.viewpoints.size(), r.local_search_length_m, r.local_search_time_s,
       r.ga_length_m, r.ga_time_s, r.avoidance.colliding_legs, total,
-      PeakRssMb());
+      CpuSeconds(), PeakRssMb(), PeakRssMb(RUSAGE_CHILDREN));
   for (const auto& [stage, s] : r.stage_seconds)
     std::printf(" %s %.2f", stage.c_str(), s);
   std::printf("\n");
 }
 
-int RunReal(int depth) {
-  auto m = io::ReadCityJsonFile(Shared("ahn3-delft/delft_lod1.city.json"));
-  auto c =
-      io::ReadLasFile(Shared("ahn3-delft/ahn3_crop_84880_447480_100m.las"));
-  if (!m.ok() || !c.ok()) return 1;
-  repair::RepairParams p;
-  p.surface.poisson_depth = depth;
+int Run(const char* name, const io::CityModel& model,
+        const geometry::PointCloud& cloud, const std::string& crs,
+        repair::RepairParams p, bool table) {
   p.ga.time_budget_s = 30;
-  NullProgressSink sink;
+  SurfaceSink sink;
   const auto t0 = std::chrono::steady_clock::now();
-  auto r = repair::RunRepair(*m, *c, "EPSG:7415", p, NeverCancelled(), sink);
+  auto r = repair::RunRepair(model, cloud, crs, p, NeverCancelled(), sink);
+  const double total = Since(t0);
   if (!r.ok()) {
     std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
     return 1;
   }
-  Report("delft", m->buildings.size(), c->size(), *r,
-         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-             .count());
+  Report(name, model.buildings.size(), cloud.size(), *r, total, p, sink.surface,
+         cloud);
+  if (!table) return 0;
   for (const auto& row : r->table) {
     std::printf(
         "  cluster %d: %zu ROIs, relative height %.1f m, overlap %.0f %%, %d "
@@ -80,23 +185,39 @@ int RunReal(int depth) {
   return 0;
 }
 
-int RunSynthetic(int n, int depth) {
+int RunReal(const std::string& las, const repair::RepairParams& p) {
+  auto m = io::ReadCityJsonFile(Shared("ahn3-delft/delft_lod1.city.json"));
+  const auto t0 = std::chrono::steady_clock::now();
+  auto c = io::ReadLasFile(Shared("ahn3-delft/" + las));
+  if (!m.ok() || !c.ok()) return 1;
+  std::printf("delft      read %s: %zu points in %.2f s\n", las.c_str(),
+              c->size(), Since(t0));
+  return Run("delft", *m, *c, "EPSG:7415", p, true);
+}
+
+// `n` buildings of the 3D BAG sample on a grid of `spacing` metres; roofs
+// sampled at `density` points/m^2 and ground (outside the footprints' boxes)
+// at `ground_density`; every 4th roof with a planted +1 m error.
+int RunSynthetic(const char* name, int n, double spacing, double density,
+                 double ground_density, const repair::RepairParams& p) {
   auto tmpl = io::ReadCityJsonFile(Shared("lod2/multi_lod_3dbag.city.json"));
   if (!tmpl.ok()) return 1;
+  const auto t0 = std::chrono::steady_clock::now();
   io::CityModel model;
   const int side = static_cast<int>(std::ceil(std::sqrt(n)));
   std::mt19937_64 rng(42);
   geometry::PointCloud cloud;
+  std::vector<Eigen::Vector2d> lo, hi;  // footprint boxes
   for (int i = 0; i < n; ++i) {
     io::CityBuilding b =
         tmpl->buildings[static_cast<size_t>(i) % tmpl->buildings.size()];
     const Eigen::Vector3d shift =
-        Eigen::Vector3d((i % side) * 25.0, (i / side) * 25.0, 0) -
+        Eigen::Vector3d((i % side) * spacing, (i / side) * spacing, 0) -
         Eigen::Vector3d(b.bbox.min.x(), b.bbox.min.y(), 0);
     b.id += "-" + std::to_string(i);
     for (auto& f : b.faces) {
       for (auto& ring : f.polygon) {
-        for (auto& p : ring) p += shift;
+        for (auto& q : ring) q += shift;
       }
     }
     for (auto& v : b.mesh.vertices) v += shift;
@@ -107,11 +228,13 @@ int RunSynthetic(int n, int depth) {
       roof[t] = b.faces[static_cast<size_t>(b.face_of_triangle[t])].type ==
                 io::SurfaceType::kRoof;
     const Eigen::Vector2d c = 0.5 * (b.bbox.min + b.bbox.max).head<2>();
-    for (auto p : geometry::SampleTriangles(b.mesh, roof, 12.0, 0.03, rng)) {
-      if (i % 4 == 0 && (p.head<2>() - c).norm() < 2.0)
-        p.z() += 1.0;  // planted error
-      cloud.Add(p, 6);
+    for (auto q : geometry::SampleTriangles(b.mesh, roof, density, 0.03, rng)) {
+      if (i % 4 == 0 && (q.head<2>() - c).norm() < 2.0)
+        q.z() += 1.0;  // planted error
+      cloud.Add(q, 6);
     }
+    lo.push_back(b.bbox.min.head<2>());
+    hi.push_back(b.bbox.max.head<2>());
     model.bbox.Extend(b.bbox.min);
     model.bbox.Extend(b.bbox.max);
     model.buildings.push_back(std::move(b));
@@ -122,22 +245,106 @@ int RunSynthetic(int n, int depth) {
                                             model.bbox.max.y() + 10);
   const double area = (model.bbox.max.x() - model.bbox.min.x() + 20) *
                       (model.bbox.max.y() - model.bbox.min.y() + 20);
-  for (int k = 0; k < static_cast<int>(area); ++k)
-    cloud.Add({ux(rng), uy(rng), model.bbox.min.z()}, 2);
-  repair::RepairParams p;
-  p.surface.poisson_depth = depth;
-  p.ga.time_budget_s = 30;
-  NullProgressSink sink;
-  const auto t0 = std::chrono::steady_clock::now();
-  auto r =
-      repair::RunRepair(model, cloud, "EPSG:28992", p, NeverCancelled(), sink);
-  if (!r.ok()) {
-    std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
-    return 1;
+  const geometry::GridIndex2 boxes(
+      [&] {
+        std::vector<Eigen::Vector3d> c;
+        for (size_t k = 0; k < lo.size(); ++k)
+          c.emplace_back(0.5 * (lo[k].x() + hi[k].x()),
+                         0.5 * (lo[k].y() + hi[k].y()), 0);
+        return c;
+      }(),
+      spacing);
+  for (long k = 0; k < static_cast<long>(area * ground_density); ++k) {
+    const Eigen::Vector3d q(ux(rng), uy(rng), model.bbox.min.z());
+    bool inside = false;
+    boxes.ForEachNear(q.head<2>() - Eigen::Vector2d(spacing, spacing),
+                      q.head<2>() + Eigen::Vector2d(spacing, spacing),
+                      [&](uint32_t b) {
+                        inside |= (q.head<2>().array() > lo[b].array()).all() &&
+                                  (q.head<2>().array() < hi[b].array()).all();
+                      });
+    if (!inside) cloud.Add(q, 2);
   }
-  Report("synthetic", model.buildings.size(), cloud.size(), *r,
-         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
-             .count());
+  std::printf("%-10s generated %zu points over %.2f km^2 in %.1f s\n", name,
+              cloud.size(), area / 1e6, Since(t0));
+  return Run(name, model, cloud, "EPSG:28992", p, false);
+}
+
+// Inclined-roof cells (paper 000 sec. 2.2) of the Delft crop from PCL's
+// kNN normals over every return (before) and from the raster kNN normals
+// of the scene surface (now), on the building and unclassified returns.
+int RunNormals(const std::string& las) {
+  auto c = io::ReadLasFile(Shared("ahn3-delft/" + las));
+  if (!c.ok()) return 1;
+  auto t0 = std::chrono::steady_clock::now();
+  auto pcl = pcl_adapter::EstimateNormals(c->points, 12);
+  const double t_pcl = Since(t0);
+  NullProgressSink sink;
+  repair::SurfaceParams sp;
+  auto surface = repair::BuildSceneSurface(*c, sp, 5.0, NeverCancelled(), sink);
+  if (!pcl.ok() || !surface.ok()) return 1;
+  std::vector<Eigen::Vector3d> pts, ours, theirs;
+  std::vector<double> angles;
+  t0 = std::chrono::steady_clock::now();
+  for (size_t i = 0; i < c->size(); ++i) {
+    const uint8_t cls = c->classification[i];
+    if (cls != 1 && cls != 6) continue;
+    pts.push_back(c->points[i]);
+    ours.push_back(surface->normals.At(i));
+  }
+  const double t_ours = Since(t0);
+  for (size_t i = 0, k = 0; i < c->size(); ++i) {
+    const uint8_t cls = c->classification[i];
+    if (cls != 1 && cls != 6) continue;
+    theirs.push_back((*pcl)[i]);
+    angles.push_back(
+        std::acos(std::clamp(ours[k++].dot(theirs.back()), -1.0, 1.0)) * 180 /
+        M_PI);
+  }
+  std::sort(angles.begin(), angles.end());
+  const auto below = [&](double deg) {
+    return 100.0 *
+           static_cast<double>(
+               std::lower_bound(angles.begin(), angles.end(), deg) -
+               angles.begin()) /
+           static_cast<double>(angles.size());
+  };
+  viewpoints::InclinedRoofParams ip;
+  const auto a = viewpoints::OrientCells(pts, ours, {}, ip);
+  const auto b = viewpoints::OrientCells(pts, theirs, {}, ip);
+  // Cells by plan index (OrientCells drops cells of too few up-facing
+  // points, so the two lists need not align).
+  std::map<std::pair<long, long>, const viewpoints::OrientedCell*> by_key;
+  const auto key = [&](const viewpoints::OrientedCell& cell) {
+    return std::make_pair(
+        std::lround(std::floor(cell.center.x() / ip.cell_size_m)),
+        std::lround(std::floor(cell.center.y() / ip.cell_size_m)));
+  };
+  for (const auto& cell : b) by_key[key(cell)] = &cell;
+  int common = 0, same = 0, steep_a = 0, steep_b = 0, steep_both = 0;
+  for (const auto& cell : b)
+    steep_b += cell.inclination_rad > ip.min_inclination_rad;
+  for (const auto& cell : a) {
+    const bool sa = cell.inclination_rad > ip.min_inclination_rad;
+    steep_a += sa;
+    const auto it = by_key.find(key(cell));
+    if (it == by_key.end()) continue;
+    ++common;
+    same += cell.elevation_bin == it->second->elevation_bin &&
+            cell.azimuth_bin == it->second->azimuth_bin;
+    steep_both += sa && it->second->inclination_rad > ip.min_inclination_rad;
+  }
+  std::printf(
+      "normals %s: %zu building/unclassified points; PCL kNN over all %zu "
+      "returns %.2f s, raster kNN over the subset %.2f s; angle to PCL: "
+      "median %.2f deg, %.1f %% < 1 deg, %.1f %% < 5 deg\n",
+      las.c_str(), pts.size(), c->size(), t_pcl, t_ours,
+      angles[angles.size() / 2], below(1), below(5));
+  std::printf(
+      "  1 x 1 m cells: %zu (PCL %zu, %d in both), same hemisphere bin %.1f "
+      "%%; steep (> 60 deg) cells: raster %d, PCL %d, both %d\n",
+      a.size(), b.size(), common, 100.0 * same / std::max(common, 1), steep_a,
+      steep_b, steep_both);
   return 0;
 }
 
@@ -188,20 +395,42 @@ int RunDetours() {
 }  // namespace
 
 int main(int argc, char** argv) {
-  int depth = 8;
-  for (int i = 1; i < argc; ++i) {
-    if (std::string(argv[i]) == "--depth" && i + 1 < argc)
-      depth = std::atoi(argv[++i]);
+  repair::RepairParams p;
+  for (int i = 1; i + 1 < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--depth") p.surface.poisson_depth = std::atoi(argv[i + 1]);
+    if (a == "--dsm-cell") p.surface.dsm_cell_m = std::atof(argv[i + 1]);
+    if (a == "--surface")
+      p.surface.method = std::string(argv[i + 1]) == "poisson"
+                             ? repair::SurfaceParams::Method::kPoisson
+                             : repair::SurfaceParams::Method::kDsm;
   }
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--real") return RunReal(depth);
-    if (a == "--buildings" && i + 1 < argc)
-      return RunSynthetic(std::atoi(argv[i + 1]), depth);
+    const bool has_value = i + 1 < argc && argv[i + 1][0] != '-';
+    if (a == "--real")
+      return RunReal(
+          has_value ? argv[i + 1] : "ahn3_crop_84880_447480_100m.las", p);
+    // The existing scenarios: 25 m grid, roofs 12 pts/m^2, ground 1/m^2.
+    if (a == "--buildings" && has_value)
+      return RunSynthetic("synthetic", std::atoi(argv[i + 1]), 25.0, 12.0, 1.0,
+                          p);
+    // A district of the given area at 15 pts/m^2 (roofs and ground alike),
+    // 1,000 buildings per km^2.
+    if (a == "--district-km2" && has_value) {
+      const double km2 = std::atof(argv[i + 1]);
+      const int n = std::max(1, static_cast<int>(std::lround(1000 * km2)));
+      return RunSynthetic("district", n, 1000.0 / std::sqrt(1000.0), 15.0, 15.0,
+                          p);
+    }
     if (a == "--detours") return RunDetours();
+    if (a == "--normals")
+      return RunNormals(has_value ? argv[i + 1]
+                                  : "ahn3_crop_84880_447480_100m.las");
   }
-  std::fprintf(
-      stderr,
-      "usage: repair_bench --real | --buildings N | --detours [--depth D]\n");
+  std::fprintf(stderr,
+               "usage: repair_bench --real [FILE.las] | --buildings N | "
+               "--district-km2 A | --normals [FILE.las] | --detours "
+               "[--surface dsm|poisson] [--depth D] [--dsm-cell M]\n");
   return 2;
 }

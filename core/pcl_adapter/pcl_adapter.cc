@@ -8,6 +8,7 @@
 #include <pcl/surface/poisson.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -207,6 +208,7 @@ absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
   if (::pipe2(fds, O_CLOEXEC) != 0)
     return absl::InternalError(StrCat("pipe: ", std::strerror(errno)));
   std::fflush(nullptr);  // the child must not flush our buffers again
+  const pid_t parent = ::getpid();
   const pid_t pid = ::fork();
   if (pid < 0) {
     ::close(fds[0]);
@@ -214,6 +216,10 @@ absl::StatusOr<geometry::TriangleMesh> PoissonSurface(
     return absl::InternalError(StrCat("fork: ", std::strerror(errno)));
   }
   if (pid == 0) {
+    // Die with the caller's thread (a crashed or killed server leaves no
+    // reconstruction running).
+    ::prctl(PR_SET_PDEATHSIG, SIGKILL);
+    if (::getppid() != parent) ::_exit(1);
     ::close(fds[0]);
     PoissonChild(fds[1], cloud, depth);
   }

@@ -136,7 +136,8 @@ absl::Status FillEmpty(HeightField& grid, FillRule rule,
 
 absl::StatusOr<HeightField> DilateByBall(const HeightField& grid, double r,
                                          const CancelToken& cancel) {
-  if (!(r > 0)) return absl::InvalidArgumentError("dilation radius must be > 0");
+  if (!(r > 0))
+    return absl::InvalidArgumentError("dilation radius must be > 0");
   struct Offset {
     int di, dj;
     double bonus;
@@ -249,11 +250,10 @@ absl::StatusOr<geometry::TriangleMesh> MeshHeightField(
     return vid[4 * corner(i + dx, j + dy) + (1 - dx) + 2 * (1 - dy)];
   };
   const auto add = [&](int p, int q, int r, const Eigen::Vector3d& facing) {
-    const Eigen::Vector3d n =
-        (mesh.vertices[static_cast<size_t>(q)] -
-         mesh.vertices[static_cast<size_t>(p)])
-            .cross(mesh.vertices[static_cast<size_t>(r)] -
-                   mesh.vertices[static_cast<size_t>(p)]);
+    const Eigen::Vector3d n = (mesh.vertices[static_cast<size_t>(q)] -
+                               mesh.vertices[static_cast<size_t>(p)])
+                                  .cross(mesh.vertices[static_cast<size_t>(r)] -
+                                         mesh.vertices[static_cast<size_t>(p)]);
     if (n.squaredNorm() < 1e-18) return;  // degenerate
     if (n.dot(facing) < 0) std::swap(q, r);
     mesh.triangles.emplace_back(p, q, r);
@@ -263,7 +263,9 @@ absl::StatusOr<geometry::TriangleMesh> MeshHeightField(
   const auto wall = [&](int a1, int a2, int b1, int b2,
                         const Eigen::Vector3d& a_to_b) {
     if (a1 == b1 && a2 == b2) return;
-    const auto z = [&](int id) { return mesh.vertices[static_cast<size_t>(id)].z(); };
+    const auto z = [&](int id) {
+      return mesh.vertices[static_cast<size_t>(id)].z();
+    };
     const Eigen::Vector3d facing =
         z(a1) + z(a2) > z(b1) + z(b2) ? a_to_b : Eigen::Vector3d(-a_to_b);
     if (a1 == b1) {
@@ -290,11 +292,11 @@ absl::StatusOr<geometry::TriangleMesh> MeshHeightField(
       add(v00, v10, v11, up);
       add(v00, v11, v01, up);
       if (i + 1 < nx)
-        wall(v(i, j, 1, 0), v(i, j, 1, 1), v(i + 1, j, 0, 0),
-             v(i + 1, j, 0, 1), ex);
+        wall(v(i, j, 1, 0), v(i, j, 1, 1), v(i + 1, j, 0, 0), v(i + 1, j, 0, 1),
+             ex);
       if (j + 1 < ny)
-        wall(v(i, j, 0, 1), v(i, j, 1, 1), v(i, j + 1, 0, 0),
-             v(i, j + 1, 1, 0), ey);
+        wall(v(i, j, 0, 1), v(i, j, 1, 1), v(i, j + 1, 0, 0), v(i, j + 1, 1, 0),
+             ey);
     }
   }
   // Skirt: the border edges down to below the lowest cell.

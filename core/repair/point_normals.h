@@ -11,12 +11,14 @@
 // Orientation: up (+z), since airborne LiDAR sees surfaces from above;
 // near-vertical normals (|n_z| <= 0.5, walls) point towards the lower side
 // of the scene's height field `wall_probe_m` away on either side (the roof
-// behind a wall is inside, the street in front of it lower). A point whose
-// neighbourhood is degenerate (fewer than 3 neighbours, all collinear) gets
-// (0, 0, 1).
+// behind a wall is inside, the street in front of it lower); that height
+// field is the max z of the points in 1 m columns, empty columns lowest
+// (the rule of pcl_adapter::EstimateNormals, so both orient alike). A point
+// whose neighbourhood is degenerate (fewer than 3 neighbours, all collinear)
+// gets (0, 0, 1).
 //
 // Ownership: holds a pointer to the cloud's positions, which must outlive
-// it, and a copy of the height field. Thread safety: immutable after
+// it. Thread safety: immutable after
 // construction; At() may be called from many threads.
 
 #include <Eigen/Core>
@@ -31,11 +33,11 @@ namespace vantage::repair {
 class PointNormals {
  public:
   // Buckets the points with use[i] (all if `use` is empty) into the cells
-  // of `surface` (the filled DSM: its grid for the neighbour search, its
-  // heights for wall orientation). InvalidArgument for k < 3.
+  // of `grid` (the DSM's raster; only its geometry is used) for the
+  // neighbour search. InvalidArgument for k < 3 or an empty grid.
   static absl::StatusOr<PointNormals> Create(
       const std::vector<Eigen::Vector3d>& points, const std::vector<bool>& use,
-      HeightField surface, int k, double wall_probe_m);
+      const HeightField& grid, int k, double wall_probe_m);
 
   // The normal of points[i] (any i < points.size(), bucketed or not).
   Eigen::Vector3d At(size_t i) const;
@@ -44,7 +46,8 @@ class PointNormals {
 
  private:
   const std::vector<Eigen::Vector3d>* points_ = nullptr;
-  HeightField surface_;
+  HeightField grid_;  // bucket geometry (no heights)
+  HeightField top_;   // 1 m max-z columns for wall orientation
   int k_ = 12;
   double wall_probe_m_ = 2.0;
   std::vector<uint32_t> start_;  // CSR over surface_ cells

@@ -43,9 +43,8 @@ absl::Status BuildDsm(const geometry::PointCloud& cloud,
   progress.Report("surface", 0.5, "dilation");
   // The dilated raster is padded by r so the dilation of the outermost
   // points is inside it.
-  ASSIGN_OR_RETURN(HeightField g,
-                   EmptyGrid(cloud.points, p.dilated_cell_m,
-                             r + p.dilated_cell_m));
+  ASSIGN_OR_RETURN(HeightField g, EmptyGrid(cloud.points, p.dilated_cell_m,
+                                            r + p.dilated_cell_m));
   RasterizeMax(cloud.points, use, g);
   RETURN_IF_ERROR(FillEmpty(g, FillRule::kMax, cancel));
   ASSIGN_OR_RETURN(const HeightField d, DilateByBall(g, r, cancel));
@@ -65,9 +64,8 @@ absl::Status BuildPoisson(const std::vector<Eigen::Vector3d>& pts,
                    pcl_adapter::EstimateNormals(pts, p.normal_k));
   if (cancel.IsCancelled()) return Cancelled();
   progress.Report("surface", 0.3, "Poisson reconstruction");
-  ASSIGN_OR_RETURN(
-      auto raw, pcl_adapter::PoissonSurface(pts, normals, p.poisson_depth,
-                                            cancel));
+  ASSIGN_OR_RETURN(auto raw, pcl_adapter::PoissonSurface(
+                                 pts, normals, p.poisson_depth, cancel));
   out.scene = TrimToData(raw, pts, p.trim_cell_m, p.trim_margin_m);
   if (out.scene.triangles.empty())
     return absl::InternalError("the trimmed Poisson surface is empty");
@@ -80,8 +78,8 @@ absl::Status BuildPoisson(const std::vector<Eigen::Vector3d>& pts,
   ASSIGN_OR_RETURN(
       auto raw_dilated,
       pcl_adapter::PoissonSurface(shifted, vnormals, p.poisson_depth, cancel));
-  out.dilated = TrimToData(raw_dilated, shifted, p.trim_cell_m,
-                           p.trim_margin_m);
+  out.dilated =
+      TrimToData(raw_dilated, shifted, p.trim_cell_m, p.trim_margin_m);
   if (out.dilated.triangles.empty())
     return absl::InternalError("the trimmed dilated surface is empty");
   OrientOutward(out.dilated);
@@ -109,9 +107,8 @@ absl::StatusOr<SceneSurface> BuildSceneSurface(
     n += use[i];
   }
   if (n < 16)
-    return absl::InvalidArgumentError(
-        StrCat("the scene surface needs at least 16 non-noise points, got ",
-               n));
+    return absl::InvalidArgumentError(StrCat(
+        "the scene surface needs at least 16 non-noise points, got ", n));
   progress.Report("surface", 0.0, "raster");
   ASSIGN_OR_RETURN(HeightField raster,
                    SceneRaster(cloud.points, use, params.dsm_cell_m, cancel));
@@ -123,14 +120,13 @@ absl::StatusOr<SceneSurface> BuildSceneSurface(
     pts.reserve(n);
     for (size_t i = 0; i < cloud.size(); ++i)
       if (use[i]) pts.push_back(cloud.points[i]);
-    RETURN_IF_ERROR(BuildPoisson(pts, params, safety_distance_m, cancel,
-                                 progress, out));
+    RETURN_IF_ERROR(
+        BuildPoisson(pts, params, safety_distance_m, cancel, progress, out));
   }
   if (cancel.IsCancelled()) return Cancelled();
-  ASSIGN_OR_RETURN(out.normals,
-                   PointNormals::Create(cloud.points, use, std::move(raster),
-                                        params.normal_k,
-                                        params.normal_wall_probe_m));
+  ASSIGN_OR_RETURN(out.normals, PointNormals::Create(
+                                    cloud.points, use, raster, params.normal_k,
+                                    params.normal_wall_probe_m));
   return out;
 }
 

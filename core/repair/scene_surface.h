@@ -77,11 +77,9 @@ struct SurfaceParams {
               .min = 0.1,
               .max = 20,
               .help = "wall normals face the lower side this far away"});
-    v.Double("dsm_cell_m", dsm_cell_m,
-             {.unit = "m",
-              .min = 0.1,
-              .max = 10,
-              .help = "dsm: scene raster cell"});
+    v.Double(
+        "dsm_cell_m", dsm_cell_m,
+        {.unit = "m", .min = 0.1, .max = 10, .help = "dsm: scene raster cell"});
     v.Double("dilated_cell_m", dilated_cell_m,
              {.unit = "m",
               .min = 0.1,

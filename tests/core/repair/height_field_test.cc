@@ -21,7 +21,8 @@ absl::StatusOr<HeightField> Raster(const std::vector<Eigen::Vector3d>& pts,
   auto g = EmptyGrid(pts, cell, pad);
   if (!g.ok()) return g.status();
   RasterizeMax(pts, {}, *g);
-  if (auto s = FillEmpty(*g, FillRule::kMax, NeverCancelled()); !s.ok()) return s;
+  if (auto s = FillEmpty(*g, FillRule::kMax, NeverCancelled()); !s.ok())
+    return s;
   return g;
 }
 
@@ -109,7 +110,13 @@ TEST(DilateByBall, ASingleSpikeBecomesASphericalCapNotACone) {
     const double h = d->HeightAt(rho, 0.05);
     EXPECT_GE(h, cap - 1e-9) << rho;
     // Conservative by at most the cell size in plan.
-    EXPECT_LE(h, 10 + std::sqrt(r * r - std::pow(std::max(0.0, rho - 2 * std::sqrt(2.0) * cell), 2)) + 1e-9)
+    EXPECT_LE(
+        h,
+        10 +
+            std::sqrt(
+                r * r -
+                std::pow(std::max(0.0, rho - 2 * std::sqrt(2.0) * cell), 2)) +
+            1e-9)
         << rho;
     if (rho > 0.5) {
       EXPECT_GT(h - cone, 0.2) << rho;
@@ -187,8 +194,11 @@ TEST(EmptyGrid, RefusesHugeRastersAndNonFinitePoints) {
 }
 
 TEST(RasterizeMax, KeepsTheHighestReturnPerCellAndSkipsUnused) {
-  const std::vector<Eigen::Vector3d> pts = {
-      {0.1, 0.1, 1}, {0.2, 0.3, 5}, {0.4, 0.4, 3}, {1.5, 0.5, 2}, {1.6, 0.6, 50}};
+  const std::vector<Eigen::Vector3d> pts = {{0.1, 0.1, 1},
+                                            {0.2, 0.3, 5},
+                                            {0.4, 0.4, 3},
+                                            {1.5, 0.5, 2},
+                                            {1.6, 0.6, 50}};
   auto g = EmptyGrid(pts, 1, 0);
   ASSERT_OK(g);
   RasterizeMax(pts, {true, true, true, true, false}, *g);
@@ -308,9 +318,9 @@ TEST(MeshHeightField, RefusesEmptyCells) {
   HeightField g;
   g.nx = g.ny = 2;
   g.z = {0, 1, std::numeric_limits<double>::quiet_NaN(), 2};
-  EXPECT_THAT(MeshHeightField(g, HeightFieldMeshing::kMaxCorners, 1,
-                              NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(
+      MeshHeightField(g, HeightFieldMeshing::kMaxCorners, 1, NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
 }
 
 }  // namespace

@@ -43,9 +43,10 @@ Scene GableRoofs(const std::vector<double>& pitches_deg, uint64_t seed) {
       const double dx = x - (x0 + width / 2);
       const Eigen::Vector3d n =
           Eigen::Vector3d(dx > 0 ? t : -t, 0, 1).normalized();
-      s.points.push_back(origin +
-                         Eigen::Vector3d(x, y, eave + t * (width / 2 - std::abs(dx))) +
-                         noise(rng) * n);
+      s.points.push_back(
+          origin +
+          Eigen::Vector3d(x, y, eave + t * (width / 2 - std::abs(dx))) +
+          noise(rng) * n);
       s.truth.push_back(n);
       s.roof.push_back(true);
     }
@@ -53,10 +54,22 @@ Scene GableRoofs(const std::vector<double>& pitches_deg, uint64_t seed) {
       const double a = u(rng), z = eave * u(rng);
       Eigen::Vector3d p, n;
       switch (k % 4) {
-        case 0: p = {x0 + width * a, 6, z}; n = {0, -1, 0}; break;
-        case 1: p = {x0 + width * a, 6 + depth, z}; n = {0, 1, 0}; break;
-        case 2: p = {x0, 6 + depth * a, z}; n = {-1, 0, 0}; break;
-        default: p = {x0 + width, 6 + depth * a, z}; n = {1, 0, 0}; break;
+        case 0:
+          p = {x0 + width * a, 6, z};
+          n = {0, -1, 0};
+          break;
+        case 1:
+          p = {x0 + width * a, 6 + depth, z};
+          n = {0, 1, 0};
+          break;
+        case 2:
+          p = {x0, 6 + depth * a, z};
+          n = {-1, 0, 0};
+          break;
+        default:
+          p = {x0 + width, 6 + depth * a, z};
+          n = {1, 0, 0};
+          break;
       }
       s.points.push_back(origin + p + noise(rng) * n);
       s.truth.push_back(n);
@@ -83,8 +96,9 @@ absl::StatusOr<PointNormals> Normals(const std::vector<Eigen::Vector3d>& pts,
   auto g = EmptyGrid(pts, 0.5, 0.5);
   if (!g.ok()) return g.status();
   RasterizeMax(pts, {}, *g);
-  if (auto st = FillEmpty(*g, FillRule::kMax, NeverCancelled()); !st.ok()) return st;
-  return PointNormals::Create(pts, {}, std::move(*g), k, 2.0);
+  if (auto st = FillEmpty(*g, FillRule::kMax, NeverCancelled()); !st.ok())
+    return st;
+  return PointNormals::Create(pts, {}, *g, k, 2.0);
 }
 
 TEST(PointNormals, RecoversPlantedRoofPitchesAndWallSides) {
@@ -93,7 +107,8 @@ TEST(PointNormals, RecoversPlantedRoofPitchesAndWallSides) {
   ASSERT_OK(pn);
   int good = 0, total = 0;
   for (size_t i = 0; i < s.points.size(); ++i) {
-    const double angle = std::acos(std::clamp(pn->At(i).dot(s.truth[i]), -1.0, 1.0));
+    const double angle =
+        std::acos(std::clamp(pn->At(i).dot(s.truth[i]), -1.0, 1.0));
     ++total;
     good += angle < 10 * M_PI / 180;
   }
@@ -140,8 +155,8 @@ TEST(PointNormals, CellOrientationsEqualPclNormals) {
 }
 
 TEST(PointNormals, RefusesSmallKAndHandlesDegenerateNeighbourhoods) {
-  const std::vector<Eigen::Vector3d> line = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0},
-                                             {3, 0, 0}, {4, 0, 0}};
+  const std::vector<Eigen::Vector3d> line = {
+      {0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}, {4, 0, 0}};
   auto g = EmptyGrid(line, 0.5, 0);
   ASSERT_OK(g);
   RasterizeMax(line, {}, *g);

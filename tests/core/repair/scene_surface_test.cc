@@ -38,10 +38,18 @@ geometry::PointCloud BuildingScene(uint64_t seed) {
     const double a = u(rng), z = 8 * u(rng);
     Eigen::Vector3d p;
     switch (k % 4) {
-      case 0: p = {24 + 12 * a, 20, z}; break;
-      case 1: p = {24 + 12 * a, 30, z}; break;
-      case 2: p = {24, 20 + 10 * a, z}; break;
-      default: p = {36, 20 + 10 * a, z}; break;
+      case 0:
+        p = {24 + 12 * a, 20, z};
+        break;
+      case 1:
+        p = {24 + 12 * a, 30, z};
+        break;
+      case 2:
+        p = {24, 20 + 10 * a, z};
+        break;
+      default:
+        p = {36, 20 + 10 * a, z};
+        break;
     }
     c.Add(o + p, geometry::kClassBuilding);
   }
