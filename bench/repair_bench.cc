@@ -21,6 +21,7 @@
 #include <cstdlib>
 #include <map>
 #include <random>
+#include <sstream>
 #include <string>
 
 #include "core/geometry/grid_index.h"
@@ -270,17 +271,91 @@ int RunSynthetic(const char* name, int n, double spacing, double density,
   return Run(name, model, cloud, "EPSG:28992", p, false);
 }
 
+// The scene of tests/core/repair (paper 000 sec. 2.5): two erroneous low
+// roofs with a 60 m tower between them, so legs must pass it; roofs
+// 12 pts/m^2, walls 3, ground 2; 4 x 4 m patches of the low roofs raised.
+int RunTower(const repair::RepairParams& p) {
+  struct B {
+    Eigen::Vector3d lo, hi;
+  };
+  const std::vector<B> boxes = {{{-60, 0, 0}, {-50, 10, 5}},
+                                {{70, 0, 0}, {80, 10, 5}},
+                                {{0, -10, 0}, {20, 20, 60}}};
+  std::string v, o;
+  for (size_t i = 0; i < boxes.size(); ++i) {
+    for (int k = 0; k < 8; ++k) {
+      const auto& b = boxes[i];
+      const bool hx = k == 1 || k == 2 || k == 5 || k == 6;
+      const bool hy = k == 2 || k == 3 || k == 6 || k == 7;
+      v += (i || k ? "," : "") + std::string("[") +
+           std::to_string(hx ? b.hi.x() : b.lo.x()) + "," +
+           std::to_string(hy ? b.hi.y() : b.lo.y()) + "," +
+           std::to_string(k >= 4 ? b.hi.z() : b.lo.z()) + "]";
+    }
+    const int s = static_cast<int>(8 * i);
+    const auto face = [&](int a, int b, int c, int d) {
+      return "[[" + std::to_string(s + a) + "," + std::to_string(s + b) + "," +
+             std::to_string(s + c) + "," + std::to_string(s + d) + "]]";
+    };
+    o += (i ? "," : "") + std::string("\"b") + std::to_string(i) +
+         "\":{\"type\":\"Building\",\"geometry\":[{\"type\":\"Solid\",\"lod\":"
+         "\"2.2\",\"boundaries\":[[" +
+         face(0, 3, 2, 1) + "," + face(4, 5, 6, 7) + "," + face(0, 1, 5, 4) +
+         "," + face(1, 2, 6, 5) + "," + face(2, 3, 7, 6) + "," +
+         face(3, 0, 4, 7) +
+         "]],\"semantics\":{\"surfaces\":[{\"type\":\"GroundSurface\"},{"
+         "\"type\":\"RoofSurface\"},{\"type\":\"WallSurface\"}],\"values\":[["
+         "0,1,2,2,2,2]]}}]}";
+  }
+  std::istringstream in(
+      "{\"type\":\"CityJSON\",\"version\":\"2.0\","
+      "\"vertices\":[" +
+      v + "],\"CityObjects\":{" + o + "}}");
+  auto model = io::ReadCityJson(in);
+  if (!model.ok()) return 1;
+  std::mt19937_64 rng(5);
+  geometry::PointCloud cloud;
+  for (const auto& b : model->buildings) {
+    std::vector<bool> roof(b.mesh.triangles.size()),
+        wall(b.mesh.triangles.size());
+    for (size_t t = 0; t < roof.size(); ++t) {
+      const auto type =
+          b.faces[static_cast<size_t>(b.face_of_triangle[t])].type;
+      roof[t] = type == io::SurfaceType::kRoof;
+      wall[t] = type == io::SurfaceType::kWall;
+    }
+    const Eigen::Vector2d c = 0.5 * (b.bbox.min + b.bbox.max).head<2>();
+    for (auto q : geometry::SampleTriangles(b.mesh, roof, 12.0, 0.03, rng)) {
+      if (b.bbox.max.z() < 10 && (q.head<2>() - c).cwiseAbs().maxCoeff() < 2)
+        q.z() += 1.5;
+      cloud.Add(q, 6);
+    }
+    for (const auto& q :
+         geometry::SampleTriangles(b.mesh, wall, 3.0, 0.03, rng))
+      cloud.Add(q, 6);
+  }
+  std::uniform_real_distribution<double> ux(-100, 120), uy(-40, 50);
+  for (int k = 0; k < 2 * 220 * 90; ++k) {
+    const Eigen::Vector3d q(ux(rng), uy(rng), 0);
+    bool inside = false;
+    for (const auto& b : boxes)
+      inside |= q.x() > b.lo.x() && q.x() < b.hi.x() && q.y() > b.lo.y() &&
+                q.y() < b.hi.y();
+    if (!inside) cloud.Add(q, 2);
+  }
+  return Run("tower", *model, cloud, "LOCAL", p, false);
+}
+
 // Inclined-roof cells (paper 000 sec. 2.2) of the Delft crop from PCL's
 // kNN normals over every return (before) and from the raster kNN normals
 // of the scene surface (now), on the building and unclassified returns.
-int RunNormals(const std::string& las) {
+int RunNormals(const std::string& las, const repair::SurfaceParams& sp) {
   auto c = io::ReadLasFile(Shared("ahn3-delft/" + las));
   if (!c.ok()) return 1;
   auto t0 = std::chrono::steady_clock::now();
   auto pcl = pcl_adapter::EstimateNormals(c->points, 12);
   const double t_pcl = Since(t0);
   NullProgressSink sink;
-  repair::SurfaceParams sp;
   auto surface = repair::BuildSceneSurface(*c, sp, 5.0, NeverCancelled(), sink);
   if (!pcl.ok() || !surface.ok()) return 1;
   std::vector<Eigen::Vector3d> pts, ours, theirs;
@@ -424,13 +499,15 @@ int main(int argc, char** argv) {
                           p);
     }
     if (a == "--detours") return RunDetours();
+    if (a == "--tower") return RunTower(p);
     if (a == "--normals")
-      return RunNormals(has_value ? argv[i + 1]
-                                  : "ahn3_crop_84880_447480_100m.las");
+      return RunNormals(
+          has_value ? argv[i + 1] : "ahn3_crop_84880_447480_100m.las",
+          p.surface);
   }
   std::fprintf(stderr,
                "usage: repair_bench --real [FILE.las] | --buildings N | "
-               "--district-km2 A | --normals [FILE.las] | --detours "
+               "--district-km2 A | --tower | --normals [FILE.las] | --detours "
                "[--surface dsm|poisson] [--depth D] [--dsm-cell M]\n");
   return 2;
 }

@@ -6,8 +6,18 @@ BUILD="${1:-build}"
 mkdir -p out
 "$BUILD/bench/routing_bench" --benchmark_min_time=0.2 | tee out/routing_bench.txt
 "$BUILD/bench/tsplib_gap" --budget "${TSP_BUDGET:-5}" | tee out/tsplib_gap.txt
+# Scene surfaces: dsm (default) and the paper's Poisson side by side; the
+# 1 km^2 district (15 M points) only with dsm (Poisson takes minutes there).
 {
   "$BUILD/bench/repair_bench" --detours
-  "$BUILD/bench/repair_bench" --real
-  for n in 10 100 1000; do "$BUILD/bench/repair_bench" --buildings "$n"; done
+  "$BUILD/bench/repair_bench" --normals
+  "$BUILD/bench/repair_bench" --normals ahn3_cropped_2.las
+  for s in dsm poisson; do
+    "$BUILD/bench/repair_bench" --real --surface "$s"
+    "$BUILD/bench/repair_bench" --real ahn3_cropped_2.las --surface "$s"
+    "$BUILD/bench/repair_bench" --tower --surface "$s"
+    for n in 10 100; do "$BUILD/bench/repair_bench" --buildings "$n" --surface "$s"; done
+  done
+  "$BUILD/bench/repair_bench" --buildings 1000
+  for a in 0.25 1; do "$BUILD/bench/repair_bench" --district-km2 "$a"; done
 } | tee out/repair_bench.txt

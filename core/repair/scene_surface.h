@@ -45,12 +45,17 @@ struct SurfaceParams {
   // A near-vertical normal points to the lower side of the height field
   // this far away on either side, metres.
   double normal_wall_probe_m = 2.0;
-  // dsm: cell of the scene raster, metres (0.5 m: 2-3 AHN returns per
-  // cell; roof edges within a quarter metre).
-  double dsm_cell_m = 0.5;
-  // dsm: cell of the dilated raster, metres. The obstacle surface needs
-  // no half-metre detail (it is 5 m off the scene) and this keeps its
-  // triangles 4x fewer; the dilation stays conservative at any cell.
+  // dsm: cell of the scene raster, metres. 1 m: at AHN densities (10-20
+  // returns/m^2) nearly every cell has returns, so little is guessed by
+  // the fill (at 0.5 m a fifth to a third of the cells are empty), while
+  // a 1 x 3 m dormer is still three cells; and the mesh stays small
+  // (2 triangles/m^2: 2.2 M for a 1 km^2 district instead of 8.5 M, which
+  // is most of the surface stage's time, in Embree's build). For scale:
+  // Poisson depth 8 is 0.4 m cells on the 100 m Delft crop, 4 m on 1 km^2.
+  double dsm_cell_m = 1.0;
+  // dsm: cell of the dilated raster, metres. The obstacle surface needs no
+  // detail finer than the scene's (it is the safety distance off it); the
+  // dilation is conservative at any cell (height_field.h).
   double dilated_cell_m = 1.0;
   // dsm: neighbouring cells whose heights differ by more than this are
   // separate surfaces (a wall between them), metres; within it the scene

@@ -2,8 +2,12 @@
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
+#include <cerrno>
+#include <chrono>
 #include <random>
+#include <thread>
 
 #include "tests/support/status_matchers.h"
 
@@ -79,6 +83,41 @@ TEST(PoissonSurface, ReconstructsABox) {
   EXPECT_THAT(PoissonSurface(pts, {}, 7),
               ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
                                            ::testing::_));
+}
+
+// PCL has no cancel hook; the reconstruction runs in a child process the
+// caller kills, so cancel returns within the 10 ms poll, and the child is
+// reaped (no zombie, no CPU left burning).
+TEST(PoissonSurface, CancelKillsTheReconstructionWithinMilliseconds) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<Eigen::Vector3d> pts, nrm;
+  for (int i = 0; i < 60000; ++i) {
+    const double x = 100 * u(rng), y = 100 * u(rng);
+    pts.emplace_back(x, y, std::sin(x / 7) * std::cos(y / 5));
+    nrm.emplace_back(0, 0, 1);
+  }
+  CancelToken cancel;
+  using Clock = std::chrono::steady_clock;
+  Clock::time_point cancelled_at;
+  std::thread t([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+    cancelled_at = Clock::now();
+    cancel.Cancel();
+  });
+  const auto r = PoissonSurface(pts, nrm, 11, cancel);  // seconds of work
+  const auto done = Clock::now();
+  t.join();
+  EXPECT_THAT(r, ::vantage::testing::StatusIs(absl::StatusCode::kCancelled,
+                                              ::testing::_));
+  EXPECT_LT(std::chrono::duration<double>(done - cancelled_at).count(), 0.1);
+  // The child was waited for: no child of ours is left.
+  EXPECT_EQ(::waitpid(-1, nullptr, WNOHANG), -1);
+  EXPECT_EQ(errno, ECHILD);
+  // And an uncancelled run still works after it.
+  std::vector<Eigen::Vector3d> few(pts.begin(), pts.begin() + 4000),
+      fn(nrm.begin(), nrm.begin() + 4000);
+  EXPECT_TRUE(PoissonSurface(few, fn, 6).ok());
 }
 
 }  // namespace

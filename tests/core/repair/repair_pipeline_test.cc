@@ -121,6 +121,23 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   }
   EXPECT_GT(r->flight_length_m, r->route_length_m);
 
+  // The same on the paper's Poisson surface.
+  {
+    RepairParams pp = params;
+    pp.surface.method = SurfaceParams::Method::kPoisson;
+    auto q = RunRepair(*model, cloud, "LOCAL", pp, NeverCancelled(), sink);
+    ASSERT_OK(q);
+    EXPECT_GE(q->avoidance.colliding_legs, 1);
+    EXPECT_EQ(q->avoidance.infeasible_legs, 0);
+    const auto& qw = q->mission.waypoints;
+    for (size_t i = 0; i <= qw.size(); ++i) {
+      if (i == 0 && !q->mission.closed) continue;
+      EXPECT_FALSE(SegmentHitsBox(qw[(i + qw.size() - 1) % qw.size()].position,
+                                  qw[i % qw.size()].position, grown))
+          << "Poisson-surface leg into waypoint " << i % qw.size();
+    }
+  }
+
   // The same with OMPL RRT* as the detour planner.
   params.detour_method = repair::RepairParams::DetourMethod::kOmpl;
   params.ompl_time_budget_s = 1.0;
