@@ -104,9 +104,11 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   const PointNormals& normals = surface.normals;
   ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
   ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
-  progress.Report("surface", 1.0,
-                  StrCat(scene.triangles.size(), " triangles, dilated by ",
-                         params.safety_distance_m, " m"));
+  progress.Report(
+      "surface", 1.0,
+      StrCat(scene.triangles.size(), " scene + ", dilated.triangles.size(),
+             " obstacle triangles, dilated by ", params.safety_distance_m,
+             " m"));
   end_stage("surface");
 
   // 2.2 + 2.3 per cluster: network, inclined-roof retention, densification.
