@@ -23,6 +23,7 @@
 #include <random>
 #include <sstream>
 #include <string>
+#include <thread>
 
 #include "core/geometry/grid_index.h"
 #include "core/geometry/sampling.h"
@@ -69,8 +70,9 @@ class SurfaceSink final : public ProgressSink {
   void Report(std::string_view stage, double fraction,
               std::string_view message) override {
     if (stage == "surface" && fraction >= 1.0) surface = message;
+    this->stage = std::string(stage) + " " + std::string(message);
   }
-  std::string surface;
+  std::string surface, stage;
 };
 
 // Distance from p to the segment a-b, metres.
@@ -160,14 +162,41 @@ void Report(const char* name, size_t buildings, size_t points,
   std::printf("\n");
 }
 
+// --cancel-after S: cancel the job S seconds in and report how long it
+// took to stop (and in which stage it was).
+double g_cancel_after_s = 0;
+
 int Run(const char* name, const io::CityModel& model,
         const geometry::PointCloud& cloud, const std::string& crs,
         repair::RepairParams p, bool table) {
   p.ga.time_budget_s = 30;
   SurfaceSink sink;
+  CancelToken cancel;
+  std::chrono::steady_clock::time_point cancelled_at;
+  std::thread canceller;
+  if (g_cancel_after_s > 0) {
+    canceller = std::thread([&] {
+      std::this_thread::sleep_for(
+          std::chrono::duration<double>(g_cancel_after_s));
+      cancelled_at = std::chrono::steady_clock::now();
+      cancel.Cancel();
+    });
+  }
   const auto t0 = std::chrono::steady_clock::now();
-  auto r = repair::RunRepair(model, cloud, crs, p, NeverCancelled(), sink);
+  auto r = repair::RunRepair(model, cloud, crs, p, cancel, sink);
   const double total = Since(t0);
+  if (canceller.joinable()) {
+    canceller.join();
+    std::printf(
+        "%-10s cancelled %.2f s in (stage %s): returned %s %.3f s "
+        "after the cancel\n",
+        name, g_cancel_after_s, sink.stage.c_str(),
+        r.ok()
+            ? "OK (finished first)"
+            : std::string(absl::StatusCodeToString(r.status().code())).c_str(),
+        Since(cancelled_at));
+    return 0;
+  }
   if (!r.ok()) {
     std::fprintf(stderr, "%s\n", std::string(r.status().message()).c_str());
     return 1;
@@ -475,6 +504,7 @@ int main(int argc, char** argv) {
     const std::string a = argv[i];
     if (a == "--depth") p.surface.poisson_depth = std::atoi(argv[i + 1]);
     if (a == "--dsm-cell") p.surface.dsm_cell_m = std::atof(argv[i + 1]);
+    if (a == "--cancel-after") g_cancel_after_s = std::atof(argv[i + 1]);
     if (a == "--surface")
       p.surface.method = std::string(argv[i + 1]) == "poisson"
                              ? repair::SurfaceParams::Method::kPoisson
@@ -508,6 +538,7 @@ int main(int argc, char** argv) {
   std::fprintf(stderr,
                "usage: repair_bench --real [FILE.las] | --buildings N | "
                "--district-km2 A | --tower | --normals [FILE.las] | --detours "
-               "[--surface dsm|poisson] [--depth D] [--dsm-cell M]\n");
+               "[--surface dsm|poisson] [--depth D] [--dsm-cell M] "
+               "[--cancel-after S]\n");
   return 2;
 }

@@ -55,9 +55,12 @@ absl::StatusOr<HeightField> EmptyGrid(std::span<const Eigen::Vector3d> points,
   return g;
 }
 
-void RasterizeMax(std::span<const Eigen::Vector3d> points,
-                  const std::vector<bool>& use, HeightField& grid) {
+absl::Status RasterizeMax(std::span<const Eigen::Vector3d> points,
+                          const std::vector<bool>& use, HeightField& grid,
+                          const CancelToken& cancel) {
   for (size_t k = 0; k < points.size(); ++k) {
+    if (k % kCancelEvery == 0 && cancel.IsCancelled())
+      return absl::CancelledError("cancelled");
     if (!use.empty() && !use[k]) continue;
     const Eigen::Vector3d& p = points[k];
     const double fi = std::floor((p.x() - grid.x0) / grid.cell);
@@ -66,6 +69,7 @@ void RasterizeMax(std::span<const Eigen::Vector3d> points,
     double& z = grid.z[grid.Index(static_cast<int>(fi), static_cast<int>(fj))];
     if (!(z >= p.z())) z = p.z();  // NaN compares false: first point wins
   }
+  return absl::OkStatus();
 }
 
 absl::Status FillEmpty(HeightField& grid, FillRule rule,

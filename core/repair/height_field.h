@@ -8,7 +8,7 @@
 // Frame: scene CRS metres. Cell (i, j) covers [x0 + i c, x0 + (i+1) c) x
 // [y0 + j c, y0 + (j+1) c); values are heights (z) in metres, NaN = empty.
 // Everything here is a plain function of its inputs (reentrant, no shared
-// state); the CancelToken is polled about every 10^5 cells.
+// state); the CancelToken is polled about every 10^5 cells or points.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -49,9 +49,10 @@ absl::StatusOr<HeightField> EmptyGrid(std::span<const Eigen::Vector3d> points,
 
 // Max z of the points that fall in each cell of `grid` (points with
 // use[i] == false are skipped; `use` empty = all). Cells without a point
-// stay NaN.
-void RasterizeMax(std::span<const Eigen::Vector3d> points,
-                  const std::vector<bool>& use, HeightField& grid);
+// stay NaN. Cancelled.
+absl::Status RasterizeMax(std::span<const Eigen::Vector3d> points,
+                          const std::vector<bool>& use, HeightField& grid,
+                          const CancelToken& cancel);
 
 // How an empty cell takes its value from its filled neighbours.
 enum class FillRule {

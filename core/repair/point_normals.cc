@@ -11,7 +11,8 @@ namespace vantage::repair {
 
 absl::StatusOr<PointNormals> PointNormals::Create(
     const std::vector<Eigen::Vector3d>& points, const std::vector<bool>& use,
-    const HeightField& grid, int k, double wall_probe_m) {
+    const HeightField& grid, int k, double wall_probe_m,
+    const CancelToken& cancel) {
   if (k < 3) return absl::InvalidArgumentError("normal_k must be >= 3");
   if (grid.nx <= 0 || grid.ny <= 0)
     return absl::InvalidArgumentError("empty raster");
@@ -27,13 +28,15 @@ absl::StatusOr<PointNormals> PointNormals::Create(
         {grid.x0, grid.y0, 0},
         {grid.x0 + grid.nx * grid.cell, grid.y0 + grid.ny * grid.cell, 0}};
     ASSIGN_OR_RETURN(pn.top_, EmptyGrid(corners, 1.0, wall_probe_m + 1.0));
-    RasterizeMax(points, use, pn.top_);
+    RETURN_IF_ERROR(RasterizeMax(points, use, pn.top_, cancel));
   }
   const HeightField& g = pn.grid_;
   std::vector<uint32_t> cell(points.size(), UINT32_MAX);
   pn.start_.assign(static_cast<size_t>(g.nx) * static_cast<size_t>(g.ny) + 1,
                    0);
   for (size_t i = 0; i < points.size(); ++i) {
+    if (i % (size_t{1} << 17) == 0 && cancel.IsCancelled())
+      return absl::CancelledError("cancelled");
     if (!use.empty() && !use[i]) continue;
     const double fi = std::floor((points[i].x() - g.x0) / g.cell);
     const double fj = std::floor((points[i].y() - g.y0) / g.cell);

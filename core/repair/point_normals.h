@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "core/common/cancel.h"
 #include "core/repair/height_field.h"
 
 namespace vantage::repair {
@@ -34,10 +35,12 @@ class PointNormals {
  public:
   // Buckets the points with use[i] (all if `use` is empty) into the cells
   // of `grid` (the DSM's raster; only its geometry is used) for the
-  // neighbour search. InvalidArgument for k < 3 or an empty grid.
+  // neighbour search. InvalidArgument for k < 3 or an empty grid;
+  // Cancelled.
   static absl::StatusOr<PointNormals> Create(
       const std::vector<Eigen::Vector3d>& points, const std::vector<bool>& use,
-      const HeightField& grid, int k, double wall_probe_m);
+      const HeightField& grid, int k, double wall_probe_m,
+      const CancelToken& cancel = NeverCancelled());
 
   // The normal of points[i] (any i < points.size(), bucketed or not).
   Eigen::Vector3d At(size_t i) const;

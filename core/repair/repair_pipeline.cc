@@ -102,8 +102,12 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   const geometry::TriangleMesh& scene = surface.scene;
   const geometry::TriangleMesh& dilated = surface.dilated;
   const PointNormals& normals = surface.normals;
+  // Embree's BVH builds are not cancellable from here (seconds for the
+  // millions of triangles of a km^2): check between them.
   ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   progress.Report(
       "surface", 1.0,
       StrCat(scene.triangles.size(), " scene + ", dilated.triangles.size(),

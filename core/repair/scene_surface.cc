@@ -26,7 +26,7 @@ absl::StatusOr<HeightField> SceneRaster(
     const std::vector<Eigen::Vector3d>& points, const std::vector<bool>& use,
     double cell_m, const CancelToken& cancel) {
   ASSIGN_OR_RETURN(HeightField g, EmptyGrid(points, cell_m, cell_m));
-  RasterizeMax(points, use, g);
+  RETURN_IF_ERROR(RasterizeMax(points, use, g, cancel));
   RETURN_IF_ERROR(FillEmpty(g, FillRule::kMedian, cancel));
   return g;
 }
@@ -45,7 +45,7 @@ absl::Status BuildDsm(const geometry::PointCloud& cloud,
   // points is inside it.
   ASSIGN_OR_RETURN(HeightField g, EmptyGrid(cloud.points, p.dilated_cell_m,
                                             r + p.dilated_cell_m));
-  RasterizeMax(cloud.points, use, g);
+  RETURN_IF_ERROR(RasterizeMax(cloud.points, use, g, cancel));
   RETURN_IF_ERROR(FillEmpty(g, FillRule::kMax, cancel));
   ASSIGN_OR_RETURN(const HeightField d, DilateByBall(g, r, cancel));
   progress.Report("surface", 0.8, "obstacle mesh");

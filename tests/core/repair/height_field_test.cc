@@ -20,7 +20,7 @@ absl::StatusOr<HeightField> Raster(const std::vector<Eigen::Vector3d>& pts,
                                    double cell, double pad) {
   auto g = EmptyGrid(pts, cell, pad);
   if (!g.ok()) return g.status();
-  RasterizeMax(pts, {}, *g);
+  if (auto s = RasterizeMax(pts, {}, *g, NeverCancelled()); !s.ok()) return s;
   if (auto s = FillEmpty(*g, FillRule::kMax, NeverCancelled()); !s.ok())
     return s;
   return g;
@@ -201,7 +201,8 @@ TEST(RasterizeMax, KeepsTheHighestReturnPerCellAndSkipsUnused) {
                                             {1.6, 0.6, 50}};
   auto g = EmptyGrid(pts, 1, 0);
   ASSERT_OK(g);
-  RasterizeMax(pts, {true, true, true, true, false}, *g);
+  ASSERT_OK(
+      RasterizeMax(pts, {true, true, true, true, false}, *g, NeverCancelled()));
   EXPECT_EQ(g->HeightAt(0.5, 0.5), 5);
   EXPECT_EQ(g->HeightAt(1.5, 0.5), 2);
 }

@@ -95,7 +95,8 @@ absl::StatusOr<PointNormals> Normals(const std::vector<Eigen::Vector3d>& pts,
                                      int k) {
   auto g = EmptyGrid(pts, 0.5, 0.5);
   if (!g.ok()) return g.status();
-  RasterizeMax(pts, {}, *g);
+  if (auto st = RasterizeMax(pts, {}, *g, NeverCancelled()); !st.ok())
+    return st;
   if (auto st = FillEmpty(*g, FillRule::kMax, NeverCancelled()); !st.ok())
     return st;
   return PointNormals::Create(pts, {}, *g, k, 2.0);
@@ -159,7 +160,7 @@ TEST(PointNormals, RefusesSmallKAndHandlesDegenerateNeighbourhoods) {
       {0, 0, 0}, {1, 0, 0}, {2, 0, 0}, {3, 0, 0}, {4, 0, 0}};
   auto g = EmptyGrid(line, 0.5, 0);
   ASSERT_OK(g);
-  RasterizeMax(line, {}, *g);
+  ASSERT_OK(RasterizeMax(line, {}, *g, NeverCancelled()));
   ASSERT_OK(FillEmpty(*g, FillRule::kMax, NeverCancelled()));
   EXPECT_THAT(PointNormals::Create(line, {}, *g, 2, 2.0),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
