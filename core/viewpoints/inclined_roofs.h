@@ -10,6 +10,7 @@
 // (15 / 45 deg); the fullest bin is the cell's orientation (Fig. 5).
 
 #include <Eigen/Core>
+#include <iterator>
 #include <vector>
 
 #include "core/common/params.h"
@@ -30,7 +31,11 @@ struct InclinedRoofParams {
   // (unclassified + building). Vegetation and walls inside the ROI buffer
   // would make spurious steep cells. When the cloud has none of them,
   // every point is used.
-  std::vector<uint8_t> point_classes = {1, 6};
+  // (Not "= {1, 6}": GCC 12 then warns maybe-uninitialized, a false
+  // positive, where the struct is assigned from a temporary.)
+  static constexpr uint8_t kRoofClasses[] = {1, 6};
+  std::vector<uint8_t> point_classes{std::begin(kRoofClasses),
+                                     std::end(kRoofClasses)};
 
   template <typename V>
   void VisitParams(V& v) {

@@ -96,7 +96,7 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
     if (!inside) cloud.Add(p, 2);
   }
   RepairParams params;
-  params.poisson_depth = 8;
+  params.surface.poisson_depth = 8;
   params.safety_distance_m = 5;
   NullProgressSink sink;
   auto r = RunRepair(*model, cloud, "LOCAL", params, NeverCancelled(), sink);
@@ -120,6 +120,23 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
         << static_cast<int>(w[i % w.size()].role);
   }
   EXPECT_GT(r->flight_length_m, r->route_length_m);
+
+  // The same on the paper's Poisson surface.
+  {
+    RepairParams pp = params;
+    pp.surface.method = SurfaceParams::Method::kPoisson;
+    auto q = RunRepair(*model, cloud, "LOCAL", pp, NeverCancelled(), sink);
+    ASSERT_OK(q);
+    EXPECT_GE(q->avoidance.colliding_legs, 1);
+    EXPECT_EQ(q->avoidance.infeasible_legs, 0);
+    const auto& qw = q->mission.waypoints;
+    for (size_t i = 0; i <= qw.size(); ++i) {
+      if (i == 0 && !q->mission.closed) continue;
+      EXPECT_FALSE(SegmentHitsBox(qw[(i + qw.size() - 1) % qw.size()].position,
+                                  qw[i % qw.size()].position, grown))
+          << "Poisson-surface leg into waypoint " << i % qw.size();
+    }
+  }
 
   // The same with OMPL RRT* as the detour planner.
   params.detour_method = repair::RepairParams::DetourMethod::kOmpl;
