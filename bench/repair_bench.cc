@@ -204,6 +204,31 @@ int Run(const char* name, const io::CityModel& model,
   Report(name, model.buildings.size(), cloud.size(), *r, total, p, sink.surface,
          cloud);
   if (!table) return 0;
+  {
+    // The paper's GA (scikit-opt variant, used by the job) against the
+    // OX1 + elitist variant vantage had before, on the same stops.
+    routing::RouteRequest req;
+    for (const auto& v : r->viewpoints) req.stops.push_back(v.position);
+    req.algorithm = routing::RouteRequest::Algorithm::kGenetic;
+    req.ga = p.ga;
+    req.ga.seed = p.tsp.seed;
+    NullProgressSink quiet;
+    std::printf("%-10s GA on the same %zu stops:", name, req.stops.size());
+    for (const auto variant : {routing::GaOptions::Variant::kScikitOpt,
+                               routing::GaOptions::Variant::kOx1Elitist}) {
+      req.ga.variant = variant;
+      req.ga.mutation_rate =
+          variant == routing::GaOptions::Variant::kScikitOpt ? 0.001 : 0.3;
+      auto route = routing::PlanRoute(req, NeverCancelled(), quiet);
+      if (route.ok())
+        std::printf(" %s %.0f m (%.2f s)",
+                    variant == routing::GaOptions::Variant::kScikitOpt
+                        ? "scikit-opt"
+                        : "ox1-elitist",
+                    route->length_m, route->solve_time_s);
+    }
+    std::printf("\n");
+  }
   for (const auto& row : r->table) {
     std::printf(
         "  cluster %d: %zu ROIs, relative height %.1f m, overlap %.0f %%, %d "
@@ -505,6 +530,16 @@ int main(int argc, char** argv) {
     if (a == "--depth") p.surface.poisson_depth = std::atoi(argv[i + 1]);
     if (a == "--dsm-cell") p.surface.dsm_cell_m = std::atof(argv[i + 1]);
     if (a == "--cancel-after") g_cancel_after_s = std::atof(argv[i + 1]);
+    // Fidelity variants for before/after comparisons (docs/repair.md).
+    if (a == "--min-gain-rate")
+      p.densify.min_gain_rate = std::atof(argv[i + 1]);
+    if (a == "--opening-radius")
+      p.detection.opening_radius_m = std::atof(argv[i + 1]);
+    if (a == "--inclined-classes" && std::string(argv[i + 1]) == "all") {
+      p.inclined.point_classes.clear();
+      for (int c = 0; c < 256; ++c)
+        p.inclined.point_classes.push_back(static_cast<uint8_t>(c));
+    }
     if (a == "--surface")
       p.surface.method = std::string(argv[i + 1]) == "poisson"
                              ? repair::SurfaceParams::Method::kPoisson
@@ -539,6 +574,7 @@ int main(int argc, char** argv) {
                "usage: repair_bench --real [FILE.las] | --buildings N | "
                "--district-km2 A | --tower | --normals [FILE.las] | --detours "
                "[--surface dsm|poisson] [--depth D] [--dsm-cell M] "
-               "[--cancel-after S]\n");
+               "[--cancel-after S] [--min-gain-rate R] [--opening-radius M] "
+               "[--inclined-classes all]\n");
   return 2;
 }
