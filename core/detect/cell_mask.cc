@@ -44,16 +44,20 @@ CellMask Dilate(const CellMask& m, int r) {
 namespace {
 
 // out(x) = all (or any) of m(x + sign * d) over d in the k x k square
-// [a, a + k - 1]^2, a = -(k - 1) / 2.
-CellMask SquareReduce(const CellMask& m, int k, bool all, int sign) {
+// [a, a + k - 1]^2, a = -(k - 1) / 2; cells beyond the grid read as
+// `outside`.
+CellMask SquareReduce(const CellMask& m, int k, bool all, int sign,
+                      bool outside = false) {
   const int a = -(k - 1) / 2, b = a + k - 1;
   CellMask out(m.width(), m.height(), m.origin(), m.cell());
   for (int j = 0; j < m.height(); ++j) {
     for (int i = 0; i < m.width(); ++i) {
       bool v = all;
       for (int dj = a; dj <= b && v == all; ++dj) {
-        for (int di = a; di <= b && v == all; ++di)
-          v = m.at(i + sign * di, j + sign * dj);
+        for (int di = a; di <= b && v == all; ++di) {
+          const int x = i + sign * di, y = j + sign * dj;
+          v = m.in(x, y) ? m.at(x, y) : outside;
+        }
       }
       if (v) out.set(i, j, true);
     }
@@ -73,7 +77,11 @@ CellMask OpenSquare(const CellMask& m, int k) {
 
 CellMask CloseSquare(const CellMask& m, int k) {
   if (k <= 1) return m;
-  return SquareReduce(SquareReduce(m, k, false, +1), k, true, -1);
+  // Beyond the grid counts as set in the erosion: closing must not eat the
+  // border cells (an error on the eaves of a roof whose raster starts
+  // there).
+  return SquareReduce(SquareReduce(m, k, false, +1), k, true, -1,
+                      /*outside=*/true);
 }
 
 CellMask DilateDisk(const CellMask& m, double radius_m) {

@@ -219,6 +219,9 @@ absl::StatusOr<DetectionResult> DetectModelErrors(
       }
       const auto idx = static_cast<uint32_t>(roof.tris.size());
       roof.tris.push_back(t2);
+      // Filed with the half-cell margin the lookup accepts.
+      tlo.array() -= 0.5 * params.cell_size_m;
+      thi.array() += 0.5 * params.cell_size_m;
       for (auto i = static_cast<int64_t>(std::floor(tlo.x() / kGlobalCell));
            i <= static_cast<int64_t>(std::floor(thi.x() / kGlobalCell)); ++i) {
         for (auto j = static_cast<int64_t>(std::floor(tlo.y() / kGlobalCell));

@@ -1,8 +1,10 @@
 #include "core/repair/repair_pipeline.h"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -167,7 +169,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     // is itself a tall structure must raise the flight.
     std::vector<Eigen::Vector3d> rp, rn;
     std::vector<uint8_t> rc;
-    double data_top = -std::numeric_limits<double>::infinity();
+    std::array<double, 3> top3;
+    top3.fill(-std::numeric_limits<double>::infinity());
     point_index.ForEachNear(cl.min, cl.max, [&](uint32_t i) {
       const Eigen::Vector3d& p = cloud.points[i];
       const uint8_t cls = i < cloud.classification.size()
@@ -177,7 +180,12 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
           (p.head<2>().array() <= cl.max.array()).all() &&
           cls != geometry::kClassGround && cls != geometry::kClassLowNoise &&
           cls != geometry::kClassHighNoise) {
-        data_top = std::max(data_top, p.z());
+        // The third-highest return: one unflagged bird or wire return does
+        // not set the height (real obstacles are in the inflated scene).
+        if (p.z() > top3[2]) {
+          top3[2] = p.z();
+          std::sort(top3.begin(), top3.end(), std::greater<>());
+        }
       }
       if (any_roof_class && !roof_class[cls]) return;
       if (!in_cluster(p)) return;
@@ -186,6 +194,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
       rc.push_back(cls);
     });
     if (!any_roof_class) rc.clear();
+    const double data_top = std::isfinite(top3[2]) ? top3[2] : top3[0];
     const auto cells = viewpoints::OrientCells(rp, rn, rc, {}, params.inclined);
     // Surface samples of the scene mesh in the region.
     std::vector<visibility::SurfacePoint> samples;

@@ -1,5 +1,7 @@
 #include "core/viewpoints/densify.h"
 
+#include <algorithm>
+
 namespace vantage::viewpoints {
 
 absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at,
@@ -18,22 +20,32 @@ absl::StatusOr<DensifiedNetwork> Densify(const NetworkAtOverlap& network_at,
   record(p.start_overlap, best.network, best.visibility,
          DensifyVerdict::kAccepted);
   int misses = 0;
+  // Sec. 3: the viewpoint count is compared with the previous iteration's
+  // ("increases by 50 % or more ... compared to the previous one"), and a
+  // refusal ends densification with the kept set ("the previous viewpoint
+  // set will be used in the final viewpoints"). The rate gain is measured
+  // against the kept network, so the look-ahead step checks whether the
+  // rate "increased further" past a step that gained too little.
+  size_t previous = best.network.viewpoints.size();
   for (int k = 1;; ++k) {
     const double o = p.start_overlap + k * p.overlap_step;
     if (o > p.max_overlap + 1e-9) break;
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     auto cand = network_at(o);
     if (!cand.ok()) return cand.status();
-    const double base = std::max<size_t>(1, best.network.viewpoints.size());
     const double growth =
-        static_cast<double>(cand->first.viewpoints.size()) / base - 1.0;
+        static_cast<double>(cand->first.viewpoints.size()) /
+            static_cast<double>(std::max<size_t>(1, previous)) -
+        1.0;
+    previous = cand->first.viewpoints.size();
     // Sec. 3: the gain is in the rate (seen / eligible), so the rule means
     // the same on a cluster of 100 samples as on one of 10,000.
     const double gain = cand->second.rate - best.visibility.rate;
     if (growth >= p.max_growth) {
       record(o, cand->first, cand->second, DensifyVerdict::kTooManyViewpoints);
-      ++misses;
-    } else if (gain >= p.min_gain_rate - 1e-12) {
+      break;
+    }
+    if (gain >= p.min_gain_rate - 1e-12) {
       record(o, cand->first, cand->second, DensifyVerdict::kAccepted);
       best.network = std::move(cand->first);
       best.visibility = std::move(cand->second);

@@ -4,8 +4,9 @@
 // the rules of its section 3: start at 70 % overlap, raise it in 5 % steps
 // up to 90 %, keep a denser network only when its visibility rate (eq. 2)
 // is at least 3 percentage points higher than the kept one's, try one step
-// further after a step that did not (look-ahead), and refuse a step that
-// grows the viewpoint count by 50 % or more. The flying height stays fixed
+// further after a step that did not (look-ahead), and stop, keeping the
+// kept network, at a step that has 50 % or more viewpoints than the
+// previous step. The flying height stays fixed
 // (nadir_network.h ChooseClusterHeight): a denser network has a shorter
 // baseline and more viewpoints, never a higher camera.
 

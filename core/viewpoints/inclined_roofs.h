@@ -10,7 +10,6 @@
 // (15 / 45 deg); the fullest bin is the cell's orientation (Fig. 5).
 
 #include <Eigen/Core>
-#include <iterator>
 #include <vector>
 
 #include "core/common/params.h"
@@ -27,15 +26,12 @@ struct InclinedRoofParams {
   int elevation_bins = 6;
   int azimuth_bins = 8;
   int min_points_per_cell = 3;
-  // LAS classes whose returns orient the cells: roof points only
-  // (unclassified + building). Vegetation and walls inside the ROI buffer
-  // would make spurious steep cells. When the cloud has none of them,
-  // every point is used.
-  // (Not "= {1, 6}": GCC 12 then warns maybe-uninitialized, a false
-  // positive, where the struct is assigned from a temporary.)
-  static constexpr uint8_t kRoofClasses[] = {1, 6};
-  std::vector<uint8_t> point_classes{std::begin(kRoofClasses),
-                                     std::end(kRoofClasses)};
+  // LAS classes whose returns orient the cells: roof points only.
+  // Vegetation and walls inside the ROI buffer would make spurious steep
+  // cells. Building (6) only: AHN has no vegetation classes, its trees are
+  // unclassified (1). When the cloud has none of these classes, every point
+  // is used.
+  std::vector<uint8_t> point_classes = {6};
 
   template <typename V>
   void VisitParams(V& v) {
@@ -75,8 +71,8 @@ struct InclinedRoofParams {
     v.Int("min_points_per_cell", min_points_per_cell,
           {.min = 1, .max = 10000, .help = "returns needed to orient a cell"});
     v.Classes("inclined_roof_classes", point_classes,
-              {.help = "LAS classes whose returns orient the cells (roof "
-                       "points: 1 unclassified, 6 building)"});
+              {.help = "LAS classes whose returns orient the cells (AHN: 6 "
+                       "building; its trees are unclassified)"});
   }
   void CheckCrossFields(params::ValidateVisitor& v) const {
     if (!(cone_min_rad < cone_max_rad))

@@ -47,12 +47,13 @@ absl::StatusOr<ClusterHeight> ChooseClusterHeight(
   h.lowest_roof_m = cluster.min_roof_height_m;
   h.top_m = std::max(cluster.max_roof_height_m, data_top_m);
   const double span = h.top_m - h.lowest_roof_m;
-  const double d = std::min(cluster.max.x() - cluster.min.x(),
-                            cluster.max.y() - cluster.min.y());
-  const double s_short =
-      std::min(camera.SensorWidthM(), camera.SensorHeightM());
-  const double h_fit =
-      d * camera.focal_length_m / (2.0 * (1.0 - start_overlap) * s_short);
+  // Each axis with its own sensor side (image x is east at heading 0): the
+  // baseline along x is H s_w (1 - o0) / f, along y H s_h (1 - o0) / f;
+  // both at most half the cluster's extent on that axis.
+  const double k = camera.focal_length_m / (2.0 * (1.0 - start_overlap));
+  const double h_fit = std::min(
+      (cluster.max.x() - cluster.min.x()) * k / camera.SensorWidthM(),
+      (cluster.max.y() - cluster.min.y()) * k / camera.SensorHeightM());
   h.relative_height_m =
       std::clamp(h_fit, params.min_relative_height_m,
                  std::max(params.min_relative_height_m, h_max - span));

@@ -50,8 +50,9 @@ struct NadirNetworkParams {
 // A cluster's flying height, fixed for all its densification steps.
 struct ClusterHeight {
   // Highest surface the network flies over: the highest modelled roof or
-  // the highest non-ground, non-noise LiDAR return in the cluster's box (a
-  // new storey or a mast is an error the model does not know), metres.
+  // the caller's LiDAR top (the pipeline passes the third-highest
+  // non-ground, non-noise return in the cluster's box: a new storey or a
+  // mast is an error the model does not know), metres.
   double top_m = 0;
   double lowest_roof_m = 0;      // lowest modelled roof of the cluster
   double relative_height_m = 0;  // above top_m
@@ -81,11 +82,13 @@ struct ClusterNetwork {
 // The automatic relative height (an addition to the paper, which sets it by
 // hand, sec. 3: 40 m over small ROIs, 65 m over large ones), chosen once per
 // cluster at the start overlap o0: fly as high as eq. (1) allows on the
-// lowest roof, but low enough that the shorter baseline at o0 is at most
-// half the cluster's shorter extent D, so at least three stations line up
+// lowest roof, but low enough that on each axis the baseline at o0 is at
+// most half the cluster's extent, so at least three stations line up
 // across every ROI:
-//   H = clamp(D * f / (2 (1 - o0) s_short), H_min, H_max - span),
-// with s_short the shorter sensor side and span = top - lowest roof. Small
+//   H = clamp(min(D_x f / (2 (1 - o0) s_w), D_y f / (2 (1 - o0) s_h)),
+//             H_min, H_max - span),
+// with D_x, D_y the cluster box's sides, s_w, s_h the sensor sides along
+// image x (east at heading 0) and y, and span = top - lowest roof. Small
 // ROIs get low, sharp networks whose images stay on them; large ones fly at
 // the GSD limit. `data_top_m` is the highest non-ground LiDAR return in the
 // cluster's box (-inf when unknown); the top is the higher of it and the

@@ -121,13 +121,14 @@ TEST(ParamsFromProto, ClassListsReplaceTheDefaultAndAreRangeChecked) {
   v1::RepairParams p;
   auto d = ParamsFromProto<repair::RepairParams>(p);
   ASSERT_TRUE(d.ok()) << d.status();
-  EXPECT_EQ(d->inclined.point_classes, (std::vector<uint8_t>{1, 6}));
+  EXPECT_EQ(d->inclined.point_classes, (std::vector<uint8_t>{6}));
+  p.add_inclined_roof_classes(1);
   p.add_inclined_roof_classes(6);
   p.add_detection_classes(6);
   p.add_detection_classes(17);
   auto o = ParamsFromProto<repair::RepairParams>(p);
   ASSERT_TRUE(o.ok()) << o.status();
-  EXPECT_EQ(o->inclined.point_classes, (std::vector<uint8_t>{6}));
+  EXPECT_EQ(o->inclined.point_classes, (std::vector<uint8_t>{1, 6}));
   EXPECT_EQ(o->detection.point_classes, (std::vector<uint8_t>{6, 17}));
   p.add_inclined_roof_classes(256);
   auto bad = ParamsFromProto<repair::RepairParams>(p);

@@ -31,6 +31,29 @@ TEST(CellMask, OpeningRemovesSpecklesAndKeepsBlocks) {
   EXPECT_TRUE(o.at(2, 2));
 }
 
+// 2 x 2 squares: a 2-cell-wide strip stays whole, a 1-cell line goes; the
+// closing fills a one-cell gap and, at the grid's border, keeps the border
+// cells (an error on the eaves where a roof's raster starts).
+TEST(CellMask, EvenSquareOpeningAndClosing) {
+  CellMask m = Rect(12, 12, 3, 2, 4, 9);  // 2 x 8 strip
+  m.set(8, 2);
+  m.set(8, 3);
+  m.set(8, 4);  // 1-wide line
+  const CellMask o = OpenSquare(m, 2);
+  EXPECT_EQ(o.Count(), 16);
+  EXPECT_FALSE(o.at(8, 3));
+  EXPECT_EQ(OpenSquare(m, 1).Count(), m.Count());
+  CellMask gap = Rect(12, 12, 3, 2, 4, 9);
+  gap.set(4, 5, false);
+  EXPECT_TRUE(CloseSquare(gap, 2).at(4, 5));
+  const CellMask edge = Rect(12, 12, 0, 0, 1, 11);  // on the west border
+  const CellMask c = CloseSquare(edge, 2);
+  EXPECT_EQ(c.Count(), edge.Count());
+  EXPECT_TRUE(c.at(0, 0));
+  EXPECT_TRUE(c.at(0, 11));
+  EXPECT_EQ(OpenSquare(c, 2).Count(), edge.Count());
+}
+
 TEST(CellMask, ConnectedComponentsUseEightNeighbours) {
   CellMask m(10, 10, {0, 0}, 1);
   m.set(1, 1);

@@ -65,23 +65,38 @@ TEST(Densify, LookAheadRecoversALateGain) {
   EXPECT_NEAR(r->steps.back().overlap, 0.90, 1e-9);
 }
 
-TEST(Densify, RefusesAStepThatGrowsTheNetworkByHalf) {
+// Sec. 3: +50 % viewpoints over the previous step ends densification with
+// the kept set, however much the step sees.
+TEST(Densify, AStepThatGrowsTheNetworkByHalfEndsIt) {
   std::vector<double> asked;
-  // 75 % needs +50 % viewpoints: refused however much it sees; 80 % (+40 %
-  // over the kept 70 % network) is accepted by the look-ahead.
   auto r = Densify(Script({{70, {10, 50}},
                            {75, {15, 90}},
-                           {80, {14, 80}},
-                           {85, {21, 95}},
-                           {90, {22, 96}}},
+                           {80, {16, 95}},
+                           {85, {17, 96}},
+                           {90, {18, 97}}},
                           &asked),
                    DensifyParams(), NeverCancelled());
   ASSERT_OK(r);
   EXPECT_EQ(r->steps[1].verdict, DensifyVerdict::kTooManyViewpoints);
+  EXPECT_NEAR(r->network.overlap, 0.70, 1e-9);
+  EXPECT_EQ(asked.size(), 2u);
+}
+
+// Growth is measured against the previous step, not the kept network: 75 %
+// gains too little, 80 % has +33 % viewpoints over 75 % (but +60 % over the
+// kept 70 %) and gains 10 points over the kept network: accepted.
+TEST(Densify, GrowthIsMeasuredAgainstThePreviousStep) {
+  std::vector<double> asked;
+  auto r = Densify(Script({{70, {10, 50}},
+                           {75, {12, 51}},
+                           {80, {16, 60}},
+                           {85, {19, 61}},
+                           {90, {22, 61}}},
+                          &asked),
+                   DensifyParams(), NeverCancelled());
+  ASSERT_OK(r);
   EXPECT_EQ(r->steps[2].verdict, DensifyVerdict::kAccepted);
   EXPECT_NEAR(r->network.overlap, 0.80, 1e-9);
-  EXPECT_EQ(r->steps[3].verdict,
-            DensifyVerdict::kTooManyViewpoints);  // 21 vs 14
 }
 
 // Sec. 3's rule is 3 percentage points of the rate whatever the cluster's

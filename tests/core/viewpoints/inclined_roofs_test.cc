@@ -73,10 +73,11 @@ TEST(RetainInclinedRoofViewpoints,
   EXPECT_TRUE(kept[0].kept_for_inclined_roof);
 }
 
-// A tree beside a flat roof: its returns (class 5, high vegetation) have
-// normals in every direction, so with every class some 1 x 1 m cells look
-// steep and keep a viewpoint. Roof returns only (the default classes 1 and
-// 6) leave no steep cell and keep nothing.
+// A tree beside a flat roof: its returns (unclassified, as AHN leaves
+// trees) have normals in every direction, so with every class some 1 x 1 m
+// cells look steep and keep a viewpoint. Building returns only (the
+// default) leave no steep cell and keep nothing; so does class 5 (high
+// vegetation, where a survey classifies it) with classes {1, 6}.
 TEST(OrientCells, ATreeBesideAFlatRoofKeepsNoExtraViewpoint) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> u(0, 1);
@@ -93,7 +94,7 @@ TEST(OrientCells, ATreeBesideAFlatRoofKeepsNoExtraViewpoint) {
     d.normalize();
     pts.push_back(Eigen::Vector3d(13, 5, 9) + 3 * u(rng) * d);
     nrm.push_back(d);  // crown normals point every way
-    cls.push_back(5);
+    cls.push_back(1);
   }
   InclinedRoofParams p;
   std::vector<Viewpoint> removed;  // a ring of candidates around the tree
@@ -110,6 +111,19 @@ TEST(OrientCells, ATreeBesideAFlatRoofKeepsNoExtraViewpoint) {
   for (const auto& c : roof)
     EXPECT_LT(c.inclination_rad, p.min_inclination_rad);
   EXPECT_TRUE(RetainInclinedRoofViewpoints(removed, roof, p).empty());
+  std::vector<uint8_t> veg = cls;
+  for (auto& c : veg) c = c == 1 ? 5 : c;
+  InclinedRoofParams with_unclassified;
+  with_unclassified.point_classes = {1, 6};
+  EXPECT_TRUE(RetainInclinedRoofViewpoints(
+                  removed, OrientCells(pts, nrm, veg, {}, with_unclassified),
+                  with_unclassified)
+                  .empty());
+  EXPECT_FALSE(RetainInclinedRoofViewpoints(
+                   removed, OrientCells(pts, nrm, cls, {}, with_unclassified),
+                   with_unclassified)
+                   .empty())
+      << "AHN trees are class 1: {1, 6} keeps their viewpoints";
   // The steep roof of SteepAndFlat is class 6: still found with classes.
   std::vector<Eigen::Vector3d> sp, sn;
   SteepAndFlat(&sp, &sn);

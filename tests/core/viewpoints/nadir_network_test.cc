@@ -57,9 +57,19 @@ TEST(ChooseClusterHeight, SmallRoisFlyLowLargeOnesAtTheGsdLimit) {
   const double h = HeightOf(mid, cam, p).relative_height_m;
   EXPECT_GT(h, p.min_relative_height_m);
   EXPECT_LT(h, cam.MaxHeightForGsd(p.gsd_m));
-  // Three stations across at the start overlap: the shorter baseline is
-  // half the extent.
-  EXPECT_NEAR(cam.FootprintAt(h).minCoeff() * 0.3, 15.0, 1e-6);
+  // Three stations across at the start overlap on both axes: each baseline
+  // at most half the extent, the longer one (image x) exactly half.
+  EXPECT_NEAR(cam.FootprintAt(h).x() * 0.3, 15.0, 1e-6);
+  EXPECT_LE(cam.FootprintAt(h).y() * 0.3, 15.0 + 1e-9);
+  // A cluster long in y and short in x: the x axis decides, with the wide
+  // sensor side (pairing the short extent with the short sensor side gave
+  // a baseline of 0.75 of the extent).
+  detect::Roi wide = SquareRoi(0, 0, 20, 10);
+  wide.polygon = {{{0, 0}, {20, 0}, {20, 60}, {0, 60}}};
+  wide.buffered_polygon = wide.polygon;
+  const double hw = HeightOf(ClusterOf({wide}), cam, p).relative_height_m;
+  EXPECT_LE(cam.FootprintAt(hw).x() * 0.3, 10.0 + 1e-9);
+  EXPECT_LE(cam.FootprintAt(hw).y() * 0.3, 30.0 + 1e-9);
   const auto big = ClusterOf({SquareRoi(0, 0, 400, 10)});
   EXPECT_NEAR(HeightOf(big, cam, p).relative_height_m,
               cam.MaxHeightForGsd(p.gsd_m), 1e-9);
@@ -79,7 +89,7 @@ TEST(ChooseClusterHeight, DensifyingShrinksTheBaselineNotTheCameraHeight) {
     const auto cluster = ClusterOf(rois);
     const ClusterHeight h = HeightOf(cluster, cam, p);
     EXPECT_TRUE(h.gsd_met);
-    size_t last = 0;
+    size_t last = 0, first = 0;
     double last_baseline = std::numeric_limits<double>::infinity();
     for (const double o : {0.7, 0.75, 0.8, 0.85, 0.9}) {
       auto net = PlanNadirNetwork(0, cluster, rois, cam, p, h, o);
@@ -87,10 +97,13 @@ TEST(ChooseClusterHeight, DensifyingShrinksTheBaselineNotTheCameraHeight) {
       EXPECT_DOUBLE_EQ(net->flying_height_m, h.flying_height_m);
       EXPECT_LE(net->gsd_m, p.gsd_m + 1e-12);
       EXPECT_LT(net->baseline.x(), last_baseline);
-      EXPECT_GT(net->viewpoints.size(), last);
+      // The grid is whole stations: a small step may add none.
+      EXPECT_GE(net->viewpoints.size(), last);
+      if (first == 0) first = net->viewpoints.size();
       last = net->viewpoints.size();
       last_baseline = net->baseline.x();
     }
+    EXPECT_GE(last, 2 * first);  // 90 % vs 70 %: a third of the baseline
   }
 }
 
