@@ -172,9 +172,14 @@ std::vector<char> RandomRecords(int format, int extra, size_t n, uint32_t seed,
     if (r % 5 != 0) {  // change something
       for (int a = 0; a < 3; ++a) {
         const uint32_t kind = rng() % 10;
-        xyz[a] += kind < 6   ? static_cast<int32_t>(rng() % 21) - 10
-                  : kind < 9 ? static_cast<int32_t>(rng() % 20001) - 10000
-                             : static_cast<int32_t>(rng());
+        const int32_t d = kind < 6 ? static_cast<int32_t>(rng() % 21) - 10
+                          : kind < 9
+                              ? static_cast<int32_t>(rng() % 20001) - 10000
+                              : static_cast<int32_t>(rng());
+        // Wrapping on purpose (the coder must handle any int32 step),
+        // without signed overflow.
+        xyz[a] = static_cast<int32_t>(static_cast<uint32_t>(xyz[a]) +
+                                      static_cast<uint32_t>(d));
       }
       std::memcpy(rec.data(), xyz, 12);
       if (rng() % 3 == 0) {
@@ -277,9 +282,12 @@ std::vector<char> RandomRecords14(int format, int extra, size_t n,
     const bool quiet = (i / 300) % 2 == 1;  // runs where little changes
     for (int a = 0; a < 3; ++a) {
       const uint32_t kind = rng() % 10;
-      xyz[a] += kind < 7   ? static_cast<int32_t>(rng() % 41) - 20
-                : kind < 9 ? static_cast<int32_t>(rng() % 200001) - 100000
-                           : static_cast<int32_t>(rng());
+      const int32_t d = kind < 7 ? static_cast<int32_t>(rng() % 41) - 20
+                        : kind < 9
+                            ? static_cast<int32_t>(rng() % 200001) - 100000
+                            : static_cast<int32_t>(rng());
+      xyz[a] = static_cast<int32_t>(static_cast<uint32_t>(xyz[a]) +
+                                    static_cast<uint32_t>(d));  // wraps
     }
     std::memcpy(rec.data(), xyz, 12);
     if (!quiet) {
