@@ -275,9 +275,10 @@ class LayeredEncoder {
   // Switching channel: the new context starts from the old one's state.
   void InitFromContext(uint32_t i, const Context& old) {
     std::vector<char> rest(base_ + extra_, 0);
-    std::memcpy(rest.data() + 30, old.rgb.last(), rgb_ ? 6 : 0);
+    if (rgb_) std::memcpy(rest.data() + 30, old.rgb.last(), 6);
     if (nir_) std::memcpy(rest.data() + 36, &old.last_nir, 2);
-    std::memcpy(rest.data() + base_, old.last_bytes.data(), extra_);
+    if (extra_ > 0)  // memcpy from an empty vector's null data() is UB
+      std::memcpy(rest.data() + base_, old.last_bytes.data(), extra_);
     const P14 from = old.last;
     InitContext(i, from, rest.data());
   }
