@@ -35,6 +35,7 @@ add_library(vantage_core STATIC
   visibility/visibility_rate.cc
   geometry/triangulate.cc
   geo/crs_transformer.cc
+  geo/geodesy.cc
   routing/cost_model.cc
   routing/tsp_solver.cc
   routing/route_planner.cc

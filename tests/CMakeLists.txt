@@ -46,6 +46,7 @@ vantage_test(core_test LABELS unit
     core/viewpoints/densify_test.cc
     core/visibility/visibility_test.cc
     core/geo/crs_transformer_test.cc
+    core/geo/geodesy_test.cc
     core/routing/cost_model_test.cc
     core/routing/tsp_solver_test.cc
     core/routing/route_planner_test.cc

@@ -9,6 +9,7 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/geo/proj_internal.h"
 
 namespace vantage::geo {
 
@@ -18,27 +19,31 @@ constexpr double kDegToRad = std::numbers::pi / 180.0;
 // IUGG mean Earth radius (R1); the 1 m decision needs no ellipsoid.
 constexpr double kEarthRadiusM = 6371008.8;
 
-struct ContextDeleter {
-  void operator()(PJ_CONTEXT* c) const { proj_context_destroy(c); }
-};
-struct PjDeleter {
-  void operator()(PJ* p) const { proj_destroy(p); }
-};
-using ContextPtr = std::unique_ptr<PJ_CONTEXT, ContextDeleter>;
-using PjPtr = std::unique_ptr<PJ, PjDeleter>;
-
 absl::Status CheckEpsgSyntax(std::string_view crs) {
   if (!StartsWithIgnoreCase(crs, "EPSG:")) {
     return absl::InvalidArgumentError(
         StrCat("CRS '", crs, "' must be EPSG:<code> or LOCAL"));
   }
-  const std::optional<int64_t> code = ParseInt(crs.substr(5));
-  if (!code || *code <= 0) {
-    return absl::InvalidArgumentError(
-        StrCat("CRS '", crs, "' has no numeric EPSG code"));
+  // "EPSG:<code>" or a compound "EPSG:<horizontal>+<vertical>" (PROJ's
+  // syntax, e.g. EPSG:4326+5773 for EGM96 heights over WGS84).
+  std::string_view codes = crs.substr(5);
+  const size_t plus = codes.find('+');
+  for (std::string_view part :
+       {codes.substr(0, plus), plus == std::string_view::npos
+                                   ? std::string_view("1")
+                                   : codes.substr(plus + 1)}) {
+    const std::optional<int64_t> code = ParseInt(part);
+    if (!code || *code <= 0) {
+      return absl::InvalidArgumentError(
+          StrCat("CRS '", crs, "' has no numeric EPSG code"));
+    }
   }
   return absl::OkStatus();
 }
+
+}  // namespace
+
+namespace proj_internal {
 
 ContextPtr NewContext() {
   ContextPtr ctx(proj_context_create());
@@ -49,6 +54,10 @@ ContextPtr NewContext() {
   return ctx;
 }
 
+}  // namespace proj_internal
+
+namespace {
+
 // A short, log-safe rendering of a definition for messages.
 std::string Quote(std::string_view crs) {
   return StrCat("'", EscapeForLog(crs, 80), "'");
@@ -57,6 +66,10 @@ std::string Quote(std::string_view crs) {
 bool IsEpsgSyntax(std::string_view crs) {
   return StartsWithIgnoreCase(crs, "EPSG:");
 }
+
+}  // namespace
+
+namespace proj_internal {
 
 // A CRS object from "EPSG:<code>" or a WKT/PROJJSON text.
 absl::StatusOr<PjPtr> ParseCrs(PJ_CONTEXT* ctx, std::string_view crs) {
@@ -133,6 +146,20 @@ std::string NameOf(const PJ* pj) {
     --cut;
   return name.substr(0, cut) + "...";
 }
+
+}  // namespace proj_internal
+
+using proj_internal::ContextPtr;
+using proj_internal::HorizontalPart;
+using proj_internal::NameOf;
+using proj_internal::NewContext;
+using proj_internal::NewTransform;
+using proj_internal::ParseCrs;
+using proj_internal::PjPtr;
+using proj_internal::Unbound;
+using proj_internal::VerticalPart;
+
+namespace {
 
 double HaversineM(double lon1, double lat1, double lon2, double lat2) {
   const double p1 = lat1 * kDegToRad, p2 = lat2 * kDegToRad;
