@@ -40,6 +40,9 @@ add_library(vantage_core STATIC
   routing/route_planner.cc
   routing/ga_solver.cc
   routing/obstacle_avoidance.cc
+  routing/flight_model.cc
+  routing/obstacle_cost.cc
+  routing/deconfliction.cc
   mission/mission.cc
   mission/mission_io.cc
 )

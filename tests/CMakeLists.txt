@@ -51,6 +51,9 @@ vantage_test(core_test LABELS unit
     core/routing/route_planner_test.cc
     core/routing/ga_solver_test.cc
     core/routing/obstacle_avoidance_test.cc
+    core/routing/flight_model_test.cc
+    core/routing/obstacle_cost_test.cc
+    core/routing/deconfliction_test.cc
     core/mission/mission_test.cc
   LIBS vantage_core)
 
