@@ -29,3 +29,10 @@ target_compile_options(laz_bench PRIVATE ${VANTAGE_WARNINGS})
 target_compile_definitions(laz_bench PRIVATE VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 target_include_directories(laz_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(laz_bench PRIVATE vantage_core)
+
+# Lazy obstacle-aware leg costs (detours computed vs n^2, time per detour)
+# and three-drone deconfliction on a synthetic city block.
+add_executable(fleet_cost_bench fleet_cost_bench.cc)
+target_compile_options(fleet_cost_bench PRIVATE ${VANTAGE_WARNINGS})
+target_include_directories(fleet_cost_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(fleet_cost_bench PRIVATE vantage_core)

@@ -40,15 +40,19 @@ std::vector<XPiece> Extend(const TimedTrajectory& tr, double horizon) {
     XPiece x{pc.t0, pc.t1, pc.p0, pc.v0, pc.a, false};
     if (pc.leg < 0) {
       const size_t k = static_cast<size_t>(-pc.leg - 1);
-      x.parked = k == 0 || k + 1 == n ||
-                 tr.points[k].role == TrajectoryRole::kHome;
+      x.parked =
+          k == 0 || k + 1 == n || tr.points[k].role == TrajectoryRole::kHome;
     }
     out.push_back(x);
     t = pc.t1;
   }
   if (t < horizon || out.empty()) {
-    out.push_back({t, std::max(t, horizon), tr.points.back().position,
-                   {0, 0, 0}, {0, 0, 0}, true});
+    out.push_back({t,
+                   std::max(t, horizon),
+                   tr.points.back().position,
+                   {0, 0, 0},
+                   {0, 0, 0},
+                   true});
   }
   return out;
 }
@@ -277,11 +281,12 @@ absl::StatusOr<DeconflictionResult> Deconflict(
     double top = -std::numeric_limits<double>::infinity();
     for (const auto& d : drones)
       for (const auto& p : d)
-        if (p.role != TrajectoryRole::kHome) top = std::max(top, p.position.z());
+        if (p.role != TrajectoryRole::kHome)
+          top = std::max(top, p.position.z());
     if (std::isfinite(top)) {
       for (size_t k = 0; k < m; ++k) {
-        base[k] = LayerTransits(drones[k],
-                                top + static_cast<double>(k + 1) * sep);
+        base[k] =
+            LayerTransits(drones[k], top + static_cast<double>(k + 1) * sep);
       }
     }
   }
@@ -378,7 +383,8 @@ absl::StatusOr<DeconflictionResult> Deconflict(
       ps.b = static_cast<int>(b);
       ps.before = MinSeparation(before[a], before[b], sep);
       ps.after = MinSeparation(cur[a], cur[b], sep);
-      const bool conflict_before = FirstConflictTime(before[a], before[b], sep) >= 0;
+      const bool conflict_before =
+          FirstConflictTime(before[a], before[b], sep) >= 0;
       const bool conflict_after = FirstConflictTime(cur[a], cur[b], sep) >= 0;
       any_before |= conflict_before;
       any_after |= conflict_after;
@@ -386,11 +392,10 @@ absl::StatusOr<DeconflictionResult> Deconflict(
                    : conflict_before ? PairOutcome::kResolved
                                      : PairOutcome::kSeparated;
       if (conflict_after && res.message.empty()) {
-        res.message = StrCat("drones ", a, " and ", b, " come within ",
-                             ps.after.distance_m, " m (< ", sep,
-                             " m) at t = ", ps.after.time_s, " s, at ",
-                             Where(ps.after.position_a), " and ",
-                             Where(ps.after.position_b));
+        res.message = StrCat(
+            "drones ", a, " and ", b, " come within ", ps.after.distance_m,
+            " m (< ", sep, " m) at t = ", ps.after.time_s, " s, at ",
+            Where(ps.after.position_a), " and ", Where(ps.after.position_b));
       }
       res.pairs.push_back(ps);
     }

@@ -106,8 +106,8 @@ double RotationTime(std::optional<double> heading_a,
   return t;
 }
 
-double PolylineTime(const std::vector<Eigen::Vector3d>& path,
-                    double rotation_s, const FlightParams& p) {
+double PolylineTime(const std::vector<Eigen::Vector3d>& path, double rotation_s,
+                    const FlightParams& p) {
   double t = 0;
   for (size_t k = 1; k < path.size(); ++k)
     t += StraightLegProfile(path[k - 1], path[k], 0, p).translation_s;
@@ -123,15 +123,15 @@ absl::StatusOr<FlightTimeCost> FlightTimeCost::Create(
     if (!s.position.allFinite() || !std::isfinite(s.service_s) ||
         s.service_s < 0 || (s.heading_rad && !std::isfinite(*s.heading_rad)) ||
         (s.gimbal_pitch_rad && !std::isfinite(*s.gimbal_pitch_rad))) {
-      return absl::InvalidArgumentError(
-          StrCat("flight stop ", i,
-                 ": non-finite value or negative service time"));
+      return absl::InvalidArgumentError(StrCat(
+          "flight stop ", i, ": non-finite value or negative service time"));
     }
   }
   if (paths != nullptr && paths->size() != static_cast<int>(stops.size())) {
-    return absl::InvalidArgumentError(
-        StrCat("flight time cost: ", stops.size(), " stops but the obstacle "
-               "cost has ", paths->size()));
+    return absl::InvalidArgumentError(StrCat("flight time cost: ", stops.size(),
+                                             " stops but the obstacle "
+                                             "cost has ",
+                                             paths->size()));
   }
   return FlightTimeCost(std::move(stops), params, paths);
 }
@@ -142,7 +142,8 @@ double FlightTimeCost::LegTime(int i, int j) const {
   const FlightStop& b = stops_[static_cast<size_t>(j)];
   const double rot = RotationTime(a.heading_rad, a.gimbal_pitch_rad,
                                   b.heading_rad, b.gimbal_pitch_rad, params_);
-  if (paths_ != nullptr) return PolylineTime(paths_->LegPath(i, j), rot, params_);
+  if (paths_ != nullptr)
+    return PolylineTime(paths_->LegPath(i, j), rot, params_);
   return StraightLegProfile(a.position, b.position, rot, params_).duration_s;
 }
 
@@ -162,9 +163,9 @@ Eigen::Vector3d TimedTrajectory::PositionAt(double t) const {
   if (pieces.empty() || t <= pieces.front().t0) return points.front().position;
   if (t >= pieces.back().t1) return points.back().position;
   // First piece ending at or after t.
-  const auto it = std::lower_bound(
-      pieces.begin(), pieces.end(), t,
-      [](const Piece& p, double x) { return p.t1 < x; });
+  const auto it =
+      std::lower_bound(pieces.begin(), pieces.end(), t,
+                       [](const Piece& p, double x) { return p.t1 < x; });
   return it->At(t);
 }
 
@@ -215,7 +216,8 @@ absl::StatusOr<TimedTrajectory> TimeParameterize(
         RotationTime(heading, pitch, b.heading_rad, b.gimbal_pitch_rad, params);
     if (b.heading_rad) heading = b.heading_rad;
     if (b.gimbal_pitch_rad) pitch = b.gimbal_pitch_rad;
-    const LegProfile leg = StraightLegProfile(a.position, b.position, rot, params);
+    const LegProfile leg =
+        StraightLegProfile(a.position, b.position, rot, params);
     tr.legs.push_back(leg);
     const int leg_index = static_cast<int>(k);
     if (leg.length_m <= 0) {

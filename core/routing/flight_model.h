@@ -109,11 +109,11 @@ absl::Status ValidateFlightParams(const FlightParams& p);
 // The along-line motion of one straight leg from rest to rest.
 struct LegProfile {
   double length_m = 0;
-  double v_max_m_s = 0;   // along-line speed limit of the leg's direction
-  double accel_m_s2 = 0;  // along-line acceleration (after time scaling)
-  double cruise_m_s = 0;  // top speed reached (after time scaling)
-  double t_accel_s = 0;   // duration of the acceleration (= braking) phase
-  double t_cruise_s = 0;  // duration at cruise_m_s
+  double v_max_m_s = 0;      // along-line speed limit of the leg's direction
+  double accel_m_s2 = 0;     // along-line acceleration (after time scaling)
+  double cruise_m_s = 0;     // top speed reached (after time scaling)
+  double t_accel_s = 0;      // duration of the acceleration (= braking) phase
+  double t_cruise_s = 0;     // duration at cruise_m_s
   double translation_s = 0;  // unscaled 2 * t_accel + t_cruise
   double rotation_s = 0;     // yaw/gimbal time
   double duration_s = 0;     // max(translation_s, rotation_s)
@@ -140,8 +140,8 @@ double RotationTime(std::optional<double> heading_a,
 // symmetric under reversal. (TimeParameterize turns on the last segment
 // into the posed point instead; the two differ only when the turn outlasts
 // that segment, which a detour's segments rarely allow.)
-double PolylineTime(const std::vector<Eigen::Vector3d>& path,
-                    double rotation_s, const FlightParams& p);
+double PolylineTime(const std::vector<Eigen::Vector3d>& path, double rotation_s,
+                    const FlightParams& p);
 
 // One node of a FlightTimeCost.
 struct FlightStop {
@@ -199,8 +199,8 @@ enum class TrajectoryRole { kHome, kSurvey, kTransit };
 struct TrajectoryPoint {
   TrajectoryRole role = TrajectoryRole::kSurvey;
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // metres
-  std::optional<double> heading_rad;       // as FlightStop
-  std::optional<double> gimbal_pitch_rad;  // as FlightStop
+  std::optional<double> heading_rad;                   // as FlightStop
+  std::optional<double> gimbal_pitch_rad;              // as FlightStop
   // Seconds held here after arrival (service and any deconfliction hold).
   // On the first point: the wait on the ground before takeoff.
   double hold_s = 0;

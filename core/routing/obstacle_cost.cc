@@ -85,8 +85,8 @@ std::shared_ptr<const ObstacleAwareCost::Entry> ObstacleAwareCost::Get(
       e->cost = d->length_m;
       e->via.assign(d->points.begin() + 1, d->points.end() - 1);
     } else if (d->outcome == DetourOutcome::kInfeasible) {
-      e->cost = options_.infeasible_factor * straight +
-                options_.infeasible_offset_m;
+      e->cost =
+          options_.infeasible_factor * straight + options_.infeasible_offset_m;
     } else {
       // FindDetour's own test said clear (its end shortening differs from
       // ours only at grazing contacts): fly it straight.

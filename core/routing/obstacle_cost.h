@@ -49,10 +49,10 @@ struct ObstacleCostOptions {
 };
 
 struct ObstacleCostStats {
-  int64_t legs_queried = 0;  // distinct legs {i, j} looked at
-  int64_t legs_blocked = 0;  // of which the straight line is blocked
-  int64_t detours = 0;       // FindDetour searches run (blocked legs)
-  int64_t infeasible = 0;    // blocked legs without a detour
+  int64_t legs_queried = 0;   // distinct legs {i, j} looked at
+  int64_t legs_blocked = 0;   // of which the straight line is blocked
+  int64_t detours = 0;        // FindDetour searches run (blocked legs)
+  int64_t infeasible = 0;     // blocked legs without a detour
   double detour_seconds = 0;  // wall time inside FindDetour, summed
 };
 
@@ -72,6 +72,9 @@ class ObstacleAwareCost final : public CostModel {
   double Cost(int i, int j) const override;
   // The straight 3D distance: <= Cost(i, j), no scene query.
   double LowerBound(int i, int j) const { return base_.Cost(i, j); }
+  // LowerBound as a CostModel, e.g. for NearestNeighbourLists: candidate
+  // lists are built without a single scene query.
+  const CostModel& lower_bound_model() const { return base_; }
   // The polyline a drone flies for leg i -> j: points[i], transit points,
   // points[j] (two points for a clear or infeasible leg).
   std::vector<Eigen::Vector3d> LegPath(int i, int j) const;
@@ -113,8 +116,8 @@ class ObstacleAwareCost final : public CostModel {
   ObstacleCostOptions options_;
   const CancelToken& cancel_;
   mutable std::array<Shard, kShards> shards_;
-  mutable std::atomic<int64_t> legs_queried_{0}, legs_blocked_{0},
-      detours_{0}, infeasible_{0}, detour_ns_{0};
+  mutable std::atomic<int64_t> legs_queried_{0}, legs_blocked_{0}, detours_{0},
+      infeasible_{0}, detour_ns_{0};
 };
 
 }  // namespace vantage::routing

@@ -27,8 +27,8 @@ TrajectoryPoint Home(double x, double y, double z = 0, double hold = 0) {
 
 // Brute-force oracle: the smallest distance sampled every 1 ms over
 // [t0, t1], from PositionAt alone.
-double SampledMin(const TimedTrajectory& a, const TimedTrajectory& b,
-                  double t0, double t1) {
+double SampledMin(const TimedTrajectory& a, const TimedTrajectory& b, double t0,
+                  double t1) {
   double best = std::numeric_limits<double>::infinity();
   for (double t = t0; t <= t1; t += 1e-3)
     best = std::min(best, (a.PositionAt(t) - b.PositionAt(t)).norm());
@@ -56,9 +56,9 @@ TEST(DeconflictionParams, TableAndValidation) {
   EXPECT_EQ(info[2].name, "deconfliction_max_hold_s");
   DeconflictionParams bad;
   bad.separation_m = -1;
-  EXPECT_THAT(Deconflict({{Pt(0, 0, 0)}}, FlightParams(), bad,
-                         NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(
+      Deconflict({{Pt(0, 0, 0)}}, FlightParams(), bad, NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
 }
 
 TEST(MinSeparation, MatchesABruteForceOracleOnRandomFlights) {
@@ -66,8 +66,10 @@ TEST(MinSeparation, MatchesABruteForceOracleOnRandomFlights) {
   std::uniform_real_distribution<double> u(-60, 60), h(5, 40), hold(0, 3);
   for (int trial = 0; trial < 20; ++trial) {
     std::vector<TrajectoryPoint> pa, pb;
-    for (int k = 0; k < 4; ++k) pa.push_back(Pt(u(rng), u(rng), h(rng), hold(rng)));
-    for (int k = 0; k < 4; ++k) pb.push_back(Pt(u(rng), u(rng), h(rng), hold(rng)));
+    for (int k = 0; k < 4; ++k)
+      pa.push_back(Pt(u(rng), u(rng), h(rng), hold(rng)));
+    for (int k = 0; k < 4; ++k)
+      pb.push_back(Pt(u(rng), u(rng), h(rng), hold(rng)));
     const auto a = Time(pa), b = Time(pb);
     const ClosestApproach c = MinSeparation(a, b, 0.0);
     const double sampled = SampledMin(a, b);
@@ -82,8 +84,8 @@ TEST(MinSeparation, MatchesABruteForceOracleOnRandomFlights) {
         << c.position_a.transpose() << " vs "
         << a.PositionAt(c.time_s).transpose() << " b "
         << c.position_b.transpose() << " vs "
-        << b.PositionAt(c.time_s).transpose() << " t " << c.time_s
-        << " end " << a.end_s() << " " << b.end_s();
+        << b.PositionAt(c.time_s).transpose() << " t " << c.time_s << " end "
+        << a.end_s() << " " << b.end_s();
   }
 }
 
@@ -229,10 +231,9 @@ TEST(Deconflict, ModeNoneOnlyReports) {
   EXPECT_EQ(res->pairs[0].outcome, PairOutcome::kUnresolved);
   EXPECT_EQ(res->pairs[0].before.distance_m, res->pairs[0].after.distance_m);
   // Far apart: nothing to do.
-  auto far = Deconflict({{Pt(0, 0, 30), Pt(10, 0, 30)},
-                         {Pt(0, 500, 30), Pt(10, 500, 30)}},
-                        FlightParams(), DeconflictionParams(),
-                        NeverCancelled());
+  auto far = Deconflict(
+      {{Pt(0, 0, 30), Pt(10, 0, 30)}, {Pt(0, 500, 30), Pt(10, 500, 30)}},
+      FlightParams(), DeconflictionParams(), NeverCancelled());
   ASSERT_OK(far);
   EXPECT_EQ(far->outcome, DeconflictionOutcome::kNoConflict);
   EXPECT_EQ(far->pairs[0].outcome, PairOutcome::kSeparated);
@@ -240,9 +241,9 @@ TEST(Deconflict, ModeNoneOnlyReports) {
 }
 
 TEST(Deconflict, RejectsMalformedInputAndHonoursCancel) {
-  EXPECT_THAT(Deconflict({{}}, FlightParams(), DeconflictionParams(),
-                         NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(
+      Deconflict({{}}, FlightParams(), DeconflictionParams(), NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   EXPECT_THAT(Deconflict({{Pt(0, std::nan(""), 0)}}, FlightParams(),
                          DeconflictionParams(), NeverCancelled()),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));

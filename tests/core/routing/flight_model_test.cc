@@ -25,10 +25,10 @@ TEST(FlightParams, DefaultsAndUnitsAreSi) {
   const auto info = params::DescribeParams<FlightParams>();
   std::vector<std::string> names;
   for (const auto& i : info) names.push_back(i.name);
-  EXPECT_THAT(names, ::testing::ElementsAre(
-                         "speed_m_s", "vertical_speed_m_s", "acceleration_m_s2",
-                         "hover_s", "capture_s", "yaw_rate_deg_s",
-                         "gimbal_rate_deg_s"));
+  EXPECT_THAT(
+      names, ::testing::ElementsAre("speed_m_s", "vertical_speed_m_s",
+                                    "acceleration_m_s2", "hover_s", "capture_s",
+                                    "yaw_rate_deg_s", "gimbal_rate_deg_s"));
   // The table is in degrees at the edge.
   EXPECT_NEAR(info[5].default_value, 60.0, 1e-9);
   EXPECT_OK(params::ValidateParams(p));
@@ -87,12 +87,12 @@ TEST(RotationTime, WrapsHeadingsAndTurnsBothAxesTogether) {
   const FlightParams p;
   EXPECT_NEAR(RotationTime(0.0, std::nullopt, kPi, std::nullopt, p), 3.0,
               1e-12);
-  EXPECT_NEAR(RotationTime(350 * kDeg, std::nullopt, 10 * kDeg, std::nullopt,
-                           p),
-              20.0 / 60.0, 1e-12);
-  EXPECT_NEAR(RotationTime(10 * kDeg, std::nullopt, 350 * kDeg, std::nullopt,
-                           p),
-              20.0 / 60.0, 1e-12);
+  EXPECT_NEAR(
+      RotationTime(350 * kDeg, std::nullopt, 10 * kDeg, std::nullopt, p),
+      20.0 / 60.0, 1e-12);
+  EXPECT_NEAR(
+      RotationTime(10 * kDeg, std::nullopt, 350 * kDeg, std::nullopt, p),
+      20.0 / 60.0, 1e-12);
   // 90 deg of pitch (1 s) while turning 30 deg (0.5 s): 1 s.
   EXPECT_NEAR(RotationTime(0.0, 0.0, 30 * kDeg, -90 * kDeg, p), 1.0, 1e-12);
   // A missing pose costs nothing.
@@ -199,9 +199,9 @@ TEST(TimeParameterize, GivesEtasAndFollowsTheProfile) {
   // Pieces are contiguous.
   for (size_t k = 1; k < tr->pieces.size(); ++k) {
     EXPECT_NEAR(tr->pieces[k].t0, tr->pieces[k - 1].t1, 1e-9);
-    EXPECT_LT((tr->pieces[k].p0 - tr->pieces[k - 1].At(tr->pieces[k - 1].t1))
-                  .norm(),
-              1e-9);
+    EXPECT_LT(
+        (tr->pieces[k].p0 - tr->pieces[k - 1].At(tr->pieces[k - 1].t1)).norm(),
+        1e-9);
   }
 }
 

@@ -28,16 +28,15 @@ double PointBoxDistance(const Eigen::Vector3d& p, const Box& b) {
 
 // Smallest distance of a polyline to the box, sampled every 1 cm (an
 // oracle that shares nothing with Embree).
-double PathBoxDistance(const std::vector<Eigen::Vector3d>& path,
-                       const Box& b) {
+double PathBoxDistance(const std::vector<Eigen::Vector3d>& path, const Box& b) {
   double d = std::numeric_limits<double>::infinity();
   for (size_t k = 1; k < path.size(); ++k) {
     const double len = (path[k] - path[k - 1]).norm();
     const int steps = std::max(1, static_cast<int>(len / 0.01));
     for (int s = 0; s <= steps; ++s) {
       const double u = static_cast<double>(s) / steps;
-      d = std::min(d, PointBoxDistance(path[k - 1] + u * (path[k] - path[k - 1]),
-                                       b));
+      d = std::min(
+          d, PointBoxDistance(path[k - 1] + u * (path[k] - path[k - 1]), b));
     }
   }
   return d;
@@ -134,6 +133,10 @@ TEST_F(ObstacleAwareCostTest, ComputesOnlyTheLegsAskedForOnce) {
   for (int i = 0; i < 20; ++i)
     for (int j = 0; j < 20; ++j) cost->LowerBound(i, j);
   EXPECT_EQ(cost->stats().legs_queried, 3);
+  const CostModel& lb = cost->lower_bound_model();
+  EXPECT_EQ(lb.size(), 20);
+  EXPECT_EQ(lb.Cost(0, 10), 100.0);
+  EXPECT_EQ(cost->stats().legs_queried, 3);
 }
 
 TEST_F(ObstacleAwareCostTest, ConcurrentQueriesAgreeWithSerialOnes) {
@@ -167,12 +170,13 @@ TEST_F(ObstacleAwareCostTest, InfeasibleLegsAreExpensiveAndListed) {
   AddBox(&mesh, {{190, -10, 0}, {210, 10, 40}});
   auto rc = visibility::RayCaster::Create(mesh);
   ASSERT_OK(rc);
-  auto cost = ObstacleAwareCost::Create({{150, 0, 20}, {200, 0, 20}}, **rc,
-                                        ObstacleCostOptions(),
-                                        NeverCancelled());
+  auto cost =
+      ObstacleAwareCost::Create({{150, 0, 20}, {200, 0, 20}}, **rc,
+                                ObstacleCostOptions(), NeverCancelled());
   ASSERT_OK(cost);
   const ObstacleCostOptions o;
-  EXPECT_EQ((*cost)->Cost(0, 1), o.infeasible_factor * 50 + o.infeasible_offset_m);
+  EXPECT_EQ((*cost)->Cost(0, 1),
+            o.infeasible_factor * 50 + o.infeasible_offset_m);
   EXPECT_EQ((*cost)->LegOutcome(1, 0), DetourOutcome::kInfeasible);
   EXPECT_THAT((*cost)->InfeasibleLegs(),
               ::testing::ElementsAre(std::pair<int, int>(0, 1)));
@@ -222,8 +226,8 @@ TEST_F(ObstacleAwareCostTest, FlightTimeFliesTheDetour) {
   EXPECT_GT(around->Cost(0, 1), paths->Cost(0, 1) / fp.speed_m_s);
   EXPECT_GT(around->Cost(0, 1), straight->Cost(0, 1));
   EXPECT_EQ(around->Cost(0, 1), around->Cost(1, 0));
-  EXPECT_NEAR(around->Cost(0, 1),
-              PolylineTime(paths->LegPath(0, 1), 0, fp), 1e-12);
+  EXPECT_NEAR(around->Cost(0, 1), PolylineTime(paths->LegPath(0, 1), 0, fp),
+              1e-12);
   EXPECT_FALSE(FlightTimeCost::Create({stops[0]}, fp, paths.get()).ok());
 }
 
