@@ -39,6 +39,10 @@ add_library(vantage_core STATIC
   routing/tsp_solver.cc
   routing/route_planner.cc
   routing/ga_solver.cc
+  routing/fleet.cc
+  routing/fleet_solution.cc
+  routing/fleet_split.cc
+  routing/fleet_search.cc
   routing/obstacle_avoidance.cc
   mission/mission.cc
   mission/mission_io.cc

@@ -6,6 +6,7 @@ BUILD="${1:-build}"
 mkdir -p out
 "$BUILD/bench/routing_bench" --benchmark_min_time=0.2 | tee out/routing_bench.txt
 "$BUILD/bench/tsplib_gap" --budget "${TSP_BUDGET:-5}" | tee out/tsplib_gap.txt
+"$BUILD/bench/mtsp_bench" --budget "${MTSP_BUDGET:-30}" | tee out/mtsp_bench.txt
 "$BUILD/bench/visibility_bench" | tee out/visibility_bench.txt
 "$BUILD/bench/laz_bench" | tee out/laz_bench.txt
 # Scene surfaces: dsm (default) and the paper's Poisson side by side; the

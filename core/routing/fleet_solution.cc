@@ -1,0 +1,404 @@
+// Evaluation, greedy insertion, intra-sortie local search and sortie merging
+// of the fleet solver (core/routing/fleet_internal.h).
+
+#include <algorithm>
+#include <cmath>
+
+#include "core/routing/fleet_internal.h"
+
+namespace vantage::routing::fleet_internal {
+
+namespace {
+constexpr double kEps = 1e-9;
+
+double Excess(double used, double limit) {
+  return used > limit ? used - limit : 0.0;
+}
+}  // namespace
+
+Legs::Legs(const CostModel& model)
+    : model_(&model), n_(static_cast<size_t>(model.size())) {
+  if (model.size() <= kMaxDense) {
+    dense_.resize(n_ * n_);
+    for (size_t i = 0; i < n_; ++i)
+      for (size_t j = 0; j < n_; ++j)
+        dense_[i * n_ + j] =
+            model.Cost(static_cast<int>(i), static_cast<int>(j));
+  }
+}
+
+Instance::Instance(const FleetProblem& problem, const CostModel& c,
+                   const CostModel& r)
+    : p(&problem),
+      cost(c),
+      range(r),
+      same_range(&c == &r),
+      n(c.size()),
+      vehicles(static_cast<int>(problem.vehicle_depot.size())),
+      stop_count(c.size() - problem.depot_count),
+      hard(problem.range_mode == RangeMode::kHard),
+      max_sorties(problem.range_mode == RangeMode::kHard ? problem.max_sorties
+                                                         : 1),
+      min_max(problem.objective == FleetObjective::kMinMax),
+      penalty(problem.range_mode == RangeMode::kPenalty ? problem.range_penalty
+                                                        : 0.0) {}
+
+void EvaluateSortie(const Instance& in, int depot, bool open, SortieState* s) {
+  double c = 0, r = 0;
+  int prev = depot;
+  for (int u : s->stops) {
+    c += in.cost(prev, u);
+    r += in.range(prev, u);
+    prev = u;
+  }
+  if (!open) {
+    c += in.cost(prev, depot);
+    r += in.range(prev, depot);
+  }
+  s->cost = c;
+  s->range = r;
+}
+
+void EvaluateVehicle(const Instance& in, int v, VehicleState* vs) {
+  std::erase_if(vs->sorties,
+                [](const SortieState& s) { return s.stops.empty(); });
+  vs->count = 0;
+  vs->cost = 0;
+  vs->excess = 0;
+  const int depot = in.Depot(v);
+  for (size_t s = 0; s < vs->sorties.size(); ++s) {
+    EvaluateSortie(in, depot, IsOpen(in, *vs, s), &vs->sorties[s]);
+    vs->count += static_cast<int>(vs->sorties[s].stops.size());
+    vs->cost += vs->sorties[s].cost;
+    vs->excess += Excess(vs->sorties[s].range, in.Limit(v));
+  }
+  if (vs->sorties.size() > 1)
+    vs->cost += in.p->sortie_overhead *
+                static_cast<double>(vs->sorties.size() - 1);
+}
+
+Value Evaluate(const Instance& in, const Solution& s) {
+  Value out;
+  double total = 0, worst = 0;
+  for (const auto& v : s.v) {
+    const double score = v.Score(in);
+    total += score;
+    worst = std::max(worst, score);
+  }
+  if (in.min_max) {
+    out.primary = worst;
+    out.secondary = total;
+  } else {
+    out.primary = total;
+  }
+  return out;
+}
+
+bool Better(const Value& a, const Value& b) {
+  const double tol = 1e-9 * std::max(1.0, std::abs(b.primary));
+  if (a.primary < b.primary - tol) return true;
+  if (a.primary > b.primary + tol) return false;
+  return a.secondary < b.secondary - 1e-9 * std::max(1.0, b.secondary);
+}
+
+double Scalar(const Instance& in, const Value& v) {
+  // The tie-breaker weight is small enough that it never buys a longer
+  // makespan by more than 1e-3 of the total per unit, yet breaks plateaus.
+  return in.min_max ? v.primary + 1e-3 * v.secondary : v.primary;
+}
+
+bool Feasible(const Instance& in, const Solution& s) {
+  for (int v = 0; v < in.vehicles; ++v) {
+    const auto& vs = s.v[v];
+    if (vs.count < in.p->min_stops_per_vehicle ||
+        vs.count > in.p->max_stops_per_vehicle)
+      return false;
+    if (static_cast<int>(vs.sorties.size()) > in.max_sorties) return false;
+    if (in.hard)
+      for (const auto& so : vs.sorties)
+        if (so.range > in.Limit(v) * (1 + 1e-12) + kEps) return false;
+  }
+  return true;
+}
+
+bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
+                  double blink, std::mt19937_64* rng, Solution* sol,
+                  std::vector<char>* touched) {
+  std::uniform_real_distribution<double> unit(0, 1);
+  const int min_stops = in.p->min_stops_per_vehicle;
+  const int max_stops = in.p->max_stops_per_vehicle;
+  int deficit = 0;
+  double makespan = 0;
+  for (const auto& v : sol->v) {
+    deficit += std::max(0, min_stops - v.count);
+    makespan = std::max(makespan, v.Score(in));
+  }
+  int remaining = static_cast<int>(stops.size());
+  for (int u : stops) {
+    // Once the stops left are just enough to lift every drone to its
+    // minimum, only those drones may take them (mTSPLib's lower bound).
+    const bool forced = deficit > 0 && remaining <= deficit;
+    struct Best {
+      double raise = Instance::kInf;  // makespan increase (min_max)
+      double delta = Instance::kInf;  // score increase
+      int v = -1;
+      int sortie = -1;  // -1: a new sortie
+      int pos = 0;
+      double dc = 0, dr = 0;
+    } best;
+    auto consider = [&](int v, int sortie, int pos, double dc, double dr,
+                        double dscore) {
+      const double score = sol->v[v].Score(in) + dscore;
+      const double raise = in.min_max ? std::max(0.0, score - makespan) : 0.0;
+      if (raise < best.raise - kEps ||
+          (raise <= best.raise + kEps && dscore < best.delta)) {
+        best = {raise, dscore, v, sortie, pos, dc, dr};
+      }
+    };
+    for (int v = 0; v < in.vehicles; ++v) {
+      VehicleState& vs = sol->v[v];
+      if (vs.count >= max_stops) continue;
+      if (forced && vs.count >= min_stops) continue;
+      const int d = in.Depot(v);
+      const double limit = in.Limit(v);
+      for (size_t s = 0; s < vs.sorties.size(); ++s) {
+        const SortieState& so = vs.sorties[s];
+        const bool open = IsOpen(in, vs, s);
+        const int k = static_cast<int>(so.stops.size());
+        int prev = d;
+        for (int pos = 0; pos <= k; ++pos) {
+          const int next = pos < k ? so.stops[pos] : (open ? -1 : d);
+          if (blink > 0 && unit(*rng) < blink) {
+            if (next >= 0) prev = next;
+            continue;
+          }
+          double dc = in.cost(prev, u), dr;
+          if (next >= 0) dc += in.cost(u, next) - in.cost(prev, next);
+          if (in.same_range) {
+            dr = dc;
+          } else {
+            dr = in.range(prev, u);
+            if (next >= 0) dr += in.range(u, next) - in.range(prev, next);
+          }
+          if (!in.hard || so.range + dr <= limit + kEps) {
+            const double dex = in.hard ? 0.0
+                                       : Excess(so.range + dr, limit) -
+                                             Excess(so.range, limit);
+            consider(v, static_cast<int>(s), pos, dc, dr,
+                     dc + in.penalty * dex);
+          }
+          if (next >= 0) prev = next;
+        }
+      }
+      // A new sortie: the drone's first, or (hard mode) an extra one that
+      // returns to the depot before the open last sortie.
+      if (vs.sorties.empty() ||
+          static_cast<int>(vs.sorties.size()) < in.max_sorties) {
+        const bool open = vs.sorties.empty() && !in.p->return_to_depot;
+        double dc = in.cost(d, u) + (open ? 0.0 : in.cost(u, d));
+        const double dr = in.range(d, u) + (open ? 0.0 : in.range(u, d));
+        if (!vs.sorties.empty()) dc += in.p->sortie_overhead;
+        if (!in.hard || dr <= limit + kEps) {
+          const double dex = in.hard ? 0.0 : Excess(dr, limit);
+          consider(v, -1, 0, dc, dr, dc + in.penalty * dex);
+        }
+      }
+    }
+    if (best.v < 0) return false;
+    VehicleState& vs = sol->v[best.v];
+    const double limit = in.Limit(best.v);
+    if (best.sortie < 0) {
+      SortieState so;
+      so.stops = {u};
+      so.cost = best.dc - (vs.sorties.empty() ? 0.0 : in.p->sortie_overhead);
+      so.range = best.dr;
+      vs.excess += Excess(so.range, limit);
+      const size_t at = vs.sorties.empty() ? 0 : vs.sorties.size() - 1;
+      vs.sorties.insert(vs.sorties.begin() + static_cast<ptrdiff_t>(at),
+                        std::move(so));
+    } else {
+      SortieState& so = vs.sorties[best.sortie];
+      vs.excess -= Excess(so.range, limit);
+      so.stops.insert(so.stops.begin() + best.pos, u);
+      so.cost += best.dc;
+      so.range += best.dr;
+      vs.excess += Excess(so.range, limit);
+    }
+    vs.cost += best.dc;
+    if (touched) (*touched)[best.v] = 1;
+    if (vs.count < min_stops) --deficit;
+    ++vs.count;
+    --remaining;
+    makespan = std::max(makespan, vs.Score(in));
+  }
+  return true;
+}
+
+namespace {
+
+// Cost change of replacing legs (a,b),(c,d) by (a,c),(b,d) (2-opt), with
+// d == -1 for an open end.
+template <typename L>
+double TwoOptDelta(const L& legs, int a, int b, int c, int d) {
+  double delta = legs(a, c) - legs(a, b);
+  if (d >= 0) delta += legs(b, d) - legs(c, d);
+  return delta;
+}
+
+// Cost change of moving the segment first..last (between prev and next) to
+// between p and q (q == -1: an open end), reversed when `rev`.
+template <typename L>
+double OrOptDelta(const L& legs, int prev, int first, int last, int next,
+                  int p, int q, bool rev) {
+  double delta = -legs(prev, first);
+  if (next >= 0) delta += legs(prev, next) - legs(last, next);
+  const int head = rev ? last : first, tail = rev ? first : last;
+  delta += legs(p, head);
+  if (q >= 0) delta += legs(tail, q) - legs(p, q);
+  return delta;
+}
+
+}  // namespace
+
+void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
+  SortieState& so = vs->sorties[s];
+  const bool open = IsOpen(in, *vs, s);
+  const int d = in.Depot(v);
+  const double limit = in.Limit(v);
+  std::vector<int> a;
+  a.reserve(so.stops.size() + 2);
+  a.push_back(d);
+  a.insert(a.end(), so.stops.begin(), so.stops.end());
+  if (!open) a.push_back(d);
+  const int len = static_cast<int>(a.size());
+  auto at = [&](int i) { return i < len ? a[i] : -1; };
+  // Accepts a move when it lowers the drone's score and keeps the range.
+  auto accept = [&](double dc, double dr) {
+    if (in.hard) return dc < -kEps && so.range + dr <= limit + kEps;
+    const double dex = Excess(so.range + dr, limit) - Excess(so.range, limit);
+    return dc + in.penalty * dex < -kEps;
+  };
+  bool improved = true;
+  int rounds = 0;
+  while (improved && rounds++ < 1000) {
+    improved = false;
+    // 2-opt: reverse a[i+1..j].
+    const int jmax = open ? len - 1 : len - 2;
+    for (int i = 0; i + 2 <= jmax && !improved; ++i) {
+      for (int j = i + 2; j <= jmax; ++j) {
+        const double dc = TwoOptDelta(in.cost, a[i], a[i + 1], a[j], at(j + 1));
+        if (dc > -kEps && in.same_range) continue;
+        const double dr =
+            in.same_range ? dc
+                          : TwoOptDelta(in.range, a[i], a[i + 1], a[j],
+                                        at(j + 1));
+        if (!accept(dc, dr)) continue;
+        std::reverse(a.begin() + i + 1, a.begin() + j + 1);
+        so.cost += dc;
+        so.range += dr;
+        improved = true;
+        break;
+      }
+    }
+    if (improved) continue;
+    // Or-opt: move a[i..i+l-1] (stops only) elsewhere, either way round.
+    const int last_stop = open ? len - 1 : len - 2;
+    for (int l = 1; l <= 3 && !improved; ++l) {
+      for (int i = 1; i + l - 1 <= last_stop && !improved; ++i) {
+        const int e = i + l - 1;
+        const int prev = a[i - 1], next = at(e + 1);
+        for (int j = 0; j < len && !improved; ++j) {
+          if (j >= i - 1 && j <= e) continue;
+          const int p = a[j], q = at(j + 1);
+          if (q < 0 && !open) continue;
+          for (int rev = 0; rev < 2; ++rev) {
+            if (l == 1 && rev) break;
+            const double dc =
+                OrOptDelta(in.cost, prev, a[i], a[e], next, p, q, rev);
+            if (dc > -kEps && in.same_range) continue;
+            const double dr =
+                in.same_range
+                    ? dc
+                    : OrOptDelta(in.range, prev, a[i], a[e], next, p, q, rev);
+            if (!accept(dc, dr)) continue;
+            std::vector<int> seg(a.begin() + i, a.begin() + e + 1);
+            if (rev) std::reverse(seg.begin(), seg.end());
+            std::vector<int> b;
+            b.reserve(a.size());
+            for (int k = 0; k < len; ++k) {
+              if (k >= i && k <= e) continue;
+              b.push_back(a[k]);
+              if (k == j) b.insert(b.end(), seg.begin(), seg.end());
+            }
+            a.swap(b);
+            so.cost += dc;
+            so.range += dr;
+            improved = true;
+            break;
+          }
+        }
+      }
+    }
+  }
+  so.stops.assign(a.begin() + 1, open ? a.end() : a.end() - 1);
+  EvaluateVehicle(in, v, vs);
+}
+
+void MergeSorties(const Instance& in, Solution* sol) {
+  for (int v = 0; v < in.vehicles; ++v) {
+    VehicleState& vs = sol->v[v];
+    bool merged = true;
+    while (merged && vs.sorties.size() > 1) {
+      merged = false;
+      for (size_t i = 0; i < vs.sorties.size() && !merged; ++i) {
+        for (size_t j = 0; j < vs.sorties.size() && !merged; ++j) {
+          if (i == j) continue;
+          VehicleState trial = vs;
+          auto& si = trial.sorties[i].stops;
+          const auto& sj = trial.sorties[j].stops;
+          si.insert(si.end(), sj.begin(), sj.end());
+          trial.sorties[j].stops.clear();
+          // Keep the merged sortie where the open one was, if either was.
+          if (IsOpen(in, vs, j)) std::swap(trial.sorties[i], trial.sorties[j]);
+          EvaluateVehicle(in, v, &trial);
+          bool ok = trial.Score(in) <= vs.Score(in) + kEps;
+          if (in.hard)
+            for (const auto& so : trial.sorties)
+              ok = ok && so.range <= in.Limit(v) + kEps;
+          if (ok) {
+            vs = std::move(trial);
+            merged = true;
+          }
+        }
+      }
+    }
+  }
+}
+
+FleetPlan ToPlan(const Instance& in, const Solution& s) {
+  FleetPlan plan;
+  plan.vehicles.resize(static_cast<size_t>(in.vehicles));
+  double penalised_max = 0, penalised_sum = 0;
+  for (int v = 0; v < in.vehicles; ++v) {
+    const VehicleState& vs = s.v[v];
+    VehiclePlan& vp = plan.vehicles[v];
+    vp.depot = in.Depot(v);
+    vp.cost = vs.cost;
+    for (const auto& so : vs.sorties) {
+      Sortie out;
+      out.stops = so.stops;
+      out.cost = so.cost;
+      out.range_used = so.range;
+      vp.sorties.push_back(std::move(out));
+    }
+    plan.total_cost += vs.cost;
+    plan.max_cost = std::max(plan.max_cost, vs.cost);
+    plan.range_excess += in.hard ? 0.0 : vs.excess;
+    penalised_max = std::max(penalised_max, vs.Score(in));
+    penalised_sum += vs.Score(in);
+  }
+  plan.objective = in.min_max ? penalised_max : penalised_sum;
+  return plan;
+}
+
+}  // namespace vantage::routing::fleet_internal
