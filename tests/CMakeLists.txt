@@ -50,6 +50,7 @@ vantage_test(core_test LABELS unit
     core/routing/tsp_solver_test.cc
     core/routing/route_planner_test.cc
     core/routing/ga_solver_test.cc
+    core/routing/fleet_test.cc
     core/routing/obstacle_avoidance_test.cc
     core/mission/mission_test.cc
   LIBS vantage_core)

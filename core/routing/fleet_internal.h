@@ -51,6 +51,10 @@ struct Instance {
   int max_sorties = 1;  // 1 in penalty mode (seed eq. 6 prices one route)
   bool min_max = false;
   double penalty = 0;  // per unit excess, penalty mode only
+  // The kNear cheapest other stops of every stop (empty for depots), for
+  // the neighbour-list moves inside long sorties.
+  static constexpr int kNear = 10;
+  std::vector<std::vector<int>> near;
   Instance(const FleetProblem& problem, const CostModel& c,
            const CostModel& r);
   double Limit(int v) const {

@@ -41,7 +41,22 @@ Instance::Instance(const FleetProblem& problem, const CostModel& c,
                                                          : 1),
       min_max(problem.objective == FleetObjective::kMinMax),
       penalty(problem.range_mode == RangeMode::kPenalty ? problem.range_penalty
-                                                        : 0.0) {}
+                                                        : 0.0) {
+  near.resize(static_cast<size_t>(n));
+  std::vector<int> others;
+  for (int u = problem.depot_count; u < n; ++u) {
+    others.clear();
+    for (int w = problem.depot_count; w < n; ++w)
+      if (w != u) others.push_back(w);
+    const size_t k = std::min<size_t>(others.size(), kNear);
+    std::partial_sort(others.begin(), others.begin() + k, others.end(),
+                      [&](int a, int b) {
+                        const double ca = cost(u, a), cb = cost(u, b);
+                        return ca < cb || (ca == cb && a < b);
+                      });
+    near[u].assign(others.begin(), others.begin() + k);
+  }
+}
 
 void EvaluateSortie(const Instance& in, int depot, bool open, SortieState* s) {
   double c = 0, r = 0;
@@ -265,12 +280,26 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
   const bool open = IsOpen(in, *vs, s);
   const int d = in.Depot(v);
   const double limit = in.Limit(v);
+  // a = depot, stops..., depot (closed) or depot, stops... (open).
   std::vector<int> a;
   a.reserve(so.stops.size() + 2);
   a.push_back(d);
   a.insert(a.end(), so.stops.begin(), so.stops.end());
   if (!open) a.push_back(d);
   const int len = static_cast<int>(a.size());
+  // Short sorties scan every move; long ones only moves that create a leg
+  // to one of a stop's kNear nearest stops (neighbour lists, as in
+  // Johnson & McGeoch's 2-opt), which finds nearly the same local optimum
+  // in O(len * kNear) per pass instead of O(len^2).
+  const bool full = len <= 40;
+  std::vector<int> pos;
+  auto reindex = [&] {
+    if (full) return;
+    if (pos.empty()) pos.assign(static_cast<size_t>(in.n), -1);
+    for (int i = 1; i < len; ++i)
+      if (a[i] != d) pos[a[i]] = i;
+  };
+  reindex();
   auto at = [&](int i) { return i < len ? a[i] : -1; };
   // Accepts a move when it lowers the drone's score and keeps the range.
   auto accept = [&](double dc, double dr) {
@@ -278,64 +307,87 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
     const double dex = Excess(so.range + dr, limit) - Excess(so.range, limit);
     return dc + in.penalty * dex < -kEps;
   };
+  const int jmax = open ? len - 1 : len - 2;
+  // 2-opt: reverse a[i+1..j], 0 <= i, i + 2 <= j <= jmax.
+  auto try_two_opt = [&](int i, int j) {
+    if (i > j) std::swap(i, j);
+    if (i < 0 || j > jmax || j < i + 2) return false;
+    const double dc = TwoOptDelta(in.cost, a[i], a[i + 1], a[j], at(j + 1));
+    if (dc > -kEps && in.same_range) return false;
+    const double dr =
+        in.same_range ? dc
+                      : TwoOptDelta(in.range, a[i], a[i + 1], a[j], at(j + 1));
+    if (!accept(dc, dr)) return false;
+    std::reverse(a.begin() + i + 1, a.begin() + j + 1);
+    so.cost += dc;
+    so.range += dr;
+    reindex();
+    return true;
+  };
+  const int last_stop = open ? len - 1 : len - 2;
+  // Or-opt: move a[i..i+l-1] (stops) to between a[j] and a[j+1].
+  auto try_or_opt = [&](int i, int l, int j) {
+    const int e = i + l - 1;
+    if (i < 1 || e > last_stop || j < 0 || j >= len) return false;
+    if (j >= i - 1 && j <= e) return false;
+    const int p = a[j], q = at(j + 1);
+    if (q < 0 && !open) return false;
+    const int prev = a[i - 1], next = at(e + 1);
+    for (int rev = 0; rev < 2; ++rev) {
+      if (l == 1 && rev) break;
+      const double dc = OrOptDelta(in.cost, prev, a[i], a[e], next, p, q, rev);
+      if (dc > -kEps && in.same_range) continue;
+      const double dr =
+          in.same_range
+              ? dc
+              : OrOptDelta(in.range, prev, a[i], a[e], next, p, q, rev);
+      if (!accept(dc, dr)) continue;
+      std::vector<int> seg(a.begin() + i, a.begin() + e + 1);
+      if (rev) std::reverse(seg.begin(), seg.end());
+      std::vector<int> b;
+      b.reserve(a.size());
+      for (int k = 0; k < len; ++k) {
+        if (k >= i && k <= e) continue;
+        b.push_back(a[k]);
+        if (k == j) b.insert(b.end(), seg.begin(), seg.end());
+      }
+      a.swap(b);
+      so.cost += dc;
+      so.range += dr;
+      reindex();
+      return true;
+    }
+    return false;
+  };
   bool improved = true;
   int rounds = 0;
-  while (improved && rounds++ < 1000) {
+  while (improved && rounds++ < 200) {
     improved = false;
-    // 2-opt: reverse a[i+1..j].
-    const int jmax = open ? len - 1 : len - 2;
-    for (int i = 0; i + 2 <= jmax && !improved; ++i) {
-      for (int j = i + 2; j <= jmax; ++j) {
-        const double dc = TwoOptDelta(in.cost, a[i], a[i + 1], a[j], at(j + 1));
-        if (dc > -kEps && in.same_range) continue;
-        const double dr =
-            in.same_range ? dc
-                          : TwoOptDelta(in.range, a[i], a[i + 1], a[j],
-                                        at(j + 1));
-        if (!accept(dc, dr)) continue;
-        std::reverse(a.begin() + i + 1, a.begin() + j + 1);
-        so.cost += dc;
-        so.range += dr;
-        improved = true;
-        break;
-      }
+    if (full) {
+      for (int i = 0; i + 2 <= jmax; ++i)
+        for (int j = i + 2; j <= jmax; ++j) improved |= try_two_opt(i, j);
+      for (int l = 1; l <= 3; ++l)
+        for (int i = 1; i + l - 1 <= last_stop; ++i)
+          for (int j = 0; j < len; ++j) improved |= try_or_opt(i, l, j);
+      continue;
     }
-    if (improved) continue;
-    // Or-opt: move a[i..i+l-1] (stops only) elsewhere, either way round.
-    const int last_stop = open ? len - 1 : len - 2;
-    for (int l = 1; l <= 3 && !improved; ++l) {
-      for (int i = 1; i + l - 1 <= last_stop && !improved; ++i) {
-        const int e = i + l - 1;
-        const int prev = a[i - 1], next = at(e + 1);
-        for (int j = 0; j < len && !improved; ++j) {
-          if (j >= i - 1 && j <= e) continue;
-          const int p = a[j], q = at(j + 1);
-          if (q < 0 && !open) continue;
-          for (int rev = 0; rev < 2; ++rev) {
-            if (l == 1 && rev) break;
-            const double dc =
-                OrOptDelta(in.cost, prev, a[i], a[e], next, p, q, rev);
-            if (dc > -kEps && in.same_range) continue;
-            const double dr =
-                in.same_range
-                    ? dc
-                    : OrOptDelta(in.range, prev, a[i], a[e], next, p, q, rev);
-            if (!accept(dc, dr)) continue;
-            std::vector<int> seg(a.begin() + i, a.begin() + e + 1);
-            if (rev) std::reverse(seg.begin(), seg.end());
-            std::vector<int> b;
-            b.reserve(a.size());
-            for (int k = 0; k < len; ++k) {
-              if (k >= i && k <= e) continue;
-              b.push_back(a[k]);
-              if (k == j) b.insert(b.end(), seg.begin(), seg.end());
-            }
-            a.swap(b);
-            so.cost += dc;
-            so.range += dr;
-            improved = true;
-            break;
-          }
+    // Depot legs have no neighbour list: scan them in full.
+    for (int j = 2; j <= jmax; ++j) improved |= try_two_opt(0, j);
+    for (int i = 1; i < len; ++i) {
+      const int u = a[i];
+      if (u == d) continue;
+      for (int w : in.near[u]) {
+        const int j = pos[w];
+        if (j < 0 || j >= len || a[j] != w) continue;  // another sortie
+        // New leg u-w: 2-opt removing the legs after both or before both.
+        bool moved = try_two_opt(i, j) || try_two_opt(i - 1, j - 1);
+        // Or-opt: a segment starting or ending at u goes next to w.
+        for (int l = 1; l <= 3 && !moved; ++l)
+          moved = try_or_opt(i, l, j) || try_or_opt(i, l, j - 1) ||
+                  try_or_opt(i - l + 1, l, j) || try_or_opt(i - l + 1, l, j - 1);
+        if (moved) {
+          improved = true;
+          break;  // positions changed; go on with the next position
         }
       }
     }
