@@ -51,6 +51,7 @@ vantage_test(core_test LABELS unit
     core/routing/tsp_solver_test.cc
     core/routing/route_planner_test.cc
     core/routing/ga_solver_test.cc
+    core/routing/fleet_test.cc
     core/routing/obstacle_avoidance_test.cc
     core/routing/flight_model_test.cc
     core/routing/obstacle_cost_test.cc
