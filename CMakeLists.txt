@@ -35,6 +35,8 @@ find_package(fmt REQUIRED)
 find_package(spdlog REQUIRED)
 find_package(PROJ CONFIG REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
+# KML import (core/io/kml_waypoints): Debian libexpat1-dev, FindEXPAT.
+find_package(EXPAT REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(embree 3 REQUIRED)

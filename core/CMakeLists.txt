@@ -14,6 +14,7 @@ add_library(vantage_core STATIC
   common/params.cc
   io/line_reader.cc
   io/waypoints_io.cc
+  io/kml_waypoints.cc
   io/scene_format.cc
   io/las_reader.cc
   io/laz_decoder.cc
@@ -48,4 +49,4 @@ target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_core
   PUBLIC vantage_common Eigen3::Eigen absl::status absl::statusor fmt::fmt
-  PRIVATE PROJ::proj nlohmann_json::nlohmann_json embree)
+  PRIVATE PROJ::proj nlohmann_json::nlohmann_json embree EXPAT::EXPAT)

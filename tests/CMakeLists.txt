@@ -53,6 +53,8 @@ vantage_test(core_test LABELS unit
     core/routing/ga_solver_test.cc
     core/routing/obstacle_avoidance_test.cc
     core/mission/mission_test.cc
+    core/mission/mission_geo_test.cc
+    core/io/kml_waypoints_test.cc
   LIBS vantage_core)
 
 vantage_test(pcl_test LABELS unit

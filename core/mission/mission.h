@@ -1,12 +1,14 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
 
 #include "absl/status/statusor.h"
 #include "core/geo/crs_transformer.h"
+#include "core/geo/geodesy.h"
 #include "core/io/waypoints_io.h"
 #include "core/routing/route_planner.h"
 
@@ -108,23 +110,88 @@ struct MissionOptions {
   double default_gimbal_pitch_rad = -1.5707963267948966;
 };
 
+// Ground height (z in the scene CRS's vertical reference, metres) below a
+// horizontal scene position (easting, northing), or nullopt where the scene
+// has none. Must be callable from the thread that finalizes the mission.
+using GroundHeightFn =
+    std::function<std::optional<double>(const Eigen::Vector2d& xy)>;
+
+// What FinalizeMission needs besides the waypoint sequence.
+struct FinalizeOptions {
+  // The drone's takeoff position (the job's `takeoff` param), scene CRS.
+  // Without it: a first waypoint of role kTakeoff is home (it came from the
+  // param), otherwise home is below the first waypoint at the ground height
+  // `ground_height` gives (HomeSource::kFirstWaypointGround) or, without
+  // one, at z = 0 of the datum (kFirstWaypointDatum).
+  std::optional<Eigen::Vector3d> home;
+  GroundHeightFn ground_height;
+  // For a scene CRS without a vertical datum: the heights' reference as
+  // geo::HeightConverter takes it ("EPSG:5709", "EPSG:4979"); "" unknown
+  // (amsl/ellipsoidal heights stay unset).
+  std::string stated_vertical_crs;
+  // Converters to reuse across the missions of one scene (not owned; used
+  // from the calling thread only). Null: created from Mission::crs.
+  const geo::HeightConverter* heights = nullptr;
+  const geo::GridNorth* grid_north = nullptr;
+  // > 0: waypoints without an ETA get one from a constant-speed model
+  // (straight legs at this speed plus the hold_s of the waypoints before),
+  // and Mission::flight_time_s is set. 0: ETAs are left as given (the
+  // caller's flight-time model, core/routing).
+  double cruise_speed_m_s = 0;
+};
+
+// Fills what follows from the waypoint sequence of `mission` (its crs set):
+// headings of waypoints without one (`explicit_heading[i]` false: face the
+// next waypoint; the last faces the first of a closed mission or keeps its
+// predecessor's direction), true headings (grid heading + meridian
+// convergence, geo::GridNorth), home (FinalizeOptions::home), every
+// waypoint's and home's heights relative to home / above mean sea level /
+// ellipsoidal (geo::HeightConverter; Mission::amsl_datum names the MSL),
+// relative_altitude_m (relative to home), sortie numbers (a kTakeoff after
+// the first waypoint starts the next sortie) and sortie_count, WGS84
+// positions (`to_wgs84` may be null: LOCAL scenes, no geodetic data, true
+// heading = grid heading).
+absl::Status FinalizeMission(Mission* mission,
+                             const std::vector<bool>& explicit_heading,
+                             const geo::CrsTransformer* to_wgs84,
+                             const FinalizeOptions& options = {});
+
 // Builds the mission for `route` over `waypoints` (the RouteRequest's stops,
 // same indices). Takeoff and return become waypoints of their own without
 // actions; every survey waypoint takes a photo. A waypoint without a heading
 // faces the next one (the last faces the one before it, or the first of a
-// closed tour). `to_wgs84` may be null (LOCAL scenes).
-// Fills what follows from the waypoint sequence: headings of waypoints
-// without one (`explicit_heading[i]` false: face the next waypoint; the last
-// faces the first of a closed mission or keeps its predecessor's
-// direction), relative altitudes, and WGS84 positions (`to_wgs84` may be
-// null).
-absl::Status FinalizeMission(Mission* mission,
-                             const std::vector<bool>& explicit_heading,
-                             const geo::CrsTransformer* to_wgs84);
-
+// closed tour). `to_wgs84` may be null (LOCAL scenes). `takeoff` is also
+// the mission's home (FinalizeOptions::home; `finalize.home` is ignored).
 absl::StatusOr<Mission> BuildMission(
     const std::vector<io::Waypoint>& waypoints, const routing::Route& route,
     const std::optional<Eigen::Vector3d>& takeoff, const std::string& crs,
-    const geo::CrsTransformer* to_wgs84, const MissionOptions& options = {});
+    const geo::CrsTransformer* to_wgs84, const MissionOptions& options = {},
+    const FinalizeOptions& finalize = {});
+
+struct FleetMissionOptions {
+  MissionOptions mission;
+  int uav_index = 0;
+  int uav_count = 1;
+  // Whether the last sortie flies back home (a closed route); earlier
+  // sorties always do (battery swap).
+  bool return_home = true;
+  // Seconds each survey waypoint hovers (capture time); sets hold_s.
+  double survey_hold_s = 0;
+};
+
+// One drone's mission of several sorties: `sorties[k]` lists the indices
+// into `waypoints` that sortie k visits, in flying order. Every sortie
+// takes off at home (kTakeoff) and, except an open last one, returns there
+// (kReturn): the kReturn + kTakeoff pairs between sorties are the battery
+// swaps. Home is `home` (the takeoff param) or, without one, below the
+// first waypoint as FinalizeOptions says. length_m is the 3D length flown.
+// InvalidArgument for an index out of range or visited twice, or an empty
+// sortie.
+absl::StatusOr<Mission> BuildFleetMission(
+    const std::vector<io::Waypoint>& waypoints,
+    const std::vector<std::vector<int>>& sorties,
+    const std::optional<Eigen::Vector3d>& home, const std::string& crs,
+    const geo::CrsTransformer* to_wgs84, const FinalizeOptions& finalize,
+    const FleetMissionOptions& options = {});
 
 }  // namespace vantage::mission

@@ -123,16 +123,28 @@ TEST(MissionIo, CsvHasAHeaderAndOneRowPerWaypoint) {
   const std::string csv = MissionToCsv(*m);
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 5);
   EXPECT_THAT(csv, HasSubstr("index,role,source_index,x,y,z,latitude_deg"));
-  EXPECT_THAT(csv, HasSubstr("\n0,survey,0,0.0000,0.0000,10.0000,,,10.0000,0."
-                             "0000,0.000,-90.000,take_photo\n"));
+  // Relative altitudes are relative to home (issue 8), which without a
+  // takeoff is below the first waypoint at z = 0 of the datum: 10 m, not 0
+  // (relative to the first waypoint) as before.
+  EXPECT_THAT(csv, HasSubstr("\n0,survey,0,0.0000,0.0000,10.0000,,,10.0000,10."
+                             "0000,0.000,-90.000,take_photo,0.000,,,0,0.000,"
+                             "0.000\n"));
 }
 
 TEST(MissionIo, ParsesFormats) {
   EXPECT_EQ(*ParseMissionFormat("JSON"), MissionFormat::kJson);
   EXPECT_EQ(*ParseMissionFormat("csv"), MissionFormat::kCsv);
+  EXPECT_EQ(*ParseMissionFormat("Qgc-Plan"), MissionFormat::kQgcPlan);
+  EXPECT_EQ(*ParseMissionFormat("kml"), MissionFormat::kKml);
+  for (const MissionFormat f : kAllMissionFormats)
+    EXPECT_EQ(*ParseMissionFormat(MissionFormatName(f)), f);
   EXPECT_THAT(ParseMissionFormat("kmz"),
-              ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
-                                           HasSubstr("known: json, csv")));
+              ::vantage::testing::StatusIs(
+                  absl::StatusCode::kInvalidArgument,
+                  HasSubstr("known: json, csv, qgc-plan, mavlink-wpl, "
+                            "dji-wpml, litchi-csv, geojson, kml")));
+  EXPECT_EQ(FileExtension(MissionFormat::kQgcPlan), "plan");
+  EXPECT_EQ(MediaType(MissionFormat::kGeoJson), "application/geo+json");
   EXPECT_EQ(MediaType(MissionFormat::kCsv), "text/csv");
   EXPECT_EQ(FileExtension(MissionFormat::kJson), "json");
 }
