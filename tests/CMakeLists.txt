@@ -57,6 +57,8 @@ vantage_test(core_test LABELS unit
     core/routing/obstacle_cost_test.cc
     core/routing/deconfliction_test.cc
     core/mission/mission_test.cc
+    core/mission/mission_geo_test.cc
+    core/io/kml_waypoints_test.cc
   LIBS vantage_core)
 
 vantage_test(pcl_test LABELS unit
