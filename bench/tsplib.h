@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include "core/routing/cost_model.h"
+
 namespace vantage::bench {
 
 struct TsplibInstance {
@@ -50,5 +52,25 @@ inline long TsplibLength(const std::vector<Eigen::Vector3d>& p,
   }
   return sum;
 }
+
+// The TSPLIB EUC_2D metric as a cost model, so the solvers optimise the
+// same integer lengths the published optima are stated in (TSPLIB95 sec.
+// 2.1: nint of the Euclidean distance).
+class TsplibCost final : public routing::CostModel {
+ public:
+  explicit TsplibCost(const std::vector<Eigen::Vector3d>& points)
+      : points_(points) {}
+  int size() const override { return static_cast<int>(points_.size()); }
+  double Cost(int i, int j) const override {
+    const auto& a = points_[static_cast<size_t>(i)];
+    const auto& b = points_[static_cast<size_t>(j)];
+    // (int)(x + 0.5) as TSPLIB's nint; distances are non-negative.
+    return static_cast<double>(
+        static_cast<long>(std::sqrt((a - b).squaredNorm()) + 0.5));
+  }
+
+ private:
+  const std::vector<Eigen::Vector3d>& points_;
+};
 
 }  // namespace vantage::bench

@@ -37,8 +37,10 @@ add_library(vantage_core STATIC
   geo/crs_transformer.cc
   routing/cost_model.cc
   routing/tsp_solver.cc
+  routing/tour_local_search.cc
   routing/route_planner.cc
   routing/ga_solver.cc
+  routing/aco_solver.cc
   routing/obstacle_avoidance.cc
   mission/mission.cc
   mission/mission_io.cc

@@ -48,6 +48,8 @@ vantage_test(core_test LABELS unit
     core/geo/crs_transformer_test.cc
     core/routing/cost_model_test.cc
     core/routing/tsp_solver_test.cc
+    core/routing/tour_local_search_test.cc
+    core/routing/aco_solver_test.cc
     core/routing/route_planner_test.cc
     core/routing/ga_solver_test.cc
     core/routing/obstacle_avoidance_test.cc

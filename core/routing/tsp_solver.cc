@@ -3,238 +3,53 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <deque>
+#include <cstdlib>
+#include <limits>
 #include <numeric>
 #include <random>
+#include <tuple>
 
 #include "core/common/strings.h"
+#include "core/routing/tour_local_search.h"
 
 namespace vantage::routing {
 
 namespace {
 
-// Moves must gain more than this to be applied, so rounding noise cannot
+// Moves must gain more than this to be accepted, so rounding noise cannot
 // make the search cycle.
 constexpr double kEps = 1e-9;
 
-// Tour as an array plus the position of every stop, with 2-opt and Or-opt
-// moves driven by a don't-look-bit queue (Bentley 1992).
-class LocalSearch {
- public:
-  LocalSearch(const CostModel& cost, const std::vector<std::vector<int>>& nb,
-              bool or_opt)
-      : cost_(cost), nb_(nb), or_opt_(or_opt), n_(cost.size()) {
-    pos_.resize(static_cast<size_t>(n_));
-    queued_.assign(static_cast<size_t>(n_), 0);
-  }
+// Instances up to this size are solved by exhaustive search.
+constexpr int kExhaustiveMax = 8;
 
-  void SetTour(const std::vector<int>& tour) {
-    tour_ = tour;
-    for (int i = 0; i < n_; ++i) pos_[At(i)] = i;
-  }
-  const std::vector<int>& tour() const { return tour_; }
-
-  void PushAll() {
-    for (const int v : tour_) Push(v);
-  }
-  void Push(int v) {
-    if (!queued_[static_cast<size_t>(v)]) {
-      queued_[static_cast<size_t>(v)] = 1;
-      queue_.push_back(v);
-    }
-  }
-
-  // Runs moves until the queue is empty; returns the total change in length
-  // (<= 0).
-  double Run() {
-    double delta = 0;
-    while (!queue_.empty()) {
-      const int v = queue_.front();
-      queue_.pop_front();
-      queued_[static_cast<size_t>(v)] = 0;
-      double d = 0;
-      while ((d = TryTwoOpt(v)) < 0 || (or_opt_ && (d = TryOrOpt(v)) < 0)) {
-        delta += d;
-      }
-    }
-    return delta;
-  }
-
-  // Segment-local double bridge: cuts the tour at a random position and at
-  // two more positions within a window after it, and swaps the two middle
-  // segments (A B C D -> A C B D).
-  // Returns the change in length; queues the touched stops.
-  double Kick(std::mt19937_64& rng) {
-    const int window = std::min(n_ - 1, 60);
-    std::uniform_int_distribution<int> start_dist(0, n_ - 1);
-    std::rotate(tour_.begin(), tour_.begin() + start_dist(rng), tour_.end());
-    // Cuts after positions 0 < j < k <= window: A = [0], B = (0, j],
-    // C = (j, k], D = the rest.
-    std::uniform_int_distribution<int> cut(1, window);
-    int j = 0, k = 0;
-    do {
-      j = cut(rng);
-      k = cut(rng);
-    } while (j == k);
-    if (j > k) std::swap(j, k);
-    const int i = 0;
-    // Edges (i,i+1), (j,j+1), (k,k+1) become (i,j+1), (k,i+1), (j,k+1).
-    const int a = tour_[i], a1 = tour_[i + 1];
-    const int b = tour_[j], b1 = tour_[j + 1];
-    const int e = tour_[k], e1 = tour_[(k + 1) % n_];
-    const double before = C(a, a1) + C(b, b1) + C(e, e1);
-    const double after = C(a, b1) + C(e, a1) + C(b, e1);
-    std::rotate(tour_.begin() + i + 1, tour_.begin() + j + 1,
-                tour_.begin() + k + 1);
-    for (int p = 0; p < n_; ++p) pos_[At(p)] = p;
-    for (const int v : {a, a1, b, b1, e, e1}) Push(v);
-    return after - before;
-  }
-
- private:
-  size_t At(int i) const {
-    return static_cast<size_t>(tour_[static_cast<size_t>(i)]);
-  }
-  double C(int a, int b) const { return cost_.Cost(a, b); }
-  int Next(int v) const {
-    const int p = pos_[static_cast<size_t>(v)] + 1;
-    return tour_[static_cast<size_t>(p == n_ ? 0 : p)];
-  }
-  int Prev(int v) const {
-    const int p = pos_[static_cast<size_t>(v)] - 1;
-    return tour_[static_cast<size_t>(p < 0 ? n_ - 1 : p)];
-  }
-
-  // Reverses the tour from position i forward to position j (circular).
-  // Reverses the complement instead when that is shorter: the same cycle.
-  void Reverse(int i, int j) {
-    int len = (j - i + n_) % n_ + 1;
-    if (2 * len > n_) {
-      const int ni = (j + 1) % n_;
-      const int nj = (i - 1 + n_) % n_;
-      i = ni;
-      j = nj;
-      len = n_ - len;
-    }
-    for (int s = 0; s < len / 2; ++s) {
-      const size_t pi = static_cast<size_t>(i);
-      const size_t pj = static_cast<size_t>(j);
-      std::swap(tour_[pi], tour_[pj]);
-      pos_[static_cast<size_t>(tour_[pi])] = i;
-      pos_[static_cast<size_t>(tour_[pj])] = j;
-      i = (i + 1) % n_;
-      j = (j - 1 + n_) % n_;
-    }
-  }
-
-  // Tries 2-opt moves that add an edge (v, c) for a candidate c.
-  double TryTwoOpt(int v) {
-    for (int dir = 0; dir < 2; ++dir) {
-      const int a = v;
-      const int b = dir == 0 ? Next(a) : Prev(a);
-      const double ab = C(a, b);
-      for (const int c : nb_[static_cast<size_t>(a)]) {
-        const double ac = C(a, c);
-        if (ac >= ab - kEps) break;  // neighbours are sorted
-        const int d = dir == 0 ? Next(c) : Prev(c);
-        if (c == b || d == a) continue;
-        const double delta = ac + C(b, d) - ab - C(c, d);
-        if (delta < -kEps) {
-          // dir 0: a b ... c d -> a c ... b d: reverse b..c.
-          // dir 1: d c ... b a -> reverse a..d seen forward: b a .. d c ->
-          //        b d .. a c.
-          if (dir == 0) {
-            Reverse(pos_[static_cast<size_t>(b)], pos_[static_cast<size_t>(c)]);
-          } else {
-            Reverse(pos_[static_cast<size_t>(a)], pos_[static_cast<size_t>(d)]);
-          }
-          for (const int x : {a, b, c, d}) Push(x);
-          return delta;
-        }
-      }
-    }
-    return 0;
-  }
-
-  // Tries to move the segment of 1..3 stops that starts at v to between two
-  // adjacent stops x, y near one of its ends, in either orientation.
-  double TryOrOpt(int v) {
-    if (n_ < 8) return 0;
-    for (int len = 1; len <= 3; ++len) {
-      const int s1 = v;
-      const int p0 = pos_[static_cast<size_t>(s1)];
-      const int sl = tour_[static_cast<size_t>((p0 + len - 1) % n_)];
-      const int p = Prev(s1);
-      const int nx = Next(sl);
-      const double removal = C(p, s1) + C(sl, nx) - C(p, nx);
-      if (removal <= kEps) continue;
-      const auto in_segment = [&](int x) {
-        return (pos_[static_cast<size_t>(x)] - p0 + n_) % n_ < len;
-      };
-      for (const int end : {s1, sl}) {
-        for (const int c : nb_[static_cast<size_t>(end)]) {
-          if (C(end, c) >= removal - kEps) break;
-          if (in_segment(c)) continue;
-          for (int side = 0; side < 2; ++side) {
-            const int x = side == 0 ? c : Prev(c);
-            const int y = side == 0 ? Next(c) : c;
-            if (in_segment(x) || in_segment(y)) continue;
-            const double xy = C(x, y);
-            const double fwd = C(x, s1) + C(sl, y) - xy;
-            const double rev = C(x, sl) + C(s1, y) - xy;
-            const bool reversed = rev < fwd;
-            const double delta = std::min(fwd, rev) - removal;
-            if (delta < -kEps) {
-              MoveSegment(p0, len, x, reversed);
-              for (const int t : {p, nx, s1, sl, x, y}) Push(t);
-              return delta;
-            }
-          }
-        }
-      }
-    }
-    return 0;
-  }
-
-  // Rebuilds the tour as nx .. x, segment (maybe reversed), y .. p.
-  void MoveSegment(int p0, int len, int x, bool reversed) {
-    scratch_.clear();
-    std::vector<int> seg;
-    for (int i = 0; i < len; ++i)
-      seg.push_back(tour_[static_cast<size_t>((p0 + i) % n_)]);
-    if (reversed) std::reverse(seg.begin(), seg.end());
-    int q = (p0 + len) % n_;  // position of nx
-    const int px = pos_[static_cast<size_t>(x)];
-    while (true) {
-      scratch_.push_back(tour_[static_cast<size_t>(q)]);
-      if (q == px) break;
-      q = (q + 1) % n_;
-    }
-    scratch_.insert(scratch_.end(), seg.begin(), seg.end());
-    q = (px + 1) % n_;
-    while (q != p0) {
-      scratch_.push_back(tour_[static_cast<size_t>(q)]);
-      q = (q + 1) % n_;
-    }
-    tour_.swap(scratch_);
-    for (int i = 0; i < n_; ++i) pos_[At(i)] = i;
-  }
-
-  const CostModel& cost_;
-  const std::vector<std::vector<int>>& nb_;
-  const bool or_opt_;
-  const int n_;
-  std::vector<int> tour_;
-  std::vector<int> pos_;
-  std::vector<int> scratch_;
-  std::deque<int> queue_;
-  std::vector<char> queued_;
-};
+// Segment lengths of the local double bridge: two consecutive segments of
+// 1..kKickSegment stops each, so a kick touches a window of at most ~100
+// stops (a "segment-local" kick; Applegate et al. 2003, sec. 3, find local
+// kicks far better than random double bridges on large instances).
+constexpr int kKickSegment = 50;
 
 std::vector<int> RotateToZero(std::vector<int> tour) {
   const auto it = std::find(tour.begin(), tour.end(), 0);
   std::rotate(tour.begin(), it, tour.end());
   return tour;
+}
+
+// Exact solution by enumerating the (n-1)! tours that start at 0.
+std::vector<int> ExhaustiveTour(const CostModel& cost) {
+  const int n = cost.size();
+  std::vector<int> perm(static_cast<size_t>(n));
+  std::iota(perm.begin(), perm.end(), 0);
+  std::vector<int> best = perm;
+  double best_len = ClosedTourLength(cost, perm);
+  while (std::next_permutation(perm.begin() + 1, perm.end())) {
+    const double len = ClosedTourLength(cost, perm);
+    if (len < best_len - kEps) {
+      best_len = len;
+      best = perm;
+    }
+  }
+  return best;
 }
 
 }  // namespace
@@ -294,11 +109,105 @@ std::vector<int> NearestNeighbourTour(const CostModel& cost, int start) {
   return tour;
 }
 
+std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
+                                                 int k) {
+  const int n = cost.size();
+  k = std::max(0, std::min(k, n - 1));
+  std::vector<std::vector<int>> out(static_cast<size_t>(n));
+  if (n < 2 || k == 0) return out;
+  // Minimum spanning tree by Prim on the dense costs, O(n^2); `order` is a
+  // topological order (parent before child).
+  const double kInf = std::numeric_limits<double>::infinity();
+  std::vector<int> dad(static_cast<size_t>(n), -1);
+  std::vector<double> key(static_cast<size_t>(n), kInf);
+  std::vector<char> in_tree(static_cast<size_t>(n), 0);
+  std::vector<int> order;
+  order.reserve(static_cast<size_t>(n));
+  key[0] = 0;
+  for (int step = 0; step < n; ++step) {
+    int u = -1;
+    for (int v = 0; v < n; ++v) {
+      if (!in_tree[static_cast<size_t>(v)] &&
+          (u < 0 || key[static_cast<size_t>(v)] < key[static_cast<size_t>(u)]))
+        u = v;
+    }
+    in_tree[static_cast<size_t>(u)] = 1;
+    order.push_back(u);
+    for (int v = 0; v < n; ++v) {
+      if (in_tree[static_cast<size_t>(v)]) continue;
+      const double c = cost.Cost(u, v);
+      if (c < key[static_cast<size_t>(v)]) {
+        key[static_cast<size_t>(v)] = c;
+        dad[static_cast<size_t>(v)] = u;
+      }
+    }
+  }
+  // alpha(i, j) = c(i, j) - beta(i, j), beta = the longest tree edge on the
+  // path i .. j (Helsgaun 2000, sec. 4.1, computed per i in O(n): first up
+  // the path from i to the root, then down in topological order).
+  std::vector<double> beta(static_cast<size_t>(n));
+  std::vector<int> mark(static_cast<size_t>(n), -1);
+  std::vector<std::tuple<double, double, int>> row;
+  for (int i = 0; i < n; ++i) {
+    beta[static_cast<size_t>(i)] = -kInf;
+    mark[static_cast<size_t>(i)] = i;
+    for (int u = i; dad[static_cast<size_t>(u)] >= 0;
+         u = dad[static_cast<size_t>(u)]) {
+      const size_t d = static_cast<size_t>(dad[static_cast<size_t>(u)]);
+      beta[d] = std::max(beta[static_cast<size_t>(u)],
+                         key[static_cast<size_t>(u)]);
+      mark[d] = i;
+    }
+    row.clear();
+    for (const int j : order) {
+      const size_t sj = static_cast<size_t>(j);
+      if (mark[sj] != i) {
+        beta[sj] = std::max(beta[static_cast<size_t>(dad[sj])], key[sj]);
+      }
+      if (j == i) continue;
+      const double c = cost.Cost(i, j);
+      row.emplace_back(c - beta[sj], c, j);
+    }
+    std::partial_sort(row.begin(), row.begin() + k, row.end());
+    auto& list = out[static_cast<size_t>(i)];
+    for (int t = 0; t < k; ++t)
+      list.push_back(std::get<2>(row[static_cast<size_t>(t)]));
+  }
+  return out;
+}
+
+std::vector<std::vector<int>> CandidateLists(const CostModel& cost, int k) {
+  const int n = cost.size();
+  k = std::max(0, std::min(k, n - 1));
+  // Most by alpha-nearness (keeps the tree edges that join clusters, which
+  // pure nearest-neighbour lists miss on instances like fl3795), the rest
+  // nearest by cost.
+  const int k_alpha = (k * 2 + 2) / 3;
+  const auto alpha = AlphaNearnessLists(cost, k_alpha);
+  const auto nearest = NearestNeighbourLists(cost, k);
+  std::vector<std::vector<int>> out(static_cast<size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    auto& list = out[static_cast<size_t>(i)];
+    list = alpha[static_cast<size_t>(i)];
+    for (const int j : nearest[static_cast<size_t>(i)]) {
+      if (static_cast<int>(list.size()) >= k) break;
+      if (std::find(list.begin(), list.end(), j) == list.end())
+        list.push_back(j);
+    }
+    // The moves stop scanning at the first candidate that is too far, so
+    // the list must be ascending by cost.
+    std::stable_sort(list.begin(), list.end(), [&](int a, int b) {
+      return cost.Cost(i, a) < cost.Cost(i, b);
+    });
+  }
+  return out;
+}
+
 double ImproveTour(const CostModel& cost,
                    const std::vector<std::vector<int>>& neighbours,
                    std::vector<int>* tour) {
-  if (cost.size() >= 4) {
-    LocalSearch ls(cost, neighbours, /*or_opt=*/true);
+  if (cost.size() >= 5) {
+    TourLocalSearch ls(cost, neighbours, MoveSet{});
     ls.SetTour(*tour);
     ls.PushAll();
     ls.Run();
@@ -310,8 +219,8 @@ double ImproveTour(const CostModel& cost,
 double TwoOpt(const CostModel& cost,
               const std::vector<std::vector<int>>& neighbours,
               std::vector<int>* tour) {
-  if (cost.size() >= 4) {
-    LocalSearch ls(cost, neighbours, /*or_opt=*/false);
+  if (cost.size() >= 5) {
+    TourLocalSearch ls(cost, neighbours, MoveSet{.or_opt = false});
     ls.SetTour(*tour);
     ls.PushAll();
     ls.Run();
@@ -336,6 +245,7 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
   const auto elapsed = [&] {
     return std::chrono::duration<double>(Clock::now() - t0).count();
   };
+  const double budget = options.time_budget_s;
 
   if (n <= 3) {
     TspSolution sol = TrivialTsp(cost);
@@ -344,10 +254,18 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     return sol;
   }
   TspSolution sol;
-
   std::mt19937_64 rng(options.seed);
   progress.Report("construct", 0.0, StrCat(n, " stops"));
-  const auto nb = NearestNeighbourLists(cost, options.neighbours);
+  if (n <= kExhaustiveMax) {
+    sol.tour = ExhaustiveTour(cost);
+    sol.initial_length = sol.length = ClosedTourLength(cost, sol.tour);
+    sol.outcome = TspOutcome::kIterationLimit;
+    sol.solve_time_s = elapsed();
+    progress.Report("construct", 1.0, "exhaustive search");
+    progress.Report("improve", 1.0, "exhaustive search");
+    return sol;
+  }
+  const auto nb = CandidateLists(cost, options.neighbours);
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   std::uniform_int_distribution<int> start_dist(0, n - 1);
   std::vector<int> tour = NearestNeighbourTour(cost, start_dist(rng));
@@ -359,49 +277,66 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
       fmt::format("{{\"length\":{:.6f},\"stops\":{}}}", sol.initial_length, n));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
-  LocalSearch ls(cost, nb, /*or_opt=*/true);
+  MoveSet ms{.or_3opt = true, .lk = true, .lk_depth = 6};
+  int kick_seg = kKickSegment;
+  if (const char* e = std::getenv("VTSP_LK")) ms.lk = std::atoi(e) > 0, ms.lk_depth = std::max(1, std::atoi(e));
+  if (const char* e = std::getenv("VTSP_OR3")) ms.or_3opt = std::atoi(e) > 0;
+  if (const char* e = std::getenv("VTSP_SEG")) kick_seg = std::atoi(e);
+  TourLocalSearch ls(cost, nb, ms);
   ls.SetTour(tour);
   ls.PushAll();
-  ls.Run();
-  std::vector<int> best = ls.tour();
-  double best_len = ClosedTourLength(cost, best);
+  // Polled every 64 queued stops inside the descent, so cancel and the
+  // budget are seen within milliseconds even on the first descent.
+  bool cancelled = false;
+  const auto should_stop = [&] {
+    if (cancel.IsCancelled()) cancelled = true;
+    return cancelled || elapsed() >= budget;
+  };
+  ls.Run(should_stop);
+  if (cancelled) return absl::CancelledError("cancelled");
+  double best_len = ClosedTourLength(cost, ls.tour());
 
-  const int64_t max_iter =
-      options.max_iterations > 0
-          ? options.max_iterations
-          : std::min<int64_t>(200000, 50 * static_cast<int64_t>(n));
-  sol.outcome = TspOutcome::kIterationLimit;
+  // Iterated local search (Johnson & McGeoch 1997, sec. 3.4; Applegate et
+  // al. 2003): kick the current tour with a segment-local double bridge,
+  // descend again from the kicked stops only (their don't-look bits are the
+  // only ones cleared), keep the result when it is not longer (plateau moves
+  // let the search drift) and undo the round's flips otherwise.
+  const int64_t max_iter = options.max_iterations;
+  sol.outcome = TspOutcome::kTimeBudget;
   double last_report = elapsed();
-  double cur_len = best_len;
   int64_t it = 0;
-  for (; it < max_iter; ++it) {
-    if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-    const double t = elapsed();
-    if (t >= options.time_budget_s) {
-      sol.outcome = TspOutcome::kTimeBudget;
+  for (;; ++it) {
+    if (max_iter > 0 && it >= max_iter) {
+      sol.outcome = TspOutcome::kIterationLimit;
       break;
     }
+    if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+    const double t = elapsed();
+    if (t >= budget) break;
     if (t - last_report >= 0.1) {
       last_report = t;
-      const double frac =
-          std::max(static_cast<double>(it) / static_cast<double>(max_iter),
-                   t / options.time_budget_s);
+      double frac = t / budget;
+      if (max_iter > 0) {
+        frac = std::max(frac, static_cast<double>(it) /
+                                  static_cast<double>(max_iter));
+      }
       progress.Report(
           "improve", std::min(1.0, frac),
           fmt::format("length {:.1f} after {} rounds", best_len, it));
     }
-    cur_len = best_len + ls.Kick(rng);
-    cur_len += ls.Run();
+    ls.StartJournal();
+    double cur_len = best_len + ls.Kick(rng, kick_seg);
+    cur_len += ls.Run(should_stop);
+    if (cancelled) return absl::CancelledError("cancelled");
     if (cur_len <= best_len + kEps) {
-      // Keep plateau moves too: they let the search drift off a local optimum.
-      if (cur_len < best_len - kEps) best_len = cur_len;
-      best = ls.tour();
+      ls.Commit();
+      best_len = std::min(best_len, cur_len);
     } else {
-      ls.SetTour(best);
+      ls.Undo();
     }
   }
   sol.iterations = it;
-  sol.tour = RotateToZero(best);
+  sol.tour = RotateToZero(ls.tour());
   sol.length = ClosedTourLength(cost, sol.tour);
   sol.solve_time_s = elapsed();
   progress.Report("improve", 1.0,

@@ -17,13 +17,18 @@ struct TspOptions {
   // max_iterations, a run that stops on the iteration limit returns the same
   // tour on every machine.
   uint64_t seed = 1;
-  // Wall-clock cap, seconds (> 0).
+  // Wall-clock budget, seconds (> 0). The solver is anytime: it improves
+  // the tour until the budget is spent, unless max_iterations ends it first.
   double time_budget_s = 5.0;
-  // Perturbation rounds of the iterated local search; 0: 50 per stop, at
-  // most 200,000.
+  // Perturbation (kick) rounds of the iterated local search; 0: no limit,
+  // the run ends on time_budget_s. With a limit the run is reproducible
+  // (same seed -> same tour, independent of machine speed) as long as the
+  // limit is reached before the budget; a budget that cuts it first ends it
+  // early with outcome kTimeBudget.
   int64_t max_iterations = 0;
-  // Candidate neighbours per stop for 2-opt / Or-opt moves.
-  int neighbours = 10;
+  // Candidate neighbours per stop for every move (2/3 by alpha-nearness,
+  // the rest nearest by cost).
+  int neighbours = 8;
 
   template <typename V>
   void VisitParams(V& v) {
@@ -39,7 +44,8 @@ struct TspOptions {
     v.Int64("max_iterations", max_iterations,
             {.min = 0,
              .max = 1e9,
-             .help = "perturbation rounds; 0: 50 per stop, at most 200,000"});
+             .help = "perturbation rounds of the route solver; 0: until "
+                     "time_budget_s (a limit makes the route reproducible)"});
   }
   void CheckCrossFields(params::ValidateVisitor& v) const {
     if (neighbours < 1) v.Fail("neighbours", "must be >= 1");
@@ -64,15 +70,21 @@ struct TspSolution {
   double solve_time_s = 0;
 };
 
-// Solves the symmetric TSP on `cost` (n >= 1, n <= kMaxTspStops):
-// nearest-neighbour construction, then 2-opt + Or-opt local search with
-// neighbour lists and don't-look bits, then an iterated local search that
-// kicks the best tour with a segment-local double bridge and keeps the result
-// when it is not longer (Johnson & McGeoch's ILS scheme).
+// Solves the symmetric TSP on `cost` (n >= 1, n <= kMaxTspStops), closed
+// tour, any cost unit. n <= 3: trivial; n <= 8: exhaustive search (outcome
+// kIterationLimit, 0 iterations). Otherwise: candidate lists (alpha-nearness
+// + nearest, CandidateLists), nearest-neighbour construction, then local
+// search with 2-opt, Or-opt, Or-3opt and a Lin-Kernighan-style move
+// (TourLocalSearch), then an anytime iterated local search that kicks the
+// tour with a segment-local double bridge, re-optimises around the kick and
+// keeps the result when it is not longer (Johnson & McGeoch's ILS scheme),
+// until max_iterations rounds or time_budget_s.
 //
-// Reports stages "construct" and "improve" to `progress`. Returns Cancelled
-// when `cancel` is set (checked every iteration), InvalidArgument for bad
-// options or sizes.
+// Reports stages "construct" and "improve" (fraction = elapsed / budget, or
+// rounds / max_iterations when that is larger) to `progress`. Returns
+// Cancelled when `cancel` is set (polled every round and every 64 stops of a
+// descent: milliseconds), InvalidArgument for bad options or sizes.
+// Thread safety: reentrant; `cost` is only read.
 absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
                                      const TspOptions& options,
                                      const CancelToken& cancel,
@@ -88,6 +100,17 @@ TspSolution TrivialTsp(const CostModel& cost);
 // The k cheapest other stops of every stop, ascending by cost.
 std::vector<std::vector<int>> NearestNeighbourLists(const CostModel& cost,
                                                     int k);
+
+// The k candidates of every stop with the smallest alpha-nearness
+// (Helsgaun 2000, sec. 4.1: alpha(i, j) = c(i, j) minus the longest edge on
+// the minimum-spanning-tree path from i to j; tree edges have alpha 0), ties
+// by cost; ascending by alpha. O(n^2) cost evaluations, O(n) memory per row.
+std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
+                                                 int k);
+
+// The candidate lists SolveTsp uses: the union of the ceil(2k/3) best by
+// alpha-nearness and the nearest by cost, k per stop, ascending by cost.
+std::vector<std::vector<int>> CandidateLists(const CostModel& cost, int k);
 
 // Greedy nearest-neighbour tour from `start`.
 std::vector<int> NearestNeighbourTour(const CostModel& cost, int start);
