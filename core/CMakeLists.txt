@@ -39,12 +39,14 @@ add_library(vantage_core STATIC
   geo/geodesy.cc
   routing/cost_model.cc
   routing/tsp_solver.cc
+  routing/tour_local_search.cc
   routing/route_planner.cc
   routing/ga_solver.cc
   routing/fleet.cc
   routing/fleet_solution.cc
   routing/fleet_split.cc
   routing/fleet_search.cc
+  routing/aco_solver.cc
   routing/obstacle_avoidance.cc
   routing/flight_model.cc
   routing/obstacle_cost.cc

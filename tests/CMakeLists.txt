@@ -49,6 +49,8 @@ vantage_test(core_test LABELS unit
     core/geo/geodesy_test.cc
     core/routing/cost_model_test.cc
     core/routing/tsp_solver_test.cc
+    core/routing/tour_local_search_test.cc
+    core/routing/aco_solver_test.cc
     core/routing/route_planner_test.cc
     core/routing/ga_solver_test.cc
     core/routing/fleet_test.cc
