@@ -139,8 +139,15 @@ void Report(const char* name, size_t buildings, size_t points,
             const repair::RepairResult& r, double total,
             const repair::RepairParams& p, const std::string& surface,
             const geometry::PointCloud& cloud) {
-  const Clearance c =
-      FlightClearance(r.mission, cloud, p.safety_distance_m, 50.0);
+  Clearance c;
+  c.min_m = std::numeric_limits<double>::infinity();
+  for (const auto& m : r.fleet.missions) {
+    const Clearance one =
+        FlightClearance(m, cloud, p.safety_distance_m, 50.0);
+    c.legs += one.legs;
+    c.legs_below += one.legs_below;
+    c.min_m = std::min(c.min_m, one.min_m);
+  }
   std::printf(
       "%-10s surface %s: %s | flight clearance to non-ground returns: "
       "min %.2f m, %d of %d legs under the %.1f m safety distance\n",
@@ -150,13 +157,16 @@ void Report(const char* name, size_t buildings, size_t points,
       surface.c_str(), c.min_m, c.legs_below, c.legs, p.safety_distance_m);
   std::printf(
       "%-10s buildings %5zu points %8zu | rois %4zu clusters %3zu viewpoints "
-      "%5zu | route local %.0f m "
-      "(%.2f s) ga %.0f m (%.2f s) | detoured legs %d | total %.1f s (cpu "
-      "%.1f s) peak %.0f MB (Poisson child %.0f MB) |",
+      "%5zu | %zu drone(s) flight %.0f m makespan %.0f s (solver %.2f s, "
+      "%lld legs queried, %lld detoured) | detoured legs %d | total %.1f s "
+      "(cpu %.1f s) peak %.0f MB (Poisson child %.0f MB) |",
       name, buildings, points, r.detection.rois.size(), r.clusters.size(),
-      r.viewpoints.size(), r.local_search_length_m, r.local_search_time_s,
-      r.ga_length_m, r.ga_time_s, r.avoidance.colliding_legs, total,
-      CpuSeconds(), PeakRssMb(), PeakRssMb(RUSAGE_CHILDREN));
+      r.viewpoints.size(), r.fleet.missions.size(), r.flight_length_m,
+      r.fleet.makespan_s, r.fleet.plan.solve_time_s,
+      static_cast<long long>(r.fleet.obstacle_stats.legs_queried),
+      static_cast<long long>(r.fleet.obstacle_stats.detours),
+      r.fleet.colliding_legs, total, CpuSeconds(), PeakRssMb(),
+      PeakRssMb(RUSAGE_CHILDREN));
   for (const auto& [stage, s] : r.stage_seconds)
     std::printf(" %s %.2f", stage.c_str(), s);
   std::printf("\n");
@@ -207,25 +217,28 @@ int Run(const char* name, const io::CityModel& model,
   {
     // The paper's GA (scikit-opt variant, used by the job) against the
     // OX1 + elitist variant vantage had before, on the same stops.
-    routing::RouteRequest req;
-    for (const auto& v : r->viewpoints) req.stops.push_back(v.position);
-    req.algorithm = routing::RouteRequest::Algorithm::kGenetic;
-    req.ga = p.ga;
-    req.ga.seed = p.tsp.seed;
+    std::vector<Eigen::Vector3d> stops;
+    for (const auto& v : r->viewpoints) stops.push_back(v.position);
+    const routing::EuclideanCost cost(stops);
+    routing::TspOptions topt;
+    topt.seed = p.routing.seed;
     NullProgressSink quiet;
-    std::printf("%-10s GA on the same %zu stops:", name, req.stops.size());
+    std::printf("%-10s GA (closed tour) on the same %zu stops:", name,
+                stops.size());
     for (const auto variant : {routing::GaOptions::Variant::kScikitOpt,
                                routing::GaOptions::Variant::kOx1Elitist}) {
-      req.ga.variant = variant;
-      req.ga.mutation_rate =
+      routing::GaOptions ga = p.ga;
+      ga.seed = p.routing.seed;
+      ga.variant = variant;
+      ga.mutation_rate =
           variant == routing::GaOptions::Variant::kScikitOpt ? 0.001 : 0.3;
-      auto route = routing::PlanRoute(req, NeverCancelled(), quiet);
+      auto route = routing::SolveTspGa(cost, ga, NeverCancelled(), quiet);
       if (route.ok())
         std::printf(" %s %.0f m (%.2f s)",
                     variant == routing::GaOptions::Variant::kScikitOpt
                         ? "scikit-opt"
                         : "ox1-elitist",
-                    route->length_m, route->solve_time_s);
+                    route->length, route->solve_time_s);
     }
     std::printf("\n");
   }

@@ -37,6 +37,7 @@ add_library(vantage_core STATIC
   geometry/triangulate.cc
   geo/crs_transformer.cc
   geo/geodesy.cc
+  geo/planning_frame.cc
   routing/cost_model.cc
   routing/tsp_solver.cc
   routing/tour_local_search.cc
@@ -53,6 +54,7 @@ add_library(vantage_core STATIC
   routing/deconfliction.cc
   mission/mission.cc
   mission/mission_io.cc
+  mission/fleet_missions.cc
 )
 target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})

@@ -13,6 +13,7 @@ add_library(vantage_server STATIC
   version.cc
   pipelines/registry.cc
   pipelines/route_job.cc
+  pipelines/fleet_output.cc
   pipelines/repair_job.cc
   server.cc
 )

@@ -243,6 +243,30 @@ v1::RouteOutcome ToProto(routing::TspOutcome outcome) {
   return v1::ROUTE_OUTCOME_UNSPECIFIED;
 }
 
+v1::RouteOutcome ToProto(routing::FleetOutcome outcome) {
+  switch (outcome) {
+    case routing::FleetOutcome::kTrivial:
+      return v1::ROUTE_OUTCOME_TRIVIAL;
+    case routing::FleetOutcome::kIterationLimit:
+      return v1::ROUTE_OUTCOME_ITERATION_LIMIT;
+    case routing::FleetOutcome::kTimeBudget:
+      return v1::ROUTE_OUTCOME_TIME_BUDGET;
+  }
+  return v1::ROUTE_OUTCOME_UNSPECIFIED;
+}
+
+v1::Solver SolverToProto(routing::FleetSolver solver) {
+  switch (solver) {
+    case routing::FleetSolver::kDefault:
+      return v1::SOLVER_DEFAULT;
+    case routing::FleetSolver::kGa:
+      return v1::SOLVER_GA;
+    case routing::FleetSolver::kAco:
+      return v1::SOLVER_ACO;
+  }
+  return v1::SOLVER_UNSPECIFIED;
+}
+
 absl::Status StateFromJson(const std::string& json, v1::StateChange* out) {
   // The store writes {"state": "QUEUED", "attempt": n, "message": ...}
   // (storage::StateEventJson, shared by every Store); the API enum is

@@ -10,6 +10,7 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/mission/mission.h"
+#include "core/routing/fleet.h"
 #include "core/routing/tsp_solver.h"
 #include "storage/store.h"
 #include "vantage/v1/job.pb.h"
@@ -47,6 +48,8 @@ void ToProto(const storage::JobRecord& record,
              const std::vector<storage::ArtifactInfo>& artifacts,
              bool with_result, v1::Job* out);
 v1::RouteOutcome ToProto(routing::TspOutcome outcome);
+v1::RouteOutcome ToProto(routing::FleetOutcome outcome);
+v1::Solver SolverToProto(routing::FleetSolver solver);
 
 // ListJobs summaries cut the error message to this many bytes (GetJob has
 // it whole), so that a page stays far below a stock client's 4 MiB.

@@ -150,4 +150,67 @@ void ProtoParamsReader::Classes(std::string_view name,
   value = std::move(out);
 }
 
+const FieldDescriptor* ProtoParamsReader::Repeated(std::string_view name,
+                                                   int cpp_type,
+                                                   std::string_view what) {
+  const FieldDescriptor* f =
+      message_.GetDescriptor()->FindFieldByName(std::string(name));
+  if (f == nullptr || !f->is_repeated() || f->cpp_type() != cpp_type) {
+    if (status_.ok()) {
+      status_ = absl::InternalError(
+          StrCat(message_.GetDescriptor()->full_name(), " has no repeated ",
+                 what, " '", name, "' for the list the parameter table "
+                 "declares"));
+    }
+    return nullptr;
+  }
+  const int n = message_.GetReflection()->FieldSize(message_, f);
+  if (n > kMaxListParam) {
+    if (status_.ok())
+      status_ = params::FieldError(
+          name, StrCat("has ", n, " entries; at most ", kMaxListParam));
+    return nullptr;
+  }
+  return f;
+}
+
+void ProtoParamsReader::Vec3List(std::string_view name,
+                                 std::vector<Eigen::Vector3d>& value,
+                                 const params::Spec&) {
+  const FieldDescriptor* f =
+      Repeated(name, FieldDescriptor::CPPTYPE_MESSAGE, "vantage.v1.Vec3");
+  if (f == nullptr) return;
+  const auto* refl = message_.GetReflection();
+  const int n = refl->FieldSize(message_, f);
+  if (n == 0) return;
+  std::vector<Eigen::Vector3d> out;
+  for (int i = 0; i < n; ++i) {
+    const auto* v =
+        dynamic_cast<const v1::Vec3*>(&refl->GetRepeatedMessage(message_, f, i));
+    if (v == nullptr) {
+      if (status_.ok())
+        status_ = absl::InternalError(
+            StrCat("field '", name, "' is not a list of vantage.v1.Vec3"));
+      return;
+    }
+    out.emplace_back(v->x(), v->y(), v->z());
+  }
+  value = std::move(out);
+}
+
+void ProtoParamsReader::DoubleList(std::string_view name,
+                                   std::vector<double>& value,
+                                   const params::Spec& spec) {
+  const FieldDescriptor* f =
+      Repeated(name, FieldDescriptor::CPPTYPE_DOUBLE, "double");
+  if (f == nullptr) return;
+  const auto* refl = message_.GetReflection();
+  const int n = refl->FieldSize(message_, f);
+  if (n == 0) return;
+  std::vector<double> out;
+  for (int i = 0; i < n; ++i)
+    out.push_back(refl->GetRepeatedDouble(message_, f, i) * spec.scale);
+  value = std::move(out);
+}
+
 }  // namespace vantage::server

@@ -8,7 +8,9 @@
 // Field types: double <-> double, int32 <-> int, int64 <-> int64_t,
 // uint64 <-> uint64_t, bool <-> bool, vantage.v1.Vec3 <-> optional
 // Eigen::Vector3d, repeated int32 <-> a class list (std::vector<uint8_t>;
-// empty keeps the default, values must be 0-255), and enums by name: proto
+// empty keeps the default, values must be 0-255), repeated Vec3 <->
+// std::vector<Eigen::Vector3d> and repeated double <-> std::vector<double>
+// (empty keeps the default; at most kMaxListParam entries), and enums by name: proto
 // value FOO_BAR_LOCAL of enum FooBar is choice "local"; 0 (FOO_BAR_UNSPECIFIED)
 // keeps the default.
 
@@ -23,6 +25,9 @@
 #include "core/common/params.h"
 
 namespace vantage::server {
+
+// Longest list param a client may send (one entry per drone at most).
+inline constexpr int kMaxListParam = 1024;
 
 class ProtoParamsReader {
  public:
@@ -42,6 +47,10 @@ class ProtoParamsReader {
                     const params::Spec& spec);
   void Classes(std::string_view name, std::vector<uint8_t>& value,
                const params::Spec& spec);
+  void Vec3List(std::string_view name, std::vector<Eigen::Vector3d>& value,
+                const params::Spec& spec);
+  void DoubleList(std::string_view name, std::vector<double>& value,
+                  const params::Spec& spec);
 
   // Internal if the table names a field the message lacks or types differ
   // (a programming error the registry test catches); InvalidArgument for
@@ -53,6 +62,11 @@ class ProtoParamsReader {
   // missing or mistyped field).
   const google::protobuf::FieldDescriptor* Set(std::string_view name,
                                                int cpp_type);
+  // The repeated field if present with `cpp_type` and at most
+  // kMaxListParam entries; null otherwise (status_ set).
+  const google::protobuf::FieldDescriptor* Repeated(std::string_view name,
+                                                    int cpp_type,
+                                                    std::string_view what);
   const google::protobuf::Message& message_;
   absl::Status status_;
 };

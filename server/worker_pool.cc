@@ -189,7 +189,8 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
       return absl::FailedPreconditionError(
           StrCat("this vantaged has no job type '", job.type, "'"));
     }
-    if (job.scene_ids.size() != kind->roles.size()) {
+    if (job.scene_ids.size() < RequiredRoleCount(kind->roles) ||
+        job.scene_ids.size() > kind->roles.size()) {
       return absl::FailedPreconditionError(
           StrCat("a ", kind->name, " job takes ", kind->roles.size(),
                  " scene(s), the job names ", job.scene_ids.size()));

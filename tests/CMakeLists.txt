@@ -61,6 +61,7 @@ vantage_test(core_test LABELS unit
     core/mission/mission_test.cc
     core/mission/mission_geo_test.cc
     core/io/kml_waypoints_test.cc
+    core/mission/fleet_missions_test.cc
   LIBS vantage_core)
 
 vantage_test(pcl_test LABELS unit
@@ -74,7 +75,7 @@ vantage_test(ompl_test LABELS unit
 vantage_test(repair_test LABELS unit
   SOURCES core/repair/repair_pipeline_test.cc core/repair/rois_geojson_test.cc
     core/repair/scene_surface_test.cc core/repair/height_field_test.cc
-    core/repair/point_normals_test.cc
+    core/repair/point_normals_test.cc core/repair/obstacle_scene_test.cc
   LIBS vantage_repair)
 
 # The Store conformance suite (store_conformance.cc) runs once per
@@ -104,6 +105,7 @@ vantage_test(integration_test LABELS integration
     integration/cli_test.cc
     integration/crs_test.cc
     integration/laz_test.cc
+    integration/fleet_test.cc
     support/laz_encoder.cc
     support/laz_encoder14.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core

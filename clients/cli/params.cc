@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <array>
+#include <optional>
 #include <cctype>
 #include <cmath>
 #include <fstream>
@@ -123,41 +125,187 @@ std::optional<T> IntegerIn(const Json& value) {
 absl::Status FillMessage(const Json& params, const std::string& prefix,
                          google::protobuf::Message* message);
 
+absl::Status FillMessage(const Json& params, const std::string& prefix,
+                         google::protobuf::Message* message);
+
+absl::Status WrongVec3(const std::string& key, const Json& value) {
+  return absl::InvalidArgumentError(fmt::format(
+      "param '{}' takes points x,y,z (e.g. 85000,447000,0 or "
+      "[[85000,447000,0],[85100,447000,0]] or 1,2,3;4,5,6), got {}",
+      key,
+      value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+}
+
+absl::Status WrongNumbers(const std::string& key, const Json& value) {
+  return absl::InvalidArgumentError(fmt::format(
+      "param '{}' takes a list of numbers (e.g. 900,1200 or [900,1200]), got "
+      "{}",
+      key,
+      value.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace)));
+}
+
+bool IsVec3(const FieldDescriptor& field) {
+  return field.cpp_type() == FieldDescriptor::CPPTYPE_MESSAGE &&
+         field.message_type()->full_name() == "vantage.v1.Vec3";
+}
+
+// A JSON value from a --set text: "[...]" parsed as JSON, anything else kept.
+Json MaybeJson(const Json& value) {
+  if (!value.is_string()) return value;
+  const std::string& t = value.get_ref<const std::string&>();
+  if (t.size() >= 2 && t.front() == '[' && t.back() == ']') {
+    Json j = Json::parse(t, nullptr, /*allow_exceptions=*/false);
+    if (!j.is_discarded()) return j;
+  }
+  return value;
+}
+
+std::optional<double> FiniteNumber(const Json& v) {
+  if (v.is_string()) {
+    const Json n = Json::parse(v.get<std::string>(), nullptr,
+                               /*allow_exceptions=*/false);
+    if (n.is_discarded() || n.is_string()) return std::nullopt;
+    return FiniteNumber(n);
+  }
+  if (!v.is_number()) return std::nullopt;
+  const double d = v.get<double>();
+  if (!std::isfinite(d)) return std::nullopt;
+  return d;
+}
+
+// Splits "a,b c" (or "[a,b]") into its parts.
+std::vector<Json> SplitText(std::string text) {
+  if (text.size() >= 2 && text.front() == '[' && text.back() == ']')
+    text = text.substr(1, text.size() - 2);
+  std::replace(text.begin(), text.end(), ',', ' ');
+  std::istringstream parts(text);
+  std::vector<Json> out;
+  std::string part;
+  while (parts >> part) out.emplace_back(part);
+  return out;
+}
+
+// {x, y, z}, [x, y, z] or "x,y,z".
+std::optional<std::array<double, 3>> Vec3From(const Json& raw) {
+  const Json value = MaybeJson(raw);
+  std::vector<Json> parts;
+  if (value.is_object()) {
+    for (const char* k : {"x", "y", "z"}) {
+      if (!value.contains(k)) return std::nullopt;
+      parts.push_back(value.at(k));
+    }
+    if (value.size() != 3) return std::nullopt;
+  } else if (value.is_array()) {
+    parts.assign(value.begin(), value.end());
+  } else if (value.is_string()) {
+    parts = SplitText(value.get<std::string>());
+  } else {
+    return std::nullopt;
+  }
+  if (parts.size() != 3) return std::nullopt;
+  std::array<double, 3> out{};
+  for (size_t i = 0; i < 3; ++i) {
+    const auto d = FiniteNumber(parts[i]);
+    if (!d) return std::nullopt;
+    out[i] = *d;
+  }
+  return out;
+}
+
+void FillVec3(const std::array<double, 3>& v, google::protobuf::Message* m) {
+  const auto* d = m->GetDescriptor();
+  const auto* r = m->GetReflection();
+  r->SetDouble(m, d->FindFieldByName("x"), v[0]);
+  r->SetDouble(m, d->FindFieldByName("y"), v[1]);
+  r->SetDouble(m, d->FindFieldByName("z"), v[2]);
+}
+
+// Lists: integers (LAS classes: [1, 6], "1,6" or 6), numbers (ranges:
+// [900, 1200], "900,1200" or 900) and points (takeoff sites:
+// [[x,y,z], ...], "x,y,z;x,y,z" or one point).
+absl::Status SetList(const Json& raw, const std::string& key,
+                     const FieldDescriptor& field,
+                     google::protobuf::Message* message) {
+  const auto* refl = message->GetReflection();
+  const Json value = MaybeJson(raw);
+  if (IsVec3(field)) {
+    std::vector<Json> items;
+    if (value.is_array() && !value.empty() && !value[0].is_number()) {
+      items.assign(value.begin(), value.end());
+    } else if (value.is_string()) {
+      std::istringstream parts(value.get<std::string>());
+      std::string part;
+      while (std::getline(parts, part, ';')) {
+        if (part.find_first_not_of(' ') != std::string::npos)
+          items.emplace_back(part);
+      }
+    } else {
+      items.push_back(value);  // one point
+    }
+    if (items.empty()) return WrongVec3(key, raw);
+    refl->ClearField(message, &field);
+    for (size_t i = 0; i < items.size(); ++i) {
+      google::protobuf::Message* point = refl->AddMessage(message, &field);
+      if (items[i].is_object()) {
+        // {x, y, z} (also from dotted keys): named fields, typed errors.
+        const std::string prefix =
+            items.size() == 1 ? key + "." : fmt::format("{}[{}].", key, i);
+        if (auto st = FillMessage(items[i], prefix, point); !st.ok())
+          return st;
+        continue;
+      }
+      const auto v = Vec3From(items[i]);
+      if (!v) return WrongVec3(key, raw);
+      FillVec3(*v, point);
+    }
+    return absl::OkStatus();
+  }
+  const bool integers = field.cpp_type() == FieldDescriptor::CPPTYPE_INT32;
+  if (!integers && field.cpp_type() != FieldDescriptor::CPPTYPE_DOUBLE) {
+    return absl::InvalidArgumentError(fmt::format(
+        "param '{}' is a list, which the CLI cannot set; use the API", key));
+  }
+  const auto wrong = [&] {
+    return integers ? WrongList(key, raw) : WrongNumbers(key, raw);
+  };
+  std::vector<Json> items;
+  if (value.is_array()) {
+    items.assign(value.begin(), value.end());
+  } else if (value.is_string()) {
+    for (const Json& part : SplitText(value.get<std::string>())) {
+      Json v = Json::parse(part.get<std::string>(), nullptr,
+                           /*allow_exceptions=*/false);
+      if (v.is_discarded()) return wrong();
+      items.push_back(v);
+    }
+  } else {
+    items.push_back(value);
+  }
+  if (items.empty()) return wrong();
+  refl->ClearField(message, &field);
+  for (const Json& item : items) {
+    if (integers) {
+      const auto v = IntegerIn<int32_t>(item);
+      if (!v) return wrong();
+      refl->AddInt32(message, &field, *v);
+    } else {
+      if (!item.is_number() || !std::isfinite(item.get<double>()))
+        return wrong();
+      refl->AddDouble(message, &field, item.get<double>());
+    }
+  }
+  return absl::OkStatus();
+}
+
 absl::Status SetField(const Json& value, const std::string& key,
                       const FieldDescriptor& field,
                       google::protobuf::Message* message) {
   const auto* refl = message->GetReflection();
-  if (field.is_repeated()) {
-    if (field.cpp_type() != FieldDescriptor::CPPTYPE_INT32) {
-      return absl::InvalidArgumentError(fmt::format(
-          "param '{}' is a list, which the CLI cannot set; use the API", key));
-    }
-    // A list of integers (LAS classes): [1, 6], "1,6" or 6.
-    std::vector<Json> items;
-    if (value.is_array()) {
-      items.assign(value.begin(), value.end());
-    } else if (value.is_string()) {
-      std::string text = value.get<std::string>();
-      if (text.size() >= 2 && text.front() == '[' && text.back() == ']')
-        text = text.substr(1, text.size() - 2);  // --set k=[1,6]
-      std::replace(text.begin(), text.end(), ',', ' ');
-      std::istringstream parts(text);
-      std::string part;
-      while (parts >> part) {
-        Json v = Json::parse(part, nullptr, /*allow_exceptions=*/false);
-        if (v.is_discarded()) return WrongList(key, value);
-        items.push_back(v);
-      }
-    } else {
-      items.push_back(value);
-    }
-    if (items.empty()) return WrongList(key, value);
-    refl->ClearField(message, &field);
-    for (const Json& item : items) {
-      const auto v = IntegerIn<int32_t>(item);
-      if (!v) return WrongList(key, value);
-      refl->AddInt32(message, &field, *v);
-    }
+  if (field.is_repeated()) return SetList(value, key, field, message);
+  if (IsVec3(field) && (value.is_array() || value.is_string())) {
+    const auto v = Vec3From(value);
+    if (!v) return WrongVec3(key, value);
+    FillVec3(*v, refl->MutableMessage(message, &field));
     return absl::OkStatus();
   }
   switch (field.cpp_type()) {

@@ -34,6 +34,10 @@ std::string_view ParamTypeName(ParamType type) {
       return "vec3";
     case ParamType::kClassList:
       return "class_list";
+    case ParamType::kVec3List:
+      return "vec3_list";
+    case ParamType::kDoubleList:
+      return "double_list";
   }
   return "unknown";
 }
@@ -55,6 +59,14 @@ std::string ParamInfo::DefaultText() const {
       for (const int c : default_list) out += StrCat(out.empty() ? "" : ",", c);
       return out;
     }
+    case ParamType::kVec3List:
+      return has_default ? "set" : "none";
+    case ParamType::kDoubleList: {
+      std::string out;
+      for (const double d : default_doubles)
+        out += StrCat(out.empty() ? "" : ",", Num(d));
+      return out.empty() ? "none" : out;
+    }
     default:
       return Num(default_value);
   }
@@ -64,7 +76,8 @@ std::string ParamInfo::RangeText() const {
   const bool lo = std::isfinite(min);
   const bool hi = std::isfinite(max);
   if (type == ParamType::kEnum || type == ParamType::kBool ||
-      type == ParamType::kVec3 || type == ParamType::kClassList)
+      type == ParamType::kVec3 || type == ParamType::kClassList ||
+      type == ParamType::kVec3List)
     return "";
   if (!lo && !hi) return "";
   return StrCat(lo ? (min_exclusive ? "(" : "[") : "(", lo ? Num(min) : "-inf",
@@ -199,6 +212,35 @@ void DescribeVisitor::Classes(std::string_view name,
                               std::vector<uint8_t>& value, const Spec& spec) {
   ParamInfo& p = Add(name, ParamType::kClassList, spec);
   p.default_list.assign(value.begin(), value.end());
+}
+
+void ValidateVisitor::Vec3List(std::string_view name,
+                               std::vector<Eigen::Vector3d>& value,
+                               const Spec& spec) {
+  for (size_t i = 0; i < value.size(); ++i) {
+    std::optional<Eigen::Vector3d> one = value[i];
+    OptionalVec3(StrCat(name, "[", i, "]"), one, spec);
+  }
+}
+
+void ValidateVisitor::DoubleList(std::string_view name,
+                                 std::vector<double>& value,
+                                 const Spec& spec) {
+  for (size_t i = 0; i < value.size(); ++i)
+    Number(StrCat(name, "[", i, "]"), value[i] / spec.scale, spec);
+}
+
+void DescribeVisitor::Vec3List(std::string_view name,
+                               std::vector<Eigen::Vector3d>& value,
+                               const Spec& spec) {
+  Add(name, ParamType::kVec3List, spec).has_default = !value.empty();
+}
+
+void DescribeVisitor::DoubleList(std::string_view name,
+                                 std::vector<double>& value,
+                                 const Spec& spec) {
+  ParamInfo& p = Add(name, ParamType::kDoubleList, spec);
+  for (const double d : value) p.default_doubles.push_back(d / spec.scale);
 }
 
 std::vector<std::pair<std::string, std::string>> FieldViolations(

@@ -49,6 +49,8 @@ struct Spec {
 };
 
 // kClassList: a set of LAS classification codes (0-255), e.g. {1, 6}.
+// kVec3List: points, e.g. one takeoff site per drone; kDoubleList: numbers,
+// e.g. one range per drone. Both may be empty (the default "none").
 enum class ParamType {
   kDouble,
   kInt,
@@ -56,7 +58,9 @@ enum class ParamType {
   kBool,
   kEnum,
   kVec3,
-  kClassList
+  kClassList,
+  kVec3List,
+  kDoubleList
 };
 std::string_view ParamTypeName(ParamType type);
 
@@ -72,6 +76,7 @@ struct ParamInfo {
   bool min_exclusive = false;
   std::vector<std::string> choices;  // enums, in API spelling ("local")
   std::vector<int> default_list;     // class lists
+  std::vector<double> default_doubles;  // double lists (API units)
   std::string help;
   // The default as text, e.g. "0.02", "true", "local", "none", "1,6".
   std::string DefaultText() const;
@@ -113,6 +118,10 @@ class ValidateVisitor {
                     std::optional<Eigen::Vector3d>& value, const Spec& spec);
   void Classes(std::string_view name, std::vector<uint8_t>& value,
                const Spec& spec);
+  void Vec3List(std::string_view name, std::vector<Eigen::Vector3d>& value,
+                const Spec& spec);
+  void DoubleList(std::string_view name, std::vector<double>& value,
+                  const Spec& spec);
 
   // Adds a cross-field violation (e.g. start_overlap > max_overlap).
   void Fail(std::string_view field, std::string description);
@@ -137,6 +146,10 @@ class DescribeVisitor {
                     std::optional<Eigen::Vector3d>& value, const Spec& spec);
   void Classes(std::string_view name, std::vector<uint8_t>& value,
                const Spec& spec);
+  void Vec3List(std::string_view name, std::vector<Eigen::Vector3d>& value,
+                const Spec& spec);
+  void DoubleList(std::string_view name, std::vector<double>& value,
+                  const Spec& spec);
 
   const std::vector<ParamInfo>& params() const { return params_; }
 

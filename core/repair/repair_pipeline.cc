@@ -13,6 +13,7 @@
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
+#include "core/geo/planning_frame.h"
 #include "core/geometry/grid_index.h"
 #include "core/ompl_planner/ompl_planner.h"
 #include "core/repair/rois_geojson.h"
@@ -56,7 +57,7 @@ void RepairParams::CheckCrossFields(params::ValidateVisitor& v) const {
   // The nested structs' own cross-field rules (the visit covers ranges).
   densify.CheckCrossFields(v);
   inclined.CheckCrossFields(v);
-  tsp.CheckCrossFields(v);
+  routing.CheckCrossFields(v);
   ga.CheckCrossFields(v);
   if (!(network.min_relative_height_m > safety_distance_m)) {
     v.Fail("min_relative_height_m", "must exceed safety_distance_m");
@@ -125,7 +126,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   // Surface samples are drawn once over the whole scene and both they and
   // the LiDAR points are bucketed, so each cluster touches only its own box
   // (linear in the number of clusters, not quadratic).
-  std::mt19937_64 rng(params.tsp.seed);
+  std::mt19937_64 rng(params.routing.seed);
   const std::vector<visibility::SurfacePoint> all_samples =
       visibility::SampleSurface(scene, {}, params.surface_density, rng);
   std::vector<Eigen::Vector3d> sample_pos;
@@ -269,145 +270,84 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     return absl::FailedPreconditionError(
         "every viewpoint is inside the inflated scene");
 
-  // 2.4 routing: both solvers on the same stops; the chosen one flies.
-  routing::RouteRequest req;
-  for (const auto& v : res.viewpoints) req.stops.push_back(v.position);
-  double flying = -std::numeric_limits<double>::infinity();
-  for (const auto& v : res.viewpoints)
-    flying = std::max(flying, v.position.z());
-  std::optional<Eigen::Vector3d> climb;
-  if (params.takeoff) {
-    climb = Eigen::Vector3d(params.takeoff->x(), params.takeoff->y(), flying);
-    req.takeoff = climb;  // route from the top of the climb
-  }
-  req.return_to_takeoff = params.return_to_takeoff;
-  req.solver = params.tsp;
+  // 2.4 routing and 2.5 obstacle avoidance, for one drone or a fleet: the
+  // one path of every job that flies (core/mission/fleet_missions.h).
+  // Rayscan detours are priced into the solver's matrix lazily; OMPL paths
+  // replace colliding legs after routing.
+  mission::FleetMissionRequest req;
+  req.routing = params.routing;
+  req.flight = params.flight;
+  req.deconfliction = params.deconfliction;
   req.ga = params.ga;
-  req.ga.seed = params.tsp.seed;
-  req.algorithm = routing::RouteRequest::Algorithm::kLocalSearch;
-  ASSIGN_OR_RETURN(const routing::Route local,
-                   routing::PlanRoute(req, cancel, progress));
-  req.algorithm = routing::RouteRequest::Algorithm::kGenetic;
-  ASSIGN_OR_RETURN(const routing::Route ga,
-                   routing::PlanRoute(req, cancel, progress));
-  res.local_search_length_m = local.length_m;
-  res.local_search_time_s = local.solve_time_s;
-  res.ga_length_m = ga.length_m;
-  res.ga_time_s = ga.solve_time_s;
-  const routing::Route& route =
-      params.algorithm == routing::RouteRequest::Algorithm::kGenetic ? ga
-                                                                     : local;
-  res.route_length_m = route.length_m;
-  end_stage("route");
-
-  // 2.5 obstacle avoidance on every leg.
-  std::vector<Eigen::Vector3d> path;
-  if (climb) path.push_back(*climb);
-  std::vector<viewpoints::Viewpoint> ordered;
-  for (const int i : route.order) {
-    ordered.push_back(res.viewpoints[static_cast<size_t>(i)]);
-    path.push_back(res.viewpoints[static_cast<size_t>(i)].position);
+  for (size_t i = 0; i < res.viewpoints.size(); ++i) {
+    mission::FleetStop st;
+    st.position = res.viewpoints[i].position;
+    st.heading_rad = 0.0;  // nadir photos keep the image rows east-west
+    st.gimbal_pitch_rad = -M_PI / 2;
+    st.source_index = static_cast<int>(i);
+    req.stops.push_back(st);
   }
-  if (climb && route.closed) path.push_back(*climb);
-  if (!climb && route.closed) path.push_back(path.front());
-  if (params.takeoff) {
-    // The climb column above takeoff must be free above the inflated ground.
-    const Eigen::Vector3d base =
-        *params.takeoff + Eigen::Vector3d(0, 0, params.safety_distance_m + 1.0);
-    if (base.z() < climb->z() && !dilated_rc->Clear(base, *climb)) {
-      return absl::FailedPreconditionError(
-          "the climb above the takeoff point is obstructed");
-    }
-  }
-  progress.Report("avoid", 0.0, StrCat(path.size() - 1, " legs"));
-  std::vector<Eigen::Vector3d> safe;
-  if (params.detour_method == RepairParams::DetourMethod::kRayScan) {
-    ASSIGN_OR_RETURN(
-        safe, routing::AvoidObstacles(*dilated_rc, path, params.detour, cancel,
-                                      &res.avoidance));
-  } else {
-    safe.push_back(path[0]);
-    for (size_t i = 1; i < path.size(); ++i) {
-      ++res.avoidance.legs;
-      ompl_planner::OmplParams op;
-      op.time_budget_s = params.ompl_time_budget_s;
-      op.seed = params.tsp.seed;
-      ASSIGN_OR_RETURN(const auto leg,
-                       ompl_planner::PlanClearPath(*dilated_rc, path[i - 1],
-                                                   path[i], op, cancel));
-      const bool straight = leg.outcome == ompl_planner::PlanOutcome::kExact &&
-                            leg.points.size() == 2;
-      if (!straight) ++res.avoidance.colliding_legs;
+  req.obstacles = dilated_rc.get();
+  req.detour = params.detour;
+  if (params.detour_method == RepairParams::DetourMethod::kOmpl) {
+    ompl_planner::OmplParams op;
+    op.time_budget_s = params.ompl_time_budget_s;
+    op.seed = params.routing.seed;
+    req.post_leg_planner =
+        [&, op](const Eigen::Vector3d& a, const Eigen::Vector3d& b)
+        -> absl::StatusOr<std::vector<Eigen::Vector3d>> {
+      ASSIGN_OR_RETURN(const auto leg, ompl_planner::PlanClearPath(
+                                           *dilated_rc, a, b, op, cancel));
       if (leg.outcome != ompl_planner::PlanOutcome::kExact) {
-        ++res.avoidance.infeasible_legs;
-        safe.push_back(path[i]);
-        continue;
+        return absl::FailedPreconditionError(
+            "a leg cannot be routed around the inflated scene (RRT* found "
+            "no path in its budget)");
       }
-      if (!straight)
-        res.avoidance.added_length_m +=
-            leg.length_m - (path[i] - path[i - 1]).norm();
-      safe.insert(safe.end(), leg.points.begin() + 1, leg.points.end());
+      return leg.points;
+    };
+  }
+  // Homes without a takeoff param: the ground beside the first viewpoint,
+  // the lowest LiDAR return within 25 m (ground-class returns when the
+  // cloud has them; noise never).
+  req.ground_height = [&](double x, double y) -> std::optional<double> {
+    constexpr double kR2 = 25.0 * 25.0;
+    bool has_ground = false;
+    for (const uint8_t c : cloud.classification) has_ground |= c == 2;
+    std::optional<double> low;
+    for (size_t i = 0; i < cloud.points.size(); ++i) {
+      const uint8_t c =
+          i < cloud.classification.size() ? cloud.classification[i] : 0;
+      if (IsNoiseClass(c) || (has_ground && c != 2)) continue;
+      const Eigen::Vector3d& p = cloud.points[i];
+      const double dx = p.x() - x, dy = p.y() - y;
+      if (dx * dx + dy * dy > kR2) continue;
+      if (!low || p.z() < *low) low = p.z();
     }
-  }
-  if (res.avoidance.infeasible_legs > 0) {
-    return absl::FailedPreconditionError(
-        StrCat(res.avoidance.infeasible_legs,
-               " leg(s) cannot be routed around the inflated scene"));
-  }
-  progress.Report("avoid", 1.0,
-                  StrCat(res.avoidance.colliding_legs, " legs detoured"));
-  end_stage("avoid");
-  res.viewpoints = ordered;
-
-  // Mission: takeoff, climb, viewpoints and detour points, descent, land.
-  mission::Mission& m = res.mission;
-  m.crs = crs;
-  std::vector<bool> explicit_heading;
-  const auto add = [&](mission::WaypointRole role, const Eigen::Vector3d& p,
-                       bool photo) {
-    mission::MissionWaypoint w;
-    w.role = role;
-    w.position = p;
-    w.gimbal_pitch_rad = photo ? -M_PI / 2 : 0.0;
-    if (photo) w.actions.push_back(mission::ActionType::kTakePhoto);
-    m.waypoints.push_back(w);
-    explicit_heading.push_back(photo);  // nadir photos keep heading 0
+    return low;
   };
-  if (params.takeoff)
-    add(mission::WaypointRole::kTakeoff, *params.takeoff, false);
-  size_t next_vp = 0;
-  // Without takeoff the last point closes the tour onto the first; the
-  // mission says closed instead of repeating it.
-  const size_t mission_points =
-      !climb && route.closed && safe.size() > 1 ? safe.size() - 1 : safe.size();
-  for (size_t k = 0; k < mission_points; ++k) {
-    const Eigen::Vector3d& p = safe[k];
-    const bool is_vp = next_vp < ordered.size() &&
-                       (p - ordered[next_vp].position).norm() < 1e-9;
-    if (is_vp) {
-      add(mission::WaypointRole::kSurvey, p, true);
-      m.waypoints.back().source_index = static_cast<int>(next_vp);
-      ++next_vp;
-    } else {
-      add(mission::WaypointRole::kTransit, p, false);
+  ASSIGN_OR_RETURN(const geo::PlanningFrame frame,
+                   geo::PlanningFrameFor(crs, {}));
+  if (frame.reprojected) {
+    return absl::InvalidArgumentError(
+        StrCat("repair needs a projected CRS; the city model's is ",
+               geo::DescribeCrs(crs)));
+  }
+  req.crs = crs;
+  req.to_wgs84 = frame.to_wgs84.get();
+  req.heights = frame.heights.get();
+  req.grid_north = frame.grid_north.get();
+  ASSIGN_OR_RETURN(res.fleet, mission::PlanFleetMissions(req, cancel, progress));
+  end_stage("route");
+  res.flight_length_m = res.fleet.total_length_m;
+  // Viewpoints in flying order (drone by drone, sortie by sortie).
+  std::vector<viewpoints::Viewpoint> ordered;
+  for (const auto& m : res.fleet.missions) {
+    for (const auto& w : m.waypoints) {
+      if (w.role == mission::WaypointRole::kSurvey && w.source_index >= 0)
+        ordered.push_back(res.viewpoints[static_cast<size_t>(w.source_index)]);
     }
   }
-  if (params.takeoff && route.closed)
-    add(mission::WaypointRole::kReturn, *params.takeoff, false);
-  m.closed = !params.takeoff && route.closed;
-  double len = 0;
-  for (size_t i = 1; i < m.waypoints.size(); ++i)
-    len += (m.waypoints[i].position - m.waypoints[i - 1].position).norm();
-  if (m.closed && m.waypoints.size() > 1)
-    len += (m.waypoints.front().position - m.waypoints.back().position).norm();
-  res.flight_length_m = len;
-  m.length_m = len;
-  std::unique_ptr<geo::CrsTransformer> to_wgs84;
-  if (!geo::IsLocalCrs(crs)) {
-    ASSIGN_OR_RETURN(to_wgs84, geo::CrsTransformer::ToWgs84(crs));
-  }
-  RETURN_IF_ERROR(
-      mission::FinalizeMission(&m, explicit_heading, to_wgs84.get()));
+  res.viewpoints = std::move(ordered);
   return res;
 }
 

@@ -50,12 +50,12 @@ struct RepairParams {
   // A viewpoint is flyable only if a ray this long straight up from it
   // misses the inflated scene (nothing may hang over the drone), metres.
   double clearance_ray_m = 500.0;
-  // Route: without takeoff a closed tour through the viewpoints.
-  std::optional<Eigen::Vector3d> takeoff;
-  bool return_to_takeoff = true;
-  routing::RouteRequest::Algorithm algorithm =
-      routing::RouteRequest::Algorithm::kLocalSearch;
-  routing::TspOptions tsp;
+  // Routing (sec. 2.4), for one drone or a fleet: the one path of
+  // core/mission/fleet_missions.h. routing.seed seeds every random choice
+  // of the job (surface resampling, the route solver, RRT*).
+  routing::RoutingParams routing;
+  routing::FlightParams flight;
+  routing::DeconflictionParams deconfliction;
   routing::GaOptions ga;
   routing::DetourParams detour;
   // How colliding legs are replaced: the paper's three-direction ray scan
@@ -63,8 +63,6 @@ struct RepairParams {
   enum class DetourMethod { kRayScan, kOmpl };
   DetourMethod detour_method = DetourMethod::kRayScan;
   double ompl_time_budget_s = 2.0;
-  // tsp.seed seeds every random choice of the job (surface resampling, both
-  // route solvers, RRT*).
 
   // The parameters of a `repair` job, in the order DescribeJobTypes lists
   // them. Cross-field rules in CheckCrossFields.
@@ -92,20 +90,9 @@ struct RepairParams {
               .min = 1,
               .max = 10000,
               .help = "a viewpoint must have this much free sky above it"});
-    v.OptionalVec3(
-        "takeoff", takeoff,
-        {.unit = "m",
-         .min = -1e8,
-         .max = 1e8,
-         .help = "start (and by default end) of the flight, scene CRS; "
-                 "without it a closed tour of the viewpoints"});
-    v.Bool("return_to_takeoff", return_to_takeoff,
-           {.help = "fly back to takeoff after the last viewpoint"});
-    params::VisitEnum(v, "solver", algorithm,
-                      routing::RouteRequest::kAlgorithmChoices,
-                      {.help = "route solver that flies: local (iterated local "
-                               "search) or ga (paper 000 sec. 2.4)"});
-    tsp.VisitParams(v);
+    routing.VisitParams(v);
+    flight.VisitParams(v);
+    deconfliction.VisitParams(v);
     ga.VisitParams(v);
     visibility.VisitParams(v);
     params::VisitEnum(v, "detour_method", detour_method, kDetourChoices,
@@ -151,15 +138,10 @@ struct RepairResult {
   std::vector<ClusterRow> table;
   std::vector<viewpoints::Viewpoint> viewpoints;  // in flying order
   int unsafe_viewpoints_removed = 0;
-  // Both solvers on the same stops: the one used and the other, metres.
-  double route_length_m = 0;  // straight legs, chosen solver
-  double local_search_length_m = 0;
-  double ga_length_m = 0;
-  double local_search_time_s = 0;
-  double ga_time_s = 0;
-  routing::AvoidanceReport avoidance;
-  double flight_length_m = 0;  // with detours
-  mission::Mission mission;
+  // The fleet's routes, missions, timing and separation (one drone by
+  // default).
+  mission::FleetMissions fleet;
+  double flight_length_m = 0;  // all drones, climbs and detours included
   // Seconds per stage, in order: detect, cluster, surface, viewpoints,
   // route, avoid.
   std::vector<std::pair<std::string, double>> stage_seconds;

@@ -14,6 +14,7 @@
 #include "core/common/cancel.h"
 #include "core/common/progress.h"
 #include "core/routing/cost_model.h"
+#include "core/routing/ga_solver.h"
 
 namespace vantage::routing {
 
@@ -77,6 +78,9 @@ struct FleetOptions {
   // 0: until the time budget ends. Otherwise the run stops after this many
   // iterations and is then reproducible for the seed on every machine.
   int64_t max_iterations = 0;
+  // The GA baseline's own options (solver kGa); its seed, time budget and
+  // generation limit come from the fields above.
+  GaOptions ga;
 };
 
 // One sortie: the stops (node ids of the problem, never depots) in flying

@@ -27,7 +27,28 @@ struct SceneRole {
   storage::SceneKind kind = storage::SceneKind::kWaypoints;
   std::vector<std::string> formats;  // empty: every format of the kind
   std::string description;
+  // Further kinds the role accepts (an obstacle scene: mesh, point cloud or
+  // city model).
+  std::vector<storage::SceneKind> other_kinds;
+  // An optional role may be left out; optional roles come after the
+  // required ones, and the pipeline sees only the scenes given, in role
+  // order.
+  bool optional = false;
+  bool Accepts(storage::SceneKind k) const {
+    if (k == kind) return true;
+    for (const auto o : other_kinds) {
+      if (o == k) return true;
+    }
+    return false;
+  }
 };
+
+// The number of roles a job of `kind` must be given scenes for.
+inline size_t RequiredRoleCount(const std::vector<SceneRole>& roles) {
+  size_t n = 0;
+  for (const auto& r : roles) n += r.optional ? 0 : 1;
+  return n;
+}
 
 struct JobKind {
   // Lowercase name ("route"): the store's job type, the CLI's --type, the

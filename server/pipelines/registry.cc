@@ -41,8 +41,11 @@ namespace {
 std::string RolesText(const JobKind& kind) {
   std::string out;
   for (const auto& r : kind.roles) {
-    out += StrCat(out.empty() ? "" : ", ", r.name, " (", SceneKindName(r.kind),
-                  ")");
+    std::string kinds(SceneKindName(r.kind));
+    for (const auto k : r.other_kinds)
+      kinds += StrCat(" or ", SceneKindName(k));
+    out += StrCat(out.empty() ? "" : ", ", r.name, " (", kinds,
+                  r.optional ? ", optional" : "", ")");
   }
   return out;
 }
@@ -59,14 +62,19 @@ bool FormatFits(const SceneRole& role, const std::string& format) {
 
 absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
     const JobKind& kind, std::vector<storage::SceneRecord> scenes) {
-  if (scenes.size() != kind.roles.size()) {
+  const size_t required = RequiredRoleCount(kind.roles);
+  if (scenes.size() < required || scenes.size() > kind.roles.size()) {
     return params::FieldError(
         "scene_ids",
-        StrCat("a ", kind.name, " job takes ", kind.roles.size(),
+        StrCat("a ", kind.name, " job takes ",
+               required == kind.roles.size()
+                   ? StrCat(required)
+                   : StrCat(required, " to ", kind.roles.size()),
                " scene(s): ", RolesText(kind), "; got ", scenes.size()));
   }
-  std::vector<storage::SceneRecord> by_role(kind.roles.size());
+  std::vector<storage::SceneRecord> by_role;
   std::vector<bool> used(scenes.size(), false);
+  const SceneRole* skipped = nullptr;  // an optional role left out
   for (size_t r = 0; r < kind.roles.size(); ++r) {
     const SceneRole& role = kind.roles[r];
     bool found = false;
@@ -74,12 +82,17 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
     // of the kind in a wrong format is only an error when no other fits.
     const storage::SceneRecord* wrong_format = nullptr;
     for (size_t s = 0; s < scenes.size() && !found; ++s) {
-      if (used[s] || scenes[s].kind != role.kind) continue;
+      if (used[s] || !role.Accepts(scenes[s].kind)) continue;
       if (!FormatFits(role, scenes[s].format)) {
         if (wrong_format == nullptr) wrong_format = &scenes[s];
         continue;
       }
-      by_role[r] = std::move(scenes[s]);
+      if (skipped != nullptr) {
+        return absl::FailedPreconditionError(StrCat(
+            "scene '", scenes[s].id, "' is the ", role.name, " of a ",
+            kind.name, " job, which also needs the ", skipped->name));
+      }
+      by_role.push_back(std::move(scenes[s]));
       used[s] = true;
       found = true;
     }
@@ -88,6 +101,10 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
           "scene '", wrong_format->id, "' is ", wrong_format->format, "; the ",
           role.name, " of a ", kind.name, " job must be one of ",
           fmt::format("{}", fmt::join(role.formats, ", "))));
+    }
+    if (!found && role.optional) {
+      skipped = &role;
+      continue;
     }
     if (!found) {
       std::string got;
@@ -99,7 +116,15 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
       return absl::FailedPreconditionError(
           StrCat("a ", kind.name, " job takes ", RolesText(kind), "; no ",
                  SceneKindName(role.kind), " scene for the ", role.name,
-                 " among ", got));
+                 " among ", got.empty() ? std::string("none left") : got));
+    }
+  }
+  for (size_t s = 0; s < scenes.size(); ++s) {
+    if (!used[s]) {
+      return absl::FailedPreconditionError(
+          StrCat("scene '", scenes[s].id, "' (", SceneKindName(scenes[s].kind),
+                 ") fits no role of a ", kind.name, " job: ",
+                 RolesText(kind)));
     }
   }
   if (kind.check_scenes) {
@@ -147,6 +172,9 @@ void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
     role->set_kind(SceneKindToProto(r.kind));
     for (const auto& f : r.formats) role->add_formats(f);
     role->set_description(r.description);
+    for (const auto k : r.other_kinds)
+      role->add_other_kinds(SceneKindToProto(k));
+    role->set_optional(r.optional);
   }
   for (const auto& p : kind.params) {
     auto* d = out->add_params();
@@ -174,8 +202,11 @@ std::string JobTypesMarkdown() {
                  "): ", k.title, "\n\n", k.description, "\n\n");
     md += "| scene role | kind | formats | meaning |\n|---|---|---|---|\n";
     for (const auto& r : k.roles) {
-      md += StrCat("| `", r.name, "` | ",
-                   v1::SceneKind_Name(SceneKindToProto(r.kind)), " | ",
+      std::string kinds = v1::SceneKind_Name(SceneKindToProto(r.kind));
+      for (const auto k : r.other_kinds)
+        kinds += StrCat(", ", v1::SceneKind_Name(SceneKindToProto(k)));
+      md += StrCat("| `", r.name, "`", r.optional ? " (optional)" : "", " | ",
+                   kinds, " | ",
                    r.formats.empty()
                        ? std::string("any")
                        : fmt::format("{}", fmt::join(r.formats, ", ")),

@@ -10,6 +10,7 @@
 #include "core/repair/repair_pipeline.h"
 #include "core/repair/rois_geojson.h"
 #include "server/convert.h"
+#include "server/pipelines/fleet_output.h"
 
 namespace vantage::server {
 
@@ -163,25 +164,20 @@ absl::StatusOr<JobOutput> RepairJobOutput(const repair::RepairResult& r,
       r.table.empty() ? 0 : rate_sum / static_cast<double>(r.table.size()));
   pr->set_viewpoint_count(static_cast<int32_t>(r.viewpoints.size()));
   pr->set_unsafe_viewpoints_removed(r.unsafe_viewpoints_removed);
-  pr->set_solver(params.algorithm == routing::RouteRequest::Algorithm::kGenetic
-                     ? v1::SOLVER_GA
-                     : v1::SOLVER_LOCAL);
-  pr->set_route_length_m(r.route_length_m);
-  pr->set_local_search_length_m(r.local_search_length_m);
-  pr->set_ga_length_m(r.ga_length_m);
-  pr->set_local_search_time_s(r.local_search_time_s);
-  pr->set_ga_time_s(r.ga_time_s);
-  pr->set_detoured_legs(r.avoidance.colliding_legs);
-  pr->set_detour_added_m(r.avoidance.added_length_m);
+  pr->set_solver(SolverToProto(params.routing.solver));
+  // Fields 6-10 compared both solvers on the same stops until issue 8; the
+  // chosen solver's straight route now, the baselines in bench/.
+  pr->set_route_length_m(r.fleet.total_length_m);
+  pr->set_detoured_legs(r.fleet.colliding_legs);
+  pr->set_detour_added_m(0);
   pr->set_flight_length_m(r.flight_length_m);
+  FleetSummaryToProto(r.fleet, crs, pr->mutable_fleet());
   for (const auto& [stage, secs] : r.stage_seconds) {
     v1::StageTime* st = pr->add_stages();
     st->set_stage(stage);
     st->set_seconds(secs);
   }
-  out.result.set_mission_count(1);
-  out.artifacts.push_back({MissionArtifactName(0), "application/json",
-                           mission::MissionToJson(r.mission)});
+  RETURN_IF_ERROR(AddMissionArtifacts(r.fleet, &out));
   // RFC 7946 for GIS tools and web maps; the scene-CRS outlines beside it.
   // A LOCAL scene has no WGS84, so only the latter.
   if (!geo::IsLocalCrs(crs)) {
@@ -207,7 +203,8 @@ JobKind RepairJobKind() {
       "(no-data and outlier roof regions), "
       "plans local nadir camera networks over those regions only, densifies "
       "them by the visibility test and "
-      "routes one UAV through them clear of the inflated scene.";
+      "routes one or several UAVs through them clear of the inflated scene "
+      "(the fleet routing of `route`).";
   k.roles = {
       {"city_model",
        storage::SceneKind::kCityModel,

@@ -16,6 +16,7 @@
 #include <sstream>
 #include <thread>
 
+#include "tests/integration/cli_runner.h"
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
 #include "tests/support/temp_dir.h"
@@ -26,39 +27,6 @@ namespace {
 using ::testing::HasSubstr;
 using ::testing::Not;
 using Json = nlohmann::json;
-
-struct CliRun {
-  int code = -1;
-  std::string out;
-  std::string err;
-  // Both, for messages that may go either way.
-  std::string all() const { return out + err; }
-};
-
-// Runs the CLI binary with VANTAGE_SERVER=server; stdout and stderr apart.
-CliRun Cli(const std::string& server, const std::string& args) {
-  char err_path[] = "/tmp/vantage-cli-stderr-XXXXXX";
-  const int fd = ::mkstemp(err_path);
-  ::close(fd);
-  const std::string cmd = "VANTAGE_SERVER=" + server + " " + VANTAGE_CLI_PATH +
-                          " " + args + " 2>" + err_path + " </dev/null";
-  CliRun r;
-  FILE* p = ::popen(cmd.c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof(buf), p)) > 0) r.out.append(buf, n);
-  const int status = ::pclose(p);
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  r.err = ReadFile(err_path);
-  ::unlink(err_path);
-  return r;
-}
-
-std::string LastLine(const std::string& s) {
-  std::string t = s;
-  while (!t.empty() && t.back() == '\n') t.pop_back();
-  return t.substr(t.rfind('\n') + 1);
-}
 
 // One vantaged for the suite, with a waypoint scene and a route job that
 // SUCCEEDED.
@@ -110,7 +78,7 @@ TEST_F(CliTest, WalkThrough) {
   const CliRun get = Cli(srv(), "mission get " + job_ + " --json");
   ASSERT_EQ(get.code, 0) << get.all();
   const auto m = Json::parse(get.out);
-  ASSERT_EQ(m["waypoints"].size(), 162u);
+  ASSERT_EQ(m["waypoints"].size(), 164u);
   EXPECT_EQ(m["waypoints"][0]["role"], "WAYPOINT_ROLE_TAKEOFF");
   EXPECT_TRUE(m["waypoints"][1]["position"].contains("x"));
   const CliRun text = Cli(srv(), "mission get " + job_);
@@ -134,7 +102,7 @@ TEST_F(CliTest, WalkThrough) {
   ASSERT_EQ(params.code, 0) << params.all();
   const auto j = Json::parse(params.out);
   EXPECT_EQ(j["route"]["time_budget_s"], 5);
-  EXPECT_EQ(j["route"]["takeoff"]["x"], 84900);
+  EXPECT_EQ(j["route"]["takeoff"][0]["x"], 84900);
   EXPECT_EQ(j["labels"]["order"], "wo-17");
 
   const CliRun human = Cli(srv(), "job get " + job_);
@@ -156,7 +124,7 @@ TEST_F(CliTest, ExportDefaultsToJsonAndAllUavs) {
   const std::string file = out + "/" + job_ + "-uav0.json";
   ASSERT_TRUE(std::filesystem::exists(file)) << exp.all();
   const auto mission = Json::parse(ReadFile(file));
-  EXPECT_EQ(mission["waypoints"].size(), 162u);
+  EXPECT_EQ(mission["waypoints"].size(), 164u);
 
   const CliRun js = Cli(
       srv(), "--json mission export " + job_ + " --uav all --out-dir " + out);
@@ -169,7 +137,7 @@ TEST_F(CliTest, ExportDefaultsToJsonAndAllUavs) {
   const CliRun to_stdout =
       Cli(srv(), "mission export " + job_ + " --format csv -o -");
   ASSERT_EQ(to_stdout.code, 0) << to_stdout.all();
-  EXPECT_EQ(std::count(to_stdout.out.begin(), to_stdout.out.end(), '\n'), 163);
+  EXPECT_EQ(std::count(to_stdout.out.begin(), to_stdout.out.end(), '\n'), 165);
 }
 
 TEST_F(CliTest, ArtifactStreamsToFile) {

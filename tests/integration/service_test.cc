@@ -80,9 +80,10 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   const std::string scene = UploadDemo();
   ASSERT_FALSE(scene.empty());
   v1::RouteParams p;
-  p.mutable_takeoff()->set_x(84900);
-  p.mutable_takeoff()->set_y(447500);
-  p.mutable_takeoff()->set_z(0);
+  v1::Vec3* t = p.add_takeoff();
+  t->set_x(84900);
+  t->set_y(447500);
+  t->set_z(0);
   p.set_max_iterations(2000);
   const std::string id = client_->SubmitRoute(scene, p);
   ASSERT_FALSE(id.empty());
@@ -104,11 +105,15 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
 
   v1::Mission m;
   ASSERT_TRUE(client_->GetMission(id, 0, &m).ok());
-  ASSERT_EQ(m.waypoints_size(), 162);  // takeoff + 160 + return
+  // Takeoff, the climb above it, 160 photos, back above takeoff, landing.
+  ASSERT_EQ(m.waypoints_size(), 164);
   EXPECT_EQ(m.waypoints(0).role(), v1::WAYPOINT_ROLE_TAKEOFF);
-  EXPECT_EQ(m.waypoints(161).role(), v1::WAYPOINT_ROLE_RETURN);
+  EXPECT_EQ(m.waypoints(1).role(), v1::WAYPOINT_ROLE_TRANSIT);
+  EXPECT_EQ(m.waypoints(162).role(), v1::WAYPOINT_ROLE_TRANSIT);
+  EXPECT_EQ(m.waypoints(163).role(), v1::WAYPOINT_ROLE_RETURN);
   std::set<int> seen;
-  for (int i = 1; i <= 160; ++i) {
+  for (int i = 2; i <= 161; ++i) {
+    EXPECT_EQ(m.waypoints(i).role(), v1::WAYPOINT_ROLE_SURVEY);
     EXPECT_TRUE(seen.insert(m.waypoints(i).source_index()).second);
     EXPECT_TRUE(m.waypoints(i).has_geodetic());
     EXPECT_NEAR(m.waypoints(i).latitude_deg(), 52.01, 0.02);  // Delft
@@ -132,7 +137,7 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
   EXPECT_THAT(json, HasSubstr("\"format\": \"vantage.mission.v1\""));
   EXPECT_EQ(filename, id + "-uav0.json");
   ASSERT_TRUE(client_->Export(id, v1::MISSION_FORMAT_CSV, &csv).ok());
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 163);
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 165);
   std::string bad;
   EXPECT_EQ(client_->Export(id, static_cast<v1::MissionFormat>(77), &bad)
                 .error_code(),
@@ -154,9 +159,10 @@ TEST_F(ServiceTest,
   WaitDone(done_id);
   // ...and one that is running when it happens.
   v1::RouteParams p = Long(6);
-  p.mutable_takeoff()->set_x(84950);
-  p.mutable_takeoff()->set_y(447400);
-  p.mutable_takeoff()->set_z(1.25);
+  v1::Vec3* t = p.add_takeoff();
+  t->set_x(84950);
+  t->set_y(447400);
+  t->set_z(1.25);
   p.set_return_to_takeoff(false);
   p.set_seed(1234567);
   const std::string id = client_->SubmitRoute(other, p);
@@ -274,7 +280,7 @@ TEST_F(ServiceTest, SubmitValidatesItsRequest) {
             grpc::StatusCode::NOT_FOUND);
   req.set_scene_ids(0, scene);
   req.mutable_route()->set_time_budget_s(-1);
-  req.mutable_route()->mutable_takeoff()->set_z(
+  req.mutable_route()->add_takeoff()->set_z(
       std::numeric_limits<double>::infinity());
   const auto st = client_->Submit(req, &resp);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
@@ -282,7 +288,7 @@ TEST_F(ServiceTest, SubmitValidatesItsRequest) {
   // Every bad field as a google.rpc.BadRequest field violation.
   const ErrorDetails d = DetailsOf(st);
   ASSERT_EQ(d.field_violations.size(), 2u);
-  EXPECT_EQ(d.field_violations[0].first, "takeoff");
+  EXPECT_EQ(d.field_violations[0].first, "takeoff[0]");
   EXPECT_EQ(d.field_violations[1].first, "time_budget_s");
   // A repair job's params on a route job.
   req.clear_route();
@@ -784,14 +790,18 @@ TEST(RepairJob, FindsRoisAndPlansACollisionFreeMissionOnTheDelftSample) {
     EXPECT_LE(cl.relative_height_m(),
               0.02 * 8.8e-3 / 2.41e-6 + 1e-9);  // eq. (1)
   }
-  EXPECT_GT(r.ga_length_m(), 0);
-  EXPECT_GT(r.local_search_length_m(), 0);
+  ASSERT_EQ(r.fleet().drones_size(), 1);
+  EXPECT_GT(r.fleet().drones(0).length_m(), 0);
+  EXPECT_GT(r.fleet().drones(0).flight_time_s(), 0);
+  EXPECT_NEAR(r.fleet().total_length_m(), r.flight_length_m(), 1e-6);
   v1::Mission m;
   ASSERT_TRUE(c.GetMission(resp.job().id(), 0, &m).ok());
   int photos = 0;
   for (const auto& w : m.waypoints()) photos += w.actions_size();
   EXPECT_EQ(photos, r.viewpoint_count());
-  EXPECT_TRUE(m.closed());
+  EXPECT_EQ(m.waypoints(0).role(), v1::WAYPOINT_ROLE_TAKEOFF);
+  EXPECT_EQ(m.waypoints(m.waypoints_size() - 1).role(),
+            v1::WAYPOINT_ROLE_RETURN);
   EXPECT_NEAR(m.waypoints(0).latitude_deg(), 52.01, 0.02);
   // The ROI GeoJSON artifact.
   grpc::ClientContext ctx;

@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -10,7 +11,7 @@
 #include <sstream>
 
 #include "core/repair/repair_pipeline.h"
-#include "core/routing/route_planner.h"
+#include "core/mission/fleet_missions.h"
 #include "server/params_mapper.h"
 
 namespace vantage::server {
@@ -146,16 +147,16 @@ TEST(ParamsFromProto, MapsEnumsUnitsAndNamesBadFields) {
   p.set_focal_length_mm(24);
   p.set_max_observation_angle_deg(60);
   p.set_seed(0);  // 0 is a seed, not "unset"
-  p.mutable_takeoff()->set_x(1);
+  p.add_takeoff()->set_x(1);
   auto o = ParamsFromProto<repair::RepairParams>(p);
   ASSERT_TRUE(o.ok()) << o.status();
-  EXPECT_EQ(o->algorithm, routing::RouteRequest::Algorithm::kGenetic);
+  EXPECT_EQ(o->routing.solver, routing::FleetSolver::kGa);
   EXPECT_EQ(o->detour_method, repair::RepairParams::DetourMethod::kOmpl);
   EXPECT_DOUBLE_EQ(o->camera.focal_length_m, 0.024);
   EXPECT_NEAR(o->visibility.max_observation_angle_rad, M_PI / 3, 1e-12);
-  EXPECT_EQ(o->tsp.seed, 0u);
-  ASSERT_TRUE(o->takeoff.has_value());
-  EXPECT_EQ(o->takeoff->x(), 1);
+  EXPECT_EQ(o->routing.seed, 0u);
+  ASSERT_EQ(o->routing.takeoff.size(), 1u);
+  EXPECT_EQ(o->routing.takeoff[0].x(), 1);
   EXPECT_EQ(o->surface.poisson_depth, 8);  // the default
   EXPECT_EQ(o->detection.cell_size_m, 0.5);
 
@@ -174,12 +175,13 @@ TEST(ParamsFromProto, MapsEnumsUnitsAndNamesBadFields) {
 TEST(ParamsFromProto, RouteTimeBudgetZeroIsAValueAndOutOfRange) {
   v1::RouteParams p;
   p.set_time_budget_s(0);
-  const auto o = ParamsFromProto<routing::RouteRequest>(p);
+  const auto o = ParamsFromProto<mission::FleetRouteParams>(p);
   ASSERT_FALSE(o.ok());
   EXPECT_EQ(params::FieldViolations(o.status()).at(0).first, "time_budget_s");
   p.clear_time_budget_s();
   EXPECT_DOUBLE_EQ(
-      ParamsFromProto<routing::RouteRequest>(p)->solver.time_budget_s, 5.0);
+      ParamsFromProto<mission::FleetRouteParams>(p)->routing.time_budget_s,
+      5.0);
 }
 
 storage::SceneRecord Scene(const std::string& id, storage::SceneKind kind,
@@ -258,6 +260,40 @@ TEST(AssignSceneRoles, RefusesMissingRolesWrongKindsFormatsAndCrs) {
               HasSubstr("vertical datums differ"));
 }
 
+TEST(AssignSceneRoles, AnOptionalRoleMayBeLeftOutOrTakeAnyOfItsKinds) {
+  const JobKind& route = **FindJobKind(v1::JOB_TYPE_ROUTE);
+  const auto wp = Scene("wp", storage::SceneKind::kWaypoints, "csv");
+  EXPECT_EQ(AssignSceneRoles(route, {wp})->size(), 1u);
+  for (const auto& ob :
+       {Scene("ob", storage::SceneKind::kMesh, "obj"),
+        Scene("ob", storage::SceneKind::kPointCloud, "laz"),
+        Scene("ob", storage::SceneKind::kCityModel, "cityjson")}) {
+    // Either order: roles decide, not positions.
+    const auto r = AssignSceneRoles(route, {ob, wp});
+    ASSERT_TRUE(r.ok()) << r.status();
+    ASSERT_EQ(r->size(), 2u);
+    EXPECT_EQ((*r)[0].id, "wp");
+    EXPECT_EQ((*r)[1].id, "ob");
+  }
+  const auto two_wp = AssignSceneRoles(
+      route, {wp, Scene("wp2", storage::SceneKind::kWaypoints, "csv")});
+  EXPECT_EQ(two_wp.status().code(), absl::StatusCode::kFailedPrecondition);
+  EXPECT_THAT(std::string(two_wp.status().message()),
+              HasSubstr("'wp2' (waypoints) fits no role"));
+  const auto three = AssignSceneRoles(
+      route, {wp, Scene("a", storage::SceneKind::kMesh, "obj"),
+              Scene("b", storage::SceneKind::kMesh, "obj")});
+  EXPECT_EQ(three.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(three.status().message()), HasSubstr("1 to 2"));
+  const auto ply_mesh = AssignSceneRoles(
+      route, {wp, Scene("m", storage::SceneKind::kMesh, "ply")});
+  EXPECT_EQ(ply_mesh.status().code(), absl::StatusCode::kFailedPrecondition);
+  // An obstacle scene in a CRS the waypoints' cannot be related to.
+  const auto local = AssignSceneRoles(
+      route, {wp, Scene("m", storage::SceneKind::kMesh, "obj", "LOCAL")});
+  EXPECT_EQ(local.status().code(), absl::StatusCode::kFailedPrecondition);
+}
+
 // The municipal pair (AHN in RD New, 3D BAG in RD New + NAP) and any pair
 // PROJ transforms between are accepted; so is LOCAL with LOCAL.
 TEST(AssignSceneRoles, AcceptsCrsPairsThatAgreeOrTransform) {
@@ -321,6 +357,48 @@ TEST(JobTypesMarkdown, DocsFileIsUpToDate) {
   EXPECT_EQ(ss.str(), JobTypesMarkdown())
       << "regenerate: build/server/vantaged --print-job-types-markdown > "
          "docs/job-types.md";
+}
+
+}  // namespace
+}  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+TEST(ParamsFromProto, PointAndNumberListsMapPerDrone) {
+  v1::RouteParams p;
+  p.set_uav_count(2);
+  auto* a = p.add_takeoff();
+  a->set_x(1);
+  a->set_y(2);
+  a->set_z(3);
+  auto* b = p.add_takeoff();
+  b->set_x(4);
+  p.add_range_m(900);
+  p.add_range_m(700);
+  auto o = ParamsFromProto<mission::FleetRouteParams>(p);
+  ASSERT_TRUE(o.ok()) << o.status();
+  ASSERT_EQ(o->routing.takeoff.size(), 2u);
+  EXPECT_EQ(o->routing.takeoff[0], Eigen::Vector3d(1, 2, 3));
+  EXPECT_EQ(o->routing.takeoff[1], Eigen::Vector3d(4, 0, 0));
+  EXPECT_EQ(o->routing.range_m, (std::vector<double>{900, 700}));
+  // Unset lists keep the defaults: no takeoff, unlimited range.
+  auto d = ParamsFromProto<mission::FleetRouteParams>(v1::RouteParams());
+  ASSERT_TRUE(d.ok()) << d.status();
+  EXPECT_TRUE(d->routing.takeoff.empty());
+  EXPECT_TRUE(std::isinf(d->routing.RangeOf(0)));
+  // Three ranges for two drones, and a list longer than any fleet.
+  p.add_range_m(800);
+  auto bad = ParamsFromProto<mission::FleetRouteParams>(p);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_THAT(params::FieldViolations(bad.status()),
+              ::testing::Contains(::testing::Pair(
+                  "range_m", ::testing::HasSubstr("one per drone (2)"))));
+  v1::RouteParams huge;
+  for (int i = 0; i <= kMaxListParam; ++i) huge.add_range_m(1);
+  auto h = ParamsFromProto<mission::FleetRouteParams>(huge);
+  ASSERT_FALSE(h.ok());
+  EXPECT_THAT(std::string(h.status().message()), ::testing::HasSubstr("at most"));
 }
 
 }  // namespace

@@ -8,6 +8,7 @@
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
+#include <limits>
 #include <map>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -69,8 +70,12 @@ std::string ResultSummary(const v1::JobResult& r) {
   }
   if (r.has_route()) {
     const auto& p = r.route();
-    return fmt::format("route {:.1f} m over {} waypoints ({})", p.length_m(),
-                       p.waypoint_count(), Choice(p.outcome()));
+    const int drones = std::max(1, p.fleet().uav_count());
+    return fmt::format("route {:.1f} m over {} waypoints, {} drone{}, {:.0f} s "
+                       "makespan ({})",
+                       p.length_m(), p.waypoint_count(), drones,
+                       drones == 1 ? "" : "s", p.fleet().makespan_s(),
+                       Choice(p.outcome()));
   }
   return "";
 }
@@ -94,6 +99,37 @@ std::string Time(const google::protobuf::Timestamp& t) {
   return google::protobuf::util::TimeUtil::ToString(t);
 }
 
+// One line per drone: length, time, sorties, and the nearest other drone.
+void PrintFleet(const v1::FleetSummary& f) {
+  if (f.drones().empty()) return;
+  fmt::print("  fleet:     {} drone(s) in {}, {:.1f} m, makespan {:.0f} s",
+             f.uav_count(), f.planning_crs(), f.total_length_m(),
+             f.makespan_s());
+  if (f.has_min_separation_m()) {
+    fmt::print(", min separation {:.1f} m ({:.1f} m before deconfliction)",
+               f.min_separation_m(), f.min_separation_before_m());
+  }
+  fmt::print("\n");
+  for (const auto& d : f.drones()) {
+    std::string nearest;
+    double best = std::numeric_limits<double>::infinity();
+    for (const auto& s : d.separation()) {
+      if (s.min_distance_m() < best) {
+        best = s.min_distance_m();
+        nearest = fmt::format(", nearest uav{} {:.1f} m at {:.0f} s",
+                              s.other_uav(), s.min_distance_m(), s.at_time_s());
+      }
+    }
+    fmt::print("    uav{}  {} waypoints  {:.1f} m  {:.0f} s  {} sortie(s){}{}\n",
+               d.uav_index(), d.waypoint_count(), d.length_m(),
+               d.flight_time_s(), d.sortie_count(),
+               d.has_range_m() ? fmt::format("  range {:.0f} m", d.range_m())
+                               : std::string(),
+               nearest);
+  }
+  for (const auto& n : f.notes()) fmt::print("    note: {}\n", n);
+}
+
 void PrintJobDetail(const v1::Job& j) {
   fmt::print("{}  {}  {}  attempt {}/{}\n", j.id(), Choice(j.type()),
              Choice(j.state()), j.attempt(), j.max_attempts());
@@ -112,18 +148,18 @@ void PrintJobDetail(const v1::Job& j) {
   if (j.result().has_repair()) {
     const auto& r = j.result().repair();
     fmt::print("  result:    {}\n", ResultSummary(j.result()));
-    fmt::print(
-        "  route:     {:.1f} m ({}; local search {:.1f} m, GA {:.1f} m), "
-        "{} detoured legs (+{:.1f} m), mean visibility {:.1f}%\n",
-        r.route_length_m(), Choice(r.solver()), r.local_search_length_m(),
-        r.ga_length_m(), r.detoured_legs(), r.detour_added_m(),
-        100 * r.mean_visibility_rate());
+    fmt::print("  route:     {:.1f} m ({}), {} detoured legs, mean "
+               "visibility {:.1f}%\n",
+               r.flight_length_m(), Choice(r.solver()), r.detoured_legs(),
+               100 * r.mean_visibility_rate());
+    PrintFleet(r.fleet());
   } else if (j.result().has_route()) {
     const auto& r = j.result().route();
     fmt::print(
         "  result:    {} (construction {:.1f} m, {} rounds, {:.2f} s{})\n",
         ResultSummary(j.result()), r.initial_length_m(), r.iterations(),
         r.solve_time_s(), r.closed() ? ", closed" : "");
+    PrintFleet(r.fleet());
   }
   if (j.result().mission_count() > 0) {
     fmt::print("  missions:  {}\n", j.result().mission_count());

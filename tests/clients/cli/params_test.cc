@@ -54,7 +54,7 @@ TEST(BuildParams, SetsTypedFieldsAndPresence) {
   EXPECT_EQ(p.max_iterations(), 100000);
   // Untouched optional fields stay unset, so the server's defaults apply.
   EXPECT_FALSE(p.has_cell_size_m());
-  EXPECT_FALSE(p.has_takeoff());
+  EXPECT_EQ(p.takeoff_size(), 0);
 }
 
 TEST(BuildParams, ClassListsTakeCommasArraysOrOneNumber) {
@@ -86,10 +86,53 @@ TEST(BuildParams, DottedKeysNest) {
   v1::RouteParams p;
   ASSERT_TRUE(
       Build({"takeoff.x=84900", "takeoff.y=447500.5", "takeoff.z=0"}, &p).ok());
-  ASSERT_TRUE(p.has_takeoff());
-  EXPECT_DOUBLE_EQ(p.takeoff().x(), 84900);
-  EXPECT_DOUBLE_EQ(p.takeoff().y(), 447500.5);
-  EXPECT_DOUBLE_EQ(p.takeoff().z(), 0);
+  ASSERT_EQ(p.takeoff_size(), 1);
+  EXPECT_DOUBLE_EQ(p.takeoff(0).x(), 84900);
+  EXPECT_DOUBLE_EQ(p.takeoff(0).y(), 447500.5);
+  EXPECT_DOUBLE_EQ(p.takeoff(0).z(), 0);
+}
+
+TEST(BuildParams, PointListsTakeTriplesSemicolonsOrArrays) {
+  v1::RouteParams p;
+  ASSERT_TRUE(Build({"takeoff=1,2,3;4,5,6"}, &p).ok());
+  ASSERT_EQ(p.takeoff_size(), 2);
+  EXPECT_DOUBLE_EQ(p.takeoff(1).y(), 5);
+  v1::RouteParams q;
+  ASSERT_TRUE(Build({"takeoff=[[1,2,3],[4,5,6],[7,8,9.5]]"}, &q).ok());
+  ASSERT_EQ(q.takeoff_size(), 3);
+  EXPECT_DOUBLE_EQ(q.takeoff(2).z(), 9.5);
+  v1::RouteParams one;
+  ASSERT_TRUE(Build({"takeoff=[84900, 447500, 0]"}, &one).ok());
+  ASSERT_EQ(one.takeoff_size(), 1);
+  EXPECT_DOUBLE_EQ(one.takeoff(0).x(), 84900);
+  for (const char* bad :
+       {"takeoff=1,2", "takeoff=1,2,3,4", "takeoff=1,2,x", "takeoff=1,2,3;",
+        "takeoff=[[1,2,3],[4,5]]", "takeoff=[[1,2,3],\"a\"]",
+        "takeoff=1e400,0,0"}) {
+    v1::RouteParams r;
+    const absl::Status s = Build({bad}, &r);
+    if (std::string(bad) == "takeoff=1,2,3;") {
+      EXPECT_TRUE(s.ok()) << bad;  // a trailing separator is harmless
+      continue;
+    }
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_THAT(std::string(s.message()), HasSubstr("takeoff")) << bad;
+  }
+}
+
+TEST(BuildParams, NumberListsTakeCommasArraysOrOneNumber) {
+  v1::RouteParams p;
+  ASSERT_TRUE(Build({"range_m=900,700.5"}, &p).ok());
+  EXPECT_THAT(p.range_m(), ::testing::ElementsAre(900, 700.5));
+  v1::RouteParams q;
+  ASSERT_TRUE(Build({"range_m=1200"}, &q).ok());
+  EXPECT_THAT(q.range_m(), ::testing::ElementsAre(1200));
+  for (const char* bad : {"range_m=1,x", "range_m=", "range_m=[true]"}) {
+    v1::RouteParams r;
+    const absl::Status s = Build({bad}, &r);
+    EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument) << bad;
+    EXPECT_THAT(std::string(s.message()), HasSubstr("list of numbers")) << bad;
+  }
 }
 
 TEST(BuildParams, EnumsTakeTheLowercaseChoiceOrTheFullName) {
@@ -98,8 +141,11 @@ TEST(BuildParams, EnumsTakeTheLowercaseChoiceOrTheFullName) {
   EXPECT_EQ(p.solver(), v1::SOLVER_GA);
   EXPECT_EQ(p.detour_method(), v1::DETOUR_METHOD_OMPL);
   v1::RouteParams r;
-  ASSERT_TRUE(Build({"solver=SOLVER_LOCAL"}, &r).ok());
-  EXPECT_EQ(r.solver(), v1::SOLVER_LOCAL);
+  ASSERT_TRUE(Build({"solver=SOLVER_DEFAULT"}, &r).ok());
+  EXPECT_EQ(r.solver(), v1::SOLVER_DEFAULT);
+  ASSERT_TRUE(Build({"solver=aco", "objective=min_sum"}, &r).ok());
+  EXPECT_EQ(r.solver(), v1::SOLVER_ACO);
+  EXPECT_EQ(r.objective(), v1::OBJECTIVE_MIN_SUM);
   ASSERT_TRUE(Build({"solver=GA"}, &r).ok());
   EXPECT_EQ(r.solver(), v1::SOLVER_GA);
 }
@@ -128,10 +174,11 @@ TEST(BuildParams, WrongTypesAreRejectedWithTheKey) {
       {"image_width_px=3000000000", "param 'image_width_px' takes an integer"},
       {"seed=-1", "param 'seed' takes a non-negative integer"},
       {"return_to_takeoff=1", "param 'return_to_takeoff' takes true or false"},
-      {"solver=fast", "param 'solver' takes one of local, ga, got \"fast\""},
-      {"solver=unspecified", "param 'solver' takes one of local, ga"},
-      {"solver=2", "param 'solver' takes one of local, ga"},
-      {"takeoff=5", "param 'takeoff' takes an object with x, y, z"},
+      {"solver=fast",
+       "param 'solver' takes one of default, ga, aco, got \"fast\""},
+      {"solver=unspecified", "param 'solver' takes one of default, ga, aco"},
+      {"solver=2", "param 'solver' takes one of default, ga, aco"},
+      {"takeoff=5", "param 'takeoff' takes points x,y,z"},
       {"takeoff.x=north", "param 'takeoff.x' takes a number"},
   };
   for (const auto& c : cases) {
@@ -175,9 +222,10 @@ TEST(BuildParams, FileThenSetOverridesKeyByKey) {
   ASSERT_TRUE(Build({"gsd_m=0.02", "takeoff.z=9"}, &p, file).ok());
   EXPECT_DOUBLE_EQ(p.gsd_m(), 0.02);
   EXPECT_EQ(p.solver(), v1::SOLVER_GA);
-  EXPECT_DOUBLE_EQ(p.takeoff().x(), 1);
-  EXPECT_DOUBLE_EQ(p.takeoff().y(), 2);
-  EXPECT_DOUBLE_EQ(p.takeoff().z(), 9);
+  ASSERT_EQ(p.takeoff_size(), 1);
+  EXPECT_DOUBLE_EQ(p.takeoff(0).x(), 1);
+  EXPECT_DOUBLE_EQ(p.takeoff(0).y(), 2);
+  EXPECT_DOUBLE_EQ(p.takeoff(0).z(), 9);
   EXPECT_EQ(p.seed(), 3u);
   EXPECT_FALSE(p.has_min_views());
 }
@@ -225,7 +273,7 @@ TEST(EnumChoice, SpellsValuesWithoutPrefix) {
   EXPECT_EQ(Choice(v1::SCENE_KIND_CITY_MODEL), "city_model");
   EXPECT_EQ(Choice(v1::WAYPOINT_ROLE_TAKEOFF), "takeoff");
   EXPECT_EQ(Choice(static_cast<v1::JobState>(99)), "");
-  EXPECT_EQ(Choices<v1::Solver>(), "local, ga");
+  EXPECT_EQ(Choices<v1::Solver>(), "default, ga, aco");
   EXPECT_EQ(Choices<v1::MissionFormat>(), "json, csv");
 }
 

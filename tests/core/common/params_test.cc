@@ -3,7 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
-#include "core/routing/route_planner.h"
+#include "core/routing/routing_params.h"
 #include "core/viewpoints/camera.h"
 
 namespace vantage::params {
@@ -157,14 +157,58 @@ TEST(CoreTables, CameraAndRouteValidateByTable) {
   cam.focal_length_m = 0.6;  // 600 mm
   EXPECT_THAT(FieldViolations(cam.Validate()),
               ElementsAre(Pair("focal_length_mm", HasSubstr("got 600"))));
-  routing::RouteRequest r;
-  EXPECT_TRUE(r.Validate().ok());
-  r.solver.time_budget_s = 0;
-  r.solver.neighbours = 0;
-  const auto v = FieldViolations(r.Validate());
-  ASSERT_EQ(v.size(), 2u);
-  EXPECT_EQ(v[0].first, "time_budget_s");
-  EXPECT_EQ(v[1].first, "neighbours");
+  routing::RoutingParams r;
+  EXPECT_TRUE(ValidateParams(r).ok());
+  r.time_budget_s = 0;
+  r.uav_count = 3;
+  r.takeoff = {Eigen::Vector3d::Zero(), Eigen::Vector3d::Ones()};
+  r.range_m = {100, 200, 300, -1};
+  const auto v = FieldViolations(ValidateParams(r));
+  ASSERT_EQ(v.size(), 4u);
+  EXPECT_EQ(v[0].first, "range_m[3]");
+  EXPECT_EQ(v[1].first, "time_budget_s");
+  EXPECT_EQ(v[2].first, "takeoff");
+  EXPECT_THAT(v[2].second, HasSubstr("one per drone (3)"));
+  EXPECT_EQ(v[3].first, "range_m");
+  r.takeoff.resize(1);
+  r.range_m = {500};
+  r.time_budget_s = 1;
+  EXPECT_TRUE(ValidateParams(r).ok());
+  EXPECT_EQ(*r.TakeoffOf(2), Eigen::Vector3d::Zero());
+  EXPECT_EQ(r.RangeOf(1), 500);
+}
+
+struct Lists {
+  std::vector<Eigen::Vector3d> points;
+  std::vector<double> angles_rad{0.5 * kDegToRad};
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Vec3List("points", points, {.unit = "m", .min = -10, .max = 10});
+    v.DoubleList("angles_deg", angles_rad,
+                 {.unit = "deg", .scale = kDegToRad, .min = 0, .max = 90});
+  }
+};
+
+TEST(ListParams, ValidateEachEntryAndDescribeTheirDefaults) {
+  Lists l;
+  EXPECT_TRUE(ValidateParams(l).ok());
+  l.points = {Eigen::Vector3d(1, 2, 3), Eigen::Vector3d(1, 20, 3),
+              Eigen::Vector3d(0, std::nan(""), 0)};
+  l.angles_rad = {10 * kDegToRad, 100 * kDegToRad};
+  const auto v = FieldViolations(ValidateParams(l));
+  ASSERT_EQ(v.size(), 3u);
+  EXPECT_EQ(v[0].first, "points[1]");
+  EXPECT_EQ(v[1].first, "points[2]");
+  EXPECT_THAT(v[1].second, HasSubstr("finite"));
+  EXPECT_EQ(v[2].first, "angles_deg[1]");
+  EXPECT_THAT(v[2].second, HasSubstr("got 100"));
+  const auto d = DescribeParams<Lists>();
+  ASSERT_EQ(d.size(), 2u);
+  EXPECT_EQ(ParamTypeName(d[0].type), "vec3_list");
+  EXPECT_EQ(d[0].DefaultText(), "none");
+  EXPECT_EQ(ParamTypeName(d[1].type), "double_list");
+  EXPECT_EQ(d[1].DefaultText(), "0.5");
+  EXPECT_EQ(d[1].RangeText(), "[0, 90]");
 }
 
 }  // namespace
