@@ -81,8 +81,8 @@ Scene MakeScene(int blocks) {
              {x0 + 20 + kSafety, y0 + 20 + kSafety, h + kSafety});
       for (int i = 0; i < 3; ++i)
         for (int j = 0; j < 3; ++j)
-          s.stops.push_back({{x0 + 4 + 6 * i, y0 + 4 + 6 * j, h + 12}, 0,
-                             -kPi / 2});
+          s.stops.push_back(
+              {{x0 + 4 + 6 * i, y0 + 4 + 6 * j, h + 12}, 0, -kPi / 2});
       // Facade views 10 m off each wall, facing it, camera level.
       const double z = h / 2;
       s.stops.push_back({{x0 + 10, y0 - 10, z}, 0, 0});
@@ -181,9 +181,8 @@ int Fleet(int blocks) {
     std::vector<double> mat(static_cast<size_t>(m) * static_cast<size_t>(m));
     for (int i = 0; i < m; ++i)
       for (int j = 0; j < m; ++j)
-        mat[static_cast<size_t>(i * m + j)] =
-            (*cost)->Cost(nodes[static_cast<size_t>(i)],
-                          nodes[static_cast<size_t>(j)]);
+        mat[static_cast<size_t>(i * m + j)] = (*cost)->Cost(
+            nodes[static_cast<size_t>(i)], nodes[static_cast<size_t>(j)]);
     auto sub = MatrixCost::Create(m, mat);
     if (!sub.ok()) return 1;
     auto tour = NearestNeighbourTour(*sub, 0);
@@ -218,9 +217,10 @@ int Fleet(int blocks) {
     }
     drones.push_back(std::move(flight));
   }
-  std::printf("\nthree drones over %dx%d blocks (%zu stops; drones 0 and 1 "
-              "share a takeoff site), separation 10 m:\n",
-              blocks, blocks, scene.stops.size());
+  std::printf(
+      "\nthree drones over %dx%d blocks (%zu stops; drones 0 and 1 "
+      "share a takeoff site), separation 10 m:\n",
+      blocks, blocks, scene.stops.size());
   for (const auto mode :
        {DeconflictionMode::kNone, DeconflictionMode::kHold,
         DeconflictionMode::kAltitude, DeconflictionMode::kCombined}) {

@@ -339,8 +339,9 @@ absl::StatusOr<DeconflictionResult> Deconflict(
       // this is the smallest on the step grid's first working step).
       constexpr double kStep = 1.0;
       double lo = 0, hi = -1;
-      for (double delta = std::min(kStep, params.max_hold_s);
-           delta <= params.max_hold_s + 1e-9; delta += kStep) {
+      // The last step is max_hold_s itself.
+      for (double delta = std::min(kStep, params.max_hold_s);;
+           delta = std::min(delta + kStep, params.max_hold_s)) {
         ASSIGN_OR_RETURN(const bool pass, ok(delta));
         if (pass) {
           hi = delta;

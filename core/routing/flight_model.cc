@@ -142,8 +142,15 @@ double FlightTimeCost::LegTime(int i, int j) const {
   const FlightStop& b = stops_[static_cast<size_t>(j)];
   const double rot = RotationTime(a.heading_rad, a.gimbal_pitch_rad,
                                   b.heading_rad, b.gimbal_pitch_rad, params_);
-  if (paths_ != nullptr)
+  // Only detoured and infeasible legs are longer than the straight line;
+  // the others are timed without building their path.
+  if (paths_ != nullptr && paths_->Cost(i, j) > paths_->LowerBound(i, j)) {
+    // No flyable path: the length penalty at cruise speed, so the solver
+    // avoids it in time as it does in length.
+    if (paths_->LegOutcome(i, j) == DetourOutcome::kInfeasible)
+      return paths_->Cost(i, j) / params_.speed_m_s;
     return PolylineTime(paths_->LegPath(i, j), rot, params_);
+  }
   return StraightLegProfile(a.position, b.position, rot, params_).duration_s;
 }
 

@@ -161,7 +161,9 @@ struct FlightStop {
 //
 // With `paths` (not owned, must outlive this object, same node indices),
 // a leg is flown along paths->LegPath(i, j) (the obstacle-avoiding detour:
-// the drone stops at every detour vertex) instead of the straight line.
+// the drone stops at every detour vertex) instead of the straight line; a
+// leg without a detour (DetourOutcome::kInfeasible) costs its length
+// penalty (ObstacleCostOptions) at cruise speed.
 //
 // Thread safety: Cost() is const and safe to call concurrently (as the
 // wrapped ObstacleAwareCost's).

@@ -181,6 +181,14 @@ TEST_F(ObstacleAwareCostTest, InfeasibleLegsAreExpensiveAndListed) {
   EXPECT_THAT((*cost)->InfeasibleLegs(),
               ::testing::ElementsAre(std::pair<int, int>(0, 1)));
   EXPECT_EQ((*cost)->stats().infeasible, 1);
+  // Also prohibitive in flight time (not the straight 50 m leg's 10 s).
+  std::vector<FlightStop> stops(2);
+  stops[0].position = {150, 0, 20};
+  stops[1].position = {200, 0, 20};
+  const FlightParams fp;
+  auto time = FlightTimeCost::Create(stops, fp, cost->get());
+  ASSERT_OK(time);
+  EXPECT_NEAR(time->Cost(0, 1), (*cost)->Cost(0, 1) / fp.speed_m_s, 1e-9);
 }
 
 TEST_F(ObstacleAwareCostTest, CancelledLegsAreNotCached) {
