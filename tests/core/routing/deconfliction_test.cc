@@ -202,6 +202,35 @@ TEST(Deconflict, AltitudeLayersSeparateTransitsButNeverMoveSurveyPoints) {
   EXPECT_EQ(combined->holds_added, 0);
 }
 
+TEST(LayerTransits, RewritesOnlyLegsFromAndToHome) {
+  // Two sorties with a battery swap at home between them.
+  const std::vector<TrajectoryPoint> in = {
+      Home(0, 0),         Pt(50, 0, 30, 1.5), Pt(60, 0, 30, 1.5),
+      Home(0, 0, 0, 120), Pt(0, 50, 25, 1.5), Home(0, 0)};
+  const auto out = LayerTransits(in, 70);
+  // Every home leg (4) gains two transit points; 60 -> 50 is survey work
+  // and home -> home does not occur.
+  ASSERT_EQ(out.size(), in.size() + 8);
+  std::vector<Eigen::Vector3d> kept;
+  for (const auto& p : out) {
+    if (p.role == TrajectoryRole::kTransit) {
+      EXPECT_EQ(p.position.z(), 70.0);
+      EXPECT_EQ(p.hold_s, 0);
+    } else {
+      kept.push_back(p.position);
+    }
+  }
+  ASSERT_EQ(kept.size(), in.size());
+  for (size_t k = 0; k < in.size(); ++k) EXPECT_EQ(kept[k], in[k].position);
+  // Vertical climb above home, then level, then vertical descent.
+  EXPECT_EQ(out[1].position, Eigen::Vector3d(0, 0, 70));
+  EXPECT_EQ(out[2].position, Eigen::Vector3d(50, 0, 70));
+  EXPECT_EQ(out[3].position, in[1].position);
+  EXPECT_EQ(out[4].position, in[2].position);
+  EXPECT_EQ(out[7].position, in[3].position);
+  EXPECT_EQ(out[7].hold_s, 120);
+}
+
 TEST(Deconflict, AltitudeCannotSeparateDronesImagingTheSamePlace) {
   const std::vector<std::vector<TrajectoryPoint>> drones = {
       {Home(0, -100), Pt(0, 0, 30, 1.5), Home(0, -100)},
