@@ -51,9 +51,14 @@ struct Instance {
   int max_sorties = 1;  // 1 in penalty mode (seed eq. 6 prices one route)
   bool min_max = false;
   double penalty = 0;  // per unit excess, penalty mode only
-  // The kNear cheapest other stops of every stop (empty for depots), for
-  // the neighbour-list moves inside long sorties.
+  // The kNearInsert cheapest other stops of every stop (empty for depots),
+  // ascending: the first kNear drive the moves inside long sorties, all of
+  // them the insertion positions on large instances.
   static constexpr int kNear = 10;
+  static constexpr int kNearInsert = 30;
+  // Above this many stops insertion only tries positions next to a stop's
+  // neighbours and the depot ends (granular insertion).
+  static constexpr int kGranular = 200;
   std::vector<std::vector<int>> near;
   Instance(const FleetProblem& problem, const CostModel& c,
            const CostModel& r);
@@ -133,7 +138,10 @@ bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
 
 // 2-opt and Or-opt (segments of 1-3, both orientations) inside one sortie
 // until no improving move is left; keeps the range feasible in hard mode.
-void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs);
+// Long sorties start from the stops flagged in `active` (indexed by node;
+// null: all), the ones whose legs changed.
+void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs,
+                   const std::vector<char>* active = nullptr);
 
 // Merges sorties of one drone while the range allows (never longer by the
 // triangle inequality, and saves the overhead).

@@ -221,6 +221,10 @@ absl::StatusOr<SearchResult> Search(const Instance& in, Solution start,
       std::max(1e-12, total / static_cast<double>(in.stop_count + in.vehicles));
   const double temp0 = kT0 * mean_leg, tempf = kTf * mean_leg;
   std::vector<char> touched(static_cast<size_t>(in.vehicles));
+  std::vector<char> active(static_cast<size_t>(in.n), 0);
+  std::vector<int> prev(static_cast<size_t>(in.n), -1),
+      next(static_cast<size_t>(in.n), -1);
+  bool links_valid = false;
   int64_t it = 0;
   out.outcome = FleetOutcome::kTimeBudget;
   for (;; ++it) {
@@ -241,17 +245,42 @@ absl::StatusOr<SearchResult> Search(const Instance& in, Solution start,
                       StrCat("iteration ", it, ", best ", best_value.primary));
     Solution cand = cur;
     std::fill(touched.begin(), touched.end(), 0);
+    if (!links_valid) {
+      // Neighbours of every stop in the current solution (-1: the depot).
+      for (const auto& vs : cur.v)
+        for (const auto& so : vs.sorties) {
+          const int k = static_cast<int>(so.stops.size());
+          for (int i = 0; i < k; ++i) {
+            prev[so.stops[i]] = i > 0 ? so.stops[i - 1] : -1;
+            next[so.stops[i]] = i + 1 < k ? so.stops[i + 1] : -1;
+          }
+        }
+      links_valid = true;
+    }
     std::vector<int> removed = searcher.Ruin(&cand, &touched);
     searcher.Order(&removed);
     for (int v = 0; v < in.vehicles; ++v)
       if (touched[v]) EvaluateVehicle(in, v, &cand.v[v]);
     if (!GreedyInsert(in, removed, kBlink, &searcher.rng(), &cand, &touched))
       continue;
+    // Stops whose neighbours in the route changed start the local search.
+    for (int v = 0; v < in.vehicles; ++v) {
+      if (!touched[v]) continue;
+      for (const auto& so : cand.v[v].sorties) {
+        const int k = static_cast<int>(so.stops.size());
+        for (int i = 0; i < k; ++i) {
+          const int u = so.stops[i];
+          const int p = i > 0 ? so.stops[i - 1] : -1;
+          const int q = i + 1 < k ? so.stops[i + 1] : -1;
+          active[u] = prev[u] != p || next[u] != q;
+        }
+      }
+    }
     for (int v = 0; v < in.vehicles; ++v) {
       if (!touched[v]) continue;
       EvaluateVehicle(in, v, &cand.v[v]);
       for (size_t s = 0; s < cand.v[v].sorties.size(); ++s)
-        ImproveSortie(in, v, s, &cand.v[v]);
+        ImproveSortie(in, v, s, &cand.v[v], &active);
     }
     if (!Feasible(in, cand)) continue;
     const Value value = Evaluate(in, cand);
@@ -259,6 +288,7 @@ absl::StatusOr<SearchResult> Search(const Instance& in, Solution start,
         Scalar(in, cur_value) - temp * std::log(std::max(1e-300, unit(searcher.rng())));
     if (Scalar(in, value) < threshold) {
       cur = std::move(cand);
+      links_valid = false;
       cur_value = value;
       if (Better(cur_value, best_value)) {
         out.best = cur;

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 
 #include "core/routing/fleet_internal.h"
 
@@ -48,7 +49,7 @@ Instance::Instance(const FleetProblem& problem, const CostModel& c,
     others.clear();
     for (int w = problem.depot_count; w < n; ++w)
       if (w != u) others.push_back(w);
-    const size_t k = std::min<size_t>(others.size(), kNear);
+    const size_t k = std::min<size_t>(others.size(), kNearInsert);
     std::partial_sort(others.begin(), others.begin() + k, others.end(),
                       [&](int a, int b) {
                         const double ca = cost(u, a), cb = cost(u, b);
@@ -140,8 +141,33 @@ bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
                   double blink, std::mt19937_64* rng, Solution* sol,
                   std::vector<char>* touched) {
   std::uniform_real_distribution<double> unit(0, 1);
+  // Blinks (each candidate skipped with probability `blink`) drawn as
+  // geometric gaps: one random number per blink, not per candidate.
+  const double log_keep = blink > 0 ? std::log(1 - blink) : 0;
+  auto next_blink = [&]() -> int64_t {
+    if (blink <= 0) return std::numeric_limits<int64_t>::max();
+    return static_cast<int64_t>(
+        std::log(std::max(1e-300, unit(*rng))) / log_keep);
+  };
+  int64_t until_blink = next_blink();
   const int min_stops = in.p->min_stops_per_vehicle;
   const int max_stops = in.p->max_stops_per_vehicle;
+  const bool granular = in.stop_count > Instance::kGranular;
+  struct Loc {
+    int v = -1, s = -1, pos = -1;
+  };
+  std::vector<Loc> loc;
+  auto index_vehicle = [&](int v) {
+    const auto& vs = sol->v[v];
+    for (size_t s = 0; s < vs.sorties.size(); ++s)
+      for (size_t i = 0; i < vs.sorties[s].stops.size(); ++i)
+        loc[vs.sorties[s].stops[i]] = {v, static_cast<int>(s),
+                                       static_cast<int>(i)};
+  };
+  if (granular) {
+    loc.resize(static_cast<size_t>(in.n));
+    for (int v = 0; v < in.vehicles; ++v) index_vehicle(v);
+  }
   int deficit = 0;
   double makespan = 0;
   for (const auto& v : sol->v) {
@@ -149,10 +175,14 @@ bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
     makespan = std::max(makespan, v.Score(in));
   }
   int remaining = static_cast<int>(stops.size());
+  std::vector<char> allowed(static_cast<size_t>(in.vehicles));
   for (int u : stops) {
     // Once the stops left are just enough to lift every drone to its
     // minimum, only those drones may take them (mTSPLib's lower bound).
     const bool forced = deficit > 0 && remaining <= deficit;
+    for (int v = 0; v < in.vehicles; ++v)
+      allowed[v] = sol->v[v].count < max_stops &&
+                   (!forced || sol->v[v].count < min_stops);
     struct Best {
       double raise = Instance::kInf;  // makespan increase (min_max)
       double delta = Instance::kInf;  // score increase
@@ -170,39 +200,56 @@ bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
         best = {raise, dscore, v, sortie, pos, dc, dr};
       }
     };
+    // Before stops[pos] of sortie s of drone v (pos == size: at the end).
+    auto try_pos = [&](int v, int s, int pos) {
+      if (until_blink-- <= 0) {
+        until_blink = next_blink();
+        return;
+      }
+      const VehicleState& vs = sol->v[v];
+      const SortieState& so = vs.sorties[s];
+      const bool open = IsOpen(in, vs, s);
+      const int d = in.Depot(v);
+      const int k = static_cast<int>(so.stops.size());
+      const int prev = pos > 0 ? so.stops[pos - 1] : d;
+      const int next = pos < k ? so.stops[pos] : (open ? -1 : d);
+      double dc = in.cost(prev, u), dr;
+      if (next >= 0) dc += in.cost(u, next) - in.cost(prev, next);
+      if (in.same_range) {
+        dr = dc;
+      } else {
+        dr = in.range(prev, u);
+        if (next >= 0) dr += in.range(u, next) - in.range(prev, next);
+      }
+      const double limit = in.Limit(v);
+      if (in.hard && so.range + dr > limit + kEps) return;
+      const double dex =
+          in.hard ? 0.0
+                  : Excess(so.range + dr, limit) - Excess(so.range, limit);
+      consider(v, s, pos, dc, dr, dc + in.penalty * dex);
+    };
+    if (granular) {
+      for (int w : in.near[u]) {
+        const Loc& l = loc[w];
+        if (l.v < 0 || !allowed[l.v]) continue;
+        try_pos(l.v, l.s, l.pos);
+        try_pos(l.v, l.s, l.pos + 1);
+      }
+    }
     for (int v = 0; v < in.vehicles; ++v) {
+      if (!allowed[v]) continue;
       VehicleState& vs = sol->v[v];
-      if (vs.count >= max_stops) continue;
-      if (forced && vs.count >= min_stops) continue;
       const int d = in.Depot(v);
       const double limit = in.Limit(v);
       for (size_t s = 0; s < vs.sorties.size(); ++s) {
-        const SortieState& so = vs.sorties[s];
-        const bool open = IsOpen(in, vs, s);
-        const int k = static_cast<int>(so.stops.size());
-        int prev = d;
-        for (int pos = 0; pos <= k; ++pos) {
-          const int next = pos < k ? so.stops[pos] : (open ? -1 : d);
-          if (blink > 0 && unit(*rng) < blink) {
-            if (next >= 0) prev = next;
-            continue;
-          }
-          double dc = in.cost(prev, u), dr;
-          if (next >= 0) dc += in.cost(u, next) - in.cost(prev, next);
-          if (in.same_range) {
-            dr = dc;
-          } else {
-            dr = in.range(prev, u);
-            if (next >= 0) dr += in.range(u, next) - in.range(prev, next);
-          }
-          if (!in.hard || so.range + dr <= limit + kEps) {
-            const double dex = in.hard ? 0.0
-                                       : Excess(so.range + dr, limit) -
-                                             Excess(so.range, limit);
-            consider(v, static_cast<int>(s), pos, dc, dr,
-                     dc + in.penalty * dex);
-          }
-          if (next >= 0) prev = next;
+        const int k = static_cast<int>(vs.sorties[s].stops.size());
+        if (granular) {
+          // The depot's legs have no neighbour list: always try them.
+          try_pos(v, static_cast<int>(s), 0);
+          try_pos(v, static_cast<int>(s), k);
+        } else {
+          for (int pos = 0; pos <= k; ++pos)
+            try_pos(v, static_cast<int>(s), pos);
         }
       }
       // A new sortie: the drone's first, or (hard mode) an extra one that
@@ -239,6 +286,7 @@ bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
       so.range += best.dr;
       vs.excess += Excess(so.range, limit);
     }
+    if (granular) index_vehicle(best.v);
     vs.cost += best.dc;
     if (touched) (*touched)[best.v] = 1;
     if (vs.count < min_stops) --deficit;
@@ -275,7 +323,8 @@ double OrOptDelta(const L& legs, int prev, int first, int last, int next,
 
 }  // namespace
 
-void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
+void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs,
+                   const std::vector<char>* active) {
   SortieState& so = vs->sorties[s];
   const bool open = IsOpen(in, *vs, s);
   const int d = in.Depot(v);
@@ -308,6 +357,7 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
     return dc + in.penalty * dex < -kEps;
   };
   const int jmax = open ? len - 1 : len - 2;
+  std::function<void(int)> touched_ends;  // set by the don't-look-bit loop
   // 2-opt: reverse a[i+1..j], 0 <= i, i + 2 <= j <= jmax.
   auto try_two_opt = [&](int i, int j) {
     if (i > j) std::swap(i, j);
@@ -318,6 +368,12 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
         in.same_range ? dc
                       : TwoOptDelta(in.range, a[i], a[i + 1], a[j], at(j + 1));
     if (!accept(dc, dr)) return false;
+    if (touched_ends) {
+      touched_ends(a[i]);
+      touched_ends(a[i + 1]);
+      touched_ends(a[j]);
+      touched_ends(at(j + 1));
+    }
     std::reverse(a.begin() + i + 1, a.begin() + j + 1);
     so.cost += dc;
     so.range += dr;
@@ -342,6 +398,9 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
               ? dc
               : OrOptDelta(in.range, prev, a[i], a[e], next, p, q, rev);
       if (!accept(dc, dr)) continue;
+      if (touched_ends) {
+        for (int x : {prev, a[i], a[e], next, p, q}) touched_ends(x);
+      }
       std::vector<int> seg(a.begin() + i, a.begin() + e + 1);
       if (rev) std::reverse(seg.begin(), seg.end());
       std::vector<int> b;
@@ -371,12 +430,37 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
           for (int j = 0; j < len; ++j) improved |= try_or_opt(i, l, j);
       continue;
     }
-    // Depot legs have no neighbour list: scan them in full.
-    for (int j = 2; j <= jmax; ++j) improved |= try_two_opt(0, j);
+    // Don't-look bits (Bentley 1992): only stops whose legs changed are
+    // examined; a move wakes up the stops at the ends of its new legs.
+    const int kNearLs =
+        std::min<int>(Instance::kNear, static_cast<int>(in.near[a[1]].size()));
+    std::vector<int> queue;
+    std::vector<char> queued(static_cast<size_t>(in.n), 0);
+    auto wake = [&](int u) {
+      if (u >= 0 && u != d && !queued[u]) {
+        queued[u] = 1;
+        queue.push_back(u);
+      }
+    };
+    bool depot_active = active == nullptr;
     for (int i = 1; i < len; ++i) {
-      const int u = a[i];
-      if (u == d) continue;
-      for (int w : in.near[u]) {
+      if (active == nullptr || (*active)[a[i]]) {
+        wake(a[i]);
+        if (i == 1 || i >= len - 2) depot_active = true;
+      }
+    }
+    touched_ends = [&](int x) { wake(x); };
+    // Depot legs have no neighbour list: scan them in full.
+    if (depot_active)
+      for (int j = 2; j <= jmax; ++j) try_two_opt(0, j);
+    while (!queue.empty()) {
+      const int u = queue.back();
+      queue.pop_back();
+      queued[u] = 0;
+      const int i = pos[u];
+      if (i < 0 || i >= len || a[i] != u) continue;
+      for (int t = 0; t < kNearLs; ++t) {
+        const int w = in.near[u][t];
         const int j = pos[w];
         if (j < 0 || j >= len || a[j] != w) continue;  // another sortie
         // New leg u-w: 2-opt removing the legs after both or before both.
@@ -386,11 +470,12 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs) {
           moved = try_or_opt(i, l, j) || try_or_opt(i, l, j - 1) ||
                   try_or_opt(i - l + 1, l, j) || try_or_opt(i - l + 1, l, j - 1);
         if (moved) {
-          improved = true;
-          break;  // positions changed; go on with the next position
+          wake(u);
+          break;
         }
       }
     }
+    break;
   }
   so.stops.assign(a.begin() + 1, open ? a.end() : a.end() - 1);
   EvaluateVehicle(in, v, vs);
