@@ -26,10 +26,12 @@ double Seconds(Clock::time_point since) {
 constexpr double kAvgRemoved = 10;
 constexpr double kMaxString = 10;
 constexpr double kBlink = 0.01;
-// Annealing from T0 to Tf (sec. 5 uses 100 and 1 on CVRP costs of ~1e4-1e5
-// per instance; here relative to the mean leg of the start solution).
-constexpr double kT0 = 0.3;
-constexpr double kTf = 0.003;
+// Annealing from T0 to Tf, exponentially over the budget (sec. 5 uses 100
+// and 1 on CVRP instances; here relative to the mean leg of the start
+// solution, so that the schedule does not depend on the cost units; 1 and
+// 0.01 were the best of 0.1 .. 3 on the mTSPLib instances of bench/).
+constexpr double kT0 = 1.0;
+constexpr double kTf = 0.01;
 constexpr int kNeighbours = 64;
 
 struct Where {
