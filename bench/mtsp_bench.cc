@@ -124,8 +124,8 @@ int main(int argc, char** argv) {
   int count = 0, group_count = 0;
   auto flush_group = [&] {
     if (group_count > 0)
-      std::printf("| %s | **mean** | | | | | **%.2f** | | | |\n",
-                  group.c_str(), group_sum / group_count);
+      std::printf("| %s | **mean** | | | | | **%.2f** | | | |\n", group.c_str(),
+                  group_sum / group_count);
     group_sum = 0;
     group_count = 0;
   };
@@ -189,7 +189,8 @@ int main(int argc, char** argv) {
     for (size_t u = 1; u < seen.size(); ++u) valid = valid && seen[u] == 1;
     const double checked = c.group == "minsum" ? total : worst;
     if (!valid || std::abs(checked - plan->objective) > 1e-6 * checked) {
-      std::fprintf(stderr, "%s m=%d: INVALID plan (objective %.4f, checked %.4f)\n",
+      std::fprintf(stderr,
+                   "%s m=%d: INVALID plan (objective %.4f, checked %.4f)\n",
                    c.name.c_str(), c.m, plan->objective, checked);
       return 1;
     }
@@ -199,14 +200,14 @@ int main(int argc, char** argv) {
     group_sum += gap;
     ++group_count;
     const std::string bounds =
-        c.group == "minsum"
-            ? std::to_string(c.lo) + "-" + std::to_string(c.hi)
-            : std::string("-");
-    std::printf("| %s | %s | %d | %s | %.2f | %.2f | %.2f | %.2f | %lld | "
-                "%.1f |\n",
-                c.group.c_str(), c.name.c_str(), c.m, bounds.c_str(), c.best,
-                plan->objective, gap, plan->initial_objective,
-                static_cast<long long>(plan->iterations), plan->solve_time_s);
+        c.group == "minsum" ? std::to_string(c.lo) + "-" + std::to_string(c.hi)
+                            : std::string("-");
+    std::printf(
+        "| %s | %s | %d | %s | %.2f | %.2f | %.2f | %.2f | %lld | "
+        "%.1f |\n",
+        c.group.c_str(), c.name.c_str(), c.m, bounds.c_str(), c.best,
+        plan->objective, gap, plan->initial_objective,
+        static_cast<long long>(plan->iterations), plan->solve_time_s);
     std::fflush(stdout);
   }
   flush_group();

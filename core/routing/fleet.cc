@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <numeric>
 
 #include "core/common/status_macros.h"
@@ -57,13 +58,13 @@ absl::Status Validate(const FleetProblem& p, const FleetOptions& o) {
   for (size_t v = 0; v < p.vehicle_depot.size(); ++v)
     if (p.vehicle_depot[v] < 0 || p.vehicle_depot[v] >= p.depot_count)
       return absl::InvalidArgumentError(
-          StrCat("vehicle ", v, ": depot ", p.vehicle_depot[v],
-                 " outside [0, ", p.depot_count, ")"));
+          StrCat("vehicle ", v, ": depot ", p.vehicle_depot[v], " outside [0, ",
+                 p.depot_count, ")"));
   if (!p.vehicle_range.empty() &&
       p.vehicle_range.size() != p.vehicle_depot.size())
     return absl::InvalidArgumentError(
-        StrCat(p.vehicle_range.size(), " ranges for ",
-               p.vehicle_depot.size(), " vehicles"));
+        StrCat(p.vehicle_range.size(), " ranges for ", p.vehicle_depot.size(),
+               " vehicles"));
   for (size_t v = 0; v < p.vehicle_range.size(); ++v)
     if (std::isnan(p.vehicle_range[v]) || p.vehicle_range[v] <= 0)
       return absl::InvalidArgumentError(StrCat(
@@ -106,9 +107,8 @@ absl::Status CheckReachable(const Instance& in) {
     bool ok = false;
     for (int v = 0; v < in.vehicles && !ok; ++v) {
       const int d = in.Depot(v);
-      const double need = in.range(d, u) + (in.p->return_to_depot
-                                                ? in.range(u, d)
-                                                : 0.0);
+      const double need =
+          in.range(d, u) + (in.p->return_to_depot ? in.range(u, d) : 0.0);
       best = std::min(best, need);
       ok = need <= in.Limit(v) + 1e-9;
     }
@@ -161,6 +161,41 @@ absl::StatusOr<Solution> BestSplit(const Instance& in,
              : a;
 }
 
+// A baseline's giant tour over `view` (a closed tour from node 0).
+using GiantTour = std::function<absl::StatusOr<TspSolution>(
+    const CostModel& view, const FleetOptions& options,
+    const CancelToken& cancel, ProgressSink& progress)>;
+
+// Seed 000 sec. 2.4's GA (scikit-opt's GA_TSP); max_iterations counts
+// generations.
+absl::StatusOr<TspSolution> GaGiantTour(const CostModel& view,
+                                        const FleetOptions& options,
+                                        const CancelToken& cancel,
+                                        ProgressSink& progress) {
+  GaOptions ga;
+  ga.seed = options.seed;
+  ga.time_budget_s = options.time_budget_s;
+  if (options.max_iterations > 0) ga.max_generations = options.max_iterations;
+  return SolveTspGa(view, ga, cancel, progress);
+}
+
+// Seed 003 sec. 3.3's ant colony. Its solver (core/routing/aco_solver.h,
+// SolveTspAco) is written in parallel with this file; this is the one place
+// to call it once both are merged.
+absl::StatusOr<TspSolution> AcoGiantTour(const CostModel& view,
+                                         const FleetOptions& options,
+                                         const CancelToken& cancel,
+                                         ProgressSink& progress) {
+  (void)view;
+  (void)options;
+  (void)cancel;
+  (void)progress;
+  return absl::UnimplementedError(
+      "fleet solver 'aco': the ant colony baseline (seed 003 sec. 3.3, "
+      "core/routing/aco_solver.h) is not built into this version yet; use "
+      "'default' or 'ga'");
+}
+
 FleetPlan Finish(const Instance& in, const Solution& s, double initial,
                  int64_t iterations, FleetOutcome outcome,
                  Clock::time_point t0) {
@@ -180,11 +215,6 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
                                      ProgressSink& progress) {
   const auto t0 = Clock::now();
   RETURN_IF_ERROR(Validate(problem, options));
-  if (options.solver == FleetSolver::kAco)
-    return absl::UnimplementedError(
-        "fleet solver 'aco': the ant colony baseline (seed 003 sec. 3.3, "
-        "core/routing/aco_solver.h) is not built into this version yet; use "
-        "'default' or 'ga'");
   const CostModel& range_model =
       problem.range_cost != nullptr ? *problem.range_cost : *problem.cost;
   progress.Report("route", 0.0, "preparing legs");
@@ -211,13 +241,13 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
                           unlimited && options.solver == FleetSolver::kDefault;
   std::vector<int> order;
   double tsp_time = 0;
-  if (options.solver == FleetSolver::kGa) {
-    GaOptions ga;
-    ga.seed = options.seed;
-    ga.time_budget_s = options.time_budget_s;
-    if (iteration_mode) ga.max_generations = options.max_iterations;
+  if (options.solver != FleetSolver::kDefault) {
+    // The baselines: their giant tour, split optimally (no search after).
+    const GiantTour baseline = options.solver == FleetSolver::kGa
+                                   ? GiantTour(GaGiantTour)
+                                   : GiantTour(AcoGiantTour);
     ASSIGN_OR_RETURN(TspSolution tour,
-                     SolveTspGa(view, ga, cancel, progress));
+                     baseline(view, options, cancel, progress));
     order = StopOrder(view, tour.tour);
     ASSIGN_OR_RETURN(Solution sol, BestSplit(in, order));
     const double value = fleet_internal::Evaluate(in, sol).primary;
@@ -231,14 +261,15 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
     TspOptions tsp;
     tsp.seed = options.seed;
     // One drone, one sortie, no range: the whole problem is this TSP.
-    tsp.time_budget_s =
-        single_tsp ? options.time_budget_s
-                   : std::min(2.0, 0.05 * options.time_budget_s);
+    tsp.time_budget_s = single_tsp
+                            ? options.time_budget_s
+                            : std::min(2.0, 0.05 * options.time_budget_s);
     if (iteration_mode)
       tsp.max_iterations =
-          single_tsp ? options.max_iterations
-                     : std::min<int64_t>(options.max_iterations,
-                                         10 * static_cast<int64_t>(nodes.size()));
+          single_tsp
+              ? options.max_iterations
+              : std::min<int64_t>(options.max_iterations,
+                                  10 * static_cast<int64_t>(nodes.size()));
     const auto ts = Clock::now();
     ASSIGN_OR_RETURN(TspSolution tour, SolveTsp(view, tsp, cancel, progress));
     tsp_time = Seconds(ts);
@@ -292,11 +323,10 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
   const double polish = 0.05 * left;
   ASSIGN_OR_RETURN(
       fleet_internal::SearchResult found,
-      fleet_internal::Search(in, *std::move(start), options.seed,
-                             options.max_iterations,
-                             iteration_mode ? std::max(left, 1e-3)
-                                            : std::max(left - polish, 1e-3),
-                             cancel, progress));
+      fleet_internal::Search(
+          in, *std::move(start), options.seed, options.max_iterations,
+          iteration_mode ? std::max(left, 1e-3) : std::max(left - polish, 1e-3),
+          cancel, progress));
   (void)tsp_time;
   Solution best = std::move(found.best);
   RETURN_IF_ERROR(fleet_internal::PolishSorties(

@@ -50,14 +50,17 @@ struct FleetProblem {
   // One entry per drone: the depot it takes off from (and returns to).
   std::vector<int> vehicle_depot;
   // One entry per drone: the limit of one sortie in range_cost units;
-  // +inf for none.
+  // +inf for none (an empty vector: none for every drone).
   std::vector<double> vehicle_range;
   // False: a route ends at its last stop (no leg back to the depot); the
   // last sortie only, earlier sorties always return.
   bool return_to_depot = true;
   FleetObjective objective = FleetObjective::kMinSum;
   RangeMode range_mode = RangeMode::kHard;
-  // Eq. 6 penalty weight per unit of excess (RangeMode::kPenalty).
+  // Eq. 6 penalty weight per unit of excess (RangeMode::kPenalty): each
+  // drone then flies one sortie, and range_penalty * excess is added to its
+  // cost in the objective (to the sum for min_sum, to the drone's cost
+  // before the maximum for min_max).
   double range_penalty = 1000.0;
   // At most this many sorties per drone (hard range mode).
   int max_sorties = 16;

@@ -8,6 +8,7 @@
 #include <atomic>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <random>
 #include <vector>
 
@@ -21,20 +22,21 @@ namespace vantage::routing::fleet_internal {
 
 // Leg costs of a CostModel, cached as a dense matrix when it is small enough
 // (the search evaluates millions of legs; a virtual call each is the
-// bottleneck otherwise). Borrows `model`, which must outlive it.
+// bottleneck otherwise). Borrows `model`, which must outlive it; copies
+// share the matrix.
 class Legs {
  public:
-  static constexpr int kMaxDense = 4000;  // 128 MB of doubles at most
+  static constexpr int kMaxDense = 3000;  // 72 MB of doubles at most
   explicit Legs(const CostModel& model);
   double operator()(int i, int j) const {
-    return dense_.empty() ? model_->Cost(i, j)
-                          : dense_[static_cast<size_t>(i) * n_ + j];
+    return dense_ == nullptr ? model_->Cost(i, j)
+                             : (*dense_)[static_cast<size_t>(i) * n_ + j];
   }
 
  private:
   const CostModel* model_;
   size_t n_;
-  std::vector<double> dense_;
+  std::shared_ptr<const std::vector<double>> dense_;
 };
 
 // A validated problem with its cached legs. Stops are the nodes
@@ -60,8 +62,7 @@ struct Instance {
   // neighbours and the depot ends (granular insertion).
   static constexpr int kGranular = 200;
   std::vector<std::vector<int>> near;
-  Instance(const FleetProblem& problem, const CostModel& c,
-           const CostModel& r);
+  Instance(const FleetProblem& problem, const CostModel& c, const CostModel& r);
   double Limit(int v) const {
     return p->vehicle_range.empty() ? kInf : p->vehicle_range[v];
   }

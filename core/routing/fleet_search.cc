@@ -83,8 +83,7 @@ class Searcher {
     if (unit(rng_) < 0.1) {
       // Random removal: a few stops anywhere.
       const int k = std::uniform_int_distribution<int>(
-          1, std::min(in_.stop_count, 2 * static_cast<int>(kAvgRemoved)))(
-          rng_);
+          1, std::min(in_.stop_count, 2 * static_cast<int>(kAvgRemoved)))(rng_);
       std::vector<char> gone(static_cast<size_t>(in_.n), 0);
       for (int t = 0; t < k; ++t) {
         const int u = any_stop(rng_);
@@ -103,8 +102,8 @@ class Searcher {
                        static_cast<double>(std::max(1, sorties));
     const double ls_max = std::min(kMaxString, avg);
     const double ks_max = 4 * kAvgRemoved / (1 + ls_max) - 1;
-    const int ks = static_cast<int>(
-        std::floor(std::uniform_real_distribution<double>(1, ks_max + 1)(rng_)));
+    const int ks = static_cast<int>(std::floor(
+        std::uniform_real_distribution<double>(1, ks_max + 1)(rng_)));
     int seed = any_stop(rng_);
     if (in_.min_max && unit(rng_) < 0.5) {
       // Take stops out of the longest route (the makespan).
@@ -287,7 +286,8 @@ absl::StatusOr<SearchResult> Search(const Instance& in, Solution start,
     if (!Feasible(in, cand)) continue;
     const Value value = Evaluate(in, cand);
     const double threshold =
-        Scalar(in, cur_value) - temp * std::log(std::max(1e-300, unit(searcher.rng())));
+        Scalar(in, cur_value) -
+        temp * std::log(std::max(1e-300, unit(searcher.rng())));
     if (Scalar(in, value) < threshold) {
       cur = std::move(cand);
       links_valid = false;
@@ -324,9 +324,9 @@ absl::Status PolishSorties(const Instance& in, double budget_s,
       SortieCost view(in.cost, nodes, open, 2 * so.cost + 1);
       TspOptions o;
       o.seed = seed + static_cast<uint64_t>(v) * 131 + s;
-      o.time_budget_s = std::max(
-          1e-3, budget_s * static_cast<double>(so.stops.size()) /
-                    static_cast<double>(total));
+      o.time_budget_s =
+          std::max(1e-3, budget_s * static_cast<double>(so.stops.size()) /
+                             static_cast<double>(total));
       if (max_iterations > 0) {
         o.max_iterations = max_iterations;
         o.time_budget_s = std::max(o.time_budget_s, 60.0);

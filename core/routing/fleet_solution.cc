@@ -20,11 +20,12 @@ double Excess(double used, double limit) {
 Legs::Legs(const CostModel& model)
     : model_(&model), n_(static_cast<size_t>(model.size())) {
   if (model.size() <= kMaxDense) {
-    dense_.resize(n_ * n_);
+    auto dense = std::make_shared<std::vector<double>>(n_ * n_);
     for (size_t i = 0; i < n_; ++i)
       for (size_t j = 0; j < n_; ++j)
-        dense_[i * n_ + j] =
+        (*dense)[i * n_ + j] =
             model.Cost(static_cast<int>(i), static_cast<int>(j));
+    dense_ = std::move(dense);
   }
 }
 
@@ -32,7 +33,7 @@ Instance::Instance(const FleetProblem& problem, const CostModel& c,
                    const CostModel& r)
     : p(&problem),
       cost(c),
-      range(r),
+      range(&c == &r ? cost : Legs(r)),
       same_range(&c == &r),
       n(c.size()),
       vehicles(static_cast<int>(problem.vehicle_depot.size())),
@@ -89,8 +90,8 @@ void EvaluateVehicle(const Instance& in, int v, VehicleState* vs) {
     vs->excess += Excess(vs->sorties[s].range, in.Limit(v));
   }
   if (vs->sorties.size() > 1)
-    vs->cost += in.p->sortie_overhead *
-                static_cast<double>(vs->sorties.size() - 1);
+    vs->cost +=
+        in.p->sortie_overhead * static_cast<double>(vs->sorties.size() - 1);
 }
 
 Value Evaluate(const Instance& in, const Solution& s) {
@@ -146,8 +147,8 @@ bool GreedyInsert(const Instance& in, const std::vector<int>& stops,
   const double log_keep = blink > 0 ? std::log(1 - blink) : 0;
   auto next_blink = [&]() -> int64_t {
     if (blink <= 0) return std::numeric_limits<int64_t>::max();
-    return static_cast<int64_t>(
-        std::log(std::max(1e-300, unit(*rng))) / log_keep);
+    return static_cast<int64_t>(std::log(std::max(1e-300, unit(*rng))) /
+                                log_keep);
   };
   int64_t until_blink = next_blink();
   const int min_stops = in.p->min_stops_per_vehicle;
@@ -311,8 +312,8 @@ double TwoOptDelta(const L& legs, int a, int b, int c, int d) {
 // Cost change of moving the segment first..last (between prev and next) to
 // between p and q (q == -1: an open end), reversed when `rev`.
 template <typename L>
-double OrOptDelta(const L& legs, int prev, int first, int last, int next,
-                  int p, int q, bool rev) {
+double OrOptDelta(const L& legs, int prev, int first, int last, int next, int p,
+                  int q, bool rev) {
   double delta = -legs(prev, first);
   if (next >= 0) delta += legs(prev, next) - legs(last, next);
   const int head = rev ? last : first, tail = rev ? first : last;
@@ -393,10 +394,9 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs,
       if (l == 1 && rev) break;
       const double dc = OrOptDelta(in.cost, prev, a[i], a[e], next, p, q, rev);
       if (dc > -kEps && in.same_range) continue;
-      const double dr =
-          in.same_range
-              ? dc
-              : OrOptDelta(in.range, prev, a[i], a[e], next, p, q, rev);
+      const double dr = in.same_range ? dc
+                                      : OrOptDelta(in.range, prev, a[i], a[e],
+                                                   next, p, q, rev);
       if (!accept(dc, dr)) continue;
       if (touched_ends) {
         for (int x : {prev, a[i], a[e], next, p, q}) touched_ends(x);
@@ -468,7 +468,8 @@ void ImproveSortie(const Instance& in, int v, size_t s, VehicleState* vs,
         // Or-opt: a segment starting or ending at u goes next to w.
         for (int l = 1; l <= 3 && !moved; ++l)
           moved = try_or_opt(i, l, j) || try_or_opt(i, l, j - 1) ||
-                  try_or_opt(i - l + 1, l, j) || try_or_opt(i - l + 1, l, j - 1);
+                  try_or_opt(i - l + 1, l, j) ||
+                  try_or_opt(i - l + 1, l, j - 1);
         if (moved) {
           wake(u);
           break;

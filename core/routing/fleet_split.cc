@@ -104,9 +104,9 @@ absl::StatusOr<Solution> SplitGiantTour(const Instance& in,
     int last = d;
     for (int t = i; t < j; ++t) {
       const int u = order[t];
-      const bool fits = !in.hard || cur_range + in.range(last, u) +
-                                            in.range(u, d) <=
-                                        limit + kEps;
+      const bool fits =
+          !in.hard ||
+          cur_range + in.range(last, u) + in.range(u, d) <= limit + kEps;
       if (vs.sorties.empty() || (!fits && last != d)) {
         vs.sorties.emplace_back();
         cur_range = in.range(d, u);

@@ -131,10 +131,10 @@ void CheckPlan(const FleetProblem& p, const FleetPlan& plan) {
     total += vcost;
     worst = std::max(worst, vcost);
     excess += vexcess;
-    penalised_worst = std::max(penalised_worst,
-                               vcost + (p.range_mode == RangeMode::kPenalty
-                                            ? p.range_penalty * vexcess
-                                            : 0.0));
+    penalised_worst =
+        std::max(penalised_worst, vcost + (p.range_mode == RangeMode::kPenalty
+                                               ? p.range_penalty * vexcess
+                                               : 0.0));
   }
   for (int u = p.depot_count; u < c.size(); ++u)
     EXPECT_EQ(seen[static_cast<size_t>(u)], 1) << "stop " << u;
@@ -145,12 +145,11 @@ void CheckPlan(const FleetProblem& p, const FleetPlan& plan) {
   } else {
     EXPECT_NEAR(plan.range_excess, excess, 1e-6 * (1 + excess));
   }
-  const double objective =
-      p.objective == FleetObjective::kMinSum
-          ? total + (p.range_mode == RangeMode::kPenalty
-                         ? p.range_penalty * excess
-                         : 0.0)
-          : penalised_worst;
+  const double objective = p.objective == FleetObjective::kMinSum
+                               ? total + (p.range_mode == RangeMode::kPenalty
+                                              ? p.range_penalty * excess
+                                              : 0.0)
+                               : penalised_worst;
   EXPECT_NEAR(plan.objective, objective, 1e-6 * (1 + objective));
 }
 
@@ -180,7 +179,8 @@ Optimum BruteForce(const CostModel& c, int vehicles) {
   const int k = c.size() - 1;  // stops 1..k, depot 0
   const int full = 1 << k;
   std::vector<std::vector<double>> path(
-      static_cast<size_t>(full), std::vector<double>(static_cast<size_t>(k), kInf));
+      static_cast<size_t>(full),
+      std::vector<double>(static_cast<size_t>(k), kInf));
   for (int i = 0; i < k; ++i) path[1 << i][i] = c.Cost(0, i + 1);
   for (int mask = 1; mask < full; ++mask)
     for (int i = 0; i < k; ++i) {
@@ -273,8 +273,8 @@ TEST(SolveFleet, HardRangeIsNeverExceededAndSortiesAppearWhenNeeded) {
     for (bool scaled : {false, true}) {
       // 150 m of range per sortie reaches every stop of a 100 m square from a
       // corner-ish depot but covers only a few stops per sortie.
-      FleetProblem p = Problem(cost, 2, FleetObjective::kMinMax,
-                               scaled ? 2 * 150.0 : 150.0);
+      FleetProblem p =
+          Problem(cost, 2, FleetObjective::kMinMax, scaled ? 2 * 150.0 : 150.0);
       if (scaled) p.range_cost = &energy;
       p.max_sorties = 20;
       auto plan = Solve(p, Iterations(1500, seed));
@@ -300,9 +300,9 @@ TEST(SolveFleet, MaxSortiesTooSmallIsReported) {
   EuclideanCost cost(Centred(41, 4));
   FleetProblem p = Problem(cost, 1, FleetObjective::kMinSum, 150.0);
   p.max_sorties = 1;  // one 150 m battery cannot cover 40 stops
-  EXPECT_THAT(Solve(p, Iterations(100)),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("max_sorties")));
+  EXPECT_THAT(
+      Solve(p, Iterations(100)),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("max_sorties")));
 }
 
 TEST(SolveFleet, SortieOverheadIsCountedPerExtraSortie) {
@@ -469,15 +469,16 @@ TEST(SolveFleet, GaBaselineGivesAValidPlanAndAcoIsNotThereYet) {
   ASSERT_OK(plan);
   CheckPlan(p, *plan);
   o.solver = FleetSolver::kAco;
-  EXPECT_THAT(Solve(p, o), StatusIs(absl::StatusCode::kUnimplemented, HasSubstr("aco")));
+  EXPECT_THAT(Solve(p, o),
+              StatusIs(absl::StatusCode::kUnimplemented, HasSubstr("aco")));
 }
 
 TEST(SolveFleet, RejectsMalformedProblems) {
   EuclideanCost cost(Points(6, 17));
   const FleetOptions o = Iterations(10);
   auto invalid = [&](const FleetProblem& p, const std::string& what) {
-    EXPECT_THAT(Solve(p, o), StatusIs(absl::StatusCode::kInvalidArgument,
-                                      HasSubstr(what)));
+    EXPECT_THAT(Solve(p, o),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(what)));
   };
   FleetProblem p = Problem(cost, 2, FleetObjective::kMinSum);
   FleetProblem q = p;
@@ -524,12 +525,13 @@ TEST(SolveFleet, RejectsMalformedProblems) {
   invalid(q, "range cost has 7");
   FleetOptions bad = o;
   bad.time_budget_s = 0;
-  EXPECT_THAT(Solve(p, bad), StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(Solve(p, bad),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
 }
 
 TEST(SolveFleet, NamesAStopOutOfRange) {
-  std::vector<Eigen::Vector3d> p{{0, 0, 0}, {10, 0, 0}, {0, 10, 0},
-                                 {500, 0, 0}};
+  std::vector<Eigen::Vector3d> p{
+      {0, 0, 0}, {10, 0, 0}, {0, 10, 0}, {500, 0, 0}};
   EuclideanCost cost(p);
   FleetProblem pr = Problem(cost, 2, FleetObjective::kMinSum, 100.0);
   EXPECT_THAT(Solve(pr, Iterations(10)),
