@@ -117,15 +117,15 @@ int main(int argc, char** argv) {
               solver.c_str(), budget, static_cast<unsigned long long>(seed));
   std::printf(
       "| group | instance | m | bounds | best known | ours | gap %% | "
-      "initial | iterations | time s |\n|---|---|---|---|---|---|---|---|---|"
-      "---|\n");
+      "initial | iterations | time s | stops per drone |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::string group;
   double sum = 0, group_sum = 0;
   int count = 0, group_count = 0;
   auto flush_group = [&] {
     if (group_count > 0)
-      std::printf("| %s | **mean** | | | | | **%.2f** | | | |\n", group.c_str(),
-                  group_sum / group_count);
+      std::printf("| %s | **mean** | | | | | **%.2f** | | | | |\n",
+                  group.c_str(), group_sum / group_count);
     group_sum = 0;
     group_count = 0;
   };
@@ -169,6 +169,7 @@ int main(int argc, char** argv) {
     std::vector<int> seen(inst.points.size(), 0);
     double worst = 0, total = 0;
     bool valid = plan->vehicles.size() == static_cast<size_t>(c.m);
+    std::string sizes;
     for (const auto& v : plan->vehicles) {
       double len = 0;
       int stops = 0;
@@ -183,6 +184,7 @@ int main(int argc, char** argv) {
         len += (inst.points[prev] - inst.points[0]).norm();
       }
       if (c.group == "minsum" && (stops < c.lo || stops > c.hi)) valid = false;
+      sizes += (sizes.empty() ? "" : "/") + std::to_string(stops);
       worst = std::max(worst, len);
       total += len;
     }
