@@ -206,10 +206,11 @@ int main(int argc, char** argv) {
                             : std::string("-");
     std::printf(
         "| %s | %s | %d | %s | %.2f | %.2f | %.2f | %.2f | %lld | "
-        "%.1f |\n",
+        "%.1f | %s |\n",
         c.group.c_str(), c.name.c_str(), c.m, bounds.c_str(), c.best,
         plan->objective, gap, plan->initial_objective,
-        static_cast<long long>(plan->iterations), plan->solve_time_s);
+        static_cast<long long>(plan->iterations), plan->solve_time_s,
+        sizes.c_str());
     std::fflush(stdout);
   }
   flush_group();
