@@ -117,14 +117,14 @@ int main(int argc, char** argv) {
               solver.c_str(), budget, static_cast<unsigned long long>(seed));
   std::printf(
       "| group | instance | m | bounds | best known | ours | gap %% | "
-      "initial | iterations | time s |\n|---|---|---|---|---|---|---|---|---|"
-      "---|\n");
+      "initial | iterations | time s | stops per drone |\n"
+      "|---|---|---|---|---|---|---|---|---|---|---|\n");
   std::string group;
   double sum = 0, group_sum = 0;
   int count = 0, group_count = 0;
   auto flush_group = [&] {
     if (group_count > 0)
-      std::printf("| %s | **mean** | | | | | **%.2f** | | | |\n",
+      std::printf("| %s | **mean** | | | | | **%.2f** | | | | |\n",
                   group.c_str(), group_sum / group_count);
     group_sum = 0;
     group_count = 0;
@@ -169,6 +169,7 @@ int main(int argc, char** argv) {
     std::vector<int> seen(inst.points.size(), 0);
     double worst = 0, total = 0;
     bool valid = plan->vehicles.size() == static_cast<size_t>(c.m);
+    std::string sizes;
     for (const auto& v : plan->vehicles) {
       double len = 0;
       int stops = 0;
@@ -183,13 +184,15 @@ int main(int argc, char** argv) {
         len += (inst.points[prev] - inst.points[0]).norm();
       }
       if (c.group == "minsum" && (stops < c.lo || stops > c.hi)) valid = false;
+      sizes += (sizes.empty() ? "" : "/") + std::to_string(stops);
       worst = std::max(worst, len);
       total += len;
     }
     for (size_t u = 1; u < seen.size(); ++u) valid = valid && seen[u] == 1;
     const double checked = c.group == "minsum" ? total : worst;
     if (!valid || std::abs(checked - plan->objective) > 1e-6 * checked) {
-      std::fprintf(stderr, "%s m=%d: INVALID plan (objective %.4f, checked %.4f)\n",
+      std::fprintf(stderr,
+                   "%s m=%d: INVALID plan (objective %.4f, checked %.4f)\n",
                    c.name.c_str(), c.m, plan->objective, checked);
       return 1;
     }
@@ -199,14 +202,15 @@ int main(int argc, char** argv) {
     group_sum += gap;
     ++group_count;
     const std::string bounds =
-        c.group == "minsum"
-            ? std::to_string(c.lo) + "-" + std::to_string(c.hi)
-            : std::string("-");
-    std::printf("| %s | %s | %d | %s | %.2f | %.2f | %.2f | %.2f | %lld | "
-                "%.1f |\n",
-                c.group.c_str(), c.name.c_str(), c.m, bounds.c_str(), c.best,
-                plan->objective, gap, plan->initial_objective,
-                static_cast<long long>(plan->iterations), plan->solve_time_s);
+        c.group == "minsum" ? std::to_string(c.lo) + "-" + std::to_string(c.hi)
+                            : std::string("-");
+    std::printf(
+        "| %s | %s | %d | %s | %.2f | %.2f | %.2f | %.2f | %lld | "
+        "%.1f | %s |\n",
+        c.group.c_str(), c.name.c_str(), c.m, bounds.c_str(), c.best,
+        plan->objective, gap, plan->initial_objective,
+        static_cast<long long>(plan->iterations), plan->solve_time_s,
+        sizes.c_str());
     std::fflush(stdout);
   }
   flush_group();

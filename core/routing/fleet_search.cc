@@ -26,10 +26,12 @@ double Seconds(Clock::time_point since) {
 constexpr double kAvgRemoved = 10;
 constexpr double kMaxString = 10;
 constexpr double kBlink = 0.01;
-// Annealing from T0 to Tf (sec. 5 uses 100 and 1 on CVRP costs of ~1e4-1e5
-// per instance; here relative to the mean leg of the start solution).
-constexpr double kT0 = 0.3;
-constexpr double kTf = 0.003;
+// Annealing from T0 to Tf, exponentially over the budget (sec. 5 uses 100
+// and 1 on CVRP instances; here relative to the mean leg of the start
+// solution, so that the schedule does not depend on the cost units; 1 and
+// 0.01 were the best of 0.1 .. 3 on the mTSPLib instances of bench/).
+constexpr double kT0 = 1.0;
+constexpr double kTf = 0.01;
 constexpr int kNeighbours = 64;
 
 struct Where {
@@ -81,8 +83,7 @@ class Searcher {
     if (unit(rng_) < 0.1) {
       // Random removal: a few stops anywhere.
       const int k = std::uniform_int_distribution<int>(
-          1, std::min(in_.stop_count, 2 * static_cast<int>(kAvgRemoved)))(
-          rng_);
+          1, std::min(in_.stop_count, 2 * static_cast<int>(kAvgRemoved)))(rng_);
       std::vector<char> gone(static_cast<size_t>(in_.n), 0);
       for (int t = 0; t < k; ++t) {
         const int u = any_stop(rng_);
@@ -101,8 +102,8 @@ class Searcher {
                        static_cast<double>(std::max(1, sorties));
     const double ls_max = std::min(kMaxString, avg);
     const double ks_max = 4 * kAvgRemoved / (1 + ls_max) - 1;
-    const int ks = static_cast<int>(
-        std::floor(std::uniform_real_distribution<double>(1, ks_max + 1)(rng_)));
+    const int ks = static_cast<int>(std::floor(
+        std::uniform_real_distribution<double>(1, ks_max + 1)(rng_)));
     int seed = any_stop(rng_);
     if (in_.min_max && unit(rng_) < 0.5) {
       // Take stops out of the longest route (the makespan).
@@ -221,6 +222,10 @@ absl::StatusOr<SearchResult> Search(const Instance& in, Solution start,
       std::max(1e-12, total / static_cast<double>(in.stop_count + in.vehicles));
   const double temp0 = kT0 * mean_leg, tempf = kTf * mean_leg;
   std::vector<char> touched(static_cast<size_t>(in.vehicles));
+  std::vector<char> active(static_cast<size_t>(in.n), 0);
+  std::vector<int> prev(static_cast<size_t>(in.n), -1),
+      next(static_cast<size_t>(in.n), -1);
+  bool links_valid = false;
   int64_t it = 0;
   out.outcome = FleetOutcome::kTimeBudget;
   for (;; ++it) {
@@ -241,24 +246,51 @@ absl::StatusOr<SearchResult> Search(const Instance& in, Solution start,
                       StrCat("iteration ", it, ", best ", best_value.primary));
     Solution cand = cur;
     std::fill(touched.begin(), touched.end(), 0);
+    if (!links_valid) {
+      // Neighbours of every stop in the current solution (-1: the depot).
+      for (const auto& vs : cur.v)
+        for (const auto& so : vs.sorties) {
+          const int k = static_cast<int>(so.stops.size());
+          for (int i = 0; i < k; ++i) {
+            prev[so.stops[i]] = i > 0 ? so.stops[i - 1] : -1;
+            next[so.stops[i]] = i + 1 < k ? so.stops[i + 1] : -1;
+          }
+        }
+      links_valid = true;
+    }
     std::vector<int> removed = searcher.Ruin(&cand, &touched);
     searcher.Order(&removed);
     for (int v = 0; v < in.vehicles; ++v)
       if (touched[v]) EvaluateVehicle(in, v, &cand.v[v]);
     if (!GreedyInsert(in, removed, kBlink, &searcher.rng(), &cand, &touched))
       continue;
+    // Stops whose neighbours in the route changed start the local search.
+    for (int v = 0; v < in.vehicles; ++v) {
+      if (!touched[v]) continue;
+      for (const auto& so : cand.v[v].sorties) {
+        const int k = static_cast<int>(so.stops.size());
+        for (int i = 0; i < k; ++i) {
+          const int u = so.stops[i];
+          const int p = i > 0 ? so.stops[i - 1] : -1;
+          const int q = i + 1 < k ? so.stops[i + 1] : -1;
+          active[u] = prev[u] != p || next[u] != q;
+        }
+      }
+    }
     for (int v = 0; v < in.vehicles; ++v) {
       if (!touched[v]) continue;
       EvaluateVehicle(in, v, &cand.v[v]);
       for (size_t s = 0; s < cand.v[v].sorties.size(); ++s)
-        ImproveSortie(in, v, s, &cand.v[v]);
+        ImproveSortie(in, v, s, &cand.v[v], &active);
     }
     if (!Feasible(in, cand)) continue;
     const Value value = Evaluate(in, cand);
     const double threshold =
-        Scalar(in, cur_value) - temp * std::log(std::max(1e-300, unit(searcher.rng())));
+        Scalar(in, cur_value) -
+        temp * std::log(std::max(1e-300, unit(searcher.rng())));
     if (Scalar(in, value) < threshold) {
       cur = std::move(cand);
+      links_valid = false;
       cur_value = value;
       if (Better(cur_value, best_value)) {
         out.best = cur;
@@ -292,9 +324,9 @@ absl::Status PolishSorties(const Instance& in, double budget_s,
       SortieCost view(in.cost, nodes, open, 2 * so.cost + 1);
       TspOptions o;
       o.seed = seed + static_cast<uint64_t>(v) * 131 + s;
-      o.time_budget_s = std::max(
-          1e-3, budget_s * static_cast<double>(so.stops.size()) /
-                    static_cast<double>(total));
+      o.time_budget_s =
+          std::max(1e-3, budget_s * static_cast<double>(so.stops.size()) /
+                             static_cast<double>(total));
       if (max_iterations > 0) {
         o.max_iterations = max_iterations;
         o.time_budget_s = std::max(o.time_budget_s, 60.0);
