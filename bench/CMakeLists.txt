@@ -29,3 +29,9 @@ target_compile_options(laz_bench PRIVATE ${VANTAGE_WARNINGS})
 target_compile_definitions(laz_bench PRIVATE VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 target_include_directories(laz_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(laz_bench PRIVATE vantage_core)
+
+# Mission export speed per format (issue 8 acceptance: 2,000 waypoints < 1 s).
+add_executable(mission_bench mission_bench.cc)
+target_compile_options(mission_bench PRIVATE ${VANTAGE_WARNINGS})
+target_include_directories(mission_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(mission_bench PRIVATE vantage_core)

@@ -8,6 +8,7 @@ mkdir -p out
 "$BUILD/bench/tsplib_gap" --budget "${TSP_BUDGET:-5}" | tee out/tsplib_gap.txt
 "$BUILD/bench/visibility_bench" | tee out/visibility_bench.txt
 "$BUILD/bench/laz_bench" | tee out/laz_bench.txt
+"$BUILD/bench/mission_bench" 2000 | tee out/mission_bench.txt
 # Scene surfaces: dsm (default) and the paper's Poisson side by side; the
 # 1 km^2 district (15 M points) only with dsm (Poisson takes minutes there).
 {

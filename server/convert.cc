@@ -2,6 +2,7 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <cctype>
 #include <cmath>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -17,6 +18,12 @@ namespace vantage::server {
 
 namespace {
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+void HeightsToProto(const mission::MissionHeights& h, v1::MissionHeights* p) {
+  p->set_relative_to_home_m(h.relative_to_home_m);
+  if (h.amsl_m) p->set_amsl_m(*h.amsl_m);
+  if (h.ellipsoidal_m) p->set_ellipsoidal_m(*h.ellipsoidal_m);
+}
 }  // namespace
 
 grpc::Status ToGrpc(const absl::Status& s) {
@@ -331,7 +338,117 @@ void ToProto(const mission::Mission& m, v1::Mission* out) {
       if (a == mission::ActionType::kTakePhoto)
         p->add_actions()->set_type(v1::ACTION_TYPE_TAKE_PHOTO);
     }
+    p->set_true_heading_deg(w.true_heading_rad * kRadToDeg);
+    HeightsToProto(w.heights, p->mutable_heights());
+    p->set_sortie(w.sortie);
+    p->set_eta_s(w.eta_s);
+    p->set_hold_s(w.hold_s);
   }
+  if (!m.waypoints.empty()) {
+    v1::MissionHome* h = out->mutable_home();
+    h->mutable_position()->set_x(m.home.position.x());
+    h->mutable_position()->set_y(m.home.position.y());
+    h->mutable_position()->set_z(m.home.position.z());
+    if (m.home.geodetic) {
+      h->set_has_geodetic(true);
+      h->set_latitude_deg(m.home.geodetic->latitude_rad * kRadToDeg);
+      h->set_longitude_deg(m.home.geodetic->longitude_rad * kRadToDeg);
+    }
+    HeightsToProto(m.home.heights, h->mutable_heights());
+    switch (m.home.source) {
+      case mission::HomeSource::kTakeoffParam:
+        h->set_source(v1::HOME_SOURCE_TAKEOFF_PARAM);
+        break;
+      case mission::HomeSource::kFirstWaypointGround:
+        h->set_source(v1::HOME_SOURCE_FIRST_WAYPOINT_GROUND);
+        break;
+      case mission::HomeSource::kFirstWaypointDatum:
+        h->set_source(v1::HOME_SOURCE_FIRST_WAYPOINT_DATUM);
+        break;
+    }
+  }
+  out->set_sortie_count(m.sortie_count);
+  out->set_flight_time_s(m.flight_time_s);
+  out->set_amsl_datum(m.amsl_datum);
+  out->set_cruise_speed_m_s(m.cruise_speed_m_s);
+}
+
+namespace {
+constexpr std::string_view kFormatPrefix = "MISSION_FORMAT_";
+}  // namespace
+
+absl::StatusOr<mission::MissionFormat> MissionFormatFromProto(
+    v1::MissionFormat format) {
+  if (format == v1::MISSION_FORMAT_UNSPECIFIED)
+    return mission::MissionFormat::kJson;
+  const std::string& name = v1::MissionFormat_Name(format);
+  if (!v1::MissionFormat_IsValid(format) || name.size() <= kFormatPrefix.size())
+    return params::FieldError(
+        "format", StrCat("unknown mission format ", static_cast<int>(format)));
+  std::string spelled = ToLower(name.substr(kFormatPrefix.size()));
+  for (char& c : spelled)
+    if (c == '_') c = '-';
+  auto f = mission::ParseMissionFormat(spelled);
+  if (!f.ok())
+    return params::FieldError("format", std::string(f.status().message()));
+  return f;
+}
+
+v1::MissionFormat MissionFormatToProto(mission::MissionFormat format) {
+  std::string name = StrCat(kFormatPrefix, mission::MissionFormatName(format));
+  for (char& c : name) c = c == '-' ? '_' : static_cast<char>(std::toupper(
+                                                static_cast<unsigned char>(c)));
+  v1::MissionFormat out = v1::MISSION_FORMAT_UNSPECIFIED;
+  v1::MissionFormat_Parse(name, &out);
+  return out;
+}
+
+absl::StatusOr<mission::ExportOptions> ExportOptionsFromProto(
+    const v1::ExportMissionRequest& req) {
+  using O = mission::ExportOptions;
+  O o;
+  switch (req.firmware()) {
+    case v1::MISSION_FIRMWARE_UNSPECIFIED:
+    case v1::MISSION_FIRMWARE_PX4:
+      o.firmware = O::Firmware::kPx4;
+      break;
+    case v1::MISSION_FIRMWARE_ARDUPILOT:
+      o.firmware = O::Firmware::kArduPilot;
+      break;
+    default:
+      return params::FieldError(
+          "firmware", StrCat("unknown firmware ", req.firmware()));
+  }
+  switch (req.gimbal_command()) {
+    case v1::GIMBAL_COMMAND_UNSPECIFIED:
+    case v1::GIMBAL_COMMAND_MOUNT:
+      o.gimbal_command = O::GimbalCommand::kMountControl;
+      break;
+    case v1::GIMBAL_COMMAND_MANAGER:
+      o.gimbal_command = O::GimbalCommand::kGimbalManager;
+      break;
+    default:
+      return params::FieldError(
+          "gimbal_command",
+          StrCat("unknown gimbal command ", req.gimbal_command()));
+  }
+  switch (req.dji_height_mode()) {
+    case v1::DJI_HEIGHT_MODE_UNSPECIFIED:
+    case v1::DJI_HEIGHT_MODE_RELATIVE:
+      o.dji_height_mode = O::DjiHeightMode::kRelativeToStartPoint;
+      break;
+    case v1::DJI_HEIGHT_MODE_WGS84:
+      o.dji_height_mode = O::DjiHeightMode::kWgs84;
+      break;
+    case v1::DJI_HEIGHT_MODE_EGM96:
+      o.dji_height_mode = O::DjiHeightMode::kEgm96;
+      break;
+    default:
+      return params::FieldError(
+          "dji_height_mode",
+          StrCat("unknown DJI height mode ", req.dji_height_mode()));
+  }
+  return o;
 }
 
 }  // namespace vantage::server

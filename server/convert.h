@@ -10,6 +10,8 @@
 #include "absl/status/status.h"
 #include "absl/status/statusor.h"
 #include "core/mission/mission.h"
+#include "core/mission/mission_file.h"
+#include "core/mission/mission_io.h"
 #include "core/routing/tsp_solver.h"
 #include "storage/store.h"
 #include "vantage/v1/job.pb.h"
@@ -59,6 +61,17 @@ std::string TruncateUtf8(const std::string& s, size_t max_bytes);
 // InvalidArgument / DataLoss if the stored payload does not parse.
 absl::Status ToProto(const storage::EventRecord& record, v1::JobEvent* out);
 void ToProto(const mission::Mission& mission, v1::Mission* out);
+// By name: MISSION_FORMAT_QGC_PLAN is mission format "qgc-plan";
+// UNSPECIFIED is JSON. InvalidArgument (field "format") for a number the
+// API does not define.
+absl::StatusOr<mission::MissionFormat> MissionFormatFromProto(
+    v1::MissionFormat format);
+v1::MissionFormat MissionFormatToProto(mission::MissionFormat format);
+// The request's firmware / gimbal command / DJI height mode (UNSPECIFIED:
+// the ExportOptions defaults). InvalidArgument naming the field for an
+// undefined number.
+absl::StatusOr<mission::ExportOptions> ExportOptionsFromProto(
+    const v1::ExportMissionRequest& request);
 
 void SetTimestamp(int64_t ms, google::protobuf::Timestamp* out);
 

@@ -58,30 +58,41 @@ grpc::ServerUnaryReactor* MissionService::GetMission(
 
 grpc::ServerWriteReactor<v1::ExportMissionChunk>* MissionService::ExportMission(
     grpc::CallbackServerContext*, const v1::ExportMissionRequest* req) {
-  absl::StatusOr<mission::MissionFormat> format = mission::MissionFormat::kJson;
-  switch (req->format()) {
-    case v1::MISSION_FORMAT_UNSPECIFIED:
-    case v1::MISSION_FORMAT_JSON:
-      break;
-    case v1::MISSION_FORMAT_CSV:
-      format = mission::MissionFormat::kCsv;
-      break;
-    default:
-      format = params::FieldError(
-          "format",
-          StrCat("unknown mission format ", static_cast<int>(req->format())));
-  }
   using Reactor = BytesWriteReactor<v1::ExportMissionChunk>;
+  const absl::StatusOr<mission::MissionFormat> format =
+      MissionFormatFromProto(req->format());
   if (!format.ok()) return new Reactor(format.status(), nullptr);
+  const absl::StatusOr<mission::ExportOptions> options =
+      ExportOptionsFromProto(*req);
+  if (!options.ok()) return new Reactor(options.status(), nullptr);
+  if (req->part() < 0) {
+    return new Reactor(params::FieldError("part", "must be >= 0"), nullptr);
+  }
   auto m = LoadMission(deps_, req->job_id(), req->uav_index());
   if (!m.ok()) return new Reactor(m.status(), nullptr);
-  const std::string filename = StrCat(req->job_id(), "-uav", req->uav_index(),
-                                      ".", mission::FileExtension(*format));
-  const std::string media_type(mission::MediaType(*format));
-  return new Reactor(mission::ExportMission(*m, *format),
-                     [filename, media_type](v1::ExportMissionChunk* c) {
+  absl::StatusOr<std::vector<mission::MissionFile>> files =
+      mission::ExportMission(*m, *format, *options);
+  if (!files.ok()) return new Reactor(files.status(), nullptr);
+  const int part_count = static_cast<int>(files->size());
+  if (req->part() >= part_count) {
+    return new Reactor(
+        absl::OutOfRangeError(StrCat("part ", req->part(), " of a ",
+                                     mission::MissionFormatName(*format),
+                                     " export with ", part_count,
+                                     part_count == 1 ? " file" : " files")),
+        nullptr);
+  }
+  mission::MissionFile& file = (*files)[static_cast<size_t>(req->part())];
+  const std::string filename =
+      StrCat(req->job_id(), ".uav", req->uav_index(), file.name_suffix, ".",
+             file.extension);
+  const std::string media_type = file.media_type;
+  return new Reactor(std::move(file.data),
+                     [filename, media_type, part_count](
+                         v1::ExportMissionChunk* c) {
                        c->set_media_type(media_type);
                        c->set_filename(filename);
+                       c->set_part_count(part_count);
                      });
 }
 

@@ -97,6 +97,7 @@ vantage_test(integration_test LABELS integration
     integration/hostile_test.cc
     integration/cli_test.cc
     integration/crs_test.cc
+    integration/mission_export_test.cc
     integration/laz_test.cc
     support/laz_encoder.cc
     support/laz_encoder14.cc

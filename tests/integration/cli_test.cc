@@ -153,7 +153,7 @@ TEST_F(CliTest, ExportDefaultsToJsonAndAllUavs) {
   const CliRun exp =
       Cli(srv(), "mission export " + job_ + " --uav all --out-dir " + out);
   ASSERT_EQ(exp.code, 0) << exp.all();
-  const std::string file = out + "/" + job_ + "-uav0.json";
+  const std::string file = out + "/" + job_ + ".uav0.json";  // issue 8 name
   ASSERT_TRUE(std::filesystem::exists(file)) << exp.all();
   const auto mission = Json::parse(ReadFile(file));
   EXPECT_EQ(mission["waypoints"].size(), 162u);

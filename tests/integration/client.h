@@ -236,6 +236,25 @@ class Client {
     return r->Finish();
   }
 
+  // Any export request; `first` gets the first chunk's metadata (data
+  // cleared).
+  grpc::Status Export(const v1::ExportMissionRequest& req, std::string* data,
+                      v1::ExportMissionChunk* first) {
+    grpc::ClientContext ctx;
+    auto r = missions_->ExportMission(&ctx, req);
+    v1::ExportMissionChunk c;
+    bool got_first = false;
+    while (r->Read(&c)) {
+      if (!got_first && first != nullptr) {
+        *first = c;
+        first->clear_data();
+      }
+      got_first = true;
+      *data += c.data();
+    }
+    return r->Finish();
+  }
+
   v1::SceneService::Stub& scenes() { return *scenes_; }
   v1::JobService::Stub& jobs() { return *jobs_; }
   v1::MissionService::Stub& missions() { return *missions_; }

@@ -130,7 +130,8 @@ TEST_F(ServiceTest, UploadSubmitWatchExport) {
       client_->Export(id, v1::MISSION_FORMAT_UNSPECIFIED, &json, &filename)
           .ok());
   EXPECT_THAT(json, HasSubstr("\"format\": \"vantage.mission.v1\""));
-  EXPECT_EQ(filename, id + "-uav0.json");
+  // Issue 8 names files JOB.uavK[.partN].ext (was JOB-uavK.ext).
+  EXPECT_EQ(filename, id + ".uav0.json");
   ASSERT_TRUE(client_->Export(id, v1::MISSION_FORMAT_CSV, &csv).ok());
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 163);
   std::string bad;

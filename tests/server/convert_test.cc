@@ -107,3 +107,91 @@ TEST(ToGrpc, UsesTheStableReasonWhenOneIsSet) {
 
 }  // namespace
 }  // namespace vantage::server
+
+namespace vantage::server {
+namespace {
+
+// Every API format maps by name to the core format and back; UNSPECIFIED
+// is JSON; a number the API does not define is INVALID_ARGUMENT.
+TEST(MissionFormat, MapsEveryProtoValueByName) {
+  const google::protobuf::EnumDescriptor* d = v1::MissionFormat_descriptor();
+  ASSERT_EQ(d->value_count(), 9);
+  for (int i = 0; i < d->value_count(); ++i) {
+    const auto p = static_cast<v1::MissionFormat>(d->value(i)->number());
+    auto f = MissionFormatFromProto(p);
+    ASSERT_TRUE(f.ok()) << d->value(i)->name();
+    if (p == v1::MISSION_FORMAT_UNSPECIFIED) {
+      EXPECT_EQ(*f, mission::MissionFormat::kJson);
+      continue;
+    }
+    EXPECT_EQ(MissionFormatToProto(*f), p) << d->value(i)->name();
+  }
+  EXPECT_EQ(*MissionFormatFromProto(v1::MISSION_FORMAT_QGC_PLAN),
+            mission::MissionFormat::kQgcPlan);
+  EXPECT_EQ(*MissionFormatFromProto(v1::MISSION_FORMAT_LITCHI_CSV),
+            mission::MissionFormat::kLitchiCsv);
+  for (const mission::MissionFormat f : mission::kAllMissionFormats)
+    EXPECT_NE(MissionFormatToProto(f), v1::MISSION_FORMAT_UNSPECIFIED);
+  const auto bad = MissionFormatFromProto(static_cast<v1::MissionFormat>(77));
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+}
+
+TEST(ExportOptions, MapsEnumsAndRejectsUnknownNumbers) {
+  v1::ExportMissionRequest r;
+  auto o = ExportOptionsFromProto(r);
+  ASSERT_TRUE(o.ok());
+  EXPECT_EQ(o->firmware, mission::ExportOptions::Firmware::kPx4);
+  EXPECT_EQ(o->dji_height_mode,
+            mission::ExportOptions::DjiHeightMode::kRelativeToStartPoint);
+  r.set_firmware(v1::MISSION_FIRMWARE_ARDUPILOT);
+  r.set_gimbal_command(v1::GIMBAL_COMMAND_MANAGER);
+  r.set_dji_height_mode(v1::DJI_HEIGHT_MODE_EGM96);
+  o = ExportOptionsFromProto(r);
+  ASSERT_TRUE(o.ok());
+  EXPECT_EQ(o->firmware, mission::ExportOptions::Firmware::kArduPilot);
+  EXPECT_EQ(o->gimbal_command,
+            mission::ExportOptions::GimbalCommand::kGimbalManager);
+  EXPECT_EQ(o->dji_height_mode, mission::ExportOptions::DjiHeightMode::kEgm96);
+  r.set_gimbal_command(static_cast<v1::GimbalCommand>(5));
+  const auto bad = ExportOptionsFromProto(r);
+  EXPECT_EQ(bad.status().code(), absl::StatusCode::kInvalidArgument);
+  EXPECT_THAT(std::string(bad.status().message()),
+              ::testing::HasSubstr("gimbal"));
+}
+
+TEST(MissionToProto, CarriesTheIssue8Fields) {
+  mission::Mission m;
+  m.crs = "EPSG:7415";
+  m.sortie_count = 2;
+  m.amsl_datum = "NAP";
+  m.flight_time_s = 12;
+  m.home.position = {1, 2, 3};
+  m.home.source = mission::HomeSource::kFirstWaypointGround;
+  m.home.heights.ellipsoidal_m = 46;
+  mission::MissionWaypoint w;
+  w.true_heading_rad = 0.5;
+  w.sortie = 1;
+  w.eta_s = 7;
+  w.hold_s = 2;
+  w.heights.relative_to_home_m = 4;
+  w.heights.amsl_m = 7;
+  m.waypoints.push_back(w);
+  v1::Mission p;
+  ToProto(m, &p);
+  EXPECT_EQ(p.sortie_count(), 2);
+  EXPECT_EQ(p.amsl_datum(), "NAP");
+  EXPECT_EQ(p.flight_time_s(), 12);
+  EXPECT_EQ(p.home().source(), v1::HOME_SOURCE_FIRST_WAYPOINT_GROUND);
+  EXPECT_EQ(p.home().position().z(), 3);
+  EXPECT_TRUE(p.home().heights().has_ellipsoidal_m());
+  EXPECT_FALSE(p.home().heights().has_amsl_m());
+  EXPECT_NEAR(p.waypoints(0).true_heading_deg(), 0.5 * 180 / M_PI, 1e-12);
+  EXPECT_EQ(p.waypoints(0).sortie(), 1);
+  EXPECT_EQ(p.waypoints(0).eta_s(), 7);
+  EXPECT_EQ(p.waypoints(0).hold_s(), 2);
+  EXPECT_EQ(p.waypoints(0).heights().amsl_m(), 7);
+  EXPECT_FALSE(p.waypoints(0).heights().has_ellipsoidal_m());
+}
+
+}  // namespace
+}  // namespace vantage::server

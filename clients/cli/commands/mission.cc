@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include <CLI/CLI.hpp>
+#include <algorithm>
 #include <charconv>
 #include <filesystem>
 #include <memory>
@@ -26,20 +27,46 @@ namespace v1 = ::vantage::v1;
 using Json = nlohmann::json;
 
 void PrintMission(const v1::Mission& m) {
-  fmt::print("mission of job {} uav {}/{}: {} waypoints, {:.1f} m{}, CRS {}\n",
-             m.job_id(), m.uav_index(), m.uav_count(), m.waypoints_size(),
-             m.length_m(), m.closed() ? " (closed)" : "", m.crs());
   fmt::print(
-      "{:>5} {:<8} {:>6} {:>14} {:>14} {:>9} {:>12} {:>12} {:>8} {:>7}\n", "#",
-      "role", "src", "x", "y", "z", "lat", "lon", "heading", "pitch");
+      "mission of job {} uav {}/{}: {} waypoints, {:.1f} m{}, {} sortie{}, "
+      "CRS {}\n",
+      m.job_id(), m.uav_index(), m.uav_count(), m.waypoints_size(),
+      m.length_m(), m.closed() ? " (closed)" : "", m.sortie_count(),
+      m.sortie_count() == 1 ? "" : "s", m.crs());
+  if (m.has_home()) {
+    const auto& h = m.home();
+    fmt::print("home ({}): {:.3f} {:.3f} {:.3f}", Choice(h.source()),
+               h.position().x(), h.position().y(), h.position().z());
+    if (h.has_geodetic())
+      fmt::print(", lat {:.7f} lon {:.7f}", h.latitude_deg(),
+                 h.longitude_deg());
+    fmt::print("\n");
+  }
+  fmt::print("heights: relative to home; AMSL: {}\n",
+             m.amsl_datum().empty() ? "unavailable" : m.amsl_datum());
+  if (m.flight_time_s() > 0)
+    fmt::print("flight time: {:.0f} s\n", m.flight_time_s());
+  fmt::print(
+      "{:>5} {:<8} {:>6} {:>3} {:>14} {:>14} {:>9} {:>9} {:>12} {:>12} "
+      "{:>8} {:>8} {:>7}\n",
+      "#", "role", "src", "s", "x", "y", "z", "rel", "lat", "lon", "true hdg",
+      "grid hdg", "pitch");
   for (const auto& w : m.waypoints()) {
     fmt::print(
-        "{:>5} {:<8} {:>6} {:>14.3f} {:>14.3f} {:>9.3f} {:>12.7f} {:>12.7f} "
-        "{:>8.1f} {:>7.1f}\n",
-        w.index(), Choice(w.role()), w.source_index(), w.position().x(),
-        w.position().y(), w.position().z(), w.latitude_deg(), w.longitude_deg(),
-        w.heading_deg(), w.gimbal_pitch_deg());
+        "{:>5} {:<8} {:>6} {:>3} {:>14.3f} {:>14.3f} {:>9.3f} {:>9.3f} "
+        "{:>12.7f} {:>12.7f} {:>8.1f} {:>8.1f} {:>7.1f}\n",
+        w.index(), Choice(w.role()), w.source_index(), w.sortie(),
+        w.position().x(), w.position().y(), w.position().z(),
+        w.heights().relative_to_home_m(), w.latitude_deg(), w.longitude_deg(),
+        w.true_heading_deg(), w.heading_deg(), w.gimbal_pitch_deg());
   }
+}
+
+// A choice list with the API's spelling of mission formats ("qgc-plan").
+std::string Dashed(std::string s) {
+  for (char& c : s)
+    if (c == '_') c = '-';
+  return s;
 }
 
 int MissionGet(Context& ctx, const std::string& job, int uav) {
@@ -57,13 +84,27 @@ struct ExportOptions {
   std::string format = "json";
   std::string output;
   std::string out_dir = ".";
+  std::string firmware = "px4";
+  std::string gimbal_command = "mount";
+  std::string dji_height_mode = "relative";
 };
 
-// Streams one mission file to `output` ("-": stdout) or, without it, to the
-// server's file name (sanitised) in `out_dir`. Appends {uav_index, path,
-// bytes} to `written`.
+// "dir/JOB.uav0.csv" -> "dir/JOB.uav0.part2.csv" for part 1 (0-based) of
+// several: how a -o FILE names the parts of a Litchi export.
+std::filesystem::path PartPath(const std::filesystem::path& p, int part) {
+  std::filesystem::path out = p.parent_path();
+  out /= fmt::format("{}.part{}{}", p.stem().string(), part + 1,
+                     p.extension().string());
+  return out;
+}
+
+// Streams one file (part `part`) of a mission export to `output` ("-":
+// stdout) or, without it, to the server's file name (sanitised) in
+// `out_dir`. Appends {uav_index, part, path, bytes} to `written`; sets
+// `part_count` from the first chunk.
 int ExportOne(Context& ctx, v1::MissionService::Stub& stub,
-              const ExportOptions& o, int uav, v1::MissionFormat format,
+              const ExportOptions& o, int uav, int part,
+              const v1::ExportMissionRequest& base, int* part_count,
               Json* written) {
   const bool to_stdout = o.output == "-";
   const bool bar = StderrIsTerminal() && !ctx.json();
@@ -78,15 +119,20 @@ int ExportOne(Context& ctx, v1::MissionService::Stub& stub,
   }
   TransferProgress progress(fmt::format("export uav {}", uav), 0, bar);
   std::string suggested;
-  v1::ExportMissionRequest req;
+  bool first = true;
+  v1::ExportMissionRequest req = base;
   req.set_job_id(o.job);
   req.set_uav_index(uav);
-  req.set_format(format);
+  req.set_part(part);
   const int rc = ReadStream<v1::ExportMissionChunk>(
       ctx,
       [&](grpc::ClientContext* call) { return stub.ExportMission(call, req); },
       [&](const v1::ExportMissionChunk& c) {
-        if (suggested.empty()) suggested = c.filename();
+        if (first) {
+          suggested = c.filename();
+          *part_count = std::max(1, c.part_count());
+          first = false;
+        }
         auto st = sink.Write(c.data());
         progress.Update(sink.bytes());
         return st;
@@ -94,9 +140,16 @@ int ExportOne(Context& ctx, v1::MissionService::Stub& stub,
   progress.Done();
   if (rc != kExitOk) return rc;
   std::filesystem::path path = o.output;
+  if (!o.output.empty() && !to_stdout && *part_count > 1) {
+    path = PartPath(path, part);
+  }
   if (o.output.empty()) {
     const std::string fallback =
-        fmt::format("{}-uav{}.{}", o.job, uav, Choice(format));
+        *part_count > 1
+            ? fmt::format("{}.uav{}.part{}.{}", o.job, uav, part + 1,
+                          Dashed(Choice(req.format())))
+            : fmt::format("{}.uav{}.{}", o.job, uav,
+                          Dashed(Choice(req.format())));
     const std::string name = SafeFileName(suggested, fallback);
     if (name == fallback && !suggested.empty() && suggested != fallback) {
       ctx.Note(
@@ -108,8 +161,10 @@ int ExportOne(Context& ctx, v1::MissionService::Stub& stub,
   }
   if (auto st = sink.Commit(path); !st.ok()) return ctx.FailLocal(st);
   if (to_stdout) return kExitOk;
-  written->push_back(
-      {{"uav_index", uav}, {"path", path.string()}, {"bytes", sink.bytes()}});
+  written->push_back({{"uav_index", uav},
+                      {"part", part},
+                      {"path", path.string()},
+                      {"bytes", sink.bytes()}});
   if (!ctx.json()) {
     fmt::print("wrote {} ({})\n", path.string(),
                HumanBytes(static_cast<double>(sink.bytes())));
@@ -121,8 +176,31 @@ int MissionExport(Context& ctx, const ExportOptions& o) {
   const auto format = ParseChoice<v1::MissionFormat>(o.format);
   if (!format) {
     return ctx.Usage(fmt::format("--format must be one of {}, got '{}'",
-                                 Choices<v1::MissionFormat>(), o.format));
+                                 Dashed(Choices<v1::MissionFormat>()),
+                                 o.format));
   }
+  const auto firmware = ParseChoice<v1::MissionFirmware>(o.firmware);
+  if (!firmware) {
+    return ctx.Usage(fmt::format("--firmware must be one of {}, got '{}'",
+                                 Choices<v1::MissionFirmware>(), o.firmware));
+  }
+  const auto gimbal = ParseChoice<v1::GimbalCommand>(o.gimbal_command);
+  if (!gimbal) {
+    return ctx.Usage(fmt::format("--gimbal-command must be one of {}, got '{}'",
+                                 Choices<v1::GimbalCommand>(),
+                                 o.gimbal_command));
+  }
+  const auto dji = ParseChoice<v1::DjiHeightMode>(o.dji_height_mode);
+  if (!dji) {
+    return ctx.Usage(fmt::format(
+        "--dji-height-mode must be one of {}, got '{}'",
+        Choices<v1::DjiHeightMode>(), o.dji_height_mode));
+  }
+  v1::ExportMissionRequest base;
+  base.set_format(*format);
+  base.set_firmware(*firmware);
+  base.set_gimbal_command(*gimbal);
+  base.set_dji_height_mode(*dji);
   std::vector<int> uavs;
   if (o.uav == "all") {
     auto jobs = v1::JobService::NewStub(ctx.channel());
@@ -155,9 +233,19 @@ int MissionExport(Context& ctx, const ExportOptions& o) {
   auto stub = v1::MissionService::NewStub(ctx.channel());
   Json written = Json::array();
   for (const int uav : uavs) {
-    if (const int rc = ExportOne(ctx, *stub, o, uav, *format, &written);
-        rc != kExitOk) {
-      return rc;
+    int part_count = 1;
+    for (int part = 0; part < part_count; ++part) {
+      if (part > 0 && o.output == "-") {
+        return ctx.FailLocal(absl::FailedPreconditionError(fmt::format(
+            "the export has {} parts; write them to files (-o FILE or "
+            "--out-dir)",
+            part_count)));
+      }
+      if (const int rc = ExportOne(ctx, *stub, o, uav, part, base,
+                                   &part_count, &written);
+          rc != kExitOk) {
+        return rc;
+      }
     }
   }
   if (ctx.json() && o.output != "-") PrintJson(written);
@@ -191,11 +279,24 @@ void AddMissionCommands(CLI::App& app, Context& ctx, Command* command) {
   exp->add_option("--uav", eo->uav, "UAV index, or 'all' for one file per UAV")
       ->capture_default_str();
   exp->add_option("--format", eo->format,
-                  "file format: " + Choices<v1::MissionFormat>())
+                  "file format: " + Dashed(Choices<v1::MissionFormat>()))
       ->capture_default_str();
-  exp->add_option("-o,--output", eo->output,
+  exp->add_option("-o,--out,--output", eo->output,
                   "file to write, '-' for stdout (default: the server's "
-                  "file name in --out-dir)");
+                  "file name JOB.uavK[.partN].EXT in --out-dir); a "
+                  "several-part export (litchi-csv over 99 waypoints) "
+                  "writes FILE's name with .partN inserted");
+  exp->add_option("--firmware", eo->firmware,
+                  "qgc-plan / mavlink-wpl autopilot: " +
+                      Choices<v1::MissionFirmware>())
+      ->capture_default_str();
+  exp->add_option("--gimbal-command", eo->gimbal_command,
+                  "qgc-plan / mavlink-wpl gimbal command: " +
+                      Choices<v1::GimbalCommand>())
+      ->capture_default_str();
+  exp->add_option("--dji-height-mode", eo->dji_height_mode,
+                  "dji-wpml heights: " + Choices<v1::DjiHeightMode>())
+      ->capture_default_str();
   exp->add_option("--out-dir", eo->out_dir,
                   "directory for server-named files (created if missing)")
       ->capture_default_str();

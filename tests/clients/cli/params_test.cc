@@ -226,7 +226,11 @@ TEST(EnumChoice, SpellsValuesWithoutPrefix) {
   EXPECT_EQ(Choice(v1::WAYPOINT_ROLE_TAKEOFF), "takeoff");
   EXPECT_EQ(Choice(static_cast<v1::JobState>(99)), "");
   EXPECT_EQ(Choices<v1::Solver>(), "local, ga");
-  EXPECT_EQ(Choices<v1::MissionFormat>(), "json, csv");
+  EXPECT_EQ(Choices<v1::MissionFormat>(),
+            "json, csv, qgc_plan, mavlink_wpl, dji_wpml, litchi_csv, geojson, "
+            "kml");
+  EXPECT_EQ(ParseChoice<v1::MissionFormat>("qgc-plan"),
+            v1::MISSION_FORMAT_QGC_PLAN);
 }
 
 TEST(EnumChoice, ParsesCliSpellings) {
