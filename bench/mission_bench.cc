@@ -84,13 +84,15 @@ int main(int argc, char** argv) {
       for (const auto& file : *out) bytes += file.data.size();
     }
     if (skipped) {
-      fmt::print("{:<12} {:>6} {:>12} {:>10}  skipped (exporter not built "
-                 "in)\n", name, "-", "-", "-");
+      fmt::print(
+          "{:<12} {:>6} {:>12} {:>10}  skipped (exporter not built "
+          "in)\n",
+          name, "-", "-", "-");
       continue;
     }
     slow |= best >= 1000;
-    fmt::print("{:<12} {:>6} {:>12} {:>10.2f}  {}\n", name, files, bytes,
-               best, best < 1000 ? "ok (< 1 s)" : "SLOW (>= 1 s)");
+    fmt::print("{:<12} {:>6} {:>12} {:>10.2f}  {}\n", name, files, bytes, best,
+               best < 1000 ? "ok (< 1 s)" : "SLOW (>= 1 s)");
   }
   return slow ? 2 : 0;
 }

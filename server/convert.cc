@@ -396,8 +396,10 @@ absl::StatusOr<mission::MissionFormat> MissionFormatFromProto(
 
 v1::MissionFormat MissionFormatToProto(mission::MissionFormat format) {
   std::string name = StrCat(kFormatPrefix, mission::MissionFormatName(format));
-  for (char& c : name) c = c == '-' ? '_' : static_cast<char>(std::toupper(
-                                                static_cast<unsigned char>(c)));
+  for (char& c : name)
+    c = c == '-'
+            ? '_'
+            : static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
   v1::MissionFormat out = v1::MISSION_FORMAT_UNSPECIFIED;
   v1::MissionFormat_Parse(name, &out);
   return out;
@@ -416,8 +418,8 @@ absl::StatusOr<mission::ExportOptions> ExportOptionsFromProto(
       o.firmware = O::Firmware::kArduPilot;
       break;
     default:
-      return params::FieldError(
-          "firmware", StrCat("unknown firmware ", req.firmware()));
+      return params::FieldError("firmware",
+                                StrCat("unknown firmware ", req.firmware()));
   }
   switch (req.gimbal_command()) {
     case v1::GIMBAL_COMMAND_UNSPECIFIED:

@@ -76,24 +76,21 @@ grpc::ServerWriteReactor<v1::ExportMissionChunk>* MissionService::ExportMission(
   const int part_count = static_cast<int>(files->size());
   if (req->part() >= part_count) {
     return new Reactor(
-        absl::OutOfRangeError(StrCat("part ", req->part(), " of a ",
-                                     mission::MissionFormatName(*format),
-                                     " export with ", part_count,
-                                     part_count == 1 ? " file" : " files")),
+        absl::OutOfRangeError(StrCat(
+            "part ", req->part(), " of a ", mission::MissionFormatName(*format),
+            " export with ", part_count, part_count == 1 ? " file" : " files")),
         nullptr);
   }
   mission::MissionFile& file = (*files)[static_cast<size_t>(req->part())];
-  const std::string filename =
-      StrCat(req->job_id(), ".uav", req->uav_index(), file.name_suffix, ".",
-             file.extension);
+  const std::string filename = StrCat(req->job_id(), ".uav", req->uav_index(),
+                                      file.name_suffix, ".", file.extension);
   const std::string media_type = file.media_type;
-  return new Reactor(std::move(file.data),
-                     [filename, media_type, part_count](
-                         v1::ExportMissionChunk* c) {
-                       c->set_media_type(media_type);
-                       c->set_filename(filename);
-                       c->set_part_count(part_count);
-                     });
+  return new Reactor(std::move(file.data), [filename, media_type, part_count](
+                                               v1::ExportMissionChunk* c) {
+    c->set_media_type(media_type);
+    c->set_filename(filename);
+    c->set_part_count(part_count);
+  });
 }
 
 }  // namespace vantage::server

@@ -84,9 +84,8 @@ absl::StatusOr<PjPtr> NewEgm96Transform(PJ_CONTEXT* ctx) {
 
 absl::StatusOr<double> UndulationWith(const PJ* egm96, double lon_deg,
                                       double lat_deg) {
-  const PJ_COORD out =
-      proj_trans(const_cast<PJ*>(egm96), PJ_FWD,
-                 proj_coord(lon_deg, lat_deg, 0, 0));  // h = 0
+  const PJ_COORD out = proj_trans(const_cast<PJ*>(egm96), PJ_FWD,
+                                  proj_coord(lon_deg, lat_deg, 0, 0));  // h = 0
   if (!std::isfinite(out.xyz.z)) {
     return absl::InvalidArgumentError(StrCat(
         "no EGM96 undulation at lon ", lon_deg, ", lat ", lat_deg, " deg"));
@@ -150,8 +149,8 @@ absl::StatusOr<std::unique_ptr<GridNorth>> GridNorth::Create(
     }
     impl->to_geog = NewTransform(ctx, h.get(), base.get());
     if (!impl->to_geog) {
-      return absl::FailedPreconditionError(StrCat(
-          "PROJ cannot relate '", NameOf(h.get()), "' to its base CRS"));
+      return absl::FailedPreconditionError(
+          StrCat("PROJ cannot relate '", NameOf(h.get()), "' to its base CRS"));
     }
   }
   return std::unique_ptr<GridNorth>(new GridNorth(std::move(impl)));
@@ -168,11 +167,11 @@ absl::StatusOr<double> GridNorth::ConvergenceRad(
         "(", p.x(), ", ", p.y(), ") is outside the projection's domain"));
   }
   // Step south near the north pole so the step stays on the meridian.
-  const double step = geog.xy.y + kNorthStepDeg > 90 ? -kNorthStepDeg
-                                                     : kNorthStepDeg;
+  const double step =
+      geog.xy.y + kNorthStepDeg > 90 ? -kNorthStepDeg : kNorthStepDeg;
   const PJ_COORD a = proj_trans(t, PJ_INV, geog);
-  const PJ_COORD b = proj_trans(
-      t, PJ_INV, proj_coord(geog.xy.x, geog.xy.y + step, 0, 0));
+  const PJ_COORD b =
+      proj_trans(t, PJ_INV, proj_coord(geog.xy.x, geog.xy.y + step, 0, 0));
   if (!std::isfinite(a.xy.x) || !std::isfinite(b.xy.x)) {
     return absl::InvalidArgumentError(StrCat(
         "(", p.x(), ", ", p.y(), ") is outside the projection's domain"));
@@ -230,18 +229,18 @@ absl::StatusOr<std::unique_ptr<HeightConverter>> HeightConverter::Create(
   const PJ_TYPE htype = proj_get_type(horizontal.get());
   // Ellipsoidal heights: a 3D geographic CRS, or a 3D projected CRS (whose
   // base is 3D geographic).
-  bool ellipsoidal = !vertical && AxisCount(ctx, horizontal.get()) == 3 &&
-                     (htype == PJ_TYPE_GEOGRAPHIC_3D_CRS ||
-                      htype == PJ_TYPE_PROJECTED_CRS);
+  bool ellipsoidal =
+      !vertical && AxisCount(ctx, horizontal.get()) == 3 &&
+      (htype == PJ_TYPE_GEOGRAPHIC_3D_CRS || htype == PJ_TYPE_PROJECTED_CRS);
 
   if (!stated_vertical.empty()) {
     ASSIGN_OR_RETURN(PjPtr stated, ParseCrs(ctx, stated_vertical));
     stated = Unbound(ctx, std::move(stated));
     const PJ_TYPE st = proj_get_type(stated.get());
     if (st == PJ_TYPE_VERTICAL_CRS) {
-      if (vertical && !proj_is_equivalent_to_with_ctx(
-                          ctx, vertical.get(), stated.get(),
-                          PJ_COMP_EQUIVALENT)) {
+      if (vertical &&
+          !proj_is_equivalent_to_with_ctx(ctx, vertical.get(), stated.get(),
+                                          PJ_COMP_EQUIVALENT)) {
         return absl::InvalidArgumentError(
             StrCat("stated heights' reference ", NameOf(stated.get()),
                    " contradicts the scene CRS's vertical datum ",
@@ -273,9 +272,9 @@ absl::StatusOr<std::unique_ptr<HeightConverter>> HeightConverter::Create(
   ASSIGN_OR_RETURN(PjPtr wgs84, ParseCrs(ctx, "EPSG:4326"));
   impl->to_wgs84 = NewTransform(ctx, horizontal.get(), wgs84.get());
   if (!impl->to_wgs84) {
-    return absl::FailedPreconditionError(StrCat(
-        "PROJ has no transformation from ", NameOf(horizontal.get()),
-        " to WGS84"));
+    return absl::FailedPreconditionError(
+        StrCat("PROJ has no transformation from ", NameOf(horizontal.get()),
+               " to WGS84"));
   }
   auto egm96 = NewEgm96Transform(ctx);
   if (egm96.ok()) impl->egm96 = std::move(*egm96);
@@ -313,12 +312,14 @@ absl::StatusOr<std::unique_ptr<HeightConverter>> HeightConverter::Create(
           "approximation: ", name,
           " height + EGM96 geoid undulation (egm96_15.gtx); proj-data has no "
           "geoid grid for ",
-          name, ", so the datum's offset from EGM96 is an error of this "
+          name,
+          ", so the datum's offset from EGM96 is an error of this "
           "height");
     } else {
-      impl->limitation = StrCat("ellipsoidal heights unavailable: no grid "
-                                "for ",
-                                name, " and ", no_grid);
+      impl->limitation = StrCat(
+          "ellipsoidal heights unavailable: no grid "
+          "for ",
+          name, " and ", no_grid);
     }
   } else if (ellipsoidal) {
     impl->kind = Kind::kEllipsoidal;
@@ -327,8 +328,8 @@ absl::StatusOr<std::unique_ptr<HeightConverter>> HeightConverter::Create(
       impl->amsl_datum =
           "EGM96 geoid (proj-data egm96_15.gtx): ellipsoidal height - N";
     } else {
-      impl->limitation = StrCat("heights above mean sea level unavailable: ",
-                                no_grid);
+      impl->limitation =
+          StrCat("heights above mean sea level unavailable: ", no_grid);
     }
   } else {
     impl->kind = Kind::kUnknown;
@@ -346,9 +347,9 @@ absl::StatusOr<ReferenceHeights> HeightConverter::Convert(
   ReferenceHeights out;
   if (impl_->kind == Kind::kUnknown) return out;
   const auto fail = [&] {
-    return absl::InvalidArgumentError(StrCat(
-        "cannot convert the height of (", p.x(), ", ", p.y(), ", ", p.z(),
-        ")"));
+    return absl::InvalidArgumentError(StrCat("cannot convert the height of (",
+                                             p.x(), ", ", p.y(), ", ", p.z(),
+                                             ")"));
   };
   const PJ_COORD ll =
       proj_trans(impl_->to_wgs84.get(), PJ_FWD, proj_coord(p.x(), p.y(), 0, 0));

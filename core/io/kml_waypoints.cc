@@ -105,8 +105,7 @@ struct Reader {
       for (int i = 0; attrs[i] != nullptr; i += 2) {
         if (std::string_view(attrs[i]) == "name") data_name = attrs[i + 1];
       }
-    } else if ((name == "coordinates" || name == "altitudeMode") &&
-               geometry) {
+    } else if ((name == "coordinates" || name == "altitudeMode") && geometry) {
       capture = name == "coordinates" ? "coordinates" : "altitudeMode";
       text.clear();
       if (name == "coordinates") geometry->coordinates_line = Line();
@@ -146,9 +145,9 @@ struct Reader {
       }
       const std::optional<double> lon = ParseFiniteDouble(parts[0]);
       const std::optional<double> lat = ParseFiniteDouble(parts[1]);
-      const std::optional<double> alt =
-          parts.size() == 3 ? ParseFiniteDouble(parts[2])
-                            : std::optional<double>(0.0);
+      const std::optional<double> alt = parts.size() == 3
+                                            ? ParseFiniteDouble(parts[2])
+                                            : std::optional<double>(0.0);
       if (!lon || !lat || !alt) {
         return Fail(StrCat("coordinates (from line ", g.coordinates_line,
                            "): '", EscapeForLog(tuple, 60),
@@ -265,9 +264,9 @@ struct ParserDeleter {
 
 absl::StatusOr<KmlWaypoints> ReadKmlWaypoints(std::string_view kml) {
   if (kml.size() > kMaxKmlBytes) {
-    return absl::InvalidArgumentError(
-        StrCat("KML of ", kml.size(), " bytes is over the ", kMaxKmlBytes,
-               "-byte limit"));
+    return absl::InvalidArgumentError(StrCat("KML of ", kml.size(),
+                                             " bytes is over the ",
+                                             kMaxKmlBytes, "-byte limit"));
   }
   std::unique_ptr<XML_ParserStruct, ParserDeleter> parser(
       XML_ParserCreate("UTF-8"));
@@ -278,14 +277,13 @@ absl::StatusOr<KmlWaypoints> ReadKmlWaypoints(std::string_view kml) {
   XML_SetElementHandler(r.parser, OnStart, OnEnd);
   XML_SetCharacterDataHandler(r.parser, OnText);
   XML_SetStartDoctypeDeclHandler(r.parser, OnDoctype);
-  const XML_Status st = XML_Parse(r.parser, kml.data(),
-                                  static_cast<int>(kml.size()), XML_TRUE);
+  const XML_Status st =
+      XML_Parse(r.parser, kml.data(), static_cast<int>(kml.size()), XML_TRUE);
   if (!r.error.ok()) return r.error;
   if (st != XML_STATUS_OK) {
-    return absl::InvalidArgumentError(
-        StrCat("KML is not well-formed XML (line ",
-               XML_GetCurrentLineNumber(r.parser), "): ",
-               XML_ErrorString(XML_GetErrorCode(r.parser))));
+    return absl::InvalidArgumentError(StrCat(
+        "KML is not well-formed XML (line ", XML_GetCurrentLineNumber(r.parser),
+        "): ", XML_ErrorString(XML_GetErrorCode(r.parser))));
   }
   auto& chosen = r.points.empty() ? r.vertices : r.points;
   if (chosen.empty()) {

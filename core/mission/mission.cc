@@ -25,7 +25,6 @@ double NormalizeHeading(double h) {
   return h;
 }
 
-
 // The survey waypoint of scene waypoint `src`.
 MissionWaypoint SurveyWaypoint(const io::Waypoint& src, int index,
                                const MissionOptions& options) {
@@ -97,8 +96,9 @@ absl::StatusOr<Mission> BuildFleetMission(
     }
     for (const int i : sorties[k]) {
       if (i < 0 || i >= n) {
-        return absl::InvalidArgumentError(StrCat(
-            "sortie ", k, " visits waypoint ", i, " of ", n, " (out of range)"));
+        return absl::InvalidArgumentError(StrCat("sortie ", k,
+                                                 " visits waypoint ", i, " of ",
+                                                 n, " (out of range)"));
       }
       if (seen[static_cast<size_t>(i)]) {
         return absl::InvalidArgumentError(
@@ -145,10 +145,10 @@ absl::StatusOr<Mission> BuildFleetMission(
   }
   RETURN_IF_ERROR(FinalizeMission(&m, explicit_heading, to_wgs84, f));
   if (!home) {
-    m.home.source = finalize.ground_height &&
-                            finalize.ground_height(f.home->head<2>())
-                        ? HomeSource::kFirstWaypointGround
-                        : HomeSource::kFirstWaypointDatum;
+    m.home.source =
+        finalize.ground_height && finalize.ground_height(f.home->head<2>())
+            ? HomeSource::kFirstWaypointGround
+            : HomeSource::kFirstWaypointDatum;
   }
   return m;
 }
@@ -257,8 +257,7 @@ absl::Status FinalizeMission(Mission* mission,
       t += w.hold_s;
     }
     if (m.closed && n > 1) {
-      t += (m.waypoints.front().position - m.waypoints.back().position)
-               .norm() /
+      t += (m.waypoints.front().position - m.waypoints.back().position).norm() /
            options.cruise_speed_m_s;
     }
     m.flight_time_s = t;

@@ -3,9 +3,9 @@
 #include <fmt/ranges.h>
 
 #include <iterator>
-#include <optional>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <optional>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
@@ -126,9 +126,8 @@ absl::Status CheckGeodetic(const Mission& m, std::string_view format) {
                " needs them (upload the scene with its EPSG CRS)"));
   }
   if (!m.waypoints.empty() && !m.home.geodetic) {
-    return absl::FailedPreconditionError(
-        StrCat("the mission's home has no WGS84 position; ", format,
-               " needs one"));
+    return absl::FailedPreconditionError(StrCat(
+        "the mission's home has no WGS84 position; ", format, " needs one"));
   }
   for (size_t i = 0; i < m.waypoints.size(); ++i) {
     if (!m.waypoints[i].geodetic) {
@@ -208,8 +207,7 @@ constexpr FormatInfo kFormats[] = {
      "kmz"},
     {MissionFormat::kLitchiCsv, "litchi-csv", "text/csv", "csv"},
     {MissionFormat::kGeoJson, "geojson", "application/geo+json", "geojson"},
-    {MissionFormat::kKml, "kml", "application/vnd.google-earth.kml+xml",
-     "kml"},
+    {MissionFormat::kKml, "kml", "application/vnd.google-earth.kml+xml", "kml"},
 };
 
 const FormatInfo& Info(MissionFormat f) {
@@ -488,8 +486,7 @@ absl::StatusOr<std::string> MissionToGeoJson(const Mission& m) {
   if (m.waypoints.size() >= 2) line(0, m.waypoints.size() - 1, "route", -1);
   if (m.sortie_count > 1) {
     for (const auto& [first, last] : SortieRanges(m)) {
-      if (last > first)
-        line(first, last, "sortie", m.waypoints[first].sortie);
+      if (last > first) line(first, last, "sortie", m.waypoints[first].sortie);
     }
   }
   if (!m.waypoints.empty()) {
@@ -509,19 +506,19 @@ absl::StatusOr<std::string> MissionToGeoJson(const Mission& m) {
            {"coordinates", Position(*w.geodetic, w.heights, z)}}},
          {"properties", PointProperties(m, &w, i, w.heights)}});
   }
-  Json doc = {{"type", "FeatureCollection"},
-              // A foreign member (RFC 7946 sec. 6.1): the mission's metadata.
-              {"vantage",
-               {{"format", "vantage.mission.geojson.v1"},
-                {"scene_crs", m.crs},
-                {"drone", m.uav_index},
-                {"uav_count", m.uav_count},
-                {"sortie_count", m.sortie_count},
-                {"flight_time_s", m.flight_time_s},
-                {"length_m", m.length_m},
-                {"coordinate_height",
-                 z ? "ellipsoidal (WGS84), RFC 7946" : "none"}}},
-              {"features", features}};
+  Json doc = {
+      {"type", "FeatureCollection"},
+      // A foreign member (RFC 7946 sec. 6.1): the mission's metadata.
+      {"vantage",
+       {{"format", "vantage.mission.geojson.v1"},
+        {"scene_crs", m.crs},
+        {"drone", m.uav_index},
+        {"uav_count", m.uav_count},
+        {"sortie_count", m.sortie_count},
+        {"flight_time_s", m.flight_time_s},
+        {"length_m", m.length_m},
+        {"coordinate_height", z ? "ellipsoidal (WGS84), RFC 7946" : "none"}}},
+      {"features", features}};
   return doc.dump(1) + "\n";
 }
 
@@ -578,11 +575,15 @@ absl::StatusOr<std::string> MissionToKml(const Mission& m) {
   out +=
       "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
       "<kml xmlns=\"http://www.opengis.net/kml/2.2\">\n<Document>\n";
-  fmt::format_to(std::back_inserter(out), "<name>vantage mission, drone {} of "
-                 "{}</name>\n", m.uav_index, m.uav_count);
+  fmt::format_to(std::back_inserter(out),
+                 "<name>vantage mission, drone {} of "
+                 "{}</name>\n",
+                 m.uav_index, m.uav_count);
   out += "<description>";
-  out += XmlEscape(StrCat("Heights ", reference, ". Headings from true north. "
-                          "Home: ", HomeSourceText(m.home.source), "."));
+  out += XmlEscape(StrCat("Heights ", reference,
+                          ". Headings from true north. "
+                          "Home: ",
+                          HomeSourceText(m.home.source), "."));
   out += "</description>\n<ExtendedData>";
   data("format", "vantage.mission.kml.v1");
   data("scene_crs", m.crs);
@@ -601,8 +602,8 @@ absl::StatusOr<std::string> MissionToKml(const Mission& m) {
   }
   for (const auto& [first, last] : SortieRanges(m)) {
     const int sortie = m.waypoints[first].sortie;
-    fmt::format_to(std::back_inserter(out),
-                   "<Folder><name>sortie {}</name>\n", sortie);
+    fmt::format_to(std::back_inserter(out), "<Folder><name>sortie {}</name>\n",
+                   sortie);
     if (last > first) {
       fmt::format_to(std::back_inserter(out),
                      "<Placemark><name>drone {} sortie {} route</name>"

@@ -23,10 +23,10 @@ enum class MissionFormat {
   kKml,         // "kml": KML 2.2 (this file)
 };
 inline constexpr std::array<MissionFormat, 8> kAllMissionFormats = {
-    MissionFormat::kJson,       MissionFormat::kCsv,
-    MissionFormat::kQgcPlan,    MissionFormat::kMavlinkWpl,
-    MissionFormat::kDjiWpml,    MissionFormat::kLitchiCsv,
-    MissionFormat::kGeoJson,    MissionFormat::kKml};
+    MissionFormat::kJson,    MissionFormat::kCsv,
+    MissionFormat::kQgcPlan, MissionFormat::kMavlinkWpl,
+    MissionFormat::kDjiWpml, MissionFormat::kLitchiCsv,
+    MissionFormat::kGeoJson, MissionFormat::kKml};
 
 // The format's name ("qgc-plan", ...).
 std::string_view MissionFormatName(MissionFormat format);

@@ -121,7 +121,8 @@ TEST_F(CliTest, WalkThrough) {
       Cli(srv(), "mission export " + job_ + " --format csv --out-dir " +
                      dir_->File("out"));
   EXPECT_EQ(exp.code, 0) << exp.all();
-  const std::string csv = dir_->File("out") + "/" + job_ + "-uav0.csv";
+  const std::string csv =
+      dir_->File("out") + "/" + job_ + ".uav0.csv";  // issue 8 name
   ASSERT_TRUE(std::filesystem::exists(csv)) << exp.all();
   EXPECT_THAT(ReadFile(csv), HasSubstr("x"));
   // Nothing but the finished file is left in the directory.
@@ -170,6 +171,38 @@ TEST_F(CliTest, ExportDefaultsToJsonAndAllUavs) {
       Cli(srv(), "mission export " + job_ + " --format csv -o -");
   ASSERT_EQ(to_stdout.code, 0) << to_stdout.all();
   EXPECT_EQ(std::count(to_stdout.out.begin(), to_stdout.out.end(), '\n'), 163);
+}
+
+// Issue 8: every format by its API name, JOB.uavK.EXT names, export options
+// checked before any call.
+TEST_F(CliTest, ExportsGisFormatsAndChecksOptions) {
+  const std::string out = dir_->File("gis");
+  for (const char* f : {"geojson", "kml"}) {
+    const CliRun exp =
+        Cli(srv(), "mission export " + job_ + " --uav all --format " + f +
+                       " --out-dir " + out);
+    ASSERT_EQ(exp.code, 0) << exp.all();
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + job_ + ".uav0." + f))
+        << exp.all();
+  }
+  const std::string one = dir_->File("one.kml");
+  const CliRun o = Cli(
+      srv(), "mission export " + job_ + " --format kml --uav 0 --out " + one);
+  ASSERT_EQ(o.code, 0) << o.all();
+  EXPECT_THAT(ReadFile(one), HasSubstr("<kml"));
+  const CliRun bad =
+      Cli(srv(), "mission export " + job_ + " --format kml --firmware apm");
+  EXPECT_EQ(bad.code, 64) << bad.all();  // kExitUsage
+  EXPECT_THAT(bad.err, HasSubstr("--firmware must be one of px4, ardupilot"));
+  const CliRun fmt_bad = Cli(srv(), "mission export " + job_ + " --format kmz");
+  EXPECT_EQ(fmt_bad.code, 64) << fmt_bad.all();
+  EXPECT_THAT(fmt_bad.err, HasSubstr("qgc-plan"));
+  const CliRun get = Cli(srv(), "mission get " + job_ + " --uav 0 --json");
+  ASSERT_EQ(get.code, 0) << get.all();
+  const auto m = Json::parse(get.out);
+  EXPECT_EQ(m["home"]["source"], "HOME_SOURCE_TAKEOFF_PARAM");
+  EXPECT_TRUE(m["waypoints"][1].contains("trueHeadingDeg") ||
+              m["waypoints"][1].contains("true_heading_deg"));
 }
 
 TEST_F(CliTest, ArtifactStreamsToFile) {

@@ -101,7 +101,8 @@ TEST_F(MissionExportTest, EveryFormatExportsThroughTheApi) {
     SCOPED_TRACE(v1::MissionFormat_Name(c.format));
     std::string data;
     v1::ExportMissionChunk first;
-    const grpc::Status st = client_->Export(Request(id, c.format), &data, &first);
+    const grpc::Status st =
+        client_->Export(Request(id, c.format), &data, &first);
     // The qgc-plan / mavlink-wpl / dji-wpml / litchi-csv exporters are
     // merged separately (core/mission/formats); until then they say so.
     if (st.error_code() == grpc::StatusCode::UNIMPLEMENTED) continue;
@@ -115,7 +116,8 @@ TEST_F(MissionExportTest, EveryFormatExportsThroughTheApi) {
   // The GIS formats carry WGS84 and the heights' references.
   std::string geojson;
   ASSERT_TRUE(
-      client_->Export(Request(id, v1::MISSION_FORMAT_GEOJSON), &geojson, nullptr)
+      client_
+          ->Export(Request(id, v1::MISSION_FORMAT_GEOJSON), &geojson, nullptr)
           .ok());
   const Json doc = Json::parse(geojson);
   size_t points = 0;
@@ -136,14 +138,14 @@ TEST_F(MissionExportTest, PartsAndOptionsAreChecked) {
   ASSERT_TRUE(
       client_->Export(Request(id, v1::MISSION_FORMAT_KML), &data, &first).ok());
   EXPECT_EQ(first.part_count(), 1);
-  EXPECT_EQ(client_->Export(Request(id, v1::MISSION_FORMAT_KML, 1), &data,
-                            nullptr)
-                .error_code(),
-            grpc::StatusCode::OUT_OF_RANGE);
-  EXPECT_EQ(client_->Export(Request(id, v1::MISSION_FORMAT_JSON, -1), &data,
-                            nullptr)
-                .error_code(),
-            grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(
+      client_->Export(Request(id, v1::MISSION_FORMAT_KML, 1), &data, nullptr)
+          .error_code(),
+      grpc::StatusCode::OUT_OF_RANGE);
+  EXPECT_EQ(
+      client_->Export(Request(id, v1::MISSION_FORMAT_JSON, -1), &data, nullptr)
+          .error_code(),
+      grpc::StatusCode::INVALID_ARGUMENT);
   v1::ExportMissionRequest bad = Request(id, v1::MISSION_FORMAT_QGC_PLAN);
   bad.set_firmware(static_cast<v1::MissionFirmware>(9));
   const grpc::Status fw = client_->Export(bad, &data, nullptr);
@@ -153,11 +155,11 @@ TEST_F(MissionExportTest, PartsAndOptionsAreChecked) {
   bad.set_dji_height_mode(static_cast<v1::DjiHeightMode>(42));
   EXPECT_EQ(client_->Export(bad, &data, nullptr).error_code(),
             grpc::StatusCode::INVALID_ARGUMENT);
-  EXPECT_EQ(
-      client_->Export(Request(id, static_cast<v1::MissionFormat>(9)), &data,
-                      nullptr)
-          .error_code(),
-      grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_EQ(client_
+                ->Export(Request(id, static_cast<v1::MissionFormat>(9)), &data,
+                         nullptr)
+                .error_code(),
+            grpc::StatusCode::INVALID_ARGUMENT);
 
   // Litchi: 162 waypoints are more than 99, so two parts, each fetchable.
   std::string part0;
@@ -169,14 +171,16 @@ TEST_F(MissionExportTest, PartsAndOptionsAreChecked) {
     EXPECT_THAT(first.filename(), HasSubstr(".part1."));
     std::string part1;
     v1::ExportMissionChunk second;
-    ASSERT_TRUE(client_->Export(Request(id, v1::MISSION_FORMAT_LITCHI_CSV, 1),
-                                &part1, &second)
+    ASSERT_TRUE(client_
+                    ->Export(Request(id, v1::MISSION_FORMAT_LITCHI_CSV, 1),
+                             &part1, &second)
                     .ok());
     EXPECT_EQ(second.part_count(), 2);
     EXPECT_THAT(second.filename(), HasSubstr(".part2."));
     EXPECT_NE(part0, part1);
-    EXPECT_EQ(client_->Export(Request(id, v1::MISSION_FORMAT_LITCHI_CSV, 2),
-                              &data, nullptr)
+    EXPECT_EQ(client_
+                  ->Export(Request(id, v1::MISSION_FORMAT_LITCHI_CSV, 2), &data,
+                           nullptr)
                   .error_code(),
               grpc::StatusCode::OUT_OF_RANGE);
   }

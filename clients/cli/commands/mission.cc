@@ -145,11 +145,10 @@ int ExportOne(Context& ctx, v1::MissionService::Stub& stub,
   }
   if (o.output.empty()) {
     const std::string fallback =
-        *part_count > 1
-            ? fmt::format("{}.uav{}.part{}.{}", o.job, uav, part + 1,
-                          Dashed(Choice(req.format())))
-            : fmt::format("{}.uav{}.{}", o.job, uav,
-                          Dashed(Choice(req.format())));
+        *part_count > 1 ? fmt::format("{}.uav{}.part{}.{}", o.job, uav,
+                                      part + 1, Dashed(Choice(req.format())))
+                        : fmt::format("{}.uav{}.{}", o.job, uav,
+                                      Dashed(Choice(req.format())));
     const std::string name = SafeFileName(suggested, fallback);
     if (name == fallback && !suggested.empty() && suggested != fallback) {
       ctx.Note(
@@ -192,9 +191,9 @@ int MissionExport(Context& ctx, const ExportOptions& o) {
   }
   const auto dji = ParseChoice<v1::DjiHeightMode>(o.dji_height_mode);
   if (!dji) {
-    return ctx.Usage(fmt::format(
-        "--dji-height-mode must be one of {}, got '{}'",
-        Choices<v1::DjiHeightMode>(), o.dji_height_mode));
+    return ctx.Usage(
+        fmt::format("--dji-height-mode must be one of {}, got '{}'",
+                    Choices<v1::DjiHeightMode>(), o.dji_height_mode));
   }
   v1::ExportMissionRequest base;
   base.set_format(*format);
@@ -241,8 +240,8 @@ int MissionExport(Context& ctx, const ExportOptions& o) {
             "--out-dir)",
             part_count)));
       }
-      if (const int rc = ExportOne(ctx, *stub, o, uav, part, base,
-                                   &part_count, &written);
+      if (const int rc =
+              ExportOne(ctx, *stub, o, uav, part, base, &part_count, &written);
           rc != kExitOk) {
         return rc;
       }
@@ -286,9 +285,9 @@ void AddMissionCommands(CLI::App& app, Context& ctx, Command* command) {
                   "file name JOB.uavK[.partN].EXT in --out-dir); a "
                   "several-part export (litchi-csv over 99 waypoints) "
                   "writes FILE's name with .partN inserted");
-  exp->add_option("--firmware", eo->firmware,
-                  "qgc-plan / mavlink-wpl autopilot: " +
-                      Choices<v1::MissionFirmware>())
+  exp->add_option(
+         "--firmware", eo->firmware,
+         "qgc-plan / mavlink-wpl autopilot: " + Choices<v1::MissionFirmware>())
       ->capture_default_str();
   exp->add_option("--gimbal-command", eo->gimbal_command,
                   "qgc-plan / mavlink-wpl gimbal command: " +

@@ -36,8 +36,8 @@ TEST(UtmCrsFor, PicksTheStandardZoneAndHemisphere) {
 }
 
 TEST(UtmCrsFor, RefusesPolarAndNonFiniteInput) {
-  EXPECT_THAT(UtmCrsFor(10, 84.5), StatusIs(absl::StatusCode::kInvalidArgument,
-                                            HasSubstr("84 N")));
+  EXPECT_THAT(UtmCrsFor(10, 84.5),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("84 N")));
   EXPECT_THAT(UtmCrsFor(10, -80.5),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   EXPECT_THAT(UtmCrsFor(std::nan(""), 10),
@@ -85,8 +85,8 @@ TEST(GridNorth, UtmEastOfTheCentralMeridianHasPositiveConvergence) {
   EXPECT_NEAR(*g * kRadToDeg, expected * kRadToDeg, 0.005);
   // West of the central meridian it changes sign.
   const Eigen::Vector3d w = *(*to_utm)->Transform({1.63, 52.0, 0});
-  EXPECT_NEAR(*(*north)->ConvergenceRad(w) * kRadToDeg,
-              -expected * kRadToDeg, 0.005);
+  EXPECT_NEAR(*(*north)->ConvergenceRad(w) * kRadToDeg, -expected * kRadToDeg,
+              0.005);
 }
 
 TEST(GridNorth, RdNewInDelftIsAboutMinusPointEightDegrees) {
@@ -225,12 +225,12 @@ TEST(HeightConverter, TwoDimensionalCrsHasUnknownHeightsUnlessStated) {
 TEST(HeightConverter, RefusesContradictingOrMeaninglessReferences) {
   EXPECT_THAT(HeightConverter::Create("LOCAL"),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
-  EXPECT_THAT(HeightConverter::Create("EPSG:7415", "EPSG:5773"),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("contradicts")));
-  EXPECT_THAT(HeightConverter::Create("EPSG:4979", "EPSG:5709"),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("contradicts")));
+  EXPECT_THAT(
+      HeightConverter::Create("EPSG:7415", "EPSG:5773"),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("contradicts")));
+  EXPECT_THAT(
+      HeightConverter::Create("EPSG:4979", "EPSG:5709"),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("contradicts")));
   EXPECT_THAT(HeightConverter::Create("EPSG:28992", "EPSG:28992"),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("neither a vertical CRS")));

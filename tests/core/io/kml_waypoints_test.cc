@@ -77,8 +77,8 @@ TEST(ReadKmlWaypoints, SkipsVantageHomeAndTransitPlacemarks) {
 // The real QGroundControl test file holds a Polygon: an area to survey,
 // refused (not silently turned into its vertices) with a clear message.
 TEST(ReadKmlWaypoints, RefusesThePolygonOfQgcsTestFile) {
-  const std::string kml =
-      ReadFile(std::string(VANTAGE_SHARED_DATA) + "/formats/kml/PolygonGood.kml");
+  const std::string kml = ReadFile(std::string(VANTAGE_SHARED_DATA) +
+                                   "/formats/kml/PolygonGood.kml");
   ASSERT_FALSE(kml.empty());
   EXPECT_THAT(ReadKmlWaypoints(kml),
               StatusIs(absl::StatusCode::kInvalidArgument,
@@ -87,52 +87,51 @@ TEST(ReadKmlWaypoints, RefusesThePolygonOfQgcsTestFile) {
 
 TEST(ReadKmlWaypoints, RefusesMalformedCoordinates) {
   const auto read = [](std::string_view coords) {
-    return ReadKmlWaypoints(Kml(StrCat(
-        "<Placemark><Point><coordinates>", coords,
-        "</coordinates></Point></Placemark>")));
+    return ReadKmlWaypoints(
+        Kml(StrCat("<Placemark><Point><coordinates>", coords,
+                   "</coordinates></Point></Placemark>")));
   };
-  for (const char* bad : {"4.3", "4.3,52,1,2", "x,52", "4.3,52,nan",
-                          "4.3,52,inf", "181,52", "4,-91", "", "4.3,,1",
-                          "1,2 3,4"}) {
+  for (const char* bad :
+       {"4.3", "4.3,52,1,2", "x,52", "4.3,52,nan", "4.3,52,inf", "181,52",
+        "4,-91", "", "4.3,,1", "1,2 3,4"}) {
     SCOPED_TRACE(bad);
-    EXPECT_THAT(read(bad), StatusIs(absl::StatusCode::kInvalidArgument,
-                                    ::testing::_));
+    EXPECT_THAT(read(bad),
+                StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   }
 }
 
 TEST(ReadKmlWaypoints, RefusesUnsupportedOrMixedReferences) {
-  EXPECT_THAT(ReadKmlWaypoints(Kml(
-                  "<Placemark><Point><altitudeMode>relativeToSeaFloor"
-                  "</altitudeMode><coordinates>1,2</coordinates></Point>"
-                  "</Placemark>")),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("altitudeMode")));
-  EXPECT_THAT(ReadKmlWaypoints(Kml(
-                  "<Placemark><Point><altitudeMode>absolute</altitudeMode>"
-                  "<coordinates>1,2,3</coordinates></Point></Placemark>"
-                  "<Placemark><Point><coordinates>1,2,3</coordinates>"
-                  "</Point></Placemark>")),
+  EXPECT_THAT(
+      ReadKmlWaypoints(
+          Kml("<Placemark><Point><altitudeMode>relativeToSeaFloor"
+              "</altitudeMode><coordinates>1,2</coordinates></Point>"
+              "</Placemark>")),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("altitudeMode")));
+  EXPECT_THAT(ReadKmlWaypoints(
+                  Kml("<Placemark><Point><altitudeMode>absolute</altitudeMode>"
+                      "<coordinates>1,2,3</coordinates></Point></Placemark>"
+                      "<Placemark><Point><coordinates>1,2,3</coordinates>"
+                      "</Point></Placemark>")),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("mix altitude modes")));
-  EXPECT_THAT(ReadKmlWaypoints(Kml(
-                  "<Placemark><ExtendedData><Data name=\"heading_deg\">"
-                  "<value>east</value></Data></ExtendedData><Point>"
-                  "<coordinates>1,2</coordinates></Point></Placemark>")),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("not a number")));
-  EXPECT_THAT(ReadKmlWaypoints(Kml(
-                  "<Placemark><gx:Track xmlns:gx=\"x\"/></Placemark>")),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("not supported")));
+  EXPECT_THAT(
+      ReadKmlWaypoints(
+          Kml("<Placemark><ExtendedData><Data name=\"heading_deg\">"
+              "<value>east</value></Data></ExtendedData><Point>"
+              "<coordinates>1,2</coordinates></Point></Placemark>")),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("not a number")));
+  EXPECT_THAT(
+      ReadKmlWaypoints(
+          Kml("<Placemark><gx:Track xmlns:gx=\"x\"/></Placemark>")),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("not supported")));
 }
 
 TEST(ReadKmlWaypoints, RefusesDocumentsWithoutWaypoints) {
   EXPECT_THAT(ReadKmlWaypoints(Kml("<name>empty</name>")),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("no Point placemarks")));
-  EXPECT_THAT(ReadKmlWaypoints(""),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("not well-formed")));
+  EXPECT_THAT(ReadKmlWaypoints(""), StatusIs(absl::StatusCode::kInvalidArgument,
+                                             HasSubstr("not well-formed")));
 }
 
 TEST(ReadKmlWaypoints, RefusesHostileXml) {
@@ -142,19 +141,18 @@ TEST(ReadKmlWaypoints, RefusesHostileXml) {
       "<!ENTITY b \"&a;&a;&a;&a;&a;&a;&a;&a;&a;&a;\">]><kml><Document>"
       "<Placemark><name>&b;</name><Point><coordinates>1,2</coordinates>"
       "</Point></Placemark></Document></kml>";
-  EXPECT_THAT(ReadKmlWaypoints(laughs),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("DOCTYPE")));
+  EXPECT_THAT(
+      ReadKmlWaypoints(laughs),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("DOCTYPE")));
   // Deep nesting.
   std::string deep = "<kml>";
   for (int i = 0; i < 1000; ++i) deep += "<Folder>";
-  EXPECT_THAT(ReadKmlWaypoints(deep),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("nested deeper")));
+  EXPECT_THAT(
+      ReadKmlWaypoints(deep),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("nested deeper")));
   // Over the size limit (checked before parsing).
   EXPECT_THAT(ReadKmlWaypoints(std::string(kMaxKmlBytes + 1, ' ')),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("limit")));
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("limit")));
   // Not UTF-8 / not XML.
   EXPECT_THAT(ReadKmlWaypoints(std::string("<kml>\xff\xfe</kml>", 13)),
               StatusIs(absl::StatusCode::kInvalidArgument,

@@ -119,8 +119,8 @@ TEST(MissionHeights, NapSceneGetsAmslAndEllipsoidalForEveryWaypoint) {
 TEST(MissionHeights, TwoDimensionalCrsHasOnlyRelativeHeightsUnlessStated) {
   auto t = geo::CrsTransformer::ToWgs84("EPSG:28992");
   ASSERT_OK(t);
-  auto m = BuildMission(DelftSquare(), Order(false), std::nullopt,
-                        "EPSG:28992", t->get());
+  auto m = BuildMission(DelftSquare(), Order(false), std::nullopt, "EPSG:28992",
+                        t->get());
   ASSERT_OK(m);
   EXPECT_EQ(m->amsl_datum, "");
   EXPECT_FALSE(m->waypoints[0].heights.amsl_m.has_value());
@@ -178,12 +178,12 @@ TEST(FleetMission, SortiesReturnHomeBetweenBatteries) {
   FinalizeOptions f;
   f.cruise_speed_m_s = 10;
   const Eigen::Vector3d home(84990, 446990, 0);
-  auto m = BuildFleetMission(DelftSquare(), {{0, 1}, {3, 2}}, home,
-                             "EPSG:7415", t->get(), f, o);
+  auto m = BuildFleetMission(DelftSquare(), {{0, 1}, {3, 2}}, home, "EPSG:7415",
+                             t->get(), f, o);
   ASSERT_OK(m);
   ASSERT_EQ(m->waypoints.size(), 8u);
   const std::vector<WaypointRole> roles = {
-      WaypointRole::kTakeoff, WaypointRole::kSurvey, WaypointRole::kSurvey,
+      WaypointRole::kTakeoff, WaypointRole::kSurvey,  WaypointRole::kSurvey,
       WaypointRole::kReturn,  WaypointRole::kTakeoff, WaypointRole::kSurvey,
       WaypointRole::kSurvey,  WaypointRole::kReturn};
   for (size_t i = 0; i < roles.size(); ++i) {
@@ -231,10 +231,9 @@ TEST(FleetMission, RejectsBadSorties) {
   EXPECT_THAT(build({{0, -1}}), StatusIs(absl::StatusCode::kInvalidArgument,
                                          HasSubstr("out of range")));
   EXPECT_THAT(build({{0, 1}, {1}}),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("twice")));
-  EXPECT_THAT(build({{0}, {}}), StatusIs(absl::StatusCode::kInvalidArgument,
-                                         HasSubstr("empty")));
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("twice")));
+  EXPECT_THAT(build({{0}, {}}),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("empty")));
   auto idle = build({});
   ASSERT_OK(idle);
   EXPECT_TRUE(idle->waypoints.empty());
@@ -257,8 +256,8 @@ TEST(MissionJson, RoundTripsEveryNewField) {
   EXPECT_EQ(back->cruise_speed_m_s, 8);
   EXPECT_EQ(back->home.position, m->home.position);
   EXPECT_EQ(back->home.source, HomeSource::kTakeoffParam);
-  EXPECT_NEAR(*back->home.heights.ellipsoidal_m,
-              *m->home.heights.ellipsoidal_m, 1e-9);
+  EXPECT_NEAR(*back->home.heights.ellipsoidal_m, *m->home.heights.ellipsoidal_m,
+              1e-9);
   ASSERT_TRUE(back->home.geodetic.has_value());
   EXPECT_NEAR(back->home.geodetic->latitude_rad, m->home.geodetic->latitude_rad,
               1e-12);
@@ -275,8 +274,8 @@ TEST(MissionJson, RoundTripsEveryNewField) {
     EXPECT_NEAR(*b.heights.ellipsoidal_m, *a.heights.ellipsoidal_m, 1e-9);
   }
   // Unset heights stay unset.
-  auto local = BuildMission(DelftSquare(), Order(true), std::nullopt, "LOCAL",
-                            nullptr);
+  auto local =
+      BuildMission(DelftSquare(), Order(true), std::nullopt, "LOCAL", nullptr);
   ASSERT_OK(local);
   auto lback = MissionFromJson(MissionToJson(*local));
   ASSERT_OK(lback);
@@ -307,14 +306,14 @@ TEST(MissionJson, DocumentsWithoutTheNewFieldsStillRead) {
 }
 
 TEST(MissionJson, RejectsABadHomeSource) {
-  auto m = BuildMission(DelftSquare(), Order(true), std::nullopt, "LOCAL",
-                        nullptr);
+  auto m =
+      BuildMission(DelftSquare(), Order(true), std::nullopt, "LOCAL", nullptr);
   ASSERT_OK(m);
   Json j = Json::parse(MissionToJson(*m));
   j["home"]["source"] = "moon";
-  EXPECT_THAT(MissionFromJson(j.dump()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("home source")));
+  EXPECT_THAT(
+      MissionFromJson(j.dump()),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("home source")));
 }
 
 TEST(MissionCsv, HasTheNewColumns) {
@@ -387,8 +386,8 @@ TEST(MissionGeoJson, HasRouteSortiesHomeAndPointsWithProperties) {
 TEST(MissionGeoJson, TwoDimensionalWithoutEllipsoidalHeights) {
   auto t = geo::CrsTransformer::ToWgs84("EPSG:28992");
   ASSERT_OK(t);
-  auto m = BuildMission(DelftSquare(), Order(false), std::nullopt,
-                        "EPSG:28992", t->get());
+  auto m = BuildMission(DelftSquare(), Order(false), std::nullopt, "EPSG:28992",
+                        t->get());
   ASSERT_OK(m);
   const Json doc = Json::parse(*MissionToGeoJson(*m));
   for (const Json& f : doc["features"]) {
@@ -399,15 +398,15 @@ TEST(MissionGeoJson, TwoDimensionalWithoutEllipsoidalHeights) {
 }
 
 TEST(MissionGisFormats, RefuseLocalMissions) {
-  auto m = BuildMission(DelftSquare(), Order(true), std::nullopt, "LOCAL",
-                        nullptr);
+  auto m =
+      BuildMission(DelftSquare(), Order(true), std::nullopt, "LOCAL", nullptr);
   ASSERT_OK(m);
-  EXPECT_THAT(MissionToGeoJson(*m),
-              StatusIs(absl::StatusCode::kFailedPrecondition,
-                       HasSubstr("LOCAL")));
-  EXPECT_THAT(ExportMission(*m, MissionFormat::kKml),
-              StatusIs(absl::StatusCode::kFailedPrecondition,
-                       HasSubstr("LOCAL")));
+  EXPECT_THAT(
+      MissionToGeoJson(*m),
+      StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("LOCAL")));
+  EXPECT_THAT(
+      ExportMission(*m, MissionFormat::kKml),
+      StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("LOCAL")));
 }
 
 TEST(MissionKml, FolderPerSortieLineStringAndPlacemarks) {
@@ -467,16 +466,17 @@ TEST(MissionKml, RoundTripsThroughTheKmlImporter) {
     ASSERT_TRUE(r.heading_rad.has_value());
     EXPECT_NEAR(*r.heading_rad * kRadToDeg, w.true_heading_rad * kRadToDeg,
                 0.1);
-    EXPECT_NEAR(*r.gimbal_pitch_rad * kRadToDeg,
-                w.gimbal_pitch_rad * kRadToDeg, 0.1);
+    EXPECT_NEAR(*r.gimbal_pitch_rad * kRadToDeg, w.gimbal_pitch_rad * kRadToDeg,
+                0.1);
   }
 }
 
 TEST(MissionKml, RelativeHeightsWhenNoAmslIsKnown) {
   auto t = geo::CrsTransformer::ToWgs84("EPSG:28992");
   ASSERT_OK(t);
-  auto m = BuildMission(DelftSquare(), Order(false), Eigen::Vector3d(
-                        84990, 446990, 1), "EPSG:28992", t->get());
+  auto m =
+      BuildMission(DelftSquare(), Order(false),
+                   Eigen::Vector3d(84990, 446990, 1), "EPSG:28992", t->get());
   ASSERT_OK(m);
   auto kml = MissionToKml(*m);
   ASSERT_OK(kml);
