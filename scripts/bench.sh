@@ -9,6 +9,7 @@ mkdir -p out
 "$BUILD/bench/mtsp_bench" --budget "${MTSP_BUDGET:-30}" | tee out/mtsp_bench.txt
 "$BUILD/bench/visibility_bench" | tee out/visibility_bench.txt
 "$BUILD/bench/laz_bench" | tee out/laz_bench.txt
+"$BUILD/bench/mission_bench" 2000 | tee out/mission_bench.txt
 # Scene surfaces: dsm (default) and the paper's Poisson side by side; the
 # 1 km^2 district (15 M points) only with dsm (Poisson takes minutes there).
 {
