@@ -56,6 +56,7 @@ Run Solve(const std::string& solver, const bench::TsplibInstance& inst,
   routing::TspOptions o;
   o.seed = seed;
   o.time_budget_s = budget;
+  o.coordinates = &inst.points;
   if (solver == "ours") {
     sol = routing::SolveTsp(cost, o, NeverCancelled(), sink);
   } else if (solver == "ga") {

@@ -31,7 +31,7 @@ struct MoveSet {
   bool or_opt = true;    // segments of 1..3 stops, both orientations
   bool or_3opt = false;  // segment insertion of any length, 3 orientations
   bool lk = false;       // variable-depth flip sequences (depth <= lk_depth)
-  int lk_depth = 6;
+  int lk_depth = 12;  // flips per chain
 };
 
 class TourLocalSearch {
@@ -40,6 +40,8 @@ class TourLocalSearch {
   TourLocalSearch(const CostModel& cost,
                   const std::vector<std::vector<int>>& candidates,
                   MoveSet moves);
+
+  void set_moves(MoveSet moves) { moves_ = moves; }
 
   // Replaces the tour (a permutation of 0..n-1, n = cost.size() >= 5).
   void SetTour(const std::vector<int>& tour);
@@ -134,7 +136,7 @@ class TourLocalSearch {
   // cand_cost_[v][k] = Cost(v, cand_[v][k]): the scans read it far more
   // often than anything else.
   std::vector<std::vector<double>> cand_cost_;
-  const MoveSet moves_;
+  MoveSet moves_;
   const int n_;
   std::vector<int> tour_;
   std::vector<int> pos_;

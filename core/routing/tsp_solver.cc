@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdlib>
 #include <limits>
 #include <numeric>
 #include <random>
@@ -176,9 +175,44 @@ std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
   return out;
 }
 
-std::vector<std::vector<int>> CandidateLists(const CostModel& cost, int k) {
+std::vector<std::vector<int>> QuadrantNeighbourLists(
+    const CostModel& cost, const std::vector<Eigen::Vector3d>& points,
+    int per_quadrant) {
+  const int n = cost.size();
+  std::vector<std::vector<int>> out(static_cast<size_t>(n));
+  if (per_quadrant < 1 || static_cast<int>(points.size()) != n) return out;
+  // best[q] holds up to per_quadrant (cost, stop) pairs, ascending.
+  std::vector<std::vector<std::pair<double, int>>> best(4);
+  for (int i = 0; i < n; ++i) {
+    for (auto& b : best) b.clear();
+    const Eigen::Vector3d& pi = points[static_cast<size_t>(i)];
+    for (int j = 0; j < n; ++j) {
+      if (j == i) continue;
+      const Eigen::Vector3d d = points[static_cast<size_t>(j)] - pi;
+      const int q = d.x() > 0 ? (d.y() >= 0 ? 0 : 3) : (d.y() > 0 ? 1 : 2);
+      auto& b = best[static_cast<size_t>(q)];
+      const double c = cost.Cost(i, j);
+      if (static_cast<int>(b.size()) == per_quadrant && b.back().first <= c)
+        continue;
+      if (static_cast<int>(b.size()) == per_quadrant) b.pop_back();
+      b.emplace(std::upper_bound(b.begin(), b.end(), std::make_pair(c, j)), c,
+                j);
+    }
+    std::vector<std::pair<double, int>> all;
+    for (const auto& b : best) all.insert(all.end(), b.begin(), b.end());
+    std::sort(all.begin(), all.end());
+    for (const auto& [c, j] : all) out[static_cast<size_t>(i)].push_back(j);
+  }
+  return out;
+}
+
+std::vector<std::vector<int>> CandidateLists(
+    const CostModel& cost, int k, const std::vector<Eigen::Vector3d>* points) {
   const int n = cost.size();
   k = std::max(0, std::min(k, n - 1));
+  const auto quadrant = points != nullptr
+                            ? QuadrantNeighbourLists(cost, *points, 2)
+                            : std::vector<std::vector<int>>();
   // Most by alpha-nearness (keeps the tree edges that join clusters, which
   // pure nearest-neighbour lists miss on instances like fl3795), the rest
   // nearest by cost.
@@ -189,6 +223,12 @@ std::vector<std::vector<int>> CandidateLists(const CostModel& cost, int k) {
   for (int i = 0; i < n; ++i) {
     auto& list = out[static_cast<size_t>(i)];
     list = alpha[static_cast<size_t>(i)];
+    if (!quadrant.empty()) {
+      for (const int j : quadrant[static_cast<size_t>(i)]) {
+        if (std::find(list.begin(), list.end(), j) == list.end())
+          list.push_back(j);
+      }
+    }
     for (const int j : nearest[static_cast<size_t>(i)]) {
       if (static_cast<int>(list.size()) >= k) break;
       if (std::find(list.begin(), list.end(), j) == list.end())
@@ -265,7 +305,14 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     progress.Report("improve", 1.0, "exhaustive search");
     return sol;
   }
-  const auto nb = CandidateLists(cost, options.neighbours);
+  if (options.coordinates != nullptr &&
+      static_cast<int>(options.coordinates->size()) != n) {
+    return absl::InvalidArgumentError(
+        StrCat("TSP has ", n, " stops but ", options.coordinates->size(),
+               " coordinates"));
+  }
+  const auto nb =
+      CandidateLists(cost, options.neighbours, options.coordinates);
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   std::uniform_int_distribution<int> start_dist(0, n - 1);
   std::vector<int> tour = NearestNeighbourTour(cost, start_dist(rng));
@@ -277,12 +324,11 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
       fmt::format("{{\"length\":{:.6f},\"stops\":{}}}", sol.initial_length, n));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
-  MoveSet ms{.or_3opt = true, .lk = true, .lk_depth = 6};
-  int kick_seg = kKickSegment;
-  if (const char* e = std::getenv("VTSP_LK")) ms.lk = std::atoi(e) > 0, ms.lk_depth = std::max(1, std::atoi(e));
-  if (const char* e = std::getenv("VTSP_OR3")) ms.or_3opt = std::atoi(e) > 0;
-  if (const char* e = std::getenv("VTSP_SEG")) kick_seg = std::atoi(e);
-  TourLocalSearch ls(cost, nb, ms);
+  // Or-3opt only in the first descent: in the kick rounds it mostly finds
+  // the inverse of the kick (the double bridge is a pure segment insertion),
+  // and without it pr1002 reached 0.50 % instead of 0.58 % in 10 s.
+  MoveSet moves{.or_3opt = true, .lk = true, .lk_depth = 12};
+  TourLocalSearch ls(cost, nb, moves);
   ls.SetTour(tour);
   ls.PushAll();
   // Polled every 64 queued stops inside the descent, so cancel and the
@@ -295,6 +341,8 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
   ls.Run(should_stop);
   if (cancelled) return absl::CancelledError("cancelled");
   double best_len = ClosedTourLength(cost, ls.tour());
+  moves.or_3opt = false;
+  ls.set_moves(moves);
 
   // Iterated local search (Johnson & McGeoch 1997, sec. 3.4; Applegate et
   // al. 2003): kick the current tour with a segment-local double bridge,
@@ -302,6 +350,7 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
   // only ones cleared), keep the result when it is not longer (plateau moves
   // let the search drift) and undo the round's flips otherwise.
   const int64_t max_iter = options.max_iterations;
+
   sol.outcome = TspOutcome::kTimeBudget;
   double last_report = elapsed();
   int64_t it = 0;
@@ -325,7 +374,7 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
           fmt::format("length {:.1f} after {} rounds", best_len, it));
     }
     ls.StartJournal();
-    double cur_len = best_len + ls.Kick(rng, kick_seg);
+    double cur_len = best_len + ls.Kick(rng, kKickSegment);
     cur_len += ls.Run(should_stop);
     if (cancelled) return absl::CancelledError("cancelled");
     if (cur_len <= best_len + kEps) {

@@ -1,5 +1,6 @@
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
 
@@ -29,6 +30,11 @@ struct TspOptions {
   // Candidate neighbours per stop for every move (2/3 by alpha-nearness,
   // the rest nearest by cost).
   int neighbours = 8;
+  // Optional coordinates of the stops (not owned; must outlive the solve;
+  // size n), metres or any unit: when set, every stop also gets its nearest
+  // stops per xy quadrant as candidates (Helsgaun 2000, sec. 5.3), which
+  // links clusters on clustered instances. Not a job param.
+  const std::vector<Eigen::Vector3d>* coordinates = nullptr;
 
   template <typename V>
   void VisitParams(V& v) {
@@ -108,9 +114,19 @@ std::vector<std::vector<int>> NearestNeighbourLists(const CostModel& cost,
 std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
                                                  int k);
 
-// The candidate lists SolveTsp uses: the union of the ceil(2k/3) best by
-// alpha-nearness and the nearest by cost, k per stop, ascending by cost.
-std::vector<std::vector<int>> CandidateLists(const CostModel& cost, int k);
+// The `per_quadrant` stops nearest by cost in each of the four xy quadrants
+// around every stop (ties and coincident stops: quadrant 0), ascending by
+// cost. `points` must have cost.size() entries.
+std::vector<std::vector<int>> QuadrantNeighbourLists(
+    const CostModel& cost, const std::vector<Eigen::Vector3d>& points,
+    int per_quadrant);
+
+// The candidate lists SolveTsp uses: the ceil(2k/3) best by alpha-nearness,
+// with `points` also the 2 nearest per quadrant, filled up to k (when
+// fewer) with the nearest by cost; ascending by cost.
+std::vector<std::vector<int>> CandidateLists(
+    const CostModel& cost, int k,
+    const std::vector<Eigen::Vector3d>* points = nullptr);
 
 // Greedy nearest-neighbour tour from `start`.
 std::vector<int> NearestNeighbourTour(const CostModel& cost, int start);

@@ -5,7 +5,11 @@
 
 #include <algorithm>
 #include <numeric>
+#include <chrono>
+#include <functional>
 #include <random>
+#include <thread>
+#include <tuple>
 
 #include "tests/support/status_matchers.h"
 
@@ -96,6 +100,148 @@ TEST(SolveTsp, NeverEndsLongerThanItsConstruction) {
     auto sol = SolveTsp(cost, Fixed(seed, 200), NeverCancelled(), sink);
     ASSERT_OK(sol);
     EXPECT_LE(sol->length, sol->initial_length + 1e-9);
+  }
+}
+
+TEST(SolveTsp, HonoursMaxIterationsExactlyAndReproducibly) {
+  EuclideanCost cost(RandomPoints(250, 8));
+  NullProgressSink sink;
+  for (const int64_t iters : {1, 17, 1500}) {
+    auto a = SolveTsp(cost, Fixed(2, iters), NeverCancelled(), sink);
+    ASSERT_OK(a);
+    EXPECT_EQ(a->iterations, iters);
+    EXPECT_EQ(a->outcome, TspOutcome::kIterationLimit);
+    // A different (still non-binding) budget must not change the result.
+    TspOptions o = Fixed(2, iters);
+    o.time_budget_s = 120;
+    auto b = SolveTsp(cost, o, NeverCancelled(), sink);
+    ASSERT_OK(b);
+    EXPECT_EQ(a->tour, b->tour) << iters;
+  }
+}
+
+TEST(SolveTsp, KeepsImprovingUntilTheBudgetWithoutALimit) {
+  // The old solver stopped after 50 rounds per stop whatever the budget;
+  // with max_iterations = 0 it must run until time_budget_s.
+  EuclideanCost cost(RandomPoints(60, 3));
+  NullProgressSink sink;
+  TspOptions o;
+  o.time_budget_s = 0.3;
+  o.max_iterations = 0;
+  auto sol = SolveTsp(cost, o, NeverCancelled(), sink);
+  ASSERT_OK(sol);
+  EXPECT_EQ(sol->outcome, TspOutcome::kTimeBudget);
+  EXPECT_GE(sol->solve_time_s, 0.3);
+  EXPECT_GT(sol->iterations, 50 * 60);
+}
+
+TEST(SolveTsp, SolvesTwoSeparateGridsOptimally) {
+  // Two 10 x 10 unit grids 50 apart (a clustered instance, like viewpoints
+  // on two roofs). Any tour crosses the gap at least twice (>= 50 each) and
+  // has 198 more edges of length >= 1, so 298 is optimal and attainable.
+  std::vector<Eigen::Vector3d> pts;
+  for (int g = 0; g < 2; ++g)
+    for (int x = 0; x < 10; ++x)
+      for (int y = 0; y < 10; ++y) pts.emplace_back(x + g * 59.0, y, 0);
+  EuclideanCost cost(pts);
+  NullProgressSink sink;
+  auto sol = SolveTsp(cost, Fixed(1, 3000), NeverCancelled(), sink);
+  ASSERT_OK(sol);
+  EXPECT_NEAR(sol->length, 298.0, 1e-6);
+  // 2-opt + Or-opt alone from a bad (random) start does not get there.
+  std::vector<int> tour(200);
+  std::iota(tour.begin(), tour.end(), 0);
+  std::shuffle(tour.begin(), tour.end(), std::mt19937_64(3));
+  const double local = ImproveTour(cost, NearestNeighbourLists(cost, 8), &tour);
+  EXPECT_GT(local, 298.0 + 0.5);
+}
+
+TEST(SolveTsp, CancelsWithinMilliseconds) {
+  EuclideanCost cost(RandomPoints(3000, 5));
+  NullProgressSink sink;
+  CancelToken cancel;
+  TspOptions o;
+  o.time_budget_s = 60;
+  std::thread canceller([&] {
+    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    cancel.Cancel();
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  auto sol = SolveTsp(cost, o, cancel, sink);
+  const double s = std::chrono::duration<double>(
+                       std::chrono::steady_clock::now() - t0)
+                       .count();
+  canceller.join();
+  EXPECT_THAT(sol, StatusIs(absl::StatusCode::kCancelled, ::testing::_));
+  // Generous bound (sanitizers, shared machines); the point is that it does
+  // not run to the 60 s budget.
+  EXPECT_LT(s, 10.0);
+}
+
+TEST(CandidateLists, HoldTheSpanningTreeEdgesAndAreSortedByCost) {
+  // Two clusters: the one tree edge that joins them has alpha 0, so both of
+  // its ends list each other although each has 5 nearer stops.
+  std::vector<Eigen::Vector3d> pts;
+  for (int i = 0; i < 6; ++i) pts.emplace_back(i, 0, 0);
+  for (int i = 0; i < 6; ++i) pts.emplace_back(105 + i, 0, 0);
+  EuclideanCost cost(pts);
+  const auto alpha = AlphaNearnessLists(cost, 3);
+  EXPECT_NE(std::find(alpha[5].begin(), alpha[5].end(), 6), alpha[5].end());
+  EXPECT_NE(std::find(alpha[6].begin(), alpha[6].end(), 5), alpha[6].end());
+  const auto nearest = NearestNeighbourLists(cost, 3);
+  EXPECT_EQ(std::find(nearest[5].begin(), nearest[5].end(), 6),
+            nearest[5].end());
+  const auto cand = CandidateLists(cost, 4);
+  for (int i = 0; i < 12; ++i) {
+    ASSERT_EQ(cand[i].size(), 4u);
+    for (size_t k = 1; k < cand[i].size(); ++k)
+      EXPECT_LE(cost.Cost(i, cand[i][k - 1]), cost.Cost(i, cand[i][k]));
+    for (const int j : cand[i]) EXPECT_NE(j, i);
+  }
+  EXPECT_NE(std::find(cand[5].begin(), cand[5].end(), 6), cand[5].end());
+}
+
+TEST(AlphaNearnessLists, MatchABruteForceOracle) {
+  // alpha(i, j) recomputed by brute force: the longest edge on the tree path
+  // found by a DFS over an independently built MST (Kruskal).
+  const auto pts = RandomPoints(40, 77);
+  const int n = 40;
+  EuclideanCost cost(pts);
+  std::vector<std::tuple<double, int, int>> edges;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) edges.emplace_back(cost.Cost(i, j), i, j);
+  std::sort(edges.begin(), edges.end());
+  std::vector<int> root(n);
+  std::iota(root.begin(), root.end(), 0);
+  std::function<int(int)> find = [&](int x) {
+    return root[x] == x ? x : root[x] = find(root[x]);
+  };
+  std::vector<std::vector<std::pair<int, double>>> adj(n);
+  for (const auto& [c, i, j] : edges) {
+    if (find(i) == find(j)) continue;
+    root[find(i)] = find(j);
+    adj[i].emplace_back(j, c);
+    adj[j].emplace_back(i, c);
+  }
+  const auto lists = AlphaNearnessLists(cost, 5);
+  for (int i = 0; i < n; ++i) {
+    std::vector<double> beta(n, -1);
+    std::function<void(int, int, double)> dfs = [&](int u, int from,
+                                                    double mx) {
+      beta[u] = mx;
+      for (const auto& [v, c] : adj[u])
+        if (v != from) dfs(v, u, std::max(mx, c));
+    };
+    dfs(i, -1, 0);
+    std::vector<double> alpha;
+    for (int j = 0; j < n; ++j)
+      if (j != i) alpha.push_back(cost.Cost(i, j) - beta[j]);
+    std::sort(alpha.begin(), alpha.end());
+    ASSERT_EQ(lists[i].size(), 5u);
+    for (size_t k = 0; k < 5; ++k) {
+      const int j = lists[i][k];
+      EXPECT_NEAR(cost.Cost(i, j) - beta[j], alpha[k], 1e-9) << i << " " << k;
+    }
   }
 }
 
