@@ -117,7 +117,8 @@ int main(int argc, char** argv) {
       curve.clear();
     } else if (a == "--curve-times" && has) {
       curve_times.clear();
-      for (const auto& s : Split(argv[++i])) curve_times.push_back(std::atof(s.c_str()));
+      for (const auto& s : Split(argv[++i]))
+        curve_times.push_back(std::atof(s.c_str()));
     } else if (a == "--flat-budget") {
       flat_budget = true;
     } else if (a.rfind("--", 0) == 0) {
@@ -138,7 +139,8 @@ int main(int argc, char** argv) {
       budget, flat_budget ? "" : " (x3 above 1002 stops)",
       static_cast<unsigned long long>(seed));
   std::printf("| instance | n | optimum |");
-  for (const auto& s : solvers) std::printf(" %s | %s gap %% | %s s |", s.c_str(), s.c_str(), s.c_str());
+  for (const auto& s : solvers)
+    std::printf(" %s | %s gap %% | %s s |", s.c_str(), s.c_str(), s.c_str());
   std::printf(" ours rounds |\n|---|---:|---:|");
   for (size_t k = 0; k < solvers.size(); ++k) std::printf("---:|---:|---:|");
   std::printf("---:|\n");
@@ -162,7 +164,8 @@ int main(int argc, char** argv) {
       continue;
     }
     const double b = (!flat_budget && n > 1002) ? 3 * budget : budget;
-    std::printf("| %s | %zu | %ld |", name.c_str(), inst.points.size(), optimum);
+    std::printf("| %s | %zu | %ld |", name.c_str(), inst.points.size(),
+                optimum);
     long long rounds = 0;
     for (const auto& s : solvers) {
       const Run r = Solve(s, inst, b, seed);
@@ -193,7 +196,8 @@ int main(int argc, char** argv) {
   if (!curve.empty() && it != loaded.end()) {
     std::printf("\ntime to quality, %s (ours, seed %llu): budget s -> gap %%\n",
                 curve.c_str(), static_cast<unsigned long long>(seed));
-    std::printf("| budget s | length | gap %% | rounds |\n|---:|---:|---:|---:|\n");
+    std::printf(
+        "| budget s | length | gap %% | rounds |\n|---:|---:|---:|---:|\n");
     for (const double t : curve_times) {
       const Run r = Solve("ours", it->second.first, t, seed);
       if (!r.ok) continue;

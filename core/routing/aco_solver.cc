@@ -52,8 +52,8 @@ absl::StatusOr<TspSolution> SolveTspAco(const CostModel& cost,
   const size_t un = static_cast<size_t>(n);
   const int m = aco.ants > 0 ? aco.ants : n;
   const int k = aco.candidates > 0 ? std::min(aco.candidates, n - 1) : 0;
-  const auto nn = k > 0 ? NearestNeighbourLists(cost, k)
-                        : std::vector<std::vector<int>>();
+  const auto nn =
+      k > 0 ? NearestNeighbourLists(cost, k) : std::vector<std::vector<int>>();
   // eta_ij^beta once; a zero-length leg (coincident stops) gets the
   // heuristic of a very short one instead of infinity.
   double max_cost = 0;
@@ -164,8 +164,8 @@ absl::StatusOr<TspSolution> SolveTspAco(const CostModel& cost,
     for (double& x : tau) x *= 1.0 - aco.rho;
     for (int a = 0; a < built; ++a) {
       const auto& t = tours[static_cast<size_t>(a)];
-      const double d = 1.0 / std::max(lengths[static_cast<size_t>(a)],
-                                      floor_cost);
+      const double d =
+          1.0 / std::max(lengths[static_cast<size_t>(a)], floor_cost);
       for (int i = 0; i < n; ++i) {
         const size_t x = static_cast<size_t>(t[static_cast<size_t>(i)]);
         const size_t y =
@@ -194,9 +194,9 @@ absl::StatusOr<TspSolution> SolveTspAco(const CostModel& cost,
               sol.tour.end());
   sol.length = ClosedTourLength(cost, sol.tour);
   sol.solve_time_s = elapsed();
-  progress.Report("aco", 1.0,
-                  fmt::format("length {:.1f} after {} iterations", sol.length,
-                              it));
+  progress.Report(
+      "aco", 1.0,
+      fmt::format("length {:.1f} after {} iterations", sol.length, it));
   return sol;
 }
 

@@ -33,10 +33,10 @@
 namespace vantage::routing {
 
 struct AcoOptions {
-  double alpha = 1.0;  // pheromone exponent (eq. 3.2), >= 0
-  double beta = 5.0;   // heuristic exponent (eq. 3.2), >= 0
-  double rho = 0.5;    // evaporation rate (eq. 3.3), in (0, 1]
-  int ants = 0;        // 0: one per stop (m = n), starting one per stop
+  double alpha = 1.0;   // pheromone exponent (eq. 3.2), >= 0
+  double beta = 5.0;    // heuristic exponent (eq. 3.2), >= 0
+  double rho = 0.5;     // evaporation rate (eq. 3.3), in (0, 1]
+  int ants = 0;         // 0: one per stop (m = n), starting one per stop
   int candidates = 20;  // nearest-neighbour choice lists; 0: all stops
 
   absl::Status Validate() const;

@@ -20,9 +20,9 @@ constexpr int kLkBreadth[] = {3};
 
 }  // namespace
 
-TourLocalSearch::TourLocalSearch(const CostModel& cost,
-                                 const std::vector<std::vector<int>>& candidates,
-                                 MoveSet moves)
+TourLocalSearch::TourLocalSearch(
+    const CostModel& cost, const std::vector<std::vector<int>>& candidates,
+    MoveSet moves)
     : cost_(cost), cand_(candidates), moves_(moves), n_(cost.size()) {
   pos_.resize(static_cast<size_t>(n_));
   queued_.assign(static_cast<size_t>(n_), 0);
@@ -84,14 +84,16 @@ void TourLocalSearch::Move2(int a, int b, int c, int d) {
   (void)d;
   // The path b .. c (in the orientation where b follows a) is reversed.
   if (Next(a) == b) {
-    ReversePositions(pos_[static_cast<size_t>(b)], pos_[static_cast<size_t>(c)]);
+    ReversePositions(pos_[static_cast<size_t>(b)],
+                     pos_[static_cast<size_t>(c)]);
   } else {
-    ReversePositions(pos_[static_cast<size_t>(c)], pos_[static_cast<size_t>(b)]);
+    ReversePositions(pos_[static_cast<size_t>(c)],
+                     pos_[static_cast<size_t>(b)]);
   }
 }
 
-void TourLocalSearch::SwapBlocks(int a1, int a2, int b1, int b2, int c1,
-                                 int c2, bool reverse_a, bool reverse_b) {
+void TourLocalSearch::SwapBlocks(int a1, int a2, int b1, int b2, int c1, int c2,
+                                 bool reverse_a, bool reverse_b) {
   // Each case is a sequence of sequential 2-opt moves; the comments give the
   // tour after each one.
   if (reverse_a && reverse_b) {
@@ -100,8 +102,8 @@ void TourLocalSearch::SwapBlocks(int a1, int a2, int b1, int b2, int c1,
     Move2(b1, b2, c1, c2);  // a1 A B^r c2
     Move2(a1, a2, b2, c2);  // a1 B A^r c2
   } else {
-    Move2(a1, a2, b1, b2);  // a1 A^r B c2
-    Move2(a1, b1, c1, c2);  // a1 B^r A c2
+    Move2(a1, a2, b1, b2);                  // a1 A^r B c2
+    Move2(a1, b1, c1, c2);                  // a1 B^r A c2
     if (!reverse_b) Move2(a1, c1, b2, a2);  // a1 B A c2
   }
 }
@@ -258,8 +260,8 @@ double TourLocalSearch::TryOr3Opt(int v) {
         const int t6 = Succ(t5, fwd);
         const double removed = d12 + d34 + C(t5, t6);
         // a1 = t1, A = t2..t5, B = t6..t3, c2 = t4.
-        const double pure = C(t1, t6) + d23 + d45;                 // B A
-        const double rev_b = C(t1, t3) + C(t6, t2) + d45;          // B^r A
+        const double pure = C(t1, t6) + d23 + d45;               // B A
+        const double rev_b = C(t1, t3) + C(t6, t2) + d45;        // B^r A
         const double rev_a = C(t1, t6) + C(t3, t5) + C(t2, t4);  // B A^r
         double added = pure;
         bool ra = false, rb = false;
@@ -389,8 +391,8 @@ double TourLocalSearch::Kick(std::mt19937_64& rng, int max_segment) {
   int c1 = b2;
   for (int i = 1; i < lb; ++i) c1 = Next(c1);
   const int c2 = Next(c1);
-  const double delta = C(a1, b2) + C(c1, a2) + C(b1, c2) - C(a1, a2) -
-                       C(b1, b2) - C(c1, c2);
+  const double delta =
+      C(a1, b2) + C(c1, a2) + C(b1, c2) - C(a1, a2) - C(b1, b2) - C(c1, c2);
   SwapBlocks(a1, a2, b1, b2, c1, c2, false, false);
   for (const int x : {a1, a2, b1, b2, c1, c2}) Push(x);
   return delta;

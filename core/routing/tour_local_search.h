@@ -31,7 +31,7 @@ struct MoveSet {
   bool or_opt = true;    // segments of 1..3 stops, both orientations
   bool or_3opt = false;  // segment insertion of any length, 3 orientations
   bool lk = false;       // variable-depth flip sequences (depth <= lk_depth)
-  int lk_depth = 12;  // flips per chain
+  int lk_depth = 12;     // flips per chain
 };
 
 class TourLocalSearch {

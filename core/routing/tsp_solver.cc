@@ -108,8 +108,7 @@ std::vector<int> NearestNeighbourTour(const CostModel& cost, int start) {
   return tour;
 }
 
-std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
-                                                 int k) {
+std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost, int k) {
   const int n = cost.size();
   k = std::max(0, std::min(k, n - 1));
   std::vector<std::vector<int>> out(static_cast<size_t>(n));
@@ -153,8 +152,8 @@ std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
     for (int u = i; dad[static_cast<size_t>(u)] >= 0;
          u = dad[static_cast<size_t>(u)]) {
       const size_t d = static_cast<size_t>(dad[static_cast<size_t>(u)]);
-      beta[d] = std::max(beta[static_cast<size_t>(u)],
-                         key[static_cast<size_t>(u)]);
+      beta[d] =
+          std::max(beta[static_cast<size_t>(u)], key[static_cast<size_t>(u)]);
       mark[d] = i;
     }
     row.clear();
@@ -282,6 +281,12 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
         StrCat("TSP has ", n, " stops; at most ", kMaxTspStops));
   }
   if (absl::Status s = options.Validate(); !s.ok()) return s;
+  if (options.coordinates != nullptr &&
+      static_cast<int>(options.coordinates->size()) != n) {
+    return absl::InvalidArgumentError(StrCat("TSP has ", n, " stops but ",
+                                             options.coordinates->size(),
+                                             " coordinates"));
+  }
   const auto elapsed = [&] {
     return std::chrono::duration<double>(Clock::now() - t0).count();
   };
@@ -305,14 +310,12 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     progress.Report("improve", 1.0, "exhaustive search");
     return sol;
   }
-  if (options.coordinates != nullptr &&
-      static_cast<int>(options.coordinates->size()) != n) {
-    return absl::InvalidArgumentError(
-        StrCat("TSP has ", n, " stops but ", options.coordinates->size(),
-               " coordinates"));
+  const std::vector<Eigen::Vector3d>* coords = options.coordinates;
+  if (coords == nullptr) {
+    if (const auto* e = dynamic_cast<const EuclideanCost*>(&cost))
+      coords = &e->points();
   }
-  const auto nb =
-      CandidateLists(cost, options.neighbours, options.coordinates);
+  const auto nb = CandidateLists(cost, options.neighbours, coords);
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   std::uniform_int_distribution<int> start_dist(0, n - 1);
   std::vector<int> tour = NearestNeighbourTour(cost, start_dist(rng));
@@ -366,8 +369,8 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
       last_report = t;
       double frac = t / budget;
       if (max_iter > 0) {
-        frac = std::max(frac, static_cast<double>(it) /
-                                  static_cast<double>(max_iter));
+        frac = std::max(
+            frac, static_cast<double>(it) / static_cast<double>(max_iter));
       }
       progress.Report(
           "improve", std::min(1.0, frac),

@@ -27,13 +27,16 @@ struct TspOptions {
   // limit is reached before the budget; a budget that cuts it first ends it
   // early with outcome kTimeBudget.
   int64_t max_iterations = 0;
-  // Candidate neighbours per stop for every move (2/3 by alpha-nearness,
-  // the rest nearest by cost).
-  int neighbours = 8;
+  // Candidate neighbours per stop for every move (CandidateLists). Measured
+  // with tsplib_gap (10 s): 5 reached fl3795 0.72 % / pr1002 0.52 %, 8 gave
+  // 2.97 % / 0.59 % (more candidates, fewer kick rounds).
+  int neighbours = 5;
   // Optional coordinates of the stops (not owned; must outlive the solve;
   // size n), metres or any unit: when set, every stop also gets its nearest
   // stops per xy quadrant as candidates (Helsgaun 2000, sec. 5.3), which
-  // links clusters on clustered instances. Not a job param.
+  // links clusters on clustered instances (fl3795: 6.8 % -> 2.1 %). When
+  // null and `cost` is an EuclideanCost, its points are used. Not a job
+  // param.
   const std::vector<Eigen::Vector3d>* coordinates = nullptr;
 
   template <typename V>
@@ -111,8 +114,7 @@ std::vector<std::vector<int>> NearestNeighbourLists(const CostModel& cost,
 // (Helsgaun 2000, sec. 4.1: alpha(i, j) = c(i, j) minus the longest edge on
 // the minimum-spanning-tree path from i to j; tree edges have alpha 0), ties
 // by cost; ascending by alpha. O(n^2) cost evaluations, O(n) memory per row.
-std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost,
-                                                 int k);
+std::vector<std::vector<int>> AlphaNearnessLists(const CostModel& cost, int k);
 
 // The `per_quadrant` stops nearest by cost in each of the four xy quadrants
 // around every stop (ties and coincident stops: quadrant 0), ascending by

@@ -93,9 +93,9 @@ TEST(SolveTspAco, StopsOnTheBudgetAndOnCancel) {
 TEST(SolveTspAco, RejectsBadOptions) {
   EuclideanCost cost(RandomPoints(10, 2));
   NullProgressSink sink;
-  for (auto bad : {AcoOptions{.rho = 0}, AcoOptions{.rho = 1.5},
-                   AcoOptions{.alpha = -1}, AcoOptions{.ants = -2},
-                   AcoOptions{.candidates = -1}}) {
+  for (auto bad :
+       {AcoOptions{.rho = 0}, AcoOptions{.rho = 1.5}, AcoOptions{.alpha = -1},
+        AcoOptions{.ants = -2}, AcoOptions{.candidates = -1}}) {
     EXPECT_THAT(SolveTspAco(cost, bad, TspOptions{}, NeverCancelled(), sink),
                 StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   }

@@ -112,15 +112,15 @@ std::vector<Eigen::Vector3d> LinePoints() {
   pts.emplace_back(6.5, -40, 0);
   return pts;
 }
-const std::vector<int> kSwapped = {0, 1, 2,  7,  8,  9,  10, 3,
+const std::vector<int> kSwapped = {0, 1, 2, 7,  8,  9,  10, 3,
                                    4, 5, 6, 11, 12, 13, 14};
 
 TEST(TourLocalSearch, Or3OptRepairsASwappedBlockInOneMove) {
   const auto pts = LinePoints();
   EuclideanCost cost(pts);
   const auto cand = NearestNeighbourLists(cost, 14);
-  TourLocalSearch or3(cost, cand, MoveSet{.two_opt = false, .or_opt = false,
-                                          .or_3opt = true});
+  TourLocalSearch or3(
+      cost, cand, MoveSet{.two_opt = false, .or_opt = false, .or_3opt = true});
   or3.SetTour(kSwapped);
   std::vector<int> sorted(15);
   std::iota(sorted.begin(), sorted.end(), 0);
@@ -137,8 +137,9 @@ TEST(TourLocalSearch, LinKernighanReachesTheOptimumFromTheSwappedBlocks) {
   const auto pts = LinePoints();
   EuclideanCost cost(pts);
   const auto cand = NearestNeighbourLists(cost, 14);
-  TourLocalSearch lk(cost, cand, MoveSet{.two_opt = false, .or_opt = false,
-                                         .lk = true, .lk_depth = 4});
+  TourLocalSearch lk(
+      cost, cand,
+      MoveSet{.two_opt = false, .or_opt = false, .lk = true, .lk_depth = 4});
   lk.SetTour(kSwapped);
   lk.PushAll();
   lk.Run();
