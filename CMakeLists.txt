@@ -38,6 +38,9 @@ find_package(nlohmann_json 3 REQUIRED)
 find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(embree 3 REQUIRED)
+# KMZ (DJI WPML) reading/writing; XML (WPML) parsing. See docs/mission-formats.md.
+find_package(libzip CONFIG REQUIRED)
+find_package(EXPAT REQUIRED)
 
 enable_testing()
 

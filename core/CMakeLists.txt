@@ -42,9 +42,15 @@ add_library(vantage_core STATIC
   routing/obstacle_avoidance.cc
   mission/mission.cc
   mission/mission_io.cc
+  mission/formats/common.cc
+  mission/formats/mavlink_items.cc
+  mission/formats/qgc_plan.cc
+  mission/formats/mavlink_wpl.cc
+  mission/formats/dji_wpml.cc
+  mission/formats/litchi_csv.cc
 )
 target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_core
   PUBLIC vantage_common Eigen3::Eigen absl::status absl::statusor fmt::fmt
-  PRIVATE PROJ::proj nlohmann_json::nlohmann_json embree)
+  PRIVATE PROJ::proj nlohmann_json::nlohmann_json embree libzip::zip EXPAT::EXPAT)

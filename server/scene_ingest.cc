@@ -25,7 +25,8 @@ namespace vantage::server {
 namespace {
 
 const std::set<std::string>& FormatsOf(storage::SceneKind kind) {
-  static const std::set<std::string> kWaypoints = {"csv", "geojson"};
+  static const std::set<std::string> kWaypoints = {
+      "csv", "geojson", "qgc-plan", "mavlink-wpl", "dji-wpml", "litchi-csv"};
   static const std::set<std::string> kPointCloud = {"las", "laz", "ply", "pcd"};
   static const std::set<std::string> kCity = {"cityjson", "cityjsonseq"};
   static const std::set<std::string> kMesh = {"obj", "ply"};
@@ -53,11 +54,15 @@ void SetBbox(const geometry::Aabb& box, v1::SceneStats* stats) {
   b->mutable_max()->set_z(box.max.z());
 }
 
+// Mission formats (qgc-plan, ...) state WGS84: their CRS goes to
+// *file_crs for CheckDeclaredCrs, as LasStats does.
 absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format,
-                                             const std::string& path) {
+                                             const std::string& path,
+                                             std::string* file_crs) {
   ASSIGN_OR_RETURN(const io::WaypointFormat f, io::ParseWaypointFormat(format));
-  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> wps,
-                   io::ReadWaypointsFile(path, f));
+  ASSIGN_OR_RETURN(io::WaypointFile file, io::ReadWaypointsFileWithCrs(path, f));
+  *file_crs = file.crs;
+  const std::vector<io::Waypoint>& wps = file.waypoints;
   geometry::Aabb box;
   for (const auto& w : wps) box.Extend(w.position);
   v1::SceneStats stats;
@@ -186,7 +191,7 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
   out.format = format;
   switch (kind) {
     case storage::SceneKind::kWaypoints: {
-      ASSIGN_OR_RETURN(out.stats, WaypointStats(format, path));
+      ASSIGN_OR_RETURN(out.stats, WaypointStats(format, path, &out.file_crs));
       return out;
     }
     case storage::SceneKind::kPointCloud: {

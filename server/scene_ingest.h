@@ -13,8 +13,10 @@ struct IngestResult {
   v1::SceneStats stats;
   // The CRS the file itself states, as a PROJ definition: a LAS file's
   // WKT VLR text, else "EPSG:<code>" from its GeoTIFF keys; a CityJSON
-  // `referenceSystem` as "EPSG:<code>". Empty when the file states none
-  // (PLY, PCD, OBJ, waypoints, and files without a CRS record).
+  // `referenceSystem` as "EPSG:<code>"; a mission-format waypoint file
+  // (qgc-plan, mavlink-wpl, dji-wpml, litchi-csv) its WGS84 CRS
+  // (io::WaypointFile::crs). Empty when the file states none (PLY, PCD,
+  // OBJ, vantage CSV/GeoJSON waypoints, and files without a CRS record).
   std::string file_crs;
 };
 

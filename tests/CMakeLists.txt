@@ -52,7 +52,8 @@ vantage_test(core_test LABELS unit
     core/routing/ga_solver_test.cc
     core/routing/obstacle_avoidance_test.cc
     core/mission/mission_test.cc
-  LIBS vantage_core)
+    core/mission/formats_test.cc
+  LIBS vantage_core libzip::zip)
 
 vantage_test(pcl_test LABELS unit
   SOURCES core/pcl_adapter/pcl_adapter_test.cc core/pcl_adapter/pcl_io_test.cc

@@ -10,6 +10,11 @@
 #include "core/common/strings.h"
 #include "core/io/json_dom.h"
 #include "core/io/line_reader.h"
+#include "core/mission/formats/common.h"
+#include "core/mission/formats/dji_wpml.h"
+#include "core/mission/formats/litchi_csv.h"
+#include "core/mission/formats/mavlink_wpl.h"
+#include "core/mission/formats/qgc_plan.h"
 
 namespace vantage::io {
 
@@ -53,8 +58,14 @@ absl::StatusOr<WaypointFormat> ParseWaypointFormat(std::string_view name) {
   const std::string lower = ToLower(name);
   if (lower == "csv") return WaypointFormat::kCsv;
   if (lower == "geojson" || lower == "json") return WaypointFormat::kGeoJson;
+  if (lower == "qgc-plan") return WaypointFormat::kQgcPlan;
+  if (lower == "mavlink-wpl") return WaypointFormat::kMavlinkWpl;
+  if (lower == "dji-wpml") return WaypointFormat::kDjiWpml;
+  if (lower == "litchi-csv") return WaypointFormat::kLitchiCsv;
   return absl::InvalidArgumentError(
-      StrCat("unknown waypoint format '", name, "' (expected csv or geojson)"));
+      StrCat("unknown waypoint format '", name,
+             "' (expected csv, geojson, qgc-plan, mavlink-wpl, dji-wpml or "
+             "litchi-csv)"));
 }
 
 absl::StatusOr<std::vector<Waypoint>> ReadWaypointsCsv(std::istream& in) {
@@ -316,15 +327,78 @@ absl::StatusOr<std::vector<Waypoint>> ReadWaypointsGeoJson(std::istream& in) {
   }
 }
 
+namespace {
+
+// A mission file whole, refusing more than the readers' cap.
+absl::StatusOr<std::string> ReadCapped(std::istream& in) {
+  std::string text;
+  char block[64 * 1024];
+  while (in.read(block, sizeof(block)) || in.gcount() > 0) {
+    text.append(block, static_cast<size_t>(in.gcount()));
+    if (text.size() > mission::formats::kMaxMissionFileBytes) {
+      return absl::InvalidArgumentError(
+          StrCat("mission file larger than ",
+                 mission::formats::kMaxMissionFileBytes >> 20, " MiB"));
+    }
+  }
+  return text;
+}
+
+}  // namespace
+
+absl::StatusOr<WaypointFile> ReadWaypointsWithCrs(std::istream& in,
+                                                  WaypointFormat format) {
+  namespace mf = mission::formats;
+  WaypointFile out;
+  absl::StatusOr<mf::ImportedMission> imported;
+  switch (format) {
+    case WaypointFormat::kCsv: {
+      ASSIGN_OR_RETURN(out.waypoints, ReadWaypointsCsv(in));
+      return out;
+    }
+    case WaypointFormat::kGeoJson: {
+      ASSIGN_OR_RETURN(out.waypoints, ReadWaypointsGeoJson(in));
+      return out;
+    }
+    case WaypointFormat::kQgcPlan:
+    case WaypointFormat::kMavlinkWpl:
+    case WaypointFormat::kDjiWpml:
+    case WaypointFormat::kLitchiCsv:
+      break;
+  }
+  ASSIGN_OR_RETURN(const std::string text, ReadCapped(in));
+  switch (format) {
+    case WaypointFormat::kQgcPlan:
+      imported = mf::ReadQgcPlan(text);
+      break;
+    case WaypointFormat::kMavlinkWpl:
+      imported = mf::ReadMavlinkWpl(text);
+      break;
+    case WaypointFormat::kDjiWpml:
+      imported = mf::ReadDjiWpml(text);
+      break;
+    case WaypointFormat::kLitchiCsv:
+      imported = mf::ReadLitchiCsv(text);
+      break;
+    case WaypointFormat::kCsv:
+    case WaypointFormat::kGeoJson:
+      return absl::InternalError("unreachable waypoint format");
+  }
+  if (!imported.ok()) return imported.status();
+  return mf::ToSceneWaypoints(*imported);
+}
+
 absl::StatusOr<std::vector<Waypoint>> ReadWaypoints(std::istream& in,
                                                     WaypointFormat format) {
-  switch (format) {
-    case WaypointFormat::kCsv:
-      return ReadWaypointsCsv(in);
-    case WaypointFormat::kGeoJson:
-      return ReadWaypointsGeoJson(in);
-  }
-  return absl::InternalError("unreachable waypoint format");
+  ASSIGN_OR_RETURN(WaypointFile f, ReadWaypointsWithCrs(in, format));
+  return std::move(f.waypoints);
+}
+
+absl::StatusOr<WaypointFile> ReadWaypointsFileWithCrs(const std::string& path,
+                                                      WaypointFormat format) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(StrCat("cannot open ", path));
+  return ReadWaypointsWithCrs(in, format);
 }
 
 absl::StatusOr<std::vector<Waypoint>> ReadWaypointsFile(const std::string& path,

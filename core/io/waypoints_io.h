@@ -22,9 +22,31 @@ struct Waypoint {
   std::optional<double> gimbal_pitch_rad;
 };
 
-enum class WaypointFormat { kCsv, kGeoJson };
+// kCsv / kGeoJson: vantage's own, coordinates in the scene's declared CRS.
+// The ground-station mission formats (core/mission/formats/) give WGS84
+// waypoints: kQgcPlan (QGroundControl .plan), kMavlinkWpl (QGC WPL 110),
+// kDjiWpml (DJI WPML KMZ), kLitchiCsv (Litchi mission CSV).
+enum class WaypointFormat {
+  kCsv,
+  kGeoJson,
+  kQgcPlan,
+  kMavlinkWpl,
+  kDjiWpml,
+  kLitchiCsv
+};
 
-// "csv" or "geojson" (also "json"); InvalidArgument otherwise.
+// Waypoints and the CRS their file states (empty when it states none, as
+// vantage's CSV and GeoJSON: the scene's declared CRS applies). Mission
+// formats state WGS84: "EPSG:4326" (heights above home or ground),
+// "EPSG:4979" (ellipsoidal) or "EPSG:4326+5773" (EGM96 heights); position
+// is then (longitude, latitude, height), degrees and metres.
+struct WaypointFile {
+  std::vector<Waypoint> waypoints;
+  std::string crs;
+};
+
+// "csv", "geojson" (also "json"), "qgc-plan", "mavlink-wpl", "dji-wpml",
+// "litchi-csv"; InvalidArgument otherwise.
 absl::StatusOr<WaypointFormat> ParseWaypointFormat(std::string_view name);
 
 // Limits that keep a hostile file from exhausting memory.
@@ -47,6 +69,13 @@ absl::StatusOr<std::vector<Waypoint>> ReadWaypointsGeoJson(std::istream& in);
 
 absl::StatusOr<std::vector<Waypoint>> ReadWaypoints(std::istream& in,
                                                     WaypointFormat format);
+
+// ReadWaypoints plus the CRS the file states (see WaypointFile). Mission
+// formats are read whole, at most formats::kMaxMissionFileBytes (64 MiB).
+absl::StatusOr<WaypointFile> ReadWaypointsWithCrs(std::istream& in,
+                                                  WaypointFormat format);
+absl::StatusOr<WaypointFile> ReadWaypointsFileWithCrs(const std::string& path,
+                                                      WaypointFormat format);
 
 // Opens `path` and reads it; NotFound if it cannot be opened.
 absl::StatusOr<std::vector<Waypoint>> ReadWaypointsFile(const std::string& path,
