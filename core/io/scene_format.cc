@@ -12,6 +12,7 @@ bool EndsWith(std::string_view s, std::string_view suffix) {
 }
 
 std::string FromHead(std::string_view head) {
+  if (StripWhitespace(head).starts_with("QGC WPL")) return "mavlink-wpl";
   if (head.starts_with("LASF")) {
     // Bit 7 of the point data format id (byte 104) marks LAZ compression.
     if (head.size() > 104 && (static_cast<unsigned char>(head[104]) & 0x80))
@@ -50,7 +51,16 @@ absl::StatusOr<std::string> InferSceneFormat(std::string_view name,
   if (EndsWith(name, ".city.json")) return std::string("cityjson");
   if (EndsWith(name, ".city.jsonl") || EndsWith(name, ".jsonl"))
     return std::string("cityjsonseq");
-  if (EndsWith(name, ".csv")) return std::string("csv");
+  // Litchi's mission CSV by its header; vantage's own CSV otherwise.
+  if (EndsWith(name, ".csv")) {
+    return std::string(
+        StartsWithIgnoreCase(StripWhitespace(head), "latitude,longitude,")
+            ? "litchi-csv"
+            : "csv");
+  }
+  if (EndsWith(name, ".plan")) return std::string("qgc-plan");
+  if (EndsWith(name, ".waypoints")) return std::string("mavlink-wpl");
+  if (EndsWith(name, ".kmz")) return std::string("dji-wpml");
   if (EndsWith(name, ".geojson")) return std::string("geojson");
   if (EndsWith(name, ".laz")) return std::string("laz");
   if (EndsWith(name, ".las")) return std::string("las");

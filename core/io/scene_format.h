@@ -8,7 +8,10 @@
 namespace vantage::io {
 
 // The format of an uploaded scene file, lowercase: "csv", "geojson",
-// "cityjson", "cityjsonseq", "las", "laz", "obj", "ply", "pcd". Decided by
+// "cityjson", "cityjsonseq", "las", "laz", "obj", "ply", "pcd", and the
+// mission formats "qgc-plan" (.plan), "mavlink-wpl" (.waypoints or a
+// "QGC WPL" first line), "dji-wpml" (.kmz), "litchi-csv" (.csv with a
+// "latitude,longitude," header). Decided by
 // the file name's extension, then by `head` (the payload's first bytes).
 // InvalidArgument when neither tells.
 absl::StatusOr<std::string> InferSceneFormat(std::string_view file_name,

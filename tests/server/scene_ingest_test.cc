@@ -135,5 +135,39 @@ TEST(CheckDeclaredCrs, LasGeoKeys) {
   ExpectContradiction(Check("EPSG:28992", keys), "EPSG:28992", keys.file_crs);
 }
 
+// Mission files (issue 8) state WGS84; the reference of their heights
+// picks the 3D or compound variant. A projected declaration contradicts
+// them (degrees read as metres land far apart).
+TEST(CheckDeclaredCrs, MissionFormatsStateWgs84) {
+  struct Case {
+    const char* format;
+    const char* file;
+    const char* crs;
+  };
+  for (const Case& c :
+       {Case{"qgc-plan", "formats/qgc-plan/qgroundcontrol_sample.plan",
+             "EPSG:4326"},
+        Case{"mavlink-wpl", "formats/mavlink-wpl/mavsdk__mission_planner_sample.txt",
+             "EPSG:4326+5773"},
+        Case{"dji-wpml", "formats/dji-wpml/mapping3d.kmz", "EPSG:4979"},
+        Case{"litchi-csv", "formats/litchi-csv/waypoints.csv", "EPSG:4326"}}) {
+    SCOPED_TRACE(c.format);
+    auto r = IngestScene(storage::SceneKind::kWaypoints, c.format,
+                         SharedData(c.file), SharedData(c.file));
+    ASSERT_TRUE(r.ok()) << r.status();
+    EXPECT_EQ(r->file_crs, c.crs);
+    EXPECT_GT(r->stats.element_count(), 0);
+    EXPECT_OK(Check("EPSG:4326", *r));
+    EXPECT_OK(Check("EPSG:4979", *r));
+    ExpectContradiction(Check("EPSG:28992", *r), "EPSG:28992", "EPSG:4");
+  }
+  // vantage's own CSV states nothing.
+  EXPECT_EQ(Ingest(storage::SceneKind::kWaypoints,
+                   std::string(VANTAGE_SOURCE_DIR) +
+                       "/data/demo/delft_roof_waypoints.csv")
+                .file_crs,
+            "");
+}
+
 }  // namespace
 }  // namespace vantage::server

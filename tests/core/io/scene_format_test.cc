@@ -31,6 +31,17 @@ TEST(InferSceneFormat, SniffsTheHeadWithoutAnExtension) {
   EXPECT_EQ(*InferSceneFormat("upload", laz), "laz");
 }
 
+TEST(InferSceneFormat, MissionFormats) {
+  EXPECT_EQ(*InferSceneFormat("m.plan", "{\"fileType\": \"Plan\""),
+            "qgc-plan");
+  EXPECT_EQ(*InferSceneFormat("m.waypoints", ""), "mavlink-wpl");
+  EXPECT_EQ(*InferSceneFormat("m.txt", "QGC WPL 110\r\n0\t1"), "mavlink-wpl");
+  EXPECT_EQ(*InferSceneFormat("m.kmz", "PK\x03\x04"), "dji-wpml");
+  EXPECT_EQ(*InferSceneFormat("m.csv", "latitude,longitude,altitude(m),"),
+            "litchi-csv");
+  EXPECT_EQ(*InferSceneFormat("m.csv", "x,y,z\n"), "csv");
+}
+
 TEST(InferSceneFormat, FailsClearlyWhenNothingTells) {
   EXPECT_THAT(InferSceneFormat("blob", "\x01\x02garbage"),
               ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,

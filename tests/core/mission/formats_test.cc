@@ -1030,6 +1030,46 @@ TEST(MissionFormatsIo, FormatNamesAndCrs) {
   EXPECT_EQ(c->crs, "");
 }
 
+TEST(MissionFormatsCommon, SceneWaypointsAndHelpers) {
+  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kRelativeToHome), "EPSG:4326");
+  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAboveGround), "EPSG:4326");
+  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAmsl), "EPSG:4326+5773");
+  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kEllipsoidal), "EPSG:4979");
+  EXPECT_EQ(formats::HeightReferenceName(HeightReference::kAmsl), "amsl");
+  ImportedMission m;
+  EXPECT_FALSE(formats::ToSceneWaypoints(m).ok());  // no waypoint
+  m.height_reference = HeightReference::kEllipsoidal;
+  formats::ImportedWaypoint w;
+  w.latitude_deg = 52.5;
+  w.longitude_deg = 4.25;
+  w.height_m = 80;
+  w.heading_deg = 90;
+  w.gimbal_pitch_deg = -45;
+  m.waypoints.push_back(w);
+  auto s = formats::ToSceneWaypoints(m);
+  ASSERT_TRUE(s.ok()) << s.status();
+  EXPECT_EQ(s->crs, "EPSG:4979");
+  EXPECT_EQ(s->waypoints[0].position, Eigen::Vector3d(4.25, 52.5, 80));
+  EXPECT_NEAR(*s->waypoints[0].heading_rad, std::numbers::pi / 2, 1e-12);
+  EXPECT_NEAR(*s->waypoints[0].gimbal_pitch_rad, -std::numbers::pi / 4, 1e-12);
+  m.waypoints[0].gimbal_pitch_deg = -120;
+  EXPECT_FALSE(formats::ToSceneWaypoints(m).ok());
+
+  using formats::internal::HeadingDeg180;
+  using formats::internal::HeadingDeg360;
+  using formats::internal::Num;
+  EXPECT_EQ(Num(52.000123456789, 8), "52.00012346");
+  EXPECT_EQ(Num(30.0, 2), "30");
+  EXPECT_EQ(Num(-0.001, 2), "0");
+  EXPECT_EQ(Num(std::nan(""), 2), "NaN");
+  EXPECT_DOUBLE_EQ(HeadingDeg360(-90 * kDeg), 270);
+  EXPECT_DOUBLE_EQ(HeadingDeg360(359.999 * kDeg), 0);
+  EXPECT_NEAR(HeadingDeg180(270 * kDeg), -90, 1e-9);
+  EXPECT_NEAR(HeadingDeg180(180 * kDeg), 180, 1e-9);
+  EXPECT_EQ(formats::internal::SortieSuffix(1, 3), ".sortie2");
+  EXPECT_EQ(formats::internal::SortieSuffix(0, 1), "");
+}
+
 TEST(MissionFormatsBench, TwoThousandWaypointsUnderASecond) {
   const Mission m = MakeMission(2000);
   ExportOptions o;
