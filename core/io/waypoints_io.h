@@ -38,7 +38,7 @@ enum class WaypointFormat {
 // Waypoints and the CRS their file states (empty when it states none, as
 // vantage's CSV and GeoJSON: the scene's declared CRS applies). Mission
 // formats state WGS84: "EPSG:4326" (heights above home or ground),
-// "EPSG:4979" (ellipsoidal) or "EPSG:4326+5773" (EGM96 heights); position
+// "EPSG:4979" (ellipsoidal) or "EPSG:9707" (EGM96 heights); position
 // is then (longitude, latitude, height), degrees and metres.
 struct WaypointFile {
   std::vector<Waypoint> waypoints;

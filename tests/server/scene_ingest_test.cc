@@ -148,7 +148,7 @@ TEST(CheckDeclaredCrs, MissionFormatsStateWgs84) {
        {Case{"qgc-plan", "formats/qgc-plan/qgroundcontrol_sample.plan",
              "EPSG:4326"},
         Case{"mavlink-wpl", "formats/mavlink-wpl/mavsdk__mission_planner_sample.txt",
-             "EPSG:4326+5773"},
+             "EPSG:9707"},
         Case{"dji-wpml", "formats/dji-wpml/mapping3d.kmz", "EPSG:4979"},
         Case{"litchi-csv", "formats/litchi-csv/waypoints.csv", "EPSG:4326"}}) {
     SCOPED_TRACE(c.format);
@@ -159,7 +159,7 @@ TEST(CheckDeclaredCrs, MissionFormatsStateWgs84) {
     EXPECT_GT(r->stats.element_count(), 0);
     EXPECT_OK(Check("EPSG:4326", *r));
     EXPECT_OK(Check("EPSG:4979", *r));
-    ExpectContradiction(Check("EPSG:28992", *r), "EPSG:28992", "EPSG:4");
+    ExpectContradiction(Check("EPSG:28992", *r), "EPSG:28992", c.crs);
   }
   // vantage's own CSV states nothing.
   EXPECT_EQ(Ingest(storage::SceneKind::kWaypoints,

@@ -33,7 +33,7 @@ std::string_view SceneCrsFor(HeightReference ref) {
     case HeightReference::kEllipsoidal:
       return "EPSG:4979";
     case HeightReference::kAmsl:
-      return "EPSG:4326+5773";
+      return "EPSG:9707";
     case HeightReference::kRelativeToHome:
     case HeightReference::kAboveGround:
       break;

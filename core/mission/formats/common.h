@@ -35,7 +35,7 @@ std::string_view HeightReferenceName(HeightReference ref);
 
 // The scene CRS an imported file's waypoints are given in: WGS84 degrees,
 // x = longitude, y = latitude, z = height. EPSG:4979 for ellipsoidal
-// heights, EPSG:4326+5773 (EGM96 height) for AMSL, EPSG:4326 (no vertical
+// heights, EPSG:9707 (WGS 84 + EGM96 height) for AMSL, EPSG:4326 (no vertical
 // datum: heights relative to home or to the ground) otherwise.
 std::string_view SceneCrsFor(HeightReference ref);
 

@@ -625,7 +625,7 @@ TEST(MavlinkWplImport, RealFiles) {
       SharedData("mavlink-wpl/mavsdk__mission_planner_sample.txt"),
       io::WaypointFormat::kMavlinkWpl);
   ASSERT_TRUE(io.ok()) << io.status();
-  EXPECT_EQ(io->crs, "EPSG:4326+5773");
+  EXPECT_EQ(io->crs, "EPSG:9707");
 }
 
 TEST(MavlinkWplImport, Malformed) {
@@ -716,6 +716,9 @@ TEST(LitchiCsvImport, RealFileAndMalformed) {
   EXPECT_DOUBLE_EQ(*got->waypoints[0].heading_deg, 180.0);
   EXPECT_NEAR(got->waypoints[0].hold_s, 1.5, 1e-9);
   EXPECT_TRUE(got->waypoints[1].takes_photo);
+  // Truncated inside the last row: its field count is short.
+  const std::string real = ReadAll(SharedData("litchi-csv/waypoints.csv"));
+  EXPECT_FALSE(formats::ReadLitchiCsv(real.substr(0, real.size() - 12)).ok());
   auto io = io::ReadWaypointsFileWithCrs(SharedData("litchi-csv/waypoints.csv"),
                                          io::WaypointFormat::kLitchiCsv);
   ASSERT_TRUE(io.ok()) << io.status();
@@ -1033,7 +1036,7 @@ TEST(MissionFormatsIo, FormatNamesAndCrs) {
 TEST(MissionFormatsCommon, SceneWaypointsAndHelpers) {
   EXPECT_EQ(formats::SceneCrsFor(HeightReference::kRelativeToHome), "EPSG:4326");
   EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAboveGround), "EPSG:4326");
-  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAmsl), "EPSG:4326+5773");
+  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAmsl), "EPSG:9707");
   EXPECT_EQ(formats::SceneCrsFor(HeightReference::kEllipsoidal), "EPSG:4979");
   EXPECT_EQ(formats::HeightReferenceName(HeightReference::kAmsl), "amsl");
   ImportedMission m;
