@@ -60,7 +60,8 @@ absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format,
                                              const std::string& path,
                                              std::string* file_crs) {
   ASSIGN_OR_RETURN(const io::WaypointFormat f, io::ParseWaypointFormat(format));
-  ASSIGN_OR_RETURN(io::WaypointFile file, io::ReadWaypointsFileWithCrs(path, f));
+  ASSIGN_OR_RETURN(io::WaypointFile file,
+                   io::ReadWaypointsFileWithCrs(path, f));
   *file_crs = file.crs;
   const std::vector<io::Waypoint>& wps = file.waypoints;
   geometry::Aabb box;

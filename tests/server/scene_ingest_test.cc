@@ -147,7 +147,8 @@ TEST(CheckDeclaredCrs, MissionFormatsStateWgs84) {
   for (const Case& c :
        {Case{"qgc-plan", "formats/qgc-plan/qgroundcontrol_sample.plan",
              "EPSG:4326"},
-        Case{"mavlink-wpl", "formats/mavlink-wpl/mavsdk__mission_planner_sample.txt",
+        Case{"mavlink-wpl",
+             "formats/mavlink-wpl/mavsdk__mission_planner_sample.txt",
              "EPSG:9707"},
         Case{"dji-wpml", "formats/dji-wpml/mapping3d.kmz", "EPSG:4979"},
         Case{"litchi-csv", "formats/litchi-csv/waypoints.csv", "EPSG:4326"}}) {

@@ -138,10 +138,9 @@ absl::StatusOr<std::vector<SortieView>> Sorties(const Mission& mission,
   for (size_t i = 0; i < mission.waypoints.size(); ++i) {
     const MissionWaypoint& w = mission.waypoints[i];
     if (!w.geodetic) {
-      return absl::FailedPreconditionError(
-          StrCat(format, " needs WGS84 positions; waypoint ", i,
-                 " has none (scene CRS ", mission.crs,
-                 " is not georeferenced)"));
+      return absl::FailedPreconditionError(StrCat(
+          format, " needs WGS84 positions; waypoint ", i,
+          " has none (scene CRS ", mission.crs, " is not georeferenced)"));
     }
     if (out.empty() || out.back().sortie != w.sortie) {
       out.push_back(SortieView{.sortie = w.sortie});

@@ -120,8 +120,7 @@ struct ExportContext {
   std::optional<std::string> takeoff_ref;  // "lat,lon,ellipsoidal"
 };
 
-void MissionConfig(const ExportContext& c, bool is_template,
-                   std::string* out) {
+void MissionConfig(const ExportContext& c, bool is_template, std::string* out) {
   Open(out, 4, "wpml:missionConfig");
   Elem(out, 6, "flyToWaylineMode", "safely");
   Elem(out, 6, "finishAction", "goHome");
@@ -221,7 +220,8 @@ void Coordinates(const MissionWaypoint& w, std::string* out) {
   Open(out, 8, "Point");
   Open(out, 10, "coordinates");
   out->append(12, ' ');
-  out->append(StrCat(Num(LongitudeDeg(w), 8), ",", Num(LatitudeDeg(w), 8), "\n"));
+  out->append(
+      StrCat(Num(LongitudeDeg(w), 8), ",", Num(LatitudeDeg(w), 8), "\n"));
   Close(out, 10, "coordinates");
   Close(out, 8, "Point");
 }
@@ -294,10 +294,10 @@ std::string WaylinesWpml(const ExportContext& c) {
   }
   double hold = 0;
   for (const auto* w : wps) hold += w->hold_s;
-  const double duration = wps.back()->eta_s > wps.front()->eta_s
-                              ? wps.back()->eta_s - wps.front()->eta_s +
-                                    wps.back()->hold_s
-                              : distance / c.speed + hold;
+  const double duration =
+      wps.back()->eta_s > wps.front()->eta_s
+          ? wps.back()->eta_s - wps.front()->eta_s + wps.back()->hold_s
+          : distance / c.speed + hold;
   std::string out = Prologue();
   out.reserve(4096 + wps.size() * kPlacemarkBytes);
   MissionConfig(c, /*is_template=*/false, &out);
@@ -378,8 +378,8 @@ absl::StatusOr<std::string> Kmz(const std::string& template_kml,
     // libzip deflates at level 9 unless told; level 1 is several times
     // faster (the bench's 2,000-waypoint mission must export within a
     // second) and still shrinks the repetitive XML about twentyfold.
-    zip_set_file_compression(za, static_cast<zip_uint64_t>(idx),
-                             ZIP_CM_DEFLATE, 1);
+    zip_set_file_compression(za, static_cast<zip_uint64_t>(idx), ZIP_CM_DEFLATE,
+                             1);
   }
   if (zip_close(za) != 0) return fail("close");
   std::string out;
@@ -418,8 +418,8 @@ absl::StatusOr<std::vector<MissionFile>> ExportDjiWpml(
     c.mission = &mission;
     c.sortie = &sorties[s];
     c.plan = plan;
-    c.speed = mission.cruise_speed_m_s > 0 ? mission.cruise_speed_m_s
-                                           : kDefaultSpeed;
+    c.speed =
+        mission.cruise_speed_m_s > 0 ? mission.cruise_speed_m_s : kDefaultSpeed;
     double top = 0;
     for (size_t i = 0; i < sorties[s].waypoints.size(); ++i) {
       const MissionWaypoint& w = *sorties[s].waypoints[i];
@@ -436,9 +436,9 @@ absl::StatusOr<std::vector<MissionFile>> ExportDjiWpml(
     // that height were planned clear of the scene.
     c.rth_height = std::max(top, c.security_height);
     if (mission.home.heights.ellipsoidal_m) {
-      c.takeoff_ref = StrCat(Num(home.latitude_deg, 8), ",",
-                             Num(home.longitude_deg, 8), ",",
-                             Num(*mission.home.heights.ellipsoidal_m, 2));
+      c.takeoff_ref =
+          StrCat(Num(home.latitude_deg, 8), ",", Num(home.longitude_deg, 8),
+                 ",", Num(*mission.home.heights.ellipsoidal_m, 2));
     }
     ASSIGN_OR_RETURN(std::string kmz, Kmz(TemplateKml(c), WaylinesWpml(c)));
     MissionFile f;
@@ -567,7 +567,8 @@ class WaylinesParser {
   std::optional<double> Number(std::string_view what) {
     const std::optional<double> v = ParseFiniteDouble(text_);
     if (!v) {
-      Fail(StrCat(Where(), ": ", what, " '", EscapeForLog(StripWhitespace(text_), 40),
+      Fail(StrCat(Where(), ": ", what, " '",
+                  EscapeForLog(StripWhitespace(text_), 40),
                   "' is not a finite number"));
     }
     return v;
@@ -645,7 +646,8 @@ class WaylinesParser {
   void FinishPlacemark() {
     const PlacemarkState& p = placemark_;
     if (!folder_mode_) {
-      Fail(StrCat(Where(), ": Placemark before the Folder's executeHeightMode"));
+      Fail(
+          StrCat(Where(), ": Placemark before the Folder's executeHeightMode"));
       return;
     }
     const std::vector<std::string_view> c = Split(p.coordinates, ',');
@@ -728,8 +730,7 @@ absl::StatusOr<ImportedMission> ReadDjiWpml(std::string_view kmz) {
     const std::string msg = ZipErrorText(&err);
     zip_source_free(src);
     zip_error_fini(&err);
-    return absl::InvalidArgumentError(
-        StrCat("not a KMZ (zip) archive: ", msg));
+    return absl::InvalidArgumentError(StrCat("not a KMZ (zip) archive: ", msg));
   }
   zip_error_fini(&err);
   std::unique_ptr<zip_t, void (*)(zip_t*)> guard(za, zip_discard);
@@ -751,9 +752,9 @@ absl::StatusOr<ImportedMission> ReadDjiWpml(std::string_view kmz) {
     total += st.size;
     if (st.size > kMaxKmzUncompressedBytes ||
         total > kMaxKmzUncompressedBytes) {
-      return absl::InvalidArgumentError(StrCat(
-          "KMZ inflates to more than ", kMaxKmzUncompressedBytes >> 20,
-          " MiB (refused before inflating)"));
+      return absl::InvalidArgumentError(
+          StrCat("KMZ inflates to more than ", kMaxKmzUncompressedBytes >> 20,
+                 " MiB (refused before inflating)"));
     }
     const std::string_view name(st.name);
     if (waylines < 0 && (EqualsIgnoreCase(name, "wpmz/waylines.wpml") ||

@@ -30,9 +30,8 @@ std::string Header() {
   for (int a = 1; a <= kActions; ++a) {
     h += StrCat(",actiontype", a, ",actionparam", a);
   }
-  h +=
-      ",altitudemode,speed(m/s),poi_latitude,poi_longitude,poi_altitude(m),"
-      "poi_altitudemode,photo_timeinterval,photo_distinterval\n";
+  h += ",altitudemode,speed(m/s),poi_latitude,poi_longitude,poi_altitude(m),"
+       "poi_altitudemode,photo_timeinterval,photo_distinterval\n";
   return h;
 }
 
@@ -45,7 +44,8 @@ void AppendRow(const MissionWaypoint& w, double speed, std::string* out) {
       actions.emplace_back(kActionStay, Num(std::round(w.hold_s * 1000), 0));
     }
     for (const ActionType a : w.actions) {
-      if (a == ActionType::kTakePhoto) actions.emplace_back(kActionTakePhoto, "0");
+      if (a == ActionType::kTakePhoto)
+        actions.emplace_back(kActionTakePhoto, "0");
     }
   }
   out->append(StrCat(Num(LatitudeDeg(w), 8), ",", Num(LongitudeDeg(w), 8), ",",
@@ -149,10 +149,11 @@ absl::StatusOr<ImportedMission> ReadLitchiCsv(std::string_view text) {
       continue;
     }
     if (f.size() != ncols) {
-      return absl::InvalidArgumentError(StrCat(
-          "line ", line_no, ": ", f.size(), " fields, header has ", ncols));
+      return absl::InvalidArgumentError(StrCat("line ", line_no, ": ", f.size(),
+                                               " fields, header has ", ncols));
     }
-    auto number = [&](const std::string& name) -> absl::StatusOr<std::optional<double>> {
+    auto number =
+        [&](const std::string& name) -> absl::StatusOr<std::optional<double>> {
       const auto it = col.find(name);
       if (it == col.end()) return std::optional<double>();
       const std::optional<double> v = ParseFiniteDouble(f[it->second]);
@@ -197,7 +198,8 @@ absl::StatusOr<ImportedMission> ReadLitchiCsv(std::string_view text) {
     altitude_mode = am;
     ASSIGN_OR_RETURN(const auto gimbal_mode, number("gimbalmode"));
     ASSIGN_OR_RETURN(const auto gimbal_pitch, number("gimbalpitchangle"));
-    if (gimbal_mode && static_cast<int>(*gimbal_mode) == kGimbalModeInterpolate &&
+    if (gimbal_mode &&
+        static_cast<int>(*gimbal_mode) == kGimbalModeInterpolate &&
         gimbal_pitch) {
       w.gimbal_pitch_deg = *gimbal_pitch;
     }

@@ -47,8 +47,9 @@ absl::StatusOr<std::vector<std::vector<MavlinkItem>>> BuildMavlinkSorties(
     // p1 minimum pitch (fixed wing only), p4 yaw: the heading towards the
     // first waypoint, never NaN (a WPL file has no null).
     const double yaw =
-        s.takeoff != nullptr ? HeadingDeg360(s.takeoff->true_heading_rad)
-                             : HeadingDeg360(s.waypoints.front()->true_heading_rad);
+        s.takeoff != nullptr
+            ? HeadingDeg360(s.takeoff->true_heading_rad)
+            : HeadingDeg360(s.waypoints.front()->true_heading_rad);
     takeoff.params = {0,
                       0,
                       0,

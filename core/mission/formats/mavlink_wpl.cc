@@ -18,8 +18,7 @@ constexpr std::string_view kHeader = "QGC WPL 110";
 // Longest row accepted: 12 fields of a few dozen characters each.
 constexpr size_t kMaxLineBytes = 4096;
 
-void AppendRow(std::string* out, int seq, int current,
-               const MavlinkItem& it) {
+void AppendRow(std::string* out, int seq, int current, const MavlinkItem& it) {
   fmt::format_to(std::back_inserter(*out), "{}\t{}\t{}\t{}", seq, current,
                  it.frame, it.command);
   for (size_t k = 0; k < 7; ++k) {
@@ -83,7 +82,8 @@ std::optional<int64_t> Integer(std::string_view s) {
 // A number or NaN (QGC and MAVProxy write "nan" for unset params).
 std::optional<double> Param(std::string_view s) {
   s = StripWhitespace(s);
-  if (EqualsIgnoreCase(s, "nan")) return std::numeric_limits<double>::quiet_NaN();
+  if (EqualsIgnoreCase(s, "nan"))
+    return std::numeric_limits<double>::quiet_NaN();
   return ParseFiniteDouble(s);
 }
 
@@ -133,8 +133,8 @@ absl::StatusOr<ImportedMission> ReadMavlinkWpl(std::string_view text) {
     const auto frame = Integer(f[2]);
     const auto command = Integer(f[3]);
     const auto autocontinue = Integer(f[11]);
-    if (!seq || !current || !frame || !command || !autocontinue ||
-        *frame < 0 || *frame > 255 || *command < 0 || *command > 65535) {
+    if (!seq || !current || !frame || !command || !autocontinue || *frame < 0 ||
+        *frame > 255 || *command < 0 || *command > 65535) {
       return absl::InvalidArgumentError(
           StrCat("line ", line_no,
                  ": seq, current, frame, command and autocontinue must be "
@@ -171,7 +171,8 @@ absl::StatusOr<ImportedMission> ReadMavlinkWpl(std::string_view text) {
   }
   ASSIGN_OR_RETURN(ImportedMission m, ReadMavlinkItems(items, "WPL"));
   if (home) {
-    if (!std::isfinite(home->latitude_deg) || std::abs(home->latitude_deg) > 90 ||
+    if (!std::isfinite(home->latitude_deg) ||
+        std::abs(home->latitude_deg) > 90 ||
         !std::isfinite(home->longitude_deg) ||
         std::abs(home->longitude_deg) > 180 || !std::isfinite(home->height_m)) {
       return absl::InvalidArgumentError(

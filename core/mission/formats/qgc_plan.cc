@@ -60,10 +60,10 @@ absl::StatusOr<std::vector<MissionFile>> ExportQgcPlan(
                    BuildMavlinkSorties(mission, options, "qgc-plan"));
   ASSIGN_OR_RETURN(const HomeDeg home, HomeGeodetic(mission, "qgc-plan"));
   if (!mission.home.heights.amsl_m) {
-    return absl::FailedPreconditionError(StrCat(
-        "qgc-plan needs the home position's height above mean sea level "
-        "(plannedHomePosition); the mission has none: scene CRS ",
-        mission.crs, " states no vertical datum"));
+    return absl::FailedPreconditionError(
+        StrCat("qgc-plan needs the home position's height above mean sea level "
+               "(plannedHomePosition); the mission has none: scene CRS ",
+               mission.crs, " states no vertical datum"));
   }
   const double cruise = mission.cruise_speed_m_s > 0 ? mission.cruise_speed_m_s
                                                      : kQgcDefaultCruiseSpeed;
@@ -77,10 +77,9 @@ absl::StatusOr<std::vector<MissionFile>> ExportQgcPlan(
     }
     Json m = Json::object();
     m["version"] = 2;
-    m["firmwareType"] =
-        options.firmware == ExportOptions::Firmware::kArduPilot
-            ? kFirmwareArduPilot
-            : kFirmwarePx4;
+    m["firmwareType"] = options.firmware == ExportOptions::Firmware::kArduPilot
+                            ? kFirmwareArduPilot
+                            : kFirmwarePx4;
     m["vehicleType"] = kVehicleTypeQuadrotor;
     m["globalPlanAltitudeMode"] = kAltitudeModeRelative;
     m["cruiseSpeed"] = Round(cruise, 2);
@@ -180,32 +179,36 @@ absl::StatusOr<MavlinkItem> SimpleItem(const Json& j,
   const Json* coordinate = Member(j, "coordinate");
   if (params->size() == 7 && coordinate == nullptr) {
     for (size_t k = 0; k < 7; ++k) {
-      ASSIGN_OR_RETURN(it.params[k], ParamAt((*params)[k],
-                                             StrCat(where, ".params[", k, "]")));
+      ASSIGN_OR_RETURN(
+          it.params[k],
+          ParamAt((*params)[k], StrCat(where, ".params[", k, "]")));
     }
     return it;
   }
   // QGC's older layout: 4 params plus "coordinate": [lat, lon, alt].
   if (params->size() == 4 && coordinate != nullptr) {
     for (size_t k = 0; k < 4; ++k) {
-      ASSIGN_OR_RETURN(it.params[k], ParamAt((*params)[k],
-                                             StrCat(where, ".params[", k, "]")));
+      ASSIGN_OR_RETURN(
+          it.params[k],
+          ParamAt((*params)[k], StrCat(where, ".params[", k, "]")));
     }
     if (!coordinate->is_array() || coordinate->size() != 3) {
       return absl::InvalidArgumentError(
-          StrCat(where, ".coordinate: expected [latitude, longitude, "
-                        "altitude]"));
+          StrCat(where,
+                 ".coordinate: expected [latitude, longitude, "
+                 "altitude]"));
     }
     for (size_t k = 0; k < 3; ++k) {
-      ASSIGN_OR_RETURN(it.params[4 + k],
-                       ParamAt((*coordinate)[k],
-                               StrCat(where, ".coordinate[", k, "]")));
+      ASSIGN_OR_RETURN(
+          it.params[4 + k],
+          ParamAt((*coordinate)[k], StrCat(where, ".coordinate[", k, "]")));
     }
     return it;
   }
   return absl::InvalidArgumentError(
-      StrCat(where, ".params: expected 7 values (or 4 with \"coordinate\"), "
-                    "got ",
+      StrCat(where,
+             ".params: expected 7 values (or 4 with \"coordinate\"), "
+             "got ",
              params->size()));
 }
 
@@ -285,8 +288,7 @@ absl::StatusOr<ImportedMission> ReadQgcPlan(std::string_view text) {
   const Json* file_type = Member(doc, "fileType");
   if (file_type == nullptr || !file_type->is_string() ||
       file_type->get<std::string>() != "Plan") {
-    return absl::InvalidArgumentError(
-        ".plan: \"fileType\" must be \"Plan\"");
+    return absl::InvalidArgumentError(".plan: \"fileType\" must be \"Plan\"");
   }
   ASSIGN_OR_RETURN(const int64_t version, IntAt(doc, "version", "plan"));
   if (version != 1) {
@@ -301,9 +303,8 @@ absl::StatusOr<ImportedMission> ReadQgcPlan(std::string_view text) {
   ASSIGN_OR_RETURN(const int64_t mversion,
                    IntAt(*mission, "version", "mission"));
   if (mversion != 2) {
-    return absl::InvalidArgumentError(
-        StrCat("mission version ", mversion,
-               " is not supported (version 2 is read)"));
+    return absl::InvalidArgumentError(StrCat(
+        "mission version ", mversion, " is not supported (version 2 is read)"));
   }
   RETURN_IF_ERROR(CheckVersioned(doc, "geoFence", "the geofence"));
   RETURN_IF_ERROR(CheckVersioned(doc, "rallyPoints", "the rally points"));
@@ -347,8 +348,8 @@ absl::StatusOr<ImportedMission> ReadQgcPlan(std::string_view text) {
     double v[3];
     for (size_t k = 0; k < 3; ++k) {
       if (!(*home)[k].is_number()) {
-        return absl::InvalidArgumentError(StrCat(
-            "mission.plannedHomePosition[", k, "]: expected a number"));
+        return absl::InvalidArgumentError(
+            StrCat("mission.plannedHomePosition[", k, "]: expected a number"));
       }
       v[k] = (*home)[k].get<double>();
     }

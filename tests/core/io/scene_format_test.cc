@@ -32,8 +32,7 @@ TEST(InferSceneFormat, SniffsTheHeadWithoutAnExtension) {
 }
 
 TEST(InferSceneFormat, MissionFormats) {
-  EXPECT_EQ(*InferSceneFormat("m.plan", "{\"fileType\": \"Plan\""),
-            "qgc-plan");
+  EXPECT_EQ(*InferSceneFormat("m.plan", "{\"fileType\": \"Plan\""), "qgc-plan");
   EXPECT_EQ(*InferSceneFormat("m.waypoints", ""), "mavlink-wpl");
   EXPECT_EQ(*InferSceneFormat("m.txt", "QGC WPL 110\r\n0\t1"), "mavlink-wpl");
   EXPECT_EQ(*InferSceneFormat("m.kmz", "PK\x03\x04"), "dji-wpml");

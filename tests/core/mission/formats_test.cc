@@ -98,7 +98,8 @@ Mission MakeMission(int n, int sorties = 1) {
       if (k == 3) w.true_heading_rad = 359.999 * kDeg;
       if (k == 4) w.true_heading_rad = 180.0 * kDeg;
       w.heading_rad = w.true_heading_rad;
-      w.gimbal_pitch_rad = -(k * 13.37 - std::floor(k * 13.37 / 90) * 90) * kDeg;
+      w.gimbal_pitch_rad =
+          -(k * 13.37 - std::floor(k * 13.37 / 90) * 90) * kDeg;
       if (k == 2) w.gimbal_pitch_rad = -90 * kDeg;
       if (k == 5) w.gimbal_pitch_rad = 0;
       w.hold_s = k % 3 == 0 ? 1.5 : 0;
@@ -122,8 +123,7 @@ Mission MakeMission(int n, int sorties = 1) {
 std::vector<const MissionWaypoint*> Flown(const Mission& m, int sortie = -1) {
   std::vector<const MissionWaypoint*> out;
   for (const auto& w : m.waypoints) {
-    if ((w.role == WaypointRole::kSurvey ||
-         w.role == WaypointRole::kTransit) &&
+    if ((w.role == WaypointRole::kSurvey || w.role == WaypointRole::kTransit) &&
         (sortie < 0 || w.sortie == sortie)) {
       out.push_back(&w);
     }
@@ -235,7 +235,7 @@ TEST(QgcPlanExport, FieldByField) {
   EXPECT_DOUBLE_EQ(takeoff["params"][4].get<double>(), kHomeLat);
   EXPECT_DOUBLE_EQ(takeoff["params"][5].get<double>(), kHomeLon);
   EXPECT_DOUBLE_EQ(takeoff["params"][6].get<double>(), 30.12);  // first wp
-  EXPECT_DOUBLE_EQ(items[1]["params"][0].get<double>(), 1);  // ground speed
+  EXPECT_DOUBLE_EQ(items[1]["params"][0].get<double>(), 1);     // ground speed
   EXPECT_DOUBLE_EQ(items[1]["params"][1].get<double>(), 8.5);
 
   // The survey waypoint k = 3: gimbal, then the waypoint.
@@ -315,8 +315,8 @@ TEST(MissionFormats, RefuseLocalMissions) {
   Mission m = MakeMission(3);
   for (auto& w : m.waypoints) w.geodetic.reset();
   m.home.geodetic.reset();
-  for (auto* fn : {&ExportQgcPlan, &ExportMavlinkWpl, &ExportDjiWpml,
-                   &ExportLitchiCsv}) {
+  for (auto* fn :
+       {&ExportQgcPlan, &ExportMavlinkWpl, &ExportDjiWpml, &ExportLitchiCsv}) {
     auto r = fn(m, {});
     EXPECT_EQ(r.status().code(), absl::StatusCode::kFailedPrecondition);
     EXPECT_THAT(std::string(r.status().message()), HasSubstr("WGS84"));
@@ -325,10 +325,9 @@ TEST(MissionFormats, RefuseLocalMissions) {
 
 TEST(MissionFormats, RefuseEmptyMissions) {
   Mission m = MakeMission(0);
-  for (auto* fn : {&ExportQgcPlan, &ExportMavlinkWpl, &ExportDjiWpml,
-                   &ExportLitchiCsv}) {
-    EXPECT_EQ(fn(m, {}).status().code(),
-              absl::StatusCode::kFailedPrecondition);
+  for (auto* fn :
+       {&ExportQgcPlan, &ExportMavlinkWpl, &ExportDjiWpml, &ExportLitchiCsv}) {
+    EXPECT_EQ(fn(m, {}).status().code(), absl::StatusCode::kFailedPrecondition);
   }
 }
 
@@ -347,14 +346,13 @@ TEST(QgcPlanImport, RealFiles) {
     const char* file;
     size_t waypoints;
   };
-  for (const Case& c : {Case{"qgroundcontrol_sample.plan", 3},
-                        Case{"SectionTest.plan", 3},
-                        Case{"custom_ce_geofence_home_base.plan", 0},
-                        Case{"qgroundcontrol_sample_with_digicam_control.plan",
-                             0}}) {
+  for (const Case& c :
+       {Case{"qgroundcontrol_sample.plan", 3}, Case{"SectionTest.plan", 3},
+        Case{"custom_ce_geofence_home_base.plan", 0},
+        Case{"qgroundcontrol_sample_with_digicam_control.plan", 0}}) {
     SCOPED_TRACE(c.file);
-    auto got = formats::ReadQgcPlan(ReadAll(SharedData(
-        std::string("qgc-plan/") + c.file)));
+    auto got = formats::ReadQgcPlan(
+        ReadAll(SharedData(std::string("qgc-plan/") + c.file)));
     ASSERT_TRUE(got.ok()) << got.status();
     EXPECT_EQ(got->waypoints.size(), c.waypoints);
   }
@@ -370,7 +368,8 @@ TEST(QgcPlanImport, RealFiles) {
 
   // SectionTest: the 205 after waypoint 2 sets the pitch of waypoint 2
   // (no photo between) and of the one after.
-  auto section = formats::ReadQgcPlan(ReadAll(SharedData("qgc-plan/SectionTest.plan")));
+  auto section =
+      formats::ReadQgcPlan(ReadAll(SharedData("qgc-plan/SectionTest.plan")));
   ASSERT_TRUE(section.ok()) << section.status();
   EXPECT_FALSE(section->waypoints[0].gimbal_pitch_deg.has_value());
   EXPECT_TRUE(section->waypoints[1].gimbal_pitch_deg.has_value());
@@ -504,8 +503,9 @@ void FlipBits(const std::string& good, Reader read, int flips = 400) {
 }
 
 TEST(MissionFormatsHostile, BitFlips) {
-  FlipBits(ReadAll(SharedData("qgc-plan/qgroundcontrol_sample_with_survey.plan")),
-           formats::ReadQgcPlan);
+  FlipBits(
+      ReadAll(SharedData("qgc-plan/qgroundcontrol_sample_with_survey.plan")),
+      formats::ReadQgcPlan);
   FlipBits(ReadAll(SharedData("mavlink-wpl/qgc__MissionPlanner.waypoints.txt")),
            formats::ReadMavlinkWpl);
   FlipBits(ReadAll(SharedData("litchi-csv/waypoints.csv")),
@@ -611,13 +611,13 @@ TEST(MavlinkWplImport, RealFiles) {
   EXPECT_EQ(mavsdk->waypoints.size(), 2u);
 
   // Takeoff, aux commands (218, 93) and RTL: no viewpoint.
-  auto aux = formats::ReadMavlinkWpl(ReadAll(
-      SharedData("mavlink-wpl/ardupilot__AuxFunctionsInMission__aux_functions.txt")));
+  auto aux = formats::ReadMavlinkWpl(ReadAll(SharedData(
+      "mavlink-wpl/ardupilot__AuxFunctionsInMission__aux_functions.txt")));
   ASSERT_TRUE(aux.ok()) << aux.status();
   EXPECT_TRUE(aux->home.has_value());
   EXPECT_EQ(aux->waypoints.size(), 0u);
-  auto speed = formats::ReadMavlinkWpl(
-      ReadAll(SharedData("mavlink-wpl/ardupilot__DO_CHANGE_SPEED__mission.txt")));
+  auto speed = formats::ReadMavlinkWpl(ReadAll(
+      SharedData("mavlink-wpl/ardupilot__DO_CHANGE_SPEED__mission.txt")));
   ASSERT_TRUE(speed.ok()) << speed.status();
   EXPECT_TRUE(speed->home.has_value());
   EXPECT_GE(speed->waypoints.size(), 1u);
@@ -629,15 +629,17 @@ TEST(MavlinkWplImport, RealFiles) {
 }
 
 TEST(MavlinkWplImport, Malformed) {
-  const std::string good = "QGC WPL 110\n"
-                           "0\t1\t0\t16\t0\t0\t0\t0\t52.1\t4.3\t5\t1\n"
-                           "1\t0\t3\t16\t0\t0\t0\t0\t52.2\t4.4\t30\t1\n";
+  const std::string good =
+      "QGC WPL 110\n"
+      "0\t1\t0\t16\t0\t0\t0\t0\t52.1\t4.3\t5\t1\n"
+      "1\t0\t3\t16\t0\t0\t0\t0\t52.2\t4.4\t30\t1\n";
   ASSERT_TRUE(formats::ReadMavlinkWpl(good).ok());
   for (const std::string& bad :
        {std::string(""), std::string("QGC WPL 100\n"),
         std::string("QGC WPL 110\n1\t0\t3\t16\t0\t0\t0\t0\t52.2\t4.4\t30\n"),
         std::string("QGC WPL 110\n1\t0\tx\t16\t0\t0\t0\t0\t52.2\t4.4\t30\t1\n"),
-        std::string("QGC WPL 110\n1\t0\t3\t16\t0\t0\t0\t0\t52.2\t4.4\tinf\t1\n"),
+        std::string(
+            "QGC WPL 110\n1\t0\t3\t16\t0\t0\t0\t0\t52.2\t4.4\tinf\t1\n"),
         std::string("QGC WPL 110\n1\t0\t3\t16\t0\t0\t0\t0\t95\t4.4\t30\t1\n"),
         std::string("QGC WPL 110\n1\t0\t1\t16\t0\t0\t0\t0\t5\t4.4\t30\t1\n"),
         std::string("QGC WPL 110\n1\t0\t3\t16\t0\t0\t0\t0\t52.2\t4.4\t30\t1\n"
@@ -804,8 +806,8 @@ TEST(DjiWpmlExport, KmzStructure) {
           "<wpml:executeRCLostAction>goBack<", "<wpml:takeOffSecurityHeight>",
           "<wpml:globalTransitionalSpeed>8.5<", "<wpml:droneEnumValue>",
           "<wpml:payloadEnumValue>", "<wpml:actionActuatorFunc>gimbalRotate<",
-          "<wpml:actionActuatorFunc>takePhoto<",
-          "<wpml:waypointTurnMode>", "<wpml:index>5</wpml:index>"}) {
+          "<wpml:actionActuatorFunc>takePhoto<", "<wpml:waypointTurnMode>",
+          "<wpml:index>5</wpml:index>"}) {
       EXPECT_THAT(*x, HasSubstr(e));
     }
     EXPECT_THAT(*x, ::testing::Not(HasSubstr("<wpml:index>6</wpml:index>")));
@@ -817,11 +819,12 @@ TEST(DjiWpmlExport, KmzStructure) {
   // Element order of a Pilot 2 wayline Placemark.
   const size_t p = wl.find("<Placemark>");
   std::vector<size_t> at;
-  for (const char* e : {"<Point>", "<wpml:index>", "<wpml:executeHeight>",
-                        "<wpml:waypointSpeed>", "<wpml:waypointHeadingParam>",
-                        "<wpml:waypointTurnParam>", "<wpml:useStraightLine>",
-                        "<wpml:actionGroup>",
-                        "<wpml:waypointGimbalHeadingParam>", "<wpml:isRisky>"}) {
+  for (const char* e :
+       {"<Point>", "<wpml:index>", "<wpml:executeHeight>",
+        "<wpml:waypointSpeed>", "<wpml:waypointHeadingParam>",
+        "<wpml:waypointTurnParam>", "<wpml:useStraightLine>",
+        "<wpml:actionGroup>", "<wpml:waypointGimbalHeadingParam>",
+        "<wpml:isRisky>"}) {
     at.push_back(wl.find(e, p));
   }
   EXPECT_TRUE(std::is_sorted(at.begin(), at.end()));
@@ -894,7 +897,8 @@ TEST(DjiWpmlImport, RealFiles) {
         Case{"facade_slope_route.kmz", 0, HeightReference::kEllipsoidal},
         Case{"geometry_fine_route.kmz", 1937, HeightReference::kEllipsoidal}}) {
     SCOPED_TRACE(c.file);
-    const std::string kmz = ReadAll(SharedData(std::string("dji-wpml/") + c.file));
+    const std::string kmz =
+        ReadAll(SharedData(std::string("dji-wpml/") + c.file));
     auto got = formats::ReadDjiWpml(kmz);
     ASSERT_TRUE(got.ok()) << got.status();
     const auto entries = Unzip(kmz);
@@ -954,7 +958,8 @@ TEST(DjiWpmlImport, HostileArchives) {
               ::testing::AnyOf(HasSubstr("MiB"), HasSubstr("zip")));
   // Too many entries.
   std::vector<std::pair<std::string, std::string>> many;
-  for (int i = 0; i < 4100; ++i) many.emplace_back("f" + std::to_string(i), "x");
+  for (int i = 0; i < 4100; ++i)
+    many.emplace_back("f" + std::to_string(i), "x");
   auto m = formats::ReadDjiWpml(Zip(many));
   ASSERT_FALSE(m.ok());
   EXPECT_THAT(std::string(m.status().message()), HasSubstr("entries"));
@@ -992,10 +997,9 @@ TEST(DjiWpmlImport, HostileArchives) {
         << body;
   }
   EXPECT_TRUE(formats::ReadWaylinesWpml(
-                  head +
-                  "<Point><coordinates>1,2</coordinates></Point>"
-                  "<wpml:executeHeight>3</wpml:executeHeight>"
-                  "</Placemark></Folder></Document></kml>")
+                  head + "<Point><coordinates>1,2</coordinates></Point>"
+                         "<wpml:executeHeight>3</wpml:executeHeight>"
+                         "</Placemark></Folder></Document></kml>")
                   .ok());
 }
 
@@ -1019,9 +1023,10 @@ TEST(MissionFormatsIo, FormatNamesAndCrs) {
   auto wps = io::ReadWaypoints(in, io::WaypointFormat::kQgcPlan);
   ASSERT_TRUE(wps.ok()) << wps.status();
   ASSERT_EQ(wps->size(), 5u);
-  EXPECT_NEAR((*wps)[1].position.x(), Flown(m)[1]->geodetic->longitude_rad / kDeg,
-              1e-7);
-  EXPECT_NEAR(*(*wps)[1].heading_rad, Flown(m)[1]->true_heading_rad, 0.1 * kDeg);
+  EXPECT_NEAR((*wps)[1].position.x(),
+              Flown(m)[1]->geodetic->longitude_rad / kDeg, 1e-7);
+  EXPECT_NEAR(*(*wps)[1].heading_rad, Flown(m)[1]->true_heading_rad,
+              0.1 * kDeg);
   // A plan without positional items gives no scene.
   std::istringstream empty(
       ReadAll(SharedData("qgc-plan/custom_ce_geofence_home_base.plan")));
@@ -1034,7 +1039,8 @@ TEST(MissionFormatsIo, FormatNamesAndCrs) {
 }
 
 TEST(MissionFormatsCommon, SceneWaypointsAndHelpers) {
-  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kRelativeToHome), "EPSG:4326");
+  EXPECT_EQ(formats::SceneCrsFor(HeightReference::kRelativeToHome),
+            "EPSG:4326");
   EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAboveGround), "EPSG:4326");
   EXPECT_EQ(formats::SceneCrsFor(HeightReference::kAmsl), "EPSG:9707");
   EXPECT_EQ(formats::SceneCrsFor(HeightReference::kEllipsoidal), "EPSG:4979");
@@ -1077,8 +1083,8 @@ TEST(MissionFormatsBench, TwoThousandWaypointsUnderASecond) {
   const Mission m = MakeMission(2000);
   ExportOptions o;
   o.litchi_max_waypoints = 99;
-  for (auto* fn : {&ExportQgcPlan, &ExportMavlinkWpl, &ExportDjiWpml,
-                   &ExportLitchiCsv}) {
+  for (auto* fn :
+       {&ExportQgcPlan, &ExportMavlinkWpl, &ExportDjiWpml, &ExportLitchiCsv}) {
     const auto t0 = std::chrono::steady_clock::now();
     auto r = fn(m, o);
     const double s =
