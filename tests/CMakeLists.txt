@@ -62,7 +62,8 @@ vantage_test(core_test LABELS unit
     core/mission/mission_geo_test.cc
     core/io/kml_waypoints_test.cc
     core/mission/fleet_missions_test.cc
-  LIBS vantage_core)
+    core/mission/formats_test.cc
+  LIBS vantage_core libzip::zip)
 
 vantage_test(pcl_test LABELS unit
   SOURCES core/pcl_adapter/pcl_adapter_test.cc core/pcl_adapter/pcl_io_test.cc
