@@ -96,34 +96,53 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
   }
   const int m = rp.uav_count;
 
-  // Homes: the takeoff param, else below the first waypoint.
+  double transit_z = -kInf;
+  for (const auto& s : request.stops)
+    transit_z = std::max(transit_z, s.position.z());
+  // The climb column above a home must be clear of the inflated scene from
+  // above the inflated ground (the home itself is on the ground).
+  const auto climb_clear = [&](const Eigen::Vector3d& h) {
+    if (request.obstacles == nullptr) return true;
+    const Eigen::Vector3d base =
+        h + Eigen::Vector3d(0, 0, request.safety_distance_m + 1.0);
+    const Eigen::Vector3d top(h.x(), h.y(), transit_z);
+    return base.z() >= top.z() || request.obstacles->Clear(base, top);
+  };
+
+  // Homes: the takeoff param; else open ground near the first waypoint
+  // (the nearest ground position the scene gives whose climb column is
+  // clear), else below the first waypoint at z = 0 of the datum.
   std::vector<MissionHome> homes(static_cast<size_t>(m));
-  std::optional<std::optional<double>> first_ground;  // computed once
+  std::optional<MissionHome> found;  // computed once, shared
   for (int k = 0; k < m; ++k) {
     MissionHome& h = homes[static_cast<size_t>(k)];
     if (const Eigen::Vector3d* t = rp.TakeoffOf(k)) {
       h.position = *t;
       h.source = HomeSource::kTakeoffParam;
-    } else {
-      const Eigen::Vector3d& p0 = request.stops.front().position;
-      if (!first_ground) {
-        first_ground = request.ground_height
-                           ? request.ground_height(p0.x(), p0.y())
-                           : std::nullopt;
-      }
-      const std::optional<double> g = *first_ground;
-      h.position = Eigen::Vector3d(p0.x(), p0.y(), g.value_or(0.0));
-      h.source = g ? HomeSource::kFirstWaypointGround
-                   : HomeSource::kFirstWaypointDatum;
+      continue;
     }
+    if (!found) {
+      const Eigen::Vector3d& p0 = request.stops.front().position;
+      MissionHome f;
+      f.position = Eigen::Vector3d(p0.x(), p0.y(), 0.0);
+      f.source = HomeSource::kFirstWaypointDatum;
+      if (request.ground_near) {
+        for (const Eigen::Vector3d& g : request.ground_near(p0.x(), p0.y())) {
+          if (!g.allFinite() || !climb_clear(g)) continue;
+          f.position = g;
+          f.source = HomeSource::kFirstWaypointGround;
+          break;
+        }
+      }
+      found = f;
+    }
+    h = *found;
   }
 
   // Depots: distinct homes. A drone climbs vertically above its home to the
   // transit altitude (the highest stop) before flying there, and comes back
   // down the same column: the routing node of a depot is the top of that
   // climb, and the climb is folded into its legs.
-  double transit_z = -kInf;
-  for (const auto& s : request.stops) transit_z = std::max(transit_z, s.position.z());
   std::vector<Eigen::Vector3d> depot_home;
   std::vector<int> vehicle_depot;
   for (int k = 0; k < m; ++k) {
@@ -145,9 +164,12 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
         "no takeoff given and no scene gives the ground height: every drone "
         "takes off below the first waypoint at z = 0 of the vertical datum");
   } else if (homes[0].source == HomeSource::kFirstWaypointGround) {
+    const Eigen::Vector3d& p0 = request.stops.front().position;
     home_notes.push_back(StrCat(
-        "no takeoff given: every drone takes off on the ground beside the "
-        "first waypoint (z = ", homes[0].position.z(), " from the scene)"));
+        "no takeoff given: every drone takes off from open ground ",
+        std::lround((homes[0].position - p0).head<2>().norm()),
+        " m from the first waypoint, at ", Xyz(homes[0].position),
+        " (ground height from the scene)"));
   }
   std::vector<Eigen::Vector3d> depot_top;
   std::vector<double> climb_m;
@@ -156,19 +178,12 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
     depot_top.emplace_back(h.x(), h.y(), top);
     climb_m.push_back(top - h.z());
   }
-  if (request.obstacles != nullptr) {
-    for (int d = 0; d < depots; ++d) {
-      // The climb column must be free above the inflated ground (the home
-      // itself is on it).
-      const Eigen::Vector3d base =
-          depot_home[static_cast<size_t>(d)] + Eigen::Vector3d(0, 0, 1.0);
-      const Eigen::Vector3d& top = depot_top[static_cast<size_t>(d)];
-      if (climb_m[static_cast<size_t>(d)] > 1.0 &&
-          !request.obstacles->Clear(base, top)) {
-        return absl::FailedPreconditionError(StrCat(
-            "the climb above takeoff site ", d, " (", base.x(), ", ", base.y(),
-            ") is obstructed"));
-      }
+  for (int d = 0; d < depots; ++d) {
+    if (!climb_clear(depot_home[static_cast<size_t>(d)])) {
+      return absl::FailedPreconditionError(StrCat(
+          "the climb above takeoff site ", Xyz(depot_home[static_cast<size_t>(d)]),
+          " to ", transit_z, " m is obstructed by the scene (inflated by ",
+          request.safety_distance_m, " m)"));
     }
   }
 

@@ -62,9 +62,13 @@ struct FleetMissionRequest {
   // With obstacles: plan detours after routing with this planner instead of
   // pricing them into the solver's matrix (lazy FindDetour detours).
   LegPlanner post_leg_planner;
-  // Ground height below (x, y) in the planning CRS, for homes without a
-  // takeoff param; null or nullopt: z = 0 of the vertical datum.
-  std::function<std::optional<double>(double x, double y)> ground_height;
+  // Ground positions near (x, y), nearest first, for homes without a
+  // takeoff param (the first with a clear climb column is taken); null or
+  // none: below the first waypoint at z = 0 of the vertical datum.
+  std::function<std::vector<Eigen::Vector3d>(double x, double y)> ground_near;
+  // The safety distance the obstacle scene is inflated by: climb columns
+  // are tested from this high above a home.
+  double safety_distance_m = 0;
   // Planning CRS and its transformer to WGS84 (null for LOCAL scenes; not
   // owned).
   std::string crs;

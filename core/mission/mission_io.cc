@@ -9,6 +9,10 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/mission/formats/dji_wpml.h"
+#include "core/mission/formats/litchi_csv.h"
+#include "core/mission/formats/mavlink_wpl.h"
+#include "core/mission/formats/qgc_plan.h"
 
 namespace vantage::mission {
 
@@ -630,7 +634,6 @@ absl::StatusOr<std::string> MissionToKml(const Mission& m) {
 absl::StatusOr<std::vector<MissionFile>> ExportMission(
     const Mission& mission, MissionFormat format,
     const ExportOptions& options) {
-  (void)options;  // used by the core/mission/formats exporters
   const auto one = [&](std::string data) {
     return std::vector<MissionFile>{{"", std::string(MediaType(format)),
                                      std::string(FileExtension(format)),
@@ -649,15 +652,15 @@ absl::StatusOr<std::vector<MissionFile>> ExportMission(
       ASSIGN_OR_RETURN(std::string text, MissionToKml(mission));
       return one(std::move(text));
     }
-    // core/mission/formats/ (issue 8, merged by the lead): ExportQgcPlan,
-    // ExportMavlinkWpl, ExportDjiWpml, ExportLitchiCsv.
+    // The ground stations' formats: core/mission/formats/.
     case MissionFormat::kQgcPlan:
+      return ExportQgcPlan(mission, options);
     case MissionFormat::kMavlinkWpl:
+      return ExportMavlinkWpl(mission, options);
     case MissionFormat::kDjiWpml:
+      return ExportDjiWpml(mission, options);
     case MissionFormat::kLitchiCsv:
-      return absl::UnimplementedError(
-          StrCat("mission format ", MissionFormatName(format),
-                 " is not built into this server yet"));
+      return ExportLitchiCsv(mission, options);
   }
   return absl::InvalidArgumentError("unknown mission format");
 }

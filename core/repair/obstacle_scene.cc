@@ -9,27 +9,40 @@
 
 namespace vantage::repair {
 
-std::optional<double> ObstacleScene::GroundNear(double x, double y,
-                                                double radius_m) const {
+std::vector<Eigen::Vector3d> ObstacleScene::GroundNear(
+    double x, double y, double radius_m, size_t max_count) const {
   const HeightField& g = surface;
-  if (g.nx == 0 || g.ny == 0) return std::nullopt;
+  std::vector<Eigen::Vector3d> out;
+  if (g.nx == 0 || g.ny == 0 || !(radius_m >= 0)) return out;
   if (x < g.x0 || y < g.y0 || x > g.x0 + g.cell * g.nx ||
       y > g.y0 + g.cell * g.ny)
-    return std::nullopt;
+    return out;
   const Eigen::Vector2i c = g.CellOf(x, y);
   const int r = static_cast<int>(std::ceil(radius_m / g.cell));
   double low = std::numeric_limits<double>::infinity();
+  std::vector<Eigen::Vector3d> cells;
   for (int j = std::max(0, c.y() - r); j <= std::min(g.ny - 1, c.y() + r); ++j) {
     for (int i = std::max(0, c.x() - r); i <= std::min(g.nx - 1, c.x() + r);
          ++i) {
-      const double dx = (i - c.x()) * g.cell, dy = (j - c.y()) * g.cell;
-      if (dx * dx + dy * dy > radius_m * radius_m) continue;
       const double z = g.At(i, j);
-      if (std::isfinite(z)) low = std::min(low, z);
+      if (!std::isfinite(z)) continue;
+      const Eigen::Vector3d p(g.x0 + (i + 0.5) * g.cell,
+                              g.y0 + (j + 0.5) * g.cell, z);
+      if ((p.head<2>() - Eigen::Vector2d(x, y)).norm() > radius_m) continue;
+      low = std::min(low, z);
+      cells.push_back(p);
     }
   }
-  if (!std::isfinite(low)) return std::nullopt;
-  return low;
+  for (const auto& p : cells) {
+    if (p.z() <= low + 1.0) out.push_back(p);
+  }
+  const Eigen::Vector2d q(x, y);
+  std::sort(out.begin(), out.end(), [&](const auto& a, const auto& b) {
+    return (a.template head<2>() - q).squaredNorm() <
+           (b.template head<2>() - q).squaredNorm();
+  });
+  if (out.size() > max_count) out.resize(max_count);
+  return out;
 }
 
 absl::StatusOr<std::vector<Eigen::Vector3d>> SampleMeshSurface(

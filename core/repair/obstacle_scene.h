@@ -36,10 +36,13 @@ struct ObstacleScene {
   HeightField surface;
   int64_t inflated_triangles = 0;
 
-  // The lowest surface within `radius_m` of (x, y): the ground beside a
-  // building when (x, y) is above its roof. nullopt outside the raster.
-  std::optional<double> GroundNear(double x, double y,
-                                   double radius_m = 25.0) const;
+  // Ground positions within `radius_m` of (x, y), nearest first: cell
+  // centres within 1 m of the lowest surface there (the ground beside a
+  // building when (x, y) is above its roof), at most `max_count`. Empty
+  // outside the raster.
+  std::vector<Eigen::Vector3d> GroundNear(double x, double y,
+                                          double radius_m = 50.0,
+                                          size_t max_count = 256) const;
 };
 
 // How the raster's empty cells are filled.

@@ -306,25 +306,44 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
       return leg.points;
     };
   }
-  // Homes without a takeoff param: the ground beside the first viewpoint,
-  // the lowest LiDAR return within 25 m (ground-class returns when the
-  // cloud has them; noise never).
-  req.ground_height = [&](double x, double y) -> std::optional<double> {
-    constexpr double kR2 = 25.0 * 25.0;
+  // Homes without a takeoff param: open ground near the first viewpoint
+  // (the lowest LiDAR returns in 2 m cells within 50 m, ground class when
+  // the cloud has it, never noise; PlanFleetMissions takes the nearest with
+  // a clear climb column).
+  req.ground_near = [&](double x, double y) {
+    constexpr double kR = 50.0, kCell = 2.0;
+    constexpr int kN = static_cast<int>(2 * kR / kCell);
     bool has_ground = false;
     for (const uint8_t c : cloud.classification) has_ground |= c == 2;
-    std::optional<double> low;
+    std::vector<double> low(static_cast<size_t>(kN * kN),
+                            std::numeric_limits<double>::infinity());
+    std::vector<Eigen::Vector3d> at(low.size());
     for (size_t i = 0; i < cloud.points.size(); ++i) {
       const uint8_t c =
           i < cloud.classification.size() ? cloud.classification[i] : 0;
       if (IsNoiseClass(c) || (has_ground && c != 2)) continue;
       const Eigen::Vector3d& p = cloud.points[i];
-      const double dx = p.x() - x, dy = p.y() - y;
-      if (dx * dx + dy * dy > kR2) continue;
-      if (!low || p.z() < *low) low = p.z();
+      const int cx = static_cast<int>(std::floor((p.x() - x + kR) / kCell));
+      const int cy = static_cast<int>(std::floor((p.y() - y + kR) / kCell));
+      if (cx < 0 || cy < 0 || cx >= kN || cy >= kN) continue;
+      const size_t k = static_cast<size_t>(cy * kN + cx);
+      if (p.z() < low[k]) {
+        low[k] = p.z();
+        at[k] = p;
+      }
     }
-    return low;
+    double floor = std::numeric_limits<double>::infinity();
+    for (const double z : low) floor = std::min(floor, z);
+    std::vector<Eigen::Vector3d> out;
+    for (size_t k = 0; k < low.size(); ++k) {
+      if (low[k] <= floor + 1.0) out.push_back(at[k]);
+    }
+    std::sort(out.begin(), out.end(), [&](const auto& a, const auto& b) {
+      return std::hypot(a.x() - x, a.y() - y) < std::hypot(b.x() - x, b.y() - y);
+    });
+    return out;
   };
+  req.safety_distance_m = params.safety_distance_m;
   ASSIGN_OR_RETURN(const geo::PlanningFrame frame,
                    geo::PlanningFrameFor(crs, {}));
   if (frame.reprojected) {

@@ -22,6 +22,7 @@
 #include "core/detect/roi_clustering.h"
 #include "core/geometry/point_cloud.h"
 #include "core/io/cityjson_reader.h"
+#include "core/mission/fleet_missions.h"
 #include "core/mission/mission.h"
 #include "core/repair/scene_surface.h"
 #include "core/routing/obstacle_avoidance.h"

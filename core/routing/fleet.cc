@@ -1,5 +1,7 @@
 #include "core/routing/fleet.h"
 
+#include "core/routing/aco_solver.h"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -172,28 +174,25 @@ absl::StatusOr<TspSolution> GaGiantTour(const CostModel& view,
                                         const FleetOptions& options,
                                         const CancelToken& cancel,
                                         ProgressSink& progress) {
-  GaOptions ga;
+  GaOptions ga = options.ga;
   ga.seed = options.seed;
-  ga.time_budget_s = options.time_budget_s;
+  // Its own budget (ga_time_budget_s), within the solver's.
+  ga.time_budget_s = std::min(options.ga.time_budget_s, options.time_budget_s);
   if (options.max_iterations > 0) ga.max_generations = options.max_iterations;
   return SolveTspGa(view, ga, cancel, progress);
 }
 
-// Seed 003 sec. 3.3's ant colony. Its solver (core/routing/aco_solver.h,
-// SolveTspAco) is written in parallel with this file; this is the one place
-// to call it once both are merged.
+// Seed 003 sec. 3.3's ant colony (core/routing/aco_solver.h) with the
+// paper's parameters; max_iterations counts its iterations.
 absl::StatusOr<TspSolution> AcoGiantTour(const CostModel& view,
                                          const FleetOptions& options,
                                          const CancelToken& cancel,
                                          ProgressSink& progress) {
-  (void)view;
-  (void)options;
-  (void)cancel;
-  (void)progress;
-  return absl::UnimplementedError(
-      "fleet solver 'aco': the ant colony baseline (seed 003 sec. 3.3, "
-      "core/routing/aco_solver.h) is not built into this version yet; use "
-      "'default' or 'ga'");
+  TspOptions tsp;
+  tsp.seed = options.seed;
+  tsp.time_budget_s = options.time_budget_s;
+  tsp.max_iterations = options.max_iterations;
+  return SolveTspAco(view, AcoOptions{}, tsp, cancel, progress);
 }
 
 FleetPlan Finish(const Instance& in, const Solution& s, double initial,

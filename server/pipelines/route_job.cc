@@ -120,9 +120,10 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input,
                            " obstacle triangles, dilated by ",
                            options.safety_distance_m, " m"));
     req.obstacles = obstacles->inflated.get();
-    req.ground_height = [&obstacles](double x, double y) {
+    req.ground_near = [&obstacles](double x, double y) {
       return obstacles->GroundNear(x, y);
     };
+    req.safety_distance_m = options.safety_distance_m;
   }
   req.detour = options.detour;
   req.crs = frame.crs;

@@ -56,11 +56,21 @@ TEST(BuildObstacleScene, KeepsTheSafetyDistanceAndFindsTheGround) {
   // Beside it: 3 m off the wall blocked, 7 m off free (at 20 m height).
   EXPECT_FALSE(rc.Clear(Eigen::Vector3d(13, -20, 20), Eigen::Vector3d(13, 30, 20)));
   EXPECT_TRUE(rc.Clear(Eigen::Vector3d(17.5, -20, 20), Eigen::Vector3d(17.5, 30, 20)));
-  // The ground beside the roof, not the roof.
+  // The ground beside the roof, not the roof: nearest first, all on the
+  // ground, none inside the tower's plan.
   const auto g = scene->GroundNear(5, 5, 25);
-  ASSERT_TRUE(g.has_value());
-  EXPECT_NEAR(*g, 0.0, 1e-9);
-  EXPECT_FALSE(scene->GroundNear(1000, 1000).has_value());
+  ASSERT_FALSE(g.empty());
+  for (size_t i = 0; i < g.size(); ++i) {
+    EXPECT_NEAR(g[i].z(), 0.0, 1e-9);
+    EXPECT_FALSE(g[i].x() > 0 && g[i].x() < 10 && g[i].y() > 0 &&
+                 g[i].y() < 10);
+    if (i > 0) {
+      EXPECT_LE((g[i - 1].head<2>() - Eigen::Vector2d(5, 5)).norm(),
+                (g[i].head<2>() - Eigen::Vector2d(5, 5)).norm() + 1e-9);
+    }
+  }
+  EXPECT_LT((g[0].head<2>() - Eigen::Vector2d(5, 5)).norm(), 7.0);
+  EXPECT_TRUE(scene->GroundNear(1000, 1000).empty());
   EXPECT_EQ(
       BuildObstacleScene({}, GapFill::kLowest, p, cancel).status().code(),
       absl::StatusCode::kInvalidArgument);

@@ -98,20 +98,25 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   RepairParams params;
   params.surface.poisson_depth = 8;
   params.safety_distance_m = 5;
+  params.routing.max_iterations = 2000;  // reproducible, not the 5 s budget
   NullProgressSink sink;
   auto r = RunRepair(*model, cloud, "LOCAL", params, NeverCancelled(), sink);
   ASSERT_OK(r);
   EXPECT_EQ(r->detection.rois.size(), 2u);
   EXPECT_EQ(r->clusters.size(), 2u);
-  EXPECT_GE(r->avoidance.colliding_legs,
+  EXPECT_GE(r->fleet.colliding_legs,
             1);  // the straight legs cross the tower
-  EXPECT_EQ(r->avoidance.infeasible_legs, 0);
+  EXPECT_GE(r->fleet.obstacle_stats.detours, 1);
+  ASSERT_EQ(r->fleet.missions.size(), 1u);
   const Box grown{tower.lo - Eigen::Vector3d(3, 3, 0),
                   tower.hi + Eigen::Vector3d(3, 3, 3)};
-  const auto& w = r->mission.waypoints;
+  const auto& w = r->fleet.missions[0].waypoints;
   ASSERT_GT(w.size(), 4u);
-  for (size_t i = 0; i <= w.size(); ++i) {
-    if (i == 0 && !r->mission.closed) continue;
+  // Takeoff on open ground, landing there: every leg of the flight.
+  EXPECT_EQ(w.front().role, mission::WaypointRole::kTakeoff);
+  EXPECT_EQ(w.back().role, mission::WaypointRole::kReturn);
+  EXPECT_EQ(w.front().position, w.back().position);
+  for (size_t i = 1; i < w.size(); ++i) {
     const auto& a = w[(i + w.size() - 1) % w.size()].position;
     const auto& b = w[i % w.size()].position;
     EXPECT_FALSE(SegmentHitsBox(a, b, grown))
@@ -119,7 +124,7 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
         << " -> " << b.transpose() << " role "
         << static_cast<int>(w[i % w.size()].role);
   }
-  EXPECT_GT(r->flight_length_m, r->route_length_m);
+  EXPECT_NEAR(r->flight_length_m, r->fleet.total_length_m, 1e-9);
 
   // The same on the paper's Poisson surface.
   {
@@ -127,11 +132,9 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
     pp.surface.method = SurfaceParams::Method::kPoisson;
     auto q = RunRepair(*model, cloud, "LOCAL", pp, NeverCancelled(), sink);
     ASSERT_OK(q);
-    EXPECT_GE(q->avoidance.colliding_legs, 1);
-    EXPECT_EQ(q->avoidance.infeasible_legs, 0);
-    const auto& qw = q->mission.waypoints;
-    for (size_t i = 0; i <= qw.size(); ++i) {
-      if (i == 0 && !q->mission.closed) continue;
+    EXPECT_GE(q->fleet.colliding_legs, 1);
+    const auto& qw = q->fleet.missions[0].waypoints;
+    for (size_t i = 1; i < qw.size(); ++i) {
       EXPECT_FALSE(SegmentHitsBox(qw[(i + qw.size() - 1) % qw.size()].position,
                                   qw[i % qw.size()].position, grown))
           << "Poisson-surface leg into waypoint " << i % qw.size();
@@ -143,10 +146,9 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   params.ompl_time_budget_s = 1.0;
   auto o = RunRepair(*model, cloud, "LOCAL", params, NeverCancelled(), sink);
   ASSERT_OK(o);
-  EXPECT_EQ(o->avoidance.infeasible_legs, 0);
-  const auto& ow = o->mission.waypoints;
-  for (size_t i = 0; i <= ow.size(); ++i) {
-    if (i == 0 && !o->mission.closed) continue;
+  EXPECT_GE(o->fleet.colliding_legs, 1);
+  const auto& ow = o->fleet.missions[0].waypoints;
+  for (size_t i = 1; i < ow.size(); ++i) {
     EXPECT_FALSE(SegmentHitsBox(ow[(i + ow.size() - 1) % ow.size()].position,
                                 ow[i % ow.size()].position, grown))
         << "OMPL leg into waypoint " << i % ow.size();

@@ -460,7 +460,7 @@ TEST(SolveFleet, UsesTheTimeBudget) {
   EXPECT_LT(plan->solve_time_s, 2.0);
 }
 
-TEST(SolveFleet, GaBaselineGivesAValidPlanAndAcoIsNotThereYet) {
+TEST(SolveFleet, GaAndAcoBaselinesGiveValidPlans) {
   EuclideanCost cost(Points(31, 16));
   FleetProblem p = Problem(cost, 3, FleetObjective::kMinMax, 250.0);
   FleetOptions o = Iterations(300);
@@ -469,8 +469,10 @@ TEST(SolveFleet, GaBaselineGivesAValidPlanAndAcoIsNotThereYet) {
   ASSERT_OK(plan);
   CheckPlan(p, *plan);
   o.solver = FleetSolver::kAco;
-  EXPECT_THAT(Solve(p, o),
-              StatusIs(absl::StatusCode::kUnimplemented, HasSubstr("aco")));
+  o.max_iterations = 20;
+  auto aco = Solve(p, o);
+  ASSERT_OK(aco);
+  CheckPlan(p, *aco);
 }
 
 TEST(SolveFleet, RejectsMalformedProblems) {
