@@ -51,8 +51,8 @@ inline constexpr uint64_t kMaxKmzUncompressedBytes = 64ull * 1024 * 1024;
 // gimbalRotate (pitch enabled) or orientedShoot action, photos from
 // takePhoto / orientedShoot, hold from hover. A DOCTYPE is refused (no
 // entity expansion). InvalidArgument for a broken zip or XML, missing
-// elements, mixed height modes; ResourceExhausted-like refusals
-// (InvalidArgument) beyond the limits above.
+// elements, mixed height modes, and beyond the limits above (checked before
+// inflating).
 absl::StatusOr<ImportedMission> ReadDjiWpml(std::string_view kmz_bytes);
 
 // The XML part alone (a waylines.wpml document).
