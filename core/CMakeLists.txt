@@ -48,6 +48,7 @@ add_library(vantage_core STATIC
   mission/formats/mavlink_wpl.cc
   mission/formats/dji_wpml.cc
   mission/formats/litchi_csv.cc
+  mission/formats/import.cc
 )
 target_include_directories(vantage_core PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_core PRIVATE ${VANTAGE_WARNINGS})

@@ -17,6 +17,7 @@
 #include "core/io/obj_reader.h"
 #include "core/io/scene_format.h"
 #include "core/io/waypoints_io.h"
+#include "core/mission/formats/import.h"
 #include "core/pcl_adapter/pcl_io.h"
 #include "server/convert.h"
 
@@ -61,7 +62,7 @@ absl::StatusOr<v1::SceneStats> WaypointStats(const std::string& format,
                                              std::string* file_crs) {
   ASSIGN_OR_RETURN(const io::WaypointFormat f, io::ParseWaypointFormat(format));
   ASSIGN_OR_RETURN(io::WaypointFile file,
-                   io::ReadWaypointsFileWithCrs(path, f));
+                   mission::formats::ReadSceneWaypointsFile(path, f));
   *file_crs = file.crs;
   const std::vector<io::Waypoint>& wps = file.waypoints;
   geometry::Aabb box;

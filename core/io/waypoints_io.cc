@@ -10,11 +10,6 @@
 #include "core/common/strings.h"
 #include "core/io/json_dom.h"
 #include "core/io/line_reader.h"
-#include "core/mission/formats/common.h"
-#include "core/mission/formats/dji_wpml.h"
-#include "core/mission/formats/litchi_csv.h"
-#include "core/mission/formats/mavlink_wpl.h"
-#include "core/mission/formats/qgc_plan.h"
 
 namespace vantage::io {
 
@@ -327,30 +322,9 @@ absl::StatusOr<std::vector<Waypoint>> ReadWaypointsGeoJson(std::istream& in) {
   }
 }
 
-namespace {
-
-// A mission file whole, refusing more than the readers' cap.
-absl::StatusOr<std::string> ReadCapped(std::istream& in) {
-  std::string text;
-  char block[64 * 1024];
-  while (in.read(block, sizeof(block)) || in.gcount() > 0) {
-    text.append(block, static_cast<size_t>(in.gcount()));
-    if (text.size() > mission::formats::kMaxMissionFileBytes) {
-      return absl::InvalidArgumentError(
-          StrCat("mission file larger than ",
-                 mission::formats::kMaxMissionFileBytes >> 20, " MiB"));
-    }
-  }
-  return text;
-}
-
-}  // namespace
-
 absl::StatusOr<WaypointFile> ReadWaypointsWithCrs(std::istream& in,
                                                   WaypointFormat format) {
-  namespace mf = mission::formats;
   WaypointFile out;
-  absl::StatusOr<mf::ImportedMission> imported;
   switch (format) {
     case WaypointFormat::kCsv: {
       ASSIGN_OR_RETURN(out.waypoints, ReadWaypointsCsv(in));
@@ -366,26 +340,10 @@ absl::StatusOr<WaypointFile> ReadWaypointsWithCrs(std::istream& in,
     case WaypointFormat::kLitchiCsv:
       break;
   }
-  ASSIGN_OR_RETURN(const std::string text, ReadCapped(in));
-  switch (format) {
-    case WaypointFormat::kQgcPlan:
-      imported = mf::ReadQgcPlan(text);
-      break;
-    case WaypointFormat::kMavlinkWpl:
-      imported = mf::ReadMavlinkWpl(text);
-      break;
-    case WaypointFormat::kDjiWpml:
-      imported = mf::ReadDjiWpml(text);
-      break;
-    case WaypointFormat::kLitchiCsv:
-      imported = mf::ReadLitchiCsv(text);
-      break;
-    case WaypointFormat::kCsv:
-    case WaypointFormat::kGeoJson:
-      return absl::InternalError("unreachable waypoint format");
-  }
-  if (!imported.ok()) return imported.status();
-  return mf::ToSceneWaypoints(*imported);
+  // The mission readers sit in a higher layer (core/mission/formats).
+  return absl::InvalidArgumentError(
+      "mission-format waypoints are read by "
+      "mission::formats::ReadSceneWaypoints, not core/io");
 }
 
 absl::StatusOr<std::vector<Waypoint>> ReadWaypoints(std::istream& in,

@@ -67,11 +67,15 @@ absl::StatusOr<std::vector<Waypoint>> ReadWaypointsCsv(std::istream& in);
 // The legacy "crs" member is ignored: the scene's declared CRS applies.
 absl::StatusOr<std::vector<Waypoint>> ReadWaypointsGeoJson(std::istream& in);
 
+// kCsv and kGeoJson (see ReadWaypointsWithCrs for the others).
 absl::StatusOr<std::vector<Waypoint>> ReadWaypoints(std::istream& in,
                                                     WaypointFormat format);
 
-// ReadWaypoints plus the CRS the file states (see WaypointFile). Mission
-// formats are read whole, at most formats::kMaxMissionFileBytes (64 MiB).
+// ReadWaypoints plus the CRS the file states (see WaypointFile). core/io
+// reads kCsv and kGeoJson only; the mission formats are InvalidArgument
+// here: their readers are a layer up, and
+// mission::formats::ReadSceneWaypoints (core/mission/formats/import.h)
+// reads every WaypointFormat.
 absl::StatusOr<WaypointFile> ReadWaypointsWithCrs(std::istream& in,
                                                   WaypointFormat format);
 absl::StatusOr<WaypointFile> ReadWaypointsFileWithCrs(const std::string& path,

@@ -4,6 +4,7 @@
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "core/io/waypoints_io.h"
+#include "core/mission/formats/import.h"
 #include "core/mission/mission.h"
 #include "core/mission/mission_io.h"
 #include "core/routing/route_planner.h"
@@ -21,8 +22,11 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input,
   const storage::SceneRecord& scene = input.scenes[0];
   ASSIGN_OR_RETURN(const io::WaypointFormat format,
                    io::ParseWaypointFormat(scene.format));
-  ASSIGN_OR_RETURN(const std::vector<io::Waypoint> waypoints,
-                   io::ReadWaypointsFile(input.payload_paths[0], format));
+  // Every waypoint format, mission files (qgc-plan, ...) included.
+  ASSIGN_OR_RETURN(
+      io::WaypointFile file,
+      mission::formats::ReadSceneWaypointsFile(input.payload_paths[0], format));
+  const std::vector<io::Waypoint> waypoints = std::move(file.waypoints);
   progress.Report("load", 1.0, StrCat(waypoints.size(), " waypoints"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 

@@ -18,6 +18,7 @@
 #include "core/io/waypoints_io.h"
 #include "core/mission/formats/common.h"
 #include "core/mission/formats/dji_wpml.h"
+#include "core/mission/formats/import.h"
 #include "core/mission/formats/litchi_csv.h"
 #include "core/mission/formats/mavlink_wpl.h"
 #include "core/mission/formats/qgc_plan.h"
@@ -381,7 +382,7 @@ TEST(QgcPlanImport, RealFiles) {
   EXPECT_EQ(survey->waypoints.size(), 8u);  // the 16s of its Items
   EXPECT_NEAR(survey->waypoints[0].latitude_deg, 47.397705960554916, 1e-12);
 
-  auto io = io::ReadWaypointsFileWithCrs(
+  auto io = formats::ReadSceneWaypointsFile(
       SharedData("qgc-plan/qgroundcontrol_sample_with_survey.plan"),
       io::WaypointFormat::kQgcPlan);
   ASSERT_TRUE(io.ok()) << io.status();
@@ -621,7 +622,7 @@ TEST(MavlinkWplImport, RealFiles) {
   ASSERT_TRUE(speed.ok()) << speed.status();
   EXPECT_TRUE(speed->home.has_value());
   EXPECT_GE(speed->waypoints.size(), 1u);
-  auto io = io::ReadWaypointsFileWithCrs(
+  auto io = formats::ReadSceneWaypointsFile(
       SharedData("mavlink-wpl/mavsdk__mission_planner_sample.txt"),
       io::WaypointFormat::kMavlinkWpl);
   ASSERT_TRUE(io.ok()) << io.status();
@@ -721,8 +722,8 @@ TEST(LitchiCsvImport, RealFileAndMalformed) {
   // Truncated inside the last row: its field count is short.
   const std::string real = ReadAll(SharedData("litchi-csv/waypoints.csv"));
   EXPECT_FALSE(formats::ReadLitchiCsv(real.substr(0, real.size() - 12)).ok());
-  auto io = io::ReadWaypointsFileWithCrs(SharedData("litchi-csv/waypoints.csv"),
-                                         io::WaypointFormat::kLitchiCsv);
+  auto io = formats::ReadSceneWaypointsFile(
+      SharedData("litchi-csv/waypoints.csv"), io::WaypointFormat::kLitchiCsv);
   ASSERT_TRUE(io.ok()) << io.status();
   EXPECT_EQ(io->crs, "EPSG:4326");
 
@@ -929,8 +930,8 @@ TEST(DjiWpmlImport, RealFiles) {
   auto wp = formats::ReadDjiWpml(ReadAll(SharedData("dji-wpml/waypoint.kmz")));
   ASSERT_TRUE(wp.ok());
   EXPECT_NEAR(*wp->waypoints[0].gimbal_pitch_deg, -81.443, 1e-9);
-  auto io = io::ReadWaypointsFileWithCrs(SharedData("dji-wpml/mapping3d.kmz"),
-                                         io::WaypointFormat::kDjiWpml);
+  auto io = formats::ReadSceneWaypointsFile(
+      SharedData("dji-wpml/mapping3d.kmz"), io::WaypointFormat::kDjiWpml);
   ASSERT_TRUE(io.ok()) << io.status();
   EXPECT_EQ(io->crs, "EPSG:4979");
 }
@@ -1020,20 +1021,24 @@ TEST(MissionFormatsIo, FormatNamesAndCrs) {
   auto plan = ExportQgcPlan(m, {});
   ASSERT_TRUE(plan.ok());
   std::istringstream in((*plan)[0].data);
-  auto wps = io::ReadWaypoints(in, io::WaypointFormat::kQgcPlan);
+  auto wps = formats::ReadSceneWaypoints(in, io::WaypointFormat::kQgcPlan);
   ASSERT_TRUE(wps.ok()) << wps.status();
-  ASSERT_EQ(wps->size(), 5u);
-  EXPECT_NEAR((*wps)[1].position.x(),
+  ASSERT_EQ(wps->waypoints.size(), 5u);
+  EXPECT_NEAR(wps->waypoints[1].position.x(),
               Flown(m)[1]->geodetic->longitude_rad / kDeg, 1e-7);
-  EXPECT_NEAR(*(*wps)[1].heading_rad, Flown(m)[1]->true_heading_rad,
+  EXPECT_NEAR(*wps->waypoints[1].heading_rad, Flown(m)[1]->true_heading_rad,
               0.1 * kDeg);
   // A plan without positional items gives no scene.
   std::istringstream empty(
       ReadAll(SharedData("qgc-plan/custom_ce_geofence_home_base.plan")));
-  EXPECT_FALSE(io::ReadWaypoints(empty, io::WaypointFormat::kQgcPlan).ok());
+  EXPECT_FALSE(
+      formats::ReadSceneWaypoints(empty, io::WaypointFormat::kQgcPlan).ok());
+  // core/io itself reads only its own formats (layering).
+  std::istringstream plan_in((*plan)[0].data);
+  EXPECT_FALSE(io::ReadWaypoints(plan_in, io::WaypointFormat::kQgcPlan).ok());
   // vantage's own formats state no CRS.
   std::istringstream csv("x,y,z\n1,2,3\n");
-  auto c = io::ReadWaypointsWithCrs(csv, io::WaypointFormat::kCsv);
+  auto c = formats::ReadSceneWaypoints(csv, io::WaypointFormat::kCsv);
   ASSERT_TRUE(c.ok());
   EXPECT_EQ(c->crs, "");
 }
