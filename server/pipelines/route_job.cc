@@ -10,6 +10,7 @@
 #include "core/io/obj_reader.h"
 #include "core/io/waypoints_io.h"
 #include "core/mission/fleet_missions.h"
+#include "core/mission/formats/import.h"
 #include "core/mission/mission_io.h"
 #include "core/pcl_adapter/pcl_io.h"
 #include "core/repair/obstacle_scene.h"
@@ -67,9 +68,11 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input,
   const storage::SceneRecord& scene = input.scenes[kWaypointsRole];
   ASSIGN_OR_RETURN(const io::WaypointFormat format,
                    io::ParseWaypointFormat(scene.format));
+  // Every waypoint format, mission files (qgc-plan, ...) included.
   ASSIGN_OR_RETURN(
-      const std::vector<io::Waypoint> waypoints,
-      io::ReadWaypointsFile(input.payload_paths[kWaypointsRole], format));
+      io::WaypointFile file,
+      mission::formats::ReadSceneWaypointsFile(input.payload_paths[kWaypointsRole], format));
+  const std::vector<io::Waypoint> waypoints = std::move(file.waypoints);
   progress.Report("load", 1.0, StrCat(waypoints.size(), " waypoints"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
 
