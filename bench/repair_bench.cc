@@ -142,8 +142,7 @@ void Report(const char* name, size_t buildings, size_t points,
   Clearance c;
   c.min_m = std::numeric_limits<double>::infinity();
   for (const auto& m : r.fleet.missions) {
-    const Clearance one =
-        FlightClearance(m, cloud, p.safety_distance_m, 50.0);
+    const Clearance one = FlightClearance(m, cloud, p.safety_distance_m, 50.0);
     c.legs += one.legs;
     c.legs_below += one.legs_below;
     c.min_m = std::min(c.min_m, one.min_m);

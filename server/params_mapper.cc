@@ -157,10 +157,11 @@ const FieldDescriptor* ProtoParamsReader::Repeated(std::string_view name,
       message_.GetDescriptor()->FindFieldByName(std::string(name));
   if (f == nullptr || !f->is_repeated() || f->cpp_type() != cpp_type) {
     if (status_.ok()) {
-      status_ = absl::InternalError(
-          StrCat(message_.GetDescriptor()->full_name(), " has no repeated ",
-                 what, " '", name, "' for the list the parameter table "
-                 "declares"));
+      status_ =
+          absl::InternalError(StrCat(message_.GetDescriptor()->full_name(),
+                                     " has no repeated ", what, " '", name,
+                                     "' for the list the parameter table "
+                                     "declares"));
     }
     return nullptr;
   }
@@ -185,8 +186,8 @@ void ProtoParamsReader::Vec3List(std::string_view name,
   if (n == 0) return;
   std::vector<Eigen::Vector3d> out;
   for (int i = 0; i < n; ++i) {
-    const auto* v =
-        dynamic_cast<const v1::Vec3*>(&refl->GetRepeatedMessage(message_, f, i));
+    const auto* v = dynamic_cast<const v1::Vec3*>(
+        &refl->GetRepeatedMessage(message_, f, i));
     if (v == nullptr) {
       if (status_.ok())
         status_ = absl::InternalError(

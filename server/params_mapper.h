@@ -10,9 +10,9 @@
 // Eigen::Vector3d, repeated int32 <-> a class list (std::vector<uint8_t>;
 // empty keeps the default, values must be 0-255), repeated Vec3 <->
 // std::vector<Eigen::Vector3d> and repeated double <-> std::vector<double>
-// (empty keeps the default; at most kMaxListParam entries), and enums by name: proto
-// value FOO_BAR_LOCAL of enum FooBar is choice "local"; 0 (FOO_BAR_UNSPECIFIED)
-// keeps the default.
+// (empty keeps the default; at most kMaxListParam entries), and enums by name:
+// proto value FOO_BAR_LOCAL of enum FooBar is choice "local"; 0
+// (FOO_BAR_UNSPECIFIED) keeps the default.
 
 #include <google/protobuf/message.h>
 

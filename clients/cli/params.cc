@@ -4,11 +4,11 @@
 
 #include <algorithm>
 #include <array>
-#include <optional>
 #include <cctype>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 namespace vantage::cli {
@@ -250,8 +250,7 @@ absl::Status SetList(const Json& raw, const std::string& key,
         // {x, y, z} (also from dotted keys): named fields, typed errors.
         const std::string prefix =
             items.size() == 1 ? key + "." : fmt::format("{}[{}].", key, i);
-        if (auto st = FillMessage(items[i], prefix, point); !st.ok())
-          return st;
+        if (auto st = FillMessage(items[i], prefix, point); !st.ok()) return st;
         continue;
       }
       const auto v = Vec3From(items[i]);

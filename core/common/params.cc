@@ -224,8 +224,7 @@ void ValidateVisitor::Vec3List(std::string_view name,
 }
 
 void ValidateVisitor::DoubleList(std::string_view name,
-                                 std::vector<double>& value,
-                                 const Spec& spec) {
+                                 std::vector<double>& value, const Spec& spec) {
   for (size_t i = 0; i < value.size(); ++i)
     Number(StrCat(name, "[", i, "]"), value[i] / spec.scale, spec);
 }
@@ -237,8 +236,7 @@ void DescribeVisitor::Vec3List(std::string_view name,
 }
 
 void DescribeVisitor::DoubleList(std::string_view name,
-                                 std::vector<double>& value,
-                                 const Spec& spec) {
+                                 std::vector<double>& value, const Spec& spec) {
   ParamInfo& p = Add(name, ParamType::kDoubleList, spec);
   for (const double d : value) p.default_doubles.push_back(d / spec.scale);
 }

@@ -74,8 +74,8 @@ struct ParamInfo {
   double min = -std::numeric_limits<double>::infinity();
   double max = std::numeric_limits<double>::infinity();
   bool min_exclusive = false;
-  std::vector<std::string> choices;  // enums, in API spelling ("local")
-  std::vector<int> default_list;     // class lists
+  std::vector<std::string> choices;     // enums, in API spelling ("local")
+  std::vector<int> default_list;        // class lists
   std::vector<double> default_doubles;  // double lists (API units)
   std::string help;
   // The default as text, e.g. "0.02", "true", "local", "none", "1,6".

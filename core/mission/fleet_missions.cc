@@ -8,12 +8,16 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/routing/tsp_solver.h"
 
 namespace vantage::mission {
 
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
+// Nearest neighbours per node whose legs are priced around obstacles before
+// the first solve.
+constexpr int kCandidateLegs = 10;
 
 // base(i, j) + (extra_i + extra_j) / 2: a per-node cost (the climb from a
 // takeoff site to transit altitude and back) folded into the legs as
@@ -25,8 +29,8 @@ class FoldedCost final : public routing::CostModel {
   int size() const override { return base_.size(); }
   double Cost(int i, int j) const override {
     if (i == j) return 0.0;
-    return base_.Cost(i, j) +
-           0.5 * (extra_[static_cast<size_t>(i)] + extra_[static_cast<size_t>(j)]);
+    return base_.Cost(i, j) + 0.5 * (extra_[static_cast<size_t>(i)] +
+                                     extra_[static_cast<size_t>(j)]);
   }
 
  private:
@@ -165,11 +169,11 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
         "takes off below the first waypoint at z = 0 of the vertical datum");
   } else if (homes[0].source == HomeSource::kFirstWaypointGround) {
     const Eigen::Vector3d& p0 = request.stops.front().position;
-    home_notes.push_back(StrCat(
-        "no takeoff given: every drone takes off from open ground ",
-        std::lround((homes[0].position - p0).head<2>().norm()),
-        " m from the first waypoint, at ", Xyz(homes[0].position),
-        " (ground height from the scene)"));
+    home_notes.push_back(
+        StrCat("no takeoff given: every drone takes off from open ground ",
+               std::lround((homes[0].position - p0).head<2>().norm()),
+               " m from the first waypoint, at ", Xyz(homes[0].position),
+               " (ground height from the scene)"));
   }
   std::vector<Eigen::Vector3d> depot_top;
   std::vector<double> climb_m;
@@ -180,10 +184,11 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
   }
   for (int d = 0; d < depots; ++d) {
     if (!climb_clear(depot_home[static_cast<size_t>(d)])) {
-      return absl::FailedPreconditionError(StrCat(
-          "the climb above takeoff site ", Xyz(depot_home[static_cast<size_t>(d)]),
-          " to ", transit_z, " m is obstructed by the scene (inflated by ",
-          request.safety_distance_m, " m)"));
+      return absl::FailedPreconditionError(
+          StrCat("the climb above takeoff site ",
+                 Xyz(depot_home[static_cast<size_t>(d)]), " to ", transit_z,
+                 " m is obstructed by the scene (inflated by ",
+                 request.safety_distance_m, " m)"));
     }
   }
 
@@ -195,9 +200,9 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
     fs.position = depot_top[static_cast<size_t>(d)];
     // Up and down the climb column once per sortie.
     const double climb_s =
-        2.0 * routing::StraightLegProfile(
-                  depot_home[static_cast<size_t>(d)],
-                  depot_top[static_cast<size_t>(d)], 0.0, request.flight)
+        2.0 * routing::StraightLegProfile(depot_home[static_cast<size_t>(d)],
+                                          depot_top[static_cast<size_t>(d)],
+                                          0.0, request.flight)
                   .duration_s;
     fs.service_s = climb_s;
     flight_stops.push_back(fs);
@@ -213,8 +218,8 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
     flight_stops.push_back(fs);
   }
 
-  progress.Report("route", 0.0, StrCat(request.stops.size(), " waypoints, ",
-                                       m, " drone(s)"));
+  progress.Report("route", 0.0,
+                  StrCat(request.stops.size(), " waypoints, ", m, " drone(s)"));
   // Lazy obstacle-aware legs. The solver works on dense matrices of lower
   // bounds (straight flight times and lengths, a scene query for none of
   // them); the legs a plan flies are then priced exactly (detour length
@@ -224,9 +229,9 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
   // range limits hold for what is flown, and only the legs of the plans
   // were ever detoured (a small fraction of the n^2).
   const routing::EuclideanCost straight(nodes);
-  ASSIGN_OR_RETURN(const routing::FlightTimeCost straight_time,
-                   routing::FlightTimeCost::Create(flight_stops,
-                                                   request.flight));
+  ASSIGN_OR_RETURN(
+      const routing::FlightTimeCost straight_time,
+      routing::FlightTimeCost::Create(flight_stops, request.flight));
   std::vector<double> extra(nodes.size(), 0.0);
   for (int d = 0; d < depots; ++d)
     extra[static_cast<size_t>(d)] = 2.0 * climb_m[static_cast<size_t>(d)];
@@ -236,9 +241,8 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
   if (request.obstacles != nullptr && !request.post_leg_planner) {
     routing::ObstacleCostOptions oo;
     oo.detour = request.detour;
-    ASSIGN_OR_RETURN(obstacle_cost,
-                     routing::ObstacleAwareCost::Create(
-                         nodes, *request.obstacles, oo, cancel));
+    ASSIGN_OR_RETURN(obstacle_cost, routing::ObstacleAwareCost::Create(
+                                        nodes, *request.obstacles, oo, cancel));
     ASSIGN_OR_RETURN(routing::FlightTimeCost t,
                      routing::FlightTimeCost::Create(
                          flight_stops, request.flight, obstacle_cost.get()));
@@ -272,7 +276,53 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
       m > 1 &&
       (request.deconfliction.mode == routing::DeconflictionMode::kAltitude ||
        request.deconfliction.mode == routing::DeconflictionMode::kCombined);
-  constexpr int kMaxRounds = 12;
+  // Prices leg a-b exactly; true when its exact cost exceeds its bound.
+  const auto price = [&](int a, int b) {
+    if (time_cost.Exact(a, b)) return false;
+    // An infeasible leg gets its penalty (finite, never worth flying), so
+    // the next round routes around it.
+    const double len = obstacle_cost->Cost(a, b);
+    if (obstacle_cost->LegOutcome(a, b) == routing::DetourOutcome::kClear) {
+      // Straight and clear: the bound is exact.
+      time_cost.Set(a, b, straight_time.Cost(a, b));
+      range_cost.Set(a, b, straight_range.Cost(a, b));
+      return false;
+    }
+    const double t = detour_time->Cost(a, b);
+    time_cost.Set(a, b, t);
+    range_cost.Set(a, b,
+                   len + 0.5 * (extra[static_cast<size_t>(a)] +
+                                extra[static_cast<size_t>(b)]));
+    return t > straight_time.Cost(a, b) + 1e-9;
+  };
+  std::vector<std::vector<int>> near;
+  if (obstacle_cost) {
+    // The candidate legs first: every node's nearest neighbours, the legs
+    // a good route is made of (one ray each; detours only where blocked).
+    near = routing::NearestNeighbourLists(straight, kCandidateLegs);
+    for (int a = 0; a < static_cast<int>(near.size()); ++a) {
+      if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+      for (const int b : near[static_cast<size_t>(a)]) price(a, b);
+    }
+  }
+  // A flown leg found blocked: the legs between the two ends'
+  // neighbourhoods cross the same obstacle, so they are priced with it
+  // (the solver would otherwise try them one round at a time).
+  const auto price_corridor = [&](int a, int b) {
+    std::vector<int> na = near[static_cast<size_t>(a)];
+    std::vector<int> nb = near[static_cast<size_t>(b)];
+    na.push_back(a);
+    nb.push_back(b);
+    for (const int x : na) {
+      for (const int y : nb) {
+        if (x != y) price(x, y);
+      }
+    }
+  };
+  const int n_nodes = static_cast<int>(nodes.size());
+  constexpr int kMaxRounds = 30;
+  constexpr int kFullPricingRound = 6;
+  constexpr int kMaxFullPricing = 3000;
   for (int round = 0;; ++round) {
     out.solver_rounds = round + 1;
     ASSIGN_OR_RETURN(out.plan,
@@ -290,17 +340,10 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
           seq.push_back(v.depot);
         for (size_t i = 1; i < seq.size(); ++i) {
           const int a = seq[i - 1], b = seq[i];
-          if (time_cost.Exact(a, b)) continue;
-          // An infeasible leg gets its penalty (finite, never worth flying),
-          // so the next round routes around it.
-          const double len = obstacle_cost->Cost(a, b);
-          const double t = detour_time->Cost(a, b);
-          raised += t > straight_time.Cost(a, b) + 1e-9;
-          time_cost.Set(a, b, t);
-          range_cost.Set(
-              a, b,
-              len + 0.5 * (extra[static_cast<size_t>(a)] +
-                           extra[static_cast<size_t>(b)]));
+          if (price(a, b)) {
+            ++raised;
+            price_corridor(a, b);
+          }
         }
       }
     }
@@ -328,18 +371,31 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
       }
       break;
     }
+    if (round + 1 == kFullPricingRound && n_nodes <= kMaxFullPricing) {
+      // Still changing: price every leg once (bounded n), so the next round
+      // solves on exact costs and is the last.
+      progress.Report("route", 0.5,
+                      StrCat("pricing all ", n_nodes, " x ", n_nodes, " legs"));
+      for (int a = 0; a < n_nodes; ++a) {
+        if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+        for (int b = a + 1; b < n_nodes; ++b) price(a, b);
+      }
+    }
     if (round + 1 == kMaxRounds) {
-      return absl::FailedPreconditionError(StrCat(
-          "the routes kept changing while legs were priced around the "
-          "obstacle scene (", kMaxRounds, " rounds); raise time_budget_s or "
-          "give a takeoff clear of buildings"));
+      return absl::FailedPreconditionError(
+          StrCat("the routes kept changing while legs were priced around the "
+                 "obstacle scene (",
+                 kMaxRounds,
+                 " rounds); raise time_budget_s or "
+                 "give a takeoff clear of buildings"));
     }
     // Later rounds start from scratch on the updated matrix; they need less
     // time than the first (most legs keep their bounds).
     fo.time_budget_s = std::max(0.05, rp.time_budget_s / 4);
     progress.Report("route", 0.5,
-                    StrCat(raised, " flown leg(s) detoured around the scene: "
-                                   "routing again (round ",
+                    StrCat(raised,
+                           " flown leg(s) detoured around the scene: "
+                           "routing again (round ",
                            round + 2, ")"));
   }
   if (obstacle_cost) out.obstacle_stats = obstacle_cost->stats();
@@ -401,8 +457,7 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
       };
       for (const int node : so.stops) {
         RETURN_IF_ERROR(fly_to(node));
-        const FleetStop& st =
-            request.stops[static_cast<size_t>(node - depots)];
+        const FleetStop& st = request.stops[static_cast<size_t>(node - depots)];
         MissionWaypoint& w = add(WaypointRole::kSurvey, st.position, s);
         w.source_index = st.source_index;
         w.gimbal_pitch_rad =
@@ -494,8 +549,8 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
           "an altitude-layer transit would cross the obstacle scene: "
           "deconflicted by holding instead");
       dp.mode = routing::DeconflictionMode::kHold;
-      ASSIGN_OR_RETURN(dr, routing::Deconflict(sequences, request.flight, dp,
-                                               cancel));
+      ASSIGN_OR_RETURN(
+          dr, routing::Deconflict(sequences, request.flight, dp, cancel));
     }
   }
   out.separated = dr.outcome != routing::DeconflictionOutcome::kUnresolved &&
@@ -515,17 +570,16 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
     out.min_separation_before_m =
         std::min(out.min_separation_before_m, p.before.distance_m);
   }
-  progress.Report("deconflict", 1.0,
-                  m > 1 ? StrCat("minimum separation ", out.min_separation_m,
-                                 " m (", out.min_separation_before_m,
-                                 " m before)")
-                        : std::string("one drone"));
+  progress.Report(
+      "deconflict", 1.0,
+      m > 1 ? StrCat("minimum separation ", out.min_separation_m, " m (",
+                     out.min_separation_before_m, " m before)")
+            : std::string("one drone"));
 
   // The missions fly the deconflicted trajectories: their timing, holds and
   // any layer transits the deconfliction inserted.
   for (int k = 0; k < m; ++k) {
-    const routing::TimedTrajectory& t =
-        dr.trajectories[static_cast<size_t>(k)];
+    const routing::TimedTrajectory& t = dr.trajectories[static_cast<size_t>(k)];
     Mission& mission = out.missions[static_cast<size_t>(k)];
     std::vector<MissionWaypoint> flown;
     size_t next = 0;
@@ -542,7 +596,8 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
         w.position = tp.position;
         w.sortie = sortie;
         w.heading_rad = flown.empty() ? 0.0 : flown.back().heading_rad;
-        w.true_heading_rad = flown.empty() ? 0.0 : flown.back().true_heading_rad;
+        w.true_heading_rad =
+            flown.empty() ? 0.0 : flown.back().true_heading_rad;
         w.geodetic.reset();
       } else {
         continue;  // a drone on the ground has no waypoints
@@ -564,9 +619,9 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
       mission.home.source = source;
       double len = 0;
       for (size_t i = 1; i < mission.waypoints.size(); ++i)
-        len += (mission.waypoints[i].position -
-                mission.waypoints[i - 1].position)
-                   .norm();
+        len +=
+            (mission.waypoints[i].position - mission.waypoints[i - 1].position)
+                .norm();
       mission.length_m = len;
       out.drones[static_cast<size_t>(k)].length_m = len;
     } else {

@@ -36,7 +36,7 @@ namespace vantage::mission {
 // A point to fly to.
 struct FleetStop {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // planning CRS, m
-  std::optional<double> heading_rad;       // grid north, clockwise
+  std::optional<double> heading_rad;                   // grid north, clockwise
   std::optional<double> gimbal_pitch_rad;  // 0 horizontal, -pi/2 down
   bool photo = true;
   // Index in the caller's list (a scene's waypoints, a job's viewpoints).
@@ -82,8 +82,8 @@ struct FleetMissionRequest {
 
 struct PairSeparation {
   int other_uav = 0;
-  double min_distance_m = 0;       // after deconfliction
-  double at_time_s = 0;            // when the minimum occurs
+  double min_distance_m = 0;  // after deconfliction
+  double at_time_s = 0;       // when the minimum occurs
   double before_deconfliction_m = 0;
 };
 

@@ -9,8 +9,9 @@
 
 namespace vantage::repair {
 
-std::vector<Eigen::Vector3d> ObstacleScene::GroundNear(
-    double x, double y, double radius_m, size_t max_count) const {
+std::vector<Eigen::Vector3d> ObstacleScene::GroundNear(double x, double y,
+                                                       double radius_m,
+                                                       size_t max_count) const {
   const HeightField& g = surface;
   std::vector<Eigen::Vector3d> out;
   if (g.nx == 0 || g.ny == 0 || !(radius_m >= 0)) return out;
@@ -21,7 +22,8 @@ std::vector<Eigen::Vector3d> ObstacleScene::GroundNear(
   const int r = static_cast<int>(std::ceil(radius_m / g.cell));
   double low = std::numeric_limits<double>::infinity();
   std::vector<Eigen::Vector3d> cells;
-  for (int j = std::max(0, c.y() - r); j <= std::min(g.ny - 1, c.y() + r); ++j) {
+  for (int j = std::max(0, c.y() - r); j <= std::min(g.ny - 1, c.y() + r);
+       ++j) {
     for (int i = std::max(0, c.x() - r); i <= std::min(g.nx - 1, c.x() + r);
          ++i) {
       const double z = g.At(i, j);
@@ -60,11 +62,12 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> SampleMeshSurface(
     if (!std::isfinite(steps))
       return absl::InvalidArgumentError("mesh has a non-finite vertex");
     const int n = std::max(1, static_cast<int>(std::min(steps, 1e6)));
-    const size_t add = static_cast<size_t>(n + 1) * static_cast<size_t>(n + 2) / 2;
+    const size_t add =
+        static_cast<size_t>(n + 1) * static_cast<size_t>(n + 2) / 2;
     if (out.size() + add > max_points)
       return absl::InvalidArgumentError(
-          StrCat("the mesh needs more than ", max_points,
-                 " raster samples at ", spacing_m, " m"));
+          StrCat("the mesh needs more than ", max_points, " raster samples at ",
+                 spacing_m, " m"));
     for (int i = 0; i <= n; ++i) {
       for (int j = 0; i + j <= n; ++j) {
         const double u = static_cast<double>(i) / n;
@@ -85,10 +88,9 @@ absl::StatusOr<ObstacleScene> BuildObstacleScene(
     return absl::InvalidArgumentError(
         "obstacle raster cell must be > 0 and safety distance >= 0");
   // Pad by the safety distance (and a cell) so the whole dilation fits.
-  ASSIGN_OR_RETURN(
-      HeightField grid,
-      EmptyGrid(points, params.cell_m,
-                params.safety_distance_m + 2.0 * params.cell_m));
+  ASSIGN_OR_RETURN(HeightField grid,
+                   EmptyGrid(points, params.cell_m,
+                             params.safety_distance_m + 2.0 * params.cell_m));
   RETURN_IF_ERROR(RasterizeMax(points, {}, grid, cancel));
   if (fill == GapFill::kHighest) {
     RETURN_IF_ERROR(FillEmpty(grid, FillRule::kMax, cancel));

@@ -293,8 +293,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     ompl_planner::OmplParams op;
     op.time_budget_s = params.ompl_time_budget_s;
     op.seed = params.routing.seed;
-    req.post_leg_planner =
-        [&, op](const Eigen::Vector3d& a, const Eigen::Vector3d& b)
+    req.post_leg_planner = [&, op](const Eigen::Vector3d& a,
+                                   const Eigen::Vector3d& b)
         -> absl::StatusOr<std::vector<Eigen::Vector3d>> {
       ASSIGN_OR_RETURN(const auto leg, ompl_planner::PlanClearPath(
                                            *dilated_rc, a, b, op, cancel));
@@ -339,7 +339,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
       if (low[k] <= floor + 1.0) out.push_back(at[k]);
     }
     std::sort(out.begin(), out.end(), [&](const auto& a, const auto& b) {
-      return std::hypot(a.x() - x, a.y() - y) < std::hypot(b.x() - x, b.y() - y);
+      return std::hypot(a.x() - x, a.y() - y) <
+             std::hypot(b.x() - x, b.y() - y);
     });
     return out;
   };
@@ -355,7 +356,8 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   req.to_wgs84 = frame.to_wgs84.get();
   req.heights = frame.heights.get();
   req.grid_north = frame.grid_north.get();
-  ASSIGN_OR_RETURN(res.fleet, mission::PlanFleetMissions(req, cancel, progress));
+  ASSIGN_OR_RETURN(res.fleet,
+                   mission::PlanFleetMissions(req, cancel, progress));
   end_stage("route");
   res.flight_length_m = res.fleet.total_length_m;
   // Viewpoints in flying order (drone by drone, sortie by sortie).

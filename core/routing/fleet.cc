@@ -1,7 +1,5 @@
 #include "core/routing/fleet.h"
 
-#include "core/routing/aco_solver.h"
-
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -10,6 +8,7 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/routing/aco_solver.h"
 #include "core/routing/fleet_internal.h"
 #include "core/routing/ga_solver.h"
 #include "core/routing/tsp_solver.h"
@@ -217,7 +216,8 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
   const CostModel& range_model =
       problem.range_cost != nullptr ? *problem.range_cost : *problem.cost;
   progress.Report("route", 0.0, "preparing legs");
-  const Instance in(problem, *problem.cost, range_model);
+  const Instance in(problem, *problem.cost, range_model, &cancel);
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   RETURN_IF_ERROR(CheckReachable(in));
   const bool iteration_mode = options.max_iterations > 0;
 

@@ -27,7 +27,8 @@ namespace vantage::routing::fleet_internal {
 class Legs {
  public:
   static constexpr int kMaxDense = 3000;  // 72 MB of doubles at most
-  explicit Legs(const CostModel& model);
+  // A set `cancel` stops the fill early (the Legs are then incomplete).
+  explicit Legs(const CostModel& model, const CancelToken* cancel = nullptr);
   double operator()(int i, int j) const {
     return dense_ == nullptr ? model_->Cost(i, j)
                              : (*dense_)[static_cast<size_t>(i) * n_ + j];
@@ -62,7 +63,8 @@ struct Instance {
   // neighbours and the depot ends (granular insertion).
   static constexpr int kGranular = 200;
   std::vector<std::vector<int>> near;
-  Instance(const FleetProblem& problem, const CostModel& c, const CostModel& r);
+  Instance(const FleetProblem& problem, const CostModel& c, const CostModel& r,
+           const CancelToken* cancel = nullptr);
   double Limit(int v) const {
     return p->vehicle_range.empty() ? kInf : p->vehicle_range[v];
   }

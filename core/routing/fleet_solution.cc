@@ -17,23 +17,30 @@ double Excess(double used, double limit) {
 }
 }  // namespace
 
-Legs::Legs(const CostModel& model)
+Legs::Legs(const CostModel& model, const CancelToken* cancel)
     : model_(&model), n_(static_cast<size_t>(model.size())) {
   if (model.size() <= kMaxDense) {
-    auto dense = std::make_shared<std::vector<double>>(n_ * n_);
-    for (size_t i = 0; i < n_; ++i)
-      for (size_t j = 0; j < n_; ++j)
-        (*dense)[i * n_ + j] =
-            model.Cost(static_cast<int>(i), static_cast<int>(j));
+    // Costs are symmetric (CostModel's contract): half the evaluations.
+    auto dense = std::make_shared<std::vector<double>>(n_ * n_, 0.0);
+    for (size_t i = 0; i < n_; ++i) {
+      // Seconds for a few thousand stops: stay cancellable. A cancelled
+      // fill is incomplete; SolveFleet returns Cancelled right after.
+      if (cancel != nullptr && (i & 31) == 0 && cancel->IsCancelled()) break;
+      for (size_t j = i + 1; j < n_; ++j) {
+        const double c = model.Cost(static_cast<int>(i), static_cast<int>(j));
+        (*dense)[i * n_ + j] = c;
+        (*dense)[j * n_ + i] = c;
+      }
+    }
     dense_ = std::move(dense);
   }
 }
 
 Instance::Instance(const FleetProblem& problem, const CostModel& c,
-                   const CostModel& r)
+                   const CostModel& r, const CancelToken* cancel)
     : p(&problem),
-      cost(c),
-      range(&c == &r ? cost : Legs(r)),
+      cost(c, cancel),
+      range(&c == &r ? cost : Legs(r, cancel)),
       same_range(&c == &r),
       n(c.size()),
       vehicles(static_cast<int>(problem.vehicle_depot.size())),
@@ -47,6 +54,7 @@ Instance::Instance(const FleetProblem& problem, const CostModel& c,
   near.resize(static_cast<size_t>(n));
   std::vector<int> others;
   for (int u = problem.depot_count; u < n; ++u) {
+    if (cancel != nullptr && (u & 31) == 0 && cancel->IsCancelled()) break;
     others.clear();
     for (int w = problem.depot_count; w < n; ++w)
       if (w != u) others.push_back(w);

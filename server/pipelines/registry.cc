@@ -88,9 +88,9 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
         continue;
       }
       if (skipped != nullptr) {
-        return absl::FailedPreconditionError(StrCat(
-            "scene '", scenes[s].id, "' is the ", role.name, " of a ",
-            kind.name, " job, which also needs the ", skipped->name));
+        return absl::FailedPreconditionError(
+            StrCat("scene '", scenes[s].id, "' is the ", role.name, " of a ",
+                   kind.name, " job, which also needs the ", skipped->name));
       }
       by_role.push_back(std::move(scenes[s]));
       used[s] = true;
@@ -123,8 +123,7 @@ absl::StatusOr<std::vector<storage::SceneRecord>> AssignSceneRoles(
     if (!used[s]) {
       return absl::FailedPreconditionError(
           StrCat("scene '", scenes[s].id, "' (", SceneKindName(scenes[s].kind),
-                 ") fits no role of a ", kind.name, " job: ",
-                 RolesText(kind)));
+                 ") fits no role of a ", kind.name, " job: ", RolesText(kind)));
     }
   }
   if (kind.check_scenes) {

@@ -26,15 +26,16 @@ constexpr size_t kObstaclesRole = 1;
 
 // Points of the obstacle scene in its own CRS, and how to fill raster gaps.
 absl::StatusOr<std::vector<Eigen::Vector3d>> ObstaclePoints(
-    const storage::SceneRecord& scene, const std::string& path,
-    double cell_m, repair::GapFill* fill) {
+    const storage::SceneRecord& scene, const std::string& path, double cell_m,
+    repair::GapFill* fill) {
   switch (scene.kind) {
     case storage::SceneKind::kPointCloud: {
       *fill = repair::GapFill::kHighest;
-      ASSIGN_OR_RETURN(const geometry::PointCloud cloud,
-                       scene.format == "las" || scene.format == "laz"
-                           ? io::ReadLasFile(path)
-                           : pcl_adapter::ReadPointCloudFile(path, scene.format));
+      ASSIGN_OR_RETURN(
+          const geometry::PointCloud cloud,
+          scene.format == "las" || scene.format == "laz"
+              ? io::ReadLasFile(path)
+              : pcl_adapter::ReadPointCloudFile(path, scene.format));
       return cloud.points;
     }
     case storage::SceneKind::kCityModel: {
@@ -69,9 +70,9 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input,
   ASSIGN_OR_RETURN(const io::WaypointFormat format,
                    io::ParseWaypointFormat(scene.format));
   // Every waypoint format, mission files (qgc-plan, ...) included.
-  ASSIGN_OR_RETURN(
-      io::WaypointFile file,
-      mission::formats::ReadSceneWaypointsFile(input.payload_paths[kWaypointsRole], format));
+  ASSIGN_OR_RETURN(io::WaypointFile file,
+                   mission::formats::ReadSceneWaypointsFile(
+                       input.payload_paths[kWaypointsRole], format));
   const std::vector<io::Waypoint> waypoints = std::move(file.waypoints);
   progress.Report("load", 1.0, StrCat(waypoints.size(), " waypoints"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
@@ -117,11 +118,11 @@ absl::StatusOr<JobOutput> RunRoute(const JobInput& input,
     op.cell_m = options.obstacle_cell_m;
     ASSIGN_OR_RETURN(obstacles,
                      repair::BuildObstacleScene(pts, fill, op, cancel));
-    progress.Report("obstacles", 1.0,
-                    StrCat(pts.size(), " points, ",
-                           obstacles->inflated_triangles,
-                           " obstacle triangles, dilated by ",
-                           options.safety_distance_m, " m"));
+    progress.Report(
+        "obstacles", 1.0,
+        StrCat(pts.size(), " points, ", obstacles->inflated_triangles,
+               " obstacle triangles, dilated by ", options.safety_distance_m,
+               " m"));
     req.obstacles = obstacles->inflated.get();
     req.ground_near = [&obstacles](double x, double y) {
       return obstacles->GroundNear(x, y);
@@ -155,11 +156,10 @@ absl::Status CheckRouteScenes(const std::vector<storage::SceneRecord>& s) {
   if (s.size() <= kObstaclesRole) return absl::OkStatus();
   if (s[kObstaclesRole].kind == storage::SceneKind::kMesh &&
       s[kObstaclesRole].format != "obj") {
-    return absl::FailedPreconditionError(
-        StrCat("scene '", s[kObstaclesRole].id, "' is a ",
-               s[kObstaclesRole].format,
-               " mesh; an obstacle mesh must be OBJ (or give the scene as a "
-               "point cloud)"));
+    return absl::FailedPreconditionError(StrCat(
+        "scene '", s[kObstaclesRole].id, "' is a ", s[kObstaclesRole].format,
+        " mesh; an obstacle mesh must be OBJ (or give the scene as a "
+        "point cloud)"));
   }
   const std::string& wp = s[kWaypointsRole].crs;
   const std::string& ob = s[kObstaclesRole].crs;
@@ -171,10 +171,9 @@ absl::Status CheckRouteScenes(const std::vector<storage::SceneRecord>& s) {
   }
   if (geo::IsLocalCrs(wp)) return absl::OkStatus();
   if (absl::Status t = geo::CheckHorizontalTransformExists(ob, wp); !t.ok()) {
-    return absl::FailedPreconditionError(
-        StrCat("the obstacle scene's CRS ", geo::DescribeCrs(ob),
-               " cannot be brought into the waypoints' CRS ",
-               geo::DescribeCrs(wp)));
+    return absl::FailedPreconditionError(StrCat(
+        "the obstacle scene's CRS ", geo::DescribeCrs(ob),
+        " cannot be brought into the waypoints' CRS ", geo::DescribeCrs(wp)));
   }
   return absl::OkStatus();
 }
@@ -204,7 +203,8 @@ JobKind RouteJobKind() {
               {storage::SceneKind::kCityModel, storage::SceneKind::kMesh},
               /*optional=*/true}};
   k.check_scenes = CheckRouteScenes;
-  return WithParams<v1::RouteParams, mission::FleetRouteParams>(std::move(k), RunRoute);
+  return WithParams<v1::RouteParams, mission::FleetRouteParams>(std::move(k),
+                                                                RunRoute);
 }
 
 }  // namespace vantage::server

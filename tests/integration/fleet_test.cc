@@ -48,10 +48,18 @@ class FleetTest : public DaemonTest {
   }
 };
 
+// Proto3 JSON leaves out fields at their default (0, empty).
+int Int(const Json& j, const char* key) {
+  return j.contains(key) ? j[key].get<int>() : 0;
+}
+double Num(const Json& j, const char* key) {
+  return j.contains(key) ? j[key].get<double>() : 0.0;
+}
+
 double Dist(const Json& a, const Json& b) {
-  const double dx = a["x"].get<double>() - b["x"].get<double>();
-  const double dy = a["y"].get<double>() - b["y"].get<double>();
-  const double dz = a["z"].get<double>() - b["z"].get<double>();
+  const double dx = Num(a, "x") - Num(b, "x");
+  const double dy = Num(a, "y") - Num(b, "y");
+  const double dz = Num(a, "z") - Num(b, "z");
   return std::sqrt(dx * dx + dy * dy + dz * dz);
 }
 
@@ -59,53 +67,56 @@ TEST_F(FleetTest, ThreeDronesTwoSitesPerDroneRangeMinMax) {
   const std::string scene =
       Upload("--kind waypoints --crs EPSG:7415 " +
              RepoFile("data/demo/delft_roof_waypoints.csv"));
-  const std::string job = Run(
-      "--scene " + scene +
-      " --set uav_count=3 --set objective=min_max"
-      " --set takeoff=[[84900,447500,0],[85100,447400,0],[84900,447500,0]]"
-      " --set range_m=900,700,800 --set time_budget_s=2"
-      " --set max_iterations=2000");
+  const std::string job =
+      Run("--scene " + scene +
+          " --set uav_count=3 --set objective=min_max"
+          " --set takeoff=[[84900,447500,0],[85100,447400,0],[84900,447500,0]]"
+          " --set range_m=450,400,450 --set time_budget_s=2"
+          " --set max_iterations=2000");
   const Json j = Result(job);
   ASSERT_TRUE(j.contains("result")) << j.dump();
   const Json& fleet = j["result"]["route"]["fleet"];
   ASSERT_EQ(fleet["drones"].size(), 3u) << fleet.dump();
   EXPECT_EQ(j["result"]["mission_count"], 3);
-  const std::vector<double> range = {900, 700, 800};
-  int waypoints = 0;
+  const std::vector<double> range = {450, 400, 450};
+  int waypoints = 0, sorties = 0;
   for (int k = 0; k < 3; ++k) {
     const Json& d = fleet["drones"][k];
-    EXPECT_EQ(d["uav_index"].get<int>(), k);
-    EXPECT_DOUBLE_EQ(d["range_m"].get<double>(), range[k]);
-    waypoints += d.value("waypoint_count", 0);
+    EXPECT_EQ(Int(d, "uav_index"), k);
+    EXPECT_DOUBLE_EQ(Num(d, "range_m"), range[k]);
+    waypoints += Int(d, "waypoint_count");
+    sorties += Int(d, "sortie_count");
     // The mission itself, sortie by sortie: every sortie's flown length
     // (recomputed here from the waypoints) keeps the drone's range.
-    const CliRun get = Cli(
-        srv(), "mission get " + job + " --uav " + std::to_string(k) + " --json");
+    const CliRun get = Cli(srv(), "mission get " + job + " --uav " +
+                                      std::to_string(k) + " --json");
     ASSERT_EQ(get.code, 0) << get.all();
     const Json m = Json::parse(get.out);
     std::map<int, double> sortie_length;
     const Json& wps = m["waypoints"];
+    const auto sortie = [](const Json& w) { return Int(w, "sortie"); };
     for (size_t i = 1; i < wps.size(); ++i) {
-      if (wps[i].value("sortie", 0) != wps[i - 1].value("sortie", 0)) continue;
-      sortie_length[wps[i].value("sortie", 0)] +=
+      if (sortie(wps[i]) != sortie(wps[i - 1])) continue;
+      sortie_length[sortie(wps[i])] +=
           Dist(wps[i]["position"], wps[i - 1]["position"]);
     }
     for (const auto& [s, len] : sortie_length) {
       EXPECT_LE(len, range[k] + 1e-6) << "drone " << k << " sortie " << s;
     }
-    EXPECT_EQ(static_cast<int>(sortie_length.size()),
-              d.value("sortie_count", 0));
+    EXPECT_EQ(static_cast<int>(sortie_length.size()), Int(d, "sortie_count"));
     // Every other drone's minimum separation is reported.
     EXPECT_EQ(d["separation"].size(), 2u) << d.dump();
   }
   EXPECT_EQ(waypoints, 160);
+  // About 2.4 km of work for three batteries of 400-450 m.
+  EXPECT_GT(sorties, 3);
   EXPECT_TRUE(fleet.contains("min_separation_m")) << fleet.dump();
   EXPECT_TRUE(fleet.contains("min_separation_before_m")) << fleet.dump();
 
   const std::string out = dir_.File("plans");
-  const CliRun exp = Cli(srv(), "mission export " + job +
-                                    " --uav all --format qgc-plan --out-dir " +
-                                    out);
+  const CliRun exp =
+      Cli(srv(), "mission export " + job +
+                     " --uav all --format qgc-plan --out-dir " + out);
   ASSERT_EQ(exp.code, 0) << exp.all();
   int plans = 0;
   for (const auto& e : std::filesystem::directory_iterator(out)) {
@@ -117,7 +128,8 @@ TEST_F(FleetTest, ThreeDronesTwoSitesPerDroneRangeMinMax) {
     EXPECT_FALSE(plan["mission"]["items"].empty());
     ++plans;
   }
-  EXPECT_GE(plans, 3);
+  // One .plan per drone and sortie (a QGC plan is one flight).
+  EXPECT_EQ(plans, sorties);
 }
 
 TEST_F(FleetTest, ObstacleSceneDetoursLegsAndGeographicScenesPlanInUtm) {
@@ -148,9 +160,9 @@ TEST_F(FleetTest, BadFleetParamsAreRefusedWithTheField) {
                                     " --set uav_count=3 --set range_m=1,2");
   EXPECT_NE(two.code, 0);
   EXPECT_THAT(two.all(), HasSubstr("range_m"));
-  const CliRun far = Cli(
-      srv(), "job submit --type route --scene " + scene +
-                 " --set takeoff=84900,447500,0 --set range_m=50");
+  const CliRun far =
+      Cli(srv(), "job submit --type route --scene " + scene +
+                     " --set takeoff=84900,447500,0 --set range_m=50");
   // Accepted, then the job fails: no sortie can reach the waypoints.
   if (far.code == 0) {
     const CliRun w = Cli(srv(), "job watch " + LastLine(far.out));

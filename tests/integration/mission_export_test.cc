@@ -30,9 +30,10 @@ class MissionExportTest : public DaemonTest {
         v1::SCENE_KIND_WAYPOINTS, "EPSG:7415", "delft.csv", &scene);
     EXPECT_TRUE(st.ok()) << st.error_message();
     v1::RouteParams p;
-    p.mutable_takeoff()->set_x(84900);
-    p.mutable_takeoff()->set_y(447500);
-    p.mutable_takeoff()->set_z(-1);
+    v1::Vec3* t = p.add_takeoff();
+    t->set_x(84900);
+    t->set_y(447500);
+    t->set_z(-1);
     p.set_max_iterations(500);
     const std::string id = client_->SubmitRoute(scene.id(), p);
     v1::Job job;
@@ -127,7 +128,7 @@ TEST_F(MissionExportTest, EveryFormatExportsThroughTheApi) {
     EXPECT_EQ(f["geometry"]["coordinates"].size(), 3u);  // ellipsoidal h
     EXPECT_TRUE(f["properties"]["height_amsl_m"].is_number());
   }
-  EXPECT_EQ(points, 162u);
+  EXPECT_EQ(points, 164u);  // takeoff, climb, 160 photos, descent, landing
 }
 
 TEST_F(MissionExportTest, PartsAndOptionsAreChecked) {

@@ -10,8 +10,8 @@
 #include <set>
 #include <sstream>
 
-#include "core/repair/repair_pipeline.h"
 #include "core/mission/fleet_missions.h"
+#include "core/repair/repair_pipeline.h"
 #include "server/params_mapper.h"
 
 namespace vantage::server {
@@ -280,9 +280,9 @@ TEST(AssignSceneRoles, AnOptionalRoleMayBeLeftOutOrTakeAnyOfItsKinds) {
   EXPECT_EQ(two_wp.status().code(), absl::StatusCode::kFailedPrecondition);
   EXPECT_THAT(std::string(two_wp.status().message()),
               HasSubstr("'wp2' (waypoints) fits no role"));
-  const auto three = AssignSceneRoles(
-      route, {wp, Scene("a", storage::SceneKind::kMesh, "obj"),
-              Scene("b", storage::SceneKind::kMesh, "obj")});
+  const auto three =
+      AssignSceneRoles(route, {wp, Scene("a", storage::SceneKind::kMesh, "obj"),
+                               Scene("b", storage::SceneKind::kMesh, "obj")});
   EXPECT_EQ(three.status().code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(three.status().message()), HasSubstr("1 to 2"));
   const auto ply_mesh = AssignSceneRoles(
@@ -343,7 +343,7 @@ TEST(Describe, ListsRolesAndParamsFromTheTables) {
     if (p.name() == "solver") {
       solver = true;
       EXPECT_EQ(p.type(), "enum");
-      EXPECT_THAT(p.choices(), ::testing::ElementsAre("local", "ga"));
+      EXPECT_THAT(p.choices(), ::testing::ElementsAre("default", "ga", "aco"));
     }
   }
   EXPECT_TRUE(gsd && solver);
@@ -398,7 +398,8 @@ TEST(ParamsFromProto, PointAndNumberListsMapPerDrone) {
   for (int i = 0; i <= kMaxListParam; ++i) huge.add_range_m(1);
   auto h = ParamsFromProto<mission::FleetRouteParams>(huge);
   ASSERT_FALSE(h.ok());
-  EXPECT_THAT(std::string(h.status().message()), ::testing::HasSubstr("at most"));
+  EXPECT_THAT(std::string(h.status().message()),
+              ::testing::HasSubstr("at most"));
 }
 
 }  // namespace

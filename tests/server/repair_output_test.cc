@@ -84,6 +84,7 @@ TEST(RepairJobOutput, AJobWithTenThousandRoisStaysUnderOneMebibyte) {
 // with worst-case labels and a long error, plus the artifact list.
 TEST(JobToProto, AGetJobOfTheLargestRepairResultAndAListPageFitAStockClient) {
   repair::RepairResult r;
+  r.fleet.missions.emplace_back();  // one drone's (empty) mission
   for (int i = 0; i < 10000; ++i) {
     detect::Roi roi;
     roi.building_id = "b" + std::to_string(i);

@@ -71,11 +71,11 @@ std::string ResultSummary(const v1::JobResult& r) {
   if (r.has_route()) {
     const auto& p = r.route();
     const int drones = std::max(1, p.fleet().uav_count());
-    return fmt::format("route {:.1f} m over {} waypoints, {} drone{}, {:.0f} s "
-                       "makespan ({})",
-                       p.length_m(), p.waypoint_count(), drones,
-                       drones == 1 ? "" : "s", p.fleet().makespan_s(),
-                       Choice(p.outcome()));
+    return fmt::format(
+        "route {:.1f} m over {} waypoints, {} drone{}, {:.0f} s "
+        "makespan ({})",
+        p.length_m(), p.waypoint_count(), drones, drones == 1 ? "" : "s",
+        p.fleet().makespan_s(), Choice(p.outcome()));
   }
   return "";
 }
@@ -120,12 +120,13 @@ void PrintFleet(const v1::FleetSummary& f) {
                               s.other_uav(), s.min_distance_m(), s.at_time_s());
       }
     }
-    fmt::print("    uav{}  {} waypoints  {:.1f} m  {:.0f} s  {} sortie(s){}{}\n",
-               d.uav_index(), d.waypoint_count(), d.length_m(),
-               d.flight_time_s(), d.sortie_count(),
-               d.has_range_m() ? fmt::format("  range {:.0f} m", d.range_m())
-                               : std::string(),
-               nearest);
+    fmt::print(
+        "    uav{}  {} waypoints  {:.1f} m  {:.0f} s  {} sortie(s){}{}\n",
+        d.uav_index(), d.waypoint_count(), d.length_m(), d.flight_time_s(),
+        d.sortie_count(),
+        d.has_range_m() ? fmt::format("  range {:.0f} m", d.range_m())
+                        : std::string(),
+        nearest);
   }
   for (const auto& n : f.notes()) fmt::print("    note: {}\n", n);
 }
@@ -148,15 +149,16 @@ void PrintJobDetail(const v1::Job& j) {
   if (j.result().has_repair()) {
     const auto& r = j.result().repair();
     fmt::print("  result:    {}\n", ResultSummary(j.result()));
-    fmt::print("  route:     {:.1f} m ({}), {} detoured legs, mean "
-               "visibility {:.1f}%\n",
-               r.flight_length_m(), Choice(r.solver()), r.detoured_legs(),
-               100 * r.mean_visibility_rate());
+    fmt::print(
+        "  route:     {:.1f} m ({}), {} detoured legs, mean "
+        "visibility {:.1f}%\n",
+        r.flight_length_m(), Choice(r.solver()), r.detoured_legs(),
+        100 * r.mean_visibility_rate());
     PrintFleet(r.fleet());
   } else if (j.result().has_route()) {
     const auto& r = j.result().route();
     fmt::print(
-        "  result:    {} (construction {:.1f} m, {} rounds, {:.2f} s{})\n",
+        "  result:    {} (construction {:.1f} s, {} rounds, {:.2f} s{})\n",
         ResultSummary(j.result()), r.initial_length_m(), r.iterations(),
         r.solve_time_s(), r.closed() ? ", closed" : "");
     PrintFleet(r.fleet());

@@ -105,10 +105,9 @@ TEST(BuildParams, PointListsTakeTriplesSemicolonsOrArrays) {
   ASSERT_TRUE(Build({"takeoff=[84900, 447500, 0]"}, &one).ok());
   ASSERT_EQ(one.takeoff_size(), 1);
   EXPECT_DOUBLE_EQ(one.takeoff(0).x(), 84900);
-  for (const char* bad :
-       {"takeoff=1,2", "takeoff=1,2,3,4", "takeoff=1,2,x", "takeoff=1,2,3;",
-        "takeoff=[[1,2,3],[4,5]]", "takeoff=[[1,2,3],\"a\"]",
-        "takeoff=1e400,0,0"}) {
+  for (const char* bad : {"takeoff=1,2", "takeoff=1,2,3,4", "takeoff=1,2,x",
+                          "takeoff=1,2,3;", "takeoff=[[1,2,3],[4,5]]",
+                          "takeoff=[[1,2,3],\"a\"]", "takeoff=1e400,0,0"}) {
     v1::RouteParams r;
     const absl::Status s = Build({bad}, &r);
     if (std::string(bad) == "takeoff=1,2,3;") {

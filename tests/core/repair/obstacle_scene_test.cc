@@ -51,11 +51,15 @@ TEST(BuildObstacleScene, KeepsTheSafetyDistanceAndFindsTheGround) {
   ASSERT_TRUE(scene.ok()) << scene.status();
   const visibility::RayCaster& rc = *scene->inflated;
   // Over the tower at 33 m (3 m above its roof) is blocked; at 37 m free.
-  EXPECT_FALSE(rc.Clear(Eigen::Vector3d(-20, 5, 33), Eigen::Vector3d(30, 5, 33)));
-  EXPECT_TRUE(rc.Clear(Eigen::Vector3d(-20, 5, 37), Eigen::Vector3d(30, 5, 37)));
+  EXPECT_FALSE(
+      rc.Clear(Eigen::Vector3d(-20, 5, 33), Eigen::Vector3d(30, 5, 33)));
+  EXPECT_TRUE(
+      rc.Clear(Eigen::Vector3d(-20, 5, 37), Eigen::Vector3d(30, 5, 37)));
   // Beside it: 3 m off the wall blocked, 7 m off free (at 20 m height).
-  EXPECT_FALSE(rc.Clear(Eigen::Vector3d(13, -20, 20), Eigen::Vector3d(13, 30, 20)));
-  EXPECT_TRUE(rc.Clear(Eigen::Vector3d(17.5, -20, 20), Eigen::Vector3d(17.5, 30, 20)));
+  EXPECT_FALSE(
+      rc.Clear(Eigen::Vector3d(13, -20, 20), Eigen::Vector3d(13, 30, 20)));
+  EXPECT_TRUE(
+      rc.Clear(Eigen::Vector3d(17.5, -20, 20), Eigen::Vector3d(17.5, 30, 20)));
   // The ground beside the roof, not the roof: nearest first, all on the
   // ground, none inside the tower's plan.
   const auto g = scene->GroundNear(5, 5, 25);
@@ -71,15 +75,13 @@ TEST(BuildObstacleScene, KeepsTheSafetyDistanceAndFindsTheGround) {
   }
   EXPECT_LT((g[0].head<2>() - Eigen::Vector2d(5, 5)).norm(), 7.0);
   EXPECT_TRUE(scene->GroundNear(1000, 1000).empty());
-  EXPECT_EQ(
-      BuildObstacleScene({}, GapFill::kLowest, p, cancel).status().code(),
-      absl::StatusCode::kInvalidArgument);
+  EXPECT_EQ(BuildObstacleScene({}, GapFill::kLowest, p, cancel).status().code(),
+            absl::StatusCode::kInvalidArgument);
   CancelToken cancelled;
   cancelled.Cancel();
-  EXPECT_EQ(BuildObstacleScene(*pts, GapFill::kHighest, p, cancelled)
-                .status()
-                .code(),
-            absl::StatusCode::kCancelled);
+  EXPECT_EQ(
+      BuildObstacleScene(*pts, GapFill::kHighest, p, cancelled).status().code(),
+      absl::StatusCode::kCancelled);
 }
 
 }  // namespace
