@@ -9,7 +9,8 @@ set -euo pipefail
 BUILD="${1:-build}"
 VANTAGED="$BUILD/server/vantaged"
 VANTAGE="$BUILD/clients/cli/vantage"
-SHARED="$(cd "$(dirname "$0")/.." && pwd)/../shared/data"
+ROOT="$(cd "$(dirname "$0")/.." && pwd)"
+SHARED="$ROOT/../shared/data"
 DATA="$(mktemp -d -t vantage-demo-XXXXXX)"
 PORT_FILE="$DATA/port"
 mkdir -p out
@@ -44,5 +45,18 @@ echo "== result"
 echo "   ..."
 "$VANTAGE" mission export "$JOB" --format json --out-dir out
 "$VANTAGE" mission export "$JOB" --format csv --out-dir out
+"$VANTAGE" mission export "$JOB" --format qgc-plan --out-dir out
+"$VANTAGE" mission export "$JOB" --format kml --out-dir out
 "$VANTAGE" job artifact "$JOB" rois.geojson -o "out/$JOB-rois.geojson"
-echo "== done: mission and ROIs in ./out/"
+
+echo "== fleet route: the Delft roof waypoints with 3 drones from 2 sites, a battery range each, makespan minimised"
+WP=$("$VANTAGE" scene upload --kind waypoints --crs EPSG:7415 --name delft-roofs \
+  "$ROOT/data/demo/delft_roof_waypoints.csv" | tail -n 1)
+FLEET=$("$VANTAGE" job submit --type route --scene "$WP" --set uav_count=3 --set objective=min_max \
+  --set "takeoff=84900,447500,0;85100,447400,0;84900,447500,0" --set range_m=450,400,450 \
+  --set time_budget_s=5 --set seed=1 | tail -n 1)
+"$VANTAGE" job watch "$FLEET"
+"$VANTAGE" job get "$FLEET"
+"$VANTAGE" mission export "$FLEET" --uav all --format qgc-plan --out-dir out
+"$VANTAGE" mission export "$FLEET" --uav all --format litchi-csv --out-dir out
+echo "== done: missions (vantage JSON/CSV, QGroundControl .plan, KML, Litchi CSV) and ROIs in ./out/"
