@@ -27,7 +27,8 @@ namespace {
 
 const std::set<std::string>& FormatsOf(storage::SceneKind kind) {
   static const std::set<std::string> kWaypoints = {
-      "csv", "geojson", "qgc-plan", "mavlink-wpl", "dji-wpml", "litchi-csv"};
+      "csv",      "geojson",    "qgc-plan", "mavlink-wpl",
+      "dji-wpml", "litchi-csv", "kml"};
   static const std::set<std::string> kPointCloud = {"las", "laz", "ply", "pcd"};
   static const std::set<std::string> kCity = {"cityjson", "cityjsonseq"};
   static const std::set<std::string> kMesh = {"obj", "ply"};

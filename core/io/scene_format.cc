@@ -61,6 +61,7 @@ absl::StatusOr<std::string> InferSceneFormat(std::string_view name,
   if (EndsWith(name, ".plan")) return std::string("qgc-plan");
   if (EndsWith(name, ".waypoints")) return std::string("mavlink-wpl");
   if (EndsWith(name, ".kmz")) return std::string("dji-wpml");
+  if (EndsWith(name, ".kml")) return std::string("kml");
   if (EndsWith(name, ".geojson")) return std::string("geojson");
   if (EndsWith(name, ".laz")) return std::string("laz");
   if (EndsWith(name, ".las")) return std::string("las");

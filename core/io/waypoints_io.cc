@@ -57,10 +57,11 @@ absl::StatusOr<WaypointFormat> ParseWaypointFormat(std::string_view name) {
   if (lower == "mavlink-wpl") return WaypointFormat::kMavlinkWpl;
   if (lower == "dji-wpml") return WaypointFormat::kDjiWpml;
   if (lower == "litchi-csv") return WaypointFormat::kLitchiCsv;
+  if (lower == "kml") return WaypointFormat::kKml;
   return absl::InvalidArgumentError(
       StrCat("unknown waypoint format '", name,
              "' (expected csv, geojson, qgc-plan, mavlink-wpl, dji-wpml or "
-             "litchi-csv)"));
+             "litchi-csv, kml)"));
 }
 
 absl::StatusOr<std::vector<Waypoint>> ReadWaypointsCsv(std::istream& in) {
@@ -338,6 +339,7 @@ absl::StatusOr<WaypointFile> ReadWaypointsWithCrs(std::istream& in,
     case WaypointFormat::kMavlinkWpl:
     case WaypointFormat::kDjiWpml:
     case WaypointFormat::kLitchiCsv:
+    case WaypointFormat::kKml:
       break;
   }
   // The mission readers sit in a higher layer (core/mission/formats).

@@ -32,7 +32,8 @@ enum class WaypointFormat {
   kQgcPlan,
   kMavlinkWpl,
   kDjiWpml,
-  kLitchiCsv
+  kLitchiCsv,
+  kKml
 };
 
 // Waypoints and the CRS their file states (empty when it states none, as
@@ -46,7 +47,7 @@ struct WaypointFile {
 };
 
 // "csv", "geojson" (also "json"), "qgc-plan", "mavlink-wpl", "dji-wpml",
-// "litchi-csv"; InvalidArgument otherwise.
+// "litchi-csv", "kml"; InvalidArgument otherwise.
 absl::StatusOr<WaypointFormat> ParseWaypointFormat(std::string_view name);
 
 // Limits that keep a hostile file from exhausting memory.

@@ -4,6 +4,7 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/io/kml_waypoints.h"
 #include "core/mission/formats/common.h"
 #include "core/mission/formats/dji_wpml.h"
 #include "core/mission/formats/litchi_csv.h"
@@ -41,9 +42,22 @@ absl::StatusOr<io::WaypointFile> ReadSceneWaypoints(std::istream& in,
     case io::WaypointFormat::kMavlinkWpl:
     case io::WaypointFormat::kDjiWpml:
     case io::WaypointFormat::kLitchiCsv:
+    case io::WaypointFormat::kKml:
       break;
   }
   ASSIGN_OR_RETURN(const std::string text, ReadCapped(in));
+  if (format == io::WaypointFormat::kKml) {
+    // Google Earth / GIS placemarks (core/io/kml_waypoints.h).
+    ASSIGN_OR_RETURN(io::KmlWaypoints kml, io::ReadKmlWaypoints(text));
+    io::WaypointFile out;
+    out.waypoints = std::move(kml.waypoints);
+    // Absolute KML altitudes are EGM96 heights: WGS 84 + EGM96 height, as
+    // the other imports name it.
+    out.crs = kml.altitude_mode == io::KmlAltitudeMode::kAbsolute
+                  ? std::string("EPSG:9707")
+                  : kml.crs;
+    return out;
+  }
   switch (format) {
     case io::WaypointFormat::kQgcPlan:
       imported = ReadQgcPlan(text);
@@ -59,6 +73,7 @@ absl::StatusOr<io::WaypointFile> ReadSceneWaypoints(std::istream& in,
       break;
     case io::WaypointFormat::kCsv:
     case io::WaypointFormat::kGeoJson:
+    case io::WaypointFormat::kKml:
       return absl::InternalError("unreachable waypoint format");
   }
   if (!imported.ok()) return imported.status();

@@ -1104,5 +1104,33 @@ TEST(MissionFormatsBench, TwoThousandWaypointsUnderASecond) {
   }
 }
 
+// KML placemarks upload as a waypoint scene like the ground stations'
+// files: the scene reader takes "kml", absolute altitudes are EGM96 heights.
+TEST(ReadSceneWaypoints, KmlPlacemarksWithTheirHeightReference) {
+  EXPECT_EQ(*io::ParseWaypointFormat("kml"), io::WaypointFormat::kKml);
+  const std::string kml =
+      R"(<?xml version="1.0" encoding="UTF-8"?>
+<kml xmlns="http://www.opengis.net/kml/2.2"><Document>
+<Placemark><Point><altitudeMode>absolute</altitudeMode>
+<coordinates>4.3701,52.0102,45.5</coordinates></Point></Placemark>
+<Placemark><Point><altitudeMode>absolute</altitudeMode>
+<coordinates>4.3711,52.0105,47</coordinates></Point></Placemark>
+</Document></kml>)";
+  std::istringstream in(kml);
+  const auto f = formats::ReadSceneWaypoints(in, io::WaypointFormat::kKml);
+  ASSERT_TRUE(f.ok()) << f.status();
+  ASSERT_EQ(f->waypoints.size(), 2u);
+  EXPECT_EQ(f->crs, "EPSG:9707");
+  EXPECT_NEAR(f->waypoints[1].position.x(), 4.3711, 1e-12);
+  EXPECT_NEAR(f->waypoints[1].position.z(), 47.0, 1e-12);
+  std::istringstream polygon(R"(<kml><Placemark><Polygon><outerBoundaryIs>
+<LinearRing><coordinates>4,52 4.1,52 4.1,52.1 4,52</coordinates></LinearRing>
+</outerBoundaryIs></Polygon></Placemark></kml>)");
+  EXPECT_EQ(formats::ReadSceneWaypoints(polygon, io::WaypointFormat::kKml)
+                .status()
+                .code(),
+            absl::StatusCode::kInvalidArgument);
+}
+
 }  // namespace
 }  // namespace vantage::mission
