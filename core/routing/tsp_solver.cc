@@ -27,6 +27,8 @@ constexpr int kExhaustiveMax = 8;
 // stops (a "segment-local" kick; Applegate et al. 2003, sec. 3, find local
 // kicks far better than random double bridges on large instances).
 constexpr int kKickSegment = 50;
+constexpr int kWideKickSegment = 250;
+constexpr int64_t kStagnationRounds = 20000;
 
 std::vector<int> RotateToZero(std::vector<int> tour) {
   const auto it = std::find(tour.begin(), tour.end(), 0);
@@ -357,6 +359,7 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
   sol.outcome = TspOutcome::kTimeBudget;
   double last_report = elapsed();
   int64_t it = 0;
+  int64_t last_gain = 0;
   for (;; ++it) {
     if (max_iter > 0 && it >= max_iter) {
       sol.outcome = TspOutcome::kIterationLimit;
@@ -377,11 +380,16 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
           fmt::format("length {:.1f} after {} rounds", best_len, it));
     }
     ls.StartJournal();
-    double cur_len = best_len + ls.Kick(rng, kKickSegment);
+    // Stagnating (no improvement for many rounds): kick wider, so the
+    // search leaves a local optimum that segment-local kicks cannot.
+    const int kick = it - last_gain > kStagnationRounds ? kWideKickSegment
+                                                        : kKickSegment;
+    double cur_len = best_len + ls.Kick(rng, kick);
     cur_len += ls.Run(should_stop);
     if (cancelled) return absl::CancelledError("cancelled");
     if (cur_len <= best_len + kEps) {
       ls.Commit();
+      if (cur_len < best_len - kEps) last_gain = it;
       best_len = std::min(best_len, cur_len);
     } else {
       ls.Undo();
