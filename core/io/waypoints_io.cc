@@ -60,8 +60,8 @@ absl::StatusOr<WaypointFormat> ParseWaypointFormat(std::string_view name) {
   if (lower == "kml") return WaypointFormat::kKml;
   return absl::InvalidArgumentError(
       StrCat("unknown waypoint format '", name,
-             "' (expected csv, geojson, qgc-plan, mavlink-wpl, dji-wpml or "
-             "litchi-csv, kml)"));
+             "' (expected csv, geojson, qgc-plan, mavlink-wpl, dji-wpml, "
+             "litchi-csv or kml)"));
 }
 
 absl::StatusOr<std::vector<Waypoint>> ReadWaypointsCsv(std::istream& in) {

@@ -382,8 +382,8 @@ absl::StatusOr<TspSolution> SolveTsp(const CostModel& cost,
     ls.StartJournal();
     // Stagnating (no improvement for many rounds): kick wider, so the
     // search leaves a local optimum that segment-local kicks cannot.
-    const int kick = it - last_gain > kStagnationRounds ? kWideKickSegment
-                                                        : kKickSegment;
+    const int kick =
+        it - last_gain > kStagnationRounds ? kWideKickSegment : kKickSegment;
     double cur_len = best_len + ls.Kick(rng, kick);
     cur_len += ls.Run(should_stop);
     if (cancelled) return absl::CancelledError("cancelled");

@@ -234,8 +234,9 @@ TEST(ReadWaypointsCsv, NamesTheLineOfANonFiniteCoordinate) {
 TEST(ParseWaypointFormat, KnowsCsvAndGeoJson) {
   EXPECT_EQ(*ParseWaypointFormat("CSV"), WaypointFormat::kCsv);
   EXPECT_EQ(*ParseWaypointFormat("geojson"), WaypointFormat::kGeoJson);
-  EXPECT_THAT(ParseWaypointFormat("kml"),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("kml")));
+  EXPECT_EQ(*ParseWaypointFormat("kml"), WaypointFormat::kKml);
+  EXPECT_THAT(ParseWaypointFormat("gpx"),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("gpx")));
 }
 
 TEST(ReadWaypointsFile, MissingFileIsNotFound) {
