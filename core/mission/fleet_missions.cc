@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <unordered_map>
 
 #include "core/common/status_macros.h"
@@ -329,45 +330,36 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
                      routing::SolveFleet(problem, fo, cancel, progress));
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     if (!obstacle_cost) break;
+    // One pass over the legs the plan flies: price them, and remember one
+    // that has no detour (refused if the plan still needs it at the end).
     int raised = 0;
+    std::optional<std::pair<int, int>> infeasible;
     for (const auto& v : out.plan.vehicles) {
       for (size_t si = 0; si < v.sorties.size(); ++si) {
-        std::vector<int> seq;
-        seq.push_back(v.depot);
-        seq.insert(seq.end(), v.sorties[si].stops.begin(),
-                   v.sorties[si].stops.end());
-        if (si + 1 < v.sorties.size() || rp.return_to_takeoff)
-          seq.push_back(v.depot);
-        for (size_t i = 1; i < seq.size(); ++i) {
-          const int a = seq[i - 1], b = seq[i];
+        const std::vector<int>& stops = v.sorties[si].stops;
+        const bool returns = si + 1 < v.sorties.size() || rp.return_to_takeoff;
+        const size_t legs = stops.size() + (returns ? 1 : 0);
+        for (size_t i = 0; i < legs; ++i) {
+          const int a = i == 0 ? v.depot : stops[i - 1];
+          const int b = i < stops.size() ? stops[i] : v.depot;
           if (price(a, b)) {
             ++raised;
             price_corridor(a, b);
           }
+          if (!infeasible && obstacle_cost->LegOutcome(a, b) ==
+                                 routing::DetourOutcome::kInfeasible)
+            infeasible = std::pair{a, b};
         }
       }
     }
     if (raised == 0) {
-      for (const auto& v : out.plan.vehicles) {
-        for (size_t si = 0; si < v.sorties.size(); ++si) {
-          std::vector<int> seq;
-          seq.push_back(v.depot);
-          seq.insert(seq.end(), v.sorties[si].stops.begin(),
-                     v.sorties[si].stops.end());
-          if (si + 1 < v.sorties.size() || rp.return_to_takeoff)
-            seq.push_back(v.depot);
-          for (size_t i = 1; i < seq.size(); ++i) {
-            if (obstacle_cost->LegOutcome(seq[i - 1], seq[i]) ==
-                routing::DetourOutcome::kInfeasible) {
-              return absl::FailedPreconditionError(StrCat(
-                  "every route needs a leg that cannot be flown around the "
-                  "inflated scene (no detour within the search limits), "
-                  "e.g. between ",
-                  Xyz(nodes[static_cast<size_t>(seq[i - 1])]), " and ",
-                  Xyz(nodes[static_cast<size_t>(seq[i])])));
-            }
-          }
-        }
+      if (infeasible) {
+        return absl::FailedPreconditionError(
+            StrCat("every route needs a leg that cannot be flown around the "
+                   "inflated scene (no detour within the search limits), "
+                   "e.g. between ",
+                   Xyz(nodes[static_cast<size_t>(infeasible->first)]), " and ",
+                   Xyz(nodes[static_cast<size_t>(infeasible->second)])));
       }
       break;
     }
