@@ -34,6 +34,16 @@ add_library(vantage_core STATIC
   visibility/surface_samples.cc
   visibility/ray_caster.cc
   visibility/visibility_rate.cc
+  visibility/camera_frame.cc
+  visibility/poisson_disk.cc
+  visibility/view_visibility.cc
+  viewpoints/candidates.cc
+  viewpoints/coverage_rules.cc
+  viewpoints/precision.cc
+  viewpoints/view_selection.cc
+  viewpoints/conventional_patterns.cc
+  viewpoints/completeness.cc
+  io/camera_poses.cc
   geometry/triangulate.cc
   geo/crs_transformer.cc
   geo/geodesy.cc

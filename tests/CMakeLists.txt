@@ -79,6 +79,26 @@ vantage_test(repair_test LABELS unit
     core/repair/point_normals_test.cc core/repair/obstacle_scene_test.cc
   LIBS vantage_repair)
 
+# Issue 9: the reconstruct stages (visibility, viewpoints, prior-flight
+# completeness, target mesh, inflated model) and their independent oracles.
+vantage_test(reconstruct_test LABELS unit
+  SOURCES
+    core/visibility/camera_frame_test.cc
+    core/visibility/poisson_disk_test.cc
+    core/visibility/view_visibility_test.cc
+    core/viewpoints/precision_test.cc
+    core/viewpoints/coverage_rules_test.cc
+    core/viewpoints/view_selection_test.cc
+    core/viewpoints/candidates_test.cc
+    core/viewpoints/conventional_patterns_test.cc
+    core/viewpoints/completeness_test.cc
+    core/io/camera_poses_test.cc
+    core/reconstruct/target_mesh_test.cc
+    core/reconstruct/inflated_model_test.cc
+    support/test_buildings.cc
+    support/view_oracle.cc
+  LIBS vantage_reconstruct)
+
 # The Store conformance suite (store_conformance.cc) runs once per
 # implementation; sqlite_store_test.cc instantiates it for SQLite. No
 # vantage_core: storage builds without the geometry stack.

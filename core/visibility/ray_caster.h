@@ -54,6 +54,12 @@ class RayCaster {
                               const Eigen::Vector3d& direction,
                               double max_distance) const;
 
+  // Distance from `point` to the nearest point of the mesh when it is at
+  // most `max_distance` (Embree's rtcPointQuery with a point-triangle
+  // distance callback), else nullopt. For the clearance constraint.
+  std::optional<double> DistanceToSurface(const Eigen::Vector3d& point,
+                                          double max_distance) const;
+
   size_t triangle_count() const;
 
  private:

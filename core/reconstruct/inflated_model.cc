@@ -1,0 +1,1 @@
+#include "core/reconstruct/inflated_model.h"

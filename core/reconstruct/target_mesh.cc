@@ -1,0 +1,1 @@
+#include "core/reconstruct/target_mesh.h"

@@ -1,0 +1,3 @@
+#include "core/viewpoints/precision.h"
+
+// Implemented by the issue-9 part that owns this file.

@@ -1,0 +1,3 @@
+#include "core/visibility/poisson_disk.h"
+
+// Implemented by the issue-9 part that owns this file.

@@ -1,0 +1,3 @@
+#include "core/visibility/view_visibility.h"
+
+// Implemented by the issue-9 part that owns this file.

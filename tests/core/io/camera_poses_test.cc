@@ -1,0 +1,1 @@
+// Tests of core/io/camera_poses (issue 9).

@@ -1,0 +1,1 @@
+// Tests of core/reconstruct/inflated_model (issue 9).

@@ -1,0 +1,1 @@
+// Tests of core/reconstruct/target_mesh (issue 9).

@@ -1,0 +1,1 @@
+// Tests of core/viewpoints/candidates (issue 9).

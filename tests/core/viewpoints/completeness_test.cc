@@ -1,0 +1,1 @@
+// Tests of core/viewpoints/completeness (issue 9).

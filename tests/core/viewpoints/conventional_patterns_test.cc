@@ -1,0 +1,1 @@
+// Tests of core/viewpoints/conventional_patterns (issue 9).

@@ -1,0 +1,1 @@
+// Tests of core/viewpoints/coverage_rules (issue 9).

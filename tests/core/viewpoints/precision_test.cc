@@ -1,0 +1,1 @@
+// Tests of core/viewpoints/precision (issue 9).

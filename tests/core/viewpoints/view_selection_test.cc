@@ -1,0 +1,1 @@
+// Tests of core/viewpoints/view_selection (issue 9).

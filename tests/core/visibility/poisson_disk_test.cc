@@ -1,0 +1,1 @@
+// Tests of core/visibility/poisson_disk (issue 9).

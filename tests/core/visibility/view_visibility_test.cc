@@ -1,0 +1,1 @@
+// Tests of core/visibility/view_visibility (issue 9).
