@@ -48,3 +48,12 @@ add_executable(mission_bench mission_bench.cc)
 target_compile_options(mission_bench PRIVATE ${VANTAGE_WARNINGS})
 target_include_directories(mission_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(mission_bench PRIVATE vantage_core)
+
+# The reconstruct pipeline: ours vs the conventional patterns on every test
+# scene, and per-stage time / memory for 10k-1M triangle meshes (issue 9).
+add_executable(reconstruct_bench reconstruct_bench.cc
+  ${PROJECT_SOURCE_DIR}/tests/support/test_buildings.cc)
+target_compile_options(reconstruct_bench PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(reconstruct_bench PRIVATE VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
+target_include_directories(reconstruct_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(reconstruct_bench PRIVATE vantage_reconstruct)

@@ -25,3 +25,9 @@ mkdir -p out
   "$BUILD/bench/repair_bench" --buildings 1000
   for a in 0.25 1; do "$BUILD/bench/repair_bench" --district-km2 "$a"; done
 } | tee out/repair_bench.txt
+# Reconstruct (issue 9): ours vs the three conventional patterns per scene,
+# and per-stage time / memory at 10k, 100k and 1M triangles.
+{
+  "$BUILD/bench/reconstruct_bench" scenes
+  "$BUILD/bench/reconstruct_bench" sizes
+} | tee out/reconstruct_bench.txt

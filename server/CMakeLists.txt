@@ -15,12 +15,13 @@ add_library(vantage_server STATIC
   pipelines/route_job.cc
   pipelines/fleet_output.cc
   pipelines/repair_job.cc
+  pipelines/reconstruct_job.cc
   server.cc
 )
 target_include_directories(vantage_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_server PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_server
-  PUBLIC vantage_proto vantage_core vantage_repair vantage_pcl vantage_storage gRPC::grpc++ spdlog::spdlog
+  PUBLIC vantage_proto vantage_core vantage_repair vantage_reconstruct vantage_pcl vantage_storage gRPC::grpc++ spdlog::spdlog
   PRIVATE gRPC::grpc++_reflection nlohmann_json::nlohmann_json)
 
 # Version and build id only in version.cc, so a new revision recompiles one file.

@@ -3,6 +3,7 @@
 #include <fmt/ranges.h>
 
 #include "core/common/strings.h"
+#include "server/pipelines/reconstruct_job.h"
 #include "server/pipelines/repair_job.h"
 #include "server/pipelines/route_job.h"
 
@@ -13,6 +14,7 @@ const std::vector<JobKind>& JobKinds() {
   static const std::vector<JobKind>* const kinds = new std::vector<JobKind>{
       RouteJobKind(),
       RepairJobKind(),
+      ReconstructJobKind(),
   };
   return *kinds;
 }

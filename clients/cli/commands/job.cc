@@ -68,6 +68,13 @@ std::string ResultSummary(const v1::JobResult& r) {
         p.roi_count(), p.no_data_roi_count(), p.outlier_roi_count(),
         p.cluster_count(), p.viewpoint_count(), p.flight_length_m());
   }
+  if (r.has_reconstruct()) {
+    const auto& p = r.reconstruct();
+    return fmt::format(
+        "{} views, {:.1f}% of {} target samples covered, flight {:.1f} m",
+        p.view_count(), 100 * p.ours().coverage(), p.target_samples(),
+        p.ours().path_length_m());
+  }
   if (r.has_route()) {
     const auto& p = r.route();
     const int drones = std::max(1, p.fleet().uav_count());
@@ -154,6 +161,31 @@ void PrintJobDetail(const v1::Job& j) {
         "visibility {:.1f}%\n",
         r.flight_length_m(), Choice(r.solver()), r.detoured_legs(),
         100 * r.mean_visibility_rate());
+    PrintFleet(r.fleet());
+  } else if (j.result().has_reconstruct()) {
+    const auto& r = j.result().reconstruct();
+    fmt::print("  result:    {}\n", ResultSummary(j.result()));
+    fmt::print(
+        "  samples:   {} at {:.2f} m: {} targets, {} facing down, {} "
+        "unreachable, {} complete in the prior flight\n",
+        r.sample_count(), r.sample_spacing_m(), r.target_samples(),
+        r.downward_samples(), r.unreachable_samples(), r.complete_samples());
+    fmt::print(
+        "  views:     {} of {} candidates kept; {} refined, {} for precision, "
+        "{} redundant removed, {} supplemented; distance {:.1f} m\n",
+        r.filters().kept(), r.candidate_count(), r.refined(),
+        r.precision_added(), r.redundant_removed(), r.supplemented(),
+        r.view_distance_m());
+    fmt::print("  {:<14} {:>7} {:>9} {:>10} {:>12} {:>12}\n", "network",
+               "images", "coverage", "path m", "median m95", "p95 m95");
+    const auto row = [](const v1::NetworkScore& n) {
+      fmt::print("  {:<14} {:>7} {:>8.1f}% {:>10.1f} {:>12.4f} {:>12.4f}\n",
+                 n.name(), n.images(), 100 * n.coverage(), n.path_length_m(),
+                 n.median_semi_major_m(), n.p95_semi_major_m());
+    };
+    row(r.ours());
+    for (const auto& b : r.baselines()) row(b);
+    for (const auto& n : r.notes()) fmt::print("  note:      {}\n", n);
     PrintFleet(r.fleet());
   } else if (j.result().has_route()) {
     const auto& r = j.result().route();
