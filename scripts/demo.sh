@@ -3,8 +3,10 @@
 # Delft LoD1 city model and the AHN3 LiDAR it was built from
 # (../shared/data/ahn3-delft), run a `repair` job with live progress: find
 # where the model disagrees with the LiDAR and plan one collision-free nadir
-# flight over those regions only. Writes the mission and the ROI GeoJSON into
-# ./out/ and stops the server.
+# flight over those regions only; then a three-drone fleet route and a
+# two-drone `reconstruct` of a 3D BAG block (oblique views around LoD2
+# buildings, compared with the conventional patterns). Writes the missions,
+# views and ROI GeoJSON into ./out/ and stops the server.
 set -euo pipefail
 BUILD="${1:-build}"
 VANTAGED="$BUILD/server/vantaged"
@@ -59,4 +61,13 @@ FLEET=$("$VANTAGE" job submit --type route --scene "$WP" --set uav_count=3 --set
 "$VANTAGE" job get "$FLEET"
 "$VANTAGE" mission export "$FLEET" --uav all --format qgc-plan --out-dir out
 "$VANTAGE" mission export "$FLEET" --uav all --format litchi-csv --out-dir out
-echo "== done: missions (vantage JSON/CSV, QGroundControl .plan, KML, Litchi CSV) and ROIs in ./out/"
+echo "== reconstruct: the fewest oblique views for a complete, precise model of a 3D BAG block (10 LoD2 buildings), 2 drones"
+BAG=$("$VANTAGE" scene upload --kind city-model --crs EPSG:7415 --name 3dbag-block \
+  "$SHARED/lod2/multi_lod_3dbag.city.json" | tail -n 1)
+REC=$("$VANTAGE" job submit --type reconstruct --scene "$BAG" --set gsd_m=0.008 --set uav_count=2 \
+  --set time_budget_s=3 --set seed=1 | tail -n 1)
+"$VANTAGE" job watch "$REC"
+"$VANTAGE" job get "$REC"
+"$VANTAGE" mission export "$REC" --uav all --format dji-wpml --out-dir out
+"$VANTAGE" job artifact "$REC" views.json -o "out/$REC-views.json"
+echo "== done: missions (vantage JSON/CSV, QGroundControl .plan, KML, Litchi CSV, DJI WPML) and ROIs in ./out/"

@@ -128,9 +128,10 @@ vantage_test(integration_test LABELS integration
     integration/mission_export_test.cc
     integration/laz_test.cc
     integration/fleet_test.cc
+    integration/reconstruct_test.cc
     support/laz_encoder.cc
     support/laz_encoder14.cc
-  LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core
+  LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core vantage_reconstruct
        nlohmann_json::nlohmann_json OpenSSL::Crypto)
 target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"

@@ -1,0 +1,208 @@
+// The `reconstruct` job through the API and the CLI (issue 9): a 3D BAG
+// block with three drones gives three missions whose every survey waypoint
+// carries heading and gimbal pitch and whose legs keep clear of the model
+// (checked against the model's own triangles with a distance written here);
+// the views and samples artifacts agree with the summary; ours covers the
+// reachable surface with fewer images than the five-direction oblique
+// baseline; bad params and wrong scenes are refused with the field.
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "core/reconstruct/target_mesh.h"
+#include "tests/integration/cli_runner.h"
+#include "tests/integration/daemon_test.h"
+
+namespace vantage::testing {
+namespace {
+
+using ::testing::HasSubstr;
+using Json = nlohmann::json;
+
+const std::string kBag = std::string(VANTAGE_SHARED_DATA) +
+                         "/lod2/multi_lod_3dbag.city.json";
+
+class ReconstructTest : public DaemonTest {
+ protected:
+  void SetUp() override { StartDaemon(); }
+  std::string srv() const { return daemon_->address(); }
+
+  std::string Upload(const std::string& args) {
+    const CliRun up = Cli(srv(), "scene upload " + args);
+    EXPECT_EQ(up.code, 0) << up.all();
+    return LastLine(up.out);
+  }
+  Json Result(const std::string& job) {
+    const CliRun r = Cli(srv(), "--json job get " + job);
+    EXPECT_EQ(r.code, 0) << r.all();
+    return Json::parse(r.out, nullptr, false);
+  }
+};
+
+double Num(const Json& j, const char* key) {
+  return j.contains(key) ? j[key].get<double>() : 0.0;
+}
+
+// Closest distance between segment p-q and triangle abc, by sampling the
+// segment densely and taking the exact point-triangle distance (Ericson,
+// Real-Time Collision Detection 5.1.5), written here so the check shares no
+// code with the planner.
+double PointTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
+                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0)
+    return (p - (a + ab * (d1 / (d1 - d3)))).norm();
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0)
+    return (p - (a + ac * (d2 / (d2 - d6)))).norm();
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
+  const double denom = 1.0 / (va + vb + vc);
+  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
+}
+
+double SegmentToMesh(const Eigen::Vector3d& p, const Eigen::Vector3d& q,
+                     const geometry::TriangleMesh& m) {
+  double best = std::numeric_limits<double>::infinity();
+  const int steps = std::max(2, static_cast<int>((q - p).norm() / 0.25));
+  for (int s = 0; s <= steps; ++s) {
+    const Eigen::Vector3d x = p + (q - p) * (static_cast<double>(s) / steps);
+    for (const auto& t : m.triangles) {
+      best = std::min(best, PointTriangle(x, m.vertices[t[0]],
+                                          m.vertices[t[1]], m.vertices[t[2]]));
+    }
+  }
+  return best;
+}
+
+TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
+  const std::string scene =
+      Upload("--kind city-model --crs EPSG:7415 " + kBag);
+  const double clearance = 6.0, cell = 0.5;
+  const CliRun sub = Cli(
+      srv(), "job submit --type reconstruct --scene " + scene +
+                 " --set uav_count=3 --set gsd_m=0.008 --set "
+                 "sample_spacing_m=1.0 --set clearance_m=6 --set "
+                 "obstacle_cell_m=0.5 --set time_budget_s=1");
+  ASSERT_EQ(sub.code, 0) << sub.all();
+  const std::string job = LastLine(sub.out);
+  const CliRun w = Cli(srv(), "job watch " + job);
+  ASSERT_EQ(w.code, 0) << w.all();
+  // Every stage's end is an event.
+  for (const char* s : {"samples", "candidates", "select", "precision",
+                        "redundancy", "obstacles", "baselines", "route"}) {
+    EXPECT_THAT(w.out, HasSubstr(s)) << w.out;
+  }
+  const Json j = Result(job);
+  ASSERT_TRUE(j.contains("result")) << j.dump();
+  EXPECT_EQ(j["result"]["mission_count"], 3);
+  const Json& r = j["result"]["reconstruct"];
+  const int views = r["view_count"].get<int>();
+  ASSERT_GT(views, 0);
+  EXPECT_GE(Num(r["ours"], "coverage"), 0.95) << r.dump();
+  int oblique = 0;
+  for (const auto& b : r["baselines"]) {
+    if (b["name"] == "oblique_five") oblique = b["images"].get<int>();
+  }
+  EXPECT_GT(oblique, 0) << r.dump();
+  EXPECT_LT(views, oblique) << r.dump();
+
+  auto target = reconstruct::LoadTargetMesh(kBag, "cityjson", {},
+                                            NeverCancelled());
+  ASSERT_TRUE(target.ok()) << target.status();
+  int survey = 0;
+  for (int k = 0; k < 3; ++k) {
+    const CliRun get = Cli(srv(), "mission get " + job + " --uav " +
+                                      std::to_string(k) + " --json");
+    ASSERT_EQ(get.code, 0) << get.all();
+    const Json m = Json::parse(get.out);
+    const Json& wps = m["waypoints"];
+    ASSERT_GE(wps.size(), 2u);
+    for (size_t i = 0; i < wps.size(); ++i) {
+      const Json& wp = wps[i];
+      if (wp.value("role", "") == "survey") {
+        ++survey;
+        ASSERT_TRUE(wp.contains("heading_deg")) << wp.dump();
+        ASSERT_TRUE(wp.contains("gimbal_pitch_deg")) << wp.dump();
+        EXPECT_GE(wp["gimbal_pitch_deg"].get<double>(), -90.0 - 1e-9);
+        EXPECT_LE(wp["gimbal_pitch_deg"].get<double>(), 1e-9);
+      }
+      if (i == 0) continue;
+      const Eigen::Vector3d a(Num(wps[i - 1], "x"), Num(wps[i - 1], "y"),
+                              Num(wps[i - 1], "z"));
+      const Eigen::Vector3d b(Num(wp, "x"), Num(wp, "y"), Num(wp, "z"));
+      // Legs avoid the model inflated by the clearance less one voxel
+      // (docs/reconstruct.md); the takeoff leg starts on the ground.
+      if (wps[i - 1].value("role", "") == "takeoff") continue;
+      EXPECT_GE(SegmentToMesh(a, b, target->mesh), clearance - 2 * cell)
+          << "uav" << k << " leg " << i;
+    }
+  }
+  EXPECT_EQ(survey, views);
+
+  // The artifacts agree with the summary.
+  const CliRun va = Cli(srv(), "job artifact " + job + " views.json");
+  ASSERT_EQ(va.code, 0) << va.err;
+  const Json vj = Json::parse(va.out);
+  ASSERT_EQ(vj["views"].size(), static_cast<size_t>(views));
+  for (const auto& v : vj["views"]) {
+    EXPECT_GE(v["uav"].get<int>(), 0);
+    EXPECT_LT(v["uav"].get<int>(), 3);
+    EXPECT_FALSE(v["seen"].empty());
+  }
+  const CliRun sa = Cli(srv(), "job artifact " + job + " samples.csv");
+  ASSERT_EQ(sa.code, 0) << sa.err;
+  std::istringstream lines(sa.out);
+  std::string line;
+  int rows = -1;  // the header
+  while (std::getline(lines, line)) ++rows;
+  EXPECT_EQ(rows, r["sample_count"].get<int>());
+
+  // The human view has the comparison table.
+  const CliRun human = Cli(srv(), "job get " + job);
+  EXPECT_THAT(human.out, HasSubstr("oblique_five"));
+  EXPECT_THAT(human.out, HasSubstr("ours"));
+}
+
+TEST_F(ReconstructTest, BadParamsAndScenesAreRefused) {
+  const std::string scene =
+      Upload("--kind city-model --crs EPSG:7415 " + kBag);
+  CliRun sub = Cli(srv(), "job submit --type reconstruct --scene " + scene +
+                              " --set gimbal_pitch_min_deg=-10 --set "
+                              "gimbal_pitch_max_deg=-20");
+  EXPECT_NE(sub.code, 0);
+  EXPECT_THAT(sub.all(), HasSubstr("gimbal_pitch_min_deg"));
+  sub = Cli(srv(), "job submit --type reconstruct --scene " + scene +
+                       " --set gsd_m=-1");
+  EXPECT_NE(sub.code, 0);
+  EXPECT_THAT(sub.all(), HasSubstr("gsd_m"));
+  sub = Cli(srv(), "job submit --type reconstruct --scene " + scene +
+                       " --set min_views=0");
+  EXPECT_NE(sub.code, 0);
+  EXPECT_THAT(sub.all(), HasSubstr("min_views"));
+  // A waypoint scene is not a target.
+  const std::string wp = Upload("--kind waypoints --crs EPSG:7415 " +
+                                RepoFile("data/demo/delft_roof_waypoints.csv"));
+  sub = Cli(srv(), "job submit --type reconstruct --scene " + wp);
+  EXPECT_NE(sub.code, 0);
+  EXPECT_THAT(sub.all(), HasSubstr("target"));
+}
+
+}  // namespace
+}  // namespace vantage::testing
