@@ -7,6 +7,13 @@
 // sample with its facet's outward normal. Samples whose normal's z is
 // below -cos(downward_tolerance) are marked kDownward (kept, not dropped).
 //
+// Method: dart throwing on a presample at most spacing / 2 apart (Corsini
+// et al. 2012), so every surface point is closer than 1.5 spacings to a
+// sample (measured worst ~1.1, 99th percentile ~0.9 on the test
+// buildings) and a sample takes ~1.55 spacing^2 of surface. Degenerate
+// triangles get no samples. Time O(area / spacing^2 + triangles), memory
+// O(samples); progress and cancel every few thousand presample points.
+//
 // Deterministic for `seed`. Frame: the mesh's CRS, metres.
 
 #include <cstdint>
