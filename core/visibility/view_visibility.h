@@ -70,8 +70,16 @@ class ViewVisibility {
   ~ViewVisibility();
 
   // The samples `pose` sees, ascending sample index. Every sample counts,
-  // whatever its state (callers filter by state).
+  // whatever its state (callers filter by state). A non-finite pose sees
+  // nothing. Cost: the grid cells the frustum reaches plus one ray per
+  // sample passing the range, facing and image tests.
   std::vector<Observation> See(const ViewPose& pose) const;
+
+  // The targets of the occlusion rays See(pose) casts from pose.position,
+  // in the order it casts them (the samples that pass range, facing and
+  // image tests, in grid order). For benches that cast the same rays
+  // through a raw Embree loop, and for tests of the culling.
+  std::vector<Eigen::Vector3d> RayTargets(const ViewPose& pose) const;
 
   // See() for every pose, threads split by view; Cancelled.
   absl::StatusOr<std::vector<std::vector<Observation>>> SeeAll(
