@@ -20,6 +20,14 @@ target_compile_definitions(visibility_bench PRIVATE VANTAGE_SHARED_DATA="${PROJE
 target_include_directories(visibility_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(visibility_bench PRIVATE vantage_core embree)
 
+# 5-DOF view visibility (issue 9) on the generated test buildings at 10k,
+# 100k and 1M triangles next to a raw Embree loop on the same rays.
+add_executable(view_visibility_bench view_visibility_bench.cc
+  ${PROJECT_SOURCE_DIR}/tests/support/test_buildings.cc)
+target_compile_options(view_visibility_bench PRIVATE ${VANTAGE_WARNINGS})
+target_include_directories(view_visibility_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(view_visibility_bench PRIVATE vantage_core embree)
+
 # LAZ vs LAS read speed; the AHN crops are LAZ-compressed by the test-only
 # encoder (tests/support/laz_encoder.cc).
 add_executable(laz_bench laz_bench.cc

@@ -8,6 +8,11 @@ mkdir -p out
 "$BUILD/bench/tsplib_gap" --budget "${TSP_BUDGET:-5}" | tee out/tsplib_gap.txt
 "$BUILD/bench/mtsp_bench" --budget "${MTSP_BUDGET:-30}" | tee out/mtsp_bench.txt
 "$BUILD/bench/visibility_bench" | tee out/visibility_bench.txt
+# Single thread pinned to one core, then two threads (the machine is shared).
+{
+  taskset -c 1 "$BUILD/bench/view_visibility_bench" --threads 1
+  "$BUILD/bench/view_visibility_bench" --threads 2
+} | tee out/view_visibility_bench.txt
 "$BUILD/bench/laz_bench" | tee out/laz_bench.txt
 "$BUILD/bench/mission_bench" 2000 | tee out/mission_bench.txt
 # Scene surfaces: dsm (default) and the paper's Poisson side by side; the

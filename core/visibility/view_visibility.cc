@@ -38,6 +38,13 @@ struct Item {
 
 struct Node {
   Eigen::Vector3d lo, hi;  // tight box of the node's samples
+  // When all the node's samples share one normal (a patch of one wall or
+  // roof, most nodes on buildings): that normal and the least n.p over
+  // them, so a camera behind the patch's plane skips it whole (back-face
+  // culling; half the surface faces away from any view).
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();
+  double min_np = 0;
+  bool planar = false;
   int32_t begin = 0, end = 0;
   int32_t first_child = -1;  // children are contiguous; -1: a leaf
   int32_t children = 0;
@@ -72,14 +79,51 @@ struct Frustum {
 };
 
 // Per-thread buffers reused across views.
+struct Candidate {
+  int32_t sample;  // the caller's index
+  float cos_incidence;
+  float distance;
+};
+
 struct Scratch {
+  Scratch() {
+    candidates.reserve(1 << 14);
+    targets.reserve(1 << 14);
+  }
   std::vector<int32_t> stack;
-  std::vector<int32_t> items;  // positions in Impl::items
-  std::vector<float> incidence;
-  std::vector<float> distance;
+  std::vector<Candidate> candidates;    // parallel to targets
   std::vector<Eigen::Vector3d> targets;
   std::vector<uint8_t> clear;
+  std::vector<Observation> sort_buffer;
 };
+
+// Ascending sample index by LSD radix sort on 11-bit digits: linear in the
+// view's observations (std::sort of ~10^4 per view cost as much as the
+// rays' setup). `bits` covers the largest sample index.
+void SortBySample(int bits, std::vector<Observation>* v,
+                  std::vector<Observation>* tmp) {
+  if (v->size() < 64) {
+    std::sort(v->begin(), v->end(),
+              [](const Observation& a, const Observation& b) {
+                return a.sample < b.sample;
+              });
+    return;
+  }
+  constexpr int kDigit = 11;
+  tmp->resize(v->size());
+  std::vector<Observation>* from = v;
+  std::vector<Observation>* to = tmp;
+  for (int shift = 0; shift < bits; shift += kDigit) {
+    uint32_t count[(1 << kDigit) + 1] = {};
+    for (const Observation& o : *from)
+      ++count[((static_cast<uint32_t>(o.sample) >> shift) & 0x7FF) + 1];
+    for (int k = 1; k <= (1 << kDigit); ++k) count[k] += count[k - 1];
+    for (const Observation& o : *from)
+      (*to)[count[(static_cast<uint32_t>(o.sample) >> shift) & 0x7FF]++] = o;
+    std::swap(from, to);
+  }
+  if (from != v) std::copy(from->begin(), from->end(), v->begin());
+}
 
 }  // namespace
 
@@ -89,9 +133,11 @@ struct ViewVisibility::Impl {
   ViewVisibilityParams params;
   int threads = 1;
   double cos_max_incidence = 0;
+  double cos2_max_incidence = 0;
   double tan_x = 0, tan_y = 0;  // image half-extents over focal, margin off
   std::vector<Item> items;      // Morton order
   std::vector<Node> nodes;      // nodes[0] is the root
+  int index_bits = 1;           // bit width of the largest sample index
 
   // Splits items[begin, end) by Morton digits from `level` down; `codes`
   // is parallel to items.
@@ -101,9 +147,15 @@ struct ViewVisibility::Impl {
     nd.begin = begin;
     nd.end = end;
     nd.lo = nd.hi = items[static_cast<size_t>(begin)].p;
-    for (int32_t i = begin + 1; i < end; ++i) {
-      nd.lo = nd.lo.cwiseMin(items[static_cast<size_t>(i)].p);
-      nd.hi = nd.hi.cwiseMax(items[static_cast<size_t>(i)].p);
+    nd.normal = items[static_cast<size_t>(begin)].n;
+    nd.planar = true;
+    nd.min_np = nd.normal.dot(nd.lo);
+    for (int32_t i = begin; i < end; ++i) {
+      const Item& it = items[static_cast<size_t>(i)];
+      nd.lo = nd.lo.cwiseMin(it.p);
+      nd.hi = nd.hi.cwiseMax(it.p);
+      nd.planar = nd.planar && it.n == nd.normal;
+      nd.min_np = std::min(nd.min_np, nd.normal.dot(it.p));
     }
     if (end - begin <= kLeafSize) return;
     // Codes are sorted, so each digit's samples are a contiguous run; skip
@@ -148,18 +200,21 @@ struct ViewVisibility::Impl {
     return f;
   }
 
-  // Fills s->items/incidence/distance/targets with the samples that pass
-  // range, facing and image tests, in the hierarchy's (Morton) order.
+  // Fills s->candidates/targets with the samples that pass range, facing
+  // and image tests, in the hierarchy's (Morton) order. Cost: the nodes
+  // whose boxes reach into the frustum plus ~10 ns per sample in them.
   void Candidates(const ViewPose& pose, Scratch* s) const {
-    s->items.clear();
-    s->incidence.clear();
-    s->distance.clear();
+    s->candidates.clear();
     s->targets.clear();
     if (items.empty() || !pose.position.allFinite() ||
         !std::isfinite(pose.heading_rad) || !std::isfinite(pose.pitch_rad))
       return;
     const CameraFrame frame(pose, camera);
     const Frustum f = MakeFrustum(frame);
+    const Eigen::Matrix3d& r = frame.rotation();
+    const double focal = frame.focal_px();
+    const double half_w = frame.half_width_px() - params.image_margin_px;
+    const double half_h = frame.half_height_px() - params.image_margin_px;
     const double min2 = params.min_distance_m * params.min_distance_m;
     const double max2 = params.max_distance_m * params.max_distance_m;
     s->stack.clear();
@@ -168,6 +223,9 @@ struct ViewVisibility::Impl {
       const Node& nd = nodes[static_cast<size_t>(s->stack.back())];
       s->stack.pop_back();
       if (!f.MayContain(nd.lo, nd.hi)) continue;
+      // Every sample has n.(o - p) <= 0: all face away (the per-sample
+      // test below would reject each; 1e-9 m keeps this conservative).
+      if (nd.planar && nd.normal.dot(f.o) <= nd.min_np - 1e-9) continue;
       if (nd.first_child >= 0) {
         // Reversed so that children pop in Morton order.
         for (int32_t c = nd.children - 1; c >= 0; --c)
@@ -176,20 +234,27 @@ struct ViewVisibility::Impl {
       }
       for (int32_t i = nd.begin; i < nd.end; ++i) {
         const Item& it = items[static_cast<size_t>(i)];
-        const Eigen::Vector3d to_cam = f.o - it.p;
-        const double d2 = to_cam.squaredNorm();
+        const Eigen::Vector3d d = it.p - f.o;  // camera -> sample
+        const double d2 = d.squaredNorm();
         if (d2 < min2 || d2 > max2) continue;
-        const double d = std::sqrt(d2);
         // Visual angle (003 sec. 2.3.1): the angle between the normal and
-        // the direction to the camera below the maximum.
-        const double cos_inc = it.n.dot(to_cam) / d;
-        if (!(cos_inc > cos_max_incidence)) continue;
-        // Field of view (003 eq. 3), the one definition in CameraFrame.
-        if (!frame.InImage(it.p, params.image_margin_px)) continue;
-        s->items.push_back(i);
-        s->incidence.push_back(
-            static_cast<float>(std::acos(std::min(1.0, cos_inc))));
-        s->distance.push_back(static_cast<float>(d));
+        // the direction to the camera below the maximum, cos > cos_max,
+        // squared so that rejections cost no square root or division (the
+        // latency that bound this loop); cos_max >= 0 as the angle <= 90.
+        const double facing = -it.n.dot(d);
+        if (!(facing > 0) || !(facing * facing > cos2_max_incidence * d2))
+          continue;
+        // Field of view (003 eq. 3): CameraFrame::InImage, |f x_c / z_c| <=
+        // half-extent, multiplied out by -z_c > 0.
+        const Eigen::Vector3d c = r * d;
+        if (!(c.z() < 0)) continue;
+        if (!(focal * std::abs(c.x()) <= -c.z() * half_w &&
+              focal * std::abs(c.y()) <= -c.z() * half_h))
+          continue;
+        const double dist = std::sqrt(d2);
+        const double cos_inc = facing / dist;
+        s->candidates.push_back({it.index, static_cast<float>(cos_inc),
+                                 static_cast<float>(dist)});
         s->targets.push_back(it.p);
       }
     }
@@ -204,16 +269,16 @@ struct ViewVisibility::Impl {
     *rays = static_cast<int64_t>(s->targets.size());
     if (s->targets.empty()) return out;
     caster->ClearBatch(pose.position, s->targets, &s->clear, params.ray_eps_m);
+    size_t n = 0;
+    for (const uint8_t c : s->clear) n += c;
+    out.reserve(n);
     for (size_t k = 0; k < s->targets.size(); ++k) {
       if (!s->clear[k]) continue;
-      out.push_back(
-          {items[static_cast<size_t>(s->items[k])].index, s->incidence[k],
-           s->distance[k]});
+      const Candidate& c = s->candidates[k];
+      out.push_back({c.sample, std::acos(std::min(1.0f, c.cos_incidence)),
+                     c.distance});
     }
-    std::sort(out.begin(), out.end(),
-              [](const Observation& a, const Observation& b) {
-                return a.sample < b.sample;
-              });
+    SortBySample(index_bits, &out, &s->sort_buffer);
     return out;
   }
 };
@@ -268,6 +333,7 @@ absl::StatusOr<std::unique_ptr<ViewVisibility>> ViewVisibility::Create(
           ? params.threads
           : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   impl->cos_max_incidence = std::cos(params.max_incidence_rad);
+  impl->cos2_max_incidence = impl->cos_max_incidence * impl->cos_max_incidence;
   const double focal_px = camera.focal_length_m / camera.pixel_size_m;
   impl->tan_x = (0.5 * camera.width_px - params.image_margin_px) / focal_px;
   impl->tan_y = (0.5 * camera.height_px - params.image_margin_px) / focal_px;
@@ -286,6 +352,9 @@ absl::StatusOr<std::unique_ptr<ViewVisibility>> ViewVisibility::Create(
     lo = lo.cwiseMin(s.position);
     hi = hi.cwiseMax(s.position);
   }
+  while (impl->index_bits < 31 &&
+         (size_t{1} << impl->index_bits) < samples.size())
+    ++impl->index_bits;
   if (!samples.empty()) {
     // Morton order: nearby samples are nearby in memory and in the ray
     // batch (coherent rays), and code prefixes are the octree's cells.
