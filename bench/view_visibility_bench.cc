@@ -113,7 +113,8 @@ std::vector<ViewPose> Poses(const std::vector<Building>& buildings) {
         p.position =
             b.centre + Eigen::Vector3d(r * std::cos(a), r * std::sin(a),
                                        std::max(5.0, frac * b.height + 5));
-        const Eigen::Vector3d look = b.centre + Eigen::Vector3d(0, 0, 0.5 * b.height);
+        const Eigen::Vector3d look =
+            b.centre + Eigen::Vector3d(0, 0, 0.5 * b.height);
         vantage::visibility::HeadingPitchOf(look - p.position, &p.heading_rad,
                                             &p.pitch_rad);
         out.push_back(p);
@@ -234,8 +235,8 @@ void RunScene(size_t target, double spacing, int threads) {
   vantage::visibility::ViewVisibilityParams vp;
   vp.threads = threads;
   t0 = Clock::now();
-  auto vis = vantage::visibility::ViewVisibility::Create(**caster, *samples,
-                                                         cam, vp);
+  auto vis =
+      vantage::visibility::ViewVisibility::Create(**caster, *samples, cam, vp);
   const double t_index = Since(t0);
   if (!vis.ok()) std::exit(1);
   const std::vector<ViewPose> poses = Poses(buildings);

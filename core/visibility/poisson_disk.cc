@@ -143,8 +143,7 @@ struct Candidate {
 class Sampler {
  public:
   Sampler(const geometry::TriangleMesh& mesh, const PoissonDiskParams& params,
-          const Eigen::Vector3d& lo, size_t expected,
-          const CancelToken& cancel)
+          const Eigen::Vector3d& lo, size_t expected, const CancelToken& cancel)
       : mesh_(mesh),
         params_(params),
         cancel_(cancel),
@@ -197,8 +196,8 @@ class Sampler {
         r1 = 1 - r1;
         r2 = 1 - r2;
       }
-      block_.push_back({a + r1 * (b - a) + r2 * (c - a),
-                        static_cast<int32_t>(t)});
+      block_.push_back(
+          {a + r1 * (b - a) + r2 * (c - a), static_cast<int32_t>(t)});
       if (block_.size() == kBlock && !Flush()) return false;
     }
     return true;
@@ -231,10 +230,10 @@ class Sampler {
       }
       if (!free) continue;
       if (out_.size() >= params_.max_samples) {
-        status_ = absl::InvalidArgumentError(StrCat(
-            "Poisson-disk spacing ", params_.spacing_m,
-            " m gives more than max_samples ", params_.max_samples,
-            " samples; use a coarser spacing"));
+        status_ = absl::InvalidArgumentError(
+            StrCat("Poisson-disk spacing ", params_.spacing_m,
+                   " m gives more than max_samples ", params_.max_samples,
+                   " samples; use a coarser spacing"));
         return false;
       }
       int32_t& head = cells_.Head(PackCell(cx, cy, cz));
@@ -306,8 +305,8 @@ absl::StatusOr<std::vector<SurfaceSample>> PoissonDiskSample(
         "downward tolerance must be within [0, pi/2] rad");
   }
   const int nv = static_cast<int>(mesh.vertices.size());
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(
-      std::numeric_limits<double>::infinity());
+  Eigen::Vector3d lo =
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   for (const auto& v : mesh.vertices) {
     if (!v.allFinite())
       return absl::InvalidArgumentError("mesh has a non-finite vertex");
@@ -346,8 +345,7 @@ absl::StatusOr<std::vector<SurfaceSample>> PoissonDiskSample(
                params.max_samples, "; use a coarser spacing"));
   }
 
-  Sampler sampler(mesh, params, lo, static_cast<size_t>(expected) + 16,
-                  cancel);
+  Sampler sampler(mesh, params, lo, static_cast<size_t>(expected) + 16, cancel);
   double done_area = 0;
   size_t reported = 0;
   for (size_t t = 0; t < mesh.triangles.size(); ++t) {
@@ -361,9 +359,9 @@ absl::StatusOr<std::vector<SurfaceSample>> PoissonDiskSample(
   }
   if (!sampler.Flush()) return sampler.status();
   std::vector<SurfaceSample> out = sampler.Take();
-  progress.Report("surface_samples", 1.0,
-                  StrCat(out.size(), " Poisson-disk samples at ",
-                         params.spacing_m, " m"));
+  progress.Report(
+      "surface_samples", 1.0,
+      StrCat(out.size(), " Poisson-disk samples at ", params.spacing_m, " m"));
   return out;
 }
 

@@ -91,7 +91,7 @@ struct Scratch {
     targets.reserve(1 << 14);
   }
   std::vector<int32_t> stack;
-  std::vector<Candidate> candidates;    // parallel to targets
+  std::vector<Candidate> candidates;  // parallel to targets
   std::vector<Eigen::Vector3d> targets;
   std::vector<uint8_t> clear;
   std::vector<Observation> sort_buffer;
@@ -253,8 +253,8 @@ struct ViewVisibility::Impl {
           continue;
         const double dist = std::sqrt(d2);
         const double cos_inc = facing / dist;
-        s->candidates.push_back({it.index, static_cast<float>(cos_inc),
-                                 static_cast<float>(dist)});
+        s->candidates.push_back(
+            {it.index, static_cast<float>(cos_inc), static_cast<float>(dist)});
         s->targets.push_back(it.p);
       }
     }
@@ -275,8 +275,8 @@ struct ViewVisibility::Impl {
     for (size_t k = 0; k < s->targets.size(); ++k) {
       if (!s->clear[k]) continue;
       const Candidate& c = s->candidates[k];
-      out.push_back({c.sample, std::acos(std::min(1.0f, c.cos_incidence)),
-                     c.distance});
+      out.push_back(
+          {c.sample, std::acos(std::min(1.0f, c.cos_incidence)), c.distance});
     }
     SortBySample(index_bits, &out, &s->sort_buffer);
     return out;
@@ -289,8 +289,7 @@ ViewVisibility::~ViewVisibility() = default;
 
 absl::StatusOr<std::unique_ptr<ViewVisibility>> ViewVisibility::Create(
     const RayCaster& model, std::span<const SurfaceSample> samples,
-    const viewpoints::CameraModel& camera,
-    const ViewVisibilityParams& params) {
+    const viewpoints::CameraModel& camera, const ViewVisibilityParams& params) {
   if (absl::Status s = camera.Validate(); !s.ok()) return s;
   if (!(params.min_distance_m >= 0) || !std::isfinite(params.min_distance_m) ||
       !(params.max_distance_m > params.min_distance_m) ||
@@ -307,11 +306,10 @@ absl::StatusOr<std::unique_ptr<ViewVisibility>> ViewVisibility::Create(
                params.max_incidence_rad));
   }
   const double half_min = 0.5 * std::min(camera.width_px, camera.height_px);
-  if (!(params.image_margin_px >= 0) ||
-      !(params.image_margin_px < half_min)) {
-    return absl::InvalidArgumentError(
-        StrCat("image_margin_px must be in [0, ", half_min, "), got ",
-               params.image_margin_px));
+  if (!(params.image_margin_px >= 0) || !(params.image_margin_px < half_min)) {
+    return absl::InvalidArgumentError(StrCat("image_margin_px must be in [0, ",
+                                             half_min, "), got ",
+                                             params.image_margin_px));
   }
   if (params.threads < 0 || params.threads > 1024) {
     return absl::InvalidArgumentError(
@@ -432,8 +430,8 @@ absl::StatusOr<std::vector<std::vector<Observation>>> ViewVisibility::SeeAll(
     }
     rays += my_rays;
   };
-  const size_t threads =
-      std::min<size_t>(static_cast<size_t>(impl_->threads), std::max<size_t>(n, 1));
+  const size_t threads = std::min<size_t>(static_cast<size_t>(impl_->threads),
+                                          std::max<size_t>(n, 1));
   std::vector<std::thread> pool;
   pool.reserve(threads - 1);
   for (size_t t = 1; t < threads; ++t) pool.emplace_back(work, false);
@@ -445,9 +443,9 @@ absl::StatusOr<std::vector<std::vector<Observation>>> ViewVisibility::SeeAll(
   if (stats != nullptr) {
     stats->views = static_cast<int64_t>(n);
     stats->rays = rays.load();
-    stats->seconds = std::chrono::duration<double>(
-                         std::chrono::steady_clock::now() - t0)
-                         .count();
+    stats->seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+            .count();
   }
   return out;
 }

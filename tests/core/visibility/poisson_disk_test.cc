@@ -74,8 +74,8 @@ TEST(PoissonDiskTest, NoTwoSamplesCloserThanTheSpacing) {
     double closest = 1e9;
     for (size_t i = 0; i < samples.size(); ++i) {
       for (size_t j = i + 1; j < samples.size(); ++j) {
-        closest = std::min(
-            closest, (samples[i].position - samples[j].position).norm());
+        closest = std::min(closest,
+                           (samples[i].position - samples[j].position).norm());
       }
     }
     EXPECT_GE(closest, s) << "max_edge " << max_edge;
@@ -187,9 +187,8 @@ TEST(PoissonDiskTest, DownwardToleranceIsAnAngleFromNadir) {
   m.vertices = {Eigen::Vector3d::Zero(), 10 * v, 10 * u, 10 * (u + v)};
   m.triangles = {{0, 1, 2}, {2, 1, 3}};
   ASSERT_LT(m.Normal(0).z(), -0.9);
-  for (const auto& [tol_deg, want] :
-       {std::pair{30.0, SampleState::kDownward},
-        std::pair{10.0, SampleState::kTarget}}) {
+  for (const auto& [tol_deg, want] : {std::pair{30.0, SampleState::kDownward},
+                                      std::pair{10.0, SampleState::kTarget}}) {
     PoissonDiskParams p;
     p.spacing_m = 1;
     p.downward_tolerance_rad = tol_deg * M_PI / 180.0;
@@ -204,8 +203,8 @@ TEST(PoissonDiskTest, DownwardToleranceIsAnAngleFromNadir) {
 TEST(PoissonDiskTest, SkipsDegenerateTrianglesAndCoversSlivers) {
   geometry::TriangleMesh m;
   // 0: a 20 m x 5 cm sliver; 1: collinear; 2: repeated vertex.
-  m.vertices = {{0, 0, 0}, {20, 0, 0}, {10, 0.05, 0}, {5, 0, 1}, {6, 0, 1},
-                {7, 0, 1}};
+  m.vertices = {{0, 0, 0}, {20, 0, 0}, {10, 0.05, 0},
+                {5, 0, 1}, {6, 0, 1},  {7, 0, 1}};
   m.triangles = {{0, 1, 2}, {3, 4, 5}, {3, 3, 4}};
   const auto samples = Sample(m, 0.5);
   ASSERT_FALSE(samples.empty());
@@ -245,16 +244,16 @@ TEST(PoissonDiskTest, RejectsBadInput) {
   const auto mesh = testing::LShapedBuilding();
   for (const double s : {0.0, -1.0, std::nan(""), HUGE_VAL}) {
     p.spacing_m = s;
-    EXPECT_THAT(PoissonDiskSample(mesh, p, NeverCancelled(), progress),
-                StatusIs(absl::StatusCode::kInvalidArgument,
-                         HasSubstr("spacing")))
+    EXPECT_THAT(
+        PoissonDiskSample(mesh, p, NeverCancelled(), progress),
+        StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("spacing")))
         << s;
   }
   // ~3,600 m^2 at 1 mm: billions of samples, refused before any work.
   p.spacing_m = 1e-3;
-  EXPECT_THAT(PoissonDiskSample(mesh, p, NeverCancelled(), progress),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("spacing 0.001")));
+  EXPECT_THAT(
+      PoissonDiskSample(mesh, p, NeverCancelled(), progress),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("spacing 0.001")));
   // The estimate goes by area; a 20 m x 5 cm sliver (1 m^2, ~40 samples
   // at 0.5 m) passes it with a cap of 10 and is caught while sampling.
   geometry::TriangleMesh sliver;
@@ -262,9 +261,9 @@ TEST(PoissonDiskTest, RejectsBadInput) {
   sliver.triangles = {{0, 1, 2}};
   p.spacing_m = 0.5;
   p.max_samples = 10;
-  EXPECT_THAT(PoissonDiskSample(sliver, p, NeverCancelled(), progress),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("max_samples")));
+  EXPECT_THAT(
+      PoissonDiskSample(sliver, p, NeverCancelled(), progress),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("max_samples")));
   p.spacing_m = 1.0;
   p.max_samples = 20'000'000;
   p.downward_tolerance_rad = -0.1;
@@ -273,14 +272,14 @@ TEST(PoissonDiskTest, RejectsBadInput) {
   p.downward_tolerance_rad = 0.1;
   auto bad = mesh;
   bad.triangles[3][1] = 99999;
-  EXPECT_THAT(PoissonDiskSample(bad, p, NeverCancelled(), progress),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("out of range")));
+  EXPECT_THAT(
+      PoissonDiskSample(bad, p, NeverCancelled(), progress),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("out of range")));
   bad = mesh;
   bad.vertices[2].y() = std::nan("");
-  EXPECT_THAT(PoissonDiskSample(bad, p, NeverCancelled(), progress),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("non-finite")));
+  EXPECT_THAT(
+      PoissonDiskSample(bad, p, NeverCancelled(), progress),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("non-finite")));
 }
 
 class CancelOnReport : public ProgressSink {

@@ -156,8 +156,7 @@ std::vector<ViewPose> RandomPoses(const Eigen::Vector3d& centre, double radius,
                                             2 + (top + 20) * u(rng));
       const Eigen::Vector3d look =
           centre + Eigen::Vector3d((u(rng) - 0.5) * radius * 0.6,
-                                   (u(rng) - 0.5) * radius * 0.6,
-                                   top * u(rng));
+                                   (u(rng) - 0.5) * radius * 0.6, top * u(rng));
       HeadingPitchOf(look - p.position, &p.heading_rad, &p.pitch_rad);
     }
     out.push_back(p);
@@ -332,7 +331,8 @@ TEST(ViewVisibilityTest, NadirSeesExactlyTheFootprint) {
     const double hx = 30 * (0.5 * cam.width_px - margin) / f;
     const double hy = 30 * (0.5 * cam.height_px - margin) / f;
     std::vector<uint8_t> seen(scene.samples.size(), 0);
-    for (const auto& o : vis->See(pose)) seen[static_cast<size_t>(o.sample)] = 1;
+    for (const auto& o : vis->See(pose))
+      seen[static_cast<size_t>(o.sample)] = 1;
     int in = 0, out = 0;
     for (size_t i = 0; i < scene.samples.size(); ++i) {
       const Eigen::Vector3d d = scene.samples[i].position - pose.position;
@@ -365,7 +365,8 @@ void ExpectCutBy(const Scene& scene, const ViewPose& pose,
   ASSERT_NE(all, nullptr);
   ASSERT_NE(part, nullptr);
   std::vector<uint8_t> in_part(scene.samples.size(), 0);
-  for (const auto& o : part->See(pose)) in_part[static_cast<size_t>(o.sample)] = 1;
+  for (const auto& o : part->See(pose))
+    in_part[static_cast<size_t>(o.sample)] = 1;
   for (const auto& o : all->See(pose)) {
     const SurfaceSample& s = scene.samples[static_cast<size_t>(o.sample)];
     const Eigen::Vector3d to_cam = pose.position - s.position;
