@@ -13,6 +13,7 @@
 //
 // Frame: scene CRS, metres. Pure functions; thread-safe.
 
+#include <cstdint>
 #include <span>
 #include <vector>
 
@@ -30,8 +31,37 @@ struct CoverageRules {
   double min_baseline_m = 1.0;
 };
 
+// The views counted for each sample (the rule above), as view indices in
+// list order, compressed by sample: the views of sample s are
+// views[offsets[s] .. offsets[s + 1]). Observations naming a sample outside
+// `samples` are ignored. O(observations * counted views per sample); the
+// parallax rule bounds the latter (about 60 at 15 deg within 75 deg).
+struct CountedViewSets {
+  std::vector<int32_t> offsets;  // samples.size() + 1 entries
+  std::vector<int32_t> views;
+
+  int Count(size_t s) const { return offsets[s + 1] - offsets[s]; }
+  std::span<const int32_t> Of(size_t s) const {
+    return std::span<const int32_t>(views).subspan(offsets[s], Count(s));
+  }
+};
+CountedViewSets CountedViewIndices(
+    std::span<const visibility::SurfaceSample> samples,
+    std::span<const visibility::ViewPose> views,
+    std::span<const std::vector<visibility::Observation>> seen,
+    const CoverageRules& rules);
+
+// Whether a ray from a sample to a view at `view_position` makes at least
+// the parallax min_parallax_rad with the ray to every position in
+// `counted` (the second half of the rule above).
+bool ParallaxAdmits(const Eigen::Vector3d& sample,
+                    const Eigen::Vector3d& view_position,
+                    std::span<const Eigen::Vector3d> counted,
+                    double min_parallax_rad);
+
 // Counted views per sample (the rule above); seen[v] are the observations
-// of views[v].
+// of views[v] (seen.size() must equal views.size(); extra entries on
+// either side are ignored).
 std::vector<int> CountedViews(
     std::span<const visibility::SurfaceSample> samples,
     std::span<const visibility::ViewPose> views,
@@ -56,7 +86,10 @@ struct NetworkScore {
 };
 
 // Scores a network: counted views and, from those counted views, the
-// forward-intersection ellipsoid (precision.h) of every sample.
+// forward-intersection ellipsoid (precision.h) of every sample. Covered
+// targets whose ellipsoid is undefined (all counted rays nearly parallel
+// cannot happen under a positive parallax rule, but min_parallax_rad = 0
+// allows it) count as imprecise and are left out of the semi-major stats.
 NetworkScore ScoreNetwork(
     std::span<const visibility::SurfaceSample> samples,
     std::span<const visibility::ViewPose> views,

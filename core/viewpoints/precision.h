@@ -25,7 +25,8 @@ inline constexpr double kEllipsoidScale95 = 2.7954834829151074;
 // The 3x3 covariance (m^2) of `point` intersected from `views` (each
 // contributing two rows of 002 eq. 3, weighted 1/sigma^2 with sigma =
 // sigma_px pixels), or nullopt when the normal matrix is singular (fewer
-// than two views, or all rays parallel) or a view has the point behind it.
+// than two views, or all rays parallel: reciprocal condition below 1e-12),
+// a view has the point behind it, or sigma_px is not positive.
 std::optional<Eigen::Matrix3d> IntersectionCovariance(
     const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
     const CameraModel& camera, double sigma_px);
