@@ -57,6 +57,18 @@ struct SelectionParams {
   double refine_angle_rad = 0.08726646259971647;  // 5 deg
   double redundancy_overlap = 0.66;
   int max_views = 5000;  // ResourceExhausted-free cap: stop and report
+  // theta_p of 002 Fig. 3-4 (after Hoppe et al. 2012): a precision view's
+  // ray stays within this angle of the sample's normal; the supplement
+  // tilts its views up to it.
+  double theta_p_rad = 0.6981317007977318;  // 40 deg
+  // Mean distance between neighbouring samples (missed samples closer
+  // than twice this form one patch in SupplementMissed); 0: estimated
+  // from the samples (mean nearest-neighbour distance of a subset).
+  double sample_spacing_m = 0;
+  // SupplementMissed repeats patching and adding this many times at most
+  // (each round adds at most one view per patch, so min_views rounds can
+  // cover a patch nothing else sees).
+  int supplement_rounds = 4;
 };
 
 // What the selection works on. Candidates and their observations are
@@ -85,13 +97,42 @@ struct SelectionProblem {
 struct SelectionStats {
   int picked = 0;
   int refined = 0;        // picks whose refinement improved eq. 4
-  int gain_evaluations = 0;  // CELF marginal-gain recomputations
+  // CELF marginal-gain computations, the initial one per candidate
+  // included (plain greedy would need candidates x picks).
+  int gain_evaluations = 0;
   int precision_added = 0;
   int redundant_removed = 0;
   int supplemented = 0;
   bool target_reached = false;  // target_coverage met after step 1
-  double seconds = 0;
+  double seconds = 0;  // summed over the stages run with these stats
 };
+
+// Common to the four stages:
+//   - Coverage of a result is the counting rule (coverage_rules.h) over
+//     the prior views followed by the returned views in their order; the
+//     stages keep that order (new views are appended).
+//   - Internally each sample keeps at most min_views + 3 counted views (in
+//     list order, so coverage is exact); its ellipsoid during selection
+//     comes from those, which is never smaller than ScoreNetwork's from
+//     all counted views.
+//   - Candidates and the views passed in are taken as admissible (the
+//     caller filtered them); every pose a stage creates or moves passes
+//     `admissible` and the baseline rule (min_baseline_m to every prior
+//     and selected view).
+//   - InvalidArgument: candidate_seen / prior_seen not parallel to their
+//     views, an observation naming a sample out of range, bad params
+//     (min_views outside 1..60, target_coverage or redundancy_overlap
+//     outside [0, 1], non-positive sigma_px or view_distance_m, negative
+//     steps or counts), or a missing `see` / `admissible` where the stage
+//     needs it (refinement when refine_rounds > 0, precision, supplement).
+//     Empty samples or candidates are not errors: the result is empty (or
+//     `views` unchanged). Cancelled when `cancel` is set.
+//
+// Complexity: stage 1 is O(observations of all candidates) for the first
+// gains plus, per pick, the lazy re-evaluations (each O(its observations))
+// and 10 * refine_rounds `see` calls; precision and supplement call `see`
+// a few dozen times per low-precision sample / missed patch; redundancy
+// is O(observations * counted views per sample).
 
 absl::StatusOr<std::vector<PlannedView>> SelectForCompleteness(
     const SelectionProblem& problem, const SelectionParams& params,
