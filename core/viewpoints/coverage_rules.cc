@@ -8,21 +8,33 @@
 
 namespace vantage::viewpoints {
 
-bool ParallaxAdmits(const Eigen::Vector3d& sample,
-                    const Eigen::Vector3d& view_position,
-                    std::span<const Eigen::Vector3d> counted,
-                    double min_parallax_rad) {
-  if (!(min_parallax_rad > 0)) return true;
+namespace {
+
+// ParallaxAdmits with cos(min_parallax) given (hoisted out of the loops).
+bool ParallaxAdmitsCos(const Eigen::Vector3d& sample,
+                       const Eigen::Vector3d& view_position,
+                       std::span<const Eigen::Vector3d> counted,
+                       double cos_min) {
   const Eigen::Vector3d u = view_position - sample;
   const double lu = u.norm();
   if (!(lu > 0)) return false;
   // angle(u, w) >= min  <=>  u.w <= |u||w| cos(min): no acos, no division.
-  const double cos_min = std::cos(min_parallax_rad);
   for (const Eigen::Vector3d& c : counted) {
     const Eigen::Vector3d w = c - sample;
     if (u.dot(w) > lu * w.norm() * cos_min) return false;
   }
   return true;
+}
+
+}  // namespace
+
+bool ParallaxAdmits(const Eigen::Vector3d& sample,
+                    const Eigen::Vector3d& view_position,
+                    std::span<const Eigen::Vector3d> counted,
+                    double min_parallax_rad) {
+  if (!(min_parallax_rad > 0)) return true;
+  return ParallaxAdmitsCos(sample, view_position, counted,
+                           std::cos(min_parallax_rad));
 }
 
 CountedViewSets CountedViewIndices(
@@ -63,6 +75,7 @@ CountedViewSets CountedViewIndices(
   out.offsets.assign(n + 1, 0);
   out.views.reserve(observers.size());
   std::vector<Eigen::Vector3d> kept;
+  const double cos_min = std::cos(rules.min_parallax_rad);
   for (size_t s = 0; s < n; ++s) {
     kept.clear();
     const Eigen::Vector3d& x = samples[s].position;
@@ -74,7 +87,10 @@ CountedViewSets CountedViewIndices(
           out.views.back() == v) {
         continue;
       }
-      if (!ParallaxAdmits(x, c, kept, rules.min_parallax_rad)) continue;
+      if (rules.min_parallax_rad > 0 &&
+          !ParallaxAdmitsCos(x, c, kept, cos_min)) {
+        continue;
+      }
       kept.push_back(c);
       out.views.push_back(v);
     }
@@ -118,10 +134,10 @@ NetworkScore ScoreNetwork(
     if (count >= 2) {
       poses.clear();
       for (int32_t v : sets.Of(s)) poses.push_back(views[v]);
-      const auto cov = IntersectionCovariance(samples[s].position, poses,
-                                              camera, sigma_px);
-      if (cov) {
-        semi_major = EllipsoidOf(*cov).semi_axes(0);
+      const auto e =
+          IntersectionEllipsoid(samples[s].position, poses, camera, sigma_px);
+      if (e) {
+        semi_major = e->semi_axes(0);
         score.semi_major_m[s] = static_cast<float>(semi_major);
       }
     }

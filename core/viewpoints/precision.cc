@@ -15,7 +15,11 @@ constexpr double kMinRcond = 1e-12;
 
 }  // namespace
 
-std::optional<Eigen::Matrix3d> IntersectionCovariance(
+namespace {
+
+// The eigen decomposition of the normal matrix N = sum A^T A / sigma^2 of
+// the views, or nullopt (see IntersectionCovariance).
+std::optional<Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>> NormalMatrixEigen(
     const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
     const CameraModel& camera, double sigma_px) {
   if (views.size() < 2 || !(sigma_px > 0) || !std::isfinite(sigma_px)) {
@@ -46,16 +50,42 @@ std::optional<Eigen::Matrix3d> IntersectionCovariance(
   n /= sigma_px * sigma_px;
   // N is symmetric positive semi-definite: its eigen decomposition gives
   // both the condition test and the inverse.
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(n);
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(n);
   if (eig.info() != Eigen::Success) return std::nullopt;
-  const Eigen::Vector3d lambda = eig.eigenvalues();  // ascending
+  const Eigen::Vector3d& lambda = eig.eigenvalues();  // ascending
   if (!(lambda(2) > 0) || !std::isfinite(lambda(2)) ||
       !(lambda(0) > kMinRcond * lambda(2))) {
     return std::nullopt;
   }
-  const Eigen::Matrix3d& v = eig.eigenvectors();
-  return Eigen::Matrix3d(v * lambda.cwiseInverse().asDiagonal() *
+  return eig;
+}
+
+}  // namespace
+
+std::optional<Eigen::Matrix3d> IntersectionCovariance(
+    const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
+    const CameraModel& camera, double sigma_px) {
+  const auto eig = NormalMatrixEigen(point, views, camera, sigma_px);
+  if (!eig) return std::nullopt;
+  const Eigen::Matrix3d& v = eig->eigenvectors();
+  return Eigen::Matrix3d(v * eig->eigenvalues().cwiseInverse().asDiagonal() *
                          v.transpose());
+}
+
+std::optional<ErrorEllipsoid> IntersectionEllipsoid(
+    const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
+    const CameraModel& camera, double sigma_px, double scale) {
+  const auto eig = NormalMatrixEigen(point, views, camera, sigma_px);
+  if (!eig) return std::nullopt;
+  // N's smallest eigenvalue is the covariance's largest: already in the
+  // ellipsoid's descending order.
+  ErrorEllipsoid e;
+  for (int i = 0; i < 3; ++i) {
+    e.semi_axes(i) = scale / std::sqrt(eig->eigenvalues()(i));
+    e.axes.col(i) = eig->eigenvectors().col(i);
+  }
+  if (e.axes.determinant() < 0) e.axes.col(2) = -e.axes.col(2);
+  return e;
 }
 
 ErrorEllipsoid EllipsoidOf(const Eigen::Matrix3d& covariance, double scale) {

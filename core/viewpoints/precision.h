@@ -42,6 +42,15 @@ struct ErrorEllipsoid {
 ErrorEllipsoid EllipsoidOf(const Eigen::Matrix3d& covariance,
                            double scale = kEllipsoidScale95);
 
+// EllipsoidOf(*IntersectionCovariance(...), scale) with one eigen
+// decomposition (of the normal matrix N: Cov = N^-1 has N's eigenvectors
+// with reciprocal eigenvalues), for the per-sample loops of the planner;
+// nullopt where IntersectionCovariance is.
+std::optional<ErrorEllipsoid> IntersectionEllipsoid(
+    const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
+    const CameraModel& camera, double sigma_px,
+    double scale = kEllipsoidScale95);
+
 // sin of the angle between a viewing ray and an ellipsoid's major axis
 // (psi of 002 eq. 2 and 4): 1 when the ray is perpendicular to it.
 double SinToMajorAxis(const ErrorEllipsoid& e, const Eigen::Vector3d& ray);

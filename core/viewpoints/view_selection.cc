@@ -223,11 +223,17 @@ class Network {
         cap_(p.rules.min_views + kExtraCounted),
         counted_(samples.size() * cap_, -1),
         count_(samples.size(), 0),
+        stale_(samples.size(), 0),
         major_(samples.size(), Eigen::Vector3f::Zero()),
         semi_major_(samples.size(), std::numeric_limits<float>::quiet_NaN()),
-        baseline_grid_(p.rules.min_baseline_m) {
-    for (const SurfaceSample& s : samples) {
-      if (s.state == SampleState::kTarget) ++targets_;
+        baseline_grid_(p.rules.min_baseline_m),
+        cos_parallax_(std::cos(p.rules.min_parallax_rad)) {
+    // A byte per sample: the gain loops touch it for every observation,
+    // and the samples themselves (56 bytes each) would not stay in cache.
+    target_.resize(samples.size());
+    for (size_t i = 0; i < samples.size(); ++i) {
+      target_[i] = samples[i].state == SampleState::kTarget;
+      targets_ += target_[i];
     }
   }
 
@@ -235,14 +241,23 @@ class Network {
   int covered() const { return covered_; }
   int views() const { return static_cast<int>(positions_.size()); }
   int count(int32_t s) const { return count_[s]; }
+  // The ellipsoid of s from its counted views, computed when first asked
+  // for after its counted views changed (stage 1 without refinement never
+  // needs one).
   bool has_ellipsoid(int32_t s) const {
+    if (count_[s] < 2) return false;
+    if (stale_[s]) UpdateEllipsoid(s);
     return std::isfinite(semi_major_[s]);
   }
-  float semi_major(int32_t s) const { return semi_major_[s]; }
-  Eigen::Vector3d major(int32_t s) const { return major_[s].cast<double>(); }
-  bool IsTarget(int32_t s) const {
-    return samples_[s].state == SampleState::kTarget;
+  float semi_major(int32_t s) const {
+    return has_ellipsoid(s) ? semi_major_[s]
+                            : std::numeric_limits<float>::quiet_NaN();
   }
+  Eigen::Vector3d major(int32_t s) const {
+    has_ellipsoid(s);
+    return major_[s].cast<double>();
+  }
+  bool IsTarget(int32_t s) const { return target_[s] != 0; }
   bool WithinIncidence(const Observation& o) const {
     return o.incidence_rad <= params_.rules.max_incidence_rad;
   }
@@ -253,13 +268,17 @@ class Network {
     const int k = count_[s];
     if (k >= cap_) return false;
     if (!(params_.rules.min_parallax_rad > 0)) return true;
-    Eigen::Vector3d counted[kMaxMinViews + kExtraCounted];
+    // ParallaxAdmits with the cosine computed once.
+    const Eigen::Vector3d& x = samples_[s].position;
+    const Eigen::Vector3d u = pos - x;
+    const double lu = u.norm();
+    if (!(lu > 0)) return false;
+    const int32_t* ids = &counted_[static_cast<size_t>(s) * cap_];
     for (int i = 0; i < k; ++i) {
-      counted[i] = positions_[counted_[static_cast<size_t>(s) * cap_ + i]];
+      const Eigen::Vector3d w = positions_[ids[i]] - x;
+      if (u.dot(w) > lu * w.norm() * cos_parallax_) return false;
     }
-    return ParallaxAdmits(samples_[s].position, pos,
-                          std::span<const Eigen::Vector3d>(counted, k),
-                          params_.rules.min_parallax_rad);
+    return true;
   }
 
   // The baseline rule (001 constraint 3) against every view so far.
@@ -294,7 +313,7 @@ class Network {
       if (!Counts(o.sample, pos)) continue;
       ++e.counted;
       if (target && count_[o.sample] < params_.rules.min_views) ++e.gain;
-      if (has_ellipsoid(o.sample)) {
+      if (target && has_ellipsoid(o.sample)) {
         const Eigen::Vector3d ray = pos - samples_[o.sample].position;
         const double len = ray.norm();
         if (len > 0) e.sin_psi += major(o.sample).cross(ray).norm() / len;
@@ -308,10 +327,9 @@ class Network {
   double SemiMajorWith(int32_t s, const ViewPose& pose) const {
     std::vector<ViewPose> poses = CountedPoses(s);
     poses.push_back(pose);
-    const auto cov = IntersectionCovariance(samples_[s].position, poses,
-                                            camera_, params_.sigma_px);
-    return cov ? EllipsoidOf(*cov).semi_axes(0)
-               : std::numeric_limits<double>::quiet_NaN();
+    const auto e = IntersectionEllipsoid(samples_[s].position, poses, camera_,
+                                         params_.sigma_px);
+    return e ? e->semi_axes(0) : std::numeric_limits<double>::quiet_NaN();
   }
 
   // Appends a view; updates the counted lists and ellipsoids of the
@@ -329,7 +347,7 @@ class Network {
       counted_[base + count_[s]] = id;
       ++count_[s];
       if (count_[s] == params_.rules.min_views && IsTarget(s)) ++covered_;
-      if (count_[s] >= 2) UpdateEllipsoid(s);
+      stale_[s] = 1;
     }
     return id;
   }
@@ -343,13 +361,14 @@ class Network {
     }
     return poses;
   }
-  void UpdateEllipsoid(int32_t s) {
-    const auto cov = IntersectionCovariance(
-        samples_[s].position, CountedPoses(s), camera_, params_.sigma_px);
-    if (!cov) return;
-    const ErrorEllipsoid e = EllipsoidOf(*cov);
-    semi_major_[s] = static_cast<float>(e.semi_axes(0));
-    major_[s] = e.axes.col(0).cast<float>();
+  void UpdateEllipsoid(int32_t s) const {
+    stale_[s] = 0;
+    const auto e = IntersectionEllipsoid(samples_[s].position, CountedPoses(s),
+                                         camera_, params_.sigma_px);
+    semi_major_[s] =
+        e ? static_cast<float>(e->semi_axes(0))
+          : std::numeric_limits<float>::quiet_NaN();
+    if (e) major_[s] = e->axes.col(0).cast<float>();
   }
 
   std::span<const SurfaceSample> samples_;
@@ -358,11 +377,16 @@ class Network {
   int cap_;
   std::vector<int32_t> counted_;  // samples x cap_, view ids
   std::vector<uint8_t> count_;
-  std::vector<Eigen::Vector3f> major_;
-  std::vector<float> semi_major_;
+  std::vector<uint8_t> target_;
+  // Ellipsoid cache (mutable: filled on demand by const queries; the
+  // network is used from one thread).
+  mutable std::vector<uint8_t> stale_;
+  mutable std::vector<Eigen::Vector3f> major_;
+  mutable std::vector<float> semi_major_;
   std::vector<ViewPose> poses_;
   std::vector<Eigen::Vector3d> positions_;
   PointGrid baseline_grid_;
+  double cos_parallax_;
   int targets_ = 0;
   int covered_ = 0;
 };
@@ -734,10 +758,9 @@ absl::StatusOr<std::vector<PlannedView>> RemoveRedundant(
   };
   const auto semi_major_of_kept = [&](int32_t s) {
     if (kept_poses.size() < 2) return std::numeric_limits<double>::infinity();
-    const auto cov = IntersectionCovariance(samples[s].position, kept_poses,
-                                            problem.camera, params.sigma_px);
-    return cov ? EllipsoidOf(*cov).semi_axes(0)
-               : std::numeric_limits<double>::infinity();
+    const auto e = IntersectionEllipsoid(samples[s].position, kept_poses,
+                                         problem.camera, params.sigma_px);
+    return e ? e->semi_axes(0) : std::numeric_limits<double>::infinity();
   };
   std::vector<int> count(n);
   for (size_t s = 0; s < n; ++s) count[s] = recount(static_cast<int32_t>(s));

@@ -212,6 +212,27 @@ TEST(IntersectionCovariance, RotatingTheConfigurationRotatesTheEllipsoid) {
   }
 }
 
+TEST(IntersectionEllipsoid, EqualsTheEllipsoidOfTheCovariance) {
+  const CameraModel cam;
+  const Eigen::Vector3d point(1, 2, 3);
+  const std::vector<ViewPose> views = {LookAt({-7, 1, 30}, point),
+                                       LookAt({9, 4, 27}, {2, 2, 3}),
+                                       LookAt({0, -12, 25}, point)};
+  const auto cov = IntersectionCovariance(point, views, cam, 0.8);
+  const auto fast = IntersectionEllipsoid(point, views, cam, 0.8, 2.0);
+  ASSERT_TRUE(cov.has_value());
+  ASSERT_TRUE(fast.has_value());
+  const ErrorEllipsoid slow = EllipsoidOf(*cov, 2.0);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR(fast->semi_axes(i), slow.semi_axes(i),
+                1e-9 * slow.semi_axes(i));
+    ExpectParallel(fast->axes.col(i), slow.axes.col(i), 1e-9);
+  }
+  EXPECT_NEAR(fast->axes.determinant(), 1, 1e-12);
+  EXPECT_FALSE(IntersectionEllipsoid(point, std::span(views).first(1), cam, 1)
+                   .has_value());
+}
+
 // chi2(0.95, 3): the CDF of chi-square with 3 degrees of freedom is
 // erf(sqrt(x/2)) - sqrt(2x/pi) exp(-x/2).
 TEST(EllipsoidOf, ScaleIsTheChiSquare95Quantile) {

@@ -720,8 +720,9 @@ TEST(RemoveRedundant, KeepsAViewCoverageNeeds) {
   ASSERT_EQ(kept->size(), 1u);
   EXPECT_EQ((*kept)[0].pose.position, sc.candidates[2].pose.position);
   EXPECT_EQ(stats.redundant_removed, 2);
-  // With min_views 2 nothing may go: samples 0..9 have exactly... three
-  // views; removing one leaves two, so one removal is allowed, then none.
+  // With min_views 2 (and no parallax rule) samples 0..9 have three
+  // counted views: one of views 0 and 1 may go, then neither view left
+  // may (0..9 would drop to one).
   params.rules.min_views = 2;
   params.rules.min_parallax_rad = 0;
   SelectionStats stats2;
