@@ -104,8 +104,7 @@ std::vector<int> CountedViews(
     std::span<const visibility::ViewPose> views,
     std::span<const std::vector<visibility::Observation>> seen,
     const CoverageRules& rules) {
-  const CountedViewSets sets =
-      CountedViewIndices(samples, views, seen, rules);
+  const CountedViewSets sets = CountedViewIndices(samples, views, seen, rules);
   std::vector<int> counts(samples.size());
   for (size_t s = 0; s < samples.size(); ++s) counts[s] = sets.Count(s);
   return counts;
@@ -117,8 +116,7 @@ NetworkScore ScoreNetwork(
     std::span<const std::vector<visibility::Observation>> seen,
     const CoverageRules& rules, const CameraModel& camera, double sigma_px,
     double precision_threshold_m) {
-  const CountedViewSets sets =
-      CountedViewIndices(samples, views, seen, rules);
+  const CountedViewSets sets = CountedViewIndices(samples, views, seen, rules);
   NetworkScore score;
   score.images = static_cast<int>(views.size());
   score.counted_views.resize(samples.size());

@@ -70,9 +70,9 @@ std::vector<int> CountedViews(
 
 struct NetworkScore {
   int images = 0;
-  int targets = 0;   // samples in state kTarget
-  int covered = 0;   // targets with >= min_views counted views
-  int seen = 0;      // targets with >= 1 counted view
+  int targets = 0;      // samples in state kTarget
+  int covered = 0;      // targets with >= min_views counted views
+  int seen = 0;         // targets with >= 1 counted view
   double coverage = 0;  // covered / targets
   // Semi-major axis (95 %) over the covered targets, metres.
   double median_semi_major_m = 0;

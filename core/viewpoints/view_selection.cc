@@ -37,9 +37,9 @@ class Timer {
   explicit Timer(SelectionStats* stats)
       : stats_(stats), start_(std::chrono::steady_clock::now()) {}
   ~Timer() {
-    stats_->seconds += std::chrono::duration<double>(
-                           std::chrono::steady_clock::now() - start_)
-                           .count();
+    stats_->seconds +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
+            .count();
   }
 
  private:
@@ -51,9 +51,8 @@ absl::Status CheckObservations(std::span<const Observation> seen, size_t n,
                                const char* what, size_t index) {
   for (const Observation& o : seen) {
     if (o.sample < 0 || static_cast<size_t>(o.sample) >= n) {
-      return absl::InvalidArgumentError(
-          absl::StrCat(what, " ", index, " observes sample ", o.sample,
-                       " of ", n));
+      return absl::InvalidArgumentError(absl::StrCat(
+          what, " ", index, " observes sample ", o.sample, " of ", n));
     }
   }
   return absl::OkStatus();
@@ -65,9 +64,8 @@ absl::Status ValidateProblem(const SelectionProblem& p,
                              const SelectionParams& params, Needs needs) {
   const CoverageRules& r = params.rules;
   if (r.min_views < 1 || r.min_views > kMaxMinViews) {
-    return absl::InvalidArgumentError(
-        absl::StrCat("min_views must be in 1..", kMaxMinViews, ", got ",
-                     r.min_views));
+    return absl::InvalidArgumentError(absl::StrCat(
+        "min_views must be in 1..", kMaxMinViews, ", got ", r.min_views));
   }
   if (!(r.max_incidence_rad >= 0) || !(r.min_parallax_rad >= 0) ||
       !(r.min_baseline_m >= 0) || !std::isfinite(r.min_baseline_m)) {
@@ -78,8 +76,7 @@ absl::Status ValidateProblem(const SelectionProblem& p,
     return absl::InvalidArgumentError("target_coverage must be in [0, 1]");
   }
   if (!(params.redundancy_overlap >= 0 && params.redundancy_overlap <= 1)) {
-    return absl::InvalidArgumentError(
-        "redundancy_overlap must be in [0, 1]");
+    return absl::InvalidArgumentError("redundancy_overlap must be in [0, 1]");
   }
   if (!(params.sigma_px > 0) || !std::isfinite(params.sigma_px)) {
     return absl::InvalidArgumentError("sigma_px must be positive");
@@ -119,9 +116,8 @@ absl::Status ValidateProblem(const SelectionProblem& p,
       return s;
     }
   }
-  const bool need_see =
-      needs == Needs::kCallbacks ||
-      (needs == Needs::kRefine && params.refine_rounds > 0);
+  const bool need_see = needs == Needs::kCallbacks ||
+                        (needs == Needs::kRefine && params.refine_rounds > 0);
   if (need_see && (!p.see || !p.admissible)) {
     return absl::InvalidArgumentError(
         "the problem needs `see` and `admissible` callbacks");
@@ -168,8 +164,7 @@ class PointGrid {
     for (int dx = -rings; dx <= rings; ++dx) {
       for (int dy = -rings; dy <= rings; ++dy) {
         for (int dz = -rings; dz <= rings; ++dz) {
-          const auto it =
-              cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
+          const auto it = cells_.find(Key(c + Eigen::Vector3i(dx, dy, dz)));
           if (it == cells_.end()) continue;
           for (int32_t id : it->second) f(id);
         }
@@ -204,8 +199,7 @@ struct Effect {
   // 002 eq. 4 as used here: f_p = gain / |targets seen| plus the sum of
   // sin psi to the current major axes.
   double Objective() const {
-    return (seen_targets > 0 ? static_cast<double>(gain) / seen_targets
-                             : 0.0) +
+    return (seen_targets > 0 ? static_cast<double>(gain) / seen_targets : 0.0) +
            sin_psi;
   }
 };
@@ -365,9 +359,8 @@ class Network {
     stale_[s] = 0;
     const auto e = IntersectionEllipsoid(samples_[s].position, CountedPoses(s),
                                          camera_, params_.sigma_px);
-    semi_major_[s] =
-        e ? static_cast<float>(e->semi_axes(0))
-          : std::numeric_limits<float>::quiet_NaN();
+    semi_major_[s] = e ? static_cast<float>(e->semi_axes(0))
+                       : std::numeric_limits<float>::quiet_NaN();
     if (e) major_[s] = e->axes.col(0).cast<float>();
   }
 
@@ -436,10 +429,9 @@ bool Refine(const Network& net, const SelectionProblem& problem,
   const bool has_anchor =
       anchor >= 0 && static_cast<size_t>(anchor) < problem.samples.size();
   const auto deviation = [&](const Eigen::Vector3d& p) {
-    return has_anchor
-               ? std::abs((p - problem.samples[anchor].position).norm() -
-                          problem.view_distance_m)
-               : 0.0;
+    return has_anchor ? std::abs((p - problem.samples[anchor].position).norm() -
+                                 problem.view_distance_m)
+                      : 0.0;
   };
   // "About view_distance_m": within 10 % (or a refinement step), or no
   // farther off than the candidate was.
@@ -534,14 +526,19 @@ absl::StatusOr<std::vector<PlannedView>> SelectForCompleteness(
     return net.Gain(pose.position, problem.candidate_seen[c]);
   };
   for (size_t c = 0; c < problem.candidates.size(); ++c) {
-    if (c % 1024 == 0 && cancel.IsCancelled()) return absl::CancelledError();
+    if (c % 1024 == 0) {
+      if (cancel.IsCancelled()) return absl::CancelledError();
+      progress.Report("select", 0.0,
+                      absl::StrCat("first gains: ", c, " of ",
+                                   problem.candidates.size(), " candidates"));
+    }
     const int g = candidate_gain(static_cast<int32_t>(c));
     if (g > 0) heap.push({g, static_cast<int32_t>(c), 0});
   }
   int version = 0;
   int64_t pops = 0;
-  while (net.covered() < needed && static_cast<int>(picked.size()) <
-                                       params.max_views) {
+  while (net.covered() < needed &&
+         static_cast<int>(picked.size()) < params.max_views) {
     if (++pops % 256 == 0 && cancel.IsCancelled()) {
       return absl::CancelledError();
     }
@@ -637,16 +634,14 @@ absl::StatusOr<std::vector<PlannedView>> AddPrecisionViews(
       for (int k = 0; k < 24; ++k) {
         const double phi = k * kPi / 12;
         const Eigen::Vector3d u =
-            (cos_theta * normal +
-             std::sin(params.theta_p_rad) *
-                 (std::cos(phi) * t1 + std::sin(phi) * t2))
+            (cos_theta * normal + std::sin(params.theta_p_rad) *
+                                      (std::cos(phi) * t1 + std::sin(phi) * t2))
                 .normalized();
         rim.emplace_back(-axis.cross(u).norm(), u);
       }
-      std::stable_sort(rim.begin(), rim.end(),
-                       [](const auto& a, const auto& b) {
-                         return a.first < b.first;
-                       });
+      std::stable_sort(
+          rim.begin(), rim.end(),
+          [](const auto& a, const auto& b) { return a.first < b.first; });
       for (int k = 0; k < 3; ++k) dirs.push_back(rim[k].second);
     }
     std::optional<ViewPose> best_pose;
@@ -792,8 +787,7 @@ absl::StatusOr<std::vector<PlannedView>> RemoveRedundant(
   std::vector<std::pair<std::pair<int, int>, int>> order;
   for (size_t i = 0; i < views.size(); ++i) {
     const Overlap o = overlap_of(np + i);
-    order.push_back({{o.targets - o.shared, o.targets},
-                     -static_cast<int>(i)});
+    order.push_back({{o.targets - o.shared, o.targets}, -static_cast<int>(i)});
   }
   std::sort(order.begin(), order.end());
   for (size_t k = 0; k < order.size(); ++k) {
@@ -871,9 +865,8 @@ double EstimateSpacing(std::span<const SurfaceSample> samples) {
     hi = hi.cwiseMax(s.position);
   }
   // Samples on a surface of extent L are about L / sqrt(n) apart.
-  const double cell = std::max((hi - lo).norm() /
-                                   std::sqrt(static_cast<double>(samples.size())),
-                               1e-6);
+  const double cell = std::max(
+      (hi - lo).norm() / std::sqrt(static_cast<double>(samples.size())), 1e-6);
   PointGrid grid(cell);
   for (size_t i = 0; i < samples.size(); ++i) {
     grid.Insert(samples[i].position, static_cast<int32_t>(i));
@@ -916,9 +909,10 @@ absl::StatusOr<std::vector<PlannedView>> SupplementMissed(
   const auto samples = problem.samples;
   if (samples.empty()) return views;
   Network net = NetworkOf(problem, views, params);
-  const double spacing = params.sample_spacing_m > 0
-                             ? params.sample_spacing_m
-                             : EstimateSpacing(samples);
+  double spacing = params.sample_spacing_m > 0 ? params.sample_spacing_m
+                                               : EstimateSpacing(samples);
+  // A single sample has no spacing; it is a patch of its own anyway.
+  if (!(spacing > 0)) spacing = 1.0;
   const double link = 2 * spacing;
   std::vector<uint8_t> in_patch(samples.size(), 0);
   for (int round = 0; round < params.supplement_rounds; ++round) {
@@ -963,12 +957,11 @@ absl::StatusOr<std::vector<PlannedView>> SupplementMissed(
     for (size_t pi = 0; pi < patches.size(); ++pi) {
       if (cancel.IsCancelled()) return absl::CancelledError();
       if (static_cast<int>(views.size()) >= params.max_views) break;
-      progress.Report(
-          "supplement",
-          (round + static_cast<double>(pi) / patches.size()) /
-              std::max(1, params.supplement_rounds),
-          absl::StrCat(stats->supplemented, " views added, ", missed.size(),
-                       " samples missed"));
+      progress.Report("supplement",
+                      (round + static_cast<double>(pi) / patches.size()) /
+                          std::max(1, params.supplement_rounds),
+                      absl::StrCat(stats->supplemented, " views added, ",
+                                   missed.size(), " samples missed"));
       const std::vector<int32_t>& patch = patches[pi];
       Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
       Eigen::Vector3d normal = Eigen::Vector3d::Zero();

@@ -13,9 +13,18 @@
 //      (002 sec. 2.2, eq. 4) under the constraints.
 //   3. RemoveRedundant: drop a view whose seen samples are at least
 //      redundancy_overlap (66 %) seen by other views, when no sample's
-//      counted views drop below min_views (003 sec. 2.4).
+//      counted views drop below min_views (003 sec. 2.4). Tried in
+//      increasing order of unique contribution (targets no other view
+//      sees), later views first on ties; a removal is also refused when it
+//      would push a covered target's semi-major axis from within
+//      precision_threshold_m to beyond it (so step 2's views survive).
 //   4. SupplementMissed: for target samples still uncovered, a view from
 //      each missed patch's centroid along its mean normal (003 sec. 3.3).
+//      Patches: missed targets connected within 2 x sample_spacing_m.
+//      The view looks at the centroid from view_distance_m; when it is not
+//      admissible or counts for none of the patch's missed samples,
+//      distances down to half and tilts up to theta_p are tried. Up to
+//      supplement_rounds rounds of re-patching.
 //
 // The counting rule (coverage_rules.h) is shared with the scoring of every
 // network, ours and the baselines.
@@ -50,8 +59,15 @@ struct SelectionParams {
   double target_coverage = 0.95;  // share of the target samples (002 eq. 1)
   double sigma_px = 1.0;          // image measurement standard deviation
   double precision_threshold_m = 0.045;  // semi-major axis bound (3 x GSD)
-  // Local refinement after each pick: a pattern search over position and
-  // heading/pitch, `refine_rounds` rounds of halving steps from these.
+  // Local refinement after each pick: a pattern search over position (x,
+  // y, z along the view's own frame) and heading/pitch, `refine_rounds`
+  // rounds of halving steps from these. Objective (002 eq. 4): gain /
+  // targets seen + the sum of sin psi to the current major axes over the
+  // targets it would be counted for that have >= 2 counted views. A move
+  // is kept when that improves, the gain does not drop, the distance to
+  // the anchor stays within max(refine_step_m, 10 %) of view_distance_m,
+  // and the pose passes the baseline rule and `admissible`. 0: no
+  // refinement (then `see` and `admissible` are not needed by stage 1).
   int refine_rounds = 3;
   double refine_step_m = 3.0;
   double refine_angle_rad = 0.08726646259971647;  // 5 deg
@@ -96,7 +112,7 @@ struct SelectionProblem {
 
 struct SelectionStats {
   int picked = 0;
-  int refined = 0;        // picks whose refinement improved eq. 4
+  int refined = 0;  // picks whose refinement improved eq. 4
   // CELF marginal-gain computations, the initial one per candidate
   // included (plain greedy would need candidates x picks).
   int gain_evaluations = 0;
@@ -104,7 +120,7 @@ struct SelectionStats {
   int redundant_removed = 0;
   int supplemented = 0;
   bool target_reached = false;  // target_coverage met after step 1
-  double seconds = 0;  // summed over the stages run with these stats
+  double seconds = 0;           // summed over the stages run with these stats
 };
 
 // Common to the four stages:

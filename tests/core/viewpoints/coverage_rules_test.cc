@@ -24,8 +24,7 @@ ViewPose At(const Eigen::Vector3d& target, double angle_deg) {
   ViewPose p;
   p.position = target + 30 * Eigen::Vector3d(std::sin(angle_deg * kDeg), 0,
                                              std::cos(angle_deg * kDeg));
-  visibility::HeadingPitchOf(target - p.position, &p.heading_rad,
-                             &p.pitch_rad);
+  visibility::HeadingPitchOf(target - p.position, &p.heading_rad, &p.pitch_rad);
   return p;
 }
 
@@ -59,15 +58,13 @@ TEST(CountedViews, ParallaxBelowTheBoundIsNotCounted) {
   const std::vector<std::vector<Observation>> seen = {{Obs(0, 0)},
                                                       {Obs(0, 10)}};
   // 10 deg parallax: the second view does not count.
-  EXPECT_EQ(
-      CountedViews(samples, std::vector<ViewPose>{At(x, 0), At(x, 10)}, seen,
-                   rules)[0],
-      1);
+  EXPECT_EQ(CountedViews(samples, std::vector<ViewPose>{At(x, 0), At(x, 10)},
+                         seen, rules)[0],
+            1);
   // 20 deg: it counts.
-  EXPECT_EQ(
-      CountedViews(samples, std::vector<ViewPose>{At(x, 0), At(x, 20)}, seen,
-                   rules)[0],
-      2);
+  EXPECT_EQ(CountedViews(samples, std::vector<ViewPose>{At(x, 0), At(x, 20)},
+                         seen, rules)[0],
+            2);
   // Against every counted view, in list order: 0, 20, 10 -> the third is
   // 10 deg from both; 0, 10, 20 -> 10 is refused, 20 counts.
   const std::vector<std::vector<Observation>> seen3 = {
@@ -114,8 +111,7 @@ TEST(ScoreNetwork, TinyScene) {
   // s2: downward, seen by three (not a target);
   // s3: a target nothing sees.
   std::vector<SurfaceSample> samples = {
-      Sample(0), Sample(40), Sample(80, SampleState::kDownward),
-      Sample(120)};
+      Sample(0), Sample(40), Sample(80, SampleState::kDownward), Sample(120)};
   std::vector<ViewPose> views;
   std::vector<std::vector<Observation>> seen;
   for (double a : {0.0, 25.0, -25.0, 50.0}) {
@@ -191,7 +187,8 @@ TEST(ScoreNetwork, StatsOverSeveralCoveredTargets) {
   const NetworkScore s =
       ScoreNetwork(samples, views, seen, CoverageRules{}, cam, 1.0, 1.0);
   ASSERT_EQ(s.covered, 4);
-  for (int i = 1; i < 4; ++i) EXPECT_LT(s.semi_major_m[i], s.semi_major_m[i - 1]);
+  for (int i = 1; i < 4; ++i)
+    EXPECT_LT(s.semi_major_m[i], s.semi_major_m[i - 1]);
   EXPECT_NEAR(s.max_semi_major_m, s.semi_major_m[0], 1e-6);
   EXPECT_NEAR(s.p95_semi_major_m, s.semi_major_m[0], 1e-6);
   EXPECT_NEAR(s.median_semi_major_m,

@@ -127,9 +127,8 @@ TEST(IntersectionCovariance, SingularOrBehindIsNullopt) {
   const Eigen::Vector3d point(0, 0, 0);
   const ViewPose a = Nadir(-5, 0, 30);
   EXPECT_FALSE(IntersectionCovariance(point, {}, cam, 1).has_value());
-  EXPECT_FALSE(
-      IntersectionCovariance(point, std::vector<ViewPose>{a}, cam, 1)
-          .has_value());
+  EXPECT_FALSE(IntersectionCovariance(point, std::vector<ViewPose>{a}, cam, 1)
+                   .has_value());
   // Coincident views: the ray direction stays undetermined.
   EXPECT_FALSE(
       IntersectionCovariance(point, std::vector<ViewPose>{a, a}, cam, 1)
@@ -147,9 +146,8 @@ TEST(IntersectionCovariance, SingularOrBehindIsNullopt) {
           .has_value());
   // sigma must be positive.
   const ViewPose b = Nadir(5, 0, 30);
-  EXPECT_TRUE(
-      IntersectionCovariance(point, std::vector<ViewPose>{a, b}, cam, 1)
-          .has_value());
+  EXPECT_TRUE(IntersectionCovariance(point, std::vector<ViewPose>{a, b}, cam, 1)
+                  .has_value());
   EXPECT_FALSE(
       IntersectionCovariance(point, std::vector<ViewPose>{a, b}, cam, 0)
           .has_value());

@@ -59,11 +59,11 @@ double DistanceToMesh(const geometry::TriangleMesh& m,
                       const Eigen::Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& f : m.triangles) {
-    best = std::min(best, (ClosestOnTriangle(p, m.vertices[f[0]],
-                                             m.vertices[f[1]],
-                                             m.vertices[f[2]]) -
-                           p)
-                              .norm());
+    best =
+        std::min(best, (ClosestOnTriangle(p, m.vertices[f[0]], m.vertices[f[1]],
+                                          m.vertices[f[2]]) -
+                        p)
+                           .norm());
   }
   return best;
 }
@@ -111,8 +111,8 @@ struct Scene {
   bool Admissible(const ViewPose& pose,
                   std::span<const Observation> seen) const {
     return pose.position.z() >= safety_z_m && pose.pitch_rad <= 1e-9 &&
-           pose.pitch_rad >= -kPi / 2 - 1e-9 &&
-           !seen.empty() && DistanceToMesh(building, pose.position) >= clearance_m;
+           pose.pitch_rad >= -kPi / 2 - 1e-9 && !seen.empty() &&
+           DistanceToMesh(building, pose.position) >= clearance_m;
   }
 };
 
@@ -175,10 +175,10 @@ Candidates MakeCandidates(Scene* scene, double spacing, double distance) {
                                        : Eigen::Vector3d::UnitX();
     const Eigen::Vector3d t1 = n.cross(helper).normalized(), t2 = n.cross(t1);
     std::vector<Eigen::Vector3d> dirs = {n};
-    for (const Eigen::Vector3d& t : {t1, Eigen::Vector3d(-t1), t2,
-                                     Eigen::Vector3d(-t2)}) {
-      dirs.push_back((std::cos(30 * kDeg) * n + std::sin(30 * kDeg) * t)
-                         .normalized());
+    for (const Eigen::Vector3d& t :
+         {t1, Eigen::Vector3d(-t1), t2, Eigen::Vector3d(-t2)}) {
+      dirs.push_back(
+          (std::cos(30 * kDeg) * n + std::sin(30 * kDeg) * t).normalized());
     }
     for (const auto& d : dirs) {
       const ViewPose pose = LookingAt(s.position, s.position + distance * d);
@@ -314,11 +314,12 @@ TEST(SelectForCompleteness, ReachesTargetCoverageOnGeneratedBuildings) {
     EXPECT_LT(stats.gain_evaluations,
               static_cast<int>(cands.candidates.size() * views->size() / 2));
     EXPECT_GT(stats.refined, 0);
-    std::printf("[ %s ] %zu samples, %d targets, %zu candidates -> %zu views "
-                "(%d refined), coverage %.3f, %d gain evaluations, %.2f s\n",
-                c.name, scene->samples.size(), r.targets,
-                cands.candidates.size(), views->size(), stats.refined,
-                r.coverage(), stats.gain_evaluations, stats.seconds);
+    std::printf(
+        "[ %s ] %zu samples, %d targets, %zu candidates -> %zu views "
+        "(%d refined), coverage %.3f, %d gain evaluations, %.2f s\n",
+        c.name, scene->samples.size(), r.targets, cands.candidates.size(),
+        views->size(), stats.refined, r.coverage(), stats.gain_evaluations,
+        stats.seconds);
   }
 }
 
@@ -334,8 +335,8 @@ std::vector<int> PlainGreedy(const Scene& scene, const Candidates& c,
   for (const auto& s : scene.samples) {
     if (s.state == SampleState::kTarget) ++targets;
   }
-  const int needed = static_cast<int>(
-      std::ceil(params.target_coverage * targets - 1e-9));
+  const int needed =
+      static_cast<int>(std::ceil(params.target_coverage * targets - 1e-9));
   int covered = 0;
   std::vector<int> picks;
   const auto counts = [&](int32_t s, const Eigen::Vector3d& pos) {
@@ -404,9 +405,11 @@ TEST(SelectForCompleteness, CelfPicksEqualPlainGreedy) {
   ASSERT_EQ(views->size(), greedy.size());
   ASSERT_GT(greedy.size(), 5u);
   for (size_t i = 0; i < greedy.size(); ++i) {
-    EXPECT_EQ((*views)[i].pose.position, cands.candidates[greedy[i]].pose.position)
+    EXPECT_EQ((*views)[i].pose.position,
+              cands.candidates[greedy[i]].pose.position)
         << "pick " << i;
-    EXPECT_EQ((*views)[i].anchor_sample, cands.candidates[greedy[i]].anchor_sample);
+    EXPECT_EQ((*views)[i].anchor_sample,
+              cands.candidates[greedy[i]].anchor_sample);
   }
   EXPECT_EQ(stats.refined, 0);
   EXPECT_LT(stats.gain_evaluations,
@@ -494,8 +497,8 @@ TEST(SelectForCompleteness, WithinTheGreedyBoundOnKnownOptima) {
     auto views = SelectForCompleteness(sc.Problem(), params, NeverCancelled(),
                                        progress, &stats);
     ASSERT_THAT(views, IsOk());
-    const double harmonic8 = 1 + 1.0 / 2 + 1.0 / 3 + 1.0 / 4 + 1.0 / 5 +
-                             1.0 / 6 + 1.0 / 7 + 1.0 / 8;
+    const double harmonic8 =
+        1 + 1.0 / 2 + 1.0 / 3 + 1.0 / 4 + 1.0 / 5 + 1.0 / 6 + 1.0 / 7 + 1.0 / 8;
     EXPECT_LE(static_cast<double>(views->size()), 2 * harmonic8);
     EXPECT_EQ(views->size(), 3u);
     EXPECT_EQ((*views)[0].pose.position, sc.candidates[2].pose.position);
@@ -536,8 +539,8 @@ TEST(SelectForCompleteness, BaselineRuleExcludesNearbyCandidates) {
   sc.AddView(Range(8, 20));
   // The second view 0.5 m from the first: with a 1 m baseline it may not
   // be picked, so the rest needs the third view.
-  sc.candidates[1].pose.position = sc.candidates[0].pose.position +
-                                   Eigen::Vector3d(0.5, 0, 0);
+  sc.candidates[1].pose.position =
+      sc.candidates[0].pose.position + Eigen::Vector3d(0.5, 0, 0);
   sc.AddView(Range(10, 20));
   SelectionParams params;
   params.rules.min_views = 1;
@@ -555,15 +558,15 @@ TEST(SelectForCompleteness, EmptyInputsAndBadArguments) {
   SelectionParams params;
   NullProgressSink progress;
   SelectionProblem empty;
-  auto views = SelectForCompleteness(empty, params, NeverCancelled(),
-                                     progress, nullptr);
+  auto views =
+      SelectForCompleteness(empty, params, NeverCancelled(), progress, nullptr);
   // refine_rounds > 0 needs the callbacks even for an empty problem.
   EXPECT_THAT(views, StatusIs(absl::StatusCode::kInvalidArgument,
                               ::testing::HasSubstr("callbacks")));
   params.refine_rounds = 0;
   SelectionStats stats;
-  views = SelectForCompleteness(empty, params, NeverCancelled(), progress,
-                                &stats);
+  views =
+      SelectForCompleteness(empty, params, NeverCancelled(), progress, &stats);
   ASSERT_THAT(views, IsOk());
   EXPECT_TRUE(views->empty());
   EXPECT_TRUE(stats.target_reached);  // nothing to cover
@@ -598,24 +601,24 @@ TEST(SelectForCompleteness, EmptyInputsAndBadArguments) {
                ::testing::HasSubstr("sample 7")));
   SelectionParams wrong_params = params;
   wrong_params.rules.min_views = 0;
-  EXPECT_THAT(SelectForCompleteness(p, wrong_params, NeverCancelled(),
-                                    progress, nullptr),
+  EXPECT_THAT(SelectForCompleteness(p, wrong_params, NeverCancelled(), progress,
+                                    nullptr),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        ::testing::HasSubstr("min_views")));
   wrong_params = params;
   wrong_params.target_coverage = 1.5;
-  EXPECT_THAT(SelectForCompleteness(p, wrong_params, NeverCancelled(),
-                                    progress, nullptr),
+  EXPECT_THAT(SelectForCompleteness(p, wrong_params, NeverCancelled(), progress,
+                                    nullptr),
               StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   // Stages 2 and 4 need the callbacks; stage 3 does not.
-  EXPECT_THAT(AddPrecisionViews(p, {}, params, NeverCancelled(), progress,
-                                nullptr),
-              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  EXPECT_THAT(
+      AddPrecisionViews(p, {}, params, NeverCancelled(), progress, nullptr),
+      StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
   EXPECT_THAT(
       SupplementMissed(p, {}, params, NeverCancelled(), progress, nullptr),
       StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
-  auto kept = RemoveRedundant(p, {}, params, NeverCancelled(), progress,
-                              nullptr);
+  auto kept =
+      RemoveRedundant(p, {}, params, NeverCancelled(), progress, nullptr);
   ASSERT_THAT(kept, IsOk());
   EXPECT_TRUE(kept->empty());
 }
@@ -639,13 +642,13 @@ TEST(ViewSelection, EveryStageHonoursCancel) {
   EXPECT_THAT(
       AddPrecisionViews(problem, *views, strict, cancel, progress, nullptr),
       StatusIs(absl::StatusCode::kCancelled, ::testing::_));
-  EXPECT_THAT(RemoveRedundant(problem, *views, params, cancel, progress,
-                              nullptr),
-              StatusIs(absl::StatusCode::kCancelled, ::testing::_));
+  EXPECT_THAT(
+      RemoveRedundant(problem, *views, params, cancel, progress, nullptr),
+      StatusIs(absl::StatusCode::kCancelled, ::testing::_));
   SelectionProblem few = problem;
   few.candidates = std::span<const Candidate>(cands.candidates).first(3);
-  few.candidate_seen = std::span<const std::vector<Observation>>(cands.seen)
-                           .first(3);
+  few.candidate_seen =
+      std::span<const std::vector<Observation>>(cands.seen).first(3);
   EXPECT_THAT(SupplementMissed(few, {}, params, cancel, progress, nullptr),
               StatusIs(absl::StatusCode::kCancelled, ::testing::_));
 }
@@ -707,8 +710,8 @@ TEST(RemoveRedundant, KeepsAViewCoverageNeeds) {
   SelectionProblem problem = sc.Problem();
   std::vector<PlannedView> views;
   for (size_t k = 0; k < sc.candidates.size(); ++k) {
-    views.push_back({sc.candidates[k].pose, ViewSource::kNormal, -1,
-                     sc.seen[k]});
+    views.push_back(
+        {sc.candidates[k].pose, ViewSource::kNormal, -1, sc.seen[k]});
   }
   SelectionStats stats;
   NullProgressSink progress;
@@ -791,10 +794,11 @@ TEST(SupplementMissed, AddsAViewForAPatchNoCandidateCovers) {
     EXPECT_EQ((*more)[i].source, ViewSource::kSupplement);
   }
   ExpectConstraints(*scene, *more, params.rules);
-  std::printf("[ supplement ] +%d views: south wall seen %d, covered %d of "
-              "%d; coverage %.3f -> %.3f\n",
-              stats.supplemented, south_seen, south_covered, south_total,
-              before.coverage(), after.coverage());
+  std::printf(
+      "[ supplement ] +%d views: south wall seen %d, covered %d of "
+      "%d; coverage %.3f -> %.3f\n",
+      stats.supplemented, south_seen, south_covered, south_total,
+      before.coverage(), after.coverage());
 }
 
 TEST(AddPrecisionViews, ReduceTheMaxSemiMajorAxis) {
@@ -812,7 +816,8 @@ TEST(AddPrecisionViews, ReduceTheMaxSemiMajorAxis) {
   std::vector<PlannedView> views;
   for (double a : {-16.0, 0.0, 16.0}) {
     const Eigen::Vector3d from =
-        centre + 30 * Eigen::Vector3d(std::sin(a * kDeg), 0, std::cos(a * kDeg));
+        centre +
+        30 * Eigen::Vector3d(std::sin(a * kDeg), 0, std::cos(a * kDeg));
     const ViewPose pose = LookingAt(centre, from);
     views.push_back({pose, ViewSource::kNormal, -1, scene->See(pose)});
   }
@@ -849,11 +854,11 @@ TEST(AddPrecisionViews, ReduceTheMaxSemiMajorAxis) {
     EXPECT_NEAR(ray.norm(), problem.view_distance_m, 1e-9);
   }
   ExpectConstraints(*scene, *more, params.rules);
-  std::printf("[ precision ] +%d views: max semi-major %.4f -> %.4f m, "
-              "median %.4f -> %.4f m\n",
-              stats.precision_added, before.max_semi_major_m,
-              after.max_semi_major_m, before.median_semi_major_m,
-              after.median_semi_major_m);
+  std::printf(
+      "[ precision ] +%d views: max semi-major %.4f -> %.4f m, "
+      "median %.4f -> %.4f m\n",
+      stats.precision_added, before.max_semi_major_m, after.max_semi_major_m,
+      before.median_semi_major_m, after.median_semi_major_m);
 }
 
 TEST(ViewSelection, AllStagesOnTowerAndHall) {
@@ -874,22 +879,22 @@ TEST(ViewSelection, AllStagesOnTowerAndHall) {
   views = AddPrecisionViews(problem, *std::move(views), params,
                             NeverCancelled(), progress, &stats);
   ASSERT_THAT(views, IsOk());
-  views = RemoveRedundant(problem, *std::move(views), params,
-                          NeverCancelled(), progress, &stats);
+  views = RemoveRedundant(problem, *std::move(views), params, NeverCancelled(),
+                          progress, &stats);
   ASSERT_THAT(views, IsOk());
-  views = SupplementMissed(problem, *std::move(views), params,
-                           NeverCancelled(), progress, &stats);
+  views = SupplementMissed(problem, *std::move(views), params, NeverCancelled(),
+                           progress, &stats);
   ASSERT_THAT(views, IsOk());
   const Recount r = RecountCoverage(*scene, PosesOf(*views), params.rules);
   EXPECT_GE(r.coverage(), params.target_coverage);
   ExpectConstraints(*scene, *views, params.rules);
-  std::printf("[ tower+hall ] %zu candidates -> %zu selected (coverage "
-              "%.3f), +%d precision, -%d redundant, +%d supplement = %zu "
-              "views; coverage %.3f of %d targets; %.2f s\n",
-              cands.candidates.size(), selected, selected_coverage,
-              stats.precision_added,
-              stats.redundant_removed, stats.supplemented, views->size(),
-              r.coverage(), r.targets, stats.seconds);
+  std::printf(
+      "[ tower+hall ] %zu candidates -> %zu selected (coverage "
+      "%.3f), +%d precision, -%d redundant, +%d supplement = %zu "
+      "views; coverage %.3f of %d targets; %.2f s\n",
+      cands.candidates.size(), selected, selected_coverage,
+      stats.precision_added, stats.redundant_removed, stats.supplemented,
+      views->size(), r.coverage(), r.targets, stats.seconds);
 }
 
 }  // namespace
