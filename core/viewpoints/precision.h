@@ -25,7 +25,8 @@ inline constexpr double kEllipsoidScale95 = 2.7954834829151074;
 // The 3x3 covariance (m^2) of `point` intersected from `views` (each
 // contributing two rows of 002 eq. 3, weighted 1/sigma^2 with sigma =
 // sigma_px pixels), or nullopt when the normal matrix is singular (fewer
-// than two views, or all rays parallel) or a view has the point behind it.
+// than two views, or all rays parallel: reciprocal condition below 1e-12),
+// a view has the point behind it, or sigma_px is not positive.
 std::optional<Eigen::Matrix3d> IntersectionCovariance(
     const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
     const CameraModel& camera, double sigma_px);
@@ -40,6 +41,15 @@ struct ErrorEllipsoid {
 
 ErrorEllipsoid EllipsoidOf(const Eigen::Matrix3d& covariance,
                            double scale = kEllipsoidScale95);
+
+// EllipsoidOf(*IntersectionCovariance(...), scale) with one eigen
+// decomposition (of the normal matrix N: Cov = N^-1 has N's eigenvectors
+// with reciprocal eigenvalues), for the per-sample loops of the planner;
+// nullopt where IntersectionCovariance is.
+std::optional<ErrorEllipsoid> IntersectionEllipsoid(
+    const Eigen::Vector3d& point, std::span<const visibility::ViewPose> views,
+    const CameraModel& camera, double sigma_px,
+    double scale = kEllipsoidScale95);
 
 // sin of the angle between a viewing ray and an ellipsoid's major axis
 // (psi of 002 eq. 2 and 4): 1 when the ray is perpendicular to it.
