@@ -35,6 +35,11 @@ struct RayCaster::Impl {
   RTCScene scene = nullptr;
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   size_t triangles = 0;
+  // The shifted single-precision vertex and index buffers Embree built its
+  // BVH from (owned by the geometry, which the committed scene retains), so
+  // the point-query callback measures the very triangles Embree culls.
+  const float* vertices = nullptr;
+  const unsigned* indices = nullptr;
 
   ~Impl() {
     if (scene) rtcReleaseScene(scene);
@@ -113,6 +118,8 @@ absl::StatusOr<std::unique_ptr<RayCaster>> RayCaster::Create(
       idx[3 * i + static_cast<size_t>(k)] =
           static_cast<unsigned>(mesh.triangles[i][k]);
   }
+  impl->vertices = v;
+  impl->indices = idx;
   rtcCommitGeometry(geom);
   rtcAttachGeometry(impl->scene, geom);
   rtcReleaseGeometry(geom);
@@ -199,6 +206,107 @@ std::optional<RayCaster::Hit> RayCaster::FirstHit(
   if (n.dot(d) > 0) n = -n;  // face the origin
   hit.normal = n;
   return hit;
+}
+
+namespace {
+
+// Closest point to `p` on triangle abc (Ericson, Real-Time Collision
+// Detection, 2005, sec. 5.1.5): classify p against the Voronoi regions of
+// the vertices, then the edges, else it projects inside the face. Exact in
+// doubles for any triangle, degenerate ones included (they fall into a
+// vertex or edge region).
+Eigen::Vector3d ClosestPointOnTriangle(const Eigen::Vector3d& p,
+                                       const Eigen::Vector3d& a,
+                                       const Eigen::Vector3d& b,
+                                       const Eigen::Vector3d& c) {
+  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
+  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
+  if (d1 <= 0 && d2 <= 0) return a;
+  const Eigen::Vector3d bp = p - b;
+  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
+  if (d3 >= 0 && d4 <= d3) return b;
+  const double vc = d1 * d4 - d3 * d2;
+  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + (d1 / (d1 - d3)) * ab;
+  const Eigen::Vector3d cp = p - c;
+  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
+  if (d6 >= 0 && d5 <= d6) return c;
+  const double vb = d5 * d2 - d1 * d6;
+  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + (d2 / (d2 - d6)) * ac;
+  const double va = d3 * d6 - d5 * d4;
+  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+    return b + ((d4 - d3) / ((d4 - d3) + (d5 - d6))) * (c - b);
+  const double denom = va + vb + vc;
+  if (!(denom > 0)) return a;  // degenerate: every region test failed
+  return a + ab * (vb / denom) + ac * (vc / denom);
+}
+
+// State of one DistanceToSurface call, handed to Embree's callback.
+struct PointQueryState {
+  const float* vertices;
+  const unsigned* indices;
+  Eigen::Vector3d point;  // shifted frame, doubles
+  double best_sq;         // squared distance of the closest triangle so far
+};
+
+Eigen::Vector3d VertexAt(const float* v, unsigned i) {
+  return {v[3 * static_cast<size_t>(i)], v[3 * static_cast<size_t>(i) + 1],
+          v[3 * static_cast<size_t>(i) + 2]};
+}
+
+// Called by rtcPointQuery for every triangle whose bounds intersect the
+// query sphere; shrinking the radius lets Embree cull the rest of the BVH.
+// Returns true when the radius changed (Embree's contract).
+bool PointQueryTriangle(RTCPointQueryFunctionArguments* args) {
+  auto* st = static_cast<PointQueryState*>(args->userPtr);
+  const unsigned* f = st->indices + 3 * static_cast<size_t>(args->primID);
+  const Eigen::Vector3d q =
+      ClosestPointOnTriangle(st->point, VertexAt(st->vertices, f[0]),
+                             VertexAt(st->vertices, f[1]),
+                             VertexAt(st->vertices, f[2]));
+  const double d_sq = (q - st->point).squaredNorm();
+  if (d_sq >= st->best_sq) return false;
+  st->best_sq = d_sq;
+  const float r = static_cast<float>(std::sqrt(d_sq));
+  // Never shrink below the true distance through float rounding: a
+  // triangle at exactly the same distance may still come.
+  const float r_up = std::nextafter(r, std::numeric_limits<float>::max());
+  if (r_up < args->query->radius) {
+    args->query->radius = r_up;
+    return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+std::optional<double> RayCaster::DistanceToSurface(
+    const Eigen::Vector3d& point, double max_distance) const {
+  if (!point.allFinite() || std::isnan(max_distance) || max_distance < 0)
+    return std::nullopt;
+  const Eigen::Vector3d p = point - impl_->origin;
+  RTCPointQuery query;
+  query.x = static_cast<float>(p.x());
+  query.y = static_cast<float>(p.y());
+  query.z = static_cast<float>(p.z());
+  query.time = 0;
+  // Embree compares the radius with float bounds: widen it by one ulp and
+  // a relative margin so a triangle at exactly max_distance is not culled
+  // by the rounding of the query point; the exact test is below, in doubles.
+  const float radius = static_cast<float>(max_distance);
+  query.radius =
+      std::isfinite(radius)
+          ? std::nextafter(radius * 1.0001f + 1e-4f,
+                           std::numeric_limits<float>::infinity())
+          : std::numeric_limits<float>::infinity();
+  PointQueryState st{impl_->vertices, impl_->indices, p,
+                     std::numeric_limits<double>::infinity()};
+  RTCPointQueryContext ctx;
+  rtcInitPointQueryContext(&ctx);
+  rtcPointQuery(impl_->scene, &query, &ctx, PointQueryTriangle, &st);
+  if (!std::isfinite(st.best_sq)) return std::nullopt;
+  const double d = std::sqrt(st.best_sq);
+  if (d > max_distance) return std::nullopt;
+  return d;
 }
 
 size_t RayCaster::triangle_count() const { return impl_->triangles; }

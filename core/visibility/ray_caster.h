@@ -57,6 +57,13 @@ class RayCaster {
   // Distance from `point` to the nearest point of the mesh when it is at
   // most `max_distance` (Embree's rtcPointQuery with a point-triangle
   // distance callback), else nullopt. For the clearance constraint.
+  // Unsigned: a point inside a closed mesh gets its distance to the nearest
+  // face. Computed in doubles against the single-precision vertices Embree
+  // holds (shifted to the mesh centre: error ~1e-7 x the mesh's extent).
+  // `max_distance` may be +inf (the nearest distance, always found);
+  // nullopt for a non-finite point or a negative or NaN max_distance.
+  // Cost O(log n) per query for a point near the surface, growing with the
+  // number of triangles within max_distance.
   std::optional<double> DistanceToSurface(const Eigen::Vector3d& point,
                                           double max_distance) const;
 

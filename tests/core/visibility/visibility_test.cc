@@ -1,11 +1,16 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <cmath>
+#include <limits>
+#include <random>
+#include <thread>
 
 #include "core/visibility/ray_caster.h"
 #include "core/visibility/surface_samples.h"
 #include "core/visibility/visibility_rate.h"
+#include "tests/support/boxes.h"
 #include "tests/support/status_matchers.h"
 
 namespace vantage::visibility {
@@ -233,6 +238,110 @@ TEST(SampleSurface, UniformDensityWithTriangleNormalsInsideTheRegion) {
     EXPECT_NEAR(p.position.z(), 5, 1e-12);
     EXPECT_NEAR(p.normal.z(), 1, 1e-12);
   }
+}
+
+}  // namespace
+}  // namespace vantage::visibility
+
+namespace vantage::visibility {
+namespace {
+
+// Distance from p to the surface of the axis-aligned box [lo, hi]: outside,
+// the norm of the per-axis overshoot; inside, the nearest face.
+double BoxSurfaceDistance(const Eigen::Vector3d& p, const Eigen::Vector3d& lo,
+                          const Eigen::Vector3d& hi) {
+  const Eigen::Vector3d over =
+      (lo - p).cwiseMax(p - hi).cwiseMax(Eigen::Vector3d::Zero());
+  if (over.squaredNorm() > 0) return over.norm();
+  return (p - lo).cwiseMin(hi - p).minCoeff();
+}
+
+class DistanceToSurfaceTest : public ::testing::Test {
+ protected:
+  // A 10 x 20 x 30 m box at RD-like coordinates (the caster shifts them).
+  const Eigen::Vector3d lo_{kX0, kY0, 2};
+  const Eigen::Vector3d hi_{kX0 + 10, kY0 + 20, 32};
+  void SetUp() override {
+    geometry::TriangleMesh m;
+    testing::AddBox(&m, {lo_, hi_});
+    auto rc = RayCaster::Create(m);
+    ASSERT_OK(rc);
+    caster_ = std::move(*rc);
+  }
+  Eigen::Vector3d At(double x, double y, double z) const {
+    return lo_ + Eigen::Vector3d(x, y, z);
+  }
+  std::unique_ptr<RayCaster> caster_;
+};
+
+TEST_F(DistanceToSurfaceTest, FacesEdgesCornersAndInside) {
+  const double inf = std::numeric_limits<double>::infinity();
+  struct Case {
+    Eigen::Vector3d p;
+    double want;
+  };
+  const Case cases[] = {
+      {At(-3, 5, 5), 3},                      // off the west face
+      {At(5, 10, 34), 4},                     // above the roof
+      {At(-3, -4, 5), 5},                     // off the south-west edge
+      {At(12, 22, 15), std::sqrt(8.0)},       // off the NE edge
+      {At(-1, -2, -2), 3},                    // off the bottom SW corner
+      {At(13, 24, 42), std::sqrt(9 + 16 + 144.0)},  // off the top NE corner
+      {At(2, 10, 15), 2},                     // inside, nearest the west face
+      {At(5, 10, 29), 1},                     // inside, under the roof
+      {At(5, 0, 5), 0},                       // on a face
+  };
+  for (const auto& c : cases) {
+    const auto d = caster_->DistanceToSurface(c.p, inf);
+    ASSERT_TRUE(d.has_value()) << c.p.transpose();
+    EXPECT_NEAR(*d, c.want, 1e-4) << (c.p - lo_).transpose();
+  }
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> ux(-8, 18), uy(-8, 28), uz(-8, 38);
+  for (int i = 0; i < 2000; ++i) {
+    const Eigen::Vector3d p = At(ux(rng), uy(rng), uz(rng));
+    const auto d = caster_->DistanceToSurface(p, inf);
+    ASSERT_TRUE(d.has_value());
+    ASSERT_NEAR(*d, BoxSurfaceDistance(p, lo_, hi_), 1e-4)
+        << (p - lo_).transpose();
+  }
+}
+
+TEST_F(DistanceToSurfaceTest, BeyondMaxDistanceIsNullopt) {
+  const Eigen::Vector3d p = At(-3, 5, 5);  // 3 m off the west face
+  EXPECT_FALSE(caster_->DistanceToSurface(p, 2.9).has_value());
+  const auto d = caster_->DistanceToSurface(p, 3.1);
+  ASSERT_TRUE(d.has_value());
+  EXPECT_NEAR(*d, 3, 1e-4);
+  EXPECT_FALSE(caster_->DistanceToSurface(At(-50, 5, 5), 40).has_value());
+  // Bad input never reaches Embree.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_FALSE(caster_->DistanceToSurface(At(nan, 0, 0), 10).has_value());
+  EXPECT_FALSE(caster_->DistanceToSurface(p, -1).has_value());
+  EXPECT_FALSE(caster_->DistanceToSurface(p, nan).has_value());
+}
+
+TEST_F(DistanceToSurfaceTest, ConcurrentCallsAgreeWithTheAnalyticDistance) {
+  std::atomic<int> wrong{0};
+  std::vector<std::thread> threads;
+  for (int t = 0; t < 4; ++t) {
+    threads.emplace_back([&, t] {
+      std::mt19937_64 rng(100 + t);
+      std::uniform_real_distribution<double> u(-10, 40);
+      for (int i = 0; i < 3000; ++i) {
+        const Eigen::Vector3d p = At(u(rng), u(rng), u(rng));
+        const double want = BoxSurfaceDistance(p, lo_, hi_);
+        const auto d = caster_->DistanceToSurface(p, 12.0);
+        const bool ok = want <= 12.0 - 1e-3
+                            ? d.has_value() && std::abs(*d - want) < 1e-4
+                        : want > 12.0 + 1e-3 ? !d.has_value()
+                                             : true;
+        if (!ok) ++wrong;
+      }
+    });
+  }
+  for (auto& th : threads) th.join();
+  EXPECT_EQ(wrong.load(), 0);
 }
 
 }  // namespace
