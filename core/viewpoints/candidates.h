@@ -71,6 +71,16 @@ struct CandidateParams {
 // Normal and tilted candidates for the samples in state kTarget
 // (deterministic for `seed`); pitch clamped to nothing: out-of-range poses
 // are returned and left to the filter.
+// Anchors: a Poisson-disk subset of the kTarget samples (dart throwing in
+// a seeded random order on a hash grid; no two anchors closer than
+// anchor_spacing_m in 3D, every dropped sample within it of an anchor),
+// in ascending sample order. Per anchor: first the view on the normal, then
+// `tilt_directions` views whose ray is at tilt_rad from the normal, the
+// first tilted sideways (horizontally across the normal), the next ones
+// turning towards "up" (for a roof: east, then north, ...). Every candidate
+// is at distance_m from its anchor and looks straight at it (the anchor
+// projects to the principal point). O(n) expected in the sample count.
+// Empty for a non-positive distance_m.
 std::vector<Candidate> NormalCandidates(
     std::span<const visibility::SurfaceSample> samples,
     const CandidateParams& params, uint64_t seed);
@@ -78,7 +88,13 @@ std::vector<Candidate> NormalCandidates(
 // The hemisphere layout of 003 sec. 3.2 around `target` (the box of the
 // model or of one building): centre at the box's base centre, radius =
 // half the box's horizontal diagonal + distance_m, every view looking at
-// the box's centre.
+// the box's centre. hemisphere_rings rings at latitudes
+// 90 deg x r / (rings + 1), r = 1..rings (none on the ground), each of
+// hemisphere_sectors views at longitudes 360 deg x k / sectors
+// counter-clockwise from east, every second ring (r even) turned by half a
+// sector so neighbouring rings interleave, then the pole: one nadir view
+// (heading 0), last. rings x sectors
+// + 1 views; empty for an empty box or non-positive counts or distance.
 std::vector<Candidate> HemisphereCandidates(const geometry::Aabb& target,
                                             const CandidateParams& params);
 
@@ -94,16 +110,21 @@ const char* ViewVerdictName(ViewVerdict v);
 
 class ViewFilter {
  public:
-  // `model` (not owned, outlives the filter) answers the clearance test;
-  // `ground_z` is the datum of the safety altitude (the lowest point of
-  // the model or the terrain).
+  // `model` (not owned, non-null, outlives the filter) answers the
+  // clearance test; `ground_z` is the datum of the safety altitude (the
+  // lowest point of the model or the terrain).
   ViewFilter(const visibility::RayCaster* model, double ground_z,
              const CandidateParams& params);
 
-  // Safety altitude, gimbal range, then clearance (the costly one last).
+  // Safety altitude (z - ground_z < safety_altitude_m; a non-finite
+  // position fails it too), gimbal range (pitch outside [min, max] within
+  // 1e-9 rad; a non-finite heading fails it too), then clearance (nearer
+  // than clearance_m to a triangle, or inside the model: RayCaster::
+  // IsInside; the costly tests last).
   ViewVerdict CheckPose(const visibility::ViewPose& pose) const;
   // Nothing seen, or more than incidence_max_share of the observations
-  // beyond incidence_limit_rad.
+  // beyond incidence_limit_rad (exactly the share is kept). The caller
+  // chooses which observations count (e.g. only kTarget samples).
   ViewVerdict CheckObservations(
       std::span<const visibility::Observation> seen) const;
 

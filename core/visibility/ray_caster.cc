@@ -309,6 +309,44 @@ std::optional<double> RayCaster::DistanceToSurface(
   return d;
 }
 
+bool RayCaster::IsInside(const Eigen::Vector3d& point) const {
+  if (!point.allFinite()) return false;
+  const Eigen::Vector3d p = point - impl_->origin;
+  int back = 0;
+  for (int axis = 0; axis < 3; ++axis) {
+    for (const float sign : {1.0f, -1.0f}) {
+      RTCIntersectContext ctx;
+      rtcInitIntersectContext(&ctx);
+      RTCRayHit rh;
+      rh.ray.org_x = static_cast<float>(p.x());
+      rh.ray.org_y = static_cast<float>(p.y());
+      rh.ray.org_z = static_cast<float>(p.z());
+      rh.ray.dir_x = axis == 0 ? sign : 0.0f;
+      rh.ray.dir_y = axis == 1 ? sign : 0.0f;
+      rh.ray.dir_z = axis == 2 ? sign : 0.0f;
+      rh.ray.tnear = 0.0f;
+      rh.ray.tfar = std::numeric_limits<float>::infinity();
+      rh.ray.time = 0;
+      rh.ray.mask = 0xFFFFFFFFu;
+      rh.ray.id = 0;
+      rh.ray.flags = 0;
+      rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+      rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+      rtcIntersect1(impl_->scene, &ctx, &rh);
+      if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
+      // The winding normal from our own buffers (not Embree's Ng, whose
+      // sign convention is Embree's), the component along the ray.
+      const unsigned* f = impl_->indices + 3 * static_cast<size_t>(rh.hit.primID);
+      const Eigen::Vector3d a = VertexAt(impl_->vertices, f[0]);
+      const Eigen::Vector3d n =
+          (VertexAt(impl_->vertices, f[1]) - a)
+              .cross(VertexAt(impl_->vertices, f[2]) - a);
+      back += n[axis] * sign > 0;
+    }
+  }
+  return back >= 4;
+}
+
 size_t RayCaster::triangle_count() const { return impl_->triangles; }
 
 }  // namespace vantage::visibility

@@ -67,6 +67,15 @@ class RayCaster {
   std::optional<double> DistanceToSurface(const Eigen::Vector3d& point,
                                           double max_distance) const;
 
+  // True when `point` lies inside the model, taken as closed and wound
+  // outward (mesh.h): at least 4 of the 6 axis-aligned rays from it first
+  // hit a triangle from behind (its normal along the ray). The vote
+  // tolerates an open floor or a few flipped faces of real LoD2 models; a
+  // point under an open roof-only surface is outside (one back hit). A
+  // view inside the model breaks the clearance however far its nearest
+  // face is. False for a non-finite point.
+  bool IsInside(const Eigen::Vector3d& point) const;
+
   size_t triangle_count() const;
 
  private:

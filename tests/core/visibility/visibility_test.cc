@@ -344,5 +344,33 @@ TEST_F(DistanceToSurfaceTest, ConcurrentCallsAgreeWithTheAnalyticDistance) {
   EXPECT_EQ(wrong.load(), 0);
 }
 
+TEST(RayCasterIsInside, ClosedBoxOpenFloorAndARoofOnlyPlate) {
+  geometry::TriangleMesh m;
+  testing::AddBox(&m, {{0, 0, 0}, {10, 10, 10}});
+  auto rc = RayCaster::Create(m);
+  ASSERT_OK(rc);
+  EXPECT_TRUE((*rc)->IsInside({5, 5, 5}));
+  EXPECT_TRUE((*rc)->IsInside({0.5, 9.5, 9.9}));
+  EXPECT_FALSE((*rc)->IsInside({-1, 5, 5}));
+  EXPECT_FALSE((*rc)->IsInside({5, 5, 11}));
+  EXPECT_FALSE((*rc)->IsInside({20, 20, 20}));
+  EXPECT_FALSE((*rc)->IsInside({std::nan(""), 5, 5}));
+  // Without its floor (LoD2 models often lack one) the inside still wins
+  // the vote.
+  geometry::TriangleMesh open = m;
+  open.triangles.erase(open.triangles.begin(), open.triangles.begin() + 2);
+  auto rc_open = RayCaster::Create(open);
+  ASSERT_OK(rc_open);
+  EXPECT_TRUE((*rc_open)->IsInside({5, 5, 5}));
+  EXPECT_FALSE((*rc_open)->IsInside({5, 5, -3}));
+  // Under a lone upward-facing plate: one back hit of six, outside.
+  geometry::TriangleMesh plate;
+  plate.vertices = {{0, 0, 10}, {10, 0, 10}, {10, 10, 10}, {0, 10, 10}};
+  plate.triangles = {{0, 1, 2}, {0, 2, 3}};
+  auto rc_plate = RayCaster::Create(plate);
+  ASSERT_OK(rc_plate);
+  EXPECT_FALSE((*rc_plate)->IsInside({5, 5, 5}));
+}
+
 }  // namespace
 }  // namespace vantage::visibility
