@@ -57,8 +57,24 @@ class RayCaster {
   // Distance from `point` to the nearest point of the mesh when it is at
   // most `max_distance` (Embree's rtcPointQuery with a point-triangle
   // distance callback), else nullopt. For the clearance constraint.
+  // Unsigned: a point inside a closed mesh gets its distance to the nearest
+  // face. Computed in doubles against the single-precision vertices Embree
+  // holds (shifted to the mesh centre: error ~1e-7 x the mesh's extent).
+  // `max_distance` may be +inf (the nearest distance, always found);
+  // nullopt for a non-finite point or a negative or NaN max_distance.
+  // Cost O(log n) per query for a point near the surface, growing with the
+  // number of triangles within max_distance.
   std::optional<double> DistanceToSurface(const Eigen::Vector3d& point,
                                           double max_distance) const;
+
+  // True when `point` lies inside the model, taken as closed and wound
+  // outward (mesh.h): at least 4 of the 6 axis-aligned rays from it first
+  // hit a triangle from behind (its normal along the ray). The vote
+  // tolerates an open floor or a few flipped faces of real LoD2 models; a
+  // point under an open roof-only surface is outside (one back hit). A
+  // view inside the model breaks the clearance however far its nearest
+  // face is. False for a non-finite point.
+  bool IsInside(const Eigen::Vector3d& point) const;
 
   size_t triangle_count() const;
 
