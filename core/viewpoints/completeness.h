@@ -14,9 +14,22 @@
 //     grouped into regions (samples within region_link_m), regions with
 //     fewer than min_region_samples dropped as noise.
 // DIM normals are estimated here by PCA over the DIM cloud's own k
-// neighbours (nanoflann), oriented towards the sample's normal.
+// same-surface neighbours (see same_surface_deg; nanoflann), each flipped to agree with the outward normal of
+// its nearest sample (one orientation per DIM point: a point on the front
+// of a thin wall does not confirm a sample on its back).
+// d_m and the sum of eq. 1 run over the knn nearest same-surface
+// neighbours within max_distance_m only. vegetation is set wherever the curvature test
+// holds (a property of the sample, hole or not); a hole is incomplete
+// only when it is not vegetation and the sample's state is neither
+// kDownward nor kUnreachable (no view can be planned for it). The indices
+// are computed for every sample.
 //
-// Frame: scene CRS, metres. Thread safety: reentrant.
+// Cost: O(m normal_knn log m) for the DIM normals, O(n (knn + |R-ball|)
+// log m) for the indices (n samples, m DIM points), about O(n) for the
+// regions (hash grid + union-find). Memory O(n + m).
+//
+// Frame: scene CRS, metres. Thread safety: reentrant; the spans are read
+// only during the call.
 
 #include <Eigen/Core>
 #include <span>
@@ -46,6 +59,12 @@ struct CompletenessParams {
   double max_distance_m = 1.0;
   double region_link_m = 1.0;
   int min_region_samples = 5;
+  // A DIM point lies on "the same surface" as a sample when the normal of
+  // the DIM point's nearest sample is within this angle of the sample's
+  // normal (degrees, (0, 180]); only those enter the sample's eq. 1
+  // neighbourhood and each other's PCA, so that building edges do not
+  // read as holes. 180 turns the filter off (the paper's plain kNN).
+  double same_surface_deg = 60.0;
 };
 
 struct CompletenessResult {
@@ -58,7 +77,9 @@ struct CompletenessResult {
   int incomplete_count = 0;
 };
 
-// InvalidArgument for bad params or an empty cloud; Cancelled.
+// InvalidArgument for bad params, a cloud of fewer than 3 points, a
+// non-finite point or a sample without a finite position and unit normal;
+// Cancelled. No samples: an empty result. Progress stage "completeness".
 absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
     std::span<const visibility::SurfaceSample> samples,
     std::span<const Eigen::Vector3d> dim_points,
