@@ -22,6 +22,7 @@ add_library(vantage_core STATIC
   io/laz_items14.cc
   io/cityjson_reader.cc
   io/obj_reader.cc
+  io/off_reader.cc
   geometry/sampling.cc
   geometry/polygon.cc
   detect/cell_mask.cc

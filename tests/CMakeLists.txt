@@ -37,6 +37,7 @@ vantage_test(core_test LABELS unit
     support/laz_encoder14.cc
     core/io/cityjson_reader_test.cc
     core/io/obj_reader_test.cc
+    core/io/off_reader_test.cc
     core/geometry_test.cc
     core/detect/cell_mask_test.cc
     core/detect/error_detection_test.cc

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "absl/status/statusor.h"
+#include "core/geometry/mesh.h"
 #include "core/geometry/point_cloud.h"
 
 namespace vantage::pcl_adapter {
@@ -20,5 +21,23 @@ namespace vantage::pcl_adapter {
 // or when it holds no finite point.
 absl::StatusOr<geometry::PointCloud> ReadPointCloudFile(
     const std::string& path, const std::string& format);
+
+// A PLY polygon mesh (ascii, binary_little_endian or binary_big_endian):
+// the "vertex" element's x, y, z (any scalar type) and the "face"
+// element's list "vertex_indices" (or "vertex_index"), polygons
+// fan-triangulated keeping the file's winding; other elements and
+// properties are skipped.
+//
+// Parsed here rather than by pcl::io::loadPLYFile into a PolygonMesh:
+// PCL trusts every list count of the data (a face's count sizes a vector
+// before its indices are read) and keeps no bound on the indices, so a
+// few hostile bytes could make the server allocate gigabytes or index out
+// of range. This reader checks the header's counts against the file size
+// before reserving, bounds every list by the bytes left, and checks every
+// index. InvalidArgument for an inconsistent header, no vertex x/y/z, no
+// face list, a truncated body, a non-finite coordinate, an index out of
+// range or a face of fewer than 3 vertices (all naming the element);
+// NotFound for a missing file. Thread safety: reentrant.
+absl::StatusOr<geometry::TriangleMesh> ReadMeshFile(const std::string& path);
 
 }  // namespace vantage::pcl_adapter
