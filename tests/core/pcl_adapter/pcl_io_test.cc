@@ -7,6 +7,7 @@
 #include <cstring>
 #include <fstream>
 #include <limits>
+#include <random>
 
 #include "tests/core/io/address_space_limit.h"
 #include "tests/support/status_matchers.h"
@@ -299,6 +300,157 @@ TEST(ReadPointCloudFile, NeverReadsCoordinatesAsSilentZeros) {
     EXPECT_THAT(
         q, StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("float")));
   }
+}
+
+// --- PLY meshes ---------------------------------------------------------
+
+constexpr char kAsciiQuadPly[] =
+    "ply\nformat ascii 1.0\ncomment a unit square and a triangle\n"
+    "element vertex 5\nproperty float x\nproperty float y\nproperty float z\n"
+    "property uchar red\nelement face 2\n"
+    "property list uchar int vertex_indices\nproperty uchar flags\n"
+    "element edge 1\nproperty int vertex1\nproperty int vertex2\n"
+    "end_header\n"
+    "0 0 0 9\n1 0 0 9\n1 1 0 9\n0 1 0 9\n0.5 0.5 2 9\n"
+    "4 0 1 2 3 7\n3 0 1 4 7\n0 1\n";
+
+std::string Be32(uint32_t v) {
+  std::string s(4, '\0');
+  for (int k = 0; k < 4; ++k)
+    s[static_cast<size_t>(k)] = static_cast<char>(v >> (8 * (3 - k)));
+  return s;
+}
+std::string BeDouble(double d) {
+  uint64_t b;
+  std::memcpy(&b, &d, 8);
+  std::string s(8, '\0');
+  for (int k = 0; k < 8; ++k)
+    s[static_cast<size_t>(k)] = static_cast<char>(b >> (8 * (7 - k)));
+  return s;
+}
+
+TEST(ReadMeshFile, ReadsAsciiPolygonsFanTriangulatedSkippingOtherData) {
+  TempDir dir;
+  auto m = ReadMeshFile(Write(dir, "q.ply", kAsciiQuadPly));
+  ASSERT_OK(m);
+  ASSERT_EQ(m->vertices.size(), 5u);
+  EXPECT_EQ(m->vertices[4], Eigen::Vector3d(0.5, 0.5, 2));
+  ASSERT_EQ(m->triangles.size(), 3u);
+  EXPECT_EQ(m->triangles[1], Eigen::Vector3i(0, 2, 3));
+  EXPECT_EQ(m->triangles[2], Eigen::Vector3i(0, 1, 4));
+}
+
+TEST(ReadMeshFile, ReadsBigEndianDoublesAndUintLists) {
+  TempDir dir;
+  std::string ply =
+      "ply\nformat binary_big_endian 1.0\nelement vertex 3\n"
+      "property double x\nproperty double y\nproperty double z\n"
+      "element face 1\nproperty list uint uint vertex_index\nend_header\n";
+  // Projected coordinates that float32 could not hold to the millimetre.
+  for (const double v : {85123.456, 447001.002, 1.5, 85124.0, 447001.0, 1.5,
+                         85123.0, 447002.0, 1.5})
+    ply += BeDouble(v);
+  ply += Be32(3) + Be32(0) + Be32(1) + Be32(2);
+  auto m = ReadMeshFile(Write(dir, "be.ply", ply));
+  ASSERT_OK(m);
+  EXPECT_EQ(m->vertices[0], Eigen::Vector3d(85123.456, 447001.002, 1.5));
+  ASSERT_EQ(m->triangles.size(), 1u);
+  EXPECT_EQ(m->triangles[0], Eigen::Vector3i(0, 1, 2));
+}
+
+TEST(ReadMeshFile, RejectsMalformedMeshes) {
+  TempDir dir;
+  const auto bad = [&](const std::string& body, const std::string& what) {
+    EXPECT_THAT(ReadMeshFile(Write(dir, "bad.ply", body)),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(what)))
+        << body;
+  };
+  const std::string head =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list uchar int vertex_indices\nend_header\n";
+  bad("PLY\n", "not a PLY file");
+  bad("ply\nformat ascii 1.0\nelement vertex 3\n", "end_header");
+  bad("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n",
+      "no face element");
+  bad("ply\nformat ascii 1.0\nelement vertex 1\nproperty float x\n"
+      "element face 1\nproperty list uchar int vertex_indices\n"
+      "end_header\n0\n3 0 0 0\n",
+      "x, y and z");
+  bad(head + "0 0 0\n1 0 0\n0 1 0\n3 0 1 3\n", "index 3 out of range");
+  bad(head + "0 0 0\n1 0 0\n0 1 0\n3 0 -1 2\n", "out of range");
+  bad(head + "0 0 0\n1 0 0\n0 1 0\n3 0 1.5 2\n", "out of range");
+  bad(head + "0 0 0\n1 0 0\n0 1 0\n2 0 1\n", "needs 3");
+  bad(head + "0 0 0\n1 0 nan\n0 1 0\n3 0 1 2\n", "non-finite");
+  bad(head + "0 0 0\n1 0 inf\n0 1 0\n3 0 1 2\n", "non-finite");
+  bad(head + "0 0 0\n1 0 zero\n0 1 0\n3 0 1 2\n", "non-number");
+  bad(head + "0 0 0\n1 0 0\n0 1 0\n", "need at least");
+  bad(head + "0 0 0\n1 0 0\n0 1 0\n200 0 1 2 0 1 2 0 1 2\n",
+      "more than the data holds");
+  bad("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 0\n"
+      "property list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n"
+      "0 1 0\n",
+      "no faces");
+  bad("ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\n"
+      "property float y\nproperty float z\nelement face 1\n"
+      "property list float int vertex_indices\nend_header\n",
+      "bad list types");
+  // A binary face whose uint list count claims 4 billion indices.
+  std::string huge =
+      "ply\nformat binary_little_endian 1.0\nelement vertex 3\n"
+      "property float x\nproperty float y\nproperty float z\n"
+      "element face 1\nproperty list uint int vertex_indices\nend_header\n";
+  huge += std::string(36, '\0');
+  huge += std::string("\xff\xff\xff\xff", 4) + std::string(12, '\0');
+  bad(huge, "more than the data holds");
+  EXPECT_THAT(ReadMeshFile(dir.File("none.ply")),
+              StatusIs(absl::StatusCode::kNotFound, HasSubstr("cannot open")));
+}
+
+TEST(ReadMeshFile, RejectsEveryTruncationAndSurvivesBitFlips) {
+  TempDir dir;
+  const std::string full = kAsciiQuadPly;
+  // The edge element is last: cutting into it, or anything before it,
+  // must fail (a cut that only drops the final newline still parses).
+  for (size_t n = 0; n + 1 < full.size(); ++n) {
+    EXPECT_FALSE(ReadMeshFile(Write(dir, "t.ply", full.substr(0, n))).ok())
+        << n;
+  }
+  std::mt19937 rng(11);
+  for (int trial = 0; trial < 300; ++trial) {
+    std::string s = full;
+    for (int k = 0; k < 2; ++k) {
+      const size_t at = rng() % s.size();
+      s[at] = static_cast<char>(s[at] ^ (1 << (rng() % 8)));
+    }
+    const auto m = ReadMeshFile(Write(dir, "f.ply", s));
+    if (!m.ok()) continue;
+    for (const auto& t : m->triangles)
+      for (int k = 0; k < 3; ++k)
+        ASSERT_LT(static_cast<size_t>(t[k]), m->vertices.size());
+  }
+}
+
+// Small files declaring huge meshes are refused before any reservation,
+// in a child with a capped address space.
+TEST(ReadMeshFile, SmallHostileHeadersNeitherHangNorAllocate) {
+  TempDir dir;
+  const std::string p = Write(
+      dir, "h.ply",
+      "ply\nformat binary_little_endian 1.0\nelement vertex 200000000\n"
+      "property float x\nproperty float y\nproperty float z\n"
+      "element face 1000000000\nproperty list uchar int vertex_indices\n"
+      "end_header\n" +
+          std::string(64, '\0'));
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  EXPECT_EXIT(
+      {
+        ::vantage::testing::ExitRefusedQuickly(
+            [&] { return ReadMeshFile(p).status(); });
+      },
+      ::testing::ExitedWithCode(0), "need at least");
 }
 
 }  // namespace
