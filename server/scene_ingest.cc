@@ -15,6 +15,7 @@
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
 #include "core/io/obj_reader.h"
+#include "core/io/off_reader.h"
 #include "core/io/scene_format.h"
 #include "core/io/waypoints_io.h"
 #include "core/mission/formats/import.h"
@@ -31,7 +32,7 @@ const std::set<std::string>& FormatsOf(storage::SceneKind kind) {
       "dji-wpml", "litchi-csv", "kml"};
   static const std::set<std::string> kPointCloud = {"las", "laz", "ply", "pcd"};
   static const std::set<std::string> kCity = {"cityjson", "cityjsonseq"};
-  static const std::set<std::string> kMesh = {"obj", "ply"};
+  static const std::set<std::string> kMesh = {"obj", "off", "ply"};
   switch (kind) {
     case storage::SceneKind::kWaypoints:
       return kWaypoints;
@@ -158,6 +159,27 @@ absl::StatusOr<v1::SceneStats> ObjStats(const std::string& path) {
   return stats;
 }
 
+// OFF and PLY meshes: the whole mesh is read, so a file that ingests is
+// one a reconstruct job can load.
+absl::StatusOr<v1::SceneStats> MeshStats(const std::string& format,
+                                         const std::string& path) {
+  geometry::TriangleMesh mesh;
+  if (format == "off") {
+    ASSIGN_OR_RETURN(mesh, io::ReadOffFile(path));
+  } else {
+    ASSIGN_OR_RETURN(mesh, pcl_adapter::ReadMeshFile(path));
+  }
+  geometry::Aabb box;
+  for (const auto& v : mesh.vertices) box.Extend(v);
+  v1::SceneStats stats;
+  SetBbox(box, &stats);
+  stats.set_element_count(static_cast<int64_t>(mesh.triangles.size()));
+  auto& counts = *stats.mutable_counts();
+  counts["triangles"] = static_cast<int64_t>(mesh.triangles.size());
+  counts["vertices"] = static_cast<int64_t>(mesh.vertices.size());
+  return stats;
+}
+
 }  // namespace
 
 absl::StatusOr<std::string> InferFormat(storage::SceneKind kind,
@@ -225,12 +247,16 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
         ASSIGN_OR_RETURN(out.stats, ObjStats(path));
         return out;
       }
+      if (format == "off" || format == "ply") {
+        ASSIGN_OR_RETURN(out.stats, MeshStats(format, path));
+        return out;
+      }
       break;
     }
   }
   return absl::UnimplementedError(
       StrCat(format, " ", SceneKindName(kind),
-             " scenes are not readable by this vantaged yet (meshes: OBJ)"));
+             " scenes are not readable by this vantaged yet (meshes: OBJ, OFF, PLY)"));
 }
 
 absl::Status CheckDeclaredCrs(const std::string& declared,

@@ -11,8 +11,20 @@ bool EndsWith(std::string_view s, std::string_view suffix) {
          EqualsIgnoreCase(s.substr(s.size() - suffix.size()), suffix);
 }
 
+// The first word of an Object File Format mesh: [ST][C][N]OFF (Geomview's
+// OFF spec; 4OFF / nOFF are not read, but are OFF files all the same).
+bool IsOffKeyword(std::string_view head) {
+  const std::string_view t = StripWhitespace(head);
+  const size_t end = t.find_first_of(" \t\r\n");
+  const std::string_view w = t.substr(0, end);
+  if (w.size() < 3 || !w.ends_with("OFF")) return false;
+  const std::string_view prefix = w.substr(0, w.size() - 3);
+  return prefix.find_first_not_of("STCN4n") == std::string_view::npos;
+}
+
 std::string FromHead(std::string_view head) {
   if (StripWhitespace(head).starts_with("QGC WPL")) return "mavlink-wpl";
+  if (IsOffKeyword(head)) return "off";
   if (head.starts_with("LASF")) {
     // Bit 7 of the point data format id (byte 104) marks LAZ compression.
     if (head.size() > 104 && (static_cast<unsigned char>(head[104]) & 0x80))
@@ -67,6 +79,7 @@ absl::StatusOr<std::string> InferSceneFormat(std::string_view name,
   if (EndsWith(name, ".las")) return std::string("las");
   if (EndsWith(name, ".obj")) return std::string("obj");
   if (EndsWith(name, ".ply")) return std::string("ply");
+  if (EndsWith(name, ".off")) return std::string("off");
   if (EndsWith(name, ".pcd")) return std::string("pcd");
   std::string f = FromHead(head);
   if (EndsWith(name, ".json") && f.empty()) f = "geojson";

@@ -8,7 +8,8 @@
 namespace vantage::io {
 
 // The format of an uploaded scene file, lowercase: "csv", "geojson",
-// "cityjson", "cityjsonseq", "las", "laz", "obj", "ply", "pcd", and the
+// "cityjson", "cityjsonseq", "las", "laz", "obj", "ply", "pcd", "off"
+// (.off or an "OFF" / "COFF" / "NOFF" ... first word), and the
 // mission formats "qgc-plan" (.plan), "mavlink-wpl" (.waypoints or a
 // "QGC WPL" first line), "dji-wpml" (.kmz), "litchi-csv" (.csv with a
 // "latitude,longitude," header). Decided by

@@ -68,6 +68,41 @@ TEST(IngestScene, ReportsTheCrsTheFileStates) {
             "");
 }
 
+TEST(IngestScene, ReadsOffAndPlyMeshes) {
+  TempDir dir;
+  const std::string off = dir.File("tet.off");
+  std::ofstream(off) << "OFF\n4 4 0\n0 0 0\n10 0 0\n0 10 0\n0 0 5\n"
+                        "3 0 2 1\n3 0 1 3\n3 1 2 3\n3 0 3 2\n";
+  const IngestResult o = Ingest(storage::SceneKind::kMesh, off);
+  EXPECT_EQ(o.format, "off");
+  EXPECT_EQ(o.stats.element_count(), 4);
+  EXPECT_EQ(o.stats.counts().at("vertices"), 4);
+  EXPECT_EQ(o.stats.bbox().max().x(), 10);
+  EXPECT_EQ(o.stats.bbox().max().z(), 5);
+  // Sniffed from the first word when the name does not tell.
+  auto sniffed = IngestScene(storage::SceneKind::kMesh, "", "upload", off);
+  ASSERT_OK(sniffed);
+  EXPECT_EQ(sniffed->format, "off");
+  const std::string ply = dir.File("q.ply");
+  std::ofstream(ply) << "ply\nformat ascii 1.0\nelement vertex 4\n"
+                        "property float x\nproperty float y\nproperty float "
+                        "z\nelement face 1\nproperty list uchar int "
+                        "vertex_indices\nend_header\n0 0 0\n1 0 0\n1 1 0\n"
+                        "0 1 0\n4 0 1 2 3\n";
+  const IngestResult p = Ingest(storage::SceneKind::kMesh, ply);
+  EXPECT_EQ(p.format, "ply");
+  EXPECT_EQ(p.stats.counts().at("triangles"), 2);
+  // OFF is no point cloud format; a broken OFF is refused with its line.
+  EXPECT_THAT(IngestScene(storage::SceneKind::kPointCloud, "off", off, off),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("is not a point-cloud format")));
+  const std::string bad = dir.File("bad.off");
+  std::ofstream(bad) << "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n";
+  EXPECT_THAT(IngestScene(storage::SceneKind::kMesh, "", bad, bad),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("line 6: vertex index '7' out of range")));
+}
+
 TEST(CheckDeclaredCrs, FilesWithoutACrsAcceptAnyDeclaration) {
   const IngestResult ahn =
       Ingest(storage::SceneKind::kPointCloud,

@@ -41,6 +41,18 @@ TEST(InferSceneFormat, MissionFormats) {
   EXPECT_EQ(*InferSceneFormat("m.csv", "x,y,z\n"), "csv");
 }
 
+TEST(InferSceneFormat, OffMeshesByExtensionOrFirstWord) {
+  EXPECT_EQ(*InferSceneFormat("bunny.off", ""), "off");
+  EXPECT_EQ(*InferSceneFormat("bunny.OFF", ""), "off");
+  EXPECT_EQ(*InferSceneFormat("upload", "OFF\n8 6 0\n"), "off");
+  EXPECT_EQ(*InferSceneFormat("upload", "  COFF 3 1 0\n"), "off");
+  EXPECT_EQ(*InferSceneFormat("upload", "NOFF\r\n"), "off");
+  EXPECT_EQ(*InferSceneFormat("upload", "OFF"), "off");
+  // Not an OFF keyword: another word that ends in OFF, or OFF inside.
+  EXPECT_FALSE(InferSceneFormat("upload", "TAKEOFF 1 2\n").ok());
+  EXPECT_FALSE(InferSceneFormat("upload", "OFFSET 3\n").ok());
+}
+
 TEST(InferSceneFormat, FailsClearlyWhenNothingTells) {
   EXPECT_THAT(InferSceneFormat("blob", "\x01\x02garbage"),
               ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
