@@ -5,7 +5,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 #include <set>
@@ -513,6 +515,82 @@ TEST(ViewOracle, SeesViolationsAndCoverage) {
   EXPECT_DOUBLE_EQ(cov.share, 1.0);
   const auto strict = testing::OracleCoverage(mesh, pts, views, cam, 3);
   EXPECT_EQ(strict.covered, 0);
+}
+
+TEST(ViewOracle, InsideTheModelIsAViolation) {
+  TriangleMesh mesh = testing::CourtyardBuilding(3.0);
+  const testing::ViewOracle oracle(mesh);
+  // In the south wing (y 0..12), 6 m from its long faces and 7 m from its
+  // roof and floor: farther than the clearance from every face.
+  EXPECT_TRUE(oracle.Inside({20, 6, 7}));
+  EXPECT_FALSE(oracle.Inside({20, 20, 7}));  // the courtyard
+  EXPECT_FALSE(oracle.Inside({20, -10, 7}));
+  testing::OracleLimits limits;
+  limits.safety_altitude_m = 0;
+  EXPECT_THAT(oracle.Violations({20, 6, 7, 0, -0.5}, {}, {}, {}, limits),
+              ::testing::ElementsAre(::testing::HasSubstr("inside")));
+  EXPECT_THAT(oracle.Violations({20, 20, 7, 0, -0.5}, {}, {}, {}, limits),
+              ::testing::IsEmpty());
+}
+
+// The oracle and the planner's ray caster + camera frame implement the
+// visibility rules independently: on a 5k-triangle scene their counts of
+// views per sample agree (up to samples on an image border or grazing an
+// edge), and the oracle answers 300 x 300 pairs in well under seconds.
+TEST(ViewOracle, CoverageAgreesWithTheRayCasterAndIsFast) {
+  const TriangleMesh mesh = testing::TowerAndHall(2.5);
+  ASSERT_GT(mesh.triangles.size(), 3000u);
+  const auto rc = Caster(mesh);
+  const auto samples = CentroidSamples(mesh);
+  std::vector<int> targets, subset;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].state == SampleState::kTarget)
+      targets.push_back(static_cast<int>(i));
+  }
+  for (size_t k = 0; k < 300; ++k)
+    subset.push_back(targets[k * targets.size() / 300]);
+  geometry::Aabb box;
+  for (const auto& v : mesh.vertices) box.Extend(v);
+  CandidateParams params = Params();
+  params.hemisphere_rings = 6;
+  params.hemisphere_sectors = 50;
+  std::vector<ViewPose> views;
+  for (const auto& c : HemisphereCandidates(box, params))
+    views.push_back(c.pose);
+  ASSERT_GE(views.size(), 300u);
+  const CameraModel cam;
+  std::vector<int> want(subset.size(), 0);
+  std::vector<int> pos(samples.size(), -1);
+  for (size_t k = 0; k < subset.size(); ++k)
+    pos[static_cast<size_t>(subset[k])] = static_cast<int>(k);
+  for (const auto& v : views) {
+    for (const auto& o : Observe(*rc, samples, subset, v, cam, 1e9)) {
+      if (o.incidence_rad <= 75 * kDeg) ++want[static_cast<size_t>(pos[o.sample])];
+    }
+  }
+  std::vector<testing::OraclePoint> pts;
+  for (const int i : subset)
+    pts.push_back({samples[static_cast<size_t>(i)].position,
+                   samples[static_cast<size_t>(i)].normal});
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto cov =
+      testing::OracleCoverage(mesh, pts, testing::OraclePosesOf(views),
+                              testing::OracleCameraOf(cam), 3);
+  const double secs = std::chrono::duration<double>(
+                          std::chrono::steady_clock::now() - t0)
+                          .count();
+  int differ = 0, seen = 0;
+  for (size_t k = 0; k < subset.size(); ++k) {
+    differ += std::abs(cov.views_per_sample[k] - want[k]);
+    seen += want[k];
+  }
+  EXPECT_GT(seen, 1000);
+  EXPECT_LE(differ, seen / 200) << differ << " of " << seen;
+  EXPECT_LT(secs, 5.0);
+  std::printf("oracle: %zu samples x %zu views on %zu triangles in %.3f s, "
+              "%d of %d observations differ\n",
+              pts.size(), views.size(), mesh.triangles.size(), secs, differ,
+              seen);
 }
 
 }  // namespace
