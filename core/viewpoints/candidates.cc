@@ -93,12 +93,11 @@ std::vector<Candidate> NormalCandidates(
     std::span<const visibility::SurfaceSample> samples,
     const CandidateParams& params, uint64_t seed) {
   std::vector<Candidate> out;
-  if (!(params.distance_m > 0) || !std::isfinite(params.distance_m))
-    return out;
+  if (!(params.distance_m > 0) || !std::isfinite(params.distance_m)) return out;
   const std::vector<int32_t> anchors =
       ThinAnchors(samples, params.anchor_spacing_m, seed);
-  const int tilts = params.tilt_rad > 0 ? std::max(0, params.tilt_directions)
-                                        : 0;
+  const int tilts =
+      params.tilt_rad > 0 ? std::max(0, params.tilt_directions) : 0;
   out.reserve(anchors.size() * static_cast<size_t>(1 + tilts));
   const double ct = std::cos(params.tilt_rad), st = std::sin(params.tilt_rad);
   for (const int32_t a : anchors) {
@@ -140,11 +139,11 @@ std::vector<Candidate> HemisphereCandidates(const geometry::Aabb& target,
                              0.5 * (target.min.y() + target.max.y()),
                              target.min.z());
   const Eigen::Vector3d look_at = 0.5 * (target.min + target.max);
-  const double radius =
-      0.5 * std::hypot(target.max.x() - target.min.x(),
-                       target.max.y() - target.min.y()) +
-      params.distance_m;
-  const int rings = params.hemisphere_rings, sectors = params.hemisphere_sectors;
+  const double radius = 0.5 * std::hypot(target.max.x() - target.min.x(),
+                                         target.max.y() - target.min.y()) +
+                        params.distance_m;
+  const int rings = params.hemisphere_rings,
+            sectors = params.hemisphere_sectors;
   out.reserve(static_cast<size_t>(rings * sectors + 1));
   // 003 sec. 3.2: latitude/longitude division of the hemisphere. The
   // latitudes are spread evenly over (0, 90 deg] with the pole as the last
@@ -208,8 +207,8 @@ ViewVerdict ViewFilter::CheckPose(const visibility::ViewPose& pose) const {
   // Closer than the clearance to any triangle (Embree point query, the
   // costliest test, last).
   if (params_.clearance_m > 0) {
-    const auto d = model_->DistanceToSurface(pose.position,
-                                             params_.clearance_m);
+    const auto d =
+        model_->DistanceToSurface(pose.position, params_.clearance_m);
     if (d && *d < params_.clearance_m) return ViewVerdict::kTooCloseToModel;
     // Deep inside a wing of the model, farther than the clearance from
     // every face (a normal candidate pushed through a courtyard).
@@ -225,7 +224,8 @@ ViewVerdict ViewFilter::CheckObservations(
   // 003 sec. 2.5: drop the view when the share of its observations beyond
   // 60 deg exceeds 20 % (strictly: exactly 20 % is kept).
   int64_t beyond = 0;
-  for (const auto& o : seen) beyond += o.incidence_rad > params_.incidence_limit_rad;
+  for (const auto& o : seen)
+    beyond += o.incidence_rad > params_.incidence_limit_rad;
   if (static_cast<double>(beyond) >
       params_.incidence_max_share * static_cast<double>(seen.size()))
     return ViewVerdict::kIncidence;

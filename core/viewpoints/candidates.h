@@ -60,8 +60,8 @@ struct CandidateParams {
   int hemisphere_rings = 4;
   int hemisphere_sectors = 16;
   // Filters.
-  double safety_altitude_m = 10.0;  // above ground_z
-  double clearance_m = 5.0;         // from the model surface
+  double safety_altitude_m = 10.0;                    // above ground_z
+  double clearance_m = 5.0;                           // from the model surface
   double gimbal_pitch_min_rad = -1.5707963267948966;  // -90 deg
   double gimbal_pitch_max_rad = 0.0;
   double incidence_limit_rad = 1.0471975511965976;  // 60 deg

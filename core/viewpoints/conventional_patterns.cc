@@ -111,7 +111,8 @@ Grid MakeGrid(const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
   const double ec = along_x ? ext.y() : ext.x();
   g.n_along = static_cast<int64_t>(std::ceil(ea / along - 1e-9)) + 1;
   g.n_across = static_cast<int64_t>(std::ceil(ec / across - 1e-9)) + 1;
-  g.start = mid - 0.5 * static_cast<double>(g.n_along - 1) * along * g.dir_along -
+  g.start = mid -
+            0.5 * static_cast<double>(g.n_along - 1) * along * g.dir_along -
             0.5 * static_cast<double>(g.n_across - 1) * across * g.dir_across;
   return g;
 }
@@ -252,9 +253,9 @@ absl::Status Validate(const geometry::TriangleMesh& model, double ground_z,
 }
 
 absl::Status TooMany(int64_t n, size_t max) {
-  return absl::InvalidArgumentError(
-      StrCat("conventional pattern: ", n, " images exceed max_images ", max,
-             " (coarser gsd_m or less overlap)"));
+  return absl::InvalidArgumentError(StrCat("conventional pattern: ", n,
+                                           " images exceed max_images ", max,
+                                           " (coarser gsd_m or less overlap)"));
 }
 
 // Appends a nadir (and, with `oblique_pitch`, four obliques at headings
@@ -292,10 +293,12 @@ const char* PatternKindName(PatternKind k) {
   return "unknown";
 }
 
-absl::StatusOr<Pattern> ConventionalPattern(
-    PatternKind kind, const geometry::TriangleMesh& model,
-    const visibility::RayCaster& caster, double ground_z,
-    const CameraModel& camera, const PatternParams& params) {
+absl::StatusOr<Pattern> ConventionalPattern(PatternKind kind,
+                                            const geometry::TriangleMesh& model,
+                                            const visibility::RayCaster& caster,
+                                            double ground_z,
+                                            const CameraModel& camera,
+                                            const PatternParams& params) {
   RETURN_IF_ERROR(Validate(model, ground_z, camera, params));
   ModelBox box{model.vertices[0], model.vertices[0]};
   for (const auto& v : model.vertices) {
@@ -343,9 +346,8 @@ absl::StatusOr<Pattern> ConventionalPattern(
       FlyGrid(g, z, std::nullopt, &placer, &out);
       out.description = StrCat(
           "nadir grid ", g.n_across, " lines x ", g.n_along, " at ",
-          Fixed(z - top, 1), " m above the top (z ", Fixed(z, 1),
-          "), spacing ", Fixed(g.along, 1), " m along x ",
-          Fixed(g.across, 1), " m across, ",
+          Fixed(z - top, 1), " m above the top (z ", Fixed(z, 1), "), spacing ",
+          Fixed(g.along, 1), " m along x ", Fixed(g.across, 1), " m across, ",
           std::lround(100 * params.forward_overlap), "/",
           std::lround(100 * params.side_overlap), " % overlap");
       break;
@@ -367,12 +369,12 @@ absl::StatusOr<Pattern> ConventionalPattern(
       if (5 * g.stations() > static_cast<int64_t>(params.max_images))
         return TooMany(5 * g.stations(), params.max_images);
       FlyGrid(g, z, params.oblique_pitch_rad, &placer, &out);
-      out.description = StrCat(
-          "five-direction grid ", g.n_across, " lines x ", g.n_along, " at ",
-          Fixed(h, 1), " m above the top, obliques at ",
-          Fixed(params.oblique_pitch_rad * 180 / kPi, 0), " deg, ",
-          Fixed(pad, 1), " m padding, spacing ", Fixed(g.along, 1),
-          " x ", Fixed(g.across, 1), " m");
+      out.description =
+          StrCat("five-direction grid ", g.n_across, " lines x ", g.n_along,
+                 " at ", Fixed(h, 1), " m above the top, obliques at ",
+                 Fixed(params.oblique_pitch_rad * 180 / kPi, 0), " deg, ",
+                 Fixed(pad, 1), " m padding, spacing ", Fixed(g.along, 1),
+                 " x ", Fixed(g.across, 1), " m");
       break;
     }
     case PatternKind::kOrbitRings: {
@@ -392,9 +394,9 @@ absl::StatusOr<Pattern> ConventionalPattern(
       const double z0 = std::max(floor_z, ground_z + rise);
       const double aim0 = z0 - rise;
       const int64_t rings =
-          1 + std::max<int64_t>(
-                  0, static_cast<int64_t>(std::ceil((top - aim0) / step_z -
-                                                    1e-9)));
+          1 +
+          std::max<int64_t>(
+              0, static_cast<int64_t>(std::ceil((top - aim0) / step_z - 1e-9)));
       const OffsetRing ring(PlanHull(model), r);
       const int64_t per_ring = std::max<int64_t>(
           4, static_cast<int64_t>(std::ceil(ring.length() / step_s - 1e-9)));
@@ -409,9 +411,9 @@ absl::StatusOr<Pattern> ConventionalPattern(
         for (int64_t i = 0; i < per_ring; ++i) {
           // Alternate rings run the other way round (serpentine in z).
           const int64_t idx = k % 2 == 0 ? i : (per_ring - i) % per_ring;
-          const RingPoint rp = ring.At(ring.length() *
-                                       static_cast<double>(idx) /
-                                       static_cast<double>(per_ring));
+          const RingPoint rp =
+              ring.At(ring.length() * static_cast<double>(idx) /
+                      static_cast<double>(per_ring));
           Eigen::Vector2d out_dir = rp.position - rp.facing;
           out_dir.normalize();
           const auto p = placer.Place({rp.position.x(), rp.position.y(), z},
@@ -426,18 +428,17 @@ absl::StatusOr<Pattern> ConventionalPattern(
         }
       }
       FlyGrid(g, z_nadir, std::nullopt, &placer, &out);
-      out.description = StrCat(
-          rings, " rings x ", per_ring, " at ", Fixed(r, 1),
-          " m from the footprint's hull, pitch ",
-          Fixed(params.orbit_pitch_rad * 180 / kPi, 0), " deg, z ",
-          Fixed(z0, 1), " + k x ", Fixed(step_z, 1),
-          " m; roofs: nadir grid ", g.n_across, " x ", g.n_along, " at ",
-          Fixed(z_nadir - top, 1), " m above the top");
+      out.description =
+          StrCat(rings, " rings x ", per_ring, " at ", Fixed(r, 1),
+                 " m from the footprint's hull, pitch ",
+                 Fixed(params.orbit_pitch_rad * 180 / kPi, 0), " deg, z ",
+                 Fixed(z0, 1), " + k x ", Fixed(step_z, 1),
+                 " m; roofs: nadir grid ", g.n_across, " x ", g.n_along, " at ",
+                 Fixed(z_nadir - top, 1), " m above the top");
       break;
     }
   }
-  if (raised_to_safety)
-    out.description += ", raised to the safety altitude";
+  if (raised_to_safety) out.description += ", raised to the safety altitude";
   if (placer.moved() > 0)
     out.description += StrCat(", ", placer.moved(), " stations moved");
   if (out.removed > 0)

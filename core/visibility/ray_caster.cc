@@ -259,10 +259,9 @@ Eigen::Vector3d VertexAt(const float* v, unsigned i) {
 bool PointQueryTriangle(RTCPointQueryFunctionArguments* args) {
   auto* st = static_cast<PointQueryState*>(args->userPtr);
   const unsigned* f = st->indices + 3 * static_cast<size_t>(args->primID);
-  const Eigen::Vector3d q =
-      ClosestPointOnTriangle(st->point, VertexAt(st->vertices, f[0]),
-                             VertexAt(st->vertices, f[1]),
-                             VertexAt(st->vertices, f[2]));
+  const Eigen::Vector3d q = ClosestPointOnTriangle(
+      st->point, VertexAt(st->vertices, f[0]), VertexAt(st->vertices, f[1]),
+      VertexAt(st->vertices, f[2]));
   const double d_sq = (q - st->point).squaredNorm();
   if (d_sq >= st->best_sq) return false;
   st->best_sq = d_sq;
@@ -279,8 +278,8 @@ bool PointQueryTriangle(RTCPointQueryFunctionArguments* args) {
 
 }  // namespace
 
-std::optional<double> RayCaster::DistanceToSurface(
-    const Eigen::Vector3d& point, double max_distance) const {
+std::optional<double> RayCaster::DistanceToSurface(const Eigen::Vector3d& point,
+                                                   double max_distance) const {
   if (!point.allFinite() || std::isnan(max_distance) || max_distance < 0)
     return std::nullopt;
   const Eigen::Vector3d p = point - impl_->origin;
@@ -293,11 +292,10 @@ std::optional<double> RayCaster::DistanceToSurface(
   // a relative margin so a triangle at exactly max_distance is not culled
   // by the rounding of the query point; the exact test is below, in doubles.
   const float radius = static_cast<float>(max_distance);
-  query.radius =
-      std::isfinite(radius)
-          ? std::nextafter(radius * 1.0001f + 1e-4f,
-                           std::numeric_limits<float>::infinity())
-          : std::numeric_limits<float>::infinity();
+  query.radius = std::isfinite(radius)
+                     ? std::nextafter(radius * 1.0001f + 1e-4f,
+                                      std::numeric_limits<float>::infinity())
+                     : std::numeric_limits<float>::infinity();
   PointQueryState st{impl_->vertices, impl_->indices, p,
                      std::numeric_limits<double>::infinity()};
   RTCPointQueryContext ctx;
@@ -336,11 +334,11 @@ bool RayCaster::IsInside(const Eigen::Vector3d& point) const {
       if (rh.hit.geomID == RTC_INVALID_GEOMETRY_ID) continue;
       // The winding normal from our own buffers (not Embree's Ng, whose
       // sign convention is Embree's), the component along the ray.
-      const unsigned* f = impl_->indices + 3 * static_cast<size_t>(rh.hit.primID);
+      const unsigned* f =
+          impl_->indices + 3 * static_cast<size_t>(rh.hit.primID);
       const Eigen::Vector3d a = VertexAt(impl_->vertices, f[0]);
-      const Eigen::Vector3d n =
-          (VertexAt(impl_->vertices, f[1]) - a)
-              .cross(VertexAt(impl_->vertices, f[2]) - a);
+      const Eigen::Vector3d n = (VertexAt(impl_->vertices, f[1]) - a)
+                                    .cross(VertexAt(impl_->vertices, f[2]) - a);
       back += n[axis] * sign > 0;
     }
   }

@@ -111,11 +111,12 @@ ViewOracle::ViewOracle(const geometry::TriangleMesh& mesh) {
   hi_ += pad;
   // Cells about twice a typical triangle's size (surface meshes fill a 2D
   // subset of the grid), at most 200 per axis.
-  const double s = std::max(2.0 * std::sqrt(area / static_cast<double>(tri_.size())),
-                            (hi_ - lo_).maxCoeff() / 200.0);
+  const double s =
+      std::max(2.0 * std::sqrt(area / static_cast<double>(tri_.size())),
+               (hi_ - lo_).maxCoeff() / 200.0);
   for (int k = 0; k < 3; ++k) {
-    dims_[k] = std::clamp(static_cast<int>(std::ceil((hi_[k] - lo_[k]) / s)),
-                          1, 200);
+    dims_[k] =
+        std::clamp(static_cast<int>(std::ceil((hi_[k] - lo_[k]) / s)), 1, 200);
     cell_[k] = (hi_[k] - lo_[k]) / dims_[k];
   }
   const int64_t cells = static_cast<int64_t>(dims_[0]) * dims_[1] * dims_[2];
@@ -224,7 +225,8 @@ bool ViewOracle::SegmentClear(const Eigen::Vector3d& a,
   const bool hit = WalkSegment(o, e, [&](int64_t c) {
     for (int64_t i = cell_start_[static_cast<size_t>(c)];
          i < cell_start_[static_cast<size_t>(c + 1)]; ++i) {
-      const Tri& t = tri_[static_cast<size_t>(cell_tris_[static_cast<size_t>(i)])];
+      const Tri& t =
+          tri_[static_cast<size_t>(cell_tris_[static_cast<size_t>(i)])];
       if (SegmentHitsTriangle(o, d, t.a, t.b, t.c)) return true;
     }
     return false;
@@ -277,16 +279,15 @@ std::optional<Eigen::Vector2d> ViewOracle::Project(const OraclePose& pose,
   const double depth = v.dot(forward);
   if (!(depth > 0)) return std::nullopt;
   const double f_px = camera.focal_m / camera.pixel_m;
-  return Eigen::Vector2d(f_px * v.dot(right) / depth,
-                         f_px * v.dot(up) / depth);
+  return Eigen::Vector2d(f_px * v.dot(right) / depth, f_px * v.dot(up) / depth);
 }
 
 double ViewOracle::Incidence(const OraclePose& pose,
                              const OraclePoint& sample) {
   const Eigen::Vector3d to_cam =
       Eigen::Vector3d(pose.x, pose.y, pose.z) - sample.position;
-  const double c = to_cam.dot(sample.normal) /
-                   (to_cam.norm() * sample.normal.norm());
+  const double c =
+      to_cam.dot(sample.normal) / (to_cam.norm() * sample.normal.norm());
   return std::acos(std::clamp(c, -1.0, 1.0));
 }
 
@@ -295,8 +296,7 @@ bool ViewOracle::Sees(const OraclePose& pose, const OracleCamera& camera,
                       const OracleSeeParams& see) const {
   const Eigen::Vector3d c(pose.x, pose.y, pose.z);
   const double dist = (sample.position - c).norm();
-  if (!(dist >= see.min_distance_m && dist <= see.max_distance_m))
-    return false;
+  if (!(dist >= see.min_distance_m && dist <= see.max_distance_m)) return false;
   const auto xy = Project(pose, camera, sample.position);
   if (!xy || std::abs(xy->x()) > 0.5 * camera.width_px - see.margin_px ||
       std::abs(xy->y()) > 0.5 * camera.height_px - see.margin_px)
@@ -327,9 +327,9 @@ std::vector<std::string> ViewOracle::Violations(
   constexpr double kTol = 1e-9;
   if (view.pitch_rad < limits.pitch_min_rad - kTol ||
       view.pitch_rad > limits.pitch_max_rad + kTol)
-    say("pitch ", view.pitch_rad * 180 / M_PI, " deg outside the gimbal range [",
-        limits.pitch_min_rad * 180 / M_PI, ", ",
-        limits.pitch_max_rad * 180 / M_PI, "] deg");
+    say("pitch ", view.pitch_rad * 180 / M_PI,
+        " deg outside the gimbal range [", limits.pitch_min_rad * 180 / M_PI,
+        ", ", limits.pitch_max_rad * 180 / M_PI, "] deg");
   if (limits.clearance_m > 0) {
     const auto d = DistanceToMesh(c, limits.clearance_m);
     if (d && *d < limits.clearance_m)
@@ -407,8 +407,7 @@ int ViewOracle::FirstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
       const Eigen::Vector3d e1 = t.b - t.a, e2 = t.c - t.a;
       const Eigen::Vector3d pv = seg.cross(e2);
       const double det = e1.dot(pv);
-      if (std::abs(det) <= 1e-12 * e1.norm() * e2.norm() * seg.norm())
-        continue;
+      if (std::abs(det) <= 1e-12 * e1.norm() * e2.norm() * seg.norm()) continue;
       const Eigen::Vector3d tv = o - t.a;
       const double u = tv.dot(pv) / det;
       if (u < 0 || u > 1) continue;
@@ -463,8 +462,8 @@ OracleCoverageResult ViewOracle::Coverage(std::span<const OraclePoint> samples,
                                           const OracleSeeParams& see) const {
   OracleCoverageResult r;
   r.views_per_sample.assign(samples.size(), 0);
-  const int threads = static_cast<int>(std::clamp<unsigned>(
-      std::thread::hardware_concurrency(), 1, 8));
+  const int threads = static_cast<int>(
+      std::clamp<unsigned>(std::thread::hardware_concurrency(), 1, 8));
   std::vector<std::vector<int>> counts(static_cast<size_t>(threads),
                                        std::vector<int>(samples.size(), 0));
   std::atomic<size_t> next{0};
@@ -499,10 +498,12 @@ bool OracleSees(const geometry::TriangleMesh& mesh, const OraclePose& pose,
   return ViewOracle(mesh).Sees(pose, camera, sample, see);
 }
 
-std::vector<std::string> OracleViolations(
-    const geometry::TriangleMesh& mesh, const OraclePose& view,
-    const OracleCamera& camera, std::span<const OraclePoint> samples,
-    std::span<const OraclePose> others, const OracleLimits& limits) {
+std::vector<std::string> OracleViolations(const geometry::TriangleMesh& mesh,
+                                          const OraclePose& view,
+                                          const OracleCamera& camera,
+                                          std::span<const OraclePoint> samples,
+                                          std::span<const OraclePose> others,
+                                          const OracleLimits& limits) {
   return ViewOracle(mesh).Violations(view, camera, samples, others, limits);
 }
 

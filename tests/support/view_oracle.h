@@ -152,13 +152,10 @@ class ViewOracle {
   // for: within max_distance_m (the GSD bound d_g), the ray within
   // max_angle_rad of its normal (theta_p) and, when require_seen, seen by
   // `see` (in the image and unoccluded).
-  std::vector<std::string> AnchorViolations(const OraclePose& view,
-                                            const OracleCamera& camera,
-                                            const OraclePoint& anchor,
-                                            double max_distance_m,
-                                            double max_angle_rad,
-                                            bool require_seen,
-                                            const OracleSeeParams& see) const;
+  std::vector<std::string> AnchorViolations(
+      const OraclePose& view, const OracleCamera& camera,
+      const OraclePoint& anchor, double max_distance_m, double max_angle_rad,
+      bool require_seen, const OracleSeeParams& see) const;
   // True when p lies inside the closed, outward-wound mesh (see
   // Violations): at least 4 of the 6 axis rays from p first hit a
   // triangle's back.
@@ -183,8 +180,8 @@ class ViewOracle {
                    F&& visit_cell) const;
   // The nearest triangle the ray o + t d, t in (0, t_max], hits: its
   // index, or -1.
-  int FirstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-               double t_max, double* t_hit) const;
+  int FirstHit(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_max,
+               double* t_hit) const;
   int64_t CellIndex(int i, int j, int k) const {
     return (static_cast<int64_t>(k) * dims_[1] + j) * dims_[0] + i;
   }
@@ -203,17 +200,18 @@ class ViewOracle {
 bool OracleSees(const geometry::TriangleMesh& mesh, const OraclePose& pose,
                 const OracleCamera& camera, const OraclePoint& sample,
                 double max_incidence_rad, double max_distance_m);
-std::vector<std::string> OracleViolations(
-    const geometry::TriangleMesh& mesh, const OraclePose& view,
-    const OracleCamera& camera, std::span<const OraclePoint> samples,
-    std::span<const OraclePose> others, const OracleLimits& limits);
+std::vector<std::string> OracleViolations(const geometry::TriangleMesh& mesh,
+                                          const OraclePose& view,
+                                          const OracleCamera& camera,
+                                          std::span<const OraclePoint> samples,
+                                          std::span<const OraclePose> others,
+                                          const OracleLimits& limits);
 // 002 eq. 1 / issue 9 acceptance: views within 75 deg incidence.
-OracleCoverageResult OracleCoverage(const geometry::TriangleMesh& mesh,
-                                    std::span<const OraclePoint> samples,
-                                    std::span<const OraclePose> views,
-                                    const OracleCamera& camera, int min_views,
-                                    double max_incidence_rad =
-                                        1.3089969389957472,  // 75 deg
-                                    double max_distance_m = 1e9);
+OracleCoverageResult OracleCoverage(
+    const geometry::TriangleMesh& mesh, std::span<const OraclePoint> samples,
+    std::span<const OraclePose> views, const OracleCamera& camera,
+    int min_views,
+    double max_incidence_rad = 1.3089969389957472,  // 75 deg
+    double max_distance_m = 1e9);
 
 }  // namespace vantage::testing

@@ -39,8 +39,8 @@ std::vector<SurfaceSample> CentroidSamples(const TriangleMesh& m) {
     s.position = (m.vertices[f[0]] + m.vertices[f[1]] + m.vertices[f[2]]) / 3;
     s.normal = m.Normal(t);
     s.facet = static_cast<int32_t>(t);
-    s.state = s.normal.z() < -0.98 ? SampleState::kDownward
-                                   : SampleState::kTarget;
+    s.state =
+        s.normal.z() < -0.98 ? SampleState::kDownward : SampleState::kTarget;
     out.push_back(s);
   }
   return out;
@@ -68,8 +68,8 @@ std::vector<Observation> Observe(const visibility::RayCaster& rc,
     const Eigen::Vector3d to_cam = pose.position - s.position;
     const double dist = to_cam.norm();
     if (dist < 0.5 || dist > max_distance) continue;
-    const double inc = std::acos(std::clamp(to_cam.dot(s.normal) / dist, -1.0,
-                                            1.0));
+    const double inc =
+        std::acos(std::clamp(to_cam.dot(s.normal) / dist, -1.0, 1.0));
     if (inc > 89 * kDeg || !frame.InImage(s.position)) continue;
     cand.push_back({i, static_cast<float>(inc), static_cast<float>(dist)});
     targets.push_back(s.position);
@@ -116,8 +116,8 @@ TEST(NormalCandidates, OnTheNormalAtTheDistanceLookingAtTheAnchor) {
       const auto px = CameraFrame(c.pose, cam).Project(s.position);
       ASSERT_TRUE(px.has_value());
       EXPECT_NEAR(px->norm(), 0, 1e-6);
-      const double angle = std::acos(std::clamp(m.normalized().dot(s.normal),
-                                                -1.0, 1.0));
+      const double angle =
+          std::acos(std::clamp(m.normalized().dot(s.normal), -1.0, 1.0));
       EXPECT_NEAR(angle, k == g ? 0.0 : params.tilt_rad, 1e-9);
       if (k > g) rays.push_back(m.normalized());
     }
@@ -158,7 +158,8 @@ TEST(NormalCandidates, ThinningKeepsTheSpacingCoversEverySampleAndIsSeeded) {
     double nearest = 1e9;
     for (const int32_t a : anchors)
       nearest = std::min(
-          nearest, (samples[static_cast<size_t>(a)].position - s.position).norm());
+          nearest,
+          (samples[static_cast<size_t>(a)].position - s.position).norm());
     ASSERT_LT(nearest, params.anchor_spacing_m);
   }
   // Deterministic for the seed, another seed another subset.
@@ -363,8 +364,8 @@ TEST(ViewFilter, KeptCandidatesObeyTheOracleAndRejectedOnesBreakIt) {
     }
     // The scene exercises the filters.
     EXPECT_GT(stats.kept, 20);
-    EXPECT_GT(stats.rejected[static_cast<int>(ViewVerdict::kBelowSafetyAltitude)],
-              0);
+    EXPECT_GT(
+        stats.rejected[static_cast<int>(ViewVerdict::kBelowSafetyAltitude)], 0);
     int64_t total = stats.kept;
     for (int v = 1; v < 6; ++v) total += stats.rejected[v];
     EXPECT_EQ(total, stats.considered);
@@ -381,8 +382,7 @@ TEST(ViewOracle, SegmentsAndDistancesMatchABoxAnalytically) {
   const testing::ViewOracle oracle(mesh);
   EXPECT_EQ(oracle.triangle_count(), 24u);
   std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> ux(-10, 45), uy(-10, 30),
-      uz(-5, 40);
+  std::uniform_real_distribution<double> ux(-10, 45), uy(-10, 30), uz(-5, 40);
   int blocked = 0;
   for (int i = 0; i < 3000; ++i) {
     const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng)),
@@ -395,11 +395,13 @@ TEST(ViewOracle, SegmentsAndDistancesMatchABoxAnalytically) {
     if (inside(p, a) || inside(q, a) || inside(p, b) || inside(q, b)) continue;
     const bool hits =
         testing::SegmentHitsBox(p, q, a) || testing::SegmentHitsBox(p, q, b);
-    ASSERT_EQ(oracle.SegmentClear(p, q, 0.0), !hits) << p.transpose() << " / "
-                                                      << q.transpose();
+    ASSERT_EQ(oracle.SegmentClear(p, q, 0.0), !hits)
+        << p.transpose() << " / " << q.transpose();
     blocked += hits;
     auto box_dist = [](const Eigen::Vector3d& x, const testing::Box& bx) {
-      return (bx.lo - x).cwiseMax(x - bx.hi).cwiseMax(Eigen::Vector3d::Zero())
+      return (bx.lo - x)
+          .cwiseMax(x - bx.hi)
+          .cwiseMax(Eigen::Vector3d::Zero())
           .norm();
     };
     const double want = std::min(box_dist(p, a), box_dist(p, b));
@@ -449,8 +451,8 @@ TEST(ViewOracle, FrustumFollowsHeadingAndPitch) {
     vp.heading_rad = std::numbers::pi * u(rng);
     vp.pitch_rad = -45 * kDeg + 45 * kDeg * u(rng);
     const Eigen::Vector3d x(30 * u(rng), 30 * u(rng), 20 * u(rng));
-    const auto mine = testing::ViewOracle::Project(testing::OraclePoseOf(vp),
-                                                   cam, x);
+    const auto mine =
+        testing::ViewOracle::Project(testing::OraclePoseOf(vp), cam, x);
     const auto theirs = CameraFrame(vp, CameraModel()).Project(x);
     ASSERT_EQ(mine.has_value(), theirs.has_value());
     if (mine) {
@@ -565,7 +567,8 @@ TEST(ViewOracle, CoverageAgreesWithTheRayCasterAndIsFast) {
     pos[static_cast<size_t>(subset[k])] = static_cast<int>(k);
   for (const auto& v : views) {
     for (const auto& o : Observe(*rc, samples, subset, v, cam, 1e9)) {
-      if (o.incidence_rad <= 75 * kDeg) ++want[static_cast<size_t>(pos[o.sample])];
+      if (o.incidence_rad <= 75 * kDeg)
+        ++want[static_cast<size_t>(pos[o.sample])];
     }
   }
   std::vector<testing::OraclePoint> pts;
@@ -576,9 +579,9 @@ TEST(ViewOracle, CoverageAgreesWithTheRayCasterAndIsFast) {
   const auto cov =
       testing::OracleCoverage(mesh, pts, testing::OraclePosesOf(views),
                               testing::OracleCameraOf(cam), 3);
-  const double secs = std::chrono::duration<double>(
-                          std::chrono::steady_clock::now() - t0)
-                          .count();
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
   int differ = 0, seen = 0;
   for (size_t k = 0; k < subset.size(); ++k) {
     differ += std::abs(cov.views_per_sample[k] - want[k]);
@@ -587,10 +590,10 @@ TEST(ViewOracle, CoverageAgreesWithTheRayCasterAndIsFast) {
   EXPECT_GT(seen, 1000);
   EXPECT_LE(differ, seen / 200) << differ << " of " << seen;
   EXPECT_LT(secs, 5.0);
-  std::printf("oracle: %zu samples x %zu views on %zu triangles in %.3f s, "
-              "%d of %d observations differ\n",
-              pts.size(), views.size(), mesh.triangles.size(), secs, differ,
-              seen);
+  std::printf(
+      "oracle: %zu samples x %zu views on %zu triangles in %.3f s, "
+      "%d of %d observations differ\n",
+      pts.size(), views.size(), mesh.triangles.size(), secs, differ, seen);
 }
 
 }  // namespace

@@ -44,8 +44,8 @@ Scene Make(TriangleMesh mesh) {
 
 Pattern MakePattern(PatternKind kind, const Scene& s,
                     const PatternParams& params = {}) {
-  auto p = ConventionalPattern(kind, s.mesh, *s.caster, 0.0, CameraModel(),
-                               params);
+  auto p =
+      ConventionalPattern(kind, s.mesh, *s.caster, 0.0, CameraModel(), params);
   EXPECT_TRUE(p.ok()) << p.status();
   return p.ok() ? *p : Pattern();
 }
@@ -149,8 +149,7 @@ TEST(ObliqueFiveDirection, FiveViewsPerStationAtTheGsdSlantDistance) {
       EXPECT_NEAR(o.pitch_rad, params.oblique_pitch_rad, 1e-12);
       EXPECT_LT(HeadingDiff(o.heading_rad, (k - 1) * 90 * kDeg), 1e-9);
       // The axis meets the model's top plane at slant distance d: the GSD.
-      const double slant =
-          (o.position.z() - top) / std::sin(-o.pitch_rad);
+      const double slant = (o.position.z() - top) / std::sin(-o.pitch_rad);
       EXPECT_NEAR(cam.GsdAt(slant), params.gsd_m, 0.01 * params.gsd_m);
     }
   }
@@ -207,9 +206,8 @@ TEST(OrbitRings, EncircleTheFootprintAtTheGsdDistanceRingByRing) {
     // Where the axis aims below the top, it meets the facade at slant d
     // (off the corners, where it would graze the box's vertical edge).
     const double aim = v.position.z() - rise;
-    const bool at_corner =
-        (q.x() < s.lo.x() || q.x() > s.hi.x()) &&
-        (q.y() < s.lo.y() || q.y() > s.hi.y());
+    const bool at_corner = (q.x() < s.lo.x() || q.x() > s.hi.x()) &&
+                           (q.y() < s.lo.y() || q.y() > s.hi.y());
     if (aim < s.hi.z() - 0.1 && !at_corner) {
       const auto hit = s.caster->FirstHit(
           v.position, visibility::ViewDirection(v.heading_rad, v.pitch_rad),
@@ -252,8 +250,8 @@ TEST(ConventionalPattern, EveryViewObeysTheOracleOnEveryTestBuilding) {
   struct Case {
     double gsd_m, safety_m, clearance_m;
   };
-  for (const Case c : {Case{0.015, 10, 5}, Case{0.001, 10, 6},
-                       Case{0.01, 70, 5}}) {
+  for (const Case c :
+       {Case{0.015, 10, 5}, Case{0.001, 10, 6}, Case{0.01, 70, 5}}) {
     for (TriangleMesh mesh :
          {testing::LShapedBuilding(), testing::CourtyardBuilding(),
           testing::OverhangBuilding(), testing::TowerAndHall()}) {
@@ -273,9 +271,9 @@ TEST(ConventionalPattern, EveryViewObeysTheOracleOnEveryTestBuilding) {
         ASSERT_FALSE(p.views.empty()) << PatternKindName(kind);
         EXPECT_EQ(p.removed, 0);
         for (const auto& v : p.views) {
-          EXPECT_THAT(oracle.Violations(testing::OraclePoseOf(v), ocam, {}, {},
-                                        limits),
-                      ::testing::IsEmpty())
+          EXPECT_THAT(
+              oracle.Violations(testing::OraclePoseOf(v), ocam, {}, {}, limits),
+              ::testing::IsEmpty())
               << PatternKindName(kind) << " gsd " << c.gsd_m << " at "
               << v.position.transpose();
         }
@@ -295,10 +293,9 @@ TEST(ConventionalPattern, EveryViewObeysTheOracleOnEveryTestBuilding) {
 TEST(ConventionalPattern, RejectsBadInput) {
   const Scene s = Make(testing::LShapedBuilding());
   const CameraModel cam;
-  using ::vantage::testing::StatusIs;
   using ::testing::HasSubstr;
-  auto with = [&](PatternParams p,
-                  PatternKind kind = PatternKind::kNadirGrid) {
+  using ::vantage::testing::StatusIs;
+  auto with = [&](PatternParams p, PatternKind kind = PatternKind::kNadirGrid) {
     return ConventionalPattern(kind, s.mesh, *s.caster, 0.0, cam, p);
   };
   EXPECT_THAT(ConventionalPattern(PatternKind::kNadirGrid, TriangleMesh(),
@@ -306,8 +303,8 @@ TEST(ConventionalPattern, RejectsBadInput) {
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("empty")));
   PatternParams p;
   p.gsd_m = 0;
-  EXPECT_THAT(with(p), StatusIs(absl::StatusCode::kInvalidArgument,
-                                HasSubstr("gsd_m")));
+  EXPECT_THAT(with(p),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("gsd_m")));
   p = {};
   p.forward_overlap = 1.0;
   EXPECT_THAT(with(p), StatusIs(absl::StatusCode::kInvalidArgument,

@@ -281,15 +281,15 @@ TEST_F(DistanceToSurfaceTest, FacesEdgesCornersAndInside) {
     double want;
   };
   const Case cases[] = {
-      {At(-3, 5, 5), 3},                      // off the west face
-      {At(5, 10, 34), 4},                     // above the roof
-      {At(-3, -4, 5), 5},                     // off the south-west edge
-      {At(12, 22, 15), std::sqrt(8.0)},       // off the NE edge
-      {At(-1, -2, -2), 3},                    // off the bottom SW corner
+      {At(-3, 5, 5), 3},                            // off the west face
+      {At(5, 10, 34), 4},                           // above the roof
+      {At(-3, -4, 5), 5},                           // off the south-west edge
+      {At(12, 22, 15), std::sqrt(8.0)},             // off the NE edge
+      {At(-1, -2, -2), 3},                          // off the bottom SW corner
       {At(13, 24, 42), std::sqrt(9 + 16 + 144.0)},  // off the top NE corner
-      {At(2, 10, 15), 2},                     // inside, nearest the west face
-      {At(5, 10, 29), 1},                     // inside, under the roof
-      {At(5, 0, 5), 0},                       // on a face
+      {At(2, 10, 15), 2},  // inside, nearest the west face
+      {At(5, 10, 29), 1},  // inside, under the roof
+      {At(5, 0, 5), 0},    // on a face
   };
   for (const auto& c : cases) {
     const auto d = caster_->DistanceToSurface(c.p, inf);
