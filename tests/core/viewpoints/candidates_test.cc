@@ -5,7 +5,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numbers>
 #include <random>
 #include <set>
@@ -37,8 +39,8 @@ std::vector<SurfaceSample> CentroidSamples(const TriangleMesh& m) {
     s.position = (m.vertices[f[0]] + m.vertices[f[1]] + m.vertices[f[2]]) / 3;
     s.normal = m.Normal(t);
     s.facet = static_cast<int32_t>(t);
-    s.state = s.normal.z() < -0.98 ? SampleState::kDownward
-                                   : SampleState::kTarget;
+    s.state =
+        s.normal.z() < -0.98 ? SampleState::kDownward : SampleState::kTarget;
     out.push_back(s);
   }
   return out;
@@ -66,8 +68,8 @@ std::vector<Observation> Observe(const visibility::RayCaster& rc,
     const Eigen::Vector3d to_cam = pose.position - s.position;
     const double dist = to_cam.norm();
     if (dist < 0.5 || dist > max_distance) continue;
-    const double inc = std::acos(std::clamp(to_cam.dot(s.normal) / dist, -1.0,
-                                            1.0));
+    const double inc =
+        std::acos(std::clamp(to_cam.dot(s.normal) / dist, -1.0, 1.0));
     if (inc > 89 * kDeg || !frame.InImage(s.position)) continue;
     cand.push_back({i, static_cast<float>(inc), static_cast<float>(dist)});
     targets.push_back(s.position);
@@ -114,8 +116,8 @@ TEST(NormalCandidates, OnTheNormalAtTheDistanceLookingAtTheAnchor) {
       const auto px = CameraFrame(c.pose, cam).Project(s.position);
       ASSERT_TRUE(px.has_value());
       EXPECT_NEAR(px->norm(), 0, 1e-6);
-      const double angle = std::acos(std::clamp(m.normalized().dot(s.normal),
-                                                -1.0, 1.0));
+      const double angle =
+          std::acos(std::clamp(m.normalized().dot(s.normal), -1.0, 1.0));
       EXPECT_NEAR(angle, k == g ? 0.0 : params.tilt_rad, 1e-9);
       if (k > g) rays.push_back(m.normalized());
     }
@@ -156,7 +158,8 @@ TEST(NormalCandidates, ThinningKeepsTheSpacingCoversEverySampleAndIsSeeded) {
     double nearest = 1e9;
     for (const int32_t a : anchors)
       nearest = std::min(
-          nearest, (samples[static_cast<size_t>(a)].position - s.position).norm());
+          nearest,
+          (samples[static_cast<size_t>(a)].position - s.position).norm());
     ASSERT_LT(nearest, params.anchor_spacing_m);
   }
   // Deterministic for the seed, another seed another subset.
@@ -361,8 +364,8 @@ TEST(ViewFilter, KeptCandidatesObeyTheOracleAndRejectedOnesBreakIt) {
     }
     // The scene exercises the filters.
     EXPECT_GT(stats.kept, 20);
-    EXPECT_GT(stats.rejected[static_cast<int>(ViewVerdict::kBelowSafetyAltitude)],
-              0);
+    EXPECT_GT(
+        stats.rejected[static_cast<int>(ViewVerdict::kBelowSafetyAltitude)], 0);
     int64_t total = stats.kept;
     for (int v = 1; v < 6; ++v) total += stats.rejected[v];
     EXPECT_EQ(total, stats.considered);
@@ -379,8 +382,7 @@ TEST(ViewOracle, SegmentsAndDistancesMatchABoxAnalytically) {
   const testing::ViewOracle oracle(mesh);
   EXPECT_EQ(oracle.triangle_count(), 24u);
   std::mt19937_64 rng(5);
-  std::uniform_real_distribution<double> ux(-10, 45), uy(-10, 30),
-      uz(-5, 40);
+  std::uniform_real_distribution<double> ux(-10, 45), uy(-10, 30), uz(-5, 40);
   int blocked = 0;
   for (int i = 0; i < 3000; ++i) {
     const Eigen::Vector3d p(ux(rng), uy(rng), uz(rng)),
@@ -393,11 +395,13 @@ TEST(ViewOracle, SegmentsAndDistancesMatchABoxAnalytically) {
     if (inside(p, a) || inside(q, a) || inside(p, b) || inside(q, b)) continue;
     const bool hits =
         testing::SegmentHitsBox(p, q, a) || testing::SegmentHitsBox(p, q, b);
-    ASSERT_EQ(oracle.SegmentClear(p, q, 0.0), !hits) << p.transpose() << " / "
-                                                      << q.transpose();
+    ASSERT_EQ(oracle.SegmentClear(p, q, 0.0), !hits)
+        << p.transpose() << " / " << q.transpose();
     blocked += hits;
     auto box_dist = [](const Eigen::Vector3d& x, const testing::Box& bx) {
-      return (bx.lo - x).cwiseMax(x - bx.hi).cwiseMax(Eigen::Vector3d::Zero())
+      return (bx.lo - x)
+          .cwiseMax(x - bx.hi)
+          .cwiseMax(Eigen::Vector3d::Zero())
           .norm();
     };
     const double want = std::min(box_dist(p, a), box_dist(p, b));
@@ -447,8 +451,8 @@ TEST(ViewOracle, FrustumFollowsHeadingAndPitch) {
     vp.heading_rad = std::numbers::pi * u(rng);
     vp.pitch_rad = -45 * kDeg + 45 * kDeg * u(rng);
     const Eigen::Vector3d x(30 * u(rng), 30 * u(rng), 20 * u(rng));
-    const auto mine = testing::ViewOracle::Project(testing::OraclePoseOf(vp),
-                                                   cam, x);
+    const auto mine =
+        testing::ViewOracle::Project(testing::OraclePoseOf(vp), cam, x);
     const auto theirs = CameraFrame(vp, CameraModel()).Project(x);
     ASSERT_EQ(mine.has_value(), theirs.has_value());
     if (mine) {
@@ -513,6 +517,83 @@ TEST(ViewOracle, SeesViolationsAndCoverage) {
   EXPECT_DOUBLE_EQ(cov.share, 1.0);
   const auto strict = testing::OracleCoverage(mesh, pts, views, cam, 3);
   EXPECT_EQ(strict.covered, 0);
+}
+
+TEST(ViewOracle, InsideTheModelIsAViolation) {
+  TriangleMesh mesh = testing::CourtyardBuilding(3.0);
+  const testing::ViewOracle oracle(mesh);
+  // In the south wing (y 0..12), 6 m from its long faces and 7 m from its
+  // roof and floor: farther than the clearance from every face.
+  EXPECT_TRUE(oracle.Inside({20, 6, 7}));
+  EXPECT_FALSE(oracle.Inside({20, 20, 7}));  // the courtyard
+  EXPECT_FALSE(oracle.Inside({20, -10, 7}));
+  testing::OracleLimits limits;
+  limits.safety_altitude_m = 0;
+  EXPECT_THAT(oracle.Violations({20, 6, 7, 0, -0.5}, {}, {}, {}, limits),
+              ::testing::ElementsAre(::testing::HasSubstr("inside")));
+  EXPECT_THAT(oracle.Violations({20, 20, 7, 0, -0.5}, {}, {}, {}, limits),
+              ::testing::IsEmpty());
+}
+
+// The oracle and the planner's ray caster + camera frame implement the
+// visibility rules independently: on a 5k-triangle scene their counts of
+// views per sample agree (up to samples on an image border or grazing an
+// edge), and the oracle answers 300 x 300 pairs in well under seconds.
+TEST(ViewOracle, CoverageAgreesWithTheRayCasterAndIsFast) {
+  const TriangleMesh mesh = testing::TowerAndHall(2.5);
+  ASSERT_GT(mesh.triangles.size(), 3000u);
+  const auto rc = Caster(mesh);
+  const auto samples = CentroidSamples(mesh);
+  std::vector<int> targets, subset;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    if (samples[i].state == SampleState::kTarget)
+      targets.push_back(static_cast<int>(i));
+  }
+  for (size_t k = 0; k < 300; ++k)
+    subset.push_back(targets[k * targets.size() / 300]);
+  geometry::Aabb box;
+  for (const auto& v : mesh.vertices) box.Extend(v);
+  CandidateParams params = Params();
+  params.hemisphere_rings = 6;
+  params.hemisphere_sectors = 50;
+  std::vector<ViewPose> views;
+  for (const auto& c : HemisphereCandidates(box, params))
+    views.push_back(c.pose);
+  ASSERT_GE(views.size(), 300u);
+  const CameraModel cam;
+  std::vector<int> want(subset.size(), 0);
+  std::vector<int> pos(samples.size(), -1);
+  for (size_t k = 0; k < subset.size(); ++k)
+    pos[static_cast<size_t>(subset[k])] = static_cast<int>(k);
+  for (const auto& v : views) {
+    for (const auto& o : Observe(*rc, samples, subset, v, cam, 1e9)) {
+      if (o.incidence_rad <= 75 * kDeg)
+        ++want[static_cast<size_t>(pos[o.sample])];
+    }
+  }
+  std::vector<testing::OraclePoint> pts;
+  for (const int i : subset)
+    pts.push_back({samples[static_cast<size_t>(i)].position,
+                   samples[static_cast<size_t>(i)].normal});
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto cov =
+      testing::OracleCoverage(mesh, pts, testing::OraclePosesOf(views),
+                              testing::OracleCameraOf(cam), 3);
+  const double secs =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  int differ = 0, seen = 0;
+  for (size_t k = 0; k < subset.size(); ++k) {
+    differ += std::abs(cov.views_per_sample[k] - want[k]);
+    seen += want[k];
+  }
+  EXPECT_GT(seen, 1000);
+  EXPECT_LE(differ, seen / 200) << differ << " of " << seen;
+  EXPECT_LT(secs, 5.0);
+  std::printf(
+      "oracle: %zu samples x %zu views on %zu triangles in %.3f s, "
+      "%d of %d observations differ\n",
+      pts.size(), views.size(), mesh.triangles.size(), secs, differ, seen);
 }
 
 }  // namespace
