@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <limits>
 #include <vector>
 
@@ -192,6 +193,24 @@ absl::Status FillEnclosed(const Grid& g, BitGrid& solid,
     for (int64_t z = 0; z < g.nz; ++z) {
       for (int64_t y = 0; y < g.ny; ++y) {
         const int64_t base = g.Index(0, y, z);
+        // A row without solid voxels (most of a city's grid) is reached
+        // whole as soon as one of its voxels is: word by word.
+        bool any_solid = false, any_out = false;
+        for (int64_t k = 0; k < words; ++k) {
+          any_solid |= solid.Word(w(y, z) + k) != 0;
+          any_out |= out.Word(w(y, z) + k) != 0;
+        }
+        if (!any_solid) {
+          if (!any_out) continue;
+          for (int64_t k = 0; k < words; ++k) {
+            const uint64_t full = k == words - 1 ? last_mask : ~uint64_t{0};
+            if (out.Word(w(y, z) + k) != full) {
+              out.Word(w(y, z) + k) = full;
+              changed = true;
+            }
+          }
+          continue;
+        }
         bool run = false;
         for (int64_t x = 0; x < g.nx; ++x) {
           if (solid.Get(base + x)) {
@@ -349,6 +368,11 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
     const int64_t y1 = std::min<int64_t>(g.ny - 1, std::floor(b.y() + 1e-9));
     const int64_t z1 = std::min<int64_t>(g.nz - 1, std::floor(b.z() + 1e-9));
     const bool one = x0 == x1 && y0 == y1 && z0 == z1;
+    // The plane test first: it alone rejects most of the box of a large
+    // slanted triangle, at a dot product per voxel.
+    const Eigen::Vector3d pn = (v[1] - v[0]).cross(v[2] - v[1]);
+    const double pd = pn.dot(v[0]);
+    const double pr = (kHalf + 1e-9) * pn.cwiseAbs().sum() * (1 + 1e-9);
     for (int64_t z = z0; z <= z1; ++z) {
       for (int64_t y = y0; y <= y1; ++y) {
         for (int64_t x = x0; x <= x1; ++x) {
@@ -359,6 +383,7 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
           const Eigen::Vector3d c =
               Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(kHalf);
           // (+1e-9 for rounding: a face on the lower boundary touches.)
+          if (!one && std::abs(pn.dot(c) - pd) > pr) continue;
           if (one || TriangleBoxOverlap(v[0] - c, v[1] - c, v[2] - c,
                                         kHalf + 1e-9))
             keys.push_back((y * g.nx + x) * g.nz + z);
@@ -377,7 +402,10 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
 
   // 2, 3. Slice by slice.
   const double r = params.clearance_m / cell;  // in cells
-  const double r2 = r * r;
+  // Squared gaps are whole numbers of cells^2: below 0.5 means 0, so a
+  // clearance of 0 still keeps the surface voxels (and their touching
+  // neighbours, at gap 0) solid.
+  const double r2 = std::max(r * r, 0.5);
   impl->solid = BitGrid(g.size());
   std::vector<int64_t> ptr(col_start.begin(), col_start.end() - 1);
   std::vector<double> slice(static_cast<size_t>(columns));
@@ -385,38 +413,72 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
   std::vector<int64_t> v(tmp.size());
   std::vector<double> zs(tmp.size() + 1);
   int64_t lo_i[3] = {g.nx, g.ny, g.nz}, hi_i[3] = {-1, -1, -1};
+  // Only columns with surface voxels seed pass 1; the rest start empty.
+  std::vector<int64_t> seeded;
+  for (int64_t c = 0; c < columns; ++c) {
+    if (col_start[static_cast<size_t>(c) + 1] > col_start[static_cast<size_t>(c)])
+      seeded.push_back(c);
+  }
+  std::vector<uint8_t> row_any(static_cast<size_t>(g.ny));
+  // Values at or past the clearance are dropped after every pass: the
+  // later passes only add, so they can never come back under it.
+  const auto cap = [&](double d) { return d < r2 ? d : kInf; };
+  std::fill(slice.begin(), slice.end(), kInf);
   for (int64_t z = 0; z < g.nz; ++z) {
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+    std::fill(row_any.begin(), row_any.end(), 0);
     bool any = false;
-    for (int64_t c = 0; c < columns; ++c) {
+    for (const int64_t c : seeded) {
+      const int64_t begin = col_start[static_cast<size_t>(c)];
       const int64_t end = col_start[static_cast<size_t>(c) + 1];
       int64_t& p = ptr[static_cast<size_t>(c)];
       while (p < end && keys[static_cast<size_t>(p)] % g.nz < z) ++p;
       double best = kInf;
       // The nearest surface voxel at or above z, and the one below.
       for (const int64_t q : {p, p - 1}) {
-        if (q < col_start[static_cast<size_t>(c)] || q >= end) continue;
-        const double dz =
-            std::max<double>(0, std::abs(static_cast<double>(
-                                    keys[static_cast<size_t>(q)] % g.nz - z)) -
-                                    1);
+        if (q < begin || q >= end) continue;
+        const double dz = std::max<double>(
+            0, std::abs(static_cast<double>(
+                   keys[static_cast<size_t>(q)] % g.nz - z)) -
+                   1);
         best = std::min(best, dz * dz);
       }
-      // Nothing past the clearance can come back under it.
-      slice[static_cast<size_t>(c)] = best < r2 ? best : kInf;
-      any |= best < r2;
+      slice[static_cast<size_t>(c)] = cap(best);
+      if (best < r2) {
+        any = true;
+        row_any[static_cast<size_t>(c / g.nx)] = 1;
+      }
     }
     if (!any) continue;
-    // The list index c = y * nx + x: rows along x are contiguous.
-    for (int64_t y = 0; y < g.ny; ++y)
-      BoxGap1d(slice.data() + y * g.nx, g.nx, 1, tmp, v, zs);
-    for (int64_t x = 0; x < g.nx; ++x)
-      BoxGap1d(slice.data() + x, g.ny, g.nx, tmp, v, zs);
+    // The list index c = y * nx + x: rows along x are contiguous. Rows
+    // without a seed stay empty; after the x pass the finite values lie
+    // within r of a seed, in x0 .. x1.
+    int64_t x0 = g.nx, x1 = -1, y0 = g.ny, y1 = -1;
     for (int64_t y = 0; y < g.ny; ++y) {
+      if (!row_any[static_cast<size_t>(y)]) continue;
+      y0 = std::min(y0, y);
+      y1 = std::max(y1, y);
+      double* row = slice.data() + y * g.nx;
+      BoxGap1d(row, g.nx, 1, tmp, v, zs);
       for (int64_t x = 0; x < g.nx; ++x) {
-        if (!(slice[static_cast<size_t>(y * g.nx + x)] < r2)) continue;
+        row[x] = cap(row[x]);
+        if (row[x] < kInf) {
+          x0 = std::min(x0, x);
+          x1 = std::max(x1, x);
+        }
+      }
+    }
+    for (int64_t x = x0; x <= x1; ++x)
+      BoxGap1d(slice.data() + x, g.ny, g.nx, tmp, v, zs);
+    // Every finite value now lies in columns x0 .. x1; reading them also
+    // resets the slice to empty for the next z.
+    for (int64_t y = 0; y < g.ny; ++y) {
+      for (int64_t x = x0; x <= x1; ++x) {
+        double& d = slice[static_cast<size_t>(y * g.nx + x)];
+        const bool in = d < r2;
+        d = kInf;
+        if (!in) continue;
         impl->solid.Set(g.Index(x, y, z));
-        ++impl->voxels;
         const int64_t at[3] = {x, y, z};
         for (int k = 0; k < 3; ++k) {
           lo_i[k] = std::min(lo_i[k], at[k]);
@@ -424,14 +486,15 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
         }
       }
     }
+    // (Every seed's row went through the x pass, so no seed lies outside
+    // x0 .. x1: the slice is all empty again.)
   }
   RETURN_IF_ERROR(FillEnclosed(g, impl->solid, cancel));
   impl->voxels = impl->solid.Count();
   // (Enclosed voxels lie within the shell's bounds lo_i .. hi_i.)
   if (impl->voxels == 0) {
     return absl::InvalidArgumentError(
-        "the inflated model has no voxel (clearance 0 and a model thinner "
-        "than a voxel?)");
+        "the inflated model has no voxel");
   }
 
   // 4. Boundary faces. For axis a, u = (a+1) % 3 and v = (a+2) % 3, so
@@ -441,6 +504,24 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
     return x >= 0 && y >= 0 && zz >= 0 && x < g.nx && y < g.ny &&
            zz < g.nz && impl->solid.Get(g.Index(x, y, zz));
   };
+  // Rows (y, z) holding a solid voxel: a face needs one on either side,
+  // so most of a sparse city's planes are skipped row by row.
+  std::vector<uint8_t> row_used(static_cast<size_t>(g.ny * g.nz), 0);
+  for (int64_t zz = 0; zz < g.nz; ++zz) {
+    for (int64_t y = 0; y < g.ny; ++y) {
+      const int64_t base = g.Index(0, y, zz) / 64;
+      for (int64_t k = 0; k < g.row / 64; ++k) {
+        if (impl->solid.Word(base + k) != 0) {
+          row_used[static_cast<size_t>(zz * g.ny + y)] = 1;
+          break;
+        }
+      }
+    }
+  }
+  const auto used = [&](int64_t y, int64_t zz) {
+    return y >= 0 && zz >= 0 && y < g.ny && zz < g.nz &&
+           row_used[static_cast<size_t>(zz * g.ny + y)];
+  };
   std::vector<int8_t> mask;
   for (int a = 0; a < 3; ++a) {
     const int u = (a + 1) % 3, w = (a + 2) % 3;
@@ -449,21 +530,43 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
     mask.assign(static_cast<size_t>(nu * nw), 0);
     for (int64_t k = lo_i[a]; k <= hi_i[a] + 1; ++k) {
       if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+      // Only the used rows (y, z) on either side of the plane can hold a
+      // face; the mask is all zero between planes (the greedy pass
+      // consumes every entry), so only faces are written.
       bool any = false;
-      for (int64_t j = 0; j < nw; ++j) {
-        for (int64_t i = 0; i < nu; ++i) {
-          int64_t p[3], q[3];
-          p[a] = k - 1;
-          q[a] = k;
-          p[u] = q[u] = u0 + i;
-          p[w] = q[w] = w0 + j;
+      const auto put = [&](int64_t x, int64_t y, int64_t zz, int8_t m) {
+        const int64_t at[3] = {x, y, zz};
+        mask[static_cast<size_t>((at[w] - w0) * nu + (at[u] - u0))] = m;
+        any = true;
+      };
+      // Compares voxel layer k-1 with k along axis a for every x of the
+      // row (y, z) of the layer-k voxel (a = x: the same row).
+      const auto scan_row = [&](int64_t y, int64_t zz) {
+        for (int64_t x = lo_i[0]; x <= hi_i[0]; ++x) {
+          int64_t p[3] = {x, y, zz};
+          const int64_t q[3] = {x, y, zz};
+          p[a] -= 1;
           const bool s0 = solid(p[0], p[1], p[2]);
           const bool s1 = solid(q[0], q[1], q[2]);
           // +1: the face looks along +a (solid below), -1 along -a.
-          const int8_t m = s0 == s1 ? 0 : (s0 ? 1 : -1);
-          mask[static_cast<size_t>(j * nu + i)] = m;
-          any |= m != 0;
+          if (s0 != s1) put(x, y, zz, s0 ? 1 : -1);
         }
+      };
+      if (a == 0) {
+        if (k > hi_i[0] + 1 || k < lo_i[0]) continue;
+        for (int64_t zz = lo_i[2]; zz <= hi_i[2]; ++zz) {
+          for (int64_t y = lo_i[1]; y <= hi_i[1]; ++y) {
+            if (!used(y, zz)) continue;
+            const bool s0 = solid(k - 1, y, zz), s1 = solid(k, y, zz);
+            if (s0 != s1) put(k, y, zz, s0 ? 1 : -1);
+          }
+        }
+      } else if (a == 1) {
+        for (int64_t zz = lo_i[2]; zz <= hi_i[2]; ++zz)
+          if (used(k - 1, zz) || used(k, zz)) scan_row(k, zz);
+      } else {
+        for (int64_t y = lo_i[1]; y <= hi_i[1]; ++y)
+          if (used(y, k - 1) || used(y, k)) scan_row(y, k);
       }
       if (!any) continue;
       // Greedy: the widest run along u, then as many rows along v as
@@ -472,7 +575,14 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
         for (int64_t i = 0; i < nu;) {
           const int8_t m = mask[static_cast<size_t>(j * nu + i)];
           if (m == 0) {
+            // Skip empty stretches 8 bytes at a time.
             ++i;
+            while (i + 8 <= nu) {
+              uint64_t eight;
+              std::memcpy(&eight, &mask[static_cast<size_t>(j * nu + i)], 8);
+              if (eight != 0) break;
+              i += 8;
+            }
             continue;
           }
           int64_t wu = 1;

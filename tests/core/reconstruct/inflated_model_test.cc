@@ -4,12 +4,16 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
+#include <cstdio>
 #include <limits>
 #include <random>
 
 #include "core/common/progress.h"
+#include "core/reconstruct/target_mesh.h"
 #include "core/mission/fleet_missions.h"
 #include "tests/support/status_matchers.h"
+#include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
 
 namespace vantage::reconstruct {
@@ -216,6 +220,13 @@ TEST(InflatedModel, RefusesBadInputAndNamesACellThatFits) {
   EXPECT_THAT(InflatedModel::Build(bad, {}, NeverCancelled()),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("past the vertices")));
+  // Clearance 0: the surface's voxels alone, still an obstacle.
+  const auto bare = Build(Cube(0, 4), 0, 0.5);
+  ASSERT_NE(bare, nullptr);
+  EXPECT_TRUE(bare->Inside({4.1, 2, 2}));
+  EXPECT_TRUE(bare->Inside({2, 2, 2}));  // enclosed
+  EXPECT_FALSE(bare->Inside({5.1, 2, 2}));
+  EXPECT_FALSE(bare->caster().Clear({2, -3, 2}, {2, 7, 2}));
   CancelToken cancel;
   cancel.Cancel();
   EXPECT_THAT(InflatedModel::Build(tower, {}, cancel),
@@ -288,6 +299,54 @@ TEST(InflatedModel, FleetMissionsAroundTowerAndHallClearTheModel) {
     }
   }
   EXPECT_EQ(survey, stops.size());
+}
+
+// Build time, voxels and boundary triangles at cells of 0.5 and 1.0 m
+// (clearance 5 m) for the report; not part of the suite:
+//   reconstruct_test --gtest_also_run_disabled_tests
+//                    --gtest_filter='*InflatedModelBench*'
+TEST(InflatedModelBench, DISABLED_BuildTimes) {
+  struct Scene {
+    std::string name;
+    geometry::TriangleMesh mesh;
+  };
+  std::vector<Scene> scenes;
+  scenes.push_back({"L-shape", vantage::testing::LShapedBuilding(0)});
+  scenes.push_back({"L-shape fine", vantage::testing::LShapedBuilding(0.14)});
+  for (const char* f : {"lod2/zurich_subset_lod2.city.json",
+                        "lod2/rotterdam_subset_lod2.city.json",
+                        "lod2/denhaag_subset_lod2.city.json",
+                        "lod2/3dbag_delft_small.city.jsonl"}) {
+    const std::string name(f);
+    auto t = LoadTargetMesh(vantage::testing::SharedData(f),
+                            name.ends_with(".jsonl") ? "cityjsonseq"
+                                                     : "cityjson",
+                            {}, NeverCancelled());
+    ASSERT_OK(t);
+    scenes.push_back({std::string(f), std::move(t->mesh)});
+  }
+  for (const auto& s : scenes) {
+    for (const double cell : {0.5, 1.0}) {
+      InflatedModelParams p;
+      p.clearance_m = 5;
+      p.cell_m = cell;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto im = InflatedModel::Build(s.mesh, p, NeverCancelled());
+      const double sec = std::chrono::duration<double>(
+                             std::chrono::steady_clock::now() - t0)
+                             .count();
+      if (!im.ok()) {
+        std::printf("%-40s cell %.1f: %s\n", s.name.c_str(), cell,
+                    im.status().ToString().c_str());
+        continue;
+      }
+      std::printf("%-40s %9zu tris  cell %.1f: %7.3f s  %11lld voxels  %8lld "
+                  "boundary triangles\n",
+                  s.name.c_str(), s.mesh.triangles.size(), cell, sec,
+                  static_cast<long long>((*im)->voxel_count()),
+                  static_cast<long long>((*im)->triangle_count()));
+    }
+  }
 }
 
 }  // namespace
