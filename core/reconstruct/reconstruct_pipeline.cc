@@ -483,8 +483,6 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
     pp.gsd_m = p.gsd_m;
     pp.safety_altitude_m = p.safety_altitude_m;
     pp.clearance_m = p.clearance_m;
-    routing::RoutingParams quick = p.routing;
-    quick.time_budget_s = std::min(quick.time_budget_s, 2.0);
     const viewpoints::PatternKind kinds[] = {
         viewpoints::PatternKind::kNadirGrid,
         viewpoints::PatternKind::kObliqueFiveDirection,
@@ -507,17 +505,30 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
       row.score.counted_views.clear();  // per-sample lists: ours only
       row.score.semi_major_m.clear();
       row.description = pattern.description;
-      absl::StatusOr<mission::FleetMissions> routed =
-          plan_fleet(pattern.views, quick, quiet);
-      if (routed.ok()) {
-        row.path_length_m = routed->total_length_m;
-        row.flight_time_s = routed->makespan_s;
-      } else if (absl::IsCancelled(routed.status())) {
-        return routed.status();
-      } else {
-        res.notes.push_back(StrCat("the ", row.name,
-                                   " baseline could not be routed: ",
-                                   routed.status().message()));
+      // A conventional pattern is flown in its own (serpentine) order, as
+      // survey apps fly it: the path is home -> the stations in order ->
+      // home, straight legs (every station is above or outside the model,
+      // and consecutive ones are neighbours). Flight time from the same
+      // flight model's cruise speed and per-photo hover.
+      if (!pattern.views.empty()) {
+        const Eigen::Vector3d& first = pattern.views.front().position;
+        const std::vector<Eigen::Vector3d> homes = GroundRim(
+            model_box, rim, target.ground_z, first.x(), first.y());
+        const Eigen::Vector3d home = homes.empty() ? Eigen::Vector3d(
+                                                         first.x(), first.y(),
+                                                         target.ground_z)
+                                                   : homes.front();
+        double len = (first - home).norm() +
+                     (pattern.views.back().position - home).norm();
+        for (size_t i = 1; i < pattern.views.size(); ++i) {
+          len += (pattern.views[i].position - pattern.views[i - 1].position)
+                     .norm();
+        }
+        row.path_length_m = len;
+        row.flight_time_s =
+            len / p.flight.speed_m_s +
+            static_cast<double>(pattern.views.size()) *
+                (p.flight.hover_s + p.flight.capture_s);
       }
       res.baselines.push_back(std::move(row));
       ++done;
