@@ -22,6 +22,7 @@
 
 #include <embree3/rtcore.h>
 #include <sys/resource.h>
+#include <time.h>
 
 #include <algorithm>
 #include <atomic>
@@ -51,6 +52,25 @@ using vantage::visibility::ViewPose;
 double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
+
+double CpuSeconds() {  // all threads of the process
+  timespec t{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &t);
+  return static_cast<double>(t.tv_sec) + 1e-9 * static_cast<double>(t.tv_nsec);
+}
+
+struct Stopwatch {
+  Clock::time_point wall = Clock::now();
+  double cpu = CpuSeconds();
+};
+
+struct Timing {  // best of the runs
+  double wall = 1e30, cpu = 1e30;
+  void Take(const Stopwatch& w) {
+    wall = std::min(wall, Since(w.wall));
+    cpu = std::min(cpu, CpuSeconds() - w.cpu);
+  }
+};
 
 double PeakRssMb() {
   rusage u{};
@@ -241,19 +261,7 @@ void RunScene(size_t target, double spacing, int threads) {
   if (!vis.ok()) std::exit(1);
   const std::vector<ViewPose> poses = Poses(buildings);
 
-  double ours = 1e30;
-  int64_t ours_rays = 0, seen = 0;
-  for (int rep = 0; rep < 3; ++rep) {  // best of three
-    vantage::visibility::VisibilityStats stats;
-    auto r = (*vis)->SeeAll(poses, vantage::NeverCancelled(), progress, &stats);
-    if (!r.ok()) std::exit(1);
-    ours = std::min(ours, stats.seconds);
-    ours_rays = stats.rays;
-    seen = 0;
-    for (const auto& v : *r) seen += static_cast<int64_t>(v.size());
-  }
-
-  // The exact rays SeeAll cast, per view, in its order.
+  // The exact rays SeeAll casts, per view, in its order.
   std::vector<std::vector<Eigen::Vector3d>> rays(poses.size());
   int64_t n_rays = 0;
   for (size_t k = 0; k < poses.size(); ++k) {
@@ -263,24 +271,38 @@ void RunScene(size_t target, double spacing, int threads) {
   RawScene raw;
   BuildRaw(mesh, &raw);
   const double eps = vp.ray_eps_m;
-  double raw1 = 1e30, rawm = 1e30;
+
+  // Best of three, the three loops interleaved so that a load change on
+  // the shared machine hits them alike; wall and process CPU time (the
+  // CPU ratio is what a neighbour's load distorts least).
+  Timing ours, raw1, rawm;
+  int64_t ours_rays = 0;
   std::vector<int64_t> blocked(poses.size(), 0);
   for (int rep = 0; rep < 3; ++rep) {
-    t0 = Clock::now();
+    Stopwatch w;
+    vantage::visibility::VisibilityStats stats;
+    auto r = (*vis)->SeeAll(poses, vantage::NeverCancelled(), progress, &stats);
+    if (!r.ok()) std::exit(1);
+    ours.Take(w);
+    ours_rays = stats.rays;
+    r = std::vector<std::vector<vantage::visibility::Observation>>();
+
+    w = Stopwatch();
     ForViews(poses.size(), threads, [&](size_t k) {
       RTCIntersectContext ctx;
       rtcInitIntersectContext(&ctx);
       int64_t hits = 0;
       for (const auto& target : rays[k]) {
-        RTCRay r;
-        FillRay(raw, poses[k].position, target, eps, &r);
-        rtcOccluded1(raw.scene, &ctx, &r);
-        hits += r.tfar < 0;
+        RTCRay ray;
+        FillRay(raw, poses[k].position, target, eps, &ray);
+        rtcOccluded1(raw.scene, &ctx, &ray);
+        hits += ray.tfar < 0;
       }
       blocked[k] = hits;
     });
-    raw1 = std::min(raw1, Since(t0));
-    t0 = Clock::now();
+    raw1.Take(w);
+
+    w = Stopwatch();
     ForViews(poses.size(), threads, [&](size_t k) {
       RTCIntersectContext ctx;
       rtcInitIntersectContext(&ctx);
@@ -292,20 +314,20 @@ void RunScene(size_t target, double spacing, int threads) {
       rtcOccluded1M(raw.scene, &ctx, batch.data(),
                     static_cast<unsigned>(batch.size()), sizeof(RTCRay));
     });
-    rawm = std::min(rawm, Since(t0));
+    rawm.Take(w);
   }
   int64_t n_blocked = 0;
   for (const int64_t b : blocked) n_blocked += b;
   const double n = static_cast<double>(n_rays);
   std::printf(
-      "| %zu | %.2f | %zu | %zu | %lld%s | %.1f | %.2f | %.2f | %.3f | %.3f "
-      "| %.2f | %.3f | %.3f | %.2f | %.2f | %.2f | %.0f |\n",
-      mesh.triangles.size(), edge, samples->size(), poses.size(),
+      "| %zu | %zu | %zu | %lld%s | %.1f | %.2f | %.2f | %.3f | %.3f | %.2f "
+      "| %.3f | %.3f | %.2f | %.2f | %.2f | %.2f | %.0f |\n",
+      mesh.triangles.size(), samples->size(), poses.size(),
       static_cast<long long>(n_rays), ours_rays == n_rays ? "" : " (!)",
       100.0 * static_cast<double>(n_blocked) / n, t_sample, t_bvh, t_index,
-      ours, n / ours / 1e6, raw1, rawm, n / rawm / 1e6, raw1 / ours,
-      rawm / ours, PeakRssMb());
-  (void)seen;
+      ours.wall, n / ours.wall / 1e6, raw1.wall, rawm.wall,
+      raw1.wall / ours.wall, rawm.wall / ours.wall, raw1.cpu / ours.cpu,
+      rawm.cpu / ours.cpu, PeakRssMb());
   std::fflush(stdout);
 }
 
@@ -336,9 +358,9 @@ int main(int argc, char** argv) {
       "nothing else; best of 3)\n\n",
       threads, spacing);
   std::printf(
-      "| triangles | max edge m | samples | views | rays | blocked %% | "
-      "sampling s | BVH s | index s | ours s | ours Mrays/s | raw 1 s | "
-      "raw 1M s | raw 1M Mrays/s | ours/raw 1 | ours/raw 1M | peak RSS MB "
+      "| triangles | samples | views | rays | blocked %% | sampling s | BVH s "
+      "| index s | ours s | ours Mrays/s | raw 1 s | raw 1M s | ours/raw 1 "
+      "| ours/raw 1M | ours/raw 1 (CPU) | ours/raw 1M (CPU) | peak RSS MB "
       "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"
       "---|\n");
   for (const size_t t : targets) RunScene(t, spacing, threads);

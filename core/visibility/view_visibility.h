@@ -12,7 +12,11 @@
 // Samples are bucketed in a grid so a view touches only the cells its
 // frustum and range can reach; a view's rays are cast together in the
 // bucket order (coherent, spatially ordered targets); SeeAll splits views
-// over threads.
+// over threads. The grid is an octree over the samples in Morton order
+// (leaves of <= 32 samples with tight boxes; a leaf whose samples share a
+// normal is skipped whole when the camera is behind its plane). Memory
+// ~60 bytes a sample; a view costs the nodes its frustum reaches plus one
+// ray per sample passing the other tests.
 //
 // Ownership: holds pointers to the caster and samples given to Create,
 // which must outlive it. Thread safety: See and SeeAll are const and may be
