@@ -422,8 +422,8 @@ ViewPose Perturbed(const ViewPose& p, int coordinate, double delta) {
 // as the pick, stays near view_distance_m from its anchor and passes the
 // baseline rule and `admissible`.
 bool Refine(const Network& net, const SelectionProblem& problem,
-            const SelectionParams& params, int32_t anchor, ViewPose* pose,
-            std::vector<Observation>* obs) {
+            const SelectionParams& params, const CancelToken& cancel,
+            int32_t anchor, ViewPose* pose, std::vector<Observation>* obs) {
   const int gain0 = net.Gain(pose->position, *obs);
   double best = net.Evaluate(pose->position, *obs).Objective();
   const bool has_anchor =
@@ -446,6 +446,9 @@ bool Refine(const Network& net, const SelectionProblem& problem,
       const double step = k < 3 ? step_m : step_rad;
       if (!(step > 0)) continue;
       for (double sign : {1.0, -1.0}) {
+        // Each trial costs a `see`: poll between them (the caller returns
+        // Cancelled).
+        if (cancel.IsCancelled()) return improved;
         const ViewPose trial = Perturbed(*pose, k, sign * step);
         if (deviation(trial.position) > tolerance) continue;
         if (!net.BaselineOk(trial.position)) continue;
@@ -558,10 +561,11 @@ absl::StatusOr<std::vector<PlannedView>> SelectForCompleteness(
     view.anchor_sample = cand.anchor_sample;
     view.seen = problem.candidate_seen[top.candidate];
     if (params.refine_rounds > 0 &&
-        Refine(net, problem, params, cand.anchor_sample, &view.pose,
+        Refine(net, problem, params, cancel, cand.anchor_sample, &view.pose,
                &view.seen)) {
       ++stats->refined;
     }
+    if (cancel.IsCancelled()) return absl::CancelledError();
     SortBySample(&view.seen);
     net.Append(view.pose, view.seen);
     picked.push_back(std::move(view));
