@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <optional>
 #include <random>
 #include <unordered_map>
 
@@ -205,16 +206,16 @@ ViewVerdict ViewFilter::CheckPose(const visibility::ViewPose& pose) const {
       !std::isfinite(pose.heading_rad))
     return ViewVerdict::kGimbalRange;
   // Closer than the clearance to any triangle (Embree point query, the
-  // costliest test, last).
+  // costliest tests last), or deep inside a wing of the model, farther
+  // than the clearance from every face (a normal candidate pushed through
+  // a courtyard).
+  std::optional<double> d;
   if (params_.clearance_m > 0) {
-    const auto d =
-        model_->DistanceToSurface(pose.position, params_.clearance_m);
+    d = model_->DistanceToSurface(pose.position, params_.clearance_m);
     if (d && *d < params_.clearance_m) return ViewVerdict::kTooCloseToModel;
-    // Deep inside a wing of the model, farther than the clearance from
-    // every face (a normal candidate pushed through a courtyard).
-    if (!d && model_->IsInside(pose.position))
-      return ViewVerdict::kTooCloseToModel;
   }
+  if (!d && model_->IsInside(pose.position))
+    return ViewVerdict::kTooCloseToModel;
   return ViewVerdict::kOk;
 }
 

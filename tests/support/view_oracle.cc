@@ -330,13 +330,13 @@ std::vector<std::string> ViewOracle::Violations(
     say("pitch ", view.pitch_rad * 180 / M_PI,
         " deg outside the gimbal range [", limits.pitch_min_rad * 180 / M_PI,
         ", ", limits.pitch_max_rad * 180 / M_PI, "] deg");
+  std::optional<double> near;
   if (limits.clearance_m > 0) {
-    const auto d = DistanceToMesh(c, limits.clearance_m);
-    if (d && *d < limits.clearance_m)
-      say("clearance ", *d, " m to the model < ", limits.clearance_m, " m");
-    else if (Inside(c))
-      say("inside the model");
+    near = DistanceToMesh(c, limits.clearance_m);
+    if (near && *near < limits.clearance_m)
+      say("clearance ", *near, " m to the model < ", limits.clearance_m, " m");
   }
+  if (!near && Inside(c)) say("inside the model");
   if (limits.min_baseline_m > 0) {
     for (size_t i = 0; i < others.size(); ++i) {
       const double b =

@@ -248,7 +248,13 @@ TEST(ViewFilter, EachPoseVerdictFromAConstructedPose) {
   params.safety_altitude_m = 0;
   EXPECT_EQ(ViewFilter(rc.get(), 0.0, params).CheckPose(pose(10, 10, 7.5, -90)),
             ViewVerdict::kTooCloseToModel);
+  params.clearance_m = 0;  // no clearance asked: still not inside
+  EXPECT_EQ(ViewFilter(rc.get(), 0.0, params).CheckPose(pose(10, 10, 7.5, -90)),
+            ViewVerdict::kTooCloseToModel);
+  EXPECT_EQ(ViewFilter(rc.get(), 0.0, params).CheckPose(pose(-1, 10, 7.5, -9)),
+            ViewVerdict::kOk);
   params.safety_altitude_m = 10;
+  params.clearance_m = 5;
   // The cheap tests come first: below the safety altitude and too close.
   EXPECT_EQ(filter.CheckPose(pose(-1, 10, 5, -10)),
             ViewVerdict::kBelowSafetyAltitude);
