@@ -134,10 +134,12 @@ absl::StatusOr<storage::SceneKind> SceneKindFromProto(v1::SceneKind kind) {
       return storage::SceneKind::kMesh;
     case v1::SCENE_KIND_WAYPOINTS:
       return storage::SceneKind::kWaypoints;
+    case v1::SCENE_KIND_CAMERAS:
+      return storage::SceneKind::kCameras;
     default:
       return absl::InvalidArgumentError(
           "scene kind must be SCENE_KIND_CITY_MODEL, SCENE_KIND_POINT_CLOUD, "
-          "SCENE_KIND_MESH or SCENE_KIND_WAYPOINTS");
+          "SCENE_KIND_MESH, SCENE_KIND_WAYPOINTS or SCENE_KIND_CAMERAS");
   }
 }
 
@@ -151,6 +153,8 @@ v1::SceneKind SceneKindToProto(storage::SceneKind kind) {
       return v1::SCENE_KIND_MESH;
     case storage::SceneKind::kWaypoints:
       return v1::SCENE_KIND_WAYPOINTS;
+    case storage::SceneKind::kCameras:
+      return v1::SCENE_KIND_CAMERAS;
   }
   return v1::SCENE_KIND_UNSPECIFIED;
 }
@@ -165,6 +169,8 @@ std::string_view SceneKindName(storage::SceneKind kind) {
       return "mesh";
     case storage::SceneKind::kWaypoints:
       return "waypoints";
+    case storage::SceneKind::kCameras:
+      return "cameras";
   }
   return "unknown";
 }

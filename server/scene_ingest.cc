@@ -12,6 +12,7 @@
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "core/geometry/aabb.h"
+#include "core/io/camera_poses.h"
 #include "core/io/cityjson_reader.h"
 #include "core/io/las_reader.h"
 #include "core/io/obj_reader.h"
@@ -32,6 +33,7 @@ const std::set<std::string>& FormatsOf(storage::SceneKind kind) {
   static const std::set<std::string> kPointCloud = {"las", "laz", "ply", "pcd"};
   static const std::set<std::string> kCity = {"cityjson", "cityjsonseq"};
   static const std::set<std::string> kMesh = {"obj", "ply"};
+  static const std::set<std::string> kCameras = {"csv", "txt"};
   switch (kind) {
     case storage::SceneKind::kWaypoints:
       return kWaypoints;
@@ -41,6 +43,8 @@ const std::set<std::string>& FormatsOf(storage::SceneKind kind) {
       return kCity;
     case storage::SceneKind::kMesh:
       return kMesh;
+    case storage::SceneKind::kCameras:
+      return kCameras;
   }
   return kWaypoints;
 }
@@ -158,6 +162,26 @@ absl::StatusOr<v1::SceneStats> ObjStats(const std::string& path) {
   return stats;
 }
 
+// Camera poses state no CRS (Metashape's "# CoordinateSystem" comment is
+// not read): the declared one applies, as for vantage's waypoint CSV.
+absl::StatusOr<v1::SceneStats> CameraStats(const std::string& path) {
+  ASSIGN_OR_RETURN(const std::vector<io::CameraPoseRecord> cams,
+                   io::ReadCameraPosesFile(path));
+  geometry::Aabb box;
+  int64_t with_intrinsics = 0;
+  for (const auto& c : cams) {
+    box.Extend(c.position);
+    with_intrinsics += c.intrinsics.has_value();
+  }
+  v1::SceneStats stats;
+  SetBbox(box, &stats);
+  stats.set_element_count(static_cast<int64_t>(cams.size()));
+  auto& counts = *stats.mutable_counts();
+  counts["cameras"] = static_cast<int64_t>(cams.size());
+  counts["with_intrinsics"] = with_intrinsics;
+  return stats;
+}
+
 }  // namespace
 
 absl::StatusOr<std::string> InferFormat(storage::SceneKind kind,
@@ -167,6 +191,9 @@ absl::StatusOr<std::string> InferFormat(storage::SceneKind kind,
   std::string head(512, '\0');
   in.read(head.data(), static_cast<std::streamsize>(head.size()));
   head.resize(static_cast<size_t>(in.gcount()));
+  if (kind == storage::SceneKind::kCameras) {
+    return io::InferCameraPoseFormat(name, head);
+  }
   ASSIGN_OR_RETURN(std::string format, io::InferSceneFormat(name, head));
   // A JSON document whose head does not name its type: the kind decides
   // (a city model's "type" may come after megabytes of CityObjects).
@@ -226,6 +253,11 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
         return out;
       }
       break;
+    }
+    case storage::SceneKind::kCameras: {
+      // "csv" and "txt" (Metashape, Pix4D exports) are one parser.
+      ASSIGN_OR_RETURN(out.stats, CameraStats(path));
+      return out;
     }
   }
   return absl::UnimplementedError(

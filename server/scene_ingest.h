@@ -16,7 +16,8 @@ struct IngestResult {
   // `referenceSystem` as "EPSG:<code>"; a mission-format waypoint file
   // (qgc-plan, mavlink-wpl, dji-wpml, litchi-csv) its WGS84 CRS
   // (io::WaypointFile::crs). Empty when the file states none (PLY, PCD,
-  // OBJ, vantage CSV/GeoJSON waypoints, and files without a CRS record).
+  // OBJ, vantage CSV/GeoJSON waypoints, camera poses, and files without a
+  // CRS record).
   std::string file_crs;
 };
 

@@ -20,7 +20,9 @@ enum class SceneKind {
   kCityModel = 1,
   kPointCloud = 2,
   kMesh = 3,
-  kWaypoints = 4
+  kWaypoints = 4,
+  // Camera poses of a prior flight (core/io/camera_poses.h).
+  kCameras = 5
 };
 
 struct SceneRecord {

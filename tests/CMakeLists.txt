@@ -128,6 +128,7 @@ vantage_test(integration_test LABELS integration
     integration/mission_export_test.cc
     integration/laz_test.cc
     integration/fleet_test.cc
+    integration/cameras_test.cc
     support/laz_encoder.cc
     support/laz_encoder14.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core

@@ -79,4 +79,20 @@ absl::StatusOr<std::string> InferSceneFormat(std::string_view name,
   return f;
 }
 
+absl::StatusOr<std::string> InferCameraPoseFormat(std::string_view name,
+                                                  std::string_view head) {
+  if (EndsWith(name, ".csv")) return std::string("csv");
+  if (EndsWith(name, ".txt")) return std::string("txt");
+  const std::string lower = ToLower(head);
+  const auto has = [&](std::string_view w) {
+    return lower.find(w) != std::string::npos;
+  };
+  if ((has("omega") && has("kappa")) || (has("yaw") && has("pitch")))
+    return std::string("csv");
+  return absl::InvalidArgumentError(
+      StrCat("cannot tell the format of camera-pose file '", name,
+             "': expected a .csv or .txt file whose header names id, x, y, "
+             "z and omega, phi, kappa or yaw, pitch, roll"));
+}
+
 }  // namespace vantage::io

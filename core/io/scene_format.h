@@ -17,4 +17,11 @@ namespace vantage::io {
 absl::StatusOr<std::string> InferSceneFormat(std::string_view file_name,
                                              std::string_view head);
 
+// The format of a camera-pose upload (SCENE_KIND_CAMERAS; the kind is
+// known, so this never competes with InferSceneFormat's waypoint CSV):
+// "csv" or "txt" by extension, else "csv" when the head names an angle
+// set (omega and kappa, or yaw and pitch). InvalidArgument otherwise.
+absl::StatusOr<std::string> InferCameraPoseFormat(std::string_view file_name,
+                                                  std::string_view head);
+
 }  // namespace vantage::io

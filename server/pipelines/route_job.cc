@@ -55,10 +55,11 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> ObstaclePoints(
       return repair::SampleMeshSurface(mesh.mesh, cell_m / 2);
     }
     case storage::SceneKind::kWaypoints:
+    case storage::SceneKind::kCameras:
       break;
   }
   return absl::FailedPreconditionError(
-      "a waypoint scene cannot be an obstacle scene");
+      StrCat("a ", SceneKindName(scene.kind), " scene cannot be an obstacle scene"));
 }
 
 absl::StatusOr<JobOutput> RunRoute(const JobInput& input,

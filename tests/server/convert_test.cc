@@ -113,6 +113,29 @@ namespace {
 
 // Every API format maps by name to the core format and back; UNSPECIFIED
 // is JSON; a number the API does not define is INVALID_ARGUMENT.
+TEST(SceneKind, MapsEveryProtoValueBothWaysAndNamesIt) {
+  // Every SceneKind the proto declares (UNSPECIFIED aside) maps to a
+  // storage kind with the same number and back, and has a CLI-style name.
+  const auto* desc = v1::SceneKind_descriptor();
+  for (int i = 0; i < desc->value_count(); ++i) {
+    const auto value = static_cast<v1::SceneKind>(desc->value(i)->number());
+    SCOPED_TRACE(desc->value(i)->name());
+    if (value == v1::SCENE_KIND_UNSPECIFIED) {
+      EXPECT_FALSE(SceneKindFromProto(value).ok());
+      continue;
+    }
+    const auto kind = SceneKindFromProto(value);
+    ASSERT_TRUE(kind.ok()) << kind.status();
+    EXPECT_EQ(static_cast<int>(*kind), static_cast<int>(value));
+    EXPECT_EQ(SceneKindToProto(*kind), value);
+    EXPECT_NE(SceneKindName(*kind), "unknown");
+  }
+  EXPECT_EQ(SceneKindName(storage::SceneKind::kCameras), "cameras");
+  EXPECT_EQ(*SceneKindFromProto(v1::SCENE_KIND_CAMERAS),
+            storage::SceneKind::kCameras);
+  EXPECT_FALSE(SceneKindFromProto(static_cast<v1::SceneKind>(99)).ok());
+}
+
 TEST(MissionFormat, MapsEveryProtoValueByName) {
   const google::protobuf::EnumDescriptor* d = v1::MissionFormat_descriptor();
   ASSERT_EQ(d->value_count(), 9);

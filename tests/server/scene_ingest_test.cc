@@ -170,5 +170,92 @@ TEST(CheckDeclaredCrs, MissionFormatsStateWgs84) {
             "");
 }
 
+std::string Write(const TempDir& dir, const std::string& name,
+                  const std::string& bytes) {
+  const std::string path = dir.File(name);
+  std::ofstream(path, std::ios::binary) << bytes;
+  return path;
+}
+
+TEST(IngestScene, CameraPosesReportCountAndBbox) {
+  TempDir dir;
+  const std::string path =
+      Write(dir, "prior.csv",
+            "id,x,y,z,omega,phi,kappa,focal_mm,pixel_um,width_px,height_px\n"
+            "a,85000,447000,120,0,0,0,8.8,2.41,5472,3648\n"
+            "b,85010,447020,118,10,-5,90,,,,\n"
+            "c,84990,447010,125,0,45,0,,,,\n");
+  auto r = IngestScene(storage::SceneKind::kCameras, "", path, path);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->format, "csv");
+  EXPECT_EQ(r->file_crs, "");  // the declared CRS applies
+  EXPECT_EQ(r->stats.element_count(), 3);
+  EXPECT_EQ(r->stats.counts().at("cameras"), 3);
+  EXPECT_EQ(r->stats.counts().at("with_intrinsics"), 1);
+  EXPECT_DOUBLE_EQ(r->stats.bbox().min().x(), 84990);
+  EXPECT_DOUBLE_EQ(r->stats.bbox().max().y(), 447020);
+  EXPECT_DOUBLE_EQ(r->stats.bbox().max().z(), 125);
+  EXPECT_OK(Check("EPSG:28992", *r));
+
+  // A Metashape export as .txt, and a name without an extension sniffed by
+  // its header.
+  const std::string txt = Write(
+      dir, "cams.txt",
+      "# Cameras (1)\n# PhotoID, X, Y, Z, Omega, Phi, Kappa\n"
+      "IMG_1.JPG\t1\t2\t3\t0\t0\t0\n");
+  r = IngestScene(storage::SceneKind::kCameras, "", "cams.txt", txt);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->format, "txt");
+  r = IngestScene(storage::SceneKind::kCameras, "", "upload", txt);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_EQ(r->format, "csv");
+}
+
+TEST(IngestScene, HostileCameraPosesAreInvalidArgumentNamingTheLine) {
+  TempDir dir;
+  struct Case {
+    const char* what;
+    std::string bytes;
+    const char* message;
+  };
+  const std::string head = "id,x,y,z,yaw,pitch,roll\n";
+  for (const Case& c : {
+           Case{"truncated row", head + "a,1,2,3,0,-90,0\nb,1,2", "line 3"},
+           Case{"non-numeric", head + "a,1,2,3,0,-90,0\nb,1,x,3,0,-90,0\n",
+                "line 3, column 3"},
+           Case{"nan", head + "a,nan,2,3,0,-90,0\n", "line 2, column 2"},
+           Case{"huge", head + "a,1e200,2,3,0,-90,0\n", "line 2, column 2"},
+           Case{"duplicate id", head + "a,1,2,3,0,-90,0\na,1,2,3,0,-90,0\n",
+                "line 3, column 1"},
+           Case{"overlong line", head + std::string(10000, '1') + "\n",
+                "line 2"},
+           Case{"header only", head, "no camera poses"},
+           Case{"empty", "", "no header"},
+           Case{"binary", std::string("\x89PNG\r\n\x1a\n\0\0\0\rIHDR", 16),
+                "lacks column"},
+       }) {
+    SCOPED_TRACE(c.what);
+    const std::string path = Write(dir, "h.csv", c.bytes);
+    EXPECT_THAT(IngestScene(storage::SceneKind::kCameras, "", path, path),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr(c.message)));
+  }
+  // A format that is not a camera-pose format, and an upload whose name
+  // and head say nothing.
+  const std::string path = Write(dir, "c.csv", head + "a,1,2,3,0,-90,0\n");
+  EXPECT_THAT(IngestScene(storage::SceneKind::kCameras, "las", path, path),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("not a cameras format")));
+  const std::string blob = Write(dir, "blob", "\x01\x02garbage");
+  EXPECT_THAT(IngestScene(storage::SceneKind::kCameras, "", "blob", blob),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("camera-pose file")));
+  // The waypoint inference is untouched: a camera CSV uploaded as
+  // waypoints is refused by the waypoint parser.
+  EXPECT_THAT(IngestScene(storage::SceneKind::kWaypoints, "", path, path),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       HasSubstr("unknown column 'id'")));
+}
+
 }  // namespace
 }  // namespace vantage::server

@@ -303,7 +303,12 @@ void AddSceneCommands(CLI::App& app, Context& ctx, Command* command) {
       "upload",
       "upload and validate a scene file (progress bar on a terminal); prints "
       "its id last");
-  upload->add_option("--kind", up->kind, KindChoices())->required();
+  upload
+      ->add_option("--kind", up->kind,
+                   KindChoices() +
+                       " (cameras: the CSV/TXT camera poses of a prior "
+                       "flight, id,x,y,z,omega,phi,kappa or yaw,pitch,roll)")
+      ->required();
   upload
       ->add_option("--crs", up->crs,
                    "CRS of the coordinates: EPSG:CODE, or LOCAL; refused "
@@ -311,8 +316,9 @@ void AddSceneCommands(CLI::App& app, Context& ctx, Command* command) {
       ->required();
   upload->add_option("--name", up->name, "scene name (default: file name)");
   upload->add_option("--format", up->format,
-                     "csv, geojson, cityjson, las, laz, ply, pcd, obj, ... "
-                     "(default: inferred from the name and content)");
+                     "csv, geojson, cityjson, las, laz, ply, pcd, obj, txt "
+                     "(cameras), ... (default: inferred from the name and "
+                     "content)");
   upload->add_option("--idempotency-key", up->idempotency_key,
                      "reuse a key to retry an upload whose answer was lost "
                      "without storing it twice (default: random)");

@@ -47,5 +47,21 @@ TEST(InferSceneFormat, FailsClearlyWhenNothingTells) {
                                            ::testing::HasSubstr("--format")));
 }
 
+TEST(InferCameraPoseFormat, ByExtensionThenByTheAngleColumns) {
+  EXPECT_EQ(*InferCameraPoseFormat("prior.CSV", ""), "csv");
+  EXPECT_EQ(*InferCameraPoseFormat("cams.txt", "# Cameras"), "txt");
+  EXPECT_EQ(*InferCameraPoseFormat("upload", "#Label X Y Z Omega Phi Kappa"),
+            "csv");
+  EXPECT_EQ(*InferCameraPoseFormat("upload", "id,x,y,z,yaw,pitch,roll\n"),
+            "csv");
+  EXPECT_THAT(InferCameraPoseFormat("upload", "x,y,z\n1,2,3\n"),
+              ::vantage::testing::StatusIs(
+                  absl::StatusCode::kInvalidArgument,
+                  ::testing::HasSubstr("camera-pose file 'upload'")));
+  // The waypoint inference does not change.
+  EXPECT_EQ(*InferSceneFormat("upload", "x,y,z\n1,2,3\n"), "csv");
+  EXPECT_FALSE(InferSceneFormat("upload", "id,x,y,z,yaw,pitch,roll\n").ok());
+}
+
 }  // namespace
 }  // namespace vantage::io
