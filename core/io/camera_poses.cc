@@ -43,8 +43,8 @@ enum class Col {
 constexpr size_t kColCount = static_cast<size_t>(Col::kCount);
 
 constexpr std::array<std::string_view, kColCount> kColNames = {
-    "id",    "x",   "y",    "z",        "omega",    "phi",      "kappa",
-    "yaw",   "pitch", "roll", "focal_mm", "pixel_um", "width_px", "height_px"};
+    "id",  "x",     "y",    "z",        "omega",    "phi",      "kappa",
+    "yaw", "pitch", "roll", "focal_mm", "pixel_um", "width_px", "height_px"};
 
 // Header names, lowercase, as vantage, Metashape ("#Label X/Easting
 // Y/Northing Z/Altitude Omega Phi Kappa", "PhotoID") and Pix4D
@@ -218,15 +218,14 @@ class Parser {
     return StrCat("line ", number, ", column ", col + 1);
   }
 
-  absl::StatusOr<double> Number(const std::vector<std::string_view>& f,
-                                Col c, int64_t number, double lo,
-                                double hi) const {
+  absl::StatusOr<double> Number(const std::vector<std::string_view>& f, Col c,
+                                int64_t number, double lo, double hi) const {
     const auto i = static_cast<size_t>(where_[static_cast<size_t>(c)]);
     const std::optional<double> v = ParseFiniteDouble(f[i]);
     if (!v) {
       return absl::InvalidArgumentError(
-          StrCat(At(number, i), " (", kColNames[static_cast<size_t>(c)],
-                 "): '", EscapeForLog(f[i], 64), "' is not a finite number"));
+          StrCat(At(number, i), " (", kColNames[static_cast<size_t>(c)], "): '",
+                 EscapeForLog(f[i], 64), "' is not a finite number"));
     }
     if (*v < lo || *v > hi) {
       return absl::InvalidArgumentError(
@@ -245,9 +244,8 @@ class Parser {
                                                columns_.size()));
     }
     if (out_.size() >= limits_.max_rows) {
-      return absl::InvalidArgumentError(
-          StrCat("line ", number, ": more than ", limits_.max_rows,
-                 " camera poses"));
+      return absl::InvalidArgumentError(StrCat(
+          "line ", number, ": more than ", limits_.max_rows, " camera poses"));
     }
     CameraPoseRecord r;
     const auto id_col = static_cast<size_t>(where_[0]);
@@ -258,12 +256,12 @@ class Parser {
                  " bytes, got ", id.size()));
     }
     r.id = std::string(id);
-    ASSIGN_OR_RETURN(r.position.x(), Number(f, Col::kX, number,
-                                            -kMaxCoordinate, kMaxCoordinate));
-    ASSIGN_OR_RETURN(r.position.y(), Number(f, Col::kY, number,
-                                            -kMaxCoordinate, kMaxCoordinate));
-    ASSIGN_OR_RETURN(r.position.z(), Number(f, Col::kZ, number,
-                                            -kMaxCoordinate, kMaxCoordinate));
+    ASSIGN_OR_RETURN(r.position.x(), Number(f, Col::kX, number, -kMaxCoordinate,
+                                            kMaxCoordinate));
+    ASSIGN_OR_RETURN(r.position.y(), Number(f, Col::kY, number, -kMaxCoordinate,
+                                            kMaxCoordinate));
+    ASSIGN_OR_RETURN(r.position.z(), Number(f, Col::kZ, number, -kMaxCoordinate,
+                                            kMaxCoordinate));
     if (omega_phi_kappa_) {
       ASSIGN_OR_RETURN(const double omega, Number(f, Col::kOmega, number,
                                                   -kMaxAngleDeg, kMaxAngleDeg));
@@ -290,9 +288,9 @@ class Parser {
     if (intrinsics_) RETURN_IF_ERROR(Intrinsics(f, number, &r));
     const auto [it, inserted] = ids_.emplace(r.id, number);
     if (!inserted) {
-      return absl::InvalidArgumentError(
-          StrCat(At(number, id_col), ": id '", EscapeForLog(r.id, 64),
-                 "' repeats line ", it->second));
+      return absl::InvalidArgumentError(StrCat(At(number, id_col), ": id '",
+                                               EscapeForLog(r.id, 64),
+                                               "' repeats line ", it->second));
     }
     out_.push_back(std::move(r));
     return absl::OkStatus();

@@ -3,11 +3,11 @@
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <cstdint>
 #include <limits>
 #include <memory>
 #include <nanoflann.hpp>
+#include <numbers>
 #include <numeric>
 #include <tuple>
 #include <unordered_map>
@@ -180,8 +180,7 @@ bool LinkRegions(std::span<const visibility::SurfaceSample> samples,
           bool linked = false;
           for (uint32_t a : in_cell) {
             for (uint32_t b : other) {
-              if ((samples[members[a]].position -
-                   samples[members[b]].position)
+              if ((samples[members[a]].position - samples[members[b]].position)
                       .squaredNorm() <= link_sq) {
                 sets->Union(a, b);
                 linked = true;
@@ -224,9 +223,10 @@ absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
     const double len = samples[i].normal.norm();
     if (!samples[i].position.allFinite() || !std::isfinite(len) ||
         std::abs(len - 1) > 1e-3) {
-      return absl::InvalidArgumentError(StrCat(
-          "completeness: sample ", i, " has a non-finite position or a "
-          "normal that is not unit"));
+      return absl::InvalidArgumentError(
+          StrCat("completeness: sample ", i,
+                 " has a non-finite position or a "
+                 "normal that is not unit"));
     }
   }
   const size_t n = samples.size();
@@ -271,8 +271,8 @@ absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
     for (size_t i = 0; i < m; ++i) {
       if (i % kPollEvery == 0 && cancel.IsCancelled())
         return absl::CancelledError("completeness");
-      const size_t got =
-          sample_tree->knnSearch(dim_points[i].data(), k, cand.data(), cd2.data());
+      const size_t got = sample_tree->knnSearch(dim_points[i].data(), k,
+                                                cand.data(), cd2.data());
       size_t best = cand[0];
       double best_score = std::numeric_limits<double>::infinity();
       for (size_t j = 0; j < got; ++j) {
@@ -288,7 +288,8 @@ absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
       nearest_sample[i] = static_cast<uint32_t>(best);
     }
   }
-  const double same_cos = std::cos(params.same_surface_deg * std::numbers::pi / 180.0);
+  const double same_cos =
+      std::cos(params.same_surface_deg * std::numbers::pi / 180.0);
   auto same_surface = [&](size_t dim_index, const Eigen::Vector3d& normal) {
     return samples[nearest_sample[dim_index]].normal.dot(normal) >= same_cos;
   };
@@ -306,7 +307,8 @@ absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
   std::vector<Eigen::Vector3f> dim_normal(m);
   std::vector<float> rate(m);
   {
-    const size_t k = std::min<size_t>(static_cast<size_t>(params.normal_knn), m);
+    const size_t k =
+        std::min<size_t>(static_cast<size_t>(params.normal_knn), m);
     const size_t deep = std::min(m, k * kOversearch);
     std::vector<size_t> idx(deep);
     std::vector<double> d2(deep);
@@ -326,7 +328,8 @@ absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
         if (same_surface(idx[j], own)) use.push_back(idx[j]);
       }
       // Too few on its surface (an isolated point): all neighbours.
-      if (use.size() < 3) use.assign(idx.begin(), idx.begin() + std::min(got, k));
+      if (use.size() < 3)
+        use.assign(idx.begin(), idx.begin() + std::min(got, k));
       Eigen::Vector3d mean = Eigen::Vector3d::Zero();
       for (size_t j : use) mean += dim_points[j];
       mean /= static_cast<double>(use.size());
@@ -363,7 +366,8 @@ absl::StatusOr<CompletenessResult> AnalyzeCompleteness(
     }
     const Eigen::Vector3d& q = samples[s].position;
     const Eigen::Vector3f ns = samples[s].normal.cast<float>();
-    const size_t got = dim_tree->knnSearch(q.data(), deep, idx.data(), d2.data());
+    const size_t got =
+        dim_tree->knnSearch(q.data(), deep, idx.data(), d2.data());
     // Compacts the same-surface neighbours within reach to the front.
     size_t used = 0;
     double d_m = 0;

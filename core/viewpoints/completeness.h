@@ -14,13 +14,13 @@
 //     grouped into regions (samples within region_link_m), regions with
 //     fewer than min_region_samples dropped as noise.
 // DIM normals are estimated here by PCA over the DIM cloud's own k
-// same-surface neighbours (see same_surface_deg; nanoflann), each flipped to agree with the outward normal of
-// its nearest sample (one orientation per DIM point: a point on the front
-// of a thin wall does not confirm a sample on its back).
-// d_m and the sum of eq. 1 run over the knn nearest same-surface
-// neighbours within max_distance_m only. vegetation is set wherever the curvature test
-// holds (a property of the sample, hole or not); a hole is incomplete
-// only when it is not vegetation and the sample's state is neither
+// same-surface neighbours (see same_surface_deg; nanoflann), each flipped to
+// agree with the outward normal of its nearest sample (one orientation per DIM
+// point: a point on the front of a thin wall does not confirm a sample on its
+// back). d_m and the sum of eq. 1 run over the knn nearest same-surface
+// neighbours within max_distance_m only. vegetation is set wherever the
+// curvature test holds (a property of the sample, hole or not); a hole is
+// incomplete only when it is not vegetation and the sample's state is neither
 // kDownward nor kUnreachable (no view can be planned for it). The indices
 // are computed for every sample.
 //

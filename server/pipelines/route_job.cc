@@ -58,8 +58,8 @@ absl::StatusOr<std::vector<Eigen::Vector3d>> ObstaclePoints(
     case storage::SceneKind::kCameras:
       break;
   }
-  return absl::FailedPreconditionError(
-      StrCat("a ", SceneKindName(scene.kind), " scene cannot be an obstacle scene"));
+  return absl::FailedPreconditionError(StrCat(
+      "a ", SceneKindName(scene.kind), " scene cannot be an obstacle scene"));
 }
 
 absl::StatusOr<JobOutput> RunRoute(const JobInput& input,

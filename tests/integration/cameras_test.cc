@@ -63,9 +63,9 @@ TEST_F(CamerasTest, UploadsCameraPosesAndReadsTheirMetadataBack) {
     std::ofstream(path) << "id,x,y,z,yaw,pitch,roll\n"
                            "a,1,2,3,0,-90,0\nb,4,5,6,90,-45,0\n";
   }
-  const CliRun cli = Cli(daemon_->address(),
-                         "--json scene upload --kind cameras --crs LOCAL " +
-                             path);
+  const CliRun cli =
+      Cli(daemon_->address(),
+          "--json scene upload --kind cameras --crs LOCAL " + path);
   ASSERT_EQ(cli.code, 0) << cli.all();
   const auto json = nlohmann::json::parse(cli.out);
   EXPECT_EQ(json["kind"], "SCENE_KIND_CAMERAS");

@@ -199,10 +199,10 @@ TEST(IngestScene, CameraPosesReportCountAndBbox) {
 
   // A Metashape export as .txt, and a name without an extension sniffed by
   // its header.
-  const std::string txt = Write(
-      dir, "cams.txt",
-      "# Cameras (1)\n# PhotoID, X, Y, Z, Omega, Phi, Kappa\n"
-      "IMG_1.JPG\t1\t2\t3\t0\t0\t0\n");
+  const std::string txt =
+      Write(dir, "cams.txt",
+            "# Cameras (1)\n# PhotoID, X, Y, Z, Omega, Phi, Kappa\n"
+            "IMG_1.JPG\t1\t2\t3\t0\t0\t0\n");
   r = IngestScene(storage::SceneKind::kCameras, "", "cams.txt", txt);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ(r->format, "txt");
@@ -236,9 +236,9 @@ TEST(IngestScene, HostileCameraPosesAreInvalidArgumentNamingTheLine) {
        }) {
     SCOPED_TRACE(c.what);
     const std::string path = Write(dir, "h.csv", c.bytes);
-    EXPECT_THAT(IngestScene(storage::SceneKind::kCameras, "", path, path),
-                StatusIs(absl::StatusCode::kInvalidArgument,
-                         HasSubstr(c.message)));
+    EXPECT_THAT(
+        IngestScene(storage::SceneKind::kCameras, "", path, path),
+        StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(c.message)));
   }
   // A format that is not a camera-pose format, and an upload whose name
   // and head say nothing.

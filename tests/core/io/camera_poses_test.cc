@@ -10,9 +10,9 @@
 #include <random>
 #include <string>
 
+#include "tests/core/io/address_space_limit.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
-#include "tests/core/io/address_space_limit.h"
 
 namespace vantage::io {
 namespace {
@@ -88,8 +88,7 @@ TEST(MissionAnglesFromOmegaPhiKappa, OmegaTiltsTheCameraNorthwards) {
 
 TEST(MissionAnglesFromOmegaPhiKappa, MatchesTheCameraAxesOfRandomAngles) {
   std::mt19937 rng(7);
-  std::uniform_real_distribution<double> u(-std::numbers::pi,
-                                           std::numbers::pi);
+  std::uniform_real_distribution<double> u(-std::numbers::pi, std::numbers::pi);
   for (int i = 0; i < 500; ++i) {
     const double o = u(rng), p = u(rng), k = u(rng);
     const MissionAngles a = MissionAnglesFromOmegaPhiKappa(o, p, k);
@@ -98,7 +97,8 @@ TEST(MissionAnglesFromOmegaPhiKappa, MatchesTheCameraAxesOfRandomAngles) {
     ASSERT_GE(a.pitch_rad, -std::numbers::pi / 2);
     ASSERT_LE(a.pitch_rad, std::numbers::pi / 2);
     const Axes want = AxesOfOpk(o, p, k);
-    const Axes got = AxesOfMissionAngles(a.heading_rad, a.pitch_rad, a.roll_rad);
+    const Axes got =
+        AxesOfMissionAngles(a.heading_rad, a.pitch_rad, a.roll_rad);
     EXPECT_LT((want.forward - got.forward).norm(), 1e-9) << o << " " << p;
     EXPECT_LT((want.up - got.up).norm(), 1e-9) << o << " " << p << " " << k;
   }
@@ -165,9 +165,7 @@ TEST(ParseCameraPoses, ReadsMetashapeAndPix4dExports) {
 TEST(ReadCameraPosesFile, StreamsAFileAndNamesAMissingOne) {
   vantage::testing::TempDir dir;
   const std::string path = dir.File("cams.csv");
-  {
-    std::ofstream(path) << "id,x,y,z,yaw,pitch,roll\nc,1,2,3,10,-90,0\n";
-  }
+  { std::ofstream(path) << "id,x,y,z,yaw,pitch,roll\nc,1,2,3,10,-90,0\n"; }
   const auto r = ReadCameraPosesFile(path);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_EQ(r->size(), 1u);
@@ -185,19 +183,17 @@ class HostileCameraPoses : public ::testing::TestWithParam<Hostile> {};
 
 TEST_P(HostileCameraPoses, AreRefusedNamingTheLine) {
   const Hostile& h = GetParam();
-  EXPECT_THAT(ParseCameraPoses(h.text),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr(h.message)))
+  EXPECT_THAT(
+      ParseCameraPoses(h.text),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(h.message)))
       << h.what;
   // The file reader says the same.
   vantage::testing::TempDir dir;
   const std::string path = dir.File("h.csv");
-  {
-    std::ofstream(path, std::ios::binary) << h.text;
-  }
-  EXPECT_THAT(ReadCameraPosesFile(path),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr(h.message)))
+  { std::ofstream(path, std::ios::binary) << h.text; }
+  EXPECT_THAT(
+      ReadCameraPosesFile(path),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(h.message)))
       << h.what;
 }
 
@@ -214,8 +210,8 @@ INSTANTIATE_TEST_SUITE_P(
         Hostile{"missing column", "id,x,y,omega,phi,kappa\n", "lacks column"},
         Hostile{"no angles", "id,x,y,z\na,1,2,3\n", "no angles"},
         Hostile{"partial angles", "id,x,y,z,omega,phi\n", "only some"},
-        Hostile{"both angle sets",
-                "id,x,y,z,omega,phi,kappa,yaw,pitch,roll\n", "both"},
+        Hostile{"both angle sets", "id,x,y,z,omega,phi,kappa,yaw,pitch,roll\n",
+                "both"},
         Hostile{"partial intrinsics", "id,x,y,z,yaw,pitch,roll,focal_mm\n",
                 "intrinsics need all"},
         Hostile{"repeated column", "id,x,x,y,z,yaw,pitch,roll\n", "repeated"},
@@ -223,8 +219,7 @@ INSTANTIATE_TEST_SUITE_P(
                 "line 2, column 3 (y): 'two'"},
         Hostile{"nan", kHead + "a,1,2,nan,0,0,0\n", "line 2, column 4"},
         Hostile{"inf", kHead + "a,1,2,3,inf,0,0\n", "line 2, column 5"},
-        Hostile{"huge coordinate", kHead + "a,1e300,2,3,0,0,0\n",
-                "outside"},
+        Hostile{"huge coordinate", kHead + "a,1e300,2,3,0,0,0\n", "outside"},
         Hostile{"overflowing number", kHead + "a,1e999,2,3,0,0,0\n",
                 "line 2, column 2"},
         Hostile{"huge angle", kHead + "a,1,2,3,0,1e7,0\n", "column 6"},
@@ -239,19 +234,23 @@ INSTANTIATE_TEST_SUITE_P(
                 "a,1,2,3,0,-90,0,0,2.4,5472,3648\n",
                 "column 8 (focal_mm)"},
         Hostile{"empty id", kHead + ",1,2,3,0,0,0\n", "(id)"},
-        Hostile{"duplicate id", kHead + "a,1,2,3,0,0,0\nb,1,2,3,0,0,0\n"
-                    "a,4,5,6,0,0,0\n",
+        Hostile{"duplicate id",
+                kHead + "a,1,2,3,0,0,0\nb,1,2,3,0,0,0\n"
+                        "a,4,5,6,0,0,0\n",
                 "line 4, column 1: id 'a' repeats line 2"},
-        Hostile{"overlong line", kHead + "a,1,2,3,0,0," +
-                                     std::string(5000, '0') + "\n",
+        Hostile{"overlong line",
+                kHead + "a,1,2,3,0,0," + std::string(5000, '0') + "\n",
                 "line 2"},
         Hostile{"binary garbage",
-                std::string("\x7f" "ELF\x02\x01\x01\0\0\0\xff\xfe,\x01\n\x03", 17),
+                std::string("\x7f"
+                            "ELF\x02\x01\x01\0\0\0\xff\xfe,\x01\n\x03",
+                            17),
                 "lacks column"}));
 
 TEST(ParseCameraPoses, RefusesTooManyRows) {
   std::string text = "id,x,y,z,yaw,pitch,roll\n";
-  for (int i = 0; i < 11; ++i) text += "c" + std::to_string(i) + ",1,2,3,0,0,0\n";
+  for (int i = 0; i < 11; ++i)
+    text += "c" + std::to_string(i) + ",1,2,3,0,0,0\n";
   CameraPoseLimits limits;
   limits.max_rows = 10;
   EXPECT_THAT(ParseCameraPoses(text, limits),
@@ -260,8 +259,9 @@ TEST(ParseCameraPoses, RefusesTooManyRows) {
   limits.max_rows = 11;
   EXPECT_TRUE(ParseCameraPoses(text, limits).ok());
   limits.max_rows = 0;
-  EXPECT_THAT(ParseCameraPoses(text, limits),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("limits")));
+  EXPECT_THAT(
+      ParseCameraPoses(text, limits),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("limits")));
 }
 
 TEST(ParseCameraPoses, SurvivesBitFlipsOfAGoodFile) {
@@ -295,16 +295,15 @@ TEST(ReadCameraPosesFile, RefusesA439ByteHostileFileWithoutAllocating) {
   // 1e300-sized row: refused within the address-space cap.
   std::string text =
       "id,x,y,z,omega,phi,kappa,focal_mm,pixel_um,width_px,height_px\n";
-  while (text.size() < 380) text += "c" + std::to_string(text.size()) +
-                                    ",1,2,3,0,0,0,8.8,2.4,5472,3648\n";
+  while (text.size() < 380)
+    text +=
+        "c" + std::to_string(text.size()) + ",1,2,3,0,0,0,8.8,2.4,5472,3648\n";
   text += "z,1e300,2,3,0,0,0,8.8,2.4,99999999999999999999";
   text.resize(439, '9');
   ASSERT_EQ(text.size(), 439u);
   vantage::testing::TempDir dir;
   const std::string path = dir.File("h.csv");
-  {
-    std::ofstream(path, std::ios::binary) << text;
-  }
+  { std::ofstream(path, std::ios::binary) << text; }
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {

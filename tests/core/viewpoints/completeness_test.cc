@@ -162,8 +162,8 @@ TEST(AnalyzeCompleteness, HoleIndexOfAMatchingPlaneIsTheSumOfTheWeights) {
   double expected = 0;
   for (double di : d) expected += std::exp(-4 * di / d.back());
   NullProgressSink progress;
-  auto r = AnalyzeCompleteness({&s, 1}, dim, params, NeverCancelled(),
-                               progress);
+  auto r =
+      AnalyzeCompleteness({&s, 1}, dim, params, NeverCancelled(), progress);
   ASSERT_TRUE(r.ok()) << r.status();
   EXPECT_NEAR(r->hole_index[0], expected, 1e-4 * expected);
   EXPECT_EQ(r->incomplete[0], 0);
@@ -296,9 +296,9 @@ TEST(AnalyzeCompleteness, ReportsProgressAndHonoursCancel) {
   for (double at : {0.0, 0.2, 0.6}) {
     CancelToken token;
     CancelAfter sink(&token, at);
-    EXPECT_THAT(AnalyzeCompleteness(samples, dim, CompletenessParams{}, token,
-                                    sink),
-                StatusIs(absl::StatusCode::kCancelled, HasSubstr("")))
+    EXPECT_THAT(
+        AnalyzeCompleteness(samples, dim, CompletenessParams{}, token, sink),
+        StatusIs(absl::StatusCode::kCancelled, HasSubstr("")))
         << at;
   }
   CancelToken token;
