@@ -91,12 +91,21 @@ TEST_F(CamerasTest, HostileCameraUploadsAreRefusedWithTheLine) {
                        "EPSG:28992", "empty.csv", &s);
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("no camera poses"));
-  // A camera file is not a format of another kind, nor is a LAS file one
-  // of this kind.
+  // An explicit format of another kind is refused (the file name alone
+  // does not decide for this kind: a known kind's header is sniffed).
   st = client_->Upload(kMetashape, v1::SCENE_KIND_CAMERAS, "EPSG:28992",
-                       "x.las", &s);
+                       "x.csv", &s, 64 * 1024, "las");
   EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
   EXPECT_THAT(st.error_message(), HasSubstr("not a cameras format"));
+  // An over-long line in a large upload is refused as well.
+  std::string big = "id,x,y,z,yaw,pitch,roll\n";
+  for (int i = 0; i < 20000; ++i)
+    big += "c" + std::to_string(i) + ",1,2,3,0,-90,0\n";
+  big += std::string(100000, '7') + "\n";
+  st =
+      client_->Upload(big, v1::SCENE_KIND_CAMERAS, "EPSG:28992", "big.csv", &s);
+  EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
+  EXPECT_THAT(st.error_message(), HasSubstr("line 20002"));
   // The server is still healthy and stored nothing.
   grpc::ClientContext ctx;
   v1::ListScenesResponse resp;

@@ -58,9 +58,11 @@ TEST(InferCameraPoseFormat, ByExtensionThenByTheAngleColumns) {
               ::vantage::testing::StatusIs(
                   absl::StatusCode::kInvalidArgument,
                   ::testing::HasSubstr("camera-pose file 'upload'")));
-  // The waypoint inference does not change.
+  // The waypoint inference does not change (",x," reads as a CSV there;
+  // the kind's parser then decides).
   EXPECT_EQ(*InferSceneFormat("upload", "x,y,z\n1,2,3\n"), "csv");
-  EXPECT_FALSE(InferSceneFormat("upload", "id,x,y,z,yaw,pitch,roll\n").ok());
+  EXPECT_EQ(*InferSceneFormat("upload", "id,x,y,z,yaw,pitch,roll\n"), "csv");
+  EXPECT_FALSE(InferSceneFormat("upload", "#Label X Y Z Omega Phi Kappa").ok());
 }
 
 }  // namespace
