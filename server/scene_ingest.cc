@@ -254,9 +254,9 @@ absl::StatusOr<IngestResult> IngestScene(storage::SceneKind kind,
       break;
     }
   }
-  return absl::UnimplementedError(
-      StrCat(format, " ", SceneKindName(kind),
-             " scenes are not readable by this vantaged yet (meshes: OBJ, OFF, PLY)"));
+  return absl::UnimplementedError(StrCat(
+      format, " ", SceneKindName(kind),
+      " scenes are not readable by this vantaged yet (meshes: OBJ, OFF, PLY)"));
 }
 
 absl::Status CheckDeclaredCrs(const std::string& declared,

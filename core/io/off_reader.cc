@@ -94,13 +94,13 @@ absl::StatusOr<geometry::TriangleMesh> ReadOff(std::istream& in,
   const std::optional<uint64_t> nf =
       counts.size() >= 2 ? Count(counts[1]) : std::nullopt;
   if (!nv || !nf) {
-    return absl::InvalidArgumentError(StrCat(
-        where(), ": expected the counts 'vertices faces [edges]', got '",
-        StripWhitespace(line).substr(0, 80), "'"));
+    return absl::InvalidArgumentError(
+        StrCat(where(), ": expected the counts 'vertices faces [edges]', got '",
+               StripWhitespace(line).substr(0, 80), "'"));
   }
   if (*nv > max_vertices) {
-    return absl::ResourceExhaustedError(StrCat(
-        where(), ": ", *nv, " vertices, more than ", max_vertices));
+    return absl::ResourceExhaustedError(
+        StrCat(where(), ": ", *nv, " vertices, more than ", max_vertices));
   }
   if (*nf > max_triangles) {
     return absl::ResourceExhaustedError(StrCat(
@@ -110,30 +110,31 @@ absl::StatusOr<geometry::TriangleMesh> ReadOff(std::istream& in,
   // Both counts are below 2^31 here, so the sum cannot overflow.
   const uint64_t need = *nv * kMinVertexBytes + *nf * kMinFaceBytes;
   if (size) {
-    const uint64_t left = *size - std::min<uint64_t>(
-                                      *size, static_cast<uint64_t>(
-                                                 reader.line_offset() +
-                                                 static_cast<int64_t>(line.size())));
+    const uint64_t left =
+        *size -
+        std::min<uint64_t>(
+            *size, static_cast<uint64_t>(reader.line_offset() +
+                                         static_cast<int64_t>(line.size())));
     // The last record may end the file without its newline.
     if (need > left + 1) {
-      return absl::InvalidArgumentError(StrCat(
-          where(), ": the header declares ", *nv, " vertices and ", *nf,
-          " faces, which need at least ", need, " bytes, but ", left,
-          " follow"));
+      return absl::InvalidArgumentError(
+          StrCat(where(), ": the header declares ", *nv, " vertices and ", *nf,
+                 " faces, which need at least ", need, " bytes, but ", left,
+                 " follow"));
     }
   }
   geometry::TriangleMesh mesh;
   // Without a size (a pipe) the counts are not trusted for reservations.
   const uint64_t cap = size ? *nv : std::min<uint64_t>(*nv, 1 << 16);
   mesh.vertices.reserve(static_cast<size_t>(cap));
-  mesh.triangles.reserve(static_cast<size_t>(
-      size ? *nf : std::min<uint64_t>(*nf, 1 << 16)));
+  mesh.triangles.reserve(
+      static_cast<size_t>(size ? *nf : std::min<uint64_t>(*nf, 1 << 16)));
   for (uint64_t i = 0; i < *nv; ++i) {
     ASSIGN_OR_RETURN(more, next());
     if (!more) {
-      return absl::InvalidArgumentError(StrCat(
-          "OFF file is truncated: it ends after ", i, " of ", *nv,
-          " vertices"));
+      return absl::InvalidArgumentError(
+          StrCat("OFF file is truncated: it ends after ", i, " of ", *nv,
+                 " vertices"));
     }
     if (words.size() < 3)
       return absl::InvalidArgumentError(
@@ -159,10 +160,11 @@ absl::StatusOr<geometry::TriangleMesh> ReadOff(std::istream& in,
     }
     const std::optional<uint64_t> n = Count(words[0]);
     if (!n || *n < 3 || *n + 1 > words.size()) {
-      return absl::InvalidArgumentError(StrCat(
-          where(), ": a face needs 'n i0 ... i(n-1)' with n >= 3 and n "
-                   "indices, got '",
-          StripWhitespace(line).substr(0, 80), "'"));
+      return absl::InvalidArgumentError(
+          StrCat(where(),
+                 ": a face needs 'n i0 ... i(n-1)' with n >= 3 and n "
+                 "indices, got '",
+                 StripWhitespace(line).substr(0, 80), "'"));
     }
     face.clear();
     for (uint64_t k = 1; k <= *n; ++k) {

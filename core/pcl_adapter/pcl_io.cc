@@ -8,8 +8,8 @@
 #include <array>
 #include <bit>
 #include <cmath>
-#include <cstring>
 #include <cstdint>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -542,8 +542,8 @@ absl::StatusOr<geometry::TriangleMesh> ParsePlyMesh(const std::string& file) {
   // `h` views into `head`, which must outlive it.
   const std::string head =
       file.substr(0, std::min<size_t>(file.size(), kMaxHeaderBytes));
-  const HeaderLines h = SplitHeader(
-      head, [](std::string_view l) { return l == "end_header"; });
+  const HeaderLines h =
+      SplitHeader(head, [](std::string_view l) { return l == "end_header"; });
   if (!h.ended) {
     return absl::InvalidArgumentError(
         StrCat("PLY header has no end_header line within its first ",
@@ -672,8 +672,8 @@ absl::StatusOr<geometry::TriangleMesh> ParsePlyMesh(const std::string& file) {
     for (uint64_t i = 0; i < el.count; ++i) {
       const auto truncated = [&] {
         return absl::InvalidArgumentError(
-            StrCat("PLY data ends (or holds a non-number) in ", el.name, " ",
-                   i, " of ", el.count));
+            StrCat("PLY data ends (or holds a non-number) in ", el.name, " ", i,
+                   " of ", el.count));
       };
       Eigen::Vector3d p = Eigen::Vector3d::Zero();
       for (size_t k = 0; k < el.properties.size(); ++k) {
@@ -695,19 +695,18 @@ absl::StatusOr<geometry::TriangleMesh> ParsePlyMesh(const std::string& file) {
         if (!(count >= 0) || count != std::floor(count) ||
             count > static_cast<double>(body.Capacity(prop.type))) {
           return absl::InvalidArgumentError(
-              StrCat("PLY ", el.name, " ", i, ": list ", prop.name,
-                     " of ", count, " items, more than the data holds"));
+              StrCat("PLY ", el.name, " ", i, ": list ", prop.name, " of ",
+                     count, " items, more than the data holds"));
         }
         const bool indices = is_face && static_cast<int>(k) == index_list;
         if (indices) face.clear();
         for (uint64_t j = 0; j < static_cast<uint64_t>(count); ++j) {
           if (!body.Read(prop.type, &v)) return truncated();
           if (!indices) continue;
-          if (!(v >= 0) || v >= static_cast<double>(nv) ||
-              v != std::floor(v)) {
+          if (!(v >= 0) || v >= static_cast<double>(nv) || v != std::floor(v)) {
             return absl::InvalidArgumentError(
-                StrCat("PLY face ", i, ": vertex index ", v,
-                       " out of range (", nv, " vertices)"));
+                StrCat("PLY face ", i, ": vertex index ", v, " out of range (",
+                       nv, " vertices)"));
           }
           face.push_back(static_cast<int>(v));
         }
@@ -717,9 +716,8 @@ absl::StatusOr<geometry::TriangleMesh> ParsePlyMesh(const std::string& file) {
                 "PLY face ", i, " has ", face.size(), " vertices (needs 3)"));
           }
           if (mesh.triangles.size() + face.size() - 2 > kMaxCount) {
-            return absl::InvalidArgumentError(
-                StrCat("PLY faces fan into more than ", kMaxCount,
-                       " triangles"));
+            return absl::InvalidArgumentError(StrCat(
+                "PLY faces fan into more than ", kMaxCount, " triangles"));
           }
           for (size_t a = 1; a + 1 < face.size(); ++a)
             mesh.triangles.emplace_back(face[0], face[a], face[a + 1]);

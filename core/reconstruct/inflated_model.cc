@@ -174,8 +174,8 @@ absl::Status FillEnclosed(const Grid& g, BitGrid& solid,
     changed = false;
     const auto merge = [&](int64_t dst, int64_t src) {
       for (int64_t k = 0; k < words; ++k) {
-        const uint64_t add = out.Word(src + k) & free_word(dst, k) &
-                             ~out.Word(dst + k);
+        const uint64_t add =
+            out.Word(src + k) & free_word(dst, k) & ~out.Word(dst + k);
         if (add) {
           out.Word(dst + k) |= add;
           changed = true;
@@ -313,8 +313,7 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
             "inflated model: a triangle indexes past the vertices");
       const Eigen::Vector3d& v = model.vertices[static_cast<size_t>(t[k])];
       if (!v.allFinite())
-        return absl::InvalidArgumentError(
-            "inflated model: non-finite vertex");
+        return absl::InvalidArgumentError("inflated model: non-finite vertex");
       lo = lo.cwiseMin(v);
       hi = hi.cwiseMax(v);
     }
@@ -330,13 +329,13 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
   };
   const double cell = params.cell_m;
   if (count(cell) > static_cast<double>(params.max_voxels)) {
-    double fit = cell * std::cbrt(count(cell) /
-                                  static_cast<double>(params.max_voxels));
+    double fit =
+        cell * std::cbrt(count(cell) / static_cast<double>(params.max_voxels));
     while (count(fit) > static_cast<double>(params.max_voxels)) fit *= 1.01;
-    return absl::ResourceExhaustedError(StrCat(
-        "the inflated model at cell ", cell, " m needs ", count(cell),
-        " voxels, more than max_voxels ", params.max_voxels, "; a cell of ",
-        std::ceil(fit * 100) / 100, " m would fit"));
+    return absl::ResourceExhaustedError(
+        StrCat("the inflated model at cell ", cell, " m needs ", count(cell),
+               " voxels, more than max_voxels ", params.max_voxels,
+               "; a cell of ", std::ceil(fit * 100) / 100, " m would fit"));
   }
   auto impl = std::make_unique<Impl>();
   Grid& g = impl->grid;
@@ -384,8 +383,8 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
               Eigen::Vector3d(x, y, z) + Eigen::Vector3d::Constant(kHalf);
           // (+1e-9 for rounding: a face on the lower boundary touches.)
           if (!one && std::abs(pn.dot(c) - pd) > pr) continue;
-          if (one || TriangleBoxOverlap(v[0] - c, v[1] - c, v[2] - c,
-                                        kHalf + 1e-9))
+          if (one ||
+              TriangleBoxOverlap(v[0] - c, v[1] - c, v[2] - c, kHalf + 1e-9))
             keys.push_back((y * g.nx + x) * g.nz + z);
         }
       }
@@ -416,7 +415,8 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
   // Only columns with surface voxels seed pass 1; the rest start empty.
   std::vector<int64_t> seeded;
   for (int64_t c = 0; c < columns; ++c) {
-    if (col_start[static_cast<size_t>(c) + 1] > col_start[static_cast<size_t>(c)])
+    if (col_start[static_cast<size_t>(c) + 1] >
+        col_start[static_cast<size_t>(c)])
       seeded.push_back(c);
   }
   std::vector<uint8_t> row_any(static_cast<size_t>(g.ny));
@@ -437,10 +437,10 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
       // The nearest surface voxel at or above z, and the one below.
       for (const int64_t q : {p, p - 1}) {
         if (q < begin || q >= end) continue;
-        const double dz = std::max<double>(
-            0, std::abs(static_cast<double>(
-                   keys[static_cast<size_t>(q)] % g.nz - z)) -
-                   1);
+        const double dz =
+            std::max<double>(0, std::abs(static_cast<double>(
+                                    keys[static_cast<size_t>(q)] % g.nz - z)) -
+                                    1);
         best = std::min(best, dz * dz);
       }
       slice[static_cast<size_t>(c)] = cap(best);
@@ -493,16 +493,15 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
   impl->voxels = impl->solid.Count();
   // (Enclosed voxels lie within the shell's bounds lo_i .. hi_i.)
   if (impl->voxels == 0) {
-    return absl::InvalidArgumentError(
-        "the inflated model has no voxel");
+    return absl::InvalidArgumentError("the inflated model has no voxel");
   }
 
   // 4. Boundary faces. For axis a, u = (a+1) % 3 and v = (a+2) % 3, so
   // u x v = +a; plane k of axis a lies between voxel layers k-1 and k.
   geometry::TriangleMesh mesh;
   const auto solid = [&](int64_t x, int64_t y, int64_t zz) {
-    return x >= 0 && y >= 0 && zz >= 0 && x < g.nx && y < g.ny &&
-           zz < g.nz && impl->solid.Get(g.Index(x, y, zz));
+    return x >= 0 && y >= 0 && zz >= 0 && x < g.nx && y < g.ny && zz < g.nz &&
+           impl->solid.Get(g.Index(x, y, zz));
   };
   // Rows (y, z) holding a solid voxel: a face needs one on either side,
   // so most of a sparse city's planes are skipped row by row.

@@ -130,7 +130,8 @@ absl::Status OrientShells(TriangleMesh& mesh, const std::vector<int>& building,
     for (const int t : shell) {
       const auto& f = mesh.triangles[static_cast<size_t>(t)];
       for (int k = 0; k < 3; ++k) {
-        const uint64_t a = static_cast<uint32_t>(weld[static_cast<size_t>(f[k])]);
+        const uint64_t a =
+            static_cast<uint32_t>(weld[static_cast<size_t>(f[k])]);
         const uint64_t b =
             static_cast<uint32_t>(weld[static_cast<size_t>(f[(k + 1) % 3])]);
         if (a == b) continue;
@@ -211,10 +212,9 @@ bool Degenerate(const TriangleMesh& m, size_t t) {
 
 // `n` 0: the reader stopped at the cap.
 absl::Status TooMany(size_t n, size_t max) {
-  return absl::InvalidArgumentError(
-      StrCat("the target mesh has ",
-             n == 0 ? StrCat("more than ", max) : StrCat(n),
-             " triangles; at most ", max, " are accepted (max_triangles)"));
+  return absl::InvalidArgumentError(StrCat(
+      "the target mesh has ", n == 0 ? StrCat("more than ", max) : StrCat(n),
+      " triangles; at most ", max, " are accepted (max_triangles)"));
 }
 
 }  // namespace
@@ -250,8 +250,8 @@ absl::StatusOr<TargetMesh> LoadTargetMesh(const std::string& path,
         raw.triangles.push_back(b.mesh.triangles[t] +
                                 Eigen::Vector3i::Constant(base));
         building.push_back(id);
-        const int face = t < b.face_of_triangle.size() ? b.face_of_triangle[t]
-                                                       : -1;
+        const int face =
+            t < b.face_of_triangle.size() ? b.face_of_triangle[t] : -1;
         ground.push_back(face >= 0 &&
                          static_cast<size_t>(face) < b.faces.size() &&
                          b.faces[static_cast<size_t>(face)].type ==

@@ -46,13 +46,15 @@ TEST(ReadOff, ReadsCountsOnTheHeaderLineColoursNormalsAndComments) {
   ASSERT_OK(coff);
   EXPECT_EQ(coff->vertices[1], Eigen::Vector3d(1, 0, 0));
   EXPECT_EQ(coff->triangles.size(), 1u);
-  auto noff = Parse("NOFF\n3 1\n0 0 0 0 0 1\n2 0 0 0 0 1\n0 2 0 0 0 1\n"
-                    "3 0 1 2\n");
+  auto noff = Parse(
+      "NOFF\n3 1\n0 0 0 0 0 1\n2 0 0 0 0 1\n0 2 0 0 0 1\n"
+      "3 0 1 2\n");
   ASSERT_OK(noff);
   EXPECT_EQ(noff->vertices[2], Eigen::Vector3d(0, 2, 0));
   // A Windows line end and data after the declared records.
-  auto crlf = Parse("OFF\r\n3 1 0\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n"
-                    "3 0 1 2\r\n");
+  auto crlf = Parse(
+      "OFF\r\n3 1 0\r\n0 0 0\r\n1 0 0\r\n0 1 0\r\n3 0 1 2\r\n"
+      "3 0 1 2\r\n");
   ASSERT_OK(crlf);
   EXPECT_EQ(crlf->triangles.size(), 1u);
 }
@@ -103,12 +105,13 @@ TEST(ReadOff, RefusesCountsTheDataCannotHold) {
   EXPECT_THAT(Parse("OFF\n99999999999999999999 1 0\n"),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("expected the counts")));
-  EXPECT_THAT(Parse("OFF\n3 9223372036854775807 0\n"),
-              StatusIs(absl::StatusCode::kResourceExhausted,
-                       HasSubstr("faces")));
+  EXPECT_THAT(
+      Parse("OFF\n3 9223372036854775807 0\n"),
+      StatusIs(absl::StatusCode::kResourceExhausted, HasSubstr("faces")));
   OffOptions o;
   o.max_triangles = 1;
-  std::istringstream quad("OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
+  std::istringstream quad(
+      "OFF\n4 1 0\n0 0 0\n1 0 0\n1 1 0\n0 1 0\n4 0 1 2 3\n");
   EXPECT_THAT(ReadOff(quad, o), StatusIs(absl::StatusCode::kResourceExhausted,
                                          HasSubstr("more than 1 triangles")));
 }

@@ -437,13 +437,13 @@ TEST(ReadMeshFile, RejectsEveryTruncationAndSurvivesBitFlips) {
 // in a child with a capped address space.
 TEST(ReadMeshFile, SmallHostileHeadersNeitherHangNorAllocate) {
   TempDir dir;
-  const std::string p = Write(
-      dir, "h.ply",
-      "ply\nformat binary_little_endian 1.0\nelement vertex 200000000\n"
-      "property float x\nproperty float y\nproperty float z\n"
-      "element face 1000000000\nproperty list uchar int vertex_indices\n"
-      "end_header\n" +
-          std::string(64, '\0'));
+  const std::string p =
+      Write(dir, "h.ply",
+            "ply\nformat binary_little_endian 1.0\nelement vertex 200000000\n"
+            "property float x\nproperty float y\nproperty float z\n"
+            "element face 1000000000\nproperty list uchar int vertex_indices\n"
+            "end_header\n" +
+                std::string(64, '\0'));
   GTEST_FLAG_SET(death_test_style, "threadsafe");
   EXPECT_EXIT(
       {

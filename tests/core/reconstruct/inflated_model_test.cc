@@ -10,8 +10,8 @@
 #include <random>
 
 #include "core/common/progress.h"
-#include "core/reconstruct/target_mesh.h"
 #include "core/mission/fleet_missions.h"
+#include "core/reconstruct/target_mesh.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/temp_dir.h"
 #include "tests/support/test_buildings.h"
@@ -54,10 +54,10 @@ double DistanceToMesh(const geometry::TriangleMesh& m,
                       const Eigen::Vector3d& p) {
   double best = std::numeric_limits<double>::infinity();
   for (const auto& t : m.triangles) {
-    const Eigen::Vector3d q = ClosestOnTriangle(
-        p, m.vertices[static_cast<size_t>(t[0])],
-        m.vertices[static_cast<size_t>(t[1])],
-        m.vertices[static_cast<size_t>(t[2])]);
+    const Eigen::Vector3d q =
+        ClosestOnTriangle(p, m.vertices[static_cast<size_t>(t[0])],
+                          m.vertices[static_cast<size_t>(t[1])],
+                          m.vertices[static_cast<size_t>(t[2])]);
     best = std::min(best, (q - p).norm());
   }
   return best;
@@ -108,8 +108,8 @@ TEST(InflatedModel, ABoxIsInflatedByTheClearanceToWithinACell) {
   }
   EXPECT_TRUE(im->Inside(Eigen::Vector3d(10, 10, 10)));  // the core too
   EXPECT_FALSE(im->Inside(Eigen::Vector3d(1e9, 0, 0)));
-  EXPECT_FALSE(im->Inside(Eigen::Vector3d::Constant(
-      std::numeric_limits<double>::quiet_NaN())));
+  EXPECT_FALSE(im->Inside(
+      Eigen::Vector3d::Constant(std::numeric_limits<double>::quiet_NaN())));
   // Greedy merging: a convex blob's boundary is a few hundred rectangles,
   // not the ~ 6 * 60^2 * 2 voxel faces.
   EXPECT_GT(im->triangle_count(), 12);
@@ -118,8 +118,8 @@ TEST(InflatedModel, ABoxIsInflatedByTheClearanceToWithinACell) {
             im->triangle_count());
   // Roughly the rounded box of volume 20^3 + 6 * 20^2 * 5 + 12 * 20 * pi
   // 5^2 / 4 + 4/3 pi 5^3 in voxels of 0.125 m^3 (over-inflated by < 1 cell).
-  const double exact = 8000 + 12000 + 12 * 20 * M_PI * 25 / 4 +
-                       4.0 / 3 * M_PI * 125;
+  const double exact =
+      8000 + 12000 + 12 * 20 * M_PI * 25 / 4 + 4.0 / 3 * M_PI * 125;
   EXPECT_GT(im->voxel_count() * 0.125, exact);
   EXPECT_LT(im->voxel_count() * 0.125, exact * 1.25);
 }
@@ -195,13 +195,13 @@ TEST(InflatedModel, LeavesFreeSpaceUnderAnOverhang) {
 
 TEST(InflatedModel, RefusesBadInputAndNamesACellThatFits) {
   InflatedModelParams p;
-  EXPECT_THAT(InflatedModel::Build({}, p, NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("no triangles")));
+  EXPECT_THAT(
+      InflatedModel::Build({}, p, NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("no triangles")));
   p.cell_m = 0;
-  EXPECT_THAT(InflatedModel::Build(Cube(0, 1), p, NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("cell_m")));
+  EXPECT_THAT(
+      InflatedModel::Build(Cube(0, 1), p, NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("cell_m")));
   p = {};
   p.max_voxels = 1'000'000;
   const auto tower = vantage::testing::TowerAndHall(0);
@@ -242,8 +242,7 @@ TEST(InflatedModel, FleetMissionsAroundTowerAndHallClearTheModel) {
   const auto im = Build(model, clearance, cell);
   ASSERT_NE(im, nullptr);
   std::vector<mission::FleetStop> stops;
-  const auto ring = [&](double x0, double y0, double x1, double y1,
-                        double z) {
+  const auto ring = [&](double x0, double y0, double x1, double y1, double z) {
     for (double t = 0; t < 1; t += 0.125) {
       const double w = x1 - x0, h = y1 - y0, per = 2 * (w + h);
       double s = t * per;
@@ -318,10 +317,10 @@ TEST(InflatedModelBench, DISABLED_BuildTimes) {
                         "lod2/denhaag_subset_lod2.city.json",
                         "lod2/3dbag_delft_small.city.jsonl"}) {
     const std::string name(f);
-    auto t = LoadTargetMesh(vantage::testing::SharedData(f),
-                            name.ends_with(".jsonl") ? "cityjsonseq"
-                                                     : "cityjson",
-                            {}, NeverCancelled());
+    auto t =
+        LoadTargetMesh(vantage::testing::SharedData(f),
+                       name.ends_with(".jsonl") ? "cityjsonseq" : "cityjson",
+                       {}, NeverCancelled());
     ASSERT_OK(t);
     scenes.push_back({std::string(f), std::move(t->mesh)});
   }
@@ -332,19 +331,20 @@ TEST(InflatedModelBench, DISABLED_BuildTimes) {
       p.cell_m = cell;
       const auto t0 = std::chrono::steady_clock::now();
       auto im = InflatedModel::Build(s.mesh, p, NeverCancelled());
-      const double sec = std::chrono::duration<double>(
-                             std::chrono::steady_clock::now() - t0)
-                             .count();
+      const double sec =
+          std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+              .count();
       if (!im.ok()) {
         std::printf("%-40s cell %.1f: %s\n", s.name.c_str(), cell,
                     im.status().ToString().c_str());
         continue;
       }
-      std::printf("%-40s %9zu tris  cell %.1f: %7.3f s  %11lld voxels  %8lld "
-                  "boundary triangles\n",
-                  s.name.c_str(), s.mesh.triangles.size(), cell, sec,
-                  static_cast<long long>((*im)->voxel_count()),
-                  static_cast<long long>((*im)->triangle_count()));
+      std::printf(
+          "%-40s %9zu tris  cell %.1f: %7.3f s  %11lld voxels  %8lld "
+          "boundary triangles\n",
+          s.name.c_str(), s.mesh.triangles.size(), cell, sec,
+          static_cast<long long>((*im)->voxel_count()),
+          static_cast<long long>((*im)->triangle_count()));
     }
   }
 }

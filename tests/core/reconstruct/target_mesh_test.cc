@@ -118,8 +118,8 @@ TEST(LoadTargetMesh, ReadsEveryBuildingOfTheRealLod2Models) {
     ASSERT_GT(ground, 0u);
     TargetMeshOptions with_ground;
     with_ground.include_ground = true;
-    auto without = LoadTargetMesh(SharedData(f.path), f.format, {},
-                                  NeverCancelled());
+    auto without =
+        LoadTargetMesh(SharedData(f.path), f.format, {}, NeverCancelled());
     auto with = LoadTargetMesh(SharedData(f.path), f.format, with_ground,
                                NeverCancelled());
     ASSERT_OK(without);
@@ -144,8 +144,8 @@ TEST(LoadTargetMesh, ReadsEveryBuildingOfTheRealLod2Models) {
 }
 
 TEST(LoadTargetMesh, ReadsTheDelftObjDroppingItsDegenerateTriangles) {
-  auto m = LoadTargetMesh(SharedData("ahn3-delft/testarea_lod1.obj"), "obj",
-                          {}, NeverCancelled());
+  auto m = LoadTargetMesh(SharedData("ahn3-delft/testarea_lod1.obj"), "obj", {},
+                          NeverCancelled());
   ASSERT_OK(m);
   // 28,619 triangles in the file; 3 of them have no area.
   EXPECT_EQ(m->mesh.triangles.size(), 28616u);
@@ -193,8 +193,8 @@ TEST(LoadTargetMesh, FlipsAnInwardShellWithTJunctions) {
   const geometry::TriangleMesh l = vantage::testing::CourtyardBuilding(3.0);
   const double v0 = SignedVolume6(l);
   ASSERT_GT(v0, 0);
-  auto out = LoadTargetMesh(WriteOff(dir, "l.off", l), "off", {},
-                            NeverCancelled());
+  auto out =
+      LoadTargetMesh(WriteOff(dir, "l.off", l), "off", {}, NeverCancelled());
   auto in = LoadTargetMesh(WriteOff(dir, "r.off", Reversed(l)), "off", {},
                            NeverCancelled());
   ASSERT_OK(out);
@@ -209,8 +209,8 @@ TEST(LoadTargetMesh, KeepsAnOpenSurfaceAsWrittenAndSaysSo) {
   geometry::TriangleMesh quad;
   quad.vertices = {{0, 0, 0}, {0, 1, 0}, {1, 1, 0}, {1, 0, 0}};  // faces down
   quad.triangles = {{0, 1, 2}, {0, 2, 3}};
-  auto m = LoadTargetMesh(WriteOff(dir, "q.off", quad), "off", {},
-                          NeverCancelled());
+  auto m =
+      LoadTargetMesh(WriteOff(dir, "q.off", quad), "off", {}, NeverCancelled());
   ASSERT_OK(m);
   EXPECT_EQ(m->flipped_shells, 0);
   EXPECT_LT(m->mesh.Normal(0).z(), -0.99);
@@ -242,36 +242,36 @@ TEST(LoadTargetMesh, RefusesTooManyTrianglesBadFormatsAndEmptyModels) {
   const std::string off = WriteOff(dir, "b.off", Box(1, 1, 1));
   TargetMeshOptions small;
   small.max_triangles = 11;
-  EXPECT_THAT(LoadTargetMesh(off, "off", small, NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("max_triangles")));
-  EXPECT_THAT(LoadTargetMesh(WritePly(dir, "b.ply", Box(1, 1, 1)), "ply",
-                             small, NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("max_triangles")));
+  EXPECT_THAT(
+      LoadTargetMesh(off, "off", small, NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("max_triangles")));
+  EXPECT_THAT(
+      LoadTargetMesh(WritePly(dir, "b.ply", Box(1, 1, 1)), "ply", small,
+                     NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("max_triangles")));
   small.max_triangles = 100;
   EXPECT_THAT(LoadTargetMesh(SharedData("lod2/zurich_subset_lod2.city.json"),
                              "cityjson", small, NeverCancelled()),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("5142 triangles; at most 100")));
   small.max_triangles = 1000;
-  EXPECT_THAT(LoadTargetMesh(SharedData("ahn3-delft/testarea_lod1.obj"), "obj",
-                             small, NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("max_triangles")));
+  EXPECT_THAT(
+      LoadTargetMesh(SharedData("ahn3-delft/testarea_lod1.obj"), "obj", small,
+                     NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("max_triangles")));
   EXPECT_THAT(LoadTargetMesh(off, "stl", {}, NeverCancelled()),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("'stl' is not one of")));
   geometry::TriangleMesh flat;
   flat.vertices = {{0, 0, 0}, {1, 0, 0}, {2, 0, 0}};
   flat.triangles = {{0, 1, 2}};
-  EXPECT_THAT(LoadTargetMesh(WriteOff(dir, "f.off", flat), "off", {},
-                             NeverCancelled()),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("no usable triangles (1 degenerate")));
-  EXPECT_THAT(LoadTargetMesh(dir.File("missing.off"), "off", {},
-                             NeverCancelled()),
-              StatusIs(absl::StatusCode::kNotFound, HasSubstr("cannot open")));
+  EXPECT_THAT(
+      LoadTargetMesh(WriteOff(dir, "f.off", flat), "off", {}, NeverCancelled()),
+      StatusIs(absl::StatusCode::kInvalidArgument,
+               HasSubstr("no usable triangles (1 degenerate")));
+  EXPECT_THAT(
+      LoadTargetMesh(dir.File("missing.off"), "off", {}, NeverCancelled()),
+      StatusIs(absl::StatusCode::kNotFound, HasSubstr("cannot open")));
   CancelToken cancel;
   cancel.Cancel();
   EXPECT_THAT(LoadTargetMesh(off, "off", {}, cancel),
