@@ -8,6 +8,15 @@
 // legs can be tested and detoured by routing::ObstacleAwareCost
 // (the legs of paper 002 sec. 2.3 that avoid obstacles).
 //
+// Exactly: a voxel is solid when its box comes closer than clearance_m to
+// the box of a voxel the surface passes through (a conservative
+// triangle-box test), computed as a separable squared distance transform
+// (Felzenszwalb-Huttenlocher) slice by slice. So every point closer than
+// the clearance to the model is Inside, and no solid voxel is farther than
+// the clearance plus two cell diagonals. Voxels the outside cannot reach
+// (a closed building's interior) are solid too. Memory: two bits per voxel
+// plus O(surface voxels + one slice); time O(voxels + triangle boxes).
+//
 // Frame: the model's CRS, metres. Thread safety: const methods are safe to
 // call concurrently.
 

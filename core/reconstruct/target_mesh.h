@@ -6,6 +6,16 @@
 // shell wound inward is flipped; open surfaces keep the file's winding and
 // are reported), degenerate triangles dropped and counted.
 //
+// Orientation, per connected shell (vertices with equal coordinates
+// joined; CityJSON buildings never joined with each other): a shell whose
+// every edge is shared an even number of times is closed and flipped when
+// its signed volume is negative; a shell closed only geometrically
+// (T-junctions, common in LoD2) is decided by a ray-parity vote from a few
+// of its largest triangles; a shell where no ray shows an inside is open.
+// Orientation runs before ground faces are left out, so dropping the floor
+// does not open the shells. Mesh files are one "building" with id "mesh";
+// OBJ terrain groups are kept (only CityJSON knows ground faces).
+//
 // Frame: the file's CRS, metres. Thread safety: reentrant.
 
 #include <string>
