@@ -91,8 +91,8 @@ std::vector<Scene> Scenes() {
     const std::string path = dir + file;
     const std::string format =
         std::string(file).ends_with(".jsonl") ? "cityjsonseq" : "cityjson";
-    auto t = vantage::reconstruct::LoadTargetMesh(
-        path, format, {}, vantage::NeverCancelled());
+    auto t = vantage::reconstruct::LoadTargetMesh(path, format, {},
+                                                  vantage::NeverCancelled());
     if (!t.ok()) {
       std::fprintf(stderr, "%s: %s\n", file,
                    std::string(t.status().message()).c_str());
@@ -109,6 +109,7 @@ absl::StatusOr<ReconstructResult> Run(const TargetMesh& t,
   ReconstructRequest req;
   req.target = &t;
   req.params = p;
+  req.crs = "LOCAL";  // metrics only: no WGS84 output
   return vantage::reconstruct::RunReconstruct(req, vantage::NeverCancelled(),
                                               sink);
 }
@@ -125,6 +126,11 @@ int ScenesTable(int argc, char** argv) {
   p.gsd_m = Arg(argc, argv, "--gsd", 0.01);
   p.sample_spacing_m = Arg(argc, argv, "--spacing", 0.5);
   p.routing.time_budget_s = Arg(argc, argv, "--budget", 2.0);
+  p.anchor_spacing_m = Arg(argc, argv, "--anchor", 0.0);
+  p.candidate_tilt_rad =
+      Arg(argc, argv, "--tilt", 30.0) * vantage::params::kDegToRad;
+  p.incidence_filter_share = Arg(argc, argv, "--share", 0.5);
+  const bool verbose = Arg(argc, argv, "--verbose", 0) != 0;
   fmt::print(
       "GSD {:.3f} m (d = {:.1f} m), sample spacing {:.2f} m, min_views {}, "
       "incidence <= 75 deg, parallax >= 15 deg\n\n",
@@ -137,9 +143,9 @@ int ScenesTable(int argc, char** argv) {
     vantage::NullProgressSink quiet;
     const auto t0 = std::chrono::steady_clock::now();
     auto r = Run(scene.target, p, quiet);
-    const double secs = std::chrono::duration<double>(
-                            std::chrono::steady_clock::now() - t0)
-                            .count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+            .count();
     if (!r.ok()) {
       fmt::print("| {} | {} | - | failed: {} |\n", scene.name,
                  scene.target.mesh.triangles.size(), r.status().message());
@@ -154,9 +160,8 @@ int ScenesTable(int argc, char** argv) {
       fmt::print(
           "| {} | {} | {} | {} | {} | {:.1f} | {:.0f} | {:.1f} | {:.1f} | {} "
           "| {} |\n",
-          first ? scene.name : "", first ? std::to_string(
-                                               scene.target.mesh.triangles.size())
-                                         : "",
+          first ? scene.name : "",
+          first ? std::to_string(scene.target.mesh.triangles.size()) : "",
           first ? std::to_string(r->target_samples) : "", n.name, n.images,
           100 * n.score.coverage, n.path_length_m,
           1000 * n.score.median_semi_major_m, 1000 * n.score.p95_semi_major_m,
@@ -167,6 +172,22 @@ int ScenesTable(int argc, char** argv) {
     };
     row(r->ours, true);
     for (const auto& b : r->baselines) row(b, false);
+    if (verbose) {
+      const auto& st = r->selection;
+      std::fprintf(
+          stderr,
+          "  %s: samples %zu targets %d down %d unreachable %d "
+          "candidates %d kept %lld | picked %d refined %d reached %d "
+          "precision %d redundant %d supplemented %d rej %lld %lld %lld %lld "
+          "%lld\n",
+          scene.name.c_str(), r->samples.size(), r->target_samples,
+          r->downward_samples, r->unreachable_samples, r->candidates,
+          static_cast<long long>(r->filters.kept), st.picked, st.refined,
+          st.target_reached, st.precision_added, st.redundant_removed,
+          st.supplemented, (long long)r->filters.rejected[1],
+          (long long)r->filters.rejected[2], (long long)r->filters.rejected[3],
+          (long long)r->filters.rejected[4], (long long)r->filters.rejected[5]);
+    }
     std::fflush(stdout);
   }
   return 0;
@@ -191,8 +212,9 @@ int SizesTable(int argc, char** argv) {
   p.sample_spacing_m = Arg(argc, argv, "--spacing", 0.5);
   p.routing.time_budget_s = Arg(argc, argv, "--budget", 2.0);
   p.compare_baselines = Arg(argc, argv, "--baselines", 1) != 0;
-  fmt::print("| triangles | samples | stage | seconds | RSS MiB | peak MiB |\n"
-             "|---:|---:|---|---:|---:|---:|\n");
+  fmt::print(
+      "| triangles | samples | stage | seconds | RSS MiB | peak MiB |\n"
+      "|---:|---:|---|---:|---:|---:|\n");
   for (const double want : sizes) {
     // The courtyard block's surface is about 5,700 m^2; triangles of edge
     // e number about 2 area / (e^2 / 2) ... find e by halving.

@@ -96,6 +96,7 @@ vantage_test(reconstruct_test LABELS unit
     core/io/camera_poses_test.cc
     core/reconstruct/target_mesh_test.cc
     core/reconstruct/inflated_model_test.cc
+    core/reconstruct/reconstruct_pipeline_test.cc
     support/test_buildings.cc
     support/view_oracle.cc
   LIBS vantage_reconstruct)

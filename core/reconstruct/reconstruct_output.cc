@@ -90,7 +90,8 @@ std::string ViewsJson(const ReconstructResult& r, const std::string& crs) {
 }
 
 std::string SamplesCsv(const ReconstructResult& r) {
-  std::string out = "index,x,y,z,nx,ny,nz,facet,state,counted_views,semi_major_m\n";
+  std::string out =
+      "index,x,y,z,nx,ny,nz,facet,state,counted_views,semi_major_m\n";
   const auto& counted = r.ours.score.counted_views;
   const auto& axis = r.ours.score.semi_major_m;
   out.reserve(out.size() + r.samples.size() * 96);

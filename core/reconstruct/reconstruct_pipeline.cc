@@ -134,15 +134,15 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   for (const auto& s : res.samples) {
     res.downward_samples += s.state == visibility::SampleState::kDownward;
   }
-  EndStage(progress, "samples",
-           {{"samples", res.samples.size()},
-            {"spacing_m", spacing},
-            {"downward", res.downward_samples},
-            {"area_m2", area}},
-           StrCat(res.samples.size(), " samples at ",
-                  fmt::format("{:.2f}", spacing), " m over ",
-                  fmt::format("{:.0f}", area), " m^2, ", res.downward_samples,
-                  " facing down"));
+  EndStage(
+      progress, "samples",
+      {{"samples", res.samples.size()},
+       {"spacing_m", spacing},
+       {"downward", res.downward_samples},
+       {"area_m2", area}},
+      StrCat(res.samples.size(), " samples at ", fmt::format("{:.2f}", spacing),
+             " m over ", fmt::format("{:.0f}", area), " m^2, ",
+             res.downward_samples, " facing down"));
   end_stage("samples");
   if (cancelled()) return absl::CancelledError("cancelled");
 
@@ -153,13 +153,15 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   if (cancelled()) return absl::CancelledError("cancelled");
   viewpoints::CandidateParams cp;
   cp.distance_m = d;
-  // A quarter of the footprint's short side at d: neighbouring anchors'
-  // images overlap by about 75 %, the density the counting rule needs.
+  // A ninth of the footprint's short side at d (4 m at d = 36.5 m):
+  // neighbouring anchors' images overlap by about 90 %, so every sample has
+  // candidates from several directions for the parallax rule. A quarter
+  // (9 m) left 5-35 % of the test scenes below three counted views.
   cp.anchor_spacing_m =
       p.anchor_spacing_m > 0
           ? p.anchor_spacing_m
-          : 0.25 * std::min(p.camera.FootprintAt(d).x(),
-                            p.camera.FootprintAt(d).y());
+          : std::min(p.camera.FootprintAt(d).x(), p.camera.FootprintAt(d).y()) /
+                9.0;
   cp.tilt_rad = p.candidate_tilt_rad;
   cp.hemisphere_rings = p.hemisphere_rings;
   cp.hemisphere_sectors = p.hemisphere_sectors;
@@ -212,9 +214,8 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   visibility::ViewVisibilityParams vp;
   vp.max_distance_m = d * p.gsd_tolerance;
   vp.min_distance_m = std::min(p.clearance_m, 0.5 * d);
-  ASSIGN_OR_RETURN(const auto vis,
-                   visibility::ViewVisibility::Create(*caster, res.samples,
-                                                      p.camera, vp));
+  ASSIGN_OR_RETURN(const auto vis, visibility::ViewVisibility::Create(
+                                       *caster, res.samples, p.camera, vp));
   std::vector<visibility::ViewPose> poses;
   poses.reserve(posed.size());
   for (const auto& c : posed) poses.push_back(c.pose);
@@ -286,9 +287,9 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
       cmp.curvature_threshold = p.curvature_threshold;
       cmp.max_distance_m = p.prior_max_distance_m;
       cmp.region_link_m = 2.0 * spacing;
-      ASSIGN_OR_RETURN(auto c, viewpoints::AnalyzeCompleteness(
-                                   res.samples, prior.dim_points, cmp, cancel,
-                                   progress));
+      ASSIGN_OR_RETURN(
+          auto c, viewpoints::AnalyzeCompleteness(res.samples, prior.dim_points,
+                                                  cmp, cancel, progress));
       for (size_t i = 0; i < res.samples.size(); ++i) {
         auto& s = res.samples[i];
         if (s.state == visibility::SampleState::kTarget && !c.incomplete[i]) {
@@ -313,16 +314,16 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
                      vis->SeeAll(prior_views, cancel, progress, &vstats));
     res.rays += vstats.rays;
     res.prior_views = prior_views;
-    EndStage(progress, "prior",
-             {{"dim_points", prior.dim_points.size()},
-              {"cameras", prior.cameras.size()},
-              {"complete_samples", res.complete_samples},
-              {"incomplete_regions",
-               res.completeness ? res.completeness->region_count : 0}},
-             StrCat(res.complete_samples,
-                    " samples complete in the prior flight, ",
-                    res.completeness ? res.completeness->region_count : 0,
-                    " incomplete regions"));
+    EndStage(
+        progress, "prior",
+        {{"dim_points", prior.dim_points.size()},
+         {"cameras", prior.cameras.size()},
+         {"complete_samples", res.complete_samples},
+         {"incomplete_regions",
+          res.completeness ? res.completeness->region_count : 0}},
+        StrCat(res.complete_samples, " samples complete in the prior flight, ",
+               res.completeness ? res.completeness->region_count : 0,
+               " incomplete regions"));
     end_stage("prior");
   }
   for (const auto& s : res.samples) {
@@ -358,9 +359,10 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   sp.precision_threshold_m = p.precision_threshold_gsd * p.gsd_m;
   sp.redundancy_overlap = p.redundancy_overlap;
   sp.max_views = p.max_views;
-  ASSIGN_OR_RETURN(
-      res.views, viewpoints::SelectForCompleteness(problem, sp, cancel,
-                                                   progress, &res.selection));
+  sp.sample_spacing_m = spacing;
+  ASSIGN_OR_RETURN(res.views,
+                   viewpoints::SelectForCompleteness(problem, sp, cancel,
+                                                     progress, &res.selection));
   EndStage(progress, "select",
            {{"views", res.views.size()},
             {"refined", res.selection.refined},
@@ -369,18 +371,17 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
            StrCat(res.views.size(), " views for completeness (",
                   res.selection.refined, " refined)"));
   end_stage("select");
-  ASSIGN_OR_RETURN(res.views,
-                   viewpoints::AddPrecisionViews(problem, std::move(res.views),
-                                                 sp, cancel, progress,
-                                                 &res.selection));
-  EndStage(progress, "precision",
-           {{"views", res.views.size()},
-            {"added", res.selection.precision_added}},
-           StrCat(res.selection.precision_added, " views added for precision"));
-  end_stage("precision");
-  ASSIGN_OR_RETURN(res.views, viewpoints::RemoveRedundant(
+  ASSIGN_OR_RETURN(res.views, viewpoints::AddPrecisionViews(
                                   problem, std::move(res.views), sp, cancel,
                                   progress, &res.selection));
+  EndStage(
+      progress, "precision",
+      {{"views", res.views.size()}, {"added", res.selection.precision_added}},
+      StrCat(res.selection.precision_added, " views added for precision"));
+  end_stage("precision");
+  ASSIGN_OR_RETURN(
+      res.views, viewpoints::RemoveRedundant(problem, std::move(res.views), sp,
+                                             cancel, progress, &res.selection));
   ASSIGN_OR_RETURN(res.views, viewpoints::SupplementMissed(
                                   problem, std::move(res.views), sp, cancel,
                                   progress, &res.selection));
@@ -400,13 +401,13 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
 
   // Scores: ours (with the prior cameras, as the model would be built) and
   // the conventional patterns, by the same rules (coverage_rules.h).
-  const auto score = [&](const std::vector<visibility::ViewPose>& views,
-                         const std::vector<std::vector<visibility::Observation>>&
-                             seen) {
-    return viewpoints::ScoreNetwork(res.samples, views, seen, sp.rules,
-                                    p.camera, p.sigma_px,
-                                    sp.precision_threshold_m);
-  };
+  const auto score =
+      [&](const std::vector<visibility::ViewPose>& views,
+          const std::vector<std::vector<visibility::Observation>>& seen) {
+        return viewpoints::ScoreNetwork(res.samples, views, seen, sp.rules,
+                                        p.camera, p.sigma_px,
+                                        sp.precision_threshold_m);
+      };
   {
     std::vector<visibility::ViewPose> all = prior_views;
     std::vector<std::vector<visibility::Observation>> all_seen = prior_seen;
@@ -418,10 +419,9 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
     res.ours.images = static_cast<int>(res.views.size());
     res.ours.score = score(all, all_seen);
     res.ours.description = StrCat(
-        res.views.size(), " views at ", fmt::format("{:.1f}", d),
-        " m (GSD ", fmt::format("{:.3f}", p.gsd_m), " m)",
-        prior_views.empty() ? ""
-                            : StrCat(" + ", prior_views.size(), " prior"));
+        res.views.size(), " views at ", fmt::format("{:.1f}", d), " m (GSD ",
+        fmt::format("{:.3f}", p.gsd_m), " m)",
+        prior_views.empty() ? "" : StrCat(" + ", prior_views.size(), " prior"));
   }
 
   // 9. The inflated model every leg avoids. Its voxels are conservative by
@@ -432,8 +432,7 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   ip.clearance_m =
       std::max(0.5 * p.clearance_m, p.clearance_m - p.obstacle_cell_m);
   ip.cell_m = p.obstacle_cell_m;
-  ASSIGN_OR_RETURN(const auto inflated,
-                   InflatedModel::Build(mesh, ip, cancel));
+  ASSIGN_OR_RETURN(const auto inflated, InflatedModel::Build(mesh, ip, cancel));
   res.obstacle_triangles = inflated->triangle_count();
   EndStage(progress, "obstacles",
            {{"voxels", inflated->voxel_count()},
@@ -448,8 +447,8 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   const double rim = p.clearance_m + 2.0 * p.obstacle_cell_m + 2.0;
   const auto plan_fleet =
       [&](const std::vector<visibility::ViewPose>& views,
-          const routing::RoutingParams& routing, ProgressSink& sink)
-      -> absl::StatusOr<mission::FleetMissions> {
+          const routing::RoutingParams& routing,
+          ProgressSink& sink) -> absl::StatusOr<mission::FleetMissions> {
     mission::FleetMissionRequest req;
     req.routing = routing;
     req.flight = p.flight;
@@ -512,12 +511,12 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
       // flight model's cruise speed and per-photo hover.
       if (!pattern.views.empty()) {
         const Eigen::Vector3d& first = pattern.views.front().position;
-        const std::vector<Eigen::Vector3d> homes = GroundRim(
-            model_box, rim, target.ground_z, first.x(), first.y());
-        const Eigen::Vector3d home = homes.empty() ? Eigen::Vector3d(
-                                                         first.x(), first.y(),
-                                                         target.ground_z)
-                                                   : homes.front();
+        const std::vector<Eigen::Vector3d> homes =
+            GroundRim(model_box, rim, target.ground_z, first.x(), first.y());
+        const Eigen::Vector3d home =
+            homes.empty()
+                ? Eigen::Vector3d(first.x(), first.y(), target.ground_z)
+                : homes.front();
         double len = (first - home).norm() +
                      (pattern.views.back().position - home).norm();
         for (size_t i = 1; i < pattern.views.size(); ++i) {
@@ -525,10 +524,9 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
                      .norm();
         }
         row.path_length_m = len;
-        row.flight_time_s =
-            len / p.flight.speed_m_s +
-            static_cast<double>(pattern.views.size()) *
-                (p.flight.hover_s + p.flight.capture_s);
+        row.flight_time_s = len / p.flight.speed_m_s +
+                            static_cast<double>(pattern.views.size()) *
+                                (p.flight.hover_s + p.flight.capture_s);
       }
       res.baselines.push_back(std::move(row));
       ++done;
@@ -549,11 +547,11 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   ASSIGN_OR_RETURN(res.fleet, plan_fleet(flown, p.routing, progress));
   res.ours.path_length_m = res.fleet.total_length_m;
   res.ours.flight_time_s = res.fleet.makespan_s;
-  EndStage(progress, "route", ScoreJson(res.ours),
-           StrCat(res.fleet.missions.size(), " mission(s), ",
-                  fmt::format("{:.0f}", res.fleet.total_length_m), " m, ",
-                  "makespan ", fmt::format("{:.0f}", res.fleet.makespan_s),
-                  " s"));
+  EndStage(
+      progress, "route", ScoreJson(res.ours),
+      StrCat(res.fleet.missions.size(), " mission(s), ",
+             fmt::format("{:.0f}", res.fleet.total_length_m), " m, ",
+             "makespan ", fmt::format("{:.0f}", res.fleet.makespan_s), " s"));
   end_stage("route");
   res.notes.insert(res.notes.end(), res.fleet.notes.begin(),
                    res.fleet.notes.end());

@@ -59,7 +59,12 @@ struct ReconstructParams {
   double target_coverage = 0.95;
   double max_incidence_rad = 75.0 * params::kDegToRad;
   double incidence_filter_rad = 60.0 * params::kDegToRad;
-  double incidence_filter_share = 0.2;
+  // 003 sec. 2.5 drops a view when more than 20 % of what it sees is
+  // beyond 60 deg: for one statue. Around buildings every oblique view of a
+  // wall sees the neighbouring roof at grazing angles, and 20 % drops about
+  // 70 % of the candidates: coverage 48-95 % on the test scenes instead of
+  // 96-100 % at 50 % (docs/reconstruct.md, bench/reconstruct_bench.cc).
+  double incidence_filter_share = 0.5;
   double min_parallax_rad = 15.0 * params::kDegToRad;
   double min_baseline_m = 1.0;
   double safety_altitude_m = 10.0;
@@ -70,7 +75,7 @@ struct ReconstructParams {
   // Semi-major axis bound of 002 sec. 2.2, in multiples of the GSD.
   double precision_threshold_gsd = 3.0;
   // Anchors of the normal candidates at most one per this spacing; 0: a
-  // quarter of the image footprint's short side at the GSD distance.
+  // ninth of the image footprint's short side at the GSD distance.
   double anchor_spacing_m = 0.0;
   double candidate_tilt_rad = 30.0 * params::kDegToRad;
   int hemisphere_rings = 4;
@@ -185,11 +190,12 @@ struct ReconstructParams {
               .max = 100,
               .help = "semi-major axis bound of the 95 % error ellipsoid, in "
                       "GSDs (002 sec. 2.2)"});
-    v.Double("anchor_spacing_m", anchor_spacing_m,
-             {.unit = "m",
-              .min = 0,
-              .max = 100,
-              .help = "spacing of candidate anchors (0: a quarter footprint)"});
+    v.Double(
+        "anchor_spacing_m", anchor_spacing_m,
+        {.unit = "m",
+         .min = 0,
+         .max = 100,
+         .help = "spacing of candidate anchors (0: a ninth of the footprint)"});
     v.Double("candidate_tilt_deg", candidate_tilt_rad,
              {.unit = "deg",
               .scale = kDeg,
@@ -290,7 +296,7 @@ struct ReconstructResult {
   int complete_samples = 0;  // complete in the prior flight
   std::optional<viewpoints::CompletenessResult> completeness;
   viewpoints::FilterStats filters;
-  int candidates = 0;  // generated
+  int candidates = 0;                          // generated
   std::vector<viewpoints::PlannedView> views;  // flown, in selection order
   std::vector<visibility::ViewPose> prior_views;
   viewpoints::SelectionStats selection;

@@ -26,7 +26,7 @@ namespace vantage::visibility {
 
 struct ViewPose {
   Eigen::Vector3d position = Eigen::Vector3d::Zero();  // scene CRS, metres
-  double heading_rad = 0;                   // clockwise from grid north
+  double heading_rad = 0;                  // clockwise from grid north
   double pitch_rad = -1.5707963267948966;  // 0 horizontal, -pi/2 nadir
 };
 

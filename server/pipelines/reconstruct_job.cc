@@ -4,6 +4,7 @@
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
 #include "core/geo/planning_frame.h"
+#include "core/io/camera_poses.h"
 #include "core/io/las_reader.h"
 #include "core/pcl_adapter/pcl_io.h"
 #include "core/reconstruct/reconstruct_output.h"
@@ -82,10 +83,27 @@ absl::StatusOr<JobOutput> RunReconstructJob(
                      cs.format == "las" || cs.format == "laz"
                          ? io::ReadLasFile(path)
                          : pcl_adapter::ReadPointCloudFile(path, cs.format));
-    ASSIGN_OR_RETURN(pc, CloudInCityCrs(std::move(pc), cs.crs, frame.crs,
-                                        cancel, progress));
+    ASSIGN_OR_RETURN(
+        pc, CloudInCityCrs(std::move(pc), cs.crs, frame.crs, cancel, progress));
     req.prior.emplace();
     req.prior->dim_points = std::move(pc.points);
+  }
+  const int cams = SceneOfKind(input, storage::SceneKind::kCameras);
+  if (cams >= 0) {
+    const storage::SceneRecord& cs = input.scenes[cams];
+    ASSIGN_OR_RETURN(std::vector<io::CameraPoseRecord> poses,
+                     io::ReadCameraPosesFile(input.payload_paths[cams]));
+    ASSIGN_OR_RETURN(const bool same,
+                     geo::HorizontalCrsEquivalent(cs.crs, frame.crs));
+    if (!same) {
+      ASSIGN_OR_RETURN(const auto t,
+                       geo::CrsTransformer::Horizontal(cs.crs, frame.crs));
+      for (auto& c : poses) {
+        ASSIGN_OR_RETURN(c.position, t->Transform(c.position));
+      }
+    }
+    if (!req.prior.has_value()) req.prior.emplace();
+    req.prior->cameras = std::move(poses);
   }
   req.crs = frame.crs;
   req.to_wgs84 = frame.to_wgs84.get();
@@ -103,8 +121,7 @@ absl::StatusOr<JobOutput> RunReconstructJob(
   pr->set_downward_samples(r.downward_samples);
   pr->set_unreachable_samples(r.unreachable_samples);
   pr->set_complete_samples(r.complete_samples);
-  pr->set_incomplete_regions(r.completeness ? r.completeness->region_count
-                                            : 0);
+  pr->set_incomplete_regions(r.completeness ? r.completeness->region_count : 0);
   pr->set_candidate_count(r.candidates);
   v1::ViewFilterCounts* f = pr->mutable_filters();
   f->set_considered(r.filters.considered);
@@ -147,10 +164,11 @@ absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
   for (size_t i = 1; i < s.size(); ++i) {
     const std::string& other = s[i].crs;
     const auto refuse = [&](const std::string& why) {
-      return absl::FailedPreconditionError(
-          StrCat("the prior scene ", s[i].id, "'s CRS ",
-                 geo::DescribeCrs(other), " cannot be brought into the "
-                 "target's CRS ", geo::DescribeCrs(target), ": ", why));
+      return absl::FailedPreconditionError(StrCat(
+          "the prior scene ", s[i].id, "'s CRS ", geo::DescribeCrs(other),
+          " cannot be brought into the "
+          "target's CRS ",
+          geo::DescribeCrs(target), ": ", why));
     };
     if (geo::IsLocalCrs(target) != geo::IsLocalCrs(other)) {
       return refuse("one is LOCAL");
@@ -197,6 +215,13 @@ JobKind ReconstructJobKind() {
        {"las", "laz", "ply", "pcd"},
        "the dense-matching point cloud of a prior flight (001): only its "
        "incomplete regions are planned",
+       {},
+       /*optional=*/true},
+      {"prior_cameras",
+       storage::SceneKind::kCameras,
+       {},
+       "the camera poses of the prior flight (001): they count towards "
+       "coverage and precision",
        {},
        /*optional=*/true},
   };

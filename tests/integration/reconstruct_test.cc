@@ -25,8 +25,8 @@ namespace {
 using ::testing::HasSubstr;
 using Json = nlohmann::json;
 
-const std::string kBag = std::string(VANTAGE_SHARED_DATA) +
-                         "/lod2/multi_lod_3dbag.city.json";
+const std::string kBag =
+    std::string(VANTAGE_SHARED_DATA) + "/lod2/multi_lod_3dbag.city.json";
 
 class ReconstructTest : public DaemonTest {
  protected:
@@ -84,22 +84,21 @@ double SegmentToMesh(const Eigen::Vector3d& p, const Eigen::Vector3d& q,
   for (int s = 0; s <= steps; ++s) {
     const Eigen::Vector3d x = p + (q - p) * (static_cast<double>(s) / steps);
     for (const auto& t : m.triangles) {
-      best = std::min(best, PointTriangle(x, m.vertices[t[0]],
-                                          m.vertices[t[1]], m.vertices[t[2]]));
+      best = std::min(best, PointTriangle(x, m.vertices[t[0]], m.vertices[t[1]],
+                                          m.vertices[t[2]]));
     }
   }
   return best;
 }
 
 TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
-  const std::string scene =
-      Upload("--kind city-model --crs EPSG:7415 " + kBag);
+  const std::string scene = Upload("--kind city-model --crs EPSG:7415 " + kBag);
   const double clearance = 6.0, cell = 0.5;
-  const CliRun sub = Cli(
-      srv(), "job submit --type reconstruct --scene " + scene +
-                 " --set uav_count=3 --set gsd_m=0.008 --set "
-                 "sample_spacing_m=1.0 --set clearance_m=6 --set "
-                 "obstacle_cell_m=0.5 --set time_budget_s=1");
+  const CliRun sub =
+      Cli(srv(), "job submit --type reconstruct --scene " + scene +
+                     " --set uav_count=3 --set gsd_m=0.008 --set "
+                     "sample_spacing_m=1.0 --set clearance_m=6 --set "
+                     "obstacle_cell_m=0.5 --set time_budget_s=1");
   ASSERT_EQ(sub.code, 0) << sub.all();
   const std::string job = LastLine(sub.out);
   const CliRun w = Cli(srv(), "job watch " + job);
@@ -123,8 +122,8 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
   EXPECT_GT(oblique, 0) << r.dump();
   EXPECT_LT(views, oblique) << r.dump();
 
-  auto target = reconstruct::LoadTargetMesh(kBag, "cityjson", {},
-                                            NeverCancelled());
+  auto target =
+      reconstruct::LoadTargetMesh(kBag, "cityjson", {}, NeverCancelled());
   ASSERT_TRUE(target.ok()) << target.status();
   int survey = 0;
   for (int k = 0; k < 3; ++k) {
@@ -181,8 +180,7 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
 }
 
 TEST_F(ReconstructTest, BadParamsAndScenesAreRefused) {
-  const std::string scene =
-      Upload("--kind city-model --crs EPSG:7415 " + kBag);
+  const std::string scene = Upload("--kind city-model --crs EPSG:7415 " + kBag);
   CliRun sub = Cli(srv(), "job submit --type reconstruct --scene " + scene +
                               " --set gimbal_pitch_min_deg=-10 --set "
                               "gimbal_pitch_max_deg=-20");

@@ -20,14 +20,14 @@ void AddQuad(geometry::TriangleMesh* m, const Eigen::Vector3d& a,
              const Eigen::Vector3d& b, const Eigen::Vector3d& d,
              double max_edge_m) {
   const Eigen::Vector3d u = b - a, v = d - a;
-  const int nu = max_edge_m > 0
-                     ? std::max(1, static_cast<int>(std::ceil(u.norm() /
-                                                              max_edge_m)))
-                     : 1;
-  const int nv = max_edge_m > 0
-                     ? std::max(1, static_cast<int>(std::ceil(v.norm() /
-                                                              max_edge_m)))
-                     : 1;
+  const int nu =
+      max_edge_m > 0
+          ? std::max(1, static_cast<int>(std::ceil(u.norm() / max_edge_m)))
+          : 1;
+  const int nv =
+      max_edge_m > 0
+          ? std::max(1, static_cast<int>(std::ceil(v.norm() / max_edge_m)))
+          : 1;
   const int base = static_cast<int>(m->vertices.size());
   for (int j = 0; j <= nv; ++j) {
     for (int i = 0; i <= nu; ++i) {
