@@ -181,25 +181,28 @@ absl::StatusOr<v1::SceneStats> MeshStats(const std::string& format,
   auto& counts = *stats.mutable_counts();
   counts["triangles"] = static_cast<int64_t>(mesh.triangles.size());
   counts["vertices"] = static_cast<int64_t>(mesh.vertices.size());
-  // Camera poses state no CRS (Metashape's "# CoordinateSystem" comment is
-  // not read): the declared one applies, as for vantage's waypoint CSV.
-  absl::StatusOr<v1::SceneStats> CameraStats(const std::string& path) {
-    ASSIGN_OR_RETURN(const std::vector<io::CameraPoseRecord> cams,
-                     io::ReadCameraPosesFile(path));
-    geometry::Aabb box;
-    int64_t with_intrinsics = 0;
-    for (const auto& c : cams) {
-      box.Extend(c.position);
-      with_intrinsics += c.intrinsics.has_value();
-    }
-    v1::SceneStats stats;
-    SetBbox(box, &stats);
-    stats.set_element_count(static_cast<int64_t>(cams.size()));
-    auto& counts = *stats.mutable_counts();
-    counts["cameras"] = static_cast<int64_t>(cams.size());
-    counts["with_intrinsics"] = with_intrinsics;
-    return stats;
+  return stats;
+}
+
+// Camera poses state no CRS (Metashape's "# CoordinateSystem" comment is
+// not read): the declared one applies, as for vantage's waypoint CSV.
+absl::StatusOr<v1::SceneStats> CameraStats(const std::string& path) {
+  ASSIGN_OR_RETURN(const std::vector<io::CameraPoseRecord> cams,
+                   io::ReadCameraPosesFile(path));
+  geometry::Aabb box;
+  int64_t with_intrinsics = 0;
+  for (const auto& c : cams) {
+    box.Extend(c.position);
+    with_intrinsics += c.intrinsics.has_value();
   }
+  v1::SceneStats stats;
+  SetBbox(box, &stats);
+  stats.set_element_count(static_cast<int64_t>(cams.size()));
+  auto& counts = *stats.mutable_counts();
+  counts["cameras"] = static_cast<int64_t>(cams.size());
+  counts["with_intrinsics"] = with_intrinsics;
+  return stats;
+}
 
 }  // namespace
 
