@@ -4,6 +4,10 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <optional>
+#include <span>
+#include <string>
+#include <tuple>
 #include <vector>
 
 #include "core/common/status_macros.h"
@@ -246,112 +250,229 @@ absl::Status FillEnclosed(const Grid& g, BitGrid& solid,
   return absl::OkStatus();
 }
 
-}  // namespace
+// Union-find with path halving and union by size: near-constant amortised
+// time per operation.
+class DisjointSets {
+ public:
+  explicit DisjointSets(size_t n) : parent_(n), size_(n, 1) {
+    for (size_t i = 0; i < n; ++i) parent_[i] = static_cast<uint32_t>(i);
+  }
+  uint32_t Find(uint32_t a) {
+    while (parent_[a] != a) {
+      parent_[a] = parent_[parent_[a]];
+      a = parent_[a];
+    }
+    return a;
+  }
+  void Union(uint32_t a, uint32_t b) {
+    a = Find(a);
+    b = Find(b);
+    if (a == b) return;
+    if (size_[a] < size_[b]) std::swap(a, b);
+    parent_[b] = a;
+    size_[a] += size_[b];
+  }
 
-struct InflatedModel::Impl {
+ private:
+  std::vector<uint32_t> parent_;
+  std::vector<uint32_t> size_;
+};
+
+struct Box {
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf);
+  Eigen::Vector3d hi = -Eigen::Vector3d::Constant(kInf);
+  void Add(const Eigen::Vector3d& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  void Add(const Box& b) {
+    lo = lo.cwiseMin(b.lo);
+    hi = hi.cwiseMax(b.hi);
+  }
+};
+
+// The connected pieces of the model (triangles sharing a vertex, or a
+// vertex position: CityJSON surfaces of one building often repeat
+// vertices): the unit of clustering, so that a building's many triangles,
+// whose boxes all overlap, become one box before the sweep.
+// O(V log V + T).
+struct Pieces {
+  std::vector<uint32_t> of_triangle;
+  std::vector<Box> boxes;
+};
+
+Pieces ConnectedPieces(const geometry::TriangleMesh& model) {
+  const size_t nv = model.vertices.size();
+  DisjointSets sets(nv);
+  // Equal positions by sorting (32-bit hash of the position, index) keys,
+  // then comparing the positions within a run of equal hashes: a flat sort
+  // of integers, several times faster than sorting by coordinates.
+  std::vector<uint64_t> keys(nv);
+  for (size_t i = 0; i < nv; ++i) {
+    uint64_t h = 0x9e3779b97f4a7c15u;
+    for (int k = 0; k < 3; ++k) {
+      const double c = model.vertices[i][k] + 0.0;  // -0 as +0
+      uint64_t bits;
+      std::memcpy(&bits, &c, sizeof bits);
+      h = (h ^ bits) * 0xff51afd7ed558ccdu;
+      h ^= h >> 32;
+    }
+    keys[i] = (h << 32) | static_cast<uint64_t>(i);
+  }
+  std::sort(keys.begin(), keys.end());
+  std::vector<uint32_t> run;
+  for (size_t i = 0; i < nv;) {
+    size_t j = i + 1;
+    while (j < nv && (keys[j] >> 32) == (keys[i] >> 32)) ++j;
+    run.clear();
+    for (size_t k = i; k < j; ++k)
+      run.push_back(static_cast<uint32_t>(keys[k] & 0xffffffffu));
+    // Join each with the run's first equal position; a hash collision
+    // (rare) leaves a remainder for another round.
+    while (run.size() > 1) {
+      const Eigen::Vector3d& p = model.vertices[run[0]];
+      size_t keep = 0;
+      for (size_t k = 1; k < run.size(); ++k) {
+        if (model.vertices[run[k]] == p) {
+          sets.Union(run[0], run[k]);
+        } else {
+          run[keep++] = run[k];
+        }
+      }
+      run.resize(keep);
+    }
+    i = j;
+  }
+  for (const auto& t : model.triangles) {
+    sets.Union(static_cast<uint32_t>(t[0]), static_cast<uint32_t>(t[1]));
+    sets.Union(static_cast<uint32_t>(t[0]), static_cast<uint32_t>(t[2]));
+  }
+  Pieces pieces;
+  constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> id(nv, kNone);
+  pieces.of_triangle.resize(model.triangles.size());
+  for (size_t t = 0; t < model.triangles.size(); ++t) {
+    const auto& tri = model.triangles[t];
+    uint32_t& piece = id[sets.Find(static_cast<uint32_t>(tri[0]))];
+    if (piece == kNone) {
+      piece = static_cast<uint32_t>(pieces.boxes.size());
+      pieces.boxes.emplace_back();
+    }
+    pieces.of_triangle[t] = piece;
+    for (int k = 0; k < 3; ++k)
+      pieces.boxes[piece].Add(model.vertices[static_cast<size_t>(tri[k])]);
+  }
+  return pieces;
+}
+
+// Groups the pieces whose boxes, grown by `pad` on every side, overlap or
+// touch (a gap of at most 2 pad), transitively: the connected components
+// of the overlap graph, found by a sweep over the boxes sorted by their
+// lower x with the boxes still open in x kept active. O(P log P + the
+// pairs of pieces overlapping in x), about O(P log P) for buildings
+// spread over a plane. Cluster ids in order of their first piece.
+struct Clusters {
+  std::vector<uint32_t> of_piece;
+  std::vector<Box> boxes;  // the union of their pieces' boxes
+};
+
+absl::StatusOr<Clusters> ClusterPieces(const std::vector<Box>& boxes,
+                                       double pad, const CancelToken& cancel) {
+  const size_t n = boxes.size();
+  const double reach = 2 * pad;
+  std::vector<uint32_t> order(n);
+  for (size_t i = 0; i < n; ++i) order[i] = static_cast<uint32_t>(i);
+  std::sort(order.begin(), order.end(), [&](uint32_t a, uint32_t b) {
+    return boxes[a].lo.x() < boxes[b].lo.x() ||
+           (boxes[a].lo.x() == boxes[b].lo.x() && a < b);
+  });
+  DisjointSets sets(n);
+  std::vector<uint32_t> active;
+  for (size_t k = 0; k < n; ++k) {
+    if ((k & 1023) == 0 && cancel.IsCancelled())
+      return absl::CancelledError("cancelled");
+    const Box& b = boxes[order[k]];
+    size_t keep = 0;
+    for (const uint32_t j : active) {
+      const Box& a = boxes[j];
+      // Sorted by lower x: a box that ends before this one's reach ends
+      // before every later one's too.
+      if (a.hi.x() + reach < b.lo.x()) continue;
+      active[keep++] = j;
+      if (a.lo.y() <= b.hi.y() + reach && b.lo.y() <= a.hi.y() + reach &&
+          a.lo.z() <= b.hi.z() + reach && b.lo.z() <= a.hi.z() + reach)
+        sets.Union(j, order[k]);
+    }
+    active.resize(keep);
+    active.push_back(order[k]);
+  }
+  Clusters c;
+  constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
+  std::vector<uint32_t> id(n, kNone);
+  c.of_piece.resize(n);
+  for (size_t i = 0; i < n; ++i) {
+    uint32_t& cluster = id[sets.Find(static_cast<uint32_t>(i))];
+    if (cluster == kNone) {
+      cluster = static_cast<uint32_t>(c.boxes.size());
+      c.boxes.emplace_back();
+    }
+    c.of_piece[i] = cluster;
+    c.boxes[cluster].Add(boxes[i]);
+  }
+  return c;
+}
+
+// Room for the dilation plus an empty layer on every side, so every
+// solid voxel has an empty neighbour inside its grid: the dilation's reach.
+double Pad(const InflatedModelParams& params, double cell) {
+  return params.clearance_m + 2 * cell;
+}
+
+// The voxels of one cluster's grid (box padded by Pad()), unpadded rows.
+double GridVoxels(const Box& box, double pad, double cell) {
+  const Eigen::Vector3d ext = box.hi - box.lo;
+  return static_cast<double>(Cells(ext.x(), pad, cell)) *
+         static_cast<double>(Cells(ext.y(), pad, cell)) *
+         static_cast<double>(Cells(ext.z(), pad, cell));
+}
+
+double TotalVoxels(const Clusters& c, double pad, double cell) {
+  double n = 0;
+  for (const Box& b : c.boxes) n += GridVoxels(b, pad, cell);
+  return n;
+}
+
+struct ClusterGrid {
   Grid grid;
   BitGrid solid{0};
   int64_t voxels = 0;
-  int64_t triangles = 0;
-  std::unique_ptr<visibility::RayCaster> caster;
 };
 
-InflatedModel::InflatedModel(std::unique_ptr<Impl> impl)
-    : impl_(std::move(impl)) {}
-InflatedModel::~InflatedModel() = default;
-
-const visibility::RayCaster& InflatedModel::caster() const {
-  return *impl_->caster;
-}
-int64_t InflatedModel::voxel_count() const { return impl_->voxels; }
-int64_t InflatedModel::triangle_count() const { return impl_->triangles; }
-
-bool InflatedModel::Inside(const Eigen::Vector3d& p) const {
-  const Grid& g = impl_->grid;
-  const Eigen::Vector3d u = (p - g.origin) / g.cell;
-  if (!u.allFinite()) return false;
-  const int64_t x = static_cast<int64_t>(std::floor(u.x()));
-  const int64_t y = static_cast<int64_t>(std::floor(u.y()));
-  const int64_t z = static_cast<int64_t>(std::floor(u.z()));
-  if (x < 0 || y < 0 || z < 0 || x >= g.nx || y >= g.ny || z >= g.nz)
-    return false;
-  return impl_->solid.Get(g.Index(x, y, z));
-}
-
-// The steps, with n voxels, S surface voxels and T triangles:
-//  1. conservative surface voxels: every voxel a triangle's closed box
-//     overlap test accepts (SAT), O(T + voxels of the triangles' boxes);
-//     kept as sorted column lists (O(S) memory, not a grid of distances);
-//  2. per z slice: the squared box gap (in cells) to the nearest surface
-//     voxel of each column (pass 1 along z from the column lists), then
-//     the separable box-gap transform along x and y (pass 2, 3): the
-//     exact squared distance between the voxel's box and the nearest
-//     surface voxel's box, O(n) time and O(nx ny) memory per slice;
-//  3. a voxel is solid when that gap is below the clearance: every point
-//     closer than the clearance to the surface lies in a solid voxel (the
-//     surface is inside its voxels, the point inside its own), and a solid
-//     voxel is at most clearance + 2 cell diagonals from the surface;
-//  4. the faces between solid and empty voxels, merged greedily into
-//     rectangles per plane and orientation, two triangles each.
-absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
-    const geometry::TriangleMesh& model, const InflatedModelParams& params,
-    const CancelToken& cancel) {
-  if (model.triangles.empty() || model.vertices.empty())
-    return absl::InvalidArgumentError("the model to inflate has no triangles");
-  if (!(params.cell_m > 0) || !std::isfinite(params.cell_m) ||
-      !(params.clearance_m >= 0) || !std::isfinite(params.clearance_m) ||
-      params.max_voxels <= 0) {
-    return absl::InvalidArgumentError(
-        "inflated model: cell_m must be > 0, clearance_m >= 0 and max_voxels "
-        "> 0");
-  }
-  Eigen::Vector3d lo = Eigen::Vector3d::Constant(kInf), hi = -lo;
-  for (const auto& t : model.triangles) {
-    for (int k = 0; k < 3; ++k) {
-      if (t[k] < 0 || static_cast<size_t>(t[k]) >= model.vertices.size())
-        return absl::InvalidArgumentError(
-            "inflated model: a triangle indexes past the vertices");
-      const Eigen::Vector3d& v = model.vertices[static_cast<size_t>(t[k])];
-      if (!v.allFinite())
-        return absl::InvalidArgumentError("inflated model: non-finite vertex");
-      lo = lo.cwiseMin(v);
-      hi = hi.cwiseMax(v);
-    }
-  }
-  const Eigen::Vector3d ext = hi - lo;
-  // Room for the dilation plus an empty layer on every side, so every
-  // solid voxel has an empty neighbour inside the grid.
-  const auto pad = [&](double cell) { return params.clearance_m + 2 * cell; };
-  const auto count = [&](double cell) {
-    return static_cast<double>(Cells(ext.x(), pad(cell), cell)) *
-           static_cast<double>(Cells(ext.y(), pad(cell), cell)) *
-           static_cast<double>(Cells(ext.z(), pad(cell), cell));
-  };
+// Steps 1-4 of Build (see there) for the triangles `tris` of `model`, whose
+// vertices span `box`: one grid, its boundary faces appended to `mesh`.
+absl::Status BuildClusterGrid(const geometry::TriangleMesh& model,
+                              std::span<const uint32_t> tris, const Box& box,
+                              const InflatedModelParams& params,
+                              const CancelToken& cancel, ClusterGrid& out,
+                              geometry::TriangleMesh& mesh) {
   const double cell = params.cell_m;
-  if (count(cell) > static_cast<double>(params.max_voxels)) {
-    double fit =
-        cell * std::cbrt(count(cell) / static_cast<double>(params.max_voxels));
-    while (count(fit) > static_cast<double>(params.max_voxels)) fit *= 1.01;
-    return absl::ResourceExhaustedError(
-        StrCat("the inflated model at cell ", cell, " m needs ", count(cell),
-               " voxels, more than max_voxels ", params.max_voxels,
-               "; a cell of ", std::ceil(fit * 100) / 100, " m would fit"));
-  }
-  auto impl = std::make_unique<Impl>();
-  Grid& g = impl->grid;
+  const double pad = Pad(params, cell);
+  const Eigen::Vector3d ext = box.hi - box.lo;
+  Grid& g = out.grid;
   g.cell = cell;
-  g.origin = lo - Eigen::Vector3d::Constant(pad(cell));
-  g.nx = Cells(ext.x(), pad(cell), cell);
-  g.ny = Cells(ext.y(), pad(cell), cell);
-  g.nz = Cells(ext.z(), pad(cell), cell);
+  g.origin = box.lo - Eigen::Vector3d::Constant(pad);
+  g.nx = Cells(ext.x(), pad, cell);
+  g.ny = Cells(ext.y(), pad, cell);
+  g.nz = Cells(ext.z(), pad, cell);
   g.row = (g.nx + 63) / 64 * 64;
 
   // 1. Surface voxels as keys column * nz + z, sorted: the column lists.
   constexpr double kHalf = 0.5 - 0.5e-6;
   std::vector<int64_t> keys;
-  for (size_t t = 0; t < model.triangles.size(); ++t) {
-    if ((t & 4095) == 0 && cancel.IsCancelled())
+  for (size_t i = 0; i < tris.size(); ++i) {
+    if ((i & 4095) == 0 && cancel.IsCancelled())
       return absl::CancelledError("cancelled");
+    const size_t t = static_cast<size_t>(tris[i]);
     Eigen::Vector3d v[3];
     for (int k = 0; k < 3; ++k)
       v[k] = (model.vertices[static_cast<size_t>(model.triangles[t][k])] -
@@ -405,7 +526,7 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
   // clearance of 0 still keeps the surface voxels (and their touching
   // neighbours, at gap 0) solid.
   const double r2 = std::max(r * r, 0.5);
-  impl->solid = BitGrid(g.size());
+  out.solid = BitGrid(g.size());
   std::vector<int64_t> ptr(col_start.begin(), col_start.end() - 1);
   std::vector<double> slice(static_cast<size_t>(columns));
   std::vector<double> tmp(static_cast<size_t>(std::max(g.nx, g.ny)));
@@ -478,7 +599,7 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
         const bool in = d < r2;
         d = kInf;
         if (!in) continue;
-        impl->solid.Set(g.Index(x, y, z));
+        out.solid.Set(g.Index(x, y, z));
         const int64_t at[3] = {x, y, z};
         for (int k = 0; k < 3; ++k) {
           lo_i[k] = std::min(lo_i[k], at[k]);
@@ -489,19 +610,16 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
     // (Every seed's row went through the x pass, so no seed lies outside
     // x0 .. x1: the slice is all empty again.)
   }
-  RETURN_IF_ERROR(FillEnclosed(g, impl->solid, cancel));
-  impl->voxels = impl->solid.Count();
+  RETURN_IF_ERROR(FillEnclosed(g, out.solid, cancel));
+  out.voxels = out.solid.Count();
   // (Enclosed voxels lie within the shell's bounds lo_i .. hi_i.)
-  if (impl->voxels == 0) {
-    return absl::InvalidArgumentError("the inflated model has no voxel");
-  }
+  if (out.voxels == 0) return absl::OkStatus();
 
   // 4. Boundary faces. For axis a, u = (a+1) % 3 and v = (a+2) % 3, so
   // u x v = +a; plane k of axis a lies between voxel layers k-1 and k.
-  geometry::TriangleMesh mesh;
   const auto solid = [&](int64_t x, int64_t y, int64_t zz) {
     return x >= 0 && y >= 0 && zz >= 0 && x < g.nx && y < g.ny && zz < g.nz &&
-           impl->solid.Get(g.Index(x, y, zz));
+           out.solid.Get(g.Index(x, y, zz));
   };
   // Rows (y, z) holding a solid voxel: a face needs one on either side,
   // so most of a sparse city's planes are skipped row by row.
@@ -510,7 +628,7 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
     for (int64_t y = 0; y < g.ny; ++y) {
       const int64_t base = g.Index(0, y, zz) / 64;
       for (int64_t k = 0; k < g.row / 64; ++k) {
-        if (impl->solid.Word(base + k) != 0) {
+        if (out.solid.Word(base + k) != 0) {
           row_used[static_cast<size_t>(zz * g.ny + y)] = 1;
           break;
         }
@@ -622,6 +740,233 @@ absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
       }
     }
   }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+struct InflatedModel::Impl {
+  std::vector<ClusterGrid> clusters;
+  // Inside()'s index: a uniform grid of bins over the clusters' grids in
+  // plan, each bin listing the clusters whose grid overlaps it (CSR).
+  Eigen::Vector2d bin_origin = Eigen::Vector2d::Zero();
+  Eigen::Vector2d bin_size = Eigen::Vector2d::Ones();
+  int64_t bins_x = 1, bins_y = 1;
+  std::vector<uint32_t> bin_start, bin_clusters;
+  int64_t voxels = 0;
+  int64_t triangles = 0;
+  std::unique_ptr<visibility::RayCaster> caster;
+
+  // The bin holding (x, y), clamped to the index.
+  int64_t BinX(double x) const {
+    return std::clamp<int64_t>(
+        static_cast<int64_t>(std::floor((x - bin_origin.x()) / bin_size.x())),
+        0, bins_x - 1);
+  }
+  int64_t BinY(double y) const {
+    return std::clamp<int64_t>(
+        static_cast<int64_t>(std::floor((y - bin_origin.y()) / bin_size.y())),
+        0, bins_y - 1);
+  }
+  void BuildIndex();
+};
+
+// About four bins per cluster, square in plan: a lookup tests the few
+// clusters near p, not all of them. O(clusters + bins they cover).
+void InflatedModel::Impl::BuildIndex() {
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(kInf), hi = -lo;
+  for (const ClusterGrid& c : clusters) {
+    const Grid& g = c.grid;
+    lo = lo.cwiseMin(g.origin.head<2>());
+    hi = hi.cwiseMax(
+        (g.origin.head<2>() + Eigen::Vector2d(g.nx, g.ny) * g.cell).eval());
+  }
+  const Eigen::Vector2d ext = hi - lo;
+  const double side = std::sqrt(ext.x() * ext.y() /
+                                (4.0 * static_cast<double>(clusters.size())));
+  constexpr int64_t kMaxBins = 4096;  // per axis
+  const auto bins = [&](double e) {
+    if (!(side > 0)) return int64_t{1};
+    return std::clamp<int64_t>(static_cast<int64_t>(std::ceil(e / side)), 1,
+                               kMaxBins);
+  };
+  bins_x = bins(ext.x());
+  bins_y = bins(ext.y());
+  bin_origin = lo;
+  bin_size = Eigen::Vector2d(ext.x() / static_cast<double>(bins_x),
+                             ext.y() / static_cast<double>(bins_y));
+  for (int k = 0; k < 2; ++k)
+    if (!(bin_size[k] > 0)) bin_size[k] = 1;
+  // Two passes over the clusters' bin ranges: count, then fill.
+  bin_start.assign(static_cast<size_t>(bins_x * bins_y) + 1, 0);
+  const auto each = [&](const auto& f) {
+    for (size_t c = 0; c < clusters.size(); ++c) {
+      const Grid& g = clusters[c].grid;
+      const int64_t x0 = BinX(g.origin.x());
+      const int64_t x1 =
+          BinX(g.origin.x() + static_cast<double>(g.nx) * g.cell);
+      const int64_t y0 = BinY(g.origin.y());
+      const int64_t y1 =
+          BinY(g.origin.y() + static_cast<double>(g.ny) * g.cell);
+      for (int64_t y = y0; y <= y1; ++y)
+        for (int64_t x = x0; x <= x1; ++x)
+          f(static_cast<size_t>(y * bins_x + x), static_cast<uint32_t>(c));
+    }
+  };
+  each([&](size_t bin, uint32_t) { ++bin_start[bin + 1]; });
+  for (size_t b = 1; b < bin_start.size(); ++b)
+    bin_start[b] += bin_start[b - 1];
+  bin_clusters.resize(bin_start.back());
+  std::vector<uint32_t> fill(bin_start.begin(), bin_start.end() - 1);
+  each([&](size_t bin, uint32_t c) { bin_clusters[fill[bin]++] = c; });
+}
+
+InflatedModel::InflatedModel(std::unique_ptr<Impl> impl)
+    : impl_(std::move(impl)) {}
+InflatedModel::~InflatedModel() = default;
+
+const visibility::RayCaster& InflatedModel::caster() const {
+  return *impl_->caster;
+}
+int64_t InflatedModel::voxel_count() const { return impl_->voxels; }
+int64_t InflatedModel::triangle_count() const { return impl_->triangles; }
+int InflatedModel::cluster_count() const {
+  return static_cast<int>(impl_->clusters.size());
+}
+
+bool InflatedModel::Inside(const Eigen::Vector3d& p) const {
+  if (!p.allFinite()) return false;
+  const Impl& m = *impl_;
+  const size_t bin =
+      static_cast<size_t>(m.BinY(p.y()) * m.bins_x + m.BinX(p.x()));
+  for (uint32_t k = m.bin_start[bin]; k < m.bin_start[bin + 1]; ++k) {
+    const ClusterGrid& c = m.clusters[m.bin_clusters[k]];
+    const Grid& g = c.grid;
+    const Eigen::Vector3d u = (p - g.origin) / g.cell;
+    if (!u.allFinite()) continue;
+    const int64_t x = static_cast<int64_t>(std::floor(u.x()));
+    const int64_t y = static_cast<int64_t>(std::floor(u.y()));
+    const int64_t z = static_cast<int64_t>(std::floor(u.z()));
+    if (x < 0 || y < 0 || z < 0 || x >= g.nx || y >= g.ny || z >= g.nz)
+      continue;
+    if (c.solid.Get(g.Index(x, y, z))) return true;
+  }
+  return false;
+}
+
+// Clusters: the model's connected pieces are grouped where their boxes
+// grown by the dilation's reach (clearance + 2 cells, the grid padding)
+// overlap or touch, and each group gets a grid of its own: a city's
+// buildings far apart cost the voxels around them, not the volume
+// between them. A piece's solid voxels lie inside its grown box (a solid
+// voxel's box is within the clearance of a surface voxel's, which touches
+// the piece's box), so clusters never share a solid voxel or a boundary
+// face, and every point closer than the clearance to a piece lies in its
+// cluster's grid: the guarantees below hold per cluster and so for the
+// union. (Only a cavity walled in jointly by two clusters that never
+// touch stays free; it is farther than the clearance from both.) A model
+// of one cluster gets exactly the single grid over its bounding box.
+//
+// The steps per cluster, with n voxels, S surface voxels and T triangles:
+//  1. conservative surface voxels: every voxel a triangle's closed box
+//     overlap test accepts (SAT), O(T + voxels of the triangles' boxes);
+//     kept as sorted column lists (O(S) memory, not a grid of distances);
+//  2. per z slice: the squared box gap (in cells) to the nearest surface
+//     voxel of each column (pass 1 along z from the column lists), then
+//     the separable box-gap transform along x and y (pass 2, 3): the
+//     exact squared distance between the voxel's box and the nearest
+//     surface voxel's box, O(n) time and O(nx ny) memory per slice;
+//  3. a voxel is solid when that gap is below the clearance: every point
+//     closer than the clearance to the surface lies in a solid voxel (the
+//     surface is inside its voxels, the point inside its own), and a solid
+//     voxel is at most clearance + 2 cell diagonals from the surface;
+//  4. the faces between solid and empty voxels, merged greedily into
+//     rectangles per plane and orientation, two triangles each.
+// The clusters' faces go into one mesh and one Embree scene.
+absl::StatusOr<std::unique_ptr<InflatedModel>> InflatedModel::Build(
+    const geometry::TriangleMesh& model, const InflatedModelParams& params,
+    const CancelToken& cancel) {
+  if (model.triangles.empty() || model.vertices.empty())
+    return absl::InvalidArgumentError("the model to inflate has no triangles");
+  if (!(params.cell_m > 0) || !std::isfinite(params.cell_m) ||
+      !(params.clearance_m >= 0) || !std::isfinite(params.clearance_m) ||
+      params.max_voxels <= 0) {
+    return absl::InvalidArgumentError(
+        "inflated model: cell_m must be > 0, clearance_m >= 0 and max_voxels "
+        "> 0");
+  }
+  if (model.vertices.size() >= std::numeric_limits<uint32_t>::max() ||
+      model.triangles.size() >= std::numeric_limits<uint32_t>::max())
+    return absl::InvalidArgumentError("inflated model: too many vertices");
+  for (const auto& t : model.triangles) {
+    for (int k = 0; k < 3; ++k) {
+      if (t[k] < 0 || static_cast<size_t>(t[k]) >= model.vertices.size())
+        return absl::InvalidArgumentError(
+            "inflated model: a triangle indexes past the vertices");
+      if (!model.vertices[static_cast<size_t>(t[k])].allFinite())
+        return absl::InvalidArgumentError("inflated model: non-finite vertex");
+    }
+  }
+  const Pieces pieces = ConnectedPieces(model);
+  const double cell = params.cell_m;
+  ASSIGN_OR_RETURN(const Clusters clusters,
+                   ClusterPieces(pieces.boxes, Pad(params, cell), cancel));
+  const double max = static_cast<double>(params.max_voxels);
+  const double total = TotalVoxels(clusters, Pad(params, cell), cell);
+  if (total > max) {
+    // A coarser cell also grows the pad, which may merge clusters: each
+    // candidate is clustered anew, and the named value (3 significant
+    // digits, rounded up) is the one checked.
+    std::string fits;
+    double fit = cell * std::cbrt(total / max);
+    for (int i = 0; i < 3000 && fits.empty(); ++i, fit *= 1.01) {
+      const double unit = std::pow(10.0, std::floor(std::log10(fit)) - 2);
+      const std::string s = fmt::format("{:.3g}", std::ceil(fit / unit) * unit);
+      const std::optional<double> named = ParseFiniteDouble(s);
+      if (!named || !(*named > 0)) continue;
+      ASSIGN_OR_RETURN(
+          const Clusters coarse,
+          ClusterPieces(pieces.boxes, Pad(params, *named), cancel));
+      if (TotalVoxels(coarse, Pad(params, *named), *named) <= max) fits = s;
+    }
+    return absl::ResourceExhaustedError(
+        StrCat("the inflated model at cell ", cell, " m needs ", total,
+               " voxels in ", clusters.boxes.size(),
+               " cluster(s), more than max_voxels ", params.max_voxels,
+               fits.empty() ? std::string("; no cell size fits")
+                            : StrCat("; a cell of ", fits, " m would fit")));
+  }
+
+  // The triangles of each cluster, in model order (counting sort).
+  const size_t nc = clusters.boxes.size();
+  std::vector<uint32_t> start(nc + 1, 0), tris(model.triangles.size());
+  const auto cluster_of = [&](size_t t) {
+    return clusters.of_piece[pieces.of_triangle[t]];
+  };
+  for (size_t t = 0; t < model.triangles.size(); ++t)
+    ++start[cluster_of(t) + 1];
+  for (size_t c = 0; c < nc; ++c) start[c + 1] += start[c];
+  {
+    std::vector<uint32_t> fill(start.begin(), start.end() - 1);
+    for (size_t t = 0; t < model.triangles.size(); ++t)
+      tris[fill[cluster_of(t)]++] = static_cast<uint32_t>(t);
+  }
+
+  auto impl = std::make_unique<Impl>();
+  impl->clusters.resize(nc);
+  geometry::TriangleMesh mesh;
+  for (size_t c = 0; c < nc; ++c) {
+    RETURN_IF_ERROR(BuildClusterGrid(
+        model,
+        std::span<const uint32_t>(tris.data() + start[c],
+                                  start[c + 1] - start[c]),
+        clusters.boxes[c], params, cancel, impl->clusters[c], mesh));
+    impl->voxels += impl->clusters[c].voxels;
+  }
+  if (impl->voxels == 0) {
+    return absl::InvalidArgumentError("the inflated model has no voxel");
+  }
+  impl->BuildIndex();
   impl->triangles = static_cast<int64_t>(mesh.triangles.size());
   ASSIGN_OR_RETURN(impl->caster, visibility::RayCaster::Create(mesh));
   return std::unique_ptr<InflatedModel>(new InflatedModel(std::move(impl)));

@@ -17,6 +17,13 @@
 // (a closed building's interior) are solid too. Memory: two bits per voxel
 // plus O(surface voxels + one slice); time O(voxels + triangle boxes).
 //
+// A spread-out target (a city's buildings hundreds of metres apart) gets
+// one such grid per cluster: the model's connected pieces whose boxes,
+// grown by the clearance plus two cells, overlap or touch, transitively.
+// The voxels (and max_voxels) are the sum over the clusters' grids, the
+// boundary faces of all clusters form one Embree scene, and a target of
+// one cluster gets exactly the single grid over its bounding box.
+//
 // Frame: the model's CRS, metres. Thread safety: const methods are safe to
 // call concurrently.
 
@@ -41,7 +48,8 @@ struct InflatedModelParams {
 class InflatedModel {
  public:
   // InvalidArgument for an empty mesh or bad params; ResourceExhausted
-  // naming the cell size that would fit; Cancelled.
+  // when the clusters' grids together exceed max_voxels, naming a cell size
+  // that would fit; Cancelled.
   static absl::StatusOr<std::unique_ptr<InflatedModel>> Build(
       const geometry::TriangleMesh& model, const InflatedModelParams& params,
       const CancelToken& cancel);
@@ -53,8 +61,9 @@ class InflatedModel {
   // the clearance): a waypoint there cannot be flown to.
   bool Inside(const Eigen::Vector3d& p) const;
 
-  int64_t voxel_count() const;     // occupied after dilation
+  int64_t voxel_count() const;     // occupied after dilation, all clusters
   int64_t triangle_count() const;  // of the boundary mesh
+  int cluster_count() const;       // grids, >= 1
 
   ~InflatedModel();
 

@@ -300,6 +300,182 @@ TEST(InflatedModel, FleetMissionsAroundTowerAndHallClearTheModel) {
   EXPECT_EQ(survey, stops.size());
 }
 
+geometry::TriangleMesh Translated(geometry::TriangleMesh m,
+                                  const Eigen::Vector3d& by) {
+  for (auto& v : m.vertices) v += by;
+  return m;
+}
+
+geometry::TriangleMesh Joined(const geometry::TriangleMesh& a,
+                              const geometry::TriangleMesh& b) {
+  geometry::TriangleMesh m = a;
+  const int n = static_cast<int>(a.vertices.size());
+  m.vertices.insert(m.vertices.end(), b.vertices.begin(), b.vertices.end());
+  for (const auto& t : b.triangles)
+    m.triangles.push_back(t + Eigen::Vector3i::Constant(n));
+  return m;
+}
+
+// The voxels of one grid over a box of side `side` (InflatedModel's
+// padding: clearance + 2 cells each side, one more cell per axis).
+double OneGrid(double side, double clearance, double cell) {
+  const double n = std::ceil((side + 2 * (clearance + 2 * cell)) / cell) + 1;
+  return n * n * n;
+}
+
+TEST(InflatedModel, BuildingsFarApartGetAGridEach) {
+  const auto one = Cube(0, 20);
+  const auto two = Joined(one, Translated(one, {500, 0, 0}));
+  const auto single = Build(one, 5, 0.5);
+  ASSERT_NE(single, nullptr);
+  // Two 20 m grids fit; one grid spanning both (1065 x 65 x 65) would not.
+  InflatedModelParams p;
+  p.max_voxels = 3 * static_cast<int64_t>(OneGrid(20, 5, 0.5));
+  ASSERT_GT(1065.0 * 65 * 65, static_cast<double>(p.max_voxels));
+  auto built = InflatedModel::Build(two, p, NeverCancelled());
+  ASSERT_OK(built);
+  const auto& im = *built;
+  EXPECT_EQ(single->cluster_count(), 1);
+  EXPECT_EQ(im->cluster_count(), 2);
+  // The same box in a translated grid: the same voxels up to rounding.
+  EXPECT_NEAR(static_cast<double>(im->voxel_count()),
+              2.0 * static_cast<double>(single->voxel_count()),
+              0.01 * static_cast<double>(single->voxel_count()));
+  EXPECT_NEAR(static_cast<double>(im->triangle_count()),
+              2.0 * static_cast<double>(single->triangle_count()),
+              0.1 * static_cast<double>(single->triangle_count()));
+  EXPECT_EQ(static_cast<int64_t>(im->caster().triangle_count()),
+            im->triangle_count());
+  for (const double x0 : {0.0, 500.0}) {
+    EXPECT_TRUE(im->Inside({x0 + 24, 10, 10})) << x0;  // 4 m off a wall
+    EXPECT_TRUE(im->Inside({x0 - 4, 10, 10})) << x0;
+    EXPECT_TRUE(im->Inside({x0 + 10, 10, 10})) << x0;   // the core
+    EXPECT_TRUE(im->Inside({x0 + 10, 10, 24})) << x0;   // over the roof
+    EXPECT_FALSE(im->Inside({x0 + 26, 10, 10})) << x0;  // 6 m off
+    EXPECT_FALSE(im->Inside({x0 + 10, 10, 26})) << x0;
+  }
+  EXPECT_FALSE(im->Inside({250, 10, 10}));
+  // Free air between them; blocked at either end, so both clusters'
+  // faces are in the one scene.
+  EXPECT_TRUE(im->caster().Clear({30, 10, 10}, {470, 10, 10}));
+  EXPECT_FALSE(im->caster().Clear({30, 10, 10}, {497, 10, 10}));
+  EXPECT_FALSE(im->caster().Clear({10, 10, 30}, {10, 10, 22}));
+  EXPECT_FALSE(im->caster().Clear({-30, 10, 10}, {550, 10, 10}));
+  EXPECT_TRUE(im->caster().Clear({-30, 10, 30}, {550, 10, 30}));
+}
+
+TEST(InflatedModel, BuildingsCloserThanTheReachShareAGrid) {
+  const auto one = Cube(0, 20);
+  // 3 m apart, clearance 5: the dilations overlap, the gap is solid.
+  const auto near = Build(Joined(one, Translated(one, {23, 0, 0})), 5, 0.5);
+  ASSERT_NE(near, nullptr);
+  EXPECT_EQ(near->cluster_count(), 1);
+  EXPECT_TRUE(near->Inside({21.5, 10, 10}));
+  EXPECT_FALSE(near->caster().Clear({21.5, -30, 10}, {21.5, 50, 10}));
+  // A chain of three, each 3 m from the next: one cluster, transitively,
+  // even though the outer two are 26 m apart.
+  const auto chain = Build(Joined(Joined(one, Translated(one, {23, 0, 0})),
+                                  Translated(one, {46, 0, 0})),
+                           5, 0.5);
+  ASSERT_NE(chain, nullptr);
+  EXPECT_EQ(chain->cluster_count(), 1);
+  // 30 m apart: boxes grown by 5 + 2 * 0.5 are 18 m apart, two clusters,
+  // and the middle of the gap (15 m from both) is free.
+  const auto apart = Build(Joined(one, Translated(one, {50, 0, 0})), 5, 0.5);
+  ASSERT_NE(apart, nullptr);
+  EXPECT_EQ(apart->cluster_count(), 2);
+  EXPECT_FALSE(apart->Inside({35, 10, 10}));
+  EXPECT_TRUE(apart->Inside({46, 10, 10}));
+  EXPECT_TRUE(apart->caster().Clear({35, -30, 10}, {35, 50, 10}));
+  // Offset in y and z as well: the boxes must overlap on every axis.
+  const auto diag = Build(Joined(one, Translated(one, {23, 100, 0})), 5, 0.5);
+  ASSERT_NE(diag, nullptr);
+  EXPECT_EQ(diag->cluster_count(), 2);
+}
+
+TEST(InflatedModel, MaxVoxelsBoundsTheSumOverClusters) {
+  const auto one = Cube(0, 20);
+  const auto two = Joined(one, Translated(one, {500, 0, 0}));
+  InflatedModelParams p;
+  p.max_voxels = static_cast<int64_t>(1.5 * OneGrid(20, 5, 0.5));
+  ASSERT_OK(InflatedModel::Build(one, p, NeverCancelled()));
+  const auto big = InflatedModel::Build(two, p, NeverCancelled());
+  ASSERT_THAT(big, StatusIs(absl::StatusCode::kResourceExhausted,
+                            HasSubstr("2 cluster(s)")));
+  const std::string msg(big.status().message());
+  const size_t at = msg.find("a cell of ");
+  ASSERT_NE(at, std::string::npos) << msg;
+  p.cell_m = std::stod(msg.substr(at + 10));
+  EXPECT_GT(p.cell_m, 0.5);
+  EXPECT_OK(InflatedModel::Build(two, p, NeverCancelled()));
+  // No grid is this small (every axis has at least 5 cells).
+  p = {};
+  p.max_voxels = 10;
+  EXPECT_THAT(InflatedModel::Build(one, p, NeverCancelled()),
+              StatusIs(absl::StatusCode::kResourceExhausted,
+                       HasSubstr("no cell size fits")));
+}
+
+// The Zurich LoD2 subset spans kilometres with its buildings far apart:
+// one grid would need 1.7e11 voxels at 0.5 m.
+TEST(InflatedModel, ZurichBuildsAtHalfAMetre) {
+  auto t = LoadTargetMesh(
+      vantage::testing::SharedData("lod2/zurich_subset_lod2.city.json"),
+      "cityjson", {}, NeverCancelled());
+  ASSERT_OK(t);
+  const geometry::TriangleMesh& m = t->mesh;
+  const double clearance = 5, cell = 0.5;
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto im = Build(m, clearance, cell);
+  const double sec =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0)
+          .count();
+  ASSERT_NE(im, nullptr);
+  std::printf(
+      "zurich: %zu triangles, cell %.1f: %.3f s, %lld voxels, %lld "
+      "boundary triangles, %d clusters\n",
+      m.triangles.size(), cell, sec, static_cast<long long>(im->voxel_count()),
+      static_cast<long long>(im->triangle_count()), im->cluster_count());
+  EXPECT_GT(im->cluster_count(), 1);
+  EXPECT_LT(im->voxel_count(), 400'000'000);
+  // Walls (large, near-vertical triangles): 1 m out is Inside; 20 m out,
+  // where nothing of the model is within reach, is not.
+  int walls = 0;
+  for (size_t i = 0; i < m.triangles.size() && walls < 40; ++i) {
+    const Eigen::Vector3d n = m.Normal(i);
+    if (std::abs(n.z()) > 0.1 || m.Area(i) < 4) continue;
+    const auto& f = m.triangles[i];
+    const Eigen::Vector3d c = (m.vertices[static_cast<size_t>(f[0])] +
+                               m.vertices[static_cast<size_t>(f[1])] +
+                               m.vertices[static_cast<size_t>(f[2])]) /
+                              3;
+    const Eigen::Vector3d far = c + 20 * n;
+    if (DistanceToMesh(m, far) < clearance + 2 * std::sqrt(3.0) * cell)
+      continue;
+    ++walls;
+    EXPECT_TRUE(im->Inside(c + 1 * n)) << (c + n).transpose();
+    EXPECT_TRUE(im->Inside(c - 1 * n)) << (c - n).transpose();
+    EXPECT_FALSE(im->Inside(far)) << far.transpose();
+    EXPECT_FALSE(im->caster().Clear(far, c));
+  }
+  EXPECT_GE(walls, 20);
+  // Sound everywhere: random points near random triangles, every one
+  // closer than the clearance is Inside, whichever cluster it falls in.
+  std::mt19937 rng(9);
+  std::uniform_int_distribution<size_t> tri(0, m.triangles.size() - 1);
+  std::uniform_real_distribution<double> off(-9, 9);
+  int near = 0;
+  for (int i = 0; i < 1500; ++i) {
+    const Eigen::Vector3d p =
+        m.vertices[static_cast<size_t>(m.triangles[tri(rng)][0])] +
+        Eigen::Vector3d(off(rng), off(rng), off(rng));
+    if (DistanceToMesh(m, p) >= clearance) continue;
+    ++near;
+    EXPECT_TRUE(im->Inside(p)) << p.transpose();
+  }
+  EXPECT_GT(near, 300);
+}
+
 // Build time, voxels and boundary triangles at cells of 0.5 and 1.0 m
 // (clearance 5 m) for the report; not part of the suite:
 //   reconstruct_test --gtest_also_run_disabled_tests
@@ -341,10 +517,11 @@ TEST(InflatedModelBench, DISABLED_BuildTimes) {
       }
       std::printf(
           "%-40s %9zu tris  cell %.1f: %7.3f s  %11lld voxels  %8lld "
-          "boundary triangles\n",
+          "boundary triangles  %5d clusters\n",
           s.name.c_str(), s.mesh.triangles.size(), cell, sec,
           static_cast<long long>((*im)->voxel_count()),
-          static_cast<long long>((*im)->triangle_count()));
+          static_cast<long long>((*im)->triangle_count()),
+          (*im)->cluster_count());
     }
   }
 }
