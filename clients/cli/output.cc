@@ -30,6 +30,17 @@ nlohmann::json ToJsonValue(const google::protobuf::Message& message) {
   return nlohmann::json::parse(ToJson(message));
 }
 
+void PrintJsonAllFields(const google::protobuf::Message& message) {
+  google::protobuf::util::JsonPrintOptions options;
+  options.add_whitespace = true;
+  options.preserve_proto_field_names = true;
+  options.always_print_primitive_fields = true;
+  std::string out;
+  (void)google::protobuf::util::MessageToJsonString(message, &out, options);
+  while (!out.empty() && out.back() == '\n') out.pop_back();
+  fmt::print("{}\n", out);
+}
+
 void PrintJson(const google::protobuf::Message& message) {
   fmt::print("{}\n", ToJson(message));
 }

@@ -19,6 +19,9 @@ std::string ToJsonLine(const google::protobuf::Message& message);
 
 // Prints ToJson(message) and a newline on stdout.
 void PrintJson(const google::protobuf::Message& message);
+// PrintJson with every scalar field, zeros included (a mission's waypoints
+// carry heading_deg 0 = north and gimbal_pitch_deg 0 = horizontal).
+void PrintJsonAllFields(const google::protobuf::Message& message);
 void PrintJson(const nlohmann::json& value);
 
 // "1.5 MiB"; bytes below 1 KiB as "512 B".

@@ -117,7 +117,7 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
   EXPECT_GE(Num(r["ours"], "coverage"), 0.95) << r.dump();
   int oblique = 0;
   for (const auto& b : r["baselines"]) {
-    if (b["name"] == "oblique_five") oblique = b["images"].get<int>();
+    if (b["name"] == "oblique_five_direction") oblique = b["images"].get<int>();
   }
   EXPECT_GT(oblique, 0) << r.dump();
   EXPECT_LT(views, oblique) << r.dump();
@@ -135,7 +135,7 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
     ASSERT_GE(wps.size(), 2u);
     for (size_t i = 0; i < wps.size(); ++i) {
       const Json& wp = wps[i];
-      if (wp.value("role", "") == "survey") {
+      if (wp.value("role", "") == "WAYPOINT_ROLE_SURVEY") {
         ++survey;
         ASSERT_TRUE(wp.contains("heading_deg")) << wp.dump();
         ASSERT_TRUE(wp.contains("gimbal_pitch_deg")) << wp.dump();
@@ -143,12 +143,13 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
         EXPECT_LE(wp["gimbal_pitch_deg"].get<double>(), 1e-9);
       }
       if (i == 0) continue;
-      const Eigen::Vector3d a(Num(wps[i - 1], "x"), Num(wps[i - 1], "y"),
-                              Num(wps[i - 1], "z"));
-      const Eigen::Vector3d b(Num(wp, "x"), Num(wp, "y"), Num(wp, "z"));
+      const Json& pa = wps[i - 1]["position"];
+      const Json& pb = wp["position"];
+      const Eigen::Vector3d a(Num(pa, "x"), Num(pa, "y"), Num(pa, "z"));
+      const Eigen::Vector3d b(Num(pb, "x"), Num(pb, "y"), Num(pb, "z"));
       // Legs avoid the model inflated by the clearance less one voxel
       // (docs/reconstruct.md); the takeoff leg starts on the ground.
-      if (wps[i - 1].value("role", "") == "takeoff") continue;
+      if (wps[i - 1].value("role", "") == "WAYPOINT_ROLE_TAKEOFF") continue;
       EXPECT_GE(SegmentToMesh(a, b, target->mesh), clearance - 2 * cell)
           << "uav" << k << " leg " << i;
     }

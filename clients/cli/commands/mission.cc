@@ -74,8 +74,16 @@ int MissionGet(Context& ctx, const std::string& job, int uav) {
   v1::GetMissionRequest req;
   req.set_job_id(job);
   req.set_uav_index(uav);
-  return RunUnary(ctx, *stub, &v1::MissionService::Stub::GetMission, req,
-                  PrintMission);
+  v1::Mission mission;
+  const grpc::Status status = CallUnary(
+      ctx, *stub, &v1::MissionService::Stub::GetMission, req, &mission);
+  if (!status.ok()) return ctx.Fail(status);
+  if (ctx.json()) {
+    PrintJsonAllFields(mission);
+  } else {
+    PrintMission(mission);
+  }
+  return kExitOk;
 }
 
 struct ExportOptions {

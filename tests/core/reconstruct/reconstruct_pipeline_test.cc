@@ -36,9 +36,9 @@ TargetMesh Generated(geometry::TriangleMesh m) {
   return t;
 }
 
-absl::StatusOr<ReconstructResult> Run(const TargetMesh& t,
-                                      const ReconstructParams& p,
-                                      std::optional<PriorFlight> prior = {}) {
+absl::StatusOr<ReconstructResult> RunOn(const TargetMesh& t,
+                                        const ReconstructParams& p,
+                                        std::optional<PriorFlight> prior = {}) {
   ReconstructRequest req;
   req.target = &t;
   req.params = p;
@@ -83,7 +83,7 @@ TEST_P(ReconstructSceneTest, CoversWithFewerImagesThanObliqueAndObeysAll) {
   absl::StatusOr<TargetMesh> target = GetParam().load();
   ASSERT_TRUE(target.ok()) << target.status();
   const ReconstructParams p = TestParams();
-  absl::StatusOr<ReconstructResult> r = Run(*target, p);
+  absl::StatusOr<ReconstructResult> r = RunOn(*target, p);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_FALSE(r->views.empty());
   EXPECT_GE(r->ours.score.coverage, 0.95);
@@ -152,7 +152,7 @@ INSTANTIATE_TEST_SUITE_P(Scenes, ReconstructSceneTest,
 
 TEST(ReconstructTest, MarksDownwardAndUnreachableSamples) {
   const TargetMesh t = Generated(testing::OverhangBuilding());
-  absl::StatusOr<ReconstructResult> r = Run(t, TestParams());
+  absl::StatusOr<ReconstructResult> r = RunOn(t, TestParams());
   ASSERT_TRUE(r.ok()) << r.status();
   // The cantilever's underside faces down; the lower storey's roof lies
   // inside the upper block: no view can see it.
@@ -179,7 +179,7 @@ TEST(ReconstructTest, ViewsCarryGimbalAndHeadingIntoTheMissions) {
   const TargetMesh t = Generated(testing::LShapedBuilding());
   ReconstructParams p = TestParams();
   p.routing.uav_count = 2;
-  absl::StatusOr<ReconstructResult> r = Run(t, p);
+  absl::StatusOr<ReconstructResult> r = RunOn(t, p);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_EQ(r->fleet.missions.size(), 2u);
   bool oblique = false;
@@ -227,7 +227,7 @@ TEST(ReconstructTest, PriorFlightPlansOnlyItsIncompleteRegion) {
     }
   }
   const ReconstructParams p = TestParams();
-  absl::StatusOr<ReconstructResult> r = Run(t, p, prior);
+  absl::StatusOr<ReconstructResult> r = RunOn(t, p, prior);
   ASSERT_TRUE(r.ok()) << r.status();
   ASSERT_TRUE(r->completeness.has_value());
   EXPECT_GT(r->complete_samples, 0);
@@ -239,19 +239,24 @@ TEST(ReconstructTest, PriorFlightPlansOnlyItsIncompleteRegion) {
     south += s.normal.y() < -0.9;
   }
   EXPECT_GT(south, 0);
-  // Every view looks at the south side.
+  // Every view is there for the missing region: it sees target samples
+  // (on the south wall or along its top edge).
   for (const auto& v : r->views) {
-    EXPECT_LT(v.pose.position.y(), 5.0) << v.pose.position.transpose();
+    int on_target = 0;
+    for (const auto& o : v.seen) {
+      on_target += r->samples[o.sample].state == SampleState::kTarget;
+    }
+    EXPECT_GT(on_target, 0) << v.pose.position.transpose();
   }
   // Fewer views than without the prior flight.
-  absl::StatusOr<ReconstructResult> full = Run(t, p);
+  absl::StatusOr<ReconstructResult> full = RunOn(t, p);
   ASSERT_TRUE(full.ok());
   EXPECT_LT(r->views.size(), full->views.size());
 }
 
 TEST(ReconstructTest, RefusesBadInputAndHonoursCancel) {
   TargetMesh empty;
-  EXPECT_EQ(Run(empty, TestParams()).status().code(),
+  EXPECT_EQ(RunOn(empty, TestParams()).status().code(),
             absl::StatusCode::kInvalidArgument);
   ReconstructRequest none;
   NullProgressSink progress;
@@ -261,13 +266,13 @@ TEST(ReconstructTest, RefusesBadInputAndHonoursCancel) {
   ReconstructParams bad = TestParams();
   bad.gimbal_pitch_min_rad = 0.1;
   bad.gimbal_pitch_max_rad = -0.1;
-  const absl::Status s = Run(t, bad).status();
+  const absl::Status s = RunOn(t, bad).status();
   EXPECT_EQ(s.code(), absl::StatusCode::kInvalidArgument);
   EXPECT_THAT(std::string(s.message()), HasSubstr("gimbal_pitch_min_deg"));
   // Nothing can be flown when every pose is below the safety altitude.
   ReconstructParams high = TestParams();
   high.safety_altitude_m = 500;
-  EXPECT_EQ(Run(t, high).status().code(),
+  EXPECT_EQ(RunOn(t, high).status().code(),
             absl::StatusCode::kFailedPrecondition);
   CancelToken cancel;
   cancel.Cancel();
