@@ -301,13 +301,13 @@ struct Pieces {
   std::vector<Box> boxes;
 };
 
-Pieces ConnectedPieces(const geometry::TriangleMesh& model) {
+// Joins the vertices of equal position: (32-bit hash of the position,
+// index) keys radix-sorted by the hash, then the positions compared within
+// each run of equal hashes. O(V).
+void WeldEqualPositions(const geometry::TriangleMesh& model,
+                        DisjointSets& sets) {
   const size_t nv = model.vertices.size();
-  DisjointSets sets(nv);
-  // Equal positions by sorting (32-bit hash of the position, index) keys,
-  // then comparing the positions within a run of equal hashes: a flat sort
-  // of integers, several times faster than sorting by coordinates.
-  std::vector<uint64_t> keys(nv);
+  std::vector<uint64_t> keys(nv), other(nv);
   for (size_t i = 0; i < nv; ++i) {
     uint64_t h = 0x9e3779b97f4a7c15u;
     for (int k = 0; k < 3; ++k) {
@@ -319,11 +319,22 @@ Pieces ConnectedPieces(const geometry::TriangleMesh& model) {
     }
     keys[i] = (h << 32) | static_cast<uint64_t>(i);
   }
-  std::sort(keys.begin(), keys.end());
+  // LSD radix sort on the hash's 4 bytes, stable.
+  for (int shift = 32; shift < 64; shift += 8) {
+    size_t count[257] = {};
+    for (const uint64_t k : keys) ++count[((k >> shift) & 255) + 1];
+    for (int d = 0; d < 256; ++d) count[d + 1] += count[d];
+    for (const uint64_t k : keys) other[count[(k >> shift) & 255]++] = k;
+    keys.swap(other);
+  }
   std::vector<uint32_t> run;
   for (size_t i = 0; i < nv;) {
     size_t j = i + 1;
     while (j < nv && (keys[j] >> 32) == (keys[i] >> 32)) ++j;
+    if (j - i == 1) {
+      i = j;
+      continue;
+    }
     run.clear();
     for (size_t k = i; k < j; ++k)
       run.push_back(static_cast<uint32_t>(keys[k] & 0xffffffffu));
@@ -343,9 +354,27 @@ Pieces ConnectedPieces(const geometry::TriangleMesh& model) {
     }
     i = j;
   }
+}
+
+Pieces ConnectedPieces(const geometry::TriangleMesh& model) {
+  const size_t nv = model.vertices.size();
+  DisjointSets sets(nv);
   for (const auto& t : model.triangles) {
     sets.Union(static_cast<uint32_t>(t[0]), static_cast<uint32_t>(t[1]));
     sets.Union(static_cast<uint32_t>(t[0]), static_cast<uint32_t>(t[2]));
+  }
+  // An indexed mesh (CityJSON, OBJ, PLY) is joined by its indices; a
+  // triangle soup (fewer than 8 triangles per piece) by positions too, so
+  // that the sweep sees buildings, not triangles.
+  {
+    std::vector<uint8_t> root(nv, 0);
+    size_t n = 0;
+    for (const auto& t : model.triangles) {
+      uint8_t& r = root[sets.Find(static_cast<uint32_t>(t[0]))];
+      n += r == 0;
+      r = 1;
+    }
+    if (n * 8 > model.triangles.size()) WeldEqualPositions(model, sets);
   }
   Pieces pieces;
   constexpr uint32_t kNone = std::numeric_limits<uint32_t>::max();
