@@ -291,11 +291,10 @@ struct Box {
   }
 };
 
-// The connected pieces of the model (triangles sharing a vertex, or a
-// vertex position: CityJSON surfaces of one building often repeat
-// vertices): the unit of clustering, so that a building's many triangles,
-// whose boxes all overlap, become one box before the sweep.
-// O(V log V + T).
+// The connected pieces of the model (triangles sharing a vertex index; in
+// a triangle soup also a vertex position): the unit of clustering, so that
+// a building's many triangles, whose boxes all overlap, become one box
+// before the sweep. O(V + T) (union-find, radix sort).
 struct Pieces {
   std::vector<uint32_t> of_triangle;
   std::vector<Box> boxes;
