@@ -447,15 +447,19 @@ TEST_F(HostileTest, LabelsDeleteDescribeAndServerInfo) {
       client_->jobs()
           .DescribeJobTypes(&dctx, v1::DescribeJobTypesRequest(), &types)
           .ok());
-  ASSERT_EQ(types.job_types_size(), 2);
+  ASSERT_EQ(types.job_types_size(), 3);
   EXPECT_EQ(types.job_types(0).name(), "route");
   EXPECT_EQ(types.job_types(1).name(), "repair");
+  EXPECT_EQ(types.job_types(2).name(), "reconstruct");
   EXPECT_GT(types.job_types(1).params_size(), 20);
+  // The reconstruct roles: the target, then the optional prior flight.
+  ASSERT_EQ(types.job_types(2).scene_roles_size(), 3);
+  EXPECT_EQ(types.job_types(2).scene_roles(0).name(), "target");
   v1::ServerInfo info;
   ASSERT_TRUE(client_->ServerInfo(&info).ok());
   EXPECT_FALSE(info.version().empty());
   EXPECT_EQ(info.api_version(), "vantage.v1");
-  EXPECT_EQ(info.job_types_size(), 2);
+  EXPECT_EQ(info.job_types_size(), 3);
   EXPECT_EQ(info.limits().max_upload_bytes(), int64_t{1024} << 20);
   EXPECT_EQ(info.limits().max_attempts(), 3);
 }
