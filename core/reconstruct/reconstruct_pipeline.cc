@@ -490,9 +490,19 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
     for (const auto kind : kinds) {
       progress.Report("baselines", done / 3.0,
                       StrCat("planning ", viewpoints::PatternKindName(kind)));
-      ASSIGN_OR_RETURN(const viewpoints::Pattern pattern,
-                       viewpoints::ConventionalPattern(
-                           kind, mesh, *caster, target.ground_z, p.camera, pp));
+      absl::StatusOr<viewpoints::Pattern> planned =
+          viewpoints::ConventionalPattern(kind, mesh, *caster, target.ground_z,
+                                          p.camera, pp);
+      if (!planned.ok()) {
+        // A comparison must not fail the job: a district's bounding-box
+        // grid can exceed the pattern's image cap.
+        res.notes.push_back(
+            StrCat("the ", viewpoints::PatternKindName(kind),
+                   " baseline was not planned: ", planned.status().message()));
+        ++done;
+        continue;
+      }
+      const viewpoints::Pattern& pattern = *planned;
       NullProgressSink quiet;
       ASSIGN_OR_RETURN(const auto seen,
                        vis->SeeAll(pattern.views, cancel, quiet, &vstats));

@@ -254,6 +254,29 @@ TEST(ReconstructTest, PriorFlightPlansOnlyItsIncompleteRegion) {
   EXPECT_LT(r->views.size(), full->views.size());
 }
 
+// Two buildings 10 km apart: the bounding-box oblique grid would need
+// millions of images. The comparison is dropped with a note; the job
+// still plans both buildings.
+TEST(ReconstructTest, AnOversizedBaselineIsANoteNotAFailure) {
+  geometry::TriangleMesh m = testing::LShapedBuilding();
+  const size_t base = m.vertices.size();
+  const geometry::TriangleMesh far = testing::LShapedBuilding();
+  for (const auto& v : far.vertices)
+    m.vertices.push_back(v + Eigen::Vector3d(10000, 10000, 0));
+  for (const auto& t : far.triangles)
+    m.triangles.push_back(t +
+                          Eigen::Vector3i::Constant(static_cast<int>(base)));
+  const TargetMesh t = Generated(std::move(m));
+  absl::StatusOr<ReconstructResult> r = RunOn(t, TestParams());
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_GE(r->ours.score.coverage, 0.95);
+  bool noted = false;
+  for (const auto& n : r->notes)
+    noted |= n.find("not planned") != std::string::npos;
+  EXPECT_TRUE(noted);
+  EXPECT_LT(r->baselines.size(), 3u);
+}
+
 TEST(ReconstructTest, RefusesBadInputAndHonoursCancel) {
   TargetMesh empty;
   EXPECT_EQ(RunOn(empty, TestParams()).status().code(),
