@@ -563,8 +563,7 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
              fmt::format("{:.0f}", res.fleet.total_length_m), " m, ",
              "makespan ", fmt::format("{:.0f}", res.fleet.makespan_s), " s"));
   end_stage("route");
-  res.notes.insert(res.notes.end(), res.fleet.notes.begin(),
-                   res.fleet.notes.end());
+  // The fleet's own notes (homes, parts) stay in the fleet summary.
   return res;
 }
 

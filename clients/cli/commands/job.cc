@@ -176,10 +176,10 @@ void PrintJobDetail(const v1::Job& j) {
         r.filters().kept(), r.candidate_count(), r.refined(),
         r.precision_added(), r.redundant_removed(), r.supplemented(),
         r.view_distance_m());
-    fmt::print("  {:<14} {:>7} {:>9} {:>10} {:>12} {:>12}\n", "network",
+    fmt::print("  {:<22} {:>7} {:>9} {:>10} {:>12} {:>12}\n", "network",
                "images", "coverage", "path m", "median m95", "p95 m95");
     const auto row = [](const v1::NetworkScore& n) {
-      fmt::print("  {:<14} {:>7} {:>8.1f}% {:>10.1f} {:>12.4f} {:>12.4f}\n",
+      fmt::print("  {:<22} {:>7} {:>8.1f}% {:>10.1f} {:>12.4f} {:>12.4f}\n",
                  n.name(), n.images(), 100 * n.coverage(), n.path_length_m(),
                  n.median_semi_major_m(), n.p95_semi_major_m());
     };
