@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -149,6 +150,53 @@ TEST_P(ReconstructSceneTest, CoversWithFewerImagesThanObliqueAndObeysAll) {
 INSTANTIATE_TEST_SUITE_P(Scenes, ReconstructSceneTest,
                          ::testing::ValuesIn(Cases()),
                          [](const auto& info) { return info.param.name; });
+
+// Zurich's 49 buildings are spread so far that the bounding-box baselines
+// exceed their image cap (a note, AnOversizedBaselineIsANoteNotAFailure);
+// the rest of the acceptance holds, checked by the oracle on a random
+// subset of the targets (the whole set takes minutes by brute force).
+TEST(ReconstructTest, ZurichLod2IsCoveredAndEveryViewObeysTheConstraints) {
+  absl::StatusOr<TargetMesh> t = LoadTargetMesh(
+      std::string(VANTAGE_SHARED_DATA) + "/lod2/zurich_subset_lod2.city.json",
+      "cityjson", {}, NeverCancelled());
+  ASSERT_TRUE(t.ok()) << t.status();
+  const ReconstructParams p = TestParams();
+  absl::StatusOr<ReconstructResult> r = RunOn(*t, p);
+  ASSERT_TRUE(r.ok()) << r.status();
+  EXPECT_GE(r->ours.score.coverage, 0.95);
+  const testing::ViewOracle oracle(t->mesh);
+  const testing::OracleCamera cam = testing::OracleCameraOf(p.camera);
+  std::vector<visibility::ViewPose> poses;
+  for (const auto& v : r->views) poses.push_back(v.pose);
+  const std::vector<testing::OraclePose> views = testing::OraclePosesOf(poses);
+  std::vector<visibility::SurfaceSample> targets;
+  for (const auto& s : r->samples) {
+    if (s.state == SampleState::kTarget) targets.push_back(s);
+  }
+  std::mt19937_64 rng(5);
+  std::shuffle(targets.begin(), targets.end(), rng);
+  targets.resize(std::min<size_t>(targets.size(), 1500));
+  testing::OracleSeeParams see;
+  see.max_incidence_rad = p.max_incidence_rad;
+  see.max_distance_m = p.ViewDistanceM() * p.gsd_tolerance;
+  const auto cov = oracle.Coverage(testing::OraclePointsOf(targets), views, cam,
+                                   p.min_views, see);
+  EXPECT_GE(cov.share, 0.95) << cov.covered << " of " << targets.size();
+  testing::OracleLimits lim;
+  lim.ground_z = t->ground_z;
+  lim.safety_altitude_m = p.safety_altitude_m;
+  lim.clearance_m = p.clearance_m - 1e-6;
+  lim.min_baseline_m = p.min_baseline_m - 1e-6;
+  // Poses only: the incidence rule needs every sample (tested on the
+  // smaller scenes above).
+  lim.require_something_seen = false;
+  for (size_t i = 0; i < views.size(); ++i) {
+    std::vector<testing::OraclePose> others = views;
+    others.erase(others.begin() + static_cast<std::ptrdiff_t>(i));
+    const auto bad = oracle.Violations(views[i], cam, {}, others, lim);
+    EXPECT_TRUE(bad.empty()) << "view " << i << ": " << bad.front();
+  }
+}
 
 TEST(ReconstructTest, MarksDownwardAndUnreachableSamples) {
   const TargetMesh t = Generated(testing::OverhangBuilding());
