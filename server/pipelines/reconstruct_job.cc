@@ -96,11 +96,12 @@ absl::StatusOr<JobOutput> RunReconstructJob(
     ASSIGN_OR_RETURN(const bool same,
                      geo::HorizontalCrsEquivalent(cs.crs, frame.crs));
     if (!same) {
-      ASSIGN_OR_RETURN(const auto t,
-                       geo::CrsTransformer::Horizontal(cs.crs, frame.crs));
-      for (auto& c : poses) {
-        ASSIGN_OR_RETURN(c.position, t->Transform(c.position));
-      }
+      std::vector<Eigen::Vector3d> positions;
+      for (const auto& c : poses) positions.push_back(c.position);
+      RETURN_IF_ERROR(
+          TransformHorizontally(&positions, cs.crs, frame.crs, cancel));
+      for (size_t i = 0; i < poses.size(); ++i)
+        poses[i].position = positions[i];
     }
     if (!req.prior.has_value()) req.prior.emplace();
     req.prior->cameras = std::move(poses);
@@ -174,16 +175,8 @@ absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
       return refuse("one is LOCAL");
     }
     if (geo::IsLocalCrs(target)) continue;
-    if (!geo::CheckHorizontalTransformExists(other, target).ok()) {
-      return refuse("no transformation exists between them");
-    }
-    const absl::StatusOr<bool> vertical =
-        geo::VerticalDatumsDiffer(other, target);
-    if (!vertical.ok()) return refuse(std::string(vertical.status().message()));
-    if (*vertical) {
-      return refuse(
-          "their vertical datums differ and heights are not converted");
-    }
+    RETURN_IF_ERROR(CheckUsableInCrs(
+        other, target, StrCat("the prior scene ", s[i].id), "the target"));
   }
   return absl::OkStatus();
 }

@@ -61,31 +61,48 @@ absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
 }
 
 absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
-  const std::string& city = s[kCityRole].crs;
-  const std::string& cloud = s[kCloudRole].crs;
-  const auto refuse = [&](const std::string& why) {
-    return absl::FailedPreconditionError(
-        StrCat("the point cloud's CRS ", geo::DescribeCrs(cloud),
-               " cannot be brought into the city model's CRS ",
-               geo::DescribeCrs(city), ": ", why));
+  return CheckUsableInCrs(
+      s[kCloudRole].crs, s[kCityRole].crs, "the point cloud", "the city model",
+      " (upload the point cloud with heights on the city model's datum)");
+}
+
+}  // namespace
+
+absl::Status CheckUsableInCrs(const std::string& from, const std::string& to,
+                              std::string_view what, std::string_view target,
+                              std::string_view datum_hint) {
+  const auto refuse = [&](std::string_view why) {
+    return absl::FailedPreconditionError(StrCat(
+        what, "'s CRS ", geo::DescribeCrs(from), " cannot be brought into ",
+        target, "'s CRS ", geo::DescribeCrs(to), ": ", why));
   };
   // Both were validated at upload; a read error here is a PROJ database
   // change since, and the same refusal.
-  if (absl::Status t = geo::CheckHorizontalTransformExists(cloud, city);
-      !t.ok()) {
+  if (absl::Status t = geo::CheckHorizontalTransformExists(from, to); !t.ok()) {
     return refuse("no transformation exists between them");
   }
-  const absl::StatusOr<bool> vertical = geo::VerticalDatumsDiffer(cloud, city);
+  const absl::StatusOr<bool> vertical = geo::VerticalDatumsDiffer(from, to);
   if (!vertical.ok()) return refuse(std::string(vertical.status().message()));
   if (*vertical) {
     return refuse(
-        "their vertical datums differ and heights are not converted (upload "
-        "the point cloud with heights on the city model's datum)");
+        StrCat("their vertical datums differ and heights are not converted",
+               datum_hint));
   }
   return absl::OkStatus();
 }
 
-}  // namespace
+absl::Status TransformHorizontally(std::vector<Eigen::Vector3d>* points,
+                                   const std::string& from,
+                                   const std::string& to,
+                                   const CancelToken& cancel) {
+  ASSIGN_OR_RETURN(const auto t, geo::CrsTransformer::Horizontal(from, to));
+  for (size_t i = 0; i < points->size(); ++i) {
+    if ((i & 0xFFFF) == 0 && cancel.IsCancelled())
+      return absl::CancelledError("cancelled");
+    ASSIGN_OR_RETURN((*points)[i], t->Transform((*points)[i]));
+  }
+  return absl::OkStatus();
+}
 
 absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
     geometry::PointCloud cloud, const std::string& cloud_crs,
@@ -97,13 +114,8 @@ absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
   progress.Report("load", 1.0,
                   StrCat("transforming the point cloud from ", cloud_crs,
                          " to ", city_crs));
-  ASSIGN_OR_RETURN(const auto t,
-                   geo::CrsTransformer::Horizontal(cloud_crs, city_crs));
-  for (size_t i = 0; i < cloud.points.size(); ++i) {
-    if ((i & 0xFFFF) == 0 && cancel.IsCancelled())
-      return absl::CancelledError("cancelled");
-    ASSIGN_OR_RETURN(cloud.points[i], t->Transform(cloud.points[i]));
-  }
+  RETURN_IF_ERROR(
+      TransformHorizontally(&cloud.points, cloud_crs, city_crs, cancel));
   return cloud;
 }
 

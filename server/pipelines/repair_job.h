@@ -25,6 +25,23 @@ JobKind RepairJobKind();
 // scene check refused differing vertical datums). FailedPrecondition when
 // no transformation exists, InvalidArgument for a point PROJ cannot
 // transform, Cancelled.
+// FailedPrecondition unless a scene in `from` can be used in `to`: a
+// horizontal transformation exists between them and their stated vertical
+// datums agree (heights are not converted). The message names the scenes
+// ("<what>'s CRS ... cannot be brought into <target>'s CRS ...: why"),
+// `datum_hint` is appended to the datum refusal. Shared by the jobs that
+// bring one scene into another's CRS (repair, reconstruct).
+absl::Status CheckUsableInCrs(const std::string& from, const std::string& to,
+                              std::string_view what, std::string_view target,
+                              std::string_view datum_hint = "");
+
+// Every point's easting/northing from `from` to `to` with PROJ, heights
+// kept; InvalidArgument for a point PROJ cannot transform, Cancelled.
+absl::Status TransformHorizontally(std::vector<Eigen::Vector3d>* points,
+                                   const std::string& from,
+                                   const std::string& to,
+                                   const CancelToken& cancel);
+
 absl::StatusOr<geometry::PointCloud> CloudInCityCrs(
     geometry::PointCloud cloud, const std::string& cloud_crs,
     const std::string& city_crs, const CancelToken& cancel,
