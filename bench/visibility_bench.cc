@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "bench/raw_embree.h"
 #include "core/common/cancel.h"
 #include "core/io/obj_reader.h"
 #include "core/viewpoints/camera.h"
@@ -38,67 +39,9 @@ double Since(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-struct RawScene {
-  RTCDevice device = nullptr;
-  RTCScene scene = nullptr;
-  Eigen::Vector3d origin;
-  ~RawScene() {
-    if (scene) rtcReleaseScene(scene);
-    if (device) rtcReleaseDevice(device);
-  }
-};
-
-// The same build settings as visibility::RayCaster (one thread, high
-// quality BVH, coordinates shifted to the mesh centre).
-void BuildRaw(const vantage::geometry::TriangleMesh& mesh, RawScene* raw) {
-  Eigen::Vector3d lo = mesh.vertices[0], hi = lo;
-  for (const auto& v : mesh.vertices) {
-    lo = lo.cwiseMin(v);
-    hi = hi.cwiseMax(v);
-  }
-  raw->origin = 0.5 * (lo + hi);
-  raw->device = rtcNewDevice("threads=1");
-  raw->scene = rtcNewScene(raw->device);
-  rtcSetSceneBuildQuality(raw->scene, RTC_BUILD_QUALITY_HIGH);
-  RTCGeometry g = rtcNewGeometry(raw->device, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* v = static_cast<float*>(
-      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                              3 * sizeof(float), mesh.vertices.size()));
-  auto* idx = static_cast<unsigned*>(
-      rtcSetNewGeometryBuffer(g, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                              3 * sizeof(unsigned), mesh.triangles.size()));
-  for (size_t i = 0; i < mesh.vertices.size(); ++i) {
-    const Eigen::Vector3d p = mesh.vertices[i] - raw->origin;
-    for (int k = 0; k < 3; ++k) v[3 * i + k] = static_cast<float>(p[k]);
-  }
-  for (size_t i = 0; i < mesh.triangles.size(); ++i) {
-    for (int k = 0; k < 3; ++k)
-      idx[3 * i + k] = static_cast<unsigned>(mesh.triangles[i][k]);
-  }
-  rtcCommitGeometry(g);
-  rtcAttachGeometry(raw->scene, g);
-  rtcReleaseGeometry(g);
-  rtcCommitScene(raw->scene);
-}
-
-void FillRay(const RawScene& raw, const Eigen::Vector3d& from,
-             const Eigen::Vector3d& to, RTCRay* r) {
-  const Eigen::Vector3d o = from - raw.origin;
-  const Eigen::Vector3d d = to - from;
-  const double len = d.norm();
-  r->org_x = static_cast<float>(o.x());
-  r->org_y = static_cast<float>(o.y());
-  r->org_z = static_cast<float>(o.z());
-  r->dir_x = static_cast<float>(d.x() / len);
-  r->dir_y = static_cast<float>(d.y() / len);
-  r->dir_z = static_cast<float>(d.z() / len);
-  r->tnear = 1e-3f;
-  r->tfar = static_cast<float>(len - 1e-3);
-  r->time = 0;
-  r->mask = 0xFFFFFFFF;
-  r->id = 0;
-  r->flags = 0;
-}
+using vantage::bench::BuildRaw;
+using vantage::bench::FillRay;
+using vantage::bench::RawScene;
 
 }  // namespace
 
@@ -176,7 +119,7 @@ int main(int argc, char** argv) {
     auto t0 = Clock::now();
     for (const auto& [k, target] : rays) {
       RTCRay r;
-      FillRay(raw, vps[k].position, target, &r);
+      FillRay(raw, vps[k].position, target, 1e-3, &r);
       rtcOccluded1(raw.scene, &ctx, &r);
       hits += r.tfar < 0;
     }
@@ -190,7 +133,7 @@ int main(int argc, char** argv) {
       batch.clear();
       while (j < rays.size() && rays[j].first == rays[i].first) {
         batch.emplace_back();
-        FillRay(raw, vps[rays[j].first].position, rays[j].second,
+        FillRay(raw, vps[rays[j].first].position, rays[j].second, 1e-3,
                 &batch.back());
         ++j;
       }
