@@ -132,6 +132,7 @@ vantage_test(integration_test LABELS integration
     integration/fleet_test.cc
     integration/reconstruct_test.cc
     integration/cameras_test.cc
+    support/view_oracle.cc
     support/laz_encoder.cc
     support/laz_encoder14.cc
   LIBS vantage_proto vantage_reflection_client_proto vantage_storage vantage_core vantage_reconstruct

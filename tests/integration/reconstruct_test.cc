@@ -1,7 +1,7 @@
 // The `reconstruct` job through the API and the CLI (issue 9): a 3D BAG
 // block with three drones gives three missions whose every survey waypoint
 // carries heading and gimbal pitch and whose legs keep clear of the model
-// (checked against the model's own triangles with a distance written here);
+// (checked against the model's own triangles by the independent oracle);
 // the views and samples artifacts agree with the summary; ours covers the
 // reachable surface with fewer images than the five-direction oblique
 // baseline; bad params and wrong scenes are refused with the field.
@@ -18,6 +18,7 @@
 #include "core/reconstruct/target_mesh.h"
 #include "tests/integration/cli_runner.h"
 #include "tests/integration/daemon_test.h"
+#include "tests/support/view_oracle.h"
 
 namespace vantage::testing {
 namespace {
@@ -49,44 +50,17 @@ double Num(const Json& j, const char* key) {
   return j.contains(key) ? j[key].get<double>() : 0.0;
 }
 
-// Closest distance between segment p-q and triangle abc, by sampling the
-// segment densely and taking the exact point-triangle distance (Ericson,
-// Real-Time Collision Detection 5.1.5), written here so the check shares no
-// code with the planner.
-double PointTriangle(const Eigen::Vector3d& p, const Eigen::Vector3d& a,
-                     const Eigen::Vector3d& b, const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return (p - a).norm();
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return (p - b).norm();
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0)
-    return (p - (a + ab * (d1 / (d1 - d3)))).norm();
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return (p - c).norm();
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0)
-    return (p - (a + ac * (d2 / (d2 - d6)))).norm();
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).norm();
-  const double denom = 1.0 / (va + vb + vc);
-  return (p - (a + ab * (vb * denom) + ac * (vc * denom))).norm();
-}
-
+// Closest distance between segment p-q and the model, capped at 50 m
+// (far beyond any clearance checked): the segment sampled every 0.25 m,
+// each point's exact distance by the independent oracle
+// (tests/support/view_oracle.h), which shares no code with the planner.
 double SegmentToMesh(const Eigen::Vector3d& p, const Eigen::Vector3d& q,
-                     const geometry::TriangleMesh& m) {
-  double best = std::numeric_limits<double>::infinity();
+                     const ViewOracle& model) {
+  double best = 50.0;
   const int steps = std::max(2, static_cast<int>((q - p).norm() / 0.25));
   for (int s = 0; s <= steps; ++s) {
     const Eigen::Vector3d x = p + (q - p) * (static_cast<double>(s) / steps);
-    for (const auto& t : m.triangles) {
-      best = std::min(best, PointTriangle(x, m.vertices[t[0]], m.vertices[t[1]],
-                                          m.vertices[t[2]]));
-    }
+    best = std::min(best, model.DistanceToMesh(x, best).value_or(best));
   }
   return best;
 }
@@ -125,6 +99,7 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
   auto target =
       reconstruct::LoadTargetMesh(kBag, "cityjson", {}, NeverCancelled());
   ASSERT_TRUE(target.ok()) << target.status();
+  const ViewOracle model(target->mesh);
   int survey = 0;
   for (int k = 0; k < 3; ++k) {
     const CliRun get = Cli(srv(), "mission get " + job + " --uav " +
@@ -150,7 +125,7 @@ TEST_F(ReconstructTest, BagBlockWithThreeDronesClearsTheModel) {
       // Legs avoid the model inflated by the clearance less one voxel
       // (docs/reconstruct.md); the takeoff leg starts on the ground.
       if (wps[i - 1].value("role", "") == "WAYPOINT_ROLE_TAKEOFF") continue;
-      EXPECT_GE(SegmentToMesh(a, b, target->mesh), clearance - 2 * cell)
+      EXPECT_GE(SegmentToMesh(a, b, model), clearance - 2 * cell)
           << "uav" << k << " leg " << i;
     }
   }
