@@ -14,6 +14,7 @@
 #include "core/visibility/ray_caster.h"
 #include "tests/support/status_matchers.h"
 #include "tests/support/test_buildings.h"
+#include "tests/support/view_oracle.h"
 
 namespace vantage::viewpoints {
 namespace {
@@ -28,46 +29,6 @@ using visibility::ViewPose;
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180;
 
-// The closest point of triangle abc to p (Ericson, Real-Time Collision
-// Detection sec. 5.1.5: Voronoi regions of the vertices and edges).
-Eigen::Vector3d ClosestOnTriangle(const Eigen::Vector3d& p,
-                                  const Eigen::Vector3d& a,
-                                  const Eigen::Vector3d& b,
-                                  const Eigen::Vector3d& c) {
-  const Eigen::Vector3d ab = b - a, ac = c - a, ap = p - a;
-  const double d1 = ab.dot(ap), d2 = ac.dot(ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Eigen::Vector3d bp = p - b;
-  const double d3 = ab.dot(bp), d4 = ac.dot(bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return a + d1 / (d1 - d3) * ab;
-  const Eigen::Vector3d cp = p - c;
-  const double d5 = ab.dot(cp), d6 = ac.dot(cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return a + d2 / (d2 - d6) * ac;
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && d4 - d3 >= 0 && d5 - d6 >= 0) {
-    return b + (d4 - d3) / ((d4 - d3) + (d5 - d6)) * (c - b);
-  }
-  const double denom = 1 / (va + vb + vc);
-  return a + ab * (vb * denom) + ac * (vc * denom);
-}
-
-double DistanceToMesh(const geometry::TriangleMesh& m,
-                      const Eigen::Vector3d& p) {
-  double best = std::numeric_limits<double>::infinity();
-  for (const auto& f : m.triangles) {
-    best =
-        std::min(best, (ClosestOnTriangle(p, m.vertices[f[0]], m.vertices[f[1]],
-                                          m.vertices[f[2]]) -
-                        p)
-                           .norm());
-  }
-  return best;
-}
-
 // A test scene: a building (sampled at its triangles' centroids), a ground
 // plate (occluding, not sampled), and a `see` of its own built from the
 // ray caster, the camera frame and a facing / range test (ViewVisibility
@@ -75,6 +36,8 @@ double DistanceToMesh(const geometry::TriangleMesh& m,
 struct Scene {
   geometry::TriangleMesh building;
   std::unique_ptr<visibility::RayCaster> occluders;  // building + ground
+  // The building's exact distances (the independent oracle).
+  std::unique_ptr<testing::ViewOracle> distance;
   std::vector<SurfaceSample> samples;
   CameraModel camera;
   double max_distance_m = 45;
@@ -112,7 +75,8 @@ struct Scene {
                   std::span<const Observation> seen) const {
     return pose.position.z() >= safety_z_m && pose.pitch_rad <= 1e-9 &&
            pose.pitch_rad >= -kPi / 2 - 1e-9 && !seen.empty() &&
-           DistanceToMesh(building, pose.position) >= clearance_m;
+           distance->DistanceToMesh(pose.position, clearance_m)
+                   .value_or(clearance_m) >= clearance_m;
   }
 };
 
@@ -129,6 +93,7 @@ std::unique_ptr<Scene> MakeScene(geometry::TriangleMesh building,
   ::vantage::testing::AddGround(&all, 0.5 * (lo.x() + hi.x()),
                                 0.5 * (lo.y() + hi.y()), ground_half);
   scene->occluders = visibility::RayCaster::Create(all).value();
+  scene->distance = std::make_unique<testing::ViewOracle>(scene->building);
   const auto& m = scene->building;
   for (size_t t = 0; t < m.triangles.size(); ++t) {
     SurfaceSample s;
