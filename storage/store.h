@@ -15,6 +15,7 @@
 // Thread safety: every method may be called from any thread concurrently.
 
 #include "storage/artifact_store.h"
+#include "storage/change_feed.h"
 #include "storage/event_log.h"
 #include "storage/job_queue.h"
 #include "storage/scene_store.h"
@@ -27,6 +28,10 @@ class Store : public SceneStore,
               public ArtifactStore {
  public:
   ~Store() override = default;
+  // Push notification of changes by any replica (storage/change_feed.h),
+  // owned by the store and valid for its lifetime; nullptr when the backend
+  // has none (SQLite): callers poll.
+  virtual ChangeFeed* change_feed() { return nullptr; }
 };
 
 }  // namespace vantage::storage
