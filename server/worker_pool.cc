@@ -24,13 +24,13 @@ std::string DefaultOwnerPrefix() {
 class StoreProgressSink final : public ProgressSink {
  public:
   StoreProgressSink(storage::Store* store, EventHub* hub,
-                    const std::string& job_id, const std::string& owner,
+                    const std::string& job_id, const storage::Lease& lease,
                     const WorkerPoolOptions& options, Clock clock,
                     CancelToken* cancel, std::atomic<bool>* lease_lost)
       : store_(store),
         hub_(hub),
         job_id_(job_id),
-        owner_(owner),
+        lease_(lease),
         interval_ms_(options.progress_interval_ms),
         max_intermediate_bytes_(options.max_intermediate_bytes),
         clock_(std::move(clock)),
@@ -67,7 +67,7 @@ class StoreProgressSink final : public ProgressSink {
 
  private:
   void Append(const char* kind, const std::string& payload) {
-    auto seq = store_->AppendEvent(job_id_, owner_, kind, payload, clock_());
+    auto seq = store_->AppendEvent(job_id_, lease_, kind, payload, clock_());
     if (!seq.ok()) {
       if (absl::IsFailedPrecondition(seq.status())) {
         lease_lost_->store(true);
@@ -83,7 +83,7 @@ class StoreProgressSink final : public ProgressSink {
   storage::Store* store_;
   EventHub* hub_;
   std::string job_id_;
-  std::string owner_;
+  storage::Lease lease_;
   int64_t interval_ms_;
   size_t max_intermediate_bytes_;
   Clock clock_;
@@ -161,7 +161,7 @@ void WorkerPool::WorkerLoop(int index) {
       spdlog::error("worker {}: lease failed: {}", owner, leased.status());
     } else if (leased->has_value()) {
       hub_->Notify((*leased)->id);
-      RunJob(owner, std::move(**leased));
+      RunJob(std::move(**leased));
       continue;
     }
     std::unique_lock<std::mutex> lock(mu_);
@@ -171,9 +171,10 @@ void WorkerPool::WorkerLoop(int index) {
   }
 }
 
-void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
+void WorkerPool::RunJob(storage::JobRecord job) {
   auto running = std::make_shared<Running>();
-  running->owner = owner;
+  running->lease = storage::LeaseOf(job);
+  const std::string& owner = running->lease.owner;
   {
     std::lock_guard<std::mutex> lock(mu_);
     running_[job.id] = running;
@@ -213,8 +214,8 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
       input.payload_paths.push_back(blobs_->PathOf(scene->blob_id));
       input.scenes.push_back(std::move(*scene));
     }
-    StoreProgressSink sink(store_, hub_, job.id, owner, options_, clock_,
-                           &running->cancel, &running->lease_lost);
+    StoreProgressSink sink(store_, hub_, job.id, running->lease, options_,
+                           clock_, &running->cancel, &running->lease_lost);
     // A pipeline must never throw (core returns Status), but a bug or a
     // library that does must fail this job, not take the worker down.
     try {
@@ -255,11 +256,11 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     done.events.emplace_back(
         storage::kEventState,
         storage::StateEventJson(done.state, job.attempt, ""));
-    write = store_->CompleteJob(job.id, owner, done, now);
+    write = store_->CompleteJob(job.id, running->lease, done, now);
     spdlog::info("[job {}] succeeded in {:.2f} s", job.id, secs);
   } else if (absl::IsCancelled(output.status()) && stopping) {
-    write = store_->ReleaseJob(job.id, owner, "re-queued: server shutting down",
-                               now);
+    write = store_->ReleaseJob(job.id, running->lease,
+                               "re-queued: server shutting down", now);
     spdlog::info("[job {}] interrupted by shutdown after {:.2f} s; re-queued",
                  job.id, secs);
   } else if (absl::IsCancelled(output.status())) {
@@ -268,7 +269,7 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     done.events.emplace_back(
         storage::kEventState,
         storage::StateEventJson(done.state, job.attempt, done.error));
-    write = store_->CompleteJob(job.id, owner, done, now);
+    write = store_->CompleteJob(job.id, running->lease, done, now);
     spdlog::info("[job {}] cancelled after {:.2f} s", job.id, secs);
   } else {
     done.state = storage::JobState::kFailed;
@@ -276,7 +277,7 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     done.events.emplace_back(
         storage::kEventState,
         storage::StateEventJson(done.state, job.attempt, done.error));
-    write = store_->CompleteJob(job.id, owner, done, now);
+    write = store_->CompleteJob(job.id, running->lease, done, now);
     spdlog::warn("[job {}] failed after {:.2f} s: {}", job.id, secs,
                  EscapeForLog(output.status().ToString(), 2000));
   }
@@ -300,7 +301,7 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     failed.events.emplace_back(
         storage::kEventState,
         storage::StateEventJson(failed.state, job.attempt, failed.error));
-    write = store_->CompleteJob(job.id, owner, failed, now);
+    write = store_->CompleteJob(job.id, running->lease, failed, now);
   }
   if (!write.ok()) {
     // Lease lost, or the store is unavailable: the lease will expire and the
@@ -321,7 +322,7 @@ void WorkerPool::HeartbeatLoop() {
     lock.unlock();
     for (const auto& [id, r] : jobs) {
       auto cancel =
-          store_->Heartbeat(id, r->owner, clock_(), options_.lease_ms);
+          store_->Heartbeat(id, r->lease, clock_(), options_.lease_ms);
       if (!cancel.ok()) {
         if (absl::IsFailedPrecondition(cancel.status())) {
           r->lease_lost.store(true);

@@ -61,14 +61,14 @@ class WorkerPool {
 
  private:
   struct Running {
-    std::string owner;
+    storage::Lease lease;  // owner and fencing token of every write
     CancelToken cancel;
     std::atomic<bool> lease_lost{false};
   };
 
   void WorkerLoop(int index);
   void HeartbeatLoop();
-  void RunJob(const std::string& owner, storage::JobRecord job);
+  void RunJob(storage::JobRecord job);
 
   storage::Store* store_;
   storage::BlobStore* blobs_;

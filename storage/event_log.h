@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "absl/status/statusor.h"
+#include "storage/job_queue.h"
 
 namespace vantage::storage {
 
@@ -33,12 +34,14 @@ class EventLog {
  public:
   virtual ~EventLog() = default;
 
-  // Appends an event to a job (seq = last + 1). With `owner` non-empty the
-  // append only succeeds while that owner holds the lease
-  // (FailedPrecondition otherwise). A progress event also updates the job's
-  // progress snapshot. NotFound for an unknown job.
+  // Appends an event to a job (seq = last + 1). With `lease.owner`
+  // non-empty the append only succeeds while that lease (owner and token)
+  // holds the job (FailedPrecondition otherwise, and nothing is written);
+  // an empty owner appends unchecked (the server's own events). A progress
+  // event also updates the job's progress snapshot. NotFound for an unknown
+  // job.
   virtual absl::StatusOr<int64_t> AppendEvent(const std::string& job_id,
-                                              const std::string& owner,
+                                              const Lease& lease,
                                               const std::string& kind,
                                               const std::string& payload_json,
                                               int64_t now_ms) = 0;

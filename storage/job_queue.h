@@ -6,7 +6,9 @@
 //
 // Lease protocol: a worker leases the oldest QUEUED job (RUNNING, attempt +
 // 1), renews the lease with Heartbeat, and ends it with CompleteJob or
-// ReleaseJob; every write it makes checks it still holds the lease. Leases
+// ReleaseJob; every write it makes checks it still holds the lease: the
+// owner AND the fencing token (Lease below) in the same transaction as the
+// write. Leases
 // that expire are reaped: re-queued, or FAILED after max_attempts. A job
 // whose cancel was requested is never re-queued or started again: whichever
 // of ReleaseJob, ReapExpiredLeases or LeaseNextJob meets it ends it
@@ -58,6 +60,9 @@ struct JobRecord {
   int max_attempts = 3;
   std::string lease_owner;  // worker holding the lease while RUNNING
   int64_t lease_expires_at_ms = 0;
+  // Fencing token: bumped by every LeaseNextJob of this job (1 for the first
+  // lease), kept after the lease ends. Only the newest lease's token writes.
+  int64_t lease_token = 0;
   bool cancel_requested = false;
   std::string error;
   std::string result_json;
@@ -67,6 +72,21 @@ struct JobRecord {
   int64_t finished_at_ms = 0;
   int64_t last_event_seq = 0;
 };
+
+// What a worker proves on every lease-checked write: who it is and which
+// lease it holds. The token is a fencing token (Kleppmann, "How to do
+// distributed locking", 2016): a worker whose lease was reaped and re-leased,
+// even to the same owner string (a restarted replica with the same host and
+// pid prefix, a retried lease), holds an older token and cannot write.
+struct Lease {
+  std::string owner;
+  int64_t token = 0;
+};
+
+// The lease a worker holds on a job it just leased.
+inline Lease LeaseOf(const JobRecord& job) {
+  return Lease{job.lease_owner, job.lease_token};
+}
 
 struct JobPage {
   std::vector<JobRecord> jobs;
@@ -142,28 +162,29 @@ class JobQueue {
 
   // --- queue (lease protocol) ---
   // Takes the oldest QUEUED job of one of `types` (empty: any type):
-  // RUNNING, attempt + 1, leased to `owner` until now + lease_ms, with a
-  // state event. nullopt if none is queued. A replica passes the job types
+  // RUNNING, attempt + 1, lease_token + 1, leased to `owner` until now +
+  // lease_ms, with a state event; LeaseOf(returned job) is the lease to
+  // write with. nullopt if none is queued. A replica passes the job types
   // it can run, so during a rolling update an older one leaves newer job
   // types to the replicas that know them.
   virtual absl::StatusOr<std::optional<JobRecord>> LeaseNextJob(
       const std::string& owner, int64_t now_ms, int64_t lease_ms,
       const std::vector<std::string>& types) = 0;
   // Extends the lease; returns whether cancel was requested.
-  // FailedPrecondition if `owner` no longer holds the lease (then the worker
-  // must stop without writing).
+  // FailedPrecondition if `lease` (owner and token) no longer holds the job
+  // (then the worker must stop without writing); nothing is written then.
+  // The same holds for CompleteJob and ReleaseJob.
   virtual absl::StatusOr<bool> Heartbeat(const std::string& job_id,
-                                         const std::string& owner,
-                                         int64_t now_ms, int64_t lease_ms) = 0;
-  // Ends a RUNNING job held by `owner`.
+                                         const Lease& lease, int64_t now_ms,
+                                         int64_t lease_ms) = 0;
+  // Ends a RUNNING job held by `lease`.
   virtual absl::Status CompleteJob(const std::string& job_id,
-                                   const std::string& owner,
+                                   const Lease& lease,
                                    const JobCompletion& completion,
                                    int64_t now_ms) = 0;
   // Gives a RUNNING job back to the queue (graceful shutdown): the attempt
   // does not count. With cancel requested the job ends CANCELLED instead.
-  virtual absl::Status ReleaseJob(const std::string& job_id,
-                                  const std::string& owner,
+  virtual absl::Status ReleaseJob(const std::string& job_id, const Lease& lease,
                                   const std::string& reason,
                                   int64_t now_ms) = 0;
   // RUNNING jobs whose lease expired: CANCELLED if cancel was requested,

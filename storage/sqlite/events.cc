@@ -34,14 +34,18 @@ absl::StatusOr<int64_t> AppendEventTx(sqlite3* db, const std::string& job_id,
 }
 
 absl::StatusOr<int64_t> SqliteStore::AppendEvent(const std::string& job_id,
-                                                 const std::string& owner,
+                                                 const Lease& lease,
                                                  const std::string& kind,
                                                  const std::string& payload,
                                                  int64_t now_ms) {
   auto c = pool_->Acquire();
   WriteTxn txn(c.db());
   RETURN_IF_ERROR(txn.status());
-  if (!owner.empty()) RETURN_IF_ERROR(CheckLease(c.db(), job_id, owner));
+  // Checked in the append's transaction, so a lease lost in between cannot
+  // slip an event in.
+  if (!lease.owner.empty()) {
+    RETURN_IF_ERROR(CheckLease(c.db(), job_id, lease));
+  }
   ASSIGN_OR_RETURN(const int64_t seq,
                    AppendEventTx(c.db(), job_id, kind, payload, now_ms));
   RETURN_IF_ERROR(txn.Commit());

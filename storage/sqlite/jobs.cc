@@ -20,8 +20,8 @@ constexpr char kJobColumns[] =
     "(SELECT json_group_array(scene_id) FROM (SELECT scene_id FROM "
     "job_scenes WHERE job_id = jobs.id ORDER BY position)), "
     "(SELECT json_group_object(key, value) FROM job_labels "
-    "WHERE job_id = jobs.id)";
-constexpr int kJobRowidColumn = 19;  // appended by ListJobs
+    "WHERE job_id = jobs.id), lease_token";
+constexpr int kJobRowidColumn = 20;  // appended by ListJobs
 
 JobRecord JobFromRow(const Stmt& s) {
   JobRecord j;
@@ -42,6 +42,7 @@ JobRecord JobFromRow(const Stmt& s) {
   j.started_at_ms = s.Int(14);
   j.finished_at_ms = s.Int(15);
   j.last_event_seq = s.Int(16);
+  j.lease_token = s.Int(19);
   // SQLite's json functions always produce valid JSON; no exceptions.
   const auto ids = nlohmann::json::parse(s.Text(17), nullptr, false);
   if (ids.is_array()) {

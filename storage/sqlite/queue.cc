@@ -7,15 +7,20 @@
 namespace vantage::storage::sqlite {
 
 absl::Status CheckLease(sqlite3* db, const std::string& job_id,
-                        const std::string& owner) {
-  Stmt q(db, "SELECT state, COALESCE(lease_owner, '') FROM jobs WHERE id = ?");
+                        const Lease& lease) {
+  Stmt q(db,
+         "SELECT state, COALESCE(lease_owner, ''), lease_token FROM jobs "
+         "WHERE id = ?");
   q.Bind(1, job_id);
   ASSIGN_OR_RETURN(const bool row, q.Step());
   if (!row) return absl::NotFoundError(StrCat("no job '", job_id, "'"));
+  // The token, not only the owner: the same owner string may have leased
+  // the job again since (storage/job_queue.h, Lease).
   if (q.Int(0) != static_cast<int64_t>(JobState::kRunning) ||
-      q.Text(1) != owner) {
-    return absl::FailedPreconditionError(StrCat(
-        "worker ", owner, " no longer holds the lease on job '", job_id, "'"));
+      q.Text(1) != lease.owner || q.Int(2) != lease.token) {
+    return absl::FailedPreconditionError(
+        StrCat("worker ", lease.owner, " (lease token ", lease.token,
+               ") no longer holds the lease on job '", job_id, "'"));
   }
   return absl::OkStatus();
 }
@@ -85,7 +90,8 @@ absl::StatusOr<std::optional<JobRecord>> SqliteStore::LeaseNextJob(
     }
     Stmt up(db,
             "UPDATE jobs SET state = 2, attempt = ?, lease_owner = ?, "
-            "lease_expires_at_ms = ?, started_at_ms = ? WHERE id = ?");
+            "lease_expires_at_ms = ?, started_at_ms = ?, "
+            "lease_token = lease_token + 1 WHERE id = ?");
     up.Bind(1, static_cast<int64_t>(attempt + 1))
         .Bind(2, owner)
         .Bind(3, now_ms + lease_ms)
@@ -105,17 +111,21 @@ absl::StatusOr<std::optional<JobRecord>> SqliteStore::LeaseNextJob(
 }
 
 absl::StatusOr<bool> SqliteStore::Heartbeat(const std::string& job_id,
-                                            const std::string& owner,
-                                            int64_t now_ms, int64_t lease_ms) {
+                                            const Lease& lease, int64_t now_ms,
+                                            int64_t lease_ms) {
   auto c = pool_->Acquire();
   Stmt up(c.db(),
           "UPDATE jobs SET lease_expires_at_ms = ? WHERE id = ? AND state = 2 "
-          "AND lease_owner = ? RETURNING cancel_requested");
-  up.Bind(1, now_ms + lease_ms).Bind(2, job_id).Bind(3, owner);
+          "AND lease_owner = ? AND lease_token = ? RETURNING cancel_requested");
+  up.Bind(1, now_ms + lease_ms)
+      .Bind(2, job_id)
+      .Bind(3, lease.owner)
+      .Bind(4, lease.token);
   ASSIGN_OR_RETURN(const bool row, up.Step());
   if (!row) {
     return absl::FailedPreconditionError(
-        StrCat("lease on job '", job_id, "' lost by ", owner));
+        StrCat("lease on job '", job_id, "' lost by ", lease.owner,
+               " (lease token ", lease.token, ")"));
   }
   const bool cancel = up.Int(0) != 0;
   RETURN_IF_ERROR(up.Run());  // finish the statement
@@ -123,7 +133,7 @@ absl::StatusOr<bool> SqliteStore::Heartbeat(const std::string& job_id,
 }
 
 absl::Status SqliteStore::CompleteJob(const std::string& job_id,
-                                      const std::string& owner,
+                                      const Lease& lease,
                                       const JobCompletion& done,
                                       int64_t now_ms) {
   if (!IsTerminal(done.state)) {
@@ -133,7 +143,7 @@ absl::Status SqliteStore::CompleteJob(const std::string& job_id,
   sqlite3* db = c.db();
   WriteTxn txn(db);
   RETURN_IF_ERROR(txn.status());
-  RETURN_IF_ERROR(CheckLease(db, job_id, owner));
+  RETURN_IF_ERROR(CheckLease(db, job_id, lease));
   for (const Artifact& a : done.artifacts) {
     Stmt s(db,
            "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
@@ -158,14 +168,14 @@ absl::Status SqliteStore::CompleteJob(const std::string& job_id,
 }
 
 absl::Status SqliteStore::ReleaseJob(const std::string& job_id,
-                                     const std::string& owner,
+                                     const Lease& lease,
                                      const std::string& reason,
                                      int64_t now_ms) {
   auto c = pool_->Acquire();
   sqlite3* db = c.db();
   WriteTxn txn(db);
   RETURN_IF_ERROR(txn.status());
-  RETURN_IF_ERROR(CheckLease(db, job_id, owner));
+  RETURN_IF_ERROR(CheckLease(db, job_id, lease));
   Stmt q(db, "SELECT attempt, cancel_requested FROM jobs WHERE id = ?");
   q.Bind(1, job_id);
   ASSIGN_OR_RETURN(const bool row, q.Step());
@@ -174,7 +184,8 @@ absl::Status SqliteStore::ReleaseJob(const std::string& job_id,
   if (q.Int(1) != 0) {
     RETURN_IF_ERROR(FinishCancelledTx(
         db, job_id, attempt,
-        StrCat("cancelled (released by ", owner, ": ", reason, ")"), now_ms));
+        StrCat("cancelled (released by ", lease.owner, ": ", reason, ")"),
+        now_ms));
     return txn.Commit();
   }
   const int requeued_attempt = attempt > 0 ? attempt - 1 : 0;

@@ -94,6 +94,13 @@ CREATE TABLE meta (
 -- first start after this migration checks the file.
 INSERT INTO meta (key, value) VALUES ('clean_shutdown', '0');
 )sql",
+    // v3: fencing tokens (storage/job_queue.h, Lease): bumped by every lease
+    // of the job; 0 for a job never leased (and for jobs leased before this
+    // migration, whose workers then hold no token: after an upgrade their
+    // writes are refused and the lease expires, which re-runs the attempt).
+    R"sql(
+ALTER TABLE jobs ADD COLUMN lease_token INTEGER NOT NULL DEFAULT 0;
+)sql",
 };
 constexpr int kSchemaVersion = static_cast<int>(std::size(kMigrations));
 

@@ -53,19 +53,18 @@ class SqliteStore final : public Store {
   absl::StatusOr<std::optional<JobRecord>> LeaseNextJob(
       const std::string& owner, int64_t now_ms, int64_t lease_ms,
       const std::vector<std::string>& types) override;
-  absl::StatusOr<bool> Heartbeat(const std::string& job_id,
-                                 const std::string& owner, int64_t now_ms,
-                                 int64_t lease_ms) override;
-  absl::Status CompleteJob(const std::string& job_id, const std::string& owner,
+  absl::StatusOr<bool> Heartbeat(const std::string& job_id, const Lease& lease,
+                                 int64_t now_ms, int64_t lease_ms) override;
+  absl::Status CompleteJob(const std::string& job_id, const Lease& lease,
                            const JobCompletion& completion,
                            int64_t now_ms) override;
-  absl::Status ReleaseJob(const std::string& job_id, const std::string& owner,
+  absl::Status ReleaseJob(const std::string& job_id, const Lease& lease,
                           const std::string& reason, int64_t now_ms) override;
   absl::StatusOr<int> ReapExpiredLeases(int64_t now_ms) override;
 
   // --- EventLog (events.cc) ---
   absl::StatusOr<int64_t> AppendEvent(const std::string& job_id,
-                                      const std::string& owner,
+                                      const Lease& lease,
                                       const std::string& kind,
                                       const std::string& payload_json,
                                       int64_t now_ms) override;
@@ -92,9 +91,9 @@ absl::StatusOr<int64_t> AppendEventTx(sqlite3* db, const std::string& job_id,
                                       const std::string& kind,
                                       const std::string& payload,
                                       int64_t now_ms);
-// OK while `owner` holds the lease on a RUNNING job.
+// OK while `lease` (owner and fencing token) holds a RUNNING job.
 absl::Status CheckLease(sqlite3* db, const std::string& job_id,
-                        const std::string& owner);
+                        const Lease& lease);
 // Ends a job CANCELLED (cancel was requested) with a state event.
 absl::Status FinishCancelledTx(sqlite3* db, const std::string& job_id,
                                int attempt, const std::string& why,

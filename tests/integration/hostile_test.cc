@@ -305,10 +305,10 @@ TEST_F(HostileTest, AnUnreadableEventIsSkippedNotReReadForever) {
     // Another version (or a bit flip) left an event this build cannot read.
     auto store = storage::OpenSqliteStore(dir_.File("data") + "/vantage.db");
     ASSERT_TRUE(store.ok()) << store.status();
-    ASSERT_TRUE((*store)->AppendEvent(id, "", "from-the-future", "{}", 1).ok());
+    ASSERT_TRUE((*store)->AppendEvent(id, {}, "from-the-future", "{}", 1).ok());
     ASSERT_TRUE(
         (*store)
-            ->AppendEvent(id, "", storage::kEventProgress, "not json", 2)
+            ->AppendEvent(id, {}, storage::kEventProgress, "not json", 2)
             .ok());
   }
   ASSERT_TRUE(daemon_->Start());

@@ -125,7 +125,7 @@ TEST(OpenSqliteStore, CreatesThenReopensAndKeepsData) {
   ASSERT_OK(s);
   EXPECT_FALSE(s->info.created_database);
   EXPECT_OK(s->store->GetJob(id));
-  EXPECT_EQ(SqliteSchemaVersion(), 2);
+  EXPECT_EQ(SqliteSchemaVersion(), 3);
 }
 
 TEST(OpenSqliteStore, AcceptsAnEmptyFileAsNew) {
@@ -290,9 +290,11 @@ TEST(OpenSqliteStore, MigratesAVersion1DatabaseForward) {
     ASSERT_OK(leased);
     ASSERT_TRUE(leased->has_value());
     EXPECT_EQ((*leased)->id, "job-ok");
+    // v3: the migrated job got its first fencing token.
+    EXPECT_EQ((*leased)->lease_token, 1);
     EXPECT_EQ(store.GetJob("job-old")->state, JobState::kCancelled);
   }
-  EXPECT_EQ(RawInt(path, "PRAGMA user_version"), 2);
+  EXPECT_EQ(RawInt(path, "PRAGMA user_version"), 3);
   auto again = OpenSqliteDatabase(path);
   ASSERT_OK(again);
   EXPECT_FALSE(again->info.ran_quick_check);

@@ -303,13 +303,14 @@ TEST_P(StoreConformanceTest, DeleteJobRemovesItsEventsArtifactsAndKey) {
   ASSERT_OK(a);
   auto leased = store_->LeaseNextJob("w", 2, 1000, {});
   ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
   EXPECT_THAT(store_->DeleteJob(a->job.id),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
   JobCompletion done;
   done.artifacts.push_back({"mission/0", "application/json", "{}"});
   done.events.emplace_back(kEventState,
                            StateEventJson(JobState::kSucceeded, 1, ""));
-  ASSERT_OK(store_->CompleteJob(a->job.id, "w", done, 3));
+  ASSERT_OK(store_->CompleteJob(a->job.id, LeaseOf(**leased), done, 3));
 
   ASSERT_OK(store_->DeleteJob(a->job.id));
   EXPECT_THAT(store_->GetJob(a->job.id),
@@ -343,23 +344,26 @@ TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
   EXPECT_EQ(j.state, JobState::kRunning);
   EXPECT_EQ(j.attempt, 1);
   EXPECT_EQ(j.lease_owner, "w");
+  EXPECT_EQ(j.lease_token, 1);  // the first lease of the job
   EXPECT_EQ(j.lease_expires_at_ms, 1010);
   EXPECT_EQ(j.started_at_ms, 10);
   auto again = store_->LeaseNextJob("w2", 11, 1000, {});
   ASSERT_OK(again);
   EXPECT_FALSE(again->has_value());
 
-  auto hb = store_->Heartbeat(j.id, "w", 500, 1000);
+  const Lease lease = LeaseOf(j);
+  const Lease intruder{"intruder", j.lease_token};
+  auto hb = store_->Heartbeat(j.id, lease, 500, 1000);
   ASSERT_OK(hb);
   EXPECT_FALSE(*hb);
   EXPECT_EQ(store_->GetJob(j.id)->lease_expires_at_ms, 1500);
   EXPECT_THAT(
-      store_->Heartbeat(j.id, "intruder", 500, 1000),
+      store_->Heartbeat(j.id, intruder, 500, 1000),
       StatusIs(absl::StatusCode::kFailedPrecondition, HasSubstr("lost")));
-  EXPECT_THAT(store_->AppendEvent(j.id, "intruder", kEventProgress, "{}", 501),
+  EXPECT_THAT(store_->AppendEvent(j.id, intruder, kEventProgress, "{}", 501),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
-  ASSERT_OK(
-      store_->AppendEvent(j.id, "w", kEventProgress, "{\"stage\":\"x\"}", 502));
+  ASSERT_OK(store_->AppendEvent(j.id, lease, kEventProgress,
+                                "{\"stage\":\"x\"}", 502));
 
   JobCompletion done;
   done.result_json = "{\"mission_count\":1}";
@@ -367,13 +371,13 @@ TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
       {"mission/0", "application/json", std::string("\0bin", 4)});
   done.events.emplace_back(kEventState,
                            StateEventJson(JobState::kSucceeded, 1, ""));
-  EXPECT_THAT(store_->CompleteJob(j.id, "intruder", done, 600),
+  EXPECT_THAT(store_->CompleteJob(j.id, intruder, done, 600),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
   JobCompletion not_terminal = done;
   not_terminal.state = JobState::kRunning;
-  EXPECT_THAT(store_->CompleteJob(j.id, "w", not_terminal, 600),
+  EXPECT_THAT(store_->CompleteJob(j.id, lease, not_terminal, 600),
               StatusIs(absl::StatusCode::kInvalidArgument, _));
-  ASSERT_OK(store_->CompleteJob(j.id, "w", done, 600));
+  ASSERT_OK(store_->CompleteJob(j.id, lease, done, 600));
   auto fin = store_->GetJob(j.id);
   ASSERT_OK(fin);
   EXPECT_EQ(fin->state, JobState::kSucceeded);
@@ -389,7 +393,7 @@ TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
   EXPECT_THAT(store_->GetArtifact(j.id, "mission/9"),
               StatusIs(absl::StatusCode::kNotFound, _));
   // The lease is gone with the job's end.
-  EXPECT_THAT(store_->Heartbeat(j.id, "w", 700, 1000),
+  EXPECT_THAT(store_->Heartbeat(j.id, lease, 700, 1000),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
 }
 
@@ -408,7 +412,9 @@ TEST_P(StoreConformanceTest,
        ExpiredLeasesAreRequeuedThenFailedAfterMaxAttempts) {
   auto sub = store_->SubmitJob(Job("s1"), 1);  // max_attempts 2
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w1", 100, 1000, {}));
+  auto first = store_->LeaseNextJob("w1", 100, 1000, {});
+  ASSERT_OK(first);
+  ASSERT_TRUE(first->has_value());
   auto n = store_->ReapExpiredLeases(1099);  // not yet expired
   ASSERT_OK(n);
   EXPECT_EQ(*n, 0);
@@ -424,8 +430,9 @@ TEST_P(StoreConformanceTest,
   ASSERT_OK(second);
   ASSERT_TRUE(second->has_value());
   EXPECT_EQ((*second)->attempt, 2);
+  EXPECT_EQ((*second)->lease_token, 2);
   // The first worker comes back from the dead: it no longer owns the job.
-  EXPECT_THAT(store_->Heartbeat(j->id, "w1", 2001, 1000),
+  EXPECT_THAT(store_->Heartbeat(j->id, LeaseOf(**first), 2001, 1000),
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
   n = store_->ReapExpiredLeases(5000);
   ASSERT_OK(n);
@@ -440,16 +447,107 @@ TEST_P(StoreConformanceTest,
 TEST_P(StoreConformanceTest, ReleaseDoesNotCountTheAttempt) {
   auto sub = store_->SubmitJob(Job("s1"), 1);
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000, {}));
-  EXPECT_THAT(store_->ReleaseJob(sub->job.id, "other", "shutdown", 20),
-              StatusIs(absl::StatusCode::kFailedPrecondition, _));
-  ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 20));
+  auto leased = store_->LeaseNextJob("w", 10, 1000, {});
+  ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
+  EXPECT_THAT(
+      store_->ReleaseJob(sub->job.id, Lease{"other", (*leased)->lease_token},
+                         "shutdown", 20),
+      StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  ASSERT_OK(store_->ReleaseJob(sub->job.id, LeaseOf(**leased), "shutdown", 20));
   auto j = store_->GetJob(sub->job.id);
   EXPECT_EQ(j->state, JobState::kQueued);
   EXPECT_EQ(j->attempt, 0);
   EXPECT_EQ(j->lease_owner, "");
   auto events = store_->ListEvents(j->id, 0, 100);
   EXPECT_THAT(events->back().payload_json, HasSubstr("shutdown"));
+}
+
+// Fencing (storage/job_queue.h, Lease): the worker whose lease was reaped
+// comes back while the same owner string holds a newer lease (a restarted
+// replica, a retried lease). Every write with the old token is refused and
+// leaves no trace; the new lease still writes.
+TEST_P(StoreConformanceTest,
+       AStaleLeaseTokenWritesNothingEvenWithTheSameOwner) {
+  auto sub = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(sub);
+  const std::string id = sub->job.id;
+  auto first = store_->LeaseNextJob("w", 10, 100, {});
+  ASSERT_OK(first);
+  ASSERT_TRUE(first->has_value());
+  const Lease stale = LeaseOf(**first);
+  auto n = store_->ReapExpiredLeases(1000);
+  ASSERT_OK(n);
+  ASSERT_EQ(*n, 1);
+  auto second = store_->LeaseNextJob("w", 1001, 100000, {});
+  ASSERT_OK(second);
+  ASSERT_TRUE(second->has_value());
+  const Lease fresh = LeaseOf(**second);
+  ASSERT_EQ(fresh.owner, stale.owner);
+  ASSERT_GT(fresh.token, stale.token);
+
+  auto before = store_->GetJob(id);
+  ASSERT_OK(before);
+  auto events_before = store_->ListEvents(id, 0, 1000);
+  ASSERT_OK(events_before);
+
+  EXPECT_THAT(store_->Heartbeat(id, stale, 1002, 999999),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  EXPECT_THAT(
+      store_->AppendEvent(id, stale, kEventProgress, "{\"stale\":1}", 1003),
+      StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  JobCompletion done;
+  done.result_json = "{\"stale\":true}";
+  done.artifacts.push_back({"mission/0", "application/json", "stale"});
+  done.events.emplace_back(kEventResult, done.result_json);
+  done.events.emplace_back(kEventState,
+                           StateEventJson(JobState::kSucceeded, 1, ""));
+  EXPECT_THAT(store_->CompleteJob(id, stale, done, 1004),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  EXPECT_THAT(store_->ReleaseJob(id, stale, "stale", 1005),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  // A token from the future is no better.
+  EXPECT_THAT(store_->Heartbeat(id, Lease{"w", fresh.token + 1}, 1006, 10),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+
+  auto after = store_->GetJob(id);
+  ASSERT_OK(after);
+  EXPECT_EQ(after->state, JobState::kRunning);
+  EXPECT_EQ(after->lease_token, fresh.token);
+  EXPECT_EQ(after->lease_expires_at_ms, before->lease_expires_at_ms);
+  EXPECT_EQ(after->last_event_seq, before->last_event_seq);
+  EXPECT_EQ(after->progress_json, before->progress_json);
+  EXPECT_EQ(after->result_json, "");
+  EXPECT_EQ(store_->ListEvents(id, 0, 1000)->size(), events_before->size());
+  EXPECT_THAT(*store_->ListArtifacts(id), IsEmpty());
+
+  // The current lease is untouched by all that and completes.
+  auto hb = store_->Heartbeat(id, fresh, 1010, 100000);
+  ASSERT_OK(hb);
+  ASSERT_OK(store_->AppendEvent(id, fresh, kEventProgress, "{}", 1011));
+  done.result_json = "{\"fresh\":true}";
+  ASSERT_OK(store_->CompleteJob(id, fresh, done, 1012));
+  EXPECT_EQ(store_->GetJob(id)->result_json, "{\"fresh\":true}");
+  EXPECT_EQ(store_->GetJob(id)->lease_token, fresh.token);  // kept at the end
+}
+
+// Released and leased again by the same owner: the released lease's token
+// is stale too.
+TEST_P(StoreConformanceTest, ReleasedLeaseTokenIsStaleAfterReLease) {
+  auto sub = store_->SubmitJob(Job("s1"), 1);
+  ASSERT_OK(sub);
+  auto first = store_->LeaseNextJob("w", 10, 1000, {});
+  ASSERT_OK(first);
+  ASSERT_TRUE(first->has_value());
+  ASSERT_OK(store_->ReleaseJob(sub->job.id, LeaseOf(**first), "shutdown", 11));
+  auto second = store_->LeaseNextJob("w", 12, 1000, {});
+  ASSERT_OK(second);
+  ASSERT_TRUE(second->has_value());
+  EXPECT_EQ((*second)->lease_token, (*first)->lease_token + 1);
+  EXPECT_THAT(store_->CompleteJob(sub->job.id, LeaseOf(**first), {}, 13),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  EXPECT_EQ(store_->GetJob(sub->job.id)->state, JobState::kRunning);
+  ASSERT_OK(store_->CompleteJob(sub->job.id, LeaseOf(**second), {}, 14));
 }
 
 // A replica leases only the job types it runs (rolling updates: an older
@@ -489,7 +587,7 @@ TEST_P(StoreConformanceTest, CancelQueuedAtOnceRunningCooperatively) {
   ASSERT_OK(ca);
   EXPECT_EQ(ca->state, JobState::kRunning);
   EXPECT_TRUE(ca->cancel_requested);
-  auto hb = store_->Heartbeat(a->job.id, "w", 6, 1000);
+  auto hb = store_->Heartbeat(a->job.id, LeaseOf(**leased), 6, 1000);
   ASSERT_OK(hb);
   EXPECT_TRUE(*hb);
   EXPECT_THAT(store_->RequestCancel(b->job.id, 7),
@@ -539,9 +637,11 @@ TEST_P(StoreConformanceTest,
 TEST_P(StoreConformanceTest, ReleaseEndsACancelledJobInsteadOfRequeueingIt) {
   auto sub = store_->SubmitJob(Job("s1"), 1);
   ASSERT_OK(sub);
-  ASSERT_OK(store_->LeaseNextJob("w", 10, 1000, {}));
+  auto leased = store_->LeaseNextJob("w", 10, 1000, {});
+  ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
   ASSERT_OK(store_->RequestCancel(sub->job.id, 20));
-  ASSERT_OK(store_->ReleaseJob(sub->job.id, "w", "shutdown", 30));
+  ASSERT_OK(store_->ReleaseJob(sub->job.id, LeaseOf(**leased), "shutdown", 30));
   auto j = store_->GetJob(sub->job.id);
   ASSERT_OK(j);
   EXPECT_EQ(j->state, JobState::kCancelled);
@@ -583,7 +683,7 @@ TEST_P(StoreConformanceTest, EventsResumeAfterASequenceNumber) {
   auto a = store_->SubmitJob(Job("s1"), 1);
   ASSERT_OK(a);
   for (int i = 0; i < 5; ++i) {
-    auto seq = store_->AppendEvent(a->job.id, "", kEventIntermediate,
+    auto seq = store_->AppendEvent(a->job.id, {}, kEventIntermediate,
                                    "{\"i\":" + std::to_string(i) + "}", 2 + i);
     ASSERT_OK(seq);
     EXPECT_EQ(*seq, 2 + i);
@@ -599,7 +699,7 @@ TEST_P(StoreConformanceTest, EventsResumeAfterASequenceNumber) {
   EXPECT_EQ((*tail)[2].seq, 6);
   EXPECT_EQ(store_->ListEvents(a->job.id, 0, 2)->size(), 2u);
   EXPECT_EQ(store_->GetJob(a->job.id)->last_event_seq, 6);
-  EXPECT_THAT(store_->AppendEvent("job-nope", "", kEventIntermediate, "{}", 1),
+  EXPECT_THAT(store_->AppendEvent("job-nope", {}, kEventIntermediate, "{}", 1),
               StatusIs(absl::StatusCode::kNotFound, _));
 }
 
@@ -611,12 +711,14 @@ TEST_P(StoreConformanceTest, ListsArtifactsWithTypesAndSizesByName) {
   auto empty = store_->ListArtifacts(a->job.id);
   ASSERT_OK(empty);
   EXPECT_THAT(*empty, IsEmpty());
-  ASSERT_OK(store_->LeaseNextJob("w", 2, 1000, {}));
+  auto leased = store_->LeaseNextJob("w", 2, 1000, {});
+  ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
   JobCompletion done;
   done.artifacts.push_back({"mission/1", "application/json", "{\"a\":1}"});
   done.artifacts.push_back(
       {"mission/0", "application/vnd.kml", std::string(3000, '\0')});
-  ASSERT_OK(store_->CompleteJob(a->job.id, "w", done, 3));
+  ASSERT_OK(store_->CompleteJob(a->job.id, LeaseOf(**leased), done, 3));
   auto list = store_->ListArtifacts(a->job.id);
   ASSERT_OK(list);
   ASSERT_EQ(list->size(), 2u);
