@@ -29,6 +29,17 @@ int main(int argc, char** argv) {
   app.add_option("--data-dir", o.data_dir,
                  "directory for the database and scene payloads")
       ->capture_default_str();
+  app.add_option(
+         "--store", o.store,
+         "store: empty or sqlite:PATH or a path (SQLite; default "
+         "<data-dir>/vantage.db), or postgresql://user:password@host/db "
+         "(shared by replicas; payloads stay in --data-dir)")
+      ->envname("VANTAGE_STORE");
+  double store_wait_s =
+      static_cast<double>(o.store_connect_timeout_ms) / 1000.0;
+  app.add_option("--store-connect-seconds", store_wait_s,
+                 "how long a start waits for an unreachable PostgreSQL")
+      ->capture_default_str();
   app.add_option("--workers", o.workers, "job worker threads")
       ->capture_default_str();
   app.add_option("--max-upload-mb", o.max_upload_mb,
@@ -92,6 +103,7 @@ int main(int argc, char** argv) {
   }
   o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
   o.orphan_grace_ms = static_cast<int64_t>(orphan_grace_s * 1000);
+  o.store_connect_timeout_ms = static_cast<int64_t>(store_wait_s * 1000);
 
   auto logger = spdlog::stderr_color_mt("vantaged");
   spdlog::set_default_logger(logger);

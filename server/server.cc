@@ -16,6 +16,7 @@
 #include "server/server_service.h"
 #include "server/version.h"
 #include "storage/data_dir.h"
+#include "storage/open_store.h"
 #include "storage/sqlite/sqlite_store.h"
 
 namespace vantage::server {
@@ -46,16 +47,23 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     return absl::InvalidArgumentError("watch stream limits must be >= 1");
   }
   std::unique_ptr<VantageServer> s(new VantageServer());
-  storage::DataDirOptions ddo;
-  ddo.orphan_grace = std::chrono::milliseconds(o.orphan_grace_ms);
-  ASSIGN_OR_RETURN(storage::DataDir dir, storage::OpenDataDir(o.data_dir, ddo));
+  storage::OpenStoreOptions so;
+  so.data_dir.orphan_grace = std::chrono::milliseconds(o.orphan_grace_ms);
+  so.postgres.connect_timeout_ms = o.store_connect_timeout_ms;
+  ASSIGN_OR_RETURN(const storage::StoreLocation where,
+                   storage::ParseStoreUrl(o.store, o.data_dir));
+  // The URL may hold a password: only DescribeStore's masked form is logged.
+  spdlog::info("opening store {}", storage::DescribeStore(where));
+  ASSIGN_OR_RETURN(storage::DataDir dir,
+                   storage::OpenStoreDataDir(o.store, o.data_dir, so));
   s->store_ = std::move(dir.store);
   s->blobs_ = std::move(dir.blobs);
-  // OpenDataDir refuses a data dir or database it cannot write (with what
+  // Opening refuses a data dir or database it cannot write (with what
   // to do), so a replica that starts can always record what it does.
   spdlog::info(
-      "store {}/vantage.db ready (schema v{}){}{}", o.data_dir,
-      storage::SqliteSchemaVersion(), dir.created_database ? ", created" : "",
+      "store {} ready (schema v{}){}{}", storage::DescribeStore(where),
+      storage::StoreSchemaVersion(where.backend),
+      dir.created_database ? ", created" : "",
       dir.unclean_previous_stop ? ", checked after an unclean stop" : "");
   if (dir.quarantined_orphans > 0) {
     spdlog::warn("moved {} payload(s) without a scene to {}/quarantine",

@@ -26,6 +26,12 @@ class IngestExecutor;
 struct ServerOptions {
   std::string listen = "127.0.0.1:50051";  // host:port; port 0 picks one
   std::string data_dir = "./vantage-data";
+  // The store (storage/open_store.h): empty = SQLite in data_dir;
+  // sqlite:PATH, a path, or postgresql://... May hold a password: never log
+  // it (storage::DescribeStore masks it).
+  std::string store;
+  // How long a start waits for an unreachable PostgreSQL.
+  int64_t store_connect_timeout_ms = 30000;
   int workers = 2;
   int64_t max_upload_mb = 1024;
   int64_t lease_ms = 30000;

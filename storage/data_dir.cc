@@ -79,7 +79,9 @@ absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
                "--data-dir."));
   }
   DataDir d;
-  d.database_path = (fs::path(dir) / "vantage.db").string();
+  d.database_path = options.database_path.empty()
+                        ? (fs::path(dir) / "vantage.db").string()
+                        : options.database_path;
 
   ASSIGN_OR_RETURN(const int payloads, CountPayloads(dir));
   // With payloads present the database must exist: creating one would
@@ -109,6 +111,37 @@ absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
   // created by mistake (lost file), what is in blobs/ must survive for the
   // operator to restore, so no orphan is collected now.
   if (!d.created_database) QuarantineOrphans(options, &d);
+  return d;
+}
+
+absl::StatusOr<DataDir> OpenDataDirWithStore(const std::string& dir,
+                                             std::unique_ptr<Store> store,
+                                             bool created_database,
+                                             const DataDirOptions& options) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) {
+    return absl::FailedPreconditionError(
+        StrCat("cannot create data dir ", dir, ": ", ec.message(),
+               "; create it, writable for the vantaged user, or choose another "
+               "--data-dir."));
+  }
+  DataDir d;
+  d.store = std::move(store);
+  d.created_database = created_database;
+  ASSIGN_OR_RETURN(d.blobs, BlobStore::Open(dir));
+  if (created_database) {
+    ASSIGN_OR_RETURN(const int payloads, CountPayloads(dir));
+    if (payloads > 0) {
+      d.warnings.push_back(StrCat(
+          "the database schema was just created but ", dir, "/blobs holds ",
+          payloads,
+          " payload(s): if the database was lost, restore it; the payloads "
+          "are kept (no orphan is collected in this start)"));
+    }
+  } else {
+    QuarantineOrphans(options, &d);
+  }
   return d;
 }
 

@@ -23,6 +23,8 @@ namespace vantage::storage {
 
 struct DataDirOptions {
   SqliteOptions sqlite;
+  // The SQLite database; empty: DIR/vantage.db (vantaged --store sqlite:PATH).
+  std::string database_path;
   // Orphan payloads (no scene row names them) younger than this stay in
   // blobs/: an upload publishes its blob just before it inserts its row, and
   // another replica may be between the two. Tests pass 0.
@@ -58,5 +60,12 @@ struct DataDir {
 // never deleted: older than options.orphan_grace they move to quarantine/.
 absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
                                     const DataDirOptions& options = {});
+
+// The data dir's payloads with a store opened elsewhere (PostgreSQL,
+// storage/open_store.h): opens blobs/ and sets orphans aside as above, unless
+// `created_database` (the store's schema was created by this start).
+absl::StatusOr<DataDir> OpenDataDirWithStore(
+    const std::string& dir, std::unique_ptr<Store> store, bool created_database,
+    const DataDirOptions& options = {});
 
 }  // namespace vantage::storage

@@ -168,3 +168,37 @@ vantage_test(cli_test LABELS unit
 # No include in core/ runs upward (scripts/check-layering, docs/architecture.md).
 add_test(NAME core.layering COMMAND python3 ${PROJECT_SOURCE_DIR}/scripts/check-layering ${PROJECT_SOURCE_DIR})
 set_tests_properties(core.layering PROPERTIES LABELS unit)
+
+# The PostgreSQL store (storage/postgres) against a private cluster
+# (support/pg_cluster.cc): the conformance suite and the PostgreSQL-only
+# tests. ONE ctest test for the whole binary, so one cluster (initdb +
+# start, a few seconds) per run instead of one per test case.
+add_executable(postgres_store_test
+  storage/store_conformance.cc
+  storage/postgres_store_test.cc
+  storage/open_store_test.cc
+  support/pg_cluster.cc)
+target_compile_options(postgres_store_test PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(postgres_store_test PRIVATE ${VANTAGE_TEST_DEFS})
+target_include_directories(postgres_store_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(postgres_store_test PRIVATE vantage_storage_open
+  vantage_storage_postgres vantage_storage SQLite::SQLite3 PkgConfig::PQXX GTest::gmock GTest::gtest_main)
+add_test(NAME storage.postgres COMMAND postgres_store_test)
+set_tests_properties(storage.postgres PROPERTIES LABELS integration
+  TIMEOUT ${VANTAGE_TEST_TIMEOUT})
+
+# vantaged with --store postgresql://... end to end (a private cluster, as
+# postgres_store_test); one ctest test for the whole binary.
+add_executable(postgres_daemon_test
+  integration/postgres_daemon_test.cc
+  support/pg_cluster.cc)
+target_compile_options(postgres_daemon_test PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(postgres_daemon_test PRIVATE ${VANTAGE_TEST_DEFS}
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+target_include_directories(postgres_daemon_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(postgres_daemon_test PRIVATE vantage_proto
+  PkgConfig::PQXX absl::status absl::statusor GTest::gmock GTest::gtest_main)
+add_dependencies(postgres_daemon_test vantaged)
+add_test(NAME integration.postgres_daemon COMMAND postgres_daemon_test)
+set_tests_properties(integration.postgres_daemon PROPERTIES LABELS integration
+  TIMEOUT ${VANTAGE_TEST_TIMEOUT})
