@@ -4,6 +4,7 @@
 // a vantage.db. Runs as ONE ctest test: one cluster per process.
 
 #include <gtest/gtest.h>
+#include <stdlib.h>
 
 #include <filesystem>
 
@@ -61,6 +62,24 @@ TEST_F(PostgresDaemonTest, RunsARouteJobEndToEnd) {
   // the masked form is what is printed).
   EXPECT_NE(daemon_->Log().find("store postgresql postgresql://postgres@"),
             std::string::npos);
+}
+
+// A Kubernetes Secret hands the URL over as $VANTAGE_STORE instead of a flag.
+TEST_F(PostgresDaemonTest, TakesTheStoreFromTheEnvironment) {
+  auto db = SharedPgCluster().CreateDatabase();
+  ASSERT_TRUE(db.ok()) << db.status();
+  ::setenv("VANTAGE_STORE", SharedPgCluster().Url(*db).c_str(), 1);
+  StartDaemon();
+  ::unsetenv("VANTAGE_STORE");
+  v1::Scene scene;
+  ASSERT_TRUE(client_
+                  ->Upload("x,y,z\n1,2,3\n", v1::SCENE_KIND_WAYPOINTS,
+                           "EPSG:28992", "a.csv", &scene)
+                  .ok());
+  auto rows = SharedPgCluster().Query(*db, "SELECT count(*) FROM scenes");
+  ASSERT_TRUE(rows.ok()) << rows.status();
+  EXPECT_EQ(*rows, "1");
+  EXPECT_FALSE(std::filesystem::exists(dir_.File("data") + "/vantage.db"));
 }
 
 // An unreachable database: vantaged gives up after --store-connect-seconds
