@@ -1,5 +1,7 @@
 // vantaged: the vantage planning service.
 
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
 #include <pthread.h>
 #include <signal.h>
 #include <spdlog/sinks/stdout_color_sinks.h>
@@ -78,6 +80,11 @@ int main(int argc, char** argv) {
                  "payload files without a scene older than this are moved to "
                  "<data-dir>/quarantine at start")
       ->capture_default_str();
+  std::string health_listen;
+  app.add_option("--health-listen", health_listen,
+                 "also serve grpc.health.v1 alone, in plaintext, on this "
+                 "host:port (for probes that cannot speak TLS, such as "
+                 "Kubernetes gRPC probes); empty: off");
   app.set_version_flag("--version",
                        "vantaged " + vantage::server::VersionString() + " (" +
                            vantage::server::BuildString() + ")");
@@ -112,6 +119,24 @@ int main(int argc, char** argv) {
                      std::string(server.status().message()));
     return 1;
   }
+  // Started once the API serves (VantageServer::Start returns after it
+  // does), so SERVING here means the API serves too; before the port file,
+  // which tells a supervisor that everything is up. It carries no API and
+  // no data, so plaintext on any interface reveals only up/down.
+  std::unique_ptr<grpc::Server> health_server;
+  if (!health_listen.empty()) {
+    grpc::ServerBuilder builder;
+    int bound = 0;
+    builder.AddListeningPort(health_listen, grpc::InsecureServerCredentials(),
+                             &bound);
+    health_server = builder.BuildAndStart();
+    if (!health_server || bound == 0) {
+      spdlog::critical("cannot serve health on {}", health_listen);
+      (*server)->Shutdown(0);
+      return 1;
+    }
+    spdlog::info("health (plaintext) on {}", health_listen);
+  }
   if (!port_file.empty()) {
     const std::string tmp = port_file + ".tmp";
     {
@@ -123,6 +148,10 @@ int main(int argc, char** argv) {
   int sig = 0;
   sigwait(&stop_signals, &sig);
   spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
+  // NOT_SERVING first: load balancers stop sending before the API closes.
+  if (health_server)
+    health_server->GetHealthCheckService()->SetServingStatus(false);
   (*server)->Shutdown(grace_ms);
+  if (health_server) health_server->Shutdown();
   return 0;
 }
