@@ -13,6 +13,7 @@
 #include <random>
 
 #include "core/common/status_macros.h"
+#include "core/common/status_reason.h"
 #include "core/common/strings.h"
 
 namespace vantage::storage {
@@ -21,8 +22,21 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Out of space is the caller's resource limit, not a server fault: a full
+// file system (ENOSPC), a quota (EDQUOT) or a file size limit (EFBIG, e.g.
+// RLIMIT_FSIZE) answer RESOURCE_EXHAUSTED with reason DISK_FULL, like the
+// --min-free-disk-mb check, so clients can tell "retry later elsewhere"
+// from a bug.
 absl::Status ErrnoError(const std::string& what) {
-  return absl::InternalError(StrCat(what, ": ", std::strerror(errno)));
+  const int err = errno;
+  if (err == ENOSPC || err == EDQUOT || err == EFBIG) {
+    return WithReason(
+        absl::ResourceExhaustedError(StrCat(
+            what, ": ", std::strerror(err),
+            " (the data dir is full or at its size limit); nothing stored")),
+        "DISK_FULL");
+  }
+  return absl::InternalError(StrCat(what, ": ", std::strerror(err)));
 }
 
 class Sha256 {
