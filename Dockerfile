@@ -16,6 +16,9 @@ RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DVANTAGE_NO_CCACHE
 # tests/packaging/runtime_deps_test.sh checks that the runtime list covers
 # every library the two binaries load.
 FROM debian:bookworm-slim
+# The name deploy/compose.yaml and deploy/k8s/ run it under (docker build -t
+# vantage:dev .); tests/packaging/deploy_manifests_test.py checks they agree.
+LABEL org.opencontainers.image.ref.name="vantage:dev"
 COPY scripts/deps scripts/deps.txt scripts/install-deps /tmp/vantage-deps/
 RUN /tmp/vantage-deps/install-deps runtime \
  && rm -rf /var/lib/apt/lists/* /tmp/vantage-deps \
@@ -24,7 +27,9 @@ RUN /tmp/vantage-deps/install-deps runtime \
 COPY --from=build /build/server/vantaged /build/clients/cli/vantage /usr/local/bin/
 USER vantage
 VOLUME ["/var/lib/vantage"]
-EXPOSE 50051
+# 50051: the API (--listen below); 8081: plaintext health only, when run
+# with --health-listen 0.0.0.0:8081 (Kubernetes gRPC probes speak no TLS).
+EXPOSE 50051 8081
 ENV VANTAGE_SERVER=127.0.0.1:50051
 # start-period: a quick_check after an unclean stop may take minutes.
 HEALTHCHECK --interval=10s --timeout=5s --start-period=600s --retries=3 \

@@ -142,6 +142,18 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
 
+# Operations (issue 10): the kill -9 crash loop on SQLite (20 iterations
+# here, VANTAGE_SOAK_ITERATIONS=1000 in `make soak`), disk-full injection
+# through RLIMIT_FSIZE, the plaintext health port.
+vantage_test(ops_test LABELS integration
+  SOURCES
+    integration/crash_soak_test.cc
+    integration/disk_full_test.cc
+    integration/health_listen_test.cc
+  LIBS vantage_proto vantage_storage SQLite::SQLite3 OpenSSL::Crypto)
+target_compile_definitions(ops_test PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+add_dependencies(ops_test vantaged)
+
 # Every shared library vantaged and vantage load comes from a package of the
 # runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
 # installs). Not in sanitizer builds: they are never shipped, and
@@ -154,6 +166,13 @@ if(NOT VANTAGE_SANITIZE)
             $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage> ${PROJECT_SOURCE_DIR})
   set_tests_properties(packaging.runtime_deps PROPERTIES LABELS unit TIMEOUT 120)
 endif()
+
+# deploy/compose.yaml and deploy/k8s/ against the Dockerfile and the flags
+# `vantaged --help` lists (no container engine; python3-yaml). ~1 s.
+add_test(NAME packaging.deploy_manifests
+  COMMAND python3 ${PROJECT_SOURCE_DIR}/tests/packaging/deploy_manifests_test.py
+          ${PROJECT_SOURCE_DIR} $<TARGET_FILE:vantaged> $<TARGET_FILE:vantage>)
+set_tests_properties(packaging.deploy_manifests PROPERTIES LABELS unit TIMEOUT 60)
 
 # The CLI's parsing and reporting (its commands are covered by
 # integration/cli_test.cc against a real vantaged), in tests/clients/cli/.

@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <grpcpp/grpcpp.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -41,6 +42,14 @@ class Daemon {
     args.insert(args.end(), extra_.begin(), extra_.end());
     pid_ = ::fork();
     if (pid_ == 0) {
+      if (file_size_limit_ > 0) {
+        // A full disk without a mount: every write past the limit fails
+        // with EFBIG (SIGXFSZ ignored; both survive exec).
+        ::signal(SIGXFSZ, SIG_IGN);
+        const rlimit lim{static_cast<rlim_t>(file_size_limit_),
+                         static_cast<rlim_t>(file_size_limit_)};
+        if (::setrlimit(RLIMIT_FSIZE, &lim) != 0) ::_exit(126);
+      }
       const int fd =
           ::open(log_path_.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
       ::dup2(fd, 2);
@@ -110,6 +119,10 @@ class Daemon {
     return -1;
   }
 
+  // RLIMIT_FSIZE of the next Start()ed vantaged, bytes (0: unlimited).
+  void set_file_size_limit(int64_t bytes) { file_size_limit_ = bytes; }
+  pid_t pid() const { return pid_; }
+
   std::shared_ptr<grpc::Channel> Channel() const {
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(64 << 20);
@@ -132,6 +145,7 @@ class Daemon {
   int port_ = 0;
   int starts_ = 0;
   int exit_status_ = 0;
+  int64_t file_size_limit_ = 0;
   std::string log_path_;
 };
 
