@@ -4,7 +4,7 @@ ASAN_DIR  ?= build-asan
 JOBS      ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-unit test-integration test-asan demo bench format format-check clean
+.PHONY: all deps configure build test test-unit test-integration test-asan demo bench soak format format-check clean
 
 all: build
 
@@ -47,6 +47,12 @@ demo: build
 
 bench: build
 	scripts/bench.sh $(BUILD_DIR)
+
+# The kill -9 crash loop, 1,000 iterations (ITERATIONS=...; ~10 min here);
+# not part of `make test`, which runs 20.
+soak: configure
+	cmake --build $(BUILD_DIR) -j $(JOBS) --target ops_test vantaged
+	ITERATIONS=$${ITERATIONS:-1000} scripts/soak $(BUILD_DIR)
 
 format:
 	clang-format -i $$(git ls-files '*.h' '*.cc')
