@@ -65,3 +65,16 @@ target_compile_options(reconstruct_bench PRIVATE ${VANTAGE_WARNINGS})
 target_compile_definitions(reconstruct_bench PRIVATE VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 target_include_directories(reconstruct_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(reconstruct_bench PRIVATE vantage_reconstruct)
+
+# Issue 10 load: 1,000 WatchJob streams + a fixed submit rate against one
+# vantaged (its own, or --target); latency, RSS and threads.
+add_executable(load_bench load_bench.cc)
+target_compile_options(load_bench PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(load_bench PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+target_include_directories(load_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(load_bench PRIVATE vantage_proto OpenSSL::Crypto)
+add_dependencies(load_bench vantaged)
+# The same for 5 s in `make test` (1,000 streams, 20 submits/s, 2 s baseline): ~20 s.
+add_test(NAME bench.load_smoke
+  COMMAND load_bench --streams 1000 --rate 20 --seconds 5 --baseline-seconds 2)
+set_tests_properties(bench.load_smoke PROPERTIES LABELS integration TIMEOUT 180)

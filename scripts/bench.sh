@@ -36,3 +36,6 @@ mkdir -p out
   "$BUILD/bench/reconstruct_bench" scenes
   "$BUILD/bench/reconstruct_bench" sizes
 } | tee out/reconstruct_bench.txt
+# Load (issue 10): 1,000 WatchJob streams, 20 submits/s for 60 s against one
+# vantaged; submit latency, RSS and threads.
+"$BUILD/bench/load_bench" --streams 1000 --rate 20 --seconds "${LOAD_SECONDS:-60}" | tee out/load_bench.txt
