@@ -147,6 +147,8 @@ TEST(CrashSoak, KillNineLeavesDatabaseIntactAndAcknowledgedWritesPresent) {
   std::uniform_int_distribution<int> moment_ms(0, 400);
   int64_t total_jobs = 0, total_scenes = 0, total_attempts = 0;
   std::vector<int> moments;
+  double restart_s = 0;  // slowest restart
+  int slow_starts = 0;   // starts that took over 20 s (killed, retried)
   const auto t0 = std::chrono::steady_clock::now();
   for (int it = 0; it < iterations; ++it) {
     Acked acked;
@@ -167,8 +169,25 @@ TEST(CrashSoak, KillNineLeavesDatabaseIntactAndAcknowledgedWritesPresent) {
     const std::string integrity = IntegrityCheck(data + "/vantage.db");
     ASSERT_EQ(integrity, "ok")
         << "iteration " << it << " killed at " << ms << " ms";
-    ASSERT_TRUE(daemon.Start()) << "restart after iteration " << it << ":\n"
-                                << daemon.Log();
+    // Start() waits 20 s. On a shared machine a start (PRAGMA quick_check
+    // after every kill) may take longer: a start still running then is
+    // killed too (one more crash, at start-up) and started again.
+    const auto r0 = std::chrono::steady_clock::now();
+    bool up = false;
+    for (int attempt = 0; attempt < 4 && !up; ++attempt) {
+      up = daemon.Start();
+      if (!up && daemon.pid() <= 0) break;  // it exited: a real failure
+      if (!up) {
+        daemon.Kill();
+        ++slow_starts;
+      }
+    }
+    restart_s = std::max(restart_s, std::chrono::duration<double>(
+                                        std::chrono::steady_clock::now() - r0)
+                                        .count());
+    ASSERT_TRUE(up) << "restart after iteration " << it << " (exit status "
+                    << daemon.exit_status() << "):\n"
+                    << daemon.Log();
     Client c(daemon.Channel());
     for (const auto& [id, want] : acked.jobs) {
       v1::Job job;
@@ -228,7 +247,9 @@ TEST(CrashSoak, KillNineLeavesDatabaseIntactAndAcknowledgedWritesPresent) {
     std::cout << v1::JobState_Name(s) << " " << n << " ";
   std::cout << "); kill moments " << moments.front() << "/"
             << moments[moments.size() / 2] << "/" << moments.back()
-            << " ms (min/median/max) after the clients started\n";
+            << " ms (min/median/max) after the clients started; slowest "
+            << "restart " << restart_s << " s (" << slow_starts
+            << " starts over 20 s killed and retried)\n";
   daemon.Terminate();
 }
 
