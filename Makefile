@@ -48,7 +48,8 @@ demo: build
 bench: build
 	scripts/bench.sh $(BUILD_DIR)
 
-# The kill -9 crash loop, 1,000 iterations (ITERATIONS=...; ~10 min here);
+# The kill -9 crash loop, 1,000 iterations (ITERATIONS=...; 1.4-3 s each on
+# a shared 2-core machine, so 25-50 min);
 # not part of `make test`, which runs 20.
 soak: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS) --target ops_test vantaged
