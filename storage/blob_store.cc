@@ -2,6 +2,7 @@
 
 #include <fcntl.h>
 #include <openssl/evp.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -150,8 +151,18 @@ absl::StatusOr<std::unique_ptr<BlobStore>> BlobStore::Open(
   if (ec)
     return absl::InternalError(
         StrCat("cannot create ", root, "/tmp: ", ec.message()));
+  // Only a crashed writer's leftovers: another replica sharing the data dir
+  // may be receiving an upload into tmp/ right now, and its writer holds an
+  // flock on the file (NewWriter) until it publishes or discards it.
   for (const auto& e : fs::directory_iterator(root + "/tmp", ec)) {
-    fs::remove_all(e.path(), ec);
+    const int fd = ::open(e.path().c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+    if (fd >= 0) {
+      const bool in_use = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+      ::close(fd);
+      if (in_use) continue;
+    }
+    std::error_code rm;
+    fs::remove_all(e.path(), rm);
   }
   return std::unique_ptr<BlobStore>(new BlobStore(root));
 }
@@ -161,6 +172,14 @@ absl::StatusOr<std::unique_ptr<BlobWriter>> BlobStore::NewWriter() {
   const int fd =
       ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
   if (fd < 0) return ErrnoError("create upload file");
+  // Marks the file as in use for other processes' Open (above); released
+  // when the writer closes it.
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const absl::Status err = ErrnoError("lock upload file");
+    ::close(fd);
+    ::unlink(tmp.c_str());
+    return err;
+  }
   return std::unique_ptr<BlobWriter>(
       std::make_unique<FileBlobWriter>(tmp, root_ + "/blobs", fd));
 }

@@ -40,7 +40,8 @@ struct BlobInfo {
 class BlobStore {
  public:
   // Creates <root>/blobs and <root>/tmp if needed and removes leftovers in
-  // tmp from a previous crash.
+  // tmp from a previous crash; an upload file another process is still
+  // writing (several replicas on one data dir) is left alone.
   static absl::StatusOr<std::unique_ptr<BlobStore>> Open(
       const std::string& root);
 

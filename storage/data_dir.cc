@@ -41,8 +41,12 @@ int64_t NowMs() {
 // quarantine/. Failures are warnings: an orphan costs disk space, refusing
 // to start costs the service.
 void QuarantineOrphans(const DataDirOptions& options, DataDir* d) {
-  auto referenced = d->store->ListSceneBlobIds();
+  // Files first, rows second: a blob another replica publishes and whose
+  // scene row it commits while this runs is then either not listed yet or
+  // already referenced; the other order calls it an orphan (and with a short
+  // grace moves a live scene's payload away).
   auto present = d->blobs->ListInfo();
+  auto referenced = d->store->ListSceneBlobIds();
   if (!referenced.ok() || !present.ok()) {
     d->warnings.push_back(StrCat(
         "orphan check skipped: ",
@@ -103,6 +107,7 @@ absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
   d.created_database = opened->info.created_database;
   d.unclean_previous_stop = opened->info.unclean_previous_stop;
   d.ran_quick_check = opened->info.ran_quick_check;
+  d.other_process_open = opened->info.other_process_open;
   ASSIGN_OR_RETURN(d.blobs, BlobStore::Open(dir));
 
   // A database created in this start references nothing yet; if it was

@@ -5,6 +5,7 @@
 // at the other is how payloads get lost. Layout and rules: docs/storage.md.
 //
 //   DATA_DIR/vantage.db (-wal, -shm)   the SQLite Store
+//   DATA_DIR/vantage.db-openers        flocks of the processes using it
 //   DATA_DIR/blobs/<id>                scene payloads (BlobStore)
 //   DATA_DIR/tmp/                      uploads in progress
 //   DATA_DIR/quarantine/<id>           orphan payloads set aside at start
@@ -38,6 +39,8 @@ struct DataDir {
   // The previous process did not stop cleanly (then quick_check ran).
   bool unclean_previous_stop = false;
   bool ran_quick_check = false;
+  // Another running process (a replica) had the database open.
+  bool other_process_open = false;
   // Orphans moved to quarantine/, and orphans left because they are younger
   // than the grace period.
   int quarantined_orphans = 0;

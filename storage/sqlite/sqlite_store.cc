@@ -5,12 +5,14 @@
 #include "storage/sqlite/sqlite_store.h"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstring>
 #include <filesystem>
+#include <utility>
 
 #include "storage/sqlite/schema.h"
 #include "storage/sqlite/sqlite_store_impl.h"
@@ -20,10 +22,21 @@ namespace vantage::storage {
 namespace sqlite {
 
 SqliteStore::~SqliteStore() {
-  auto c = pool_->Acquire();
-  // Best effort: if this fails the next start runs quick_check, which is
-  // the safe direction.
-  WriteCleanShutdown(c.db(), true).IgnoreError();
+  // Only the last process to close marks the database clean: while another
+  // replica still has it open, that one's crash must still be found by the
+  // next start. (Two closing at once both see the other and leave it
+  // unclean: the next start runs quick_check, the safe direction. A failed
+  // upgrade may drop our shared lock, which no longer matters here.)
+  const bool last =
+      openers_lock_fd_ < 0 || ::flock(openers_lock_fd_, LOCK_EX | LOCK_NB) == 0;
+  if (last) {
+    auto c = pool_->Acquire();
+    // Best effort: if this fails the next start runs quick_check, which is
+    // the safe direction.
+    WriteCleanShutdown(c.db(), true).IgnoreError();
+  }
+  pool_.reset();  // connections closed before the lock goes
+  if (openers_lock_fd_ >= 0) ::close(openers_lock_fd_);
 }
 
 }  // namespace sqlite
@@ -111,6 +124,70 @@ absl::Status QuickCheck(sqlite3* db, const std::string& path) {
   return absl::OkStatus();
 }
 
+// Several processes (replicas) may open one database. Each holds a shared
+// flock on <db>-openers while it has the database open, and an exclusive
+// one while it opens it (the checks below run in one process at a time).
+// Whoever gets it exclusive is the only opener: then the clean-shutdown
+// marker tells whether the previous process stopped cleanly. Otherwise a
+// live process has the database open and the marker is that process's
+// "open", not a crash: no quick_check (it would read the whole file for
+// nothing, with the port closed). flock (not fcntl) locks, so SQLite's own
+// fcntl locks on the database are not disturbed.
+class OpenersLock {
+ public:
+  OpenersLock() = default;
+  OpenersLock(const OpenersLock&) = delete;
+  OpenersLock& operator=(const OpenersLock&) = delete;
+  ~OpenersLock() {
+    if (fd_ >= 0) ::close(fd_);
+  }
+
+  // Blocks while another process is opening the database.
+  absl::Status Acquire(const std::string& db_path) {
+    const std::string path = db_path + "-openers";
+    fd_ = ::open(path.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0640);
+    if (fd_ < 0) {
+      const int err = errno;
+      return absl::FailedPreconditionError(
+          StrCat("cannot open ", path, ": ", std::strerror(err)));
+    }
+    while (true) {
+      if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) {
+        alone_ = true;
+        return absl::OkStatus();
+      }
+      if (errno != EWOULDBLOCK && errno != EINTR) break;
+      // Someone has it: wait until it finished opening, then look again (it
+      // may have failed its checks and gone).
+      if (::flock(fd_, LOCK_SH) != 0 && errno != EINTR) break;
+      if (::flock(fd_, LOCK_EX | LOCK_NB) == 0) {
+        alone_ = true;
+        return absl::OkStatus();
+      }
+      // A failed upgrade may have dropped the shared lock: take it again
+      // (blocks only while another process is opening).
+      if (::flock(fd_, LOCK_SH) == 0) {
+        alone_ = false;
+        return absl::OkStatus();
+      }
+      if (errno != EINTR) break;
+    }
+    const int err = errno;
+    return absl::FailedPreconditionError(
+        StrCat("cannot lock ", path, ": ", std::strerror(err)));
+  }
+  // After opening: other processes may open it now.
+  void Share() {
+    if (fd_ >= 0 && alone_) ::flock(fd_, LOCK_SH);
+  }
+  bool alone() const { return alone_; }
+  int Release() { return std::exchange(fd_, -1); }
+
+ private:
+  int fd_ = -1;
+  bool alone_ = true;
+};
+
 // The checks on an existing, non-empty file, before anything writes to it.
 absl::Status InspectExisting(sqlite3* db, const std::string& path,
                              const SqliteOptions& options,
@@ -139,7 +216,8 @@ absl::Status InspectExisting(sqlite3* db, const std::string& path,
   }
   ASSIGN_OR_RETURN(const std::optional<bool> clean,
                    sqlite::ReadCleanShutdown(db));
-  info->unclean_previous_stop = !clean.value_or(false);
+  info->unclean_previous_stop =
+      !info->other_process_open && !clean.value_or(false);
   if (info->unclean_previous_stop ||
       options.quick_check == QuickCheckPolicy::kAlways) {
     info->ran_quick_check = true;
@@ -211,12 +289,17 @@ absl::StatusOr<SqliteOpened> OpenSqliteDatabase(const std::string& path,
     return absl::NotFoundError(
         StrCat(path, exists ? " is empty" : " is missing"));
   }
+  OpenersLock openers;
+  SqliteOpenInfo info;
+  if (OnDisk(path)) {
+    RETURN_IF_ERROR(openers.Acquire(path));
+    info.other_process_open = !openers.alone();
+  }
   ASSIGN_OR_RETURN(DbHandle first, sqlite::OpenConnection(
                                        path, fresh, options.busy_timeout_ms));
   if (sqlite3_db_readonly(first.get(), "main") == 1) {
     return ReadOnlyFileError(path, "SQLite could open it for reading only");
   }
-  SqliteOpenInfo info;
   info.created_database = fresh;
   if (!fresh)
     RETURN_IF_ERROR(InspectExisting(first.get(), path, options, &info));
@@ -232,9 +315,11 @@ absl::StatusOr<SqliteOpened> OpenSqliteDatabase(const std::string& path,
     RETURN_IF_ERROR(ConfigureConnection(db.get()));
     conns.push_back(std::move(db));
   }
+  openers.Share();
   SqliteOpened out;
   out.store = std::make_unique<sqlite::SqliteStore>(
-      std::make_unique<sqlite::ConnectionPool>(std::move(conns)));
+      std::make_unique<sqlite::ConnectionPool>(std::move(conns)),
+      openers.Release());
   out.info = info;
   return out;
 }

@@ -37,6 +37,9 @@ struct SqliteOpenInfo {
   // kill -9, power loss), or the schema predates the marker.
   bool unclean_previous_stop = false;
   bool ran_quick_check = false;
+  // Another live process (a replica on the same data dir) had the database
+  // open: the marker is its, so no previous stop is judged.
+  bool other_process_open = false;
 };
 
 struct SqliteOpened {
@@ -54,10 +57,13 @@ struct SqliteOpened {
 //    journal_mode=WAL did not take (e.g. a filesystem without shared memory);
 //  - DataLoss: PRAGMA quick_check failed (see QuickCheckPolicy).
 // The store marks the database cleanly stopped when it is destroyed.
-// Several processes on one file: the marker is per database, so a clean
-// stop of one marks it clean even if another crashes later (then its
-// quick_check is skipped once; corruption still surfaces as DataLoss on
-// first read of a bad page). See docs/storage.md.
+// Several processes on one file: each holds a shared flock on
+// <path>-openers while open; only the last to close marks the database
+// clean, and one that opens while another has it open judges no previous
+// stop (other_process_open). A crash of one replica while another runs on
+// is therefore not checked at the next start (the survivor kept using the
+// file; corruption still surfaces as DataLoss on first read of a bad page).
+// See docs/storage.md and docs/replicas.md.
 absl::StatusOr<SqliteOpened> OpenSqliteDatabase(
     const std::string& path, const SqliteOptions& options = {});
 

@@ -24,9 +24,13 @@ namespace vantage::storage::sqlite {
 
 class SqliteStore final : public Store {
  public:
-  explicit SqliteStore(std::unique_ptr<ConnectionPool> pool)
-      : pool_(std::move(pool)) {}
-  // Marks the database as cleanly stopped (schema.h).
+  // `openers_lock_fd`: this process's shared flock on <db>-openers (owned;
+  // -1 when the database has no such file, e.g. in memory).
+  explicit SqliteStore(std::unique_ptr<ConnectionPool> pool,
+                       int openers_lock_fd = -1)
+      : pool_(std::move(pool)), openers_lock_fd_(openers_lock_fd) {}
+  // Marks the database as cleanly stopped (schema.h) if no other process
+  // has it open.
   ~SqliteStore() override;
 
   // --- SceneStore (scenes.cc) ---
@@ -81,6 +85,7 @@ class SqliteStore final : public Store {
 
  private:
   std::unique_ptr<ConnectionPool> pool_;
+  int openers_lock_fd_;
 };
 
 // --- shared inside one transaction (the caller holds the connection) ---
