@@ -5,12 +5,20 @@
 namespace vantage::server {
 
 EventHub::EventHub(std::chrono::milliseconds poll_interval,
-                   LastSeqFn last_seq_of)
+                   LastSeqFn last_seq_of, storage::ChangeFeed* feed)
     : poll_interval_(poll_interval),
       last_seq_of_(std::move(last_seq_of)),
-      ticker_([this] { Tick(); }) {}
+      feed_(feed),
+      ticker_([this] { Tick(); }) {
+  if (feed_ != nullptr) {
+    feed_token_ = feed_->Subscribe(
+        [this](const storage::StoreChange& c) { OnChange(c); });
+  }
+}
 
 EventHub::~EventHub() {
+  // First: no feed callback may run on a hub being torn down.
+  if (feed_ != nullptr) feed_->Unsubscribe(feed_token_);
   {
     std::lock_guard<std::mutex> lock(mu_);
     stop_ = true;
@@ -70,6 +78,38 @@ void EventHub::Wake(const std::string& job_id) {
 
 void EventHub::Notify(const std::string& job_id) { Wake(job_id); }
 
+void EventHub::Post(const std::string& job_id) {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    // Nobody watches it here: nothing to wake (most of a busy feed's
+    // notifications are about jobs no client of this replica watches).
+    if (!jobs_.contains(job_id)) return;
+    posted_.insert(job_id);
+  }
+  stop_cv_.notify_all();
+}
+
+void EventHub::PostAll() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    posted_all_ = true;
+  }
+  stop_cv_.notify_all();
+}
+
+void EventHub::OnChange(const storage::StoreChange& change) {
+  switch (change.kind) {
+    case storage::StoreChange::Kind::kJobEvent:
+      Post(change.job_id);
+      break;
+    case storage::StoreChange::Kind::kResync:
+      PostAll();
+      break;
+    case storage::StoreChange::Kind::kJobQueued:
+      break;  // the workers' business
+  }
+}
+
 size_t EventHub::size() const {
   std::lock_guard<std::mutex> lock(mu_);
   return job_of_.size();
@@ -77,9 +117,28 @@ size_t EventHub::size() const {
 
 void EventHub::Tick() {
   std::unique_lock<std::mutex> lock(mu_);
+  auto next_poll = std::chrono::steady_clock::now() + poll_interval_;
   while (!stop_) {
-    stop_cv_.wait_for(lock, poll_interval_, [this] { return stop_; });
+    stop_cv_.wait_until(lock, next_poll, [this] {
+      return stop_ || posted_all_ || !posted_.empty();
+    });
     if (stop_) break;
+    if (posted_all_ || !posted_.empty()) {
+      // Pushed wake-ups first, without waiting for the poll.
+      std::vector<std::string> wake;
+      if (posted_all_) {
+        for (const auto& [id, job] : jobs_) wake.push_back(id);
+      } else {
+        wake.assign(posted_.begin(), posted_.end());
+      }
+      posted_.clear();
+      posted_all_ = false;
+      lock.unlock();
+      for (const auto& id : wake) Wake(id);
+      lock.lock();
+      continue;
+    }
+    next_poll = std::chrono::steady_clock::now() + poll_interval_;
     std::vector<std::pair<std::string, int64_t>> watched;
     for (const auto& [id, job] : jobs_) watched.emplace_back(id, job.known_seq);
     lock.unlock();

@@ -42,6 +42,10 @@ int main(int argc, char** argv) {
                  "attempts before a job whose worker keeps "
                  "dying is FAILED")
       ->capture_default_str();
+  app.add_option("--poll-ms", o.poll_ms,
+                 "how often the store is looked at for jobs and events of "
+                 "other replicas and for expired leases")
+      ->capture_default_str();
   app.add_option("--shutdown-grace-ms", grace_ms,
                  "time open calls get on SIGTERM")
       ->capture_default_str();

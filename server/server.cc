@@ -26,6 +26,11 @@ const char* const kServiceNames[] = {
     "vantage.v1.SceneService", "vantage.v1.JobService",
     "vantage.v1.MissionService", "vantage.v1.ServerService"};
 
+// With a change feed the idle workers' and watchers' polls run this many
+// times slower than --poll-ms (expired leases are still reaped every
+// --poll-ms).
+constexpr int64_t kPushSafetyPollFactor = 10;
+
 }  // namespace
 
 absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
@@ -36,6 +41,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     return absl::InvalidArgumentError("--max-upload-mb must be >= 1");
   if (o.lease_ms < 300)
     return absl::InvalidArgumentError("lease must be at least 0.3 s");
+  if (o.poll_ms < 10 || o.poll_ms > 600'000)
+    return absl::InvalidArgumentError("--poll-ms must be in 10..600000");
   if (o.max_concurrent_uploads < 1)
     return absl::InvalidArgumentError("--max-concurrent-uploads must be >= 1");
   if (o.upload_idle_timeout_ms < 100)
@@ -54,9 +61,10 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   // OpenDataDir refuses a data dir or database it cannot write (with what
   // to do), so a replica that starts can always record what it does.
   spdlog::info(
-      "store {}/vantage.db ready (schema v{}){}{}", o.data_dir,
+      "store {}/vantage.db ready (schema v{}){}{}{}", o.data_dir,
       storage::SqliteSchemaVersion(), dir.created_database ? ", created" : "",
-      dir.unclean_previous_stop ? ", checked after an unclean stop" : "");
+      dir.unclean_previous_stop ? ", checked after an unclean stop" : "",
+      dir.other_process_open ? ", shared with another running vantaged" : "");
   if (dir.quarantined_orphans > 0) {
     spdlog::warn("moved {} payload(s) without a scene to {}/quarantine",
                  dir.quarantined_orphans, o.data_dir);
@@ -64,15 +72,26 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   for (const auto& w : dir.warnings) spdlog::warn("{}", w);
 
   storage::Store* store = s->store_.get();
+  // With push wake-ups (PostgreSQL's LISTEN/NOTIFY) other replicas' new jobs
+  // and events arrive at once, so the polls are only a safety net against a
+  // missed notification and can be much slower; without (SQLite) they are
+  // how this replica learns of them (docs/replicas.md).
+  storage::ChangeFeed* feed = store->change_feed();
+  const int64_t safety_poll_ms =
+      feed != nullptr ? o.poll_ms * kPushSafetyPollFactor : o.poll_ms;
   s->hub_ = std::make_unique<EventHub>(
-      std::chrono::milliseconds(o.poll_ms), [store](const std::string& id) {
+      std::chrono::milliseconds(safety_poll_ms),
+      [store](const std::string& id) {
         auto job = store->GetJob(id);
         return job.ok() ? job->last_event_seq : int64_t{-1};
-      });
+      },
+      feed);
   WorkerPoolOptions wo;
   wo.workers = o.workers;
   wo.lease_ms = o.lease_ms;
   wo.poll_ms = o.poll_ms;
+  wo.change_feed = feed;
+  wo.idle_poll_ms = safety_poll_ms;
   s->workers_ = std::make_unique<WorkerPool>(s->store_.get(), s->blobs_.get(),
                                              s->hub_.get(), wo);
   s->ingest_ = std::make_unique<IngestExecutor>(o.ingest_threads,
@@ -121,8 +140,12 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   auto* health = s->server_->GetHealthCheckService();
   health->SetServingStatus(true);
   for (const char* name : kServiceNames) health->SetServingStatus(name, true);
-  spdlog::info("vantaged {} listening on port {} with {} worker(s)",
-               VersionString(), s->port_, wo.workers);
+  spdlog::info("vantaged {} listening on port {} with {} worker(s); {}",
+               VersionString(), s->port_, wo.workers,
+               feed != nullptr
+                   ? StrCat("push wake-ups from the store, safety poll ",
+                            safety_poll_ms, " ms")
+                   : StrCat("polling the store every ", o.poll_ms, " ms"));
   return s;
 }
 

@@ -30,6 +30,9 @@ struct ServerOptions {
   int64_t max_upload_mb = 1024;
   int64_t lease_ms = 30000;
   int max_attempts = 3;
+  // How often the store is polled for other replicas' jobs and events and
+  // for expired leases (with push wake-ups the first two only as a safety
+  // net, kPushSafetyPollFactor times slower: server.cc).
   int64_t poll_ms = 500;
   // Uploads: at once, idle deadline, disk space kept free, and the threads
   // and memory budget of payload validation.

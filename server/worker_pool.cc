@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <random>
 
 #include "core/common/strings.h"
@@ -112,14 +113,34 @@ void WorkerPool::Start() {
     threads_.emplace_back([this, i] { WorkerLoop(i); });
   }
   heartbeat_ = std::thread([this] { HeartbeatLoop(); });
+  if (options_.change_feed != nullptr && options_.workers > 0) {
+    // Wake-ups only (the callback runs on the feed's thread and must be
+    // quick): the woken workers lease through the store as always.
+    feed_token_ =
+        options_.change_feed->Subscribe([this](const storage::StoreChange& c) {
+          if (c.kind != storage::StoreChange::Kind::kJobEvent) WakeAll();
+        });
+    subscribed_ = true;
+  }
 }
 
 void WorkerPool::Wake() {
   {
     std::lock_guard<std::mutex> lock(mu_);
-    ++wake_tokens_;
+    // More tokens than workers buy nothing (a worker that leased a job looks
+    // for the next one without waiting) and would make idle workers spin
+    // through empty leases after a burst of submits.
+    wake_tokens_ = std::min(wake_tokens_ + 1, std::max(1, options_.workers));
   }
   // notify_all: the heartbeat thread waits on the same condition variable.
+  cv_.notify_all();
+}
+
+void WorkerPool::WakeAll() {
+  {
+    std::lock_guard<std::mutex> lock(mu_);
+    wake_tokens_ = std::max(1, options_.workers);
+  }
   cv_.notify_all();
 }
 
@@ -132,6 +153,11 @@ bool WorkerPool::CancelLocal(const std::string& job_id) {
 }
 
 void WorkerPool::Stop() {
+  if (subscribed_) {
+    // Before the threads go: no feed callback may touch a stopped pool.
+    options_.change_feed->Unsubscribe(feed_token_);
+    subscribed_ = false;
+  }
   {
     std::lock_guard<std::mutex> lock(mu_);
     if (stopping_ && threads_.empty()) return;
@@ -165,7 +191,9 @@ void WorkerPool::WorkerLoop(int index) {
       continue;
     }
     std::unique_lock<std::mutex> lock(mu_);
-    cv_.wait_for(lock, std::chrono::milliseconds(options_.poll_ms),
+    const int64_t idle_ms =
+        options_.idle_poll_ms > 0 ? options_.idle_poll_ms : options_.poll_ms;
+    cv_.wait_for(lock, std::chrono::milliseconds(idle_ms),
                  [this] { return stopping_ || wake_tokens_ > 0; });
     if (wake_tokens_ > 0) --wake_tokens_;
   }

@@ -26,6 +26,13 @@ struct WorkerPoolOptions {
   // How often idle workers look for queued jobs submitted elsewhere, and
   // how often expired leases are reaped.
   int64_t poll_ms = 500;
+  // Push wake-ups (storage/change_feed.h; may be null, not owned, must
+  // outlive the pool): a kJobQueued or kResync from any replica wakes the
+  // idle workers at once. Then idle workers need to look for work only this
+  // often, as a safety net (0: poll_ms); expired leases are still reaped
+  // every poll_ms, since nothing announces a lease running out.
+  storage::ChangeFeed* change_feed = nullptr;
+  int64_t idle_poll_ms = 0;
   // Progress events of one job are persisted at most this often (stage
   // changes and the end of a stage always are).
   int64_t progress_interval_ms = 200;
@@ -53,6 +60,8 @@ class WorkerPool {
   void Start();
   // Wakes an idle worker (a job was just submitted).
   void Wake();
+  // Wakes every idle worker (jobs were queued elsewhere, or may have been).
+  void WakeAll();
   // Cancels a job running in this process at once; true if it was here.
   bool CancelLocal(const std::string& job_id);
   // Stops taking jobs, interrupts running ones and gives them back to the
@@ -84,6 +93,8 @@ class WorkerPool {
   std::map<std::string, std::shared_ptr<Running>> running_;
   std::vector<std::thread> threads_;
   std::thread heartbeat_;
+  uint64_t feed_token_ = 0;
+  bool subscribed_ = false;
 };
 
 }  // namespace vantage::server

@@ -115,6 +115,7 @@ vantage_test(storage_test LABELS unit
 vantage_test(server_test LABELS unit
   SOURCES
     server/event_hub_test.cc
+    server/worker_pool_test.cc
     server/convert_test.cc
     server/registry_test.cc
     server/repair_output_test.cc

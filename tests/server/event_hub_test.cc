@@ -4,10 +4,27 @@
 
 #include <atomic>
 #include <cstdlib>
+#include <map>
+#include <mutex>
 #include <thread>
+
+#include "tests/server/fake_change_feed.h"
 
 namespace vantage::server {
 namespace {
+
+using Change = storage::StoreChange;
+
+// Polls `pred` for up to `timeout`.
+template <typename Pred>
+bool Eventually(Pred pred, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!pred()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  return true;
+}
 
 TEST(EventHub, NotifiesOnlySubscribersOfTheJob) {
   EventHub hub(std::chrono::hours(1));
@@ -120,6 +137,78 @@ TEST(EventHub, ASlowWatcherDoesNotHoldUpOtherJobs) {
   EXPECT_EQ(fast.load(), 1);
   release = true;
   slow.join();
+}
+
+// Events written by another replica: the feed's kJobEvent wakes the job's
+// watchers at once although the poll is an hour away (the old hub waited
+// for the poll), and only that job's.
+TEST(EventHub, FeedEventWakesTheJobsWatchersWithoutWaitingForThePoll) {
+  FakeChangeFeed feed;
+  {
+    std::atomic<int> probes{0};
+    EventHub hub(
+        std::chrono::hours(1),
+        [&](const std::string&) -> int64_t {
+          ++probes;
+          return 1;
+        },
+        &feed);
+    EXPECT_EQ(feed.subscribers(), 1u);
+    std::atomic<int> a{0}, b{0};
+    hub.Subscribe("a", [&] { ++a; });
+    hub.Subscribe("b", [&] { ++b; });
+    const auto t0 = std::chrono::steady_clock::now();
+    feed.Emit({Change::Kind::kJobEvent, "a"});
+    EXPECT_TRUE(Eventually([&] { return a.load() == 1; },
+                           std::chrono::milliseconds(2000)));
+    EXPECT_LT(std::chrono::steady_clock::now() - t0,
+              std::chrono::milliseconds(200));
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_EQ(b.load(), 0);
+    EXPECT_EQ(probes.load(), 0);  // pushed, not polled
+    // kJobQueued is the workers' business; an unwatched job costs nothing.
+    feed.Emit({Change::Kind::kJobQueued, "a"});
+    feed.Emit({Change::Kind::kJobEvent, "nobody-watches-this"});
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    EXPECT_EQ(a.load(), 1);
+    EXPECT_EQ(b.load(), 0);
+  }
+  EXPECT_EQ(feed.subscribers(), 0u);  // the hub unsubscribed on destruction
+}
+
+// After a reconnect the feed may have missed anything: every watched job
+// wakes.
+TEST(EventHub, FeedResyncWakesEveryWatchedJob) {
+  FakeChangeFeed feed;
+  EventHub hub(std::chrono::hours(1), nullptr, &feed);
+  std::atomic<int> a{0}, b{0};
+  hub.Subscribe("a", [&] { ++a; });
+  hub.Subscribe("b", [&] { ++b; });
+  hub.Subscribe("b", [&] { ++b; });
+  feed.Emit({Change::Kind::kResync, ""});
+  EXPECT_TRUE(Eventually([&] { return a.load() == 1 && b.load() == 2; },
+                         std::chrono::milliseconds(2000)));
+}
+
+// The feed's listener thread only queues: a watcher whose wake-up reads
+// the store slowly does not hold up the feed (nor other notifications).
+TEST(EventHub, FeedCallbackDoesNotRunWatchers) {
+  FakeChangeFeed feed;
+  EventHub hub(std::chrono::hours(1), nullptr, &feed);
+  std::atomic<bool> release{false};
+  std::atomic<int> slow{0};
+  hub.Subscribe("slow", [&] {
+    while (!release.load())
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    ++slow;
+  });
+  const auto t0 = std::chrono::steady_clock::now();
+  for (int i = 0; i < 100; ++i) feed.Emit({Change::Kind::kJobEvent, "slow"});
+  EXPECT_LT(std::chrono::steady_clock::now() - t0,
+            std::chrono::milliseconds(100));
+  release = true;
+  EXPECT_TRUE(Eventually([&] { return slow.load() >= 1; },
+                         std::chrono::milliseconds(2000)));
 }
 
 }  // namespace
