@@ -115,8 +115,9 @@ class FileBlobWriter final : public BlobWriter {
   absl::StatusOr<std::string> Commit(const std::string& id) override {
     if (!ValidId(id)) return absl::InvalidArgumentError("bad blob id");
     if (::fsync(fd_) != 0) return ErrnoError("fsync upload");
-    ::close(fd_);
-    fd_ = -1;
+    // fd_ (and its flock) stays open until the writer is destroyed, which
+    // the caller does after it committed the scene row: until then another
+    // replica's orphan check sees the published blob as in use (InUse).
     const std::string dst = blobs_dir_ + "/" + id;
     if (::rename(tmp_.c_str(), dst.c_str()) != 0)
       return ErrnoError("publish blob");
@@ -182,6 +183,15 @@ absl::StatusOr<std::unique_ptr<BlobWriter>> BlobStore::NewWriter() {
   }
   return std::unique_ptr<BlobWriter>(
       std::make_unique<FileBlobWriter>(tmp, root_ + "/blobs", fd));
+}
+
+bool BlobStore::InUse(const std::string& id) const {
+  if (!ValidId(id)) return false;
+  const int fd = ::open(PathOf(id).c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
+  if (fd < 0) return false;
+  const bool locked = ::flock(fd, LOCK_EX | LOCK_NB) != 0;
+  ::close(fd);
+  return locked;
 }
 
 std::string BlobStore::PathOf(const std::string& id) const {

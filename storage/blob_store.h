@@ -26,8 +26,10 @@ class BlobWriter {
   // Path of the partial file (readable while writing, e.g. for validation).
   virtual const std::string& temp_path() const = 0;
   // fsyncs and publishes the blob under `id`, fsyncs the directory;
-  // returns its SHA-256 (hex). An error after the rename leaves the blob
-  // published but not known durable: the caller treats it as not stored.
+  // returns its SHA-256 (hex). The blob counts as in use (BlobStore::InUse)
+  // until the writer is destroyed: destroy it after recording the blob. An
+  // error after the rename leaves the blob published but not known durable: the
+  // caller treats it as not stored.
   virtual absl::StatusOr<std::string> Commit(const std::string& id) = 0;
 };
 
@@ -47,6 +49,9 @@ class BlobStore {
 
   absl::StatusOr<std::unique_ptr<BlobWriter>> NewWriter();
   std::string PathOf(const std::string& id) const;
+  // Whether a live BlobWriter (of any process) still holds the blob: it is
+  // being published and its scene row may not be committed yet.
+  bool InUse(const std::string& id) const;
   absl::Status Remove(const std::string& id);
   // Recomputes the SHA-256 of a stored blob.
   absl::StatusOr<std::string> Checksum(const std::string& id) const;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <set>
+#include <vector>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
@@ -40,11 +41,16 @@ int64_t NowMs() {
 // Moves blobs no scene row references, and older than the grace period, to
 // quarantine/. Failures are warnings: an orphan costs disk space, refusing
 // to start costs the service.
+//
+// Other replicas sharing the data dir upload meanwhile: an upload publishes
+// its blob, then commits its scene row, and holds its writer's flock on the
+// blob until after the commit. So a candidate (listed, not referenced, old
+// enough) is skipped while in use, and the rows are read again after the
+// lock checks: a writer that was done by its check committed its row
+// before the second read. Files are listed before rows for the same
+// reason. The grace period stays as a second line (another vantaged
+// version, a filesystem without flock).
 void QuarantineOrphans(const DataDirOptions& options, DataDir* d) {
-  // Files first, rows second: a blob another replica publishes and whose
-  // scene row it commits while this runs is then either not listed yet or
-  // already referenced; the other order calls it an orphan (and with a short
-  // grace moves a live scene's payload away).
   auto present = d->blobs->ListInfo();
   auto referenced = d->store->ListSceneBlobIds();
   if (!referenced.ok() || !present.ok()) {
@@ -53,17 +59,30 @@ void QuarantineOrphans(const DataDirOptions& options, DataDir* d) {
         (referenced.ok() ? present.status() : referenced.status()).message()));
     return;
   }
-  const std::set<std::string> keep(referenced->begin(), referenced->end());
+  std::set<std::string> keep(referenced->begin(), referenced->end());
   const int64_t cutoff = NowMs() - options.orphan_grace.count();
+  std::vector<std::string> candidates;
   for (const BlobInfo& b : *present) {
     if (keep.contains(b.id)) continue;
-    if (b.modified_at_ms > cutoff) {
+    if (b.modified_at_ms > cutoff || d->blobs->InUse(b.id)) {
       ++d->recent_orphans_kept;
       continue;
     }
-    if (absl::Status s = d->blobs->Quarantine(b.id); !s.ok()) {
+    candidates.push_back(b.id);
+  }
+  if (candidates.empty()) return;
+  auto again = d->store->ListSceneBlobIds();
+  if (!again.ok()) {
+    d->warnings.push_back(
+        StrCat("orphan check skipped: ", again.status().message()));
+    return;
+  }
+  keep.insert(again->begin(), again->end());
+  for (const std::string& id : candidates) {
+    if (keep.contains(id)) continue;
+    if (absl::Status s = d->blobs->Quarantine(id); !s.ok()) {
       d->warnings.push_back(
-          StrCat("cannot quarantine orphan blob ", b.id, ": ", s.message()));
+          StrCat("cannot quarantine orphan blob ", id, ": ", s.message()));
       continue;
     }
     ++d->quarantined_orphans;
