@@ -203,3 +203,23 @@ add_dependencies(postgres_daemon_test vantaged)
 add_test(NAME integration.postgres_daemon COMMAND postgres_daemon_test)
 set_tests_properties(integration.postgres_daemon PROPERTIES LABELS integration
   TIMEOUT ${VANTAGE_TEST_TIMEOUT})
+
+# N vantaged replicas side by side on one store and one --data-dir: the
+# fault suite (kill -9, SIGSTOP, PostgreSQL restarted under load, 10,000
+# jobs without a double claim) on SQLite and on a private PostgreSQL
+# (support/pg_cluster.cc). ONE ctest test for the whole binary: one cluster
+# per run. About 2 min on a loaded 2-core machine (docs/replicas.md).
+add_executable(replicas_test
+  integration/replicas_test.cc
+  support/pg_cluster.cc)
+target_compile_options(replicas_test PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(replicas_test PRIVATE ${VANTAGE_TEST_DEFS}
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+target_include_directories(replicas_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(replicas_test PRIVATE vantage_proto
+  PkgConfig::PQXX absl::status absl::statusor OpenSSL::Crypto GTest::gmock
+  GTest::gtest)
+add_dependencies(replicas_test vantaged)
+add_test(NAME integration.replicas COMMAND replicas_test)
+set_tests_properties(integration.replicas PROPERTIES LABELS integration
+  TIMEOUT ${VANTAGE_TEST_TIMEOUT})

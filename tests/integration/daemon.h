@@ -23,8 +23,13 @@ namespace vantage::testing {
 
 class Daemon {
  public:
-  Daemon(std::string data_dir, std::vector<std::string> extra_args = {})
-      : data_dir_(std::move(data_dir)), extra_(std::move(extra_args)) {}
+  // `files` prefixes the port file and logs (default: the data dir; replicas
+  // sharing one data dir each need their own).
+  Daemon(std::string data_dir, std::vector<std::string> extra_args = {},
+         std::string files = "")
+      : data_dir_(std::move(data_dir)),
+        extra_(std::move(extra_args)),
+        files_(files.empty() ? data_dir_ : std::move(files)) {}
   ~Daemon() { Kill(); }
   Daemon(const Daemon&) = delete;
   Daemon& operator=(const Daemon&) = delete;
@@ -32,9 +37,9 @@ class Daemon {
   // Spawns vantaged and waits until it serves (health SERVING). Returns
   // false if it exited or did not come up within 20 s.
   bool Start() {
-    const std::string port_file = data_dir_ + ".port";
+    const std::string port_file = files_ + ".port";
     ::unlink(port_file.c_str());
-    log_path_ = data_dir_ + ".log." + std::to_string(++starts_);
+    log_path_ = files_ + ".log." + std::to_string(++starts_);
     std::vector<std::string> args = {
         VANTAGED_PATH, "--listen", "127.0.0.1:0", "--data-dir", data_dir_,
         "--port-file", port_file,  "--log-level", "debug"};
@@ -110,6 +115,12 @@ class Daemon {
     return -1;
   }
 
+  // SIGSTOP / SIGCONT and the like.
+  void Signal(int sig) {
+    if (pid_ > 0) ::kill(pid_, sig);
+  }
+  pid_t pid() const { return pid_; }
+
   std::shared_ptr<grpc::Channel> Channel() const {
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(64 << 20);
@@ -128,6 +139,7 @@ class Daemon {
  private:
   std::string data_dir_;
   std::vector<std::string> extra_;
+  std::string files_;
   pid_t pid_ = -1;
   int port_ = 0;
   int starts_ = 0;
