@@ -208,7 +208,8 @@ set_tests_properties(integration.postgres_daemon PROPERTIES LABELS integration
 # fault suite (kill -9, SIGSTOP, PostgreSQL restarted under load, 10,000
 # jobs without a double claim) on SQLite and on a private PostgreSQL
 # (support/pg_cluster.cc). ONE ctest test for the whole binary: one cluster
-# per run. About 2 min on a loaded 2-core machine (docs/replicas.md).
+# per run. About 3 min on an idle 2-core machine, 5 under load
+# (docs/replicas.md).
 add_executable(replicas_test
   integration/replicas_test.cc
   support/pg_cluster.cc)

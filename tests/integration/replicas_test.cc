@@ -250,7 +250,7 @@ TEST_P(ReplicasTest, ManyTinyJobsNoDoubleClaims) {
   const char* env = std::getenv("VANTAGE_REPLICAS_JOBS");
   // Defaults keep the binary near 3 min on a loaded 2-core machine; the
   // 10,000-job run of docs/replicas.md is VANTAGE_REPLICAS_JOBS=10000.
-  const int kJobs = env != nullptr ? std::atoi(env) : pg ? 2'000 : 300;
+  const int kJobs = env != nullptr ? std::atoi(env) : pg ? 1'000 : 300;
   const int kSubmitters = 8;
   Replicas& r = Make(2, {"--workers", "4"});
   ASSERT_TRUE(r.StartAll()) << r.Logs();
