@@ -26,8 +26,10 @@ class BlobWriter {
   // Path of the partial file (readable while writing, e.g. for validation).
   virtual const std::string& temp_path() const = 0;
   // fsyncs and publishes the blob under `id`, fsyncs the directory;
-  // returns its SHA-256 (hex). An error after the rename leaves the blob
-  // published but not known durable: the caller treats it as not stored.
+  // returns its SHA-256 (hex). The blob counts as in use (BlobStore::InUse)
+  // until the writer is destroyed: destroy it after recording the blob. An
+  // error after the rename leaves the blob published but not known durable: the
+  // caller treats it as not stored.
   virtual absl::StatusOr<std::string> Commit(const std::string& id) = 0;
 };
 
@@ -40,12 +42,16 @@ struct BlobInfo {
 class BlobStore {
  public:
   // Creates <root>/blobs and <root>/tmp if needed and removes leftovers in
-  // tmp from a previous crash.
+  // tmp from a previous crash; an upload file another process is still
+  // writing (several replicas on one data dir) is left alone.
   static absl::StatusOr<std::unique_ptr<BlobStore>> Open(
       const std::string& root);
 
   absl::StatusOr<std::unique_ptr<BlobWriter>> NewWriter();
   std::string PathOf(const std::string& id) const;
+  // Whether a live BlobWriter (of any process) still holds the blob: it is
+  // being published and its scene row may not be committed yet.
+  bool InUse(const std::string& id) const;
   absl::Status Remove(const std::string& id);
   // Recomputes the SHA-256 of a stored blob.
   absl::StatusOr<std::string> Checksum(const std::string& id) const;

@@ -5,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 #include <set>
+#include <vector>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
@@ -40,26 +41,48 @@ int64_t NowMs() {
 // Moves blobs no scene row references, and older than the grace period, to
 // quarantine/. Failures are warnings: an orphan costs disk space, refusing
 // to start costs the service.
+//
+// Other replicas sharing the data dir upload meanwhile: an upload publishes
+// its blob, then commits its scene row, and holds its writer's flock on the
+// blob until after the commit. So a candidate (listed, not referenced, old
+// enough) is skipped while in use, and the rows are read again after the
+// lock checks: a writer that was done by its check committed its row
+// before the second read. Files are listed before rows for the same
+// reason. The grace period stays as a second line (another vantaged
+// version, a filesystem without flock).
 void QuarantineOrphans(const DataDirOptions& options, DataDir* d) {
-  auto referenced = d->store->ListSceneBlobIds();
   auto present = d->blobs->ListInfo();
+  auto referenced = d->store->ListSceneBlobIds();
   if (!referenced.ok() || !present.ok()) {
     d->warnings.push_back(StrCat(
         "orphan check skipped: ",
         (referenced.ok() ? present.status() : referenced.status()).message()));
     return;
   }
-  const std::set<std::string> keep(referenced->begin(), referenced->end());
+  std::set<std::string> keep(referenced->begin(), referenced->end());
   const int64_t cutoff = NowMs() - options.orphan_grace.count();
+  std::vector<std::string> candidates;
   for (const BlobInfo& b : *present) {
     if (keep.contains(b.id)) continue;
-    if (b.modified_at_ms > cutoff) {
+    if (b.modified_at_ms > cutoff || d->blobs->InUse(b.id)) {
       ++d->recent_orphans_kept;
       continue;
     }
-    if (absl::Status s = d->blobs->Quarantine(b.id); !s.ok()) {
+    candidates.push_back(b.id);
+  }
+  if (candidates.empty()) return;
+  auto again = d->store->ListSceneBlobIds();
+  if (!again.ok()) {
+    d->warnings.push_back(
+        StrCat("orphan check skipped: ", again.status().message()));
+    return;
+  }
+  keep.insert(again->begin(), again->end());
+  for (const std::string& id : candidates) {
+    if (keep.contains(id)) continue;
+    if (absl::Status s = d->blobs->Quarantine(id); !s.ok()) {
       d->warnings.push_back(
-          StrCat("cannot quarantine orphan blob ", b.id, ": ", s.message()));
+          StrCat("cannot quarantine orphan blob ", id, ": ", s.message()));
       continue;
     }
     ++d->quarantined_orphans;
@@ -105,6 +128,7 @@ absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
   d.created_database = opened->info.created_database;
   d.unclean_previous_stop = opened->info.unclean_previous_stop;
   d.ran_quick_check = opened->info.ran_quick_check;
+  d.other_process_open = opened->info.other_process_open;
   ASSIGN_OR_RETURN(d.blobs, BlobStore::Open(dir));
 
   // A database created in this start references nothing yet; if it was

@@ -115,6 +115,7 @@ vantage_test(storage_test LABELS unit
 vantage_test(server_test LABELS unit
   SOURCES
     server/event_hub_test.cc
+    server/worker_pool_test.cc
     server/convert_test.cc
     server/registry_test.cc
     server/repair_output_test.cc
@@ -220,4 +221,25 @@ target_link_libraries(postgres_daemon_test PRIVATE vantage_proto
 add_dependencies(postgres_daemon_test vantaged)
 add_test(NAME integration.postgres_daemon COMMAND postgres_daemon_test)
 set_tests_properties(integration.postgres_daemon PROPERTIES LABELS integration
+  TIMEOUT ${VANTAGE_TEST_TIMEOUT})
+
+# N vantaged replicas side by side on one store and one --data-dir: the
+# fault suite (kill -9, SIGSTOP, PostgreSQL restarted under load, 10,000
+# jobs without a double claim) on SQLite and on a private PostgreSQL
+# (support/pg_cluster.cc). ONE ctest test for the whole binary: one cluster
+# per run. About 3 min on an idle 2-core machine, 5 under load
+# (docs/replicas.md).
+add_executable(replicas_test
+  integration/replicas_test.cc
+  support/pg_cluster.cc)
+target_compile_options(replicas_test PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(replicas_test PRIVATE ${VANTAGE_TEST_DEFS}
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+target_include_directories(replicas_test PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(replicas_test PRIVATE vantage_proto
+  PkgConfig::PQXX absl::status absl::statusor OpenSSL::Crypto GTest::gmock
+  GTest::gtest)
+add_dependencies(replicas_test vantaged)
+add_test(NAME integration.replicas COMMAND replicas_test)
+set_tests_properties(integration.replicas PROPERTIES LABELS integration
   TIMEOUT ${VANTAGE_TEST_TIMEOUT})
