@@ -78,6 +78,7 @@ vantage_test(repair_test LABELS unit
   SOURCES core/repair/repair_pipeline_test.cc core/repair/rois_geojson_test.cc
     core/repair/scene_surface_test.cc core/repair/height_field_test.cc
     core/repair/point_normals_test.cc core/repair/obstacle_scene_test.cc
+    core/repair/tiling_test.cc
   LIBS vantage_repair)
 
 # Issue 9: the reconstruct stages (visibility, viewpoints, prior-flight

@@ -7,6 +7,7 @@
 #include <functional>
 #include <limits>
 #include <map>
+#include <numeric>
 #include <nlohmann/json.hpp>
 #include <random>
 
@@ -62,66 +63,63 @@ void RepairParams::CheckCrossFields(params::ValidateVisitor& v) const {
   if (!(network.min_relative_height_m > safety_distance_m)) {
     v.Fail("min_relative_height_m", "must exceed safety_distance_m");
   }
+  // A tile smaller than a cluster's network would make every sub-job crop
+  // most of its neighbours' data (docs/district.md).
+  if (tiling.tile_size_m != 0 && tiling.tile_size_m < 50) {
+    v.Fail("tile_size_m", "must be 0 (one process) or at least 50");
+  }
 }
 
-absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
-                                       const geometry::PointCloud& cloud,
-                                       const std::string& crs,
-                                       const RepairParams& params,
-                                       const CancelToken& cancel,
-                                       ProgressSink& progress) {
+absl::Status DetectAndCluster(const io::CityModel& model,
+                              const geometry::PointCloud& cloud,
+                              const std::string& crs,
+                              const RepairParams& params,
+                              const CancelToken& cancel,
+                              ProgressSink& progress, RepairResult* res) {
   RETURN_IF_ERROR(params.Validate());
   if (model.buildings.empty())
     return absl::InvalidArgumentError("the city model has no buildings");
   if (cloud.size() < 100)
     return absl::InvalidArgumentError(
         "the point cloud has fewer than 100 points");
-  RepairResult res;
   auto stage = Clock::now();
-  const auto end_stage = [&](const char* name) {
-    res.stage_seconds.emplace_back(name, Seconds(stage));
-    stage = Clock::now();
-  };
-
   // 2.1 error detection and clustering.
-  ASSIGN_OR_RETURN(res.detection,
+  ASSIGN_OR_RETURN(res->detection,
                    detect::DetectModelErrors(model, cloud, params.detection,
                                              cancel, progress));
-  end_stage("detect");
-  if (res.detection.rois.empty()) {
+  res->stage_seconds.emplace_back("detect", Seconds(stage));
+  stage = Clock::now();
+  if (res->detection.rois.empty()) {
     return absl::FailedPreconditionError(
         "no model errors found: nothing to fly (the model matches its LiDAR)");
   }
-  progress.Report("cluster", 0.0, StrCat(res.detection.rois.size(), " ROIs"));
-  ASSIGN_OR_RETURN(res.clusters,
-                   detect::ClusterRois(res.detection.rois, params.clustering));
-  progress.Report("cluster", 1.0, StrCat(res.clusters.size(), " clusters"));
-  ASSIGN_OR_RETURN(const std::string rois_geojson, RoisEventGeoJson(res, crs));
+  progress.Report("cluster", 0.0, StrCat(res->detection.rois.size(), " ROIs"));
+  ASSIGN_OR_RETURN(res->clusters,
+                   detect::ClusterRois(res->detection.rois, params.clustering));
+  progress.Report("cluster", 1.0, StrCat(res->clusters.size(), " clusters"));
+  ASSIGN_OR_RETURN(const std::string rois_geojson, RoisEventGeoJson(*res, crs));
   progress.Intermediate("rois", rois_geojson);
-  end_stage("cluster");
+  res->stage_seconds.emplace_back("cluster", Seconds(stage));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  return absl::OkStatus();
+}
 
-  // Scene surface (2.3) and its dilation for collision checks (2.5).
-  ASSIGN_OR_RETURN(
-      const SceneSurface surface,
-      BuildSceneSurface(cloud, params.surface, params.safety_distance_m, cancel,
-                        progress));
+absl::StatusOr<ViewpointPlan> PlanClusterViewpoints(
+    const geometry::PointCloud& cloud, const SceneSurface& surface,
+    const visibility::RayCaster& scene_rc,
+    const visibility::RayCaster& dilated_rc,
+    const detect::DetectionResult& detection,
+    const std::vector<detect::RoiCluster>& clusters,
+    const std::vector<int>& which, const RepairParams& params,
+    const CancelToken& cancel, ProgressSink& progress) {
+  for (const int c : which) {
+    if (c < 0 || static_cast<size_t>(c) >= clusters.size())
+      return absl::InvalidArgumentError(
+          StrCat("cluster ", c, " is not one of the ", clusters.size()));
+  }
+  ViewpointPlan out;
   const geometry::TriangleMesh& scene = surface.scene;
-  const geometry::TriangleMesh& dilated = surface.dilated;
   const PointNormals& normals = surface.normals;
-  // Embree's BVH builds are not cancellable from here (seconds for the
-  // millions of triangles of a km^2): check between them.
-  ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
-  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-  ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
-  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-  progress.Report(
-      "surface", 1.0,
-      StrCat(scene.triangles.size(), " scene + ", dilated.triangles.size(),
-             " obstacle triangles, dilated by ", params.safety_distance_m,
-             " m"));
-  end_stage("surface");
-
   // 2.2 + 2.3 per cluster: network, inclined-roof retention, densification.
   // Surface samples are drawn once over the whole scene and both they and
   // the LiDAR points are bucketed, so each cluster touches only its own box
@@ -145,17 +143,18 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
       break;
     }
   }
-  for (size_t ci = 0; ci < res.clusters.size(); ++ci) {
+  for (size_t wi = 0; wi < which.size(); ++wi) {
+    const size_t ci = static_cast<size_t>(which[wi]);
     if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
     progress.Report(
         "viewpoints",
-        static_cast<double>(ci) / static_cast<double>(res.clusters.size()),
-        StrCat("cluster ", ci + 1, " of ", res.clusters.size()));
-    const detect::RoiCluster& cl = res.clusters[ci];
+        static_cast<double>(wi) / static_cast<double>(which.size()),
+        StrCat("cluster ", ci + 1, " (", wi + 1, " of ", which.size(), ")"));
+    const detect::RoiCluster& cl = clusters[ci];
     std::vector<const std::vector<geometry::Ring2>*> regions;
     for (const int m : cl.members)
       regions.push_back(
-          &res.detection.rois[static_cast<size_t>(m)].buffered_polygon);
+          &detection.rois[static_cast<size_t>(m)].buffered_polygon);
     const auto in_cluster = [&](const Eigen::Vector3d& p) {
       const Eigen::Vector2d q = p.head<2>();
       if ((q.array() < cl.min.array()).any() ||
@@ -218,14 +217,14 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
                                     visibility::VisibilityReport>> {
       ASSIGN_OR_RETURN(auto net,
                        viewpoints::PlanNadirNetwork(
-                           static_cast<int>(ci), cl, res.detection.rois,
+                           static_cast<int>(ci), cl, detection.rois,
                            params.camera, params.network, height, overlap));
       const auto kept = viewpoints::RetainInclinedRoofViewpoints(
           net.removed, cells, params.inclined);
       net.viewpoints.insert(net.viewpoints.end(), kept.begin(), kept.end());
       std::vector<viewpoints::Viewpoint> flyable;
       for (const auto& v : net.viewpoints) {
-        if (dilated_rc->Clear(
+        if (dilated_rc.Clear(
                 v.position,
                 v.position + Eigen::Vector3d(0, 0, params.clearance_ray_m)))
           flyable.push_back(v);
@@ -234,13 +233,13 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
       }
       net.viewpoints = std::move(flyable);
       ASSIGN_OR_RETURN(auto rep, visibility::EvaluateVisibility(
-                                     *scene_rc, samples, net.viewpoints,
+                                     scene_rc, samples, net.viewpoints,
                                      params.camera, params.visibility, cancel));
       return std::make_pair(std::move(net), std::move(rep));
     };
     ASSIGN_OR_RETURN(auto dens,
                      viewpoints::Densify(network_at, params.densify, cancel));
-    res.unsafe_viewpoints_removed += dens.network.unflyable;
+    out.unsafe_viewpoints_removed += dens.network.unflyable;
     ClusterRow row;
     row.cluster = static_cast<int>(ci);
     row.rois = cl.members;
@@ -258,18 +257,18 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     row.seen_points = dens.visibility.seen_enough;
     row.visibility_rate = dens.visibility.rate;
     row.steps = dens.steps;
-    res.table.push_back(row);
-    res.viewpoints.insert(res.viewpoints.end(), dens.network.viewpoints.begin(),
+    out.table.push_back(row);
+    out.viewpoints.insert(out.viewpoints.end(), dens.network.viewpoints.begin(),
                           dens.network.viewpoints.end());
   }
-  progress.Report("viewpoints", 1.0,
-                  StrCat(res.viewpoints.size(), " viewpoints"));
-  progress.Intermediate("viewpoints", ViewpointsJson(res.viewpoints));
-  end_stage("viewpoints");
-  if (res.viewpoints.empty())
-    return absl::FailedPreconditionError(
-        "every viewpoint is inside the inflated scene");
+  return out;
+}
 
+absl::StatusOr<mission::FleetMissions> RouteViewpoints(
+    const geometry::PointCloud& cloud, const visibility::RayCaster& dilated_rc,
+    const std::string& crs, const std::vector<viewpoints::Viewpoint>& vps,
+    const RepairParams& params, const CancelToken& cancel,
+    ProgressSink& progress) {
   // 2.4 routing and 2.5 obstacle avoidance, for one drone or a fleet: the
   // one path of every job that flies (core/mission/fleet_missions.h).
   // Rayscan detours are priced into the solver's matrix lazily; OMPL paths
@@ -279,15 +278,15 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   req.flight = params.flight;
   req.deconfliction = params.deconfliction;
   req.ga = params.ga;
-  for (size_t i = 0; i < res.viewpoints.size(); ++i) {
+  for (size_t i = 0; i < vps.size(); ++i) {
     mission::FleetStop st;
-    st.position = res.viewpoints[i].position;
+    st.position = vps[i].position;
     st.heading_rad = 0.0;  // nadir photos keep the image rows east-west
     st.gimbal_pitch_rad = -M_PI / 2;
     st.source_index = static_cast<int>(i);
     req.stops.push_back(st);
   }
-  req.obstacles = dilated_rc.get();
+  req.obstacles = &dilated_rc;
   req.detour = params.detour;
   if (params.detour_method == RepairParams::DetourMethod::kOmpl) {
     ompl_planner::OmplParams op;
@@ -297,7 +296,7 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
                                    const Eigen::Vector3d& b)
         -> absl::StatusOr<std::vector<Eigen::Vector3d>> {
       ASSIGN_OR_RETURN(const auto leg, ompl_planner::PlanClearPath(
-                                           *dilated_rc, a, b, op, cancel));
+                                           dilated_rc, a, b, op, cancel));
       if (leg.outcome != ompl_planner::PlanOutcome::kExact) {
         return absl::FailedPreconditionError(
             "a leg cannot be routed around the inflated scene (RRT* found "
@@ -356,8 +355,63 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
   req.to_wgs84 = frame.to_wgs84.get();
   req.heights = frame.heights.get();
   req.grid_north = frame.grid_north.get();
-  ASSIGN_OR_RETURN(res.fleet,
-                   mission::PlanFleetMissions(req, cancel, progress));
+  return mission::PlanFleetMissions(req, cancel, progress);
+}
+
+absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
+                                       const geometry::PointCloud& cloud,
+                                       const std::string& crs,
+                                       const RepairParams& params,
+                                       const CancelToken& cancel,
+                                       ProgressSink& progress) {
+  RepairResult res;
+  RETURN_IF_ERROR(
+      DetectAndCluster(model, cloud, crs, params, cancel, progress, &res));
+  auto stage = Clock::now();
+  const auto end_stage = [&](const char* name) {
+    res.stage_seconds.emplace_back(name, Seconds(stage));
+    stage = Clock::now();
+  };
+  // Scene surface (2.3) and its dilation for collision checks (2.5).
+  ASSIGN_OR_RETURN(
+      const SceneSurface surface,
+      BuildSceneSurface(cloud, params.surface, params.safety_distance_m, cancel,
+                        progress));
+  const geometry::TriangleMesh& scene = surface.scene;
+  const geometry::TriangleMesh& dilated = surface.dilated;
+  // Embree's BVH builds are not cancellable from here (seconds for the
+  // millions of triangles of a km^2): check between them.
+  ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(scene));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(dilated));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  progress.Report(
+      "surface", 1.0,
+      StrCat(scene.triangles.size(), " scene + ", dilated.triangles.size(),
+             " obstacle triangles, dilated by ", params.safety_distance_m,
+             " m"));
+  end_stage("surface");
+
+  std::vector<int> all(res.clusters.size());
+  std::iota(all.begin(), all.end(), 0);
+  ASSIGN_OR_RETURN(ViewpointPlan plan,
+                   PlanClusterViewpoints(cloud, surface, *scene_rc, *dilated_rc,
+                                         res.detection, res.clusters, all,
+                                         params, cancel, progress));
+  res.table = std::move(plan.table);
+  res.viewpoints = std::move(plan.viewpoints);
+  res.unsafe_viewpoints_removed = plan.unsafe_viewpoints_removed;
+  progress.Report("viewpoints", 1.0,
+                  StrCat(res.viewpoints.size(), " viewpoints"));
+  progress.Intermediate("viewpoints", ViewpointsJson(res.viewpoints));
+  end_stage("viewpoints");
+  if (res.viewpoints.empty())
+    return absl::FailedPreconditionError(
+        "every viewpoint is inside the inflated scene");
+
+  ASSIGN_OR_RETURN(res.fleet, RouteViewpoints(cloud, *dilated_rc, crs,
+                                               res.viewpoints, params, cancel,
+                                               progress));
   end_stage("route");
   res.flight_length_m = res.fleet.total_length_m;
   // Viewpoints in flying order (drone by drone, sortie by sortie).

@@ -30,8 +30,35 @@
 #include "core/viewpoints/densify.h"
 #include "core/viewpoints/inclined_roofs.h"
 #include "core/viewpoints/nadir_network.h"
+#include "core/visibility/ray_caster.h"
 
 namespace vantage::repair {
+
+// District scale (docs/district.md): the job split into tile sub-jobs that
+// any replica runs. Tiles are squares of a grid aligned to the scene CRS's
+// origin; a cluster of ROIs belongs to the tile containing the centre of
+// its plan box, and a tile's sub-job sees the point cloud within its
+// clusters' boxes grown by tile_margin_m.
+struct TilingParams {
+  double tile_size_m = 0;  // 0: the whole job in one process
+  double tile_margin_m = 150;
+
+  template <typename V>
+  void VisitParams(V& v) {
+    v.Double("tile_size_m", tile_size_m,
+             {.unit = "m",
+              .min = 0,
+              .max = 100000,
+              .help = "district jobs: tile side of the sub-jobs any replica "
+                      "runs (0: one process)"});
+    v.Double("tile_margin_m", tile_margin_m,
+             {.unit = "m",
+              .min = 10,
+              .max = 5000,
+              .help = "district jobs: point cloud a tile sees around its "
+                      "clusters' boxes"});
+  }
+};
 
 struct RepairParams {
   detect::DetectionParams detection;
@@ -64,6 +91,7 @@ struct RepairParams {
   enum class DetourMethod { kRayScan, kOmpl };
   DetourMethod detour_method = DetourMethod::kRayScan;
   double ompl_time_budget_s = 2.0;
+  TilingParams tiling;
 
   // The parameters of a `repair` job, in the order DescribeJobTypes lists
   // them. Cross-field rules in CheckCrossFields.
@@ -105,6 +133,7 @@ struct RepairParams {
               .max = 600,
               .help = "RRT* budget per colliding leg"});
     detour.VisitParams(v);
+    tiling.VisitParams(v);
   }
   void CheckCrossFields(params::ValidateVisitor& v) const;
   absl::Status Validate() const { return params::ValidateParams(*this); }
@@ -147,6 +176,52 @@ struct RepairResult {
   // route, avoid.
   std::vector<std::pair<std::string, double>> stage_seconds;
 };
+
+// The stages of RunRepair, for a job that splits them across processes
+// (docs/district.md): RunRepair is DetectAndCluster, BuildSceneSurface,
+// PlanClusterViewpoints over every cluster and RouteViewpoints.
+
+// 2.1: fills res->detection, res->clusters and their stage_seconds
+// ("detect", "cluster"); the "rois" intermediate result. Errors as RunRepair.
+absl::Status DetectAndCluster(const io::CityModel& model,
+                              const geometry::PointCloud& cloud,
+                              const std::string& crs,
+                              const RepairParams& params,
+                              const CancelToken& cancel,
+                              ProgressSink& progress, RepairResult* res);
+
+// 2.2-2.3 for the clusters `which` (indices into `clusters`, in the order
+// given): Table 1 rows and viewpoints (cluster by cluster, in that order).
+// `surface` and the ray casters are of `cloud` (scene and dilated mesh);
+// `cloud` may be a crop of the district as long as it covers every
+// cluster's box grown by a baseline and the safety distance (the networks,
+// their visibility rays and clearance checks stay inside it). The surface
+// samples are drawn over the whole `surface.scene` from routing.seed, so a
+// crop draws other (equally dense) samples than the full scene.
+// InvalidArgument for an index out of range; Cancelled.
+struct ViewpointPlan {
+  std::vector<ClusterRow> table;
+  std::vector<viewpoints::Viewpoint> viewpoints;
+  int unsafe_viewpoints_removed = 0;
+};
+absl::StatusOr<ViewpointPlan> PlanClusterViewpoints(
+    const geometry::PointCloud& cloud, const SceneSurface& surface,
+    const visibility::RayCaster& scene_rc,
+    const visibility::RayCaster& dilated_rc,
+    const detect::DetectionResult& detection,
+    const std::vector<detect::RoiCluster>& clusters,
+    const std::vector<int>& which, const RepairParams& params,
+    const CancelToken& cancel, ProgressSink& progress);
+
+// 2.4-2.5: the fleet's missions through `vps` (source_index = index into
+// `vps`) clear of `dilated_rc` (the whole district's obstacle surface);
+// homes on open ground of `cloud` near the first viewpoint. Errors as
+// mission::PlanFleetMissions; InvalidArgument for a geographic CRS.
+absl::StatusOr<mission::FleetMissions> RouteViewpoints(
+    const geometry::PointCloud& cloud, const visibility::RayCaster& dilated_rc,
+    const std::string& crs, const std::vector<viewpoints::Viewpoint>& vps,
+    const RepairParams& params, const CancelToken& cancel,
+    ProgressSink& progress);
 
 // InvalidArgument for bad params or inputs (no buildings, an empty cloud);
 // FailedPrecondition when no error is found (nothing to fly); Cancelled.
