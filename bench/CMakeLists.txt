@@ -65,3 +65,15 @@ target_compile_options(reconstruct_bench PRIVATE ${VANTAGE_WARNINGS})
 target_compile_definitions(reconstruct_bench PRIVATE VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data")
 target_include_directories(reconstruct_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(reconstruct_bench PRIVATE vantage_reconstruct)
+
+# District repair split into tile sub-jobs on 1, 2, 4 vantaged replicas
+# (docs/district.md); spawns vantaged like the integration tests do.
+add_executable(district_bench district_bench.cc ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder.cc
+  ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder14.cc)
+target_compile_options(district_bench PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(district_bench PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>" VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  VANTAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(district_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(district_bench PRIVATE vantage_proto vantage_core OpenSSL::Crypto)
+add_dependencies(district_bench vantaged)

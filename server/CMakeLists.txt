@@ -15,6 +15,7 @@ add_library(vantage_server STATIC
   pipelines/route_job.cc
   pipelines/fleet_output.cc
   pipelines/repair_job.cc
+  pipelines/district_job.cc
   pipelines/reconstruct_job.cc
   server.cc
 )

@@ -95,6 +95,70 @@ class StoreProgressSink final : public ProgressSink {
 
 }  // namespace
 
+// SubJobs for one running job: its store calls, and work stealing by the
+// job's own worker thread (docs/district.md).
+class WorkerPool::PoolSubJobs final : public SubJobs {
+ public:
+  PoolSubJobs(WorkerPool* pool, std::string owner, std::string job_id)
+      : pool_(pool), owner_(std::move(owner)), job_id_(std::move(job_id)) {}
+
+  absl::StatusOr<storage::SubmitOutcome> Submit(
+      const storage::NewJob& job) override {
+    auto out = pool_->store_->SubmitJob(job, pool_->clock_());
+    if (out.ok() && out->created) pool_->Wake();
+    return out;
+  }
+  absl::StatusOr<storage::JobRecord> Get(const std::string& id) override {
+    return pool_->store_->GetJob(id);
+  }
+  absl::StatusOr<storage::Artifact> GetArtifact(
+      const std::string& job_id, const std::string& name) override {
+    return pool_->store_->GetArtifact(job_id, name);
+  }
+  absl::Status Cancel(const std::string& id) override {
+    pool_->CancelLocal(id);
+    auto r = pool_->store_->RequestCancel(id, pool_->clock_());
+    if (r.ok() || absl::IsFailedPrecondition(r.status())) {
+      pool_->hub_->Notify(id);
+      return absl::OkStatus();
+    }
+    return r.status();
+  }
+  bool RunOneQueued(const std::vector<std::string>& types) override {
+    {
+      std::lock_guard<std::mutex> lock(pool_->mu_);
+      if (pool_->stopping_) return false;
+    }
+    auto leased = pool_->store_->LeaseNextJob(owner_, pool_->clock_(),
+                                              pool_->options_.lease_ms, types);
+    if (!leased.ok()) {
+      spdlog::error("worker {}: lease failed: {}", owner_, leased.status());
+      return false;
+    }
+    if (!leased->has_value()) return false;
+    pool_->hub_->Notify((*leased)->id);
+    pool_->RunJob(owner_, std::move(**leased), job_id_);
+    return true;
+  }
+  void Wait(int64_t ms) override {
+    std::unique_lock<std::mutex> lock(pool_->mu_);
+    pool_->cv_.wait_for(lock, std::chrono::milliseconds(ms),
+                        [this] { return pool_->stopping_; });
+  }
+
+ private:
+  WorkerPool* pool_;
+  std::string owner_;
+  std::string job_id_;
+};
+
+std::vector<std::string> WorkerPool::LeaseTypes() {
+  std::vector<std::string> types;
+  for (const JobKind& k : JobKinds()) types.push_back(k.name);
+  for (const JobKind& k : InternalJobKinds()) types.push_back(k.name);
+  return types;
+}
+
 WorkerPool::WorkerPool(storage::Store* store, storage::BlobStore* blobs,
                        EventHub* hub, WorkerPoolOptions options, Clock clock)
     : store_(store),
@@ -128,7 +192,14 @@ bool WorkerPool::CancelLocal(const std::string& job_id) {
   const auto it = running_.find(job_id);
   if (it == running_.end()) return false;
   it->second->cancel.Cancel();
+  CancelNestedLocked(job_id);
   return true;
+}
+
+void WorkerPool::CancelNestedLocked(const std::string& job_id) {
+  for (auto& [id, r] : running_) {
+    if (r->parent_job == job_id) r->cancel.Cancel();
+  }
 }
 
 void WorkerPool::Stop() {
@@ -148,8 +219,7 @@ void WorkerPool::Stop() {
 void WorkerPool::WorkerLoop(int index) {
   const std::string owner = fmt::format("{}/w{}", owner_prefix_, index);
   // Only the job types this build runs (a newer replica's types stay queued).
-  std::vector<std::string> types;
-  for (const JobKind& k : JobKinds()) types.push_back(k.name);
+  const std::vector<std::string> types = LeaseTypes();
   while (true) {
     {
       std::lock_guard<std::mutex> lock(mu_);
@@ -171,9 +241,11 @@ void WorkerPool::WorkerLoop(int index) {
   }
 }
 
-void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
+void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job,
+                        const std::string& parent_job) {
   auto running = std::make_shared<Running>();
   running->owner = owner;
+  running->parent_job = parent_job;
   {
     std::lock_guard<std::mutex> lock(mu_);
     running_[job.id] = running;
@@ -183,6 +255,7 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
                EscapeForLog(job.type), job.attempt, job.max_attempts, owner);
   const auto t0 = std::chrono::steady_clock::now();
 
+  PoolSubJobs sub_jobs(this, owner, job.id);
   absl::StatusOr<JobOutput> output = [&]() -> absl::StatusOr<JobOutput> {
     const JobKind* kind = FindJobKind(job.type);
     if (kind == nullptr) {
@@ -197,6 +270,7 @@ void WorkerPool::RunJob(const std::string& owner, storage::JobRecord job) {
     }
     JobInput input;
     input.job = &job;
+    input.sub_jobs = &sub_jobs;
     for (const std::string& sid : job.scene_ids) {
       auto scene = store_->GetScene(sid);
       if (!scene.ok()) {
@@ -330,6 +404,8 @@ void WorkerPool::HeartbeatLoop() {
         spdlog::warn("[job {}] heartbeat: {}", id, cancel.status());
       } else if (*cancel) {
         r->cancel.Cancel();
+        std::lock_guard<std::mutex> relock(mu_);
+        CancelNestedLocked(id);
       }
     }
     const int64_t now = clock_();

@@ -62,13 +62,22 @@ class WorkerPool {
  private:
   struct Running {
     std::string owner;
+    // The job whose thread runs this one (work stealing, SubJobs): a
+    // cancel requested for that job cancels this one at once.
+    std::string parent_job;
     CancelToken cancel;
     std::atomic<bool> lease_lost{false};
   };
 
+  class PoolSubJobs;
   void WorkerLoop(int index);
+  // The lease types of this build: every job kind, internal ones included.
+  static std::vector<std::string> LeaseTypes();
   void HeartbeatLoop();
-  void RunJob(const std::string& owner, storage::JobRecord job);
+  void RunJob(const std::string& owner, storage::JobRecord job,
+              const std::string& parent_job = "");
+  // Cancels the jobs running inline in `job_id`'s thread; mu_ held.
+  void CancelNestedLocked(const std::string& job_id);
 
   storage::Store* store_;
   storage::BlobStore* blobs_;

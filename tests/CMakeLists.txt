@@ -143,6 +143,15 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
 
+# District repair jobs across replicas (docs/district.md): its own binary,
+# as it starts several daemons per test.
+vantage_test(district_test LABELS integration
+  SOURCES integration/district_test.cc
+  LIBS vantage_proto OpenSSL::Crypto)
+target_compile_definitions(district_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+add_dependencies(district_test vantaged)
+
 # Every shared library vantaged and vantage load comes from a package of the
 # runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
 # installs). Not in sanitizer builds: they are never shipped, and

@@ -65,8 +65,8 @@ void RepairParams::CheckCrossFields(params::ValidateVisitor& v) const {
   }
   // A tile smaller than a cluster's network would make every sub-job crop
   // most of its neighbours' data (docs/district.md).
-  if (tiling.tile_size_m != 0 && tiling.tile_size_m < 50) {
-    v.Fail("tile_size_m", "must be 0 (one process) or at least 50");
+  if (tiling.tile_size_m != 0 && tiling.tile_size_m < 20) {
+    v.Fail("tile_size_m", "must be 0 (one process) or at least 20");
   }
 }
 

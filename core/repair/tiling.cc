@@ -127,6 +127,7 @@ std::string TileViewpointsJsonImpl(const TileViewpoints& t) {
               {"viewpoints", vps},
               {"unsafe_viewpoints_removed", t.plan.unsafe_viewpoints_removed},
               {"seconds", t.seconds},
+              {"setup_seconds", t.setup_seconds},
               {"cropped_points", t.cropped_points},
               {"worker", t.worker}}
       .dump();
@@ -211,6 +212,7 @@ absl::StatusOr<TileViewpoints> Parse(const json& doc) {
   ASSIGN_OR_RETURN(t.plan.unsafe_viewpoints_removed,
                    r.Int(doc, "unsafe_viewpoints_removed"));
   ASSIGN_OR_RETURN(t.seconds, r.Double(doc, "seconds"));
+  ASSIGN_OR_RETURN(t.setup_seconds, r.Double(doc, "setup_seconds"));
   ASSIGN_OR_RETURN(t.cropped_points, r.Int64(doc, "cropped_points"));
   ASSIGN_OR_RETURN(const json* worker, r.Member(doc, "worker"));
   if (!worker->is_string())

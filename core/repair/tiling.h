@@ -70,6 +70,9 @@ struct TileViewpoints {
   std::vector<int> clusters;  // ascending, as assigned
   ViewpointPlan plan;         // rows and viewpoints of those clusters
   double seconds = 0;         // the sub-job's own run time
+  // Of which reading the scenes and repeating the detection (the
+  // duplicated work of a tile).
+  double setup_seconds = 0;
   int64_t cropped_points = 0;
   std::string worker;  // lease owner that ran it
 };

@@ -3,6 +3,7 @@
 #include <fmt/ranges.h>
 
 #include "core/common/strings.h"
+#include "server/pipelines/district_job.h"
 #include "server/pipelines/reconstruct_job.h"
 #include "server/pipelines/repair_job.h"
 #include "server/pipelines/route_job.h"
@@ -15,6 +16,13 @@ const std::vector<JobKind>& JobKinds() {
       RouteJobKind(),
       RepairJobKind(),
       ReconstructJobKind(),
+  };
+  return *kinds;
+}
+
+const std::vector<JobKind>& InternalJobKinds() {
+  static const std::vector<JobKind>* const kinds = new std::vector<JobKind>{
+      RepairTileJobKind(),
   };
   return *kinds;
 }
@@ -33,6 +41,9 @@ absl::StatusOr<const JobKind*> FindJobKind(v1::JobType type) {
 
 const JobKind* FindJobKind(std::string_view name) {
   for (const JobKind& k : JobKinds()) {
+    if (k.name == name) return &k;
+  }
+  for (const JobKind& k : InternalJobKinds()) {
     if (k.name == name) return &k;
   }
   return nullptr;
@@ -154,6 +165,13 @@ absl::StatusOr<const google::protobuf::Message*> SubmittedParams(
 absl::Status SetJobParams(const JobKind& kind, const std::string& params_json,
                           v1::Job* job) {
   const auto* field = job->GetDescriptor()->FindFieldByName(kind.name);
+  // An internal kind (repair_tile) shows its params in the field of the
+  // public kind whose params message it shares.
+  for (int i = 0; field == nullptr && i < job->GetDescriptor()->field_count();
+       ++i) {
+    const auto* f = job->GetDescriptor()->field(i);
+    if (f->message_type() == kind.params_message) field = f;
+  }
   if (field == nullptr)
     return absl::InternalError(
         StrCat("Job has no params field '", kind.name, "'"));

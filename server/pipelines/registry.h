@@ -14,9 +14,15 @@ namespace vantage::server {
 // All job kinds, in JobType order. Immutable; safe from any thread.
 const std::vector<JobKind>& JobKinds();
 
+// Job kinds the server submits itself (a district repair's `repair_tile`
+// sub-jobs, docs/district.md): run by every worker, found by name, but not
+// submittable by clients, not in DescribeJobTypes nor docs/job-types.md.
+const std::vector<JobKind>& InternalJobKinds();
+
 // InvalidArgument naming the known types when there is none.
 absl::StatusOr<const JobKind*> FindJobKind(v1::JobType type);
-// nullptr when unknown (e.g. a job stored by a newer server).
+// nullptr when unknown (e.g. a job stored by a newer server); internal
+// kinds included.
 const JobKind* FindJobKind(std::string_view name);
 
 // Orders `scenes` by the kind's roles: InvalidArgument for a wrong count,

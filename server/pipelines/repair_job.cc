@@ -10,6 +10,7 @@
 #include "core/repair/repair_pipeline.h"
 #include "core/repair/rois_geojson.h"
 #include "server/convert.h"
+#include "server/pipelines/district_job.h"
 #include "server/pipelines/fleet_output.h"
 
 namespace vantage::server {
@@ -35,29 +36,15 @@ absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
                                     const repair::RepairParams& params,
                                     const CancelToken& cancel,
                                     ProgressSink& progress) {
-  progress.Report("load", 0.0, "reading the city model and the point cloud");
-  ASSIGN_OR_RETURN(const io::CityModel model,
-                   io::ReadCityJsonFile(input.payload_paths[kCityRole]));
-  const std::string& cloud_path = input.payload_paths[kCloudRole];
-  const std::string& cloud_format = input.scenes[kCloudRole].format;
-  ASSIGN_OR_RETURN(
-      const geometry::PointCloud points,
-      cloud_format == "las" || cloud_format == "laz"
-          ? io::ReadLasFile(cloud_path)
-          : pcl_adapter::ReadPointCloudFile(cloud_path, cloud_format));
-  progress.Report(
-      "load", 1.0,
-      StrCat(model.buildings.size(), " buildings, ", points.size(), " points"));
-  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
-
-  const std::string& crs = input.scenes[kCityRole].crs;
-  ASSIGN_OR_RETURN(geometry::PointCloud cloud,
-                   CloudInCityCrs(points, input.scenes[kCloudRole].crs, crs,
-                                  cancel, progress));
-  ASSIGN_OR_RETURN(
-      const repair::RepairResult r,
-      repair::RunRepair(model, cloud, crs, params, cancel, progress));
-  return RepairJobOutput(r, params, crs);
+  if (params.tiling.tile_size_m > 0) {
+    return RunDistrictRepair(input, params, cancel, progress);
+  }
+  ASSIGN_OR_RETURN(const RepairScenes in,
+                   LoadRepairScenes(input, cancel, progress));
+  ASSIGN_OR_RETURN(const repair::RepairResult r,
+                   repair::RunRepair(in.model, in.cloud, in.crs, params,
+                                     cancel, progress));
+  return RepairJobOutput(r, params, in.crs);
 }
 
 absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
@@ -67,6 +54,32 @@ absl::Status CheckScenes(const std::vector<storage::SceneRecord>& s) {
 }
 
 }  // namespace
+
+absl::StatusOr<RepairScenes> LoadRepairScenes(const JobInput& input,
+                                              const CancelToken& cancel,
+                                              ProgressSink& progress) {
+  progress.Report("load", 0.0, "reading the city model and the point cloud");
+  RepairScenes out;
+  ASSIGN_OR_RETURN(out.model,
+                   io::ReadCityJsonFile(input.payload_paths[kCityRole]));
+  const std::string& cloud_path = input.payload_paths[kCloudRole];
+  const std::string& cloud_format = input.scenes[kCloudRole].format;
+  ASSIGN_OR_RETURN(
+      geometry::PointCloud points,
+      cloud_format == "las" || cloud_format == "laz"
+          ? io::ReadLasFile(cloud_path)
+          : pcl_adapter::ReadPointCloudFile(cloud_path, cloud_format));
+  progress.Report("load", 1.0,
+                  StrCat(out.model.buildings.size(), " buildings, ",
+                         points.size(), " points"));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  out.crs = input.scenes[kCityRole].crs;
+  ASSIGN_OR_RETURN(out.cloud,
+                   CloudInCityCrs(std::move(points),
+                                  input.scenes[kCloudRole].crs, out.crs,
+                                  cancel, progress));
+  return out;
+}
 
 absl::Status CheckUsableInCrs(const std::string& from, const std::string& to,
                               std::string_view what, std::string_view target,
@@ -205,6 +218,20 @@ absl::StatusOr<JobOutput> RepairJobOutput(const repair::RepairResult& r,
   return out;
 }
 
+std::vector<SceneRole> RepairSceneRoles() {
+  return {
+      {"city_model",
+       storage::SceneKind::kCityModel,
+       {},
+       "the LoD1/LoD2 model to check (CityJSON)"},
+      {"point_cloud",
+       storage::SceneKind::kPointCloud,
+       {"las", "laz", "ply", "pcd"},
+       "the airborne LiDAR the model was built from; another horizontal CRS "
+       "is transformed to the model's, heights must share its datum"},
+  };
+}
+
 JobKind RepairJobKind() {
   JobKind k;
   k.name = "repair";
@@ -217,17 +244,7 @@ JobKind RepairJobKind() {
       "them by the visibility test and "
       "routes one or several UAVs through them clear of the inflated scene "
       "(the fleet routing of `route`).";
-  k.roles = {
-      {"city_model",
-       storage::SceneKind::kCityModel,
-       {},
-       "the LoD1/LoD2 model to check (CityJSON)"},
-      {"point_cloud",
-       storage::SceneKind::kPointCloud,
-       {"las", "laz", "ply", "pcd"},
-       "the airborne LiDAR the model was built from; another horizontal CRS "
-       "is transformed to the model's, heights must share its datum"},
-  };
+  k.roles = RepairSceneRoles();
   k.check_scenes = CheckScenes;
   return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k),
                                                             RunRepair);

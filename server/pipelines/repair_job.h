@@ -16,7 +16,23 @@ namespace vantage::server {
 // Artifacts: "mission/0", "rois.geojson" (RFC 7946, WGS84; not for LOCAL
 // scenes), "rois.scene-crs.geojson" (scene CRS, named `crs` member),
 // "rois.json" (RepairRois), "clusters.json" (RepairClusters).
+// With tile_size_m > 0 the job is a district job (docs/district.md): it
+// fans out into `repair_tile` sub-jobs and routes their viewpoints once.
 JobKind RepairJobKind();
+
+// The repair job's scene roles (shared by its tile sub-jobs).
+std::vector<SceneRole> RepairSceneRoles();
+
+// A repair job's scenes, read and the cloud brought into the city model's
+// CRS (CloudInCityCrs). Errors of the readers; Cancelled.
+struct RepairScenes {
+  io::CityModel model;
+  geometry::PointCloud cloud;
+  std::string crs;  // the city model's
+};
+absl::StatusOr<RepairScenes> LoadRepairScenes(const JobInput& input,
+                                              const CancelToken& cancel,
+                                              ProgressSink& progress);
 
 // `cloud` (in `cloud_crs`) in the city model's CRS `city_crs`: unchanged
 // when the horizontal CRSs agree (geo::HorizontalCrsEquivalent: AHN's

@@ -45,6 +45,24 @@ TEST(Registry, EveryJobTypeHasOneKindNamedAfterIt) {
   EXPECT_EQ(FindJobKind("nope"), nullptr);
 }
 
+// A district repair's tiles (docs/district.md) are an internal kind: every
+// worker finds it by name, clients cannot name it (no JobType of its own),
+// it is not described, and a tile job shows the repair params it shares.
+TEST(Registry, RepairTileIsInternal) {
+  const JobKind* tile = FindJobKind("repair_tile");
+  ASSERT_NE(tile, nullptr);
+  ASSERT_EQ(InternalJobKinds().size(), 1u);
+  EXPECT_EQ(&InternalJobKinds()[0], tile);
+  for (const JobKind& k : JobKinds()) EXPECT_NE(k.name, "repair_tile");
+  EXPECT_EQ((*FindJobKind(v1::JOB_TYPE_REPAIR))->name, "repair");
+  EXPECT_EQ(tile->params_message, v1::RepairParams::descriptor());
+  EXPECT_TRUE(tile->run);
+  EXPECT_THAT(JobTypesMarkdown(), ::testing::Not(HasSubstr("repair_tile")));
+  v1::Job job;
+  ASSERT_TRUE(SetJobParams(*tile, "{\"tileSizeM\": 250}", &job).ok());
+  EXPECT_EQ(job.repair().tile_size_m(), 250);
+}
+
 TEST(Registry, UnknownTypeNamesTheKnownOnes) {
   for (const auto t :
        {v1::JOB_TYPE_UNSPECIFIED, static_cast<v1::JobType>(99)}) {

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "core/geometry/sampling.h"
+#include "core/repair/tiling.h"
 #include "tests/support/boxes.h"
 #include "tests/support/status_matchers.h"
 
@@ -51,22 +52,23 @@ std::string BoxesCityJson(const std::vector<Box>& boxes) {
          "],\"CityObjects\":{" + o.str() + "}}";
 }
 
-// Paper 000 sec. 2.5 in the whole pipeline: two erroneous low roofs with a
-// 60 m tower between them. The route between the two local networks must
-// detour, and no leg of the mission may pass through the tower grown by
-// most of the safety distance.
-TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
+// Two erroneous low roofs with a 60 m tower between them (ALS-like
+// sample: roofs 12 pts/m^2, walls 3 pts/m^2, ground 2 pts/m^2; a 4 x 4 m
+// patch of each low roof raised by 1.5 m, the planted errors).
+struct TowerScene {
+  io::CityModel model;
+  geometry::PointCloud cloud;
+};
+
+TowerScene MakeTowerScene() {
   const Box west{{-60, 0, 0}, {-50, 10, 5}}, east{{70, 0, 0}, {80, 10, 5}},
       tower{{0, -10, 0}, {20, 20, 60}};
   std::istringstream in(BoxesCityJson({west, east, tower}));
-  auto model = io::ReadCityJson(in);
-  ASSERT_OK(model);
-  ASSERT_EQ(model->buildings.size(), 3u);
-  // ALS-like sample: roofs 12 pts/m^2, walls 3 pts/m^2, ground 2 pts/m^2;
-  // a 4 x 4 m patch of each low roof raised by 1.5 m (the planted errors).
+  TowerScene out;
+  out.model = *io::ReadCityJson(in);
   std::mt19937_64 rng(5);
-  geometry::PointCloud cloud;
-  for (const auto& b : model->buildings) {
+  geometry::PointCloud& cloud = out.cloud;
+  for (const auto& b : out.model.buildings) {
     std::vector<bool> roof(b.mesh.triangles.size()),
         wall(b.mesh.triangles.size());
     for (size_t t = 0; t < roof.size(); ++t) {
@@ -95,6 +97,19 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
     }
     if (!inside) cloud.Add(p, 2);
   }
+  return out;
+}
+
+// Paper 000 sec. 2.5 in the whole pipeline: two erroneous low roofs with a
+// 60 m tower between them. The route between the two local networks must
+// detour, and no leg of the mission may pass through the tower grown by
+// most of the safety distance.
+TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
+  const Box tower{{0, -10, 0}, {20, 20, 60}};
+  const TowerScene scene = MakeTowerScene();
+  const io::CityModel* model = &scene.model;
+  ASSERT_EQ(model->buildings.size(), 3u);
+  const geometry::PointCloud& cloud = scene.cloud;
   RepairParams params;
   params.surface.poisson_depth = 8;
   params.safety_distance_m = 5;
@@ -155,6 +170,92 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   }
   RecordProperty("rayscan_flight_m", std::to_string(r->flight_length_m));
   RecordProperty("ompl_flight_m", std::to_string(o->flight_length_m));
+}
+
+// The stages of RunRepair composed as a district job composes them
+// (docs/district.md): detection once, each tile's clusters planned over a
+// crop of the cloud, the tiles' JSON merged, the route over the whole
+// scene's obstacle surface. Same ROIs and clusters, the same viewpoint
+// counts per cluster, a flight within 1 % of RunRepair's.
+TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
+  const TowerScene scene = MakeTowerScene();
+  RepairParams params;
+  params.routing.max_iterations = 2000;
+  NullProgressSink sink;
+  auto whole =
+      RunRepair(scene.model, scene.cloud, "LOCAL", params, NeverCancelled(), sink);
+  ASSERT_OK(whole);
+
+  RepairResult res;
+  ASSERT_OK(DetectAndCluster(scene.model, scene.cloud, "LOCAL", params,
+                             NeverCancelled(), sink, &res));
+  ASSERT_EQ(res.detection.rois.size(), whole->detection.rois.size());
+  for (size_t i = 0; i < res.detection.rois.size(); ++i) {
+    EXPECT_EQ(res.detection.rois[i].building_id,
+              whole->detection.rois[i].building_id);
+    EXPECT_EQ(res.detection.rois[i].polygon, whole->detection.rois[i].polygon);
+  }
+  ASSERT_EQ(res.clusters.size(), 2u);
+  // 50 m tiles: the two low roofs are 120 m apart, one tile each; the
+  // margin keeps the tower out of neither crop's reach of its networks.
+  auto tiles = AssignClustersToTiles(res.clusters, 50, 150);
+  ASSERT_OK(tiles);
+  ASSERT_EQ(tiles->size(), 2u);
+  std::vector<TileViewpoints> outs;
+  for (size_t i = 0; i < tiles->size(); ++i) {
+    const TileWork& t = (*tiles)[i];
+    const geometry::PointCloud crop =
+        CropCloud(scene.cloud, t.crop_min, t.crop_max);
+    ASSERT_LT(crop.size(), scene.cloud.size());
+    auto surface = BuildSceneSurface(crop, params.surface,
+                                     params.safety_distance_m, NeverCancelled(),
+                                     sink);
+    ASSERT_OK(surface);
+    auto scene_rc = visibility::RayCaster::Create(surface->scene);
+    auto dilated_rc = visibility::RayCaster::Create(surface->dilated);
+    ASSERT_OK(scene_rc);
+    ASSERT_OK(dilated_rc);
+    TileViewpoints tv;
+    tv.tile = static_cast<int>(i);
+    tv.clusters = t.clusters;
+    auto plan = PlanClusterViewpoints(crop, *surface, **scene_rc, **dilated_rc,
+                                      res.detection, res.clusters, t.clusters,
+                                      params, NeverCancelled(), sink);
+    ASSERT_OK(plan);
+    tv.plan = *plan;
+    auto back = TileViewpointsFromJson(TileViewpointsToJson(tv));
+    ASSERT_OK(back);
+    outs.push_back(*back);
+    // An index outside the cluster list is refused.
+    EXPECT_THAT(PlanClusterViewpoints(crop, *surface, **scene_rc, **dilated_rc,
+                                      res.detection, res.clusters, {2}, params,
+                                      NeverCancelled(), sink),
+                ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                             ::testing::HasSubstr("cluster 2")));
+  }
+  auto merged = MergeTileViewpoints(2, {outs[1], outs[0]});
+  ASSERT_OK(merged);
+  ASSERT_EQ(merged->table.size(), whole->table.size());
+  for (size_t c = 0; c < merged->table.size(); ++c) {
+    EXPECT_EQ(merged->table[c].viewpoints, whole->table[c].viewpoints) << c;
+    EXPECT_EQ(merged->table[c].overlap, whole->table[c].overlap) << c;
+    EXPECT_NEAR(merged->table[c].flying_height_m,
+                whole->table[c].flying_height_m, 1e-9);
+  }
+  EXPECT_EQ(merged->viewpoints.size(), whole->viewpoints.size());
+  auto full = BuildSceneSurface(scene.cloud, params.surface,
+                                params.safety_distance_m, NeverCancelled(),
+                                sink);
+  ASSERT_OK(full);
+  auto obstacles = visibility::RayCaster::Create(full->dilated);
+  ASSERT_OK(obstacles);
+  auto fleet = RouteViewpoints(scene.cloud, **obstacles, "LOCAL",
+                               merged->viewpoints, params, NeverCancelled(),
+                               sink);
+  ASSERT_OK(fleet);
+  EXPECT_NEAR(fleet->total_length_m, whole->flight_length_m,
+              0.01 * whole->flight_length_m);
+  EXPECT_GE(fleet->colliding_legs, 1);  // the tower is between the tiles
 }
 
 }  // namespace

@@ -156,6 +156,7 @@ TileViewpoints Tile(int index, std::vector<int> clusters) {
   }
   t.plan.unsafe_viewpoints_removed = static_cast<int>(clusters.size());
   t.seconds = 1.5;
+  t.setup_seconds = 0.5;
   t.cropped_points = 12345;
   t.worker = "host:1:abc/w0";
   return t;
@@ -168,6 +169,7 @@ TEST(TileViewpointsJson, RoundTripsEveryField) {
   EXPECT_EQ(back->tile, 3);
   EXPECT_EQ(back->clusters, t.clusters);
   EXPECT_EQ(back->seconds, 1.5);
+  EXPECT_EQ(back->setup_seconds, 0.5);
   EXPECT_EQ(back->cropped_points, 12345);
   EXPECT_EQ(back->worker, t.worker);
   EXPECT_EQ(back->plan.unsafe_viewpoints_removed, 2);

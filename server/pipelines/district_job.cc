@@ -1,0 +1,311 @@
+#include "server/pipelines/district_job.h"
+
+#include <chrono>
+#include <map>
+
+#include "core/common/status_macros.h"
+#include "core/common/strings.h"
+#include "core/repair/tiling.h"
+#include "server/convert.h"
+#include "server/pipelines/repair_job.h"
+
+namespace vantage::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Seconds(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+// How often the parent looks at its tiles while other replicas run them.
+constexpr int64_t kPollMs = 100;
+
+std::string TileKey(const std::string& parent, size_t i) {
+  return StrCat(parent, "/tile/", i);
+}
+
+// The fraction of a running job's newest progress event (0 when none).
+double ProgressFraction(const storage::JobRecord& j) {
+  if (j.progress_json.empty()) return 0;
+  v1::Progress p;
+  if (!FromJson(j.progress_json, &p, /*lenient=*/true).ok()) return 0;
+  return std::clamp(p.fraction(), 0.0, 1.0);
+}
+
+// Cancels every tile that has not ended; errors are logged by the store's
+// callers and do not hide the reason the parent stops.
+void CancelTiles(SubJobs& sub, const std::vector<std::string>& ids) {
+  for (const std::string& id : ids) (void)sub.Cancel(id);
+}
+
+// Whether cancel was requested for the parent itself (not a shutdown or a
+// lost lease, after which the tiles stay queued for the parent's re-run).
+bool ParentCancelRequested(SubJobs& sub, const std::string& id) {
+  const auto me = sub.Get(id);
+  return me.ok() && me->cancel_requested;
+}
+
+absl::StatusOr<std::vector<repair::TileWork>> Tiles(
+    const repair::RepairResult& r, const repair::RepairParams& params) {
+  return repair::AssignClustersToTiles(r.clusters, params.tiling.tile_size_m,
+                                       params.tiling.tile_margin_m);
+}
+
+}  // namespace
+
+absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
+                                            const repair::RepairParams& params,
+                                            const CancelToken& cancel,
+                                            ProgressSink& progress) {
+  if (input.sub_jobs == nullptr)
+    return absl::FailedPreconditionError(
+        "a district repair (tile_size_m > 0) runs only in a worker");
+  SubJobs& sub = *input.sub_jobs;
+  const std::string& parent_id = input.job->id;
+  ASSIGN_OR_RETURN(const RepairScenes in,
+                   LoadRepairScenes(input, cancel, progress));
+  // Detection and clustering are a small share of the job (docs/repair.md:
+  // 0.2-0.3 s of 32-39 s at 1 km^2) and clustering is a global single
+  // linkage: done once here, so the ROIs are those of the untiled job by
+  // construction; every tile repeats them to know its clusters.
+  repair::RepairResult res;
+  RETURN_IF_ERROR(repair::DetectAndCluster(in.model, in.cloud, in.crs, params,
+                                           cancel, progress, &res));
+  ASSIGN_OR_RETURN(const std::vector<repair::TileWork> tiles,
+                   Tiles(res, params));
+  const size_t n = tiles.size();
+
+  // Fan out. The idempotency key makes a re-run of this parent (its worker
+  // crashed) re-find the tiles instead of submitting them again.
+  auto stage = Clock::now();
+  std::vector<std::string> ids;
+  for (size_t i = 0; i < n; ++i) {
+    storage::NewJob job;
+    job.type = kRepairTileKind;
+    job.scene_ids = input.job->scene_ids;
+    job.params_json = input.job->params_json;
+    job.idempotency_key = TileKey(parent_id, i);
+    job.labels = {{kParentLabel, parent_id}, {kTileLabel, StrCat(i)}};
+    job.max_attempts = input.job->max_attempts;
+    job.queued_event_json = storage::StateEventJson(
+        storage::JobState::kQueued, 0,
+        StrCat("tile ", i, " of ", n, " of district job ", parent_id));
+    ASSIGN_OR_RETURN(const storage::SubmitOutcome out, sub.Submit(job));
+    ids.push_back(out.job.id);
+  }
+  progress.Report("tiles", 0.0, StrCat(n, " tile sub-jobs for ",
+                                       res.clusters.size(), " clusters"));
+
+  // Wait for the tiles, running queued ones on this thread.
+  const std::vector<std::string> tile_types = {kRepairTileKind};
+  std::vector<storage::JobRecord> done(n);
+  while (true) {
+    if (cancel.IsCancelled()) {
+      if (ParentCancelRequested(sub, parent_id)) CancelTiles(sub, ids);
+      return absl::CancelledError("cancelled");
+    }
+    size_t succeeded = 0;
+    double running_share = 0;
+    for (size_t i = 0; i < n; ++i) {
+      if (done[i].state == storage::JobState::kSucceeded) {
+        ++succeeded;
+        continue;
+      }
+      ASSIGN_OR_RETURN(storage::JobRecord j, sub.Get(ids[i]));
+      if (j.state == storage::JobState::kFailed ||
+          j.state == storage::JobState::kCancelled) {
+        CancelTiles(sub, ids);
+        return absl::FailedPreconditionError(
+            StrCat("tile ", i, " (job ", j.id, ") ",
+                   j.state == storage::JobState::kFailed ? "failed"
+                                                         : "was cancelled",
+                   j.error.empty() ? std::string() : StrCat(": ", j.error)));
+      }
+      if (j.state == storage::JobState::kSucceeded) {
+        ++succeeded;
+      } else if (j.state == storage::JobState::kRunning) {
+        running_share += ProgressFraction(j);
+      }
+      done[i] = std::move(j);
+    }
+    progress.Report("tiles",
+                    (static_cast<double>(succeeded) + running_share) /
+                        static_cast<double>(std::max<size_t>(n, 1)),
+                    StrCat(succeeded, " of ", n, " tiles done"));
+    if (succeeded == n) break;
+    if (!sub.RunOneQueued(tile_types)) sub.Wait(kPollMs);
+  }
+  res.stage_seconds.emplace_back("tiles", Seconds(stage));
+
+  // Fan in: every tile's rows and viewpoints in cluster order.
+  std::vector<repair::TileViewpoints> outs;
+  for (size_t i = 0; i < n; ++i) {
+    auto art = sub.GetArtifact(ids[i], kTileArtifact);
+    if (!art.ok())
+      return absl::FailedPreconditionError(
+          StrCat("tile ", i, " (job ", ids[i], ") has no ", kTileArtifact,
+                 ": ", art.status().message()));
+    auto t = repair::TileViewpointsFromJson(art->data);
+    if (!t.ok() || t->tile != static_cast<int>(i) ||
+        t->clusters != tiles[i].clusters)
+      return absl::DataLossError(StrCat(
+          "tile ", i, " (job ", ids[i], ") wrote a ", kTileArtifact,
+          " for other clusters or not readable: ",
+          t.ok() ? std::string("clusters differ") : t.status().message()));
+    outs.push_back(std::move(*t));
+  }
+  ASSIGN_OR_RETURN(
+      repair::ViewpointPlan plan,
+      repair::MergeTileViewpoints(static_cast<int>(res.clusters.size()), outs));
+  res.table = std::move(plan.table);
+  res.viewpoints = std::move(plan.viewpoints);
+  res.unsafe_viewpoints_removed = plan.unsafe_viewpoints_removed;
+  progress.Report("viewpoints", 1.0,
+                  StrCat(res.viewpoints.size(), " viewpoints from ", n,
+                         " tiles"));
+  if (res.viewpoints.empty())
+    return absl::FailedPreconditionError(
+        "every viewpoint is inside the inflated scene");
+
+  // Route once over the whole district (sec. 2.4-2.5): the legs between
+  // tiles need the whole obstacle surface; only its dilated mesh gets an
+  // Embree scene here (the visibility scene was the tiles' work).
+  const auto fan_in = Clock::now();
+  stage = fan_in;
+  ASSIGN_OR_RETURN(const repair::SceneSurface surface,
+                   repair::BuildSceneSurface(in.cloud, params.surface,
+                                             params.safety_distance_m, cancel,
+                                             progress));
+  ASSIGN_OR_RETURN(auto dilated_rc,
+                   visibility::RayCaster::Create(surface.dilated));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  res.stage_seconds.emplace_back("surface", Seconds(stage));
+  stage = Clock::now();
+  ASSIGN_OR_RETURN(res.fleet,
+                   repair::RouteViewpoints(in.cloud, *dilated_rc, in.crs,
+                                           res.viewpoints, params, cancel,
+                                           progress));
+  res.stage_seconds.emplace_back("route", Seconds(stage));
+  res.flight_length_m = res.fleet.total_length_m;
+  std::vector<viewpoints::Viewpoint> ordered;
+  for (const auto& m : res.fleet.missions) {
+    for (const auto& w : m.waypoints) {
+      if (w.role == mission::WaypointRole::kSurvey && w.source_index >= 0)
+        ordered.push_back(res.viewpoints[static_cast<size_t>(w.source_index)]);
+    }
+  }
+  res.viewpoints = std::move(ordered);
+  const double fan_in_s = Seconds(fan_in);
+
+  ASSIGN_OR_RETURN(JobOutput out, RepairJobOutput(res, params, in.crs));
+  v1::RepairResult* pr = out.result.mutable_repair();
+  pr->set_tile_count(static_cast<int32_t>(n));
+  pr->set_fan_in_seconds(fan_in_s);
+  for (size_t i = 0; i < n; ++i) {
+    v1::RepairTileRun* t = pr->add_tiles();
+    t->set_tile(static_cast<int32_t>(i));
+    t->set_job_id(ids[i]);
+    t->set_cluster_count(static_cast<int32_t>(outs[i].clusters.size()));
+    t->set_viewpoint_count(
+        static_cast<int32_t>(outs[i].plan.viewpoints.size()));
+    t->set_seconds(outs[i].seconds);
+    t->set_cropped_points(outs[i].cropped_points);
+    t->set_worker(outs[i].worker);
+    t->set_attempt(done[i].attempt);
+    t->set_setup_seconds(outs[i].setup_seconds);
+  }
+  return out;
+}
+
+namespace {
+
+absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
+                                        const repair::RepairParams& params,
+                                        const CancelToken& cancel,
+                                        ProgressSink& progress) {
+  const auto t0 = Clock::now();
+  const auto label = input.job->labels.find(kTileLabel);
+  const std::optional<int64_t> parsed =
+      label == input.job->labels.end() ? std::nullopt
+                                       : ParseInt(label->second);
+  if (!parsed || *parsed < 0 || *parsed > 1'000'000)
+    return absl::InvalidArgumentError(
+        StrCat("a ", kRepairTileKind, " job needs a tile index label ",
+               kTileLabel));
+  if (!(params.tiling.tile_size_m > 0))
+    return absl::InvalidArgumentError(
+        StrCat("a ", kRepairTileKind, " job needs tile_size_m > 0"));
+  const int index = static_cast<int>(*parsed);
+  ASSIGN_OR_RETURN(const RepairScenes in,
+                   LoadRepairScenes(input, cancel, progress));
+  // The same detection and clustering as the parent (same inputs, same
+  // deterministic code): this tile's clusters are the parent's.
+  NullProgressSink quiet;
+  repair::RepairResult res;
+  RETURN_IF_ERROR(repair::DetectAndCluster(in.model, in.cloud, in.crs, params,
+                                           cancel, quiet, &res));
+  ASSIGN_OR_RETURN(const std::vector<repair::TileWork> tiles,
+                   Tiles(res, params));
+  if (static_cast<size_t>(index) >= tiles.size())
+    return absl::FailedPreconditionError(
+        StrCat("tile ", index, " does not exist: the district has ",
+               tiles.size(), " tiles with clusters"));
+  const repair::TileWork& tile = tiles[static_cast<size_t>(index)];
+  const double setup_s = Seconds(t0);
+  const geometry::PointCloud crop =
+      repair::CropCloud(in.cloud, tile.crop_min, tile.crop_max);
+  progress.Report("surface", 0.0,
+                  StrCat("tile ", index, ": ", tile.clusters.size(),
+                         " clusters, ", crop.size(), " points"));
+  ASSIGN_OR_RETURN(const repair::SceneSurface surface,
+                   repair::BuildSceneSurface(crop, params.surface,
+                                             params.safety_distance_m, cancel,
+                                             progress));
+  ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(surface.scene));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  ASSIGN_OR_RETURN(auto dilated_rc,
+                   visibility::RayCaster::Create(surface.dilated));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  repair::TileViewpoints t;
+  t.tile = index;
+  t.clusters = tile.clusters;
+  ASSIGN_OR_RETURN(t.plan, repair::PlanClusterViewpoints(
+                               crop, surface, *scene_rc, *dilated_rc,
+                               res.detection, res.clusters, tile.clusters,
+                               params, cancel, progress));
+  t.cropped_points = static_cast<int64_t>(crop.size());
+  t.worker = input.job->lease_owner;
+  t.seconds = Seconds(t0);
+  t.setup_seconds = setup_s;
+  JobOutput out;
+  v1::RepairResult* pr = out.result.mutable_repair();
+  pr->set_roi_count(static_cast<int32_t>(res.detection.rois.size()));
+  pr->set_cluster_count(static_cast<int32_t>(tile.clusters.size()));
+  pr->set_viewpoint_count(static_cast<int32_t>(t.plan.viewpoints.size()));
+  pr->set_unsafe_viewpoints_removed(t.plan.unsafe_viewpoints_removed);
+  pr->set_tile_count(1);
+  out.artifacts.push_back(
+      {kTileArtifact, "application/json", repair::TileViewpointsToJson(t)});
+  return out;
+}
+
+}  // namespace
+
+JobKind RepairTileJobKind() {
+  JobKind k;
+  k.name = kRepairTileKind;
+  // Shown as a repair job (its params are the parent's RepairParams); the
+  // labels say which parent and tile.
+  k.type = v1::JOB_TYPE_REPAIR;
+  k.title = "One tile of a district repair (internal)";
+  k.description =
+      "Surface and viewpoints (paper 000 sec. 2.2-2.3) of the clusters one "
+      "tile of a district repair owns; submitted by the parent job only.";
+  k.roles = RepairSceneRoles();
+  return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k),
+                                                            RunRepairTile);
+}
+
+}  // namespace vantage::server
