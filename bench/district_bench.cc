@@ -98,8 +98,8 @@ std::string CityJson(const std::vector<BoxB>& boxes) {
          "{\"type\":\"RoofSurface\"},{\"type\":\"WallSurface\"}],"
          "\"values\":[[0,1,2,2,2,2]]}}]}";
   }
-  return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" +
-         v.str() + "],\"CityObjects\":{" + o.str() + "}}";
+  return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" + v.str() +
+         "],\"CityObjects\":{" + o.str() + "}}";
 }
 
 void AddRecord(std::vector<char>* rec, double x, double y, double z,
@@ -131,9 +131,10 @@ District Generate(const Options& o) {
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const double w = 12 + 12 * u(rng), d = 10 + 10 * u(rng);
-      const double cx = kX0 + (i + 0.5) * spacing, cy = kY0 + (j + 0.5) * spacing;
-      boxes.push_back({cx - w / 2, cy - d / 2, cx + w / 2, cy + d / 2,
-                       6 + 14 * u(rng)});
+      const double cx = kX0 + (i + 0.5) * spacing,
+                   cy = kY0 + (j + 0.5) * spacing;
+      boxes.push_back(
+          {cx - w / 2, cy - d / 2, cx + w / 2, cy + d / 2, 6 + 14 * u(rng)});
     }
   }
   District out;
@@ -146,8 +147,8 @@ District Generate(const Options& o) {
     const bool raised = defect && (b / o.error_every) % 2 == 0;
     out.defects += defect;
     const double px = 0.5 * (bx.x0 + bx.x1), py = 0.5 * (bx.y0 + bx.y1);
-    const long count = std::lround((bx.x1 - bx.x0) * (bx.y1 - bx.y0) *
-                                   o.roof_density);
+    const long count =
+        std::lround((bx.x1 - bx.x0) * (bx.y1 - bx.y0) * o.roof_density);
     for (long k = 0; k < count; ++k) {
       const double x = bx.x0 + (bx.x1 - bx.x0) * u(rng);
       const double y = bx.y0 + (bx.y1 - bx.y0) * u(rng);
@@ -233,17 +234,25 @@ int main(int argc, char** argv) {
   Options o;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string a = argv[i], v = argv[i + 1];
-    if (a == "--km2") o.km2 = std::stod(v);
-    else if (a == "--buildings-per-km2") o.buildings_per_km2 = std::stod(v);
-    else if (a == "--roof-density") o.roof_density = std::stod(v);
-    else if (a == "--ground-density") o.ground_density = std::stod(v);
-    else if (a == "--error-every") o.error_every = std::stoi(v);
-    else if (a == "--tile-m") o.tile_m = std::stod(v);
-    else if (a == "--dsm-cell") o.dsm_cell = std::stod(v);
+    if (a == "--km2")
+      o.km2 = std::stod(v);
+    else if (a == "--buildings-per-km2")
+      o.buildings_per_km2 = std::stod(v);
+    else if (a == "--roof-density")
+      o.roof_density = std::stod(v);
+    else if (a == "--ground-density")
+      o.ground_density = std::stod(v);
+    else if (a == "--error-every")
+      o.error_every = std::stoi(v);
+    else if (a == "--tile-m")
+      o.tile_m = std::stod(v);
+    else if (a == "--dsm-cell")
+      o.dsm_cell = std::stod(v);
     else if (a == "--replicas") {
       o.replicas.clear();
       std::stringstream ss(v);
-      for (std::string t; std::getline(ss, t, ',');) o.replicas.push_back(std::stoi(t));
+      for (std::string t; std::getline(ss, t, ',');)
+        o.replicas.push_back(std::stoi(t));
     } else {
       std::fprintf(stderr, "unknown option %s\n", a.c_str());
       return 2;
@@ -268,8 +277,8 @@ int main(int argc, char** argv) {
     const std::string link = dir.File("data-" + std::to_string(r));
     if (r > 0) ::symlink(dir.File("data-0").c_str(), link.c_str());
     daemons.push_back(std::make_unique<Daemon>(
-        link, std::vector<std::string>{"--workers", "1", "--log-level",
-                                       "info", "--max-upload-mb", "4096"}));
+        link,
+        std::vector<std::string>{"--workers", "1", "--max-upload-mb", "4096"}));
   }
   if (!daemons[0]->Start()) {
     std::fprintf(stderr, "vantaged did not start:\n%s\n",
@@ -281,8 +290,8 @@ int main(int argc, char** argv) {
   if (!c.Upload(d.city, v1::SCENE_KIND_CITY_MODEL, "EPSG:7415",
                 "district.city.json", &city, 1 << 20)
            .ok() ||
-      !c.Upload(d.las, v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992",
-                "district.las", &cloud, 1 << 20)
+      !c.Upload(d.las, v1::SCENE_KIND_POINT_CLOUD, "EPSG:28992", "district.las",
+                &cloud, 1 << 20)
            .ok()) {
     std::fprintf(stderr, "upload failed\n");
     return 1;
@@ -313,7 +322,8 @@ int main(int argc, char** argv) {
       "viewpoints, flight %.0f m; stages:",
       serial_s, sr.roi_count(), sr.cluster_count(), sr.viewpoint_count(),
       sr.flight_length_m());
-  for (const auto& s : sr.stages()) std::printf(" %s %.1f", s.stage().c_str(), s.seconds());
+  for (const auto& s : sr.stages())
+    std::printf(" %s %.1f", s.stage().c_str(), s.seconds());
   std::printf("\n\n");
 
   std::printf(
@@ -343,8 +353,8 @@ int main(int argc, char** argv) {
       setup += t.setup_seconds();
       v1::Job tj;
       c.GetJob(t.job_id(), &tj);
-      protocol += Seconds(tj.finished_at()) - Seconds(tj.started_at()) -
-                  t.seconds();
+      protocol +=
+          Seconds(tj.finished_at()) - Seconds(tj.started_at()) - t.seconds();
       first_created = std::min(first_created, Seconds(tj.created_at()));
       last_created = std::max(last_created, Seconds(tj.created_at()));
     }

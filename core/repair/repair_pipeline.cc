@@ -7,8 +7,8 @@
 #include <functional>
 #include <limits>
 #include <map>
-#include <numeric>
 #include <nlohmann/json.hpp>
+#include <numeric>
 #include <random>
 
 #include "core/common/status_macros.h"
@@ -74,8 +74,8 @@ absl::Status DetectAndCluster(const io::CityModel& model,
                               const geometry::PointCloud& cloud,
                               const std::string& crs,
                               const RepairParams& params,
-                              const CancelToken& cancel,
-                              ProgressSink& progress, RepairResult* res) {
+                              const CancelToken& cancel, ProgressSink& progress,
+                              RepairResult* res) {
   RETURN_IF_ERROR(params.Validate());
   if (model.buildings.empty())
     return absl::InvalidArgumentError("the city model has no buildings");
@@ -215,10 +215,10 @@ absl::StatusOr<ViewpointPlan> PlanClusterViewpoints(
     const auto network_at = [&](double overlap)
         -> absl::StatusOr<std::pair<viewpoints::ClusterNetwork,
                                     visibility::VisibilityReport>> {
-      ASSIGN_OR_RETURN(auto net,
-                       viewpoints::PlanNadirNetwork(
-                           static_cast<int>(ci), cl, detection.rois,
-                           params.camera, params.network, height, overlap));
+      ASSIGN_OR_RETURN(
+          auto net, viewpoints::PlanNadirNetwork(
+                        static_cast<int>(ci), cl, detection.rois, params.camera,
+                        params.network, height, overlap));
       const auto kept = viewpoints::RetainInclinedRoofViewpoints(
           net.removed, cells, params.inclined);
       net.viewpoints.insert(net.viewpoints.end(), kept.begin(), kept.end());
@@ -409,9 +409,9 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
     return absl::FailedPreconditionError(
         "every viewpoint is inside the inflated scene");
 
-  ASSIGN_OR_RETURN(res.fleet, RouteViewpoints(cloud, *dilated_rc, crs,
-                                               res.viewpoints, params, cancel,
-                                               progress));
+  ASSIGN_OR_RETURN(res.fleet,
+                   RouteViewpoints(cloud, *dilated_rc, crs, res.viewpoints,
+                                   params, cancel, progress));
   end_stage("route");
   res.flight_length_m = res.fleet.total_length_m;
   // Viewpoints in flying order (drone by drone, sortie by sortie).

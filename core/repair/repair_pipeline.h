@@ -187,8 +187,8 @@ absl::Status DetectAndCluster(const io::CityModel& model,
                               const geometry::PointCloud& cloud,
                               const std::string& crs,
                               const RepairParams& params,
-                              const CancelToken& cancel,
-                              ProgressSink& progress, RepairResult* res);
+                              const CancelToken& cancel, ProgressSink& progress,
+                              RepairResult* res);
 
 // 2.2-2.3 for the clusters `which` (indices into `clusters`, in the order
 // given): Table 1 rows and viewpoints (cluster by cluster, in that order).

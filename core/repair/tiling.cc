@@ -83,7 +83,9 @@ using nlohmann::json;
 
 constexpr size_t kMaxCount = 1'000'000;
 
-json Vec(const Eigen::Vector3d& v) { return json::array({v.x(), v.y(), v.z()}); }
+json Vec(const Eigen::Vector3d& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
 
 std::string TileViewpointsJsonImpl(const TileViewpoints& t) {
   json rows = json::array();
@@ -251,8 +253,8 @@ absl::StatusOr<TileViewpoints> Parse(const json& doc) {
       ASSIGN_OR_RETURN(s.rate, sr.Double(so, "rate"));
       ASSIGN_OR_RETURN(const int verdict, sr.Int(so, "verdict"));
       if (verdict < 0 ||
-          verdict > static_cast<int>(
-                        viewpoints::DensifyVerdict::kTooManyViewpoints))
+          verdict >
+              static_cast<int>(viewpoints::DensifyVerdict::kTooManyViewpoints))
         return absl::InvalidArgumentError(
             StrCat("tile.rows[", i, "].steps[", k, "].verdict: unknown"));
       s.verdict = static_cast<viewpoints::DensifyVerdict>(verdict);
@@ -341,7 +343,8 @@ absl::StatusOr<ViewpointPlan> MergeTileViewpoints(
   ViewpointPlan out;
   for (size_t c = 0; c < n; ++c) {
     if (row_of[c] == nullptr)
-      return absl::InvalidArgumentError(StrCat("cluster ", c, " is in no tile"));
+      return absl::InvalidArgumentError(
+          StrCat("cluster ", c, " is in no tile"));
     out.table.push_back(*row_of[c]);
     for (const auto* v : vps_of[c]) out.viewpoints.push_back(*v);
   }

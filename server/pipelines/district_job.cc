@@ -95,8 +95,9 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
     ASSIGN_OR_RETURN(const storage::SubmitOutcome out, sub.Submit(job));
     ids.push_back(out.job.id);
   }
-  progress.Report("tiles", 0.0, StrCat(n, " tile sub-jobs for ",
-                                       res.clusters.size(), " clusters"));
+  progress.Report(
+      "tiles", 0.0,
+      StrCat(n, " tile sub-jobs for ", res.clusters.size(), " clusters"));
 
   // Wait for the tiles, running queued ones on this thread.
   const std::vector<std::string> tile_types = {kRepairTileKind};
@@ -117,11 +118,10 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
       if (j.state == storage::JobState::kFailed ||
           j.state == storage::JobState::kCancelled) {
         CancelTiles(sub, ids);
-        return absl::FailedPreconditionError(
-            StrCat("tile ", i, " (job ", j.id, ") ",
-                   j.state == storage::JobState::kFailed ? "failed"
-                                                         : "was cancelled",
-                   j.error.empty() ? std::string() : StrCat(": ", j.error)));
+        return absl::FailedPreconditionError(StrCat(
+            "tile ", i, " (job ", j.id, ") ",
+            j.state == storage::JobState::kFailed ? "failed" : "was cancelled",
+            j.error.empty() ? std::string() : StrCat(": ", j.error)));
       }
       if (j.state == storage::JobState::kSucceeded) {
         ++succeeded;
@@ -145,8 +145,8 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
     auto art = sub.GetArtifact(ids[i], kTileArtifact);
     if (!art.ok())
       return absl::FailedPreconditionError(
-          StrCat("tile ", i, " (job ", ids[i], ") has no ", kTileArtifact,
-                 ": ", art.status().message()));
+          StrCat("tile ", i, " (job ", ids[i], ") has no ", kTileArtifact, ": ",
+                 art.status().message()));
     auto t = repair::TileViewpointsFromJson(art->data);
     if (!t.ok() || t->tile != static_cast<int>(i) ||
         t->clusters != tiles[i].clusters)
@@ -162,9 +162,9 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
   res.table = std::move(plan.table);
   res.viewpoints = std::move(plan.viewpoints);
   res.unsafe_viewpoints_removed = plan.unsafe_viewpoints_removed;
-  progress.Report("viewpoints", 1.0,
-                  StrCat(res.viewpoints.size(), " viewpoints from ", n,
-                         " tiles"));
+  progress.Report(
+      "viewpoints", 1.0,
+      StrCat(res.viewpoints.size(), " viewpoints from ", n, " tiles"));
   if (res.viewpoints.empty())
     return absl::FailedPreconditionError(
         "every viewpoint is inside the inflated scene");
@@ -174,19 +174,18 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
   // Embree scene here (the visibility scene was the tiles' work).
   const auto fan_in = Clock::now();
   stage = fan_in;
-  ASSIGN_OR_RETURN(const repair::SceneSurface surface,
-                   repair::BuildSceneSurface(in.cloud, params.surface,
-                                             params.safety_distance_m, cancel,
-                                             progress));
+  ASSIGN_OR_RETURN(
+      const repair::SceneSurface surface,
+      repair::BuildSceneSurface(in.cloud, params.surface,
+                                params.safety_distance_m, cancel, progress));
   ASSIGN_OR_RETURN(auto dilated_rc,
                    visibility::RayCaster::Create(surface.dilated));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   res.stage_seconds.emplace_back("surface", Seconds(stage));
   stage = Clock::now();
-  ASSIGN_OR_RETURN(res.fleet,
-                   repair::RouteViewpoints(in.cloud, *dilated_rc, in.crs,
-                                           res.viewpoints, params, cancel,
-                                           progress));
+  ASSIGN_OR_RETURN(res.fleet, repair::RouteViewpoints(
+                                  in.cloud, *dilated_rc, in.crs, res.viewpoints,
+                                  params, cancel, progress));
   res.stage_seconds.emplace_back("route", Seconds(stage));
   res.flight_length_m = res.fleet.total_length_m;
   std::vector<viewpoints::Viewpoint> ordered;
@@ -228,12 +227,10 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   const auto t0 = Clock::now();
   const auto label = input.job->labels.find(kTileLabel);
   const std::optional<int64_t> parsed =
-      label == input.job->labels.end() ? std::nullopt
-                                       : ParseInt(label->second);
+      label == input.job->labels.end() ? std::nullopt : ParseInt(label->second);
   if (!parsed || *parsed < 0 || *parsed > 1'000'000)
-    return absl::InvalidArgumentError(
-        StrCat("a ", kRepairTileKind, " job needs a tile index label ",
-               kTileLabel));
+    return absl::InvalidArgumentError(StrCat(
+        "a ", kRepairTileKind, " job needs a tile index label ", kTileLabel));
   if (!(params.tiling.tile_size_m > 0))
     return absl::InvalidArgumentError(
         StrCat("a ", kRepairTileKind, " job needs tile_size_m > 0"));
@@ -259,10 +256,10 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   progress.Report("surface", 0.0,
                   StrCat("tile ", index, ": ", tile.clusters.size(),
                          " clusters, ", crop.size(), " points"));
-  ASSIGN_OR_RETURN(const repair::SceneSurface surface,
-                   repair::BuildSceneSurface(crop, params.surface,
-                                             params.safety_distance_m, cancel,
-                                             progress));
+  ASSIGN_OR_RETURN(
+      const repair::SceneSurface surface,
+      repair::BuildSceneSurface(crop, params.surface, params.safety_distance_m,
+                                cancel, progress));
   ASSIGN_OR_RETURN(auto scene_rc, visibility::RayCaster::Create(surface.scene));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   ASSIGN_OR_RETURN(auto dilated_rc,
@@ -271,10 +268,10 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   repair::TileViewpoints t;
   t.tile = index;
   t.clusters = tile.clusters;
-  ASSIGN_OR_RETURN(t.plan, repair::PlanClusterViewpoints(
-                               crop, surface, *scene_rc, *dilated_rc,
-                               res.detection, res.clusters, tile.clusters,
-                               params, cancel, progress));
+  ASSIGN_OR_RETURN(t.plan,
+                   repair::PlanClusterViewpoints(
+                       crop, surface, *scene_rc, *dilated_rc, res.detection,
+                       res.clusters, tile.clusters, params, cancel, progress));
   t.cropped_points = static_cast<int64_t>(crop.size());
   t.worker = input.job->lease_owner;
   t.seconds = Seconds(t0);

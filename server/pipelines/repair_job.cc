@@ -41,9 +41,9 @@ absl::StatusOr<JobOutput> RunRepair(const JobInput& input,
   }
   ASSIGN_OR_RETURN(const RepairScenes in,
                    LoadRepairScenes(input, cancel, progress));
-  ASSIGN_OR_RETURN(const repair::RepairResult r,
-                   repair::RunRepair(in.model, in.cloud, in.crs, params,
-                                     cancel, progress));
+  ASSIGN_OR_RETURN(
+      const repair::RepairResult r,
+      repair::RunRepair(in.model, in.cloud, in.crs, params, cancel, progress));
   return RepairJobOutput(r, params, in.crs);
 }
 
@@ -74,10 +74,9 @@ absl::StatusOr<RepairScenes> LoadRepairScenes(const JobInput& input,
                          points.size(), " points"));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   out.crs = input.scenes[kCityRole].crs;
-  ASSIGN_OR_RETURN(out.cloud,
-                   CloudInCityCrs(std::move(points),
-                                  input.scenes[kCloudRole].crs, out.crs,
-                                  cancel, progress));
+  ASSIGN_OR_RETURN(
+      out.cloud, CloudInCityCrs(std::move(points), input.scenes[kCloudRole].crs,
+                                out.crs, cancel, progress));
   return out;
 }
 

@@ -216,7 +216,8 @@ TEST(DistrictRepair, TiledJobEqualsTheUntiledJobOnTheDelftSample) {
   // The stage table names the fan-out and the fan-in.
   std::set<std::string> stages;
   for (const auto& st : r.stages()) stages.insert(st.stage());
-  EXPECT_TRUE(stages.count("tiles") && stages.count("route")) << r.DebugString();
+  EXPECT_TRUE(stages.count("tiles") && stages.count("route"))
+      << r.DebugString();
 }
 
 // Two vantaged on one SQLite store and data dir (a symlink gives the
@@ -227,11 +228,10 @@ class TwoReplicas : public ::testing::Test {
     ASSERT_EQ(::symlink(dir_.File("data").c_str(), dir_.File("data-b").c_str()),
               0);
   }
-  void Start(Daemon& d) {
-    ASSERT_TRUE(d.Start()) << d.Log();
-  }
+  void Start(Daemon& d) { ASSERT_TRUE(d.Start()) << d.Log(); }
   void TearDown() override {
-    if (HasFailure()) std::cerr << "--- A ---\n" << a_.Log() << "--- B ---\n" << b_.Log();
+    if (HasFailure())
+      std::cerr << "--- A ---\n" << a_.Log() << "--- B ---\n" << b_.Log();
   }
   TempDir dir_;
   // One worker each and a short lease: a dead replica's tile is re-leased

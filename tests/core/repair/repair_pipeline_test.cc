@@ -182,8 +182,8 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
   RepairParams params;
   params.routing.max_iterations = 2000;
   NullProgressSink sink;
-  auto whole =
-      RunRepair(scene.model, scene.cloud, "LOCAL", params, NeverCancelled(), sink);
+  auto whole = RunRepair(scene.model, scene.cloud, "LOCAL", params,
+                         NeverCancelled(), sink);
   ASSERT_OK(whole);
 
   RepairResult res;
@@ -207,9 +207,8 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
     const geometry::PointCloud crop =
         CropCloud(scene.cloud, t.crop_min, t.crop_max);
     ASSERT_LT(crop.size(), scene.cloud.size());
-    auto surface = BuildSceneSurface(crop, params.surface,
-                                     params.safety_distance_m, NeverCancelled(),
-                                     sink);
+    auto surface = BuildSceneSurface(
+        crop, params.surface, params.safety_distance_m, NeverCancelled(), sink);
     ASSERT_OK(surface);
     auto scene_rc = visibility::RayCaster::Create(surface->scene);
     auto dilated_rc = visibility::RayCaster::Create(surface->dilated);
@@ -227,11 +226,12 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
     ASSERT_OK(back);
     outs.push_back(*back);
     // An index outside the cluster list is refused.
-    EXPECT_THAT(PlanClusterViewpoints(crop, *surface, **scene_rc, **dilated_rc,
-                                      res.detection, res.clusters, {2}, params,
-                                      NeverCancelled(), sink),
-                ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
-                                             ::testing::HasSubstr("cluster 2")));
+    EXPECT_THAT(
+        PlanClusterViewpoints(crop, *surface, **scene_rc, **dilated_rc,
+                              res.detection, res.clusters, {2}, params,
+                              NeverCancelled(), sink),
+        ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
+                                     ::testing::HasSubstr("cluster 2")));
   }
   auto merged = MergeTileViewpoints(2, {outs[1], outs[0]});
   ASSERT_OK(merged);
@@ -243,15 +243,15 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
                 whole->table[c].flying_height_m, 1e-9);
   }
   EXPECT_EQ(merged->viewpoints.size(), whole->viewpoints.size());
-  auto full = BuildSceneSurface(scene.cloud, params.surface,
-                                params.safety_distance_m, NeverCancelled(),
-                                sink);
+  auto full =
+      BuildSceneSurface(scene.cloud, params.surface, params.safety_distance_m,
+                        NeverCancelled(), sink);
   ASSERT_OK(full);
   auto obstacles = visibility::RayCaster::Create(full->dilated);
   ASSERT_OK(obstacles);
-  auto fleet = RouteViewpoints(scene.cloud, **obstacles, "LOCAL",
-                               merged->viewpoints, params, NeverCancelled(),
-                               sink);
+  auto fleet =
+      RouteViewpoints(scene.cloud, **obstacles, "LOCAL", merged->viewpoints,
+                      params, NeverCancelled(), sink);
   ASSERT_OK(fleet);
   EXPECT_NEAR(fleet->total_length_m, whole->flight_length_m,
               0.01 * whole->flight_length_m);

@@ -29,8 +29,8 @@ TEST(TileOf, GridIsAlignedToTheCrsOriginAndHalfOpen) {
   EXPECT_EQ(*TileOf({85'000.5, 447'250}, 500), (TileKey{170, 894}));
   EXPECT_THAT(TileOf({0, 0}, 0), StatusIs(absl::StatusCode::kInvalidArgument,
                                           HasSubstr("positive")));
-  EXPECT_THAT(TileOf({NAN, 0}, 10),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("finite")));
+  EXPECT_THAT(TileOf({NAN, 0}, 10), StatusIs(absl::StatusCode::kInvalidArgument,
+                                             HasSubstr("finite")));
   EXPECT_THAT(TileOf({1e300, 0}, 10),
               StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("far")));
 }
@@ -62,10 +62,12 @@ TEST(AssignClustersToTiles, AClusterOnABorderIsOwnedOnceByItsCentresTile) {
   // over the border into tile (0, 0) as far as its cluster does.
   EXPECT_EQ((*tiles)[2].crop_min, Eigen::Vector2d(65, -15));
   EXPECT_EQ((*tiles)[2].crop_max, Eigen::Vector2d(215, 85));
-  EXPECT_THAT(AssignClustersToTiles(clusters, 100, -1),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("margin")));
-  EXPECT_THAT(AssignClustersToTiles({Cluster(0, NAN, 1, 1)}, 100, 0),
-              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("cluster 0")));
+  EXPECT_THAT(
+      AssignClustersToTiles(clusters, 100, -1),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("margin")));
+  EXPECT_THAT(
+      AssignClustersToTiles({Cluster(0, NAN, 1, 1)}, 100, 0),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("cluster 0")));
 }
 
 // Random districts: every cluster in exactly one tile, the tile that holds
@@ -129,10 +131,10 @@ ClusterRow Row(int cluster) {
   r.eligible_points = 100;
   r.seen_points = 97;
   r.visibility_rate = 0.97;
-  r.steps.push_back({0.7, 2, 90, 100, 0.9,
-                     viewpoints::DensifyVerdict::kAccepted});
-  r.steps.push_back({0.75, 3, 97, 100, 0.97,
-                     viewpoints::DensifyVerdict::kSmallGain});
+  r.steps.push_back(
+      {0.7, 2, 90, 100, 0.9, viewpoints::DensifyVerdict::kAccepted});
+  r.steps.push_back(
+      {0.75, 3, 97, 100, 0.97, viewpoints::DensifyVerdict::kSmallGain});
   return r;
 }
 
@@ -250,7 +252,8 @@ TEST(MergeTileViewpoints, UnionInClusterOrderWhateverTheTileOrder) {
   const auto merged = MergeTileViewpoints(4, tiles);
   ASSERT_THAT(merged, IsOk());
   ASSERT_EQ(merged->table.size(), 4u);
-  for (int c = 0; c < 4; ++c) EXPECT_EQ(merged->table[static_cast<size_t>(c)].cluster, c);
+  for (int c = 0; c < 4; ++c)
+    EXPECT_EQ(merged->table[static_cast<size_t>(c)].cluster, c);
   ASSERT_EQ(merged->viewpoints.size(), 8u);
   for (size_t i = 0; i < 8; ++i) {
     EXPECT_EQ(merged->viewpoints[i].cluster, static_cast<int>(i / 2));
@@ -259,8 +262,7 @@ TEST(MergeTileViewpoints, UnionInClusterOrderWhateverTheTileOrder) {
   }
   EXPECT_EQ(merged->unsafe_viewpoints_removed, 4);
   // Deterministic: any permutation of the tiles gives the same merge.
-  const auto again =
-      MergeTileViewpoints(4, {tiles[1], tiles[2], tiles[0]});
+  const auto again = MergeTileViewpoints(4, {tiles[1], tiles[2], tiles[0]});
   ASSERT_THAT(again, IsOk());
   for (size_t i = 0; i < 8; ++i)
     EXPECT_EQ(again->viewpoints[i].position, merged->viewpoints[i].position);
@@ -278,9 +280,9 @@ TEST(MergeTileViewpoints, RefusesDuplicatesGapsAndForeignViewpoints) {
                        HasSubstr("names cluster 1 of 1")));
   TileViewpoints foreign = Tile(0, {0});
   foreign.plan.viewpoints.push_back(Vp(1, 3));
-  EXPECT_THAT(MergeTileViewpoints(2, {foreign, Tile(1, {1})}),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       HasSubstr("does not own")));
+  EXPECT_THAT(
+      MergeTileViewpoints(2, {foreign, Tile(1, {1})}),
+      StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("does not own")));
   TileViewpoints short_rows = Tile(0, {0, 1});
   short_rows.plan.table.pop_back();
   EXPECT_THAT(MergeTileViewpoints(2, {short_rows}),
