@@ -21,7 +21,9 @@
 // per sub-job (submit + lease + complete with the artifact, from the
 // store's timestamps, and the setup every tile repeats: reading the
 // scenes and the detection) and the projected speed-up = serial time /
-// (max replica busy time + fan-in).
+// (max replica busy time + fan-in), each replica charged the first run's
+// (1 replica's) times of the tiles it ran: on dedicated cores its tiles
+// would take what they take without competing.
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -331,6 +333,11 @@ int main(int argc, char** argv) {
       "busy s (tiles) | fan-in s | setup per tile ms | protocol per tile ms | "
       "projected speed-up | same ROIs | flight m (vs serial) |\n"
       "|---|---|---|---|---|---|---|---|---|---|---|\n");
+  // The first run's tile and fan-in times (its replicas compete least for
+  // the 2 cores): the projection charges each replica the tiles it ran at
+  // those times, so that it shows the split, not this machine's sharing.
+  std::vector<double> base_tile_s;
+  double base_fan_in = 0;
   int started = 1;
   for (const int n : o.replicas) {
     while (started < n) {
@@ -363,10 +370,22 @@ int main(int argc, char** argv) {
     protocol += (last_created - first_created);
     const double wall = Seconds(j.finished_at()) - Seconds(j.started_at());
     const double fan_in = wall - Stage(r, "tiles");
-    double max_busy = 0;
+    if (base_tile_s.empty()) {
+      for (const auto& t : r.tiles()) base_tile_s.push_back(t.seconds());
+      base_fan_in = fan_in;
+    }
+    std::map<std::string, double> projected;  // replica -> s at base times
+    for (const auto& t : r.tiles()) {
+      projected[Replica(t.worker())] +=
+          static_cast<size_t>(t.tile()) < base_tile_s.size()
+              ? base_tile_s[static_cast<size_t>(t.tile())]
+              : t.seconds();
+    }
+    double max_projected = 0;
+    for (const auto& [rep, sec] : projected)
+      max_projected = std::max(max_projected, sec);
     std::string others;
     for (const auto& [rep, b] : busy) {
-      max_busy = std::max(max_busy, b.first);
       if (rep == parent_replica) continue;
       char buf[64];
       std::snprintf(buf, sizeof buf, "%s%.1f (%d)", others.empty() ? "" : ", ",
@@ -382,7 +401,7 @@ int main(int argc, char** argv) {
         "| %s | %.0f (%+.2f %%) |\n",
         n, r.tile_count(), wall, pb.first, pb.second,
         others.empty() ? "-" : others.c_str(), fan_in, 1000 * setup / tiles,
-        1000 * protocol / tiles, serial_s / (max_busy + fan_in),
+        1000 * protocol / tiles, serial_s / (max_projected + base_fan_in),
         rois == serial_rois ? "yes" : "NO", r.flight_length_m(),
         100 * (r.flight_length_m() / sr.flight_length_m() - 1));
     std::fflush(stdout);
