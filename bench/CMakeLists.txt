@@ -66,6 +66,7 @@ target_compile_definitions(reconstruct_bench PRIVATE VANTAGE_SHARED_DATA="${PROJ
 target_include_directories(reconstruct_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(reconstruct_bench PRIVATE vantage_reconstruct)
 
+<<<<<<< HEAD
 # Issue 10 load: 1,000 WatchJob streams + a fixed submit rate against one
 # vantaged (its own, or --target); latency, RSS and threads.
 add_executable(load_bench load_bench.cc)
@@ -78,3 +79,16 @@ add_dependencies(load_bench vantaged)
 add_test(NAME bench.load_smoke
   COMMAND load_bench --streams 1000 --rate 20 --seconds 5 --baseline-seconds 2)
 set_tests_properties(bench.load_smoke PROPERTIES LABELS integration TIMEOUT 180)
+=======
+# District repair split into tile sub-jobs on 1, 2, 4 vantaged replicas
+# (docs/district.md); spawns vantaged like the integration tests do.
+add_executable(district_bench district_bench.cc ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder.cc
+  ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder14.cc)
+target_compile_options(district_bench PRIVATE ${VANTAGE_WARNINGS})
+target_compile_definitions(district_bench PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>" VANTAGE_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  VANTAGE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_include_directories(district_bench PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(district_bench PRIVATE vantage_proto vantage_core OpenSSL::Crypto)
+add_dependencies(district_bench vantaged)
+>>>>>>> i10-district

@@ -78,6 +78,7 @@ vantage_test(repair_test LABELS unit
   SOURCES core/repair/repair_pipeline_test.cc core/repair/rois_geojson_test.cc
     core/repair/scene_surface_test.cc core/repair/height_field_test.cc
     core/repair/point_normals_test.cc core/repair/obstacle_scene_test.cc
+    core/repair/tiling_test.cc
   LIBS vantage_repair)
 
 # Issue 9: the reconstruct stages (visibility, viewpoints, prior-flight
@@ -154,6 +155,15 @@ vantage_test(ops_test LABELS integration
   LIBS vantage_proto vantage_storage SQLite::SQLite3 OpenSSL::Crypto)
 target_compile_definitions(ops_test PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>")
 add_dependencies(ops_test vantaged)
+
+# District repair jobs across replicas (docs/district.md): its own binary,
+# as it starts several daemons per test.
+vantage_test(district_test LABELS integration
+  SOURCES integration/district_test.cc
+  LIBS vantage_proto OpenSSL::Crypto)
+target_compile_definitions(district_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+add_dependencies(district_test vantaged)
 
 # Every shared library vantaged and vantage load comes from a package of the
 # runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
