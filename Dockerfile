@@ -32,5 +32,8 @@ HEALTHCHECK --interval=10s --timeout=5s --start-period=600s --retries=3 \
 # SIGTERM: vantaged stops accepting, re-queues running jobs and closes the
 # store; give it --shutdown-grace-ms plus a little.
 STOPSIGNAL SIGTERM
-ENTRYPOINT ["vantaged", "--listen", "0.0.0.0:50051", "--data-dir", "/var/lib/vantage"]
+# vantaged refuses plaintext or no auth beyond loopback without --insecure
+# (docs/security.md); a deployment that listens beyond the pod/host adds
+# --tls-cert/--tls-key and --tokens-file or --jwt-* and drops --insecure.
+ENTRYPOINT ["vantaged", "--listen", "0.0.0.0:50051", "--data-dir", "/var/lib/vantage", "--insecure"]
 CMD ["--workers", "2"]

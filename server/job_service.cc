@@ -217,10 +217,12 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
 }  // namespace
 
 grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(
-    grpc::CallbackServerContext*, const v1::GetJobArtifactRequest* req) {
+    grpc::CallbackServerContext* ctx, const v1::GetJobArtifactRequest* req) {
   absl::StatusOr<std::string> data;
   std::string media_type;
-  if (auto job = deps_.store->GetJob(req->job_id()); !job.ok()) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    data = who.status();
+  } else if (auto job = deps_.store->GetJob(req->job_id()); !job.ok()) {
     data = WithReason(job.status(), "JOB_NOT_FOUND");
   } else if (auto art = deps_.store->GetArtifact(req->job_id(), req->name());
              !art.ok()) {
@@ -234,7 +236,32 @@ grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(
       [media_type](v1::ArtifactChunk* c) { c->set_media_type(media_type); });
 }
 
+absl::Status JobService::CheckQueuedQuota(const std::string& principal) {
+  const int limit = deps_.quotas.queued_jobs;
+  if (limit <= 0) return absl::OkStatus();
+  storage::JobFilter filter;
+  filter.state = storage::JobState::kQueued;
+  filter.labels[kPrincipalLabel] = principal;
+  int queued = 0;
+  std::string token;
+  do {
+    ASSIGN_OR_RETURN(auto page, deps_.store->ListJobs(filter, 500, token));
+    queued += static_cast<int>(page.jobs.size());
+    token = page.next_page_token;
+  } while (!token.empty() && queued < limit);
+  if (queued >= limit) {
+    return WithReason(
+        absl::ResourceExhaustedError(StrCat(
+            "principal ", EscapeForLog(principal), " has ", queued,
+            " queued jobs; the per-principal limit --quota-queued-jobs is ",
+            limit)),
+        "QUOTA_QUEUED_JOBS");
+  }
+  return absl::OkStatus();
+}
+
 absl::Status JobService::Submit(const v1::SubmitJobRequest& req,
+                                const std::string& principal,
                                 v1::SubmitJobResponse* resp) {
   ASSIGN_OR_RETURN(const JobKind* kind, FindJobKind(req.type()));
   if (req.idempotency_key().size() > kMaxIdempotencyKey) {
@@ -244,12 +271,16 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req,
   ASSIGN_OR_RETURN(const google::protobuf::Message* params,
                    SubmittedParams(req, *kind));
   RETURN_IF_ERROR(kind->validate(*params));
+  RETURN_IF_ERROR(CheckQueuedQuota(principal));
 
   storage::NewJob job;
   job.type = kind->name;
   job.idempotency_key = req.idempotency_key();
   job.max_attempts = deps_.max_attempts;
   for (const auto& [k, v] : req.labels()) job.labels[k] = v;
+  // Who submitted it, for quotas and audit: set by the server, whatever
+  // the client sent under this key.
+  job.labels[kPrincipalLabel] = principal;
   // Canonical JSON of the params: what the worker will read, byte for byte.
   job.params_json = ToJson(*params);
 
@@ -299,12 +330,17 @@ absl::Status JobService::Submit(const v1::SubmitJobRequest& req,
 grpc::ServerUnaryReactor* JobService::SubmitJob(
     grpc::CallbackServerContext* ctx, const v1::SubmitJobRequest* req,
     v1::SubmitJobResponse* resp) {
-  return FinishUnary(ctx, Submit(*req, resp));
+  auto who = deps_.gate->Authorize(ctx);
+  if (!who.ok()) return FinishUnary(ctx, who.status());
+  return FinishUnary(ctx, Submit(*req, who->principal, resp));
 }
 
 grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx,
                                              const v1::GetJobRequest* req,
                                              v1::Job* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   auto job = deps_.store->GetJob(req->job_id());
   if (!job.ok())
     return FinishUnary(ctx, WithReason(job.status(), "JOB_NOT_FOUND"));
@@ -317,6 +353,9 @@ grpc::ServerUnaryReactor* JobService::GetJob(grpc::CallbackServerContext* ctx,
 grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
                                                const v1::ListJobsRequest* req,
                                                v1::ListJobsResponse* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   storage::JobFilter filter;
   if (req->state() != v1::JOB_STATE_UNSPECIFIED) {
     auto s = JobStateFromProto(req->state());
@@ -349,6 +388,9 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
 grpc::ServerUnaryReactor* JobService::DeleteJob(
     grpc::CallbackServerContext* ctx, const v1::DeleteJobRequest* req,
     v1::DeleteJobResponse*) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   absl::Status s = deps_.store->DeleteJob(req->job_id());
   if (s.ok()) {
     spdlog::info("[job {}] deleted by {}", req->job_id(), ctx->peer());
@@ -364,6 +406,9 @@ grpc::ServerUnaryReactor* JobService::DeleteJob(
 grpc::ServerUnaryReactor* JobService::DescribeJobTypes(
     grpc::CallbackServerContext* ctx, const v1::DescribeJobTypesRequest*,
     v1::DescribeJobTypesResponse* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   for (const JobKind& k : JobKinds()) Describe(k, resp->add_job_types());
   return FinishUnary(ctx, absl::OkStatus());
 }
@@ -371,6 +416,9 @@ grpc::ServerUnaryReactor* JobService::DescribeJobTypes(
 grpc::ServerUnaryReactor* JobService::CancelJob(
     grpc::CallbackServerContext* ctx, const v1::CancelJobRequest* req,
     v1::Job* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   auto job = deps_.store->RequestCancel(req->job_id(), deps_.clock());
   if (job.ok()) {
     spdlog::info("[job {}] cancel requested", job->id);
@@ -385,12 +433,15 @@ grpc::ServerUnaryReactor* JobService::CancelJob(
 
 grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(
     grpc::CallbackServerContext* ctx, const v1::WatchJobRequest* req) {
-  return new WatchReactor(deps_, req->job_id(),
-                          std::max<int64_t>(0, req->after_seq()),
-                          watch_limiter_.Acquire(PeerHost(ctx->peer())));
+  auto who = deps_.gate->Authorize(ctx);
+  return new WatchReactor(
+      deps_, req->job_id(), std::max<int64_t>(0, req->after_seq()),
+      who.ok() ? watch_limiter_.Acquire(PeerHost(ctx->peer()), who->principal)
+               : WatchLimiter::Slot(who.status()));
 }
 
-WatchLimiter::Slot WatchLimiter::Acquire(const std::string& peer) {
+WatchLimiter::Slot WatchLimiter::Acquire(const std::string& peer,
+                                         const std::string& principal) {
   std::lock_guard<std::mutex> lock(mu_);
   if (total_ >= max_total_) {
     return Slot(WithReason(
@@ -405,15 +456,32 @@ WatchLimiter::Slot WatchLimiter::Acquire(const std::string& peer) {
                                " open WatchJob streams, the per-client limit")),
                            "TOO_MANY_STREAMS"));
   }
+  if (max_per_principal_ > 0) {
+    auto it = per_principal_.find(principal);
+    const int mine = it == per_principal_.end() ? 0 : it->second;
+    if (mine >= max_per_principal_) {
+      if (n == 0) per_peer_.erase(peer);
+      return Slot(WithReason(
+          absl::ResourceExhaustedError(StrCat(
+              "principal ", EscapeForLog(principal), " has ", mine,
+              " open WatchJob streams; the per-principal limit "
+              "--quota-watch-streams is ",
+              max_per_principal_)),
+          "QUOTA_WATCH_STREAMS"));
+    }
+  }
   ++n;
   ++total_;
-  return Slot(this, peer);
+  ++per_principal_[principal];
+  return Slot(this, peer, principal);
 }
 
-void WatchLimiter::Release(const std::string& peer) {
+void WatchLimiter::Release(const std::string& peer,
+                           const std::string& principal) {
   std::lock_guard<std::mutex> lock(mu_);
   --total_;
   if (--per_peer_[peer] <= 0) per_peer_.erase(peer);
+  if (--per_principal_[principal] <= 0) per_principal_.erase(principal);
 }
 
 }  // namespace vantage::server

@@ -8,7 +8,10 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <fstream>
+#include <iostream>
+#include <iterator>
 
+#include "server/auth/static_tokens.h"
 #include "server/pipelines/registry.h"
 #include "server/server.h"
 #include "server/version.h"
@@ -78,6 +81,57 @@ int main(int argc, char** argv) {
                  "payload files without a scene older than this are moved to "
                  "<data-dir>/quarantine at start")
       ->capture_default_str();
+  // Security (docs/security.md).
+  app.add_option("--tls-cert", o.tls_cert, "PEM certificate chain: serve TLS");
+  app.add_option("--tls-key", o.tls_key, "PEM private key of --tls-cert");
+  app.add_option("--tls-client-ca", o.tls_client_ca,
+                 "PEM CA: require client certificates it signed (mTLS)");
+  app.add_option("--tls-client-role", o.tls_client_role,
+                 "role (viewer, operator, admin) of a client known only by "
+                 "its certificate's CN; unset: it must send a token");
+  app.add_option("--tokens-file", o.tokens_file,
+                 "static bearer tokens, hashed (vantaged hash-token); "
+                 "re-read on change and SIGHUP");
+  app.add_option("--jwt-issuer", o.jwt_issuer, "accept JWTs with this iss");
+  app.add_option("--jwt-key", o.jwt_key_file,
+                 "PEM public key (RS256/ES256) or HS256 secret file");
+  app.add_option("--jwt-audience", o.jwt_audience,
+                 "required aud of JWTs (unset: not checked)");
+  app.add_option("--jwt-leeway-seconds", o.jwt_leeway_s,
+                 "clock skew accepted on exp and nbf")
+      ->capture_default_str();
+  app.add_flag("--insecure", o.insecure,
+               "allow plaintext or no authentication on a non-loopback "
+               "address");
+  app.add_flag("--reflection", o.reflection,
+               "serve gRPC reflection (needs role viewer with auth on)");
+  app.add_option("--quota-uploads", o.quota_uploads,
+                 "uploads in progress per principal (0: unlimited)")
+      ->capture_default_str();
+  app.add_option("--quota-stored-mb", o.quota_stored_mb,
+                 "MiB of scenes stored per principal (0: unlimited)")
+      ->capture_default_str();
+  app.add_option("--quota-queued-jobs", o.quota_queued_jobs,
+                 "QUEUED jobs per principal (0: unlimited)")
+      ->capture_default_str();
+  app.add_option("--quota-watch-streams", o.quota_watch_streams,
+                 "open WatchJob streams per principal (0: unlimited)")
+      ->capture_default_str();
+
+  std::string hash_principal;
+  std::string hash_role;
+  bool secret_stdin = false;
+  CLI::App* hash_token = app.add_subcommand(
+      "hash-token",
+      "print a --tokens-file line for a principal; the new secret goes to "
+      "stderr (or give it on stdin with --secret-stdin)");
+  hash_token->add_option("principal", hash_principal, "principal name")
+      ->required();
+  hash_token->add_option("role", hash_role, "viewer, operator or admin")
+      ->required();
+  hash_token->add_flag("--secret-stdin", secret_stdin,
+                       "read the secret from stdin instead of generating one");
+
   app.set_version_flag("--version",
                        "vantaged " + vantage::server::VersionString() + " (" +
                            vantage::server::BuildString() + ")");
@@ -88,6 +142,33 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
   if (print_job_types) {
     std::fputs(vantage::server::JobTypesMarkdown().c_str(), stdout);
+    return 0;
+  }
+  if (hash_token->parsed()) {
+    namespace auth = vantage::server::auth;
+    auto role = auth::ParseRole(hash_role);
+    if (!role.ok()) {
+      std::fprintf(stderr, "%s\n", std::string(role.status().message()).c_str());
+      return 64;
+    }
+    std::string secret;
+    if (secret_stdin) {
+      secret.assign(std::istreambuf_iterator<char>(std::cin), {});
+      while (!secret.empty() && (secret.back() == '\n' || secret.back() == '\r'))
+        secret.pop_back();
+    } else {
+      secret = auth::NewSecret();
+    }
+    auto line = auth::TokenFileLine(hash_principal, *role, secret);
+    if (!line.ok()) {
+      std::fprintf(stderr, "%s\n", std::string(line.status().message()).c_str());
+      return 64;
+    }
+    std::printf("%s\n", line->c_str());
+    if (!secret_stdin) {
+      std::fprintf(stderr, "token for %s (give it to the client; it is not "
+                   "stored): %s\n", hash_principal.c_str(), secret.c_str());
+    }
     return 0;
   }
   o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
@@ -104,6 +185,7 @@ int main(int argc, char** argv) {
   sigemptyset(&stop_signals);
   sigaddset(&stop_signals, SIGTERM);
   sigaddset(&stop_signals, SIGINT);
+  sigaddset(&stop_signals, SIGHUP);  // re-read the tokens file
   pthread_sigmask(SIG_BLOCK, &stop_signals, nullptr);
 
   auto server = vantage::server::VantageServer::Start(o);
@@ -121,7 +203,10 @@ int main(int argc, char** argv) {
     std::rename(tmp.c_str(), port_file.c_str());
   }
   int sig = 0;
-  sigwait(&stop_signals, &sig);
+  while (sigwait(&stop_signals, &sig) == 0 && sig == SIGHUP) {
+    spdlog::info("received SIGHUP: re-reading credentials");
+    (*server)->ReloadCredentials();
+  }
   spdlog::info("received {}", sig == SIGTERM ? "SIGTERM" : "SIGINT");
   (*server)->Shutdown(grace_ms);
   return 0;

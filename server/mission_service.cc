@@ -48,6 +48,9 @@ absl::StatusOr<mission::Mission> LoadMission(const ServiceDeps& deps,
 grpc::ServerUnaryReactor* MissionService::GetMission(
     grpc::CallbackServerContext* ctx, const v1::GetMissionRequest* req,
     v1::Mission* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   auto m = LoadMission(deps_, req->job_id(), req->uav_index());
   if (m.ok()) {
     ToProto(*m, resp);
@@ -57,8 +60,11 @@ grpc::ServerUnaryReactor* MissionService::GetMission(
 }
 
 grpc::ServerWriteReactor<v1::ExportMissionChunk>* MissionService::ExportMission(
-    grpc::CallbackServerContext*, const v1::ExportMissionRequest* req) {
+    grpc::CallbackServerContext* ctx, const v1::ExportMissionRequest* req) {
   using Reactor = BytesWriteReactor<v1::ExportMissionChunk>;
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return new Reactor(who.status(), nullptr);
+  }
   const absl::StatusOr<mission::MissionFormat> format =
       MissionFormatFromProto(req->format());
   if (!format.ok()) return new Reactor(format.status(), nullptr);

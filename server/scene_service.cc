@@ -3,6 +3,8 @@
 #include <spdlog/spdlog.h>
 #include <sys/statvfs.h>
 
+#include <nlohmann/json.hpp>
+
 #include "core/common/params.h"
 #include "core/common/status_macros.h"
 #include "core/common/status_reason.h"
@@ -66,13 +68,16 @@ class UploadReactor final
         peer_(ctx->peer()),
         response_(response) {
     last_activity_ms_ = deps_.clock();
-    if (!service_->Register(this)) {
+    auto who = deps_.gate->Authorize(ctx);
+    if (!who.ok()) {
       std::lock_guard<std::mutex> lock(mu_);
-      FinishLocked(WithReason(
-          absl::ResourceExhaustedError(
-              StrCat("the server is receiving ", deps_.max_concurrent_uploads,
-                     " uploads, its limit; retry later")),
-          "TOO_MANY_UPLOADS"));
+      FinishLocked(who.status());
+      return;
+    }
+    principal_ = who->principal;
+    if (absl::Status s = service_->Register(this, principal_); !s.ok()) {
+      std::lock_guard<std::mutex> lock(mu_);
+      FinishLocked(s);
       return;
     }
     registered_ = true;
@@ -165,6 +170,11 @@ class UploadReactor final
         }
       }
       RETURN_IF_ERROR(CheckDisk(0));
+      if (deps_.quotas.stored_bytes > 0 && !existing_) {
+        ASSIGN_OR_RETURN(stored_before_,
+                         service_->StoredBytesOf(principal_));
+        RETURN_IF_ERROR(CheckStoredQuota(0));
+      }
       ASSIGN_OR_RETURN(writer_, deps_.blobs->NewWriter());
       return absl::OkStatus();
     }
@@ -190,6 +200,7 @@ class UploadReactor final
             StrCat("scene exceeds the upload limit of ",
                    deps_.max_upload_bytes >> 20, " MiB"));
       }
+      if (!existing_) RETURN_IF_ERROR(CheckStoredQuota(writer_->size() + n));
       // statvfs every 16 MiB, not every chunk.
       if (writer_->size() / (16 << 20) != (writer_->size() + n) / (16 << 20))
         RETURN_IF_ERROR(CheckDisk(16 << 20));
@@ -218,6 +229,24 @@ class UploadReactor final
           "DISK_FULL");
     }
     return absl::OkStatus();
+  }
+
+  // RESOURCE_EXHAUSTED when the principal's scenes and `more` bytes of
+  // this upload exceed --quota-stored-mb.
+  absl::Status CheckStoredQuota(int64_t more) const {
+    const int64_t limit = deps_.quotas.stored_bytes;
+    // Before the first byte (more == 0) a principal already at its limit
+    // is refused; after, what it stores plus this upload must fit.
+    const bool fits = more == 0 ? stored_before_ < limit
+                                : stored_before_ + more <= limit;
+    if (limit <= 0 || fits) return absl::OkStatus();
+    return WithReason(
+        absl::ResourceExhaustedError(StrCat(
+            "principal ", EscapeForLog(principal_), " stores ", stored_before_,
+            " bytes of scenes", more > 0 ? StrCat(" and this upload ", more) : "",
+            "; the per-principal limit --quota-stored-mb is ", limit >> 20,
+            " MiB (", limit, " bytes)")),
+        "QUOTA_STORED_BYTES");
   }
 
   absl::Status KeyReused(const storage::SceneRecord& first,
@@ -356,6 +385,20 @@ class UploadReactor final
     rec.size_bytes = writer_->size();
     rec.blob_id = rec.id;
     rec.stats_json = ToJson(ingest.stats);
+    // The owner, for --quota-stored-mb, in the stats JSON (no schema
+    // change; the API's SceneStats ignores the key when read back).
+    if (nlohmann::json stats = nlohmann::json::parse(rec.stats_json, nullptr,
+                                                     false);
+        stats.is_object()) {
+      stats[kPrincipalLabel] = principal_;
+      rec.stats_json = stats.dump();
+    }
+    if (deps_.quotas.stored_bytes > 0) {
+      // Again at the end: concurrent uploads of one principal each passed
+      // the check against what was stored when they began.
+      ASSIGN_OR_RETURN(stored_before_, service_->StoredBytesOf(principal_));
+      RETURN_IF_ERROR(CheckStoredQuota(writer_->size()));
+    }
     rec.idempotency_key = metadata_.idempotency_key();
     rec.created_at_ms = deps_.clock();
     ASSIGN_OR_RETURN(rec.sha256, writer_->Commit(rec.blob_id));
@@ -399,7 +442,7 @@ class UploadReactor final
   void ReleaseSlotLocked() {
     if (registered_ && !released_) {
       released_ = true;
-      service_->ReleaseSlot();
+      service_->ReleaseSlot(principal_);
     }
   }
 
@@ -411,6 +454,8 @@ class UploadReactor final
   const ServiceDeps& deps_;
   grpc::CallbackServerContext* const ctx_;
   const std::string peer_;
+  std::string principal_;
+  int64_t stored_before_ = 0;  // the principal's bytes when it began
   v1::Scene* response_;
   std::mutex mu_;
   v1::UploadSceneRequest request_;
@@ -442,12 +487,55 @@ SceneService::~SceneService() {
   watchdog_.join();
 }
 
-bool SceneService::Register(UploadReactor* r) {
+absl::Status SceneService::Register(UploadReactor* r,
+                                    const std::string& principal) {
   std::lock_guard<std::mutex> lock(mu_);
-  if (slots_.load() >= deps_.max_concurrent_uploads) return false;
+  if (slots_.load() >= deps_.max_concurrent_uploads) {
+    return WithReason(
+        absl::ResourceExhaustedError(
+            StrCat("the server is receiving ", deps_.max_concurrent_uploads,
+                   " uploads, its limit; retry later")),
+        "TOO_MANY_UPLOADS");
+  }
+  std::lock_guard<std::mutex> slots_lock(slots_mu_);
+  int& mine = slots_per_principal_[principal];
+  if (deps_.quotas.uploads > 0 && mine >= deps_.quotas.uploads) {
+    const int used = mine;
+    if (mine == 0) slots_per_principal_.erase(principal);
+    return WithReason(
+        absl::ResourceExhaustedError(StrCat(
+            "principal ", EscapeForLog(principal), " has ", used,
+            " uploads in progress; the per-principal limit --quota-uploads "
+            "is ",
+            deps_.quotas.uploads)),
+        "QUOTA_UPLOADS");
+  }
+  ++mine;
   uploads_.insert(r);
   ++slots_;
-  return true;
+  return absl::OkStatus();
+}
+
+absl::StatusOr<int64_t> SceneService::StoredBytesOf(
+    const std::string& principal) const {
+  int64_t bytes = 0;
+  std::string token;
+  do {
+    auto page = deps_.store->ListScenes(500, token);
+    if (!page.ok()) return page.status();
+    for (const auto& scene : page->scenes) {
+      const nlohmann::json stats =
+          nlohmann::json::parse(scene.stats_json, nullptr, false);
+      if (!stats.is_object()) continue;
+      auto owner = stats.find(kPrincipalLabel);
+      if (owner != stats.end() && owner->is_string() &&
+          owner->get<std::string>() == principal) {
+        bytes += scene.size_bytes;
+      }
+    }
+    token = page->next_page_token;
+  } while (!token.empty());
+  return bytes;
 }
 
 void SceneService::Unregister(UploadReactor* r) {
@@ -455,7 +543,14 @@ void SceneService::Unregister(UploadReactor* r) {
   uploads_.erase(r);
 }
 
-void SceneService::ReleaseSlot() { --slots_; }
+void SceneService::ReleaseSlot(const std::string& principal) {
+  // slots_mu_, not mu_: this runs under an upload's mutex, which the
+  // watchdog takes while holding mu_.
+  std::lock_guard<std::mutex> lock(slots_mu_);
+  --slots_;
+  if (--slots_per_principal_[principal] <= 0)
+    slots_per_principal_.erase(principal);
+}
 
 size_t SceneService::active_uploads() const {
   return static_cast<size_t>(slots_.load());
@@ -483,6 +578,9 @@ grpc::ServerReadReactor<v1::UploadSceneRequest>* SceneService::UploadScene(
 grpc::ServerUnaryReactor* SceneService::GetScene(
     grpc::CallbackServerContext* ctx, const v1::GetSceneRequest* req,
     v1::Scene* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   auto scene = deps_.store->GetScene(req->scene_id());
   if (scene.ok()) ToProto(*scene, resp);
   return FinishUnary(ctx, absl::IsNotFound(scene.status())
@@ -493,6 +591,9 @@ grpc::ServerUnaryReactor* SceneService::GetScene(
 grpc::ServerUnaryReactor* SceneService::ListScenes(
     grpc::CallbackServerContext* ctx, const v1::ListScenesRequest* req,
     v1::ListScenesResponse* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   const int size = req->page_size() == 0 ? kDefaultPageSize : req->page_size();
   auto page = deps_.store->ListScenes(size, req->page_token());
   if (page.ok()) {
@@ -505,6 +606,9 @@ grpc::ServerUnaryReactor* SceneService::ListScenes(
 grpc::ServerUnaryReactor* SceneService::DeleteScene(
     grpc::CallbackServerContext* ctx, const v1::DeleteSceneRequest* req,
     v1::DeleteSceneResponse*) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   auto deleted = deps_.store->DeleteScene(req->scene_id());
   if (deleted.ok()) {
     if (absl::Status s = deps_.blobs->Remove(deleted->blob_id); !s.ok()) {

@@ -4,7 +4,9 @@
 #include <chrono>
 #include <condition_variable>
 #include <mutex>
+#include <map>
 #include <set>
+#include <string>
 #include <thread>
 
 #include "server/ingest_executor.h"
@@ -40,11 +42,14 @@ class SceneService final : public v1::SceneService::CallbackService {
 
  private:
   friend class UploadReactor;
-  // False (and nothing registered) when the concurrent-upload cap is hit.
-  bool Register(UploadReactor* r);
+  // OK and registered, or RESOURCE_EXHAUSTED (nothing registered) when the
+  // server's or `principal`'s concurrent-upload cap is hit.
+  absl::Status Register(UploadReactor* r, const std::string& principal);
   void Unregister(UploadReactor* r);
   // Gives back an upload slot (when the upload answered; before OnDone).
-  void ReleaseSlot();
+  void ReleaseSlot(const std::string& principal);
+  // Bytes of the scenes `principal` uploaded (recorded in their stats).
+  absl::StatusOr<int64_t> StoredBytesOf(const std::string& principal) const;
   void Watchdog();
 
   ServiceDeps deps_;
@@ -52,6 +57,10 @@ class SceneService final : public v1::SceneService::CallbackService {
   mutable std::mutex mu_;
   std::set<UploadReactor*> uploads_;  // for the watchdog, until OnDone
   std::atomic<int> slots_{0};         // uploads that have not answered yet
+  // Uploads per principal; slots_mu_ is taken last (after mu_ or an
+  // upload's mutex) and nothing is locked under it.
+  std::mutex slots_mu_;
+  std::map<std::string, int> slots_per_principal_;
   std::condition_variable stop_cv_;
   bool stop_ = false;
   std::thread watchdog_;

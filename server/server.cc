@@ -4,7 +4,12 @@
 #include <grpcpp/health_check_service_interface.h>
 #include <spdlog/spdlog.h>
 
+#include <grpcpp/impl/server_builder_option.h>
+#include <grpcpp/impl/server_builder_plugin.h>
+
 #include <filesystem>
+#include <fstream>
+#include <sstream>
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
@@ -26,7 +31,139 @@ const char* const kServiceNames[] = {
     "vantage.v1.SceneService", "vantage.v1.JobService",
     "vantage.v1.MissionService", "vantage.v1.ServerService"};
 
+absl::StatusOr<std::string> ReadFile(const std::string& path,
+                                     std::string_view flag) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return absl::NotFoundError(StrCat(flag, ": cannot read ", path));
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// Drops gRPC's reflection plugin (which registers itself for every server
+// from a static initialiser) when --reflection is not given.
+class WithoutReflection final : public grpc::ServerBuilderOption {
+ public:
+  void UpdateArguments(grpc::ChannelArguments*) override {}
+  void UpdatePlugins(
+      std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins)
+      override {
+    std::erase_if(*plugins, [](const auto& p) {
+      return p->name() == "proto_server_reflection";
+    });
+  }
+};
+
+// The credentials to listen with: TLS from the PEM files (client
+// certificates required and verified with a client CA), or plaintext.
+absl::StatusOr<std::shared_ptr<grpc::ServerCredentials>> ListenCredentials(
+    const ServerOptions& o) {
+  if (o.tls_cert.empty() != o.tls_key.empty()) {
+    return absl::InvalidArgumentError(
+        "--tls-cert and --tls-key must be given together");
+  }
+  if (o.tls_cert.empty()) {
+    if (!o.tls_client_ca.empty()) {
+      return absl::InvalidArgumentError(
+          "--tls-client-ca needs --tls-cert and --tls-key");
+    }
+    return grpc::InsecureServerCredentials();
+  }
+  grpc::SslServerCredentialsOptions ssl;
+  grpc::SslServerCredentialsOptions::PemKeyCertPair pair;
+  ASSIGN_OR_RETURN(pair.cert_chain, ReadFile(o.tls_cert, "--tls-cert"));
+  ASSIGN_OR_RETURN(pair.private_key, ReadFile(o.tls_key, "--tls-key"));
+  ssl.pem_key_cert_pairs.push_back(std::move(pair));
+  if (!o.tls_client_ca.empty()) {
+    ASSIGN_OR_RETURN(ssl.pem_root_certs,
+                     ReadFile(o.tls_client_ca, "--tls-client-ca"));
+    ssl.client_certificate_request =
+        GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY;
+  } else {
+    ssl.client_certificate_request = GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE;
+  }
+  return grpc::SslServerCredentials(ssl);
+}
+
+absl::StatusOr<std::unique_ptr<auth::Authenticator>> MakeAuthenticator(
+    const ServerOptions& o) {
+  auth::AuthOptions ao;
+  ao.tokens_file = o.tokens_file;
+  if (!o.jwt_issuer.empty() || !o.jwt_key_file.empty()) {
+    if (o.jwt_key_file.empty()) {
+      return absl::InvalidArgumentError("--jwt-issuer needs --jwt-key");
+    }
+    auth::JwtOptions jo;
+    jo.issuer = o.jwt_issuer;
+    jo.audience = o.jwt_audience;
+    jo.leeway_s = o.jwt_leeway_s;
+    ASSIGN_OR_RETURN(jo.key, ReadFile(o.jwt_key_file, "--jwt-key"));
+    // A secret file's trailing newline is not part of the secret.
+    if (jo.key.find("-----BEGIN") == std::string::npos) {
+      while (!jo.key.empty() &&
+             (jo.key.back() == '\n' || jo.key.back() == '\r')) {
+        jo.key.pop_back();
+      }
+    }
+    ao.jwt = std::move(jo);
+  }
+  if (!o.tls_client_role.empty()) {
+    if (o.tls_client_ca.empty()) {
+      return absl::InvalidArgumentError(
+          "--tls-client-role needs --tls-client-ca (verified client "
+          "certificates)");
+    }
+    ASSIGN_OR_RETURN(ao.client_cert_role, auth::ParseRole(o.tls_client_role));
+  }
+  return auth::Authenticator::Create(std::move(ao));
+}
+
 }  // namespace
+
+bool IsLoopbackListen(std::string_view listen) {
+  if (listen.starts_with("unix:") || listen.starts_with("unix-abstract:")) {
+    return true;
+  }
+  std::string_view host = listen;
+  if (host.starts_with("dns:///")) host.remove_prefix(7);
+  if (host.starts_with("ipv4:")) host.remove_prefix(5);
+  if (host.starts_with("ipv6:")) host.remove_prefix(5);
+  if (host.starts_with("[")) {
+    const size_t close = host.find(']');
+    if (close == std::string_view::npos) return false;
+    host = host.substr(1, close - 1);
+    return host == "::1";
+  }
+  const size_t colon = host.rfind(':');
+  if (colon != std::string_view::npos) host = host.substr(0, colon);
+  if (host == "localhost") return true;
+  // 127.0.0.0/8: four dotted decimal octets, the first 127.
+  int parts = 0;
+  size_t i = 0;
+  while (i <= host.size()) {
+    size_t end = host.find('.', i);
+    if (end == std::string_view::npos) end = host.size();
+    const std::string_view octet = host.substr(i, end - i);
+    if (octet.empty() || octet.size() > 3) return false;
+    int v = 0;
+    for (const char c : octet) {
+      if (c < '0' || c > '9') return false;
+      v = v * 10 + (c - '0');
+    }
+    if (v > 255 || (parts == 0 && v != 127)) return false;
+    ++parts;
+    i = end + 1;
+    if (end == host.size()) break;
+  }
+  return parts == 4;
+}
+
+void VantageServer::ReloadCredentials() {
+  if (authenticator_ == nullptr) return;
+  if (absl::Status s = authenticator_->ReloadIfChanged(); !s.ok()) {
+    spdlog::error("{}", s.message());
+  }
+}
 
 absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     const ServerOptions& o) {
@@ -45,7 +182,34 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   if (o.max_watch_streams < 1 || o.max_watch_streams_per_peer < 1) {
     return absl::InvalidArgumentError("watch stream limits must be >= 1");
   }
+  if (o.quota_uploads < 0 || o.quota_stored_mb < 0 ||
+      o.quota_queued_jobs < 0 || o.quota_watch_streams < 0) {
+    return absl::InvalidArgumentError("quotas must be >= 0 (0: unlimited)");
+  }
+  // Credentials before anything else: a server that would listen beyond
+  // loopback in plaintext or without auth does not start at all.
+  ASSIGN_OR_RETURN(auto credentials, ListenCredentials(o));
+  ASSIGN_OR_RETURN(auto authenticator, MakeAuthenticator(o));
+  const bool tls = !o.tls_cert.empty();
+  if (!o.insecure && !IsLoopbackListen(o.listen)) {
+    if (!tls) {
+      return absl::FailedPreconditionError(StrCat(
+          "refusing to serve plaintext on ", o.listen,
+          ", which is not a loopback address: give --tls-cert and --tls-key "
+          "(or --insecure to accept the risk)"));
+    }
+    if (!authenticator->enabled()) {
+      return absl::FailedPreconditionError(StrCat(
+          "refusing to serve ", o.listen,
+          " without authentication, as it is not a loopback address: give "
+          "--tokens-file and/or --jwt-issuer with --jwt-key (or --insecure "
+          "to accept the risk)"));
+    }
+  }
   std::unique_ptr<VantageServer> s(new VantageServer());
+  s->authenticator_ = std::move(authenticator);
+  s->gate_ = std::make_unique<auth::Gate>(s->authenticator_.get(),
+                                          o.reflection);
   storage::DataDirOptions ddo;
   ddo.orphan_grace = std::chrono::milliseconds(o.orphan_grace_ms);
   ASSIGN_OR_RETURN(storage::DataDir dir, storage::OpenDataDir(o.data_dir, ddo));
@@ -92,6 +256,11 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   deps.max_watch_streams_per_peer = o.max_watch_streams_per_peer;
   deps.workers_count = wo.workers;
   deps.data_dir = o.data_dir;
+  deps.gate = s->gate_.get();
+  deps.quotas.uploads = o.quota_uploads;
+  deps.quotas.stored_bytes = o.quota_stored_mb << 20;
+  deps.quotas.queued_jobs = o.quota_queued_jobs;
+  deps.quotas.watch_streams = o.quota_watch_streams;
   s->scene_service_ = std::make_unique<SceneService>(deps, s->ingest_.get());
   s->job_service_ = std::make_unique<JobService>(deps);
   s->mission_service_ = std::make_unique<MissionService>(deps);
@@ -104,8 +273,13 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   grpc::EnableDefaultHealthCheckService(true);
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
-  builder.AddListeningPort(o.listen, grpc::InsecureServerCredentials(),
-                           &s->port_);
+  if (!o.reflection) builder.SetOption(std::make_unique<WithoutReflection>());
+  builder.AddListeningPort(o.listen, credentials, &s->port_);
+  std::vector<
+      std::unique_ptr<grpc::experimental::ServerInterceptorFactoryInterface>>
+      interceptors;
+  interceptors.push_back(s->gate_->NewInterceptorFactory());
+  builder.experimental().SetInterceptorCreators(std::move(interceptors));
   // Chunks are at most 1 MiB (kMaxChunkBytes); allow framing on top so that
   // an oversized chunk gets our RESOURCE_EXHAUSTED with a clear message.
   builder.SetMaxReceiveMessageSize(static_cast<int>(kMaxChunkBytes * 4));
@@ -121,8 +295,13 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   auto* health = s->server_->GetHealthCheckService();
   health->SetServingStatus(true);
   for (const char* name : kServiceNames) health->SetServingStatus(name, true);
-  spdlog::info("vantaged {} listening on port {} with {} worker(s)",
-               VersionString(), s->port_, wo.workers);
+  spdlog::info("vantaged {} listening on port {} with {} worker(s); {}, {}{}",
+               VersionString(), s->port_, wo.workers,
+               tls ? (o.tls_client_ca.empty() ? "TLS" : "mutual TLS")
+                   : "plaintext",
+               s->authenticator_->enabled() ? "bearer tokens required"
+                                            : "authentication off",
+               o.reflection ? ", reflection on" : "");
   return s;
 }
 

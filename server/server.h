@@ -4,8 +4,10 @@
 
 #include <memory>
 #include <string>
+#include <string_view>
 
 #include "absl/status/statusor.h"
+#include "server/auth/gate.h"
 #include "server/event_hub.h"
 #include "server/worker_pool.h"
 #include "storage/blob_store.h"
@@ -43,7 +45,35 @@ struct ServerOptions {
   int max_watch_streams_per_peer = 1000;
   // Orphan payloads (no scene row) younger than this are left alone.
   int64_t orphan_grace_ms = storage::DataDirOptions().orphan_grace.count();
+
+  // Security (docs/security.md). TLS: PEM files; with a client CA every
+  // client must present a certificate it signed (mTLS).
+  std::string tls_cert;
+  std::string tls_key;
+  std::string tls_client_ca;
+  // Bearer tokens: the static tokens file and/or JWTs. Neither: auth off.
+  std::string tokens_file;
+  std::string jwt_issuer;
+  std::string jwt_key_file;  // PEM public key (RS256/ES256) or HS256 secret
+  std::string jwt_audience;
+  int64_t jwt_leeway_s = 30;
+  // The role of a caller known only by its mTLS certificate's subject CN;
+  // empty: such a caller must send a token too.
+  std::string tls_client_role;
+  // Plaintext or auth off beyond loopback only with this set.
+  bool insecure = false;
+  // grpc.reflection.v1alpha (needs viewer when auth is on).
+  bool reflection = false;
+  // Per-principal quotas; 0: unlimited.
+  int quota_uploads = 8;
+  int64_t quota_stored_mb = 0;
+  int quota_queued_jobs = 1000;
+  int quota_watch_streams = 500;
 };
+
+// True for 127.0.0.0/8, [::1], localhost and unix: addresses (what may be
+// served in plaintext or without auth without --insecure).
+bool IsLoopbackListen(std::string_view listen);
 
 // vantaged: opens the store in the data dir (refusing a bad database),
 // serves the v1 API with health and reflection, and runs the workers.
@@ -56,6 +86,8 @@ class VantageServer {
   ~VantageServer();
 
   int port() const { return port_; }
+  // Re-reads the tokens file if it changed (SIGHUP).
+  void ReloadCredentials();
   // Graceful: health NOT_SERVING, stop accepting, give in-flight calls
   // `grace_ms`, re-queue running jobs, close the store.
   void Shutdown(int64_t grace_ms);
@@ -63,6 +95,8 @@ class VantageServer {
  private:
   VantageServer() = default;
 
+  std::unique_ptr<auth::Authenticator> authenticator_;
+  std::unique_ptr<auth::Gate> gate_;
   std::unique_ptr<storage::Store> store_;
   std::unique_ptr<storage::BlobStore> blobs_;
   // Outlives server_: pending validations finish their RPCs during Wait().

@@ -9,6 +9,9 @@ namespace vantage::server {
 grpc::ServerUnaryReactor* ServerService::GetServerInfo(
     grpc::CallbackServerContext* ctx, const v1::GetServerInfoRequest*,
     v1::ServerInfo* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
   resp->set_version(VersionString());
   resp->set_build(BuildString());
   resp->set_api_version("vantage.v1");

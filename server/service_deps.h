@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <string>
 
+#include "server/auth/gate.h"
 #include "server/clock.h"
 #include "server/event_hub.h"
 #include "server/worker_pool.h"
@@ -10,6 +11,19 @@
 #include "storage/store.h"
 
 namespace vantage::server {
+
+// Per-principal limits; 0: unlimited. Anonymous callers (auth off) are one
+// principal.
+struct Quotas {
+  int uploads = 0;              // uploads in progress at once
+  int64_t stored_bytes = 0;     // sum of the principal's scenes' sizes
+  int queued_jobs = 0;          // the principal's jobs in state QUEUED
+  int watch_streams = 0;        // open WatchJob streams
+};
+
+// The job label and scene stats key that record who created a job or scene
+// (kept in existing columns: no schema change).
+inline constexpr char kPrincipalLabel[] = "vantage.principal";
 
 // What the gRPC services share. Owned by VantageServer; outlives them.
 struct ServiceDeps {
@@ -32,6 +46,11 @@ struct ServiceDeps {
   int64_t min_free_disk_bytes = 0;
   int workers_count = 0;
   std::string data_dir;
+  // Every handler's first step is gate->Authorize(context) (auth/gate.h);
+  // never null in a running server.
+  auth::Gate* gate = nullptr;
+  // Per-principal quotas (docs/security.md); 0: unlimited.
+  Quotas quotas;
 };
 
 // Upload chunks above this are refused (RESOURCE_EXHAUSTED); the gRPC

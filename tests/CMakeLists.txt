@@ -121,6 +121,11 @@ vantage_test(server_test LABELS unit
     server/scene_ingest_test.cc
   LIBS vantage_server)
 
+# server/auth: roles, token file, JWT, loopback rule (no daemon).
+vantage_test(auth_test LABELS unit
+  SOURCES server/auth_test.cc
+  LIBS vantage_server vantage_auth PkgConfig::LIBJWT OpenSSL::Crypto)
+
 vantage_test(integration_test LABELS integration
   SOURCES
     integration/service_test.cc
@@ -141,6 +146,17 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
+
+# TLS, tokens, roles, quotas against a real vantaged (docs/security.md);
+# certificates are made with the openssl CLI at run time.
+vantage_test(security_test LABELS integration
+  SOURCES integration/security_test.cc
+  LIBS vantage_proto vantage_reflection_client_proto PkgConfig::LIBJWT
+       OpenSSL::Crypto gRPC::grpc++)
+target_compile_definitions(security_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>"
+  VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
+add_dependencies(security_test vantaged vantage)
 
 # Every shared library vantaged and vantage load comes from a package of the
 # runtime list in scripts/deps.txt (what the Dockerfile's runtime stage

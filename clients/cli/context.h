@@ -24,6 +24,16 @@ struct GlobalFlags {
   // (see IdleWatchdog), and in `job watch` how long to wait for a lost
   // server.
   double timeout_s = 60;
+  // TLS (docs/security.md): --tls, the CA that signed the server's
+  // certificate (default: the system's roots), and a client certificate
+  // and key for mTLS.
+  bool tls = false;
+  std::string ca_file;
+  std::string cert_file;
+  std::string key_file;
+  // Bearer token: --token, else --token-file, else env VANTAGE_TOKEN.
+  std::string token;
+  std::string token_file;
 };
 
 // A parsed command, run after the whole command line parsed. Returns the
@@ -39,7 +49,13 @@ class Context {
   std::chrono::milliseconds timeout() const;
 
   // The channel to --server, created on first use and shared by every stub.
+  // With a token every call carries "authorization: Bearer <token>". A
+  // flag error (unreadable PEM or token file) is reported once by
+  // Prepare(); call it before the first channel().
   std::shared_ptr<grpc::Channel> channel();
+  // Reads the TLS files and the token; InvalidArgument / NotFound with
+  // what is wrong.
+  absl::Status Prepare();
 
   // Print the error (text, or JSON with --json) on stderr and return the
   // exit code. Fail: a call's status (exit 1 or 3). FailLocal: the CLI's
@@ -57,6 +73,8 @@ class Context {
   int Report(const ErrorReport& report, int exit_code) const;
 
   GlobalFlags flags_;
+  std::shared_ptr<grpc::ChannelCredentials> credentials_;
+  std::string bearer_;  // the whole metadata value; empty: none
   std::shared_ptr<grpc::Channel> channel_;
 };
 

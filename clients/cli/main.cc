@@ -31,6 +31,8 @@ Examples:
 Environment:
   VANTAGE_SERVER  vantaged address HOST:PORT (default 127.0.0.1:50051);
                   --server overrides it
+  VANTAGE_TOKEN   bearer token when neither --token nor --token-file is
+                  given
 
 Exit codes:
   0   success (job watch: the job SUCCEEDED)
@@ -79,6 +81,18 @@ int main(int argc, char** argv) {
                  "lost server in `job watch`, the longest silence")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
+  app.add_flag("--tls", flags.tls, "connect with TLS");
+  app.add_option("--ca", flags.ca_file,
+                 "PEM CA of the server's certificate (implies --tls; "
+                 "default: the system's roots)");
+  app.add_option("--cert", flags.cert_file,
+                 "PEM client certificate for mutual TLS (with --key)");
+  app.add_option("--key", flags.key_file, "PEM private key of --cert");
+  app.add_option("--token", flags.token,
+                 "bearer token (visible in ps: prefer --token-file or "
+                 "VANTAGE_TOKEN)");
+  app.add_option("--token-file", flags.token_file,
+                 "file holding the bearer token");
 
   Command command;
   vantage::cli::AddHealthCommands(app, ctx, &command);
@@ -102,5 +116,6 @@ int main(int argc, char** argv) {
     return ctx.Usage(e.what());
   }
   if (!command) return ctx.Usage("no command given");
+  if (absl::Status s = ctx.Prepare(); !s.ok()) return ctx.FailLocal(s);
   return command();
 }

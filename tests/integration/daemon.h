@@ -110,11 +110,18 @@ class Daemon {
     return -1;
   }
 
+  // The credentials of Channel() (and of the health probe in Start):
+  // plaintext unless set, e.g. TLS for a daemon started with --tls-cert.
+  void set_credentials(std::shared_ptr<grpc::ChannelCredentials> creds) {
+    creds_ = std::move(creds);
+  }
+
   std::shared_ptr<grpc::Channel> Channel() const {
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(64 << 20);
-    return grpc::CreateCustomChannel("127.0.0.1:" + std::to_string(port_),
-                                     grpc::InsecureChannelCredentials(), args);
+    return grpc::CreateCustomChannel(
+        "127.0.0.1:" + std::to_string(port_),
+        creds_ ? creds_ : grpc::InsecureChannelCredentials(), args);
   }
   std::string address() const { return "127.0.0.1:" + std::to_string(port_); }
   int exit_status() const { return exit_status_; }
@@ -133,6 +140,7 @@ class Daemon {
   int starts_ = 0;
   int exit_status_ = 0;
   std::string log_path_;
+  std::shared_ptr<grpc::ChannelCredentials> creds_;
 };
 
 }  // namespace vantage::testing

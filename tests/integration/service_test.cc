@@ -593,7 +593,7 @@ TEST_F(ServiceTest, SigtermRequeuesTheRunningJobAndExitsCleanly) {
 }
 
 TEST_F(ServiceTest, ReflectionListsTheApiAndDescribesHealth) {
-  StartDaemon({"--workers", "0"});
+  StartDaemon({"--workers", "0", "--reflection"});
   namespace rv = ::grpc::reflection::v1alpha;
   auto stub = rv::ServerReflection::NewStub(daemon_->Channel());
   grpc::ClientContext ctx;
