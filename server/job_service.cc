@@ -461,13 +461,13 @@ WatchLimiter::Slot WatchLimiter::Acquire(const std::string& peer,
     const int mine = it == per_principal_.end() ? 0 : it->second;
     if (mine >= max_per_principal_) {
       if (n == 0) per_peer_.erase(peer);
-      return Slot(WithReason(
-          absl::ResourceExhaustedError(StrCat(
-              "principal ", EscapeForLog(principal), " has ", mine,
-              " open WatchJob streams; the per-principal limit "
-              "--quota-watch-streams is ",
-              max_per_principal_)),
-          "QUOTA_WATCH_STREAMS"));
+      return Slot(
+          WithReason(absl::ResourceExhaustedError(StrCat(
+                         "principal ", EscapeForLog(principal), " has ", mine,
+                         " open WatchJob streams; the per-principal limit "
+                         "--quota-watch-streams is ",
+                         max_per_principal_)),
+                     "QUOTA_WATCH_STREAMS"));
     }
   }
   ++n;

@@ -148,26 +148,31 @@ int main(int argc, char** argv) {
     namespace auth = vantage::server::auth;
     auto role = auth::ParseRole(hash_role);
     if (!role.ok()) {
-      std::fprintf(stderr, "%s\n", std::string(role.status().message()).c_str());
+      std::fprintf(stderr, "%s\n",
+                   std::string(role.status().message()).c_str());
       return 64;
     }
     std::string secret;
     if (secret_stdin) {
       secret.assign(std::istreambuf_iterator<char>(std::cin), {});
-      while (!secret.empty() && (secret.back() == '\n' || secret.back() == '\r'))
+      while (!secret.empty() &&
+             (secret.back() == '\n' || secret.back() == '\r'))
         secret.pop_back();
     } else {
       secret = auth::NewSecret();
     }
     auto line = auth::TokenFileLine(hash_principal, *role, secret);
     if (!line.ok()) {
-      std::fprintf(stderr, "%s\n", std::string(line.status().message()).c_str());
+      std::fprintf(stderr, "%s\n",
+                   std::string(line.status().message()).c_str());
       return 64;
     }
     std::printf("%s\n", line->c_str());
     if (!secret_stdin) {
-      std::fprintf(stderr, "token for %s (give it to the client; it is not "
-                   "stored): %s\n", hash_principal.c_str(), secret.c_str());
+      std::fprintf(stderr,
+                   "token for %s (give it to the client; it is not "
+                   "stored): %s\n",
+                   hash_principal.c_str(), secret.c_str());
     }
     return 0;
   }

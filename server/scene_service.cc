@@ -171,8 +171,7 @@ class UploadReactor final
       }
       RETURN_IF_ERROR(CheckDisk(0));
       if (deps_.quotas.stored_bytes > 0 && !existing_) {
-        ASSIGN_OR_RETURN(stored_before_,
-                         service_->StoredBytesOf(principal_));
+        ASSIGN_OR_RETURN(stored_before_, service_->StoredBytesOf(principal_));
         RETURN_IF_ERROR(CheckStoredQuota(0));
       }
       ASSIGN_OR_RETURN(writer_, deps_.blobs->NewWriter());
@@ -237,16 +236,16 @@ class UploadReactor final
     const int64_t limit = deps_.quotas.stored_bytes;
     // Before the first byte (more == 0) a principal already at its limit
     // is refused; after, what it stores plus this upload must fit.
-    const bool fits = more == 0 ? stored_before_ < limit
-                                : stored_before_ + more <= limit;
+    const bool fits =
+        more == 0 ? stored_before_ < limit : stored_before_ + more <= limit;
     if (limit <= 0 || fits) return absl::OkStatus();
-    return WithReason(
-        absl::ResourceExhaustedError(StrCat(
-            "principal ", EscapeForLog(principal_), " stores ", stored_before_,
-            " bytes of scenes", more > 0 ? StrCat(" and this upload ", more) : "",
-            "; the per-principal limit --quota-stored-mb is ", limit >> 20,
-            " MiB (", limit, " bytes)")),
-        "QUOTA_STORED_BYTES");
+    return WithReason(absl::ResourceExhaustedError(StrCat(
+                          "principal ", EscapeForLog(principal_), " stores ",
+                          stored_before_, " bytes of scenes",
+                          more > 0 ? StrCat(" and this upload ", more) : "",
+                          "; the per-principal limit --quota-stored-mb is ",
+                          limit >> 20, " MiB (", limit, " bytes)")),
+                      "QUOTA_STORED_BYTES");
   }
 
   absl::Status KeyReused(const storage::SceneRecord& first,
@@ -387,8 +386,8 @@ class UploadReactor final
     rec.stats_json = ToJson(ingest.stats);
     // The owner, for --quota-stored-mb, in the stats JSON (no schema
     // change; the API's SceneStats ignores the key when read back).
-    if (nlohmann::json stats = nlohmann::json::parse(rec.stats_json, nullptr,
-                                                     false);
+    if (nlohmann::json stats =
+            nlohmann::json::parse(rec.stats_json, nullptr, false);
         stats.is_object()) {
       stats[kPrincipalLabel] = principal_;
       rec.stats_json = stats.dump();

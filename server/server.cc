@@ -2,10 +2,9 @@
 
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/health_check_service_interface.h>
-#include <spdlog/spdlog.h>
-
 #include <grpcpp/impl/server_builder_option.h>
 #include <grpcpp/impl/server_builder_plugin.h>
+#include <spdlog/spdlog.h>
 
 #include <filesystem>
 #include <fstream>
@@ -45,9 +44,8 @@ absl::StatusOr<std::string> ReadFile(const std::string& path,
 class WithoutReflection final : public grpc::ServerBuilderOption {
  public:
   void UpdateArguments(grpc::ChannelArguments*) override {}
-  void UpdatePlugins(
-      std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>* plugins)
-      override {
+  void UpdatePlugins(std::vector<std::unique_ptr<grpc::ServerBuilderPlugin>>*
+                         plugins) override {
     std::erase_if(*plugins, [](const auto& p) {
       return p->name() == "proto_server_reflection";
     });
@@ -182,8 +180,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   if (o.max_watch_streams < 1 || o.max_watch_streams_per_peer < 1) {
     return absl::InvalidArgumentError("watch stream limits must be >= 1");
   }
-  if (o.quota_uploads < 0 || o.quota_stored_mb < 0 ||
-      o.quota_queued_jobs < 0 || o.quota_watch_streams < 0) {
+  if (o.quota_uploads < 0 || o.quota_stored_mb < 0 || o.quota_queued_jobs < 0 ||
+      o.quota_watch_streams < 0) {
     return absl::InvalidArgumentError("quotas must be >= 0 (0: unlimited)");
   }
   // Credentials before anything else: a server that would listen beyond
@@ -208,8 +206,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   }
   std::unique_ptr<VantageServer> s(new VantageServer());
   s->authenticator_ = std::move(authenticator);
-  s->gate_ = std::make_unique<auth::Gate>(s->authenticator_.get(),
-                                          o.reflection);
+  s->gate_ =
+      std::make_unique<auth::Gate>(s->authenticator_.get(), o.reflection);
   storage::DataDirOptions ddo;
   ddo.orphan_grace = std::chrono::milliseconds(o.orphan_grace_ms);
   ASSIGN_OR_RETURN(storage::DataDir dir, storage::OpenDataDir(o.data_dir, ddo));
@@ -295,13 +293,13 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   auto* health = s->server_->GetHealthCheckService();
   health->SetServingStatus(true);
   for (const char* name : kServiceNames) health->SetServingStatus(name, true);
-  spdlog::info("vantaged {} listening on port {} with {} worker(s); {}, {}{}",
-               VersionString(), s->port_, wo.workers,
-               tls ? (o.tls_client_ca.empty() ? "TLS" : "mutual TLS")
-                   : "plaintext",
-               s->authenticator_->enabled() ? "bearer tokens required"
-                                            : "authentication off",
-               o.reflection ? ", reflection on" : "");
+  spdlog::info(
+      "vantaged {} listening on port {} with {} worker(s); {}, {}{}",
+      VersionString(), s->port_, wo.workers,
+      tls ? (o.tls_client_ca.empty() ? "TLS" : "mutual TLS") : "plaintext",
+      s->authenticator_->enabled() ? "bearer tokens required"
+                                   : "authentication off",
+      o.reflection ? ", reflection on" : "");
   return s;
 }
 

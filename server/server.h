@@ -67,8 +67,8 @@ struct ServerOptions {
   // Per-principal quotas; 0: unlimited.
   int quota_uploads = 8;
   int64_t quota_stored_mb = 0;
-  int quota_queued_jobs = 1000;
-  int quota_watch_streams = 500;
+  int quota_queued_jobs = 0;  // 0 by default: checking lists the queue
+  int quota_watch_streams = 1000;
 };
 
 // True for 127.0.0.0/8, [::1], localhost and unix: addresses (what may be

@@ -15,10 +15,10 @@ namespace vantage::server {
 // Per-principal limits; 0: unlimited. Anonymous callers (auth off) are one
 // principal.
 struct Quotas {
-  int uploads = 0;              // uploads in progress at once
-  int64_t stored_bytes = 0;     // sum of the principal's scenes' sizes
-  int queued_jobs = 0;          // the principal's jobs in state QUEUED
-  int watch_streams = 0;        // open WatchJob streams
+  int uploads = 0;           // uploads in progress at once
+  int64_t stored_bytes = 0;  // sum of the principal's scenes' sizes
+  int queued_jobs = 0;       // the principal's jobs in state QUEUED
+  int watch_streams = 0;     // open WatchJob streams
 };
 
 // The job label and scene stats key that record who created a job or scene

@@ -1,15 +1,14 @@
 #include "clients/cli/context.h"
 
 #include <fmt/format.h>
-
 #include <grpcpp/support/client_interceptor.h>
-
-#include "absl/status/statusor.h"
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
+
+#include "absl/status/statusor.h"
 
 namespace vantage::cli {
 namespace {
@@ -80,8 +79,8 @@ std::chrono::milliseconds Context::timeout() const {
 }
 
 absl::Status Context::Prepare() {
-  const bool tls = flags_.tls || !flags_.ca_file.empty() ||
-                   !flags_.cert_file.empty();
+  const bool tls =
+      flags_.tls || !flags_.ca_file.empty() || !flags_.cert_file.empty();
   if (flags_.cert_file.empty() != flags_.key_file.empty()) {
     return absl::InvalidArgumentError("--cert and --key go together");
   }

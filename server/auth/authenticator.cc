@@ -68,8 +68,8 @@ absl::Status Authenticator::LoadTokens() {
         StrCat(path, ": ", parsed.status().message()));
   }
   std::lock_guard<std::mutex> lock(mu_);
-  tokens_ = std::make_shared<const std::vector<StaticToken>>(
-      std::move(*parsed));
+  tokens_ =
+      std::make_shared<const std::vector<StaticToken>>(std::move(*parsed));
   tokens_mtime_ns_ = static_cast<int64_t>(st.st_mtim.tv_sec) * 1'000'000'000 +
                      st.st_mtim.tv_nsec;
   tokens_size_ = static_cast<int64_t>(st.st_size);
@@ -124,8 +124,7 @@ absl::StatusOr<Identity> Authenticator::Authenticate(
   if (authorization.size() <= kBearer.size() ||
       ToLower(std::string(authorization.substr(0, kBearer.size()))) !=
           kBearer) {
-    return absl::UnauthenticatedError(
-        "authorization must be 'Bearer <token>'");
+    return absl::UnauthenticatedError("authorization must be 'Bearer <token>'");
   }
   std::string_view token = authorization.substr(kBearer.size());
   while (!token.empty() && token.front() == ' ') token.remove_prefix(1);

@@ -32,8 +32,8 @@ struct Identity {
 };
 
 struct AuthOptions {
-  std::string tokens_file;         // empty: no static tokens
-  std::optional<JwtOptions> jwt;   // nullopt: no JWTs
+  std::string tokens_file;        // empty: no static tokens
+  std::optional<JwtOptions> jwt;  // nullopt: no JWTs
   // The role of a caller known by its verified client certificate alone
   // (mTLS, no token); kNone: such a caller must still send a token.
   Role client_cert_role = Role::kNone;

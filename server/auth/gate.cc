@@ -19,13 +19,23 @@ int64_t NowSeconds() {
 }
 
 std::string CodeName(grpc::StatusCode code) {
-  static const char* kNames[] = {
-      "OK",          "CANCELLED",          "UNKNOWN",
-      "INVALID_ARGUMENT", "DEADLINE_EXCEEDED", "NOT_FOUND",
-      "ALREADY_EXISTS",   "PERMISSION_DENIED", "RESOURCE_EXHAUSTED",
-      "FAILED_PRECONDITION", "ABORTED",       "OUT_OF_RANGE",
-      "UNIMPLEMENTED",    "INTERNAL",          "UNAVAILABLE",
-      "DATA_LOSS",        "UNAUTHENTICATED"};
+  static const char* kNames[] = {"OK",
+                                 "CANCELLED",
+                                 "UNKNOWN",
+                                 "INVALID_ARGUMENT",
+                                 "DEADLINE_EXCEEDED",
+                                 "NOT_FOUND",
+                                 "ALREADY_EXISTS",
+                                 "PERMISSION_DENIED",
+                                 "RESOURCE_EXHAUSTED",
+                                 "FAILED_PRECONDITION",
+                                 "ABORTED",
+                                 "OUT_OF_RANGE",
+                                 "UNIMPLEMENTED",
+                                 "INTERNAL",
+                                 "UNAVAILABLE",
+                                 "DATA_LOSS",
+                                 "UNAUTHENTICATED"};
   const int c = static_cast<int>(code);
   return c >= 0 && c <= 16 ? kNames[c] : StrCat("CODE_", c);
 }
@@ -87,8 +97,8 @@ class AuthInterceptor final : public grpc::experimental::Interceptor {
     const bool unserved_reflection =
         IsReflectionMethod(method_) && !gate_->reflection_enabled_;
     if (!rule_ && !call_->decision.ok() && !unserved_reflection) {
-      Audit(CodeName(static_cast<grpc::StatusCode>(
-          call_->decision.status().code())));
+      Audit(CodeName(
+          static_cast<grpc::StatusCode>(call_->decision.status().code())));
       const_cast<grpc::ServerContextBase*>(ctx_)->TryCancel();
     }
   }
@@ -186,10 +196,9 @@ absl::StatusOr<Identity> Gate::Decide(std::string_view method,
   if (!id.ok()) return id.status();
   *principal = id->principal;
   if (id->role < required) {
-    return absl::PermissionDeniedError(
-        StrCat(EscapeForLog(id->principal), " has role ", RoleName(id->role),
-               "; ", method.substr(method.rfind('/') + 1), " needs ",
-               RoleName(required)));
+    return absl::PermissionDeniedError(StrCat(
+        EscapeForLog(id->principal), " has role ", RoleName(id->role), "; ",
+        method.substr(method.rfind('/') + 1), " needs ", RoleName(required)));
   }
   return id;
 }

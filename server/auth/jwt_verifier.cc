@@ -109,9 +109,10 @@ absl::StatusOr<JwtIdentity> JwtVerifier::Verify(std::string_view token,
   // jwt_decode verifies the signature with the key when the header names
   // a signing algorithm; the algorithm is checked against ours below
   // before anything in the token is trusted.
-  const int rc = jwt_decode(
-      &raw, t.c_str(), reinterpret_cast<const unsigned char*>(options_.key.data()),
-      static_cast<int>(options_.key.size()));
+  const int rc =
+      jwt_decode(&raw, t.c_str(),
+                 reinterpret_cast<const unsigned char*>(options_.key.data()),
+                 static_cast<int>(options_.key.size()));
   std::unique_ptr<jwt_t, decltype(&jwt_free)> jwt(raw, jwt_free);
   if (rc != 0 || jwt == nullptr) return Unauth("malformed or bad signature");
   if (static_cast<int>(jwt_get_alg(jwt.get())) != alg_) {
@@ -143,8 +144,8 @@ absl::StatusOr<JwtIdentity> JwtVerifier::Verify(std::string_view token,
   int64_t exp = 0;
   if (!NumericClaim(claims, "exp", &exp)) return Unauth("no exp");
   if (now_s > exp + options_.leeway_s) return Unauth("expired");
-  if (int64_t nbf = 0; NumericClaim(claims, "nbf", &nbf) &&
-                       now_s + options_.leeway_s < nbf) {
+  if (int64_t nbf = 0;
+      NumericClaim(claims, "nbf", &nbf) && now_s + options_.leeway_s < nbf) {
     return Unauth("not valid yet (nbf)");
   }
   JwtIdentity id;

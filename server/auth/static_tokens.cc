@@ -132,8 +132,8 @@ absl::StatusOr<std::vector<StaticToken>> ParseTokenFile(std::string_view text) {
   return out;
 }
 
-absl::StatusOr<std::string> TokenFileLine(std::string_view principal,
-                                          Role role, std::string_view secret) {
+absl::StatusOr<std::string> TokenFileLine(std::string_view principal, Role role,
+                                          std::string_view secret) {
   if (!IsValidPrincipal(principal)) {
     return absl::InvalidArgumentError(
         "principal must be 1-64 characters of [A-Za-z0-9_.@-]");

@@ -36,8 +36,8 @@ std::string HashSecret(std::string_view salt, std::string_view secret);
 
 // The file line for `principal` with `role` and `secret` under a fresh
 // random salt (what `vantaged hash-token` prints).
-absl::StatusOr<std::string> TokenFileLine(std::string_view principal,
-                                          Role role, std::string_view secret);
+absl::StatusOr<std::string> TokenFileLine(std::string_view principal, Role role,
+                                          std::string_view secret);
 
 // A fresh random secret, "vt_" and 43 base64url characters (256 bits).
 std::string NewSecret();

@@ -59,7 +59,8 @@ Material* g_material = nullptr;
 std::string OpenSslMaterial(Material* m) {
   m->dir = std::make_unique<TempDir>();
   const std::string d = m->dir->path();
-  const std::string ec = " -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes ";
+  const std::string ec =
+      " -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes ";
   WriteFile(d + "/server.ext",
             "subjectAltName=DNS:localhost,IP:127.0.0.1\n"
             "extendedKeyUsage=serverAuth\n");
@@ -69,21 +70,23 @@ std::string OpenSslMaterial(Material* m) {
       "openssl req -x509" + ec + "-keyout " + d + "/ca.key -out " + d +
           "/ca.pem -days 2 -subj /CN=vantage-test-ca" +
           " -addext basicConstraints=critical,CA:TRUE"
-          " -addext keyUsage=critical,keyCertSign,cRLSign" + q,
+          " -addext keyUsage=critical,keyCertSign,cRLSign" +
+          q,
       "openssl req -x509" + ec + "-keyout " + d + "/rogue-ca.key -out " + d +
           "/rogue-ca.pem -days 2 -subj /CN=rogue-ca" +
           " -addext basicConstraints=critical,CA:TRUE"
-          " -addext keyUsage=critical,keyCertSign,cRLSign" + q,
+          " -addext keyUsage=critical,keyCertSign,cRLSign" +
+          q,
       "openssl req" + ec + "-keyout " + d + "/server.key -out " + d +
           "/server.csr -subj /CN=localhost" + q,
-      "openssl x509 -req -in " + d + "/server.csr -CA " + d + "/ca.pem -CAkey " +
-          d + "/ca.key -CAcreateserial -days 2 -extfile " + d +
-          "/server.ext -out " + d + "/server.pem" + q,
+      "openssl x509 -req -in " + d + "/server.csr -CA " + d +
+          "/ca.pem -CAkey " + d + "/ca.key -CAcreateserial -days 2 -extfile " +
+          d + "/server.ext -out " + d + "/server.pem" + q,
       "openssl req" + ec + "-keyout " + d + "/client.key -out " + d +
           "/client.csr -subj /CN=robot-1" + q,
-      "openssl x509 -req -in " + d + "/client.csr -CA " + d + "/ca.pem -CAkey " +
-          d + "/ca.key -CAcreateserial -days 2 -extfile " + d +
-          "/client.ext -out " + d + "/client.pem" + q,
+      "openssl x509 -req -in " + d + "/client.csr -CA " + d +
+          "/ca.pem -CAkey " + d + "/ca.key -CAcreateserial -days 2 -extfile " +
+          d + "/client.ext -out " + d + "/client.pem" + q,
       "openssl req" + ec + "-keyout " + d + "/rogue.key -out " + d +
           "/rogue.csr -subj /CN=robot-1" + q,
       "openssl x509 -req -in " + d + "/rogue.csr -CA " + d +
@@ -163,7 +166,8 @@ class BearerFactory
 std::shared_ptr<grpc::Channel> TokenChannel(
     const std::string& address, const std::string& token,
     std::shared_ptr<grpc::ChannelCredentials> creds = nullptr) {
-  std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>>
+  std::vector<
+      std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>>
       interceptors;
   if (!token.empty()) {
     interceptors.push_back(std::make_unique<BearerFactory>("Bearer " + token));
@@ -244,10 +248,11 @@ std::vector<std::string> ApiMethods() {
 // 0 viewer, 1 operator, 2 admin: what issue 10 gives each role.
 int Needs(const std::string& method) {
   static const std::set<std::string> kOperator = {
-      "/vantage.v1.SceneService/UploadScene", "/vantage.v1.JobService/SubmitJob",
-      "/vantage.v1.JobService/CancelJob"};
+      "/vantage.v1.SceneService/UploadScene",
+      "/vantage.v1.JobService/SubmitJob", "/vantage.v1.JobService/CancelJob"};
   static const std::set<std::string> kAdmin = {
-      "/vantage.v1.SceneService/DeleteScene", "/vantage.v1.JobService/DeleteJob",
+      "/vantage.v1.SceneService/DeleteScene",
+      "/vantage.v1.JobService/DeleteJob",
       "/vantage.v1.ServerService/GetServerInfo"};
   return kAdmin.count(method) ? 2 : kOperator.count(method) ? 1 : 0;
 }
@@ -329,8 +334,8 @@ TEST_F(SecurityTest, MutualTlsRefusesClientsWithoutOrWithAWrongCertificate) {
                   .ServerInfo(&info)
                   .ok());
   // The certificate alone: principal cn:robot-1 with --tls-client-role.
-  auto cert_only =
-      TokenChannel(daemon_->address(), "", Tls(M().client_cert, M().client_key));
+  auto cert_only = TokenChannel(daemon_->address(), "",
+                                Tls(M().client_cert, M().client_key));
   EXPECT_FALSE(Refused(CallAny(cert_only, "/vantage.v1.JobService/ListJobs")));
   const auto submit = CallAny(cert_only, "/vantage.v1.JobService/SubmitJob");
   EXPECT_EQ(submit.error_code(), grpc::StatusCode::PERMISSION_DENIED);
@@ -349,8 +354,8 @@ TEST_F(SecurityTest, EachRoleGetsExactlyItsRpcs) {
     for (int r = 0; r < 3; ++r) {
       const grpc::Status st = CallAny(As(roles[r]), m);
       if (r >= Needs(m)) {
-        EXPECT_FALSE(Refused(st)) << roles[r] << " " << m << ": "
-                                  << st.error_message();
+        EXPECT_FALSE(Refused(st))
+            << roles[r] << " " << m << ": " << st.error_message();
       } else {
         EXPECT_EQ(st.error_code(), grpc::StatusCode::PERMISSION_DENIED)
             << roles[r] << " " << m << ": " << st.error_message();
@@ -365,7 +370,8 @@ TEST_F(SecurityTest, EachRoleGetsExactlyItsRpcs) {
                   ->Check(&hctx, hreq, &hresp)
                   .ok());
   // A method the server does not have (and so not in the table) fails.
-  EXPECT_FALSE(CallAny(As("admin"), "/vantage.v1.JobService/NoSuchMethod").ok());
+  EXPECT_FALSE(
+      CallAny(As("admin"), "/vantage.v1.JobService/NoSuchMethod").ok());
   // Reflection is not served without --reflection.
   EXPECT_EQ(CallAny(As("admin"),
                     "/grpc.reflection.v1alpha.ServerReflection/"
@@ -380,7 +386,8 @@ TEST_F(SecurityTest, ReflectionWithTheFlagNeedsAViewer) {
   const auto list = [&](const std::string& role) {
     auto stub = rv::ServerReflection::NewStub(As(role));
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::seconds(10));
     auto stream = stub->ServerReflectionInfo(&ctx);
     rv::ServerReflectionRequest req;
     req.set_list_services("");
@@ -395,7 +402,8 @@ TEST_F(SecurityTest, ReflectionWithTheFlagNeedsAViewer) {
   EXPECT_FALSE(list(""));
 }
 
-TEST_F(SecurityTest, HashedStaticTokenIsAcceptedAWrongSecretIsNotAndNothingLeaks) {
+TEST_F(SecurityTest,
+       HashedStaticTokenIsAcceptedAWrongSecretIsNotAndNothingLeaks) {
   StartDaemon({"--workers", "0"});
   v1::ServerInfo info;
   EXPECT_TRUE(Client(As("admin")).ServerInfo(&info).ok());
@@ -416,7 +424,8 @@ TEST_F(SecurityTest, HashedStaticTokenIsAcceptedAWrongSecretIsNotAndNothingLeaks
   ASSERT_TRUE(daemon_->Terminate() == 0);
   const std::string log = daemon_->Log();
   for (const auto& [role, secret] : M().secret) {
-    EXPECT_THAT(log, Not(HasSubstr(secret))) << "token of " << role << " logged";
+    EXPECT_THAT(log, Not(HasSubstr(secret)))
+        << "token of " << role << " logged";
   }
   EXPECT_THAT(log, Not(HasSubstr("Bearer")));
   const std::string upload_audit =
@@ -425,10 +434,9 @@ TEST_F(SecurityTest, HashedStaticTokenIsAcceptedAWrongSecretIsNotAndNothingLeaks
   EXPECT_THAT(log, HasSubstr(upload_audit));
   EXPECT_EQ(log.find(upload_audit), log.rfind(upload_audit)) << "twice";
   EXPECT_THAT(log, HasSubstr("peer=ipv4:127.0.0.1:"));
-  EXPECT_THAT(log,
-              HasSubstr("principal=viewer-user "
-                        "method=/vantage.v1.JobService/DeleteJob "
-                        "outcome=PERMISSION_DENIED"));
+  EXPECT_THAT(log, HasSubstr("principal=viewer-user "
+                             "method=/vantage.v1.JobService/DeleteJob "
+                             "outcome=PERMISSION_DENIED"));
   EXPECT_THAT(log, HasSubstr("outcome=UNAUTHENTICATED"));
   // Reads are not audited.
   EXPECT_THAT(log, Not(HasSubstr("method=/vantage.v1.ServerService/"
@@ -452,9 +460,8 @@ TEST_F(SecurityTest, TokensFileChangesAreReadWithoutRestart) {
   bool rotated = false;
   for (int i = 0; i < 100 && !rotated; ++i) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
-    rotated = Client(TokenChannel(daemon_->address(), fresh))
-                  .ServerInfo(&info)
-                  .ok();
+    rotated =
+        Client(TokenChannel(daemon_->address(), fresh)).ServerInfo(&info).ok();
   }
   EXPECT_TRUE(rotated);
   EXPECT_EQ(Client(As("admin")).ServerInfo(&info).error_code(),
@@ -480,11 +487,10 @@ std::string SignJwt(const std::string& key, jwt_alg_t alg,
 TEST_F(SecurityTest, JwtsAreCheckedAndBadOnesRefused) {
   StartDaemon({"--workers", "0", "--jwt-issuer", "https://idp.test",
                "--jwt-key", M().jwt_public, "--jwt-audience", "vantage"});
-  const std::map<std::string, std::string> good = {
-      {"iss", "https://idp.test"},
-      {"aud", "vantage"},
-      {"sub", "dave"},
-      {"role", "admin"}};
+  const std::map<std::string, std::string> good = {{"iss", "https://idp.test"},
+                                                   {"aud", "vantage"},
+                                                   {"sub", "dave"},
+                                                   {"role", "admin"}};
   const auto call = [&](const std::string& token) {
     v1::ServerInfo info;
     return Client(TokenChannel(daemon_->address(), token)).ServerInfo(&info);
@@ -504,8 +510,8 @@ TEST_F(SecurityTest, JwtsAreCheckedAndBadOnesRefused) {
     const char* what;
     std::string token;
   } bad[] = {
-      {"expired", SignJwt(M().jwt_private, JWT_ALG_ES256, good,
-                          {{"exp", Now() - 600}})},
+      {"expired",
+       SignJwt(M().jwt_private, JWT_ALG_ES256, good, {{"exp", Now() - 600}})},
       {"wrong issuer", SignJwt(M().jwt_private, JWT_ALG_ES256, wrong_iss,
                                {{"exp", Now() + 300}})},
       {"bad signature", SignJwt(M().jwt_other_private, JWT_ALG_ES256, good,
@@ -582,7 +588,8 @@ TEST_F(SecurityTest, QuotasRefuseWithTheLimitItsValueAndCurrentUse) {
               HasSubstr("the per-principal limit --quota-stored-mb is 1 MiB"));
   EXPECT_EQ(DetailsOf(st).reason, "QUOTA_STORED_BYTES");
   Upload(op2, big, &st);
-  EXPECT_TRUE(st.ok()) << "operator2 has its own budget: " << st.error_message();
+  EXPECT_TRUE(st.ok()) << "operator2 has its own budget: "
+                       << st.error_message();
   // Queued jobs (no workers: they stay QUEUED).
   EXPECT_FALSE(op.SubmitRoute(scene, v1::RouteParams()).empty());
   const std::string job = op.SubmitRoute(scene, v1::RouteParams());
@@ -630,10 +637,10 @@ TEST_F(SecurityTest, CliWithTlsCaAndTokenEndToEnd) {
   StartDaemon({"--workers", "0", "--tls-cert", M().server_cert, "--tls-key",
                M().server_key},
               Tls());
-  const std::string ca =
-      " --timeout 10 --tls --ca " + M().dir->File("ca.pem");
+  const std::string ca = " --timeout 10 --tls --ca " + M().dir->File("ca.pem");
   const std::string server = daemon_->address();
-  CliRun r = Cli(server, ca + " --token " + M().secret["admin"] + " server info");
+  CliRun r =
+      Cli(server, ca + " --token " + M().secret["admin"] + " server info");
   EXPECT_EQ(r.code, 0) << r.all();
   EXPECT_THAT(r.out, HasSubstr("vantage.v1"));
   // The token from a file and from VANTAGE_TOKEN.
@@ -649,10 +656,12 @@ TEST_F(SecurityTest, CliWithTlsCaAndTokenEndToEnd) {
   r = Cli(server, ca + " scene list");
   EXPECT_EQ(r.code, 1) << r.all();
   EXPECT_THAT(r.err, HasSubstr("UNAUTHENTICATED"));
-  r = Cli(server + " VANTAGE_TOKEN=" + M().secret["viewer"], ca + " scene list");
+  r = Cli(server + " VANTAGE_TOKEN=" + M().secret["viewer"],
+          ca + " scene list");
   EXPECT_EQ(r.code, 0) << r.all();
   // Plaintext to the TLS port: unavailable (exit 3).
-  r = Cli(server, " --timeout 5 --token " + M().secret["admin"] + " server info");
+  r = Cli(server,
+          " --timeout 5 --token " + M().secret["admin"] + " server info");
   EXPECT_EQ(r.code, 3) << r.all();
   // mTLS flags read their files.
   r = Cli(server, ca + " --cert /nonexistent --key /nonexistent server info");
@@ -687,7 +696,8 @@ TEST_F(SecurityTest, NonLoopbackPlaintextOrNoAuthIsRefusedWithoutInsecure) {
   EXPECT_EQ(code, 1) << out;
   EXPECT_THAT(out, HasSubstr("refusing to serve plaintext"));
   // --insecure: it starts (and is killed by timeout).
-  std::tie(code, out) = RunVantaged(dir_.path(), "--listen 0.0.0.0:0 --insecure");
+  std::tie(code, out) =
+      RunVantaged(dir_.path(), "--listen 0.0.0.0:0 --insecure");
   EXPECT_EQ(code, -1) << out;
   EXPECT_THAT(out, HasSubstr("listening on port"));
   // TLS and tokens: starts without --insecure.
@@ -701,7 +711,8 @@ TEST_F(SecurityTest, NonLoopbackPlaintextOrNoAuthIsRefusedWithoutInsecure) {
   std::tie(code, out) =
       RunVantaged(dir_.path(), "--tls-cert " + M().server_cert);
   EXPECT_EQ(code, 1) << out;
-  EXPECT_THAT(out, HasSubstr("--tls-cert and --tls-key must be given together"));
+  EXPECT_THAT(out,
+              HasSubstr("--tls-cert and --tls-key must be given together"));
 }
 
 TEST_F(SecurityTest, HostileAuthorizationHeadersAreRefusedAndTheServerLives) {
@@ -723,10 +734,12 @@ TEST_F(SecurityTest, HostileAuthorizationHeadersAreRefusedAndTheServerLives) {
         std::string("Bearer"), std::string("Bearer  "),
         "Bearer " + M().secret["admin"] + " " + M().secret["admin"]}) {
     grpc::ClientContext ctx;
-    ctx.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    ctx.set_deadline(std::chrono::system_clock::now() +
+                     std::chrono::seconds(5));
     ctx.AddMetadata("authorization", value);
-    const auto st = v1::ServerService::NewStub(daemon_->Channel())
-                        ->GetServerInfo(&ctx, v1::GetServerInfoRequest(), &info);
+    const auto st =
+        v1::ServerService::NewStub(daemon_->Channel())
+            ->GetServerInfo(&ctx, v1::GetServerInfoRequest(), &info);
     EXPECT_FALSE(st.ok()) << value.substr(0, 20);
     // A connection the server closed for an oversized header is reopened
     // after gRPC's reconnect backoff: healthy again within a few seconds.

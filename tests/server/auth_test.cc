@@ -37,10 +37,11 @@ using ::testing::HasSubstr;
 // deletes and reads server info.
 Role ExpectedRole(const std::string& method) {
   static const std::set<std::string> kOperator = {
-      "/vantage.v1.SceneService/UploadScene", "/vantage.v1.JobService/SubmitJob",
-      "/vantage.v1.JobService/CancelJob"};
+      "/vantage.v1.SceneService/UploadScene",
+      "/vantage.v1.JobService/SubmitJob", "/vantage.v1.JobService/CancelJob"};
   static const std::set<std::string> kAdmin = {
-      "/vantage.v1.SceneService/DeleteScene", "/vantage.v1.JobService/DeleteJob",
+      "/vantage.v1.SceneService/DeleteScene",
+      "/vantage.v1.JobService/DeleteJob",
       "/vantage.v1.ServerService/GetServerInfo"};
   if (kOperator.count(method)) return Role::kOperator;
   if (kAdmin.count(method)) return Role::kAdmin;
@@ -73,8 +74,9 @@ TEST(RoleTableTest, EveryMethodOfEveryServiceHasTheRoleTheIssueAsks) {
     EXPECT_EQ(rule->required, ExpectedRole(m)) << m;
     // Everything an operator or admin needs changes state, except server
     // info (a read that is admin-only).
-    EXPECT_EQ(rule->mutating, rule->required != Role::kViewer &&
-                                  m != "/vantage.v1.ServerService/GetServerInfo")
+    EXPECT_EQ(rule->mutating,
+              rule->required != Role::kViewer &&
+                  m != "/vantage.v1.ServerService/GetServerInfo")
         << m;
   }
   // And nothing in the table that the API does not have.
@@ -123,8 +125,7 @@ TEST(StaticTokensTest, LineRoundTripsAndMatchesOnlyItsSecret) {
   EXPECT_EQ(t->role, Role::kOperator);
   EXPECT_EQ(MatchSecret(*tokens, "bob-secret-0123456789")->principal, "bob");
   EXPECT_EQ(MatchSecret(*tokens, secret + "x"), nullptr);
-  EXPECT_EQ(MatchSecret(*tokens, secret.substr(0, secret.size() - 1)),
-            nullptr);
+  EXPECT_EQ(MatchSecret(*tokens, secret.substr(0, secret.size() - 1)), nullptr);
   EXPECT_EQ(MatchSecret(*tokens, ""), nullptr);
   // The same secret under another salt hashes differently.
   auto again = TokenFileLine("alice", Role::kOperator, secret);
@@ -132,8 +133,8 @@ TEST(StaticTokensTest, LineRoundTripsAndMatchesOnlyItsSecret) {
 }
 
 TEST(StaticTokensTest, RefusesBadLinesWithTheLineNumber) {
-  const std::string good = *TokenFileLine("alice", Role::kAdmin,
-                                          "0123456789abcdef0123");
+  const std::string good =
+      *TokenFileLine("alice", Role::kAdmin, "0123456789abcdef0123");
   const std::string hash = good.substr(good.rfind(' ') + 1);
   struct Case {
     std::string text;
@@ -147,7 +148,8 @@ TEST(StaticTokensTest, RefusesBadLinesWithTheLineNumber) {
       {std::string(65, 'a') + " admin " + hash, "principal"},
       {"alice admin md5:" + hash.substr(7), "sha256:"},
       {"alice admin sha256:zz", "32 hex salt"},
-      {"alice admin " + hash.substr(0, hash.size() - 1), "64 hex"},  // truncated
+      {"alice admin " + hash.substr(0, hash.size() - 1),
+       "64 hex"},  // truncated
       {"alice admin " + hash + "00", "64 hex"},
       {"alice admin " + hash.substr(0, 20) + "g" + hash.substr(21), "hex"},
       {good + "\n" + good, "appears twice"},
@@ -266,9 +268,10 @@ std::string Sign(jwt_alg_t alg, const std::string& key, const Claims& c) {
 
 std::string B64Url(const std::string& in) {
   std::string b64(4 * ((in.size() + 2) / 3) + 1, '\0');
-  const int n = EVP_EncodeBlock(reinterpret_cast<unsigned char*>(b64.data()),
-                                reinterpret_cast<const unsigned char*>(in.data()),
-                                static_cast<int>(in.size()));
+  const int n =
+      EVP_EncodeBlock(reinterpret_cast<unsigned char*>(b64.data()),
+                      reinterpret_cast<const unsigned char*>(in.data()),
+                      static_cast<int>(in.size()));
   b64.resize(static_cast<size_t>(n));
   while (!b64.empty() && b64.back() == '=') b64.pop_back();
   for (auto& ch : b64) {
@@ -445,14 +448,15 @@ TEST(AuthenticatorTest, BearerParsingAndCertificates) {
   EXPECT_EQ(auth.Authenticate("bearer " + secret, "", Now())->role,
             Role::kOperator);
   for (const std::string& bad :
-       {std::string("Bearer wrong-secret-000000000"), "Basic " + secret,
-        secret, std::string("Bearer "), std::string("Bearer a b"),
+       {std::string("Bearer wrong-secret-000000000"), "Basic " + secret, secret,
+        std::string("Bearer "), std::string("Bearer a b"),
         "Bearer " + secret + "\x01", "Bearer " + std::string(9000, 'a')}) {
-    EXPECT_TRUE(absl::IsUnauthenticated(
-        auth.Authenticate(bad, "", Now()).status()))
+    EXPECT_TRUE(
+        absl::IsUnauthenticated(auth.Authenticate(bad, "", Now()).status()))
         << bad.substr(0, 30);
   }
-  EXPECT_TRUE(absl::IsUnauthenticated(auth.Authenticate("", "", Now()).status()));
+  EXPECT_TRUE(
+      absl::IsUnauthenticated(auth.Authenticate("", "", Now()).status()));
   auto cert = auth.Authenticate("", "robot-1", Now());
   ASSERT_TRUE(cert.ok());
   EXPECT_EQ(cert->principal, "cn:robot-1");
@@ -464,8 +468,8 @@ TEST(AuthenticatorTest, BearerParsingAndCertificates) {
   const std::string secret2 = "rotated-secret-0123456789";
   {
     std::FILE* f = std::fopen(path.c_str(), "w");
-    std::fputs((*TokenFileLine("ops2", Role::kAdmin, secret2) + "\n# x\n").c_str(),
-               f);
+    std::fputs(
+        (*TokenFileLine("ops2", Role::kAdmin, secret2) + "\n# x\n").c_str(), f);
     std::fclose(f);
   }
   EXPECT_TRUE(auth.ReloadIfChanged().ok());
