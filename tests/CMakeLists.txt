@@ -154,6 +154,7 @@ vantage_test(security_test LABELS integration
   LIBS vantage_proto vantage_reflection_client_proto PkgConfig::LIBJWT
        OpenSSL::Crypto gRPC::grpc++)
 target_compile_definitions(security_test PRIVATE
+  SECURITY_MATERIAL_DIR="${CMAKE_CURRENT_BINARY_DIR}/security-material"
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(security_test vantaged vantage)

@@ -3,14 +3,17 @@
 // CA, server and client certificates and the JWT key are generated with
 // the openssl CLI into a temp dir once for the suite: no key is committed.
 
+#include <fcntl.h>
 #include <gmock/gmock.h>
 #include <grpcpp/generic/generic_stub.h>
 #include <grpcpp/support/client_interceptor.h>
 #include <gtest/gtest.h>
 #include <jwt.h>
+#include <sys/file.h>
 #include <sys/wait.h>
 
 #include <cstdlib>
+#include <filesystem>
 #include <map>
 #include <random>
 #include <set>
@@ -46,7 +49,16 @@ int64_t Now() {
 
 // Everything the suite's daemons and clients need, made once.
 struct Material {
-  std::unique_ptr<TempDir> dir;
+  // Shared by the suite's test processes (ctest runs each test alone):
+  // made once per build tree under a lock, remade when older than 12 h
+  // (the certificates are valid for 2 days).
+  struct Dir {
+    std::string path;
+    std::string File(const std::string& name) const {
+      return path + "/" + name;
+    }
+  };
+  std::unique_ptr<Dir> dir;
   std::string ca, server_cert, server_key, client_cert, client_key;
   std::string rogue_cert, rogue_key;  // signed by another CA
   std::string jwt_private, jwt_public, jwt_other_private;
@@ -56,9 +68,50 @@ struct Material {
 
 Material* g_material = nullptr;
 
+std::string MakeMaterial(const std::string& d);
+
 std::string OpenSslMaterial(Material* m) {
-  m->dir = std::make_unique<TempDir>();
-  const std::string d = m->dir->path();
+  m->dir = std::make_unique<Material::Dir>();
+  m->dir->path = SECURITY_MATERIAL_DIR;
+  const std::string d = m->dir->path;
+  const int lock = ::open((d + ".lock").c_str(), O_CREAT | O_RDWR, 0600);
+  if (lock < 0 || ::flock(lock, LOCK_EX) != 0) return "cannot lock " + d;
+  std::error_code ec;
+  const auto done = std::filesystem::path(d) / "done";
+  const bool fresh = std::filesystem::exists(done, ec) &&
+                     std::filesystem::last_write_time(done, ec) >
+                         std::filesystem::file_time_type::clock::now() -
+                             std::chrono::hours(12);
+  std::string err;
+  if (!fresh) {
+    std::filesystem::remove_all(d, ec);
+    std::filesystem::create_directories(d, ec);
+    err = MakeMaterial(d);
+    if (err.empty()) WriteFile(d + "/done", "ok\n");
+  }
+  ::flock(lock, LOCK_UN);
+  ::close(lock);
+  if (!err.empty()) return err;
+  m->ca = ReadFile(d + "/ca.pem");
+  m->server_cert = d + "/server.pem";
+  m->server_key = d + "/server.key";
+  m->client_cert = ReadFile(d + "/client.pem");
+  m->client_key = ReadFile(d + "/client.key");
+  m->rogue_cert = ReadFile(d + "/rogue.pem");
+  m->rogue_key = ReadFile(d + "/rogue.key");
+  m->jwt_private = ReadFile(d + "/jwt.key");
+  m->jwt_public = d + "/jwt.pub";
+  m->jwt_other_private = ReadFile(d + "/jwt-other.key");
+  m->tokens_file = d + "/tokens";
+  for (const char* role : {"viewer", "operator", "admin"}) {
+    m->secret[role] = std::string("secret-of-the-") + role + "-0123";
+  }
+  m->secret["operator2"] = "secret-of-operator-two-0123";
+  return "";
+}
+
+// The CA, certificates, JWT keys and tokens file, into `d`.
+std::string MakeMaterial(const std::string& d) {
   const std::string ec =
       " -newkey ec -pkeyopt ec_paramgen_curve:prime256v1 -nodes ";
   WriteFile(d + "/server.ext",
@@ -102,33 +155,18 @@ std::string OpenSslMaterial(Material* m) {
   for (const std::string& c : cmds) {
     if (Sh(c) != 0) return "failed: " + c + "\n" + ReadFile(d + "/openssl.log");
   }
-  m->ca = ReadFile(d + "/ca.pem");
-  m->server_cert = d + "/server.pem";
-  m->server_key = d + "/server.key";
-  m->client_cert = ReadFile(d + "/client.pem");
-  m->client_key = ReadFile(d + "/client.key");
-  m->rogue_cert = ReadFile(d + "/rogue.pem");
-  m->rogue_key = ReadFile(d + "/rogue.key");
-  m->jwt_private = ReadFile(d + "/jwt.key");
-  m->jwt_public = d + "/jwt.pub";
-  m->jwt_other_private = ReadFile(d + "/jwt-other.key");
   // The tokens file, made with vantaged's own helper.
-  m->tokens_file = d + "/tokens";
-  for (const char* role : {"viewer", "operator", "admin"}) {
-    const std::string secret = std::string("secret-of-the-") + role + "-0123";
-    m->secret[role] = secret;
-    if (Sh("printf '%s' '" + secret + "' | " + VANTAGED_PATH +
-           " hash-token --secret-stdin " + role + "-user " + role + " >> " +
-           m->tokens_file) != 0) {
+  const std::string tokens = d + "/tokens";
+  const std::pair<const char*, const char*> lines[] = {
+      {"viewer-user viewer", "secret-of-the-viewer-0123"},
+      {"operator-user operator", "secret-of-the-operator-0123"},
+      {"admin-user admin", "secret-of-the-admin-0123"},
+      {"operator2-user operator", "secret-of-operator-two-0123"}};
+  for (const auto& [who, secret] : lines) {
+    if (Sh(std::string("printf '%s' '") + secret + "' | " + VANTAGED_PATH +
+           " hash-token --secret-stdin " + who + " >> " + tokens) != 0) {
       return "hash-token failed";
     }
-  }
-  // A second operator, for per-principal quotas.
-  m->secret["operator2"] = "secret-of-operator-two-0123";
-  if (Sh("printf '%s' '" + m->secret["operator2"] + "' | " + VANTAGED_PATH +
-         " hash-token --secret-stdin operator2-user operator >> " +
-         m->tokens_file) != 0) {
-    return "hash-token failed";
   }
   return "";
 }
@@ -466,6 +504,21 @@ TEST_F(SecurityTest, TokensFileChangesAreReadWithoutRestart) {
   EXPECT_TRUE(rotated);
   EXPECT_EQ(Client(As("admin")).ServerInfo(&info).error_code(),
             grpc::StatusCode::UNAUTHENTICATED);
+  // A generated secret: the line on stdout, the token on stderr only.
+  ASSERT_EQ(Sh(std::string(VANTAGED_PATH) + " hash-token bob viewer >> " +
+               file + " 2>" + dir_.File("bob.err")),
+            0);
+  const std::string err = ReadFile(dir_.File("bob.err"));
+  const std::string bob = err.substr(err.rfind(' ') + 1, 46);
+  ASSERT_EQ(bob.substr(0, 3), "vt_") << err;
+  EXPECT_THAT(ReadFile(file), Not(HasSubstr(bob)));
+  bool added = false;
+  for (int i = 0; i < 100 && !added; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    added = !Refused(CallAny(TokenChannel(daemon_->address(), bob),
+                             "/vantage.v1.JobService/ListJobs"));
+  }
+  EXPECT_TRUE(added);
 }
 
 std::string SignJwt(const std::string& key, jwt_alg_t alg,
