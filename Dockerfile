@@ -37,5 +37,9 @@ HEALTHCHECK --interval=10s --timeout=5s --start-period=600s --retries=3 \
 # SIGTERM: vantaged stops accepting, re-queues running jobs and closes the
 # store; give it --shutdown-grace-ms plus a little.
 STOPSIGNAL SIGTERM
+# vantaged refuses plaintext or no auth beyond loopback unless --insecure is
+# given (docs/security.md): a deployment adds --tls-cert/--tls-key and
+# --tokens-file or --jwt-* (deploy/k8s), or says --insecure explicitly on a
+# private network (deploy/compose.yaml).
 ENTRYPOINT ["vantaged", "--listen", "0.0.0.0:50051", "--data-dir", "/var/lib/vantage"]
 CMD ["--workers", "2"]

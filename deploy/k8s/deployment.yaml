@@ -43,6 +43,9 @@ spec:
             - --log-level=info
             - --tls-cert=/etc/vantage/tls/tls.crt
             - --tls-key=/etc/vantage/tls/tls.key
+            # Bearer tokens with roles (docs/security.md): without them
+            # vantaged refuses to serve beyond loopback.
+            - --tokens-file=/etc/vantage/tokens/tokens
             - --health-listen=0.0.0.0:8081
           env:
             - name: VANTAGE_STORE
@@ -81,6 +84,7 @@ spec:
             # files go to /tmp.
             - {name: tmp, mountPath: /tmp}
             - {name: tls, mountPath: /etc/vantage/tls, readOnly: true}
+            - {name: tokens, mountPath: /etc/vantage/tokens, readOnly: true}
       volumes:
         - name: data
           persistentVolumeClaim: {claimName: vantage-data}
@@ -89,4 +93,8 @@ spec:
         - name: tls
           secret:
             secretName: vantage-tls
+            defaultMode: 0440
+        - name: tokens
+          secret:
+            secretName: vantage-tokens
             defaultMode: 0440

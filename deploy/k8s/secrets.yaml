@@ -1,6 +1,7 @@
-# Placeholders: replace both before applying (or create them with
+# Placeholders: replace them before applying (or create them with
 # `kubectl create secret generic vantage-store --from-literal=url=...` and
-# `kubectl create secret tls vantage-tls --cert=... --key=...`).
+# `kubectl create secret tls vantage-tls --cert=... --key=...`;
+# the tokens file holds lines of `vantaged hash-token PRINCIPAL ROLE`).
 apiVersion: v1
 kind: Secret
 metadata:
@@ -18,3 +19,13 @@ type: kubernetes.io/tls
 stringData:
   tls.crt: "CHANGE-ME: PEM certificate chain of the Service name"
   tls.key: "CHANGE-ME: PEM private key"
+---
+apiVersion: v1
+kind: Secret
+metadata:
+  name: vantage-tokens
+type: Opaque
+stringData:
+  # --tokens-file: one `principal role sha256:salt:hash` line per caller,
+  # printed by `vantaged hash-token PRINCIPAL ROLE` (docs/security.md).
+  tokens: "# CHANGE-ME: lines from vantaged hash-token"
