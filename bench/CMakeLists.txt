@@ -66,7 +66,6 @@ target_compile_definitions(reconstruct_bench PRIVATE VANTAGE_SHARED_DATA="${PROJ
 target_include_directories(reconstruct_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(reconstruct_bench PRIVATE vantage_reconstruct)
 
-<<<<<<< HEAD
 # Issue 10 load: 1,000 WatchJob streams + a fixed submit rate against one
 # vantaged (its own, or --target); latency, RSS and threads.
 add_executable(load_bench load_bench.cc)
@@ -79,7 +78,7 @@ add_dependencies(load_bench vantaged)
 add_test(NAME bench.load_smoke
   COMMAND load_bench --streams 1000 --rate 20 --seconds 5 --baseline-seconds 2)
 set_tests_properties(bench.load_smoke PROPERTIES LABELS integration TIMEOUT 180)
-=======
+
 # District repair split into tile sub-jobs on 1, 2, 4 vantaged replicas
 # (docs/district.md); spawns vantaged like the integration tests do.
 add_executable(district_bench district_bench.cc ${PROJECT_SOURCE_DIR}/tests/support/laz_encoder.cc
@@ -91,4 +90,3 @@ target_compile_definitions(district_bench PRIVATE
 target_include_directories(district_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(district_bench PRIVATE vantage_proto vantage_core OpenSSL::Crypto)
 add_dependencies(district_bench vantaged)
->>>>>>> i10-district
