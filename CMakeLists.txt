@@ -22,6 +22,20 @@ if(VANTAGE_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# libFuzzer build (tests/fuzz, docs/fuzzing.md): clang only, in its own
+# build dir (scripts/fuzz configures build-fuzz). Every library is
+# instrumented for coverage and ASan/UBSan; the fuzz targets link the
+# libFuzzer driver. The unit tests and benches are not configured.
+option(VANTAGE_FUZZ "Build the libFuzzer targets in tests/fuzz (clang)" OFF)
+if(VANTAGE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "VANTAGE_FUZZ needs clang (CC=clang CXX=clang++)")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined
+    -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 # Warnings are errors for our code only; generated protobuf code gets the defaults.
 set(VANTAGE_WARNINGS -Wall -Wextra -Werror -Wno-missing-field-initializers)
 
@@ -55,6 +69,11 @@ add_subdirectory(core/reconstruct)
 add_subdirectory(storage)
 add_subdirectory(server)
 add_subdirectory(clients/cli)
+
+if(VANTAGE_FUZZ)
+  add_subdirectory(tests/fuzz)
+  return()
+endif()
 
 find_package(GTest REQUIRED)
 add_subdirectory(tests)

@@ -1,10 +1,13 @@
 # vantage - the two set-up commands are `make demo` and `make test`.
 BUILD_DIR ?= build
 ASAN_DIR  ?= build-asan
+FUZZ_DIR  ?= build-fuzz
+# make fuzz: seconds per target (scripts/fuzz long).
+FUZZ_TIME ?= 300
 JOBS      ?= 2
 CMAKE_FLAGS ?=
 
-.PHONY: all deps configure build test test-unit test-integration test-asan demo bench format format-check clean
+.PHONY: all deps configure build test test-unit test-integration test-asan fuzz fuzz-smoke demo bench format format-check clean
 
 all: build
 
@@ -19,12 +22,23 @@ configure: deps $(BUILD_DIR)/build.ninja
 build: configure
 	cmake --build $(BUILD_DIR) -j $(JOBS)
 
-# All tests, then format-check; fails if either fails. format-check runs even
-# when a test failed (and the tests run even when formatting is off), so one
-# run shows both.
+# All tests, the fuzz smoke (scripts/fuzz smoke: a clang build in
+# $(FUZZ_DIR), 10,000 inputs per parser), then format-check; fails if any
+# fails. Each step runs even when an earlier one failed, so one run shows
+# all.
 test: build
 	rc=0; (cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure --timeout 600) || rc=1; \
+	  FUZZ_DIR=$(FUZZ_DIR) FUZZ_JOBS=$(JOBS) scripts/fuzz smoke || rc=1; \
 	  scripts/format-check || rc=1; exit $$rc
+
+fuzz-smoke: deps
+	FUZZ_DIR=$(FUZZ_DIR) FUZZ_JOBS=$(JOBS) scripts/fuzz smoke
+
+# Every fuzz target (also the PCL readers and SubmitJob's validator, which
+# need the whole server built with clang) for FUZZ_TIME seconds each; the
+# corpora grow in $(FUZZ_DIR)/corpus between runs.
+fuzz: deps
+	FUZZ_DIR=$(FUZZ_DIR) FUZZ_JOBS=$(JOBS) FUZZ_TIME=$(FUZZ_TIME) scripts/fuzz long
 
 test-unit: build
 	cd $(BUILD_DIR) && ctest -j $(JOBS) --output-on-failure -L unit
@@ -56,4 +70,4 @@ format-check:
 	scripts/format-check
 
 clean:
-	rm -rf $(BUILD_DIR) $(ASAN_DIR) out
+	rm -rf $(BUILD_DIR) $(ASAN_DIR) $(FUZZ_DIR) out

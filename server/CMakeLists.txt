@@ -4,6 +4,7 @@ add_library(vantage_server STATIC
   event_hub.cc
   ingest_executor.cc
   params_mapper.cc
+  request_checks.cc
   worker_pool.cc
   scene_ingest.cc
   scene_service.cc

@@ -13,52 +13,17 @@
 #include "server/convert.h"
 #include "server/pipelines/registry.h"
 #include "server/reactors.h"
+#include "server/request_checks.h"
 
 namespace vantage::server {
 
 namespace {
 
-constexpr size_t kMaxIdempotencyKey = 128;
 constexpr int kWatchBatch = 64;
-constexpr size_t kMaxLabels = 32;
-constexpr size_t kMaxLabelKey = 63;
-constexpr size_t kMaxLabelValue = 256;
-constexpr size_t kMaxLabelBytes = 4096;  // all keys and values together
 // A ListJobs page holds at most this many jobs whatever page_size asks
 // (AIP-158: a page may be shorter; the token continues): 250 worst-case
 // summaries (4 KiB labels, 1 KiB error) are about 1.5 MiB.
 constexpr int kMaxJobsPerPage = 250;
-
-absl::Status ValidateLabels(
-    const google::protobuf::Map<std::string, std::string>& labels) {
-  size_t bytes = 0;
-  for (const auto& [k, v] : labels) bytes += k.size() + v.size();
-  if (bytes > kMaxLabelBytes) {
-    return params::FieldError(
-        "labels",
-        StrCat("at most ", kMaxLabelBytes, " bytes of keys and values in all"));
-  }
-  if (labels.size() > kMaxLabels)
-    return params::FieldError("labels",
-                              StrCat("at most ", kMaxLabels, " labels"));
-  for (const auto& [k, v] : labels) {
-    bool ok = !k.empty() && k.size() <= kMaxLabelKey;
-    for (const char c : k) {
-      ok &= (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '_' ||
-            c == '.' || c == '-';
-    }
-    if (!ok) {
-      return params::FieldError(StrCat("labels.", k.substr(0, kMaxLabelKey)),
-                                "keys are 1-63 characters of [a-z0-9_.-]");
-    }
-    if (v.size() > kMaxLabelValue) {
-      return params::FieldError(
-          StrCat("labels.", k),
-          StrCat("values are at most ", kMaxLabelValue, " characters"));
-    }
-  }
-  return absl::OkStatus();
-}
 
 // The peer's address without its port ("ipv4:127.0.0.1:5555" ->
 // "ipv4:127.0.0.1"): clients open many streams from ephemeral ports.
@@ -237,10 +202,7 @@ grpc::ServerWriteReactor<v1::ArtifactChunk>* JobService::GetJobArtifact(
 absl::Status JobService::Submit(const v1::SubmitJobRequest& req,
                                 v1::SubmitJobResponse* resp) {
   ASSIGN_OR_RETURN(const JobKind* kind, FindJobKind(req.type()));
-  if (req.idempotency_key().size() > kMaxIdempotencyKey) {
-    return params::FieldError("idempotency_key", "longer than 128 characters");
-  }
-  RETURN_IF_ERROR(ValidateLabels(req.labels()));
+  RETURN_IF_ERROR(ValidateSubmitJobFields(req));
   ASSIGN_OR_RETURN(const google::protobuf::Message* params,
                    SubmittedParams(req, *kind));
   RETURN_IF_ERROR(kind->validate(*params));

@@ -10,29 +10,13 @@
 #include "core/geo/crs_transformer.h"
 #include "server/convert.h"
 #include "server/reactors.h"
+#include "server/request_checks.h"
 #include "server/scene_ingest.h"
 #include "storage/ids.h"
 
 namespace vantage::server {
 
 namespace {
-
-absl::Status ValidateMetadata(const v1::SceneMetadata& m) {
-  if (m.name().size() > 256)
-    return params::FieldError("metadata.name", "longer than 256 bytes");
-  if (m.file_name().size() > 256)
-    return params::FieldError("metadata.file_name", "longer than 256 bytes");
-  if (m.idempotency_key().size() > 128)
-    return params::FieldError("metadata.idempotency_key",
-                              "longer than 128 characters");
-  if (m.crs().empty())
-    return params::FieldError("metadata.crs",
-                              "is required (EPSG:<code> or LOCAL)");
-  if (absl::Status s = geo::ValidateCrs(m.crs()); !s.ok()) {
-    return params::FieldError("metadata.crs", std::string(s.message()));
-  }
-  return absl::OkStatus();
-}
 
 std::string CanonicalCrs(const std::string& crs) {
   return geo::IsLocalCrs(crs) ? std::string("LOCAL") : ToUpper(crs);
@@ -149,7 +133,7 @@ class UploadReactor final
         return params::FieldError("metadata.kind",
                                   std::string(kind.status().message()));
       kind_ = *kind;
-      RETURN_IF_ERROR(ValidateMetadata(metadata_));
+      RETURN_IF_ERROR(ValidateSceneMetadata(metadata_));
       if (!metadata_.idempotency_key().empty()) {
         ASSIGN_OR_RETURN(auto existing, deps_.store->FindSceneByIdempotencyKey(
                                             metadata_.idempotency_key()));

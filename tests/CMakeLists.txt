@@ -119,6 +119,7 @@ vantage_test(server_test LABELS unit
     server/registry_test.cc
     server/repair_output_test.cc
     server/scene_ingest_test.cc
+    server/request_checks_test.cc
   LIBS vantage_server)
 
 vantage_test(integration_test LABELS integration

@@ -1,0 +1,111 @@
+# libFuzzer targets (docs/fuzzing.md), configured only with -DVANTAGE_FUZZ=ON
+# in a clang build dir (scripts/fuzz sets up build-fuzz). The top level adds
+# -fsanitize=fuzzer-no-link,address,undefined to every library; the targets
+# here link the libFuzzer driver as well.
+#
+# Light targets link vantage_fuzz_readers: only the core sources the
+# readers need (the full vantage_core is ~70 translation units, the readers
+# ~30), so that the smoke run in `make test` builds in minutes. Heavy
+# targets (PCL readers, request validators over the whole server) are built
+# by `make fuzz` (scripts/fuzz long) only.
+
+add_library(vantage_fuzz_readers STATIC
+  ${PROJECT_SOURCE_DIR}/core/io/line_reader.cc
+  ${PROJECT_SOURCE_DIR}/core/io/waypoints_io.cc
+  ${PROJECT_SOURCE_DIR}/core/io/kml_waypoints.cc
+  ${PROJECT_SOURCE_DIR}/core/io/scene_format.cc
+  ${PROJECT_SOURCE_DIR}/core/io/las_reader.cc
+  ${PROJECT_SOURCE_DIR}/core/io/laz_decoder.cc
+  ${PROJECT_SOURCE_DIR}/core/io/laz_items.cc
+  ${PROJECT_SOURCE_DIR}/core/io/laz_items14.cc
+  ${PROJECT_SOURCE_DIR}/core/io/cityjson_reader.cc
+  ${PROJECT_SOURCE_DIR}/core/io/obj_reader.cc
+  ${PROJECT_SOURCE_DIR}/core/io/off_reader.cc
+  ${PROJECT_SOURCE_DIR}/core/io/camera_poses.cc
+  ${PROJECT_SOURCE_DIR}/core/geometry/polygon.cc
+  ${PROJECT_SOURCE_DIR}/core/geometry/triangulate.cc
+  ${PROJECT_SOURCE_DIR}/core/geo/crs_transformer.cc
+  ${PROJECT_SOURCE_DIR}/core/geo/geodesy.cc
+  ${PROJECT_SOURCE_DIR}/core/geo/planning_frame.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/mission.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/common.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/mavlink_items.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/qgc_plan.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/mavlink_wpl.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/dji_wpml.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/litchi_csv.cc
+  ${PROJECT_SOURCE_DIR}/core/mission/formats/import.cc
+)
+target_include_directories(vantage_fuzz_readers PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(vantage_fuzz_readers PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_fuzz_readers
+  PUBLIC vantage_common Eigen3::Eigen absl::status absl::statusor fmt::fmt
+  PRIVATE PROJ::proj nlohmann_json::nlohmann_json libzip::zip EXPAT::EXPAT)
+
+# vantage_fuzz_target(<name> SOURCE <file> LIBS <libs> [FORMAT <fmt>])
+set(VANTAGE_FUZZ_LIGHT_TARGETS "")
+function(vantage_fuzz_target name)
+  cmake_parse_arguments(F "" "SOURCE;FORMAT" "LIBS" ${ARGN})
+  add_executable(${name} ${F_SOURCE})
+  target_compile_options(${name} PRIVATE ${VANTAGE_WARNINGS})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  if(F_FORMAT)
+    target_compile_definitions(${name} PRIVATE VANTAGE_FUZZ_FORMAT="${F_FORMAT}")
+  endif()
+  target_link_libraries(${name} PRIVATE ${F_LIBS})
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endfunction()
+
+set(light
+  cityjson:cityjson_fuzz.cc:
+  cityjsonseq:cityjson_fuzz.cc:
+  las:las_fuzz.cc:
+  laz:las_fuzz.cc:
+  obj:obj_fuzz.cc:
+  off:off_fuzz.cc:
+  camera_poses:camera_poses_fuzz.cc:
+  scene_format:scene_format_fuzz.cc:
+  waypoints_csv:waypoints_fuzz.cc:csv
+  waypoints_geojson:waypoints_fuzz.cc:geojson
+  qgc_plan:waypoints_fuzz.cc:qgc-plan
+  mavlink_wpl:waypoints_fuzz.cc:mavlink-wpl
+  dji_wpml:waypoints_fuzz.cc:dji-wpml
+  litchi_csv:waypoints_fuzz.cc:litchi-csv
+  kml:waypoints_fuzz.cc:kml
+  wpml_xml:wpml_xml_fuzz.cc:
+)
+foreach(entry IN LISTS light)
+  string(REPLACE ":" ";" parts "${entry}")
+  list(GET parts 0 t)
+  list(GET parts 1 src)
+  list(GET parts 2 fmt)
+  vantage_fuzz_target(fuzz_${t} SOURCE ${src} FORMAT "${fmt}" LIBS vantage_fuzz_readers)
+  list(APPEND VANTAGE_FUZZ_LIGHT_TARGETS fuzz_${t})
+endforeach()
+
+# PCL's readers: ~7.5 s per translation unit with GCC, more with clang and
+# ASan; only in `make fuzz`.
+vantage_fuzz_target(fuzz_ply_cloud SOURCE pcl_cloud_fuzz.cc FORMAT ply LIBS vantage_pcl)
+vantage_fuzz_target(fuzz_pcd SOURCE pcl_cloud_fuzz.cc FORMAT pcd LIBS vantage_pcl)
+vantage_fuzz_target(fuzz_ply_mesh SOURCE ply_mesh_fuzz.cc LIBS vantage_pcl)
+
+add_custom_target(fuzz_light DEPENDS ${VANTAGE_FUZZ_LIGHT_TARGETS})
+add_custom_target(fuzz_all DEPENDS fuzz_light fuzz_ply_cloud fuzz_pcd fuzz_ply_mesh)
+
+# Request validators. UploadScene's metadata check needs the protos and
+# PROJ only; SubmitJob's goes through the job-kind registry, which links
+# every pipeline (the whole server): `make fuzz` only.
+add_library(vantage_fuzz_checks STATIC
+  ${PROJECT_SOURCE_DIR}/server/request_checks.cc
+  ${PROJECT_SOURCE_DIR}/core/common/params.cc
+  ${PROJECT_SOURCE_DIR}/core/geo/crs_transformer.cc
+)
+target_include_directories(vantage_fuzz_checks PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(vantage_fuzz_checks PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_fuzz_checks
+  PUBLIC vantage_proto vantage_common Eigen3::Eigen absl::status absl::statusor fmt::fmt
+  PRIVATE PROJ::proj)
+vantage_fuzz_target(fuzz_upload_scene SOURCE upload_scene_fuzz.cc LIBS vantage_fuzz_checks)
+vantage_fuzz_target(fuzz_submit_job SOURCE submit_job_fuzz.cc LIBS vantage_server)
+add_dependencies(fuzz_light fuzz_upload_scene)
+add_dependencies(fuzz_all fuzz_submit_job)
