@@ -83,11 +83,21 @@ foreach(entry IN LISTS light)
   list(APPEND VANTAGE_FUZZ_LIGHT_TARGETS fuzz_${t})
 endforeach()
 
-# PCL's readers: ~7.5 s per translation unit with GCC, more with clang and
-# ASan; only in `make fuzz`.
-vantage_fuzz_target(fuzz_ply_cloud SOURCE pcl_cloud_fuzz.cc FORMAT ply LIBS vantage_pcl)
-vantage_fuzz_target(fuzz_pcd SOURCE pcl_cloud_fuzz.cc FORMAT pcd LIBS vantage_pcl)
-vantage_fuzz_target(fuzz_ply_mesh SOURCE ply_mesh_fuzz.cc LIBS vantage_pcl)
+# The PLY / PCD readers: core/pcl_adapter/pcl_io.cc alone (vantage_pcl
+# would bring all of vantage_core), its PCL headers cost the most to
+# compile with clang and ASan (docs/fuzzing.md); only in `make fuzz`.
+find_package(PCL 1.13 REQUIRED COMPONENTS common io)
+add_library(vantage_fuzz_pcl_io STATIC ${PROJECT_SOURCE_DIR}/core/pcl_adapter/pcl_io.cc)
+target_include_directories(vantage_fuzz_pcl_io PUBLIC ${PROJECT_SOURCE_DIR})
+target_include_directories(vantage_fuzz_pcl_io SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
+target_compile_definitions(vantage_fuzz_pcl_io PRIVATE ${PCL_DEFINITIONS} EIGEN_MALLOC_ALREADY_ALIGNED=1)
+target_compile_options(vantage_fuzz_pcl_io PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_fuzz_pcl_io
+  PUBLIC vantage_common Eigen3::Eigen absl::status absl::statusor
+  PRIVATE ${PCL_LIBRARIES})
+vantage_fuzz_target(fuzz_ply_cloud SOURCE pcl_cloud_fuzz.cc FORMAT ply LIBS vantage_fuzz_pcl_io)
+vantage_fuzz_target(fuzz_pcd SOURCE pcl_cloud_fuzz.cc FORMAT pcd LIBS vantage_fuzz_pcl_io)
+vantage_fuzz_target(fuzz_ply_mesh SOURCE ply_mesh_fuzz.cc LIBS vantage_fuzz_pcl_io)
 
 add_custom_target(fuzz_light DEPENDS ${VANTAGE_FUZZ_LIGHT_TARGETS})
 add_custom_target(fuzz_all DEPENDS fuzz_light fuzz_ply_cloud fuzz_pcd fuzz_ply_mesh)

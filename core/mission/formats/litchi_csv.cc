@@ -23,6 +23,15 @@ constexpr int kAltitudeModeAboveTakeoff = 0;
 constexpr int kAltitudeModeAboveGround = 1;
 constexpr size_t kMaxLineBytes = 8192;
 
+// A code column (actiontype, gimbalmode, altitudemode) as an int; a value
+// outside int's range is no code Litchi knows (kActionNone). Casting such
+// a double to int is undefined behaviour (C++20 [conv.fpint]), found by
+// fuzzing (docs/fuzzing.md).
+int CodeOf(double v) {
+  return v > -2147483648.0 && v < 2147483648.0 ? static_cast<int>(v)
+                                               : kActionNone;
+}
+
 std::string Header() {
   std::string h =
       "latitude,longitude,altitude(m),heading(deg),curvesize(m),rotationdir,"
@@ -183,7 +192,7 @@ absl::StatusOr<ImportedMission> ReadLitchiCsv(std::string_view text) {
       w.heading_deg = h;
     }
     ASSIGN_OR_RETURN(const auto mode, number("altitudemode"));
-    const int am = mode ? static_cast<int>(*mode) : kAltitudeModeAboveTakeoff;
+    const int am = mode ? CodeOf(*mode) : kAltitudeModeAboveTakeoff;
     if (am != kAltitudeModeAboveTakeoff && am != kAltitudeModeAboveGround) {
       return absl::InvalidArgumentError(
           StrCat("line ", line_no, ": altitudemode ", *mode,
@@ -198,8 +207,7 @@ absl::StatusOr<ImportedMission> ReadLitchiCsv(std::string_view text) {
     altitude_mode = am;
     ASSIGN_OR_RETURN(const auto gimbal_mode, number("gimbalmode"));
     ASSIGN_OR_RETURN(const auto gimbal_pitch, number("gimbalpitchangle"));
-    if (gimbal_mode &&
-        static_cast<int>(*gimbal_mode) == kGimbalModeInterpolate &&
+    if (gimbal_mode && CodeOf(*gimbal_mode) == kGimbalModeInterpolate &&
         gimbal_pitch) {
       w.gimbal_pitch_deg = *gimbal_pitch;
     }
@@ -207,7 +215,7 @@ absl::StatusOr<ImportedMission> ReadLitchiCsv(std::string_view text) {
       ASSIGN_OR_RETURN(const auto type, number(StrCat("actiontype", a)));
       ASSIGN_OR_RETURN(const auto param, number(StrCat("actionparam", a)));
       if (!type) continue;
-      const int t = static_cast<int>(*type);
+      const int t = CodeOf(*type);
       const double v = param.value_or(0);
       if (t == kActionTakePhoto) w.takes_photo = true;
       if (t == kActionStay && v > 0) w.hold_s += v / 1000.0;

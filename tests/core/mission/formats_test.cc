@@ -740,6 +740,28 @@ TEST(LitchiCsvImport, RealFileAndMalformed) {
   }
 }
 
+// Found by fuzzing (tests/fuzz, fuzz_litchi_csv): a code column beyond
+// int's range was cast to int, undefined behaviour that UBSan (make
+// test-asan) stops at. Such a code is no code Litchi knows.
+TEST(LitchiCsvImport, CodesBeyondIntAreNoCodes) {
+  const std::string head =
+      "latitude,longitude,altitude(m),gimbalmode,gimbalpitchangle,"
+      "actiontype1,actionparam1\n";
+  auto got = formats::ReadLitchiCsv(head + "52,4,30,-1e20,-30,-1e+66,0\n" +
+                                    "52,4,30,2,-45,1e300,5\n");
+  ASSERT_TRUE(got.ok()) << got.status();
+  ASSERT_EQ(got->waypoints.size(), 2u);
+  EXPECT_FALSE(got->waypoints[0].gimbal_pitch_deg.has_value());
+  EXPECT_FALSE(got->waypoints[0].takes_photo);
+  EXPECT_EQ(got->waypoints[0].hold_s, 0);
+  EXPECT_EQ(got->waypoints[1].gimbal_pitch_deg, -45);
+  EXPECT_FALSE(got->waypoints[1].takes_photo);
+  EXPECT_FALSE(
+      formats::ReadLitchiCsv("latitude,longitude,altitude(m),altitudemode\n"
+                             "52,4,30,4294967296\n")
+          .ok());
+}
+
 // --- DJI WPML ------------------------------------------------------------
 
 std::vector<std::pair<std::string, std::string>> Unzip(const std::string& z) {
