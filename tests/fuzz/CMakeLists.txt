@@ -102,9 +102,10 @@ vantage_fuzz_target(fuzz_ply_mesh SOURCE ply_mesh_fuzz.cc LIBS vantage_fuzz_pcl_
 add_custom_target(fuzz_light DEPENDS ${VANTAGE_FUZZ_LIGHT_TARGETS})
 add_custom_target(fuzz_all DEPENDS fuzz_light fuzz_ply_cloud fuzz_pcd fuzz_ply_mesh)
 
-# Request validators. UploadScene's metadata check needs the protos and
-# PROJ only; SubmitJob's goes through the job-kind registry, which links
-# every pipeline (the whole server): `make fuzz` only.
+# Request validators, `make fuzz` only. UploadScene's metadata check needs
+# the protos and PROJ only, but the generated protos cost ~4 CPU minutes
+# with clang and ASan (job.pb.cc alone ~1.5); SubmitJob's goes through the
+# job-kind registry, which links every pipeline (the whole server).
 add_library(vantage_fuzz_checks STATIC
   ${PROJECT_SOURCE_DIR}/server/request_checks.cc
   ${PROJECT_SOURCE_DIR}/core/common/params.cc
@@ -117,5 +118,4 @@ target_link_libraries(vantage_fuzz_checks
   PRIVATE PROJ::proj)
 vantage_fuzz_target(fuzz_upload_scene SOURCE upload_scene_fuzz.cc LIBS vantage_fuzz_checks)
 vantage_fuzz_target(fuzz_submit_job SOURCE submit_job_fuzz.cc LIBS vantage_server)
-add_dependencies(fuzz_light fuzz_upload_scene)
-add_dependencies(fuzz_all fuzz_submit_job)
+add_dependencies(fuzz_all fuzz_upload_scene fuzz_submit_job)
