@@ -244,6 +244,13 @@ absl::Status CheckPcdHeader(const std::string& head, uint64_t file_size) {
       RETURN_IF_ERROR(number(&points));
     } else if (w[0] == "DATA") {
       data = rest.empty() ? std::string_view() : rest[0];
+    } else if (w[0] != "VERSION" && w[0] != "VIEWPOINT") {
+      // PCL's reader stops reading the header at a line it does not know
+      // and then fills a cloud of WIDTH x HEIGHT points from none: an
+      // out-of-bounds write (found by fuzz_pcd, docs/fuzzing.md). The PCD
+      // header has exactly these entries (PCL, "The PCD file format").
+      return absl::InvalidArgumentError(
+          StrCat("PCD header: unknown entry '", h.lines[n].substr(0, 80), "'"));
     }
   }
   if (!h.ended ||

@@ -202,6 +202,26 @@ TEST(ReadPointCloudFile, RejectsInconsistentPcdHeaders) {
   }
 }
 
+// Found by fuzz_pcd (docs/fuzzing.md): PCL stops reading the header at a
+// line it does not know ("COUN" here), then fills a cloud of WIDTH x HEIGHT
+// points from none, writing out of bounds. Such a header is refused before
+// PCL sees the file.
+TEST(ReadPointCloudFile, RefusesPcdHeadersWithUnknownEntries) {
+  TempDir dir;
+  const std::string body(24, '\0');
+  for (const std::string header :
+       {"VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUN T2 1 "
+        "1\nWIDTH 2\nHEIGHT 1\nVIEWPNO  0TI0 0 1 0 0 0\nPOINTS 2\nDATA "
+        "binary\n",
+        "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nWIDTH 2\nHEIGHT "
+        "1\nPOINTS 2\nXYZ 1\nDATA binary\n"}) {
+    EXPECT_THAT(ReadPointCloudFile(Write(dir, "u.pcd", header + body), "pcd"),
+                StatusIs(absl::StatusCode::kInvalidArgument,
+                         HasSubstr("unknown entry")))
+        << header;
+  }
+}
+
 TEST(ReadPointCloudFile, RejectsInconsistentPlyHeaders) {
   TempDir dir;
   const std::string body(36, '\0');
