@@ -269,8 +269,7 @@ void WorkerPool::WorkerLoop(int index) {
   }
 }
 
-void WorkerPool::RunJob(storage::JobRecord job,
-                        const std::string& parent_job) {
+void WorkerPool::RunJob(storage::JobRecord job, const std::string& parent_job) {
   auto running = std::make_shared<Running>();
   running->lease = storage::LeaseOf(job);
   running->parent_job = parent_job;
