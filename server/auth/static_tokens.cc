@@ -48,18 +48,6 @@ bool Unhex(std::string_view hex, size_t bytes, std::string* out) {
   return true;
 }
 
-std::vector<std::string_view> Fields(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t i = 0;
-  while (i < line.size()) {
-    while (i < line.size() && (line[i] == ' ' || line[i] == '\t')) ++i;
-    const size_t start = i;
-    while (i < line.size() && line[i] != ' ' && line[i] != '\t') ++i;
-    if (i > start) out.push_back(line.substr(start, i - start));
-  }
-  return out;
-}
-
 }  // namespace
 
 bool IsValidPrincipal(std::string_view p) {
@@ -97,7 +85,7 @@ absl::StatusOr<std::vector<StaticToken>> ParseTokenFile(std::string_view text) {
     pos = end + 1;
     ++line_no;
     if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-    const auto f = Fields(line);
+    const auto f = SplitWhitespace(line);
     if (f.empty() || f[0].front() == '#') continue;
     const auto bad = [&](std::string_view why) {
       return absl::InvalidArgumentError(
