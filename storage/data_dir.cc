@@ -89,10 +89,7 @@ void QuarantineOrphans(const DataDirOptions& options, DataDir* d) {
   }
 }
 
-}  // namespace
-
-absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
-                                    const DataDirOptions& options) {
+absl::Status CreateDataDir(const std::string& dir) {
   std::error_code ec;
   fs::create_directories(dir, ec);
   if (ec) {
@@ -101,6 +98,14 @@ absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
                "; create it, writable for the vantaged user, or choose another "
                "--data-dir."));
   }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
+absl::StatusOr<DataDir> OpenDataDir(const std::string& dir,
+                                    const DataDirOptions& options) {
+  RETURN_IF_ERROR(CreateDataDir(dir));
   DataDir d;
   d.database_path = options.database_path.empty()
                         ? (fs::path(dir) / "vantage.db").string()
@@ -142,14 +147,7 @@ absl::StatusOr<DataDir> OpenDataDirWithStore(const std::string& dir,
                                              std::unique_ptr<Store> store,
                                              bool created_database,
                                              const DataDirOptions& options) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) {
-    return absl::FailedPreconditionError(
-        StrCat("cannot create data dir ", dir, ": ", ec.message(),
-               "; create it, writable for the vantaged user, or choose another "
-               "--data-dir."));
-  }
+  RETURN_IF_ERROR(CreateDataDir(dir));
   DataDir d;
   d.store = std::move(store);
   d.created_database = created_database;

@@ -414,16 +414,22 @@ absl::StatusOr<RepairResult> RunRepair(const io::CityModel& model,
                                    params, cancel, progress));
   end_stage("route");
   res.flight_length_m = res.fleet.total_length_m;
-  // Viewpoints in flying order (drone by drone, sortie by sortie).
+  res.viewpoints = ViewpointsInFlyingOrder(res.fleet, res.viewpoints);
+  return res;
+}
+
+std::vector<viewpoints::Viewpoint> ViewpointsInFlyingOrder(
+    const mission::FleetMissions& fleet,
+    const std::vector<viewpoints::Viewpoint>& vps) {
   std::vector<viewpoints::Viewpoint> ordered;
-  for (const auto& m : res.fleet.missions) {
+  for (const auto& m : fleet.missions) {
     for (const auto& w : m.waypoints) {
-      if (w.role == mission::WaypointRole::kSurvey && w.source_index >= 0)
-        ordered.push_back(res.viewpoints[static_cast<size_t>(w.source_index)]);
+      if (w.role == mission::WaypointRole::kSurvey && w.source_index >= 0 &&
+          static_cast<size_t>(w.source_index) < vps.size())
+        ordered.push_back(vps[static_cast<size_t>(w.source_index)]);
     }
   }
-  res.viewpoints = std::move(ordered);
-  return res;
+  return ordered;
 }
 
 }  // namespace vantage::repair

@@ -223,6 +223,13 @@ absl::StatusOr<mission::FleetMissions> RouteViewpoints(
     const RepairParams& params, const CancelToken& cancel,
     ProgressSink& progress);
 
+// The survey viewpoints of `fleet` in flying order (drone by drone, sortie
+// by sortie): vps[source_index] of every survey waypoint. Waypoints without
+// a source (climbs, detours) are skipped; an out-of-range index is skipped.
+std::vector<viewpoints::Viewpoint> ViewpointsInFlyingOrder(
+    const mission::FleetMissions& fleet,
+    const std::vector<viewpoints::Viewpoint>& vps);
+
 // InvalidArgument for bad params or inputs (no buildings, an empty cloud);
 // FailedPrecondition when no error is found (nothing to fly); Cancelled.
 // Intermediate results: "rois" (GeoJSON) after detection, "viewpoints"

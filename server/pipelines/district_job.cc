@@ -188,14 +188,7 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
                                   params, cancel, progress));
   res.stage_seconds.emplace_back("route", Seconds(stage));
   res.flight_length_m = res.fleet.total_length_m;
-  std::vector<viewpoints::Viewpoint> ordered;
-  for (const auto& m : res.fleet.missions) {
-    for (const auto& w : m.waypoints) {
-      if (w.role == mission::WaypointRole::kSurvey && w.source_index >= 0)
-        ordered.push_back(res.viewpoints[static_cast<size_t>(w.source_index)]);
-    }
-  }
-  res.viewpoints = std::move(ordered);
+  res.viewpoints = repair::ViewpointsInFlyingOrder(res.fleet, res.viewpoints);
   const double fan_in_s = Seconds(fan_in);
 
   ASSIGN_OR_RETURN(JobOutput out, RepairJobOutput(res, params, in.crs));

@@ -81,6 +81,14 @@ TEST_F(WorkerPoolWakeTest, FeedJobQueuedWakesAnIdleWorker) {
     const int64_t ms = MsUntilLeased(id, milliseconds(5000));
     EXPECT_GE(ms, 0);
     EXPECT_LT(ms, 200);
+    // A worker that ends a job looks for the next one at once: let the first
+    // job end and both workers go idle again before queueing the second.
+    for (int i = 0; i < 2500; ++i) {
+      auto job = store_->GetJob(id);
+      if (job.ok() && storage::IsTerminal(job->state)) break;
+      std::this_thread::sleep_for(milliseconds(2));
+    }
+    std::this_thread::sleep_for(milliseconds(100));
     // An event of some job is no reason to look for work; a resync is.
     const std::string second = QueueBehindTheBack();
     feed.Emit({Change::Kind::kJobEvent, second});

@@ -104,6 +104,33 @@ TowerScene MakeTowerScene() {
 // 60 m tower between them. The route between the two local networks must
 // detour, and no leg of the mission may pass through the tower grown by
 // most of the safety distance.
+TEST(ViewpointsInFlyingOrder, SurveyWaypointsDroneByDroneSkippingOthers) {
+  std::vector<viewpoints::Viewpoint> vps(4);
+  for (int i = 0; i < 4; ++i) vps[i].cluster = 10 + i;
+  const auto wp = [](mission::WaypointRole role, int source) {
+    mission::MissionWaypoint w;
+    w.role = role;
+    w.source_index = source;
+    return w;
+  };
+  mission::FleetMissions fleet;
+  fleet.missions.resize(2);
+  fleet.missions[0].waypoints = {wp(mission::WaypointRole::kTakeoff, -1),
+                                 wp(mission::WaypointRole::kSurvey, 2),
+                                 wp(mission::WaypointRole::kTransit, -1),
+                                 wp(mission::WaypointRole::kSurvey, 0),
+                                 wp(mission::WaypointRole::kReturn, -1)};
+  fleet.missions[1].waypoints = {wp(mission::WaypointRole::kSurvey, 3),
+                                 wp(mission::WaypointRole::kSurvey, 7),
+                                 wp(mission::WaypointRole::kSurvey, 1)};
+  const auto ordered = ViewpointsInFlyingOrder(fleet, vps);
+  std::vector<int> clusters;
+  for (const auto& v : ordered) clusters.push_back(v.cluster);
+  // Index 7 is out of range: skipped, not read.
+  EXPECT_THAT(clusters, ::testing::ElementsAre(12, 10, 13, 11));
+  EXPECT_TRUE(ViewpointsInFlyingOrder({}, vps).empty());
+}
+
 TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
   const Box tower{{0, -10, 0}, {20, 20, 60}};
   const TowerScene scene = MakeTowerScene();
