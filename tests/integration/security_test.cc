@@ -589,6 +589,7 @@ TEST_F(SecurityTest, QuotasRefuseWithTheLimitItsValueAndCurrentUse) {
                "1", "--quota-queued-jobs", "2", "--quota-watch-streams", "1"});
   Client op(As("operator"));
   Client op2(As("operator2"));
+  int64_t stored_before = 0;  // bytes of operator's scenes before `big`
   // Concurrent uploads: one open upload (metadata sent) blocks the next.
   {
     grpc::ClientContext ctx;
@@ -599,11 +600,15 @@ TEST_F(SecurityTest, QuotasRefuseWithTheLimitItsValueAndCurrentUse) {
     md.mutable_metadata()->set_crs("EPSG:28992");
     md.mutable_metadata()->set_name("held");
     ASSERT_TRUE(w->Write(md));
-    // The server has registered it once a second upload sees it.
+    // The server has registered it once a second upload sees it (on a
+    // loaded machine that can take seconds; the small uploads that get in
+    // first are stored and counted below).
     grpc::Status st;
-    for (int i = 0; i < 50; ++i) {
-      Upload(op, RandomWaypointsCsv(5, 2), &st);
+    for (int i = 0; i < 500; ++i) {
+      const std::string small = RandomWaypointsCsv(5, 2);
+      Upload(op, small, &st);
       if (!st.ok()) break;
+      stored_before += static_cast<int64_t>(small.size());
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     }
     EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
@@ -635,7 +640,9 @@ TEST_F(SecurityTest, QuotasRefuseWithTheLimitItsValueAndCurrentUse) {
   EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
   // What it stores now (the first scene) and what this upload had sent.
   EXPECT_THAT(st.error_message(),
-              HasSubstr("operator-user stores " + std::to_string(big.size()) +
+              HasSubstr("operator-user stores " +
+                        std::to_string(stored_before +
+                                       static_cast<int64_t>(big.size())) +
                         " bytes of scenes and this upload "));
   EXPECT_THAT(st.error_message(),
               HasSubstr("the per-principal limit --quota-stored-mb is 1 MiB"));
