@@ -46,6 +46,15 @@ absl::StatusOr<std::unique_ptr<pqxx::connection>> Connect(
     const std::string& url) {
   try {
     auto c = std::make_unique<pqxx::connection>(url);
+    // A replica frozen (SIGSTOP, a long GC-like stall) inside one of our
+    // transactions would hold its row locks for ever, and the other
+    // replicas' reaper would wait on them: PostgreSQL ends such a session's
+    // transaction after this idle time. Our transactions issue their
+    // statements back to back (milliseconds), so only a stalled client
+    // reaches it; its later writes then fail and are refused by the lease
+    // token anyway.
+    pqxx::nontransaction(*c).exec0(
+        "SET idle_in_transaction_session_timeout = '5s'");
     return c;
   } catch (const std::exception& e) {
     return absl::UnavailableError(

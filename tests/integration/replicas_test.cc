@@ -191,12 +191,26 @@ TEST_P(ReplicasTest, RestartingReplicasNeverQuarantineALiveScene) {
   std::atomic<bool> stop{false};
   std::vector<std::string> scenes;
   std::atomic<int> failed{0};
+  std::string first_error;  // uploader thread only; read after join
   std::thread uploader([&] {
     Client a(r[0].Channel());
     for (uint64_t i = 0; !stop.load() && i < 400; ++i) {
-      const std::string id = UploadWaypoints(a, 20, i);
+      v1::Scene scene;
+      grpc::Status st;
+      // UNAVAILABLE is the retryable answer (e.g. SQLite's file lock held
+      // past the busy timeout by the restarting replica on a loaded
+      // machine): a client retries it; anything else is a failure.
+      for (int attempt = 0; attempt < 3; ++attempt) {
+        st = a.Upload(RandomWaypointsCsv(20, i), v1::SCENE_KIND_WAYPOINTS,
+                      "EPSG:28992", "w.csv", &scene);
+        if (st.error_code() != grpc::StatusCode::UNAVAILABLE) break;
+      }
+      const std::string id = st.ok() ? scene.id() : "";
       if (id.empty()) {
-        ++failed;
+        if (failed++ == 0) {
+          first_error =
+              std::to_string(st.error_code()) + ": " + st.error_message();
+        }
       } else {
         scenes.push_back(id);
       }
@@ -208,7 +222,7 @@ TEST_P(ReplicasTest, RestartingReplicasNeverQuarantineALiveScene) {
   }
   stop = true;
   uploader.join();
-  EXPECT_EQ(failed.load(), 0);
+  EXPECT_EQ(failed.load(), 0) << first_error;
   EXPECT_GT(scenes.size(), 0u);
   std::error_code ec;
   const auto quarantine = std::filesystem::path(r.data_dir()) / "quarantine";
