@@ -17,7 +17,6 @@
 
 #include <fcntl.h>
 #include <grpcpp/grpcpp.h>
-#include <openssl/evp.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -40,6 +39,7 @@
 #include <vector>
 
 #include "grpc/health/v1/health.grpc.pb.h"
+#include "tests/integration/client.h"
 #include "vantage/v1/job.grpc.pb.h"
 #include "vantage/v1/scene.grpc.pb.h"
 
@@ -222,19 +222,6 @@ std::string WaypointsCsv(int n, uint64_t seed) {
   return out;
 }
 
-std::string Sha256Hex(const std::string& data) {
-  unsigned char md[EVP_MAX_MD_SIZE];
-  unsigned int n = 0;
-  EVP_Digest(data.data(), data.size(), md, &n, EVP_sha256(), nullptr);
-  static const char* hex = "0123456789abcdef";
-  std::string out;
-  for (unsigned int i = 0; i < n; ++i) {
-    out += hex[md[i] >> 4];
-    out += hex[md[i] & 15];
-  }
-  return out;
-}
-
 grpc::Status Upload(v1::SceneService::Stub* scenes, const std::string& csv,
                     const std::string& name, std::string* id) {
   grpc::ClientContext ctx;
@@ -252,7 +239,7 @@ grpc::Status Upload(v1::SceneService::Stub* scenes, const std::string& csv,
   w->Write(c);
   v1::UploadSceneRequest f;
   f.mutable_finish()->set_total_bytes(static_cast<int64_t>(csv.size()));
-  f.mutable_finish()->set_sha256(Sha256Hex(csv));
+  f.mutable_finish()->set_sha256(vantage::testing::Sha256Hex(csv));
   w->Write(f);
   w->WritesDone();
   const grpc::Status s = w->Finish();

@@ -4,6 +4,7 @@
 # geometry stack.
 add_library(vantage_storage STATIC
   job_queue.cc
+  paging.cc
   ids.cc
   blob_store.cc
   data_dir.cc

@@ -22,6 +22,7 @@
 #include "absl/status/statusor.h"
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "storage/paging.h"
 #include "storage/postgres/connection_pool.h"
 #include "storage/postgres/postgres_store.h"
 #include "storage/store.h"
@@ -151,9 +152,7 @@ void NotifyQueued(pqxx::transaction_base& t, const std::string& job_id);
 
 // --- paging: newest first by rowid, the token is the last rowid seen ---
 
-absl::Status CheckPageSize(int page_size);
-// INT64_MAX for the first page.
-absl::StatusOr<int64_t> PageCursor(const std::string& token);
+// CheckPageSize and PageCursor: storage/paging.h.
 
 // --- schema (schema.cc) ---
 int SchemaVersion();

@@ -16,6 +16,7 @@
 #include "absl/status/statusor.h"
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "storage/paging.h"
 #include "storage/sqlite/connection_pool.h"
 #include "storage/sqlite/statement.h"
 #include "storage/store.h"
@@ -106,9 +107,7 @@ absl::Status FinishCancelledTx(sqlite3* db, const std::string& job_id,
 
 // --- paging: newest first by rowid, the token is the last rowid seen ---
 
-absl::Status CheckPageSize(int page_size);
-// INT64_MAX for the first page.
-absl::StatusOr<int64_t> PageCursor(const std::string& token);
+// CheckPageSize and PageCursor: storage/paging.h.
 
 // Reads up to page_size rows of `s` (which selects page_size + 1, newest
 // first, with rowid in column `rowid_col`) into `items`; sets `token` to
