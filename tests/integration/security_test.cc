@@ -591,36 +591,45 @@ TEST_F(SecurityTest, QuotasRefuseWithTheLimitItsValueAndCurrentUse) {
   Client op2(As("operator2"));
   int64_t stored_before = 0;  // bytes of operator's scenes before `big`
   // Concurrent uploads: one open upload (metadata sent) blocks the next.
+  // The held upload's metadata and the next small upload race to the
+  // server: if the small one registers first, the held one is the upload
+  // refused and the small one is stored (and counted below). So each round
+  // opens a fresh held upload and tries one small upload; a round ends when
+  // the small upload is the one refused.
   {
-    grpc::ClientContext ctx;
-    v1::Scene out;
-    auto w = op.scenes().UploadScene(&ctx, &out);
-    v1::UploadSceneRequest md;
-    md.mutable_metadata()->set_kind(v1::SCENE_KIND_WAYPOINTS);
-    md.mutable_metadata()->set_crs("EPSG:28992");
-    md.mutable_metadata()->set_name("held");
-    ASSERT_TRUE(w->Write(md));
-    // The server has registered it once a second upload sees it (on a
-    // loaded machine that can take seconds; the small uploads that get in
-    // first are stored and counted below).
     grpc::Status st;
-    for (int i = 0; i < 500; ++i) {
+    bool refused = false;
+    for (int round = 0; round < 200 && !refused; ++round) {
+      grpc::ClientContext ctx;
+      v1::Scene out;
+      auto w = op.scenes().UploadScene(&ctx, &out);
+      v1::UploadSceneRequest md;
+      md.mutable_metadata()->set_kind(v1::SCENE_KIND_WAYPOINTS);
+      md.mutable_metadata()->set_crs("EPSG:28992");
+      md.mutable_metadata()->set_name("held");
+      ASSERT_TRUE(w->Write(md));
+      std::this_thread::sleep_for(std::chrono::milliseconds(20 + 10 * round));
       const std::string small = RandomWaypointsCsv(5, 2);
       Upload(op, small, &st);
-      if (!st.ok()) break;
-      stored_before += static_cast<int64_t>(small.size());
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      if (st.ok()) {
+        stored_before += static_cast<int64_t>(small.size());
+      } else {
+        refused = true;
+        ASSERT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
+            << st.error_message();
+        EXPECT_THAT(st.error_message(),
+                    HasSubstr("operator-user has 1 uploads in progress; the "
+                              "per-principal limit --quota-uploads is 1"));
+        EXPECT_EQ(DetailsOf(st).reason, "QUOTA_UPLOADS");
+        // Another principal is not held back.
+        grpc::Status st2;
+        Upload(op2, RandomWaypointsCsv(5, 3), &st2);
+        EXPECT_TRUE(st2.ok()) << st2.error_message();
+      }
+      ctx.TryCancel();
+      w->Finish();
     }
-    EXPECT_EQ(st.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED);
-    EXPECT_THAT(st.error_message(),
-                HasSubstr("operator-user has 1 uploads in progress; the "
-                          "per-principal limit --quota-uploads is 1"));
-    EXPECT_EQ(DetailsOf(st).reason, "QUOTA_UPLOADS");
-    // Another principal is not held back.
-    Upload(op2, RandomWaypointsCsv(5, 3), &st);
-    EXPECT_TRUE(st.ok()) << st.error_message();
-    ctx.TryCancel();
-    w->Finish();
+    ASSERT_TRUE(refused) << "no upload was refused while another was open";
   }
   // Bytes stored: 1 MiB each; ~0.6 MiB fits once.
   grpc::Status st;
