@@ -179,10 +179,24 @@ void WorkerPool::Start() {
   heartbeat_ = std::thread([this] { HeartbeatLoop(); });
   if (options_.change_feed != nullptr && options_.workers > 0) {
     // Wake-ups only (the callback runs on the feed's thread and must be
-    // quick): the woken workers lease through the store as always.
+    // quick): the woken workers lease through the store as always. One
+    // queued job wakes one idle worker (a worker that leased a job looks
+    // for the next before it sleeps, so a burst is drained all the same);
+    // waking all of them for every job had every idle worker of every
+    // replica run an empty lease per submit. A resync may stand for any
+    // number of jobs: all.
     feed_token_ =
         options_.change_feed->Subscribe([this](const storage::StoreChange& c) {
-          if (c.kind != storage::StoreChange::Kind::kJobEvent) WakeAll();
+          switch (c.kind) {
+            case storage::StoreChange::Kind::kJobQueued:
+              Wake();
+              break;
+            case storage::StoreChange::Kind::kResync:
+              WakeAll();
+              break;
+            case storage::StoreChange::Kind::kJobEvent:
+              break;
+          }
         });
     subscribed_ = true;
   }

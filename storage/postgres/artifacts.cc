@@ -10,7 +10,7 @@ absl::StatusOr<Artifact> PostgresStore::GetArtifact(const std::string& job_id,
   return pool_->Call<Artifact>(
       Retry::kOnceIfBroken,
       [&](pqxx::connection& c) -> absl::StatusOr<Artifact> {
-        pqxx::read_transaction t(c);
+        pqxx::nontransaction t(c);  // one statement
         const pqxx::result r = t.exec_params(
             "SELECT media_type, data FROM artifacts WHERE job_id = $1 AND "
             "name = $2",
@@ -28,21 +28,23 @@ absl::StatusOr<std::vector<ArtifactInfo>> PostgresStore::ListArtifacts(
   using Out = std::vector<ArtifactInfo>;
   return pool_->Call<Out>(
       Retry::kOnceIfBroken, [&](pqxx::connection& c) -> absl::StatusOr<Out> {
-        // One snapshot for both statements (REPEATABLE READ): a job deleted
-        // in between must not look like a job without artifacts.
-        pqxx::transaction<pqxx::repeatable_read, pqxx::read_only> t(c);
-        if (t.exec_params("SELECT 1 FROM jobs WHERE id = $1", Bytes(job_id))
-                .empty()) {
+        // One statement (one snapshot, one round trip): a job deleted
+        // meanwhile must not look like a job without artifacts, so the job
+        // row comes with them (a NULL name: a job without artifacts). bytea
+        // sorts bytewise, as SQLite's BINARY collation; length() of a bytea
+        // is its size in bytes.
+        pqxx::nontransaction t(c);
+        const pqxx::result r = t.exec_params(
+            "SELECT a.name, a.media_type, length(a.data) FROM jobs j "
+            "LEFT JOIN artifacts a ON a.job_id = j.id WHERE j.id = $1 "
+            "ORDER BY a.name",
+            Bytes(job_id));
+        if (r.empty()) {
           return absl::NotFoundError(StrCat("no job '", job_id, "'"));
         }
-        // bytea sorts bytewise, as SQLite's BINARY collation; length() of a
-        // bytea is its size in bytes.
-        const pqxx::result r = t.exec_params(
-            "SELECT name, media_type, length(data) FROM artifacts "
-            "WHERE job_id = $1 ORDER BY name",
-            Bytes(job_id));
         Out out;
         for (const pqxx::row& row : r) {
+          if (row[0].is_null()) continue;
           out.push_back({Str(row[0]), Str(row[1]), Int(row[2])});
         }
         return out;

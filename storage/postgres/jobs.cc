@@ -6,12 +6,10 @@
 
 namespace vantage::storage::postgres {
 
-namespace {
-
 // Scene ids and labels come with the row (one statement per job, also in
 // lists), hex-encoded so that any byte survives the separators: scene ids
 // in position order, labels as key:value pairs.
-constexpr char kJobColumns[] =
+const char kJobColumns[] =
     "id, type, state, params_json, idempotency_key, attempt, max_attempts, "
     "lease_owner, lease_expires_at_ms, cancel_requested, error, result_json, "
     "progress_json, created_at_ms, started_at_ms, finished_at_ms, "
@@ -21,7 +19,12 @@ constexpr char kJobColumns[] =
     "(SELECT string_agg(encode(key, 'hex') || ':' || encode(value, 'hex'), "
     "',') FROM job_labels WHERE job_id = jobs.id), "
     "lease_token, rowid";
+
+namespace {
+
 constexpr int kJobRowidColumn = 20;
+
+}  // namespace
 
 JobRecord JobFromRow(const pqxx::row& r) {
   JobRecord j;
@@ -58,6 +61,8 @@ JobRecord JobFromRow(const pqxx::row& r) {
   j.lease_token = Int(r[19]);
   return j;
 }
+
+namespace {
 
 // Whether a retried submit asks for the same job.
 bool SameRequest(const JobRecord& existing, const NewJob& job) {
@@ -138,11 +143,14 @@ absl::StatusOr<SubmitOutcome> PostgresStore::SubmitJob(const NewJob& job,
         // A racing submit with the same key: ON CONFLICT waits for it to
         // commit, then this statement inserts nothing and the lookup below
         // (a new snapshot) finds its job.
+        // RETURNING the row (the scene ids, labels and seq are filled in
+        // below) instead of reading it back at the end.
         const pqxx::result ins = t.exec_params(
-            "INSERT INTO jobs (id, type, state, params_json, idempotency_key, "
-            "max_attempts, created_at_ms) VALUES ($1, $2, 1, $3, "
-            "NULLIF($4, ''::bytea), $5, $6) ON CONFLICT (idempotency_key) DO "
-            "NOTHING RETURNING rowid",
+            StrCat("INSERT INTO jobs (id, type, state, params_json, "
+                   "idempotency_key, max_attempts, created_at_ms) VALUES ($1, "
+                   "$2, 1, $3, NULLIF($4, ''::bytea), $5, $6) ON CONFLICT "
+                   "(idempotency_key) DO NOTHING RETURNING ",
+                   kJobColumns),
             Bytes(id), Bytes(job.type), Bytes(job.params_json),
             Bytes(job.idempotency_key), job.max_attempts, now_ms);
         if (ins.empty()) {
@@ -167,9 +175,12 @@ absl::StatusOr<SubmitOutcome> PostgresStore::SubmitJob(const NewJob& job,
         const std::string ev = job.queued_event_json.empty()
                                    ? StateEventJson(JobState::kQueued, 0, "")
                                    : job.queued_event_json;
-        RETURN_IF_ERROR(AppendEventTx(t, id, kEventState, ev, now_ms).status());
-        NotifyQueued(t, id);
-        ASSIGN_OR_RETURN(JobRecord rec, LoadJob(t, id));
+        JobRecord rec = JobFromRow(ins[0]);
+        rec.scene_ids = job.scene_ids;
+        rec.labels = job.labels;
+        ASSIGN_OR_RETURN(rec.last_event_seq,
+                         AppendEventTx(t, id, kEventState, ev, now_ms,
+                                       Notify::kAlsoQueued));
         t.commit();
         return SubmitOutcome{std::move(rec), true};
       });
@@ -179,7 +190,10 @@ absl::StatusOr<JobRecord> PostgresStore::GetJob(const std::string& id) {
   return pool_->Call<JobRecord>(
       Retry::kOnceIfBroken,
       [&](pqxx::connection& c) -> absl::StatusOr<JobRecord> {
-        pqxx::read_transaction t(c);
+        // One statement, one snapshot: no transaction needed (a read
+        // transaction costs BEGIN, SET TRANSACTION and ROLLBACK round trips
+        // on top).
+        pqxx::nontransaction t(c);
         return LoadJob(t, id);
       });
 }
@@ -211,7 +225,7 @@ absl::StatusOr<JobPage> PostgresStore::ListJobs(const JobFilter& filter,
   return pool_->Call<JobPage>(
       Retry::kOnceIfBroken,
       [&](pqxx::connection& c) -> absl::StatusOr<JobPage> {
-        pqxx::read_transaction t(c);
+        pqxx::nontransaction t(c);  // one statement: one snapshot
         const pqxx::result r =
             t.exec_params(sql, cursor, state, page_size + 1,
                           pqxx::prepare::make_dynamic_params(bytes));

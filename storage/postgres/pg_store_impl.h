@@ -6,10 +6,14 @@
 // postgres_store.cc). Internal to storage/postgres.
 //
 // Every write is one transaction (READ COMMITTED) that locks the rows it
-// decides on (SELECT ... FOR UPDATE), so replicas sharing the database get
-// the same outcomes as SQLite's serialised writers: a job is leased once
-// (FOR UPDATE SKIP LOCKED), event seqs have no gaps (the job row is locked
-// while its seq is bumped), and a lease check holds until the commit.
+// decides on (SELECT ... FOR UPDATE, or an UPDATE whose WHERE is the
+// check), so replicas sharing the database get the same outcomes as
+// SQLite's serialised writers: a job is leased once (FOR UPDATE SKIP
+// LOCKED), event seqs have no gaps (the job row is locked while its seq is
+// bumped), and a lease check holds until the commit. Writes that fit in one
+// statement (a worker's event, a heartbeat) and single-statement reads run
+// outside BEGIN/COMMIT: a statement is its own transaction with one
+// snapshot, and each round trip saved counts (docs/replicas.md).
 
 #include <cstdint>
 #include <memory>
@@ -94,8 +98,9 @@ class PostgresStore final : public Store {
   ConnectionPool& pool() { return *pool_; }
 
  private:
-  // The time leases are computed and compared in (postgres_store.h).
-  int64_t LeaseNow(pqxx::transaction_base& t, int64_t now_ms) const;
+  // The time leases are computed and compared in (postgres_store.h), as a
+  // SQL expression: the database clock, or now_ms as a literal.
+  std::string LeaseNowSql(int64_t now_ms) const;
 
   std::unique_ptr<ConnectionPool> pool_;
   PostgresOptions options_;
@@ -124,16 +129,25 @@ inline constexpr char kDbNowMs[] =
 
 // --- shared inside one transaction ---
 
+// The columns JobFromRow reads, for SELECT and RETURNING lists of `jobs`.
+extern const char kJobColumns[];
+JobRecord JobFromRow(const pqxx::row& r);
 // The job row with its scene ids and labels; NotFound if unknown.
 absl::StatusOr<JobRecord> LoadJob(pqxx::transaction_base& t,
                                   const std::string& id);
+// Which channels an append NOTIFYs at commit: vantage_events always;
+// kAlsoQueued adds vantage_queue (the append of a QUEUED state event).
+enum class Notify { kEvents, kAlsoQueued };
 // Appends an event (seq = last + 1, the job row locked by the bump) and
-// updates the job's snapshot; NOTIFY vantage_events at commit.
+// updates the job's snapshot, in one statement (one round trip).
 absl::StatusOr<int64_t> AppendEventTx(pqxx::transaction_base& t,
                                       const std::string& job_id,
                                       const std::string& kind,
                                       const std::string& payload,
-                                      int64_t now_ms);
+                                      int64_t now_ms,
+                                      Notify notify = Notify::kEvents);
+// FailedPrecondition: `lease` no longer holds `job_id`.
+absl::Status LeaseLostError(const std::string& job_id, const Lease& lease);
 // Locks the job row; OK while `lease` (owner and token) holds it RUNNING.
 // Returns attempt and cancel_requested.
 struct LeasedRow {
@@ -147,8 +161,6 @@ absl::StatusOr<LeasedRow> CheckLease(pqxx::transaction_base& t,
 absl::Status FinishCancelledTx(pqxx::transaction_base& t,
                                const std::string& job_id, int attempt,
                                const std::string& why, int64_t now_ms);
-// NOTIFY vantage_queue (delivered at commit).
-void NotifyQueued(pqxx::transaction_base& t, const std::string& job_id);
 
 // --- paging: newest first by rowid, the token is the last rowid seen ---
 

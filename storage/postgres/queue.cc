@@ -9,14 +9,19 @@
 
 namespace vantage::storage::postgres {
 
-int64_t PostgresStore::LeaseNow(pqxx::transaction_base& t,
-                                int64_t now_ms) const {
-  if (options_.lease_clock == LeaseClock::kCaller) return now_ms;
-  return Int(t.exec(StrCat("SELECT ", kDbNowMs))[0][0]);
+std::string PostgresStore::LeaseNowSql(int64_t now_ms) const {
+  // An integer literal (not a parameter): the statements that use it have
+  // no parameter slot for a clock they may not read.
+  if (options_.lease_clock == LeaseClock::kCaller) {
+    return StrCat("(", now_ms, "::bigint)");
+  }
+  return kDbNowMs;
 }
 
-void NotifyQueued(pqxx::transaction_base& t, const std::string& job_id) {
-  t.exec_params("SELECT pg_notify($1, $2)", kQueueChannel, job_id);
+absl::Status LeaseLostError(const std::string& job_id, const Lease& lease) {
+  return absl::FailedPreconditionError(
+      StrCat("worker ", lease.owner, " (lease token ", lease.token,
+             ") no longer holds the lease on job '", job_id, "'"));
 }
 
 absl::StatusOr<LeasedRow> CheckLease(pqxx::transaction_base& t,
@@ -32,9 +37,7 @@ absl::StatusOr<LeasedRow> CheckLease(pqxx::transaction_base& t,
   if (Int(r[0][0]) != static_cast<int64_t>(JobState::kRunning) ||
       r[0][1].is_null() || Str(r[0][1]) != lease.owner ||
       Int(r[0][2]) != lease.token) {
-    return absl::FailedPreconditionError(
-        StrCat("worker ", lease.owner, " (lease token ", lease.token,
-               ") no longer holds the lease on job '", job_id, "'"));
+    return LeaseLostError(job_id, lease);
   }
   return LeasedRow{static_cast<int>(Int(r[0][3])), r[0][4].as<bool>()};
 }
@@ -93,20 +96,23 @@ absl::StatusOr<std::optional<JobRecord>> PostgresStore::LeaseNextJob(
                 t, id, attempt, "cancelled while queued for a retry", now_ms));
             continue;
           }
-          const int64_t lease_now = LeaseNow(t, now_ms);
-          t.exec_params(
-              "UPDATE jobs SET state = 2, attempt = $1, lease_owner = $2, "
-              "lease_expires_at_ms = $3, started_at_ms = $4, "
-              "lease_token = lease_token + 1 WHERE id = $5",
-              attempt + 1, Bytes(owner), lease_now + lease_ms, now_ms,
-              Bytes(id));
-          RETURN_IF_ERROR(
+          // RETURNING the row instead of reading it back, and the lease
+          // clock inline: 5 round trips per lease instead of 9.
+          const pqxx::result u = t.exec_params(
+              StrCat("UPDATE jobs SET state = 2, attempt = $1, lease_owner = "
+                     "$2, lease_expires_at_ms = ",
+                     LeaseNowSql(now_ms),
+                     " + $3, started_at_ms = $4, lease_token = lease_token + "
+                     "1 WHERE id = $5 RETURNING ",
+                     kJobColumns),
+              attempt + 1, Bytes(owner), lease_ms, now_ms, Bytes(id));
+          JobRecord job = JobFromRow(u[0]);
+          ASSIGN_OR_RETURN(
+              job.last_event_seq,
               AppendEventTx(t, id, kEventState,
                             StateEventJson(JobState::kRunning, attempt + 1,
                                            StrCat("started by ", owner)),
-                            now_ms)
-                  .status());
-          ASSIGN_OR_RETURN(JobRecord job, LoadJob(t, id));
+                            now_ms));
           t.commit();
           return Out(std::move(job));
         }
@@ -118,24 +124,22 @@ absl::StatusOr<bool> PostgresStore::Heartbeat(const std::string& job_id,
                                               int64_t now_ms,
                                               int64_t lease_ms) {
   // Idempotent: extending a lease twice is extending it once.
+  // One statement (its own transaction): one round trip per beat.
   return pool_->Call<bool>(
       Retry::kOnceIfBroken, [&](pqxx::connection& c) -> absl::StatusOr<bool> {
-        pqxx::work t(c);
-        const int64_t lease_now = LeaseNow(t, now_ms);
+        pqxx::nontransaction t(c);
         const pqxx::result r = t.exec_params(
-            "UPDATE jobs SET lease_expires_at_ms = $1 WHERE id = $2 AND "
-            "state = 2 AND lease_owner = $3 AND lease_token = $4 "
-            "RETURNING cancel_requested",
-            lease_now + lease_ms, Bytes(job_id), Bytes(lease.owner),
-            lease.token);
+            StrCat("UPDATE jobs SET lease_expires_at_ms = ",
+                   LeaseNowSql(now_ms),
+                   " + $1 WHERE id = $2 AND state = 2 AND lease_owner = $3 "
+                   "AND lease_token = $4 RETURNING cancel_requested"),
+            lease_ms, Bytes(job_id), Bytes(lease.owner), lease.token);
         if (r.empty()) {
           return absl::FailedPreconditionError(
               StrCat("lease on job '", job_id, "' lost by ", lease.owner,
                      " (lease token ", lease.token, ")"));
         }
-        const bool cancel = r[0][0].as<bool>();
-        t.commit();
-        return cancel;
+        return r[0][0].as<bool>();
       });
 }
 
@@ -148,7 +152,24 @@ absl::Status PostgresStore::CompleteJob(const std::string& job_id,
   }
   return pool_->Run(Retry::kNever, [&](pqxx::connection& c) -> absl::Status {
     pqxx::work t(c);
-    RETURN_IF_ERROR(CheckLease(t, job_id, lease).status());
+    // The lease check is the final UPDATE's WHERE, done first: it locks the
+    // row as CheckLease's FOR UPDATE did, and saves that round trip. The
+    // events below bump last_event_seq of the row this transaction holds.
+    const pqxx::result u = t.exec_params(
+        "UPDATE jobs SET state = $1, error = $2, result_json = $3, "
+        "finished_at_ms = $4, lease_owner = NULL, lease_expires_at_ms = 0 "
+        "WHERE id = $5 AND state = 2 AND lease_owner = $6 AND lease_token = "
+        "$7 RETURNING 1",
+        static_cast<int64_t>(done.state), Bytes(done.error),
+        Bytes(done.result_json), now_ms, Bytes(job_id), Bytes(lease.owner),
+        lease.token);
+    if (u.empty()) {
+      if (t.exec_params("SELECT 1 FROM jobs WHERE id = $1", Bytes(job_id))
+              .empty()) {
+        return absl::NotFoundError(StrCat("no job '", job_id, "'"));
+      }
+      return LeaseLostError(job_id, lease);
+    }
     for (const Artifact& a : done.artifacts) {
       t.exec_params(
           "INSERT INTO artifacts (job_id, name, media_type, data) "
@@ -159,12 +180,6 @@ absl::Status PostgresStore::CompleteJob(const std::string& job_id,
     for (const auto& [kind, payload] : done.events) {
       RETURN_IF_ERROR(AppendEventTx(t, job_id, kind, payload, now_ms).status());
     }
-    t.exec_params(
-        "UPDATE jobs SET state = $1, error = $2, result_json = $3, "
-        "finished_at_ms = $4, lease_owner = NULL, lease_expires_at_ms = 0 "
-        "WHERE id = $5",
-        static_cast<int64_t>(done.state), Bytes(done.error),
-        Bytes(done.result_json), now_ms, Bytes(job_id));
     t.commit();
     return absl::OkStatus();
   });
@@ -193,9 +208,9 @@ absl::Status PostgresStore::ReleaseJob(const std::string& job_id,
     RETURN_IF_ERROR(
         AppendEventTx(
             t, job_id, kEventState,
-            StateEventJson(JobState::kQueued, requeued_attempt, reason), now_ms)
+            StateEventJson(JobState::kQueued, requeued_attempt, reason), now_ms,
+            Notify::kAlsoQueued)
             .status());
-    NotifyQueued(t, job_id);
     t.commit();
     return absl::OkStatus();
   });
@@ -203,17 +218,26 @@ absl::Status PostgresStore::ReleaseJob(const std::string& job_id,
 
 absl::StatusOr<int> PostgresStore::ReapExpiredLeases(int64_t now_ms) {
   // Idempotent: a second run finds nothing left to reap.
+  const std::string expired =
+      StrCat("FROM jobs WHERE state = 2 AND lease_expires_at_ms < ",
+             LeaseNowSql(now_ms));
   return pool_->Call<int>(
       Retry::kOnceIfBroken, [&](pqxx::connection& c) -> absl::StatusOr<int> {
+        // Every replica runs this every --poll-ms and almost always finds
+        // nothing: one statement outside a transaction says so (one round
+        // trip instead of four); only then the locking transaction.
+        if (pqxx::nontransaction(c)
+                .exec(StrCat("SELECT 1 ", expired, " LIMIT 1"))
+                .empty()) {
+          return 0;
+        }
         pqxx::work t(c);
-        const int64_t lease_now = LeaseNow(t, now_ms);
         // SKIP LOCKED: a row locked by its worker's completion or by another
         // reaper is not expired for us; the next pass sees it.
-        const pqxx::result q = t.exec_params(
-            "SELECT id, lease_owner, attempt, max_attempts, cancel_requested "
-            "FROM jobs WHERE state = 2 AND lease_expires_at_ms < $1 "
-            "FOR UPDATE SKIP LOCKED",
-            lease_now);
+        const pqxx::result q = t.exec(
+            StrCat("SELECT id, lease_owner, attempt, max_attempts, "
+                   "cancel_requested ",
+                   expired, " FOR UPDATE SKIP LOCKED"));
         for (const pqxx::row& row : q) {
           const std::string id = Str(row[0]);
           const std::string owner = Str(row[1]);
@@ -252,9 +276,8 @@ absl::StatusOr<int> PostgresStore::ReapExpiredLeases(int64_t now_ms) {
             RETURN_IF_ERROR(
                 AppendEventTx(t, id, kEventState,
                               StateEventJson(JobState::kQueued, attempt, why),
-                              now_ms)
+                              now_ms, Notify::kAlsoQueued)
                     .status());
-            NotifyQueued(t, id);
           }
         }
         t.commit();

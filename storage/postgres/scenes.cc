@@ -76,7 +76,8 @@ absl::StatusOr<SceneRecord> PostgresStore::GetScene(const std::string& id) {
   return pool_->Call<SceneRecord>(
       Retry::kOnceIfBroken,
       [&](pqxx::connection& c) -> absl::StatusOr<SceneRecord> {
-        pqxx::read_transaction t(c);
+        // One statement, one snapshot: no transaction needed.
+        pqxx::nontransaction t(c);
         ASSIGN_OR_RETURN(auto scene, FindScene(t, "id = $1", id));
         if (!scene) return absl::NotFoundError(StrCat("no scene '", id, "'"));
         return *std::move(scene);
@@ -91,7 +92,7 @@ PostgresStore::FindSceneByIdempotencyKey(const std::string& key) {
   using Out = std::optional<SceneRecord>;
   return pool_->Call<Out>(Retry::kOnceIfBroken,
                           [&](pqxx::connection& c) -> absl::StatusOr<Out> {
-                            pqxx::read_transaction t(c);
+                            pqxx::nontransaction t(c);  // one statement
                             return FindScene(t, "idempotency_key = $1", key);
                           });
 }
@@ -103,7 +104,7 @@ absl::StatusOr<ScenePage> PostgresStore::ListScenes(int page_size,
   return pool_->Call<ScenePage>(
       Retry::kOnceIfBroken,
       [&](pqxx::connection& c) -> absl::StatusOr<ScenePage> {
-        pqxx::read_transaction t(c);
+        pqxx::nontransaction t(c);  // one statement
         const pqxx::result r = t.exec_params(
             StrCat("SELECT ", kSceneColumns,
                    " FROM scenes WHERE rowid < $1 ORDER BY rowid DESC "
@@ -150,7 +151,7 @@ absl::StatusOr<std::vector<std::string>> PostgresStore::ListSceneBlobIds() {
   using Out = std::vector<std::string>;
   return pool_->Call<Out>(
       Retry::kOnceIfBroken, [&](pqxx::connection& c) -> absl::StatusOr<Out> {
-        pqxx::read_transaction t(c);
+        pqxx::nontransaction t(c);  // one statement
         Out out;
         for (const pqxx::row& row : t.exec("SELECT blob_id FROM scenes")) {
           out.push_back(Str(row[0]));
