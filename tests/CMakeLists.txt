@@ -254,9 +254,10 @@ set_tests_properties(integration.postgres_daemon PROPERTIES LABELS integration
 # N vantaged replicas side by side on one store and one --data-dir: the
 # fault suite (kill -9, SIGSTOP, PostgreSQL restarted under load, 10,000
 # jobs without a double claim) on SQLite and on a private PostgreSQL
-# (support/pg_cluster.cc). ONE ctest test for the whole binary: one cluster
-# per run. About 3 min on an idle 2-core machine, 5 under load
-# (docs/replicas.md).
+# (support/pg_cluster.cc). Two ctest tests, one cluster each: the 10,000
+# PostgreSQL jobs alone (integration.replicas_10k, its own timeout; it
+# starts first and runs beside the rest under ctest -j2) and everything
+# else (integration.replicas). Times in docs/replicas.md.
 add_executable(replicas_test
   integration/replicas_test.cc
   support/pg_cluster.cc)
@@ -268,6 +269,15 @@ target_link_libraries(replicas_test PRIVATE vantage_proto
   PkgConfig::PQXX absl::status absl::statusor OpenSSL::Crypto GTest::gmock
   GTest::gtest)
 add_dependencies(replicas_test vantaged)
-add_test(NAME integration.replicas COMMAND replicas_test)
+set(VANTAGE_REPLICAS_10K_FILTER
+  "Backends/ReplicasTest.ManyTinyJobsNoDoubleClaims/Postgres")
+add_test(NAME integration.replicas
+  COMMAND replicas_test --gtest_filter=-${VANTAGE_REPLICAS_10K_FILTER})
 set_tests_properties(integration.replicas PROPERTIES LABELS integration
   TIMEOUT ${VANTAGE_TEST_TIMEOUT})
+# The test's own deadline is 60 s + 50 ms a job (560 s); COST puts it at
+# the head of a ctest -j run, so it overlaps the rest instead of ending it.
+add_test(NAME integration.replicas_10k
+  COMMAND replicas_test --gtest_filter=${VANTAGE_REPLICAS_10K_FILTER})
+set_tests_properties(integration.replicas_10k PROPERTIES LABELS integration
+  TIMEOUT 900 COST 1000)

@@ -43,18 +43,22 @@ absl::Status StatusFromException(const std::exception& e, bool* broken) {
 }
 
 absl::StatusOr<std::unique_ptr<pqxx::connection>> Connect(
-    const std::string& url) {
+    const std::string& url, int64_t idle_in_transaction_timeout_ms) {
   try {
     auto c = std::make_unique<pqxx::connection>(url);
     // A replica frozen (SIGSTOP, a long GC-like stall) inside one of our
     // transactions would hold its row locks for ever, and the other
-    // replicas' reaper would wait on them: PostgreSQL ends such a session's
-    // transaction after this idle time. Our transactions issue their
-    // statements back to back (milliseconds), so only a stalled client
-    // reaches it; its later writes then fail and are refused by the lease
-    // token anyway.
-    pqxx::nontransaction(*c).exec0(
-        "SET idle_in_transaction_session_timeout = '5s'");
+    // replicas' reaper, which skips locked rows, would never re-queue its
+    // job: PostgreSQL ends such a session after this idle time (the test:
+    // postgres_store_test, FrozenTransaction*). Our transactions issue
+    // their statements back to back (milliseconds), so only a stalled
+    // client reaches it; its later writes then fail and are refused by the
+    // lease token anyway.
+    if (idle_in_transaction_timeout_ms > 0) {
+      pqxx::nontransaction(*c).exec0(
+          StrCat("SET idle_in_transaction_session_timeout = ",
+                 idle_in_transaction_timeout_ms));
+    }
     return c;
   } catch (const std::exception& e) {
     return absl::UnavailableError(
@@ -64,9 +68,10 @@ absl::StatusOr<std::unique_ptr<pqxx::connection>> Connect(
 
 ConnectionPool::ConnectionPool(
     std::string url, std::vector<std::unique_ptr<pqxx::connection>> connections,
-    int64_t reconnect_timeout_ms)
+    int64_t reconnect_timeout_ms, int64_t idle_ms)
     : url_(std::move(url)),
       reconnect_timeout_ms_(reconnect_timeout_ms),
+      idle_ms_(idle_ms),
       conns_(std::move(connections)) {
   for (size_t i = 0; i < conns_.size(); ++i) {
     idle_.push_back(static_cast<int>(i));
@@ -94,7 +99,7 @@ absl::Status ConnectionPool::Reconnect(int slot) {
                         std::chrono::milliseconds(reconnect_timeout_ms_);
   auto delay = std::chrono::milliseconds(50);
   while (true) {
-    auto c = Connect(url_);
+    auto c = Connect(url_, idle_ms_);
     if (c.ok()) {
       conns_[slot] = *std::move(c);
       return absl::OkStatus();

@@ -39,15 +39,19 @@ enum class Retry { kNever, kOnceIfBroken };
 // connection must be dropped.
 absl::Status StatusFromException(const std::exception& e, bool* broken);
 
-// Opens one connection; Unavailable (password masked) on failure.
+// Opens one connection; Unavailable (password masked) on failure. A
+// session left idle inside a transaction for idle_in_transaction_timeout_ms
+// (0: no limit) is ended by PostgreSQL (PostgresOptions).
 absl::StatusOr<std::unique_ptr<pqxx::connection>> Connect(
-    const std::string& url);
+    const std::string& url, int64_t idle_in_transaction_timeout_ms);
 
 class ConnectionPool {
  public:
+  // `connections` were opened with Connect(url, idle_ms); reconnects use
+  // the same.
   ConnectionPool(std::string url,
                  std::vector<std::unique_ptr<pqxx::connection>> connections,
-                 int64_t reconnect_timeout_ms);
+                 int64_t reconnect_timeout_ms, int64_t idle_ms);
   ConnectionPool(const ConnectionPool&) = delete;
   ConnectionPool& operator=(const ConnectionPool&) = delete;
 
@@ -83,6 +87,7 @@ class ConnectionPool {
 
   const std::string url_;
   const int64_t reconnect_timeout_ms_;
+  const int64_t idle_ms_;
   std::mutex mu_;
   std::condition_variable cv_;
   std::vector<std::unique_ptr<pqxx::connection>> conns_;  // null: broken

@@ -21,9 +21,8 @@ std::string AppendSql(bool progress, bool lease_check, Notify notify) {
   return StrCat(
       "WITH bumped AS (UPDATE jobs SET last_event_seq = last_event_seq + 1",
       progress ? ", progress_json = $5" : "", " WHERE id = $1",
-      lease_check
-          ? " AND state = 2 AND lease_owner = $6 AND lease_token = $7"
-          : "",
+      lease_check ? " AND state = 2 AND lease_owner = $6 AND lease_token = $7"
+                  : "",
       " RETURNING last_event_seq), "
       "added AS (INSERT INTO events (job_id, seq, time_ms, kind, "
       "payload_json) SELECT $1, last_event_seq, $3, $4, $5 FROM bumped "
@@ -45,9 +44,9 @@ absl::StatusOr<int64_t> AppendEventTx(pqxx::transaction_base& t,
                                       int64_t now_ms, Notify notify) {
   // The NOTIFYs are delivered at commit, so a woken watcher finds the event
   // (storage/change_feed.h). Job ids are generated ASCII (storage/ids.h).
-  const pqxx::result r = t.exec_params(
-      AppendSql(kind == kEventProgress, false, notify), Bytes(job_id), job_id,
-      now_ms, Bytes(kind), Bytes(payload));
+  const pqxx::result r =
+      t.exec_params(AppendSql(kind == kEventProgress, false, notify),
+                    Bytes(job_id), job_id, now_ms, Bytes(kind), Bytes(payload));
   if (r.empty()) return absl::NotFoundError(StrCat("no job '", job_id, "'"));
   return Int(r[0][0]);
 }
@@ -68,20 +67,20 @@ absl::StatusOr<int64_t> PostgresStore::AppendEvent(const std::string& job_id,
         pqxx::nontransaction t(c);
         const bool checked = !lease.owner.empty();
         const pqxx::result r =
-            checked ? t.exec_params(AppendSql(kind == kEventProgress, true,
-                                              Notify::kEvents),
-                                    Bytes(job_id), job_id, now_ms, Bytes(kind),
-                                    Bytes(payload), Bytes(lease.owner),
-                                    lease.token)
-                    : t.exec_params(AppendSql(kind == kEventProgress, false,
-                                              Notify::kEvents),
-                                    Bytes(job_id), job_id, now_ms, Bytes(kind),
-                                    Bytes(payload));
+            checked
+                ? t.exec_params(
+                      AppendSql(kind == kEventProgress, true, Notify::kEvents),
+                      Bytes(job_id), job_id, now_ms, Bytes(kind),
+                      Bytes(payload), Bytes(lease.owner), lease.token)
+                : t.exec_params(
+                      AppendSql(kind == kEventProgress, false, Notify::kEvents),
+                      Bytes(job_id), job_id, now_ms, Bytes(kind),
+                      Bytes(payload));
         if (!r.empty()) return Int(r[0][0]);
         // Nothing appended: say why (the job may be gone, or the lease).
-        if (!checked || t.exec_params("SELECT 1 FROM jobs WHERE id = $1",
-                                      Bytes(job_id))
-                            .empty()) {
+        if (!checked ||
+            t.exec_params("SELECT 1 FROM jobs WHERE id = $1", Bytes(job_id))
+                .empty()) {
           return absl::NotFoundError(StrCat("no job '", job_id, "'"));
         }
         return LeaseLostError(job_id, lease);

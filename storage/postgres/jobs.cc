@@ -178,9 +178,9 @@ absl::StatusOr<SubmitOutcome> PostgresStore::SubmitJob(const NewJob& job,
         JobRecord rec = JobFromRow(ins[0]);
         rec.scene_ids = job.scene_ids;
         rec.labels = job.labels;
-        ASSIGN_OR_RETURN(rec.last_event_seq,
-                         AppendEventTx(t, id, kEventState, ev, now_ms,
-                                       Notify::kAlsoQueued));
+        ASSIGN_OR_RETURN(
+            rec.last_event_seq,
+            AppendEventTx(t, id, kEventState, ev, now_ms, Notify::kAlsoQueued));
         t.commit();
         return SubmitOutcome{std::move(rec), true};
       });

@@ -69,7 +69,7 @@ absl::StatusOr<PostgresOpened> OpenPostgresDatabase(
   auto delay = std::chrono::milliseconds(100);
   absl::StatusOr<std::unique_ptr<pqxx::connection>> first;
   while (true) {
-    first = postgres::Connect(url);
+    first = postgres::Connect(url, options.idle_in_transaction_timeout_ms);
     if (first.ok()) break;
     const auto now = std::chrono::steady_clock::now();
     if (now >= deadline) {
@@ -93,12 +93,14 @@ absl::StatusOr<PostgresOpened> OpenPostgresDatabase(
   std::vector<std::unique_ptr<pqxx::connection>> conns;
   conns.push_back(*std::move(first));
   for (int i = 1; i < options.connections; ++i) {
-    ASSIGN_OR_RETURN(auto c, postgres::Connect(url));
+    ASSIGN_OR_RETURN(
+        auto c, postgres::Connect(url, options.idle_in_transaction_timeout_ms));
     conns.push_back(std::move(c));
   }
   out.store = std::make_unique<postgres::PostgresStore>(
-      std::make_unique<postgres::ConnectionPool>(url, std::move(conns),
-                                                 options.reconnect_timeout_ms),
+      std::make_unique<postgres::ConnectionPool>(
+          url, std::move(conns), options.reconnect_timeout_ms,
+          options.idle_in_transaction_timeout_ms),
       options);
   return out;
 }

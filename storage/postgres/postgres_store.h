@@ -42,6 +42,12 @@ struct PostgresOptions {
   // How long a call waits for a broken pool connection to reconnect
   // (backoff 50 ms doubling to 1 s) before it fails UNAVAILABLE.
   int64_t reconnect_timeout_ms = 5000;
+  // A pool connection left idle inside a transaction this long (a replica
+  // frozen mid-write: SIGSTOP, a VM pause) is ended by PostgreSQL, so the
+  // row locks it holds cannot keep the other replicas' reaper from a job
+  // for ever (idle_in_transaction_session_timeout; 0: no limit). Far above
+  // the gaps inside our transactions (statements back to back).
+  int64_t idle_in_transaction_timeout_ms = 5000;
   LeaseClock lease_clock = LeaseClock::kDatabase;
   // Whether change_feed() is available (one LISTEN connection and thread).
   bool change_feed = true;

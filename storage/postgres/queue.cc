@@ -129,10 +129,10 @@ absl::StatusOr<bool> PostgresStore::Heartbeat(const std::string& job_id,
       Retry::kOnceIfBroken, [&](pqxx::connection& c) -> absl::StatusOr<bool> {
         pqxx::nontransaction t(c);
         const pqxx::result r = t.exec_params(
-            StrCat("UPDATE jobs SET lease_expires_at_ms = ",
-                   LeaseNowSql(now_ms),
-                   " + $1 WHERE id = $2 AND state = 2 AND lease_owner = $3 "
-                   "AND lease_token = $4 RETURNING cancel_requested"),
+            StrCat(
+                "UPDATE jobs SET lease_expires_at_ms = ", LeaseNowSql(now_ms),
+                " + $1 WHERE id = $2 AND state = 2 AND lease_owner = $3 "
+                "AND lease_token = $4 RETURNING cancel_requested"),
             lease_ms, Bytes(job_id), Bytes(lease.owner), lease.token);
         if (r.empty()) {
           return absl::FailedPreconditionError(
@@ -205,12 +205,11 @@ absl::Status PostgresStore::ReleaseJob(const std::string& job_id,
         "UPDATE jobs SET state = 1, attempt = $1, lease_owner = NULL, "
         "lease_expires_at_ms = 0 WHERE id = $2",
         requeued_attempt, Bytes(job_id));
-    RETURN_IF_ERROR(
-        AppendEventTx(
-            t, job_id, kEventState,
-            StateEventJson(JobState::kQueued, requeued_attempt, reason), now_ms,
-            Notify::kAlsoQueued)
-            .status());
+    RETURN_IF_ERROR(AppendEventTx(t, job_id, kEventState,
+                                  StateEventJson(JobState::kQueued,
+                                                 requeued_attempt, reason),
+                                  now_ms, Notify::kAlsoQueued)
+                        .status());
     t.commit();
     return absl::OkStatus();
   });
@@ -234,10 +233,10 @@ absl::StatusOr<int> PostgresStore::ReapExpiredLeases(int64_t now_ms) {
         pqxx::work t(c);
         // SKIP LOCKED: a row locked by its worker's completion or by another
         // reaper is not expired for us; the next pass sees it.
-        const pqxx::result q = t.exec(
-            StrCat("SELECT id, lease_owner, attempt, max_attempts, "
-                   "cancel_requested ",
-                   expired, " FOR UPDATE SKIP LOCKED"));
+        const pqxx::result q =
+            t.exec(StrCat("SELECT id, lease_owner, attempt, max_attempts, "
+                          "cancel_requested ",
+                          expired, " FOR UPDATE SKIP LOCKED"));
         for (const pqxx::row& row : q) {
           const std::string id = Str(row[0]);
           const std::string owner = Str(row[1]);

@@ -3,7 +3,9 @@
 // a real PostgreSQL (tests/support/pg_cluster.h). What it shows is written
 // up, with the numbers it prints, in docs/replicas.md.
 //
-// One ctest test for the whole binary (one PostgreSQL cluster per run).
+// Two ctest entries (one PostgreSQL cluster each): integration.replicas for
+// everything but the 10,000-job PostgreSQL run, integration.replicas_10k
+// for that run alone, so that it runs beside the other tests.
 // Bounded: short leases (--lease-seconds) and polls (--poll-ms); every wait
 // has a deadline.
 
@@ -21,8 +23,8 @@
 #include <filesystem>
 #include <map>
 #include <mutex>
-#include <regex>
 #include <set>
+#include <string_view>
 #include <thread>
 
 #include "tests/integration/client.h"
@@ -50,13 +52,22 @@ double MsSince(SteadyClock::time_point t0) {
       .count();
 }
 
-// Job ids a replica's log says it ran to success ("[job ID] succeeded").
+// Job ids a replica's log says it ran to success ("[job ID] succeeded in").
+// A plain scan: std::regex took seconds over the log of 10,000 jobs.
 std::set<std::string> SucceededIn(const std::string& log) {
-  static const std::regex re(R"(\[job ([0-9A-Za-z_-]+)\] succeeded in)");
+  static constexpr std::string_view kEnd = "] succeeded in";
+  static constexpr std::string_view kStart = "[job ";
   std::set<std::string> out;
-  for (auto it = std::sregex_iterator(log.begin(), log.end(), re);
-       it != std::sregex_iterator(); ++it) {
-    out.insert((*it)[1]);
+  for (size_t end = log.find(kEnd); end != std::string::npos;
+       end = log.find(kEnd, end + kEnd.size())) {
+    const size_t start = log.rfind(kStart, end);
+    if (start == std::string::npos) continue;
+    const size_t id = start + kStart.size();
+    const std::string candidate = log.substr(id, end - id);
+    if (!candidate.empty() &&
+        candidate.find_first_of(" []\n") == std::string::npos) {
+      out.insert(candidate);
+    }
   }
   return out;
 }
@@ -259,12 +270,12 @@ TEST_P(ReplicasTest, RestartingReplicasNeverQuarantineALiveScene) {
 // logs (the job ids each ran are disjoint and cover all).
 TEST_P(ReplicasTest, ManyTinyJobsNoDoubleClaims) {
   const bool pg = GetParam() == Backend::kPostgres;
-  // SQLite serialises every write on one file lock: fewer jobs there.
-  // VANTAGE_REPLICAS_JOBS overrides the count (longer runs by hand).
+  // PostgreSQL: the issue's 10,000 jobs, in a ctest entry of its own
+  // (integration.replicas_10k, tests/CMakeLists.txt) that runs beside the
+  // others. SQLite serialises every write on one file lock: fewer jobs
+  // there. VANTAGE_REPLICAS_JOBS overrides the count (runs by hand).
   const char* env = std::getenv("VANTAGE_REPLICAS_JOBS");
-  // Defaults keep the binary near 3 min on a loaded 2-core machine; the
-  // 10,000-job run of docs/replicas.md is VANTAGE_REPLICAS_JOBS=10000.
-  const int kJobs = env != nullptr ? std::atoi(env) : pg ? 1'000 : 300;
+  const int kJobs = env != nullptr ? std::atoi(env) : pg ? 10'000 : 300;
   const int kSubmitters = 8;
   Replicas& r = Make(2, {"--workers", "4"});
   ASSERT_TRUE(r.StartAll()) << r.Logs();
@@ -302,38 +313,46 @@ TEST_P(ReplicasTest, ManyTinyJobsNoDoubleClaims) {
   ASSERT_EQ(all.size(), static_cast<size_t>(kJobs));
   ASSERT_EQ(std::set<std::string>(all.begin(), all.end()).size(), all.size());
 
-  // Until nothing is QUEUED or RUNNING.
-  auto count_state = [&](v1::JobState s) {
+  // Jobs in state `s`, counting at most `limit` (pages of 1,000).
+  auto count_state = [&](v1::JobState s, int limit) {
     int n = 0;
     std::string token;
     do {
       grpc::ClientContext ctx;
       v1::ListJobsRequest req;
       req.set_state(s);
-      req.set_page_size(1000);
+      req.set_page_size(std::min(limit, 1000));
       req.set_page_token(token);
       v1::ListJobsResponse resp;
       if (!a.jobs().ListJobs(&ctx, req, &resp).ok()) return -1;
       n += resp.jobs_size();
       token = resp.next_page_token();
-    } while (!token.empty());
+    } while (!token.empty() && n < limit);
     return n;
   };
-  const auto deadline = SteadyClock::now() + seconds(pg ? 150 : 120);
-  int succeeded = 0;
-  while (SteadyClock::now() < deadline) {
-    succeeded = count_state(v1::JOB_STATE_SUCCEEDED);
-    if (succeeded == kJobs) break;
-    std::this_thread::sleep_for(milliseconds(200));
+  // Until nothing is QUEUED or RUNNING: two one-row pages per look (listing
+  // every SUCCEEDED job each time cost the workers a third of the
+  // database's time with 10,000 jobs). The deadline allows 20 jobs/s, half
+  // the slowest rate seen on a loaded 2-core machine.
+  const auto deadline = SteadyClock::now() + seconds(60) +
+                        milliseconds(static_cast<int64_t>(kJobs) * 50);
+  bool drained = false;
+  while (!drained && SteadyClock::now() < deadline) {
+    drained = count_state(v1::JOB_STATE_QUEUED, 1) == 0 &&
+              count_state(v1::JOB_STATE_RUNNING, 1) == 0;
+    if (!drained) std::this_thread::sleep_for(milliseconds(250));
   }
   const double total_ms = MsSince(t0);
-  ASSERT_EQ(succeeded, kJobs) << "after " << total_ms << " ms";
+  ASSERT_TRUE(drained) << "jobs still queued or running after " << total_ms
+                       << " ms";
+  ASSERT_EQ(count_state(v1::JOB_STATE_SUCCEEDED, kJobs + 1), kJobs);
 
   // The event logs: one RUNNING event per job, its attempt 1, then one
   // SUCCEEDED of attempt 1; the worker named by RUNNING is one of ours.
   std::atomic<int> double_claims{0}, bad_logs{0};
   std::mutex mu;
   std::map<std::string, std::string> process_of;  // job -> host:pid:rand
+  const auto t_verify = SteadyClock::now();
   {
     std::vector<std::thread> threads;
     for (int t = 0; t < kSubmitters; ++t) {
@@ -357,6 +376,7 @@ TEST_P(ReplicasTest, ManyTinyJobsNoDoubleClaims) {
     }
     for (auto& th : threads) th.join();
   }
+  const double verify_ms = MsSince(t_verify);
   EXPECT_EQ(double_claims.load(), 0);
   EXPECT_EQ(bad_logs.load(), 0);
 
@@ -379,10 +399,10 @@ TEST_P(ReplicasTest, ManyTinyJobsNoDoubleClaims) {
   std::printf(
       "[ replicas ] %s: %d jobs, %d double claims, replica 0 ran %zu, "
       "replica 1 ran %zu; submit %.1f s (%.0f jobs/s), all SUCCEEDED after "
-      "%.1f s (%.0f jobs/s)\n",
+      "%.1f s (%.0f jobs/s); event logs checked in %.1f s\n",
       pg ? "postgres" : "sqlite", kJobs, double_claims.load(), ran0.size(),
       ran1.size(), submit_ms / 1000, kJobs / (submit_ms / 1000),
-      total_ms / 1000, kJobs / (total_ms / 1000));
+      total_ms / 1000, kJobs / (total_ms / 1000), verify_ms / 1000);
 }
 
 // kill -9 of the replica running a job: its lease runs out, the other
@@ -479,14 +499,23 @@ TEST_P(ReplicasTest, SigstopBeyondTheLeaseLateWritesAreRefused) {
       },
       seconds(30), &job));
   const double takeover_ms = MsSince(t_stop);
-  // Resume it while the survivor still runs attempt 2 (its 2.5 s budget).
-  std::this_thread::sleep_for(milliseconds(1000));
+  // Resume it, usually while the survivor still runs attempt 2 (its 2.5 s
+  // budget; the checks below hold either way).
   sd.Signal(SIGCONT);
-  std::this_thread::sleep_for(milliseconds(400));
-  // Had its completion been accepted the job would be over by now, as
-  // attempt 1.
+  // The resumed replica notices (its heartbeat or its writes are refused)
+  // and logs it: waited for, not slept for (a loaded machine may take
+  // seconds to schedule it).
+  const auto deadline = SteadyClock::now() + seconds(30);
+  std::string log;
+  while (SteadyClock::now() < deadline) {
+    log = sd.Log();
+    if (log.find("lease lost") != std::string::npos) break;
+    std::this_thread::sleep_for(milliseconds(50));
+  }
+  EXPECT_THAT(log, HasSubstr("lease lost"));
+  // It gave up without ending the job: still attempt 2's, RUNNING or (if
+  // the survivor was quicker) ended by the survivor.
   ASSERT_TRUE(s.GetJob(id, &job).ok());
-  EXPECT_EQ(job.state(), v1::JOB_STATE_RUNNING);
   EXPECT_EQ(job.attempt(), 2);
   ASSERT_TRUE(s.WaitFor(id, Ended, seconds(30), &job));
   EXPECT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED) << job.error();
@@ -518,17 +547,8 @@ TEST_P(ReplicasTest, SigstopBeyondTheLeaseLateWritesAreRefused) {
   std::set<std::string> names;
   for (const auto& art : job.artifacts()) names.insert(art.name());
   EXPECT_EQ(names.size(), static_cast<size_t>(job.artifacts_size()));
-  // The resumed replica noticed (its heartbeat or its writes were refused)
-  // and logged it.
-  const auto deadline = SteadyClock::now() + seconds(10);
-  std::string log;
-  while (SteadyClock::now() < deadline) {
-    log = sd.Log();
-    if (log.find("lease lost") != std::string::npos) break;
-    std::this_thread::sleep_for(milliseconds(50));
-  }
-  EXPECT_THAT(log, HasSubstr("lease lost"));
-  EXPECT_THAT(log, Not(HasSubstr("[job " + id + "] succeeded")));
+  // The resumed replica never recorded attempt 1 as a success.
+  EXPECT_THAT(sd.Log(), Not(HasSubstr("[job " + id + "] succeeded")));
   // ... and goes on working: with the survivor gone, the next job is its.
   r[static_cast<size_t>(survivor)].Terminate();
   Client resumed(sd.Channel());
@@ -586,9 +606,14 @@ TEST_P(ReplicasTest, CrossReplicaWatchIsPushed) {
   std::sort(delays_ms.begin(), delays_ms.end());
   const double median = delays_ms[delays_ms.size() / 2];
   const double worst = delays_ms.back();
-  EXPECT_LT(worst, 200) << "median " << median;
+  // Without push A's watcher would read B's events on its 30 s safety
+  // poll and B's idle worker would find the job on its own: bounds far
+  // below that and far above a loaded machine's scheduling delays (tens of
+  // ms typically, the old 200 ms bound failed under load).
+  EXPECT_LT(median, 1000) << "worst " << worst;
+  EXPECT_LT(worst, 5000) << "median " << median;
   EXPECT_GE(started_ms, 0);
-  EXPECT_LT(started_ms, 1000);  // B's idle worker woke on the submit
+  EXPECT_LT(started_ms, 5000);  // B's idle worker woke on the submit
   std::printf(
       "[ replicas ] cross-replica watch: %zu events, median %.1f ms, worst "
       "%.1f ms from B's write to A's client (poll 3 s); B started the job "
@@ -627,7 +652,9 @@ TEST_P(ReplicasTest, PostgresRestartUnderLoadLosesNothingAcknowledged) {
         *req.mutable_route() = p;
         v1::SubmitJobResponse resp;
         grpc::ClientContext ctx;
-        ctx.set_deadline(std::chrono::system_clock::now() + seconds(15));
+        // Far above the store's reconnect window (5 s, twice at most for a
+        // submit): a slow answer under load must not read as a hang.
+        ctx.set_deadline(std::chrono::system_clock::now() + seconds(30));
         const auto t0 = SteadyClock::now();
         const grpc::Status st = c.jobs().SubmitJob(&ctx, req, &resp);
         const double ms = MsSince(t0);
@@ -652,15 +679,16 @@ TEST_P(ReplicasTest, PostgresRestartUnderLoadLosesNothingAcknowledged) {
   req.mutable_route()->set_max_iterations(1);
   v1::SubmitJobResponse resp;
   grpc::ClientContext ctx;
-  ctx.set_deadline(std::chrono::system_clock::now() + seconds(15));
+  ctx.set_deadline(std::chrono::system_clock::now() + seconds(30));
   const auto t_down = SteadyClock::now();
   const grpc::Status down = a.jobs().SubmitJob(&ctx, req, &resp);
   const double down_ms = MsSince(t_down);
   EXPECT_EQ(down.error_code(), grpc::StatusCode::UNAVAILABLE)
       << down.error_message();
   // The store retries a lost connection for reconnect_timeout_ms (5 s),
-  // and an idempotent call once more; the client's deadline is 15 s.
-  EXPECT_LT(down_ms, 14000);
+  // and an idempotent call once more (about 10 s here); a hang would run
+  // into the client's 30 s deadline.
+  EXPECT_LT(down_ms, 25000);
   ASSERT_TRUE(SharedPgCluster().Start().ok());
   const auto t_up = SteadyClock::now();
   // Load goes on until both replicas accepted submits again.

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <thread>
 
@@ -16,6 +17,105 @@ namespace {
 
 using Change = storage::StoreChange;
 using std::chrono::milliseconds;
+
+// A store that counts the pool's LeaseNextJob calls and forwards
+// everything to a real one.
+class LeaseCountingStore final : public storage::Store {
+ public:
+  explicit LeaseCountingStore(storage::Store* s) : s_(s) {}
+  int leases() const { return leases_.load(); }
+
+  absl::StatusOr<std::optional<storage::JobRecord>> LeaseNextJob(
+      const std::string& owner, int64_t now_ms, int64_t lease_ms,
+      const std::vector<std::string>& types) override {
+    ++leases_;
+    return s_->LeaseNextJob(owner, now_ms, lease_ms, types);
+  }
+
+  absl::Status PutScene(const storage::SceneRecord& scene) override {
+    return s_->PutScene(scene);
+  }
+  absl::StatusOr<storage::SceneRecord> GetScene(
+      const std::string& id) override {
+    return s_->GetScene(id);
+  }
+  absl::StatusOr<std::optional<storage::SceneRecord>> FindSceneByIdempotencyKey(
+      const std::string& key) override {
+    return s_->FindSceneByIdempotencyKey(key);
+  }
+  absl::StatusOr<storage::ScenePage> ListScenes(
+      int page_size, const std::string& token) override {
+    return s_->ListScenes(page_size, token);
+  }
+  absl::StatusOr<storage::SceneRecord> DeleteScene(
+      const std::string& id) override {
+    return s_->DeleteScene(id);
+  }
+  absl::StatusOr<std::vector<std::string>> ListSceneBlobIds() override {
+    return s_->ListSceneBlobIds();
+  }
+  absl::StatusOr<storage::SubmitOutcome> SubmitJob(const storage::NewJob& job,
+                                                   int64_t now_ms) override {
+    return s_->SubmitJob(job, now_ms);
+  }
+  absl::StatusOr<storage::JobRecord> GetJob(const std::string& id) override {
+    return s_->GetJob(id);
+  }
+  absl::StatusOr<storage::JobPage> ListJobs(const storage::JobFilter& filter,
+                                            int page_size,
+                                            const std::string& token) override {
+    return s_->ListJobs(filter, page_size, token);
+  }
+  absl::StatusOr<storage::JobRecord> RequestCancel(const std::string& id,
+                                                   int64_t now_ms) override {
+    return s_->RequestCancel(id, now_ms);
+  }
+  absl::Status DeleteJob(const std::string& id) override {
+    return s_->DeleteJob(id);
+  }
+  absl::StatusOr<bool> Heartbeat(const std::string& job_id,
+                                 const storage::Lease& lease, int64_t now_ms,
+                                 int64_t lease_ms) override {
+    return s_->Heartbeat(job_id, lease, now_ms, lease_ms);
+  }
+  absl::Status CompleteJob(const std::string& job_id,
+                           const storage::Lease& lease,
+                           const storage::JobCompletion& completion,
+                           int64_t now_ms) override {
+    return s_->CompleteJob(job_id, lease, completion, now_ms);
+  }
+  absl::Status ReleaseJob(const std::string& job_id,
+                          const storage::Lease& lease,
+                          const std::string& reason, int64_t now_ms) override {
+    return s_->ReleaseJob(job_id, lease, reason, now_ms);
+  }
+  absl::StatusOr<int> ReapExpiredLeases(int64_t now_ms) override {
+    return s_->ReapExpiredLeases(now_ms);
+  }
+  absl::StatusOr<int64_t> AppendEvent(const std::string& job_id,
+                                      const storage::Lease& lease,
+                                      const std::string& kind,
+                                      const std::string& payload_json,
+                                      int64_t now_ms) override {
+    return s_->AppendEvent(job_id, lease, kind, payload_json, now_ms);
+  }
+  absl::StatusOr<std::vector<storage::EventRecord>> ListEvents(
+      const std::string& job_id, int64_t after_seq, int limit) override {
+    return s_->ListEvents(job_id, after_seq, limit);
+  }
+  absl::StatusOr<storage::Artifact> GetArtifact(
+      const std::string& job_id, const std::string& name) override {
+    return s_->GetArtifact(job_id, name);
+  }
+  absl::StatusOr<std::vector<storage::ArtifactInfo>> ListArtifacts(
+      const std::string& job_id) override {
+    return s_->ListArtifacts(job_id);
+  }
+
+ private:
+  storage::Store* s_;
+  std::atomic<int> leases_{0};
+};
 
 class WorkerPoolWakeTest : public ::testing::Test {
  protected:
@@ -98,6 +198,44 @@ TEST_F(WorkerPoolWakeTest, FeedJobQueuedWakesAnIdleWorker) {
     pool.Stop();
     EXPECT_EQ(feed.subscribers(), 0u);  // unsubscribed before the threads go
   }
+}
+
+// One queued job wakes one idle worker, not every one (every replica gets
+// every kJobQueued: waking all of them had every idle worker of every
+// replica run an empty lease per submit); a burst of N wakes enough
+// workers to take all N.
+TEST_F(WorkerPoolWakeTest, OneQueuedJobWakesOneIdleWorker) {
+  FakeChangeFeed feed;
+  LeaseCountingStore counting(store_.get());
+  WorkerPoolOptions o;
+  o.workers = 4;
+  o.poll_ms = 3'600'000;
+  o.change_feed = &feed;
+  WorkerPool pool(&counting, blobs_.get(), &hub_, o);
+  pool.Start();
+  // Each worker looks once at start, finds nothing and sleeps.
+  const auto wait_leases = [&](int n) {
+    for (int i = 0; i < 5000 && counting.leases() < n; ++i) {
+      std::this_thread::sleep_for(milliseconds(2));
+    }
+    return counting.leases();
+  };
+  ASSERT_EQ(wait_leases(4), 4);
+  std::this_thread::sleep_for(milliseconds(50));
+  const std::string id = QueueBehindTheBack();
+  feed.Emit({Change::Kind::kJobQueued, id});
+  EXPECT_GE(MsUntilLeased(id, milliseconds(5000)), 0);
+  // The woken worker took the job and, once it ended, looked for the next
+  // one: two leases. Every worker woken would be five.
+  EXPECT_GE(wait_leases(6), 6);
+  std::this_thread::sleep_for(milliseconds(200));
+  EXPECT_EQ(counting.leases(), 6);
+  // Three at once: all three are taken.
+  std::vector<std::string> ids;
+  for (int i = 0; i < 3; ++i) ids.push_back(QueueBehindTheBack());
+  for (const auto& j : ids) feed.Emit({Change::Kind::kJobQueued, j});
+  for (const auto& j : ids) EXPECT_GE(MsUntilLeased(j, milliseconds(5000)), 0);
+  pool.Stop();
 }
 
 // Without a feed (SQLite) idle workers find other replicas' jobs by

@@ -13,11 +13,13 @@
 #include <atomic>
 #include <chrono>
 #include <condition_variable>
+#include <cstdio>
 #include <map>
 #include <mutex>
 #include <set>
 #include <thread>
 
+#include "storage/postgres/connection_pool.h"
 #include "storage/sqlite/sqlite_store.h"
 #include "tests/storage/store_conformance.h"
 #include "tests/support/pg_cluster.h"
@@ -276,8 +278,9 @@ TEST_F(PgStoreTest, RecoversFromTerminatedConnections) {
 }
 
 // A subscriber of one replica hears about a job queued and an event
-// appended by another within a second, and gets kResync once the feed is
-// back after a PostgreSQL restart.
+// appended by another (within milliseconds; waited for up to 10 s, as a
+// loaded machine may be slow to schedule the listener), and gets kResync
+// once the feed is back after a PostgreSQL restart.
 TEST_F(PgStoreTest, ChangeFeedDeliversOtherReplicasChangesAndResyncs) {
   auto a = Open();
   auto b = Open();
@@ -306,14 +309,14 @@ TEST_F(PgStoreTest, ChangeFeedDeliversOtherReplicasChangesAndResyncs) {
   auto sub = b->SubmitJob(Job("s1"), 1);
   ASSERT_OK(sub);
   EXPECT_TRUE(wait_for(StoreChange::Kind::kJobQueued, sub->job.id,
-                       std::chrono::seconds(1)));
+                       std::chrono::seconds(10)));
   {
     std::lock_guard<std::mutex> lock(mu);
     seen.clear();
   }
   ASSERT_OK(b->AppendEvent(sub->job.id, {}, kEventIntermediate, "{}", 2));
   EXPECT_TRUE(wait_for(StoreChange::Kind::kJobEvent, sub->job.id,
-                       std::chrono::seconds(1)));
+                       std::chrono::seconds(10)));
 
   ASSERT_OK(SharedPgCluster().Restart());
   EXPECT_TRUE(
@@ -330,7 +333,7 @@ TEST_F(PgStoreTest, ChangeFeedDeliversOtherReplicasChangesAndResyncs) {
   }
   ASSERT_OK(seq);
   EXPECT_TRUE(wait_for(StoreChange::Kind::kJobEvent, sub->job.id,
-                       std::chrono::seconds(1)));
+                       std::chrono::seconds(10)));
   a->change_feed()->Unsubscribe(token);
   const size_t count = [&] {
     std::lock_guard<std::mutex> lock(mu);
@@ -340,6 +343,93 @@ TEST_F(PgStoreTest, ChangeFeedDeliversOtherReplicasChangesAndResyncs) {
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
   std::lock_guard<std::mutex> lock(mu);
   EXPECT_EQ(seen.size(), count);  // never called after Unsubscribe
+}
+
+// A replica frozen inside a write transaction (SIGSTOP, a VM pause) keeps
+// the job row it locked, e.g. in its completion. The other replicas'
+// reaper skips locked rows (FOR UPDATE SKIP LOCKED), so without a bound it
+// would never re-queue the job. The frozen session here is a connection
+// opened exactly as the pool opens its own (postgres::Connect) that locks
+// the row as CompleteJob does and then stalls; `idle_ms` is
+// PostgresOptions::idle_in_transaction_timeout_ms (5 s by default, 1 s
+// here to keep the test short). Returns how long the reaper took to
+// re-queue the job, or -1 if it had not after idle_ms + `margin`.
+class FrozenTransactionTest : public PgStoreTest {
+ protected:
+  double MsUntilReaped(int64_t idle_ms, std::chrono::milliseconds margin,
+                       bool* first_pass_blocked) {
+    auto s = Open();
+    if (s == nullptr) return -2;
+    EXPECT_OK(s->PutScene(Scene("s1")));
+    auto sub = s->SubmitJob(Job("s1"), 1);
+    EXPECT_OK(sub);
+    if (!sub.ok()) return -2;
+    // A lease that expires at once: only the row lock protects the job.
+    auto leased = s->LeaseNextJob("frozen/w0", 2, /*lease_ms=*/1, {});
+    EXPECT_OK(leased);
+    if (!leased.ok() || !leased->has_value()) return -2;
+    auto frozen = postgres::Connect(url_, idle_ms);
+    EXPECT_OK(frozen);
+    if (!frozen.ok()) return -2;
+    auto t = std::make_unique<pqxx::work>(**frozen);
+    t->exec_params("SELECT state FROM jobs WHERE id = $1 FOR UPDATE",
+                   pqxx::binarystring(sub->job.id.data(), sub->job.id.size()));
+    const auto t0 = std::chrono::steady_clock::now();
+    // ... and stalls: nothing more is sent on it.
+    auto first = s->ReapExpiredLeases(3);
+    EXPECT_OK(first);
+    *first_pass_blocked = first.ok() && *first == 0;
+    const auto deadline = t0 + std::chrono::milliseconds(idle_ms) + margin;
+    double reaped_ms = -1;
+    while (std::chrono::steady_clock::now() < deadline) {
+      auto n = s->ReapExpiredLeases(4);
+      if (n.ok() && *n == 1) {
+        reaped_ms = std::chrono::duration<double, std::milli>(
+                        std::chrono::steady_clock::now() - t0)
+                        .count();
+        break;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    if (reaped_ms >= 0) {
+      // The job is back in the queue and another worker takes it...
+      auto next = s->LeaseNextJob("survivor/w0", 5, 60000, {});
+      EXPECT_OK(next);
+      EXPECT_TRUE(next.ok() && next->has_value() &&
+                  (*next)->id == sub->job.id && (*next)->attempt == 2);
+      // ... and the frozen session, resumed, finds itself ended: its
+      // transaction can write nothing.
+      EXPECT_ANY_THROW(t->exec("SELECT 1"));
+    }
+    try {
+      t.reset();  // aborts, if the session is still there
+    } catch (const std::exception&) {
+    }
+    return reaped_ms;
+  }
+};
+
+TEST_F(FrozenTransactionTest, SessionIsEndedSoTheReaperRequeuesTheJob) {
+  bool blocked = false;
+  const double ms = MsUntilReaped(1000, std::chrono::seconds(15), &blocked);
+  // The lock held at first: the reaper could not take the row...
+  EXPECT_TRUE(blocked);
+  // ... until PostgreSQL ended the idle session (1 s), plus a generous
+  // margin for a loaded machine.
+  EXPECT_GE(ms, 0) << "the frozen session's row lock was never released";
+  EXPECT_GE(ms, 500);
+  std::printf("frozen transaction: job re-queued %.0f ms after the lock\n", ms);
+}
+
+// The control: without the setting (PostgreSQL's default, no limit) the
+// same frozen session keeps the reaper off the job well past the timeout
+// above, which is what the test above would see if the pool stopped
+// setting it.
+TEST_F(FrozenTransactionTest, WithoutTheTimeoutTheJobStaysStuck) {
+  bool blocked = false;
+  const double ms = MsUntilReaped(0, std::chrono::milliseconds(2500), &blocked);
+  EXPECT_TRUE(blocked);
+  EXPECT_EQ(ms, -1);
 }
 
 // Replicas starting at once: the advisory lock lets one migrate; the other

@@ -140,8 +140,8 @@ absl::Status PgCluster::Start() {
       as_postgres_ + bin_ + "/pg_ctl -D " + dir_ + "/data -l " + log +
       " -w -t 60 -o \"-p " + std::to_string(port_) + " -k " + dir_ +
       " -c listen_addresses=127.0.0.1 -c fsync=off -c synchronous_commit=off "
-      "-c full_page_writes=off -c max_connections=300 " + ExtraOptions() +
-      "\" start > /dev/null 2>&1");
+      "-c full_page_writes=off -c max_connections=300 " +
+      ExtraOptions() + "\" start > /dev/null 2>&1");
   if (!s.ok()) {
     return absl::InternalError(std::string(s.message()) + "\n" + Tail(log));
   }
