@@ -1,11 +1,29 @@
 # vantage_server: gRPC services, job queue/workers, proto <-> core mapping.
 add_subdirectory(auth)
-add_library(vantage_server STATIC
+# vantage_server_jobs: the job-kind registry, its pipelines and what
+# SubmitJob checks before the store (request checks, proto <-> core
+# params), without the gRPC services, workers or storage backends, so that
+# the SubmitJob fuzz target (tests/fuzz, docs/fuzzing.md) links only this.
+add_library(vantage_server_jobs STATIC
   convert.cc
-  event_hub.cc
-  ingest_executor.cc
   params_mapper.cc
   request_checks.cc
+  pipelines/registry.cc
+  pipelines/route_job.cc
+  pipelines/fleet_output.cc
+  pipelines/repair_job.cc
+  pipelines/district_job.cc
+  pipelines/reconstruct_job.cc
+)
+target_include_directories(vantage_server_jobs PUBLIC ${PROJECT_SOURCE_DIR})
+target_compile_options(vantage_server_jobs PRIVATE ${VANTAGE_WARNINGS})
+target_link_libraries(vantage_server_jobs
+  PUBLIC vantage_proto vantage_core vantage_repair vantage_reconstruct vantage_pcl vantage_storage gRPC::grpc++
+  PRIVATE nlohmann_json::nlohmann_json)
+
+add_library(vantage_server STATIC
+  event_hub.cc
+  ingest_executor.cc
   worker_pool.cc
   scene_ingest.cc
   scene_service.cc
@@ -13,18 +31,12 @@ add_library(vantage_server STATIC
   mission_service.cc
   server_service.cc
   version.cc
-  pipelines/registry.cc
-  pipelines/route_job.cc
-  pipelines/fleet_output.cc
-  pipelines/repair_job.cc
-  pipelines/district_job.cc
-  pipelines/reconstruct_job.cc
   server.cc
 )
 target_include_directories(vantage_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_server PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_server
-  PUBLIC vantage_auth vantage_proto vantage_core vantage_repair vantage_reconstruct vantage_pcl vantage_storage vantage_storage_open gRPC::grpc++ spdlog::spdlog
+  PUBLIC vantage_server_jobs vantage_auth vantage_proto vantage_core vantage_repair vantage_reconstruct vantage_pcl vantage_storage vantage_storage_open gRPC::grpc++ spdlog::spdlog
   PRIVATE gRPC::grpc++_reflection nlohmann_json::nlohmann_json)
 
 # Version and build id only in version.cc, so a new revision recompiles one file.

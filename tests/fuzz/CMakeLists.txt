@@ -104,8 +104,14 @@ add_custom_target(fuzz_all DEPENDS fuzz_light fuzz_ply_cloud fuzz_pcd fuzz_ply_m
 
 # Request validators, `make fuzz` only. UploadScene's metadata check needs
 # the protos and PROJ only, but the generated protos cost ~4 CPU minutes
-# with clang and ASan (job.pb.cc alone ~1.5); SubmitJob's goes through the
-# job-kind registry, which links every pipeline (the whole server).
+# with clang and ASan (job.pb.cc alone ~1.5). SubmitJob's goes through the
+# job-kind registry: vantage_server_jobs (server/CMakeLists.txt), the
+# registry, params mapping and request checks without the gRPC services,
+# workers, auth or storage backends; but every JobKind carries its
+# pipeline (JobKind::run, built in the same source as its validate) and
+# RepairParams' cross-field check lives in core/repair/repair_pipeline.cc,
+# so it still compiles vantage_core, repair, reconstruct, PCL and OMPL with
+# clang + ASan (~120 translation units).
 add_library(vantage_fuzz_checks STATIC
   ${PROJECT_SOURCE_DIR}/server/request_checks.cc
   ${PROJECT_SOURCE_DIR}/core/common/params.cc
@@ -117,5 +123,5 @@ target_link_libraries(vantage_fuzz_checks
   PUBLIC vantage_proto vantage_common Eigen3::Eigen absl::status absl::statusor fmt::fmt
   PRIVATE PROJ::proj)
 vantage_fuzz_target(fuzz_upload_scene SOURCE upload_scene_fuzz.cc LIBS vantage_fuzz_checks)
-vantage_fuzz_target(fuzz_submit_job SOURCE submit_job_fuzz.cc LIBS vantage_server)
+vantage_fuzz_target(fuzz_submit_job SOURCE submit_job_fuzz.cc LIBS vantage_server_jobs)
 add_dependencies(fuzz_all fuzz_upload_scene fuzz_submit_job)
