@@ -7,7 +7,9 @@ LAS layout: ASPRS LAS 1.2 / 1.4 specifications, "Public Header Block",
 "Variable Length Records" and "Point Data Record Format 1 / 6"."""
 import io
 import os
+import re
 import struct
+import subprocess
 import zipfile
 
 HERE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "corpus")
@@ -185,3 +187,73 @@ write("upload_scene/local.pb",
 write("upload_scene/wkt.pb",
       f_bytes(1, f_varint(2, 2) + f_bytes(4, "EPSG:28992+5709")))
 write("upload_scene/chunk.pb", f_bytes(2, f_varint(1, 0) + f_bytes(2, b"LASF")))
+
+
+# One SubmitJobRequest per job type with every param of its params message
+# set to its documented default (the `// [default]` comment that
+# tests/server/registry_test.cc keeps equal to the core initialiser), so
+# the fuzzer starts from params the kind's validate accepts, with every
+# field present. Written as text format from proto/vantage/v1/job.proto and
+# encoded by protoc (protobuf-compiler, scripts/deps.txt); the list params
+# documented [none] get one entry.
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(
+    os.path.abspath(__file__))))
+PROTO = os.path.join(ROOT, "proto")
+
+
+def proto_messages(text):
+    """{message name: [(label, type, field name, default text)]}."""
+    out, name = {}, None
+    for line in text.splitlines():
+        m = re.match(r"^message (\w+) \{", line)
+        if m:
+            name = m.group(1)
+            out[name] = []
+            continue
+        if line.startswith("}"):
+            name = None
+            continue
+        m = re.match(r"^\s+(optional |repeated )?([\w.]+) (\w+) = \d+;"
+                     r"(?:.*\[([^\]]*)\])?", line)
+        if name and m:
+            out[name].append(((m.group(1) or "").strip(), m.group(2), m.group(3),
+                              m.group(4)))
+    return out
+
+
+def enum_value(enum, choice):
+    # The inverse of server/params_mapper.cc EnumChoiceName: choice
+    # "min_max" of enum Objective is OBJECTIVE_MIN_MAX.
+    return re.sub(r"(?<!^)([A-Z])", r"_\1", enum).upper() + "_" + choice.upper()
+
+
+def default_params(fields):
+    lines = []
+    for label, ftype, name, default in fields:
+        if default is None:
+            raise SystemExit(f"job.proto: {name} has no [default] comment")
+        if ftype == "Vec3":
+            lines.append(f"{name} {{ x: 85000 y: 447000 z: 0 }}")
+        elif label == "repeated" and default == "none":
+            lines.append(f"{name}: 5000")
+        elif ftype[0].isupper():
+            lines.append(f"{name}: {enum_value(ftype, default)}")
+        else:
+            lines.append(f"{name}: {default}")
+    return "\n".join(lines)
+
+
+with open(os.path.join(PROTO, "vantage", "v1", "job.proto")) as f:
+    messages = proto_messages(f.read())
+kinds = [("route", 1, "RouteParams", ["way"]),
+         ("repair", 2, "RepairParams", ["city", "cloud"]),
+         ("reconstruct", 3, "ReconstructParams", ["mesh"])]
+for kind, job_type, message, scenes in kinds:
+    text = (f"type: {job_type}\n" +
+            "".join(f'scene_ids: "{s}"\n' for s in scenes) +
+            f"{kind} {{\n{default_params(messages[message])}\n}}\n")
+    encoded = subprocess.run(
+        ["protoc", f"--proto_path={PROTO}", "--proto_path=/usr/include",
+         "--encode=vantage.v1.SubmitJobRequest", "vantage/v1/job.proto"],
+        input=text.encode(), capture_output=True, check=True).stdout
+    write(f"submit_job/{kind}_defaults.pb", encoded)
