@@ -122,6 +122,7 @@ vantage_test(server_test LABELS unit
     server/repair_output_test.cc
     server/scene_ingest_test.cc
     server/request_checks_test.cc
+    server/fuzz_seeds_test.cc
   LIBS vantage_server)
 
 # server/auth: roles, token file, JWT, loopback rule (no daemon).
