@@ -22,8 +22,8 @@ namespace vantage::server {
 namespace {
 
 v1::SubmitJobRequest ReadSeed(const std::string& name) {
-  const std::string path = std::string(VANTAGE_SOURCE_DIR) +
-                           "/tests/fuzz/corpus/submit_job/" + name;
+  const std::string path =
+      std::string(VANTAGE_SOURCE_DIR) + "/tests/fuzz/corpus/submit_job/" + name;
   std::ifstream in(path, std::ios::binary);
   std::stringstream ss;
   ss << in.rdbuf();
