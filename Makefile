@@ -34,9 +34,10 @@ test: build
 fuzz-smoke: deps
 	FUZZ_DIR=$(FUZZ_DIR) FUZZ_JOBS=$(JOBS) scripts/fuzz smoke
 
-# Every fuzz target (also the PCL readers and SubmitJob's validator, which
-# need the whole server built with clang) for FUZZ_TIME seconds each; the
-# corpora grow in $(FUZZ_DIR)/corpus between runs.
+# Every fuzz target (also the request validators the smoke leaves out:
+# UploadScene's needs the protos built with clang, SubmitJob's the job-kind
+# registry and every pipeline) for FUZZ_TIME seconds each, JOBS targets at
+# a time; the corpora grow in $(FUZZ_DIR)/corpus between runs.
 fuzz: deps
 	FUZZ_DIR=$(FUZZ_DIR) FUZZ_JOBS=$(JOBS) FUZZ_TIME=$(FUZZ_TIME) scripts/fuzz long
 
