@@ -330,6 +330,11 @@ void WorkerPool::RunJob(storage::JobRecord job, const std::string& parent_job) {
     }
   }();
 
+  {
+    // Waits for a heartbeat in flight; none starts after this.
+    std::lock_guard<std::mutex> beat(running->beat_mu);
+    running->ended = true;
+  }
   bool stopping = false;
   {
     std::lock_guard<std::mutex> lock(mu_);
@@ -422,6 +427,8 @@ void WorkerPool::HeartbeatLoop() {
         running_.begin(), running_.end());
     lock.unlock();
     for (const auto& [id, r] : jobs) {
+      std::lock_guard<std::mutex> beat(r->beat_mu);
+      if (r->ended) continue;  // completing: its lease is not ours to renew
       auto cancel =
           store_->Heartbeat(id, r->lease, clock_(), options_.lease_ms);
       if (!cancel.ok()) {

@@ -76,6 +76,12 @@ class WorkerPool {
     std::string parent_job;
     CancelToken cancel;
     std::atomic<bool> lease_lost{false};
+    // Held by the heartbeat while it renews this lease; `ended` is set
+    // under it once the pipeline returned, so no heartbeat runs against a
+    // lease the completion is about to release (it would fail and log a
+    // "lost" lease for a job that just SUCCEEDED).
+    std::mutex beat_mu;
+    bool ended = false;  // guarded by beat_mu
   };
 
   class PoolSubJobs;

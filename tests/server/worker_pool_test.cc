@@ -3,12 +3,15 @@
 #include "server/worker_pool.h"
 
 #include <gtest/gtest.h>
+#include <spdlog/sinks/ringbuffer_sink.h>
+#include <spdlog/spdlog.h>
 
 #include <chrono>
 #include <thread>
 
 #include "storage/sqlite/sqlite_store.h"
 #include "tests/server/fake_change_feed.h"
+#include "tests/support/counting_store.h"
 #include "tests/support/temp_dir.h"
 
 namespace vantage::server {
@@ -128,6 +131,78 @@ TEST_F(WorkerPoolWakeTest, SlowIdlePollStillFindsWorkEventually) {
   const std::string id = QueueBehindTheBack();  // and no notification
   const int64_t ms = MsUntilLeased(id, milliseconds(5000));
   EXPECT_GE(ms, 0);
+}
+
+// The heartbeat and a job's completion used to race: the heartbeat thread
+// took the running jobs, the job ended and released its lease, then the
+// heartbeat renewed it, failed and logged "[job ..] heartbeat: lease on job
+// .. lost" for a job that had just ended normally. The store's delays make
+// that window wide (a heartbeat 30 ms, every 20 ms; jobs end 60 ms in).
+TEST(WorkerPoolHeartbeat, NoLeaseLostWarningForAJobThatEnded) {
+  testing::TempDir dir;
+  auto sqlite = storage::OpenSqliteStore(dir.File("vantage.db"));
+  ASSERT_TRUE(sqlite.ok()) << sqlite.status();
+  testing::CountingStore store(std::move(*sqlite));
+  auto blobs = storage::BlobStore::Open(dir.path());
+  ASSERT_TRUE(blobs.ok()) << blobs.status();
+  store.set_heartbeat_delay(milliseconds(30));
+  store.set_get_scene_delay(milliseconds(60));
+  EventHub hub{std::chrono::hours(1)};
+
+  auto sink = std::make_shared<spdlog::sinks::ringbuffer_sink_mt>(4096);
+  const auto previous = spdlog::default_logger();
+  auto logger = std::make_shared<spdlog::logger>("heartbeat-test", sink);
+  logger->set_level(spdlog::level::trace);
+  spdlog::set_default_logger(logger);
+
+  std::vector<std::string> ids;
+  {
+    WorkerPoolOptions o;
+    o.workers = 2;
+    o.lease_ms = 3000;  // never expires here; the beat runs every poll_ms
+    o.poll_ms = 20;
+    WorkerPool pool(&store, blobs->get(), &hub, o);
+    pool.Start();
+    // A scene whose payload is missing: a job on it reads the scene (60 ms)
+    // and then fails its checksum.
+    storage::SceneRecord scene;
+    scene.id = "scene-no-payload";
+    scene.crs = "EPSG:28992";
+    scene.sha256 = std::string(64, '0');
+    scene.blob_id = "blob-missing";
+    ASSERT_TRUE(store.PutScene(scene).ok());
+    for (int i = 0; i < 12; ++i) {
+      storage::NewJob job;
+      job.type = "route";
+      job.params_json = "{}";
+      job.scene_ids = {scene.id};
+      job.queued_event_json =
+          storage::StateEventJson(storage::JobState::kQueued, 0, "");
+      auto out = store.SubmitJob(job, 1);
+      ASSERT_TRUE(out.ok()) << out.status();
+      ids.push_back(out->job.id);
+      pool.Wake();
+    }
+    const auto deadline =
+        std::chrono::steady_clock::now() + std::chrono::seconds(30);
+    for (const auto& id : ids) {
+      for (;;) {
+        auto job = store.GetJob(id);
+        ASSERT_TRUE(job.ok()) << job.status();
+        if (storage::IsTerminal(job->state)) break;
+        ASSERT_LT(std::chrono::steady_clock::now(), deadline) << id;
+        std::this_thread::sleep_for(milliseconds(5));
+      }
+    }
+  }
+  spdlog::set_default_logger(previous);
+  int ended = 0;
+  for (const std::string& line : sink->last_formatted()) {
+    EXPECT_EQ(line.find("lost"), std::string::npos) << line;
+    ended += line.find("failed") != std::string::npos ||
+             line.find("FAILED") != std::string::npos;
+  }
+  EXPECT_GT(ended, 0) << "the jobs' log lines were not captured";
 }
 
 }  // namespace
