@@ -10,6 +10,7 @@ add_library(vantage_server STATIC
   scene_ingest.cc
   scene_service.cc
   job_service.cc
+  watch_fanout.cc
   mission_service.cc
   server_service.cc
   version.cc

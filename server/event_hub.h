@@ -16,13 +16,15 @@
 
 namespace vantage::server {
 
-// Wakes the streams watching a job when a new event of it is in the store.
+// Wakes the watchers of a job when a new event of it is in the store.
 // Events are always persisted before Notify(), so a woken watcher reads
-// them from the store; the hub carries no data.
+// them from the store; the hub carries no data. The WatchJob streams of a
+// job subscribe once, as one WatchFanout channel (server/watch_fanout.h),
+// which reads the new events once and hands them to every stream.
 //
 // Fan-out is per job: Notify(job) touches only that job's watchers, and
 // each watcher's callback is serialised with its own Unsubscribe only, so
-// one slow stream does not hold up the others. For events written by other
+// one slow watcher does not hold up the others. For events written by other
 // replicas sharing the store, a ticker asks `last_seq_of` once per watched
 // job (not per watcher) every poll interval and wakes the job's watchers
 // only when the newest seq moved; idle watchers cost no store reads.

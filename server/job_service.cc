@@ -3,7 +3,6 @@
 #include <fmt/ranges.h>
 #include <spdlog/spdlog.h>
 
-#include <deque>
 #include <mutex>
 
 #include "core/common/params.h"
@@ -19,7 +18,6 @@ namespace vantage::server {
 
 namespace {
 
-constexpr int kWatchBatch = 64;
 // A ListJobs page holds at most this many jobs whatever page_size asks
 // (AIP-158: a page may be shorter; the token continues): 250 worst-case
 // summaries (4 KiB labels, 1 KiB error) are about 1.5 MiB.
@@ -34,41 +32,45 @@ std::string PeerHost(const std::string& peer) {
   return peer.substr(0, colon);
 }
 
-// Streams a job's events: replays from the store, then follows new ones as
-// the hub signals them. State lives in a shared Core so that a hub callback
-// racing with the end of the stream never touches a deleted reactor.
+// Streams a job's events: takes them from the job's shared channel
+// (server/watch_fanout.h: one store read per wake-up for all the job's
+// streams), writes one at a time, ends after the last event of a terminal
+// job. State lives in a shared Core so that a wake-up racing with the end
+// of the stream never touches a deleted reactor.
 class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
  public:
-  WatchReactor(const ServiceDeps& deps, std::string job_id, int64_t after_seq,
+  WatchReactor(WatchFanout* fanout, std::string job_id, int64_t after_seq,
                WatchLimiter::Slot slot)
-      : core_(std::make_shared<Core>(deps, std::move(job_id), after_seq, this)),
-        slot_(std::move(slot)) {
+      : core_(std::make_shared<Core>(this)), slot_(std::move(slot)) {
     if (!slot_.ok()) {
       std::lock_guard<std::recursive_mutex> lock(core_->mu);
       core_->finished = true;
       Finish(ToGrpc(slot_.status()));
       return;
     }
-    auto job = deps.store->GetJob(core_->job_id);
-    if (!job.ok()) {
-      std::lock_guard<std::recursive_mutex> lock(core_->mu);
-      core_->finished = true;
-      Finish(ToGrpc(absl::IsNotFound(job.status())
-                        ? WithReason(job.status(), "JOB_NOT_FOUND")
-                        : job.status()));
-      return;
-    }
     std::weak_ptr<Core> weak = core_;
-    token_ = deps.hub->Subscribe(core_->job_id, [weak] {
+    auto watch = fanout->Open(job_id, after_seq, [weak] {
       if (auto c = weak.lock()) c->Pump();
     });
-    subscribed_ = true;
+    if (!watch.ok()) {
+      std::lock_guard<std::recursive_mutex> lock(core_->mu);
+      core_->finished = true;
+      Finish(ToGrpc(absl::IsNotFound(watch.status())
+                        ? WithReason(watch.status(), "JOB_NOT_FOUND")
+                        : watch.status()));
+      return;
+    }
+    {
+      std::lock_guard<std::recursive_mutex> lock(core_->mu);
+      core_->watch = std::move(*watch);
+    }
     core_->Pump();
   }
 
   void OnWriteDone(bool ok) override {
     std::lock_guard<std::recursive_mutex> lock(core_->mu);
     core_->writing = false;
+    core_->in_flight.reset();
     if (!ok) {  // client went away
       if (!core_->finished) {
         core_->finished = true;
@@ -76,8 +78,6 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
       }
       return;
     }
-    core_->last_seq = core_->pending.front().seq();
-    core_->pending.pop_front();
     core_->Pump();
   }
 
@@ -91,82 +91,57 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
   }
 
   void OnDone() override {
-    if (subscribed_) core_->deps.hub->Unsubscribe(token_);
+    WatchFanout::Watch* watch = nullptr;
+    {
+      std::lock_guard<std::recursive_mutex> lock(core_->mu);
+      watch = core_->watch.get();
+    }
+    // Without the Core's lock: Close waits for a wake-up in progress,
+    // which takes it.
+    if (watch != nullptr) watch->Close();
     {
       std::lock_guard<std::recursive_mutex> lock(core_->mu);
       core_->reactor = nullptr;
+      core_->watch.reset();
     }
     delete this;
   }
 
  private:
   struct Core {
-    Core(const ServiceDeps& d, std::string id, int64_t after, WatchReactor* r)
-        : deps(d),
-          job_id(std::move(id)),
-          last_seq(after),
-          read_seq(after),
-          reactor(r) {}
+    explicit Core(WatchReactor* r) : reactor(r) {}
 
     // Writes the next event if none is in flight; finishes after the
     // job's last event. Called from gRPC and hub threads.
     void Pump() {
       std::lock_guard<std::recursive_mutex> lock(mu);
-      if (reactor == nullptr || finished || writing) return;
+      if (reactor == nullptr || finished || writing || !watch) return;
       if (cancelled) {
         finished = true;
         reactor->Finish(
             grpc::Status(grpc::StatusCode::CANCELLED, "cancelled by client"));
         return;
       }
-      if (pending.empty()) {
-        // Read the job first: if it is terminal now, every event it will
-        // ever have is already in the store and the read below sees it.
-        auto job = deps.store->GetJob(job_id);
-        auto events = deps.store->ListEvents(job_id, read_seq, kWatchBatch);
-        if (!job.ok() || !events.ok()) {
+      WatchFanout::Watch::Step next = watch->Next();
+      switch (next.kind) {
+        case WatchFanout::Watch::Step::Kind::kWait:
+          return;  // until the channel reads more
+        case WatchFanout::Watch::Step::Kind::kEnd:
           finished = true;
-          reactor->Finish(ToGrpc(job.ok() ? events.status() : job.status()));
+          reactor->Finish(ToGrpc(next.status));
           return;
-        }
-        for (const auto& e : *events) {
-          // Past it whatever happens: an event that cannot be converted is
-          // logged and skipped, never re-read forever.
-          read_seq = e.seq;
-          v1::JobEvent ev;
-          if (absl::Status s = ToProto(e, &ev); !s.ok()) {
-            spdlog::error("[job {}] event {} skipped: {}", job_id, e.seq, s);
-            continue;
-          }
-          pending.push_back(std::move(ev));
-        }
-        if (pending.empty()) {
-          if (!events->empty()) {
-            // Only skipped events in this batch: read the next one now.
-            continue_reading = true;
-          } else if (storage::IsTerminal(job->state) &&
-                     job->last_event_seq <= read_seq) {
-            finished = true;
-            reactor->Finish(grpc::Status::OK);
-          }
-          if (continue_reading) {
-            continue_reading = false;
-            Pump();
-          }
-          return;  // wait for the hub
-        }
+        case WatchFanout::Watch::Step::Kind::kEvent:
+          // Shared with the job's other streams: kept alive until written.
+          in_flight = std::move(next.event);
+          writing = true;
+          reactor->StartWrite(in_flight.get());
+          return;
       }
-      writing = true;
-      reactor->StartWrite(&pending.front());
     }
 
-    const ServiceDeps& deps;
-    const std::string job_id;
     std::recursive_mutex mu;
-    int64_t last_seq;  // written to the client
-    int64_t read_seq;  // read from the store
-    bool continue_reading = false;
-    std::deque<v1::JobEvent> pending;
+    std::unique_ptr<WatchFanout::Watch> watch;
+    std::shared_ptr<const v1::JobEvent> in_flight;
     bool writing = false;
     bool finished = false;
     bool cancelled = false;
@@ -175,8 +150,6 @@ class WatchReactor final : public grpc::ServerWriteReactor<v1::JobEvent> {
 
   std::shared_ptr<Core> core_;
   WatchLimiter::Slot slot_;
-  uint64_t token_ = 0;
-  bool subscribed_ = false;
 };
 
 }  // namespace
@@ -397,7 +370,7 @@ grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(
     grpc::CallbackServerContext* ctx, const v1::WatchJobRequest* req) {
   auto who = deps_.gate->Authorize(ctx);
   return new WatchReactor(
-      deps_, req->job_id(), std::max<int64_t>(0, req->after_seq()),
+      &watch_fanout_, req->job_id(), std::max<int64_t>(0, req->after_seq()),
       who.ok() ? watch_limiter_.Acquire(PeerHost(ctx->peer()), who->principal)
                : WatchLimiter::Slot(who.status()));
 }

@@ -6,6 +6,7 @@
 #include <utility>
 
 #include "server/service_deps.h"
+#include "server/watch_fanout.h"
 #include "vantage/v1/job.grpc.pb.h"
 
 namespace vantage::server {
@@ -79,7 +80,8 @@ class JobService final : public v1::JobService::CallbackService {
       : deps_(std::move(deps)),
         watch_limiter_(deps_.max_watch_streams,
                        deps_.max_watch_streams_per_peer,
-                       deps_.quotas.watch_streams) {}
+                       deps_.quotas.watch_streams),
+        watch_fanout_(deps_.store, deps_.hub) {}
 
   grpc::ServerUnaryReactor* SubmitJob(grpc::CallbackServerContext* context,
                                       const v1::SubmitJobRequest* request,
@@ -116,6 +118,8 @@ class JobService final : public v1::JobService::CallbackService {
   absl::Status CheckQueuedQuota(const std::string& principal);
   ServiceDeps deps_;
   WatchLimiter watch_limiter_;
+  // WatchJob streams share one store read per job and wake-up.
+  WatchFanout watch_fanout_;
 };
 
 }  // namespace vantage::server

@@ -116,6 +116,7 @@ vantage_test(storage_test LABELS unit
 vantage_test(server_test LABELS unit
   SOURCES
     server/event_hub_test.cc
+    server/watch_fanout_test.cc
     server/worker_pool_test.cc
     server/convert_test.cc
     server/registry_test.cc
@@ -133,6 +134,7 @@ vantage_test(integration_test LABELS integration
   SOURCES
     integration/service_test.cc
     integration/hostile_test.cc
+    integration/watch_test.cc
     integration/cli_test.cc
     integration/crs_test.cc
     integration/mission_export_test.cc
