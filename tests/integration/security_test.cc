@@ -18,11 +18,11 @@
 #include <random>
 #include <set>
 
-#include "google/protobuf/descriptor.h"
 #include "grpc/reflection/v1alpha/reflection.grpc.pb.h"
 #include "tests/integration/cli_runner.h"
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
+#include "tests/support/api_methods.h"
 #include "tests/support/temp_dir.h"
 
 namespace vantage::testing {
@@ -266,21 +266,6 @@ grpc::Status CallAny(const std::shared_ptr<grpc::Channel>& channel,
 bool Refused(const grpc::Status& s) {
   return s.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
          s.error_code() == grpc::StatusCode::PERMISSION_DENIED;
-}
-
-std::vector<std::string> ApiMethods() {
-  std::vector<std::string> out;
-  for (const char* service :
-       {"vantage.v1.SceneService", "vantage.v1.JobService",
-        "vantage.v1.MissionService", "vantage.v1.ServerService"}) {
-    const auto* d =
-        google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(
-            service);
-    for (int i = 0; d != nullptr && i < d->method_count(); ++i) {
-      out.push_back("/" + d->full_name() + "/" + d->method(i)->name());
-    }
-  }
-  return out;
 }
 
 // 0 viewer, 1 operator, 2 admin: what issue 10 gives each role.

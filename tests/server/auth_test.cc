@@ -16,12 +16,12 @@
 #include <string>
 
 #include "core/common/strings.h"
-#include "google/protobuf/descriptor.h"
 #include "server/auth/authenticator.h"
 #include "server/auth/jwt_verifier.h"
 #include "server/auth/roles.h"
 #include "server/auth/static_tokens.h"
 #include "server/server.h"
+#include "tests/support/api_methods.h"
 #include "vantage/v1/job.grpc.pb.h"
 #include "vantage/v1/mission.grpc.pb.h"
 #include "vantage/v1/scene.grpc.pb.h"
@@ -48,25 +48,8 @@ Role ExpectedRole(const std::string& method) {
   return Role::kViewer;
 }
 
-std::vector<std::string> AllApiMethods() {
-  std::vector<std::string> out;
-  for (const char* service :
-       {"vantage.v1.SceneService", "vantage.v1.JobService",
-        "vantage.v1.MissionService", "vantage.v1.ServerService"}) {
-    const auto* d =
-        google::protobuf::DescriptorPool::generated_pool()->FindServiceByName(
-            service);
-    EXPECT_NE(d, nullptr) << service;
-    if (d == nullptr) continue;
-    for (int i = 0; i < d->method_count(); ++i) {
-      out.push_back("/" + d->full_name() + "/" + d->method(i)->name());
-    }
-  }
-  return out;
-}
-
 TEST(RoleTableTest, EveryMethodOfEveryServiceHasTheRoleTheIssueAsks) {
-  const auto methods = AllApiMethods();
+  const auto methods = vantage::testing::ApiMethods();
   ASSERT_GE(methods.size(), 15u);
   for (const std::string& m : methods) {
     const auto rule = FindMethodRule(m);
