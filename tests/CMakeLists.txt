@@ -102,6 +102,11 @@ vantage_test(reconstruct_test LABELS unit
     support/view_oracle.cc
   LIBS vantage_reconstruct)
 
+# Issue 11: the mission preview PNG (decoded back with Cairo's reader).
+vantage_test(report_test LABELS unit
+  SOURCES core/report/preview_test.cc core/report/footprints_test.cc
+  LIBS vantage_report PkgConfig::CAIRO)
+
 # The Store conformance suite (store_conformance.cc) runs once per
 # implementation; sqlite_store_test.cc instantiates it for SQLite. No
 # vantage_core: storage builds without the geometry stack.
