@@ -6,7 +6,8 @@
 # flight over those regions only; then a three-drone fleet route and a
 # two-drone `reconstruct` of a 3D BAG block (oblique views around LoD2
 # buildings, compared with the conventional patterns). Writes the missions,
-# views and ROI GeoJSON into ./out/ and stops the server.
+# views, ROI GeoJSON and the repair job's preview PNG into ./out/ and
+# stops the server.
 set -euo pipefail
 BUILD="${1:-build}"
 VANTAGED="$BUILD/server/vantaged"
@@ -50,6 +51,8 @@ echo "   ..."
 "$VANTAGE" mission export "$JOB" --format qgc-plan --out-dir out
 "$VANTAGE" mission export "$JOB" --format kml --out-dir out
 "$VANTAGE" job artifact "$JOB" rois.geojson -o "out/$JOB-rois.geojson"
+echo "== preview: the plan a work order gets (footprints, ROIs, viewpoints, route, scale bar, north arrow)"
+"$VANTAGE" mission preview "$JOB" --out "out/$JOB-preview.png"
 
 echo "== fleet route: the Delft roof waypoints with 3 drones from 2 sites, a battery range each, makespan minimised"
 WP=$("$VANTAGE" scene upload --kind waypoints --crs EPSG:7415 --name delft-roofs \
@@ -70,4 +73,4 @@ REC=$("$VANTAGE" job submit --type reconstruct --scene "$BAG" --set gsd_m=0.008 
 "$VANTAGE" job get "$REC"
 "$VANTAGE" mission export "$REC" --uav all --format dji-wpml --out-dir out
 "$VANTAGE" job artifact "$REC" views.json -o "out/$REC-views.json"
-echo "== done: missions (vantage JSON/CSV, QGroundControl .plan, KML, Litchi CSV, DJI WPML) and ROIs in ./out/"
+echo "== done: missions (vantage JSON/CSV, QGroundControl .plan, KML, Litchi CSV, DJI WPML), ROIs and out/$JOB-preview.png in ./out/"

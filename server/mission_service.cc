@@ -6,7 +6,9 @@
 #include "core/common/strings.h"
 #include "core/mission/mission_io.h"
 #include "server/convert.h"
+#include "server/ingest_executor.h"
 #include "server/job_pipeline.h"
+#include "server/mission_preview.h"
 #include "server/reactors.h"
 
 namespace vantage::server {
@@ -97,6 +99,55 @@ grpc::ServerWriteReactor<v1::ExportMissionChunk>* MissionService::ExportMission(
     c->set_filename(filename);
     c->set_part_count(part_count);
   });
+}
+
+grpc::ServerUnaryReactor* MissionService::GetMissionPreview(
+    grpc::CallbackServerContext* ctx, const v1::GetMissionPreviewRequest* req,
+    v1::MissionPreview* resp) {
+  if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
+    return FinishUnary(ctx, who.status());
+  }
+  const absl::StatusOr<PreviewSize> size =
+      CheckPreviewSize(req->width_px(), req->height_px());
+  if (!size.ok()) return FinishUnary(ctx, size.status());
+  grpc::ServerUnaryReactor* reactor = ctx->DefaultReactor();
+  const ServiceDeps& deps = deps_;
+  auto render = [&deps, reactor, resp, job_id = req->job_id(), sz = *size] {
+    absl::StatusOr<JobPreview> p;
+    // The readers and Cairo return errors, but whatever throws must end
+    // this RPC, not leave it open.
+    try {
+      p = RenderJobPreview(*deps.store, *deps.blobs, job_id, sz);
+    } catch (const std::bad_alloc&) {
+      p = absl::ResourceExhaustedError("not enough memory for the preview");
+    } catch (const std::exception& e) {
+      p = absl::InternalError(StrCat("preview failed: ", e.what()));
+    }
+    absl::Status st = p.status();
+    if (p.ok() &&
+        static_cast<int64_t>(p->png.size()) > kMaxResponseBytes - (64 << 10)) {
+      st = absl::ResourceExhaustedError(
+          StrCat("the preview PNG is ", p->png.size(),
+                 " bytes, above the 4 MiB a response may carry; ask for a "
+                 "smaller width_px / height_px"));
+    } else if (p.ok()) {
+      resp->set_png(std::move(p->png));
+      resp->set_media_type("image/png");
+      resp->set_width_px(p->width_px);
+      resp->set_height_px(p->height_px);
+      resp->set_filename(p->filename);
+    }
+    reactor->Finish(ToGrpc(st));
+  };
+  if (executor_ == nullptr) {
+    render();
+    return reactor;
+  }
+  const absl::Status queued = executor_->Submit(
+      EstimatePreviewBytes(*deps_.store, req->job_id(), *size),
+      std::move(render));
+  if (!queued.ok()) reactor->Finish(ToGrpc(queued));
+  return reactor;
 }
 
 }  // namespace vantage::server

@@ -5,9 +5,15 @@
 
 namespace vantage::server {
 
+class IngestExecutor;
+
 class MissionService final : public v1::MissionService::CallbackService {
  public:
-  explicit MissionService(ServiceDeps deps) : deps_(std::move(deps)) {}
+  // `executor` runs GetMissionPreview (it reads whole scene payloads) off
+  // the callback threads under its memory budget; null: inline (tests).
+  // Not owned; must outlive the service.
+  explicit MissionService(ServiceDeps deps, IngestExecutor* executor = nullptr)
+      : deps_(std::move(deps)), executor_(executor) {}
 
   grpc::ServerUnaryReactor* GetMission(grpc::CallbackServerContext* context,
                                        const v1::GetMissionRequest* request,
@@ -15,9 +21,14 @@ class MissionService final : public v1::MissionService::CallbackService {
   grpc::ServerWriteReactor<v1::ExportMissionChunk>* ExportMission(
       grpc::CallbackServerContext* context,
       const v1::ExportMissionRequest* request) override;
+  grpc::ServerUnaryReactor* GetMissionPreview(
+      grpc::CallbackServerContext* context,
+      const v1::GetMissionPreviewRequest* request,
+      v1::MissionPreview* response) override;
 
  private:
   ServiceDeps deps_;
+  IngestExecutor* executor_;
 };
 
 }  // namespace vantage::server

@@ -288,7 +288,8 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   deps.quotas.watch_streams = o.quota_watch_streams;
   s->scene_service_ = std::make_unique<SceneService>(deps, s->ingest_.get());
   s->job_service_ = std::make_unique<JobService>(deps);
-  s->mission_service_ = std::make_unique<MissionService>(deps);
+  s->mission_service_ =
+      std::make_unique<MissionService>(deps, s->ingest_.get());
   s->server_service_ = std::make_unique<ServerService>(deps);
 
   // Reference health.proto's generated code so the linker keeps it and its

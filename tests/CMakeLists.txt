@@ -105,7 +105,7 @@ vantage_test(reconstruct_test LABELS unit
 # Issue 11: the mission preview PNG (decoded back with Cairo's reader).
 vantage_test(report_test LABELS unit
   SOURCES core/report/preview_test.cc core/report/footprints_test.cc
-  LIBS vantage_report PkgConfig::CAIRO)
+  LIBS vantage_report PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
 # The Store conformance suite (store_conformance.cc) runs once per
 # implementation; sqlite_store_test.cc instantiates it for SQLite. No
@@ -154,6 +154,17 @@ target_compile_definitions(integration_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(integration_test vantaged vantage)
+
+# Issue 11: the mission preview PNG through vantaged and the CLI (a 3-drone
+# route and a repair of the Delft sample, hostile sizes); about 25 s.
+vantage_test(preview_test LABELS integration
+  SOURCES integration/preview_test.cc
+  LIBS vantage_proto nlohmann_json::nlohmann_json OpenSSL::Crypto
+       PkgConfig::CAIRO Eigen3::Eigen)
+target_compile_definitions(preview_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>"
+  VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
+add_dependencies(preview_test vantaged vantage)
 
 # Operations (issue 10): the kill -9 crash loop on SQLite (20 iterations
 # here, VANTAGE_SOAK_ITERATIONS=1000 in `make soak`), disk-full injection

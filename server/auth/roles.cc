@@ -45,6 +45,7 @@ const std::vector<MethodRule>& MethodRules() {
       {"/vantage.v1.JobService/DescribeJobTypes", Role::kViewer, false},
       {"/vantage.v1.MissionService/GetMission", Role::kViewer, false},
       {"/vantage.v1.MissionService/ExportMission", Role::kViewer, false},
+      {"/vantage.v1.MissionService/GetMissionPreview", Role::kViewer, false},
       {"/vantage.v1.ServerService/GetServerInfo", Role::kAdmin, false},
   };
   return kRules;

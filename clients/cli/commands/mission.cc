@@ -259,6 +259,54 @@ int MissionExport(Context& ctx, const ExportOptions& o) {
   return kExitOk;
 }
 
+struct PreviewOptions {
+  std::string job;
+  std::string output;
+  int width = 0;   // 0: the server's default (1600)
+  int height = 0;  // 0: the server's default (1200)
+};
+
+// One unary call (the PNG is below the 4 MiB response limit); written like
+// every download: to a temp file that takes its name only when complete,
+// replacing a file of that name.
+int MissionPreview(Context& ctx, const PreviewOptions& o) {
+  auto stub = v1::MissionService::NewStub(ctx.channel());
+  v1::GetMissionPreviewRequest req;
+  req.set_job_id(o.job);
+  req.set_width_px(o.width);
+  req.set_height_px(o.height);
+  v1::MissionPreview preview;
+  const grpc::Status status = CallUnary(
+      ctx, *stub, &v1::MissionService::Stub::GetMissionPreview, req, &preview);
+  if (!status.ok()) return ctx.Fail(status);
+  const std::string fallback = o.job + ".preview.png";
+  std::filesystem::path path = o.output;
+  if (o.output.empty()) path = SafeFileName(preview.filename(), fallback);
+  if (o.output == "-") {
+    auto out = DownloadSink::ToStdout();
+    if (auto st = out.Write(preview.png()); !st.ok()) return ctx.FailLocal(st);
+    if (auto st = out.Commit({}); !st.ok()) return ctx.FailLocal(st);
+    return kExitOk;
+  }
+  const std::filesystem::path dir = path.parent_path();
+  auto file = DownloadSink::ToDirectory(dir.empty() ? "." : dir);
+  if (!file.ok()) return ctx.FailLocal(file.status());
+  if (auto st = file->Write(preview.png()); !st.ok()) return ctx.FailLocal(st);
+  if (auto st = file->Commit(path); !st.ok()) return ctx.FailLocal(st);
+  if (ctx.json()) {
+    PrintJson(Json{{"path", path.string()},
+                   {"bytes", file->bytes()},
+                   {"media_type", preview.media_type()},
+                   {"width_px", preview.width_px()},
+                   {"height_px", preview.height_px()}});
+  } else {
+    fmt::print("wrote {} ({} x {} px, {})\n", path.string(), preview.width_px(),
+               preview.height_px(),
+               HumanBytes(static_cast<double>(file->bytes())));
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 void AddMissionCommands(CLI::App& app, Context& ctx, Command* command) {
@@ -309,6 +357,24 @@ void AddMissionCommands(CLI::App& app, Context& ctx, Command* command) {
       ->capture_default_str();
   exp->callback([&ctx, command, eo] {
     *command = [&ctx, eo] { return MissionExport(ctx, *eo); };
+  });
+
+  auto po = std::make_shared<PreviewOptions>();
+  auto* prev = mission->add_subcommand(
+      "preview",
+      "write a PNG plan of the job for a work order: footprints, ROIs, "
+      "viewpoints, each drone's route, scale bar, north arrow, legend");
+  prev->add_option("JOB", po->job, "id of a succeeded job (job-...)")
+      ->required();
+  prev->add_option("-o,--out,--output", po->output,
+                   "file to write, '-' for stdout (default: JOB.preview.png; "
+                   "an existing file is replaced, like every download)");
+  prev->add_option("--width", po->width,
+                   "image width in pixels, 32..4096 (default 1600)");
+  prev->add_option("--height", po->height,
+                   "image height in pixels, 32..4096 (default 1200)");
+  prev->callback([&ctx, command, po] {
+    *command = [&ctx, po] { return MissionPreview(ctx, *po); };
   });
 }
 

@@ -1,6 +1,6 @@
 #pragma once
 
-// `vantage mission get|export`.
+// `vantage mission get|export|preview`.
 
 #include "clients/cli/context.h"
 

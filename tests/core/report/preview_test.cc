@@ -1,16 +1,19 @@
 #include "core/report/preview.h"
 
-#include <cairo.h>
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 
+#include "core/common/strings.h"
 #include "core/report/palette.h"
+#include "tests/support/png_image.h"
 #include "tests/support/status_matchers.h"
 
 namespace vantage::report {
@@ -20,47 +23,21 @@ using ::testing::_;
 using ::vantage::testing::StatusIs;
 using Vec2 = Eigen::Vector2d;
 
-// A decoded PNG: Cairo's own reader, so the test checks what a viewer
-// would see, not the renderer's surface.
+// Cairo's own PNG reader: the test checks what a viewer would see, not
+// the renderer's surface.
 class Decoded {
  public:
-  explicit Decoded(const std::string& png) {
-    struct Cursor {
-      const std::string* data;
-      size_t at = 0;
-    } cursor{&png};
-    surface_ = cairo_image_surface_create_from_png_stream(
-        [](void* closure, unsigned char* out, unsigned int length) {
-          auto* c = static_cast<Cursor*>(closure);
-          if (c->at + length > c->data->size()) return CAIRO_STATUS_READ_ERROR;
-          std::memcpy(out, c->data->data() + c->at, length);
-          c->at += length;
-          return CAIRO_STATUS_SUCCESS;
-        },
-        &cursor);
-  }
-  ~Decoded() { cairo_surface_destroy(surface_); }
-  Decoded(const Decoded&) = delete;
-  Decoded& operator=(const Decoded&) = delete;
-
-  bool ok() const {
-    return cairo_surface_status(surface_) == CAIRO_STATUS_SUCCESS;
-  }
-  int width() const { return cairo_image_surface_get_width(surface_); }
-  int height() const { return cairo_image_surface_get_height(surface_); }
-  // Un-premultiplied is not needed: every pixel tested is opaque.
+  explicit Decoded(const std::string& png) : img_(png) {}
+  bool ok() const { return img_.ok(); }
+  int width() const { return img_.width(); }
+  int height() const { return img_.height(); }
   Rgb At(int x, int y) const {
-    const unsigned char* row = cairo_image_surface_get_data(surface_) +
-                               y * cairo_image_surface_get_stride(surface_);
-    uint32_t px;
-    std::memcpy(&px, row + 4 * x, 4);
-    return {static_cast<uint8_t>((px >> 16) & 0xFF),
-            static_cast<uint8_t>((px >> 8) & 0xFF),
-            static_cast<uint8_t>(px & 0xFF)};
+    const auto p = img_.At(x, y);
+    return {p.r, p.g, p.b};
   }
 
  private:
-  cairo_surface_t* surface_ = nullptr;
+  ::vantage::testing::PngImage img_;
 };
 
 bool Near(const Rgb& a, const Rgb& b, int tol = 24) {
@@ -73,8 +50,8 @@ PreviewRoute Route(int uav, std::vector<Vec2> pts) {
   r.uav_index = uav;
   r.home = pts.front();
   for (size_t i = 0; i < pts.size(); ++i) {
-    r.points.push_back({pts[i], i == 0 ? RoutePointKind::kTakeoff
-                                       : RoutePointKind::kSurvey});
+    r.points.push_back(
+        {pts[i], i == 0 ? RoutePointKind::kTakeoff : RoutePointKind::kSurvey});
   }
   r.length_m = 123;
   r.flight_time_s = 100;
@@ -157,9 +134,9 @@ TEST(RenderPreview, EachDronesColourLiesOnItsOwnRoute) {
     // And the middle of every own leg is that colour.
     for (const auto& [a, b] : own) {
       const Vec2 mid = (a + b) / 2 + (b - a).normalized() * 20;
-      EXPECT_TRUE(Near(img.At(static_cast<int>(mid.x()),
-                              static_cast<int>(mid.y())),
-                       colour, 40))
+      EXPECT_TRUE(
+          Near(img.At(static_cast<int>(mid.x()), static_cast<int>(mid.y())),
+               colour, 40))
           << "drone " << uav << " leg middle at " << mid.transpose();
     }
   }
@@ -169,8 +146,8 @@ TEST(RenderPreview, EachDronesColourLiesOnItsOwnRoute) {
 // metre, and that length is a round 1/2/5 x 10^k.
 TEST(RenderPreview, ScaleBarLengthMatchesTheScale) {
   const PreviewInput in = TwoDrones();
-  for (const auto& [w, h] : {std::pair{800, 600}, std::pair{1600, 1200},
-                             std::pair{333, 901}}) {
+  for (const auto& [w, h] :
+       {std::pair{800, 600}, std::pair{1600, 1200}, std::pair{333, 901}}) {
     PreviewOptions o;
     o.width_px = w;
     o.height_px = h;
@@ -238,18 +215,20 @@ TEST(RenderPreview, HugeCoordinatesRenderAndBeyondAnyCrsAreRefused) {
   auto png = RenderPreview(far, {.width_px = 400, .height_px = 300});
   ASSERT_TRUE(png.ok()) << png.status();
   // Same picture as near the origin: only differences matter.
-  EXPECT_EQ(*png, *RenderPreview(TwoDrones(), {.width_px = 400,
-                                               .height_px = 300}));
+  EXPECT_EQ(*png,
+            *RenderPreview(TwoDrones(), {.width_px = 400, .height_px = 300}));
 
   PreviewInput bad = TwoDrones();
   bad.routes[0].points[1].position.x() = 2e9;
-  EXPECT_THAT(RenderPreview(bad), StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(RenderPreview(bad),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
   bad.routes[0].points[1].position.x() = std::nan("");
-  EXPECT_THAT(RenderPreview(bad), StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(RenderPreview(bad),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
   PreviewInput inf;
-  inf.footprint_fill.push_back(
-      {Vec2(0, 0), Vec2(1, 0), Vec2(0, HUGE_VAL)});
-  EXPECT_THAT(RenderPreview(inf), StatusIs(absl::StatusCode::kInvalidArgument, _));
+  inf.footprint_fill.push_back({Vec2(0, 0), Vec2(1, 0), Vec2(0, HUGE_VAL)});
+  EXPECT_THAT(RenderPreview(inf),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
 }
 
 // Scene geometry far outside the fitted map (a city model much larger than
@@ -269,9 +248,9 @@ TEST(RenderPreview, FarAwayFootprintsAreClippedNotWrapped) {
   Decoded img(*png);
   // Inside the footprint, off the routes: footprint grey.
   const Vec2 inside = frame->ToPixel(o + Vec2(50, 60));
-  EXPECT_TRUE(Near(img.At(static_cast<int>(inside.x()),
-                          static_cast<int>(inside.y())),
-                   {0xD4, 0xD4, 0xD4}, 6));
+  EXPECT_TRUE(
+      Near(img.At(static_cast<int>(inside.x()), static_cast<int>(inside.y())),
+           {0xD4, 0xD4, 0xD4}, 6));
 }
 
 TEST(RenderPreview, RoisAndFootprintsAreDrawnWhereTheyAre) {
@@ -323,9 +302,9 @@ TEST(RenderPreview, ManyDronesCycleThePaletteWithDashes) {
 }
 
 TEST(RenderPreview, RefusesHostileSizesAndOptions) {
-  for (const auto& [w, h] : {std::pair{0, 100}, std::pair{100, -1},
-                             std::pair{100000, 100}, std::pair{31, 31},
-                             std::pair{8193, 64}}) {
+  for (const auto& [w, h] :
+       {std::pair{0, 100}, std::pair{100, -1}, std::pair{100000, 100},
+        std::pair{31, 31}, std::pair{8193, 64}}) {
     EXPECT_THAT(RenderPreview(TwoDrones(), {.width_px = w, .height_px = h}),
                 StatusIs(absl::StatusCode::kInvalidArgument, _))
         << w << "x" << h;
@@ -336,7 +315,8 @@ TEST(RenderPreview, RefusesHostileSizesAndOptions) {
               StatusIs(absl::StatusCode::kInvalidArgument, _));
   PreviewInput neg = TwoDrones();
   neg.routes[0].uav_index = -1;
-  EXPECT_THAT(RenderPreview(neg), StatusIs(absl::StatusCode::kInvalidArgument, _));
+  EXPECT_THAT(RenderPreview(neg),
+              StatusIs(absl::StatusCode::kInvalidArgument, _));
 }
 
 TEST(NiceScaleLength, PicksOneTwoOrFiveTimesAPowerOfTen) {
@@ -370,6 +350,26 @@ TEST(DronePalette, IsTheDocumentedOkabeItoOrder) {
     EXPECT_EQ(e.hex, hex) << e.name;
   }
   EXPECT_EQ(DroneColour(-3), DroneColour(0));
+}
+
+// The dashboard draws the same colours in the same order from its own
+// copy (clients/dashboard/src/palette.json, "colours"); the two must not
+// drift. Skipped in a tree without the dashboard.
+TEST(DronePalette, EqualsTheDashboardsPaletteJson) {
+  const std::string path =
+      std::string(VANTAGE_SOURCE_DIR) + "/clients/dashboard/src/palette.json";
+  std::ifstream in(path);
+  if (!in) GTEST_SKIP() << "no " << path;
+  const nlohmann::json j = nlohmann::json::parse(in, nullptr, false);
+  ASSERT_TRUE(j.is_object() && j.contains("colours") && j["colours"].is_array())
+      << path;
+  ASSERT_EQ(j["colours"].size(), kDronePalette.size());
+  for (size_t i = 0; i < kDronePalette.size(); ++i) {
+    EXPECT_TRUE(EqualsIgnoreCase(j["colours"][i].get<std::string>(),
+                                 kDronePalette[i].hex))
+        << "drone " << i << ": dashboard " << j["colours"][i] << ", preview "
+        << kDronePalette[i].hex;
+  }
 }
 
 }  // namespace
