@@ -24,9 +24,11 @@ struct PlanFootprints {
 };
 
 // Every building's ground surfaces (CityJSON GroundSurface, or the faces
-// facing down of a model without semantics) projected to the plan, holes
-// included in the outline; a building without any (a roofs-only
-// MultiSurface) contributes its roof surfaces instead.
+// facing down of a model without semantics) projected to the plan; a
+// building without any (a roofs-only MultiSurface) contributes its roof
+// surfaces instead. The outline is the building's boundary edges only
+// (holes included): edges two of its faces share, as in a ground surface
+// stored as triangles, are inside the footprint and left out.
 PlanFootprints CityModelFootprints(const io::CityModel& model);
 
 // The plan silhouette of a mesh: its triangles that face up (normal z >

@@ -158,8 +158,8 @@ std::string Duration(double seconds) {
 std::string LegendLine(const PreviewRoute& r) {
   std::string line =
       StrCat("drone ", r.uav_index, ": ", Thousands(r.length_m), " m, ",
-             r.survey_waypoints, r.survey_waypoints == 1 ? " waypoint, "
-                                                         : " waypoints, ",
+             r.survey_waypoints,
+             r.survey_waypoints == 1 ? " waypoint, " : " waypoints, ",
              r.flight_time_s > 0 ? Duration(r.flight_time_s) : "time n/a");
   if (r.sortie_count > 1) line += StrCat(", ", r.sortie_count, " sorties");
   return line;
@@ -495,6 +495,10 @@ void DrawMap(Painter& p, const PreviewInput& in, const PreviewFrame& f,
   }
   // Waypoint order: survey points numbered from 1 per drone, every k-th
   // when there are many (the first and the last always).
+  // Labels that would overlap one already drawn are skipped (dense
+  // clusters of viewpoints); the first and last of a drone always show.
+  std::vector<Box> drawn;
+  const double label_h = 0.8 * l.font;
   for (const PreviewRoute* r : routes) {
     int n = 0;
     for (const auto& q : r->points) n += q.kind == RoutePointKind::kSurvey;
@@ -506,8 +510,18 @@ void DrawMap(Painter& p, const PreviewInput& in, const PreviewFrame& f,
       if (k != 1 && k != n && (k - 1) % step != 0) continue;
       const Vec2 c = p.Px(q.position);
       if (!p.Visible(c)) continue;
-      p.HaloText(std::to_string(k), c.x() + 5 * u, c.y() - 5 * u, 0.8 * l.font,
-                 kInk);
+      const std::string text = std::to_string(k);
+      const Box box = {c.x() + 5 * u, c.y() - 5 * u - label_h,
+                       c.x() + 5 * u + 0.62 * label_h * text.size(),
+                       c.y() - 5 * u};
+      const bool overlaps =
+          std::any_of(drawn.begin(), drawn.end(), [&](const Box& b) {
+            return box.x0 < b.x1 && b.x0 < box.x1 && box.y0 < b.y1 &&
+                   b.y0 < box.y1;
+          });
+      if (overlaps && k != 1 && k != n) continue;
+      drawn.push_back(box);
+      p.HaloText(text, box.x0, box.y1, label_h, kInk);
     }
   }
   // Homes on top: triangles in the drone's colour.
@@ -541,8 +555,8 @@ void DrawScaleBar(Painter& p, const PreviewFrame& f, const Layout& l) {
   const std::string label = ScaleBarLabel(f.scale_bar_m);
   // A white box behind the bar and its label.
   cairo_set_source_rgba(cr, 1, 1, 1, 0.85);
-  cairo_rectangle(cr, x - l.pad / 2, y - 1.6 * l.font - l.pad / 2,
-                  len + l.pad, 1.6 * l.font + h + l.pad);
+  cairo_rectangle(cr, x - l.pad / 2, y - 1.6 * l.font - l.pad / 2, len + l.pad,
+                  1.6 * l.font + h + l.pad);
   cairo_fill(cr);
   // The bar itself: pixel-aligned solid ink so that its length is exact.
   SetRgb(cr, {0, 0, 0});
@@ -611,8 +625,8 @@ void DrawLegend(Painter& p, const PreviewInput& in, const Layout& l, int width,
                    });
   // Room for the drones: what is left below after the symbol rows.
   const int symbol_rows = 6;
-  const int fit = std::max(
-      1, static_cast<int>((bottom - y) / row) - symbol_rows - 1);
+  const int fit =
+      std::max(1, static_cast<int>((bottom - y) / row) - symbol_rows - 1);
   const int shown = std::min(fit, static_cast<int>(routes.size()));
   for (int i = 0; i < shown; ++i) {
     const PreviewRoute& r = *routes[static_cast<size_t>(i)];
@@ -708,7 +722,8 @@ void DrawLegend(Painter& p, const PreviewInput& in, const Layout& l, int width,
 void DrawTitle(Painter& p, const PreviewInput& in, const Layout& l) {
   SetRgb(p.cr(), kInk);
   std::string line = in.title;
-  if (!in.crs.empty()) line += StrCat(line.empty() ? "" : "   ", "CRS ", in.crs);
+  if (!in.crs.empty())
+    line += StrCat(line.empty() ? "" : "   ", "CRS ", in.crs);
   p.Text(line, l.pad, l.pad + 1.2 * l.font, 1.4 * l.font, true);
   if (!in.subtitle.empty()) {
     p.Text(in.subtitle, l.pad, l.pad + 1.5 * l.font + 1.1 * l.font,
@@ -753,9 +768,9 @@ absl::StatusOr<PreviewFrame> ComputePreviewFrame(
   const int w = options.width_px;
   const int h = options.height_px;
   if (w < kMinSidePx || w > kMaxSidePx || h < kMinSidePx || h > kMaxSidePx) {
-    return absl::InvalidArgumentError(
-        StrCat("preview size ", w, " x ", h, " px: each side must be in ",
-               kMinSidePx, "..", kMaxSidePx));
+    return absl::InvalidArgumentError(StrCat("preview size ", w, " x ", h,
+                                             " px: each side must be in ",
+                                             kMinSidePx, "..", kMaxSidePx));
   }
   if (!(options.margin_fraction >= 0 && options.margin_fraction <= 1) ||
       !(options.min_extent_m > 0 && options.min_extent_m < 1e7)) {

@@ -108,8 +108,8 @@ struct PreviewOptions {
 // * scale (pixel y grows downwards). Exposed for tests and for callers that
 // annotate the image.
 struct PreviewFrame {
-  double x0 = 0, y0 = 0;  // world point at the map's centre, metres
-  double scale = 1;       // pixels per metre
+  double x0 = 0, y0 = 0;              // world point at the map's centre, metres
+  double scale = 1;                   // pixels per metre
   double offset_x = 0, offset_y = 0;  // the map centre, pixels
   // The map area, pixels (left, top, width, height).
   double map_left = 0, map_top = 0, map_width = 0, map_height = 0;

@@ -47,9 +47,12 @@ class PreviewTest : public DaemonTest {
                    " --set uav_count=3 --set objective=min_max"
                    " --set takeoff=[[84900,447500,0],[85100,447400,0],"
                    "[84900,447500,0]] --set range_m=450,400,450"
-                   " --set time_budget_s=1 --set max_iterations=500 --watch");
+                   " --set time_budget_s=1 --set max_iterations=500");
     EXPECT_EQ(sub.code, 0) << sub.all();
-    return LastLine(sub.out);
+    const std::string job = LastLine(sub.out);
+    const CliRun w = Cli(srv(), "job watch " + job);
+    EXPECT_EQ(w.code, 0) << w.all();
+    return job;
   }
 
   grpc::Status Preview(const std::string& job, int w, int h,

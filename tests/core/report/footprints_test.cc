@@ -14,8 +14,8 @@ using Vec2 = Eigen::Vector2d;
 geometry::TriangleMesh Box(double x0, double y0, double x1, double y1,
                            double h) {
   geometry::TriangleMesh m;
-  const auto quad = [&](Eigen::Vector3d a, Eigen::Vector3d b,
-                        Eigen::Vector3d c, Eigen::Vector3d d) {
+  const auto quad = [&](Eigen::Vector3d a, Eigen::Vector3d b, Eigen::Vector3d c,
+                        Eigen::Vector3d d) {
     const int i = static_cast<int>(m.vertices.size());
     m.vertices.insert(m.vertices.end(), {a, b, c, d});
     m.triangles.emplace_back(i, i + 1, i + 2);
@@ -70,9 +70,29 @@ TEST(CityModelFootprints, GroundSurfacesOfAnLod1Model) {
   const PlanFootprints f = CityModelFootprints(*model);
   ASSERT_EQ(f.fill.size(), 1u);
   EXPECT_NEAR(std::abs(geometry::SignedArea(f.fill[0])), 60, 1e-9);
-  ASSERT_EQ(f.outline.size(), 1u);
-  // Closed: first point repeated.
-  EXPECT_EQ(f.outline[0].front(), f.outline[0].back());
+  EXPECT_EQ(f.outline.size(), 4u);
+}
+
+// A ground surface stored as triangles (as the Delft LoD1 model has it):
+// the shared diagonal is not part of the outline.
+TEST(CityModelFootprints, TriangulatedGroundOutlinesOnlyTheBoundary) {
+  std::istringstream in(R"({
+    "type": "CityJSON", "version": "2.0",
+    "transform": {"scale": [1, 1, 1], "translate": [0, 0, 0]},
+    "vertices": [[0,0,0],[10,0,0],[10,6,0],[0,6,0],
+                 [0,0,8],[10,0,8],[10,6,8],[0,6,8]],
+    "CityObjects": {"b1": {"type": "Building", "geometry": [{
+      "type": "Solid", "lod": "1",
+      "boundaries": [[ [[0,3,2]], [[0,2,1]], [[4,5,6,7]],
+        [[0,1,5,4]], [[1,2,6,5]], [[2,3,7,6]], [[3,0,4,7]] ]]}]}}})");
+  auto model = io::ReadCityJson(in);
+  ASSERT_TRUE(model.ok()) << model.status();
+  const PlanFootprints f = CityModelFootprints(*model);
+  EXPECT_EQ(f.fill.size(), 2u);
+  ASSERT_EQ(f.outline.size(), 4u);
+  double perimeter = 0;
+  for (const auto& e : f.outline) perimeter += (e.back() - e.front()).norm();
+  EXPECT_NEAR(perimeter, 32, 1e-9);
 }
 
 TEST(ExtentRing, CounterClockwiseRectangleOrNothing) {
