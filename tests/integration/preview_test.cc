@@ -42,12 +42,12 @@ class PreviewTest : public DaemonTest {
     const std::string scene =
         CliUpload("--kind waypoints --crs EPSG:7415 " +
                   RepoFile("data/demo/delft_roof_waypoints.csv"));
-    const CliRun sub = Cli(
-        srv(), "job submit --type route --scene " + scene +
-                   " --set uav_count=3 --set objective=min_max"
-                   " --set takeoff=[[84900,447500,0],[85100,447400,0],"
-                   "[84900,447500,0]] --set range_m=450,400,450"
-                   " --set time_budget_s=1 --set max_iterations=500");
+    const CliRun sub =
+        Cli(srv(), "job submit --type route --scene " + scene +
+                       " --set uav_count=3 --set objective=min_max"
+                       " --set takeoff=[[84900,447500,0],[85100,447400,0],"
+                       "[84900,447500,0]] --set range_m=450,400,450"
+                       " --set time_budget_s=1 --set max_iterations=500");
     EXPECT_EQ(sub.code, 0) << sub.all();
     const std::string job = LastLine(sub.out);
     const CliRun w = Cli(srv(), "job watch " + job);
@@ -83,8 +83,9 @@ TEST_F(PreviewTest, ThreeDroneRouteThroughTheCli) {
   for (int k = 0; k < 3; ++k) {
     EXPECT_GT(CountColour(img, report::DroneColour(k)), 500) << "drone " << k;
   }
-  // No fourth drone.
+  // No fourth drone, and no ROIs in a route job (their outline ink).
   EXPECT_LT(CountColour(img, report::DroneColour(3), 4), 20);
+  EXPECT_LT(img.Count(0x3A, 0x3A, 0x3A, 3), 2000);
 
   // Another size; the file is replaced like every download, and --json
   // says what was written.
@@ -145,7 +146,8 @@ TEST_F(PreviewTest, RepairJobShowsFootprintsRoisAndTheRoute) {
   // (dark grey on the light map) are all there.
   EXPECT_GT(img.Count(0xD4, 0xD4, 0xD4, 3), 20000);
   EXPECT_GT(CountColour(img, report::DroneColour(0)), 500);
-  EXPECT_GT(img.Count(0x3A, 0x3A, 0x3A, 40), 2000);
+  // The ROI outlines' ink (text is darker, footprint lines lighter).
+  EXPECT_GT(img.Count(0x3A, 0x3A, 0x3A, 3), 5000);
   // The CLI writes the same bytes (deterministic rendering).
   const std::string path = dir_.File("repair.png");
   const CliRun run = Cli(srv(), "mission preview " + job + " -o " + path);
