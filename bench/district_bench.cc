@@ -11,8 +11,9 @@
 // uploaded like a client would.
 //
 //   district_bench [--km2 4] [--buildings-per-km2 400] [--roof-density 8]
-//                  [--ground-density 0.5] [--error-every 8] [--tile-m 500]
-//                  [--dsm-cell 2] [--replicas 1,2,4]
+//                  [--ground-density 0.5] [--error-every 8] [--tile-m 1000]
+//                  [--margin-m 0 (the job's default)] [--dsm-cell 2]
+//                  [--replicas 1,2,4]
 //
 // On this machine the replicas share 2 cores, so wall times do not show
 // the split; the table reports what does: the work each replica did (the
@@ -45,12 +46,14 @@
 
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
+#include "tests/support/boxes_cityjson.h"
 #include "tests/support/laz_encoder.h"
 #include "tests/support/temp_dir.h"
 
 using namespace vantage;
 using testing::Client;
 using testing::Daemon;
+using testing::Box;
 
 namespace {
 
@@ -60,49 +63,15 @@ struct Options {
   double roof_density = 8;
   double ground_density = 0.5;
   int error_every = 8;
-  double tile_m = 500;
+  double tile_m = 1000;
+  double margin_m = 0;  // 0: the job's default
   double dsm_cell = 2;
   std::vector<int> replicas = {1, 2, 4};
-};
-
-struct BoxB {
-  double x0, y0, x1, y1, h;
 };
 
 // RD New coordinates near Delft: valid in EPSG:28992 / 7415 and small
 // enough for LAS's 0.01 m integers.
 constexpr double kX0 = 84000, kY0 = 445000;
-
-std::string CityJson(const std::vector<BoxB>& boxes) {
-  std::ostringstream v, o;
-  v.precision(10);
-  for (size_t i = 0; i < boxes.size(); ++i) {
-    const BoxB& b = boxes[i];
-    for (int k = 0; k < 8; ++k) {
-      const double x = (k == 1 || k == 2 || k == 5 || k == 6) ? b.x1 : b.x0;
-      const double y = (k == 2 || k == 3 || k == 6 || k == 7) ? b.y1 : b.y0;
-      const double z = k >= 4 ? b.h : 0.0;
-      v << (i || k ? "," : "") << "[" << x << "," << y << "," << z << "]";
-    }
-    const size_t base = 8 * i;
-    const auto q = [&](int a, int c, int d, int e) {
-      std::ostringstream s;
-      s << "[[" << base + a << "," << base + c << "," << base + d << ","
-        << base + e << "]]";
-      return s.str();
-    };
-    o << (i ? "," : "") << "\"b" << i
-      << "\":{\"type\":\"Building\",\"geometry\":[{\"type\":\"Solid\","
-         "\"lod\":\"2.2\",\"boundaries\":[["
-      << q(0, 3, 2, 1) << "," << q(4, 5, 6, 7) << "," << q(0, 1, 5, 4) << ","
-      << q(1, 2, 6, 5) << "," << q(2, 3, 7, 6) << "," << q(3, 0, 4, 7)
-      << "]],\"semantics\":{\"surfaces\":[{\"type\":\"GroundSurface\"},"
-         "{\"type\":\"RoofSurface\"},{\"type\":\"WallSurface\"}],"
-         "\"values\":[[0,1,2,2,2,2]]}}]}";
-  }
-  return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" + v.str() +
-         "],\"CityObjects\":{" + o.str() + "}}";
-}
 
 void AddRecord(std::vector<char>* rec, double x, double y, double z,
                uint8_t cls) {
@@ -129,14 +98,14 @@ District Generate(const Options& o) {
   const double side = 1000 * std::sqrt(o.km2);
   const double spacing = 1000 / std::sqrt(o.buildings_per_km2);
   const int n = static_cast<int>(side / spacing);
-  std::vector<BoxB> boxes;
+  std::vector<Box> boxes;
   for (int j = 0; j < n; ++j) {
     for (int i = 0; i < n; ++i) {
       const double w = 12 + 12 * u(rng), d = 10 + 10 * u(rng);
       const double cx = kX0 + (i + 0.5) * spacing,
                    cy = kY0 + (j + 0.5) * spacing;
-      boxes.push_back(
-          {cx - w / 2, cy - d / 2, cx + w / 2, cy + d / 2, 6 + 14 * u(rng)});
+      boxes.push_back({{cx - w / 2, cy - d / 2, 0},
+                       {cx + w / 2, cy + d / 2, 6 + 14 * u(rng)}});
     }
   }
   District out;
@@ -144,17 +113,18 @@ District Generate(const Options& o) {
   std::vector<char> rec;
   std::poisson_distribution<int> roof_n(1.0);
   for (size_t b = 0; b < boxes.size(); ++b) {
-    const BoxB& bx = boxes[b];
+    const Box& bx = boxes[b];
     const bool defect = o.error_every > 0 && b % o.error_every == 0;
     const bool raised = defect && (b / o.error_every) % 2 == 0;
     out.defects += defect;
-    const double px = 0.5 * (bx.x0 + bx.x1), py = 0.5 * (bx.y0 + bx.y1);
-    const long count =
-        std::lround((bx.x1 - bx.x0) * (bx.y1 - bx.y0) * o.roof_density);
+    const double x0 = bx.lo.x(), y0 = bx.lo.y(), x1 = bx.hi.x(),
+                 y1 = bx.hi.y();
+    const double px = 0.5 * (x0 + x1), py = 0.5 * (y0 + y1);
+    const long count = std::lround((x1 - x0) * (y1 - y0) * o.roof_density);
     for (long k = 0; k < count; ++k) {
-      const double x = bx.x0 + (bx.x1 - bx.x0) * u(rng);
-      const double y = bx.y0 + (bx.y1 - bx.y0) * u(rng);
-      double z = bx.h + 0.03 * (u(rng) - 0.5);
+      const double x = x0 + (x1 - x0) * u(rng);
+      const double y = y0 + (y1 - y0) * u(rng);
+      double z = bx.hi.z() + 0.03 * (u(rng) - 0.5);
       const bool in_patch = std::abs(x - px) < 2 && std::abs(y - py) < 2;
       if (defect && in_patch) {
         if (!raised) continue;  // no returns: a no-data region
@@ -170,13 +140,14 @@ District Generate(const Options& o) {
     const int i = static_cast<int>((x - kX0) / spacing);
     const int j = static_cast<int>((y - kY0) / spacing);
     if (i < n && j < n) {
-      const BoxB& bx = boxes[static_cast<size_t>(j * n + i)];
-      if (x > bx.x0 && x < bx.x1 && y > bx.y0 && y < bx.y1) continue;
+      const Box& bx = boxes[static_cast<size_t>(j * n + i)];
+      if (x > bx.lo.x() && x < bx.hi.x() && y > bx.lo.y() && y < bx.hi.y())
+        continue;
     }
     AddRecord(&rec, x, y, 0.02 * (u(rng) - 0.5), 2);
   }
   out.points = rec.size() / 20;
-  out.city = CityJson(boxes);
+  out.city = testing::BoxesCityJson(boxes);
   out.las = testing::MakeLas(0, 20, rec);
   return out;
 }
@@ -248,6 +219,8 @@ int main(int argc, char** argv) {
       o.error_every = std::stoi(v);
     else if (a == "--tile-m")
       o.tile_m = std::stod(v);
+    else if (a == "--margin-m")
+      o.margin_m = std::stod(v);
     else if (a == "--dsm-cell")
       o.dsm_cell = std::stod(v);
     else if (a == "--replicas") {
@@ -309,6 +282,7 @@ int main(int argc, char** argv) {
     p->set_dilated_cell_m(o.dsm_cell);
     p->set_ga_generations(100);  // the paper's baseline, not the flown tour
     if (tile > 0) p->set_tile_size_m(tile);
+    if (tile > 0 && o.margin_m > 0) p->set_tile_margin_m(o.margin_m);
     return req;
   };
 

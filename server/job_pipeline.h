@@ -31,6 +31,12 @@ class SubJobs {
   virtual absl::StatusOr<storage::JobRecord> Get(const std::string& id) = 0;
   virtual absl::StatusOr<storage::Artifact> GetArtifact(
       const std::string& job_id, const std::string& name) = 0;
+  // Writes artifacts of the running job itself before it ends (under its
+  // lease; storage::JobQueue::PutArtifacts): the inputs its sub-jobs read
+  // with GetArtifact(parent id, name). FailedPrecondition once the lease is
+  // lost.
+  virtual absl::Status PutOwnArtifacts(
+      const std::vector<storage::Artifact>& artifacts) = 0;
   // QUEUED: CANCELLED at once; RUNNING: cancel requested (its worker
   // stops within a heartbeat). OK if the job already ended.
   virtual absl::Status Cancel(const std::string& id) = 0;

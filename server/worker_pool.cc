@@ -100,8 +100,11 @@ class StoreProgressSink final : public ProgressSink {
 // job's own worker thread (docs/district.md).
 class WorkerPool::PoolSubJobs final : public SubJobs {
  public:
-  PoolSubJobs(WorkerPool* pool, std::string owner, std::string job_id)
-      : pool_(pool), owner_(std::move(owner)), job_id_(std::move(job_id)) {}
+  PoolSubJobs(WorkerPool* pool, storage::Lease lease, std::string job_id)
+      : pool_(pool),
+        lease_(std::move(lease)),
+        owner_(lease_.owner),
+        job_id_(std::move(job_id)) {}
 
   absl::StatusOr<storage::SubmitOutcome> Submit(
       const storage::NewJob& job) override {
@@ -115,6 +118,10 @@ class WorkerPool::PoolSubJobs final : public SubJobs {
   absl::StatusOr<storage::Artifact> GetArtifact(
       const std::string& job_id, const std::string& name) override {
     return pool_->store_->GetArtifact(job_id, name);
+  }
+  absl::Status PutOwnArtifacts(
+      const std::vector<storage::Artifact>& artifacts) override {
+    return pool_->store_->PutArtifacts(job_id_, lease_, artifacts);
   }
   absl::Status Cancel(const std::string& id) override {
     pool_->CancelLocal(id);
@@ -149,6 +156,7 @@ class WorkerPool::PoolSubJobs final : public SubJobs {
 
  private:
   WorkerPool* pool_;
+  storage::Lease lease_;
   std::string owner_;
   std::string job_id_;
 };
@@ -283,7 +291,7 @@ void WorkerPool::RunJob(storage::JobRecord job, const std::string& parent_job) {
                EscapeForLog(job.type), job.attempt, job.max_attempts, owner);
   const auto t0 = std::chrono::steady_clock::now();
 
-  PoolSubJobs sub_jobs(this, owner, job.id);
+  PoolSubJobs sub_jobs(this, running->lease, job.id);
   absl::StatusOr<JobOutput> output = [&]() -> absl::StatusOr<JobOutput> {
     const JobKind* kind = FindJobKind(job.type);
     if (kind == nullptr) {

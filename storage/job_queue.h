@@ -182,6 +182,13 @@ class JobQueue {
                                    const Lease& lease,
                                    const JobCompletion& completion,
                                    int64_t now_ms) = 0;
+  // Writes (or replaces) artifacts of a RUNNING job held by `lease` before
+  // it ends: the inputs a district job hands its sub-jobs
+  // (docs/district.md). Same fencing as CompleteJob; a later CompleteJob
+  // artifact of the same name replaces it.
+  virtual absl::Status PutArtifacts(const std::string& job_id,
+                                    const Lease& lease,
+                                    const std::vector<Artifact>& artifacts) = 0;
   // Gives a RUNNING job back to the queue (graceful shutdown): the attempt
   // does not count. With cancel requested the job ends CANCELLED instead.
   virtual absl::Status ReleaseJob(const std::string& job_id, const Lease& lease,

@@ -350,4 +350,25 @@ absl::StatusOr<geometry::PointCloud> ReadLasFile(
   return cloud;
 }
 
+absl::StatusOr<geometry::PointCloud> ReadLasFileInBox(
+    const std::string& path, const Eigen::Vector2d& min,
+    const Eigen::Vector2d& max) {
+  ASSIGN_OR_RETURN(auto reader, LasReader::Open(path));
+  geometry::PointCloud cloud;
+  std::vector<LasPoint> batch;
+  while (true) {
+    batch.clear();
+    ASSIGN_OR_RETURN(const size_t n, reader->ReadBatch(1 << 16, &batch));
+    if (n == 0) break;
+    for (const auto& p : batch) {
+      const Eigen::Vector3d& q = p.position;
+      if (q.x() < min.x() || q.y() < min.y() || q.x() > max.x() ||
+          q.y() > max.y())
+        continue;
+      cloud.Add(q, p.classification);
+    }
+  }
+  return cloud;
+}
+
 }  // namespace vantage::io

@@ -89,4 +89,12 @@ class LasReader {
 absl::StatusOr<geometry::PointCloud> ReadLasFile(
     const std::string& path, const std::vector<uint8_t>& classes = {});
 
+// The points of a LAS or LAZ file whose plan position (file CRS) lies in
+// [min, max] (closed), in file order: a district tile's crop read while
+// streaming, without holding the whole cloud (docs/district.md). Errors as
+// ReadLasFile.
+absl::StatusOr<geometry::PointCloud> ReadLasFileInBox(
+    const std::string& path, const Eigen::Vector2d& min,
+    const Eigen::Vector2d& max);
+
 }  // namespace vantage::io

@@ -41,7 +41,7 @@ namespace vantage::repair {
 // clusters' boxes grown by tile_margin_m.
 struct TilingParams {
   double tile_size_m = 0;  // 0: the whole job in one process
-  double tile_margin_m = 150;
+  double tile_margin_m = 60;
 
   template <typename V>
   void VisitParams(V& v) {

@@ -31,6 +31,41 @@ absl::StatusOr<HeightField> SceneRaster(
   return g;
 }
 
+// The dsm method's obstacle surface: the max raster of the returns, gaps
+// filled high, dilated exactly by the ball of radius r, meshed on its
+// corners' maxima (height_field.h). Independent of the scene raster, so the
+// fan-in of a district job builds it alone (docs/district.md).
+absl::StatusOr<geometry::TriangleMesh> DilatedDsm(
+    const geometry::PointCloud& cloud, const std::vector<bool>& use,
+    const SurfaceParams& p, double r, const CancelToken& cancel) {
+  // The dilated raster is padded by r so the dilation of the outermost
+  // points is inside it.
+  ASSIGN_OR_RETURN(HeightField g, EmptyGrid(cloud.points, p.dilated_cell_m,
+                                            r + p.dilated_cell_m));
+  RETURN_IF_ERROR(RasterizeMax(cloud.points, use, g, cancel));
+  RETURN_IF_ERROR(FillEmpty(g, FillRule::kMax, cancel));
+  ASSIGN_OR_RETURN(const HeightField d, DilateByBall(g, r, cancel));
+  return MeshHeightField(d, HeightFieldMeshing::kMaxCorners, p.wall_jump_m,
+                         cancel);
+}
+
+// Which points make a surface (not noise); InvalidArgument for fewer than
+// 16.
+absl::StatusOr<std::vector<bool>> UsablePoints(
+    const geometry::PointCloud& cloud) {
+  std::vector<bool> use(cloud.size(), true);
+  size_t n = 0;
+  for (size_t i = 0; i < cloud.size(); ++i) {
+    use[i] = i >= cloud.classification.size() ||
+             !IsNoiseClass(cloud.classification[i]);
+    n += use[i];
+  }
+  if (n < 16)
+    return absl::InvalidArgumentError(StrCat(
+        "the scene surface needs at least 16 non-noise points, got ", n));
+  return use;
+}
+
 absl::Status BuildDsm(const geometry::PointCloud& cloud,
                       const std::vector<bool>& use, const HeightField& scene,
                       const SurfaceParams& p, double r,
@@ -41,17 +76,7 @@ absl::Status BuildDsm(const geometry::PointCloud& cloud,
                    MeshHeightField(scene, HeightFieldMeshing::kSlopedWithWalls,
                                    p.wall_jump_m, cancel));
   progress.Report("surface", 0.5, "dilation");
-  // The dilated raster is padded by r so the dilation of the outermost
-  // points is inside it.
-  ASSIGN_OR_RETURN(HeightField g, EmptyGrid(cloud.points, p.dilated_cell_m,
-                                            r + p.dilated_cell_m));
-  RETURN_IF_ERROR(RasterizeMax(cloud.points, use, g, cancel));
-  RETURN_IF_ERROR(FillEmpty(g, FillRule::kMax, cancel));
-  ASSIGN_OR_RETURN(const HeightField d, DilateByBall(g, r, cancel));
-  progress.Report("surface", 0.8, "obstacle mesh");
-  ASSIGN_OR_RETURN(out.dilated,
-                   MeshHeightField(d, HeightFieldMeshing::kMaxCorners,
-                                   p.wall_jump_m, cancel));
+  ASSIGN_OR_RETURN(out.dilated, DilatedDsm(cloud, use, p, r, cancel));
   return absl::OkStatus();
 }
 
@@ -98,17 +123,8 @@ absl::StatusOr<SceneSurface> BuildSceneSurface(
     ProgressSink& progress) {
   if (!(safety_distance_m > 0))
     return absl::InvalidArgumentError("safety distance must be > 0");
-  std::vector<bool> use(cloud.size(), true);
+  ASSIGN_OR_RETURN(const std::vector<bool> use, UsablePoints(cloud));
   std::vector<Eigen::Vector3d> pts;  // usable points (Poisson input)
-  size_t n = 0;
-  for (size_t i = 0; i < cloud.size(); ++i) {
-    use[i] = i >= cloud.classification.size() ||
-             !IsNoiseClass(cloud.classification[i]);
-    n += use[i];
-  }
-  if (n < 16)
-    return absl::InvalidArgumentError(StrCat(
-        "the scene surface needs at least 16 non-noise points, got ", n));
   progress.Report("surface", 0.0, "raster");
   ASSIGN_OR_RETURN(HeightField raster,
                    SceneRaster(cloud.points, use, params.dsm_cell_m, cancel));
@@ -117,7 +133,6 @@ absl::StatusOr<SceneSurface> BuildSceneSurface(
     RETURN_IF_ERROR(BuildDsm(cloud, use, raster, params, safety_distance_m,
                              cancel, progress, out));
   } else {
-    pts.reserve(n);
     for (size_t i = 0; i < cloud.size(); ++i)
       if (use[i]) pts.push_back(cloud.points[i]);
     RETURN_IF_ERROR(
@@ -128,6 +143,27 @@ absl::StatusOr<SceneSurface> BuildSceneSurface(
                                     cloud.points, use, raster, params.normal_k,
                                     params.normal_wall_probe_m));
   return out;
+}
+
+absl::StatusOr<geometry::TriangleMesh> BuildObstacleSurface(
+    const geometry::PointCloud& cloud, const SurfaceParams& params,
+    double safety_distance_m, const CancelToken& cancel,
+    ProgressSink& progress) {
+  if (params.method != SurfaceParams::Method::kDsm) {
+    // Poisson's dilation is a reconstruction of the offset scene surface.
+    ASSIGN_OR_RETURN(SceneSurface s,
+                     BuildSceneSurface(cloud, params, safety_distance_m,
+                                       cancel, progress));
+    return std::move(s.dilated);
+  }
+  if (!(safety_distance_m > 0))
+    return absl::InvalidArgumentError("safety distance must be > 0");
+  ASSIGN_OR_RETURN(const std::vector<bool> use, UsablePoints(cloud));
+  progress.Report("surface", 0.0, "obstacle raster");
+  ASSIGN_OR_RETURN(geometry::TriangleMesh m,
+                   DilatedDsm(cloud, use, params, safety_distance_m, cancel));
+  if (cancel.IsCancelled()) return Cancelled();
+  return m;
 }
 
 geometry::TriangleMesh TrimToData(const geometry::TriangleMesh& mesh,

@@ -135,6 +135,17 @@ absl::StatusOr<SceneSurface> BuildSceneSurface(
     double safety_distance_m, const CancelToken& cancel,
     ProgressSink& progress);
 
+// The obstacle surface alone: what BuildSceneSurface returns as `dilated`,
+// equal to it (the same code), without the scene mesh and the LiDAR
+// normals the visibility test needs. For routing over a district whose
+// visibility was planned elsewhere (docs/district.md: the fan-in); dsm
+// only builds the dilated raster, poisson needs the whole surface. Errors
+// as BuildSceneSurface.
+absl::StatusOr<geometry::TriangleMesh> BuildObstacleSurface(
+    const geometry::PointCloud& cloud, const SurfaceParams& params,
+    double safety_distance_m, const CancelToken& cancel,
+    ProgressSink& progress);
+
 // True for the LAS noise classes the surface ignores (7, 18).
 bool IsNoiseClass(uint8_t cls);
 

@@ -62,6 +62,17 @@ absl::StatusOr<std::vector<TileWork>> AssignClustersToTiles(
   return out;
 }
 
+double RequiredTileMarginM(const RepairParams& params) {
+  const double h =
+      std::max(params.camera.MaxHeightForGsd(params.network.gsd_m),
+               params.network.min_relative_height_m);
+  const double baseline = (1.0 - params.densify.start_overlap) *
+                          params.camera.FootprintAt(h).maxCoeff();
+  const double cell =
+      std::max(params.surface.dsm_cell_m, params.surface.dilated_cell_m);
+  return baseline + params.safety_distance_m + 2 * cell;
+}
+
 geometry::PointCloud CropCloud(const geometry::PointCloud& cloud,
                                const Eigen::Vector2d& min,
                                const Eigen::Vector2d& max) {
@@ -288,7 +299,252 @@ absl::StatusOr<TileViewpoints> Parse(const json& doc) {
   return t;
 }
 
+json Vec2(const Eigen::Vector2d& v) { return json::array({v.x(), v.y()}); }
+
+json Rings(const std::vector<geometry::Ring2>& rings) {
+  json out = json::array();
+  for (const auto& ring : rings) {
+    json r = json::array();
+    for (const auto& p : ring) r.push_back(Vec2(p));
+    out.push_back(std::move(r));
+  }
+  return out;
+}
+
+json ClusterJson(const detect::RoiCluster& c) {
+  return {{"members", c.members},
+          {"min", Vec2(c.min)},
+          {"max", Vec2(c.max)},
+          {"min_roof_height_m", c.min_roof_height_m},
+          {"max_roof_height_m", c.max_roof_height_m},
+          {"area_m2", c.area_m2}};
+}
+
+json RoiJson(int index, const detect::Roi& r) {
+  return {{"index", index},
+          {"building_id", r.building_id},
+          {"kind", r.kind == detect::ErrorKind::kNoData ? "no_data" : "outlier"},
+          {"polygon", Rings(r.polygon)},
+          {"buffered_polygon", Rings(r.buffered_polygon)},
+          {"area_m2", r.area_m2},
+          {"buffered_area_m2", r.buffered_area_m2},
+          {"mean_deviation_m", r.mean_deviation_m},
+          {"max_deviation_m", r.max_deviation_m},
+          {"point_count", r.point_count},
+          {"roof_height_m", r.roof_height_m},
+          {"min_roof_height_m", r.min_roof_height_m},
+          {"max_roof_height_m", r.max_roof_height_m},
+          {"centroid", Vec2(r.centroid)}};
+}
+
+absl::StatusOr<Eigen::Vector2d> ParseVec2(const json& v,
+                                          const std::string& path) {
+  if (!v.is_array() || v.size() != 2 || !v[0].is_number() ||
+      !v[1].is_number() || !std::isfinite(v[0].get<double>()) ||
+      !std::isfinite(v[1].get<double>()))
+    return absl::InvalidArgumentError(StrCat(path, ": not 2 finite numbers"));
+  return Eigen::Vector2d(v[0].get<double>(), v[1].get<double>());
+}
+
+absl::StatusOr<Eigen::Vector2d> Vec2Member(const Reader& r, const json& o,
+                                           const char* name,
+                                           const std::string& path) {
+  ASSIGN_OR_RETURN(const json* m, r.Member(o, name));
+  return ParseVec2(*m, StrCat(path, ".", name));
+}
+
+absl::StatusOr<std::vector<geometry::Ring2>> ParseRings(
+    const Reader& r, const json& o, const char* name, const std::string& path) {
+  ASSIGN_OR_RETURN(const json* a, r.Array(o, name));
+  std::vector<geometry::Ring2> out;
+  size_t total = 0;
+  for (size_t i = 0; i < a->size(); ++i) {
+    const json& ring = (*a)[i];
+    if (!ring.is_array() || (total += ring.size()) > kMaxCount)
+      return absl::InvalidArgumentError(
+          StrCat(path, ".", name, "[", i, "]: not a ring of at most 10^6 "
+                 "points"));
+    geometry::Ring2 out_ring;
+    out_ring.reserve(ring.size());
+    for (size_t k = 0; k < ring.size(); ++k) {
+      ASSIGN_OR_RETURN(
+          const Eigen::Vector2d p,
+          ParseVec2(ring[k], StrCat(path, ".", name, "[", i, "][", k, "]")));
+      out_ring.push_back(p);
+    }
+    out.push_back(std::move(out_ring));
+  }
+  return out;
+}
+
+absl::StatusOr<detect::RoiCluster> ParseCluster(const Reader& r, const json& o,
+                                                const std::string& path) {
+  detect::RoiCluster c;
+  ASSIGN_OR_RETURN(c.members, r.Ints(o, "members"));
+  ASSIGN_OR_RETURN(c.min, Vec2Member(r, o, "min", path));
+  ASSIGN_OR_RETURN(c.max, Vec2Member(r, o, "max", path));
+  ASSIGN_OR_RETURN(c.min_roof_height_m, r.Double(o, "min_roof_height_m"));
+  ASSIGN_OR_RETURN(c.max_roof_height_m, r.Double(o, "max_roof_height_m"));
+  ASSIGN_OR_RETURN(c.area_m2, r.Double(o, "area_m2"));
+  return c;
+}
+
+absl::StatusOr<std::pair<int, detect::Roi>> ParseRoi(const Reader& r,
+                                                     const json& o,
+                                                     const std::string& path) {
+  std::pair<int, detect::Roi> out;
+  detect::Roi& roi = out.second;
+  ASSIGN_OR_RETURN(out.first, r.Int(o, "index"));
+  ASSIGN_OR_RETURN(const json* id, r.Member(o, "building_id"));
+  ASSIGN_OR_RETURN(const json* kind, r.Member(o, "kind"));
+  if (!id->is_string() || !kind->is_string() ||
+      (*kind != "no_data" && *kind != "outlier"))
+    return absl::InvalidArgumentError(
+        StrCat(path, ": building_id or kind not a known string"));
+  roi.building_id = id->get<std::string>();
+  roi.kind =
+      *kind == "no_data" ? detect::ErrorKind::kNoData : detect::ErrorKind::kOutlier;
+  ASSIGN_OR_RETURN(roi.polygon, ParseRings(r, o, "polygon", path));
+  ASSIGN_OR_RETURN(roi.buffered_polygon,
+                   ParseRings(r, o, "buffered_polygon", path));
+  ASSIGN_OR_RETURN(roi.area_m2, r.Double(o, "area_m2"));
+  ASSIGN_OR_RETURN(roi.buffered_area_m2, r.Double(o, "buffered_area_m2"));
+  ASSIGN_OR_RETURN(roi.mean_deviation_m, r.Double(o, "mean_deviation_m"));
+  ASSIGN_OR_RETURN(roi.max_deviation_m, r.Double(o, "max_deviation_m"));
+  ASSIGN_OR_RETURN(roi.point_count, r.Int(o, "point_count"));
+  ASSIGN_OR_RETURN(roi.roof_height_m, r.Double(o, "roof_height_m"));
+  ASSIGN_OR_RETURN(roi.min_roof_height_m, r.Double(o, "min_roof_height_m"));
+  ASSIGN_OR_RETURN(roi.max_roof_height_m, r.Double(o, "max_roof_height_m"));
+  ASSIGN_OR_RETURN(roi.centroid, Vec2Member(r, o, "centroid", path));
+  return out;
+}
+
+absl::StatusOr<TileInput> ParseTileInput(const json& doc) {
+  const Reader r("tile_input");
+  TileInput in;
+  ASSIGN_OR_RETURN(in.tile, r.Int(doc, "tile"));
+  ASSIGN_OR_RETURN(in.roi_count, r.Int(doc, "roi_count"));
+  ASSIGN_OR_RETURN(in.cluster_count, r.Int(doc, "cluster_count"));
+  if (in.tile < 0 || in.roi_count < 0 || in.cluster_count < 0 ||
+      static_cast<size_t>(in.roi_count) > kMaxCount ||
+      static_cast<size_t>(in.cluster_count) > kMaxCount)
+    return absl::InvalidArgumentError(
+        "tile_input: tile, roi_count or cluster_count out of range");
+  ASSIGN_OR_RETURN(const json* key, r.Member(doc, "key"));
+  if (!key->is_array() || key->size() != 2 || !(*key)[0].is_number_integer() ||
+      !(*key)[1].is_number_integer())
+    return absl::InvalidArgumentError("tile_input.key: not 2 integers");
+  in.work.key = {(*key)[0].get<int64_t>(), (*key)[1].get<int64_t>()};
+  ASSIGN_OR_RETURN(in.work.clusters, r.Ints(doc, "work_clusters"));
+  ASSIGN_OR_RETURN(in.work.crop_min,
+                   Vec2Member(r, doc, "crop_min", "tile_input"));
+  ASSIGN_OR_RETURN(in.work.crop_max,
+                   Vec2Member(r, doc, "crop_max", "tile_input"));
+  for (size_t k = 0; k < in.work.clusters.size(); ++k) {
+    if (in.work.clusters[k] >= in.cluster_count ||
+        (k > 0 && in.work.clusters[k] <= in.work.clusters[k - 1]))
+      return absl::InvalidArgumentError(
+          "tile_input.work_clusters: not ascending indices below "
+          "cluster_count");
+  }
+  ASSIGN_OR_RETURN(const json* clusters, r.Array(doc, "clusters"));
+  if (clusters->size() != in.work.clusters.size())
+    return absl::InvalidArgumentError(
+        "tile_input.clusters: not one per work cluster");
+  for (size_t i = 0; i < clusters->size(); ++i) {
+    const std::string path = StrCat("tile_input.clusters[", i, "]");
+    ASSIGN_OR_RETURN(detect::RoiCluster c,
+                     ParseCluster(Reader(path), (*clusters)[i], path));
+    in.clusters.push_back(std::move(c));
+  }
+  ASSIGN_OR_RETURN(const json* rois, r.Array(doc, "rois"));
+  for (size_t i = 0; i < rois->size(); ++i) {
+    const std::string path = StrCat("tile_input.rois[", i, "]");
+    ASSIGN_OR_RETURN(auto roi, ParseRoi(Reader(path), (*rois)[i], path));
+    if (roi.first < 0 || roi.first >= in.roi_count ||
+        (!in.rois.empty() && roi.first <= in.rois.back().first))
+      return absl::InvalidArgumentError(
+          StrCat(path, ".index: not ascending below roi_count"));
+    in.rois.push_back(std::move(roi));
+  }
+  for (size_t i = 0; i < in.clusters.size(); ++i) {
+    for (const int m : in.clusters[i].members) {
+      const auto it = std::lower_bound(
+          in.rois.begin(), in.rois.end(), m,
+          [](const auto& a, int b) { return a.first < b; });
+      if (it == in.rois.end() || it->first != m)
+        return absl::InvalidArgumentError(
+            StrCat("tile_input.clusters[", i, "]: member ", m,
+                   " is not among the rois"));
+    }
+  }
+  return in;
+}
+
 }  // namespace
+
+absl::StatusOr<TileInput> MakeTileInput(
+    int tile, const TileWork& work, const detect::DetectionResult& detection,
+    const std::vector<detect::RoiCluster>& clusters) {
+  TileInput in;
+  in.tile = tile;
+  in.work = work;
+  in.roi_count = static_cast<int>(detection.rois.size());
+  in.cluster_count = static_cast<int>(clusters.size());
+  std::vector<int> members;
+  for (const int c : work.clusters) {
+    if (c < 0 || static_cast<size_t>(c) >= clusters.size())
+      return absl::InvalidArgumentError(
+          StrCat("cluster ", c, " is not one of the ", clusters.size()));
+    in.clusters.push_back(clusters[static_cast<size_t>(c)]);
+    for (const int m : clusters[static_cast<size_t>(c)].members) {
+      if (m < 0 || static_cast<size_t>(m) >= detection.rois.size())
+        return absl::InvalidArgumentError(
+            StrCat("ROI ", m, " is not one of the ", detection.rois.size()));
+      members.push_back(m);
+    }
+  }
+  std::sort(members.begin(), members.end());
+  members.erase(std::unique(members.begin(), members.end()), members.end());
+  for (const int m : members)
+    in.rois.emplace_back(m, detection.rois[static_cast<size_t>(m)]);
+  return in;
+}
+
+void ExpandTileInput(const TileInput& in, detect::DetectionResult* detection,
+                     std::vector<detect::RoiCluster>* clusters) {
+  detection->rois.assign(static_cast<size_t>(in.roi_count), detect::Roi{});
+  for (const auto& [i, roi] : in.rois)
+    detection->rois[static_cast<size_t>(i)] = roi;
+  clusters->assign(static_cast<size_t>(in.cluster_count),
+                   detect::RoiCluster{});
+  for (size_t k = 0; k < in.work.clusters.size() && k < in.clusters.size();
+       ++k)
+    (*clusters)[static_cast<size_t>(in.work.clusters[k])] = in.clusters[k];
+}
+
+std::string TileInputToJson(const TileInput& in) {
+  json clusters = json::array(), rois = json::array();
+  for (const auto& c : in.clusters) clusters.push_back(ClusterJson(c));
+  for (const auto& [i, roi] : in.rois) rois.push_back(RoiJson(i, roi));
+  return json{{"tile", in.tile},
+              {"key", json::array({in.work.key.ix, in.work.key.iy})},
+              {"work_clusters", in.work.clusters},
+              {"crop_min", Vec2(in.work.crop_min)},
+              {"crop_max", Vec2(in.work.crop_max)},
+              {"roi_count", in.roi_count},
+              {"cluster_count", in.cluster_count},
+              {"clusters", clusters},
+              {"rois", rois}}
+      .dump();
+}
+
+absl::StatusOr<TileInput> TileInputFromJson(std::string_view text) {
+  json doc = json::parse(text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded())
+    return absl::InvalidArgumentError("tile_input: not a JSON document");
+  return ParseTileInput(doc);
+}
 
 std::string TileViewpointsToJson(const TileViewpoints& t) {
   return TileViewpointsJsonImpl(t);

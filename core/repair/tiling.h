@@ -16,6 +16,7 @@
 #include <Eigen/Core>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "absl/status/statusor.h"
@@ -58,11 +59,56 @@ absl::StatusOr<std::vector<TileWork>> AssignClustersToTiles(
     const std::vector<detect::RoiCluster>& clusters, double size_m,
     double margin_m);
 
+// The least margin at which a tile's crop holds everything its clusters'
+// planning touches (docs/district.md, "Margin"): the nadir grid reaches
+// one baseline beyond a cluster's box (sec. 2.2, at start_overlap over the
+// larger footprint side at the flying height that meets the GSD, eq. 1,
+// or the minimum relative height if higher), the clearance and occlusion
+// tests reach the dilated and the scene rasters there, and both rasters
+// differ from the whole district's only within a safety distance and two
+// cells of the crop's edge. A district job crops with
+// max(tile_margin_m, this), so a small margin cannot change the plan.
+double RequiredTileMarginM(const RepairParams& params);
+
 // The points (and their classes) whose plan position lies in
 // [min, max] (closed), in their original order.
 geometry::PointCloud CropCloud(const geometry::PointCloud& cloud,
                                const Eigen::Vector2d& min,
                                const Eigen::Vector2d& max);
+
+// What the parent hands a tile's sub-job (its input artifact), so the tile
+// neither re-reads the city model nor repeats the detection: the tile's
+// work and the parent's clusters and ROIs it plans, under their indices in
+// the parent's lists (Table 1 rows and viewpoints name them).
+struct TileInput {
+  int tile = 0;
+  TileWork work;
+  int roi_count = 0;      // of the parent's detection
+  int cluster_count = 0;  // of the parent's clustering
+  // work.clusters' clusters, in that order.
+  std::vector<detect::RoiCluster> clusters;
+  // Their members: (index, ROI), ascending index.
+  std::vector<std::pair<int, detect::Roi>> rois;
+};
+
+// The input of tile `tile` from the parent's detection and clusters.
+// InvalidArgument for a cluster or member index out of range.
+absl::StatusOr<TileInput> MakeTileInput(
+    int tile, const TileWork& work, const detect::DetectionResult& detection,
+    const std::vector<detect::RoiCluster>& clusters);
+
+// The parent's lists as PlanClusterViewpoints takes them, sized as the
+// parent's, with only this tile's clusters and their ROIs filled (the
+// others default-constructed: the tile never reads them).
+void ExpandTileInput(const TileInput& in, detect::DetectionResult* detection,
+                     std::vector<detect::RoiCluster>* clusters);
+
+// JSON (exact: doubles round-trip) and back. The parser refuses anything
+// it did not write: InvalidArgument naming the first bad member (wrong
+// type, missing member, non-finite number, a count beyond 10^6, an index
+// out of range, a member ROI missing, clusters that are not work.clusters).
+std::string TileInputToJson(const TileInput& in);
+absl::StatusOr<TileInput> TileInputFromJson(std::string_view json);
 
 // What a tile's sub-job hands the fan-in.
 struct TileViewpoints {

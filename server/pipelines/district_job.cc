@@ -5,6 +5,9 @@
 
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
+#include "core/geo/crs_transformer.h"
+#include "core/io/las_reader.h"
+#include "core/pcl_adapter/pcl_io.h"
 #include "core/repair/tiling.h"
 #include "server/convert.h"
 #include "server/pipelines/repair_job.h"
@@ -47,10 +50,15 @@ bool ParentCancelRequested(SubJobs& sub, const std::string& id) {
   return me.ok() && me->cancel_requested;
 }
 
+// Scene roles, in RepairSceneRoles order.
+constexpr size_t kCloudRole = 1;
+
 absl::StatusOr<std::vector<repair::TileWork>> Tiles(
     const repair::RepairResult& r, const repair::RepairParams& params) {
-  return repair::AssignClustersToTiles(r.clusters, params.tiling.tile_size_m,
-                                       params.tiling.tile_margin_m);
+  return repair::AssignClustersToTiles(
+      r.clusters, params.tiling.tile_size_m,
+      std::max(params.tiling.tile_margin_m,
+               repair::RequiredTileMarginM(params)));
 }
 
 }  // namespace
@@ -76,6 +84,22 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
   ASSIGN_OR_RETURN(const std::vector<repair::TileWork> tiles,
                    Tiles(res, params));
   const size_t n = tiles.size();
+
+  // Every tile's clusters and their ROIs as this job's own artifacts, so a
+  // tile reads its input by name instead of re-reading the city model and
+  // repeating the detection (5.5 s of every tile's 10 s at 500 m tiles;
+  // docs/district.md). Deterministic, so a re-run parent writes the same.
+  {
+    std::vector<storage::Artifact> inputs;
+    for (size_t i = 0; i < n; ++i) {
+      ASSIGN_OR_RETURN(const repair::TileInput ti,
+                       repair::MakeTileInput(static_cast<int>(i), tiles[i],
+                                             res.detection, res.clusters));
+      inputs.push_back({TileInputArtifact(static_cast<int>(i)),
+                        "application/json", repair::TileInputToJson(ti)});
+    }
+    RETURN_IF_ERROR(sub.PutOwnArtifacts(inputs));
+  }
 
   // Fan out. The idempotency key makes a re-run of this parent (its worker
   // crashed) re-find the tiles instead of submitting them again.
@@ -170,16 +194,17 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
         "every viewpoint is inside the inflated scene");
 
   // Route once over the whole district (sec. 2.4-2.5): the legs between
-  // tiles need the whole obstacle surface; only its dilated mesh gets an
-  // Embree scene here (the visibility scene was the tiles' work).
+  // tiles need the whole obstacle surface, and only it: the scene mesh,
+  // its samples and the LiDAR normals were the tiles' work. The dsm
+  // obstacle surface alone is the same mesh as BuildSceneSurface's
+  // dilated one (BuildObstacleSurface), at a fraction of its time.
   const auto fan_in = Clock::now();
   stage = fan_in;
   ASSIGN_OR_RETURN(
-      const repair::SceneSurface surface,
-      repair::BuildSceneSurface(in.cloud, params.surface,
-                                params.safety_distance_m, cancel, progress));
-  ASSIGN_OR_RETURN(auto dilated_rc,
-                   visibility::RayCaster::Create(surface.dilated));
+      const geometry::TriangleMesh obstacles,
+      repair::BuildObstacleSurface(in.cloud, params.surface,
+                                   params.safety_distance_m, cancel, progress));
+  ASSIGN_OR_RETURN(auto dilated_rc, visibility::RayCaster::Create(obstacles));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   res.stage_seconds.emplace_back("surface", Seconds(stage));
   stage = Clock::now();
@@ -213,6 +238,30 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
 
 namespace {
 
+// The cloud of a tile: only the points in its crop box (city model CRS).
+// A LAS/LAZ cloud in the city model's horizontal CRS is cropped while it
+// streams from the payload; another is read whole, transformed and
+// cropped.
+absl::StatusOr<geometry::PointCloud> LoadTileCloud(
+    const JobInput& input, const repair::TileWork& tile,
+    const CancelToken& cancel, ProgressSink& progress) {
+  const std::string& path = input.payload_paths[kCloudRole];
+  const storage::SceneRecord& scene = input.scenes[kCloudRole];
+  const std::string& city_crs = input.scenes[0].crs;
+  ASSIGN_OR_RETURN(const bool same,
+                   geo::HorizontalCrsEquivalent(scene.crs, city_crs));
+  progress.Report("load", 0.0, "reading the tile's part of the point cloud");
+  if (same && (scene.format == "las" || scene.format == "laz"))
+    return io::ReadLasFileInBox(path, tile.crop_min, tile.crop_max);
+  ASSIGN_OR_RETURN(geometry::PointCloud all,
+                   scene.format == "las" || scene.format == "laz"
+                       ? io::ReadLasFile(path)
+                       : pcl_adapter::ReadPointCloudFile(path, scene.format));
+  ASSIGN_OR_RETURN(all, CloudInCityCrs(std::move(all), scene.crs, city_crs,
+                                       cancel, progress));
+  return repair::CropCloud(all, tile.crop_min, tile.crop_max);
+}
+
 absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
                                         const repair::RepairParams& params,
                                         const CancelToken& cancel,
@@ -227,25 +276,30 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   if (!(params.tiling.tile_size_m > 0))
     return absl::InvalidArgumentError(
         StrCat("a ", kRepairTileKind, " job needs tile_size_m > 0"));
+  const auto parent = input.job->labels.find(kParentLabel);
+  if (parent == input.job->labels.end() || input.sub_jobs == nullptr)
+    return absl::InvalidArgumentError(
+        StrCat("a ", kRepairTileKind, " job needs its parent's id in ",
+               kParentLabel, " and runs only in a worker"));
   const int index = static_cast<int>(*parsed);
-  ASSIGN_OR_RETURN(const RepairScenes in,
-                   LoadRepairScenes(input, cancel, progress));
-  // The same detection and clustering as the parent (same inputs, same
-  // deterministic code): this tile's clusters are the parent's.
-  NullProgressSink quiet;
+  // The parent's clusters and ROIs for this tile: no city model, no
+  // detection here.
+  ASSIGN_OR_RETURN(const storage::Artifact art,
+                   input.sub_jobs->GetArtifact(parent->second,
+                                               TileInputArtifact(index)));
+  ASSIGN_OR_RETURN(const repair::TileInput ti,
+                   repair::TileInputFromJson(art.data));
+  if (ti.tile != index)
+    return absl::DataLossError(StrCat("the input of tile ", index, " of job ",
+                                      parent->second, " is tile ", ti.tile,
+                                      "'s"));
+  const repair::TileWork& tile = ti.work;
   repair::RepairResult res;
-  RETURN_IF_ERROR(repair::DetectAndCluster(in.model, in.cloud, in.crs, params,
-                                           cancel, quiet, &res));
-  ASSIGN_OR_RETURN(const std::vector<repair::TileWork> tiles,
-                   Tiles(res, params));
-  if (static_cast<size_t>(index) >= tiles.size())
-    return absl::FailedPreconditionError(
-        StrCat("tile ", index, " does not exist: the district has ",
-               tiles.size(), " tiles with clusters"));
-  const repair::TileWork& tile = tiles[static_cast<size_t>(index)];
+  repair::ExpandTileInput(ti, &res.detection, &res.clusters);
+  ASSIGN_OR_RETURN(const geometry::PointCloud crop,
+                   LoadTileCloud(input, tile, cancel, progress));
+  if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
   const double setup_s = Seconds(t0);
-  const geometry::PointCloud crop =
-      repair::CropCloud(in.cloud, tile.crop_min, tile.crop_max);
   progress.Report("surface", 0.0,
                   StrCat("tile ", index, ": ", tile.clusters.size(),
                          " clusters, ", crop.size(), " points"));
@@ -271,7 +325,7 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   t.setup_seconds = setup_s;
   JobOutput out;
   v1::RepairResult* pr = out.result.mutable_repair();
-  pr->set_roi_count(static_cast<int32_t>(res.detection.rois.size()));
+  pr->set_roi_count(static_cast<int32_t>(ti.rois.size()));
   pr->set_cluster_count(static_cast<int32_t>(tile.clusters.size()));
   pr->set_viewpoint_count(static_cast<int32_t>(t.plan.viewpoints.size()));
   pr->set_unsafe_viewpoints_removed(t.plan.unsafe_viewpoints_removed);

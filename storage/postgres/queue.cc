@@ -170,6 +170,24 @@ absl::Status PostgresStore::CompleteJob(const std::string& job_id,
   });
 }
 
+absl::Status PostgresStore::PutArtifacts(
+    const std::string& job_id, const Lease& lease,
+    const std::vector<Artifact>& artifacts) {
+  return pool_->Run(Retry::kNever, [&](pqxx::connection& c) -> absl::Status {
+    pqxx::work t(c);
+    RETURN_IF_ERROR(CheckLease(t, job_id, lease).status());
+    for (const Artifact& a : artifacts) {
+      t.exec_params(
+          "INSERT INTO artifacts (job_id, name, media_type, data) "
+          "VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE SET "
+          "media_type = excluded.media_type, data = excluded.data",
+          Bytes(job_id), Bytes(a.name), Bytes(a.media_type), Bytes(a.data));
+    }
+    t.commit();
+    return absl::OkStatus();
+  });
+}
+
 absl::Status PostgresStore::ReleaseJob(const std::string& job_id,
                                        const Lease& lease,
                                        const std::string& reason,

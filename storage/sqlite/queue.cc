@@ -167,6 +167,24 @@ absl::Status SqliteStore::CompleteJob(const std::string& job_id,
   return txn.Commit();
 }
 
+absl::Status SqliteStore::PutArtifacts(const std::string& job_id,
+                                       const Lease& lease,
+                                       const std::vector<Artifact>& artifacts) {
+  auto c = pool_->Acquire();
+  sqlite3* db = c.db();
+  WriteTxn txn(db);
+  RETURN_IF_ERROR(txn.status());
+  RETURN_IF_ERROR(CheckLease(db, job_id, lease));
+  for (const Artifact& a : artifacts) {
+    Stmt s(db,
+           "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
+           "VALUES (?, ?, ?, ?)");
+    s.Bind(1, job_id).Bind(2, a.name).Bind(3, a.media_type).BindBlob(4, a.data);
+    RETURN_IF_ERROR(s.Run());
+  }
+  return txn.Commit();
+}
+
 absl::Status SqliteStore::ReleaseJob(const std::string& job_id,
                                      const Lease& lease,
                                      const std::string& reason,

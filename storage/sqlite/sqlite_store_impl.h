@@ -63,6 +63,8 @@ class SqliteStore final : public Store {
   absl::Status CompleteJob(const std::string& job_id, const Lease& lease,
                            const JobCompletion& completion,
                            int64_t now_ms) override;
+  absl::Status PutArtifacts(const std::string& job_id, const Lease& lease,
+                            const std::vector<Artifact>& artifacts) override;
   absl::Status ReleaseJob(const std::string& job_id, const Lease& lease,
                           const std::string& reason, int64_t now_ms) override;
   absl::StatusOr<int> ReapExpiredLeases(int64_t now_ms) override;

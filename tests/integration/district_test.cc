@@ -198,6 +198,17 @@ TEST(DistrictRepair, TiledJobEqualsTheUntiledJobOnTheDelftSample) {
     EXPECT_EQ(tile.labels().at("vantage.tile"), std::to_string(i));
     EXPECT_EQ(tile.idempotency_key(), id + "/tile/" + std::to_string(i));
     EXPECT_EQ(tile.repair().tile_size_m(), kTile);
+    // Its input, written by the parent while it ran: the tile's clusters
+    // and ROIs (the tile detects nothing itself).
+    std::string input;
+    EXPECT_TRUE(
+        c.Artifact(id, "tile/" + std::to_string(i) + "/input.json", &input)
+            .ok());
+    EXPECT_NE(input.find("\"tile\":" + std::to_string(i) + ","),
+              std::string::npos)
+        << input.substr(0, 200);
+    EXPECT_NE(input.find("\"work_clusters\":["), std::string::npos);
+    EXPECT_LE(tile.result().repair().roi_count(), r.roi_count());
   }
   // Every cluster planned by exactly one tile.
   EXPECT_EQ(clusters, ref.clusters);

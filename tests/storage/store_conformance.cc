@@ -397,6 +397,53 @@ TEST_P(StoreConformanceTest, LeaseHeartbeatComplete) {
               StatusIs(absl::StatusCode::kFailedPrecondition, _));
 }
 
+// A district job hands its tiles their inputs as its own artifacts while
+// it runs (docs/district.md): only under its lease, replaced by a later
+// put or by the completion's artifact of the same name.
+TEST_P(StoreConformanceTest, PutArtifactsWhileRunningUnderTheLeaseOnly) {
+  ASSERT_OK(store_->SubmitJob(Job("s1"), 1));
+  auto leased = store_->LeaseNextJob("w", 10, 1000, {});
+  ASSERT_OK(leased);
+  ASSERT_TRUE(leased->has_value());
+  const JobRecord& j = **leased;
+  const Lease lease = LeaseOf(j);
+  EXPECT_THAT(store_->PutArtifacts(j.id, {"intruder", j.lease_token},
+                                   {{"in/0", "application/json", "x"}}),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  EXPECT_THAT(store_->PutArtifacts(j.id, {j.lease_owner, j.lease_token + 1},
+                                   {{"in/0", "application/json", "x"}}),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  EXPECT_THAT(store_->GetArtifact(j.id, "in/0"),
+              StatusIs(absl::StatusCode::kNotFound, _));
+  ASSERT_OK(store_->PutArtifacts(
+      j.id, lease,
+      {{"in/0", "application/json", "old"},
+       {"in/1", "application/octet-stream", std::string("\0b", 2)}}));
+  ASSERT_OK(store_->PutArtifacts(j.id, lease,
+                                 {{"in/0", "application/json", "new"}}));
+  auto a0 = store_->GetArtifact(j.id, "in/0");
+  ASSERT_OK(a0);
+  EXPECT_EQ(a0->data, "new");
+  auto a1 = store_->GetArtifact(j.id, "in/1");
+  ASSERT_OK(a1);
+  EXPECT_EQ(a1->data, std::string("\0b", 2));
+  EXPECT_EQ(a1->media_type, "application/octet-stream");
+  EXPECT_EQ(store_->GetJob(j.id)->state, JobState::kRunning);
+  JobCompletion done;
+  done.artifacts.push_back({"in/1", "text/plain", "final"});
+  done.events.emplace_back(kEventState,
+                           StateEventJson(JobState::kSucceeded, 1, ""));
+  ASSERT_OK(store_->CompleteJob(j.id, lease, done, 600));
+  auto listed = store_->ListArtifacts(j.id);
+  ASSERT_OK(listed);
+  ASSERT_EQ(listed->size(), 2u);
+  EXPECT_EQ(store_->GetArtifact(j.id, "in/1")->data, "final");
+  // The lease ended with the job.
+  EXPECT_THAT(store_->PutArtifacts(j.id, lease,
+                                   {{"in/2", "application/json", "late"}}),
+              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+}
+
 TEST_P(StoreConformanceTest, LeasesTheOldestQueuedJobFirst) {
   auto a = store_->SubmitJob(Job("s1"), 5);
   auto b = store_->SubmitJob(Job("s1"), 3);

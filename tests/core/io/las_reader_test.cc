@@ -97,6 +97,39 @@ TEST(ReadLasFile, FiltersByClass) {
   for (const uint8_t c : b->classification) EXPECT_EQ(c, 6);
 }
 
+// A district tile reads its crop while streaming (docs/district.md): the
+// same points, classes and order as reading everything and cropping.
+TEST(ReadLasFileInBox, KeepsThePointsInTheClosedBoxInFileOrder) {
+  const std::string path =
+      SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las");
+  auto all = ReadLasFile(path);
+  ASSERT_OK(all);
+  // A box around a quarter of the crop, its west edge on a point.
+  const Eigen::Vector2d lo(all->points[1000].x(), 447500);
+  const Eigen::Vector2d hi(84930, 447530);
+  auto box = ReadLasFileInBox(path, lo, hi);
+  ASSERT_OK(box);
+  std::vector<size_t> expected;
+  for (size_t i = 0; i < all->size(); ++i) {
+    const Eigen::Vector3d& p = all->points[i];
+    if (p.x() >= lo.x() && p.y() >= lo.y() && p.x() <= hi.x() &&
+        p.y() <= hi.y())
+      expected.push_back(i);
+  }
+  ASSERT_GT(expected.size(), 1000u);
+  ASSERT_LT(expected.size(), all->size() / 2);
+  ASSERT_EQ(box->size(), expected.size());
+  for (size_t k = 0; k < expected.size(); ++k) {
+    EXPECT_EQ(box->points[k], all->points[expected[k]]) << k;
+    EXPECT_EQ(box->classification[k], all->classification[expected[k]]) << k;
+  }
+  // An empty box reads nothing; a missing file is an error.
+  auto none = ReadLasFileInBox(path, {0, 0}, {1, 1});
+  ASSERT_OK(none);
+  EXPECT_EQ(none->size(), 0u);
+  EXPECT_FALSE(ReadLasFileInBox(path + ".missing", lo, hi).ok());
+}
+
 class MalformedLas : public ::testing::Test {
  protected:
   std::string Write(const std::string& bytes) {
@@ -120,6 +153,20 @@ TEST_F(MalformedLas, RejectsTruncatedPointData) {
   EXPECT_THAT(LasReader::Open(Write(good_.substr(0, good_.size() - 100))),
               StatusIs(absl::StatusCode::kInvalidArgument,
                        HasSubstr("truncated LAS file")));
+}
+
+TEST_F(MalformedLas, BoxReaderRejectsTruncatedAndBitFlippedFiles) {
+  const Eigen::Vector2d lo(-1e9, -1e9), hi(1e9, 1e9);
+  EXPECT_THAT(
+      ReadLasFileInBox(Write(good_.substr(0, good_.size() - 100)), lo, hi),
+      StatusIs(absl::StatusCode::kInvalidArgument,
+               HasSubstr("truncated LAS file")));
+  // Bit flips in the header: an error or a cloud, never a crash.
+  for (size_t byte = 0; byte < 227 && byte < good_.size(); ++byte) {
+    std::string bad = good_;
+    bad[byte] = static_cast<char>(bad[byte] ^ 0x10);
+    (void)ReadLasFileInBox(Write(bad), lo, hi);
+  }
 }
 
 TEST_F(MalformedLas, RefusesTheLazBitWithoutALaszipVlr) {

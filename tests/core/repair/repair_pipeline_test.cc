@@ -9,48 +9,15 @@
 #include "core/geometry/sampling.h"
 #include "core/repair/tiling.h"
 #include "tests/support/boxes.h"
+#include "tests/support/boxes_cityjson.h"
 #include "tests/support/status_matchers.h"
 
 namespace vantage::repair {
 namespace {
 
 using ::vantage::testing::Box;
+using ::vantage::testing::BoxesCityJson;
 using ::vantage::testing::SegmentHitsBox;
-
-// A CityJSON document of box-shaped LoD2 buildings with semantics.
-std::string BoxesCityJson(const std::vector<Box>& boxes) {
-  std::ostringstream v, o;
-  int base = 0;
-  for (size_t i = 0; i < boxes.size(); ++i) {
-    const Box& b = boxes[i];
-    for (int k = 0; k < 8; ++k) {
-      const double x =
-          (k == 1 || k == 2 || k == 5 || k == 6) ? b.hi.x() : b.lo.x();
-      const double y =
-          (k == 2 || k == 3 || k == 6 || k == 7) ? b.hi.y() : b.lo.y();
-      const double z = k >= 4 ? b.hi.z() : b.lo.z();
-      v << (base + k ? "," : "") << "[" << x << "," << y << "," << z << "]";
-    }
-    const auto q = [&](int a, int c, int d, int e) {
-      std::ostringstream s;
-      s << "[[" << base + a << "," << base + c << "," << base + d << ","
-        << base + e << "]]";
-      return s.str();
-    };
-    o << (i ? "," : "") << "\"b" << i
-      << "\":{\"type\":\"Building\",\"geometry\":[{\"type\":\"Solid\",\"lod\":"
-         "\"2.2\","
-      << "\"boundaries\":[[" << q(0, 3, 2, 1) << "," << q(4, 5, 6, 7) << ","
-      << q(0, 1, 5, 4) << "," << q(1, 2, 6, 5) << "," << q(2, 3, 7, 6) << ","
-      << q(3, 0, 4, 7) << "]],"
-      << "\"semantics\":{\"surfaces\":[{\"type\":\"GroundSurface\"},{\"type\":"
-         "\"RoofSurface\"},"
-      << "{\"type\":\"WallSurface\"}],\"values\":[[0,1,2,2,2,2]]}}]}";
-    base += 8;
-  }
-  return "{\"type\":\"CityJSON\",\"version\":\"2.0\",\"vertices\":[" + v.str() +
-         "],\"CityObjects\":{" + o.str() + "}}";
-}
 
 // Two erroneous low roofs with a 60 m tower between them (ALS-like
 // sample: roofs 12 pts/m^2, walls 3 pts/m^2, ground 2 pts/m^2; a 4 x 4 m
@@ -200,10 +167,12 @@ TEST(RunRepair, MissionLegsClearATallBuildingBetweenTwoRois) {
 }
 
 // The stages of RunRepair composed as a district job composes them
-// (docs/district.md): detection once, each tile's clusters planned over a
-// crop of the cloud, the tiles' JSON merged, the route over the whole
-// scene's obstacle surface. Same ROIs and clusters, the same viewpoint
-// counts per cluster, a flight within 1 % of RunRepair's.
+// (docs/district.md): detection once, each tile given its clusters and
+// ROIs through its input JSON (no detection in the tile) and planned over
+// a crop of the cloud, the tiles' JSON merged, the route over the obstacle
+// surface alone. Same ROIs and clusters, the same viewpoint counts per
+// cluster, a flight within 1 % of RunRepair's, and every flown leg above
+// the launch climb clear of the untiled job's obstacle model.
 TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
   const TowerScene scene = MakeTowerScene();
   RepairParams params;
@@ -223,14 +192,23 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
     EXPECT_EQ(res.detection.rois[i].polygon, whole->detection.rois[i].polygon);
   }
   ASSERT_EQ(res.clusters.size(), 2u);
-  // 50 m tiles: the two low roofs are 120 m apart, one tile each; the
-  // margin keeps the tower out of neither crop's reach of its networks.
-  auto tiles = AssignClustersToTiles(res.clusters, 50, 150);
+  // 50 m tiles: the two low roofs are 120 m apart, one tile each, with
+  // the default 60 m margin.
+  auto tiles = AssignClustersToTiles(res.clusters, 50, 60);
   ASSERT_OK(tiles);
   ASSERT_EQ(tiles->size(), 2u);
   std::vector<TileViewpoints> outs;
   for (size_t i = 0; i < tiles->size(); ++i) {
-    const TileWork& t = (*tiles)[i];
+    // What the tile sees: its input artifact and its crop, nothing else.
+    auto input = MakeTileInput(static_cast<int>(i), (*tiles)[i], res.detection,
+                               res.clusters);
+    ASSERT_OK(input);
+    auto parsed = TileInputFromJson(TileInputToJson(*input));
+    ASSERT_OK(parsed);
+    detect::DetectionResult detection;
+    std::vector<detect::RoiCluster> clusters;
+    ExpandTileInput(*parsed, &detection, &clusters);
+    const TileWork& t = parsed->work;
     const geometry::PointCloud crop =
         CropCloud(scene.cloud, t.crop_min, t.crop_max);
     ASSERT_LT(crop.size(), scene.cloud.size());
@@ -245,8 +223,8 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
     tv.tile = static_cast<int>(i);
     tv.clusters = t.clusters;
     auto plan = PlanClusterViewpoints(crop, *surface, **scene_rc, **dilated_rc,
-                                      res.detection, res.clusters, t.clusters,
-                                      params, NeverCancelled(), sink);
+                                      detection, clusters, t.clusters, params,
+                                      NeverCancelled(), sink);
     ASSERT_OK(plan);
     tv.plan = *plan;
     auto back = TileViewpointsFromJson(TileViewpointsToJson(tv));
@@ -255,7 +233,7 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
     // An index outside the cluster list is refused.
     EXPECT_THAT(
         PlanClusterViewpoints(crop, *surface, **scene_rc, **dilated_rc,
-                              res.detection, res.clusters, {2}, params,
+                              detection, clusters, {2}, params,
                               NeverCancelled(), sink),
         ::vantage::testing::StatusIs(absl::StatusCode::kInvalidArgument,
                                      ::testing::HasSubstr("cluster 2")));
@@ -264,25 +242,53 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
   ASSERT_OK(merged);
   ASSERT_EQ(merged->table.size(), whole->table.size());
   for (size_t c = 0; c < merged->table.size(); ++c) {
+    EXPECT_EQ(merged->table[c].rois, whole->table[c].rois) << c;
     EXPECT_EQ(merged->table[c].viewpoints, whole->table[c].viewpoints) << c;
     EXPECT_EQ(merged->table[c].overlap, whole->table[c].overlap) << c;
     EXPECT_NEAR(merged->table[c].flying_height_m,
                 whole->table[c].flying_height_m, 1e-9);
   }
   EXPECT_EQ(merged->viewpoints.size(), whole->viewpoints.size());
-  auto full =
-      BuildSceneSurface(scene.cloud, params.surface, params.safety_distance_m,
-                        NeverCancelled(), sink);
-  ASSERT_OK(full);
-  auto obstacles = visibility::RayCaster::Create(full->dilated);
+  // The fan-in's obstacle model: the obstacle surface alone.
+  auto obstacles = BuildObstacleSurface(scene.cloud, params.surface,
+                                        params.safety_distance_m,
+                                        NeverCancelled(), sink);
   ASSERT_OK(obstacles);
+  auto obstacles_rc = visibility::RayCaster::Create(*obstacles);
+  ASSERT_OK(obstacles_rc);
   auto fleet =
-      RouteViewpoints(scene.cloud, **obstacles, "LOCAL", merged->viewpoints,
+      RouteViewpoints(scene.cloud, **obstacles_rc, "LOCAL", merged->viewpoints,
                       params, NeverCancelled(), sink);
   ASSERT_OK(fleet);
   EXPECT_NEAR(fleet->total_length_m, whole->flight_length_m,
               0.01 * whole->flight_length_m);
   EXPECT_GE(fleet->colliding_legs, 1);  // the tower is between the tiles
+  // Against the untiled job's obstacle model (its whole scene surface's
+  // dilation): every leg that does not start or end on the ground (the
+  // launch and landing legs stand in the safety distance by design) is
+  // clear, and the detour around the tower is flown.
+  auto full =
+      BuildSceneSurface(scene.cloud, params.surface, params.safety_distance_m,
+                        NeverCancelled(), sink);
+  ASSERT_OK(full);
+  auto untiled_rc = visibility::RayCaster::Create(full->dilated);
+  ASSERT_OK(untiled_rc);
+  int checked = 0;
+  for (const auto& m : fleet->missions) {
+    const auto& w = m.waypoints;
+    for (size_t i = 1; i < w.size(); ++i) {
+      if (w[i - 1].role == mission::WaypointRole::kTakeoff ||
+          w[i].role == mission::WaypointRole::kTakeoff ||
+          w[i - 1].role == mission::WaypointRole::kReturn ||
+          w[i].role == mission::WaypointRole::kReturn)
+        continue;
+      ++checked;
+      EXPECT_TRUE((*untiled_rc)->Clear(w[i - 1].position, w[i].position))
+          << "leg into waypoint " << i << ": " << w[i - 1].position.transpose()
+          << " -> " << w[i].position.transpose();
+    }
+  }
+  EXPECT_GT(checked, 10);
 }
 
 }  // namespace

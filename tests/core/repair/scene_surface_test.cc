@@ -186,6 +186,41 @@ TEST(BuildSceneSurface, NoiseReturnsAreNoObstacle) {
                                 o + Eigen::Vector3d(10, 10, 100)));
 }
 
+// The district fan-in routes over the obstacle surface alone
+// (docs/district.md): it must be BuildSceneSurface's dilated mesh exactly,
+// noise ignored, in both methods' errors.
+TEST(BuildObstacleSurface, IsTheSceneSurfacesDilatedMeshExactly) {
+  geometry::PointCloud cloud = BuildingScene(3);
+  cloud.Add(Eigen::Vector3d(85010, 447010, 60), 18);  // a bird: not solid
+  SurfaceParams p;  // dsm
+  p.dilated_cell_m = 1.5;
+  NullProgressSink sink;
+  auto full = BuildSceneSurface(cloud, p, 4.0, NeverCancelled(), sink);
+  ASSERT_OK(full);
+  auto alone = BuildObstacleSurface(cloud, p, 4.0, NeverCancelled(), sink);
+  ASSERT_OK(alone);
+  ASSERT_GT(alone->triangles.size(), 1000u);
+  EXPECT_EQ(alone->vertices, full->dilated.vertices);
+  EXPECT_EQ(alone->triangles, full->dilated.triangles);
+  // Another safety distance gives another surface (the test can fail).
+  auto wider = BuildObstacleSurface(cloud, p, 6.0, NeverCancelled(), sink);
+  ASSERT_OK(wider);
+  EXPECT_NE(wider->vertices, full->dilated.vertices);
+
+  EXPECT_THAT(BuildObstacleSurface(cloud, p, 0, NeverCancelled(), sink),
+              StatusIs(absl::StatusCode::kInvalidArgument, ::testing::_));
+  geometry::PointCloud few;
+  for (int i = 0; i < 15; ++i) few.Add(Eigen::Vector3d(i, 0, 0), 2);
+  for (int i = 0; i < 30; ++i) few.Add(Eigen::Vector3d(i, 1, 0), 7);
+  EXPECT_THAT(BuildObstacleSurface(few, p, 4.0, NeverCancelled(), sink),
+              StatusIs(absl::StatusCode::kInvalidArgument,
+                       ::testing::HasSubstr("16")));
+  CancelToken cancelled;
+  cancelled.Cancel();
+  EXPECT_THAT(BuildObstacleSurface(cloud, p, 4.0, cancelled, sink),
+              StatusIs(absl::StatusCode::kCancelled, ::testing::_));
+}
+
 // Surface hygiene of the paper's method: the scene's triangles face out
 // (they are the samples' normals), and the dilation is built from the
 // trimmed mesh only, so no fragment of the closing bubble survives.

@@ -246,6 +246,197 @@ TEST(TileViewpointsJson, RefusesMalformedDocuments) {
   refuse(huge, "10^6");
 }
 
+// Paper defaults: H_max = 0.02 m * 8.8 mm / 2.41 um = 73.0 m, footprint
+// 109.4 x 72.9 m, baseline at 70 % overlap 32.8 m, + 5 m safety + 2 cells.
+TEST(RequiredTileMarginM, IsABaselineASafetyDistanceAndTwoCells) {
+  RepairParams p;
+  const double h = 0.02 * 8.8e-3 / 2.41e-6;
+  const double baseline = 0.3 * h * 5472 * 2.41e-6 / 8.8e-3;
+  EXPECT_NEAR(RequiredTileMarginM(p), baseline + 5 + 2, 1e-9);
+  EXPECT_NEAR(RequiredTileMarginM(p), 39.8, 0.1);
+  EXPECT_LT(RequiredTileMarginM(p), p.tiling.tile_margin_m);
+  // A coarser GSD flies higher: the baseline and the margin grow with it.
+  p.network.gsd_m = 0.05;
+  EXPECT_NEAR(RequiredTileMarginM(p), 2.5 * baseline + 5 + 2, 1e-9);
+  p.surface.dilated_cell_m = 3;
+  EXPECT_NEAR(RequiredTileMarginM(p), 2.5 * baseline + 5 + 6, 1e-9);
+  // Below the minimum relative height the minimum sets the footprint.
+  p = RepairParams();
+  p.network.gsd_m = 0.001;
+  p.network.min_relative_height_m = 20;
+  EXPECT_NEAR(RequiredTileMarginM(p),
+              0.3 * 20 * 5472 * 2.41e-6 / 8.8e-3 + 5 + 2, 1e-9);
+}
+
+// A parent's detection and clustering: 5 ROIs in 3 clusters.
+struct Parent {
+  detect::DetectionResult detection;
+  std::vector<detect::RoiCluster> clusters;
+};
+
+Parent MakeParent() {
+  Parent p;
+  for (int i = 0; i < 5; ++i) {
+    detect::Roi r;
+    r.building_id = "b" + std::to_string(i);
+    r.kind = i % 2 ? detect::ErrorKind::kNoData : detect::ErrorKind::kOutlier;
+    const double x = 100.0 * i + 0.1;
+    r.polygon = {{{x, 0}, {x + 4, 0}, {x + 4, 4}, {x, 4}}};
+    r.buffered_polygon = {{{x - 1, -1}, {x + 5, -1}, {x + 5, 5}, {x - 1, 5}},
+                          {{x + 1, 1}, {x + 2, 1}, {x + 2, 2}}};
+    r.area_m2 = 16 + i;
+    r.buffered_area_m2 = 36.000000000000007;
+    r.mean_deviation_m = 1.0 / 3.0;
+    r.max_deviation_m = 1.5;
+    r.point_count = 10 * i;
+    r.roof_height_m = 6.25;
+    r.min_roof_height_m = 6;
+    r.max_roof_height_m = 6.5;
+    r.centroid = {x + 2, 2};
+    p.detection.rois.push_back(r);
+  }
+  p.clusters = {Cluster(0, 0, 5, 5), Cluster(100, 0, 205, 5),
+                Cluster(300, 0, 405, 5)};
+  p.clusters[0].members = {0};
+  p.clusters[1].members = {1, 2};
+  p.clusters[2].members = {3, 4};
+  for (auto& c : p.clusters) {
+    c.min_roof_height_m = 6;
+    c.max_roof_height_m = 6.5;
+    c.area_m2 = 0.1 + c.members.size();
+  }
+  return p;
+}
+
+void ExpectRoiEq(const detect::Roi& a, const detect::Roi& b) {
+  EXPECT_EQ(a.building_id, b.building_id);
+  EXPECT_EQ(a.kind, b.kind);
+  EXPECT_EQ(a.polygon, b.polygon);
+  EXPECT_EQ(a.buffered_polygon, b.buffered_polygon);
+  EXPECT_EQ(a.area_m2, b.area_m2);
+  EXPECT_EQ(a.buffered_area_m2, b.buffered_area_m2);
+  EXPECT_EQ(a.mean_deviation_m, b.mean_deviation_m);
+  EXPECT_EQ(a.max_deviation_m, b.max_deviation_m);
+  EXPECT_EQ(a.point_count, b.point_count);
+  EXPECT_EQ(a.roof_height_m, b.roof_height_m);
+  EXPECT_EQ(a.min_roof_height_m, b.min_roof_height_m);
+  EXPECT_EQ(a.max_roof_height_m, b.max_roof_height_m);
+  EXPECT_EQ(a.centroid, b.centroid);
+}
+
+// A tile's input carries exactly its clusters and their member ROIs, and
+// the expanded lists are the parent's at those indices (doubles exact:
+// the networks are planned from them).
+TEST(TileInput, CarriesTheTilesClustersAndRoisExactly) {
+  const Parent p = MakeParent();
+  TileWork w;
+  w.key = {-3, 7};
+  w.clusters = {0, 2};
+  w.crop_min = {-150.5, -150};
+  w.crop_max = {555, 155.25};
+  auto in = MakeTileInput(4, w, p.detection, p.clusters);
+  ASSERT_THAT(in, IsOk());
+  ASSERT_EQ(in->rois.size(), 3u);  // members of clusters 0 and 2
+  EXPECT_EQ(in->rois[0].first, 0);
+  EXPECT_EQ(in->rois[2].first, 4);
+  auto back = TileInputFromJson(TileInputToJson(*in));
+  ASSERT_THAT(back, IsOk());
+  EXPECT_EQ(back->tile, 4);
+  EXPECT_EQ(back->work.key, w.key);
+  EXPECT_EQ(back->work.clusters, w.clusters);
+  EXPECT_EQ(back->work.crop_min, w.crop_min);
+  EXPECT_EQ(back->work.crop_max, w.crop_max);
+  EXPECT_EQ(back->roi_count, 5);
+  EXPECT_EQ(back->cluster_count, 3);
+  detect::DetectionResult d;
+  std::vector<detect::RoiCluster> cl;
+  ExpandTileInput(*back, &d, &cl);
+  ASSERT_EQ(d.rois.size(), 5u);
+  ASSERT_EQ(cl.size(), 3u);
+  for (const int c : w.clusters) {
+    const auto& a = cl[static_cast<size_t>(c)];
+    const auto& b = p.clusters[static_cast<size_t>(c)];
+    EXPECT_EQ(a.members, b.members);
+    EXPECT_EQ(a.min, b.min);
+    EXPECT_EQ(a.max, b.max);
+    EXPECT_EQ(a.min_roof_height_m, b.min_roof_height_m);
+    EXPECT_EQ(a.max_roof_height_m, b.max_roof_height_m);
+    EXPECT_EQ(a.area_m2, b.area_m2);
+    for (const int m : b.members)
+      ExpectRoiEq(d.rois[static_cast<size_t>(m)],
+                  p.detection.rois[static_cast<size_t>(m)]);
+  }
+  // Not this tile's: left empty.
+  EXPECT_TRUE(cl[1].members.empty());
+  EXPECT_TRUE(d.rois[1].building_id.empty());
+  // Indices the parent does not have are refused.
+  w.clusters = {3};
+  EXPECT_THAT(MakeTileInput(0, w, p.detection, p.clusters),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("3")));
+  Parent broken = MakeParent();
+  broken.clusters[0].members = {9};
+  w.clusters = {0};
+  EXPECT_THAT(MakeTileInput(0, w, broken.detection, broken.clusters),
+              StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr("ROI 9")));
+}
+
+TEST(TileInput, RefusesMalformedDocuments) {
+  const Parent p = MakeParent();
+  TileWork w;
+  w.clusters = {1, 2};
+  w.crop_min = {0, 0};
+  w.crop_max = {500, 10};
+  const std::string good =
+      TileInputToJson(*MakeTileInput(1, w, p.detection, p.clusters));
+  for (size_t n = 0; n < good.size(); ++n) {
+    EXPECT_FALSE(TileInputFromJson(good.substr(0, n)).ok()) << n;
+  }
+  std::mt19937 rng(4);
+  for (int i = 0; i < 2000; ++i) {
+    std::string bad = good;
+    const size_t at = rng() % bad.size();
+    bad[at] = static_cast<char>(bad[at] ^ (1 << (rng() % 8)));
+    (void)TileInputFromJson(bad);  // must not crash
+  }
+  const auto refuse = [](const std::string& doc, const char* what) {
+    EXPECT_THAT(TileInputFromJson(doc),
+                StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(what)))
+        << doc;
+  };
+  const auto with = [&](const std::string& from, const std::string& to) {
+    std::string s = good;
+    const size_t at = s.find(from);
+    EXPECT_NE(at, std::string::npos) << from;
+    return s.replace(at, from.size(), to);
+  };
+  refuse("[]", "not an object");
+  refuse("nonsense", "not a JSON document");
+  refuse(with("\"tile\":1", "\"tile\":-1"), "out of range");
+  refuse(with("\"roi_count\":5", "\"roi_count\":2000000"), "out of range");
+  refuse(with("\"cluster_count\":3", "\"cluster_count\":2"),
+         "work_clusters");
+  refuse(with("\"work_clusters\":[1,2]", "\"work_clusters\":[2,1]"),
+         "ascending");
+  refuse(with("\"work_clusters\":[1,2]", "\"work_clusters\":[1]"),
+         "one per work cluster");
+  refuse(with("\"index\":1", "\"index\":7"), "roi_count");
+  refuse(with("\"index\":2", "\"index\":1"), "ascending");
+  refuse(with("\"members\":[1,2]", "\"members\":[1,0]"),
+         "member 0 is not among the rois");
+  refuse(with("\"kind\":\"no_data\"", "\"kind\":\"other\""), "kind");
+  refuse(with("\"building_id\":\"b1\"", "\"building_id\":1"), "kind");
+  refuse(with("\"crop_min\":[0.0,0.0]", "\"crop_min\":[0.0]"), "crop_min");
+  refuse(with("\"key\":[0,0]", "\"key\":[0.5,0]"), "key");
+  refuse(with("\"area_m2\":17.0", "\"area_m2\":\"17\""), "area_m2");
+  refuse(with("\"point_count\":10", "\"point_count\":1e3"), "point_count");
+  // Huge arrays are refused by their length before anything is built.
+  std::string huge = "{\"tile\":0,\"roi_count\":0,\"cluster_count\":0,"
+                     "\"key\":[0,0],\"work_clusters\":[";
+  for (int i = 0; i < 1'000'001; ++i) huge += i ? ",0" : "0";
+  huge += "]}";
+  refuse(huge, "10^6");
+}
+
 TEST(MergeTileViewpoints, UnionInClusterOrderWhateverTheTileOrder) {
   const std::vector<TileViewpoints> tiles = {Tile(2, {3}), Tile(0, {0, 2}),
                                              Tile(1, {1})};
