@@ -51,9 +51,9 @@
 #include "tests/support/temp_dir.h"
 
 using namespace vantage;
+using testing::Box;
 using testing::Client;
 using testing::Daemon;
-using testing::Box;
 
 namespace {
 
@@ -117,8 +117,7 @@ District Generate(const Options& o) {
     const bool defect = o.error_every > 0 && b % o.error_every == 0;
     const bool raised = defect && (b / o.error_every) % 2 == 0;
     out.defects += defect;
-    const double x0 = bx.lo.x(), y0 = bx.lo.y(), x1 = bx.hi.x(),
-                 y1 = bx.hi.y();
+    const double x0 = bx.lo.x(), y0 = bx.lo.y(), x1 = bx.hi.x(), y1 = bx.hi.y();
     const double px = 0.5 * (x0 + x1), py = 0.5 * (y0 + y1);
     const long count = std::lround((x1 - x0) * (y1 - y0) * o.roof_density);
     for (long k = 0; k < count; ++k) {

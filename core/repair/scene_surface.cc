@@ -151,9 +151,9 @@ absl::StatusOr<geometry::TriangleMesh> BuildObstacleSurface(
     ProgressSink& progress) {
   if (params.method != SurfaceParams::Method::kDsm) {
     // Poisson's dilation is a reconstruction of the offset scene surface.
-    ASSIGN_OR_RETURN(SceneSurface s,
-                     BuildSceneSurface(cloud, params, safety_distance_m,
-                                       cancel, progress));
+    ASSIGN_OR_RETURN(
+        SceneSurface s,
+        BuildSceneSurface(cloud, params, safety_distance_m, cancel, progress));
     return std::move(s.dilated);
   }
   if (!(safety_distance_m > 0))

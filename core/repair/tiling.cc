@@ -63,9 +63,8 @@ absl::StatusOr<std::vector<TileWork>> AssignClustersToTiles(
 }
 
 double RequiredTileMarginM(const RepairParams& params) {
-  const double h =
-      std::max(params.camera.MaxHeightForGsd(params.network.gsd_m),
-               params.network.min_relative_height_m);
+  const double h = std::max(params.camera.MaxHeightForGsd(params.network.gsd_m),
+                            params.network.min_relative_height_m);
   const double baseline = (1.0 - params.densify.start_overlap) *
                           params.camera.FootprintAt(h).maxCoeff();
   const double cell =
@@ -321,20 +320,21 @@ json ClusterJson(const detect::RoiCluster& c) {
 }
 
 json RoiJson(int index, const detect::Roi& r) {
-  return {{"index", index},
-          {"building_id", r.building_id},
-          {"kind", r.kind == detect::ErrorKind::kNoData ? "no_data" : "outlier"},
-          {"polygon", Rings(r.polygon)},
-          {"buffered_polygon", Rings(r.buffered_polygon)},
-          {"area_m2", r.area_m2},
-          {"buffered_area_m2", r.buffered_area_m2},
-          {"mean_deviation_m", r.mean_deviation_m},
-          {"max_deviation_m", r.max_deviation_m},
-          {"point_count", r.point_count},
-          {"roof_height_m", r.roof_height_m},
-          {"min_roof_height_m", r.min_roof_height_m},
-          {"max_roof_height_m", r.max_roof_height_m},
-          {"centroid", Vec2(r.centroid)}};
+  return {
+      {"index", index},
+      {"building_id", r.building_id},
+      {"kind", r.kind == detect::ErrorKind::kNoData ? "no_data" : "outlier"},
+      {"polygon", Rings(r.polygon)},
+      {"buffered_polygon", Rings(r.buffered_polygon)},
+      {"area_m2", r.area_m2},
+      {"buffered_area_m2", r.buffered_area_m2},
+      {"mean_deviation_m", r.mean_deviation_m},
+      {"max_deviation_m", r.max_deviation_m},
+      {"point_count", r.point_count},
+      {"roof_height_m", r.roof_height_m},
+      {"min_roof_height_m", r.min_roof_height_m},
+      {"max_roof_height_m", r.max_roof_height_m},
+      {"centroid", Vec2(r.centroid)}};
 }
 
 absl::StatusOr<Eigen::Vector2d> ParseVec2(const json& v,
@@ -361,9 +361,9 @@ absl::StatusOr<std::vector<geometry::Ring2>> ParseRings(
   for (size_t i = 0; i < a->size(); ++i) {
     const json& ring = (*a)[i];
     if (!ring.is_array() || (total += ring.size()) > kMaxCount)
-      return absl::InvalidArgumentError(
-          StrCat(path, ".", name, "[", i, "]: not a ring of at most 10^6 "
-                 "points"));
+      return absl::InvalidArgumentError(StrCat(path, ".", name, "[", i,
+                                               "]: not a ring of at most 10^6 "
+                                               "points"));
     geometry::Ring2 out_ring;
     out_ring.reserve(ring.size());
     for (size_t k = 0; k < ring.size(); ++k) {
@@ -402,8 +402,8 @@ absl::StatusOr<std::pair<int, detect::Roi>> ParseRoi(const Reader& r,
     return absl::InvalidArgumentError(
         StrCat(path, ": building_id or kind not a known string"));
   roi.building_id = id->get<std::string>();
-  roi.kind =
-      *kind == "no_data" ? detect::ErrorKind::kNoData : detect::ErrorKind::kOutlier;
+  roi.kind = *kind == "no_data" ? detect::ErrorKind::kNoData
+                                : detect::ErrorKind::kOutlier;
   ASSIGN_OR_RETURN(roi.polygon, ParseRings(r, o, "polygon", path));
   ASSIGN_OR_RETURN(roi.buffered_polygon,
                    ParseRings(r, o, "buffered_polygon", path));
@@ -469,13 +469,13 @@ absl::StatusOr<TileInput> ParseTileInput(const json& doc) {
   }
   for (size_t i = 0; i < in.clusters.size(); ++i) {
     for (const int m : in.clusters[i].members) {
-      const auto it = std::lower_bound(
-          in.rois.begin(), in.rois.end(), m,
-          [](const auto& a, int b) { return a.first < b; });
+      const auto it =
+          std::lower_bound(in.rois.begin(), in.rois.end(), m,
+                           [](const auto& a, int b) { return a.first < b; });
       if (it == in.rois.end() || it->first != m)
-        return absl::InvalidArgumentError(
-            StrCat("tile_input.clusters[", i, "]: member ", m,
-                   " is not among the rois"));
+        return absl::InvalidArgumentError(StrCat("tile_input.clusters[", i,
+                                                 "]: member ", m,
+                                                 " is not among the rois"));
     }
   }
   return in;
@@ -516,10 +516,8 @@ void ExpandTileInput(const TileInput& in, detect::DetectionResult* detection,
   detection->rois.assign(static_cast<size_t>(in.roi_count), detect::Roi{});
   for (const auto& [i, roi] : in.rois)
     detection->rois[static_cast<size_t>(i)] = roi;
-  clusters->assign(static_cast<size_t>(in.cluster_count),
-                   detect::RoiCluster{});
-  for (size_t k = 0; k < in.work.clusters.size() && k < in.clusters.size();
-       ++k)
+  clusters->assign(static_cast<size_t>(in.cluster_count), detect::RoiCluster{});
+  for (size_t k = 0; k < in.work.clusters.size() && k < in.clusters.size(); ++k)
     (*clusters)[static_cast<size_t>(in.work.clusters[k])] = in.clusters[k];
 }
 

@@ -242,9 +242,10 @@ namespace {
 // A LAS/LAZ cloud in the city model's horizontal CRS is cropped while it
 // streams from the payload; another is read whole, transformed and
 // cropped.
-absl::StatusOr<geometry::PointCloud> LoadTileCloud(
-    const JobInput& input, const repair::TileWork& tile,
-    const CancelToken& cancel, ProgressSink& progress) {
+absl::StatusOr<geometry::PointCloud> LoadTileCloud(const JobInput& input,
+                                                   const repair::TileWork& tile,
+                                                   const CancelToken& cancel,
+                                                   ProgressSink& progress) {
   const std::string& path = input.payload_paths[kCloudRole];
   const storage::SceneRecord& scene = input.scenes[kCloudRole];
   const std::string& city_crs = input.scenes[0].crs;
@@ -284,9 +285,9 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   const int index = static_cast<int>(*parsed);
   // The parent's clusters and ROIs for this tile: no city model, no
   // detection here.
-  ASSIGN_OR_RETURN(const storage::Artifact art,
-                   input.sub_jobs->GetArtifact(parent->second,
-                                               TileInputArtifact(index)));
+  ASSIGN_OR_RETURN(
+      const storage::Artifact art,
+      input.sub_jobs->GetArtifact(parent->second, TileInputArtifact(index)));
   ASSIGN_OR_RETURN(const repair::TileInput ti,
                    repair::TileInputFromJson(art.data));
   if (ti.tile != index)

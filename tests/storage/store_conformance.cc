@@ -419,8 +419,8 @@ TEST_P(StoreConformanceTest, PutArtifactsWhileRunningUnderTheLeaseOnly) {
       j.id, lease,
       {{"in/0", "application/json", "old"},
        {"in/1", "application/octet-stream", std::string("\0b", 2)}}));
-  ASSERT_OK(store_->PutArtifacts(j.id, lease,
-                                 {{"in/0", "application/json", "new"}}));
+  ASSERT_OK(
+      store_->PutArtifacts(j.id, lease, {{"in/0", "application/json", "new"}}));
   auto a0 = store_->GetArtifact(j.id, "in/0");
   ASSERT_OK(a0);
   EXPECT_EQ(a0->data, "new");
@@ -439,9 +439,9 @@ TEST_P(StoreConformanceTest, PutArtifactsWhileRunningUnderTheLeaseOnly) {
   ASSERT_EQ(listed->size(), 2u);
   EXPECT_EQ(store_->GetArtifact(j.id, "in/1")->data, "final");
   // The lease ended with the job.
-  EXPECT_THAT(store_->PutArtifacts(j.id, lease,
-                                   {{"in/2", "application/json", "late"}}),
-              StatusIs(absl::StatusCode::kFailedPrecondition, _));
+  EXPECT_THAT(
+      store_->PutArtifacts(j.id, lease, {{"in/2", "application/json", "late"}}),
+      StatusIs(absl::StatusCode::kFailedPrecondition, _));
 }
 
 TEST_P(StoreConformanceTest, LeasesTheOldestQueuedJobFirst) {

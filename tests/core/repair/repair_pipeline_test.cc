@@ -250,9 +250,9 @@ TEST(RepairStages, TiledCompositionGivesTheUntiledResult) {
   }
   EXPECT_EQ(merged->viewpoints.size(), whole->viewpoints.size());
   // The fan-in's obstacle model: the obstacle surface alone.
-  auto obstacles = BuildObstacleSurface(scene.cloud, params.surface,
-                                        params.safety_distance_m,
-                                        NeverCancelled(), sink);
+  auto obstacles =
+      BuildObstacleSurface(scene.cloud, params.surface,
+                           params.safety_distance_m, NeverCancelled(), sink);
   ASSERT_OK(obstacles);
   auto obstacles_rc = visibility::RayCaster::Create(*obstacles);
   ASSERT_OK(obstacles_rc);

@@ -192,7 +192,7 @@ TEST(BuildSceneSurface, NoiseReturnsAreNoObstacle) {
 TEST(BuildObstacleSurface, IsTheSceneSurfacesDilatedMeshExactly) {
   geometry::PointCloud cloud = BuildingScene(3);
   cloud.Add(Eigen::Vector3d(85010, 447010, 60), 18);  // a bird: not solid
-  SurfaceParams p;  // dsm
+  SurfaceParams p;                                    // dsm
   p.dilated_cell_m = 1.5;
   NullProgressSink sink;
   auto full = BuildSceneSurface(cloud, p, 4.0, NeverCancelled(), sink);
@@ -212,9 +212,9 @@ TEST(BuildObstacleSurface, IsTheSceneSurfacesDilatedMeshExactly) {
   geometry::PointCloud few;
   for (int i = 0; i < 15; ++i) few.Add(Eigen::Vector3d(i, 0, 0), 2);
   for (int i = 0; i < 30; ++i) few.Add(Eigen::Vector3d(i, 1, 0), 7);
-  EXPECT_THAT(BuildObstacleSurface(few, p, 4.0, NeverCancelled(), sink),
-              StatusIs(absl::StatusCode::kInvalidArgument,
-                       ::testing::HasSubstr("16")));
+  EXPECT_THAT(
+      BuildObstacleSurface(few, p, 4.0, NeverCancelled(), sink),
+      StatusIs(absl::StatusCode::kInvalidArgument, ::testing::HasSubstr("16")));
   CancelToken cancelled;
   cancelled.Cancel();
   EXPECT_THAT(BuildObstacleSurface(cloud, p, 4.0, cancelled, sink),

@@ -413,8 +413,7 @@ TEST(TileInput, RefusesMalformedDocuments) {
   refuse("nonsense", "not a JSON document");
   refuse(with("\"tile\":1", "\"tile\":-1"), "out of range");
   refuse(with("\"roi_count\":5", "\"roi_count\":2000000"), "out of range");
-  refuse(with("\"cluster_count\":3", "\"cluster_count\":2"),
-         "work_clusters");
+  refuse(with("\"cluster_count\":3", "\"cluster_count\":2"), "work_clusters");
   refuse(with("\"work_clusters\":[1,2]", "\"work_clusters\":[2,1]"),
          "ascending");
   refuse(with("\"work_clusters\":[1,2]", "\"work_clusters\":[1]"),
@@ -430,8 +429,9 @@ TEST(TileInput, RefusesMalformedDocuments) {
   refuse(with("\"area_m2\":17.0", "\"area_m2\":\"17\""), "area_m2");
   refuse(with("\"point_count\":10", "\"point_count\":1e3"), "point_count");
   // Huge arrays are refused by their length before anything is built.
-  std::string huge = "{\"tile\":0,\"roi_count\":0,\"cluster_count\":0,"
-                     "\"key\":[0,0],\"work_clusters\":[";
+  std::string huge =
+      "{\"tile\":0,\"roi_count\":0,\"cluster_count\":0,"
+      "\"key\":[0,0],\"work_clusters\":[";
   for (int i = 0; i < 1'000'001; ++i) huge += i ? ",0" : "0";
   huge += "]}";
   refuse(huge, "10^6");
