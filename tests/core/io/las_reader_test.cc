@@ -3,6 +3,7 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -104,9 +105,23 @@ TEST(ReadLasFileInBox, KeepsThePointsInTheClosedBoxInFileOrder) {
       SharedData("ahn3-delft/ahn3_crop_84880_447480_100m.las");
   auto all = ReadLasFile(path);
   ASSERT_OK(all);
-  // A box around a quarter of the crop, its west edge on a point.
-  const Eigen::Vector2d lo(all->points[1000].x(), 447500);
-  const Eigen::Vector2d hi(84930, 447530);
+  // The middle quarter of the cloud's plan box, its west edge moved onto
+  // a point (the box is closed).
+  Eigen::Vector2d lo = all->points[0].head<2>(), hi = lo;
+  for (const auto& p : all->points) {
+    lo = lo.cwiseMin(p.head<2>());
+    hi = hi.cwiseMax(p.head<2>());
+  }
+  const Eigen::Vector2d ext = hi - lo;
+  lo += 0.25 * ext;
+  hi -= 0.25 * ext;
+  double west = hi.x();
+  for (const auto& p : all->points) {
+    if ((p.head<2>().array() > lo.array()).all() &&
+        (p.head<2>().array() < hi.array()).all())
+      west = std::min(west, p.x());
+  }
+  lo.x() = west;
   auto box = ReadLasFileInBox(path, lo, hi);
   ASSERT_OK(box);
   std::vector<size_t> expected;
