@@ -1,5 +1,6 @@
 # vantage_server: gRPC services, job queue/workers, proto <-> core mapping.
 add_subdirectory(auth)
+add_subdirectory(http)
 add_library(vantage_server STATIC
   convert.cc
   event_hub.cc
@@ -24,7 +25,7 @@ add_library(vantage_server STATIC
 target_include_directories(vantage_server PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_server PRIVATE ${VANTAGE_WARNINGS})
 target_link_libraries(vantage_server
-  PUBLIC vantage_auth vantage_proto vantage_core vantage_repair vantage_reconstruct vantage_pcl vantage_storage vantage_storage_open gRPC::grpc++ spdlog::spdlog
+  PUBLIC vantage_auth vantage_http vantage_proto vantage_core vantage_repair vantage_reconstruct vantage_pcl vantage_storage vantage_storage_open gRPC::grpc++ spdlog::spdlog
   PRIVATE gRPC::grpc++_reflection nlohmann_json::nlohmann_json)
 
 # Version and build id only in version.cc, so a new revision recompiles one file.

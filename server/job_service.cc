@@ -10,6 +10,7 @@
 #include "core/common/status_macros.h"
 #include "core/common/status_reason.h"
 #include "core/common/strings.h"
+#include "server/auth/call_peer.h"
 #include "server/convert.h"
 #include "server/pipelines/registry.h"
 #include "server/reactors.h"
@@ -355,7 +356,7 @@ grpc::ServerUnaryReactor* JobService::DeleteJob(
   }
   absl::Status s = deps_.store->DeleteJob(req->job_id());
   if (s.ok()) {
-    spdlog::info("[job {}] deleted by {}", req->job_id(), ctx->peer());
+    spdlog::info("[job {}] deleted by {}", req->job_id(), auth::CallPeer(ctx));
     deps_.hub->Notify(req->job_id());  // open watchers end with NOT_FOUND
   } else if (absl::IsFailedPrecondition(s)) {
     s = WithReason(s, "JOB_RUNNING");
@@ -398,7 +399,8 @@ grpc::ServerWriteReactor<v1::JobEvent>* JobService::WatchJob(
   auto who = deps_.gate->Authorize(ctx);
   return new WatchReactor(
       deps_, req->job_id(), std::max<int64_t>(0, req->after_seq()),
-      who.ok() ? watch_limiter_.Acquire(PeerHost(ctx->peer()), who->principal)
+      who.ok() ? watch_limiter_.Acquire(PeerHost(auth::CallPeer(ctx)),
+                                        who->principal)
                : WatchLimiter::Slot(who.status()));
 }
 

@@ -140,6 +140,29 @@ int main(int argc, char** argv) {
                  "open WatchJob streams per principal (0: unlimited)")
       ->capture_default_str();
 
+  app.add_option("--http-listen", o.http_listen,
+                 "also serve the REST / OGC API - Processes face on this "
+                 "host:port (docs/rest.md; same TLS files and loopback rule "
+                 "as --listen; port 0: pick one); empty: off");
+  app.add_option("--http-cors-origin", o.http_cors_origin,
+                 "browser origins allowed to call the REST face: * or a "
+                 "comma-separated list; empty: no CORS");
+  app.add_option("--http-static-dir", o.http_static_dir,
+                 "serve the dashboard's built files (clients/dashboard/dist) "
+                 "at / of the REST face");
+  app.add_option("--http-threads", o.http_threads,
+                 "io threads of the REST face (every connection and stream "
+                 "is asynchronous)")
+      ->capture_default_str();
+  double http_header_s = static_cast<double>(o.http_header_timeout_ms) / 1000.0;
+  app.add_option("--http-header-timeout-seconds", http_header_s,
+                 "close an HTTP connection whose request header has not "
+                 "arrived whole within this")
+      ->capture_default_str();
+  std::string http_port_file;
+  app.add_option("--http-port-file", http_port_file,
+                 "write the REST face's bound port to this file once serving");
+
   std::string hash_principal;
   std::string hash_role;
   bool secret_stdin = false;
@@ -199,6 +222,7 @@ int main(int argc, char** argv) {
     return 0;
   }
   o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
+  o.http_header_timeout_ms = static_cast<int64_t>(http_header_s * 1000);
   o.orphan_grace_ms = static_cast<int64_t>(orphan_grace_s * 1000);
   o.store_connect_timeout_ms = static_cast<int64_t>(store_wait_s * 1000);
 
@@ -240,13 +264,18 @@ int main(int argc, char** argv) {
     }
     spdlog::info("health (plaintext) on {}", health_listen);
   }
-  if (!port_file.empty()) {
-    const std::string tmp = port_file + ".tmp";
+  // The HTTP port file first: a test that sees the gRPC port file may
+  // read both.
+  for (const auto& [file, port] :
+       {std::pair{http_port_file, (*server)->http_port()},
+        std::pair{port_file, (*server)->port()}}) {
+    if (file.empty()) continue;
+    const std::string tmp = file + ".tmp";
     {
       std::ofstream f(tmp);
-      f << (*server)->port() << "\n";
+      f << port << "\n";
     }
-    std::rename(tmp.c_str(), port_file.c_str());
+    std::rename(tmp.c_str(), file.c_str());
   }
   int sig = 0;
   while (sigwait(&stop_signals, &sig) == 0 && sig == SIGHUP) {

@@ -10,6 +10,7 @@
 #include "core/common/status_reason.h"
 #include "core/common/strings.h"
 #include "core/geo/crs_transformer.h"
+#include "server/auth/call_peer.h"
 #include "server/convert.h"
 #include "server/reactors.h"
 #include "server/request_checks.h"
@@ -49,7 +50,7 @@ class UploadReactor final
       : service_(service),
         deps_(service->deps_),
         ctx_(ctx),
-        peer_(ctx->peer()),
+        peer_(auth::CallPeer(ctx)),
         response_(response) {
     last_activity_ms_ = deps_.clock();
     auto who = deps_.gate->Authorize(ctx);
@@ -598,7 +599,7 @@ grpc::ServerUnaryReactor* SceneService::DeleteScene(
       // The row is gone; an orphan blob is removed at the next start.
       spdlog::warn("scene {}: {}", deleted->id, s);
     }
-    spdlog::info("scene {} deleted by {}", deleted->id, ctx->peer());
+    spdlog::info("scene {} deleted by {}", deleted->id, auth::CallPeer(ctx));
   }
   return FinishUnary(ctx, absl::IsNotFound(deleted.status())
                               ? WithReason(deleted.status(), "SCENE_NOT_FOUND")

@@ -13,6 +13,8 @@
 #include "core/common/status_macros.h"
 #include "core/common/strings.h"
 #include "grpc/health/v1/health.pb.h"
+#include "server/http/gateway.h"
+#include "server/http/http_server.h"
 #include "server/ingest_executor.h"
 #include "server/job_service.h"
 #include "server/mission_service.h"
@@ -197,16 +199,18 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   ASSIGN_OR_RETURN(auto credentials, ListenCredentials(o));
   ASSIGN_OR_RETURN(auto authenticator, MakeAuthenticator(o));
   const bool tls = !o.tls_cert.empty();
-  if (!o.insecure && !IsLoopbackListen(o.listen)) {
+  // The HTTP listener follows the same rule as the gRPC one.
+  for (const std::string* listen : {&o.listen, &o.http_listen}) {
+    if (listen->empty() || o.insecure || IsLoopbackListen(*listen)) continue;
     if (!tls) {
       return absl::FailedPreconditionError(StrCat(
-          "refusing to serve plaintext on ", o.listen,
+          "refusing to serve plaintext on ", *listen,
           ", which is not a loopback address: give --tls-cert and --tls-key "
           "(or --insecure to accept the risk)"));
     }
     if (!authenticator->enabled()) {
       return absl::FailedPreconditionError(StrCat(
-          "refusing to serve ", o.listen,
+          "refusing to serve ", *listen,
           " without authentication, as it is not a loopback address: give "
           "--tokens-file and/or --jwt-issuer with --jwt-key (or --insecure "
           "to accept the risk)"));
@@ -316,6 +320,34 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
   if (!s->server_ || s->port_ == 0) {
     return absl::UnavailableError(StrCat("cannot listen on ", o.listen));
   }
+  if (!o.http_listen.empty()) {
+    // The gateway calls the services through the in-process channel with
+    // the same limits a network client gets (docs/rest.md).
+    grpc::ChannelArguments args;
+    args.SetMaxReceiveMessageSize(static_cast<int>(kMaxChunkBytes * 4));
+    http::GatewayOptions go;
+    go.static_dir = o.http_static_dir;
+    s->gateway_ =
+        std::make_unique<http::Gateway>(s->server_->InProcessChannel(args), go);
+    http::HttpOptions ho;
+    ho.listen = o.http_listen;
+    ho.tls_cert = o.tls_cert;
+    ho.tls_key = o.tls_key;
+    ho.tls_client_ca = o.tls_client_ca;
+    ho.cors_origin = o.http_cors_origin;
+    ho.threads = o.http_threads;
+    ho.limits.max_upload_bytes = static_cast<uint64_t>(o.max_upload_mb) << 20;
+    ho.limits.idle_timeout_ms = o.upload_idle_timeout_ms;
+    ho.limits.header_timeout_ms = o.http_header_timeout_ms;
+    auto http = http::HttpServer::Start(ho, s->gateway_.get());
+    if (!http.ok()) return http.status();
+    s->http_ = std::move(*http);
+    spdlog::info("REST / OGC API - Processes on {} (port {}){}{}",
+                 o.http_listen, s->http_->port(), tls ? ", TLS" : "",
+                 o.http_static_dir.empty()
+                     ? ""
+                     : StrCat(", dashboard from ", o.http_static_dir));
+  }
   s->workers_->Start();
   auto* health = s->server_->GetHealthCheckService();
   health->SetServingStatus(true);
@@ -341,10 +373,18 @@ void VantageServer::Shutdown(int64_t grace_ms) {
   // Workers first: running jobs go back to the queue (their watchers see
   // the QUEUED event) while the API still answers.
   if (workers_) workers_->Stop();
+  // No new HTTP connections; open ones end with their gRPC calls.
+  if (http_) http_->StopAccepting();
   if (server_) {
     server_->Shutdown(std::chrono::system_clock::now() +
                       std::chrono::milliseconds(grace_ms));
     server_->Wait();
+  }
+  if (http_) {
+    // The server cancelled every call: their callbacks post to the
+    // connections, so the io threads run until the gateway is drained.
+    http_->Join([this] { return gateway_->Drained(); }, 5000);
+    http_.reset();
   }
   // After Wait: every upload RPC has finished, so no validation is pending.
   ingest_.reset();
@@ -352,6 +392,8 @@ void VantageServer::Shutdown(int64_t grace_ms) {
   store_.reset();
   spdlog::info("stopped cleanly");
 }
+
+int VantageServer::http_port() const { return http_ ? http_->port() : 0; }
 
 VantageServer::~VantageServer() { Shutdown(0); }
 

@@ -21,6 +21,10 @@ class JobService;
 class MissionService;
 class ServerService;
 class IngestExecutor;
+namespace http {
+class Gateway;
+class HttpServer;
+}  // namespace http
 
 // Every vantaged setting with its default: the one place those defaults are
 // written (main.cc shows them with capture_default_str; ServiceDeps gets
@@ -78,6 +82,17 @@ struct ServerOptions {
   int64_t quota_stored_mb = 0;
   int quota_queued_jobs = 0;  // 0 by default: checking lists the queue
   int quota_watch_streams = 1000;
+
+  // REST / OGC API - Processes (docs/rest.md): HTTP on this host:port
+  // (empty: off), with the TLS files and loopback rule of the gRPC listen
+  // address; CORS origins ("*" or a comma-separated list; empty: none);
+  // the dashboard's built files served at / (empty: none); io threads.
+  std::string http_listen;
+  std::string http_cors_origin;
+  std::string http_static_dir;
+  int http_threads = 2;
+  // A request header must arrive whole within this (slowloris).
+  int64_t http_header_timeout_ms = 10'000;
 };
 
 // True for 127.0.0.0/8, [::1], localhost and unix: addresses (what may be
@@ -95,6 +110,8 @@ class VantageServer {
   ~VantageServer();
 
   int port() const { return port_; }
+  // The HTTP listener's port; 0 when --http-listen is off.
+  int http_port() const;
   // Re-reads the tokens file if it changed (SIGHUP).
   void ReloadCredentials();
   // Graceful: health NOT_SERVING, stop accepting, give in-flight calls
@@ -117,6 +134,9 @@ class VantageServer {
   std::unique_ptr<MissionService> mission_service_;
   std::unique_ptr<ServerService> server_service_;
   std::unique_ptr<grpc::Server> server_;
+  // After server_: the gateway calls it through its in-process channel.
+  std::unique_ptr<http::Gateway> gateway_;
+  std::unique_ptr<http::HttpServer> http_;
   int port_ = 0;
   bool shut_down_ = false;
 };

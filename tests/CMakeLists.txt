@@ -183,6 +183,15 @@ target_compile_definitions(security_test PRIVATE
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(security_test vantaged vantage)
 
+# The REST / OGC API - Processes face (docs/rest.md) against a real vantaged
+# with --http-listen: every endpoint, SSE resume, auth, hostile clients.
+find_package(Boost 1.74 REQUIRED)
+vantage_test(rest_test LABELS integration
+  SOURCES integration/rest_test.cc support/http_client.cc
+  LIBS vantage_proto Boost::headers nlohmann_json::nlohmann_json gRPC::grpc++)
+target_compile_definitions(rest_test PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+add_dependencies(rest_test vantaged)
+
 # Every shared library vantaged and vantage load comes from a package of the
 # runtime list in scripts/deps.txt (what the Dockerfile's runtime stage
 # installs). Not in sanitizer builds: they are never shipped, and

@@ -10,6 +10,7 @@ add_library(vantage_auth STATIC
   jwt_verifier.cc
   authenticator.cc
   gate.cc
+  call_peer.cc
 )
 target_include_directories(vantage_auth PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_auth PRIVATE ${VANTAGE_WARNINGS})

@@ -5,6 +5,7 @@
 #include <chrono>
 
 #include "core/common/strings.h"
+#include "server/auth/call_peer.h"
 
 namespace vantage::server::auth {
 
@@ -137,7 +138,7 @@ class AuthInterceptor final : public grpc::experimental::Interceptor {
     const std::string principal =
         call_->principal.empty() ? "-" : call_->principal;
     spdlog::info("audit: peer={} principal={} method={} outcome={}",
-                 ctx_->peer(), EscapeForLog(principal), method_,
+                 CallPeer(ctx_), EscapeForLog(principal), method_,
                  EscapeForLog(outcome));
   }
 

@@ -1,0 +1,609 @@
+// The REST / OGC API - Processes face (docs/rest.md) against a real vantaged
+// with --http-listen on a free loopback port: every endpoint, statusInfo
+// through a job's life, 201 + Location, problem details, Server-Sent Events
+// resumed by Last-Event-ID against WatchJob's seq list, the same job through
+// gRPC and REST, tokens and roles, and hostile clients.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <thread>
+
+#include "tests/integration/daemon.h"
+#include "tests/support/http_client.h"
+#include "tests/support/temp_dir.h"
+#include "vantage/v1/job.grpc.pb.h"
+#include "vantage/v1/scene.grpc.pb.h"
+
+namespace vantage::testing {
+namespace {
+
+using Json = nlohmann::json;
+namespace v1 = ::vantage::v1;
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+int ReadPort(const std::string& file) {
+  std::ifstream in(file);
+  int port = 0;
+  in >> port;
+  return port;
+}
+
+Json J(const HttpResult& r) { return Json::parse(r.body, nullptr, false); }
+
+const char kWaypoints[] = "data/demo/delft_roof_waypoints.csv";
+
+// A route job's execute body over `scene` (1 s solver budget).
+std::string RouteBody(const std::string& scene, double budget = 1.0) {
+  return Json{{"inputs",
+               {{"scenes", {scene}},
+                {"takeoff.x", 84900},
+                {"takeoff.y", 447500},
+                {"takeoff.z", 0},
+                {"time_budget_s", budget},
+                {"labels", {{"work_order", "wo-17"}}}}}}
+      .dump();
+}
+
+class RestTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir();
+    daemon_ = new Daemon(
+        dir_->File("data"),
+        {"--http-listen", "127.0.0.1:0", "--http-port-file",
+         dir_->File("http.port"), "--workers", "1", "--http-static-dir",
+         dir_->File("static"), "--http-cors-origin", "https://gis.example"});
+    std::filesystem::create_directories(dir_->File("static/assets"));
+    std::ofstream(dir_->File("static/index.html")) << "<!doctype html><p>hi";
+    std::ofstream(dir_->File("static/assets/app.js")) << "console.log(1)";
+    std::ofstream(dir_->File("secret.txt")) << "outside";
+    ASSERT_TRUE(daemon_->Start()) << daemon_->Log();
+    port_ = ReadPort(dir_->File("http.port"));
+    ASSERT_GT(port_, 0);
+  }
+  static void TearDownTestSuite() {
+    delete daemon_;
+    delete dir_;
+  }
+
+  HttpClient Client() const { return HttpClient(port_); }
+
+  // Uploads the demo waypoints; returns the scene id.
+  std::string UploadWaypoints(const std::string& key = "") {
+    std::map<std::string, std::string> h = {{"Content-Type", "text/csv"}};
+    if (!key.empty()) h["Idempotency-Key"] = key;
+    auto r = Client().Request(
+        "POST", "/scenes?kind=waypoints&crs=EPSG:7415&name=roof.csv",
+        ReadText(RepoFile(kWaypoints)), h);
+    EXPECT_EQ(r.status, 201) << r.body << r.error;
+    return J(r).value("id", "");
+  }
+
+  Json WaitJob(const std::string& id, const std::string& status) {
+    Json last;
+    for (int i = 0; i < 600; ++i) {
+      auto r = Client().Get("/jobs/" + id);
+      last = J(r);
+      if (last.value("status", "") == status) return last;
+      std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    }
+    ADD_FAILURE() << "job " << id << " never " << status << ": " << last;
+    return last;
+  }
+
+  static TempDir* dir_;
+  static Daemon* daemon_;
+  static int port_;
+};
+
+TempDir* RestTest::dir_ = nullptr;
+Daemon* RestTest::daemon_ = nullptr;
+int RestTest::port_ = 0;
+
+TEST_F(RestTest, LandingConformanceAndOpenApi) {
+  auto landing = Client().Get("/", {{"Accept", "application/json"}});
+  ASSERT_EQ(landing.status, 200) << landing.body;
+  std::set<std::string> rels;
+  const Json landing_doc = J(landing);
+  for (const auto& l : landing_doc["links"]) rels.insert(l["rel"]);
+  EXPECT_TRUE(rels.count("service-desc"));
+  EXPECT_TRUE(rels.count("http://www.opengis.net/def/rel/ogc/1.0/conformance"));
+  EXPECT_TRUE(rels.count("http://www.opengis.net/def/rel/ogc/1.0/processes"));
+  EXPECT_TRUE(rels.count("http://www.opengis.net/def/rel/ogc/1.0/job-list"));
+
+  auto conf = Client().Get("/conformance");
+  ASSERT_EQ(conf.status, 200);
+  const auto classes = J(conf)["conformsTo"];
+  EXPECT_NE(std::find(classes.begin(), classes.end(),
+                      "http://www.opengis.net/spec/ogcapi-processes-1/1.0/"
+                      "conf/core"),
+            classes.end());
+
+  auto api = Client().Get("/openapi.json");
+  ASSERT_EQ(api.status, 200);
+  const Json doc = J(api);
+  EXPECT_EQ(doc["openapi"], "3.0.3");
+  for (const char* path :
+       {"/", "/conformance", "/processes", "/processes/{processID}", "/jobs",
+        "/jobs/{jobID}", "/jobs/{jobID}/results", "/jobs/{jobID}/events",
+        "/jobs/{jobID}/missions/{uav}", "/jobs/{jobID}/artifacts/{name}",
+        "/scenes", "/scenes/{sceneID}", "/processes/route/execution",
+        "/processes/repair/execution"}) {
+    EXPECT_TRUE(doc["paths"].contains(path)) << path;
+  }
+  // The route execute schema carries the registry's param table.
+  const Json props = doc["components"]["schemas"]["execute-route"]["properties"]
+                        ["inputs"]["properties"];
+  EXPECT_EQ(props["uav_count"]["type"], "integer");
+  EXPECT_EQ(props["uav_count"]["default"], 1);
+  EXPECT_EQ(props["uav_count"]["maximum"], 64);
+}
+
+TEST_F(RestTest, ProcessesFromTheRegistry) {
+  auto list = Client().Get("/processes");
+  ASSERT_EQ(list.status, 200) << list.body;
+  std::set<std::string> ids;
+  const Json list_doc = J(list);
+  for (const auto& p : list_doc["processes"]) ids.insert(p["id"]);
+  EXPECT_EQ(ids, (std::set<std::string>{"route", "repair", "reconstruct"}));
+
+  auto route = Client().Get("/processes/route");
+  ASSERT_EQ(route.status, 200);
+  const Json d = J(route);
+  EXPECT_EQ(d["id"], "route");
+  EXPECT_EQ(d["jobControlOptions"], Json({"async-execute", "dismiss"}));
+  const Json& in = d["inputs"];
+  EXPECT_EQ(in["scenes"]["schema"]["minItems"], 1);
+  EXPECT_EQ(in["scenes"]["schema"]["maxItems"], 2);
+  EXPECT_EQ(in["time_budget_s"]["schema"]["type"], "number");
+  EXPECT_EQ(in["time_budget_s"]["schema"]["default"], 5.0);
+  EXPECT_EQ(in["time_budget_s"]["schema"]["exclusiveMinimum"], 0.0);
+  EXPECT_EQ(in["time_budget_s"]["schema"]["maximum"], 3600.0);
+  EXPECT_EQ(in["time_budget_s"]["schema"]["x-unit"], "s");
+  EXPECT_EQ(in["objective"]["schema"]["enum"], Json({"min_sum", "min_max"}));
+  EXPECT_EQ(in["objective"]["schema"]["default"], "min_max");
+  EXPECT_EQ(in["return_to_takeoff"]["schema"]["default"], true);
+
+  auto none = Client().Get("/processes/repair_tile");
+  EXPECT_EQ(none.status, 404);
+  EXPECT_EQ(J(none)["type"],
+            "http://www.opengis.net/def/exceptions/ogcapi-processes-1/1.0/"
+            "no-such-process");
+  EXPECT_EQ(none.Header("content-type"), "application/problem+json");
+}
+
+TEST_F(RestTest, JobLifeThroughRestAndGrpc) {
+  const std::string scene = UploadWaypoints();
+  ASSERT_FALSE(scene.empty());
+  auto ex = Client().Request("POST", "/processes/route/execution",
+                             RouteBody(scene), {{"Prefer", "respond-async"}});
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const Json created = J(ex);
+  const std::string id = created["jobID"];
+  EXPECT_EQ(ex.Header("location"), "/jobs/" + id);
+  EXPECT_EQ(ex.Header("preference-applied"), "respond-async");
+  EXPECT_EQ(created["processID"], "route");
+  EXPECT_EQ(created["type"], "process");
+  EXPECT_TRUE(created["status"] == "accepted" ||
+              created["status"] == "running");
+  EXPECT_TRUE(created.contains("created"));
+  EXPECT_EQ(created["labels"]["work_order"], "wo-17");
+
+  const Json done = WaitJob(id, "successful");
+  EXPECT_EQ(done["progress"], 100);
+  for (const char* f : {"created", "started", "finished", "updated"}) {
+    EXPECT_TRUE(done.contains(f)) << f;
+  }
+  EXPECT_EQ(done["updated"], done["finished"]);
+  bool results_link = false;
+  for (const auto& l : done["links"]) {
+    results_link |= l["href"] == "/jobs/" + id + "/results";
+  }
+  EXPECT_TRUE(results_link);
+
+  // The same job through gRPC.
+  auto stub = v1::JobService::NewStub(daemon_->Channel());
+  grpc::ClientContext ctx;
+  v1::GetJobRequest req;
+  req.set_job_id(id);
+  v1::Job job;
+  ASSERT_TRUE(stub->GetJob(&ctx, req, &job).ok());
+  EXPECT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(done["lastEventSeq"], job.last_event_seq());
+  EXPECT_EQ(done["scenes"], Json({scene}));
+  EXPECT_EQ(done["attempt"], job.attempt());
+  EXPECT_EQ(job.labels().at("work_order"), "wo-17");
+  EXPECT_DOUBLE_EQ(job.route().time_budget_s(), 1.0);
+  EXPECT_DOUBLE_EQ(job.route().takeoff(0).x(), 84900);
+
+  auto results = Client().Get("/jobs/" + id + "/results");
+  ASSERT_EQ(results.status, 200) << results.body;
+  const Json res = J(results);
+  EXPECT_EQ(res["summary"]["value"]["mission_count"],
+            job.result().mission_count());
+  EXPECT_TRUE(res.contains("mission/0"));
+
+  // Listing and filters.
+  auto list = Client().Get("/jobs?status=successful&label=work_order%3Dwo-17");
+  ASSERT_EQ(list.status, 200) << list.body;
+  bool listed = false;
+  const Json list_doc = J(list);
+  for (const auto& j : list_doc["jobs"]) listed |= j["jobID"] == id;
+  EXPECT_TRUE(listed);
+  auto other = Client().Get("/jobs?status=failed");
+  const Json other_doc = J(other);
+  for (const auto& j : other_doc["jobs"]) EXPECT_NE(j["jobID"], id);
+  auto paged = Client().Get("/jobs?limit=1");
+  ASSERT_EQ(paged.status, 200);
+  EXPECT_LE(J(paged)["jobs"].size(), 1u);
+
+  // Missions in every format, with media type and file name.
+  auto plan = Client().Get("/jobs/" + id + "/missions/0?f=qgc-plan");
+  ASSERT_EQ(plan.status, 200) << plan.body;
+  EXPECT_NE(plan.Header("content-disposition").find(".plan"),
+            std::string::npos);
+  const Json pj = J(plan);
+  EXPECT_EQ(pj["fileType"], "Plan");
+  for (const char* f : {"json", "csv", "mavlink-wpl", "dji-wpml", "litchi-csv",
+                        "geojson", "kml"}) {
+    auto m = Client().Get("/jobs/" + id + "/missions/0?f=" + f);
+    EXPECT_EQ(m.status, 200) << f << ": " << m.body;
+    EXPECT_FALSE(m.body.empty()) << f;
+    EXPECT_FALSE(m.Header("content-type").empty()) << f;
+  }
+  auto kmz = Client().Get("/jobs/" + id + "/missions/0?f=dji-wpml");
+  EXPECT_EQ(kmz.body.substr(0, 2), "PK");  // a zip
+  auto bad_format = Client().Get("/jobs/" + id + "/missions/0?f=gpx");
+  EXPECT_EQ(bad_format.status, 400);
+  auto no_uav = Client().Get("/jobs/" + id + "/missions/9");
+  EXPECT_GE(no_uav.status, 400);
+  EXPECT_EQ(no_uav.Header("content-type"), "application/problem+json");
+
+  // Artifacts by name.
+  ASSERT_GT(job.artifacts_size(), 0);
+  const std::string name = job.artifacts(0).name();
+  auto art = Client().Get("/jobs/" + id + "/artifacts/" + name);
+  EXPECT_EQ(art.status, 200) << art.body;
+  EXPECT_EQ(static_cast<int64_t>(art.body.size()),
+            job.artifacts(0).size_bytes());
+  EXPECT_EQ(Client().Get("/jobs/" + id + "/artifacts/nope.json").status, 404);
+
+  // Dismiss a finished job: deleted.
+  auto del = Client().Request("DELETE", "/jobs/" + id);
+  EXPECT_EQ(del.status, 200) << del.body;
+  EXPECT_EQ(J(del)["status"], "dismissed");
+  auto gone = Client().Get("/jobs/" + id);
+  EXPECT_EQ(gone.status, 404);
+  EXPECT_EQ(J(gone)["type"],
+            "http://www.opengis.net/def/exceptions/ogcapi-processes-1/1.0/"
+            "no-such-job");
+}
+
+TEST_F(RestTest, DismissCancelsARunningJob) {
+  const std::string scene = UploadWaypoints();
+  auto ex = Client().Request("POST", "/processes/route/execution",
+                             RouteBody(scene, 30));
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string id = J(ex)["jobID"];
+  auto del = Client().Request("DELETE", "/jobs/" + id);
+  ASSERT_EQ(del.status, 200) << del.body;
+  WaitJob(id, "dismissed");
+  auto results = Client().Get("/jobs/" + id + "/results");
+  EXPECT_EQ(results.status, 409);
+}
+
+TEST_F(RestTest, EventsResumeByLastEventIdLikeWatchJob) {
+  const std::string scene = UploadWaypoints();
+  auto ex =
+      Client().Request("POST", "/processes/route/execution", RouteBody(scene));
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string id = J(ex)["jobID"];
+  int status = 0;
+  bool ended = false;
+  auto all =
+      Client().Events("/jobs/" + id + "/events", {}, std::chrono::seconds(60),
+                      0, &status, nullptr, &ended);
+  ASSERT_EQ(status, 200);
+  EXPECT_TRUE(ended);
+  ASSERT_GE(all.size(), 3u);
+  // WatchJob's seq list.
+  auto stub = v1::JobService::NewStub(daemon_->Channel());
+  grpc::ClientContext ctx;
+  v1::WatchJobRequest wr;
+  wr.set_job_id(id);
+  auto reader = stub->WatchJob(&ctx, wr);
+  std::vector<std::string> grpc_seqs;
+  v1::JobEvent e;
+  while (reader->Read(&e)) grpc_seqs.push_back(std::to_string(e.seq()));
+  ASSERT_TRUE(reader->Finish().ok());
+  std::vector<std::string> sse_seqs;
+  for (const auto& ev : all) {
+    sse_seqs.push_back(ev.id);
+    EXPECT_EQ(Json::parse(ev.data)["seq"], ev.id);  // int64: a JSON string
+  }
+  EXPECT_EQ(sse_seqs, grpc_seqs);
+  // The result, then the final state.
+  bool result_seen = false;
+  for (const auto& ev : all) result_seen |= ev.event == "result";
+  EXPECT_TRUE(result_seen);
+  EXPECT_EQ(all.back().event, "state");
+  EXPECT_EQ(Json::parse(all.back().data)["state"]["state"],
+            "JOB_STATE_SUCCEEDED");
+
+  // Resume after every k by header and by ?after=: exactly the rest.
+  for (size_t k : {size_t{1}, all.size() / 2, all.size() - 1}) {
+    auto rest = Client().Events("/jobs/" + id + "/events",
+                                {{"Last-Event-ID", all[k - 1].id}},
+                                std::chrono::seconds(30));
+    std::vector<std::string> got;
+    for (const auto& ev : rest) got.push_back(ev.id);
+    EXPECT_EQ(got,
+              std::vector<std::string>(sse_seqs.begin() + k, sse_seqs.end()))
+        << "after " << all[k - 1].id;
+  }
+  auto after = Client().Events("/jobs/" + id + "/events?after=" + all[0].id, {},
+                               std::chrono::seconds(30));
+  EXPECT_EQ(after.size(), all.size() - 1);
+  auto bad = Client().Get("/jobs/" + id + "/events?after=x");
+  EXPECT_EQ(bad.status, 400);
+  auto missing = Client().Get("/jobs/job-nope/events");
+  EXPECT_EQ(missing.status, 404);
+}
+
+TEST_F(RestTest, ProblemDetails) {
+  const std::string scene = UploadWaypoints();
+  auto post = [&](const std::string& body) {
+    return Client().Request("POST", "/processes/route/execution", body);
+  };
+  auto check = [](const HttpResult& r, int status, const std::string& what) {
+    EXPECT_EQ(r.status, status) << what << ": " << r.body;
+    EXPECT_EQ(r.Header("content-type"), "application/problem+json") << what;
+    const Json p = Json::parse(r.body, nullptr, false);
+    EXPECT_EQ(p.value("status", 0), status) << what;
+    EXPECT_FALSE(p.value("detail", "").empty()) << what;
+    return p;
+  };
+  check(post("{not json"), 400, "bad json");
+  check(post("[1,2]"), 400, "not an object");
+  auto wrong =
+      check(post(Json{{"inputs", {{"scenes", {scene}}, {"uav_count", "three"}}}}
+                     .dump()),
+            400, "wrong type");
+  EXPECT_NE(wrong["detail"].get<std::string>().find("uav_count"),
+            std::string::npos);
+  auto unknown = check(
+      post(
+          Json{{"inputs", {{"scenes", {scene}}, {"no_such_param", 1}}}}.dump()),
+      400, "unknown param");
+  EXPECT_NE(unknown["detail"].get<std::string>().find("no_such_param"),
+            std::string::npos);
+  check(post(Json{{"inputs", {{"uav_count", 2}}}}.dump()), 400,
+        "missing scenes");
+  // Validation by the server's own checks (range): the gRPC reason and
+  // field violations come through.
+  auto range = check(
+      post(Json{{"inputs", {{"scenes", {scene}}, {"uav_count", 1000}}}}.dump()),
+      400, "out of range");
+  EXPECT_TRUE(range.contains("reason"));
+  check(post(Json{{"inputs", {{"scenes", {"scn-nope"}}}}}.dump()), 404,
+        "unknown scene");
+  check(Client().Request("POST", "/processes/nope/execution", "{}"), 404,
+        "unknown process");
+  check(Client().Request("PUT", "/jobs"), 405, "method");
+  check(Client().Get("/scenes/scn-nope"), 404, "unknown scene id");
+  // A body larger than the limit: 413 from its Content-Length.
+  check(post(std::string(2 << 20, ' ')), 413, "oversized body");
+  check(Client().Request("POST", "/scenes?kind=teapot", "x"), 400, "bad kind");
+  check(Client().Get("/jobs?status=sleeping"), 400, "bad status");
+}
+
+TEST_F(RestTest, ScenesUploadListGetDeleteIdempotent) {
+  const std::string a = UploadWaypoints("key-1");
+  const std::string b = UploadWaypoints("key-1");  // a restarted upload
+  EXPECT_EQ(a, b);
+  auto get = Client().Get("/scenes/" + a);
+  ASSERT_EQ(get.status, 200);
+  EXPECT_EQ(J(get)["kind"], "SCENE_KIND_WAYPOINTS");
+  EXPECT_EQ(J(get)["crs"], "EPSG:7415");
+  // int64 fields are JSON strings in proto3's mapping.
+  EXPECT_GT(std::stoll(J(get)["stats"]["element_count"].get<std::string>()), 0);
+  auto list = Client().Get("/scenes");
+  ASSERT_EQ(list.status, 200);
+  bool found = false;
+  const Json list_doc = J(list);
+  for (const auto& s : list_doc["scenes"]) found |= s["id"] == a;
+  EXPECT_TRUE(found);
+  // An unparsable payload: the server's validation message.
+  auto bad = Client().Request("POST", "/scenes?kind=waypoints&crs=EPSG:7415",
+                              "x,y\nfoo,bar\n", {{"Content-Type", "text/csv"}});
+  EXPECT_EQ(bad.status, 400) << bad.body;
+  // A checksum that does not match what came: refused.
+  auto sum = Client().Request("POST", "/scenes?kind=waypoints&crs=EPSG:7415",
+                              ReadText(RepoFile(kWaypoints)),
+                              {{"Content-Type", "text/csv"},
+                               {"X-Content-SHA256", std::string(64, '0')}});
+  EXPECT_EQ(sum.status, 400) << sum.body;
+  auto del = Client().Request("DELETE", "/scenes/" + a);
+  EXPECT_EQ(del.status, 204) << del.body;
+  EXPECT_EQ(Client().Get("/scenes/" + a).status, 404);
+}
+
+TEST_F(RestTest, StaticFilesCorsAndTraversal) {
+  auto html = Client().Get("/", {{"Accept", "text/html,*/*"}});
+  ASSERT_EQ(html.status, 200);
+  EXPECT_EQ(html.body, "<!doctype html><p>hi");
+  EXPECT_EQ(html.Header("content-type"), "text/html; charset=utf-8");
+  auto json = Client().Get("/?f=json", {{"Accept", "text/html"}});
+  EXPECT_EQ(json.Header("content-type"), "application/json");
+  auto js = Client().Get("/assets/app.js");
+  EXPECT_EQ(js.status, 200);
+  EXPECT_EQ(js.Header("content-type"), "text/javascript; charset=utf-8");
+  for (const char* bad : {"/../secret.txt", "/%2e%2e/secret.txt",
+                          "/assets/..%2f..%2fsecret.txt", "/.hidden"}) {
+    auto r = Client().Get(bad);
+    EXPECT_EQ(r.status, 404) << bad;
+    EXPECT_EQ(r.body.find("outside"), std::string::npos) << bad;
+  }
+  auto cors = Client().Get("/conformance", {{"Origin", "https://gis.example"}});
+  EXPECT_EQ(cors.Header("access-control-allow-origin"), "https://gis.example");
+  auto other =
+      Client().Get("/conformance", {{"Origin", "https://evil.example"}});
+  EXPECT_EQ(other.Header("access-control-allow-origin"), "");
+  auto pre = Client().Request("OPTIONS", "/jobs", "",
+                              {{"Origin", "https://gis.example"},
+                               {"Access-Control-Request-Method", "POST"}});
+  EXPECT_EQ(pre.status, 204);
+  EXPECT_NE(pre.Header("access-control-allow-headers").find("Authorization"),
+            std::string::npos);
+}
+
+// Tokens and roles: the gateway forwards the bearer token, so the gRPC
+// role table decides.
+TEST(RestAuthTest, UnauthenticatedAndForbidden) {
+  TempDir dir;
+  const std::string tokens = dir.File("tokens");
+  for (const auto& [who, secret] :
+       {std::pair{"viewer-user viewer", "secret-of-the-viewer-0123"},
+        std::pair{"op-user operator", "secret-of-the-operator-0123"}}) {
+    ASSERT_EQ(std::system((std::string("printf '%s' '") + secret + "' | " +
+                           VANTAGED_PATH + " hash-token --secret-stdin " + who +
+                           " >> " + tokens + " 2>/dev/null")
+                              .c_str()),
+              0);
+  }
+  Daemon d(dir.File("data"),
+           {"--tokens-file", tokens, "--http-listen", "127.0.0.1:0",
+            "--http-port-file", dir.File("http.port")});
+  d.set_credentials(grpc::InsecureChannelCredentials());
+  // Health needs no token, so Start() works as is.
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  auto none = HttpClient(port).Get("/jobs");
+  EXPECT_EQ(none.status, 401) << none.body;
+  EXPECT_EQ(none.Header("content-type"), "application/problem+json");
+  EXPECT_NE(none.Header("www-authenticate").find("Bearer"), std::string::npos);
+  auto wrong = HttpClient(port, "not-a-token").Get("/jobs");
+  EXPECT_EQ(wrong.status, 401);
+  HttpClient viewer(port, "secret-of-the-viewer-0123");
+  EXPECT_EQ(viewer.Get("/jobs").status, 200);
+  EXPECT_EQ(viewer.Get("/processes").status, 200);
+  auto up = viewer.Request("POST", "/scenes?kind=waypoints&crs=EPSG:7415",
+                           ReadText(RepoFile(kWaypoints)),
+                           {{"Content-Type", "text/csv"}});
+  EXPECT_EQ(up.status, 403) << up.body;
+  HttpClient op(port, "secret-of-the-operator-0123");
+  auto ok = op.Request("POST", "/scenes?kind=waypoints&crs=EPSG:7415",
+                       ReadText(RepoFile(kWaypoints)),
+                       {{"Content-Type", "text/csv"}});
+  EXPECT_EQ(ok.status, 201) << ok.body;
+  // The audit log names the HTTP client, not the in-process channel.
+  const std::string log = d.Log();
+  EXPECT_NE(log.find("audit: peer=http:ipv4:127.0.0.1:"), std::string::npos);
+  // Landing, conformance and the OpenAPI document need no token.
+  EXPECT_EQ(HttpClient(port).Get("/conformance").status, 200);
+  EXPECT_EQ(HttpClient(port).Get("/openapi.json").status, 200);
+}
+
+// Hostile clients: nothing they do holds a thread, memory or the server.
+TEST(RestHostileTest, StalledHugeAndCutRequestsEnd) {
+  TempDir dir;
+  Daemon d(dir.File("data"),
+           {"--http-listen", "127.0.0.1:0", "--http-port-file",
+            dir.File("http.port"), "--http-header-timeout-seconds", "1",
+            "--upload-idle-seconds", "1"});
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  const auto t0 = std::chrono::steady_clock::now();
+  // Slowloris: many connections trickling a header never finished.
+  std::vector<std::unique_ptr<RawConnection>> slow;
+  for (int i = 0; i < 50; ++i) {
+    slow.push_back(std::make_unique<RawConnection>(port));
+    ASSERT_TRUE(slow.back()->connected());
+    slow.back()->Send("GET /jobs HTTP/1.1\r\nHost: x\r\n");
+  }
+  // Meanwhile the server answers others.
+  EXPECT_EQ(HttpClient(port).Get("/conformance").status, 200);
+  for (auto& c : slow) {
+    c->Send("X-Slow: 1\r\n");
+  }
+  for (auto& c : slow) {
+    bool closed = false;
+    c->ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_TRUE(closed);
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(8));
+
+  // A huge Content-Length on a JSON route: 413 at once, nothing read.
+  {
+    RawConnection c(port);
+    c.Send(
+        "POST /processes/route/execution HTTP/1.1\r\nHost: x\r\n"
+        "Content-Type: application/json\r\nContent-Length: "
+        "99999999999999\r\n\r\n{");
+    bool closed = false;
+    const std::string got = c.ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_NE(got.find("413"), std::string::npos) << got;
+    EXPECT_TRUE(closed);
+  }
+  // A huge header: 431.
+  {
+    RawConnection c(port);
+    c.Send("GET / HTTP/1.1\r\nHost: x\r\nX-Big: " + std::string(64 << 10, 'a') +
+           "\r\n\r\n");
+    bool closed = false;
+    const std::string got = c.ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_NE(got.find("431"), std::string::npos) << got.substr(0, 200);
+  }
+  // An upload announcing more than the server accepts: 413.
+  {
+    RawConnection c(port);
+    c.Send(
+        "POST /scenes?kind=waypoints&crs=EPSG:7415 HTTP/1.1\r\nHost: x\r\n"
+        "Content-Length: 99999999999999\r\n\r\n0,0,0\n");
+    bool closed = false;
+    const std::string got = c.ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_NE(got.find("413"), std::string::npos) << got;
+  }
+  // An upload cut off mid-body, and one that stalls: nothing stored.
+  {
+    RawConnection c(port);
+    c.Send(
+        "POST /scenes?kind=waypoints&crs=EPSG:7415 HTTP/1.1\r\nHost: x\r\n"
+        "Content-Length: 1000\r\n\r\n84900,447500,10\n");
+    c.Close();
+    RawConnection s(port);
+    s.Send(
+        "POST /scenes?kind=waypoints&crs=EPSG:7415 HTTP/1.1\r\nHost: x\r\n"
+        "Content-Length: 1000\r\n\r\n84900,447500,10\n");
+    bool closed = false;
+    const std::string got = s.ReadAll(std::chrono::seconds(8), &closed);
+    EXPECT_TRUE(closed);
+    EXPECT_EQ(got.find("201"), std::string::npos) << got;
+  }
+  // An SSE stream whose client vanishes mid-stream and a malformed
+  // request line.
+  {
+    RawConnection c(port);
+    c.Send("BLAH\r\n\r\n");
+    bool closed = false;
+    const std::string got = c.ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_NE(got.find("400"), std::string::npos) << got;
+  }
+  auto scenes = HttpClient(port).Get("/scenes");
+  ASSERT_EQ(scenes.status, 200);
+  EXPECT_TRUE(J(scenes)["scenes"].empty()) << scenes.body;
+  EXPECT_TRUE(d.Healthy());
+  EXPECT_EQ(d.Terminate(), 0) << d.Log();
+}
+
+}  // namespace
+}  // namespace vantage::testing
