@@ -186,6 +186,9 @@ add_dependencies(security_test vantaged vantage)
 # The REST / OGC API - Processes face (docs/rest.md) against a real vantaged
 # with --http-listen: every endpoint, SSE resume, auth, hostile clients.
 find_package(Boost 1.74 REQUIRED)
+vantage_test(rest_unit_test LABELS unit
+  SOURCES server/rest_gateway_test.cc
+  LIBS vantage_http)
 vantage_test(rest_test LABELS integration
   SOURCES integration/rest_test.cc support/http_client.cc
   LIBS vantage_proto Boost::headers nlohmann_json::nlohmann_json gRPC::grpc++)
