@@ -1,0 +1,144 @@
+import { describe, expect, it } from 'vitest';
+import { collectionBounds, missionView, projDefinition, roiCollection, routeCollections, sceneBboxFeature, toLonLat } from '../../src/geo';
+import { findJobResult, missionCount, timelineModel } from '../../src/results';
+import { frustumCorners, viewDirection } from '../../src/view3d';
+
+describe('CRS to WGS84', () => {
+  it('places RD New (EPSG:28992 / 7415) points where they are', () => {
+    // Amersfoort, the origin of RD: x 155000, y 463000 is 52.1551744 N, 5.38720621 E.
+    const conv = toLonLat('EPSG:7415')!;
+    const [lon, lat] = conv(155000, 463000);
+    expect(lat).toBeCloseTo(52.15517, 4);
+    expect(lon).toBeCloseTo(5.38721, 4);
+    // The Delft sample, RD x 84880 y 447480: about 52.01 N 4.36 E.
+    const [dlon, dlat] = conv(84880, 447480);
+    expect(dlat).toBeGreaterThan(51.99);
+    expect(dlat).toBeLessThan(52.03);
+    expect(dlon).toBeGreaterThan(4.33);
+    expect(dlon).toBeLessThan(4.39);
+  });
+  it('knows UTM zones and nothing it cannot place', () => {
+    expect(projDefinition('EPSG:32631')).toContain('+zone=31');
+    expect(projDefinition('EPSG:32761')).toBeUndefined();
+    expect(projDefinition('EPSG:32731')).toContain('+south');
+    expect(toLonLat('LOCAL')).toBeUndefined();
+    expect(toLonLat('EPSG:999999')).toBeUndefined();
+    const [lon, lat] = toLonLat('EPSG:32631')!(500000, 0);
+    expect(lon).toBeCloseTo(3, 6);
+    expect(lat).toBeCloseTo(0, 6);
+  });
+});
+
+const scene = {
+  id: 'scn-1',
+  name: 'delft',
+  kind: 'SCENE_KIND_CITY_MODEL',
+  crs: 'EPSG:7415',
+  stats: { bbox: { min: { x: 84800, y: 447400, z: -2 }, max: { x: 85000, y: 447600, z: 40 } }, elementCount: '160' },
+};
+
+describe('GeoJSON from results', () => {
+  it('builds a closed densified bbox polygon and skips what it cannot place', () => {
+    const f = sceneBboxFeature(scene)!;
+    const ring = (f.geometry as { coordinates: number[][][] }).coordinates[0];
+    expect(ring).toHaveLength(33);
+    expect(ring[0]).toEqual(ring[32]);
+    expect(f.properties).toMatchObject({ scene: 'scn-1', kind: 'city_model' });
+    expect(sceneBboxFeature({ ...scene, crs: 'LOCAL' })).toBeUndefined();
+    expect(sceneBboxFeature({ id: 'x' })).toBeUndefined();
+    expect(sceneBboxFeature({ ...scene, stats: { bbox: { min: { x: 5, y: 0 }, max: { x: 1, y: 1 } } } })).toBeUndefined();
+  });
+  it('colours ROIs by kind and drops malformed features', () => {
+    const fc = roiCollection({
+      type: 'FeatureCollection',
+      features: [
+        { type: 'Feature', geometry: { type: 'Polygon', coordinates: [[[0, 0], [1, 0], [1, 1], [0, 0]]] }, properties: { kind: 'no_data' } },
+        { type: 'Feature', geometry: { type: 'Polygon', coordinates: [[[0, 0], [1, 0], [1, 1], [0, 0]]] }, properties: { kind: 'ROI_KIND_OUTLIER' } },
+        { type: 'Feature', geometry: null },
+        'junk',
+      ],
+    });
+    expect(fc.features.map((f) => f.properties!.colour)).toEqual(['#7F7F7F', '#D55E00']);
+    expect(roiCollection(null).features).toEqual([]);
+  });
+
+  const mission = (uav: number, pts: number[][], camel = true) => ({
+    [camel ? 'uavIndex' : 'uav_index']: uav,
+    crs: 'EPSG:7415',
+    lengthM: 100 * (uav + 1),
+    flightTimeS: 60 * (uav + 1),
+    waypoints: pts.map(([x, y, z, eta], i) => ({
+      role: i === 0 ? 'WAYPOINT_ROLE_TAKEOFF' : i === pts.length - 1 ? 'WAYPOINT_ROLE_RETURN' : 'WAYPOINT_ROLE_SURVEY',
+      position: { x, y, z },
+      ...(camel ? { etaS: eta, sortie: 0 } : { eta_s: eta }),
+    })),
+  });
+
+  it('makes one coloured route per drone and a point per viewpoint, snake or camel case', () => {
+    const views = [
+      missionView(mission(0, [[84900, 447500, 0, 0], [84910, 447500, 30, 10], [84920, 447510, 30, 20], [84900, 447500, 0, 30]]), 0),
+      missionView(mission(1, [[85100, 447400, 0, 0], [85090, 447410, 30, 15], [85100, 447400, 0, 40]], false), 1),
+      missionView({ uavIndex: 2, crs: 'LOCAL', waypoints: [{ position: { x: 0, y: 0, z: 0 } }, { position: { x: 1, y: 0, z: 0 } }] }, 2),
+    ];
+    const { routes, viewpoints } = routeCollections(views);
+    expect(routes.features.map((f) => f.properties!.colour)).toEqual(['#0072B2', '#D55E00']);
+    expect(viewpoints.features.map((f) => f.properties!.uav)).toEqual([0, 0, 1]);
+    expect(views[1].waypoints[1].etaS).toBe(15);
+    const b = collectionBounds(routes, viewpoints)!;
+    expect(b[0][0]).toBeLessThan(b[1][0]);
+    expect(collectionBounds(routeCollections([]).routes)).toBeUndefined();
+    // Geodetic coordinates of the mission win over the CRS conversion.
+    const g = missionView({ waypoints: [{ hasGeodetic: true, latitudeDeg: 52, longitudeDeg: 4.3, position: { x: 1, y: 2, z: 3 } }] }, 0);
+    expect(g.waypoints[0].lonLat).toEqual([4.3, 52]);
+  });
+
+  it('builds the timeline with separation warnings once per pair', () => {
+    const result = {
+      route: {
+        fleet: {
+          uavCount: 3,
+          makespanS: 120,
+          minSeparationM: 4,
+          separated: false,
+          drones: [
+            { uavIndex: 0, flightTimeS: 100, separation: [{ otherUav: 1, minDistanceM: 4, atTimeS: 50, beforeDeconflictionM: 2 }, { otherUav: 2, minDistanceM: 30, atTimeS: 10 }] },
+            { uavIndex: 1, flightTimeS: 120, separation: [{ otherUav: 0, minDistanceM: 4, atTimeS: 50 }] },
+            { uavIndex: 2, flightTimeS: 90, separation: [] },
+          ],
+        },
+      },
+      missionCount: 3,
+    };
+    const doc = { outputs: { result: { value: result } } };
+    expect(findJobResult(doc)).toBe(result);
+    expect(findJobResult({ nothing: 1 })).toBeUndefined();
+    expect(missionCount(result)).toBe(3);
+    const tl = timelineModel(result, [], 10);
+    expect(tl.rows.map((r) => [r.uav, r.colour, r.flightTimeS])).toEqual([
+      [0, '#0072B2', 100],
+      [1, '#D55E00', 120],
+      [2, '#009E73', 90],
+    ]);
+    expect(tl.warnings).toEqual([{ a: 0, b: 1, distanceM: 4, beforeM: 2, atS: 50 }]);
+    expect(tl.separated).toBe(false);
+    expect(timelineModel(result, [], 3).warnings).toEqual([]);
+    expect(tl.makespanS).toBe(120);
+  });
+});
+
+describe('3D frustums', () => {
+  it('looks down at nadir and north at heading 0 / pitch 0', () => {
+    const d = viewDirection(0, -90);
+    expect(d[2]).toBeCloseTo(-1);
+    expect(viewDirection(0, 0)).toEqual([0, 1, 0]);
+    const e = viewDirection(90, 0);
+    expect(e[0]).toBeCloseTo(1);
+  });
+  it('puts the far rectangle depth metres along the view', () => {
+    const c = frustumCorners([0, 0, 10], 0, -90, 4);
+    expect(c).toHaveLength(5);
+    for (const p of c.slice(1)) expect(p[2]).toBeCloseTo(6);
+    const xs = c.slice(1).map((p) => p[0]);
+    expect(Math.max(...xs) - Math.min(...xs)).toBeCloseTo(2 * Math.tan(0.55) * 4);
+  });
+});
