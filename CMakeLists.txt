@@ -78,6 +78,12 @@ endif()
 find_package(GTest REQUIRED)
 add_subdirectory(tests)
 
+# The web dashboard (docs/dashboard.md): needs Node.js; OFF builds without.
+option(VANTAGE_DASHBOARD "Build the web dashboard with npm (clients/dashboard)" ON)
+if(VANTAGE_DASHBOARD AND NOT VANTAGE_SANITIZE)
+  add_subdirectory(clients/dashboard)
+endif()
+
 find_package(benchmark QUIET)
 if(benchmark_FOUND)
   add_subdirectory(bench)

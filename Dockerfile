@@ -9,7 +9,7 @@ WORKDIR /src
 COPY scripts/deps scripts/deps.txt scripts/install-deps scripts/
 RUN scripts/install-deps all && rm -rf /var/lib/apt/lists/*
 COPY . .
-RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DVANTAGE_NO_CCACHE=ON \
+RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DVANTAGE_NO_CCACHE=ON -DVANTAGE_DASHBOARD=OFF \
  && cmake --build /build -j2 --target vantaged vantage
 
 # Runtime stage: shared libraries only, non-root, data dir as a volume.

@@ -1,3 +1,4 @@
+// @vitest-environment jsdom
 import { describe, expect, it } from 'vitest';
 import { collectInputs, defaultText, fieldFromInput, fieldsFromProcess, parseField, rangeText, renderFields } from '../../src/schema_form';
 
