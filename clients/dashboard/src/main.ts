@@ -28,6 +28,7 @@ let form: ReturnType<typeof renderFields> | undefined;
 let currentJob = '';
 let watchAbort: AbortController | undefined;
 let missions: MissionView[] = [];
+let resultsShownFor = '';
 
 /** What the browser tests read (docs/dashboard.md): the sources' data and rendered feature counts. */
 const testHooks = {
@@ -386,6 +387,8 @@ function setStatus(s: string, error = ''): void {
 async function openJob(id: string): Promise<void> {
   watchAbort?.abort();
   currentJob = id;
+  resultsShownFor = '';
+  setStatus('loading');
   if (location.hash !== `#job=${encodeURIComponent(id)}`) history.replaceState(null, '', `#job=${encodeURIComponent(id)}`);
   stages.clear();
   renderStages();
@@ -399,6 +402,7 @@ async function openJob(id: string): Promise<void> {
   await Promise.all([map.set('rois', emptyCollection()), map.set('routes', emptyCollection()), map.set('viewpoints', emptyCollection())]);
   $('job-detail').hidden = false;
   $('job-detail-title').textContent = `Job ${id}`;
+  $('job-detail').scrollIntoView({ block: 'start' });
   let info: unknown;
   try {
     info = await api.job(id);
@@ -448,7 +452,6 @@ async function openJob(id: string): Promise<void> {
   );
 }
 
-let resultsShownFor = '';
 async function showResults(id: string): Promise<void> {
   if (resultsShownFor === id) return;
   resultsShownFor = id;

@@ -6,6 +6,9 @@
 import * as maplibregl from 'maplibre-gl';
 import type { GeoJSONSource, StyleSpecification } from 'maplibre-gl';
 import 'maplibre-gl/dist/maplibre-gl.css';
+// MapLibre 6 runs its tile work in a separate module worker file; Vite copies
+// it into dist/assets and this tells MapLibre where (same origin, no CDN).
+import workerUrl from 'maplibre-gl/dist/maplibre-gl-worker.mjs?url';
 import type { FeatureCollection } from 'geojson';
 import { BACKGROUND_COLOUR, FOOTPRINT_COLOUR } from './palette';
 import { collectionBounds, emptyCollection } from './geo';
@@ -35,6 +38,8 @@ export function blankStyle(tileUrl = ''): StyleSpecification {
   );
   return style;
 }
+
+maplibregl.setWorkerUrl(workerUrl);
 
 export class Map2D {
   readonly map: maplibregl.Map;
