@@ -16,10 +16,14 @@ export class ApiError extends Error {
   /** Per-field messages of a validation problem (`invalid-params`, RFC 7807 sec. 3 example), by param name. */
   fieldErrors(): Record<string, string> {
     const out: Record<string, string> = {};
-    const list = get(this.problem, 'invalid-params') ?? get(this.problem, 'invalid_params') ?? get(this.problem, 'errors');
+    const list =
+      get(this.problem, 'violations') ?? get(this.problem, 'invalid-params') ?? get(this.problem, 'errors');
     if (Array.isArray(list)) {
       for (const e of list) {
-        const name = str(e, 'name') || str(e, 'field') || str(e, 'pointer').replace(/^\/?(inputs\/)?/, '');
+        // vantaged names the field of the params message ("repair.cell_size_m"
+        // or "cell_size_m"); JSON pointers ("/inputs/cell_size_m") also occur.
+        const raw = str(e, 'field') || str(e, 'name') || str(e, 'pointer');
+        const name = raw.split(/[./]/).filter(Boolean).pop() ?? '';
         if (name) out[name] = str(e, 'reason') || str(e, 'description') || str(e, 'detail') || 'invalid';
       }
     }
@@ -160,7 +164,9 @@ export class Api {
     onProgress: (sent: number, total: number) => void,
     signal?: AbortSignal,
   ): Promise<unknown> {
+    // file_name: vantaged infers the format from its extension (SceneMetadata).
     const q = new URLSearchParams({ kind: meta.kind, crs: meta.crs, name: meta.name });
+    if (file instanceof File && file.name) q.set('file_name', file.name);
     if (meta.format) q.set('format', meta.format);
     return new Promise((resolve, reject) => {
       const xhr = new XMLHttpRequest();

@@ -535,6 +535,25 @@ function renderMissions(id: string): void {
       a.dataset.format = f;
       a.dataset.uav = String(m.uav);
       a.setAttribute('aria-label', `Download drone ${m.uav} mission as ${f}`);
+      // A link cannot carry the bearer token: with one set, fetch the file
+      // and hand the browser a blob under the server's file name.
+      a.addEventListener('click', async (e) => {
+        if (!settings.token) return;
+        e.preventDefault();
+        try {
+          const res = await api.request('GET', new URL(a.href).pathname + new URL(a.href).search);
+          const cd = res.headers.get('Content-Disposition') ?? '';
+          const name = /filename="?([^";]+)"?/.exec(cd)?.[1] ?? `${id}-uav${m.uav}.${f}`;
+          const url = URL.createObjectURL(await res.blob());
+          const tmp = document.createElement('a');
+          tmp.href = url;
+          tmp.download = name;
+          tmp.click();
+          setTimeout(() => URL.revokeObjectURL(url), 10000);
+        } catch (err) {
+          showError('job-action-error', err);
+        }
+      });
       li.append(' ', a);
     }
     ul.append(li);

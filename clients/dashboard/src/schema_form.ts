@@ -41,8 +41,9 @@ function schemaType(schema: unknown): string {
   return typeof t === 'string' ? t : '';
 }
 
-function isVec3Schema(schema: unknown): 'object' | 'array' | undefined {
-  if (!isObject(schema)) return undefined;
+function isVec3Schema(raw: unknown): 'object' | 'array' | undefined {
+  if (!isObject(raw)) return undefined;
+  const schema = mainAlternative(raw);
   const t = schemaType(schema);
   const props = get(schema, 'properties');
   if (t === 'object' && isObject(props) && 'x' in props && 'y' in props) return 'object';
@@ -57,11 +58,25 @@ function numberOrUndefined(v: unknown): number | undefined {
   return typeof v === 'number' && Number.isFinite(v) ? v : undefined;
 }
 
+/**
+ * The alternative of a oneOf/anyOf schema the form edits: the first one that
+ * is not a plain string (vantaged offers vec3 lists as an array of {x,y,z}
+ * or as the CLI's "x,y,z;x,y,z" text; the form writes the structured form).
+ */
+export function mainAlternative(schema: unknown): unknown {
+  const alts = get(schema, 'oneOf') ?? get(schema, 'anyOf');
+  if (!Array.isArray(alts) || alts.length === 0) return schema;
+  const pick = alts.find((a) => schemaType(a) !== 'string') ?? alts[0];
+  // Keep the outer default, description and unit.
+  return { ...(schema as object), ...(pick as object), oneOf: undefined, anyOf: undefined };
+}
+
 /** One field from one input description ({title, description, schema, minOccurs, ...}). */
 export function fieldFromInput(name: string, input: unknown): FieldSpec {
-  const schema = get(input, 'schema') ?? {};
+  const outer = get(input, 'schema') ?? {};
+  const schema = mainAlternative(outer);
   const unit =
-    str(input, 'x-unit') || str(schema, 'x-unit') || str(schema, 'unit') || str(input, 'unit');
+    str(input, 'x-unit') || str(outer, 'x-unit') || str(schema, 'x-unit') || str(schema, 'unit') || str(input, 'unit');
   const spec: FieldSpec = {
     name,
     title: str(input, 'title') || str(schema, 'title') || name,
@@ -112,7 +127,7 @@ export function fieldFromInput(name: string, input: unknown): FieldSpec {
   } else if (t === 'boolean') {
     spec.kind = 'boolean';
   } else if (t === 'array') {
-    const items = get(schema, 'items');
+    const items = mainAlternative(get(schema, 'items'));
     const iv3 = isVec3Schema(items);
     if (iv3) {
       spec.kind = 'vec3_list';
@@ -128,7 +143,10 @@ export function fieldFromInput(name: string, input: unknown): FieldSpec {
   return spec;
 }
 
-/** The param fields of a process description; `scenes` is the scene picker's, not a field. */
+/** Inputs the form has its own controls for (the scene picker, the labels field). */
+const OWN_CONTROLS = new Set(['scenes', 'labels']);
+
+/** The param fields of a process description, without the inputs of OWN_CONTROLS. */
 export function fieldsFromProcess(process: unknown): FieldSpec[] {
   const inputs = get(process, 'inputs');
   const out: FieldSpec[] = [];
@@ -136,11 +154,11 @@ export function fieldsFromProcess(process: unknown): FieldSpec[] {
     // OGC API - Processes 1.0 drafts listed inputs as an array with `id`.
     for (const inp of inputs) {
       const id = str(inp, 'id');
-      if (id && id !== 'scenes') out.push(fieldFromInput(id, inp));
+      if (id && !OWN_CONTROLS.has(id)) out.push(fieldFromInput(id, inp));
     }
   } else if (isObject(inputs)) {
     for (const [name, inp] of Object.entries(inputs)) {
-      if (name !== 'scenes') out.push(fieldFromInput(name, inp));
+      if (!OWN_CONTROLS.has(name)) out.push(fieldFromInput(name, inp));
     }
   }
   return out;

@@ -142,3 +142,16 @@ describe('3D frustums', () => {
     expect(Math.max(...xs) - Math.min(...xs)).toBeCloseTo(2 * Math.tan(0.55) * 4);
   });
 });
+
+describe('problem details', () => {
+  it('maps field violations to params', async () => {
+    const { problemFrom } = await import('../../src/api');
+    const e = problemFrom(400, 'Bad Request', JSON.stringify({ title: 'Bad Request', detail: 'bad params', violations: [{ field: 'repair.cell_size_m', description: 'must be in [0.05, 10]' }, { field: 'uav_count', description: 'too many' }] }));
+    expect(e.message).toBe('Bad Request: bad params');
+    expect(e.fieldErrors()).toEqual({ cell_size_m: 'must be in [0.05, 10]', uav_count: 'too many' });
+    const t = problemFrom(502, 'Bad Gateway', '<html>oops</html>');
+    expect(t.title).toBe('Bad Gateway');
+    expect(t.detail).toBe('<html>oops</html>');
+    expect(t.fieldErrors()).toEqual({});
+  });
+});

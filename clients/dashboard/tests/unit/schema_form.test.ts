@@ -104,3 +104,19 @@ describe('fieldsFromProcess', () => {
     expect(div.querySelector('#param-uav_count-error')!.textContent).toBe('server says no');
   });
 });
+
+describe('vantaged process description shapes', () => {
+  it('edits the structured alternative of a oneOf vec3 list and skips labels', () => {
+    const vec3 = { oneOf: [{ type: 'object', properties: { x: { type: 'number' }, y: { type: 'number' }, z: { type: 'number' } } }, { type: 'array', minItems: 3, maxItems: 3, items: { type: 'number' } }] };
+    const specs = fieldsFromProcess({
+      inputs: {
+        scenes: { schema: { type: 'array' } },
+        labels: { schema: { type: 'object', additionalProperties: { type: 'string' } } },
+        takeoff: { schema: { oneOf: [{ type: 'array', items: vec3 }, { type: 'string', description: '"x,y,z;x,y,z"' }], 'x-unit': 'm' } },
+      },
+    });
+    expect(specs.map((s) => s.name)).toEqual(['takeoff']);
+    expect(specs[0]).toMatchObject({ kind: 'vec3_list', vec3Style: 'object', unit: 'm' });
+    expect(parseField(specs[0], '1,2,3')).toEqual({ value: [{ x: 1, y: 2, z: 3 }] });
+  });
+});
