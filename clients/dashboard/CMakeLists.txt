@@ -58,7 +58,11 @@ set_tests_properties(dashboard.unit PROPERTIES LABELS unit TIMEOUT 120)
 # Browser test (issue 11 acceptance): Playwright (playwright-core) drives
 # Debian's Chromium headless against a real vantaged serving dist/.
 find_program(VANTAGE_CHROMIUM NAMES chromium chromium-browser PATHS /usr/bin)
-if(VANTAGE_CHROMIUM)
+if(NOT EXISTS ${PROJECT_SOURCE_DIR}/server/http)
+  # The REST face (issue 11, server/http/) serves the app; without it there
+  # is nothing to drive.
+  message(STATUS "server/http/ (the REST face) is not in this tree: dashboard.browser is not registered")
+elseif(VANTAGE_CHROMIUM)
   add_test(NAME dashboard.browser
     COMMAND ${VANTAGE_NODE} ${DASHBOARD_DIR}/tests/browser/dashboard.browser.mjs
       --vantaged $<TARGET_FILE:vantaged>
