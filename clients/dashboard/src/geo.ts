@@ -127,13 +127,18 @@ export interface MissionView {
   waypoints: MissionWaypointView[];
 }
 
-/** The parts of a Mission (proto3 JSON) the views draw. */
+/**
+ * The parts of a mission the views draw: the vantage JSON mission format
+ * (`?f=json`, core/mission/mission_io.cc: x, y, z on each waypoint, roles
+ * "survey", ...) or the Mission message as proto3 JSON (a `position`
+ * Vec3, WAYPOINT_ROLE_* enums).
+ */
 export function missionView(mission: unknown, fallbackUav: number): MissionView {
   const uav = optNum(mission, 'uav_index') ?? fallbackUav;
   const crs = str(mission, 'crs');
   const conv = toLonLat(crs);
   const wps: MissionWaypointView[] = arr(mission, 'waypoints').map((w) => {
-    const p = get(w, 'position');
+    const p = get(w, 'position') ?? w;
     const xyz: [number, number, number] = [num(p, 'x'), num(p, 'y'), num(p, 'z')];
     let lonLat: [number, number] | undefined;
     if (get(w, 'has_geodetic') === true || optNum(w, 'latitude_deg') !== undefined) {

@@ -589,13 +589,17 @@ $('job-rerun').addEventListener('click', async () => {
     info = undefined;
   }
   const proc = prev?.process ?? (str(info, 'processID') || str(info, 'type'));
-  const inputs = prev?.inputs ?? (get(info, 'inputs') as Record<string, unknown> | undefined) ?? {};
+  // statusInfo carries the job's scenes and labels but not its params: a
+  // job submitted from another browser is re-run from the defaults.
+  const inputs = prev?.inputs ?? { ...((get(info, 'inputs') as Record<string, unknown> | undefined) ?? {}) };
+  if (!inputs.scenes) inputs.scenes = arr(info, 'scenes');
+  const labels = prev?.labels ?? ((isObject(get(info, 'labels')) ? get(info, 'labels') : {}) as Record<string, string>);
   selectTab('submit', true);
   const sel = $<HTMLSelectElement>('job-process');
   if (proc) sel.value = proc;
   await loadProcessForm(sel.value, inputs);
   renderSceneChoices((inputs.scenes as string[] | undefined) ?? []);
-  $<HTMLInputElement>('job-labels').value = Object.entries(prev?.labels ?? {}).map(([k, v]) => `${k}=${v}`).join(',');
+  $<HTMLInputElement>('job-labels').value = Object.entries(labels).map(([k, v]) => `${k}=${v}`).join(',');
 });
 
 // ---- 2D / 3D ----

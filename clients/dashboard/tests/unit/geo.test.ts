@@ -155,3 +155,32 @@ describe('problem details', () => {
     expect(t.fieldErrors()).toEqual({});
   });
 });
+
+describe('the vantage JSON mission format (?f=json)', () => {
+  it('reads x/y/z on the waypoint and plain role names', () => {
+    const doc = {
+      format: 'vantage-mission',
+      crs: 'EPSG:7415',
+      uav_index: 1,
+      length_m: 812.5,
+      flight_time_s: 301,
+      waypoints: [
+        { index: 0, role: 'takeoff', x: 84900, y: 447500, z: 0, eta_s: 0, sortie: 0, latitude_deg: 52.0, longitude_deg: 4.36 },
+        { index: 1, role: 'survey', x: 84950, y: 447520, z: 36, true_heading_deg: 90, gimbal_pitch_deg: -90, eta_s: 20, sortie: 0 },
+        { index: 2, role: 'return', x: 84900, y: 447500, z: 0, eta_s: 40, sortie: 0 },
+      ],
+    };
+    const m = missionView(doc, 0);
+    expect(m.uav).toBe(1);
+    expect(m.colour).toBe('#D55E00');
+    expect(m.waypoints.map((w) => w.role)).toEqual(['takeoff', 'survey', 'return']);
+    expect(m.waypoints[1].xyz).toEqual([84950, 447520, 36]);
+    expect(m.waypoints[1].headingDeg).toBe(90);
+    expect(m.waypoints[0].lonLat).toEqual([4.36, 52.0]);
+    // No geodetic coordinates: placed through the CRS.
+    expect(m.waypoints[1].lonLat![1]).toBeCloseTo(52.0, 1);
+    const { routes, viewpoints } = routeCollections([m]);
+    expect(routes.features).toHaveLength(1);
+    expect(viewpoints.features).toHaveLength(1);
+  });
+});
