@@ -196,9 +196,12 @@ async function main() {
   await page.selectOption('#job-process', 'repair');
   await page.waitForSelector('#param-cell_size_m');
   await page.fill('#param-cell_size_m', '-1');
-  await page.click('#job-submit');
+  // Enter submits the form from the field (keyboard use).
+  await page.press('#param-cell_size_m', 'Enter');
   const fieldErr = await page.textContent('#param-cell_size_m-error');
   check(/must be in/.test(fieldErr), `invalid cell_size_m shown at the field ("${fieldErr}")`);
+  check((await page.textContent('#job-error')) === 'fix the fields marked above', 'the job was not submitted');
+  check((await page.evaluate(() => document.activeElement.id)) === 'param-cell_size_m', 'focus on the bad field');
   await page.fill('#param-cell_size_m', '');
 
   // --- repair ---
