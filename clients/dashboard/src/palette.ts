@@ -7,11 +7,13 @@ export const ROI_COLOURS = palette.roi;
 export const FOOTPRINT_COLOUR = palette.footprint;
 export const BACKGROUND_COLOUR = palette.background;
 
-/** The colour of drone `uavIndex` (0-based); wraps after the palette ends. */
+/**
+ * The colour of drone `uavIndex` (0-based); wraps after the palette ends,
+ * a negative index counts as 0 (as core/report/palette.h's DroneColour).
+ */
 export function droneColour(uavIndex: number): string {
-  const n = DRONE_COLOURS.length;
-  const i = ((Math.trunc(uavIndex) % n) + n) % n;
-  return DRONE_COLOURS[i];
+  const i = Math.max(0, Math.trunc(uavIndex) || 0);
+  return DRONE_COLOURS[i % DRONE_COLOURS.length];
 }
 
 /** "#RRGGBB" -> [r, g, b] in 0..255. */

@@ -1,3 +1,4 @@
+import { existsSync, readFileSync } from 'node:fs';
 import { describe, expect, it } from 'vitest';
 import palette from '../../src/palette.json';
 import { DRONE_COLOURS, droneColour, hexToRgb } from '../../src/palette';
@@ -28,7 +29,8 @@ describe('palette', () => {
     expect(droneColour(1)).toBe('#D55E00');
     expect(droneColour(2)).toBe('#009E73');
     expect(droneColour(8)).toBe(droneColour(0));
-    expect(droneColour(-1)).toBe(droneColour(7));
+    expect(droneColour(-1)).toBe(droneColour(0));
+    expect(droneColour(Number.NaN)).toBe(droneColour(0));
   });
   it('keeps the first three drone colours visible on the map background (3:1, WCAG non-text)', () => {
     for (const c of DRONE_COLOURS.slice(0, 3)) expect(contrast(c, palette.background)).toBeGreaterThanOrEqual(3);
@@ -37,5 +39,15 @@ describe('palette', () => {
     expect(() => hexToRgb('#12345')).toThrow();
     expect(() => hexToRgb('blue')).toThrow();
     expect(hexToRgb('#0072B2')).toEqual([0, 114, 178]);
+  });
+});
+
+// The mission preview PNG (core/report/palette.h, issue 11) draws drone k in
+// the same colour; this fails when the two lists drift apart.
+const previewPalette = new URL('../../../../core/report/palette.h', import.meta.url);
+describe.runIf(existsSync(previewPalette))('palette of the mission preview', () => {
+  it('lists the same colours in the same order', () => {
+    const hex = [...readFileSync(previewPalette, 'utf8').matchAll(/"(#[0-9A-Fa-f]{6})"/g)].map((m) => m[1].toUpperCase());
+    expect(hex).toEqual(DRONE_COLOURS.map((c) => c.toUpperCase()));
   });
 });
