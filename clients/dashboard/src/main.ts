@@ -511,6 +511,9 @@ async function showResults(id: string): Promise<void> {
         return s;
       }),
     );
+    // The timeline took its height from the map: fit again to the final size.
+    map.map.resize();
+    await map.fit();
   } catch (e) {
     resultsShownFor = '';
     showError('job-action-error', e);
