@@ -558,6 +558,7 @@ struct Gateway::Ctx : std::enable_shared_from_this<Gateway::Ctx> {
   void ListJobs();
   void GetJob(const std::string& id);
   void DeleteJob(const std::string& id);
+  void Preview(const std::string& id);
   void Results(const std::string& id);
   void Events(const std::string& id);
   void Mission(const std::string& id, const std::string& uav);
@@ -723,6 +724,9 @@ void Gateway::Ctx::Route() {
     }
     if (n == 4 && s[2] == "missions") {
       return get ? Mission(s[1], s[3]) : not_allowed("GET");
+    }
+    if (n == 3 && s[2] == "preview.png") {
+      return get ? Preview(s[1]) : not_allowed("GET");
     }
     if (n >= 4 && s[2] == "artifacts") {
       std::string name = s[3];
@@ -1339,6 +1343,40 @@ void Gateway::Ctx::Mission(const std::string& id, const std::string& uav) {
         g->missions_->async()->ExportMission(c, req.get(), r);
       },
       StrCat(id, "-uav", index), "no-such-job");
+}
+
+// The mission preview PNG (docs/preview.md): GetMissionPreview, so the
+// REST picture is the CLI's byte for byte. ?width=&height= in pixels.
+void Gateway::Ctx::Preview(const std::string& id) {
+  v1::GetMissionPreviewRequest req;
+  req.set_job_id(id);
+  for (const char* name : {"width", "height"}) {
+    const auto v = t.Param(name);
+    if (!v) continue;
+    int px = 0;
+    if (!absl::SimpleAtoi(*v, &px)) {
+      return Reply(BadRequest(StrCat(name, " must be an integer (pixels)"),
+                              "BAD_QUERY"));
+    }
+    std::string_view(name) == "width" ? req.set_width_px(px)
+                                      : req.set_height_px(px);
+  }
+  auto self = shared_from_this();
+  Unary<v1::MissionPreview>(
+      req,
+      [g = gw](auto* c, auto* q, auto* r, auto cb) {
+        g->missions_->async()->GetMissionPreview(c, q, r, std::move(cb));
+      },
+      [self](const grpc::Status& s, v1::MissionPreview& png) {
+        if (!s.ok()) return self->Reply(ProblemFromGrpc(s, "no-such-job"));
+        Response r{status::ok, 11};
+        r.set(field::content_type, png.media_type());
+        r.set(field::content_disposition,
+              StrCat("inline; filename=\"", png.filename(), "\""));
+        r.body() = std::move(*png.mutable_png());
+        r.prepare_payload();
+        self->Reply(std::move(r));
+      });
 }
 
 void Gateway::Ctx::Artifact(const std::string& id, const std::string& name) {

@@ -295,6 +295,10 @@ constexpr RouteDoc kRoutes[] = {
      "a drone's mission file (?f=format, part, firmware, gimbal_command, "
      "dji_height_mode)",
      "200", "application/octet-stream"},
+    {"get", "/jobs/{jobID}/preview.png", "getPreview",
+     "a PNG plot of footprints, ROIs, viewpoints and every drone's route "
+     "(?width, height in pixels)",
+     "200", "image/png"},
     {"get", "/jobs/{jobID}/artifacts/{name}", "getArtifact",
      "a file the job wrote", "200", "application/octet-stream"},
     {"get", "/scenes", "getScenes", "scenes, newest first, paged", "200",

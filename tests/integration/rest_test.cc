@@ -15,6 +15,7 @@
 #include "tests/support/http_client.h"
 #include "tests/support/temp_dir.h"
 #include "vantage/v1/job.grpc.pb.h"
+#include "vantage/v1/mission.grpc.pb.h"
 #include "vantage/v1/scene.grpc.pb.h"
 
 namespace vantage::testing {
@@ -136,8 +137,8 @@ TEST_F(RestTest, LandingConformanceAndOpenApi) {
        {"/", "/conformance", "/processes", "/processes/{processID}", "/jobs",
         "/jobs/{jobID}", "/jobs/{jobID}/results", "/jobs/{jobID}/events",
         "/jobs/{jobID}/missions/{uav}", "/jobs/{jobID}/artifacts/{name}",
-        "/scenes", "/scenes/{sceneID}", "/processes/route/execution",
-        "/processes/repair/execution"}) {
+        "/jobs/{jobID}/preview.png", "/scenes", "/scenes/{sceneID}",
+        "/processes/route/execution", "/processes/repair/execution"}) {
     EXPECT_TRUE(doc["paths"].contains(path)) << path;
   }
   // The route execute schema carries the registry's param table.
@@ -267,6 +268,27 @@ TEST_F(RestTest, JobLifeThroughRestAndGrpc) {
   auto no_uav = Client().Get("/jobs/" + id + "/missions/9");
   EXPECT_GE(no_uav.status, 400);
   EXPECT_EQ(no_uav.Header("content-type"), "application/problem+json");
+
+  // The preview PNG: the same bytes as GetMissionPreview over gRPC.
+  auto png = Client().Get("/jobs/" + id + "/preview.png?width=400&height=300");
+  ASSERT_EQ(png.status, 200) << png.body;
+  EXPECT_EQ(png.Header("content-type"), "image/png");
+  EXPECT_EQ(png.body.substr(1, 3), "PNG");
+  {
+    auto mstub = v1::MissionService::NewStub(daemon_->Channel());
+    grpc::ClientContext pctx;
+    v1::GetMissionPreviewRequest preq;
+    preq.set_job_id(id);
+    preq.set_width_px(400);
+    preq.set_height_px(300);
+    v1::MissionPreview grpc_png;
+    ASSERT_TRUE(mstub->GetMissionPreview(&pctx, preq, &grpc_png).ok());
+    EXPECT_EQ(png.body, grpc_png.png());
+  }
+  EXPECT_EQ(Client().Get("/jobs/" + id + "/preview.png?width=100000").status,
+            400);
+  EXPECT_EQ(Client().Get("/jobs/" + id + "/preview.png?width=big").status, 400);
+  EXPECT_EQ(Client().Get("/jobs/nope/preview.png").status, 404);
 
   // Artifacts by name.
   ASSERT_GT(job.artifacts_size(), 0);

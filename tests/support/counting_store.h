@@ -96,6 +96,11 @@ class CountingStore final : public storage::Store {
                            int64_t now_ms) override {
     return inner_->CompleteJob(job_id, lease, completion, now_ms);
   }
+  absl::Status PutArtifacts(
+      const std::string& job_id, const storage::Lease& lease,
+      const std::vector<storage::Artifact>& artifacts) override {
+    return inner_->PutArtifacts(job_id, lease, artifacts);
+  }
   absl::Status ReleaseJob(const std::string& job_id,
                           const storage::Lease& lease,
                           const std::string& reason, int64_t now_ms) override {
