@@ -9,19 +9,30 @@ set(VANTAGE_NODE_MIN 20.19.0)
 
 find_program(VANTAGE_NODE node)
 find_program(VANTAGE_NPM npm)
+# Without a new enough Node.js the rest of vantage (the REST face too) still
+# builds and tests: the dashboard and its two tests are left out with a loud
+# warning, unless -DVANTAGE_DASHBOARD_REQUIRED=ON makes that an error.
+option(VANTAGE_DASHBOARD_REQUIRED "Fail when the dashboard cannot be built" OFF)
+if(VANTAGE_DASHBOARD_REQUIRED)
+  set(_dashboard_missing FATAL_ERROR)
+else()
+  set(_dashboard_missing WARNING)
+endif()
 if(NOT VANTAGE_NODE OR NOT VANTAGE_NPM)
-  message(FATAL_ERROR
+  message(${_dashboard_missing}
     "The dashboard needs Node.js >= ${VANTAGE_NODE_MIN} with npm (node: '${VANTAGE_NODE}', npm: '${VANTAGE_NPM}'). "
-    "Install them (scripts/install-deps; Debian 12's own nodejs is 18, too old for Vite 8: use the "
-    "NodeSource nodejs 20 package, docs/dashboard.md) or configure with -DVANTAGE_DASHBOARD=OFF.")
+    "Install them (Debian 12's own nodejs is 18, too old for Vite 8: use the "
+    "NodeSource nodejs 20 package, docs/dashboard.md). Building WITHOUT the dashboard and its tests.")
+  return()
 endif()
 execute_process(COMMAND ${VANTAGE_NODE} --version OUTPUT_VARIABLE _node_version
                 OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE _node_rc)
 string(REGEX REPLACE "^v" "" _node_version "${_node_version}")
 if(NOT _node_rc EQUAL 0 OR _node_version VERSION_LESS VANTAGE_NODE_MIN)
-  message(FATAL_ERROR
+  message(${_dashboard_missing}
     "The dashboard needs Node.js >= ${VANTAGE_NODE_MIN}; ${VANTAGE_NODE} is '${_node_version}' "
-    "(docs/dashboard.md), or configure with -DVANTAGE_DASHBOARD=OFF.")
+    "(docs/dashboard.md). Building WITHOUT the dashboard and its tests.")
+  return()
 endif()
 
 file(GLOB_RECURSE DASHBOARD_SOURCES CONFIGURE_DEPENDS
