@@ -228,22 +228,31 @@ int64_t EstimatePreviewBytes(storage::Store& store, const std::string& job_id,
   return bytes;
 }
 
-absl::StatusOr<JobPreview> RenderJobPreview(storage::Store& store,
-                                            const storage::BlobStore& blobs,
-                                            const std::string& job_id,
-                                            const PreviewSize& size) {
+absl::StatusOr<storage::JobRecord> SucceededJob(storage::Store& store,
+                                                const std::string& job_id,
+                                                std::string_view why) {
   auto found = store.GetJob(job_id);
   if (!found.ok()) {
     return absl::IsNotFound(found.status())
                ? WithReason(found.status(), "JOB_NOT_FOUND")
                : found.status();
   }
-  const storage::JobRecord& job = *found;
-  if (job.state != storage::JobState::kSucceeded) {
+  if (found->state != storage::JobState::kSucceeded) {
     return absl::FailedPreconditionError(
-        StrCat("job '", job_id, "' is ", storage::JobStateName(job.state),
-               "; it has no missions to preview until it SUCCEEDED"));
+        StrCat("job '", job_id, "' is ", storage::JobStateName(found->state),
+               "; ", why));
   }
+  return found;
+}
+
+absl::StatusOr<JobPreview> RenderJobPreview(storage::Store& store,
+                                            const storage::BlobStore& blobs,
+                                            const std::string& job_id,
+                                            const PreviewSize& size) {
+  ASSIGN_OR_RETURN(const storage::JobRecord job,
+                   SucceededJob(store, job_id,
+                                "it has no missions to preview until it "
+                                "SUCCEEDED"));
   ASSIGN_OR_RETURN(const std::vector<int> indices,
                    MissionIndices(store, job_id));
   if (indices.empty()) {

@@ -23,6 +23,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "absl/status/statusor.h"
 #include "storage/blob_store.h"
@@ -53,6 +54,14 @@ struct JobPreview {
   int height_px = 0;
   std::string filename;  // "<job_id>.preview.png"
 };
+
+// The job if it SUCCEEDED (its missions exist only then): NotFound with
+// reason JOB_NOT_FOUND for an unknown job, FailedPrecondition naming its
+// state and ending in `why` otherwise. Shared by MissionService and
+// RenderJobPreview.
+absl::StatusOr<storage::JobRecord> SucceededJob(storage::Store& store,
+                                                const std::string& job_id,
+                                                std::string_view why);
 
 // NotFound (reason JOB_NOT_FOUND) for an unknown job; FailedPrecondition
 // for a job without missions (not SUCCEEDED, or none stored); DataLoss for

@@ -18,18 +18,9 @@ namespace {
 absl::StatusOr<mission::Mission> LoadMission(const ServiceDeps& deps,
                                              const std::string& job_id,
                                              int uav_index) {
-  auto found = deps.store->GetJob(job_id);
-  if (!found.ok()) {
-    return absl::IsNotFound(found.status())
-               ? WithReason(found.status(), "JOB_NOT_FOUND")
-               : found.status();
-  }
-  const storage::JobRecord& job = *found;
-  if (job.state != storage::JobState::kSucceeded) {
-    return absl::FailedPreconditionError(
-        StrCat("job '", job_id, "' is ", storage::JobStateName(job.state),
-               "; missions exist once it SUCCEEDED"));
-  }
+  RETURN_IF_ERROR(
+      SucceededJob(*deps.store, job_id, "missions exist once it SUCCEEDED")
+          .status());
   if (uav_index < 0)
     return absl::InvalidArgumentError("uav_index must be >= 0");
   auto art = deps.store->GetArtifact(job_id, MissionArtifactName(uav_index));

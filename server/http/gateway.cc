@@ -546,6 +546,22 @@ struct Gateway::Ctx : std::enable_shared_from_this<Gateway::Ctx> {
           });
   }
 
+  // ?limit= (1..1000) and ?page= into a List*Request; false once it has
+  // replied 400.
+  template <class Req>
+  bool PageParams(Req* req) {
+    if (auto limit = t.Param("limit")) {
+      int v = 0;
+      if (!absl::SimpleAtoi(*limit, &v) || v < 1 || v > 1000) {
+        Reply(BadRequest("limit must be an integer in 1..1000", "BAD_QUERY"));
+        return false;
+      }
+      req->set_page_size(v);
+    }
+    if (auto page = t.Param("page")) req->set_page_token(*page);
+    return true;
+  }
+
   void Route();
 
   // Routes.
@@ -988,15 +1004,7 @@ void Gateway::Ctx::ListJobs() {
     }
     (*req.mutable_labels())[l.substr(0, eq)] = l.substr(eq + 1);
   }
-  if (auto limit = t.Param("limit")) {
-    int v = 0;
-    if (!absl::SimpleAtoi(*limit, &v) || v < 1 || v > 1000) {
-      return Reply(
-          BadRequest("limit must be an integer in 1..1000", "BAD_QUERY"));
-    }
-    req.set_page_size(v);
-  }
-  if (auto page = t.Param("page")) req.set_page_token(*page);
+  if (!PageParams(&req)) return;
   auto self = shared_from_this();
   Unary<v1::ListJobsResponse>(
       req,
@@ -1399,15 +1407,7 @@ void Gateway::Ctx::Artifact(const std::string& id, const std::string& name) {
 // ---------------------------------------------------------------- scenes
 void Gateway::Ctx::ListScenes() {
   v1::ListScenesRequest req;
-  if (auto limit = t.Param("limit")) {
-    int v = 0;
-    if (!absl::SimpleAtoi(*limit, &v) || v < 1 || v > 1000) {
-      return Reply(
-          BadRequest("limit must be an integer in 1..1000", "BAD_QUERY"));
-    }
-    req.set_page_size(v);
-  }
-  if (auto page = t.Param("page")) req.set_page_token(*page);
+  if (!PageParams(&req)) return;
   auto self = shared_from_this();
   Unary<v1::ListScenesResponse>(
       req,
