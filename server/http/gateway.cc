@@ -562,6 +562,24 @@ struct Gateway::Ctx : std::enable_shared_from_this<Gateway::Ctx> {
     return true;
   }
 
+  // GetJob through the gateway: a problem (no-such-job) is the reply on
+  // error, else `then(job)` runs on the exchange's executor.
+  template <class Then>
+  void WithJob(const std::string& id, Then then) {
+    v1::GetJobRequest req;
+    req.set_job_id(id);
+    auto self = shared_from_this();
+    Unary<v1::Job>(
+        req,
+        [g = gw](auto* c, auto* q, auto* r, auto cb) {
+          g->jobs_->async()->GetJob(c, q, r, std::move(cb));
+        },
+        [self, then](const grpc::Status& s, v1::Job& job) mutable {
+          if (!s.ok()) return self->Reply(ProblemFromGrpc(s, "no-such-job"));
+          then(job);
+        });
+  }
+
   void Route();
 
   // Routes.
@@ -1032,109 +1050,85 @@ void Gateway::Ctx::ListJobs() {
 }
 
 void Gateway::Ctx::GetJob(const std::string& id) {
-  v1::GetJobRequest req;
-  req.set_job_id(id);
   auto self = shared_from_this();
-  Unary<v1::Job>(
-      req,
-      [g = gw](auto* c, auto* q, auto* r, auto cb) {
-        g->jobs_->async()->GetJob(c, q, r, std::move(cb));
-      },
-      [self](const grpc::Status& s, v1::Job& job) {
-        if (!s.ok()) return self->Reply(ProblemFromGrpc(s, "no-such-job"));
-        self->Reply(JsonResponse(status::ok, StatusInfo(job)));
-      });
+  WithJob(id, [self](v1::Job& job) {
+    self->Reply(JsonResponse(status::ok, StatusInfo(job)));
+  });
 }
 
 // OGC dismiss: a queued or running job is cancelled (its statusInfo comes
 // back, "dismissed"); a finished one is deleted with its results.
 void Gateway::Ctx::DeleteJob(const std::string& id) {
-  v1::GetJobRequest req;
-  req.set_job_id(id);
   auto self = shared_from_this();
-  Unary<v1::Job>(
-      req,
-      [g = gw](auto* c, auto* q, auto* r, auto cb) {
-        g->jobs_->async()->GetJob(c, q, r, std::move(cb));
-      },
-      [self, id](const grpc::Status& s, v1::Job& job) {
-        if (!s.ok()) return self->Reply(ProblemFromGrpc(s, "no-such-job"));
-        if (job.state() == v1::JOB_STATE_QUEUED ||
-            job.state() == v1::JOB_STATE_RUNNING) {
-          v1::CancelJobRequest c;
-          c.set_job_id(id);
-          return self->Unary<v1::Job>(
-              c,
-              [g = self->gw](auto* cc, auto* q, auto* r, auto cb) {
-                g->jobs_->async()->CancelJob(cc, q, r, std::move(cb));
-              },
-              [self](const grpc::Status& s2, v1::Job& cancelled) {
-                if (!s2.ok()) {
-                  return self->Reply(ProblemFromGrpc(s2, "no-such-job"));
-                }
-                self->Reply(JsonResponse(status::ok, StatusInfo(cancelled)));
-              });
-        }
-        v1::DeleteJobRequest d;
-        d.set_job_id(id);
-        Json info = StatusInfo(job);
-        info["status"] = "dismissed";
-        info["message"] = "deleted";
-        self->Unary<v1::DeleteJobResponse>(
-            d,
-            [g = self->gw](auto* cc, auto* q, auto* r, auto cb) {
-              g->jobs_->async()->DeleteJob(cc, q, r, std::move(cb));
-            },
-            [self, info](const grpc::Status& s2, v1::DeleteJobResponse&) {
-              if (!s2.ok()) {
-                return self->Reply(ProblemFromGrpc(s2, "no-such-job"));
-              }
-              self->Reply(JsonResponse(status::ok, info));
-            });
-      });
+  WithJob(id, [self, id](v1::Job& job) {
+    if (job.state() == v1::JOB_STATE_QUEUED ||
+        job.state() == v1::JOB_STATE_RUNNING) {
+      v1::CancelJobRequest c;
+      c.set_job_id(id);
+      return self->Unary<v1::Job>(
+          c,
+          [g = self->gw](auto* cc, auto* q, auto* r, auto cb) {
+            g->jobs_->async()->CancelJob(cc, q, r, std::move(cb));
+          },
+          [self](const grpc::Status& s2, v1::Job& cancelled) {
+            if (!s2.ok()) {
+              return self->Reply(ProblemFromGrpc(s2, "no-such-job"));
+            }
+            self->Reply(JsonResponse(status::ok, StatusInfo(cancelled)));
+          });
+    }
+    v1::DeleteJobRequest d;
+    d.set_job_id(id);
+    Json info = StatusInfo(job);
+    info["status"] = "dismissed";
+    info["message"] = "deleted";
+    self->Unary<v1::DeleteJobResponse>(
+        d,
+        [g = self->gw](auto* cc, auto* q, auto* r, auto cb) {
+          g->jobs_->async()->DeleteJob(cc, q, r, std::move(cb));
+        },
+        [self, info](const grpc::Status& s2, v1::DeleteJobResponse&) {
+          if (!s2.ok()) {
+            return self->Reply(ProblemFromGrpc(s2, "no-such-job"));
+          }
+          self->Reply(JsonResponse(status::ok, info));
+        });
+  });
 }
 
 void Gateway::Ctx::Results(const std::string& id) {
-  v1::GetJobRequest req;
-  req.set_job_id(id);
   auto self = shared_from_this();
-  Unary<v1::Job>(
-      req,
-      [g = gw](auto* c, auto* q, auto* r, auto cb) {
-        g->jobs_->async()->GetJob(c, q, r, std::move(cb));
-      },
-      [self](const grpc::Status& s, v1::Job& job) {
-        if (!s.ok()) return self->Reply(ProblemFromGrpc(s, "no-such-job"));
-        if (job.state() == v1::JOB_STATE_FAILED ||
-            job.state() == v1::JOB_STATE_CANCELLED) {
-          return self->Reply(Problem(
-              status::conflict,
-              StrCat("urn:vantage:problem:JOB_", Upper(OgcStatus(job.state()))),
-              "Job " + OgcStatus(job.state()), job.error(),
-              {{"reason", "JOB_" + Upper(OgcStatus(job.state()))}}));
-        }
-        if (job.state() != v1::JOB_STATE_SUCCEEDED) {
-          return self->Reply(Problem(
-              status::not_found, StrCat(kOgcExceptions, "result-not-ready"),
-              "Result Not Ready",
-              StrCat("job ", job.id(), " is ", OgcStatus(job.state())),
-              {{"reason", "RESULT_NOT_READY"}}));
-        }
-        const std::string base = "/jobs/" + PercentEncode(job.id());
-        Json out = Json::object();
-        out["summary"] = {{"value", ProtoToJson(job.result())}};
-        for (int i = 0; i < job.result().mission_count(); ++i) {
-          out[StrCat("mission/", i)] = {{"href", StrCat(base, "/missions/", i)},
-                                        {"type", "application/json"},
-                                        {"formats", MissionFormatNames()}};
-        }
-        for (const auto& a : job.artifacts()) {
-          out[a.name()] = {{"href", base + "/artifacts/" + a.name()},
-                           {"type", a.media_type()},
-                           {"size", a.size_bytes()}};
-        }
-        self->Reply(JsonResponse(status::ok, out));
-      });
+  WithJob(id, [self](v1::Job& job) {
+    if (job.state() == v1::JOB_STATE_FAILED ||
+        job.state() == v1::JOB_STATE_CANCELLED) {
+      return self->Reply(Problem(
+          status::conflict,
+          StrCat("urn:vantage:problem:JOB_", Upper(OgcStatus(job.state()))),
+          "Job " + OgcStatus(job.state()), job.error(),
+          {{"reason", "JOB_" + Upper(OgcStatus(job.state()))}}));
+    }
+    if (job.state() != v1::JOB_STATE_SUCCEEDED) {
+      return self->Reply(
+          Problem(status::not_found, StrCat(kOgcExceptions, "result-not-ready"),
+                  "Result Not Ready",
+                  StrCat("job ", job.id(), " is ", OgcStatus(job.state())),
+                  {{"reason", "RESULT_NOT_READY"}}));
+    }
+    const std::string base = "/jobs/" + PercentEncode(job.id());
+    Json out = Json::object();
+    out["summary"] = {{"value", ProtoToJson(job.result())}};
+    for (int i = 0; i < job.result().mission_count(); ++i) {
+      out[StrCat("mission/", i)] = {{"href", StrCat(base, "/missions/", i)},
+                                    {"type", "application/json"},
+                                    {"formats", MissionFormatNames()}};
+    }
+    for (const auto& a : job.artifacts()) {
+      out[a.name()] = {{"href", base + "/artifacts/" + a.name()},
+                       {"type", a.media_type()},
+                       {"size", a.size_bytes()}};
+    }
+    self->Reply(JsonResponse(status::ok, out));
+  });
 }
 
 // Server-Sent Events: GetJob first (so an unknown job or a refused caller
@@ -1156,83 +1150,74 @@ void Gateway::Ctx::Events(const std::string& id) {
                    "(a non-negative integer)",
                    "BAD_QUERY"));
   }
-  v1::GetJobRequest req;
-  req.set_job_id(id);
   auto self = shared_from_this();
-  Unary<v1::Job>(
-      req,
-      [g = gw](auto* c, auto* q, auto* r, auto cb) {
-        g->jobs_->async()->GetJob(c, q, r, std::move(cb));
-      },
-      [self, id, after](const grpc::Status& s, v1::Job&) {
-        if (!s.ok()) return self->Reply(ProblemFromGrpc(s, "no-such-job"));
-        auto reader =
-            std::make_shared<Reader<v1::JobEvent>>(self, &self->gw->inflight());
-        self->Prepare(reader->context(), false);
-        auto wreq = std::make_shared<v1::WatchJobRequest>();
-        wreq->set_job_id(id);
-        wreq->set_after_seq(after);
-        beast_http::response_header<> hd;
-        hd.result(status::ok);
-        hd.set(field::content_type, "text/event-stream; charset=utf-8");
-        hd.set(field::cache_control, "no-store");
-        hd.set("X-Accel-Buffering", "no");
-        self->ex->BeginStream(std::move(hd));
-        // A retry hint, and a keep-alive comment on a timer so proxies and
-        // the client see the stream alive and a dead client is found.
-        self->ex->Write("retry: 2000\n\n");
-        auto timer = std::make_shared<net::steady_timer>(self->ex->executor());
-        auto ended = std::make_shared<bool>(false);
-        auto tick = std::make_shared<std::function<void()>>();
-        std::weak_ptr<std::function<void()>> weak_tick = tick;
-        *tick = [self, timer, ended, weak_tick, reader] {
-          timer->expires_after(
-              std::chrono::milliseconds(self->gw->options_.sse_keepalive_ms));
-          timer->async_wait(
-              [self, ended, weak_tick, reader](boost::system::error_code ec) {
-                if (ec || *ended) return;
-                self->ex->Write(": keep-alive\n\n", [reader](bool ok) {
-                  if (!ok) reader->Stop();
-                });
-                if (auto t2 = weak_tick.lock()) (*t2)();
-              });
-        };
-        (*tick)();
-        self->gw->jobs_->async()->WatchJob(reader->context(), wreq.get(),
-                                           reader.get());
-        std::weak_ptr<Reader<v1::JobEvent>> weak = reader;
-        reader->Go(
-            reader,
-            [self, weak](v1::JobEvent& e) {
-              const char* kind = e.has_state()          ? "state"
-                                 : e.has_progress()     ? "progress"
-                                 : e.has_intermediate() ? "intermediate"
-                                 : e.has_result()       ? "result"
-                                                        : "event";
-              std::string frame =
-                  StrCat("id: ", e.seq(), "\nevent: ", kind, "\ndata: ",
-                         ProtoToJson(e).dump(-1, ' ', false,
-                                             Json::error_handler_t::replace),
-                         "\n\n");
-              self->ex->Write(std::move(frame), [weak](bool ok) {
-                auto r = weak.lock();
-                if (!r) return;
-                ok ? r->Next() : r->Stop();
-              });
-            },
-            [self, timer, ended, tick, wreq](const grpc::Status& st) mutable {
-              *ended = true;
-              timer->cancel();
-              tick.reset();
-              if (!st.ok() && st.error_code() != grpc::StatusCode::CANCELLED) {
-                Json p = {{"status", HttpStatusOf(st.error_code())},
-                          {"detail", st.error_message()}};
-                self->ex->Write(
-                    StrCat("event: error\ndata: ", p.dump(), "\n\n"));
-              }
-              self->ex->EndStream();
+  WithJob(id, [self, id, after](v1::Job&) {
+    auto reader =
+        std::make_shared<Reader<v1::JobEvent>>(self, &self->gw->inflight());
+    self->Prepare(reader->context(), false);
+    auto wreq = std::make_shared<v1::WatchJobRequest>();
+    wreq->set_job_id(id);
+    wreq->set_after_seq(after);
+    beast_http::response_header<> hd;
+    hd.result(status::ok);
+    hd.set(field::content_type, "text/event-stream; charset=utf-8");
+    hd.set(field::cache_control, "no-store");
+    hd.set("X-Accel-Buffering", "no");
+    self->ex->BeginStream(std::move(hd));
+    // A retry hint, and a keep-alive comment on a timer so proxies and
+    // the client see the stream alive and a dead client is found.
+    self->ex->Write("retry: 2000\n\n");
+    auto timer = std::make_shared<net::steady_timer>(self->ex->executor());
+    auto ended = std::make_shared<bool>(false);
+    auto tick = std::make_shared<std::function<void()>>();
+    std::weak_ptr<std::function<void()>> weak_tick = tick;
+    *tick = [self, timer, ended, weak_tick, reader] {
+      timer->expires_after(
+          std::chrono::milliseconds(self->gw->options_.sse_keepalive_ms));
+      timer->async_wait(
+          [self, ended, weak_tick, reader](boost::system::error_code ec) {
+            if (ec || *ended) return;
+            self->ex->Write(": keep-alive\n\n", [reader](bool ok) {
+              if (!ok) reader->Stop();
             });
-      });
+            if (auto t2 = weak_tick.lock()) (*t2)();
+          });
+    };
+    (*tick)();
+    self->gw->jobs_->async()->WatchJob(reader->context(), wreq.get(),
+                                       reader.get());
+    std::weak_ptr<Reader<v1::JobEvent>> weak = reader;
+    reader->Go(
+        reader,
+        [self, weak](v1::JobEvent& e) {
+          const char* kind = e.has_state()          ? "state"
+                             : e.has_progress()     ? "progress"
+                             : e.has_intermediate() ? "intermediate"
+                             : e.has_result()       ? "result"
+                                                    : "event";
+          std::string frame =
+              StrCat("id: ", e.seq(), "\nevent: ", kind, "\ndata: ",
+                     ProtoToJson(e).dump(-1, ' ', false,
+                                         Json::error_handler_t::replace),
+                     "\n\n");
+          self->ex->Write(std::move(frame), [weak](bool ok) {
+            auto r = weak.lock();
+            if (!r) return;
+            ok ? r->Next() : r->Stop();
+          });
+        },
+        [self, timer, ended, tick, wreq](const grpc::Status& st) mutable {
+          *ended = true;
+          timer->cancel();
+          tick.reset();
+          if (!st.ok() && st.error_code() != grpc::StatusCode::CANCELLED) {
+            Json p = {{"status", HttpStatusOf(st.error_code())},
+                      {"detail", st.error_message()}};
+            self->ex->Write(StrCat("event: error\ndata: ", p.dump(), "\n\n"));
+          }
+          self->ex->EndStream();
+        });
+  });
 }
 
 // A server-streamed file (mission export, artifact) as a chunked response:
