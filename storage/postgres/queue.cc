@@ -42,6 +42,23 @@ absl::StatusOr<LeasedRow> CheckLease(pqxx::transaction_base& t,
   return LeasedRow{static_cast<int>(Int(r[0][3])), r[0][4].as<bool>()};
 }
 
+namespace {
+
+// Inserts or replaces the job's artifacts by name, inside the caller's
+// lease-checked transaction (CompleteJob, PutArtifacts).
+void PutArtifactsTx(pqxx::transaction_base& t, const std::string& job_id,
+                    const std::vector<Artifact>& artifacts) {
+  for (const Artifact& a : artifacts) {
+    t.exec_params(
+        "INSERT INTO artifacts (job_id, name, media_type, data) "
+        "VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE SET "
+        "media_type = excluded.media_type, data = excluded.data",
+        Bytes(job_id), Bytes(a.name), Bytes(a.media_type), Bytes(a.data));
+  }
+}
+
+}  // namespace
+
 absl::Status FinishCancelledTx(pqxx::transaction_base& t,
                                const std::string& job_id, int attempt,
                                const std::string& why, int64_t now_ms) {
@@ -170,13 +187,7 @@ absl::Status PostgresStore::CompleteJob(const std::string& job_id,
       }
       return LeaseLostError(job_id, lease);
     }
-    for (const Artifact& a : done.artifacts) {
-      t.exec_params(
-          "INSERT INTO artifacts (job_id, name, media_type, data) "
-          "VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE SET "
-          "media_type = excluded.media_type, data = excluded.data",
-          Bytes(job_id), Bytes(a.name), Bytes(a.media_type), Bytes(a.data));
-    }
+    PutArtifactsTx(t, job_id, done.artifacts);
     for (const auto& [kind, payload] : done.events) {
       RETURN_IF_ERROR(AppendEventTx(t, job_id, kind, payload, now_ms).status());
     }
@@ -191,13 +202,7 @@ absl::Status PostgresStore::PutArtifacts(
   return pool_->Run(Retry::kNever, [&](pqxx::connection& c) -> absl::Status {
     pqxx::work t(c);
     RETURN_IF_ERROR(CheckLease(t, job_id, lease).status());
-    for (const Artifact& a : artifacts) {
-      t.exec_params(
-          "INSERT INTO artifacts (job_id, name, media_type, data) "
-          "VALUES ($1, $2, $3, $4) ON CONFLICT (job_id, name) DO UPDATE SET "
-          "media_type = excluded.media_type, data = excluded.data",
-          Bytes(job_id), Bytes(a.name), Bytes(a.media_type), Bytes(a.data));
-    }
+    PutArtifactsTx(t, job_id, artifacts);
     t.commit();
     return absl::OkStatus();
   });

@@ -25,6 +25,24 @@ absl::Status CheckLease(sqlite3* db, const std::string& job_id,
   return absl::OkStatus();
 }
 
+namespace {
+
+// Inserts or replaces the job's artifacts by name, inside the caller's
+// lease-checked transaction (CompleteJob, PutArtifacts).
+absl::Status PutArtifactsTx(sqlite3* db, const std::string& job_id,
+                            const std::vector<Artifact>& artifacts) {
+  for (const Artifact& a : artifacts) {
+    Stmt s(db,
+           "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
+           "VALUES (?, ?, ?, ?)");
+    s.Bind(1, job_id).Bind(2, a.name).Bind(3, a.media_type).BindBlob(4, a.data);
+    RETURN_IF_ERROR(s.Run());
+  }
+  return absl::OkStatus();
+}
+
+}  // namespace
+
 absl::Status FinishCancelledTx(sqlite3* db, const std::string& job_id,
                                int attempt, const std::string& why,
                                int64_t now_ms) {
@@ -144,13 +162,7 @@ absl::Status SqliteStore::CompleteJob(const std::string& job_id,
   WriteTxn txn(db);
   RETURN_IF_ERROR(txn.status());
   RETURN_IF_ERROR(CheckLease(db, job_id, lease));
-  for (const Artifact& a : done.artifacts) {
-    Stmt s(db,
-           "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
-           "VALUES (?, ?, ?, ?)");
-    s.Bind(1, job_id).Bind(2, a.name).Bind(3, a.media_type).BindBlob(4, a.data);
-    RETURN_IF_ERROR(s.Run());
-  }
+  RETURN_IF_ERROR(PutArtifactsTx(db, job_id, done.artifacts));
   for (const auto& [kind, payload] : done.events) {
     RETURN_IF_ERROR(AppendEventTx(db, job_id, kind, payload, now_ms).status());
   }
@@ -175,13 +187,7 @@ absl::Status SqliteStore::PutArtifacts(const std::string& job_id,
   WriteTxn txn(db);
   RETURN_IF_ERROR(txn.status());
   RETURN_IF_ERROR(CheckLease(db, job_id, lease));
-  for (const Artifact& a : artifacts) {
-    Stmt s(db,
-           "INSERT OR REPLACE INTO artifacts (job_id, name, media_type, data) "
-           "VALUES (?, ?, ?, ?)");
-    s.Bind(1, job_id).Bind(2, a.name).Bind(3, a.media_type).BindBlob(4, a.data);
-    RETURN_IF_ERROR(s.Run());
-  }
+  RETURN_IF_ERROR(PutArtifactsTx(db, job_id, artifacts));
   return txn.Commit();
 }
 
