@@ -203,30 +203,44 @@ TEST(TileViewpointsJson, RoundTripsEveryField) {
   EXPECT_EQ(v.heading_rad, 0.25);
 }
 
-// Malformed artifacts: truncated at every length, single bit flips, huge
-// counts and wrong types are refused (never a crash, never a silent zero).
-TEST(TileViewpointsJson, RefusesMalformedDocuments) {
-  const std::string good = TileViewpointsToJson(Tile(0, {0, 1}));
+// Every truncation of `good` is refused by `parse`, and 2,000 single bit
+// flips (seeded) never crash it.
+template <class Parse>
+void ExpectTruncationsRefusedAndBitFlipsSafe(const std::string& good,
+                                             Parse parse, unsigned seed) {
   for (size_t n = 0; n < good.size(); ++n) {
-    EXPECT_FALSE(TileViewpointsFromJson(good.substr(0, n)).ok()) << n;
+    EXPECT_FALSE(parse(good.substr(0, n)).ok()) << n;
   }
-  std::mt19937 rng(3);
+  std::mt19937 rng(seed);
   for (int i = 0; i < 2000; ++i) {
     std::string bad = good;
     const size_t at = rng() % bad.size();
     bad[at] = static_cast<char>(bad[at] ^ (1 << (rng() % 8)));
-    (void)TileViewpointsFromJson(bad);  // must not crash
+    (void)parse(bad);  // must not crash
   }
+}
+
+// `doc` with the first `from` replaced by `to` (which must be there).
+std::string Replaced(std::string doc, const std::string& from,
+                     const std::string& to) {
+  const size_t at = doc.find(from);
+  EXPECT_NE(at, std::string::npos) << from;
+  if (at == std::string::npos) return doc;
+  return doc.replace(at, from.size(), to);
+}
+
+// Malformed artifacts: truncated at every length, single bit flips, huge
+// counts and wrong types are refused (never a crash, never a silent zero).
+TEST(TileViewpointsJson, RefusesMalformedDocuments) {
+  const std::string good = TileViewpointsToJson(Tile(0, {0, 1}));
+  ExpectTruncationsRefusedAndBitFlipsSafe(good, TileViewpointsFromJson, 3);
   const auto refuse = [](const std::string& doc, const char* what) {
     EXPECT_THAT(TileViewpointsFromJson(doc),
                 StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(what)))
         << doc;
   };
   const auto with = [&](const std::string& from, const std::string& to) {
-    std::string s = good;
-    const size_t at = s.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    return s.replace(at, from.size(), to);
+    return Replaced(good, from, to);
   };
   refuse("[]", "not an object");
   refuse(with("\"tile\":0", "\"tile\":\"0\""), "tile.tile");
@@ -388,26 +402,14 @@ TEST(TileInput, RefusesMalformedDocuments) {
   w.crop_max = {500, 10};
   const std::string good =
       TileInputToJson(*MakeTileInput(1, w, p.detection, p.clusters));
-  for (size_t n = 0; n < good.size(); ++n) {
-    EXPECT_FALSE(TileInputFromJson(good.substr(0, n)).ok()) << n;
-  }
-  std::mt19937 rng(4);
-  for (int i = 0; i < 2000; ++i) {
-    std::string bad = good;
-    const size_t at = rng() % bad.size();
-    bad[at] = static_cast<char>(bad[at] ^ (1 << (rng() % 8)));
-    (void)TileInputFromJson(bad);  // must not crash
-  }
+  ExpectTruncationsRefusedAndBitFlipsSafe(good, TileInputFromJson, 4);
   const auto refuse = [](const std::string& doc, const char* what) {
     EXPECT_THAT(TileInputFromJson(doc),
                 StatusIs(absl::StatusCode::kInvalidArgument, HasSubstr(what)))
         << doc;
   };
   const auto with = [&](const std::string& from, const std::string& to) {
-    std::string s = good;
-    const size_t at = s.find(from);
-    EXPECT_NE(at, std::string::npos) << from;
-    return s.replace(at, from.size(), to);
+    return Replaced(good, from, to);
   };
   refuse("[]", "not an object");
   refuse("nonsense", "not a JSON document");
