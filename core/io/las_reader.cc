@@ -324,6 +324,23 @@ absl::StatusOr<size_t> LasReader::ReadBatch(size_t max_points,
   return n;
 }
 
+namespace {
+
+// Streams every point of `reader` through `add`, 65,536 at a time, so a
+// reader of any size costs one batch of memory beyond the output.
+template <class Add>
+absl::Status ForEachPoint(LasReader& reader, Add add) {
+  std::vector<LasPoint> batch;
+  while (true) {
+    batch.clear();
+    ASSIGN_OR_RETURN(const size_t n, reader.ReadBatch(1 << 16, &batch));
+    if (n == 0) return absl::OkStatus();
+    for (const auto& p : batch) add(p);
+  }
+}
+
+}  // namespace
+
 absl::StatusOr<geometry::PointCloud> ReadLasFile(
     const std::string& path, const std::vector<uint8_t>& classes) {
   ASSIGN_OR_RETURN(auto reader, LasReader::Open(path));
@@ -338,15 +355,9 @@ absl::StatusOr<geometry::PointCloud> ReadLasFile(
   bool keep[256];
   std::fill(keep, keep + 256, classes.empty());
   for (const uint8_t c : classes) keep[c] = true;
-  std::vector<LasPoint> batch;
-  while (true) {
-    batch.clear();
-    ASSIGN_OR_RETURN(const size_t n, reader->ReadBatch(1 << 16, &batch));
-    if (n == 0) break;
-    for (const auto& p : batch) {
-      if (keep[p.classification]) cloud.Add(p.position, p.classification);
-    }
-  }
+  RETURN_IF_ERROR(ForEachPoint(*reader, [&](const LasPoint& p) {
+    if (keep[p.classification]) cloud.Add(p.position, p.classification);
+  }));
   return cloud;
 }
 
@@ -355,19 +366,13 @@ absl::StatusOr<geometry::PointCloud> ReadLasFileInBox(
     const Eigen::Vector2d& max) {
   ASSIGN_OR_RETURN(auto reader, LasReader::Open(path));
   geometry::PointCloud cloud;
-  std::vector<LasPoint> batch;
-  while (true) {
-    batch.clear();
-    ASSIGN_OR_RETURN(const size_t n, reader->ReadBatch(1 << 16, &batch));
-    if (n == 0) break;
-    for (const auto& p : batch) {
-      const Eigen::Vector3d& q = p.position;
-      if (q.x() < min.x() || q.y() < min.y() || q.x() > max.x() ||
-          q.y() > max.y())
-        continue;
-      cloud.Add(q, p.classification);
-    }
-  }
+  RETURN_IF_ERROR(ForEachPoint(*reader, [&](const LasPoint& p) {
+    const Eigen::Vector3d& q = p.position;
+    if (q.x() < min.x() || q.y() < min.y() || q.x() > max.x() ||
+        q.y() > max.y())
+      return;
+    cloud.Add(q, p.classification);
+  }));
   return cloud;
 }
 
