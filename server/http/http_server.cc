@@ -376,13 +376,41 @@ class Session final : public Exchange {
                        if (o.done) o.done(!ec);
                        if (o.last) {
                          self->writing_ = false;
-                         if (self->broken_ || !self->stream_keep_alive_) {
-                           return self->Close();
+                         if (self->broken_) return self->Close();
+                         if (!self->stream_keep_alive_) {
+                           return self->body_consumed_ ? self->Close()
+                                                       : self->LingerClose();
                          }
                          return self->ReadHeader();
                        }
                        self->WriteNext();
                      });
+  }
+
+  // The answer went out before the client's body was read (a refused
+  // Content-Length, a body over the limit): closing now would make the
+  // kernel answer the unread bytes with RST, and an RST throws away the
+  // response still in the client's receive buffer. So stop sending, read
+  // and drop what the client is still sending for a bounded time and
+  // number of bytes (nginx's lingering close), then close.
+  void LingerClose() {
+    if (closed_) return;
+    beast::error_code ignored;
+    Lowest().socket().shutdown(tcp::socket::shutdown_send, ignored);
+    linger_left_ = kLingerBytes;
+    Lowest().expires_after(Ms(kLingerMs));
+    LingerRead();
+  }
+
+  void LingerRead() {
+    linger_buf_.resize(64 << 10);
+    Lowest().async_read_some(net::buffer(linger_buf_),
+                             [self = Self()](beast::error_code ec, size_t n) {
+                               if (ec || n >= self->linger_left_)
+                                 return self->Close();
+                               self->linger_left_ -= n;
+                               self->LingerRead();
+                             });
   }
 
   void Close() {
@@ -415,6 +443,10 @@ class Session final : public Exchange {
   int requests_ = 0;
   bool keep_alive_ = false;
   bool stream_keep_alive_ = false;
+  static constexpr uint64_t kLingerBytes = uint64_t{64} << 20;
+  static constexpr int64_t kLingerMs = 2000;
+  uint64_t linger_left_ = 0;
+  std::vector<char> linger_buf_;
   bool body_consumed_ = false;
   bool continue_sent_ = false;
   bool writing_ = false;

@@ -54,7 +54,10 @@ HttpResult HttpClient::Request(
     if (!body.empty() && headers.find("Content-Type") == headers.end()) {
       req.set(http::field::content_type, "application/json");
     }
-    http::write(stream, req);
+    // A server may answer (413) before it reads the body and then stop
+    // reading: a failed write is not the end, the answer may be there.
+    beast::error_code write_ec;
+    http::write(stream, req, write_ec);
     beast::flat_buffer buffer;
     http::response_parser<http::string_body> parser;
     parser.body_limit(256 << 20);
