@@ -564,8 +564,8 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
   }
   progress.Report(
       "deconflict", 1.0,
-      m > 1 ? StrCat("minimum separation ", out.min_separation_m, " m (",
-                     out.min_separation_before_m, " m before)")
+      m > 1 ? fmt::format("minimum separation {:.1f} m ({:.1f} m before)",
+                          out.min_separation_m, out.min_separation_before_m)
             : std::string("one drone"));
 
   // The missions fly the deconflicted trajectories: their timing, holds and

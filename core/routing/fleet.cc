@@ -334,8 +334,8 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
       options.seed, cancel, &best));
   fleet_internal::MergeSorties(in, &best);
   progress.Report("route", 1.0,
-                  StrCat(found.iterations, " iterations, objective ",
-                         fleet_internal::Evaluate(in, best).primary));
+                  fmt::format("{} iterations, objective {:.1f}", found.iterations,
+                              fleet_internal::Evaluate(in, best).primary));
   return Finish(in, best, initial, found.iterations, found.outcome, t0);
 }
 
