@@ -333,9 +333,10 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
       iteration_mode ? 20 * static_cast<int64_t>(in.stop_count) : 0,
       options.seed, cancel, &best));
   fleet_internal::MergeSorties(in, &best);
-  progress.Report("route", 1.0,
-                  fmt::format("{} iterations, objective {:.1f}", found.iterations,
-                              fleet_internal::Evaluate(in, best).primary));
+  progress.Report(
+      "route", 1.0,
+      fmt::format("{} iterations, objective {:.1f}", found.iterations,
+                  fleet_internal::Evaluate(in, best).primary));
   return Finish(in, best, initial, found.iterations, found.outcome, t0);
 }
 

@@ -204,12 +204,13 @@ Json ProcessDocument(const v1::JobTypeDescription& t) {
   Json inputs = Json::object();
   inputs["scenes"] = ScenesInput(t);
   inputs["labels"] = LabelsInput();
+  // A JSON object has no order (and ours prints sorted), so `x-order`
+  // carries the registry's: related params stay together in a form.
+  int order = 0;
   for (const auto& p : t.params()) {
-    inputs[p.name()] = {{"title", p.name()},
-                        {"description", p.description()},
-                        {"minOccurs", 0},
-                        {"maxOccurs", 1},
-                        {"schema", ParamSchema(p)}};
+    inputs[p.name()] = {{"title", p.name()},  {"description", p.description()},
+                        {"minOccurs", 0},     {"maxOccurs", 1},
+                        {"x-order", order++}, {"schema", ParamSchema(p)}};
   }
   doc["inputs"] = inputs;
   doc["outputs"] = {

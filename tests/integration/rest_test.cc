@@ -173,6 +173,22 @@ TEST_F(RestTest, ProcessesFromTheRegistry) {
   EXPECT_EQ(in["objective"]["schema"]["enum"], Json({"min_sum", "min_max"}));
   EXPECT_EQ(in["objective"]["schema"]["default"], "min_max");
   EXPECT_EQ(in["return_to_takeoff"]["schema"]["default"], true);
+  // x-order is the registry's order of the params (DescribeJobTypes).
+  {
+    auto stub = v1::JobService::NewStub(daemon_->Channel());
+    grpc::ClientContext ctx;
+    v1::DescribeJobTypesResponse types;
+    ASSERT_TRUE(stub->DescribeJobTypes(&ctx, {}, &types).ok());
+    int checked = 0;
+    for (const auto& t : types.job_types()) {
+      if (t.name() != "route") continue;
+      for (int i = 0; i < t.params_size(); ++i) {
+        EXPECT_EQ(in[t.params(i).name()]["x-order"], i) << t.params(i).name();
+        ++checked;
+      }
+    }
+    EXPECT_GT(checked, 10);
+  }
 
   auto none = Client().Get("/processes/repair_tile");
   EXPECT_EQ(none.status, 404);

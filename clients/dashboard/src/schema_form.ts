@@ -157,9 +157,15 @@ export function fieldsFromProcess(process: unknown): FieldSpec[] {
       if (id && !OWN_CONTROLS.has(id)) out.push(fieldFromInput(id, inp));
     }
   } else if (isObject(inputs)) {
-    for (const [name, inp] of Object.entries(inputs)) {
-      if (!OWN_CONTROLS.has(name)) out.push(fieldFromInput(name, inp));
-    }
+    // The server's `x-order` (the registry's order: related params
+    // together); inputs without one keep their place after those with one.
+    const entries = Object.entries(inputs).filter(([name]) => !OWN_CONTROLS.has(name));
+    const order = (inp: unknown): number => {
+      const o = get(inp, 'x-order');
+      return typeof o === 'number' && Number.isFinite(o) ? o : Number.MAX_SAFE_INTEGER;
+    };
+    entries.sort((a, b) => order(a[1]) - order(b[1]));
+    for (const [name, inp] of entries) out.push(fieldFromInput(name, inp));
   }
   return out;
 }

@@ -39,6 +39,18 @@ describe('fieldsFromProcess', () => {
     expect(by('takeoff')).toMatchObject({ kind: 'vec3_list', vec3Style: 'object' });
     expect(rangeText(by('takeoff'))).toBe('');
   });
+  it("keeps the server's x-order, inputs without one after, in their order", () => {
+    const s = fieldsFromProcess({
+      inputs: {
+        a_last: { 'x-order': 2, schema: { type: 'number' } },
+        z_first: { 'x-order': 0, schema: { type: 'number' } },
+        unordered: { schema: { type: 'number' } },
+        m_middle: { 'x-order': 1, schema: { type: 'number' } },
+        bad: { 'x-order': 'x', schema: { type: 'number' } },
+      },
+    });
+    expect(s.map((f) => f.name)).toEqual(['z_first', 'm_middle', 'a_last', 'unordered', 'bad']);
+  });
   it('accepts the array form of inputs and array-style vec3', () => {
     const s = fieldsFromProcess({ inputs: [{ id: 'home', schema: { type: 'array', minItems: 3, maxItems: 3, items: { type: 'number' } } }] });
     expect(s[0]).toMatchObject({ name: 'home', kind: 'vec3', vec3Style: 'array' });
