@@ -193,9 +193,9 @@ add_dependencies(district_test vantaged)
 # TLS, tokens, roles, quotas against a real vantaged (docs/security.md);
 # certificates are made with the openssl CLI at run time.
 vantage_test(security_test LABELS integration
-  SOURCES integration/security_test.cc
+  SOURCES integration/security_test.cc support/http_client.cc
   LIBS vantage_proto vantage_reflection_client_proto PkgConfig::LIBJWT
-       OpenSSL::Crypto gRPC::grpc++)
+       Boost::headers OpenSSL::SSL OpenSSL::Crypto gRPC::grpc++)
 target_compile_definitions(security_test PRIVATE
   SECURITY_MATERIAL_DIR="${CMAKE_CURRENT_BINARY_DIR}/security-material"
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
@@ -210,7 +210,8 @@ vantage_test(rest_unit_test LABELS unit
   LIBS vantage_http)
 vantage_test(rest_test LABELS integration
   SOURCES integration/rest_test.cc support/http_client.cc
-  LIBS vantage_proto Boost::headers nlohmann_json::nlohmann_json gRPC::grpc++)
+  LIBS vantage_proto Boost::headers OpenSSL::SSL OpenSSL::Crypto
+       nlohmann_json::nlohmann_json gRPC::grpc++)
 target_compile_definitions(rest_test PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>")
 add_dependencies(rest_test vantaged)
 

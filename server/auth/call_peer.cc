@@ -24,20 +24,24 @@ const std::string& GatewaySecret() {
   return secret;
 }
 
-std::string CallPeer(const grpc::ServerContextBase* ctx) {
-  const auto& md = ctx->client_metadata();
+std::optional<std::string> FromGateway(const ClientMetadata& md,
+                                       std::string_view key) {
   const auto secret = md.find(grpc::string_ref(kGatewaySecretHeader.data(),
                                                kGatewaySecretHeader.size()));
-  const auto peer =
-      md.find(grpc::string_ref(kHttpPeerHeader.data(), kHttpPeerHeader.size()));
-  if (secret == md.end() || peer == md.end()) return ctx->peer();
+  const auto value = md.find(grpc::string_ref(key.data(), key.size()));
+  if (secret == md.end() || value == md.end()) return std::nullopt;
   const std::string& want = GatewaySecret();
   // Constant time, so the secret cannot be guessed byte by byte.
   if (secret->second.size() != want.size() ||
       CRYPTO_memcmp(secret->second.data(), want.data(), want.size()) != 0) {
-    return ctx->peer();
+    return std::nullopt;
   }
-  return "http:" + std::string(peer->second.data(), peer->second.size());
+  return std::string(value->second.data(), value->second.size());
+}
+
+std::string CallPeer(const grpc::ServerContextBase* ctx) {
+  auto peer = FromGateway(ctx->client_metadata(), kHttpPeerHeader);
+  return peer ? "http:" + *peer : ctx->peer();
 }
 
 }  // namespace vantage::server::auth

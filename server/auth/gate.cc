@@ -86,6 +86,11 @@ class AuthInterceptor final : public grpc::experimental::Interceptor {
     if (auto ac = ctx_->auth_context(); ac && ac->IsPeerAuthenticated()) {
       const auto values = ac->FindPropertyValues("x509_common_name");
       if (!values.empty()) cn.assign(values[0].data(), values[0].size());
+    } else if (auto* md = m->GetRecvInitialMetadata()) {
+      // An HTTPS caller of the gateway: the CN of the certificate its TLS
+      // handshake verified against the same --tls-client-ca, believed only
+      // with the gateway's secret (call_peer.h).
+      cn = FromGateway(*md, kHttpClientCnHeader).value_or("");
     }
     call_ = std::make_shared<Gate::Call>();
     call_->method = method_;

@@ -5,7 +5,9 @@
 // gRPC 1.51's server interceptors cannot finish a call with a status of
 // their choosing, so the work is split: the interceptor (one per call, made
 // by the factory below) authenticates the caller from the call's metadata
-// and TLS peer, looks the method up in the role table (roles.h) and records
+// and TLS peer (for a call of the HTTP gateway, the HTTPS client's
+// verified certificate CN that the gateway passes on: call_peer.h), looks
+// the method up in the role table (roles.h) and records
 // the decision for the call; every handler's first step is Authorize(),
 // which returns that decision (UNAUTHENTICATED / PERMISSION_DENIED, or the
 // caller's identity). What cannot pass through Authorize is closed by the

@@ -39,6 +39,10 @@ class Exchange : public std::enable_shared_from_this<Exchange> {
   virtual const std::string& body() const = 0;
   // "ipv4:203.0.113.9:51234": the HTTP client's address.
   virtual const std::string& peer() const = 0;
+  // The subject CN of the client certificate the TLS handshake verified
+  // against --tls-client-ca (UTF-8, as gRPC gives a native caller's);
+  // empty without one (plain HTTP, no client CA, no CN in the subject).
+  virtual const std::string& client_cert_cn() const = 0;
   virtual boost::asio::any_io_executor executor() = 0;
 
   // Sends `response` (the server adds CORS headers and keep-alive) and ends

@@ -504,8 +504,8 @@ struct Gateway::Ctx : std::enable_shared_from_this<Gateway::Ctx> {
   const RequestHeader& h() const { return ex->header(); }
   void Reply(Response r) { ex->Reply(std::move(r)); }
 
-  // The caller's credentials and address on a call to the in-process
-  // gRPC server (server/auth/call_peer.h).
+  // The caller's credentials, address and certificate CN on a call to the
+  // in-process gRPC server (server/auth/call_peer.h).
   void Prepare(grpc::ClientContext* c, bool deadline) {
     const auto it = h().find(field::authorization);
     if (it != h().end()) {
@@ -516,6 +516,12 @@ struct Gateway::Ctx : std::enable_shared_from_this<Gateway::Ctx> {
       }
     }
     c->AddMetadata(std::string(auth::kHttpPeerHeader), ex->peer());
+    // The verified certificate's CN: with --tls-client-role the Gate
+    // makes it the principal, as for a native mutual-TLS caller.
+    if (!ex->client_cert_cn().empty()) {
+      c->AddMetadata(std::string(auth::kHttpClientCnHeader),
+                     ex->client_cert_cn());
+    }
     c->AddMetadata(std::string(auth::kGatewaySecretHeader),
                    auth::GatewaySecret());
     if (deadline) {

@@ -1,5 +1,7 @@
 #include "server/http/http_server.h"
 
+#include <openssl/ssl.h>
+#include <openssl/x509.h>
 #include <spdlog/spdlog.h>
 
 #include <atomic>
@@ -46,6 +48,31 @@ std::string PeerString(const tcp::endpoint& ep) {
   return StrCat("ipv4:", addr.to_string(), ":", ep.port());
 }
 
+// The subject CN of the client certificate the handshake verified (against
+// --tls-client-ca): the first CN entry of the subject as UTF-8, which is
+// what gRPC puts in a native caller's x509_common_name property
+// (src/core/tsi/ssl_transport_security.cc, ssl_get_x509_common_name), so
+// both faces name one certificate's holder alike. Empty without a
+// verified certificate or without a CN.
+std::string VerifiedClientCn(SSL* ssl) {
+  if (SSL_get_verify_result(ssl) != X509_V_OK) return "";
+  std::unique_ptr<X509, decltype(&X509_free)> cert(
+      SSL_get1_peer_certificate(ssl), X509_free);
+  if (cert == nullptr) return "";
+  const X509_NAME* subject = X509_get_subject_name(cert.get());
+  if (subject == nullptr) return "";
+  const int at = X509_NAME_get_index_by_NID(subject, NID_commonName, -1);
+  if (at < 0) return "";
+  const ASN1_STRING* data =
+      X509_NAME_ENTRY_get_data(X509_NAME_get_entry(subject, at));
+  unsigned char* utf8 = nullptr;
+  const int n = data == nullptr ? -1 : ASN1_STRING_to_UTF8(&utf8, data);
+  if (n < 0) return "";
+  std::string cn(reinterpret_cast<const char*>(utf8), static_cast<size_t>(n));
+  OPENSSL_free(utf8);
+  return cn;
+}
+
 bool OriginAllowed(const std::string& allowed, std::string_view origin) {
   if (allowed == "*") return true;
   size_t start = 0;
@@ -79,11 +106,15 @@ class Session final : public Exchange {
   void Begin() {
     if constexpr (kTls) {
       Lowest().expires_after(Ms(srv_->options.limits.header_timeout_ms));
-      stream_.async_handshake(net::ssl::stream_base::server,
-                              [self = Self()](beast::error_code ec) {
-                                if (ec) return self->Close();
-                                self->ReadHeader();
-                              });
+      stream_.async_handshake(
+          net::ssl::stream_base::server, [self = Self()](beast::error_code ec) {
+            if (ec) return self->Close();
+            if (!self->srv_->options.tls_client_ca.empty()) {
+              self->client_cert_cn_ =
+                  VerifiedClientCn(self->stream_.native_handle());
+            }
+            self->ReadHeader();
+          });
     } else {
       ReadHeader();
     }
@@ -92,6 +123,7 @@ class Session final : public Exchange {
   const RequestHeader& header() const override { return header_; }
   const std::string& body() const override { return body_; }
   const std::string& peer() const override { return peer_; }
+  const std::string& client_cert_cn() const override { return client_cert_cn_; }
   net::any_io_executor executor() override { return stream_.get_executor(); }
   bool broken() const override { return broken_; }
 
@@ -430,6 +462,9 @@ class Session final : public Exchange {
   std::shared_ptr<HttpServer::Impl> srv_;
   Stream stream_;
   std::string peer_;
+  // Fixed at the handshake: renegotiation is off (Start), so the
+  // connection cannot change its certificate later.
+  std::string client_cert_cn_;
   beast::flat_buffer buffer_;
   std::optional<beast_http::request_parser<beast_http::empty_body>>
       header_parser_;
@@ -539,6 +574,10 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
                     net::ssl::context::no_sslv2 | net::ssl::context::no_sslv3 |
                     net::ssl::context::no_tlsv1 |
                     net::ssl::context::no_tlsv1_1);
+    // No TLS 1.2 renegotiation: a client could otherwise swap its
+    // certificate after the CN was taken, and renegotiation costs the
+    // server a handshake per request of a hostile client.
+    SSL_CTX_set_options(ctx.native_handle(), SSL_OP_NO_RENEGOTIATION);
     beast::error_code ec;
     ctx.use_certificate_chain_file(options.tls_cert, ec);
     if (ec) {
@@ -556,6 +595,10 @@ absl::StatusOr<std::unique_ptr<HttpServer>> HttpServer::Start(
         return absl::InvalidArgumentError(StrCat(
             "--tls-client-ca ", options.tls_client_ca, ": ", ec.message()));
       }
+      // Required and verified, exactly as gRPC's server credentials do
+      // with the same CA (server.cc: ListenCredentials,
+      // GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY): a
+      // client without a certificate that CA signed fails the handshake.
       ctx.set_verify_mode(net::ssl::verify_peer |
                           net::ssl::verify_fail_if_no_peer_cert);
     }

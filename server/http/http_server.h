@@ -44,7 +44,8 @@ struct HttpOptions {
   // host:port; port 0 picks a free one.
   std::string listen;
   // PEM files: TLS when set (both or neither). With tls_client_ca every
-  // client must present a certificate that CA signed.
+  // client must present a certificate that CA signed (as on the gRPC
+  // port); its subject CN is the exchange's client_cert_cn().
   std::string tls_cert;
   std::string tls_key;
   std::string tls_client_ca;

@@ -23,6 +23,7 @@
 #include "tests/integration/client.h"
 #include "tests/integration/daemon.h"
 #include "tests/support/api_methods.h"
+#include "tests/support/http_client.h"
 #include "tests/support/temp_dir.h"
 
 namespace vantage::testing {
@@ -363,6 +364,152 @@ TEST_F(SecurityTest, MutualTlsRefusesClientsWithoutOrWithAWrongCertificate) {
   const auto submit = CallAny(cert_only, "/vantage.v1.JobService/SubmitJob");
   EXPECT_EQ(submit.error_code(), grpc::StatusCode::PERMISSION_DENIED);
   EXPECT_THAT(submit.error_message(), HasSubstr("cn:robot-1 has role viewer"));
+}
+
+// --- the REST face over HTTPS (docs/rest.md): the same certificate rules
+// and the same principal and role as the gRPC port ---
+
+// The port vantaged wrote to `file`.
+int ReadPortFile(const std::string& file) {
+  std::ifstream in(file);
+  int port = 0;
+  in >> port;
+  return port;
+}
+
+TEST_F(SecurityTest, HttpsClientCertificateIsTheGrpcPrincipalWithItsRole) {
+  StartDaemon({"--workers", "0", "--tls-cert", M().server_cert, "--tls-key",
+               M().server_key, "--tls-client-ca", M().dir->File("ca.pem"),
+               "--tls-client-role", "viewer", "--http-listen", "127.0.0.1:0",
+               "--http-port-file", dir_.File("http.port")},
+              Tls(M().client_cert, M().client_key));
+  const int port = ReadPortFile(dir_.File("http.port"));
+  ASSERT_GT(port, 0);
+  const HttpsOptions robot{M().ca, M().client_cert, M().client_key};
+  const std::string csv = RandomWaypointsCsv(5, 1);
+  const auto upload = [&](const HttpClient& c,
+                          std::map<std::string, std::string> h = {}) {
+    h["Content-Type"] = "text/csv";
+    return c.Request("POST", "/scenes?kind=waypoints&crs=EPSG:28992", csv, h);
+  };
+  // The certificate alone: cn:robot-1, a viewer: reads, and a 403 for an
+  // operator's upload in the words of the gRPC port.
+  const HttpClient cert_only(port, "", robot);
+  const auto list = cert_only.Get("/jobs");
+  EXPECT_EQ(list.status, 200) << list.body << list.error;
+  const auto refused = upload(cert_only);
+  EXPECT_EQ(refused.status, 403) << refused.body << refused.error;
+  EXPECT_THAT(refused.body, HasSubstr("cn:robot-1 has role viewer"));
+  const auto grpc_refused =
+      CallAny(TokenChannel(daemon_->address(), "",
+                           Tls(M().client_cert, M().client_key)),
+              "/vantage.v1.SceneService/UploadScene");
+  EXPECT_EQ(grpc_refused.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+  EXPECT_THAT(grpc_refused.error_message(),
+              HasSubstr("cn:robot-1 has role viewer"));
+  // With a token too: the token's principal and role.
+  const auto ok = upload(HttpClient(port, M().secret.at("operator"), robot));
+  EXPECT_EQ(ok.status, 201) << ok.body << ok.error;
+  // A wrong token is not rescued by the certificate.
+  EXPECT_EQ(HttpClient(port, "not-a-token", robot).Get("/jobs").status, 401);
+  // No certificate, or one another CA signed: the handshake is refused,
+  // token or not, as on the gRPC port.
+  for (const HttpsOptions& bad :
+       {HttpsOptions{M().ca, "", ""},
+        HttpsOptions{M().ca, M().rogue_cert, M().rogue_key}}) {
+    for (const std::string& token : {std::string(), M().secret.at("admin")}) {
+      const auto r = HttpClient(port, token, bad).Get("/jobs");
+      EXPECT_EQ(r.status, 0) << r.body;
+      EXPECT_FALSE(r.error.empty());
+    }
+  }
+  EXPECT_EQ(HttpClient(port).Get("/jobs").status, 0);  // plain HTTP
+  // Forged gateway metadata from an HTTPS client is not passed on, and from
+  // a gRPC client it lacks the process' secret: cn:robot-1 either way.
+  const std::map<std::string, std::string> forged = {
+      {"x-vantage-http-client-cn-bin", "admin-bot"},
+      {"x-vantage-gateway-secret", std::string(64, '0')},
+      {"x-vantage-http-peer", "ipv4:203.0.113.9:1"}};
+  const auto forged_http = upload(cert_only, forged);
+  EXPECT_EQ(forged_http.status, 403) << forged_http.body;
+  EXPECT_THAT(forged_http.body, HasSubstr("cn:robot-1 has role viewer"));
+  {
+    auto stub = v1::JobService::NewStub(TokenChannel(
+        daemon_->address(), "", Tls(M().client_cert, M().client_key)));
+    grpc::ClientContext ctx;
+    for (const auto& [k, v] : forged) ctx.AddMetadata(k, v);
+    v1::SubmitJobRequest req;
+    v1::SubmitJobResponse resp;
+    const auto st = stub->SubmitJob(&ctx, req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::PERMISSION_DENIED);
+    EXPECT_THAT(st.error_message(), HasSubstr("cn:robot-1 has role viewer"));
+  }
+  ASSERT_EQ(daemon_->Terminate(), 0);
+  const std::string log = daemon_->Log();
+  EXPECT_THAT(log, HasSubstr("peer=http:ipv4:127.0.0.1:"));
+  EXPECT_THAT(log, HasSubstr("principal=cn:robot-1 "
+                             "method=/vantage.v1.SceneService/UploadScene "
+                             "outcome=PERMISSION_DENIED"));
+  EXPECT_THAT(log, HasSubstr("principal=operator-user "
+                             "method=/vantage.v1.SceneService/UploadScene "
+                             "outcome=OK"));
+  EXPECT_THAT(log, Not(HasSubstr("admin-bot")));
+  EXPECT_THAT(log, Not(HasSubstr("203.0.113.9")));
+}
+
+TEST_F(SecurityTest, HttpsCertificateRoleFollowsTheFlagAndNeedsTheClientCa) {
+  // --tls-client-role operator: the certificate alone uploads; deleting
+  // (admin) is refused.
+  StartDaemon({"--workers", "0", "--tls-cert", M().server_cert, "--tls-key",
+               M().server_key, "--tls-client-ca", M().dir->File("ca.pem"),
+               "--tls-client-role", "operator", "--http-listen", "127.0.0.1:0",
+               "--http-port-file", dir_.File("http.port")},
+              Tls(M().client_cert, M().client_key));
+  const HttpsOptions robot{M().ca, M().client_cert, M().client_key};
+  {
+    const HttpClient c(ReadPortFile(dir_.File("http.port")), "", robot);
+    const auto up =
+        c.Request("POST", "/scenes?kind=waypoints&crs=EPSG:28992",
+                  RandomWaypointsCsv(5, 2), {{"Content-Type", "text/csv"}});
+    ASSERT_EQ(up.status, 201) << up.body << up.error;
+    const auto del = c.Request("DELETE", up.Header("location"));
+    EXPECT_EQ(del.status, 403) << del.body;
+    EXPECT_THAT(del.body, HasSubstr("cn:robot-1 has role operator"));
+  }
+  ASSERT_EQ(daemon_->Terminate(), 0);
+  // Without --tls-client-role a verified certificate is not a credential:
+  // 401, as UNAUTHENTICATED over gRPC.
+  std::filesystem::remove(dir_.File("http.port"));
+  StartDaemon({"--workers", "0", "--tls-cert", M().server_cert, "--tls-key",
+               M().server_key, "--tls-client-ca", M().dir->File("ca.pem"),
+               "--http-listen", "127.0.0.1:0", "--http-port-file",
+               dir_.File("http.port")},
+              Tls(M().client_cert, M().client_key));
+  {
+    const int port = ReadPortFile(dir_.File("http.port"));
+    const auto none = HttpClient(port, "", robot).Get("/jobs");
+    EXPECT_EQ(none.status, 401) << none.body << none.error;
+    EXPECT_EQ(
+        HttpClient(port, M().secret.at("viewer"), robot).Get("/jobs").status,
+        200);
+  }
+  ASSERT_EQ(daemon_->Terminate(), 0);
+  // HTTPS without a client CA: no certificate is asked for; no token: 401.
+  std::filesystem::remove(dir_.File("http.port"));
+  StartDaemon({"--workers", "0", "--tls-cert", M().server_cert, "--tls-key",
+               M().server_key, "--http-listen", "127.0.0.1:0",
+               "--http-port-file", dir_.File("http.port")},
+              Tls());
+  const int port = ReadPortFile(dir_.File("http.port"));
+  EXPECT_EQ(HttpClient(port, "", robot).Get("/jobs").status, 401);
+  EXPECT_EQ(
+      HttpClient(port, "", HttpsOptions{M().ca, "", ""}).Get("/jobs").status,
+      401);
+  EXPECT_EQ(
+      HttpClient(port, M().secret.at("viewer"), HttpsOptions{M().ca, "", ""})
+          .Get("/jobs")
+          .status,
+      200);
 }
 
 TEST_F(SecurityTest, EachRoleGetsExactlyItsRpcs) {

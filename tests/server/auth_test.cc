@@ -17,6 +17,7 @@
 
 #include "core/common/strings.h"
 #include "server/auth/authenticator.h"
+#include "server/auth/call_peer.h"
 #include "server/auth/jwt_verifier.h"
 #include "server/auth/roles.h"
 #include "server/auth/static_tokens.h"
@@ -474,6 +475,36 @@ TEST(AuthenticatorTest, MissingOrBadTokensFileRefusesToStart) {
   AuthOptions o;
   o.tokens_file = "/nonexistent/tokens";
   EXPECT_FALSE(Authenticator::Create(o).ok());
+}
+
+// --- what the HTTP gateway vouches for (call_peer.h) ---
+
+TEST(CallPeerTest, GatewayValuesNeedTheProcessSecret) {
+  const std::string secret = GatewaySecret();
+  ASSERT_EQ(secret.size(), 64u);
+  EXPECT_EQ(GatewaySecret(), secret);  // one per process
+  const auto ref = [](std::string_view v) {
+    return grpc::string_ref(v.data(), v.size());
+  };
+  const std::string cn = "robot-\xc3\xa9";  // UTF-8, passed byte for byte
+  ClientMetadata md = {{ref(kHttpClientCnHeader), ref(cn)},
+                       {ref(kHttpPeerHeader), ref("ipv4:10.0.0.7:5")},
+                       {ref(kGatewaySecretHeader), ref(secret)}};
+  EXPECT_EQ(FromGateway(md, kHttpClientCnHeader), cn);
+  EXPECT_EQ(FromGateway(md, kHttpPeerHeader), "ipv4:10.0.0.7:5");
+  EXPECT_EQ(FromGateway(md, "x-other"), std::nullopt);
+  // Anyone else's headers: a wrong, short, long or missing secret.
+  std::string flipped = secret;
+  flipped[17] = flipped[17] == 'a' ? 'b' : 'a';
+  for (const std::string& forged : {flipped, secret.substr(0, 63), secret + "0",
+                                    std::string(), std::string(64, '0')}) {
+    ClientMetadata f = {{ref(kHttpClientCnHeader), ref("admin-bot")},
+                        {ref(kGatewaySecretHeader), ref(forged)}};
+    EXPECT_EQ(FromGateway(f, kHttpClientCnHeader), std::nullopt)
+        << forged.size();
+  }
+  ClientMetadata none = {{ref(kHttpClientCnHeader), ref("admin-bot")}};
+  EXPECT_EQ(FromGateway(none, kHttpClientCnHeader), std::nullopt);
 }
 
 // --- the loopback rule ---

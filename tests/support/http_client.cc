@@ -7,8 +7,10 @@
 
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ssl.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/ssl.hpp>
 #include <cctype>
 #include <limits>
 
@@ -31,6 +33,44 @@ http::verb VerbOf(const std::string& m) {
   return http::string_to_verb(beast::string_view(m.data(), m.size()));
 }
 
+tcp::endpoint Loopback(int port) {
+  return tcp::endpoint(net::ip::make_address("127.0.0.1"),
+                       static_cast<uint16_t>(port));
+}
+
+// One request and its response over a connected `stream` (TCP or TLS).
+template <class Stream>
+void Exchange(Stream& stream, const std::string& method,
+              const std::string& target, const std::string& body,
+              const std::map<std::string, std::string>& headers,
+              const std::string& token, HttpResult* out) {
+  http::request<http::string_body> req{VerbOf(method), target, 11};
+  req.set(http::field::host, "127.0.0.1");
+  if (!token.empty()) req.set(http::field::authorization, "Bearer " + token);
+  for (const auto& [k, v] : headers) req.set(k, v);
+  req.body() = body;
+  req.prepare_payload();
+  if (!body.empty() && headers.find("Content-Type") == headers.end()) {
+    req.set(http::field::content_type, "application/json");
+  }
+  // A server may answer (413) before it reads the body and then stop
+  // reading: a failed write is not the end, the answer may be there.
+  beast::error_code write_ec;
+  http::write(stream, req, write_ec);
+  beast::flat_buffer buffer;
+  http::response_parser<http::string_body> parser;
+  parser.body_limit(256 << 20);
+  if (method == "HEAD") parser.skip(true);
+  http::read(stream, buffer, parser);
+  const auto& res = parser.get();
+  out->status = static_cast<int>(res.result_int());
+  for (const auto& f : res) {
+    out->headers[LowerName(f.name_string())] =
+        std::string(f.value().data(), f.value().size());
+  }
+  out->body = res.body();
+}
+
 }  // namespace
 
 HttpResult HttpClient::Request(
@@ -40,38 +80,30 @@ HttpResult HttpClient::Request(
   HttpResult out;
   try {
     net::io_context ioc;
-    beast::tcp_stream stream(ioc);
-    stream.expires_after(timeout);
-    stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"),
-                                 static_cast<uint16_t>(port_)));
-    http::request<http::string_body> req{VerbOf(method), target, 11};
-    req.set(http::field::host, "127.0.0.1");
-    if (!token_.empty())
-      req.set(http::field::authorization, "Bearer " + token_);
-    for (const auto& [k, v] : headers) req.set(k, v);
-    req.body() = body;
-    req.prepare_payload();
-    if (!body.empty() && headers.find("Content-Type") == headers.end()) {
-      req.set(http::field::content_type, "application/json");
+    if (!https_) {
+      beast::tcp_stream stream(ioc);
+      stream.expires_after(timeout);
+      stream.connect(Loopback(port_));
+      Exchange(stream, method, target, body, headers, token_, &out);
+      beast::error_code ec;
+      stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+      return out;
     }
-    // A server may answer (413) before it reads the body and then stop
-    // reading: a failed write is not the end, the answer may be there.
-    beast::error_code write_ec;
-    http::write(stream, req, write_ec);
-    beast::flat_buffer buffer;
-    http::response_parser<http::string_body> parser;
-    parser.body_limit(256 << 20);
-    if (method == "HEAD") parser.skip(true);
-    http::read(stream, buffer, parser);
-    const auto& res = parser.get();
-    out.status = static_cast<int>(res.result_int());
-    for (const auto& f : res) {
-      out.headers[LowerName(f.name_string())] =
-          std::string(f.value().data(), f.value().size());
+    net::ssl::context ctx(net::ssl::context::tls_client);
+    ctx.add_certificate_authority(net::buffer(https_->ca_pem));
+    if (!https_->cert_pem.empty()) {
+      ctx.use_certificate_chain(net::buffer(https_->cert_pem));
+      ctx.use_private_key(net::buffer(https_->key_pem), net::ssl::context::pem);
     }
-    out.body = res.body();
+    ctx.set_verify_mode(net::ssl::verify_peer);
+    beast::ssl_stream<beast::tcp_stream> stream(ioc, ctx);
+    stream.set_verify_callback(net::ssl::host_name_verification("localhost"));
+    beast::get_lowest_layer(stream).expires_after(timeout);
+    beast::get_lowest_layer(stream).connect(Loopback(port_));
+    stream.handshake(net::ssl::stream_base::client);
+    Exchange(stream, method, target, body, headers, token_, &out);
     beast::error_code ec;
-    stream.socket().shutdown(tcp::socket::shutdown_both, ec);
+    stream.shutdown(ec);
   } catch (const std::exception& e) {
     out.error = e.what();
   }
@@ -91,8 +123,7 @@ std::vector<SseEvent> HttpClient::Events(
     net::io_context ioc;
     beast::tcp_stream stream(ioc);
     stream.expires_after(timeout);
-    stream.connect(tcp::endpoint(net::ip::make_address("127.0.0.1"),
-                                 static_cast<uint16_t>(port_)));
+    stream.connect(Loopback(port_));
     http::request<http::empty_body> req{http::verb::get, target, 11};
     req.set(http::field::host, "127.0.0.1");
     req.set(http::field::accept, "text/event-stream");

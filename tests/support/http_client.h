@@ -31,10 +31,20 @@ struct SseEvent {
   std::string data;
 };
 
+// HTTPS instead of HTTP: the server must present a certificate `ca_pem`
+// signed, valid for "localhost"; `cert_pem` + `key_pem` (PEM text, both or
+// neither) are the client certificate.
+struct HttpsOptions {
+  std::string ca_pem;
+  std::string cert_pem;
+  std::string key_pem;
+};
+
 class HttpClient {
  public:
-  explicit HttpClient(int port, std::string token = "")
-      : port_(port), token_(std::move(token)) {}
+  explicit HttpClient(int port, std::string token = "",
+                      std::optional<HttpsOptions> https = std::nullopt)
+      : port_(port), token_(std::move(token)), https_(std::move(https)) {}
 
   HttpResult Request(
       const std::string& method, const std::string& target,
@@ -46,9 +56,13 @@ class HttpClient {
     return Request("GET", target, "", headers);
   }
 
-  // GET `target` as an event stream; reads until the server ends it,
-  // `max_events` frames came (0: no limit) or `timeout`. `comments` counts
-  // the comment lines (keep-alives). `status` is the response status.
+  // A failed TLS handshake (or one the server refuses right after it, as
+  // TLS 1.3 tells a client of a refused certificate) is status 0 with
+  // `error` set.
+
+  // GET `target` as an event stream (plain HTTP only); reads until the server
+  // ends it, `max_events` frames came (0: no limit) or `timeout`. `comments`
+  // counts the comment lines (keep-alives). `status` is the response status.
   std::vector<SseEvent> Events(
       const std::string& target,
       const std::map<std::string, std::string>& headers,
@@ -61,6 +75,7 @@ class HttpClient {
  private:
   int port_;
   std::string token_;
+  std::optional<HttpsOptions> https_;
 };
 
 // A raw TCP connection to 127.0.0.1:port for hostile clients.
