@@ -60,6 +60,11 @@ find_package(EXPAT REQUIRED)
 
 enable_testing()
 
+# Where `cmake --install` puts the dashboard's built files and where
+# vantaged looks for them relative to its own bin/ (docs/dashboard.md).
+include(GNUInstallDirs)
+set(VANTAGE_DASHBOARD_INSTALL_DIR ${CMAKE_INSTALL_DATADIR}/vantage/dashboard)
+
 add_subdirectory(proto)
 add_subdirectory(core)
 add_subdirectory(core/pcl_adapter)

@@ -16,9 +16,13 @@ ROOT="$(cd "$(dirname "$0")/.." && pwd)"
 SHARED="$ROOT/../shared/data"
 DATA="$(mktemp -d -t vantage-demo-XXXXXX)"
 PORT_FILE="$DATA/port"
+HTTP_PORT_FILE="$DATA/http.port"
 mkdir -p out
 
+# The REST face too, so the dashboard (served at / when it was built) can
+# follow the jobs while the demo runs.
 "$VANTAGED" --listen 127.0.0.1:0 --port-file "$PORT_FILE" --data-dir "$DATA/data" \
+  --http-listen 127.0.0.1:0 --http-port-file "$HTTP_PORT_FILE" \
   --workers 2 --log-level warn 2> "$DATA/vantaged.log" &
 PID=$!
 cleanup() {
@@ -32,6 +36,7 @@ export VANTAGE_SERVER="127.0.0.1:$(cat "$PORT_FILE")"
 "$VANTAGE" health > /dev/null
 
 echo "== vantaged serving on $VANTAGE_SERVER (data dir $DATA/data)"
+echo "== dashboard and REST API on http://127.0.0.1:$(cat "$HTTP_PORT_FILE")/ while the demo runs"
 echo "== upload: Delft city model (CityJSON, 160 LoD1 buildings) and AHN3 LiDAR (LAS, 99,005 points)"
 CITY=$("$VANTAGE" scene upload --kind city-model --crs EPSG:7415 --name delft-lod1 \
   "$SHARED/ahn3-delft/delft_lod1.city.json" | tee /dev/stderr | tail -n 1)

@@ -56,3 +56,4 @@ target_compile_options(vantaged PRIVATE ${VANTAGE_WARNINGS})
 # Reflection registers itself from a static initialiser: keep it linked.
 target_link_libraries(vantaged PRIVATE vantage_server CLI11::CLI11
   -Wl,--whole-archive gRPC::grpc++_reflection -Wl,--no-whole-archive)
+install(TARGETS vantaged RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})

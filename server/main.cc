@@ -14,6 +14,7 @@
 #include <iterator>
 
 #include "server/auth/static_tokens.h"
+#include "server/http/static_dir.h"
 #include "server/pipelines/registry.h"
 #include "server/server.h"
 #include "server/version.h"
@@ -147,9 +148,15 @@ int main(int argc, char** argv) {
   app.add_option("--http-cors-origin", o.http_cors_origin,
                  "browser origins allowed to call the REST face: * or a "
                  "comma-separated list; empty: no CORS");
-  app.add_option("--http-static-dir", o.http_static_dir,
-                 "serve the dashboard's built files (clients/dashboard/dist) "
-                 "at / of the REST face");
+  std::string http_static_dir;
+  CLI::Option* http_static_opt = app.add_option(
+      "--http-static-dir", http_static_dir,
+      "serve these files (the dashboard's build) at / of the REST face; "
+      "default: the installed dashboard (" +
+          vantage::server::http::DefaultStaticDirCandidates()
+              .installed_rel.string() +
+          " from this executable's directory), else the build tree's "
+          "clients/dashboard/dist; '' serves no files");
   app.add_option("--http-threads", o.http_threads,
                  "io threads of the REST face (every connection and stream "
                  "is asynchronous)")
@@ -221,6 +228,7 @@ int main(int argc, char** argv) {
     }
     return 0;
   }
+  if (http_static_opt->count() > 0) o.http_static_dir = http_static_dir;
   o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
   o.http_header_timeout_ms = static_cast<int64_t>(http_header_s * 1000);
   o.orphan_grace_ms = static_cast<int64_t>(orphan_grace_s * 1000);

@@ -15,6 +15,7 @@
 #include "grpc/health/v1/health.pb.h"
 #include "server/http/gateway.h"
 #include "server/http/http_server.h"
+#include "server/http/static_dir.h"
 #include "server/ingest_executor.h"
 #include "server/job_service.h"
 #include "server/mission_service.h"
@@ -327,7 +328,9 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(static_cast<int>(kMaxChunkBytes * 4));
     http::GatewayOptions go;
-    go.static_dir = o.http_static_dir;
+    const http::StaticDirChoice statics = http::ChooseStaticDir(
+        o.http_static_dir, http::DefaultStaticDirCandidates());
+    go.static_dir = statics.dir;
     s->gateway_ =
         std::make_unique<http::Gateway>(s->server_->InProcessChannel(args), go);
     http::HttpOptions ho;
@@ -343,11 +346,12 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     auto http = http::HttpServer::Start(ho, s->gateway_.get());
     if (!http.ok()) return http.status();
     s->http_ = std::move(*http);
-    spdlog::info("REST / OGC API - Processes on {} (port {}){}{}",
+    spdlog::info("REST / OGC API - Processes on {} (port {}){}, {}",
                  o.http_listen, s->http_->port(), tls ? ", TLS" : "",
-                 o.http_static_dir.empty()
-                     ? ""
-                     : StrCat(", dashboard from ", o.http_static_dir));
+                 statics.dir.empty()
+                     ? StrCat("no dashboard (", statics.source, ")")
+                     : StrCat("dashboard from ", statics.dir, " (",
+                              statics.source, ")"));
   }
   s->workers_->Start();
   auto* health = s->server_->GetHealthCheckService();

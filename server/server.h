@@ -3,6 +3,7 @@
 #include <grpcpp/grpcpp.h>
 
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -86,10 +87,12 @@ struct ServerOptions {
   // REST / OGC API - Processes (docs/rest.md): HTTP on this host:port
   // (empty: off), with the TLS files and loopback rule of the gRPC listen
   // address; CORS origins ("*" or a comma-separated list; empty: none);
-  // the dashboard's built files served at / (empty: none); io threads.
+  // the dashboard's built files served at / (nullopt: the installed or
+  // build-tree dashboard if there is one, server/http/static_dir.h; empty:
+  // none); io threads.
   std::string http_listen;
   std::string http_cors_origin;
-  std::string http_static_dir;
+  std::optional<std::string> http_static_dir;
   int http_threads = 2;
   // A request header must arrive whole within this (slowloris).
   int64_t http_header_timeout_ms = 10'000;

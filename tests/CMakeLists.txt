@@ -206,13 +206,16 @@ add_dependencies(security_test vantaged vantage)
 # with --http-listen: every endpoint, SSE resume, auth, hostile clients.
 find_package(Boost 1.74 REQUIRED)
 vantage_test(rest_unit_test LABELS unit
-  SOURCES server/rest_gateway_test.cc
+  SOURCES server/rest_gateway_test.cc server/static_dir_test.cc
   LIBS vantage_http)
 vantage_test(rest_test LABELS integration
   SOURCES integration/rest_test.cc support/http_client.cc
   LIBS vantage_proto Boost::headers OpenSSL::SSL OpenSSL::Crypto
        nlohmann_json::nlohmann_json gRPC::grpc++)
-target_compile_definitions(rest_test PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+# VANTAGE_DASHBOARD_BUILT: 1 when clients/dashboard's target is in this
+# build (a generator expression: that directory is configured after this).
+target_compile_definitions(rest_test PRIVATE VANTAGED_PATH="$<TARGET_FILE:vantaged>"
+  VANTAGE_DASHBOARD_BUILT=$<TARGET_EXISTS:dashboard>)
 add_dependencies(rest_test vantaged)
 
 # Every shared library vantaged and vantage load comes from a package of the

@@ -60,7 +60,7 @@ add_custom_command(OUTPUT ${DASHBOARD_BUILD_STAMP}
 add_custom_target(dashboard ALL DEPENDS ${DASHBOARD_BUILD_STAMP})
 
 include(GNUInstallDirs)
-install(DIRECTORY ${DASHBOARD_DIR}/dist/ DESTINATION ${CMAKE_INSTALL_DATADIR}/vantage/dashboard)
+install(DIRECTORY ${DASHBOARD_DIR}/dist/ DESTINATION ${VANTAGE_DASHBOARD_INSTALL_DIR})
 
 # Unit tests (Vitest, no browser): ~6 s.
 add_test(NAME dashboard.unit COMMAND ${VANTAGE_NPM} test --silent WORKING_DIRECTORY ${DASHBOARD_DIR})

@@ -6,7 +6,14 @@ add_library(vantage_http STATIC
   http_server.cc
   gateway.cc
   openapi.cc
+  static_dir.cc
 )
+# Where vantaged finds the dashboard without --http-static-dir
+# (static_dir.h): the install dir relative to bin/, and the source tree's
+# dist/ for a vantaged run from this build tree. Only this file sees them.
+file(RELATIVE_PATH _dashboard_rel /p/${CMAKE_INSTALL_BINDIR} /p/${VANTAGE_DASHBOARD_INSTALL_DIR})
+set_source_files_properties(static_dir.cc PROPERTIES COMPILE_DEFINITIONS
+  "VANTAGE_DASHBOARD_INSTALLED_REL=\"${_dashboard_rel}\";VANTAGE_DASHBOARD_BUILD_DIST=\"${PROJECT_SOURCE_DIR}/clients/dashboard/dist\";VANTAGE_BUILD_DIR=\"${CMAKE_BINARY_DIR}\"")
 target_include_directories(vantage_http PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_http PRIVATE ${VANTAGE_WARNINGS})
 # Beast's one-library-per-program mode is not needed: every TU includes the

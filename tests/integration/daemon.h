@@ -41,9 +41,9 @@ class Daemon {
     const std::string port_file = files_ + ".port";
     ::unlink(port_file.c_str());
     log_path_ = files_ + ".log." + std::to_string(++starts_);
-    std::vector<std::string> args = {
-        VANTAGED_PATH, "--listen", "127.0.0.1:0", "--data-dir", data_dir_,
-        "--port-file", port_file,  "--log-level", "debug"};
+    std::vector<std::string> args = {binary_,      "--listen",    "127.0.0.1:0",
+                                     "--data-dir", data_dir_,     "--port-file",
+                                     port_file,    "--log-level", "debug"};
     args.insert(args.end(), extra_.begin(), extra_.end());
     pid_ = ::fork();
     if (pid_ == 0) {
@@ -124,6 +124,9 @@ class Daemon {
     return -1;
   }
 
+  // The executable of the next Start() (default: the built vantaged), e.g.
+  // a copy in an install layout.
+  void set_binary(std::string path) { binary_ = std::move(path); }
   // RLIMIT_FSIZE of the next Start()ed vantaged, bytes (0: unlimited).
   void set_file_size_limit(int64_t bytes) { file_size_limit_ = bytes; }
   // SIGSTOP / SIGCONT and the like.
@@ -157,6 +160,7 @@ class Daemon {
   std::string data_dir_;
   std::vector<std::string> extra_;
   std::string files_;
+  std::string binary_ = VANTAGED_PATH;
   pid_t pid_ = -1;
   int port_ = 0;
   int starts_ = 0;

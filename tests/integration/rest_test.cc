@@ -535,6 +535,81 @@ TEST(RestAuthTest, UnauthenticatedAndForbidden) {
   EXPECT_EQ(HttpClient(port).Get("/openapi.json").status, 200);
 }
 
+// The dashboard at / without --http-static-dir (server/http/static_dir.h):
+// the build tree's dist/ for the built vantaged, an installed dashboard
+// next to an installed copy, nothing with --http-static-dir ''.
+TEST(RestDashboardTest, BuiltDashboardIsServedAtRootWithoutTheFlag) {
+  if (!VANTAGE_DASHBOARD_BUILT) {
+    GTEST_SKIP() << "the dashboard is not part of this build "
+                    "(-DVANTAGE_DASHBOARD=OFF, or no Node.js >= 20.19: see "
+                    "the configure warning, docs/dashboard.md)";
+  }
+  const std::string index = RepoFile("clients/dashboard/dist/index.html");
+  ASSERT_TRUE(std::filesystem::is_regular_file(index))
+      << "the dashboard target is built, but " << index << " is missing";
+  TempDir dir;
+  Daemon d(dir.File("data"), {"--http-listen", "127.0.0.1:0",
+                              "--http-port-file", dir.File("http.port")});
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  auto html = HttpClient(port).Get("/", {{"Accept", "text/html"}});
+  ASSERT_EQ(html.status, 200) << html.body;
+  EXPECT_EQ(html.Header("content-type"), "text/html; charset=utf-8");
+  EXPECT_EQ(html.body, ReadText(index));
+  // The API stays JSON on the same port.
+  EXPECT_EQ(HttpClient(port).Get("/").Header("content-type"),
+            "application/json");
+  EXPECT_NE(d.Log().find("dashboard from " +
+                         std::filesystem::path(index).parent_path().string() +
+                         " (build tree)"),
+            std::string::npos)
+      << d.Log();
+}
+
+TEST(RestDashboardTest, InstalledCopyFindsItsShareDirAndEmptyFlagServesNone) {
+  // An install layout: PREFIX/bin/vantaged (a hard link, else a copy, so
+  // that /proc/self/exe is the installed path) and
+  // PREFIX/share/vantage/dashboard with an index.html of its own.
+  TempDir dir;
+  namespace fs = std::filesystem;
+  const fs::path prefix = fs::path(dir.path()) / "prefix";
+  fs::create_directories(prefix / "bin");
+  fs::create_directories(prefix / "share/vantage/dashboard");
+  std::ofstream(prefix / "share/vantage/dashboard/index.html")
+      << "<!doctype html><title>installed</title>";
+  const fs::path exe = prefix / "bin/vantaged";
+  std::error_code ec;
+  fs::create_hard_link(VANTAGED_PATH, exe, ec);
+  if (ec) fs::copy_file(VANTAGED_PATH, exe, ec);
+  ASSERT_FALSE(ec) << ec.message();
+  {
+    Daemon d(dir.File("data"), {"--http-listen", "127.0.0.1:0",
+                                "--http-port-file", dir.File("http.port")});
+    d.set_binary(exe.string());
+    ASSERT_TRUE(d.Start()) << d.Log();
+    auto html = HttpClient(ReadPort(dir.File("http.port")))
+                    .Get("/", {{"Accept", "text/html"}});
+    EXPECT_EQ(html.status, 200);
+    EXPECT_EQ(html.body, "<!doctype html><title>installed</title>");
+    EXPECT_NE(d.Log().find("(installed)"), std::string::npos) << d.Log();
+  }
+  // --http-static-dir '': no files at all, even with one installed.
+  fs::remove(dir.File("http.port"));
+  Daemon d(dir.File("data2"),
+           {"--http-listen", "127.0.0.1:0", "--http-port-file",
+            dir.File("http.port"), "--http-static-dir", ""});
+  d.set_binary(exe.string());
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  auto landing = HttpClient(port).Get("/", {{"Accept", "text/html"}});
+  EXPECT_EQ(landing.status, 200);
+  EXPECT_EQ(landing.Header("content-type"), "application/json");
+  EXPECT_EQ(HttpClient(port).Get("/index.html").status, 404);
+  EXPECT_NE(d.Log().find("no dashboard (--http-static-dir '')"),
+            std::string::npos)
+      << d.Log();
+}
+
 // Hostile clients: nothing they do holds a thread, memory or the server.
 TEST(RestHostileTest, StalledHugeAndCutRequestsEnd) {
   TempDir dir;
