@@ -11,6 +11,13 @@ RUN scripts/install-deps all && rm -rf /var/lib/apt/lists/*
 COPY . .
 RUN cmake -S . -B /build -G Ninja -DCMAKE_BUILD_TYPE=Release -DVANTAGE_NO_CCACHE=ON -DVANTAGE_DASHBOARD=OFF \
  && cmake --build /build -j2 --target vantaged vantage
+# The dashboard is not built here (Debian 12's nodejs 18 is too old for
+# Vite 8 and the build has no npm registry): the one `make build` left in
+# the build context (clients/dashboard/dist) is taken if there is one, else
+# the image serves none (docs/deploy.md). /dashboard exists either way, so
+# the COPY below never fails.
+RUN mkdir /dashboard \
+ && if [ -f clients/dashboard/dist/index.html ]; then cp -R clients/dashboard/dist/. /dashboard/; fi
 
 # Runtime stage: shared libraries only, non-root, data dir as a volume.
 # tests/packaging/runtime_deps_test.sh checks that the runtime list covers
@@ -25,6 +32,9 @@ RUN /tmp/vantage-deps/install-deps runtime \
  && useradd --system --uid 10001 --home-dir /var/lib/vantage --shell /usr/sbin/nologin vantage \
  && mkdir -p /var/lib/vantage && chown vantage:vantage /var/lib/vantage
 COPY --from=build /build/server/vantaged /build/clients/cli/vantage /usr/local/bin/
+# Where vantaged looks for the dashboard without --http-static-dir:
+# ../share/vantage/dashboard from its bin/ (served at / with --http-listen).
+COPY --from=build /dashboard /usr/local/share/vantage/dashboard
 USER vantage
 VOLUME ["/var/lib/vantage"]
 # 50051: the API (--listen below); 8081: plaintext health only, when run

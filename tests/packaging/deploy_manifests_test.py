@@ -25,6 +25,7 @@ privileged, ...): the test can fail.
 """
 
 import copy
+import posixpath
 import re
 import shlex
 import subprocess
@@ -60,7 +61,7 @@ def parse_dockerfile(path):
         word = word.upper()
         if word == "FROM":
             stages.append({"from": rest, "expose": [], "volume": [], "env": {},
-                           "label": {}, "run": []})
+                           "label": {}, "run": [], "copy": []})
             continue
         if not stages:
             continue
@@ -88,6 +89,12 @@ def parse_dockerfile(path):
                 st["label"][k] = v.strip('"')
         elif word == "RUN":
             st["run"].append(rest)
+        elif word == "COPY":
+            words = rest.split()
+            flags = [w for w in words if w.startswith("--")]
+            paths = [w for w in words if not w.startswith("--")]
+            st["copy"].append({"flags": flags, "src": paths[:-1],
+                               "dest": paths[-1] if paths else ""})
     rt = stages[-1]
     uid = None
     for r in rt["run"]:
@@ -117,6 +124,14 @@ def parse_help(text):
                 defaults[m.group(1)] = d.group(1) or d.group(2)
     envs = set(re.findall(r"\b(VANTAGE_[A-Z0-9_]+)\b", text))
     return flags, defaults, envs
+
+
+def installed_dashboard_rel(vantaged_help):
+    """Where vantaged looks for the dashboard from its own directory, as its
+    --help states it ("../share/vantage/dashboard")."""
+    m = re.search(r"\((\.\./\S+) from this executable's directory\)",
+                  vantaged_help)
+    return m.group(1) if m else None
 
 
 def run_help(binary):
@@ -174,6 +189,7 @@ class Checker:
         self.cli_flags, _, self.cli_envs = parse_help(cli_help)
         self.errors = []
         self.image = docker["label"].get("org.opencontainers.image.ref.name")
+        self.dashboard_rel = installed_dashboard_rel(vantaged_help)
 
     def err(self, where, msg):
         self.errors.append(f"{where}: {msg}")
@@ -200,10 +216,32 @@ class Checker:
                      f"not a VOLUME ({d['volume']})")
         if "--listen" in opts and port_of(opts["--listen"]) not in d["expose"]:
             self.err("Dockerfile", f"--listen {opts['--listen']} not EXPOSEd")
+        self.check_dashboard_copy()
         for k in d["env"]:
             if k.startswith("VANTAGE_") and k not in self.envs | self.cli_envs:
                 self.err("Dockerfile", f"ENV {k} is read by neither vantaged "
                          "nor vantage (--help)")
+
+    def check_dashboard_copy(self):
+        """The image puts the dashboard where its vantaged finds it without
+        --http-static-dir: <vantaged's dir>/<rel from --help>."""
+        w = "Dockerfile"
+        if not self.dashboard_rel:
+            self.err(w, "vantaged --help names no installed dashboard dir "
+                     "(\"(../... from this executable's directory)\")")
+            return
+        bin_dir = next((c["dest"] for c in self.d["copy"]
+                        if any(Path(x).name == "vantaged" for x in c["src"])),
+                       None)
+        if bin_dir is None:
+            self.err(w, "no COPY of vantaged into the runtime stage")
+            return
+        want = posixpath.normpath(posixpath.join(bin_dir, self.dashboard_rel))
+        dests = [posixpath.normpath(c["dest"]) for c in self.d["copy"]]
+        if want not in dests:
+            self.err(w, f"no COPY puts the dashboard at {want}, where "
+                     f"vantaged in {bin_dir} looks for it (COPY "
+                     f"destinations: {dests})")
 
     def check_flags(self, where, args):
         for k, _ in split_flags(args):
@@ -676,6 +714,24 @@ def mutations():
     ]
 
 
+def docker_mutations():
+    """Dockerfile (runtime stage) mutations the checks must reject."""
+    def copy_of(d, name):
+        return next(c for c in d["copy"]
+                    if any(Path(x).name == name for x in c["src"])
+                    or c["dest"].rstrip("/").endswith(name))
+
+    return [
+        ("dashboard elsewhere",
+         lambda d: copy_of(d, "dashboard").update(
+             dest="/usr/share/vantage/dashboard"),
+         "no COPY puts the dashboard"),
+        ("binaries elsewhere",
+         lambda d: copy_of(d, "vantaged").update(dest="/usr/bin/"),
+         "no COPY puts the dashboard"),
+    ]
+
+
 def main():
     if len(sys.argv) != 4:
         raise SystemExit(__doc__)
@@ -693,25 +749,33 @@ def main():
     failed |= bool(errors)
     n_docs = len(docs) + 1
     # Every mutation must be caught, with the expected complaint.
-    for desc, mutate, expect in mutations():
-        c2, d2 = copy.deepcopy(compose), copy.deepcopy(docs)
-        mutate(c2, d2)
-        errs = check(repo, docker, vhelp, chelp, c2, d2, kust)
+    def rejected(desc, expect, errs):
         new = [e for e in errs if e not in errors]
         if not any(expect in e for e in new):
             print(f"FAIL: mutation '{desc}' not rejected (expected an error "
                   f"with '{expect}', got {new})")
-            failed = True
-        else:
-            print(f"ok: mutation '{desc}' rejected: "
-                  f"{next(e for e in new if expect in e)}")
+            return False
+        print(f"ok: mutation '{desc}' rejected: "
+              f"{next(e for e in new if expect in e)}")
+        return True
+
+    for desc, mutate, expect in mutations():
+        c2, d2 = copy.deepcopy(compose), copy.deepcopy(docs)
+        mutate(c2, d2)
+        failed |= not rejected(desc, expect, check(repo, docker, vhelp, chelp,
+                                                   c2, d2, kust))
+    for desc, mutate, expect in docker_mutations():
+        k2 = copy.deepcopy(docker)
+        mutate(k2)
+        failed |= not rejected(desc, expect, check(repo, k2, vhelp, chelp,
+                                                   compose, docs, kust))
     if failed:
         print("deploy_manifests_test: FAILED")
         return 1
     print(f"deploy_manifests_test: passed: compose ({len(compose['services'])}"
           f" services) and {n_docs - 1} k8s documents agree with the "
-          f"Dockerfile and vantaged --help; {len(mutations())} mutations "
-          "rejected")
+          f"Dockerfile and vantaged --help; "
+          f"{len(mutations()) + len(docker_mutations())} mutations rejected")
     return 0
 
 
