@@ -166,6 +166,12 @@ int main(int argc, char** argv) {
                  "close an HTTP connection whose request header has not "
                  "arrived whole within this")
       ->capture_default_str();
+  double http_write_s = static_cast<double>(o.http_write_timeout_ms) / 1000.0;
+  app.add_option("--http-write-timeout-seconds", http_write_s,
+                 "close an HTTP connection whose client takes longer than "
+                 "this to take one piece of a response (a whole reply, or "
+                 "one chunk of a download or event stream)")
+      ->capture_default_str();
   std::string http_port_file;
   app.add_option("--http-port-file", http_port_file,
                  "write the REST face's bound port to this file once serving");
@@ -231,6 +237,7 @@ int main(int argc, char** argv) {
   if (http_static_opt->count() > 0) o.http_static_dir = http_static_dir;
   o.upload_idle_timeout_ms = static_cast<int64_t>(upload_idle_s * 1000);
   o.http_header_timeout_ms = static_cast<int64_t>(http_header_s * 1000);
+  o.http_write_timeout_ms = static_cast<int64_t>(http_write_s * 1000);
   o.orphan_grace_ms = static_cast<int64_t>(orphan_grace_s * 1000);
   o.store_connect_timeout_ms = static_cast<int64_t>(store_wait_s * 1000);
 

@@ -186,6 +186,10 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     return absl::InvalidArgumentError("--max-concurrent-uploads must be >= 1");
   if (o.upload_idle_timeout_ms < 100)
     return absl::InvalidArgumentError("--upload-idle-seconds must be >= 0.1");
+  if (o.http_write_timeout_ms < 100) {
+    return absl::InvalidArgumentError(
+        "--http-write-timeout-seconds must be >= 0.1");
+  }
   if (o.ingest_memory_mb < 64)
     return absl::InvalidArgumentError("--ingest-memory-mb must be >= 64");
   if (o.max_watch_streams < 1 || o.max_watch_streams_per_peer < 1) {
@@ -343,6 +347,7 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     ho.limits.max_upload_bytes = static_cast<uint64_t>(o.max_upload_mb) << 20;
     ho.limits.idle_timeout_ms = o.upload_idle_timeout_ms;
     ho.limits.header_timeout_ms = o.http_header_timeout_ms;
+    ho.limits.write_timeout_ms = o.http_write_timeout_ms;
     auto http = http::HttpServer::Start(ho, s->gateway_.get());
     if (!http.ok()) return http.status();
     s->http_ = std::move(*http);

@@ -96,6 +96,9 @@ struct ServerOptions {
   int http_threads = 2;
   // A request header must arrive whole within this (slowloris).
   int64_t http_header_timeout_ms = 10'000;
+  // A client that takes longer than this for one piece of a response (a
+  // whole reply, one chunk of a stream) is dropped: one that never reads.
+  int64_t http_write_timeout_ms = 30'000;
 };
 
 // True for 127.0.0.0/8, [::1], localhost and unix: addresses (what may be

@@ -88,6 +88,45 @@ bool OriginAllowed(const std::string& allowed, std::string_view origin) {
   return false;
 }
 
+// A request the parser found malformed (bad framing, chunk, field, ...),
+// which is answered with 400; not a client that went away or timed out.
+bool IsMalformed(beast::error_code ec) {
+  return ec.category() ==
+             beast_http::make_error_code(beast_http::error::bad_chunk)
+                 .category() &&
+         ec != beast_http::error::end_of_stream &&
+         ec != beast_http::error::partial_message;
+}
+
+// Request smuggling: a message whose body length a proxy in front may read
+// differently. RFC 9112 section 6.1: Transfer-Encoding in an HTTP/1.0
+// request is faulty framing, and a request whose final coding is not
+// chunked has no knowable length (both 400, then close); Beast itself
+// refuses Content-Length with Transfer-Encoding, repeated or differing
+// Content-Lengths and repeated Transfer-Encodings. Codings other than
+// chunked are not implemented (501). The reason, or "" when the framing
+// is fine.
+template <class Parser>
+std::pair<beast_http::status, std::string> FramingProblem(
+    const RequestHeader& h, const Parser& parser) {
+  const auto te = h.find(beast_http::field::transfer_encoding);
+  if (te == h.end()) return {beast_http::status::ok, ""};
+  if (h.version() < 11) {
+    return {beast_http::status::bad_request,
+            "Transfer-Encoding in an HTTP/1.0 request"};
+  }
+  if (!parser.chunked()) {
+    return {beast_http::status::bad_request,
+            "Transfer-Encoding whose final coding is not chunked: the body "
+            "length is unknown"};
+  }
+  if (!beast::iequals(te->value(), "chunked")) {
+    return {beast_http::status::not_implemented,
+            "transfer codings other than chunked are not implemented"};
+  }
+  return {beast_http::status::ok, ""};
+}
+
 // One connection: reads requests one after the other (HTTP/1.1 keep-alive,
 // no pipelining of responses: the next header is read once the previous
 // response is written), hands each to the Handler as an Exchange.
@@ -309,6 +348,12 @@ class Session final : public Exchange {
     ++requests_;
     header_ = header_parser_->get().base();
     keep_alive_ = header_parser_->keep_alive();
+    if (auto [status, why] = FramingProblem(header_, *header_parser_);
+        !why.empty()) {
+      // Before any handler, so no byte of the body can be taken for the
+      // next request.
+      return Fail(status, why);
+    }
     if (header_parser_->is_done()) {
       body_consumed_ = true;
       return srv_->handler->Handle(shared_from_this());
@@ -359,6 +404,11 @@ class Session final : public Exchange {
           if (ec == beast_http::error::body_limit) {
             return self->Fail(beast_http::status::payload_too_large,
                               "the body is larger than the limit");
+          }
+          if (IsMalformed(ec)) {
+            // A bad chunk size (one past 64 bits included) or chunk line.
+            return self->Fail(beast_http::status::bad_request,
+                              StrCat("malformed body: ", ec.message()));
           }
           if (ec) return self->Close();
           self->body_ = std::move(self->body_parser_->get().body());

@@ -6,8 +6,10 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <fstream>
+#include <iostream>
 #include <nlohmann/json.hpp>
 #include <thread>
 
@@ -698,6 +700,318 @@ TEST(RestHostileTest, StalledHugeAndCutRequestsEnd) {
   auto scenes = HttpClient(port).Get("/scenes");
   ASSERT_EQ(scenes.status, 200);
   EXPECT_TRUE(J(scenes)["scenes"].empty()) << scenes.body;
+  EXPECT_TRUE(d.Healthy());
+  EXPECT_EQ(d.Terminate(), 0) << d.Log();
+}
+
+// How many responses (status lines) `raw` holds.
+size_t StatusLines(const std::string& raw) {
+  size_t n = 0;
+  for (size_t at = raw.find("HTTP/1.1 "); at != std::string::npos;
+       at = raw.find("HTTP/1.1 ", at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+// vantaged's resident memory, KiB (/proc/PID/status VmRSS).
+int64_t RssKib(pid_t pid) {
+  std::ifstream in("/proc/" + std::to_string(pid) + "/status");
+  std::string line;
+  while (std::getline(in, line)) {
+    if (line.rfind("VmRSS:", 0) == 0) return std::stoll(line.substr(6));
+  }
+  return -1;
+}
+
+// Request smuggling and malformed framing (RFC 9112 sections 6.1 and 6.3):
+// every message whose body length two parsers could read differently is
+// refused with 400 (501 for a coding we do not implement) before any
+// handler runs, and the connection closes, so no byte of its body is ever
+// taken for a second request.
+TEST(RestHostileTest, AmbiguousFramingIsRefusedBeforeAnyHandler) {
+  TempDir dir;
+  Daemon d(dir.File("data"),
+           {"--http-listen", "127.0.0.1:0", "--http-port-file",
+            dir.File("http.port"), "--workers", "0"});
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  const std::string exec =
+      "POST /processes/route/execution HTTP/1.1\r\nHost: x\r\n"
+      "Content-Type: application/json\r\n";
+  const std::string upload =
+      "POST /scenes?kind=waypoints&crs=EPSG:7415 HTTP/1.1\r\nHost: x\r\n";
+  // Each would smuggle this request if its body were misread.
+  const std::string smuggled = "GET /jobs HTTP/1.1\r\nHost: x\r\n\r\n";
+  const struct {
+    const char* what;
+    std::string request;
+    const char* status;
+  } cases[] = {
+      {"Content-Length then Transfer-Encoding",
+       exec +
+           "Content-Length: 5\r\nTransfer-Encoding: chunked\r\n\r\n0\r\n\r\n" +
+           smuggled,
+       "400"},
+      {"Transfer-Encoding then Content-Length",
+       exec +
+           "Transfer-Encoding: chunked\r\nContent-Length: 5\r\n\r\n0\r\n\r\n" +
+           smuggled,
+       "400"},
+      {"two different Content-Lengths",
+       exec + "Content-Length: 2\r\nContent-Length: 40\r\n\r\n{}" + smuggled,
+       "400"},
+      {"two Transfer-Encodings",
+       exec +
+           "Transfer-Encoding: chunked\r\nTransfer-Encoding: chunked\r\n\r\n"
+           "0\r\n\r\n" +
+           smuggled,
+       "400"},
+      {"final coding not chunked",
+       exec + "Transfer-Encoding: gzip\r\n\r\n" + smuggled, "400"},
+      {"chunked, then gzip",
+       exec + "Transfer-Encoding: chunked, gzip\r\n\r\n" + smuggled, "400"},
+      {"gzip, then chunked",
+       exec + "Transfer-Encoding: gzip, chunked\r\n\r\n0\r\n\r\n" + smuggled,
+       "501"},
+      {"Transfer-Encoding in HTTP/1.0",
+       "POST /processes/route/execution HTTP/1.0\r\nHost: x\r\n"
+       "Transfer-Encoding: chunked\r\n\r\n0\r\n\r\n" +
+           smuggled,
+       "400"},
+      {"on an upload route",
+       upload + "Transfer-Encoding: gzip\r\n\r\n" + smuggled, "400"},
+      // Chunk sizes past 64 bits: 2^64 + 1, and 21 hex digits.
+      {"chunk size 2^64+1",
+       exec + "Transfer-Encoding: chunked\r\n\r\n10000000000000001\r\nx",
+       "400"},
+      {"chunk size of 21 digits",
+       exec + "Transfer-Encoding: chunked\r\n\r\n" + std::string(21, 'f') +
+           "\r\nx",
+       "400"},
+      {"upload chunk size 2^64+1",
+       upload + "Transfer-Encoding: chunked\r\n\r\n10000000000000001\r\nx",
+       "400"},
+      {"a chunk longer than its size",
+       exec + "Transfer-Encoding: chunked\r\n\r\n2\r\n{}}}\r\n0\r\n\r\n",
+       "400"},
+  };
+  for (const auto& c : cases) {
+    const auto t0 = std::chrono::steady_clock::now();
+    RawConnection conn(port);
+    ASSERT_TRUE(conn.connected());
+    conn.Send(c.request);
+    bool closed = false;
+    const std::string got = conn.ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_EQ(got.substr(0, 12), std::string("HTTP/1.1 ") + c.status)
+        << c.what << ": " << got.substr(0, 300);
+    EXPECT_NE(got.find("application/problem+json"), std::string::npos)
+        << c.what;
+    EXPECT_EQ(StatusLines(got), 1u) << c.what << ": a second response\n" << got;
+    EXPECT_TRUE(closed) << c.what;
+    EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(4))
+        << c.what;
+  }
+  // Nothing reached a handler: no job, no scene, and the server serves.
+  EXPECT_TRUE(J(HttpClient(port).Get("/jobs"))["jobs"].empty());
+  EXPECT_TRUE(J(HttpClient(port).Get("/scenes"))["scenes"].empty());
+  EXPECT_TRUE(d.Healthy());
+  EXPECT_EQ(d.Terminate(), 0) << d.Log();
+}
+
+// The header limit to the byte, an endless body, and 10,000 pipelined
+// requests on one connection.
+TEST(RestHostileTest, HeaderLimitEndlessBodyAndTenThousandPipelined) {
+  TempDir dir;
+  Daemon d(dir.File("data"),
+           {"--http-listen", "127.0.0.1:0", "--http-port-file",
+            dir.File("http.port"), "--workers", "0"});
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  // A 16 KiB header limit (HttpLimits::max_header_bytes): a header of
+  // 16,384 bytes passes, one of 17 KiB is 431 (Beast counts the request
+  // line and the fields a little apart: a few dozen bytes of slack).
+  const auto with_header_of = [&](size_t total) {
+    const std::string head =
+        "GET /conformance HTTP/1.1\r\nHost: x\r\nConnection: close\r\n"
+        "X-Pad: ";
+    const std::string tail = "\r\n\r\n";
+    RawConnection c(port);
+    c.Send(head + std::string(total - head.size() - tail.size(), 'a') + tail);
+    bool closed = false;
+    return c.ReadAll(std::chrono::seconds(5), &closed).substr(0, 12);
+  };
+  EXPECT_EQ(with_header_of(16 << 10), "HTTP/1.1 200");
+  EXPECT_EQ(with_header_of(17 << 10), "HTTP/1.1 431");
+
+  // A chunked body that never ends, on a JSON route: 413 once 1 MiB came,
+  // then the server stops taking bytes (at most its lingering close), so
+  // the sender fails within seconds.
+  {
+    RawConnection c(port);
+    c.Send(
+        "POST /processes/route/execution HTTP/1.1\r\nHost: x\r\n"
+        "Content-Type: application/json\r\n"
+        "Transfer-Encoding: chunked\r\n\r\n");
+    std::atomic<bool> stop{false};
+    std::chrono::steady_clock::duration sent_for{};
+    std::thread sender([&] {
+      const std::string chunk = "1000\r\n" + std::string(4096, 'a') + "\r\n";
+      const auto t0 = std::chrono::steady_clock::now();
+      while (!stop.load() && c.Send(chunk)) {
+        if (std::chrono::steady_clock::now() - t0 > std::chrono::seconds(20)) {
+          break;
+        }
+      }
+      sent_for = std::chrono::steady_clock::now() - t0;
+    });
+    bool closed = false;
+    const std::string got = c.ReadAll(std::chrono::seconds(10), &closed);
+    stop = true;
+    sender.join();
+    EXPECT_EQ(got.substr(0, 12), "HTTP/1.1 413") << got.substr(0, 300);
+    EXPECT_TRUE(closed);
+    EXPECT_LT(sent_for, std::chrono::seconds(10));
+  }
+
+  // 10,000 tiny requests pipelined on one connection: all answered, in
+  // order, one at a time (the next is read once the previous answer is
+  // written), while another client is served.
+  {
+    constexpr int kRequests = 10'000;
+    RawConnection c(port);
+    std::thread sender([&] {
+      std::string all;
+      for (int i = 0; i < kRequests; ++i) {
+        all += "GET /conformance HTTP/1.1\r\nHost: x\r\n\r\n";
+      }
+      c.Send(all);
+    });
+    const auto t0 = std::chrono::steady_clock::now();
+    size_t answered = 0;
+    std::string tail;
+    bool other_served = false;
+    while (answered < kRequests &&
+           std::chrono::steady_clock::now() - t0 < std::chrono::seconds(60)) {
+      bool closed = false;
+      std::string got =
+          tail + c.ReadAll(std::chrono::milliseconds(200), &closed);
+      answered += StatusLines(got);
+      tail = got.size() > 8 ? got.substr(got.size() - 8) : got;
+      if (!other_served) {
+        other_served = HttpClient(port).Get("/conformance").status == 200;
+      }
+      if (closed) break;
+    }
+    sender.join();
+    EXPECT_EQ(answered, static_cast<size_t>(kRequests));
+    EXPECT_TRUE(other_served);
+    std::cout << "10,000 pipelined requests answered in "
+              << std::chrono::duration<double>(
+                     std::chrono::steady_clock::now() - t0)
+                     .count()
+              << " s\n";
+  }
+  EXPECT_TRUE(d.Healthy());
+  EXPECT_EQ(d.Terminate(), 0) << d.Log();
+}
+
+// Clients that never read what they asked for: replies, downloads and an
+// event stream. Each holds one piece of a response at most and is dropped
+// once a piece waits longer than --http-write-timeout-seconds; others are
+// served meanwhile, and memory does not grow with what was asked for.
+TEST(RestHostileTest, ClientsThatNeverReadAreDropped) {
+  TempDir dir;
+  Daemon d(dir.File("data"),
+           {"--http-listen", "127.0.0.1:0", "--http-port-file",
+            dir.File("http.port"), "--http-write-timeout-seconds", "1",
+            "--upload-idle-seconds", "1", "--workers", "1"});
+  ASSERT_TRUE(d.Start()) << d.Log();
+  const int port = ReadPort(dir.File("http.port"));
+  HttpClient client(port);
+  auto up = client.Request(
+      "POST", "/scenes?kind=waypoints&crs=EPSG:7415&name=roof.csv",
+      ReadText(RepoFile(kWaypoints)), {{"Content-Type", "text/csv"}});
+  ASSERT_EQ(up.status, 201) << up.body;
+  const std::string scene = J(up)["id"];
+  auto ex = client.Request("POST", "/processes/route/execution",
+                           RouteBody(scene, 0.5));
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string job = J(ex)["jobID"];
+  for (int i = 0;
+       i < 600 && J(client.Get("/jobs/" + job))["status"] != "successful";
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  const size_t plan_bytes =
+      client.Get("/jobs/" + job + "/missions/0?f=qgc-plan").body.size();
+  const size_t api_bytes = client.Get("/openapi.json").body.size();
+  ASSERT_GT(plan_bytes, 100'000u);
+  ASSERT_GT(api_bytes, 10'000u);
+  const int64_t rss_before = RssKib(d.pid());
+
+  // Far more than the socket buffers hold (a 4 KiB receive buffer, the
+  // server's send buffer at most 4 MiB): 16 MiB of downloads and of
+  // replies, pipelined and never read.
+  const auto pipelined = [](const std::string& target, size_t n) {
+    std::string all;
+    for (size_t i = 0; i < n; ++i) {
+      all += "GET " + target + " HTTP/1.1\r\nHost: x\r\n\r\n";
+    }
+    return all;
+  };
+  const size_t n_plans = (16u << 20) / plan_bytes + 1;
+  const size_t n_apis = (16u << 20) / api_bytes + 1;
+  RawConnection downloads(port, 4096);
+  RawConnection replies(port, 4096);
+  RawConnection events(port, 4096);
+  downloads.Send(pipelined("/jobs/" + job + "/missions/0?f=qgc-plan", n_plans));
+  replies.Send(pipelined("/openapi.json", n_apis));
+  // And an event stream of a running job, never read.
+  auto ex2 = client.Request("POST", "/processes/route/execution",
+                            RouteBody(scene, 1.0));
+  ASSERT_EQ(ex2.status, 201) << ex2.body;
+  const std::string job2 = J(ex2)["jobID"];
+  events.Send(
+      "GET /jobs/" + job2 +
+      "/events HTTP/1.1\r\nHost: x\r\nAccept: text/event-stream\r\n\r\n");
+  // Others are served at once meanwhile.
+  for (int i = 0; i < 10; ++i) {
+    auto r =
+        client.Request("GET", "/conformance", "", {}, std::chrono::seconds(2));
+    EXPECT_EQ(r.status, 200) << r.error;
+    std::this_thread::sleep_for(std::chrono::milliseconds(200));
+  }
+  const int64_t rss_during = RssKib(d.pid());
+  // Past the write timeout: both stalled connections were dropped; what
+  // the kernel had buffered is all they get.
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  for (auto* c : {&downloads, &replies}) {
+    bool closed = false;
+    const std::string got = c->ReadAll(std::chrono::seconds(10), &closed);
+    EXPECT_TRUE(closed);
+    EXPECT_LT(got.size(), size_t{12} << 20);
+    EXPECT_GT(got.size(), 0u);
+  }
+  // The event stream ends with its job, and the idle connection is closed
+  // after --upload-idle-seconds; its events were all written.
+  for (int i = 0;
+       i < 600 && J(client.Get("/jobs/" + job2))["status"] != "successful";
+       ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+  }
+  std::this_thread::sleep_for(std::chrono::seconds(2));
+  {
+    bool closed = false;
+    const std::string got = events.ReadAll(std::chrono::seconds(3), &closed);
+    EXPECT_TRUE(closed);
+    EXPECT_NE(got.find("JOB_STATE_SUCCEEDED"), std::string::npos) << got;
+  }
+  // 16 MiB asked for twice over did not come to sit in the server.
+  EXPECT_LT(rss_during - rss_before, 16 << 10)
+      << "RSS " << rss_before << " -> " << rss_during << " KiB";
+  std::cout << "vantaged RSS " << rss_before << " KiB before, " << rss_during
+            << " KiB with 32 MiB of unread responses asked for\n";
   EXPECT_TRUE(d.Healthy());
   EXPECT_EQ(d.Terminate(), 0) << d.Log();
 }

@@ -81,7 +81,9 @@ class HttpClient {
 // A raw TCP connection to 127.0.0.1:port for hostile clients.
 class RawConnection {
  public:
-  explicit RawConnection(int port);
+  // `receive_buffer`: SO_RCVBUF in bytes before connecting (0: the
+  // default), so a client that does not read stalls the server sooner.
+  explicit RawConnection(int port, int receive_buffer = 0);
   ~RawConnection();
   RawConnection(const RawConnection&) = delete;
   RawConnection& operator=(const RawConnection&) = delete;
