@@ -15,6 +15,7 @@
 #include "grpc/health/v1/health.pb.h"
 #include "server/http/gateway.h"
 #include "server/http/http_server.h"
+#include "server/http/static_dir.h"
 #include "server/ingest_executor.h"
 #include "server/job_service.h"
 #include "server/mission_service.h"
@@ -185,6 +186,10 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     return absl::InvalidArgumentError("--max-concurrent-uploads must be >= 1");
   if (o.upload_idle_timeout_ms < 100)
     return absl::InvalidArgumentError("--upload-idle-seconds must be >= 0.1");
+  if (o.http_write_timeout_ms < 100) {
+    return absl::InvalidArgumentError(
+        "--http-write-timeout-seconds must be >= 0.1");
+  }
   if (o.ingest_memory_mb < 64)
     return absl::InvalidArgumentError("--ingest-memory-mb must be >= 64");
   if (o.max_watch_streams < 1 || o.max_watch_streams_per_peer < 1) {
@@ -327,7 +332,9 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     grpc::ChannelArguments args;
     args.SetMaxReceiveMessageSize(static_cast<int>(kMaxChunkBytes * 4));
     http::GatewayOptions go;
-    go.static_dir = o.http_static_dir;
+    const http::StaticDirChoice statics = http::ChooseStaticDir(
+        o.http_static_dir, http::DefaultStaticDirCandidates());
+    go.static_dir = statics.dir;
     s->gateway_ =
         std::make_unique<http::Gateway>(s->server_->InProcessChannel(args), go);
     http::HttpOptions ho;
@@ -340,14 +347,16 @@ absl::StatusOr<std::unique_ptr<VantageServer>> VantageServer::Start(
     ho.limits.max_upload_bytes = static_cast<uint64_t>(o.max_upload_mb) << 20;
     ho.limits.idle_timeout_ms = o.upload_idle_timeout_ms;
     ho.limits.header_timeout_ms = o.http_header_timeout_ms;
+    ho.limits.write_timeout_ms = o.http_write_timeout_ms;
     auto http = http::HttpServer::Start(ho, s->gateway_.get());
     if (!http.ok()) return http.status();
     s->http_ = std::move(*http);
-    spdlog::info("REST / OGC API - Processes on {} (port {}){}{}",
+    spdlog::info("REST / OGC API - Processes on {} (port {}){}, {}",
                  o.http_listen, s->http_->port(), tls ? ", TLS" : "",
-                 o.http_static_dir.empty()
-                     ? ""
-                     : StrCat(", dashboard from ", o.http_static_dir));
+                 statics.dir.empty()
+                     ? StrCat("no dashboard (", statics.source, ")")
+                     : StrCat("dashboard from ", statics.dir, " (",
+                              statics.source, ")"));
   }
   s->workers_->Start();
   auto* health = s->server_->GetHealthCheckService();
