@@ -19,59 +19,6 @@ using Json = nlohmann::json;
 using MapPoint =
     std::function<absl::StatusOr<Eigen::Vector2d>(const Eigen::Vector2d&)>;
 
-// Even-odd point in ring.
-bool InRing(const geometry::Ring2& ring, const Eigen::Vector2d& p) {
-  bool in = false;
-  for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
-    const Eigen::Vector2d& a = ring[i];
-    const Eigen::Vector2d& b = ring[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) {
-      in = !in;
-    }
-  }
-  return in;
-}
-
-// Outer rings with their holes: TraceOutline gives outer rings
-// counter-clockwise and holes clockwise (cell_mask.h). Outlines from
-// elsewhere may use the opposite convention; the net signed area (outer
-// minus holes) tells which. A hole belongs to the smallest outer ring
-// containing its first vertex.
-std::vector<std::vector<const geometry::Ring2*>> GroupRings(
-    const std::vector<geometry::Ring2>& rings) {
-  double net = 0;
-  for (const auto& r : rings) {
-    if (r.size() >= 3) net += geometry::SignedArea(r);
-  }
-  const double outer_sign = net < 0 ? -1.0 : 1.0;
-  std::vector<std::vector<const geometry::Ring2*>> polygons;
-  std::vector<double> outer_area;
-  std::vector<const geometry::Ring2*> holes;
-  for (const auto& r : rings) {
-    if (r.size() < 3) continue;
-    const double a = outer_sign * geometry::SignedArea(r);
-    if (a > 0) {
-      polygons.push_back({&r});
-      outer_area.push_back(a);
-    } else {
-      holes.push_back(&r);
-    }
-  }
-  for (const geometry::Ring2* h : holes) {
-    int best = -1;
-    for (size_t k = 0; k < polygons.size(); ++k) {
-      if (InRing(*polygons[k][0], (*h)[0]) &&
-          (best < 0 || outer_area[k] < outer_area[static_cast<size_t>(best)]))
-        best = static_cast<int>(k);
-    }
-    // A hole outside every outer ring cannot be drawn; GeoJSON has no
-    // place for it.
-    if (best >= 0) polygons[static_cast<size_t>(best)].push_back(h);
-  }
-  return polygons;
-}
-
 // A closed GeoJSON linear ring; with `ccw` set, reversed if needed so that
 // its signed area (in output coordinates) has that orientation.
 absl::StatusOr<Json> RingJson(const geometry::Ring2& ring, const MapPoint& map,
@@ -93,7 +40,7 @@ absl::StatusOr<Json> RingJson(const geometry::Ring2& ring, const MapPoint& map,
 absl::StatusOr<Json> GeometryJson(const std::vector<geometry::Ring2>& rings,
                                   const MapPoint& map, bool enforce_winding) {
   Json polygons = Json::array();
-  for (const auto& group : GroupRings(rings)) {
+  for (const auto& group : geometry::GroupRings(rings)) {
     Json polygon = Json::array();
     for (size_t k = 0; k < group.size(); ++k) {
       std::optional<bool> ccw;

@@ -1,8 +1,10 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 
+#include "core/geometry/polygon.h"
 #include "core/geometry/triangulate.h"
 #include "tests/support/status_matchers.h"
 
@@ -132,6 +134,40 @@ TEST(TriangulatePolygon, RandomStarPolygonsAreCoveredExactly) {
     EXPECT_NEAR(TriangleAreaSum(p, *t), PolygonArea(p), 1e-9 * PolygonArea(p))
         << trial;
   }
+}
+
+Ring2 Rect(double x0, double y0, double x1, double y1, bool ccw) {
+  Ring2 r = {{x0, y0}, {x1, y0}, {x1, y1}, {x0, y1}};
+  if (!ccw) std::reverse(r.begin(), r.end());
+  return r;
+}
+
+TEST(GroupRings, HolesGoToTheSmallestOuterRingAroundThem) {
+  // A big square with a hole, a small square on an island inside that
+  // hole with its own hole, a hole outside everything, a two-vertex ring.
+  const std::vector<Ring2> rings = {
+      Rect(0, 0, 100, 100, true),   Rect(10, 10, 90, 90, false),
+      Rect(40, 40, 60, 60, true),   Rect(45, 45, 55, 55, false),
+      Rect(200, 0, 210, 10, false), {{0, 0}, {1, 1}}};
+  const auto groups = GroupRings(rings);
+  ASSERT_EQ(groups.size(), 2u);
+  ASSERT_EQ(groups[0].size(), 2u);
+  EXPECT_EQ(groups[0][0], &rings[0]);
+  EXPECT_EQ(groups[0][1], &rings[1]);
+  ASSERT_EQ(groups[1].size(), 2u);
+  EXPECT_EQ(groups[1][0], &rings[2]);
+  EXPECT_EQ(groups[1][1], &rings[3]);
+}
+
+TEST(GroupRings, EitherWindingConventionByTheNetArea) {
+  // Outer clockwise, hole counter-clockwise (the net area is negative).
+  const std::vector<Ring2> rings = {Rect(0, 0, 10, 10, false),
+                                    Rect(2, 2, 4, 4, true)};
+  const auto groups = GroupRings(rings);
+  ASSERT_EQ(groups.size(), 1u);
+  ASSERT_EQ(groups[0].size(), 2u);
+  EXPECT_EQ(groups[0][0], &rings[0]);
+  EXPECT_TRUE(GroupRings({}).empty());
 }
 
 }  // namespace
