@@ -105,6 +105,7 @@ vantage_test(reconstruct_test LABELS unit
 # Issue 11: the mission preview PNG (decoded back with Cairo's reader).
 vantage_test(report_test LABELS unit
   SOURCES core/report/preview_test.cc core/report/footprints_test.cc
+    core/report/footprint_features_test.cc
   LIBS vantage_report PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
 # The Store conformance suite (store_conformance.cc) runs once per

@@ -7,6 +7,7 @@ pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET GLOBAL cairo)
 add_library(vantage_report STATIC
   preview.cc
   footprints.cc
+  footprint_features.cc
 )
 target_include_directories(vantage_report PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_report PRIVATE ${VANTAGE_WARNINGS})
