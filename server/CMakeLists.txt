@@ -28,6 +28,7 @@ add_library(vantage_server STATIC
   worker_pool.cc
   scene_ingest.cc
   scene_service.cc
+  scene_footprints.cc
   job_service.cc
   watch_fanout.cc
   mission_service.cc

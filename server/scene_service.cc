@@ -606,4 +606,10 @@ grpc::ServerUnaryReactor* SceneService::DeleteScene(
                               : deleted.status());
 }
 
+grpc::ServerUnaryReactor* SceneService::GetSceneFootprints(
+    grpc::CallbackServerContext* ctx, const v1::GetSceneFootprintsRequest* req,
+    v1::GetSceneFootprintsResponse* resp) {
+  return ServeSceneFootprints(deps_, ingest_, &footprints_, ctx, req, resp);
+}
+
 }  // namespace vantage::server

@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "server/ingest_executor.h"
+#include "server/scene_footprints.h"
 #include "server/service_deps.h"
 #include "vantage/v1/scene.grpc.pb.h"
 
@@ -36,6 +37,10 @@ class SceneService final : public v1::SceneService::CallbackService {
       grpc::CallbackServerContext* context,
       const v1::DeleteSceneRequest* request,
       v1::DeleteSceneResponse* response) override;
+  grpc::ServerUnaryReactor* GetSceneFootprints(
+      grpc::CallbackServerContext* context,
+      const v1::GetSceneFootprintsRequest* request,
+      v1::GetSceneFootprintsResponse* response) override;
 
   // Uploads in progress (for limits and tests).
   size_t active_uploads() const;
@@ -54,6 +59,7 @@ class SceneService final : public v1::SceneService::CallbackService {
 
   ServiceDeps deps_;
   IngestExecutor* ingest_;
+  FootprintCache footprints_;
   mutable std::mutex mu_;
   std::set<UploadReactor*> uploads_;  // for the watchdog, until OnDone
   std::atomic<int> slots_{0};         // uploads that have not answered yet

@@ -170,6 +170,15 @@ target_compile_definitions(preview_test PRIVATE
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(preview_test vantaged vantage)
 
+# Issue 11: GetSceneFootprints through vantaged (the dashboard's footprints
+# layer): every scene kind, limits, the cache, bad arguments.
+vantage_test(footprints_test LABELS integration
+  SOURCES integration/footprints_test.cc
+  LIBS vantage_proto nlohmann_json::nlohmann_json OpenSSL::Crypto)
+target_compile_definitions(footprints_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+add_dependencies(footprints_test vantaged)
+
 # Operations (issue 10): the kill -9 crash loop on SQLite (20 iterations
 # here, VANTAGE_SOAK_ITERATIONS=1000 in `make soak`), disk-full injection
 # through RLIMIT_FSIZE, the plaintext health port.

@@ -35,6 +35,7 @@ const std::vector<MethodRule>& MethodRules() {
       {"/vantage.v1.SceneService/GetScene", Role::kViewer, false},
       {"/vantage.v1.SceneService/ListScenes", Role::kViewer, false},
       {"/vantage.v1.SceneService/DeleteScene", Role::kAdmin, true},
+      {"/vantage.v1.SceneService/GetSceneFootprints", Role::kViewer, false},
       {"/vantage.v1.JobService/SubmitJob", Role::kOperator, true},
       {"/vantage.v1.JobService/GetJob", Role::kViewer, false},
       {"/vantage.v1.JobService/ListJobs", Role::kViewer, false},
