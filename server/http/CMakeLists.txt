@@ -6,6 +6,7 @@ add_library(vantage_http STATIC
   http_server.cc
   gateway.cc
   openapi.cc
+  footprints_geojson.cc
 )
 target_include_directories(vantage_http PUBLIC ${PROJECT_SOURCE_DIR})
 target_compile_options(vantage_http PRIVATE ${VANTAGE_WARNINGS})

@@ -22,6 +22,7 @@
 #include "google/rpc/error_details.pb.h"
 #include "google/rpc/status.pb.h"
 #include "server/auth/call_peer.h"
+#include "server/http/footprints_geojson.h"
 #include "server/http/openapi.h"
 
 namespace vantage::server::http {
@@ -600,6 +601,7 @@ struct Gateway::Ctx : std::enable_shared_from_this<Gateway::Ctx> {
   void ListScenes();
   void GetScene(const std::string& id);
   void DeleteScene(const std::string& id);
+  void SceneFootprints(const std::string& id);
   void Upload();
   void Static();
   void Options();
@@ -778,6 +780,9 @@ void Gateway::Ctx::Route() {
       if (get) return GetScene(s[1]);
       if (method == verb::delete_) return DeleteScene(s[1]);
       return not_allowed("GET, DELETE");
+    }
+    if (n == 3 && s[2] == "footprints") {
+      return get ? SceneFootprints(s[1]) : not_allowed("GET");
     }
   }
   if (get && !gw->options_.static_dir.empty()) return Static();
@@ -1427,7 +1432,46 @@ void Gateway::Ctx::GetScene(const std::string& id) {
       },
       [self](const grpc::Status& s, v1::Scene& scene) {
         if (!s.ok()) return self->Reply(ProblemFromGrpc(s));
-        self->Reply(JsonResponse(status::ok, ProtoToJson(scene)));
+        Json out = ProtoToJson(scene);
+        const std::string href = "/scenes/" + PercentEncode(scene.id());
+        out["links"] = Json::array(
+            {Link(href, "self", "application/json"),
+             Link(href + "/footprints", "footprints", "application/geo+json",
+                  "the scene's footprints (GeoJSON, scene CRS)")});
+        self->Reply(JsonResponse(status::ok, out));
+      });
+}
+
+// GetSceneFootprints as GeoJSON (footprints_geojson.h): ?limit= features
+// (1..20000), ?simplify= tolerance in metres.
+void Gateway::Ctx::SceneFootprints(const std::string& id) {
+  v1::GetSceneFootprintsRequest req;
+  req.set_scene_id(id);
+  if (auto limit = t.Param("limit")) {
+    int v = 0;
+    if (!absl::SimpleAtoi(*limit, &v) || v < 1) {
+      return Reply(BadRequest("limit must be an integer >= 1", "BAD_QUERY"));
+    }
+    req.set_max_features(v);  // the server's cap answers above it
+  }
+  if (auto tol = t.Param("simplify")) {
+    double v = 0;
+    if (!absl::SimpleAtod(*tol, &v)) {
+      return Reply(
+          BadRequest("simplify must be a number (metres)", "BAD_QUERY"));
+    }
+    req.set_simplify_m(v);
+  }
+  auto self = shared_from_this();
+  Unary<v1::GetSceneFootprintsResponse>(
+      req,
+      [g = gw](auto* c, auto* q, auto* r, auto cb) {
+        g->scenes_->async()->GetSceneFootprints(c, q, r, std::move(cb));
+      },
+      [self](const grpc::Status& s, v1::GetSceneFootprintsResponse& r) {
+        if (!s.ok()) return self->Reply(ProblemFromGrpc(s));
+        self->Reply(JsonResponse(status::ok, FootprintsGeoJson(r),
+                                 "application/geo+json"));
       });
 }
 

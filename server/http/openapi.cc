@@ -310,6 +310,10 @@ constexpr RouteDoc kRoutes[] = {
     {"get", "/scenes/{sceneID}", "getScene", "a scene", "200",
      "application/json"},
     {"delete", "/scenes/{sceneID}", "deleteScene", "delete a scene", "204", ""},
+    {"get", "/scenes/{sceneID}/footprints", "getSceneFootprints",
+     "the scene's footprints as a GeoJSON FeatureCollection in the scene CRS "
+     "(named crs member; ?limit features 1..20000, ?simplify metres 0..100)",
+     "200", "application/geo+json"},
 };
 
 Json PathParams(std::string_view path) {

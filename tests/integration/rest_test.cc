@@ -138,7 +138,8 @@ TEST_F(RestTest, LandingConformanceAndOpenApi) {
         "/jobs/{jobID}", "/jobs/{jobID}/results", "/jobs/{jobID}/events",
         "/jobs/{jobID}/missions/{uav}", "/jobs/{jobID}/artifacts/{name}",
         "/jobs/{jobID}/preview.png", "/scenes", "/scenes/{sceneID}",
-        "/processes/route/execution", "/processes/repair/execution"}) {
+        "/scenes/{sceneID}/footprints", "/processes/route/execution",
+        "/processes/repair/execution"}) {
     EXPECT_TRUE(doc["paths"].contains(path)) << path;
   }
   // The route execute schema carries the registry's param table.
@@ -457,6 +458,93 @@ TEST_F(RestTest, ScenesUploadListGetDeleteIdempotent) {
   auto del = Client().Request("DELETE", "/scenes/" + a);
   EXPECT_EQ(del.status, 204) << del.body;
   EXPECT_EQ(Client().Get("/scenes/" + a).status, 404);
+}
+
+// GET /scenes/{id}/footprints: GetSceneFootprints as GeoJSON in the scene
+// CRS, the same features as the gRPC answer.
+TEST_F(RestTest, SceneFootprintsAsGeoJsonLikeGrpc) {
+  auto up = Client().Request(
+      "POST",
+      "/scenes?kind=city_model&crs=EPSG:7415&name=delft&file_name=delft.city."
+      "json",
+      ReadText(SharedData("ahn3-delft/delft_lod1.city.json")),
+      {{"Content-Type", "application/json"}});
+  ASSERT_EQ(up.status, 201) << up.body;
+  const std::string id = J(up)["id"];
+  const std::string href = "/scenes/" + id + "/footprints";
+  auto scene = Client().Get("/scenes/" + id);
+  ASSERT_EQ(scene.status, 200);
+  bool linked = false;
+  const Json scene_doc = J(scene);
+  for (const auto& l : scene_doc["links"]) {
+    linked |= l["rel"] == "footprints" && l["href"] == href &&
+              l["type"] == "application/geo+json";
+  }
+  EXPECT_TRUE(linked) << scene.body;
+
+  auto r = Client().Get(href);
+  ASSERT_EQ(r.status, 200) << r.body;
+  EXPECT_EQ(r.Header("content-type"), "application/geo+json");
+  const Json fc = J(r);
+  EXPECT_EQ(fc["type"], "FeatureCollection");
+  EXPECT_EQ(fc["crs"]["type"], "name");
+  EXPECT_EQ(fc["crs"]["properties"]["name"], "urn:ogc:def:crs:EPSG::7415");
+  EXPECT_EQ(fc["source"], "buildings");
+  EXPECT_EQ(fc["truncated"], false);
+
+  v1::GetSceneFootprintsRequest req;
+  req.set_scene_id(id);
+  v1::GetSceneFootprintsResponse grpc_answer;
+  grpc::ClientContext ctx;
+  ASSERT_TRUE(v1::SceneService::NewStub(daemon_->Channel())
+                  ->GetSceneFootprints(&ctx, req, &grpc_answer)
+                  .ok());
+  ASSERT_GT(grpc_answer.feature_count(), 0);
+  ASSERT_EQ(fc["features"].size(),
+            static_cast<size_t>(grpc_answer.feature_count()));
+  EXPECT_EQ(fc["numberReturned"], grpc_answer.feature_count());
+  EXPECT_EQ(fc["numberMatched"], grpc_answer.total_feature_count());
+  for (size_t i = 0; i < fc["features"].size(); ++i) {
+    const Json& f = fc["features"][i];
+    const auto& g = grpc_answer.footprints(static_cast<int>(i));
+    EXPECT_EQ(f["type"], "Feature");
+    EXPECT_EQ(f["properties"]["id"], g.id());
+    EXPECT_EQ(f["properties"]["scene"], id);
+    const Json& geom = f["geometry"];
+    const Json& rings = geom["type"] == "Polygon" ? geom["coordinates"]
+                                                  : geom["coordinates"][0];
+    ASSERT_EQ(geom["type"],
+              g.polygons_size() == 1 ? "Polygon" : "MultiPolygon");
+    // Closed rings with the API's vertices.
+    const Json& outer = rings[0];
+    const auto& ring = g.polygons(0).rings(0);
+    ASSERT_EQ(outer.size(), static_cast<size_t>(ring.x_size() + 1));
+    EXPECT_EQ(outer.front(), outer.back());
+    EXPECT_DOUBLE_EQ(outer[1][0].get<double>(), ring.x(1));
+    EXPECT_DOUBLE_EQ(outer[1][1].get<double>(), ring.y(1));
+  }
+
+  auto five = Client().Get(href + "?limit=5&simplify=0.5");
+  ASSERT_EQ(five.status, 200) << five.body;
+  EXPECT_EQ(J(five)["features"].size(), 5u);
+  EXPECT_EQ(J(five)["truncated"], true);
+  EXPECT_EQ(J(five)["numberMatched"], grpc_answer.total_feature_count());
+
+  const auto problem = [&](const std::string& path, int status) {
+    auto p = Client().Request(path == href ? "POST" : "GET", path);
+    EXPECT_EQ(p.status, status) << path << ": " << p.body;
+    EXPECT_EQ(p.Header("content-type"), "application/problem+json") << path;
+    return J(p);
+  };
+  EXPECT_EQ(problem("/scenes/scn-nope/footprints", 404)["reason"],
+            "SCENE_NOT_FOUND");
+  EXPECT_EQ(problem(href + "?limit=0", 400)["reason"], "BAD_QUERY");
+  EXPECT_EQ(problem(href + "?limit=x", 400)["reason"], "BAD_QUERY");
+  EXPECT_EQ(problem(href + "?simplify=far", 400)["reason"], "BAD_QUERY");
+  // Past the server's cap: its field violation comes through.
+  const Json cap = problem(href + "?limit=20001", 400);
+  EXPECT_EQ(cap["violations"][0]["field"], "max_features") << cap;
+  problem(href, 405);  // POST
 }
 
 TEST_F(RestTest, StaticFilesCorsAndTraversal) {

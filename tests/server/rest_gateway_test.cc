@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "server/http/footprints_geojson.h"
 #include "server/http/gateway.h"
 #include "server/http/openapi.h"
 
@@ -153,6 +154,79 @@ TEST(RestGatewayTest, ConformanceAndFormats) {
   EXPECT_NE(std::find(f.begin(), f.end(), "qgc-plan"), f.end());
   EXPECT_NE(std::find(f.begin(), f.end(), "dji-wpml"), f.end());
   EXPECT_EQ(std::find(f.begin(), f.end(), "unspecified"), f.end());
+}
+
+void SetRing(std::initializer_list<std::pair<double, double>> pts,
+             v1::PlanRing* r) {
+  for (const auto& [x, y] : pts) {
+    r->add_x(x);
+    r->add_y(y);
+  }
+}
+
+TEST(FootprintsGeoJsonTest, EveryGeometryClosedRingsAndTheNamedCrs) {
+  v1::GetSceneFootprintsResponse r;
+  r.set_scene_id("scn-1");
+  r.set_crs("EPSG:28992");
+  r.set_source(v1::FOOTPRINT_SOURCE_MESH_SILHOUETTE);
+  r.set_feature_count(4);
+  r.set_total_feature_count(9);
+  r.set_truncated(true);
+  auto* poly = r.add_footprints();
+  poly->set_id("b1");
+  poly->set_geometry(v1::FOOTPRINT_GEOMETRY_POLYGON);
+  auto* p = poly->add_polygons();
+  SetRing({{0, 0}, {4, 0}, {4, 4}, {0, 4}}, p->add_rings());
+  SetRing({{1, 1}, {1, 2}, {2, 2}}, p->add_rings());
+  auto* multi = r.add_footprints();
+  multi->set_id("b2");
+  multi->set_geometry(v1::FOOTPRINT_GEOMETRY_POLYGON);
+  SetRing({{10, 0}, {11, 0}, {11, 1}}, multi->add_polygons()->add_rings());
+  SetRing({{20, 0}, {21, 0}, {21, 1}}, multi->add_polygons()->add_rings());
+  auto* line = r.add_footprints();
+  line->set_id("path");
+  line->set_geometry(v1::FOOTPRINT_GEOMETRY_LINE_STRING);
+  SetRing({{0, 0}, {5, 5}, {6, 5}}, line->mutable_path());
+  auto* point = r.add_footprints();
+  point->set_id("img-1");
+  point->set_geometry(v1::FOOTPRINT_GEOMETRY_POINT);
+  SetRing({{7, 8}}, point->mutable_path());
+
+  const auto fc = FootprintsGeoJson(r);
+  EXPECT_EQ(fc["type"], "FeatureCollection");
+  EXPECT_EQ(fc["crs"]["properties"]["name"], "urn:ogc:def:crs:EPSG::28992");
+  EXPECT_EQ(fc["source"], "mesh-silhouette");
+  EXPECT_EQ(fc["numberReturned"], 4);
+  EXPECT_EQ(fc["numberMatched"], 9);
+  EXPECT_EQ(fc["truncated"], true);
+  EXPECT_EQ(fc["links"][0]["href"], "/scenes/scn-1/footprints");
+  ASSERT_EQ(fc["features"].size(), 4u);
+  const auto& f0 = fc["features"][0];
+  EXPECT_EQ(f0["id"], "b1");
+  EXPECT_EQ(f0["properties"]["id"], "b1");
+  EXPECT_EQ(f0["properties"]["scene"], "scn-1");
+  EXPECT_EQ(f0["geometry"]["type"], "Polygon");
+  const auto& rings = f0["geometry"]["coordinates"];
+  ASSERT_EQ(rings.size(), 2u);
+  EXPECT_EQ(rings[0].size(), 5u);
+  EXPECT_EQ(rings[0][0], rings[0][4]);
+  EXPECT_EQ(rings[1].size(), 4u);
+  EXPECT_EQ(fc["features"][1]["geometry"]["type"], "MultiPolygon");
+  EXPECT_EQ(fc["features"][1]["geometry"]["coordinates"].size(), 2u);
+  const auto& l = fc["features"][2]["geometry"];
+  EXPECT_EQ(l["type"], "LineString");
+  EXPECT_EQ(l["coordinates"].size(), 3u);  // open
+  const auto& pt = fc["features"][3]["geometry"];
+  EXPECT_EQ(pt["type"], "Point");
+  EXPECT_EQ(pt["coordinates"], nlohmann::json::parse("[7.0, 8.0]"));
+
+  // A LOCAL scene: "no CRS can be assumed"; ragged x/y lists are cut to
+  // the shorter one.
+  r.set_crs("LOCAL");
+  r.mutable_footprints(2)->mutable_path()->add_x(99);
+  const auto local = FootprintsGeoJson(r);
+  EXPECT_TRUE(local["crs"].is_null());
+  EXPECT_EQ(local["features"][2]["geometry"]["coordinates"].size(), 3u);
 }
 
 }  // namespace
