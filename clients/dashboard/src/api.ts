@@ -149,6 +149,10 @@ export class Api {
   scenes(): Promise<unknown> {
     return this.json('/scenes');
   }
+  /** GET /scenes/{id}/footprints: a GeoJSON FeatureCollection in the scene CRS (docs/rest.md). */
+  footprints(id: string): Promise<unknown> {
+    return this.json(`/scenes/${encodeURIComponent(id)}/footprints`);
+  }
   async deleteScene(id: string): Promise<void> {
     await this.request('DELETE', `/scenes/${encodeURIComponent(id)}`);
   }

@@ -1,5 +1,5 @@
 // GeoJSON for the map from what the REST face returns: scene bounding boxes
-// (scene CRS -> WGS84 here), repair ROIs (rois.geojson is already RFC 7946
+// and footprints (scene CRS -> WGS84 here), repair ROIs (rois.geojson is already RFC 7946
 // WGS84), and each drone's route and viewpoints from its mission (the
 // mission's waypoints carry WGS84 latitude/longitude when the scene CRS is
 // geodetic; docs/mission-formats.md). Coordinates are [lon, lat] degrees.
@@ -92,6 +92,90 @@ export function sceneBboxFeature(scene: unknown): Feature | undefined {
     { type: 'Polygon', coordinates: [ring] },
     { scene: str(scene, 'id'), name: str(scene, 'name'), kind: enumName(get(scene, 'kind'), 'SCENE_KIND') },
   );
+}
+
+/**
+ * The CRS a GeoJSON document declares with the GeoJSON 2008 named-CRS
+ * member ("urn:ogc:def:crs:EPSG::7415", "EPSG:7415",
+ * "http://www.opengis.net/def/crs/EPSG/0/7415" -> "EPSG:7415"); "LOCAL" for
+ * `"crs": null`; `fallback` when the member is missing or unreadable.
+ */
+export function geoJsonCrs(doc: unknown, fallback = ''): string {
+  if (!isObject(doc) || !('crs' in doc)) return fallback;
+  if (doc.crs === null) return 'LOCAL';
+  const name = str(get(doc.crs, 'properties'), 'name');
+  if (/CRS84$/i.test(name)) return 'OGC:CRS84';
+  const m = /EPSG(?:::|:|\/0\/)(\d+)$/i.exec(name);
+  return m ? `EPSG:${m[1]}` : fallback;
+}
+
+export interface FootprintLayer {
+  /** The features in [lon, lat], or undefined when the CRS cannot be placed. */
+  features: Feature[] | undefined;
+  /** Features the answer holds, and the scene has (numberReturned / numberMatched). */
+  count: number;
+  total: number;
+  truncated: boolean;
+  crs: string;
+}
+
+// Converts every position of a GeoJSON geometry's coordinates; undefined if
+// one is not a finite [x, y].
+function mapPositions(c: unknown, conv: ToLonLat): unknown {
+  if (!Array.isArray(c)) return undefined;
+  if (typeof c[0] === 'number') {
+    const [x, y] = c as number[];
+    if (!Number.isFinite(x) || !Number.isFinite(y)) return undefined;
+    return conv(x, y);
+  }
+  const out: unknown[] = [];
+  for (const x of c) {
+    const m = mapPositions(x, conv);
+    if (m === undefined) return undefined;
+    out.push(m);
+  }
+  return out;
+}
+
+const FOOTPRINT_TYPES = new Set(['Point', 'LineString', 'Polygon', 'MultiPolygon', 'MultiPoint', 'MultiLineString']);
+
+/**
+ * GET /scenes/{id}/footprints (a FeatureCollection in the scene CRS,
+ * docs/rest.md) for the map: every position to [lon, lat], properties
+ * `scene`, `id`, `name` (the scene's name) and `source` (buildings,
+ * point-coverage, ...). Features of another geometry
+ * type or with a bad position are skipped. `sceneCrs` is used when the
+ * document declares none.
+ */
+export function footprintLayer(doc: unknown, scene: unknown): FootprintLayer {
+  const crs = geoJsonCrs(doc, str(scene, 'crs'));
+  const conv = toLonLat(crs);
+  const all = arr(doc, 'features');
+  const features: Feature[] = [];
+  if (conv) {
+    for (const f of all) {
+      const g = get(f, 'geometry');
+      const type = str(g, 'type');
+      if (!FOOTPRINT_TYPES.has(type)) continue;
+      const coordinates = mapPositions(get(g, 'coordinates'), conv);
+      if (coordinates === undefined) continue;
+      features.push(
+        feature({ type, coordinates } as unknown as Geometry, {
+          scene: str(scene, 'id'),
+          id: str(get(f, 'properties'), 'id', str(f, 'id')),
+          name: str(scene, 'name'),
+          source: str(doc, 'source'),
+        }),
+      );
+    }
+  }
+  return {
+    features: conv ? features : undefined,
+    count: optNum(doc, 'numberReturned') ?? all.length,
+    total: optNum(doc, 'numberMatched') ?? all.length,
+    truncated: get(doc, 'truncated') === true,
+    crs,
+  };
 }
 
 /** ROIs of a repair job (rois.geojson), each with the colour of its kind. */

@@ -4,7 +4,7 @@ import './style.css';
 import { Api, ApiError, FINAL_STATUSES, jobStatus, loadSettings, saveSettings } from './api';
 import { collectInputs, fieldsFromProcess, renderFields, type FieldSpec } from './schema_form';
 import { watchJobEvents } from './sse';
-import { missionView, roiCollection, routeCollections, sceneBboxFeature, emptyCollection, type MissionView } from './geo';
+import { footprintLayer, missionView, roiCollection, routeCollections, sceneBboxFeature, emptyCollection, type FootprintLayer, type MissionView } from './geo';
 import { findJobResult, missionCount, renderTimeline, resultBody, timelineModel } from './results';
 import { Map2D } from './map2d';
 import { View3D } from './view3d';
@@ -90,6 +90,33 @@ $('settings-form').addEventListener('submit', (e) => {
 });
 
 // ---- scenes ----
+// Footprints by scene id, fetched once: a stored scene never changes. A
+// failed fetch is forgotten so that the next refresh asks again.
+const footprintCache = new Map<string, Promise<FootprintLayer | Error>>();
+let footprintGeneration = 0;
+
+function sceneFootprints(s: unknown): Promise<FootprintLayer | Error> {
+  const id = str(s, 'id');
+  let p = footprintCache.get(id);
+  if (!p) {
+    p = api.footprints(id).then(
+      (doc) => footprintLayer(doc, s),
+      (e: unknown) => {
+        footprintCache.delete(id);
+        return e instanceof Error ? e : new Error(String(e));
+      },
+    );
+    footprintCache.set(id, p);
+  }
+  return p;
+}
+
+function footprintText(r: FootprintLayer | Error): string {
+  if (r instanceof Error) return `footprints unavailable (${r.message}); the map shows the bbox`;
+  const n = `${r.count} footprint${r.count === 1 ? '' : 's'}${r.truncated ? ` of ${r.total}` : ''}`;
+  return r.features ? n : `${n}; ${r.crs} cannot be placed on the map, which shows the bbox`;
+}
+
 function sceneLabel(s: unknown): string {
   return `${str(s, 'name') || str(s, 'id')} (${enumName(get(s, 'kind'), 'SCENE_KIND').replace('_', ' ')})`;
 }
@@ -118,6 +145,13 @@ function renderScenes(): void {
       bb.textContent = `bbox x ${num(mn, 'x').toFixed(1)}..${num(mx, 'x').toFixed(1)}, y ${num(mn, 'y').toFixed(1)}..${num(mx, 'y').toFixed(1)}, z ${num(mn, 'z').toFixed(1)}..${num(mx, 'z').toFixed(1)} m`;
     }
     void b;
+    const fp = document.createElement('p');
+    fp.className = 'desc footprints';
+    fp.textContent = 'footprints: loading';
+    void sceneFootprints(s).then((r) => {
+      fp.textContent = footprintText(r);
+      if (!(r instanceof Error)) fp.dataset.count = String(r.count);
+    });
     const del = document.createElement('button');
     del.type = 'button';
     del.textContent = 'Delete';
@@ -129,16 +163,26 @@ function renderScenes(): void {
       if (!confirm(`Delete scene ${sceneLabel(s)}?`)) return;
       try {
         await api.deleteScene(str(s, 'id'));
+        footprintCache.delete(str(s, 'id'));
         await refreshScenes();
       } catch (e) {
         err.textContent = e instanceof Error ? e.message : String(e);
       }
     });
-    li.append(h, p, bb, del, err);
+    li.append(h, p, bb, fp, del, err);
     list.append(li);
   }
   const feats = scenes.map(sceneBboxFeature).filter((f): f is Feature => f !== undefined);
   void map.set('scenes', { type: 'FeatureCollection', features: feats }).then(() => {
+    if (!currentJob) void map.fit();
+  });
+  // Each scene's footprints where its CRS can be placed; the bbox above
+  // stays for every scene (and is all a scene without footprints shows).
+  const generation = ++footprintGeneration;
+  void Promise.all(scenes.map(sceneFootprints)).then(async (layers) => {
+    if (generation !== footprintGeneration) return;  // a newer list is drawn
+    const features = layers.flatMap((l) => (l instanceof Error ? [] : (l.features ?? [])));
+    await map.set('footprints', { type: 'FeatureCollection', features });
     if (!currentJob) void map.fit();
   });
   renderSceneChoices();

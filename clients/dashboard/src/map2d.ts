@@ -13,7 +13,7 @@ import type { FeatureCollection } from 'geojson';
 import { BACKGROUND_COLOUR, FOOTPRINT_COLOUR } from './palette';
 import { collectionBounds, emptyCollection } from './geo';
 
-export const LAYER_SOURCES = ['scenes', 'rois', 'routes', 'viewpoints'] as const;
+export const LAYER_SOURCES = ['scenes', 'footprints', 'rois', 'routes', 'viewpoints'] as const;
 export type LayerSource = (typeof LAYER_SOURCES)[number];
 
 /** The map style: only local sources; `tileUrl` (an {z}/{x}/{y} template) adds a raster basemap. */
@@ -31,6 +31,11 @@ export function blankStyle(tileUrl = ''): StyleSpecification {
   style.layers.push(
     { id: 'scenes-fill', type: 'fill', source: 'scenes', paint: { 'fill-color': FOOTPRINT_COLOUR, 'fill-opacity': 0.08 } },
     { id: 'scenes-line', type: 'line', source: 'scenes', paint: { 'line-color': FOOTPRINT_COLOUR, 'line-width': 1.5, 'line-dasharray': [3, 2] } },
+    // The scenes' own footprints (GET /scenes/{id}/footprints), below ROIs and
+    // routes; a point cloud's covered area only tinted.
+    { id: 'footprints-fill', type: 'fill', source: 'footprints', filter: ['in', ['geometry-type'], ['literal', ['Polygon', 'MultiPolygon']]], paint: { 'fill-color': FOOTPRINT_COLOUR, 'fill-opacity': ['match', ['get', 'source'], ['point-coverage', 'bbox'], 0.06, 0.25] } },
+    { id: 'footprints-line', type: 'line', source: 'footprints', paint: { 'line-color': FOOTPRINT_COLOUR, 'line-width': 1 } },
+    { id: 'footprints-point', type: 'circle', source: 'footprints', filter: ['in', ['geometry-type'], ['literal', ['Point', 'MultiPoint']]], paint: { 'circle-color': FOOTPRINT_COLOUR, 'circle-radius': 3 } },
     { id: 'rois-fill', type: 'fill', source: 'rois', paint: { 'fill-color': ['get', 'colour'], 'fill-opacity': 0.45 } },
     { id: 'rois-line', type: 'line', source: 'rois', paint: { 'line-color': ['get', 'colour'], 'line-width': 1.5 } },
     { id: 'routes-line', type: 'line', source: 'routes', layout: { 'line-join': 'round', 'line-cap': 'round' }, paint: { 'line-color': ['get', 'colour'], 'line-width': 3 } },
@@ -46,6 +51,7 @@ export class Map2D {
   /** What each source holds, for the lists beside the map and the browser tests. */
   readonly data: Record<LayerSource, FeatureCollection> = {
     scenes: emptyCollection(),
+    footprints: emptyCollection(),
     rois: emptyCollection(),
     routes: emptyCollection(),
     viewpoints: emptyCollection(),
@@ -76,7 +82,7 @@ export class Map2D {
   /** Fits the view to whatever is drawn. */
   async fit(): Promise<void> {
     await this.ready;
-    const b = collectionBounds(this.data.scenes, this.data.rois, this.data.routes, this.data.viewpoints);
+    const b = collectionBounds(this.data.scenes, this.data.footprints, this.data.rois, this.data.routes, this.data.viewpoints);
     if (!b) return;
     this.map.fitBounds(b, { padding: 40, maxZoom: 19, duration: 0 });
   }

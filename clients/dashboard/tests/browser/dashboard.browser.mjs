@@ -189,6 +189,35 @@ async function main() {
   const cloud = await upload(page, join(delft, 'ahn3_crop_84880_447480_100m.las'), 'point-cloud', 'EPSG:28992', 'ahn3-crop');
   const sceneCount = await page.evaluate(() => window.__vantage.data.scenes.features.length);
   check(sceneCount === 2, `both scene bboxes on the map (${sceneCount})`);
+  // The scenes' own footprints: the city model's buildings, exactly the
+  // features GET /scenes/{id}/footprints returns, drawn and counted in the
+  // list; the LiDAR's covered area.
+  const restFootprints = await page.evaluate(async (id) => {
+    const r = await fetch(`/scenes/${id}/footprints`);
+    return { type: r.headers.get('content-type'), n: (await r.json()).features.length };
+  }, city);
+  check(restFootprints.type === 'application/geo+json' && restFootprints.n > 0, `GET /scenes/{id}/footprints gives ${restFootprints.n} features`);
+  await page.waitForFunction(
+    ({ city, cloud }) => {
+      const fs = window.__vantage.data.footprints.features;
+      return fs.some((f) => f.properties.scene === city) && fs.some((f) => f.properties.scene === cloud);
+    },
+    { city, cloud },
+    { timeout: 30000 },
+  );
+  const fp = await page.evaluate(({ city, cloud }) => {
+    const fs = window.__vantage.data.footprints.features;
+    return { city: fs.filter((f) => f.properties.scene === city).length, cloud: fs.filter((f) => f.properties.scene === cloud).length };
+  }, { city, cloud });
+  check(fp.city === restFootprints.n, `the footprints layer holds the city model's ${fp.city} footprints (REST: ${restFootprints.n})`);
+  check(fp.cloud === 1, `the point cloud's covered area is one footprint (${fp.cloud})`);
+  await page.waitForFunction(() => window.__vantage.rendered('footprints-fill') > 0, null, { timeout: 20000 });
+  check(true, `footprints rendered (${await page.evaluate(() => window.__vantage.rendered('footprints-fill'))} in the viewport)`);
+  await page.waitForSelector(`#scene-list li[data-scene="${city}"] .footprints[data-count]`, { timeout: 20000 });
+  const listed = await page.getAttribute(`#scene-list li[data-scene="${city}"] .footprints`, 'data-count');
+  check(Number(listed) === restFootprints.n, `the Scenes list shows the footprint count (${listed})`);
+  const scenePx = await canvasStats(page, '#map canvas', [palette.footprint]);
+  check(scenePx.nonBg > scenePx.total * 0.005, `scenes map not blank (${scenePx.nonBg} of ${scenePx.total} pixels drawn)`);
   await page.screenshot({ path: join(args.artifacts, '1-scenes.png') });
 
   // A bad value is refused next to its field, before anything is sent.

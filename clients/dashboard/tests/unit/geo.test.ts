@@ -1,5 +1,5 @@
 import { describe, expect, it } from 'vitest';
-import { collectionBounds, missionView, projDefinition, roiCollection, routeCollections, sceneBboxFeature, toLonLat } from '../../src/geo';
+import { collectionBounds, footprintLayer, geoJsonCrs, missionView, projDefinition, roiCollection, routeCollections, sceneBboxFeature, toLonLat } from '../../src/geo';
 import { findJobResult, missionCount, timelineModel } from '../../src/results';
 import { frustumCorners, viewDirection } from '../../src/view3d';
 
@@ -182,5 +182,83 @@ describe('the vantage JSON mission format (?f=json)', () => {
     const { routes, viewpoints } = routeCollections([m]);
     expect(routes.features).toHaveLength(1);
     expect(viewpoints.features).toHaveLength(1);
+  });
+});
+
+describe('scene footprints (GET /scenes/{id}/footprints) to map coordinates', () => {
+  const ring = [
+    [84900, 447500],
+    [84920, 447500],
+    [84920, 447510],
+    [84900, 447510],
+    [84900, 447500],
+  ];
+  const doc = {
+    type: 'FeatureCollection',
+    crs: { type: 'name', properties: { name: 'urn:ogc:def:crs:EPSG::7415' } },
+    source: 'buildings',
+    numberReturned: 5,
+    numberMatched: 160,
+    truncated: true,
+    features: [
+      { type: 'Feature', id: 'b1', geometry: { type: 'Polygon', coordinates: [ring] }, properties: { id: 'b1', scene: 'scn-1' } },
+      { type: 'Feature', geometry: { type: 'MultiPolygon', coordinates: [[ring], [ring]] }, properties: { id: 'b2' } },
+      { type: 'Feature', id: 'path', geometry: { type: 'LineString', coordinates: [[84900, 447500], [85000, 447600]] }, properties: {} },
+      { type: 'Feature', geometry: { type: 'Point', coordinates: [84950, 447550] }, properties: { id: 'img-1' } },
+      { type: 'Feature', geometry: { type: 'Point', coordinates: ['x', 447550] }, properties: { id: 'bad' } },
+      { type: 'Feature', geometry: { type: 'GeometryCollection', geometries: [] }, properties: { id: 'gc' } },
+      { type: 'Feature', geometry: null, properties: { id: 'none' } },
+    ],
+  };
+
+  it('reads the named CRS in its spellings', () => {
+    expect(geoJsonCrs(doc)).toBe('EPSG:7415');
+    expect(geoJsonCrs({ crs: { type: 'name', properties: { name: 'EPSG:28992' } } })).toBe('EPSG:28992');
+    expect(geoJsonCrs({ crs: { type: 'name', properties: { name: 'http://www.opengis.net/def/crs/EPSG/0/2056' } } })).toBe('EPSG:2056');
+    expect(geoJsonCrs({ crs: { type: 'name', properties: { name: 'urn:ogc:def:crs:OGC:1.3:CRS84' } } })).toBe('OGC:CRS84');
+    expect(geoJsonCrs({ crs: null })).toBe('LOCAL');
+    expect(geoJsonCrs({}, 'EPSG:4326')).toBe('EPSG:4326');
+    expect(geoJsonCrs({ crs: { type: 'link' } }, 'EPSG:4326')).toBe('EPSG:4326');
+    expect(geoJsonCrs('not json', 'X')).toBe('X');
+  });
+
+  it('converts every position to lon/lat and keeps the ids', () => {
+    const l = footprintLayer(doc, scene);
+    expect(l.crs).toBe('EPSG:7415');
+    expect(l.count).toBe(5);
+    expect(l.total).toBe(160);
+    expect(l.truncated).toBe(true);
+    const fs = l.features!;
+    expect(fs.map((f) => f.properties?.id)).toEqual(['b1', 'b2', 'path', 'img-1']);
+    expect(fs.map((f) => f.geometry.type)).toEqual(['Polygon', 'MultiPolygon', 'LineString', 'Point']);
+    for (const f of fs) {
+      expect(f.properties).toMatchObject({ scene: 'scn-1', name: 'delft', source: 'buildings' });
+    }
+    const outer = (fs[0].geometry as { coordinates: number[][][] }).coordinates[0];
+    expect(outer).toHaveLength(5);
+    expect(outer[4]).toEqual(outer[0]);
+    // The same conversion as the bbox's: the Delft sample near 52.01 N 4.36 E.
+    const conv = toLonLat('EPSG:7415')!;
+    expect(outer[1][0]).toBeCloseTo(conv(84920, 447500)[0], 9);
+    expect(outer[1][1]).toBeCloseTo(conv(84920, 447500)[1], 9);
+    expect(outer[1][1]).toBeGreaterThan(51.99);
+    expect(outer[1][1]).toBeLessThan(52.03);
+    // East of the first corner, as in RD.
+    expect(outer[1][0]).toBeGreaterThan(outer[0][0]);
+    const b = collectionBounds({ type: 'FeatureCollection', features: fs })!;
+    expect(b[0][0]).toBeCloseTo(Math.min(conv(84900, 447500)[0], conv(84900, 447510)[0]), 9);
+  });
+
+  it('uses the scene CRS without a crs member; nothing to draw where it cannot be placed', () => {
+    const bare: Record<string, unknown> = { ...doc };
+    delete bare.crs;
+    expect(footprintLayer(bare, scene).features).toHaveLength(4);
+    const local = footprintLayer({ ...doc, crs: null }, scene);
+    expect(local.features).toBeUndefined();
+    expect(local.count).toBe(5);
+    const empty = footprintLayer({ type: 'FeatureCollection' }, scene);
+    expect(empty.features).toEqual([]);
+    expect(empty.count).toBe(0);
+    expect(empty.truncated).toBe(false);
   });
 });
