@@ -105,6 +105,7 @@ vantage_test(reconstruct_test LABELS unit
 # Issue 11: the mission preview PNG (decoded back with Cairo's reader).
 vantage_test(report_test LABELS unit
   SOURCES core/report/preview_test.cc core/report/footprints_test.cc
+    core/report/footprint_features_test.cc
   LIBS vantage_report PkgConfig::CAIRO nlohmann_json::nlohmann_json)
 
 # The Store conformance suite (store_conformance.cc) runs once per
@@ -168,6 +169,15 @@ target_compile_definitions(preview_test PRIVATE
   VANTAGED_PATH="$<TARGET_FILE:vantaged>"
   VANTAGE_CLI_PATH="$<TARGET_FILE:vantage>")
 add_dependencies(preview_test vantaged vantage)
+
+# Issue 11: GetSceneFootprints through vantaged (the dashboard's footprints
+# layer): every scene kind, limits, the cache, bad arguments.
+vantage_test(footprints_test LABELS integration
+  SOURCES integration/footprints_test.cc
+  LIBS vantage_proto nlohmann_json::nlohmann_json OpenSSL::Crypto)
+target_compile_definitions(footprints_test PRIVATE
+  VANTAGED_PATH="$<TARGET_FILE:vantaged>")
+add_dependencies(footprints_test vantaged)
 
 # Operations (issue 10): the kill -9 crash loop on SQLite (20 iterations
 # here, VANTAGE_SOAK_ITERATIONS=1000 in `make soak`), disk-full injection

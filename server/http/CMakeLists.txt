@@ -7,6 +7,7 @@ add_library(vantage_http STATIC
   gateway.cc
   openapi.cc
   static_dir.cc
+  footprints_geojson.cc
 )
 # Where vantaged finds the dashboard without --http-static-dir
 # (static_dir.h): the install dir relative to bin/, and the source tree's
