@@ -172,12 +172,14 @@ class Session final : public Exchange {
     res.prepare_payload();
     auto msg = std::make_shared<Response>(std::move(res));
     Lowest().expires_after(Ms(srv_->options.limits.write_timeout_ms));
-    beast_http::async_write(stream_, *msg,
-                            [self = Self(), msg](beast::error_code ec, size_t) {
-                              if (ec || !msg->keep_alive())
-                                return self->Close();
-                              self->ReadHeader();
-                            });
+    beast_http::async_write(
+        stream_, *msg, [self = Self(), msg](beast::error_code ec, size_t) {
+          if (ec) return self->Close();
+          if (!msg->keep_alive()) {
+            return self->body_consumed_ ? self->Close() : self->LingerClose();
+          }
+          self->ReadHeader();
+        });
   }
 
   void BeginStream(beast_http::response_header<> h) override {

@@ -757,6 +757,25 @@ TEST(RestHostileTest, StalledHugeAndCutRequestsEnd) {
     EXPECT_NE(got.find("413"), std::string::npos) << got;
     EXPECT_TRUE(closed);
   }
+  // A body over the limit sent whole, as most clients do before they read:
+  // the server answers 413 from the Content-Length and then drains what
+  // comes (lingering close), so the send never meets an RST and the answer
+  // is there to read. Without the drain some rounds failed their send
+  // (2 of 20 here), and a client that stops at a failed send (CI's did)
+  // saw no answer at all.
+  for (int round = 0; round < 20; ++round) {
+    RawConnection c(port);
+    const std::string body(2 << 20, ' ');
+    EXPECT_TRUE(
+        c.Send("POST /processes/route/execution HTTP/1.1\r\nHost: x\r\n"
+               "Content-Type: application/json\r\nContent-Length: " +
+               std::to_string(body.size()) + "\r\n\r\n" + body))
+        << "round " << round;
+    bool closed = false;
+    const std::string got = c.ReadAll(std::chrono::seconds(5), &closed);
+    EXPECT_EQ(got.rfind("HTTP/1.1 413", 0), 0u) << "round " << round;
+    EXPECT_TRUE(closed);
+  }
   // A huge header: 431.
   {
     RawConnection c(port);
