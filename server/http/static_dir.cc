@@ -20,8 +20,7 @@ bool Under(const fs::path& p, const fs::path& dir) {
   const fs::path a = p.lexically_normal();
   fs::path b = dir.lexically_normal();
   if (!b.has_filename()) b = b.parent_path();  // "build/" -> "build"
-  return std::mismatch(b.begin(), b.end(), a.begin(), a.end()).first ==
-         b.end();
+  return std::mismatch(b.begin(), b.end(), a.begin(), a.end()).first == b.end();
 }
 
 }  // namespace

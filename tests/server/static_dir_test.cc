@@ -31,8 +31,7 @@ struct Layout {
   fs::path dist = fs::path(tmp.path()) / "src/clients/dashboard/dist";
 
   StaticDirCandidates Installed() const {
-    return {prefix / "bin/vantaged", "../share/vantage/dashboard", dist,
-            build};
+    return {prefix / "bin/vantaged", "../share/vantage/dashboard", dist, build};
   }
   StaticDirCandidates InBuildTree() const {
     return {build / "server/vantaged", "../share/vantage/dashboard", dist,
