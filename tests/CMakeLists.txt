@@ -27,6 +27,7 @@ vantage_test(core_test LABELS unit
   SOURCES
     core/common/strings_test.cc
     core/common/params_test.cc
+    core/common/progress_test.cc
     core/io/line_reader_test.cc
     core/io/waypoints_io_test.cc
     core/io/scene_format_test.cc

@@ -518,7 +518,10 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
   // Deconfliction: holds (or altitude layers for the transits) until every
   // pair keeps the separation; the report gives each pair's minimum before
   // and after.
-  progress.Report("deconflict", 0.0, StrCat(m, " trajectories"));
+  // A step of the "mission" stage (between building the missions and
+  // flying the holds into them), not a stage of its own.
+  StepProgress deconflict(progress, "mission", 0.3, 0.8);
+  deconflict.Report("deconflict", 0.0, StrCat(m, " trajectories"));
   routing::DeconflictionParams dp = request.deconfliction;
   ASSIGN_OR_RETURN(routing::DeconflictionResult dr,
                    routing::Deconflict(sequences, request.flight, dp, cancel));
@@ -562,7 +565,7 @@ absl::StatusOr<FleetMissions> PlanFleetMissions(
     out.min_separation_before_m =
         std::min(out.min_separation_before_m, p.before.distance_m);
   }
-  progress.Report(
+  deconflict.Report(
       "deconflict", 1.0,
       m > 1 ? StrCat("minimum separation ", out.min_separation_m, " m (",
                      out.min_separation_before_m, " m before)")

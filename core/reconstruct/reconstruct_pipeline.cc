@@ -128,8 +128,10 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   pd.spacing_m = spacing;
   pd.seed = p.routing.seed;
   pd.max_samples = static_cast<size_t>(p.max_samples) * 2;
+  // Sampling is the stage ("surface_samples" one of its steps).
+  StepProgress sampling(progress, "samples", 0.0, 1.0);
   ASSIGN_OR_RETURN(res.samples,
-                   visibility::PoissonDiskSample(mesh, pd, cancel, progress));
+                   visibility::PoissonDiskSample(mesh, pd, cancel, sampling));
   res.sample_spacing_m = spacing;
   for (const auto& s : res.samples) {
     res.downward_samples += s.state == visibility::SampleState::kDownward;
@@ -220,8 +222,9 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   poses.reserve(posed.size());
   for (const auto& c : posed) poses.push_back(c.pose);
   visibility::VisibilityStats vstats;
+  StepProgress seeing(progress, "candidates", 0.5, 1.0);
   ASSIGN_OR_RETURN(auto posed_seen,
-                   vis->SeeAll(poses, cancel, progress, &vstats));
+                   vis->SeeAll(poses, cancel, seeing, &vstats));
   res.rays += vstats.rays;
   std::vector<viewpoints::Candidate> candidates;
   std::vector<std::vector<visibility::Observation>> candidate_seen;
@@ -287,9 +290,10 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
       cmp.curvature_threshold = p.curvature_threshold;
       cmp.max_distance_m = p.prior_max_distance_m;
       cmp.region_link_m = 2.0 * spacing;
+      StepProgress analysing(progress, "prior", 0.0, 0.5);
       ASSIGN_OR_RETURN(
           auto c, viewpoints::AnalyzeCompleteness(res.samples, prior.dim_points,
-                                                  cmp, cancel, progress));
+                                                  cmp, cancel, analysing));
       for (size_t i = 0; i < res.samples.size(); ++i) {
         auto& s = res.samples[i];
         if (s.state == visibility::SampleState::kTarget && !c.incomplete[i]) {
@@ -310,8 +314,9 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
           " prior cameras have a roll above 6 deg; they are evaluated as "
           "if rolled level (5-DOF poses)"));
     }
+    StepProgress seeing_prior(progress, "prior", 0.5, 1.0);
     ASSIGN_OR_RETURN(prior_seen,
-                     vis->SeeAll(prior_views, cancel, progress, &vstats));
+                     vis->SeeAll(prior_views, cancel, seeing_prior, &vstats));
     res.rays += vstats.rays;
     res.prior_views = prior_views;
     EndStage(
@@ -379,12 +384,16 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
       {{"views", res.views.size()}, {"added", res.selection.precision_added}},
       StrCat(res.selection.precision_added, " views added for precision"));
   end_stage("precision");
+  // Supplementing what the removal left uncovered is the end of the
+  // "redundancy" stage.
+  StepProgress removing(progress, "redundancy", 0.0, 0.8);
   ASSIGN_OR_RETURN(
       res.views, viewpoints::RemoveRedundant(problem, std::move(res.views), sp,
-                                             cancel, progress, &res.selection));
+                                             cancel, removing, &res.selection));
+  StepProgress supplementing(progress, "redundancy", 0.8, 1.0);
   ASSIGN_OR_RETURN(res.views, viewpoints::SupplementMissed(
                                   problem, std::move(res.views), sp, cancel,
-                                  progress, &res.selection));
+                                  supplementing, &res.selection));
   EndStage(progress, "redundancy",
            {{"views", res.views.size()},
             {"removed", res.selection.redundant_removed},
@@ -557,11 +566,14 @@ absl::StatusOr<ReconstructResult> RunReconstruct(
   ASSIGN_OR_RETURN(res.fleet, plan_fleet(flown, p.routing, progress));
   res.ours.path_length_m = res.fleet.total_length_m;
   res.ours.flight_time_s = res.fleet.makespan_s;
-  EndStage(
-      progress, "route", ScoreJson(res.ours),
+  // The route stage's end event, reported as the end of "mission", the
+  // stage PlanFleetMissions ended in: stages only move forward.
+  progress.Report(
+      "mission", 1.0,
       StrCat(res.fleet.missions.size(), " mission(s), ",
              fmt::format("{:.0f}", res.fleet.total_length_m), " m, ",
              "makespan ", fmt::format("{:.0f}", res.fleet.makespan_s), " s"));
+  progress.Intermediate("stage.route", ScoreJson(res.ours).dump());
   end_stage("route");
   // The fleet's own notes (homes, parts) stay in the fleet summary.
   return res;

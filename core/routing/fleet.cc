@@ -245,8 +245,10 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
     const GiantTour baseline = options.solver == FleetSolver::kGa
                                    ? GiantTour(GaGiantTour)
                                    : GiantTour(AcoGiantTour);
-    ASSIGN_OR_RETURN(TspSolution tour,
-                     baseline(view, options, cancel, progress));
+    // The giant tour is the whole search: its steps ("ga", "aco") are
+    // this stage's progress.
+    StepProgress steps(progress, "route", 0.0, 1.0);
+    ASSIGN_OR_RETURN(TspSolution tour, baseline(view, options, cancel, steps));
     order = StopOrder(view, tour.tour);
     ASSIGN_OR_RETURN(Solution sol, BestSplit(in, order));
     const double value = fleet_internal::Evaluate(in, sol).primary;
@@ -270,7 +272,11 @@ absl::StatusOr<FleetPlan> SolveFleet(const FleetProblem& problem,
               : std::min<int64_t>(options.max_iterations,
                                   10 * static_cast<int64_t>(nodes.size()));
     const auto ts = Clock::now();
-    ASSIGN_OR_RETURN(TspSolution tour, SolveTsp(view, tsp, cancel, progress));
+    // The TSP's "construct" and "improve" as steps of this stage: all of
+    // it for the single TSP, the first 2 % (its share of the budget, at
+    // most 5 %) before the fleet search otherwise.
+    StepProgress steps(progress, "route", 0.0, single_tsp ? 1.0 : 0.02);
+    ASSIGN_OR_RETURN(TspSolution tour, SolveTsp(view, tsp, cancel, steps));
     tsp_time = Seconds(ts);
     order = StopOrder(view, tour.tour);
     if (single_tsp) {
