@@ -228,6 +228,14 @@ void ToProto(const storage::JobRecord& r,
                              : TruncateUtf8(r.error, kMaxSummaryErrorBytes));
   if (!r.progress_json.empty())
     (void)FromJson(r.progress_json, out->mutable_progress(), true);
+  // The worker writes Progress.overall as the job runs; the state decides
+  // the ends: 1 once it succeeded, 0 while (again) queued, whatever an
+  // earlier attempt reached.
+  if (r.state == storage::JobState::kSucceeded) {
+    out->mutable_progress()->set_overall(1.0);
+  } else if (r.state == storage::JobState::kQueued && out->has_progress()) {
+    out->mutable_progress()->set_overall(0.0);
+  }
   if (with_result && !r.result_json.empty())
     (void)FromJson(r.result_json, out->mutable_result(), true);
   for (const auto& a : artifacts) {

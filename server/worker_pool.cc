@@ -22,9 +22,12 @@ std::string DefaultOwnerPrefix() {
 }
 
 // Persists a job's progress as events, throttled, and notifies watchers.
+// Each report carries Progress.overall over the kind's stages, which never
+// decreases during the attempt: a stage that goes back (the routes solved
+// again around obstacles) or one the kind does not list holds it.
 class StoreProgressSink final : public ProgressSink {
  public:
-  StoreProgressSink(storage::Store* store, EventHub* hub,
+  StoreProgressSink(storage::Store* store, EventHub* hub, const JobKind& kind,
                     const std::string& job_id, const storage::Lease& lease,
                     const WorkerPoolOptions& options, Clock clock,
                     CancelToken* cancel, std::atomic<bool>* lease_lost)
@@ -36,10 +39,13 @@ class StoreProgressSink final : public ProgressSink {
         max_intermediate_bytes_(options.max_intermediate_bytes),
         clock_(std::move(clock)),
         cancel_(cancel),
-        lease_lost_(lease_lost) {}
+        lease_lost_(lease_lost),
+        overall_(kind) {}
 
   void Report(std::string_view stage, double fraction,
               std::string_view message) override {
+    // Every report moves the overall, persisted or not.
+    const double overall = overall_.Report(stage, fraction);
     const int64_t now = clock_();
     const bool boundary =
         stage != last_stage_ || fraction <= 0.0 || fraction >= 1.0;
@@ -50,6 +56,7 @@ class StoreProgressSink final : public ProgressSink {
     p.set_stage(std::string(stage));
     p.set_fraction(std::clamp(fraction, 0.0, 1.0));
     p.set_message(std::string(message));
+    p.set_overall(overall);
     Append(storage::kEventProgress, ToJson(p));
   }
 
@@ -92,6 +99,7 @@ class StoreProgressSink final : public ProgressSink {
   std::atomic<bool>* lease_lost_;
   int64_t last_ms_ = 0;
   std::string last_stage_;
+  OverallProgress overall_;
 };
 
 }  // namespace
@@ -337,8 +345,9 @@ void WorkerPool::RunJob(storage::JobRecord job, const std::string& parent_job) {
       input.payload_paths.push_back(blobs_->PathOf(scene->blob_id));
       input.scenes.push_back(std::move(*scene));
     }
-    StoreProgressSink sink(store_, hub_, job.id, running->lease, options_,
-                           clock_, &running->cancel, &running->lease_lost);
+    StoreProgressSink sink(store_, hub_, *kind, job.id, running->lease,
+                           options_, clock_, &running->cancel,
+                           &running->lease_lost);
     // A pipeline must never throw (core returns Status), but a bug or a
     // library that does must fail this job, not take the worker down.
     try {

@@ -126,6 +126,7 @@ vantage_test(server_test LABELS unit
     server/worker_pool_test.cc
     server/convert_test.cc
     server/registry_test.cc
+    server/job_stages_test.cc
     server/repair_output_test.cc
     server/scene_ingest_test.cc
     server/request_checks_test.cc

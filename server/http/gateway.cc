@@ -10,6 +10,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core/string.hpp>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -255,27 +256,6 @@ std::optional<int> EnumFrom(const google::protobuf::EnumDescriptor& type,
   return cli::EnumFromChoice(type, choice);
 }
 
-// Stages of each job type in the order a job runs them (docs/rest.md); a
-// stage a job skips (no obstacles, no prior flight) just advances faster.
-const std::vector<std::string_view>& StagesOf(v1::JobType type) {
-  static const std::vector<std::string_view> kRoute = {"load", "obstacles",
-                                                       "route"};
-  static const std::vector<std::string_view> kRepair = {
-      "load",    "tiles",      "detect", "cluster",
-      "surface", "viewpoints", "route",  "avoid"};
-  static const std::vector<std::string_view> kReconstruct = {
-      "load",      "prior",      "samples",   "candidates", "select",
-      "precision", "redundancy", "obstacles", "baselines",  "route"};
-  switch (type) {
-    case v1::JOB_TYPE_REPAIR:
-      return kRepair;
-    case v1::JOB_TYPE_RECONSTRUCT:
-      return kReconstruct;
-    default:
-      return kRoute;
-  }
-}
-
 std::string ProcessId(v1::JobType type) { return EnumChoice(type); }
 
 Json Link(std::string href, std::string rel, std::string type = "",
@@ -447,19 +427,11 @@ std::string OgcStatus(v1::JobState state) {
 }
 
 int OverallProgress(const v1::Job& job) {
+  // The server's Progress.overall (over the job type's stages); 100 is for
+  // a job that succeeded only.
   if (job.state() == v1::JOB_STATE_SUCCEEDED) return 100;
-  if (job.state() == v1::JOB_STATE_QUEUED || !job.has_progress()) return 0;
-  const auto& stages = StagesOf(job.type());
-  const auto it =
-      std::find(stages.begin(), stages.end(), job.progress().stage());
-  // A stage the table does not know counts as the start of the last one.
-  const double index =
-      it == stages.end() ? static_cast<double>(stages.size() - 1)
-                         : static_cast<double>(it - stages.begin()) +
-                               std::clamp(job.progress().fraction(), 0.0, 1.0);
-  // Never 100 before the job has succeeded.
   return std::clamp(
-      static_cast<int>(100.0 * index / static_cast<double>(stages.size())), 0,
+      static_cast<int>(std::floor(100.0 * job.progress().overall() + 1e-9)), 0,
       99);
 }
 

@@ -71,8 +71,8 @@ class Gateway final : public Handler {
 // dismissed ("" for UNSPECIFIED).
 std::string OgcStatus(v1::JobState state);
 
-// Progress 0-100 over the whole job from its current stage and the
-// fraction within it (the stage lists of docs/rest.md), 100 once SUCCEEDED.
+// statusInfo.progress: the job's Progress.overall (the server's, over the
+// job type's stages) as 0-100, 100 only once SUCCEEDED.
 int OverallProgress(const v1::Job& job);
 
 // The HTTP status for a gRPC status code (docs/rest.md's table).

@@ -29,12 +29,14 @@ std::string TileKey(const std::string& parent, size_t i) {
   return StrCat(parent, "/tile/", i);
 }
 
-// The fraction of a running job's newest progress event (0 when none).
+// How far a running tile is: its newest progress event's overall (over
+// the tile's stages, never going back; 0 when none). The fraction of its
+// current stage would restart at 0 with every stage.
 double ProgressFraction(const storage::JobRecord& j) {
   if (j.progress_json.empty()) return 0;
   v1::Progress p;
   if (!FromJson(j.progress_json, &p, /*lenient=*/true).ok()) return 0;
-  return std::clamp(p.fraction(), 0.0, 1.0);
+  return std::clamp(p.overall(), 0.0, 1.0);
 }
 
 // Cancels every tile that has not ended; errors are logged by the store's
@@ -186,8 +188,10 @@ absl::StatusOr<JobOutput> RunDistrictRepair(const JobInput& input,
   res.table = std::move(plan.table);
   res.viewpoints = std::move(plan.viewpoints);
   res.unsafe_viewpoints_removed = plan.unsafe_viewpoints_removed;
+  // The tiles' viewpoints are the end of the "tiles" stage: the surface
+  // and route stages follow (the kind's stage order).
   progress.Report(
-      "viewpoints", 1.0,
+      "tiles", 1.0,
       StrCat(res.viewpoints.size(), " viewpoints from ", n, " tiles"));
   if (res.viewpoints.empty())
     return absl::FailedPreconditionError(
@@ -313,6 +317,10 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
   ASSIGN_OR_RETURN(auto dilated_rc,
                    visibility::RayCaster::Create(surface.dilated));
   if (cancel.IsCancelled()) return absl::CancelledError("cancelled");
+  progress.Report(
+      "surface", 1.0,
+      StrCat(surface.scene.triangles.size(), " scene + ",
+             surface.dilated.triangles.size(), " obstacle triangles"));
   repair::TileViewpoints t;
   t.tile = index;
   t.clusters = tile.clusters;
@@ -320,6 +328,8 @@ absl::StatusOr<JobOutput> RunRepairTile(const JobInput& input,
                    repair::PlanClusterViewpoints(
                        crop, surface, *scene_rc, *dilated_rc, res.detection,
                        res.clusters, tile.clusters, params, cancel, progress));
+  progress.Report("viewpoints", 1.0,
+                  StrCat(t.plan.viewpoints.size(), " viewpoints"));
   t.cropped_points = static_cast<int64_t>(crop.size());
   t.worker = input.job->lease_owner;
   t.seconds = Seconds(t0);
@@ -349,6 +359,8 @@ JobKind RepairTileJobKind() {
       "Surface and viewpoints (paper 000 sec. 2.2-2.3) of the clusters one "
       "tile of a district repair owns; submitted by the parent job only.";
   k.roles = RepairSceneRoles();
+  // A tile's time: its crop, its surface and its viewpoints.
+  k.stages = {{"load", 10}, {"surface", 35}, {"viewpoints", 55}};
   return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k),
                                                             RunRepairTile);
 }

@@ -50,6 +50,15 @@ inline size_t RequiredRoleCount(const std::vector<SceneRole>& roles) {
   return n;
 }
 
+// One stage of a job type: what its pipeline reports as Progress.stage
+// (a solver's own steps inside it come as the stage: core's StepProgress).
+struct JobStage {
+  std::string name;
+  // Relative share of a typical run's time; the kind's weights are scaled
+  // to sum to 1 for Progress.overall.
+  double weight = 1.0;
+};
+
 struct JobKind {
   // Lowercase name ("route"): the store's job type, the CLI's --type, the
   // SubmitJobRequest/Job params oneof field, the OGC process id.
@@ -61,6 +70,10 @@ struct JobKind {
   // The params message (vantage.v1.RouteParams, ...) and its table.
   const google::protobuf::Descriptor* params_message = nullptr;
   std::vector<params::ParamInfo> params;
+  // Every stage a job of this kind may report, in the order it runs them
+  // (a test runs each kind and checks its reports against this list); a
+  // job may skip some.
+  std::vector<JobStage> stages;
   // Maps and validates typed params (InvalidArgument naming the field).
   std::function<absl::Status(const google::protobuf::Message&)> validate;
   // Rules across the scenes beyond their roles (e.g. one CRS); scenes in

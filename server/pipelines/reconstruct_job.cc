@@ -219,6 +219,14 @@ JobKind ReconstructJobKind() {
        /*optional=*/true},
   };
   k.check_scenes = CheckScenes;
+  // Weights: shares of a run's time; the route under its 5 s budget is
+  // most of a default run on a 3D BAG block (load 0.15 s, the view
+  // stages 0.05-0.1 s each, obstacles 0.1, baselines 0.1, route 5), the
+  // visibility stages grow with the surface (candidates, select).
+  k.stages = {{"load", 3},       {"samples", 3},   {"candidates", 8},
+              {"prior", 5},      {"select", 8},    {"precision", 3},
+              {"redundancy", 3}, {"obstacles", 3}, {"baselines", 4},
+              {"route", 58},     {"mission", 2}};
   return WithParams<v1::ReconstructParams, reconstruct::ReconstructParams>(
       std::move(k), RunReconstructJob);
 }

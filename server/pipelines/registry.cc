@@ -2,6 +2,9 @@
 
 #include <fmt/ranges.h>
 
+#include <algorithm>
+#include <cmath>
+
 #include "core/common/strings.h"
 #include "server/pipelines/district_job.h"
 #include "server/pipelines/reconstruct_job.h"
@@ -179,6 +182,40 @@ absl::Status SetJobParams(const JobKind& kind, const std::string& params_json,
                   /*lenient=*/true);
 }
 
+namespace {
+
+double TotalWeight(const JobKind& kind) {
+  double total = 0;
+  for (const auto& s : kind.stages) total += s.weight;
+  return total;
+}
+
+}  // namespace
+
+double OverallProgress::Report(std::string_view stage, double fraction) {
+  size_t at = kind_.stages.size();
+  for (size_t i = 0; i < kind_.stages.size(); ++i) {
+    if (kind_.stages[i].name == stage) at = i;
+  }
+  if (at == kind_.stages.size()) return overall_;  // not a stage of the kind
+  if (stage_ != SIZE_MAX && at < stage_) return overall_;  // went back
+  if (stage_ == SIZE_MAX || at > stage_) {
+    // A new stage: what is left of the job goes to it and the stages after
+    // it (all of them when none was skipped).
+    double rest = 0;
+    for (size_t i = at; i < kind_.stages.size(); ++i)
+      rest += kind_.stages[i].weight;
+    stage_ = at;
+    base_ = overall_;
+    scale_ = rest > 0 ? (1.0 - base_) / rest : 0.0;
+  }
+  const double f =
+      std::isfinite(fraction) ? std::clamp(fraction, 0.0, 1.0) : 0.0;
+  const double v = base_ + scale_ * kind_.stages[at].weight * f;
+  overall_ = std::max(overall_, std::min(v, kMaxRunningOverall));
+  return overall_;
+}
+
 void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
   out->set_type(kind.type);
   out->set_name(kind.name);
@@ -204,6 +241,11 @@ void Describe(const JobKind& kind, v1::JobTypeDescription* out) {
     d->set_range(p.RangeText());
     for (const auto& c : p.choices) d->add_choices(c);
     d->set_description(p.help);
+  }
+  const double total = TotalWeight(kind);
+  for (const auto& s : kind.stages) {
+    out->add_stages(s.name);
+    out->add_stage_weights(s.weight / total);
   }
 }
 
@@ -231,6 +273,16 @@ std::string JobTypesMarkdown() {
                        : fmt::format("{}", fmt::join(r.formats, ", ")),
                    " | ", r.description, " |\n");
     }
+    const double total = TotalWeight(k);
+    std::string stages;
+    for (const auto& st : k.stages) {
+      stages += StrCat(stages.empty() ? "" : ", ", "`", st.name, "` ",
+                       fmt::format("{:.0f} %", 100 * st.weight / total));
+    }
+    md += StrCat(
+        "\nStages, in order, with their share of the job's overall "
+        "progress: ",
+        stages, ".\n");
     md += StrCat("\nParams (`", k.params_message->full_name(),
                  "`, `--set name=value`):\n\n");
     md +=

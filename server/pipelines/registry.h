@@ -3,6 +3,7 @@
 // The job-kind registry: every job type the server runs, in one list
 // (registry.cc). Adding a job type is one line there (docs/architecture.md).
 
+#include <optional>
 #include <string_view>
 #include <vector>
 
@@ -42,6 +43,37 @@ absl::Status SetJobParams(const JobKind& kind, const std::string& params_json,
                           v1::Job* job);
 
 void Describe(const JobKind& kind, v1::JobTypeDescription* out);
+
+// The most Progress.overall reaches before the job has succeeded (its
+// results are still being stored).
+inline constexpr double kMaxRunningOverall = 0.99;
+
+// Progress.overall of one attempt of a job of `kind`, from its progress
+// reports in the order the job makes them. A stage's share is its weight
+// over the weights of the kind's stages; in stage order without skips the
+// overall is the shares of the stages before plus `fraction` of its own.
+// A stage the job skips (no obstacle scene; `tiles` of a job that is not
+// a district) or leaves before fraction 1 gives what it did not use to the
+// stages after it, in proportion to their weights, so the overall never
+// jumps. It never decreases: a stage reported again at a lower fraction,
+// an earlier stage or one the kind does not list holds it. At most
+// kMaxRunningOverall. Thread safety: one job's thread; `kind` must
+// outlive it.
+class OverallProgress {
+ public:
+  explicit OverallProgress(const JobKind& kind) : kind_(kind) {}
+  // The overall after `stage` reported `fraction` (0..1, clamped; not a
+  // number reads as 0).
+  double Report(std::string_view stage, double fraction);
+  double value() const { return overall_; }
+
+ private:
+  const JobKind& kind_;
+  size_t stage_ = SIZE_MAX;  // index of the current stage; none yet
+  double base_ = 0;          // the overall when the current stage began
+  double scale_ = 0;         // overall per unit of weight from there on
+  double overall_ = 0;
+};
 
 // docs/job-types.md: every job type's roles and params as Markdown tables,
 // from the same tables. A test keeps the file equal to this; regenerate it

@@ -245,6 +245,15 @@ JobKind RepairJobKind() {
       "(the fleet routing of `route`).";
   k.roles = RepairSceneRoles();
   k.check_scenes = CheckScenes;
+  // Weights: shares of a run's time. Delft sample, defaults: load 0.13 s,
+  // detect 0.04, cluster 0.08, surface 0.22, viewpoints 1.5, route 5 (the
+  // budget), mission 0.05; 1 km^2 (docs/repair.md): surface 25 %,
+  // viewpoints 15 %, route 55 %. "tiles" only in a district job
+  // (docs/district.md: about 2/3 of its time); a job that skips it gives
+  // its share to the stages after it.
+  k.stages = {{"load", 4},    {"detect", 2},   {"cluster", 1},
+              {"tiles", 120}, {"surface", 12}, {"viewpoints", 18},
+              {"route", 60},  {"mission", 1}};
   return WithParams<v1::RepairParams, repair::RepairParams>(std::move(k),
                                                             RunRepair);
 }

@@ -204,6 +204,10 @@ JobKind RouteJobKind() {
               {storage::SceneKind::kCityModel, storage::SceneKind::kMesh},
               /*optional=*/true}};
   k.check_scenes = CheckRouteScenes;
+  // Weights: shares of a default job's time (the 5 s solver budget; the
+  // demo waypoints and the AHN3 100 m crop as obstacles: load 0.1-0.3 s,
+  // obstacles 0.14 s, mission 0.01-0.05 s; tests/server/job_stages_test).
+  k.stages = {{"load", 3}, {"obstacles", 5}, {"route", 90}, {"mission", 2}};
   return WithParams<v1::RouteParams, mission::FleetRouteParams>(std::move(k),
                                                                 RunRoute);
 }

@@ -9,6 +9,7 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <map>
@@ -224,6 +225,43 @@ TEST(DistrictRepair, TiledJobEqualsTheUntiledJobOnTheDelftSample) {
     reached_end |= e.progress().fraction() >= 1.0 - 1e-9;
   }
   EXPECT_TRUE(reached_end);
+  // The parent and every tile report the repair type's stages in their
+  // order (DescribeJobTypes), with an overall that never goes back.
+  std::vector<std::string> repair_stages;
+  {
+    grpc::ClientContext ctx;
+    v1::DescribeJobTypesResponse types;
+    ASSERT_TRUE(
+        c.jobs()
+            .DescribeJobTypes(&ctx, v1::DescribeJobTypesRequest(), &types)
+            .ok());
+    for (const auto& t : types.job_types())
+      if (t.type() == v1::JOB_TYPE_REPAIR)
+        repair_stages.assign(t.stages().begin(), t.stages().end());
+  }
+  const auto expect_in_order = [&](const std::vector<v1::JobEvent>& evs,
+                                   const std::string& who) {
+    size_t at = 0;
+    double overall = 0;
+    for (const auto& e : evs) {
+      if (!e.has_progress()) continue;
+      const auto it = std::find(repair_stages.begin(), repair_stages.end(),
+                                e.progress().stage());
+      ASSERT_NE(it, repair_stages.end()) << who << ": " << e.progress().stage();
+      EXPECT_GE(static_cast<size_t>(it - repair_stages.begin()), at)
+          << who << ": " << e.progress().stage();
+      at = static_cast<size_t>(it - repair_stages.begin());
+      EXPECT_GE(e.progress().overall(), overall) << who;
+      overall = e.progress().overall();
+    }
+    EXPECT_GT(overall, 0.5) << who;
+  };
+  expect_in_order(events, "parent " + id);
+  for (const auto& t : r.tiles()) {
+    std::vector<v1::JobEvent> tile_events;
+    ASSERT_TRUE(c.Watch(t.job_id(), 0, &tile_events).ok());
+    expect_in_order(tile_events, "tile " + t.job_id());
+  }
   // The stage table names the fan-out and the fan-in.
   std::set<std::string> stages;
   for (const auto& st : r.stages()) stages.insert(st.stage());

@@ -6,9 +6,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "tests/integration/daemon.h"
@@ -308,6 +310,57 @@ TEST_F(RestTest, JobLifeThroughRestAndGrpc) {
   EXPECT_EQ(J(gone)["type"],
             "http://www.opengis.net/def/exceptions/ogcapi-processes-1/1.0/"
             "no-such-job");
+}
+
+// statusInfo.progress is the server's Progress.overall: 0-100 over the
+// whole job, never going back while it runs, 100 at success.
+TEST_F(RestTest, ProgressOfAWatchedJobIsMonotoneAnd100AtSuccess) {
+  const std::string scene = UploadWaypoints();
+  auto ex = Client().Request(
+      "POST", "/processes/route/execution",
+      Json{{"inputs",
+            {{"scenes", {scene}}, {"uav_count", 3}, {"time_budget_s", 2}}}}
+          .dump());
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string id = J(ex)["jobID"];
+  std::vector<int> seen;
+  std::string status;
+  for (int i = 0; i < 3000 && status != "successful"; ++i) {
+    const Json s = J(Client().Get("/jobs/" + id));
+    status = s.value("status", "");
+    ASSERT_TRUE(s["progress"].is_number_integer()) << s;
+    const int p = s["progress"];
+    if (seen.empty() || seen.back() != p) seen.push_back(p);
+    ASSERT_NE(status, "failed") << s;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(status, "successful");
+  std::string trail;
+  for (const int p : seen) trail += std::to_string(p) + " ";
+  for (size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_GE(seen[i], 0) << trail;
+    EXPECT_LE(seen[i], 100) << trail;
+    if (i > 0) {
+      EXPECT_GT(seen[i], seen[i - 1]) << trail;
+    }
+  }
+  EXPECT_EQ(seen.back(), 100) << trail;
+  // Values in between, not just 0 and 100.
+  EXPECT_TRUE(std::any_of(seen.begin(), seen.end(), [](int p) {
+    return p > 0 && p < 100;
+  })) << trail;
+  // The event stream carries the same overall, also never going back.
+  double last = 0;
+  for (const auto& ev : Client().Events("/jobs/" + id + "/events", {},
+                                        std::chrono::seconds(30))) {
+    if (ev.event != "progress") continue;
+    const double overall =
+        Json::parse(ev.data)["progress"].value("overall", 0.0);
+    EXPECT_GE(overall, last) << ev.data;
+    EXPECT_LT(overall, 1.0) << ev.data;
+    last = overall;
+  }
+  EXPECT_GT(last, 0.5);
 }
 
 TEST_F(RestTest, DismissCancelsARunningJob) {

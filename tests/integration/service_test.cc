@@ -543,6 +543,59 @@ TEST_F(ServiceTest, ListJobsFiltersByState) {
   EXPECT_EQ(resp.jobs(0).id(), b);
 }
 
+// DescribeJobTypes lists each type's stages; a job's Progress.overall moves
+// forward over them, below 1 while it runs, 1 once it succeeded.
+TEST_F(ServiceTest, StagesInTheDescriptionAndOverallProgressOfAJob) {
+  StartDaemon({"--workers", "1"});
+  grpc::ClientContext ctx;
+  v1::DescribeJobTypesResponse types;
+  ASSERT_TRUE(client_->jobs()
+                  .DescribeJobTypes(&ctx, v1::DescribeJobTypesRequest(), &types)
+                  .ok());
+  std::vector<std::string> route_stages;
+  for (const auto& t : types.job_types()) {
+    ASSERT_GT(t.stages_size(), 0) << t.name();
+    ASSERT_EQ(t.stage_weights_size(), t.stages_size()) << t.name();
+    double sum = 0;
+    for (const double w : t.stage_weights()) sum += w;
+    EXPECT_NEAR(sum, 1.0, 1e-9) << t.name();
+    if (t.type() == v1::JOB_TYPE_ROUTE)
+      route_stages.assign(t.stages().begin(), t.stages().end());
+  }
+  EXPECT_EQ(route_stages.front(), "load");
+
+  v1::RouteParams p;
+  p.set_uav_count(2);
+  p.set_time_budget_s(1.5);
+  const std::string id = client_->SubmitRoute(UploadRandom(400, 3), p);
+  const v1::Job running = WaitRunning(id);
+  EXPECT_LT(running.progress().overall(), 1.0);
+  std::vector<v1::JobEvent> events;
+  ASSERT_TRUE(client_->Watch(id, 0, &events).ok());
+  double last = 0;
+  size_t stage_at = 0;
+  int moving = 0;
+  for (const auto& e : events) {
+    if (!e.has_progress()) continue;
+    const auto& pr = e.progress();
+    EXPECT_GE(pr.overall(), last) << pr.stage() << " " << pr.message();
+    EXPECT_LE(pr.overall(), 0.99);
+    moving += pr.overall() > last;
+    last = pr.overall();
+    const auto it =
+        std::find(route_stages.begin(), route_stages.end(), pr.stage());
+    ASSERT_NE(it, route_stages.end()) << pr.stage();
+    EXPECT_GE(static_cast<size_t>(it - route_stages.begin()), stage_at)
+        << pr.stage();
+    stage_at = static_cast<size_t>(it - route_stages.begin());
+  }
+  EXPECT_GE(moving, 3);
+  v1::Job job;
+  ASSERT_TRUE(client_->GetJob(id, &job).ok());
+  ASSERT_EQ(job.state(), v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(job.progress().overall(), 1.0);
+}
+
 TEST_F(ServiceTest, FiftyConcurrentClientsAllComplete) {
   StartDaemon({"--workers", "2"});
   const std::string scene = UploadRandom(40, 9);

@@ -367,6 +367,63 @@ TEST(Describe, ListsRolesAndParamsFromTheTables) {
   EXPECT_TRUE(gsd && solver);
 }
 
+TEST(Describe, ListsTheStagesInOrderWithWeightsSummingToOne) {
+  v1::JobTypeDescription d;
+  const JobKind& route = **FindJobKind(v1::JOB_TYPE_ROUTE);
+  Describe(route, &d);
+  ASSERT_EQ(d.stages_size(), static_cast<int>(route.stages.size()));
+  ASSERT_EQ(d.stage_weights_size(), d.stages_size());
+  double sum = 0;
+  for (int i = 0; i < d.stages_size(); ++i) {
+    EXPECT_EQ(d.stages(i), route.stages[static_cast<size_t>(i)].name);
+    EXPECT_GT(d.stage_weights(i), 0);
+    sum += d.stage_weights(i);
+  }
+  EXPECT_NEAR(sum, 1.0, 1e-12);
+  EXPECT_EQ(d.stages(0), "load");
+}
+
+TEST(OverallProgress, WeightsOfTheStagesBeforePlusTheFractionOfThisOne) {
+  JobKind k;
+  k.stages = {{"load", 1}, {"solve", 6}, {"write", 1}};
+  OverallProgress o(k);
+  EXPECT_DOUBLE_EQ(o.Report("load", 0.0), 0.0);
+  EXPECT_DOUBLE_EQ(o.Report("load", 1.0), 1.0 / 8);
+  EXPECT_DOUBLE_EQ(o.Report("solve", 0.0), 1.0 / 8);
+  EXPECT_DOUBLE_EQ(o.Report("solve", 0.5), 4.0 / 8);
+  // Fractions out of [0, 1] (or not numbers) are clamped; lower ones hold.
+  EXPECT_DOUBLE_EQ(o.Report("solve", -1.0), 4.0 / 8);
+  EXPECT_DOUBLE_EQ(o.Report("solve", std::nan("")), 4.0 / 8);
+  EXPECT_DOUBLE_EQ(o.Report("solve", 7.0), 7.0 / 8);
+  // An earlier stage or one the kind does not list holds it.
+  EXPECT_DOUBLE_EQ(o.Report("load", 0.5), 7.0 / 8);
+  EXPECT_DOUBLE_EQ(o.Report("mystery", 0.9), 7.0 / 8);
+  EXPECT_DOUBLE_EQ(o.Report("write", 0.0), 7.0 / 8);
+  // Below 1 while running, however far the last stage is.
+  EXPECT_DOUBLE_EQ(o.Report("write", 1.0), kMaxRunningOverall);
+  EXPECT_DOUBLE_EQ(o.value(), kMaxRunningOverall);
+}
+
+TEST(OverallProgress, ASkippedStageGivesItsShareToTheStagesAfterIt) {
+  JobKind k;
+  k.stages = {{"load", 2}, {"obstacles", 4}, {"route", 3}, {"mission", 1}};
+  OverallProgress o(k);
+  EXPECT_DOUBLE_EQ(o.Report("load", 1.0), 0.2);
+  // No obstacles: route and mission share the remaining 0.8 as 3 : 1, so
+  // route starts where load ended instead of jumping to 0.6.
+  EXPECT_DOUBLE_EQ(o.Report("route", 0.0), 0.2);
+  EXPECT_DOUBLE_EQ(o.Report("route", 0.5), 0.2 + 0.8 * 0.75 * 0.5);
+  EXPECT_DOUBLE_EQ(o.Report("route", 1.0), 0.8);
+  // A stage left early (mission at 0.5 then nothing) leaves the rest to
+  // the job's end; starting at a later stage is the same rule.
+  OverallProgress late(k);
+  EXPECT_DOUBLE_EQ(late.Report("route", 0.5), 0.5 * 3.0 / 4);
+  EXPECT_DOUBLE_EQ(late.Report("mission", 0.0), 0.375);
+  EXPECT_NEAR(late.Report("mission", 1.0), kMaxRunningOverall, 1e-12);
+  OverallProgress none(JobKind{});
+  EXPECT_EQ(none.Report("load", 0.5), 0.0);
+}
+
 // docs/job-types.md is generated from the tables; it must not drift.
 TEST(JobTypesMarkdown, DocsFileIsUpToDate) {
   std::ifstream in(std::string(VANTAGE_SOURCE_DIR) + "/docs/job-types.md");

@@ -25,26 +25,21 @@ TEST(RestGatewayTest, ProgressOverTheWholeJob) {
   job.set_state(v1::JOB_STATE_QUEUED);
   EXPECT_EQ(OverallProgress(job), 0);
   job.set_state(v1::JOB_STATE_RUNNING);
-  job.mutable_progress()->set_stage("load");
-  job.mutable_progress()->set_fraction(0.0);
-  EXPECT_EQ(OverallProgress(job), 0);
-  // route: load, obstacles, route; half of the route stage = 2.5 / 3.
   job.mutable_progress()->set_stage("route");
   job.mutable_progress()->set_fraction(0.5);
-  EXPECT_EQ(OverallProgress(job), 83);
-  // Never 100 before success, however far the last stage is.
-  job.mutable_progress()->set_fraction(1.0);
+  job.mutable_progress()->set_overall(0.423);
+  EXPECT_EQ(OverallProgress(job), 42);
+  // The server's 0.99 cap is 99, and 100 needs success whatever it sends.
+  job.mutable_progress()->set_overall(0.99);
   EXPECT_EQ(OverallProgress(job), 99);
-  // An unknown stage counts as the start of the last one.
-  job.mutable_progress()->set_stage("mystery");
-  EXPECT_EQ(OverallProgress(job), 66);
+  job.mutable_progress()->set_overall(1.0);
+  EXPECT_EQ(OverallProgress(job), 99);
+  job.mutable_progress()->set_overall(-3);
+  EXPECT_EQ(OverallProgress(job), 0);
   job.set_state(v1::JOB_STATE_SUCCEEDED);
   EXPECT_EQ(OverallProgress(job), 100);
-  // repair: 8 stages; "surface" is the 5th.
-  job.set_type(v1::JOB_TYPE_REPAIR);
-  job.set_state(v1::JOB_STATE_RUNNING);
-  job.mutable_progress()->set_stage("surface");
-  job.mutable_progress()->set_fraction(0.0);
+  job.set_state(v1::JOB_STATE_FAILED);
+  job.mutable_progress()->set_overall(0.5);
   EXPECT_EQ(OverallProgress(job), 50);
 }
 

@@ -90,8 +90,8 @@ std::string ResultSummary(const v1::JobResult& r) {
 void PrintJobLine(const v1::Job& j) {
   std::string extra;
   if (j.state() == v1::JOB_STATE_RUNNING && j.has_progress()) {
-    extra = fmt::format("  {} {:.0f}%", j.progress().stage(),
-                        100 * j.progress().fraction());
+    extra = fmt::format("  {:.0f}% ({} {:.0f}%)", 100 * j.progress().overall(),
+                        j.progress().stage(), 100 * j.progress().fraction());
   }
   if (!j.labels().empty()) extra += "  " + Labels(j.labels());
   if (!j.error().empty()) extra += "  " + j.error();
@@ -149,7 +149,8 @@ void PrintJobDetail(const v1::Job& j) {
   fmt::print("  created:   {}\n  started:   {}\n  finished:  {}\n",
              Time(j.created_at()), Time(j.started_at()), Time(j.finished_at()));
   if (j.state() == v1::JOB_STATE_RUNNING && j.has_progress()) {
-    fmt::print("  progress:  {} {:.0f}% {}\n", j.progress().stage(),
+    fmt::print("  progress:  {:.0f}% of the job; {} {:.0f}% {}\n",
+               100 * j.progress().overall(), j.progress().stage(),
                100 * j.progress().fraction(), j.progress().message());
   }
   if (!j.error().empty()) fmt::print("  error:     {}\n", j.error());
@@ -209,13 +210,15 @@ void PrintJobDetail(const v1::Job& j) {
 
 // --- watch ---
 
+// The bar is the whole job (Progress.overall); the stage and its own
+// percentage follow.
 void DrawBar(const v1::Progress& p) {
   constexpr int kWidth = 30;
-  const int filled = static_cast<int>(p.fraction() * kWidth + 0.5);
+  const int filled = static_cast<int>(p.overall() * kWidth + 0.5);
   std::string bar(static_cast<size_t>(std::clamp(filled, 0, kWidth)), '#');
   bar.resize(kWidth, '.');
-  fmt::print("\r\033[K[{}] {:3.0f}% {:<10} {}", bar, 100 * p.fraction(),
-             p.stage(), p.message().substr(0, 50));
+  fmt::print("\r\033[K[{}] {:3.0f}% {:<10} {:3.0f}% {}", bar, 100 * p.overall(),
+             p.stage(), 100 * p.fraction(), p.message().substr(0, 50));
   std::fflush(stdout);
 }
 
@@ -227,7 +230,8 @@ std::string DescribeEvent(const v1::JobEvent& e) {
           e.state().attempt(),
           e.state().message().empty() ? "" : ": " + e.state().message());
     case v1::JobEvent::kProgress:
-      return fmt::format("progress {} {:.0f}% {}", e.progress().stage(),
+      return fmt::format("progress {:.0f}% {} {:.0f}% {}",
+                         100 * e.progress().overall(), e.progress().stage(),
                          100 * e.progress().fraction(), e.progress().message());
     case v1::JobEvent::kIntermediate: {
       // Intermediate documents can be large: --json has them whole.
