@@ -24,6 +24,48 @@ namespace {
 // summaries (4 KiB labels, 1 KiB error) are about 1.5 MiB.
 constexpr int kMaxJobsPerPage = 250;
 
+// Bounds ListJobsRequest.states and .types (there are 5 states and a few
+// types: more is a client bug or an attack on the query size).
+constexpr int kMaxFilterValues = 16;
+
+// The store filter of a ListJobs request: `state` and `states` together
+// (the union), likewise `type` and `types`, each value once.
+// InvalidArgument naming the field for UNSPECIFIED or an unknown number.
+absl::StatusOr<storage::JobFilter> JobFilterFromRequest(
+    const v1::ListJobsRequest& req) {
+  storage::JobFilter filter;
+  if (req.states_size() > kMaxFilterValues)
+    return params::FieldError("states",
+                              StrCat("at most ", kMaxFilterValues, " states"));
+  if (req.types_size() > kMaxFilterValues)
+    return params::FieldError("types",
+                              StrCat("at most ", kMaxFilterValues, " types"));
+  // `state` is one more entry after those of `states`.
+  for (int i = 0; i <= req.states_size(); ++i) {
+    const bool legacy = i == req.states_size();
+    if (legacy && req.state() == v1::JOB_STATE_UNSPECIFIED) break;
+    auto s = JobStateFromProto(legacy ? req.state() : req.states(i));
+    if (!s.ok())
+      return params::FieldError(legacy ? "state" : StrCat("states[", i, "]"),
+                                "must be a job state (not UNSPECIFIED)");
+    if (std::find(filter.states.begin(), filter.states.end(), *s) ==
+        filter.states.end())
+      filter.states.push_back(*s);
+  }
+  std::vector<v1::JobType> types;
+  for (const int t : req.types()) types.push_back(static_cast<v1::JobType>(t));
+  if (req.type() != v1::JOB_TYPE_UNSPECIFIED) types.push_back(req.type());
+  for (const v1::JobType t : types) {
+    // UNSPECIFIED in `types` is an error; FindJobKind names the known ones.
+    auto kind = FindJobKind(t);
+    if (!kind.ok()) return kind.status();
+    if (std::find(filter.types.begin(), filter.types.end(), (*kind)->name) ==
+        filter.types.end())
+      filter.types.push_back((*kind)->name);
+  }
+  return filter;
+}
+
 // The peer's address without its port ("ipv4:127.0.0.1:5555" ->
 // "ipv4:127.0.0.1"): clients open many streams from ephemeral ports.
 std::string PeerHost(const std::string& peer) {
@@ -179,7 +221,7 @@ absl::Status JobService::CheckQueuedQuota(const std::string& principal) {
   const int limit = deps_.quotas.queued_jobs;
   if (limit <= 0) return absl::OkStatus();
   storage::JobFilter filter;
-  filter.state = storage::JobState::kQueued;
+  filter.states = {storage::JobState::kQueued};
   filter.labels[kPrincipalLabel] = principal;
   int queued = 0;
   std::string token;
@@ -292,18 +334,9 @@ grpc::ServerUnaryReactor* JobService::ListJobs(grpc::CallbackServerContext* ctx,
   if (auto who = deps_.gate->Authorize(ctx); !who.ok()) {
     return FinishUnary(ctx, who.status());
   }
-  storage::JobFilter filter;
-  if (req->state() != v1::JOB_STATE_UNSPECIFIED) {
-    auto s = JobStateFromProto(req->state());
-    if (!s.ok())
-      return FinishUnary(ctx, params::FieldError("state", "unknown job state"));
-    filter.state = *s;
-  }
-  if (req->type() != v1::JOB_TYPE_UNSPECIFIED) {
-    auto kind = FindJobKind(req->type());
-    if (!kind.ok()) return FinishUnary(ctx, kind.status());
-    filter.type = (*kind)->name;
-  }
+  auto parsed = JobFilterFromRequest(*req);
+  if (!parsed.ok()) return FinishUnary(ctx, parsed.status());
+  storage::JobFilter filter = *std::move(parsed);
   for (const auto& [k, v] : req->labels()) filter.labels[k] = v;
   if (req->page_size() < 0 || req->page_size() > 1000) {
     return FinishUnary(

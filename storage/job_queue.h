@@ -95,8 +95,8 @@ struct JobPage {
 
 // Which jobs ListJobs returns; every set field must match.
 struct JobFilter {
-  std::optional<JobState> state;
-  std::string type;                           // empty: any
+  std::vector<JobState> states;               // empty: any; else one of them
+  std::vector<std::string> types;             // empty: any; else one of them
   std::map<std::string, std::string> labels;  // every pair must match
 };
 

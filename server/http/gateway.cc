@@ -116,6 +116,23 @@ struct Target {
     }
     return out;
   }
+  // An OGC array parameter: `name=a,b` and/or `name=a&name=b`, in order
+  // (empty parts kept, for the caller to refuse).
+  std::vector<std::string> List(std::string_view name) const {
+    std::vector<std::string> out;
+    for (const std::string& v : All(name)) {
+      size_t start = 0;
+      while (true) {
+        const size_t comma = v.find(',', start);
+        out.push_back(v.substr(start, comma == std::string::npos
+                                          ? std::string::npos
+                                          : comma - start));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
+    }
+    return out;
+  }
 };
 
 Target ParseTarget(std::string_view target) {
@@ -949,42 +966,34 @@ void Gateway::Ctx::Execute(const std::string& id) {
 // ------------------------------------------------------------------ jobs
 void Gateway::Ctx::ListJobs() {
   v1::ListJobsRequest req;
-  const auto statuses = t.All("status");
-  if (statuses.size() > 1) {
-    return Reply(BadRequest("give at most one status", "BAD_QUERY"));
-  }
-  if (!statuses.empty()) {
-    static const std::pair<const char*, v1::JobState> kStates[] = {
-        {"accepted", v1::JOB_STATE_QUEUED},
-        {"running", v1::JOB_STATE_RUNNING},
-        {"successful", v1::JOB_STATE_SUCCEEDED},
-        {"failed", v1::JOB_STATE_FAILED},
-        {"dismissed", v1::JOB_STATE_CANCELLED}};
-    bool found = false;
-    for (const auto& [name, state] : kStates) {
-      if (statuses[0] == name) {
-        req.set_state(state);
-        found = true;
-      }
-    }
-    if (!found) {
+  // OGC arrays: status=accepted,running and/or repeated status=; the
+  // same for processID. Several go to ListJobsRequest.states / .types
+  // (OR).
+  static const std::pair<const char*, v1::JobState> kStates[] = {
+      {"accepted", v1::JOB_STATE_QUEUED},
+      {"running", v1::JOB_STATE_RUNNING},
+      {"successful", v1::JOB_STATE_SUCCEEDED},
+      {"failed", v1::JOB_STATE_FAILED},
+      {"dismissed", v1::JOB_STATE_CANCELLED}};
+  for (const std::string& status : t.List("status")) {
+    const auto it =
+        std::find_if(std::begin(kStates), std::end(kStates),
+                     [&](const auto& s) { return status == s.first; });
+    if (it == std::end(kStates)) {
       return Reply(BadRequest(
-          StrCat("unknown status '", statuses[0],
+          StrCat("unknown status '", status,
                  "' (accepted, running, successful, failed, dismissed)"),
           "BAD_QUERY"));
     }
+    req.add_states(it->second);
   }
-  const auto types = t.All("processID");
-  if (types.size() > 1) {
-    return Reply(BadRequest("give at most one processID", "BAD_QUERY"));
-  }
-  if (!types.empty()) {
-    const auto v = EnumFrom(*v1::JobType_descriptor(), types[0]);
+  for (const std::string& id : t.List("processID")) {
+    const auto v = EnumFrom(*v1::JobType_descriptor(), id);
     if (!v) {
-      return Reply(BadRequest(StrCat("unknown processID '", types[0], "'"),
-                              "BAD_QUERY"));
+      return Reply(
+          BadRequest(StrCat("unknown processID '", id, "'"), "BAD_QUERY"));
     }
-    req.set_type(static_cast<v1::JobType>(*v));
+    req.add_types(static_cast<v1::JobType>(*v));
   }
   for (const auto& l : t.All("label")) {
     const size_t eq = l.find('=');

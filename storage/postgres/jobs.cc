@@ -203,14 +203,24 @@ absl::StatusOr<JobPage> PostgresStore::ListJobs(const JobFilter& filter,
                                                 const std::string& token) {
   RETURN_IF_ERROR(CheckPageSize(page_size));
   ASSIGN_OR_RETURN(const int64_t cursor, PageCursor(token));
-  // $1 cursor, $2 state (-1: any), $3 limit; then the bytea filters.
-  std::string sql = StrCat("SELECT ", kJobColumns,
-                           " FROM jobs WHERE rowid < $1 AND "
-                           "($2::integer < 0 OR state = $2::integer)");
+  // $1 cursor, $2 limit; then the bytea filters. The states are our own
+  // enum's numbers, written into the statement ("state IN (1, 2)").
+  std::string sql =
+      StrCat("SELECT ", kJobColumns, " FROM jobs WHERE rowid < $1");
+  if (!filter.states.empty()) {
+    std::string list;
+    for (const JobState st : filter.states)
+      list += StrCat(list.empty() ? "" : ", ", static_cast<int>(st));
+    sql += StrCat(" AND state IN (", list, ")");
+  }
   std::vector<pqxx::binarystring> bytes;
-  if (!filter.type.empty()) {
-    bytes.push_back(Bytes(filter.type));
-    sql += StrCat(" AND type = $", bytes.size() + 3);
+  if (!filter.types.empty()) {
+    std::string list;
+    for (const std::string& t : filter.types) {
+      bytes.push_back(Bytes(t));
+      list += StrCat(list.empty() ? "$" : ", $", bytes.size() + 2);
+    }
+    sql += StrCat(" AND type IN (", list, ")");
   }
   for (const auto& [key, value] : filter.labels) {
     bytes.push_back(Bytes(key));
@@ -218,16 +228,15 @@ absl::StatusOr<JobPage> PostgresStore::ListJobs(const JobFilter& filter,
     sql += StrCat(
         " AND EXISTS (SELECT 1 FROM job_labels l WHERE l.job_id = jobs.id "
         "AND l.key = $",
-        bytes.size() + 2, " AND l.value = $", bytes.size() + 3, ")");
+        bytes.size() + 1, " AND l.value = $", bytes.size() + 2, ")");
   }
-  sql += " ORDER BY rowid DESC LIMIT $3";
-  const int64_t state = filter.state ? static_cast<int64_t>(*filter.state) : -1;
+  sql += " ORDER BY rowid DESC LIMIT $2";
   return pool_->Call<JobPage>(
       Retry::kOnceIfBroken,
       [&](pqxx::connection& c) -> absl::StatusOr<JobPage> {
         pqxx::nontransaction t(c);  // one statement: one snapshot
         const pqxx::result r =
-            t.exec_params(sql, cursor, state, page_size + 1,
+            t.exec_params(sql, cursor, page_size + 1,
                           pqxx::prepare::make_dynamic_params(bytes));
         JobPage page;
         for (const pqxx::row& row : r) {

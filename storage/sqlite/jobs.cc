@@ -149,8 +149,16 @@ absl::StatusOr<JobPage> SqliteStore::ListJobs(const JobFilter& filter,
   ASSIGN_OR_RETURN(const int64_t cursor, PageCursor(token));
   std::string sql =
       StrCat("SELECT ", kJobColumns, ", rowid FROM jobs WHERE rowid < ?");
-  if (filter.state) sql += " AND state = ?";
-  if (!filter.type.empty()) sql += " AND type = ?";
+  // One placeholder per state and type: "state IN (?, ?)".
+  const auto in_list = [](size_t n) {
+    std::string list = "(";
+    for (size_t k = 0; k < n; ++k) list += k == 0 ? "?" : ", ?";
+    return list + ")";
+  };
+  if (!filter.states.empty())
+    sql += StrCat(" AND state IN ", in_list(filter.states.size()));
+  if (!filter.types.empty())
+    sql += StrCat(" AND type IN ", in_list(filter.types.size()));
   for (size_t i = 0; i < filter.labels.size(); ++i) {
     sql +=
         " AND EXISTS (SELECT 1 FROM job_labels l WHERE l.job_id = jobs.id "
@@ -161,8 +169,8 @@ absl::StatusOr<JobPage> SqliteStore::ListJobs(const JobFilter& filter,
   Stmt s(c.db(), sql);
   int i = 1;
   s.Bind(i++, cursor);
-  if (filter.state) s.Bind(i++, static_cast<int64_t>(*filter.state));
-  if (!filter.type.empty()) s.Bind(i++, filter.type);
+  for (const JobState st : filter.states) s.Bind(i++, static_cast<int64_t>(st));
+  for (const std::string& t : filter.types) s.Bind(i++, t);
   for (const auto& [key, value] : filter.labels) {
     s.Bind(i, key).Bind(i + 1, value);
     i += 2;

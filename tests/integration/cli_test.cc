@@ -350,6 +350,19 @@ TEST_F(CliTest, LabelsFilterJobList) {
   const CliRun repair = Cli(srv(), "--json job list --type repair");
   ASSERT_EQ(repair.code, 0) << repair.all();
   EXPECT_TRUE(Json::parse(repair.out).empty());
+  // Comma lists: any of the states / types.
+  for (const char* q : {"--state failed,succeeded --type repair,route",
+                        "--state failed --state succeeded"}) {
+    const CliRun any = Cli(srv(), std::string("--json job list ") + q);
+    ASSERT_EQ(any.code, 0) << any.all();
+    bool found = false;
+    for (const auto& j : Json::parse(any.out)) found |= j["id"] == job_;
+    EXPECT_TRUE(found) << q << ": " << any.out;
+  }
+  const CliRun none = Cli(srv(), "--json job list --state failed,cancelled");
+  ASSERT_EQ(none.code, 0) << none.all();
+  for (const auto& j : Json::parse(none.out)) EXPECT_NE(j["id"], job_);
+  EXPECT_EQ(Cli(srv(), "job list --state succeeded,nope").code, 64);
 }
 
 TEST_F(CliTest, JobTypes) {

@@ -363,6 +363,77 @@ TEST_F(RestTest, ProgressOfAWatchedJobIsMonotoneAnd100AtSuccess) {
   EXPECT_GT(last, 0.5);
 }
 
+// ?status= and ?processID= take several values (comma lists and/or the
+// parameter repeated): the union of the single-value queries.
+TEST_F(RestTest, JobsOfSeveralStatusesAndProcessesAreTheUnion) {
+  const std::string scene = UploadWaypoints();
+  auto ok = Client().Request("POST", "/processes/route/execution",
+                             RouteBody(scene, 0.2));
+  ASSERT_EQ(ok.status, 201) << ok.body;
+  WaitJob(J(ok)["jobID"], "successful");
+  auto slow = Client().Request("POST", "/processes/route/execution",
+                               RouteBody(scene, 30));
+  ASSERT_EQ(slow.status, 201) << slow.body;
+  const std::string dismissed = J(slow)["jobID"];
+  ASSERT_EQ(Client().Request("DELETE", "/jobs/" + dismissed).status, 200);
+  WaitJob(dismissed, "dismissed");
+
+  // Every page of a listing, as job ids.
+  const auto ids = [&](const std::string& query) {
+    std::vector<std::string> out;
+    std::string target = "/jobs?limit=2&" + query;
+    for (int page = 0; page < 100 && !target.empty(); ++page) {
+      auto r = Client().Get(target);
+      EXPECT_EQ(r.status, 200) << query << ": " << r.body;
+      const Json doc = J(r);
+      for (const auto& j : doc["jobs"]) out.push_back(j["jobID"]);
+      target.clear();
+      for (const auto& l : doc["links"])
+        if (l["rel"] == "next") target = l["href"];
+    }
+    return out;
+  };
+  const auto union_of = [&](const std::vector<std::string>& queries) {
+    std::set<std::string> in;
+    for (const auto& q : queries)
+      for (const auto& id : ids(q)) in.insert(id);
+    return in;
+  };
+  const auto set_of = [](const std::vector<std::string>& v) {
+    return std::set<std::string>(v.begin(), v.end());
+  };
+  const auto both = ids("status=successful,dismissed");
+  EXPECT_EQ(set_of(both), union_of({"status=successful", "status=dismissed"}));
+  EXPECT_EQ(set_of(both).size(), both.size());  // no job twice
+  EXPECT_TRUE(set_of(both).count(dismissed));
+  EXPECT_EQ(ids("status=successful&status=dismissed"), both);
+  EXPECT_EQ(ids("status=dismissed&status=successful,successful"), both);
+  const auto three = ids("status=accepted,running&status=successful");
+  EXPECT_EQ(set_of(three), union_of({"status=accepted", "status=running",
+                                     "status=successful"}));
+  EXPECT_FALSE(set_of(three).count(dismissed));
+  // processID likewise; with status both must hold.
+  EXPECT_EQ(set_of(ids("processID=route,repair")),
+            union_of({"processID=route", "processID=repair"}));
+  EXPECT_EQ(set_of(ids("processID=repair&processID=route&status=dismissed")),
+            set_of(ids("status=dismissed")));
+  EXPECT_TRUE(ids("processID=repair,reconstruct").empty());
+
+  for (const char* bad :
+       {"status=running,", "status=,", "status=running,nap",
+        "processID=route,nope", "processID=", "processID=repair_tile"}) {
+    auto r = Client().Get(std::string("/jobs?") + bad);
+    EXPECT_EQ(r.status, 400) << bad << ": " << r.body;
+    EXPECT_EQ(J(r).value("reason", ""), "BAD_QUERY") << bad;
+  }
+  // More values than ListJobs takes: the gRPC error as a problem.
+  std::string many = "/jobs?status=accepted";
+  for (int i = 0; i < 20; ++i) many += ",accepted";
+  auto r = Client().Get(many);
+  EXPECT_EQ(r.status, 400) << r.body;
+  EXPECT_EQ(J(r).value("grpc_code", ""), "INVALID_ARGUMENT");
+}
+
 TEST_F(RestTest, DismissCancelsARunningJob) {
   const std::string scene = UploadWaypoints();
   auto ex = Client().Request("POST", "/processes/route/execution",

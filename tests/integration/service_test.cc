@@ -543,6 +543,99 @@ TEST_F(ServiceTest, ListJobsFiltersByState) {
   EXPECT_EQ(resp.jobs(0).id(), b);
 }
 
+// ListJobsRequest.states / .types: the union of the single-value queries;
+// `state` adds to `states`; bad values are INVALID_ARGUMENT naming the
+// field.
+TEST_F(ServiceTest, ListJobsByStatesAndTypesIsTheUnionOfSingleQueries) {
+  StartDaemon({"--workers", "1"});
+  const std::string scene = UploadDemo();
+  v1::RouteParams quick;
+  quick.set_max_iterations(50);
+  const std::string done = client_->SubmitRoute(scene, quick);
+  ASSERT_EQ(WaitDone(done).state(), v1::JOB_STATE_SUCCEEDED);
+  const std::string running =
+      client_->SubmitRoute(UploadRandom(3000, 5), Long(60));
+  WaitRunning(running);
+  const std::string queued = client_->SubmitRoute(scene, quick);
+  const std::string cancelled = client_->SubmitRoute(scene, quick);
+  v1::Job j;
+  ASSERT_TRUE(client_->Cancel(cancelled, &j).ok());
+  ASSERT_EQ(j.state(), v1::JOB_STATE_CANCELLED);
+
+  const auto list = [&](const v1::ListJobsRequest& req) {
+    std::vector<std::string> ids;
+    grpc::ClientContext ctx;
+    v1::ListJobsResponse resp;
+    const grpc::Status st = client_->jobs().ListJobs(&ctx, req, &resp);
+    EXPECT_TRUE(st.ok()) << st.error_message();
+    for (const auto& job : resp.jobs()) ids.push_back(job.id());
+    return ids;
+  };
+  const auto one = [&](v1::JobState s) {
+    v1::ListJobsRequest req;
+    req.set_state(s);
+    return list(req);
+  };
+  const auto union_of = [&](std::vector<v1::JobState> states) {
+    std::set<std::string> in;
+    for (const auto s : states)
+      for (const auto& id : one(s)) in.insert(id);
+    // Newest first, as ListJobs orders them.
+    std::vector<std::string> out;
+    for (const auto& id : {cancelled, queued, running, done})
+      if (in.count(id)) out.push_back(id);
+    return out;
+  };
+  v1::ListJobsRequest two;
+  two.add_states(v1::JOB_STATE_QUEUED);
+  two.add_states(v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(list(two), union_of({v1::JOB_STATE_QUEUED, v1::JOB_STATE_RUNNING}));
+  EXPECT_EQ(list(two), (std::vector<std::string>{queued, running}));
+  // `state` is one more entry; a state twice counts once.
+  v1::ListJobsRequest legacy;
+  legacy.set_state(v1::JOB_STATE_SUCCEEDED);
+  legacy.add_states(v1::JOB_STATE_CANCELLED);
+  legacy.add_states(v1::JOB_STATE_SUCCEEDED);
+  EXPECT_EQ(list(legacy), (std::vector<std::string>{cancelled, done}));
+  EXPECT_EQ(list(legacy),
+            union_of({v1::JOB_STATE_SUCCEEDED, v1::JOB_STATE_CANCELLED}));
+  // Types likewise (all four are routes).
+  v1::ListJobsRequest types;
+  types.add_types(v1::JOB_TYPE_REPAIR);
+  types.add_types(v1::JOB_TYPE_ROUTE);
+  types.add_states(v1::JOB_STATE_RUNNING);
+  EXPECT_EQ(list(types), (std::vector<std::string>{running}));
+  v1::ListJobsRequest repair_only;
+  repair_only.add_types(v1::JOB_TYPE_REPAIR);
+  repair_only.add_types(v1::JOB_TYPE_RECONSTRUCT);
+  EXPECT_TRUE(list(repair_only).empty());
+
+  const auto refused = [&](const v1::ListJobsRequest& req,
+                           const std::string& field) {
+    grpc::ClientContext ctx;
+    v1::ListJobsResponse resp;
+    const grpc::Status st = client_->jobs().ListJobs(&ctx, req, &resp);
+    EXPECT_EQ(st.error_code(), grpc::StatusCode::INVALID_ARGUMENT) << field;
+    const auto d = DetailsOf(st);
+    ASSERT_FALSE(d.field_violations.empty()) << st.error_message();
+    EXPECT_EQ(d.field_violations[0].first, field) << st.error_message();
+  };
+  v1::ListJobsRequest unspecified;
+  unspecified.add_states(v1::JOB_STATE_QUEUED);
+  unspecified.add_states(v1::JOB_STATE_UNSPECIFIED);
+  refused(unspecified, "states[1]");
+  v1::ListJobsRequest unknown;
+  unknown.add_states(static_cast<v1::JobState>(99));
+  refused(unknown, "states[0]");
+  v1::ListJobsRequest many;
+  for (int i = 0; i < 17; ++i) many.add_states(v1::JOB_STATE_QUEUED);
+  refused(many, "states");
+  v1::ListJobsRequest no_type;
+  no_type.add_types(v1::JOB_TYPE_UNSPECIFIED);
+  refused(no_type, "type");
+  ASSERT_TRUE(client_->Cancel(running, &j).ok());
+}
+
 // DescribeJobTypes lists each type's stages; a job's Progress.overall moves
 // forward over them, below 1 while it runs, 1 once it succeeded.
 TEST_F(ServiceTest, StagesInTheDescriptionAndOverallProgressOfAJob) {

@@ -196,7 +196,7 @@ TEST_F(PgStoreTest, TwoReplicasWithFourThreadsEachNeverDoubleClaim) {
   EXPECT_EQ(leased.size(), static_cast<size_t>(kJobs));
   EXPECT_EQ(unique.size(), static_cast<size_t>(kJobs));
   JobFilter running;
-  running.state = JobState::kRunning;
+  running.states = {JobState::kRunning};
   int count = 0;
   std::string token;
   do {

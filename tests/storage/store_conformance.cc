@@ -5,6 +5,7 @@
 
 #include <gmock/gmock.h>
 
+#include <algorithm>
 #include <atomic>
 #include <set>
 #include <thread>
@@ -257,11 +258,11 @@ TEST_P(StoreConformanceTest, ListsJobsByStateTypeAndLabels) {
   EXPECT_THAT(Ids(*store_->ListJobs({}, 10, "")),
               ElementsAre(c->job.id, b->job.id, a->job.id));
   JobFilter queued;
-  queued.state = JobState::kQueued;
+  queued.states = {JobState::kQueued};
   EXPECT_THAT(Ids(*store_->ListJobs(queued, 10, "")),
               ElementsAre(b->job.id, a->job.id));
   JobFilter by_type;
-  by_type.type = "route";
+  by_type.types = {"route"};
   EXPECT_THAT(Ids(*store_->ListJobs(by_type, 10, "")),
               ElementsAre(c->job.id, a->job.id));
   JobFilter wo1;
@@ -276,8 +277,8 @@ TEST_P(StoreConformanceTest, ListsJobsByStateTypeAndLabels) {
   wrong_value.labels = {{"district", "Zuid"}};
   EXPECT_THAT(Ids(*store_->ListJobs(wrong_value, 10, "")), IsEmpty());
   JobFilter everything;
-  everything.state = JobState::kQueued;
-  everything.type = "route";
+  everything.states = {JobState::kQueued};
+  everything.types = {"route"};
   everything.labels = {{"work_order", "WO-1"}};
   EXPECT_THAT(Ids(*store_->ListJobs(everything, 10, "")),
               ElementsAre(a->job.id));
@@ -296,6 +297,100 @@ TEST_P(StoreConformanceTest, ListsJobsByStateTypeAndLabels) {
               StatusIs(absl::StatusCode::kInvalidArgument, _));
   EXPECT_THAT(store_->ListJobs({}, 10, "x"),
               StatusIs(absl::StatusCode::kInvalidArgument, _));
+}
+
+// Several states or types: a job in any of them (OR), newest first, and
+// the union of the single-value queries; paging keeps the filter.
+TEST_P(StoreConformanceTest, ListsJobsInAnyOfSeveralStatesAndTypes) {
+  NewJob route = Job("s1");
+  NewJob repair = Job("s1");
+  repair.type = "repair";
+  NewJob reconstruct = Job("s1");
+  reconstruct.type = "reconstruct";
+  auto a = store_->SubmitJob(route, 1);
+  auto b = store_->SubmitJob(repair, 2);
+  auto c = store_->SubmitJob(reconstruct, 3);
+  auto d = store_->SubmitJob(route, 4);
+  ASSERT_OK(a);
+  ASSERT_OK(b);
+  ASSERT_OK(c);
+  ASSERT_OK(d);
+  ASSERT_OK(store_->RequestCancel(c->job.id, 5));
+  // Two of the three queued ones run; one stays QUEUED.
+  std::set<std::string> running;
+  for (int k = 0; k < 2; ++k) {
+    auto leased = store_->LeaseNextJob("w", 6 + k, 60'000, {});
+    ASSERT_OK(leased);
+    ASSERT_TRUE(leased->has_value());
+    running.insert((*leased)->id);
+  }
+
+  const auto ids = [&](JobFilter f, int page_size = 10) {
+    std::vector<std::string> out;
+    std::string token;
+    do {
+      auto page = store_->ListJobs(f, page_size, token);
+      EXPECT_OK(page);
+      if (!page.ok()) break;
+      for (const auto& j : page->jobs) out.push_back(j.id);
+      token = page->next_page_token;
+    } while (!token.empty());
+    return out;
+  };
+  const auto in_state = [&](JobState s) {
+    JobFilter f;
+    f.states = {s};
+    return ids(f);
+  };
+  JobFilter several;
+  several.states = {JobState::kQueued, JobState::kRunning};
+  const std::vector<std::string> got = ids(several);
+  // The union of the single-state queries, newest first.
+  std::vector<std::string> want;
+  for (const std::string& id : {d->job.id, c->job.id, b->job.id, a->job.id}) {
+    for (const JobState s : several.states) {
+      const auto one = in_state(s);
+      if (std::find(one.begin(), one.end(), id) != one.end())
+        want.push_back(id);
+    }
+  }
+  EXPECT_EQ(got, want);
+  EXPECT_EQ(got.size(), 3u);  // all but the cancelled one
+  EXPECT_EQ(std::find(got.begin(), got.end(), c->job.id), got.end());
+  for (const auto& id : running) {
+    EXPECT_NE(std::find(got.begin(), got.end(), id), got.end());
+  }
+  // One page at a time gives the same.
+  EXPECT_EQ(ids(several, 1), got);
+  // Every state at once is every job; a state twice counts once.
+  JobFilter all_states;
+  all_states.states = {JobState::kQueued,    JobState::kRunning,
+                       JobState::kSucceeded, JobState::kFailed,
+                       JobState::kCancelled, JobState::kQueued};
+  EXPECT_THAT(ids(all_states),
+              ElementsAre(d->job.id, c->job.id, b->job.id, a->job.id));
+  JobFilter none_match;
+  none_match.states = {JobState::kSucceeded, JobState::kFailed};
+  EXPECT_THAT(ids(none_match), IsEmpty());
+
+  JobFilter types;
+  types.types = {"repair", "reconstruct"};
+  EXPECT_THAT(ids(types), ElementsAre(c->job.id, b->job.id));
+  // States and types together: both must match.
+  JobFilter both;
+  both.states = {JobState::kCancelled, JobState::kQueued};
+  both.types = {"reconstruct", "route"};
+  std::vector<std::string> want_both;
+  for (const auto& j : {*d, *c, *b, *a}) {
+    auto now = store_->GetJob(j.job.id);
+    ASSERT_OK(now);
+    if ((now->state == JobState::kCancelled ||
+         now->state == JobState::kQueued) &&
+        (now->type == "reconstruct" || now->type == "route"))
+      want_both.push_back(now->id);
+  }
+  EXPECT_EQ(ids(both), want_both);
+  EXPECT_FALSE(want_both.empty());
 }
 
 TEST_P(StoreConformanceTest, DeleteJobRemovesItsEventsArtifactsAndKey) {

@@ -394,29 +394,29 @@ int JobGet(Context& ctx, const std::string& id) {
 }
 
 struct ListOptions {
-  std::string state;
-  std::string type;
+  std::vector<std::string> states;  // any of them
+  std::vector<std::string> types;
   std::vector<std::string> labels;
   int page_size = 100;
 };
 
 int JobList(Context& ctx, const ListOptions& o) {
   v1::ListJobsRequest req;
-  if (!o.state.empty()) {
-    const auto state = ParseChoice<v1::JobState>(o.state);
+  for (const std::string& s : o.states) {
+    const auto state = ParseChoice<v1::JobState>(s);
     if (!state) {
-      return ctx.Usage(fmt::format("unknown state '{}' (known: {})", o.state,
+      return ctx.Usage(fmt::format("unknown state '{}' (known: {})", s,
                                    Choices<v1::JobState>()));
     }
-    req.set_state(*state);
+    req.add_states(*state);
   }
-  if (!o.type.empty()) {
-    const auto type = ParseChoice<v1::JobType>(o.type);
+  for (const std::string& t : o.types) {
+    const auto type = ParseChoice<v1::JobType>(t);
     if (!type) {
-      return ctx.Usage(fmt::format("unknown job type '{}' (known: {})", o.type,
+      return ctx.Usage(fmt::format("unknown job type '{}' (known: {})", t,
                                    Choices<v1::JobType>()));
     }
-    req.set_type(*type);
+    req.add_types(*type);
   }
   std::map<std::string, std::string> labels;
   if (auto st = ParseLabels(o.labels, &labels); !st.ok()) {
@@ -566,9 +566,14 @@ void AddJobCommands(CLI::App& app, Context& ctx, Command* command) {
 
   auto lo = std::make_shared<ListOptions>();
   auto* list = job->add_subcommand("list", "list jobs, newest first");
-  list->add_option("--state", lo->state,
-                   "only jobs in this state: " + Choices<v1::JobState>());
-  list->add_option("--type", lo->type, "only jobs of this type: " + types);
+  // Comma lists or repeated: --state queued,running.
+  list->add_option("--state", lo->states,
+                   "only jobs in one of these states (comma list): " +
+                       Choices<v1::JobState>())
+      ->delimiter(',');
+  list->add_option("--type", lo->types,
+                   "only jobs of one of these types (comma list): " + types)
+      ->delimiter(',');
   list->add_option("--label", lo->labels,
                    "only jobs with label KEY=VALUE (repeat: all must match)");
   list->add_option("--page-size", lo->page_size,
