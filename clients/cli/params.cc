@@ -470,6 +470,83 @@ absl::Status JsonToParams(const Json& params,
   return FillMessage(params, "", message);
 }
 
+namespace {
+
+// One value of `field` (element `index` of a repeated one, else -1).
+std::optional<Json> FieldValue(const google::protobuf::Message& m,
+                               const FieldDescriptor& field, int index) {
+  const auto* r = m.GetReflection();
+  const bool rep = index >= 0;
+  switch (field.cpp_type()) {
+    case FieldDescriptor::CPPTYPE_DOUBLE:
+      return rep ? r->GetRepeatedDouble(m, &field, index)
+                 : r->GetDouble(m, &field);
+    case FieldDescriptor::CPPTYPE_FLOAT:
+      return static_cast<double>(rep ? r->GetRepeatedFloat(m, &field, index)
+                                     : r->GetFloat(m, &field));
+    case FieldDescriptor::CPPTYPE_INT32:
+      return rep ? r->GetRepeatedInt32(m, &field, index)
+                 : r->GetInt32(m, &field);
+    case FieldDescriptor::CPPTYPE_INT64:
+      return rep ? r->GetRepeatedInt64(m, &field, index)
+                 : r->GetInt64(m, &field);
+    case FieldDescriptor::CPPTYPE_UINT32:
+      return rep ? r->GetRepeatedUInt32(m, &field, index)
+                 : r->GetUInt32(m, &field);
+    case FieldDescriptor::CPPTYPE_UINT64:
+      return rep ? r->GetRepeatedUInt64(m, &field, index)
+                 : r->GetUInt64(m, &field);
+    case FieldDescriptor::CPPTYPE_BOOL:
+      return rep ? r->GetRepeatedBool(m, &field, index) : r->GetBool(m, &field);
+    case FieldDescriptor::CPPTYPE_STRING:
+      return rep ? r->GetRepeatedString(m, &field, index)
+                 : r->GetString(m, &field);
+    case FieldDescriptor::CPPTYPE_ENUM: {
+      const std::string choice = EnumChoice(
+          *field.enum_type(), rep ? r->GetRepeatedEnumValue(m, &field, index)
+                                  : r->GetEnumValue(m, &field));
+      if (choice.empty()) return std::nullopt;
+      return choice;
+    }
+    case FieldDescriptor::CPPTYPE_MESSAGE: {
+      const auto& sub = rep ? r->GetRepeatedMessage(m, &field, index)
+                            : r->GetMessage(m, &field);
+      if (IsVec3(field)) {
+        // All three coordinates, also a zero one: a point reads whole.
+        const auto* d = sub.GetDescriptor();
+        const auto* sr = sub.GetReflection();
+        return Json{{"x", sr->GetDouble(sub, d->FindFieldByName("x"))},
+                    {"y", sr->GetDouble(sub, d->FindFieldByName("y"))},
+                    {"z", sr->GetDouble(sub, d->FindFieldByName("z"))}};
+      }
+      return ParamsToJson(sub);
+    }
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
+Json ParamsToJson(const google::protobuf::Message& message) {
+  Json out = Json::object();
+  std::vector<const FieldDescriptor*> fields;
+  // ListFields: exactly the fields that are set (proto3 presence).
+  message.GetReflection()->ListFields(message, &fields);
+  for (const FieldDescriptor* f : fields) {
+    if (f->is_repeated()) {
+      Json list = Json::array();
+      const int n = message.GetReflection()->FieldSize(message, f);
+      for (int i = 0; i < n; ++i) {
+        if (auto v = FieldValue(message, *f, i)) list.push_back(*std::move(v));
+      }
+      out[f->name()] = std::move(list);
+    } else if (auto v = FieldValue(message, *f, -1)) {
+      out[f->name()] = *std::move(v);
+    }
+  }
+  return out;
+}
+
 absl::Status BuildParams(const std::string& params_file,
                          const std::vector<std::string>& sets,
                          google::protobuf::Message* message) {

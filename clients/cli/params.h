@@ -50,6 +50,16 @@ absl::StatusOr<nlohmann::json> ReadParamsFile(const std::string& path);
 absl::Status JsonToParams(const nlohmann::json& params,
                           google::protobuf::Message* message);
 
+// The inverse of JsonToParams: the fields of `message` that are set, as
+// JsonToParams takes them (nested messages as objects, vantage.v1.Vec3 as
+// {"x", "y", "z"}, repeated fields as arrays, enums by their choice "ga",
+// 64-bit integers as JSON numbers, not proto3 JSON's strings), so that
+// JsonToParams(ParamsToJson(m)) rebuilds exactly `m`. Set means proto3
+// presence: an `optional` field or a message when present, another
+// scalar when not zero, an enum when not UNSPECIFIED, a list when not
+// empty. An enum number the descriptor does not know is left out.
+nlohmann::json ParamsToJson(const google::protobuf::Message& message);
+
 // ReadParamsFile(params_file) (skipped if empty), then every --set, then
 // JsonToParams into `message`.
 absl::Status BuildParams(const std::string& params_file,

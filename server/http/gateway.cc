@@ -283,7 +283,28 @@ Json Link(std::string href, std::string rel, std::string type = "",
   return l;
 }
 
-Json StatusInfo(const v1::Job& job) {
+// What POST /processes/{id}/execution took for this job, in the same
+// shape: {"scenes": [...], "<param>": value, ...}; posting it back as
+// `inputs` submits the same job again. Only the params that were set: the
+// stored params are the submitted message (proto3 presence), so the re-run
+// gets the same message and, like the first, the server's defaults for
+// the rest. Writing every default out would instead pin this version's
+// defaults and could not say "none" for an unset takeoff. Labels are not
+// inputs (statusInfo.labels; an execute request takes them beside).
+Json SubmittedInputs(const v1::Job& job) {
+  Json inputs = Json::object();
+  inputs["scenes"] = job.scene_ids();
+  const auto* oneof = job.GetDescriptor()->FindOneofByName("params");
+  const auto* set = job.GetReflection()->GetOneofFieldDescriptor(job, oneof);
+  if (set != nullptr) {
+    const Json params =
+        cli::ParamsToJson(job.GetReflection()->GetMessage(job, set));
+    for (const auto& [k, v] : params.items()) inputs[k] = v;
+  }
+  return inputs;
+}
+
+Json StatusInfo(const v1::Job& job, bool with_inputs = false) {
   Json s;
   const std::string href = "/jobs/" + PercentEncode(job.id());
   s["jobID"] = job.id();
@@ -321,6 +342,7 @@ Json StatusInfo(const v1::Job& job) {
   Json labels = Json::object();
   for (const auto& [k, v] : job.labels()) labels[k] = v;
   s["labels"] = labels;
+  if (with_inputs) s["inputs"] = SubmittedInputs(job);
   Json links = Json::array();
   links.push_back(Link(href, "self", "application/json", "this job"));
   links.push_back(Link(href + "/events", "monitor", "text/event-stream",
@@ -1033,7 +1055,8 @@ void Gateway::Ctx::ListJobs() {
 void Gateway::Ctx::GetJob(const std::string& id) {
   auto self = shared_from_this();
   WithJob(id, [self](v1::Job& job) {
-    self->Reply(JsonResponse(status::ok, StatusInfo(job)));
+    self->Reply(
+        JsonResponse(status::ok, StatusInfo(job, /*with_inputs=*/true)));
   });
 }
 

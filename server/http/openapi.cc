@@ -312,6 +312,64 @@ constexpr RouteDoc kRoutes[] = {
     {"delete", "/scenes/{sceneID}", "deleteScene", "delete a scene", "204", ""},
 };
 
+// GET /jobs's query: status and processID are OGC arrays (a,b or the
+// parameter repeated).
+Json JobsQuery() {
+  const auto array = [](const char* name, Json items, const char* what) {
+    return Json{{"name", name},
+                {"in", "query"},
+                {"required", false},
+                {"style", "form"},
+                {"explode", true},
+                {"description", what},
+                {"schema", {{"type", "array"}, {"items", std::move(items)}}}};
+  };
+  return Json::array(
+      {array("status",
+             {{"type", "string"},
+              {"enum",
+               {"accepted", "running", "successful", "failed", "dismissed"}}},
+             "jobs in any of these statuses (status=accepted,running or "
+             "status repeated)"),
+       array("processID", {{"type", "string"}},
+             "jobs of any of these processes"),
+       array("label", {{"type", "string"}}, "key=value; every one must match"),
+       {{"name", "limit"},
+        {"in", "query"},
+        {"schema", {{"type", "integer"}, {"minimum", 1}, {"maximum", 1000}}}},
+       {{"name", "page"}, {"in", "query"}, {"schema", {{"type", "string"}}}}});
+}
+
+// statusInfo (OGC) with vantage's members.
+Json StatusInfoSchema() {
+  return {{"type", "object"},
+          {"required", {"jobID", "status", "type"}},
+          {"properties",
+           {{"jobID", {{"type", "string"}}},
+            {"processID", {{"type", "string"}}},
+            {"type", {{"type", "string"}, {"enum", {"process"}}}},
+            {"status",
+             {{"type", "string"},
+              {"enum",
+               {"accepted", "running", "successful", "failed", "dismissed"}}}},
+            {"message", {{"type", "string"}}},
+            {"progress",
+             {{"type", "integer"},
+              {"minimum", 0},
+              {"maximum", 100},
+              {"description",
+               "over the whole job (the server's Progress.overall); 100 only "
+               "once successful"}}},
+            {"stage", {{"type", "string"}}},
+            {"inputs",
+             {{"type", "object"},
+              {"description",
+               "GET /jobs/{jobID} only: the submitted scenes and params "
+               "that were set, in the shape of an execute request's "
+               "inputs (POST them back to run the job again)"}}},
+            {"links", {{"type", "array"}}}}}};
+}
+
 Json PathParams(std::string_view path) {
   Json out = Json::array();
   size_t i = 0;
@@ -366,6 +424,11 @@ Json OpenApiDocument(const v1::DescribeJobTypesResponse* types) {
                    {{"type", "object"},
                     {"required", {"inputs"}},
                     {"properties", {{"inputs", {{"type", "object"}}}}}}}};
+  paths["/jobs"]["get"]["parameters"] = JobsQuery();
+  schemas["statusInfo"] = StatusInfoSchema();
+  paths["/jobs/{jobID}"]["get"]["responses"]["200"]["content"]
+       ["application/json"]["schema"] = {
+           {"$ref", "#/components/schemas/statusInfo"}};
   if (types != nullptr) {
     // One execute path and request schema per process, with its inputs.
     for (const auto& t : types->job_types()) {

@@ -363,6 +363,71 @@ TEST_F(RestTest, ProgressOfAWatchedJobIsMonotoneAnd100AtSuccess) {
   EXPECT_GT(last, 0.5);
 }
 
+// GET /jobs/{id} has the submitted inputs in the execute request's shape:
+// POSTing them back submits a job with exactly the same params.
+TEST_F(RestTest, InputsOfAJobPostedBackRunItAgainWithTheSameParams) {
+  const std::string scene = UploadWaypoints();
+  const Json body = {{"inputs",
+                      {{"scenes", {scene}},
+                       {"takeoff.x", 84900},
+                       {"takeoff.y", 447500.5},
+                       {"takeoff.z", 1.25},
+                       {"uav_count", 2},
+                       {"objective", "min_sum"},
+                       {"solver", "default"},
+                       {"return_to_takeoff", false},
+                       {"max_iterations", 300},
+                       {"seed", 7},
+                       {"range_m", {3000, 2500}},
+                       {"separation_m", 12.5},
+                       {"deconfliction", "altitude"}}},
+                     {"labels", {{"work_order", "wo-9"}}}};
+  auto ex = Client().Request("POST", "/processes/route/execution", body.dump());
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string first = J(ex)["jobID"];
+  EXPECT_FALSE(J(ex).contains("inputs"));  // GET /jobs/{id} only
+  const Json info = J(Client().Get("/jobs/" + first));
+  ASSERT_TRUE(info.contains("inputs")) << info;
+  const Json& inputs = info["inputs"];
+  EXPECT_EQ(inputs["scenes"], Json({scene}));
+  EXPECT_EQ(inputs["uav_count"], 2);
+  EXPECT_EQ(inputs["objective"], "min_sum");
+  EXPECT_EQ(inputs["seed"], 7);  // a number, not proto3 JSON's "7"
+  EXPECT_EQ(inputs["takeoff"],
+            Json::parse(R"([{"x": 84900, "y": 447500.5, "z": 1.25}])"));
+  EXPECT_EQ(inputs["return_to_takeoff"], false);
+  EXPECT_FALSE(inputs.contains("time_budget_s"));  // not set: the default
+  EXPECT_FALSE(inputs.contains("labels"));
+
+  auto again = Client().Request("POST", "/processes/route/execution",
+                                Json{{"inputs", inputs}}.dump());
+  ASSERT_EQ(again.status, 201) << again.body;
+  const std::string second = J(again)["jobID"];
+  ASSERT_NE(second, first);
+  auto stub = v1::JobService::NewStub(daemon_->Channel());
+  const auto get = [&](const std::string& id) {
+    grpc::ClientContext ctx;
+    v1::GetJobRequest req;
+    req.set_job_id(id);
+    v1::Job job;
+    EXPECT_TRUE(stub->GetJob(&ctx, req, &job).ok());
+    return job;
+  };
+  const v1::Job a = get(first), b = get(second);
+  ASSERT_TRUE(a.has_route());
+  EXPECT_EQ(a.route().SerializeAsString(), b.route().SerializeAsString())
+      << a.route().DebugString() << " vs " << b.route().DebugString();
+  EXPECT_EQ(a.route().uav_count(), 2);
+  EXPECT_FALSE(a.route().has_time_budget_s());
+  EXPECT_EQ(
+      std::vector<std::string>(a.scene_ids().begin(), a.scene_ids().end()),
+      std::vector<std::string>(b.scene_ids().begin(), b.scene_ids().end()));
+  // And the GET of the re-run gives the same inputs.
+  EXPECT_EQ(J(Client().Get("/jobs/" + second))["inputs"], inputs);
+  WaitJob(first, "successful");
+  WaitJob(second, "successful");
+}
+
 // ?status= and ?processID= take several values (comma lists and/or the
 // parameter repeated): the union of the single-value queries.
 TEST_F(RestTest, JobsOfSeveralStatusesAndProcessesAreTheUnion) {

@@ -296,3 +296,107 @@ TEST(EnumChoice, ParsesCliSpellings) {
 
 }  // namespace
 }  // namespace vantage::cli
+
+namespace vantage::cli {
+namespace {
+
+// Every field of `m` set to a value that is not its default: a distinct
+// number per field, the last enum value, true, and two entries per list.
+void SetEveryField(google::protobuf::Message* m) {
+  using google::protobuf::FieldDescriptor;
+  const auto* d = m->GetDescriptor();
+  const auto* r = m->GetReflection();
+  for (int i = 0; i < d->field_count(); ++i) {
+    const FieldDescriptor* f = d->field(i);
+    const double x = 1.25 + i;
+    for (int k = 0; k < (f->is_repeated() ? 2 : 1); ++k) {
+      switch (f->cpp_type()) {
+        case FieldDescriptor::CPPTYPE_DOUBLE:
+          f->is_repeated() ? r->AddDouble(m, f, x + k) : r->SetDouble(m, f, x);
+          break;
+        case FieldDescriptor::CPPTYPE_INT32:
+          f->is_repeated() ? r->AddInt32(m, f, i + k) : r->SetInt32(m, f, i);
+          break;
+        case FieldDescriptor::CPPTYPE_INT64:
+          ASSERT_FALSE(f->is_repeated()) << f->name();
+          r->SetInt64(m, f, (int64_t{1} << 40) + i);
+          break;
+        case FieldDescriptor::CPPTYPE_UINT64:
+          ASSERT_FALSE(f->is_repeated()) << f->name();
+          // Beyond 2^53: a JSON number that a double would round.
+          r->SetUInt64(m, f, (uint64_t{1} << 60) + 7);
+          break;
+        case FieldDescriptor::CPPTYPE_BOOL:
+          ASSERT_FALSE(f->is_repeated()) << f->name();
+          r->SetBool(m, f, true);
+          break;
+        case FieldDescriptor::CPPTYPE_ENUM: {
+          ASSERT_FALSE(f->is_repeated()) << f->name();
+          const auto* e = f->enum_type();
+          r->SetEnumValue(m, f, e->value(e->value_count() - 1)->number());
+          break;
+        }
+        case FieldDescriptor::CPPTYPE_MESSAGE: {
+          auto* sub =
+              f->is_repeated() ? r->AddMessage(m, f) : r->MutableMessage(m, f);
+          SetEveryField(sub);
+          break;
+        }
+        default:
+          FAIL() << "a params field of an unexpected type: " << f->name();
+      }
+    }
+  }
+}
+
+TEST(ParamsToJson, JsonToParamsRebuildsEveryFieldOfEveryParamsMessage) {
+  for (const auto* type :
+       {v1::RouteParams::descriptor(), v1::RepairParams::descriptor(),
+        v1::ReconstructParams::descriptor()}) {
+    const auto* proto =
+        google::protobuf::MessageFactory::generated_factory()->GetPrototype(
+            type);
+    std::unique_ptr<google::protobuf::Message> all(proto->New());
+    SetEveryField(all.get());
+    const Json j = ParamsToJson(*all);
+    std::unique_ptr<google::protobuf::Message> back(proto->New());
+    ASSERT_TRUE(JsonToParams(j, back.get()).ok()) << j.dump();
+    EXPECT_EQ(back->SerializeAsString(), all->SerializeAsString())
+        << type->name() << ": " << j.dump();
+    // The same through text, as a client receives and sends it.
+    std::unique_ptr<google::protobuf::Message> sent(proto->New());
+    ASSERT_TRUE(JsonToParams(Json::parse(j.dump()), sent.get()).ok());
+    EXPECT_EQ(sent->SerializeAsString(), all->SerializeAsString());
+  }
+}
+
+TEST(ParamsToJson, OnlyTheFieldsThatAreSetInTheSpellingOfSet) {
+  v1::RouteParams p;
+  EXPECT_EQ(ParamsToJson(p), Json::object());
+  p.set_uav_count(3);
+  p.set_return_to_takeoff(false);  // optional: set, even when false
+  p.set_solver(v1::SOLVER_GA);
+  p.set_seed(18446744073709551615u);
+  p.set_max_iterations(0);  // optional: set, even when 0
+  auto* t = p.add_takeoff();
+  t->set_x(84900);
+  t->set_y(447500);
+  p.add_range_m(900);
+  EXPECT_EQ(
+      ParamsToJson(p),
+      Json::parse(R"({"takeoff": [{"x": 84900.0, "y": 447500.0, "z": 0.0}],
+                            "return_to_takeoff": false, "seed": 18446744073709551615,
+                            "max_iterations": 0, "solver": "ga", "uav_count": 3,
+                            "range_m": [900.0]})"));
+  v1::RouteParams back;
+  ASSERT_TRUE(JsonToParams(ParamsToJson(p), &back).ok());
+  EXPECT_EQ(back.SerializeAsString(), p.SerializeAsString());
+  // An enum number the descriptor does not know is left out.
+  v1::RouteParams odd;
+  odd.GetReflection()->SetEnumValue(
+      &odd, odd.GetDescriptor()->FindFieldByName("solver"), 99);
+  EXPECT_EQ(ParamsToJson(odd), Json::object());
+}
+
+}  // namespace
+}  // namespace vantage::cli
