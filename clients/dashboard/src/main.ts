@@ -9,6 +9,7 @@ import { findJobResult, missionCount, renderTimeline, resultBody, timelineModel 
 import { Map2D } from './map2d';
 import { View3D } from './view3d';
 import { droneColour } from './palette';
+import { rerunForm, submittedParam } from './rerun';
 import { arr, enumName, get, isObject, num, str } from './proto';
 import type { Feature } from 'geojson';
 
@@ -26,6 +27,8 @@ let processes: unknown[] = [];
 let currentSpecs: FieldSpec[] = [];
 let form: ReturnType<typeof renderFields> | undefined;
 let currentJob = '';
+/** The open job's statusInfo (GET /jobs/{id}): its submitted inputs. */
+let currentInfo: unknown;
 let watchAbort: AbortController | undefined;
 let missions: MissionView[] = [];
 let resultsShownFor = '';
@@ -272,17 +275,6 @@ export function parseLabels(text: string): { labels: Record<string, string>; err
   return { labels };
 }
 
-const INPUTS_KEY = 'vantage.dashboard.inputs';
-function rememberInputs(job: string, v: unknown): void {
-  const all = JSON.parse(sessionStorage.getItem(INPUTS_KEY) ?? '{}') as Record<string, unknown>;
-  all[job] = v;
-  sessionStorage.setItem(INPUTS_KEY, JSON.stringify(all));
-}
-function recallInputs(job: string): { process: string; inputs: Record<string, unknown>; labels: Record<string, string> } | undefined {
-  const all = JSON.parse(sessionStorage.getItem(INPUTS_KEY) ?? '{}') as Record<string, never>;
-  return all[job];
-}
-
 $('job-form').addEventListener('submit', async (e) => {
   e.preventDefault();
   if (!form) return;
@@ -303,7 +295,6 @@ $('job-form').addEventListener('submit', async (e) => {
   try {
     const all = { scenes: sceneIds, ...inputs };
     const id = await api.execute(proc, all, lab.labels);
-    rememberInputs(id, { process: proc, inputs: all, labels: lab.labels });
     await openJob(id);
   } catch (err) {
     if (err instanceof ApiError) {
@@ -410,6 +401,7 @@ async function openJob(id: string): Promise<void> {
     showError('job-action-error', e);
     return;
   }
+  currentInfo = info;
   setStatus(jobStatus(info), str(info, 'message'));
   if (jobStatus(info) === 'successful') {
     await showResults(id);
@@ -486,7 +478,7 @@ async function showResults(id: string): Promise<void> {
     await map.fit();
     view3d?.show(missions);
     renderMissions(id);
-    const sep = Number((recallInputs(id)?.inputs ?? {}).separation_m ?? currentSpecs.find((s) => s.name === 'separation_m')?.defaultValue ?? 10);
+    const sep = Number(submittedParam(currentInfo, 'separation_m') ?? currentSpecs.find((s) => s.name === 'separation_m')?.defaultValue ?? 10);
     const tl = timelineModel(result, missions, sep);
     renderTimeline($('timeline'), tl);
     const wl = $('warnings');
@@ -584,19 +576,16 @@ $('job-delete').addEventListener('click', async () => {
   }
 });
 $('job-rerun').addEventListener('click', async () => {
-  const prev = recallInputs(currentJob);
+  // The server's record of what was submitted (statusInfo.inputs), so a
+  // job from any browser or client is re-run with its own params.
   let info: unknown;
   try {
     info = await api.job(currentJob);
-  } catch {
-    info = undefined;
+  } catch (e) {
+    showError('job-action-error', e);
+    return;
   }
-  const proc = prev?.process ?? (str(info, 'processID') || str(info, 'type'));
-  // statusInfo carries the job's scenes and labels but not its params: a
-  // job submitted from another browser is re-run from the defaults.
-  const inputs = prev?.inputs ?? { ...((get(info, 'inputs') as Record<string, unknown> | undefined) ?? {}) };
-  if (!inputs.scenes) inputs.scenes = arr(info, 'scenes');
-  const labels = prev?.labels ?? ((isObject(get(info, 'labels')) ? get(info, 'labels') : {}) as Record<string, string>);
+  const { process: proc, inputs, labels } = rerunForm(info);
   selectTab('submit', true);
   const sel = $<HTMLSelectElement>('job-process');
   if (proc) sel.value = proc;

@@ -226,14 +226,17 @@ async function main() {
   // --- three-drone route (scripts/demo.sh's fleet) ---
   await page.click('#tab-scenes');
   const wp = await upload(page, args['demo-waypoints'], 'waypoints', 'EPSG:7415', 'delft-roofs');
-  await runJob(page, 'route', [wp], {
+  // The form's texts; the re-run below must show them again.
+  const fleetParams = {
     uav_count: '3',
     objective: 'min_max',
     takeoff: '84900,447500,0;85100,447400,0;84900,447500,0',
     range_m: '450,400,450',
     time_budget_s: '2',
     seed: '1',
-  });
+  };
+  await runJob(page, 'route', [wp], fleetParams);
+  const fleetJob = (await page.textContent('#job-detail-title')).replace(/^Job /, '');
   const fleet = await page.evaluate(() => {
     const v = window.__vantage;
     const rendered = v.map.map.queryRenderedFeatures({ layers: ['routes-line'] });
@@ -285,6 +288,36 @@ async function main() {
   const overflow = await page.evaluate(() => document.documentElement.scrollWidth - window.innerWidth);
   check(overflow <= 0, `no horizontal scrolling at tablet width (${overflow} px)`);
   await page.screenshot({ path: join(args.artifacts, '5-tablet.png'), fullPage: true });
+
+  // --- Re-run with changes from another browser (no storage of its own):
+  // the form is refilled from the server's statusInfo.inputs ---
+  const other = await browser.newContext({ viewport: { width: 1280, height: 800 } });
+  const page2 = await other.newPage();
+  page2.on('pageerror', (e) => consoleErrors.push(String(e)));
+  await page2.goto(`${base}#job=${encodeURIComponent(fleetJob)}`);
+  await page2.waitForFunction((id) => document.querySelector('#job-detail-title')?.textContent === `Job ${id}`, fleetJob, { timeout: 20000 });
+  await page2.waitForFunction(() => (document.querySelector('#job-status')?.dataset.status ?? '') === 'successful', null, { timeout: 20000 });
+  await page2.click('#job-rerun');
+  await page2.waitForSelector('#param-uav_count');
+  await page2.waitForFunction(() => document.querySelector('#param-uav_count').value === '3', null, { timeout: 10000 });
+  const refilled = await page2.evaluate(() => ({
+    process: document.querySelector('#job-process').value,
+    uav_count: document.querySelector('#param-uav_count').value,
+    objective: document.querySelector('#param-objective').value,
+    takeoff: document.querySelector('#param-takeoff').value,
+    range_m: document.querySelector('#param-range_m').value,
+    time_budget_s: document.querySelector('#param-time_budget_s').value,
+    seed: document.querySelector('#param-seed').value,
+    separation_m: document.querySelector('#param-separation_m').value,
+    scenes: [...document.querySelectorAll('#job-scenes input:checked')].map((c) => c.value),
+  }));
+  log('re-run form', JSON.stringify(refilled));
+  check(
+    JSON.stringify(refilled) ===
+      JSON.stringify({ process: 'route', ...fleetParams, separation_m: '', scenes: [wp] }),
+    'Re-run in another browser refills the form with the submitted params (and leaves the rest at the defaults)',
+  );
+  await other.close();
 
   check(foreign.length === 0, `no request left the machine (${foreign.slice(0, 3)})`);
   writeFileSync(join(args.artifacts, 'console-errors.txt'), consoleErrors.join('\n'));
