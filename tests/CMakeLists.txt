@@ -27,6 +27,7 @@ vantage_test(core_test LABELS unit
   SOURCES
     core/common/strings_test.cc
     core/common/params_test.cc
+    core/common/progress_test.cc
     core/io/line_reader_test.cc
     core/io/waypoints_io_test.cc
     core/io/scene_format_test.cc
@@ -126,6 +127,7 @@ vantage_test(server_test LABELS unit
     server/worker_pool_test.cc
     server/convert_test.cc
     server/registry_test.cc
+    server/job_stages_test.cc
     server/repair_output_test.cc
     server/scene_ingest_test.cc
     server/request_checks_test.cc

@@ -10,6 +10,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core/string.hpp>
 #include <cctype>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -113,6 +114,23 @@ struct Target {
     std::vector<std::string> out;
     for (const auto& [k, v] : query) {
       if (k == name) out.push_back(v);
+    }
+    return out;
+  }
+  // An OGC array parameter: `name=a,b` and/or `name=a&name=b`, in order
+  // (empty parts kept, for the caller to refuse).
+  std::vector<std::string> List(std::string_view name) const {
+    std::vector<std::string> out;
+    for (const std::string& v : All(name)) {
+      size_t start = 0;
+      while (true) {
+        const size_t comma = v.find(',', start);
+        out.push_back(v.substr(start, comma == std::string::npos
+                                          ? std::string::npos
+                                          : comma - start));
+        if (comma == std::string::npos) break;
+        start = comma + 1;
+      }
     }
     return out;
   }
@@ -256,27 +274,6 @@ std::optional<int> EnumFrom(const google::protobuf::EnumDescriptor& type,
   return cli::EnumFromChoice(type, choice);
 }
 
-// Stages of each job type in the order a job runs them (docs/rest.md); a
-// stage a job skips (no obstacles, no prior flight) just advances faster.
-const std::vector<std::string_view>& StagesOf(v1::JobType type) {
-  static const std::vector<std::string_view> kRoute = {"load", "obstacles",
-                                                       "route"};
-  static const std::vector<std::string_view> kRepair = {
-      "load",    "tiles",      "detect", "cluster",
-      "surface", "viewpoints", "route",  "avoid"};
-  static const std::vector<std::string_view> kReconstruct = {
-      "load",      "prior",      "samples",   "candidates", "select",
-      "precision", "redundancy", "obstacles", "baselines",  "route"};
-  switch (type) {
-    case v1::JOB_TYPE_REPAIR:
-      return kRepair;
-    case v1::JOB_TYPE_RECONSTRUCT:
-      return kReconstruct;
-    default:
-      return kRoute;
-  }
-}
-
 std::string ProcessId(v1::JobType type) { return EnumChoice(type); }
 
 Json Link(std::string href, std::string rel, std::string type = "",
@@ -287,7 +284,28 @@ Json Link(std::string href, std::string rel, std::string type = "",
   return l;
 }
 
-Json StatusInfo(const v1::Job& job) {
+// What POST /processes/{id}/execution took for this job, in the same
+// shape: {"scenes": [...], "<param>": value, ...}; posting it back as
+// `inputs` submits the same job again. Only the params that were set: the
+// stored params are the submitted message (proto3 presence), so the re-run
+// gets the same message and, like the first, the server's defaults for
+// the rest. Writing every default out would instead pin this version's
+// defaults and could not say "none" for an unset takeoff. Labels are not
+// inputs (statusInfo.labels; an execute request takes them beside).
+Json SubmittedInputs(const v1::Job& job) {
+  Json inputs = Json::object();
+  inputs["scenes"] = job.scene_ids();
+  const auto* oneof = job.GetDescriptor()->FindOneofByName("params");
+  const auto* set = job.GetReflection()->GetOneofFieldDescriptor(job, oneof);
+  if (set != nullptr) {
+    const Json params =
+        cli::ParamsToJson(job.GetReflection()->GetMessage(job, set));
+    for (const auto& [k, v] : params.items()) inputs[k] = v;
+  }
+  return inputs;
+}
+
+Json StatusInfo(const v1::Job& job, bool with_inputs = false) {
   Json s;
   const std::string href = "/jobs/" + PercentEncode(job.id());
   s["jobID"] = job.id();
@@ -325,6 +343,7 @@ Json StatusInfo(const v1::Job& job) {
   Json labels = Json::object();
   for (const auto& [k, v] : job.labels()) labels[k] = v;
   s["labels"] = labels;
+  if (with_inputs) s["inputs"] = SubmittedInputs(job);
   Json links = Json::array();
   links.push_back(Link(href, "self", "application/json", "this job"));
   links.push_back(Link(href + "/events", "monitor", "text/event-stream",
@@ -448,19 +467,11 @@ std::string OgcStatus(v1::JobState state) {
 }
 
 int OverallProgress(const v1::Job& job) {
+  // The server's Progress.overall (over the job type's stages); 100 is for
+  // a job that succeeded only.
   if (job.state() == v1::JOB_STATE_SUCCEEDED) return 100;
-  if (job.state() == v1::JOB_STATE_QUEUED || !job.has_progress()) return 0;
-  const auto& stages = StagesOf(job.type());
-  const auto it =
-      std::find(stages.begin(), stages.end(), job.progress().stage());
-  // A stage the table does not know counts as the start of the last one.
-  const double index =
-      it == stages.end() ? static_cast<double>(stages.size() - 1)
-                         : static_cast<double>(it - stages.begin()) +
-                               std::clamp(job.progress().fraction(), 0.0, 1.0);
-  // Never 100 before the job has succeeded.
   return std::clamp(
-      static_cast<int>(100.0 * index / static_cast<double>(stages.size())), 0,
+      static_cast<int>(std::floor(100.0 * job.progress().overall() + 1e-9)), 0,
       99);
 }
 
@@ -988,42 +999,34 @@ void Gateway::Ctx::Execute(const std::string& id) {
 // ------------------------------------------------------------------ jobs
 void Gateway::Ctx::ListJobs() {
   v1::ListJobsRequest req;
-  const auto statuses = t.All("status");
-  if (statuses.size() > 1) {
-    return Reply(BadRequest("give at most one status", "BAD_QUERY"));
-  }
-  if (!statuses.empty()) {
-    static const std::pair<const char*, v1::JobState> kStates[] = {
-        {"accepted", v1::JOB_STATE_QUEUED},
-        {"running", v1::JOB_STATE_RUNNING},
-        {"successful", v1::JOB_STATE_SUCCEEDED},
-        {"failed", v1::JOB_STATE_FAILED},
-        {"dismissed", v1::JOB_STATE_CANCELLED}};
-    bool found = false;
-    for (const auto& [name, state] : kStates) {
-      if (statuses[0] == name) {
-        req.set_state(state);
-        found = true;
-      }
-    }
-    if (!found) {
+  // OGC arrays: status=accepted,running and/or repeated status=; the
+  // same for processID. Several go to ListJobsRequest.states / .types
+  // (OR).
+  static const std::pair<const char*, v1::JobState> kStates[] = {
+      {"accepted", v1::JOB_STATE_QUEUED},
+      {"running", v1::JOB_STATE_RUNNING},
+      {"successful", v1::JOB_STATE_SUCCEEDED},
+      {"failed", v1::JOB_STATE_FAILED},
+      {"dismissed", v1::JOB_STATE_CANCELLED}};
+  for (const std::string& status : t.List("status")) {
+    const auto it =
+        std::find_if(std::begin(kStates), std::end(kStates),
+                     [&](const auto& s) { return status == s.first; });
+    if (it == std::end(kStates)) {
       return Reply(BadRequest(
-          StrCat("unknown status '", statuses[0],
+          StrCat("unknown status '", status,
                  "' (accepted, running, successful, failed, dismissed)"),
           "BAD_QUERY"));
     }
+    req.add_states(it->second);
   }
-  const auto types = t.All("processID");
-  if (types.size() > 1) {
-    return Reply(BadRequest("give at most one processID", "BAD_QUERY"));
-  }
-  if (!types.empty()) {
-    const auto v = EnumFrom(*v1::JobType_descriptor(), types[0]);
+  for (const std::string& id : t.List("processID")) {
+    const auto v = EnumFrom(*v1::JobType_descriptor(), id);
     if (!v) {
-      return Reply(BadRequest(StrCat("unknown processID '", types[0], "'"),
-                              "BAD_QUERY"));
+      return Reply(
+          BadRequest(StrCat("unknown processID '", id, "'"), "BAD_QUERY"));
     }
-    req.set_type(static_cast<v1::JobType>(*v));
+    req.add_types(static_cast<v1::JobType>(*v));
   }
   for (const auto& l : t.All("label")) {
     const size_t eq = l.find('=');
@@ -1063,7 +1066,8 @@ void Gateway::Ctx::ListJobs() {
 void Gateway::Ctx::GetJob(const std::string& id) {
   auto self = shared_from_this();
   WithJob(id, [self](v1::Job& job) {
-    self->Reply(JsonResponse(status::ok, StatusInfo(job)));
+    self->Reply(
+        JsonResponse(status::ok, StatusInfo(job, /*with_inputs=*/true)));
   });
 }
 

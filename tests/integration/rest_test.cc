@@ -6,11 +6,13 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <set>
 #include <thread>
 
 #include "tests/integration/daemon.h"
@@ -327,6 +329,193 @@ TEST_F(RestTest, JobLifeThroughRestAndGrpc) {
   EXPECT_EQ(J(gone)["type"],
             "http://www.opengis.net/def/exceptions/ogcapi-processes-1/1.0/"
             "no-such-job");
+}
+
+// statusInfo.progress is the server's Progress.overall: 0-100 over the
+// whole job, never going back while it runs, 100 at success.
+TEST_F(RestTest, ProgressOfAWatchedJobIsMonotoneAnd100AtSuccess) {
+  const std::string scene = UploadWaypoints();
+  auto ex = Client().Request(
+      "POST", "/processes/route/execution",
+      Json{{"inputs",
+            {{"scenes", {scene}}, {"uav_count", 3}, {"time_budget_s", 2}}}}
+          .dump());
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string id = J(ex)["jobID"];
+  std::vector<int> seen;
+  std::string status;
+  for (int i = 0; i < 3000 && status != "successful"; ++i) {
+    const Json s = J(Client().Get("/jobs/" + id));
+    status = s.value("status", "");
+    ASSERT_TRUE(s["progress"].is_number_integer()) << s;
+    const int p = s["progress"];
+    if (seen.empty() || seen.back() != p) seen.push_back(p);
+    ASSERT_NE(status, "failed") << s;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  ASSERT_EQ(status, "successful");
+  std::string trail;
+  for (const int p : seen) trail += std::to_string(p) + " ";
+  for (size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_GE(seen[i], 0) << trail;
+    EXPECT_LE(seen[i], 100) << trail;
+    if (i > 0) {
+      EXPECT_GT(seen[i], seen[i - 1]) << trail;
+    }
+  }
+  EXPECT_EQ(seen.back(), 100) << trail;
+  // Values in between, not just 0 and 100.
+  EXPECT_TRUE(std::any_of(seen.begin(), seen.end(), [](int p) {
+    return p > 0 && p < 100;
+  })) << trail;
+  // The event stream carries the same overall, also never going back.
+  double last = 0;
+  for (const auto& ev : Client().Events("/jobs/" + id + "/events", {},
+                                        std::chrono::seconds(30))) {
+    if (ev.event != "progress") continue;
+    const double overall =
+        Json::parse(ev.data)["progress"].value("overall", 0.0);
+    EXPECT_GE(overall, last) << ev.data;
+    EXPECT_LT(overall, 1.0) << ev.data;
+    last = overall;
+  }
+  EXPECT_GT(last, 0.5);
+}
+
+// GET /jobs/{id} has the submitted inputs in the execute request's shape:
+// POSTing them back submits a job with exactly the same params.
+TEST_F(RestTest, InputsOfAJobPostedBackRunItAgainWithTheSameParams) {
+  const std::string scene = UploadWaypoints();
+  const Json body = {{"inputs",
+                      {{"scenes", {scene}},
+                       {"takeoff.x", 84900},
+                       {"takeoff.y", 447500.5},
+                       {"takeoff.z", 1.25},
+                       {"uav_count", 2},
+                       {"objective", "min_sum"},
+                       {"solver", "default"},
+                       {"return_to_takeoff", false},
+                       {"max_iterations", 300},
+                       {"seed", 7},
+                       {"range_m", {3000, 2500}},
+                       {"separation_m", 12.5},
+                       {"deconfliction", "altitude"}}},
+                     {"labels", {{"work_order", "wo-9"}}}};
+  auto ex = Client().Request("POST", "/processes/route/execution", body.dump());
+  ASSERT_EQ(ex.status, 201) << ex.body;
+  const std::string first = J(ex)["jobID"];
+  EXPECT_FALSE(J(ex).contains("inputs"));  // GET /jobs/{id} only
+  const Json info = J(Client().Get("/jobs/" + first));
+  ASSERT_TRUE(info.contains("inputs")) << info;
+  const Json& inputs = info["inputs"];
+  EXPECT_EQ(inputs["scenes"], Json({scene}));
+  EXPECT_EQ(inputs["uav_count"], 2);
+  EXPECT_EQ(inputs["objective"], "min_sum");
+  EXPECT_EQ(inputs["seed"], 7);  // a number, not proto3 JSON's "7"
+  EXPECT_EQ(inputs["takeoff"],
+            Json::parse(R"([{"x": 84900, "y": 447500.5, "z": 1.25}])"));
+  EXPECT_EQ(inputs["return_to_takeoff"], false);
+  EXPECT_FALSE(inputs.contains("time_budget_s"));  // not set: the default
+  EXPECT_FALSE(inputs.contains("labels"));
+
+  auto again = Client().Request("POST", "/processes/route/execution",
+                                Json{{"inputs", inputs}}.dump());
+  ASSERT_EQ(again.status, 201) << again.body;
+  const std::string second = J(again)["jobID"];
+  ASSERT_NE(second, first);
+  auto stub = v1::JobService::NewStub(daemon_->Channel());
+  const auto get = [&](const std::string& id) {
+    grpc::ClientContext ctx;
+    v1::GetJobRequest req;
+    req.set_job_id(id);
+    v1::Job job;
+    EXPECT_TRUE(stub->GetJob(&ctx, req, &job).ok());
+    return job;
+  };
+  const v1::Job a = get(first), b = get(second);
+  ASSERT_TRUE(a.has_route());
+  EXPECT_EQ(a.route().SerializeAsString(), b.route().SerializeAsString())
+      << a.route().DebugString() << " vs " << b.route().DebugString();
+  EXPECT_EQ(a.route().uav_count(), 2);
+  EXPECT_FALSE(a.route().has_time_budget_s());
+  EXPECT_EQ(
+      std::vector<std::string>(a.scene_ids().begin(), a.scene_ids().end()),
+      std::vector<std::string>(b.scene_ids().begin(), b.scene_ids().end()));
+  // And the GET of the re-run gives the same inputs.
+  EXPECT_EQ(J(Client().Get("/jobs/" + second))["inputs"], inputs);
+  WaitJob(first, "successful");
+  WaitJob(second, "successful");
+}
+
+// ?status= and ?processID= take several values (comma lists and/or the
+// parameter repeated): the union of the single-value queries.
+TEST_F(RestTest, JobsOfSeveralStatusesAndProcessesAreTheUnion) {
+  const std::string scene = UploadWaypoints();
+  auto ok = Client().Request("POST", "/processes/route/execution",
+                             RouteBody(scene, 0.2));
+  ASSERT_EQ(ok.status, 201) << ok.body;
+  WaitJob(J(ok)["jobID"], "successful");
+  auto slow = Client().Request("POST", "/processes/route/execution",
+                               RouteBody(scene, 30));
+  ASSERT_EQ(slow.status, 201) << slow.body;
+  const std::string dismissed = J(slow)["jobID"];
+  ASSERT_EQ(Client().Request("DELETE", "/jobs/" + dismissed).status, 200);
+  WaitJob(dismissed, "dismissed");
+
+  // Every page of a listing, as job ids.
+  const auto ids = [&](const std::string& query) {
+    std::vector<std::string> out;
+    std::string target = "/jobs?limit=2&" + query;
+    for (int page = 0; page < 100 && !target.empty(); ++page) {
+      auto r = Client().Get(target);
+      EXPECT_EQ(r.status, 200) << query << ": " << r.body;
+      const Json doc = J(r);
+      for (const auto& j : doc["jobs"]) out.push_back(j["jobID"]);
+      target.clear();
+      for (const auto& l : doc["links"])
+        if (l["rel"] == "next") target = l["href"];
+    }
+    return out;
+  };
+  const auto union_of = [&](const std::vector<std::string>& queries) {
+    std::set<std::string> in;
+    for (const auto& q : queries)
+      for (const auto& id : ids(q)) in.insert(id);
+    return in;
+  };
+  const auto set_of = [](const std::vector<std::string>& v) {
+    return std::set<std::string>(v.begin(), v.end());
+  };
+  const auto both = ids("status=successful,dismissed");
+  EXPECT_EQ(set_of(both), union_of({"status=successful", "status=dismissed"}));
+  EXPECT_EQ(set_of(both).size(), both.size());  // no job twice
+  EXPECT_TRUE(set_of(both).count(dismissed));
+  EXPECT_EQ(ids("status=successful&status=dismissed"), both);
+  EXPECT_EQ(ids("status=dismissed&status=successful,successful"), both);
+  const auto three = ids("status=accepted,running&status=successful");
+  EXPECT_EQ(set_of(three), union_of({"status=accepted", "status=running",
+                                     "status=successful"}));
+  EXPECT_FALSE(set_of(three).count(dismissed));
+  // processID likewise; with status both must hold.
+  EXPECT_EQ(set_of(ids("processID=route,repair")),
+            union_of({"processID=route", "processID=repair"}));
+  EXPECT_EQ(set_of(ids("processID=repair&processID=route&status=dismissed")),
+            set_of(ids("status=dismissed")));
+  EXPECT_TRUE(ids("processID=repair,reconstruct").empty());
+
+  for (const char* bad :
+       {"status=running,", "status=,", "status=running,nap",
+        "processID=route,nope", "processID=", "processID=repair_tile"}) {
+    auto r = Client().Get(std::string("/jobs?") + bad);
+    EXPECT_EQ(r.status, 400) << bad << ": " << r.body;
+    EXPECT_EQ(J(r).value("reason", ""), "BAD_QUERY") << bad;
+  }
+  // More values than ListJobs takes: the gRPC error as a problem.
+  std::string many = "/jobs?status=accepted";
+  for (int i = 0; i < 20; ++i) many += ",accepted";
+  auto r = Client().Get(many);
+  EXPECT_EQ(r.status, 400) << r.body;
+  EXPECT_EQ(J(r).value("grpc_code", ""), "INVALID_ARGUMENT");
 }
 
 TEST_F(RestTest, DismissCancelsARunningJob) {

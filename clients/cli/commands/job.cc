@@ -90,8 +90,8 @@ std::string ResultSummary(const v1::JobResult& r) {
 void PrintJobLine(const v1::Job& j) {
   std::string extra;
   if (j.state() == v1::JOB_STATE_RUNNING && j.has_progress()) {
-    extra = fmt::format("  {} {:.0f}%", j.progress().stage(),
-                        100 * j.progress().fraction());
+    extra = fmt::format("  {:.0f}% ({} {:.0f}%)", 100 * j.progress().overall(),
+                        j.progress().stage(), 100 * j.progress().fraction());
   }
   if (!j.labels().empty()) extra += "  " + Labels(j.labels());
   if (!j.error().empty()) extra += "  " + j.error();
@@ -149,7 +149,8 @@ void PrintJobDetail(const v1::Job& j) {
   fmt::print("  created:   {}\n  started:   {}\n  finished:  {}\n",
              Time(j.created_at()), Time(j.started_at()), Time(j.finished_at()));
   if (j.state() == v1::JOB_STATE_RUNNING && j.has_progress()) {
-    fmt::print("  progress:  {} {:.0f}% {}\n", j.progress().stage(),
+    fmt::print("  progress:  {:.0f}% of the job; {} {:.0f}% {}\n",
+               100 * j.progress().overall(), j.progress().stage(),
                100 * j.progress().fraction(), j.progress().message());
   }
   if (!j.error().empty()) fmt::print("  error:     {}\n", j.error());
@@ -209,13 +210,15 @@ void PrintJobDetail(const v1::Job& j) {
 
 // --- watch ---
 
+// The bar is the whole job (Progress.overall); the stage and its own
+// percentage follow.
 void DrawBar(const v1::Progress& p) {
   constexpr int kWidth = 30;
-  const int filled = static_cast<int>(p.fraction() * kWidth + 0.5);
+  const int filled = static_cast<int>(p.overall() * kWidth + 0.5);
   std::string bar(static_cast<size_t>(std::clamp(filled, 0, kWidth)), '#');
   bar.resize(kWidth, '.');
-  fmt::print("\r\033[K[{}] {:3.0f}% {:<10} {}", bar, 100 * p.fraction(),
-             p.stage(), p.message().substr(0, 50));
+  fmt::print("\r\033[K[{}] {:3.0f}% {:<10} {:3.0f}% {}", bar, 100 * p.overall(),
+             p.stage(), 100 * p.fraction(), p.message().substr(0, 50));
   std::fflush(stdout);
 }
 
@@ -227,7 +230,8 @@ std::string DescribeEvent(const v1::JobEvent& e) {
           e.state().attempt(),
           e.state().message().empty() ? "" : ": " + e.state().message());
     case v1::JobEvent::kProgress:
-      return fmt::format("progress {} {:.0f}% {}", e.progress().stage(),
+      return fmt::format("progress {:.0f}% {} {:.0f}% {}",
+                         100 * e.progress().overall(), e.progress().stage(),
                          100 * e.progress().fraction(), e.progress().message());
     case v1::JobEvent::kIntermediate: {
       // Intermediate documents can be large: --json has them whole.
@@ -390,29 +394,29 @@ int JobGet(Context& ctx, const std::string& id) {
 }
 
 struct ListOptions {
-  std::string state;
-  std::string type;
+  std::vector<std::string> states;  // any of them
+  std::vector<std::string> types;
   std::vector<std::string> labels;
   int page_size = 100;
 };
 
 int JobList(Context& ctx, const ListOptions& o) {
   v1::ListJobsRequest req;
-  if (!o.state.empty()) {
-    const auto state = ParseChoice<v1::JobState>(o.state);
+  for (const std::string& s : o.states) {
+    const auto state = ParseChoice<v1::JobState>(s);
     if (!state) {
-      return ctx.Usage(fmt::format("unknown state '{}' (known: {})", o.state,
+      return ctx.Usage(fmt::format("unknown state '{}' (known: {})", s,
                                    Choices<v1::JobState>()));
     }
-    req.set_state(*state);
+    req.add_states(*state);
   }
-  if (!o.type.empty()) {
-    const auto type = ParseChoice<v1::JobType>(o.type);
+  for (const std::string& t : o.types) {
+    const auto type = ParseChoice<v1::JobType>(t);
     if (!type) {
-      return ctx.Usage(fmt::format("unknown job type '{}' (known: {})", o.type,
+      return ctx.Usage(fmt::format("unknown job type '{}' (known: {})", t,
                                    Choices<v1::JobType>()));
     }
-    req.set_type(*type);
+    req.add_types(*type);
   }
   std::map<std::string, std::string> labels;
   if (auto st = ParseLabels(o.labels, &labels); !st.ok()) {
@@ -562,9 +566,14 @@ void AddJobCommands(CLI::App& app, Context& ctx, Command* command) {
 
   auto lo = std::make_shared<ListOptions>();
   auto* list = job->add_subcommand("list", "list jobs, newest first");
-  list->add_option("--state", lo->state,
-                   "only jobs in this state: " + Choices<v1::JobState>());
-  list->add_option("--type", lo->type, "only jobs of this type: " + types);
+  // Comma lists or repeated: --state queued,running.
+  list->add_option("--state", lo->states,
+                   "only jobs in one of these states (comma list): " +
+                       Choices<v1::JobState>())
+      ->delimiter(',');
+  list->add_option("--type", lo->types,
+                   "only jobs of one of these types (comma list): " + types)
+      ->delimiter(',');
   list->add_option("--label", lo->labels,
                    "only jobs with label KEY=VALUE (repeat: all must match)");
   list->add_option("--page-size", lo->page_size,
