@@ -82,11 +82,12 @@ std::vector<Report> RunKind(const JobKind& kind,
            sink.reports[j].stage == sink.reports[i].stage)
       ++j;
     const auto end = j < sink.reports.size() ? sink.reports[j].at : t1;
-    std::cout << " " << sink.reports[i].stage << " "
-              << std::chrono::duration<double>(end - sink.reports[i].at).count();
+    std::cout
+        << " " << sink.reports[i].stage << " "
+        << std::chrono::duration<double>(end - sink.reports[i].at).count();
   }
-  std::cout << " (total "
-            << std::chrono::duration<double>(t1 - t0).count() << " s)\n";
+  std::cout << " (total " << std::chrono::duration<double>(t1 - t0).count()
+            << " s)\n";
   return sink.reports;
 }
 
@@ -107,8 +108,8 @@ void ExpectStagesInOrder(const JobKind& kind,
         << kind.name << " reports stage '" << r.stage << "' (" << r.message
         << "), not in its list; so far: " << trail;
     EXPECT_GE(at, last) << kind.name << " reports '" << r.stage << "' ("
-                        << r.message << ") after '"
-                        << kind.stages[last].name << "': " << trail;
+                        << r.message << ") after '" << kind.stages[last].name
+                        << "': " << trail;
     last = std::max(last, at);
     EXPECT_GE(r.fraction, 0.0);
     EXPECT_LE(r.fraction, 1.0);
@@ -117,21 +118,19 @@ void ExpectStagesInOrder(const JobKind& kind,
 
 const JobKind& Kind(v1::JobType type) { return **FindJobKind(type); }
 
-const Scene kWaypoints{storage::SceneKind::kWaypoints, "csv", "EPSG:7415",
-                       std::string(VANTAGE_SOURCE_DIR) +
-                           "/data/demo/delft_roof_waypoints.csv"};
+const Scene kWaypoints{
+    storage::SceneKind::kWaypoints, "csv", "EPSG:7415",
+    std::string(VANTAGE_SOURCE_DIR) + "/data/demo/delft_roof_waypoints.csv"};
 const Scene kAhn3{storage::SceneKind::kPointCloud, "las", "EPSG:28992",
                   Shared("ahn3-delft/ahn3_crop_84880_447480_100m.las")};
-const Scene kDelftModel{storage::SceneKind::kCityModel, "cityjson",
-                        "EPSG:7415", Shared("ahn3-delft/delft_lod1.city.json")};
+const Scene kDelftModel{storage::SceneKind::kCityModel, "cityjson", "EPSG:7415",
+                        Shared("ahn3-delft/delft_lod1.city.json")};
 
 TEST(JobStages, RouteOneDroneAFleetAroundObstaclesAndTheBaselines) {
   const JobKind& k = Kind(v1::JOB_TYPE_ROUTE);
-  ExpectStagesInOrder(
-      k, RunKind(k, {kWaypoints}, R"({"time_budget_s": 0.3})"));
-  ExpectStagesInOrder(
-      k, RunKind(k, {kWaypoints, kAhn3},
-                 R"({"time_budget_s": 0.5, "uav_count": 3,
+  ExpectStagesInOrder(k, RunKind(k, {kWaypoints}, R"({"time_budget_s": 0.3})"));
+  ExpectStagesInOrder(k, RunKind(k, {kWaypoints, kAhn3},
+                                 R"({"time_budget_s": 0.5, "uav_count": 3,
                      "deconfliction": "DECONFLICTION_COMBINED"})"));
   ExpectStagesInOrder(
       k, RunKind(k, {kWaypoints},
@@ -152,9 +151,8 @@ TEST(JobStages, ReconstructOfABagBlock) {
   const JobKind& k = Kind(v1::JOB_TYPE_RECONSTRUCT);
   const Scene bag{storage::SceneKind::kCityModel, "cityjson", "EPSG:7415",
                   Shared("lod2/multi_lod_3dbag.city.json")};
-  ExpectStagesInOrder(
-      k, RunKind(k, {bag},
-                 R"({"gsd_m": 0.02, "sample_spacing_m": 1.5,
+  ExpectStagesInOrder(k, RunKind(k, {bag},
+                                 R"({"gsd_m": 0.02, "sample_spacing_m": 1.5,
                      "time_budget_s": 0.3, "uav_count": 2})"));
 }
 

@@ -20,8 +20,7 @@ class Recorder final : public ProgressSink {
  public:
   void Report(std::string_view stage, double fraction,
               std::string_view message) override {
-    reports.push_back(
-        {std::string(stage), fraction, std::string(message)});
+    reports.push_back({std::string(stage), fraction, std::string(message)});
   }
   void Intermediate(std::string_view name, std::string_view json) override {
     intermediates.push_back(std::string(name) + "=" + std::string(json));
@@ -40,12 +39,13 @@ TEST(StepProgress, ReportsAStepAsTheStageWithinItsRange) {
   steps.Report("improve", 3.0, "x");
   steps.Report("improve", -1.0, "y");
   steps.Intermediate("initial_tour", "{}");
-  EXPECT_THAT(parent.reports,
-              ::testing::ElementsAre(Recorded{"route", 0.25, "construct: 12 stops"},
-                                     Recorded{"route", 0.5, "improve"},
-                                     Recorded{"route", 0.75, "done"},
-                                     Recorded{"route", 0.75, "improve: x"},
-                                     Recorded{"route", 0.25, "improve: y"}));
+  EXPECT_THAT(
+      parent.reports,
+      ::testing::ElementsAre(Recorded{"route", 0.25, "construct: 12 stops"},
+                             Recorded{"route", 0.5, "improve"},
+                             Recorded{"route", 0.75, "done"},
+                             Recorded{"route", 0.75, "improve: x"},
+                             Recorded{"route", 0.25, "improve: y"}));
   EXPECT_THAT(parent.intermediates, ::testing::ElementsAre("initial_tour={}"));
 }
 
